@@ -9,14 +9,26 @@ sys.path, so that the script's next imports (player, sim, station) resolve, and 
 
 A results file is flat JSON: figure name -> {"value": number, bool, string or null, "unit": string};
 null is a figure that is undefined in that run (nothing to divide by).
+
+Goals. A benchmark declares its goals as `Goal`s on its figures and ends with `finish(name, figures, goals,
+quick=...)`: it adds the machine (`machine_*`: CPU model, cores, Python, numpy, numba) and one `goal: ...`
+figure per goal ("met", "NOT met", or "skipped (--quick)"), prints the goals, writes the results file and
+returns the exit code: 1 when a judged goal is NOT met, so `make bench` is red on a regression. A goal
+with `quick=False` cannot be judged honestly by a quick run (too few samples, too short a run); under
+--quick it is printed as skipped, with its reason. Absolute times are medians of repeats: `spread()`
+gives the median with the smallest and largest repeat, so the spread is stated beside the figure.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import platform
+import statistics
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -65,6 +77,109 @@ def write_results(name: str, figures: Mapping[str, Mapping[str, object]]) -> Pat
     path.write_text(json.dumps(figures, indent=2) + "\n")
     print(f"results written to {path.relative_to(ROOT)}")
     return path
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A target on one figure: `figure` `op` `target`, e.g. Goal("ratio_rle_over_grow", ">=", 2.0, "...").
+
+    `text` says what it means to a reader; `quick=False` marks a goal that a --quick run cannot judge
+    honestly, and `why_not_quick` says why (printed when it is skipped).
+    """
+
+    figure: str
+    op: str
+    target: float
+    text: str
+    quick: bool = True
+    why_not_quick: str = ""
+
+    def __post_init__(self) -> None:
+        if self.op not in (">=", "<=", "=="):
+            raise ValueError(f"goal on {self.figure!r}: op {self.op!r} is not one of >=, <=, ==")
+
+    def label(self) -> str:
+        """The goal as one short line: `text (figure op target)`."""
+        return f"{self.text} ({self.figure} {self.op} {self.target:g})"
+
+    def judge(self, figures: Mapping[str, Mapping[str, object]], quick: bool) -> str:
+        """"met", "NOT met" or "skipped (--quick)"; a missing or undefined figure is NOT met."""
+        if quick and not self.quick:
+            return "skipped (--quick)"
+        entry = figures.get(self.figure)
+        value = None if entry is None else entry.get("value")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            return "NOT met"
+        if self.op == ">=":
+            ok = value >= self.target
+        elif self.op == "<=":
+            ok = value <= self.target
+        else:
+            ok = value == self.target
+        return "met" if ok else "NOT met"
+
+
+def machine() -> dict[str, dict[str, object]]:
+    """What the figures depend on: CPU model, usable cores, Python, numpy and numba versions."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 0
+    out: dict[str, dict[str, object]] = {
+        "machine_cpu": {"value": model, "unit": ""},
+        "machine_cores": {"value": cores, "unit": "cores"},
+        "machine_python": {"value": platform.python_version(), "unit": ""},
+    }
+    for package in ("numpy", "numba"):
+        module = sys.modules.get(package)
+        if module is None:
+            try:
+                module = __import__(package)
+            except ImportError:
+                continue
+        out[f"machine_{package}"] = {"value": getattr(module, "__version__", "?"), "unit": ""}
+    return out
+
+
+def spread(name: str, samples: Iterable[float], unit: str) -> dict[str, dict[str, object]]:
+    """Figures for repeated measurements: `name` is the median, `name_min`/`name_max` the spread, `name_repeats` n."""
+    values = [float(v) for v in samples]
+    if not values:
+        raise ValueError(f"spread({name!r}): no samples")
+    return {
+        name: {"value": statistics.median(values), "unit": unit},
+        f"{name}_min": {"value": min(values), "unit": unit},
+        f"{name}_max": {"value": max(values), "unit": unit},
+        f"{name}_repeats": {"value": len(values), "unit": "runs"},
+    }
+
+
+def finish(name: str, figures: Mapping[str, Mapping[str, object]], goals: Iterable[Goal], *, quick: bool) -> int:
+    """Judge `goals`, print them, write the results (with machine and verdicts); 1 if any judged goal is NOT met."""
+    out: dict[str, Mapping[str, object]] = dict(figures)
+    goals = list(goals)
+    failed = 0
+    print(f"{name} goals ({'quick run' if quick else 'full run'}):")
+    for goal in goals:
+        verdict = goal.judge(figures, quick)
+        entry = figures.get(goal.figure)
+        value = None if entry is None else entry.get("value")
+        shown = f"{value:.4g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else repr(value)
+        reason = f": {goal.why_not_quick}" if verdict.startswith("skipped") and goal.why_not_quick else ""
+        print(f"  {verdict:<18} {goal.label()}: {shown}{reason}")
+        failed += verdict == "NOT met"
+        out[f"goal: {goal.label()}"] = {"value": verdict, "unit": ""}
+    out.update(machine())
+    out["quick"] = {"value": quick, "unit": ""}
+    write_results(name, out)
+    if failed:
+        print(f"{name}: {failed} goal(s) NOT met", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def main() -> int:
