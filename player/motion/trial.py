@@ -1,6 +1,6 @@
 """Robot-in-the-loop walk trials (report Sec. 6.5): the robot as the actuator of the station's parameter sets.
 
-    walk_trial {trial_id, params, start, end, arrive_radius, timeout, start_pose}
+    walk_trial {trial_id, params, start, end, arrive_radius, timeout}
     walk_trial_status {trial_id}
     walk_trial_abort {trial_id}
 
@@ -19,11 +19,24 @@ trial id aborts the trial under way; the same id again is answered with that tri
 station that retries after a lost connection does not start it twice). A restarted player knows no
 trial: it answers "unknown" and the station tries again.
 
-Where the robot is: until localization is in (issue 6), the simulator's ground truth when the
-body offers it (SimBody does; a real robot does not), otherwise dead reckoning from the
-MotionManager's odometry, starting at the `start_pose` the command names. Targets are beacon
-names (protocol.field.BEACONS: the point `BEACON_STANDOFF` inside the field from the beacon) or
-[x, y] points in the field frame (tests use short courses).
+Where the robot is: its own estimate, the pose its localizer gives every planner (PlannerInputs.pose:
+S-Loc on My Environment unless set_localizer chose another), as on a real robot; never the
+simulator's truth, nor dead reckoning from a pose it is told. Localization needs landmarks in view,
+so all through a trial the head sweeps the far field for beacons and goals (the motion engine's
+scan; a station's set_head holds it instead, at the cost of localization). And it needs time, since
+S-Loc's first fixes jump about: the robot sets off for the first target only once the running mean
+of the estimate's confidence (time constant SETTLE_TIME) reaches MIN_CONFIDENCE, standing and
+looking until then, and the counted run starts only when, that sure, it faces the second target.
+The counted run walks on the estimate whatever its confidence (stopping to look costs steps, as it
+would on the field), and the timeout bounds a robot that is lost. It ends where the estimate is
+within `arrive_radius` of the target, so the robot is as near as it knows: the estimate's error
+comes on top (a few centimetres at the player's own gait, more for a candidate whose real speed the
+odometry, calibrated for the player's gait, overrates). A `start_pose` (which an older station sent
+for robots without ground truth) is refused.
+
+Targets are beacon names (protocol.field.BEACONS: the point `BEACON_STANDOFF` inside the field from
+the beacon) or [x, y] points in protocol.field's frame (the yellow-defending team's, the
+simulator's; tests use short courses); a robot defending the sky-blue goal turns them into its own.
 """
 
 from __future__ import annotations
@@ -37,8 +50,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from player.motion.walk_params import WalkConfigError, params_from_mapping
+from player.planner.world_model import wrap
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest, Pose2D, WalkTrialResult
+from protocol.messages import HeadRequest, MotionRequest, PoseEstimate, WalkTrialResult
 from protocol.robot import CAMERA_FPS
 from protocol.schema import to_plain
 
@@ -54,7 +68,12 @@ DEFAULT_START = "yellow-left"
 DEFAULT_END = "skyblue-left"
 TURN_GAIN = 2.5  # rad/s per rad of heading error
 WALK_CONE = 0.6  # rad: with a larger heading error the robot turns on the spot
-READY_HEADING = 0.15  # rad: facing the second target this well, the counted run starts
+READY_HEADING = 0.15  # rad: facing the second target this well (and localized), the counted run starts
+#: The running mean of the estimate's confidence the robot needs to set off, and to start the counted run. Standing
+#: at the sim's start, S-Loc is at 0.6 with its fix still 0.2 m off, then holds ~0.75 within 0.05 m.
+MIN_CONFIDENCE = 0.5  # 1
+SETTLE_TIME = 1.0  # s, time constant of that running mean (it reaches 0.5 about 1.1 s after a steady 0.75 begins)
+LOCALIZE_HEAD = HeadRequest(scan=True)  # the motion engine's sweep of the far field: beacons and goals in view
 KEEP_RESULTS = 32  # finished trials remembered for walk_trial_status
 MAX_TRIAL_ID = 80  # characters
 
@@ -65,12 +84,8 @@ def params_digest(params: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 def target_point(target: Any) -> tuple[float, float]:
-    """A trial target as a field point: a beacon's name, or [x, y] (m)."""
+    """A trial target as a point of protocol.field's frame: a beacon's name, or [x, y] (m)."""
     if isinstance(target, str):
         for beacon in field.BEACONS:
             if beacon.name == target:
@@ -89,6 +104,13 @@ def target_point(target: Any) -> tuple[float, float]:
     raise ValueError(f"a target is a beacon name or [x, y] in metres, got {target!r}")
 
 
+def target_from(pose: PoseEstimate, point: tuple[float, float]) -> tuple[float, float]:
+    """(distance m, bearing rad CCW from forward) of `point` (protocol.field's frame) from the estimated pose."""
+    x, y, _ = field.team_frame(point[0], point[1], 0.0, pose.defending)  # into the estimate's frame
+    dx, dy = x - pose.x, y - pose.y
+    return math.hypot(dx, dy), wrap(math.atan2(dy, dx) - pose.theta)
+
+
 @dataclass
 class _Trial:
     """One trial under way."""
@@ -96,13 +118,13 @@ class _Trial:
     trial_id: str
     digest: str
     params: Any  # WalkParams
-    start: tuple[float, float]
-    end: tuple[float, float]
+    start: tuple[float, float]  # m, protocol.field's frame
+    end: tuple[float, float]  # m, protocol.field's frame
     arrive_radius: float  # m
     max_steps: int  # planner steps of the counted run before it times out
-    origin: Pose2D | None  # the start pose for dead reckoning (None: ground truth)
     phase: str = "approach"
     steps: int = 0
+    confidence: float = 0.0  # running mean of the estimate's confidence (time constant SETTLE_TIME)
 
 
 class WalkTrials:
@@ -112,10 +134,9 @@ class WalkTrials:
         self.core = core
         self.trial: _Trial | None = None
         self.results: OrderedDict[str, WalkTrialResult] = OrderedDict()
-        self.head = HeadRequest()  # set_head while a trial runs lands here (the Core's planner is us)
+        self.head = LOCALIZE_HEAD  # the head while a trial runs; set_head then lands here (the Core's planner is us)
         self._planner: Any = None  # the planner a trial replaced
         self._params: Any = None  # the walk parameters before the trial
-        self._odometry_origin: Pose2D | None = None
 
     def register(self, table: CommandTable) -> None:
         table.add("walk_trial", self.walk_trial)
@@ -132,9 +153,11 @@ class WalkTrials:
         end: Any = DEFAULT_END,
         arrive_radius: float = 0.15,
         timeout: float = 60.0,
-        start_pose: list[float] | None = None,
+        start_pose: Any = None,
     ) -> tuple[str, Any]:
         """Start trial `trial_id` of walk parameters `params` (changes to the player's own); see the module doc."""
+        if start_pose is not None:  # an older station's argument: the robot no longer starts from a given pose
+            raise ValueError("start_pose is no longer taken: the robot walks the trial on its own localization")
         if not isinstance(trial_id, str) or not 0 < len(trial_id) <= MAX_TRIAL_ID:
             raise ValueError(f"trial_id must be a string of 1..{MAX_TRIAL_ID} characters, got {trial_id!r}")
         known = self._status(trial_id)
@@ -149,16 +172,9 @@ class WalkTrials:
         for name, value in (("arrive_radius", arrive_radius), ("timeout", timeout)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1e4:
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
-        origin = None
-        if self.core.body.ground_truth() is None:
-            if start_pose is None:
-                raise ValueError("this robot has no ground truth: give start_pose [x, y, theta] (field frame)")
-            if not (isinstance(start_pose, (list, tuple)) and len(start_pose) == 3):
-                raise ValueError(f"start_pose must be [x, y, theta], got {start_pose!r}")
-            origin = Pose2D(*(float(v) for v in start_pose))
         trial = _Trial(
             trial_id, params_digest(params), walk, target_point(start), target_point(end), float(arrive_radius),
-            max(1, round(float(timeout) * CAMERA_FPS)), origin,
+            max(1, round(float(timeout) * CAMERA_FPS)),
         )  # fmt: skip
         if self.trial is not None:
             self._finish("aborted", f"aborted by trial {trial_id}")
@@ -180,53 +196,52 @@ class WalkTrials:
     # --- the planner while a trial runs ----------------------------------------------------
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:
-        """The Core's planner step while a trial runs: approach, turn, counted run."""
+        """The Core's planner step while a trial runs: approach, turn, counted run, on the robot's own estimate."""
         trial = self.trial
         if trial is None:  # finished this frame: hand over
             return self._planner.step(inputs) if self._planner is not None else MotionRequest()
-        x, y, theta = self._pose()
-        target = trial.start if trial.phase == "approach" else trial.end
-        dx, dy = target[0] - x, target[1] - y
-        error = _wrap(math.atan2(dy, dx) - theta)
-        if trial.phase == "approach" and math.hypot(dx, dy) <= trial.arrive_radius:
-            trial.phase = "turn"
-            return MotionRequest(head=self.head)
-        if trial.phase == "turn":
-            if abs(error) <= READY_HEADING:
-                trial.phase = "run"
-                self.core.motion.set_params(trial.params)  # the candidate walks only the counted run
-            else:
-                return MotionRequest(turn=self._turn(error), head=self.head)
+        pose = inputs.pose
         if trial.phase == "run":
-            trial.steps += 1
-            if math.hypot(dx, dy) <= trial.arrive_radius:
-                self._finish("done", "reached")
-                return MotionRequest(head=self.head)
-            if trial.steps >= trial.max_steps:
-                self._finish("done", "timeout")
-                return MotionRequest(head=self.head)
+            return self._run(trial, pose)
+        if pose is None:  # no estimate at all (the localizer failed from the start): nothing to steer on
+            return MotionRequest(head=self.head)
+        trial.confidence += (pose.confidence - trial.confidence) / (SETTLE_TIME * CAMERA_FPS)
+        localized = trial.confidence >= MIN_CONFIDENCE
+        if trial.phase == "approach":
+            if not localized:
+                return MotionRequest(head=self.head)  # not sure where it is yet: stand and look for landmarks
+            distance, bearing = target_from(pose, trial.start)
+            if distance > trial.arrive_radius:
+                return self._walk(bearing)
+            trial.phase = "turn"
+        _, bearing = target_from(pose, trial.end)
+        if abs(bearing) > READY_HEADING or not localized:
+            return MotionRequest(turn=self._turn(bearing), head=self.head)  # face the second target, still looking
+        trial.phase = "run"
+        self.core.motion.set_params(trial.params)  # the candidate walks only the counted run
+        return self._run(trial, pose)
+
+    def _run(self, trial: _Trial, pose: PoseEstimate | None) -> MotionRequest:
+        """One step of the counted run: towards the second target until the estimate is within the radius."""
+        trial.steps += 1  # every camera frame of the counted run counts
+        distance, bearing = target_from(pose, trial.end) if pose is not None else (math.inf, math.pi)
+        if distance <= trial.arrive_radius:
+            self._finish("done", "reached")
+        elif trial.steps >= trial.max_steps:
+            self._finish("done", "timeout")
+        elif pose is not None:
+            return self._walk(bearing)
+        return MotionRequest(head=self.head)
+
+    def _walk(self, bearing: float) -> MotionRequest:
+        """Walk towards `bearing` (rad): turning on the spot first if it is off by more than WALK_CONE."""
         p = self.core.motion.params
-        forward = p.max_forward * max(0.0, math.cos(error)) if abs(error) < WALK_CONE else 0.0
-        return MotionRequest(forward=forward, turn=self._turn(error), head=self.head)
+        forward = p.max_forward * max(0.0, math.cos(bearing)) if abs(bearing) < WALK_CONE else 0.0
+        return MotionRequest(forward=forward, turn=self._turn(bearing), head=self.head)
 
     def _turn(self, error: float) -> float:
         limit = self.core.motion.params.max_turn
         return max(-limit, min(limit, TURN_GAIN * error))
-
-    def _pose(self) -> tuple[float, float, float]:
-        trial = self.trial
-        assert trial is not None
-        if trial.origin is None:
-            truth = self.core.body.ground_truth()
-            if truth is not None:
-                return truth.robot.x, truth.robot.y, truth.robot.theta
-        origin = trial.origin or Pose2D(0.0, 0.0, 0.0)
-        odo, base = self.core.motion.odometry, self._odometry_origin or Pose2D(0.0, 0.0, 0.0)
-        # The odometry's displacement since the trial began, turned into the field frame of the start pose.
-        c0, s0 = math.cos(base.theta), math.sin(base.theta)
-        fx, fy = c0 * (odo.x - base.x) + s0 * (odo.y - base.y), -s0 * (odo.x - base.x) + c0 * (odo.y - base.y)
-        c, s = math.cos(origin.theta), math.sin(origin.theta)
-        return origin.x + c * fx - s * fy, origin.y + s * fx + c * fy, _wrap(origin.theta + odo.theta - base.theta)
 
     # --- bookkeeping -----------------------------------------------------------------------
 
@@ -235,10 +250,9 @@ class WalkTrials:
         if self._planner is None:
             self._planner = core.planner
             self._params = core.motion.params
-            self.head = getattr(core.planner, "head", HeadRequest())
+            self.head = LOCALIZE_HEAD
         core.motion.release()  # a station's walk command must not override the trial
         core.motion.set_params(self._params)  # the approach walks with the player's own parameters
-        self._odometry_origin = core.motion.odometry
         self.trial = trial
         core.planner = self
         log.info("walk trial %s started (parameters %s)", trial.trial_id, trial.digest)
@@ -257,8 +271,8 @@ class WalkTrials:
         core.motion.set_params(self._params)
         if core.planner is self:
             core.planner = self._planner
-        if hasattr(self._planner, "head"):
-            self._planner.head = self.head
+        if self.head != LOCALIZE_HEAD and hasattr(self._planner, "head"):
+            self._planner.head = self.head  # a station held the head during the trial: it keeps holding it
         self._planner = self._params = None
         log.info("walk trial %s %s (%s): %d steps", trial.trial_id, state, reason, trial.steps)
         self._publish(result)

@@ -61,20 +61,19 @@ class Link(Protocol):
 
 @dataclass(frozen=True)
 class Course:
-    """Where the robot walks: first target, second target (beacon names or [x, y] m), arrival radius, timeout."""
+    """Where the robot walks: first target, second target (beacon names or [x, y] m), arrival radius, timeout.
+
+    The robot finds its way on its own localization (player/motion/trial.py): no start pose is sent.
+    """
 
     start: Any = DEFAULT_START
     end: Any = DEFAULT_END
     arrive_radius: float = 0.15  # m
     timeout: float = 60.0  # s of robot time for the counted run
-    start_pose: tuple[float, float, float] | None = None  # field frame, for robots without ground truth
 
     def args(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"start": self.start, "end": self.end, "arrive_radius": self.arrive_radius,
-                               "timeout": self.timeout}  # fmt: skip
-        if self.start_pose is not None:
-            out["start_pose"] = list(self.start_pose)
-        return out
+        """The course's arguments of the walk_trial command."""
+        return {"start": self.start, "end": self.end, "arrive_radius": self.arrive_radius, "timeout": self.timeout}
 
 
 class RobotFitness:
