@@ -1,11 +1,15 @@
 """Walk training against the real walk engine: simulator fitness, its backends, and robot-in-the-loop trials.
 
-Robot trials run on a real player process over real TCP, with short courses (a few tenths of a
-metre) so that each takes a few seconds; a TCP proxy in between lets a test cut the station's link.
+Robot trials walk on the robot's own localization, fed by the simulator's sensor model (the player's
+--sim-percepts; sim/percept_model.py): a real Core on a real SimBody, its dock on a real socket and
+the station's RobotFitness over a PlayerLink. Beacon to beacon runs in-process (the test reads the
+truth where the robot ends); the lost-link tests run a real player process with short courses (a
+few tenths of a metre) so that each takes a few seconds, a TCP proxy in between to cut the link.
 """
 
 from __future__ import annotations
 
+import ast
 import math
 import socket
 import threading
@@ -13,10 +17,17 @@ import time
 from pathlib import Path
 
 import pytest
+from running_core import RunningCore
 
+import player.motion.trial
+from player.core import Core
+from player.motion.trial import target_from, target_point
 from player.motion.walk_params import load_walk_params
+from protocol import field
 from protocol.framing import Connection
-from protocol.messages import Command, CommandResult, Subscribe, WalkTrialResult
+from protocol.messages import Command, CommandResult, PoseEstimate, Subscribe, WalkTrialResult
+from sim.body import SimBody
+from sim.percept_model import StandIn
 from sim.trials import TrialSettings, TrialSupervisor, trimmed_mean
 from station.link import PlayerLink
 from station.player_process import PlayerProcess, free_port
@@ -27,12 +38,23 @@ from station.training.robot_fitness import Course, RobotFitness
 from station.training.session import TrainingOptions, TrainingSession
 from station.training.sim_fitness import ManagerWalker, SimWalkFitness
 from station.training.walk_genes import WALK_GENES, base_params, decode, save_best
+from tests.rigs import private_gc
 
 BASE = base_params()
 BASE_GENES = [float(BASE.values()[n]) for n in WALK_GENES]
 SHORT = TrialSettings(motion_time=1.0, tries=3, settle_time=0.1)
 #: A course of 0.3 m counted, near the simulated player's start pose (-1, 0, 0).
 COURSE = Course(start=[-0.85, 0.0], end=[-0.55, 0.0], arrive_radius=0.08, timeout=30.0)
+#: The report's course, from one beacon to the other (2.7 m between the two trial points), and where the robot
+#: starts: 0.4 m from the first, facing it, so that the approach is short.
+BEACONS = Course(start="yellow-left", end="skyblue-left", arrive_radius=0.15, timeout=40.0)
+NEAR_YELLOW_LEFT = (-1.25, 1.2, 1.5)  # m, m, rad: field frame
+#: How far beyond the arrive radius the robot may end by truth: it stops where its own estimate is within the
+#: radius, and the estimate runs ahead of a walk the odometry overrates (measured: about 0.01 m beyond at the
+#: player's gait, up to 0.13 m at pStep 60 or 90, whose real speed is below what the odometry, calibrated for
+#: pStep 24, makes of it).
+TRACKING_ERROR = 0.2  # m
+TOP_SPEED = 0.3  # m/s: no gait walks faster (walk.toml's max_forward 0.25 m/s times a calibration of ~1.04)
 
 
 # --- simulator fitness -------------------------------------------------------------------------
@@ -199,7 +221,9 @@ class Proxy:
 
 
 def start_player(port: int) -> PlayerProcess:
-    player = PlayerProcess(port, seed=3, realtime=False, quiet=True, extra=["--no-camera"]).start()
+    """A player on its own simulated robot, localizing on the sensor model's percepts (no camera: faster)."""
+    player = PlayerProcess(port, seed=3, realtime=False, quiet=True,
+                           extra=["--no-camera", "--sim-percepts", *private_gc()]).start()  # fmt: skip
     player.wait_listening(90.0)
     return player
 
@@ -323,6 +347,7 @@ def test_bad_trial_commands_get_clear_errors(robot) -> None:  # type: ignore[no-
         ({"trial_id": "x", "params": {}, "start": "no-such-beacon"}, "no beacon"),
         ({"trial_id": "x", "params": {}, "end": [99, 0]}, "off the carpet"),
         ({"trial_id": "x", "params": "fast"}, "params"),
+        ({"trial_id": "x", "params": {}, "start_pose": [-1, 0, 0]}, "own localization"),  # an older station's
     ):
         result = link.command("walk_trial", args)
         assert not result.ok and words in result.text, result.text
@@ -356,3 +381,64 @@ def test_robot_training_resumes_from_its_checkpoint_after_the_station_restarts(r
     assert new_run != old_run
     assert len(second.trainer.es.history) == 1 and second.trainer.es.evaluations == 2
     assert load_walk_params(tmp_path / "out" / "walk.toml").pStep >= 16
+
+
+# --- robot in the loop, on the robot's own localization ------------------------------------------
+
+
+def walk_beacon_course(genes: list[float], run_id: str) -> tuple[dict, float]:
+    """One robot trial of `genes` on BEACONS from NEAR_YELLOW_LEFT; its record and where the robot ended, by truth.
+
+    A real Core on a SimBody, the sensor model's percepts for vision, its dock on a real socket, the station's
+    RobotFitness over a PlayerLink; the truth (m from the second target) is read once the Core has stopped.
+    """
+
+    def setup(core: Core, body: SimBody) -> None:
+        core.percept_stand_in = StandIn(body)
+        body.place_robot(*NEAR_YELLOW_LEFT)
+
+    with RunningCore(seed=3, camera=False, setup=setup) as rc:
+        link = PlayerLink("127.0.0.1", rc.dock.port, name="trainer").start()
+        try:
+            assert link.wait_connected(30.0)
+            fitness = RobotFitness(link, WALK_GENES, BASE, BEACONS, run_id=run_id, poll=0.1, trial_timeout=240.0)
+            ((_, value, detail),) = fitness.evaluate([individual(genes)], threading.Event())
+        finally:
+            link.stop()
+        rc.stop.set()  # the robot stands where the trial left it; stop the Core before reading the truth
+        rc.thread.join(30.0)
+        robot = rc.body.ground_truth().robot
+    (trial,) = detail["trials"]
+    assert value == pytest.approx(trial["fitness"]) and fitness.lost == 0
+    target = target_point(BEACONS.end)
+    return trial, math.hypot(robot.x - target[0], robot.y - target[1])
+
+
+def test_a_robot_trial_walks_beacon_to_beacon_on_its_own_localization_and_a_faster_gait_scores_higher() -> None:
+    fast, fast_miss = walk_beacon_course(BASE_GENES, "fast")  # the player's own walk.toml
+    slow, slow_miss = walk_beacon_course([90.0, *BASE_GENES[1:]], "slow")  # pStep 90 (24): slow steps, less ground
+    assert WALK_GENES[0] == "pStep"
+    between = math.dist(target_point(BEACONS.start), target_point(BEACONS.end))
+    least_steps = (between - 2 * BEACONS.arrive_radius) / TOP_SPEED * 30  # camera frames at 30 Hz
+    for trial, miss in ((fast, fast_miss), (slow, slow_miss)):
+        assert trial["reason"] == "reached", trial
+        assert miss <= BEACONS.arrive_radius + TRACKING_ERROR, (trial, miss)  # at the second beacon, by truth
+        assert least_steps <= trial["steps"] < BEACONS.timeout * 30, trial
+        assert trial["fitness"] == pytest.approx(1000.0 / trial["steps"])
+    assert fast["fitness"] > slow["fitness"], (fast, slow)
+
+
+def test_a_target_is_turned_into_the_frame_of_a_team_defending_the_skyblue_goal() -> None:
+    # The same robot, (-1, 0) facing +x in protocol.field's frame, as each team's localizer has it.
+    for defending, pose in ((field.YELLOW, (-1.0, 0.0, 0.0)), (field.SKYBLUE, (1.0, 0.0, math.pi))):
+        estimate = PoseEstimate(0.0, *pose, confidence=0.8, localizer="sloc", defending=defending)
+        distance, bearing = target_from(estimate, (-0.5, 0.5))
+        assert distance == pytest.approx(math.hypot(0.5, 0.5)) and bearing == pytest.approx(math.pi / 4)
+
+
+def test_the_trial_reads_no_ground_truth_and_no_body() -> None:
+    """The trial is a player module: it steers on the robot's own estimate, never the simulator's truth."""
+    tree = ast.parse(Path(player.motion.trial.__file__).read_text())
+    names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+    names |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    assert "ground_truth" not in names and "body" not in names
