@@ -1,9 +1,9 @@
 """Robot-in-the-loop fitness (report Sec. 6.5): each individual is walked by a running player.
 
-The station sends the parameter set (`walk_trial`, player/motion/trial.py), the robot walks to
-one beacon, then to the other, and the fitness is 1000 / planner steps. The report lost good
-parameter sets when the connection dropped: the robot, waiting again, could receive two sets and
-one got a fitness "without try". Here every attempt has its own trial id (the run's random id,
+The station sends the parameter set (`walk_trial`, player/motion/trial.py), the robot walks on its
+own localization to one beacon, then to the other, and the fitness is 1000 / planner steps. The
+report lost good parameter sets when the connection dropped: the robot, waiting again, could
+receive two sets and one got a fitness "without try". Here every attempt has its own trial id (the run's random id,
 the individual's generation and index, the attempt number) and carries the digest of its
 parameters; a result, pushed (walk_trial_result) or polled (walk_trial_status), is accepted only
 for the id and digest it waits for, and refused (counted in `refused`) otherwise.
