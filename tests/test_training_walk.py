@@ -386,46 +386,66 @@ def test_robot_training_resumes_from_its_checkpoint_after_the_station_restarts(r
 # --- robot in the loop, on the robot's own localization ------------------------------------------
 
 
-def walk_beacon_course(genes: list[float], run_id: str) -> tuple[dict, float]:
-    """One robot trial of `genes` on BEACONS from NEAR_YELLOW_LEFT; its record and where the robot ended, by truth.
+def walk_in_core(
+    genes: list[float],
+    course: Course,
+    run_id: str,
+    vision: bool = False,
+    start: tuple[float, float, float] | None = None,
+) -> tuple[dict, float]:
+    """One robot trial of `genes` on `course`; its record and how far from the second target the robot ended, by truth.
 
-    A real Core on a SimBody, the sensor model's percepts for vision, its dock on a real socket, the station's
-    RobotFitness over a PlayerLink; the truth (m from the second target) is read once the Core has stopped.
+    A real Core on a SimBody (placed at `start`, else the sim's start pose), percepts from its camera's vision or
+    the sensor model's, its dock on a real socket, the station's RobotFitness over a PlayerLink. The truth is read
+    once the Core has stopped (the robot stands where the trial left it).
     """
 
     def setup(core: Core, body: SimBody) -> None:
-        core.percept_stand_in = StandIn(body)
-        body.place_robot(*NEAR_YELLOW_LEFT)
+        if not vision:
+            core.percept_stand_in = StandIn(body)
+        if start is not None:
+            body.place_robot(*start)
 
-    with RunningCore(seed=3, camera=False, setup=setup) as rc:
+    with RunningCore(seed=3, camera=vision, setup=setup) as rc:
         link = PlayerLink("127.0.0.1", rc.dock.port, name="trainer").start()
         try:
             assert link.wait_connected(30.0)
-            fitness = RobotFitness(link, WALK_GENES, BASE, BEACONS, run_id=run_id, poll=0.1, trial_timeout=240.0)
+            fitness = RobotFitness(link, WALK_GENES, BASE, course, run_id=run_id, poll=0.1, trial_timeout=240.0)
             ((_, value, detail),) = fitness.evaluate([individual(genes)], threading.Event())
         finally:
             link.stop()
-        rc.stop.set()  # the robot stands where the trial left it; stop the Core before reading the truth
+        rc.stop.set()
         rc.thread.join(30.0)
         robot = rc.body.ground_truth().robot
     (trial,) = detail["trials"]
     assert value == pytest.approx(trial["fitness"]) and fitness.lost == 0
-    target = target_point(BEACONS.end)
-    return trial, math.hypot(robot.x - target[0], robot.y - target[1])
+    return trial, math.dist((robot.x, robot.y), target_point(course.end))
+
+
+def least_steps(course: Course) -> float:
+    """The camera frames (30 Hz) a counted run takes at least: from the first target's radius to the second's."""
+    between = math.dist(target_point(course.start), target_point(course.end))
+    return (between - 2 * course.arrive_radius) / TOP_SPEED * 30
 
 
 def test_a_robot_trial_walks_beacon_to_beacon_on_its_own_localization_and_a_faster_gait_scores_higher() -> None:
-    fast, fast_miss = walk_beacon_course(BASE_GENES, "fast")  # the player's own walk.toml
-    slow, slow_miss = walk_beacon_course([90.0, *BASE_GENES[1:]], "slow")  # pStep 90 (24): slow steps, less ground
     assert WALK_GENES[0] == "pStep"
-    between = math.dist(target_point(BEACONS.start), target_point(BEACONS.end))
-    least_steps = (between - 2 * BEACONS.arrive_radius) / TOP_SPEED * 30  # camera frames at 30 Hz
+    slow_genes = [90.0, *BASE_GENES[1:]]  # pStep 90 (the player's 24): slow steps, which lose ground
+    fast, fast_miss = walk_in_core(BASE_GENES, BEACONS, "fast", start=NEAR_YELLOW_LEFT)  # the player's walk.toml
+    slow, slow_miss = walk_in_core(slow_genes, BEACONS, "slow", start=NEAR_YELLOW_LEFT)
     for trial, miss in ((fast, fast_miss), (slow, slow_miss)):
         assert trial["reason"] == "reached", trial
         assert miss <= BEACONS.arrive_radius + TRACKING_ERROR, (trial, miss)  # at the second beacon, by truth
-        assert least_steps <= trial["steps"] < BEACONS.timeout * 30, trial
+        assert least_steps(BEACONS) <= trial["steps"] < BEACONS.timeout * 30, trial
         assert trial["fitness"] == pytest.approx(1000.0 / trial["steps"])
     assert fast["fitness"] > slow["fitness"], (fast, slow)
+
+
+def test_a_robot_trial_on_its_camera_s_vision_ends_at_the_target() -> None:
+    """The same on vision's percepts of the rendered camera image (a short course: the sensor model stands in above)."""
+    trial, miss = walk_in_core(BASE_GENES, COURSE, "vision", vision=True)
+    assert trial["reason"] == "reached" and miss <= COURSE.arrive_radius + TRACKING_ERROR, (trial, miss)
+    assert least_steps(COURSE) <= trial["steps"], trial
 
 
 def test_a_target_is_turned_into_the_frame_of_a_team_defending_the_skyblue_goal() -> None:
