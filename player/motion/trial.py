@@ -24,9 +24,9 @@ S-Loc on My Environment unless set_localizer chose another), as on a real robot;
 simulator's truth, nor dead reckoning from a pose it is told. Localization needs landmarks in view,
 so all through a trial the head sweeps the far field for beacons and goals (the motion engine's
 scan; a station's set_head holds it instead, at the cost of localization). And it needs time, since
-S-Loc's first fixes jump about: the robot sets off for the first target only once the running mean
-of the estimate's confidence (time constant SETTLE_TIME) reaches MIN_CONFIDENCE, standing and
-looking until then, and the counted run starts only when, that sure, it faces the second target.
+S-Loc's first fixes jump about: the robot walks to the first target only while the running mean
+of the estimate's confidence (time constant SETTLE_TIME) is MIN_CONFIDENCE or more, standing and
+looking otherwise, and the counted run starts only when, that sure, it faces the second target.
 The counted run walks on the estimate whatever its confidence (stopping to look costs steps, as it
 would on the field), and the timeout bounds a robot that is lost. It ends where the estimate is
 within `arrive_radius` of the target, so the robot is as near as it knows: the estimate's error
@@ -201,10 +201,10 @@ class WalkTrials:
         if trial is None:  # finished this frame: hand over
             return self._planner.step(inputs) if self._planner is not None else MotionRequest()
         pose = inputs.pose
+        if pose is None:  # no estimate yet (a localizer that failed from the first frame): nothing to steer on
+            return MotionRequest(head=self.head)
         if trial.phase == "run":
             return self._run(trial, pose)
-        if pose is None:  # no estimate at all (the localizer failed from the start): nothing to steer on
-            return MotionRequest(head=self.head)
         trial.confidence += (pose.confidence - trial.confidence) / (SETTLE_TIME * CAMERA_FPS)
         localized = trial.confidence >= MIN_CONFIDENCE
         if trial.phase == "approach":
@@ -221,15 +221,15 @@ class WalkTrials:
         self.core.motion.set_params(trial.params)  # the candidate walks only the counted run
         return self._run(trial, pose)
 
-    def _run(self, trial: _Trial, pose: PoseEstimate | None) -> MotionRequest:
+    def _run(self, trial: _Trial, pose: PoseEstimate) -> MotionRequest:
         """One step of the counted run: towards the second target until the estimate is within the radius."""
         trial.steps += 1  # every camera frame of the counted run counts
-        distance, bearing = target_from(pose, trial.end) if pose is not None else (math.inf, math.pi)
+        distance, bearing = target_from(pose, trial.end)
         if distance <= trial.arrive_radius:
             self._finish("done", "reached")
         elif trial.steps >= trial.max_steps:
             self._finish("done", "timeout")
-        elif pose is not None:
+        else:
             return self._walk(bearing)
         return MotionRequest(head=self.head)
 
