@@ -70,7 +70,8 @@ TURN_GAIN = 2.5  # rad/s per rad of heading error
 WALK_CONE = 0.6  # rad: with a larger heading error the robot turns on the spot
 READY_HEADING = 0.15  # rad: facing the second target this well (and localized), the counted run starts
 #: The running mean of the estimate's confidence the robot needs to set off, and to start the counted run. Standing
-#: at the sim's start, S-Loc is at 0.6 with its fix still 0.2 m off, then holds ~0.75 within 0.05 m.
+#: at the sim's start on the sensor model, S-Loc is at 0.6 with its fix still 0.2 m off, then holds ~0.75 within
+#: 0.05 m; on the camera's vision it swings between 0.4 and 0.95, hence a mean, not each frame's value.
 MIN_CONFIDENCE = 0.5  # 1
 SETTLE_TIME = 1.0  # s, time constant of that running mean (it reaches 0.5 about 1.1 s after a steady 0.75 begins)
 LOCALIZE_HEAD = HeadRequest(scan=True)  # the motion engine's sweep of the far field: beacons and goals in view
