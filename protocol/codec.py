@@ -85,20 +85,40 @@ def _ext_hook(code: int, data: bytes) -> Any:
 
 def encode(msg: Message, seq: int = 0, t: float = 0.0) -> bytes:
     """The message as msgpack bytes of {type, seq, t, body}; ProtocolError if a field does not fit its type."""
+    body = encode_body(msg)
+    return envelope_head(msg.TYPE, seq, t) + body
+
+
+def encode_body(msg: Message) -> bytes:
+    """The msgpack bytes of a message's body alone, checked as a receiver would check them.
+
+    With `envelope_head`, a message sent on several links is encoded once and stamped per link.
+    """
     if not isinstance(msg, Message) or not msg.TYPE:
         raise ProtocolError(f"{type(msg).__name__} is not a registered message")
-    if isinstance(seq, bool) or not isinstance(seq, Integral) or isinstance(t, bool) or not isinstance(t, Real):
-        raise ProtocolError(f"cannot encode {msg.TYPE}: seq must be an int and t a number, got {seq!r}, {t!r}")
     body = to_plain(msg)
     # The receiver's own checks: never send what every receiver must refuse (e.g. an array in an Any field).
     from_plain(type(msg), body, msg.TYPE)
-    envelope = {"type": msg.TYPE, "seq": int(seq), "t": float(t), "body": body}
     try:
-        return msgpack.packb(envelope, default=_default, use_bin_type=True)
+        return msgpack.packb(body, default=_default, use_bin_type=True)
     except ProtocolError:
         raise
     except Exception as exc:
         raise ProtocolError(f"cannot encode {msg.TYPE}: {exc}") from None
+
+
+def envelope_head(name: str, seq: int, t: float) -> bytes:
+    """The envelope up to its body: `envelope_head(...) + encode_body(msg)` is the map {type, seq, t, body}.
+
+    A msgpack map is its entries one after the other, so this is byte for byte what packing the whole map gives.
+    """
+    if isinstance(seq, bool) or not isinstance(seq, Integral) or isinstance(t, bool) or not isinstance(t, Real):
+        raise ProtocolError(f"cannot encode {name}: seq must be an int and t a number, got {seq!r}, {t!r}")
+    try:
+        entries = ("type", name, "seq", int(seq), "t", float(t), "body")
+        return b"\x84" + b"".join(msgpack.packb(x) for x in entries)  # 0x84: a map of 4 entries
+    except OverflowError:
+        raise ProtocolError(f"cannot encode {name}: seq {seq} is outside msgpack's 64-bit range") from None
 
 
 def decode(data: bytes) -> Envelope:

@@ -4,6 +4,11 @@
 length above the maximum is refused before any of it is buffered.
 `Connection` wraps a connected socket (blocking, for one reader and any number
 of writers) and does the handshake of both roles.
+
+Two kinds of fault, and every end of a link (dock, station) treats them alike:
+a `FramingError` (a header above the maximum) leaves the stream out of step for
+good, so the link is closed with an Error naming why; a well-framed message that
+does not decode is a plain ProtocolError, answered and skipped.
 """
 
 from __future__ import annotations
@@ -12,14 +17,18 @@ import hmac
 import socket
 import struct
 import threading
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
 
-from protocol.codec import Envelope, decode, encode
+from protocol.codec import Envelope, decode, encode_body, envelope_head
 from protocol.errors import ProtocolError
 from protocol.messages import Error, Hello
 from protocol.schema import PROTOCOL_VERSION, Message
 
 HEADER = struct.Struct(">I")
 DEFAULT_MAX_FRAME = 16 * 1024 * 1024  # bytes
+MAX_SEQ = 2**64 - 1  # the largest seq msgpack carries: it has the longest encoding
 
 
 def frame(payload: bytes, max_frame: int = DEFAULT_MAX_FRAME) -> bytes:
@@ -29,21 +38,40 @@ def frame(payload: bytes, max_frame: int = DEFAULT_MAX_FRAME) -> bytes:
     return HEADER.pack(len(payload)) + payload
 
 
+class FramingError(ProtocolError):
+    """The byte stream cannot be split into frames any more: the link must close (the text says why)."""
+
+
 class FrameReader:
-    """Incremental splitter of a byte stream into frame payloads."""
+    """Incremental splitter of a byte stream into frame payloads; it holds at most one frame's bytes.
+
+    A header above the maximum is a FramingError: the reader frees what it held, keeps the fault, and
+    refuses everything after it (nothing after a bad header can be trusted to start a frame).
+    """
 
     def __init__(self, max_frame: int = DEFAULT_MAX_FRAME) -> None:
         self.max_frame = max_frame
         self._buffer = bytearray()
+        self.fault = ""  # why the stream is out of step, once it is
 
     def feed(self, data: bytes) -> list[bytes]:
-        """Add bytes; return the complete payloads now available, in order."""
+        """Add bytes; return the complete payloads now available, in order.
+
+        Raises FramingError at a header above the maximum, unless frames completed before it
+        (those are returned; the next feed raises).
+        """
+        if self.fault:
+            raise FramingError(self.fault)
         self._buffer += data
         out: list[bytes] = []
         while len(self._buffer) >= HEADER.size:
             (length,) = HEADER.unpack_from(self._buffer)
             if length > self.max_frame:
-                raise ProtocolError(f"peer announced a frame of {length} bytes, maximum is {self.max_frame}")
+                self.fault = f"peer announced a frame of {length} bytes, maximum is {self.max_frame}"
+                self._buffer = bytearray()  # never hold on to what follows
+                if not out:
+                    raise FramingError(self.fault)
+                break
             end = HEADER.size + length
             if len(self._buffer) < end:
                 break
@@ -57,6 +85,32 @@ class FrameReader:
         return len(self._buffer)
 
 
+@dataclass(frozen=True)
+class Outgoing:
+    """A message encoded once, to go on any number of links: each stamps its own seq when it sends it."""
+
+    type: str
+    t: float  # the sender's wall clock (s)
+    body: bytes  # msgpack of the message's body (codec.encode_body)
+
+    @classmethod
+    def of(cls, msg: Message, t: float = 0.0, max_frame: int = DEFAULT_MAX_FRAME) -> Outgoing:
+        """Encode `msg`; ProtocolError if it cannot be encoded or would not fit a frame on any link."""
+        out = cls(msg.TYPE, t, encode_body(msg))
+        size = len(envelope_head(out.type, MAX_SEQ, t)) + len(out.body)
+        if size > max_frame:
+            raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")
+        return out
+
+    def framed(self, seq: int, max_frame: int = DEFAULT_MAX_FRAME) -> bytes:
+        """The frame of this message as sequence number `seq`."""
+        head = envelope_head(self.type, seq, self.t)
+        size = len(head) + len(self.body)
+        if size > max_frame:
+            raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")
+        return HEADER.pack(size) + head + self.body
+
+
 class ConnectionClosed(ConnectionError):
     """The peer closed the connection (cleanly or not)."""
 
@@ -68,9 +122,9 @@ class Connection:
         self.sock = sock
         self.max_frame = max_frame
         self._reader = FrameReader(max_frame)
-        self._pending: list[bytes] = []
-        self._send_lock = threading.Lock()
-        self._seq = 0
+        self._pending: deque[bytes] = deque()  # frames received, not yet decoded
+        self._send_lock = threading.Lock()  # guards the socket's sending side and _seq
+        self._seq = 0  # of the next message this end sends: per link, in the order they go on the wire
         try:
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         except OSError:
@@ -85,19 +139,26 @@ class Connection:
 
     def send(self, msg: Message, t: float = 0.0) -> None:
         """Encode, frame and send one message (thread-safe)."""
-        data = frame(encode(msg, self._seq, t), self.max_frame)
-        with self._send_lock:
-            self._seq += 1
+        self.send_all([Outgoing.of(msg, t, self.max_frame)])
+
+    def send_all(self, messages: Sequence[Outgoing]) -> None:
+        """Send messages in order, each stamped with this link's next seq (thread-safe)."""
+        with self._send_lock:  # one lock for seq and socket: seqs go on the wire in order, none twice
+            data = b"".join(m.framed(self._seq + i, self.max_frame) for i, m in enumerate(messages))
+            self._seq += len(messages)
             self.sock.sendall(data)
 
     def send_raw(self, data: bytes) -> None:
-        """Send an already framed message (thread-safe)."""
+        """Send bytes as they are (thread-safe): frames that carry their own seq, or a test's garbage."""
         with self._send_lock:
             self.sock.sendall(data)
 
     def receive(self, timeout: float | None = None) -> Envelope:
-        """The next message; raises ConnectionClosed, TimeoutError or ProtocolError."""
+        """The next message; raises ConnectionClosed, TimeoutError, FramingError (close the link) or
+        ProtocolError (that message is malformed; the next one may be fine)."""
         while not self._pending:
+            if self._reader.fault:
+                raise FramingError(self._reader.fault)
             self.sock.settimeout(timeout)
             try:
                 data = self.sock.recv(1 << 16)
@@ -108,7 +169,7 @@ class Connection:
             if not data:
                 raise ConnectionClosed("peer closed the connection")
             self._pending.extend(self._reader.feed(data))
-        return decode(self._pending.pop(0))
+        return decode(self._pending.popleft())
 
     def close(self) -> None:
         """Close the socket; safe to call twice."""
@@ -133,7 +194,7 @@ class Connection:
         try:
             first = self.receive(timeout).message
         except ProtocolError as exc:  # the peer deserves to hear why, like any other refusal
-            first, problem = None, ("malformed", str(exc))
+            first, problem = None, (fault_code(exc), str(exc))
         else:
             problem = _refusal(first, token)
         if problem:
@@ -143,6 +204,11 @@ class Connection:
                 pass
             raise ProtocolError(f"handshake: {problem[1]}")
         return first  # type: ignore[return-value]
+
+
+def fault_code(exc: ProtocolError) -> str:
+    """The Error code that tells a peer what was wrong with what it sent: framing or malformed."""
+    return "framing" if isinstance(exc, FramingError) else "malformed"
 
 
 def _refusal(first: Message, token: str | None) -> tuple[str, str] | None:

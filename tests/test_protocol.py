@@ -21,7 +21,7 @@ from hypothesis.extra import numpy as hnp
 import protocol.messages as pm
 from protocol.codec import ARRAY_DTYPES, ARRAY_EXT, MAX_ARRAY_DIMS, Envelope, decode, encode
 from protocol.errors import ProtocolError
-from protocol.framing import HEADER, FrameReader, frame
+from protocol.framing import HEADER, FrameReader, FramingError, Outgoing, frame
 from protocol.schema import Message, field_types, registry, values_equal
 
 INT64_MIN, UINT64_MAX = -(2**63), 2**64 - 1  # what msgpack can carry
@@ -142,6 +142,7 @@ def test_round_trip(name: str, data: st.DataObject, seq: int, t: float) -> None:
     assert env.seq == seq and values_equal(env.t, t)
     assert_conforms(cls, env.message)
     assert encode(env.message, env.seq, env.t) == wire  # bit-exact: nothing was rounded or reordered
+    assert Outgoing.of(msg, t).framed(seq) == frame(wire), "encoded once, stamped per link: the same bytes"
 
 
 @SETTINGS
@@ -340,6 +341,17 @@ def test_frames_after_an_oversized_one_are_never_returned() -> None:
         reader.feed(HEADER.pack(1 << 31) + good)
     with pytest.raises(ProtocolError):  # the stream is out of step for good: the link must close
         reader.feed(b"")
+
+
+def test_after_an_oversized_header_the_reader_holds_nothing() -> None:
+    reader = FrameReader(max_frame=1000)
+    good = frame(encode(pm.Error("a", "b")))
+    assert reader.feed(good + HEADER.pack(1 << 30) + b"junk") == [good[HEADER.size :]], "what came before stands"
+    assert reader.pending == 0
+    for _ in range(64):  # a megabyte at a time, as a hostile peer would go on
+        with pytest.raises(FramingError, match=f"frame of {1 << 30} bytes, maximum is 1000"):
+            reader.feed(b"\x00" * (1 << 20))
+        assert reader.pending == 0, "memory stays bounded by the maximum frame"
 
 
 def test_empty_frame_decodes_to_a_protocol_error() -> None:

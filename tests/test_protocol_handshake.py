@@ -126,21 +126,23 @@ def test_client_sees_refusal_as_protocol_error(tcp_pair: tuple[Connection, Conne
 
 
 @pytest.mark.parametrize(
-    "raw, text",
+    "raw, text, code",
     [
-        (frame(b"\xc1junk"), "msgpack"),
-        (frame(encode(Hello(PROTOCOL_VERSION, "station"))[:-1]), "msgpack"),
-        (HEADER.pack(1 << 30), "maximum"),
+        (frame(b"\xc1junk"), "msgpack", "malformed"),
+        (frame(encode(Hello(PROTOCOL_VERSION, "station"))[:-1]), "msgpack", "malformed"),
+        (HEADER.pack(1 << 30), "maximum", "framing"),
     ],
 )
-def test_malformed_first_frame_gets_an_error_reply(pair: tuple[Connection, Connection], raw: bytes, text: str) -> None:
+def test_malformed_first_frame_gets_an_error_reply(
+    pair: tuple[Connection, Connection], raw: bytes, text: str, code: str
+) -> None:
     client, server = pair
     served = in_thread(lambda: server.server_handshake(None, timeout=TIMEOUT))
     client.send_raw(raw)
     with pytest.raises(ProtocolError, match=text):
         served()
     reply = client.receive(TIMEOUT).message
-    assert isinstance(reply, Error) and reply.code == "malformed" and text in reply.text
+    assert isinstance(reply, Error) and reply.code == code and text in reply.text
 
 
 def test_receive_limits(pair: tuple[Connection, Connection]) -> None:
@@ -160,3 +162,24 @@ def test_oversized_frame_on_a_small_link(pair: tuple[Connection, Connection]) ->
         small.receive(TIMEOUT)
     with pytest.raises(ProtocolError):
         Connection(a.sock, max_frame=64).send(Error("big", "x" * 100))
+
+
+def test_sequence_numbers_go_on_the_wire_in_order_whatever_the_threads(
+    tcp_pair: tuple[Connection, Connection],
+) -> None:
+    client, server = tcp_pair
+    threads, each = 4, 500
+    start = threading.Barrier(threads)
+
+    def sender(k: int) -> None:
+        start.wait()
+        for i in range(each):
+            client.send(Pose2D(float(k), float(i), 0.0))
+
+    senders = [threading.Thread(target=sender, args=(k,), daemon=True) for k in range(threads)]
+    for t in senders:
+        t.start()
+    seqs = [server.receive(TIMEOUT).seq for _ in range(threads * each)]
+    for t in senders:
+        t.join(TIMEOUT)
+    assert seqs == list(range(threads * each)), "one seq per message, counting up in the order they were sent"
