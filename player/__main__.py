@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from player.body import Body
 from player.communication import Communication
 from player.core import Core, DockLogHandler
-from player.dock import DEFAULT_PORT, Dock
+from player.dock import DEFAULT_MAX_STATIONS, DEFAULT_PORT, Dock
 from player.localization.switch import LOCALIZERS
 from player.planner.planner import Planner
 from player.planner.scripted_route import ScriptedRoute
@@ -46,6 +46,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--host", default="127.0.0.1", help="dock address (beyond loopback needs --token)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="dock TCP port (0: any free port)")
     p.add_argument("--token", default=None, help="shared token stations must present")
+    p.add_argument("--max-stations", type=int, default=DEFAULT_MAX_STATIONS,
+                   help=f"stations the dock serves at once; the next is refused (default {DEFAULT_MAX_STATIONS})")
     p.add_argument("--team", type=int, default=1, help="team number (GameController)")
     p.add_argument("--number", type=int, default=2, help="player number, 1-20 (1 is the goalie)")
     p.add_argument("--defend", default=field.YELLOW, choices=field.GOALS,
@@ -68,6 +70,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     check_options(args, p)
     if not 1 <= args.number <= gamecontroller.MAX_PLAYERS:
         p.error(f"--number {args.number} is outside 1..{gamecontroller.MAX_PLAYERS}")
+    if args.max_stations < 1:
+        p.error(f"--max-stations {args.max_stations} must be at least 1")
     if not 0 <= args.team <= 254:
         p.error(f"--team {args.team} is outside 0..254")
     return args
@@ -130,7 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         dock = Dock(
             name=name, team=args.team, number=args.number, streams=PLAYER_STREAMS,
             commands=core.commands.names, special_actions=core.motion.action_names,
-            host=args.host, port=args.port, token=args.token,
+            host=args.host, port=args.port, token=args.token, max_stations=args.max_stations,
         )  # fmt: skip
         dock.start()
         comm.start()

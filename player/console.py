@@ -17,6 +17,11 @@ Arguments are `key=value` (or positional, in the command's order); values are ty
 anything else text. Commands run on the Core's thread through the same CommandTable as
 the dock's (the Core takes them with the dock's), so the console can do what a station can.
 
+A line longer than MAX_LINE bytes ends the session with an error saying so (the stream
+cannot be trusted to be lines); at most MAX_CLIENTS sessions at once, the next is told so.
+Each command's answer is matched to it by id: an answer that comes after its command
+timed out is dropped, with a log line, and never taken for the next command's.
+
 It listens on 127.0.0.1 unless told otherwise; beyond loopback a session must first
 send `token T` (the dock's shared token), as a station must in its handshake. A
 station that already authenticated on the dock gets a one-time ticket for this from
@@ -38,19 +43,19 @@ import secrets
 import socket
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from typing import Any
 
 from player.commands import CommandTable
-from player.tcp_server import TcpServer
+from player.tcp_server import CommandInbox, Outbox, TcpServer
 from protocol.messages import Command, CommandResult
 
 log = logging.getLogger("player.console")
 
-MAX_LINE = 4096  # bytes: a longer line is refused
+MAX_LINE = 4096  # bytes: a longer line ends the session
 MAX_CLIENTS = 8
-CLIENT_QUEUE = 2000  # lines waiting for a slow client before the oldest are dropped
+CLIENT_QUEUE = 2000  # log lines waiting for a slow client before the oldest are dropped
+FAREWELL_S = 1.0  # s the writer has to send a session's last lines before its socket closes
 COMMAND_TIMEOUT = 10.0  # s to wait for the Core to answer a command before saying so
 TICKET_SECONDS = 60.0  # how long a ticket from the `console` command stays valid
 BUILTINS = {
@@ -197,41 +202,56 @@ def _short(item: Any) -> str:
 
 
 class Session:
-    """One console connection: its socket, its outgoing lines, and whether it is let in."""
+    """One console connection: its socket, its outgoing lines, whether it is let in, the command it waits for."""
 
     def __init__(self, sock: socket.socket, address: str, authenticated: bool) -> None:
         self.sock = sock
         self.address = address
         self.authenticated = authenticated
         self.log_level: int | None = logging.INFO  # None: no log lines
-        self.queue: deque[str] = deque(maxlen=CLIENT_QUEUE)
-        self.wake = threading.Condition()
-        self.alive = True
-        self.dropped = 0
+        self.outbox: Outbox[str] = Outbox(CLIENT_QUEUE)  # log lines may be dropped, answers never
         self.show_key: dict[int, str] = {}  # command id -> key of its value to show ("": a `get MODULE`'s values)
         self.answered = threading.Event()  # set by the reply to the command this session waits for
-        self.in_flight = 0  # lines the writer took from the queue and has not sent yet
+        self._waiting_for: int | None = None  # id of that command; guarded by _lock
+        self._lock = threading.Lock()
+
+    @property
+    def alive(self) -> bool:
+        return self.outbox.alive
 
     def send(self, *lines: str) -> None:
-        """Queue lines for this session (never blocks; the oldest go when it is far behind)."""
-        with self.wake:
-            if not self.alive:
-                return
-            for line in lines:
-                if len(self.queue) == self.queue.maxlen:
-                    self.dropped += 1
-                self.queue.append(line)
-            self.wake.notify_all()  # the writer, and any flush waiting
+        """Queue lines that answer the user (never blocks, never dropped)."""
+        self.outbox.answer(*lines)
+
+    def send_log(self, line: str) -> None:
+        """Queue a log line (never blocks; the oldest go when the client is far behind)."""
+        self.outbox.post(line)
+
+    def expect(self, command_id: int) -> None:
+        """From now on this session waits for the answer to command `command_id`."""
+        with self._lock:
+            self._waiting_for = command_id
+            self.answered.clear()
+
+    def claim(self, command_id: int | None) -> bool:
+        """Whether `command_id` is the command this session waits for; if so it waits no more.
+
+        The reply claims its command to print it; a timed-out wait claims it (None: whichever it
+        was) to give up on it. Only one of them gets it, so a late reply is never printed.
+        """
+        with self._lock:
+            if self._waiting_for is None or command_id not in (None, self._waiting_for):
+                return False
+            self._waiting_for = None
+            return True
 
     def flush(self, timeout: float) -> bool:
         """Wait until every queued line is sent (or `timeout` s); whether they were."""
-        with self.wake:
-            return self.wake.wait_for(lambda: not self.queue and not self.in_flight, timeout)
+        return self.outbox.flush(timeout)
 
     def close(self) -> None:
-        with self.wake:
-            self.alive = False
-            self.wake.notify_all()
+        self.outbox.close()
+        self.answered.set()  # nobody waits for an answer on a closed session
         try:
             self.sock.shutdown(socket.SHUT_RDWR)
         except OSError:
@@ -250,13 +270,19 @@ class Console:
         port: int = 0,
         token: str | None = None,
         name: str = "player",
+        command_timeout: float = COMMAND_TIMEOUT,
     ) -> None:
-        self._server = TcpServer("console", self._on_connection, host=host, port=port, token=token, backlog=MAX_CLIENTS)
+        """`command_timeout`: s a session waits for the Core to answer a command before saying so."""
+        self._server = TcpServer(
+            "console", self._serve, host=host, port=port, token=token, max_connections=MAX_CLIENTS,
+            refusal=lambda: f"console busy: {MAX_CLIENTS} sessions already\r\n".encode(), backlog=MAX_CLIENTS,
+        )  # fmt: skip
         self.commands = commands
         self.host, self.token, self.name = host, token, name
+        self.command_timeout = command_timeout
         self._sessions: list[Session] = []
         self._lock = threading.Lock()
-        self._inbox: deque[tuple[Session, Command]] = deque(maxlen=256)
+        self._inbox: CommandInbox[Session] = CommandInbox("console")
         self._ids = itertools.count(1)
         self._tickets: dict[str, float] = {}  # one-time ticket -> expiry (monotonic s)
 
@@ -308,13 +334,20 @@ class Console:
 
     def take_commands(self) -> list[tuple[Session, Command]]:
         """Commands typed since the last call, oldest first."""
-        out = []
-        while self._inbox:
-            out.append(self._inbox.popleft())
-        return out
+        return self._inbox.take()
+
+    @property
+    def refused(self) -> int:
+        """Commands refused (answered busy) because the inbox was full, over the console's life."""
+        return self._inbox.refused
 
     def reply(self, session: Session, result: CommandResult) -> None:
-        """Print a command's result in the session that typed it."""
+        """Print a command's result in the session that typed it, if that session still waits for it."""
+        if not session.claim(result.id):
+            session.show_key.pop(result.id, None)
+            log.warning("console session %s: late answer to command %d dropped (%s)", session.address, result.id,
+                        "ok" if result.ok else "error")  # fmt: skip
+            return
         head = f"{'ok' if result.ok else 'error'}: {result.text}" if result.text else ("ok" if result.ok else "error")
         value = result.value
         key = session.show_key.pop(result.id, None)
@@ -335,7 +368,7 @@ class Console:
             sessions = list(self._sessions)
         for s in sessions:
             if s.authenticated and s.log_level is not None and level >= s.log_level:
-                s.send(line)
+                s.send_log(line)
 
     def log_handler(self, clock: Callable[[], float]) -> logging.Handler:
         """A logging handler that streams records to the sessions; `clock` gives the player's time (s)."""
@@ -343,57 +376,43 @@ class Console:
 
     # --- threads -----------------------------------------------------------------------
 
-    def _on_connection(self, sock: socket.socket, address: str) -> None:
+    def _serve(self, sock: socket.socket, address: str) -> None:
+        s = Session(sock, address, authenticated=not self.needs_token)
         with self._lock:
-            full = len(self._sessions) >= MAX_CLIENTS
-        if full:
-            try:
-                sock.sendall(f"console busy: {MAX_CLIENTS} sessions already\r\n".encode())
-            except OSError:
-                pass
-            sock.close()
-            return
-        session = Session(sock, address, authenticated=not self.needs_token)
-        with self._lock:
-            self._sessions.append(session)
-        self._server.spawn(self._write_loop, f"console-writer-{address}", session)
-        self._server.spawn(self._serve, f"console-{address}", session)
-
-    def _serve(self, s: Session) -> None:
+            self._sessions.append(s)
+        self._server.spawn(self._write_loop, f"console-writer-{address}", s)
         log.info("console session %s opened", s.address)
         s.send(f"cerberus console: {self.name}. Type help for the commands.")
         if not s.authenticated:
             s.send("token required: type  token T")
         buffer = b""
-        discarding = False  # inside a line too long to take, until its end
         try:
-            while self._server.running and s.alive:
+            while self._server.running:
                 try:
                     data = s.sock.recv(4096)
                 except OSError:
                     return
                 if not data:
                     return
-                buffer += _strip_telnet(data)
-                while b"\n" in buffer:
-                    raw, buffer = buffer.split(b"\n", 1)
-                    if discarding:  # the end of a line refused already
-                        discarding = False
-                        continue
+                *lines, buffer = (buffer + _strip_telnet(data)).split(b"\n")
+                for raw in lines:
                     if len(raw) > MAX_LINE:
-                        s.send(f"error: a line of more than {MAX_LINE} bytes is refused")
-                        continue
-                    if not self._line(s, raw.decode("utf-8", "replace").strip("\r").strip()):
+                        break
+                    # Room for this line's answers first: a client that does not read them stops being read.
+                    if not s.outbox.wait_for_room() or not self._line(s, raw.decode("utf-8", "replace").strip()):
                         return
-                if len(buffer) > MAX_LINE:
-                    if not discarding:
-                        s.send(f"error: a line of more than {MAX_LINE} bytes is refused")
-                    buffer, discarding = b"", True
+                else:
+                    if len(buffer) <= MAX_LINE:
+                        continue
+                # Not lines any more (or never were): say why and close, as the dock does at a framing fault.
+                s.send(f"error: a line of more than {MAX_LINE} bytes; closing the session")
+                log.warning("console session %s sent a line of more than %d bytes; closed", s.address, MAX_LINE)
+                return
         finally:
             with self._lock:
                 if s in self._sessions:
                     self._sessions.remove(s)
-            s.flush(1.0)  # let the writer send the last answer ("bye") before the socket closes
+            s.flush(FAREWELL_S)  # let the writer send the last answer ("bye") before the socket closes
             s.close()
             log.info("console session %s closed", s.address)
 
@@ -443,11 +462,15 @@ class Console:
         command = Command(next(self._ids), name, call)
         if key is not None:
             s.show_key[command.id] = key
-        s.answered.clear()
-        self._inbox.append((s, command))
+        s.expect(command.id)
+        busy = self._inbox.offer(s, command)
+        if busy is not None:
+            self.reply(s, busy)
         # One line at a time: answers come in the order the lines were typed.
-        if not s.answered.wait(COMMAND_TIMEOUT):
-            s.send(f"error: no answer within {COMMAND_TIMEOUT:g} s (is the player's loop stalled?)")
+        if not s.answered.wait(self.command_timeout) and s.claim(None):
+            s.send(f"error: no answer within {self.command_timeout:g} s (is the player's loop stalled?)")
+        else:
+            s.answered.wait()  # the reply claimed it: it is printing the answer now
         return True
 
     def parameter_modules(self) -> list[str]:
@@ -523,24 +546,8 @@ class Console:
         return lines
 
     def _write_loop(self, s: Session) -> None:
-        while True:
-            with s.wake:
-                while s.alive and not s.queue:
-                    s.wake.wait(0.5)
-                if not s.alive and not s.queue:
-                    return
-                lines = list(s.queue)
-                s.queue.clear()
-                s.in_flight = len(lines)
-            try:
-                s.sock.sendall("".join(line + "\r\n" for line in lines).encode("utf-8", "replace"))
-            except OSError:
-                s.close()
-                return
-            finally:
-                with s.wake:
-                    s.in_flight = 0
-                    s.wake.notify_all()
+        s.outbox.run(lambda lines: s.sock.sendall("".join(line + "\r\n" for line in lines).encode("utf-8", "replace")))
+        s.close()
 
 
 _MISSING = object()

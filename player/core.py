@@ -251,7 +251,7 @@ class Core:
             dock.publish(self.status())
 
     def status(self) -> PlayerStatus:
-        """Health of the loop: frame, rates over the last second, Core time, crashes, drops, stations."""
+        """Health of the loop: frame, rates over the last second, Core time, crashes, drops, stations, refusals."""
         fps, rtf = self._rates
         return PlayerStatus(
             time=self.frame.time if self.frame else 0.0,
@@ -262,6 +262,7 @@ class Core:
             crashes=self.crashes,
             dropped=self.dock.dropped if self.dock else 0,
             stations=self.dock.station_count if self.dock else 0,
+            refused=self.dock.refused if self.dock else 0,
         )
 
     def _pace(self, sim_time: float) -> None:

@@ -3,11 +3,18 @@
 It redirects the stations' messages to the Core (commands, taken by the Core once
 per frame) and sends the monitor streams to each station that subscribed to them,
 at most at the rate it asked for. A slow or vanished station never stalls the Core:
-each station has a bounded queue, and when it is full the oldest message is dropped
-and counted.
+each station has a bounded queue, and when it is full the oldest monitor message is
+dropped and counted (answers are never dropped: see tcp_server.Outbox).
+
+Nothing a station sends grows the player's memory without bound or goes unanswered:
+at most `max_stations` at once (the next is refused with an Error naming the cap); a
+framing fault closes that station's link with an Error naming why, a malformed message
+is answered and skipped; a command that does not fit the inbox is answered busy and
+counted (`refused`).
 
 Envelope time `t` of everything the dock sends is the player's wall clock (Unix s),
-so a station can measure latency; message bodies carry simulated time.
+so a station can measure latency; message bodies carry simulated time. Each link
+numbers what it sends (`seq`) from 0, in the order it goes on the wire.
 """
 
 from __future__ import annotations
@@ -16,22 +23,22 @@ import logging
 import socket
 import threading
 import time
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from player.tcp_server import TcpServer
-from protocol.codec import encode
+from player.tcp_server import CommandInbox, Outbox, TcpServer
 from protocol.errors import ProtocolError
-from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, frame
+from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, FramingError, Outgoing
 from protocol.messages import EVENT_STREAMS, Command, CommandResult, Error, Subscribe, Welcome
 from protocol.schema import PROTOCOL_VERSION, Message
 
 log = logging.getLogger("player.dock")
 
 DEFAULT_PORT = 54000
-QUEUE_LENGTH = 64  # messages per station before the oldest are dropped
+DEFAULT_MAX_STATIONS = 8  # each costs two threads
+QUEUE_LENGTH = 64  # monitor messages per station before the oldest are dropped
 RATE_SLACK = 0.9  # fraction of a stream's period that must have passed before the next message
+FAREWELL_S = 1.0  # s the writer has to send the Error that closes a link
 
 
 @dataclass
@@ -43,11 +50,11 @@ class Station:
     name: str = ""
     rates: dict[str, float] = field(default_factory=dict)  # stream -> max Hz
     last_sent: dict[str, float] = field(default_factory=dict)  # stream -> wall time
-    queue: deque[bytes] = field(default_factory=lambda: deque(maxlen=QUEUE_LENGTH))
-    wake: threading.Condition = field(default_factory=threading.Condition)
-    dropped: int = 0
-    sent: int = 0
-    alive: bool = True
+    outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(QUEUE_LENGTH))
+
+    @property
+    def alive(self) -> bool:
+        return self.outbox.alive
 
     def due(self, stream: str, now: float) -> bool:
         """Whether a message of `stream` should go to this station now (subscription and rate)."""
@@ -59,12 +66,9 @@ class Station:
         # 10% slack: a stream published at exactly the subscribed rate, with jitter, still gets every message.
         return now - self.last_sent.get(stream, -1e9) >= RATE_SLACK / rate
 
-    def enqueue(self, data: bytes) -> None:
-        with self.wake:
-            if len(self.queue) == self.queue.maxlen:
-                self.dropped += 1  # deque drops the oldest
-            self.queue.append(data)
-            self.wake.notify()
+    def refuse(self, code: str, text: str) -> None:
+        """Answer with Error(code, text): something this station sent is refused."""
+        self.outbox.answer(Outgoing.of(Error(code, text), time.time()))
 
 
 class Dock:
@@ -83,8 +87,12 @@ class Dock:
         port: int = DEFAULT_PORT,
         token: str | None = None,
         max_frame: int = DEFAULT_MAX_FRAME,
+        max_stations: int = DEFAULT_MAX_STATIONS,
     ) -> None:
-        self._server = TcpServer("dock", self._on_connection, host=host, port=port, token=token)
+        self._server = TcpServer(
+            "dock", self._serve, host=host, port=port, token=token, max_connections=max_stations,
+            refusal=self._refusal,
+        )  # fmt: skip
         self.name, self.team, self.number = name, team, number
         self.streams = tuple(streams)
         self.commands = tuple(commands)
@@ -92,7 +100,7 @@ class Dock:
         self.host, self.token, self.max_frame = host, token, max_frame
         self._stations: list[Station] = []
         self._lock = threading.Lock()
-        self._inbox: deque[tuple[Station, Command]] = deque(maxlen=256)
+        self._inbox: CommandInbox[Station] = CommandInbox("dock")
         self.dropped_closed = 0  # drops of stations that are gone
 
     # --- lifecycle ---------------------------------------------------------------
@@ -133,29 +141,36 @@ class Dock:
         if not targets:
             return
         try:
-            data = frame(encode(msg, 0, time.time()), self.max_frame)
+            out = Outgoing.of(msg, time.time(), self.max_frame)  # encoded once; each link stamps its seq
         except ProtocolError as exc:
             log.error("cannot publish %s: %s", msg.TYPE, exc)
             return
         for st in targets:
-            st.enqueue(data)
+            st.outbox.post(out)
 
     def take_commands(self) -> list[tuple[Station, Command]]:
         """Commands received since the last call, oldest first."""
-        out = []
-        while self._inbox:
-            out.append(self._inbox.popleft())
-        return out
+        return self._inbox.take()
 
     def reply(self, station: Station, result: CommandResult) -> None:
         """Answer a command on the station that sent it."""
         if not station.alive:
             return
         try:
-            data = frame(encode(result, 0, time.time()), self.max_frame)
+            out = Outgoing.of(result, time.time(), self.max_frame)
         except ProtocolError as exc:  # e.g. a value that is not plain data: say so instead of failing
-            data = frame(encode(CommandResult(result.id, False, f"result cannot be sent: {exc}"), 0, time.time()))
-        station.enqueue(data)
+            out = Outgoing.of(CommandResult(result.id, False, f"result cannot be sent: {exc}"), time.time())
+        station.outbox.answer(out)
+
+    @property
+    def refused(self) -> int:
+        """Commands refused (answered busy) because the inbox was full, over the dock's life."""
+        return self._inbox.refused
+
+    @property
+    def max_stations(self) -> int:
+        """How many stations the dock serves at once."""
+        return self._server.max_connections
 
     @property
     def station_count(self) -> int:
@@ -166,12 +181,14 @@ class Dock:
     def dropped(self) -> int:
         """Messages dropped because a station was slow, over the dock's life."""
         with self._lock:
-            return self.dropped_closed + sum(st.dropped for st in self._stations)
+            return self.dropped_closed + sum(st.outbox.dropped for st in self._stations)
 
     # --- threads -----------------------------------------------------------------
 
-    def _on_connection(self, sock: socket.socket, address: str) -> None:
-        self._server.spawn(self._serve, f"dock-{address}", sock, address)
+    def _refusal(self) -> bytes:
+        """What a station beyond the cap receives (it has not shaken hands: its first message is this Error)."""
+        text = f"the player takes at most {self.max_stations} stations at once (--max-stations); try again later"
+        return Outgoing.of(Error("full", text), time.time()).framed(0, self.max_frame)
 
     def _serve(self, sock: socket.socket, address: str) -> None:
         conn = Connection(sock, self.max_frame)
@@ -196,12 +213,19 @@ class Dock:
             self._drop(station)
 
     def _read_loop(self, st: Station) -> None:
-        while self._server.running and st.alive:
+        # Before each read: room for its answer, so a station that does not read them stops being read.
+        while self._server.running and st.outbox.wait_for_room():
             try:
                 msg = st.conn.receive().message
+            except FramingError as exc:
+                # The stream is out of step for good: say why, then close (memory stays bounded by the reader).
+                log.warning("station %s: %s; closing its link", st.address, exc)
+                st.refuse("framing", f"{exc}; closing the link")
+                st.outbox.flush(FAREWELL_S)
+                return
             except ProtocolError as exc:
-                # A malformed message is answered and skipped; the link stays up.
-                st.enqueue(frame(encode(Error("malformed", str(exc)), 0, time.time())))
+                # A well-framed message that does not decode is answered and skipped; the link stays up.
+                st.refuse("malformed", str(exc))
                 log.warning("station %s sent a malformed message: %s", st.address, exc)
                 continue
             except (ConnectionClosed, OSError):
@@ -213,37 +237,26 @@ class Dock:
                         if stream in self.streams:
                             st.rates[stream] = rate
                 if unknown:
-                    st.enqueue(frame(encode(Error("unknown_stream", f"no such stream: {unknown}"), 0, time.time())))
+                    st.refuse("unknown_stream", f"no such stream: {unknown}")
             elif isinstance(msg, Command):
-                self._inbox.append((st, msg))
+                busy = self._inbox.offer(st, msg)
+                if busy is not None:
+                    self.reply(st, busy)
+            elif isinstance(msg, Error):  # the station refused something we sent: say so, never answer an answer
+                log.warning("station %s refused something: %s: %s", st.address, msg.code, msg.text)
             else:
-                st.enqueue(frame(encode(Error("unexpected", f"a player does not take {msg.TYPE}"), 0, time.time())))
+                st.refuse("unexpected", f"a player does not take {msg.TYPE}")
 
     def _write_loop(self, st: Station) -> None:
-        while st.alive:
-            with st.wake:
-                while st.alive and not st.queue:
-                    st.wake.wait(0.5)
-                batch = list(st.queue)
-                st.queue.clear()
-            if not batch:
-                continue
-            try:
-                st.conn.send_raw(b"".join(batch))
-                st.sent += len(batch)
-            except OSError:
-                self._drop(st)
-                return
+        st.outbox.run(st.conn.send_all)
+        self._drop(st)  # the link failed, or the station was dropped already (then this does nothing)
 
     def _drop(self, st: Station) -> None:
-        with st.wake:
-            was_alive, st.alive = st.alive, False
-            st.wake.notify_all()
-        if not was_alive:
+        if not st.outbox.close():
             return
         with self._lock:
             if st in self._stations:
                 self._stations.remove(st)
-                self.dropped_closed += st.dropped
+                self.dropped_closed += st.outbox.dropped
         st.conn.close()
         log.info("station %s disconnected", st.address)

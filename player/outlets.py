@@ -37,6 +37,11 @@ class CommandSource(Protocol):
 
     def reply(self, origin: Any, result: CommandResult) -> None: ...
 
+    @property
+    def refused(self) -> int:
+        """Commands it answered busy instead of queueing them."""
+        ...
+
 
 class Outlets:
     """The dock, the sinks and the command sources behind one Dock-like face."""
@@ -94,6 +99,11 @@ class Outlets:
     def dropped(self) -> int:
         """Monitor messages the dock dropped for slow stations."""
         return self.dock.dropped
+
+    @property
+    def refused(self) -> int:
+        """Commands refused busy by every source (dock, console) because their inbox was full."""
+        return sum(source.refused for source in self.sources)
 
     @property
     def station_count(self) -> int:

@@ -1,20 +1,38 @@
-"""What the player's TCP servers (the Dock and the console) share: listening, accepting, their threads, closing.
+"""What the player's TCP servers (the Dock and the console) share: listening, accepting, their threads,
+a cap on connections, what waits to be sent to a peer, the commands waiting for the Core, closing.
 
-A TcpServer binds host:port, accepts connections on a thread of its own and hands each to its
-owner (`on_connection(sock, "host:port")`, on the accept thread), which speaks its protocol on
-threads it starts with `spawn`. `close` stops accepting; `join` then waits for every thread.
+A TcpServer binds host:port, accepts connections on a thread of its own and serves each on a
+thread of its own (`serve(sock, "host:port")`), which may start more with `spawn`. Beyond
+`max_connections` a connection is refused with the owner's words (`refusal()`) and a log line.
+`close` stops accepting; `join` then waits for every thread.
 The dock speaks framed msgpack with a handshake, the console lines of text: that stays theirs.
+
+What a peer sends can hold neither the Core nor unbounded memory: an `Outbox` per peer bounds
+what waits for it (monitor data goes oldest first; answers are never dropped, and a peer that does
+not read them stops being read), and a `CommandInbox` bounds the commands waiting for the Core
+(one that does not fit is answered busy, and counted).
 """
 
 from __future__ import annotations
 
 import ipaddress
+import logging
 import socket
 import threading
+from collections import deque
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Generic, TypeVar
+
+from protocol.messages import Command, CommandResult
+
+log = logging.getLogger("player.tcp_server")
 
 JOIN_TIMEOUT = 2.0  # s to wait for each thread when stopping
+REFUSAL_LINGER = 0.5  # s a refused peer has to read why before its socket closes
+INBOX_LENGTH = 256  # commands waiting for the Core, from all peers of one server
+ANSWERS_UNSENT = 256  # answers waiting for a peer before its reader stops reading it
+T = TypeVar("T")
+Origin = TypeVar("Origin")
 
 
 def is_loopback(host: str) -> bool:
@@ -33,25 +51,36 @@ class TcpServer:
     def __init__(
         self,
         what: str,
-        on_connection: Callable[[socket.socket, str], None],
+        serve: Callable[[socket.socket, str], None],
         *,
         host: str,
         port: int,
         token: str | None,
+        max_connections: int,
+        refusal: Callable[[], bytes],
         backlog: int = 8,
     ) -> None:
         """`what` names the server in thread names and errors ("dock", "console").
 
+        `serve(sock, address)` speaks the owner's protocol on a thread of its own, a connection's whole
+        life; at most `max_connections` at once, and the next ones get `refusal()` (bytes of the owner's
+        protocol saying why) and are closed.
         Beyond loopback a server needs a shared token (DESIGN.md, safety defaults); the owner checks what
         a client sends against it, in its own protocol.
         """
         if not is_loopback(host) and not token:
             raise ValueError(f"the {what} listens on {host}, beyond loopback: that needs --token")
+        if max_connections < 1:
+            raise ValueError(f"the {what} needs to take at least one connection, not {max_connections}")
         self.what, self.host, self.backlog = what, host, backlog
-        self._on_connection = on_connection
+        self.max_connections = max_connections
+        self._serve, self._refusal = serve, refusal
         self._requested_port = port
         self._socket: socket.socket | None = None
         self._threads: list[threading.Thread] = []
+        self._lock = threading.Lock()
+        self._connections = 0  # being served now, from accept to the end of serve
+        self.refused = 0  # connections refused for the cap
         self.running = False  # False once close() is called: serving threads end their loops
 
     def start(self) -> None:
@@ -95,10 +124,172 @@ class TcpServer:
         for t in self._threads:
             t.join(timeout=JOIN_TIMEOUT)
 
+    @property
+    def connections(self) -> int:
+        """Connections being served now (in their handshake or after it)."""
+        with self._lock:
+            return self._connections
+
     def _accept_loop(self) -> None:
         while self.running:
             try:
                 sock, addr = self._socket.accept()  # type: ignore[union-attr]
             except OSError:
                 return
-            self._on_connection(sock, f"{addr[0]}:{addr[1]}")
+            address = f"{addr[0]}:{addr[1]}"
+            with self._lock:
+                full = self._connections >= self.max_connections
+                if full:
+                    self.refused += 1
+                else:
+                    self._connections += 1
+            if full:
+                log.warning("%s refused %s: it takes at most %d at once", self.what, address, self.max_connections)
+                refuse(sock, self._refusal())
+            else:
+                self.spawn(self._serve_counted, f"{self.what}-{address}", sock, address)
+
+    def _serve_counted(self, sock: socket.socket, address: str) -> None:
+        try:
+            self._serve(sock, address)
+        finally:
+            with self._lock:
+                self._connections -= 1
+
+
+def refuse(sock: socket.socket, why: bytes) -> None:
+    """Tell a peer why it is refused, and close.
+
+    On the accept thread, so a refused peer costs no thread. Whatever the peer sent is read (for at most
+    REFUSAL_LINGER s) before closing: closing on unread bytes resets the connection, and the reset can
+    destroy `why` before the peer reads it.
+    """
+    try:
+        sock.settimeout(REFUSAL_LINGER)
+        sock.sendall(why)
+        sock.shutdown(socket.SHUT_WR)
+        while sock.recv(1 << 16):  # until the peer closes, or the linger runs out
+            pass
+    except OSError:  # includes the linger's timeout
+        pass
+    finally:
+        sock.close()
+
+
+class Outbox(Generic[T]):
+    """What waits to be sent to one peer, in order, taken by that peer's writer thread (`run`).
+
+    `post` is for monitor data: at most `length` posts wait, and when one more comes the oldest post
+    goes (counted in `dropped`), so a slow peer never holds the sender up. `answer` is for replies and
+    refusals: none is dropped, and the peer's reader calls `wait_for_room` before reading on, so a peer
+    that does not read its answers stops being read (TCP then holds it up, not our memory).
+    """
+
+    def __init__(self, length: int, answers: int = ANSWERS_UNSENT) -> None:
+        self.length, self.answers = length, answers
+        self._items: deque[tuple[T, bool]] = deque()  # (item, is an answer)
+        self._posts = 0  # posts among _items
+        self._in_flight = 0  # items the writer took and has not sent yet
+        self.wake = threading.Condition()
+        self.alive = True
+        self.dropped = 0  # posts dropped because the peer was slow
+        self.sent = 0
+
+    def post(self, item: T) -> None:
+        """Queue monitor data (never blocks; the oldest post goes when `length` wait)."""
+        with self.wake:
+            if not self.alive:
+                return
+            if self._posts == self.length:
+                oldest = next(i for i, (_, answer) in enumerate(self._items) if not answer)
+                del self._items[oldest]
+                self._posts -= 1
+                self.dropped += 1
+            self._items.append((item, False))
+            self._posts += 1
+            self.wake.notify_all()
+
+    def answer(self, *items: T) -> None:
+        """Queue answers (never blocks, never drops; the peer's reader keeps their number bounded)."""
+        with self.wake:
+            if not self.alive:
+                return
+            self._items.extend((item, True) for item in items)
+            self.wake.notify_all()
+
+    def wait_for_room(self) -> bool:
+        """Block while `answers` answers wait to be sent; False once the outbox is closed."""
+        with self.wake:
+            self.wake.wait_for(lambda: not self.alive or len(self._items) - self._posts < self.answers)
+            return self.alive
+
+    def flush(self, timeout: float) -> bool:
+        """Wait until everything queued is sent (or `timeout` s); whether it was."""
+        with self.wake:
+            return self.wake.wait_for(lambda: not self._items and not self._in_flight, timeout)
+
+    def close(self) -> bool:
+        """Take nothing more; the writer sends what waits and ends. Whether it was open."""
+        with self.wake:
+            was_alive, self.alive = self.alive, False
+            self.wake.notify_all()
+        return was_alive
+
+    def run(self, send: Callable[[list[T]], None]) -> None:
+        """The writer: `send` what waits, in batches, until closed and empty; returns if `send` raises OSError."""
+        while True:
+            with self.wake:
+                self.wake.wait_for(lambda: self._items or not self.alive)
+                if not self._items:
+                    return
+                batch = [item for item, _ in self._items]
+                self._items.clear()
+                self._posts, self._in_flight = 0, len(batch)
+                self.wake.notify_all()  # a reader waiting for room has it now
+            try:
+                send(batch)
+                self.sent += len(batch)
+            except OSError:
+                return
+            finally:
+                with self.wake:
+                    self._in_flight = 0
+                    self.wake.notify_all()
+
+
+class CommandInbox(Generic[Origin]):
+    """Commands from one server's peers, waiting for the Core (which takes them once a frame).
+
+    At most `length` wait; one more is refused: `offer` gives the busy answer to send back, and
+    `refused` counts them (PlayerStatus shows it).
+    """
+
+    def __init__(self, what: str, length: int = INBOX_LENGTH) -> None:
+        self.what, self.length = what, length
+        self._waiting: deque[tuple[Origin, Command]] = deque()
+        self._lock = threading.Lock()
+        self.refused = 0
+
+    def offer(self, origin: Origin, command: Command) -> CommandResult | None:
+        """Queue `command` from `origin`; None if queued, else the answer that refuses it (counted)."""
+        with self._lock:
+            if len(self._waiting) < self.length:
+                self._waiting.append((origin, command))
+                return None
+            self.refused += 1
+        text = (
+            f"busy: {self.length} commands already wait for the player's loop (the {self.what}'s limit); "
+            f"{command.name!r} not run, send it again later"
+        )
+        return CommandResult(command.id, False, text)
+
+    def take(self) -> list[tuple[Origin, Command]]:
+        """Every waiting command, oldest first; the inbox is empty after."""
+        with self._lock:
+            out = list(self._waiting)
+            self._waiting.clear()
+        return out
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._waiting)

@@ -383,6 +383,7 @@ class PlayerStatus(Message):
     crashes: int
     dropped: int  # monitor messages dropped for slow stations
     stations: int  # connected stations
+    refused: int = 0  # commands answered busy (the player's inbox was full); absent in older logs
 
 
 #: Messages a player publishes as monitor streams (stream name == message type).

@@ -9,13 +9,16 @@ import time
 
 import pytest
 
-from player.console import Console, ConsoleSyntaxError, parse_line, parse_value
+from player.commands import CommandTable
+from player.console import MAX_LINE, Console, ConsoleSyntaxError, parse_line, parse_value
 from player.core import Core
 from player.dock import Dock
 from player.outlets import Outlets
-from protocol.messages import PLAYER_STREAMS, Command
+from protocol.messages import PLAYER_STREAMS, Command, CommandResult
 from sim.body import SimBody
 from sim.config import SimConfig
+from tests.hostile import send_junk
+from tests.waiting import wait_for
 
 
 class Client:
@@ -161,9 +164,6 @@ def test_unknown_commands_and_malformed_lines_get_a_clear_message_and_the_sessio
     client.send(b"\x00\x01\xfe\xfa garbage \x80\x81\n")
     assert client.read_until(lambda s: s.startswith("error"))[-1].startswith("error: unknown command")
     assert client.ask("ping")[-1] == "ok: pong"
-    client.send(b"x" * 10_000 + b"\n")
-    assert "refused" in client.read_until(lambda s: "refused" in s)[-1]
-    assert client.ask("ping")[-1] == "ok: pong"
     frame = player.core.frame.frame
     time.sleep(0.3)
     assert player.core.frame.frame > frame, "the Core never noticed"
@@ -177,6 +177,67 @@ def test_the_log_streams_to_the_session_until_switched_off(player, client):
     client.ask("ping")
     assert not any("module planner raised" in s for s in client.lines[-3:])
     assert client.ask("log loud")[-1].startswith("error: log takes on, off")
+
+
+@pytest.mark.parametrize("junk_mb", [0, 16], ids=["a 10 kB line", "16 MB without a newline"])
+def test_a_line_too_long_closes_the_session_saying_why(player, junk_mb):
+    c = Client(player.console.port)
+    try:
+        c.read_until(lambda s: s.startswith("cerberus console"))
+        if junk_mb:
+            assert send_junk(c.sock.sendall, junk_mb) < junk_mb, "the console read it all"
+        else:
+            c.send(b"x" * 10_000 + b"\n")
+        why = c.read_until(lambda s: s.startswith("error"))[-1]
+        assert why == f"error: a line of more than {MAX_LINE} bytes; closing the session"
+        assert c.closed()
+    finally:
+        c.close()
+    fresh = Client(player.console.port)  # the console itself goes on
+    assert fresh.ask("ping")[-1] == "ok: pong"
+    fresh.close()
+
+
+@pytest.fixture
+def coreless_console():
+    """A console whose Core is the test: it takes the commands and answers them (or not) itself."""
+    console = Console(CommandTable(None), port=0, command_timeout=0.3).start()  # type: ignore[arg-type]
+    yield console
+    console.stop()
+
+
+def test_a_late_answer_is_not_taken_for_the_next_commands(coreless_console):
+    c = Client(coreless_console.port)
+    c.read_until(lambda s: s.startswith("cerberus console"))
+    assert c.ask("ping")[-1].startswith("error: no answer within 0.3 s")
+    c.send("status")
+    wait_for(lambda: len(coreless_console._inbox) == 2)
+    (first_session, first), (session, second) = coreless_console.take_commands()
+    assert (first.name, second.name) == ("ping", "status")
+    coreless_console.reply(first_session, CommandResult(first.id, True, "late pong"))
+    coreless_console.reply(session, CommandResult(second.id, True, "frame 7"))
+    assert c.read_until(lambda s: s.startswith(("ok", "error")))[-1] == "ok: frame 7"
+    assert "ok: late pong" not in c.lines
+    c.close()
+
+
+def test_commands_beyond_the_inbox_are_answered_busy_and_counted():
+    console = Console(CommandTable(None), port=0, command_timeout=0.001).start()  # type: ignore[arg-type]
+    dock = Dock(name="p", team=1, number=2, streams=(), commands=(), port=0)
+    try:
+        c = Client(console.port)
+        c.read_until(lambda s: s.startswith("cerberus console"))
+        c.send("ping\n" * 256)  # nobody takes them: they fill the inbox, each timing out
+        for _ in range(256):
+            c.read_until(lambda s: s.startswith("error: no answer"))
+        assert len(console._inbox) == 256
+        busy = c.ask("ping")[-1]
+        assert busy.startswith("error: busy: 256 commands already wait"), busy
+        assert console.refused == 1
+        assert Outlets(dock, sources=[console]).refused == 1, "PlayerStatus counts the console's refusals too"
+        c.close()
+    finally:
+        console.stop()
 
 
 def test_quit_closes_the_session(player, client):

@@ -1,19 +1,38 @@
-"""The Dock over real TCP on loopback: handshake, subscriptions, rates, drops, bad input."""
+"""The Dock over real TCP on loopback: handshake, subscriptions, rates, drops, bad input, and what an
+attacker can do to it (over-long frames, a flood of commands, too many stations)."""
 
 from __future__ import annotations
 
+import logging
 import socket
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
 
-from player.dock import Dock
+from player.dock import DEFAULT_MAX_STATIONS, Dock
+from protocol.codec import encode
 from protocol.errors import ProtocolError
-from protocol.framing import Connection, frame
-from protocol.messages import CameraImage, Command, Error, Odometry, Pose2D, Subscribe, TextLog, Welcome
+from protocol.framing import HEADER, Connection, ConnectionClosed, frame
+from protocol.messages import (
+    CameraImage,
+    Command,
+    CommandResult,
+    Error,
+    Odometry,
+    PlayerStatus,
+    Pose2D,
+    Subscribe,
+    TextLog,
+    Welcome,
+)
 from protocol.schema import PROTOCOL_VERSION
+from tests.hostile import MB, send_junk
+from tests.running_core import RunningCore
 from tests.waiting import wait_for
+
+JUNK_MB = 64  # what a hostile station sends after an over-long header
 
 
 @pytest.fixture
@@ -128,7 +147,7 @@ def test_malformed_message_is_answered_and_link_survives(dock):
     reply = conn.receive(timeout=2.0).message
     assert isinstance(reply, Error) and "nonexistent" in reply.text
     conn.send(Command(7, "ping"))
-    wait_for(lambda: bool(dock._inbox))
+    wait_for(lambda: len(dock._inbox) > 0)
     ((station, command),) = dock.take_commands()
     assert command == Command(7, "ping")
     conn.close()
@@ -150,3 +169,105 @@ def test_several_stations_at_once(dock):
     for c in conns:
         assert c.receive(timeout=2.0).message.time == 2.0
         c.close()
+
+
+# --- a hostile station ---------------------------------------------------------------------
+
+
+def test_an_overlong_header_closes_the_link_with_the_reason_and_memory_stays_bounded(dock):
+    conn, _ = connect(dock)
+    tracemalloc.start()
+    try:
+        conn.send_raw(HEADER.pack(1 << 31))
+        send_junk(conn.send_raw, JUNK_MB)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 8 * MB, f"the player held {peak / MB:.0f} MB of a station's junk"
+    reply = conn.receive(timeout=5.0).message
+    assert isinstance(reply, Error) and reply.code == "framing"
+    assert f"{1 << 31} bytes" in reply.text and "maximum" in reply.text and "closing" in reply.text
+    with pytest.raises(ConnectionClosed):
+        conn.receive(timeout=5.0)
+    wait_for(lambda: dock.station_count == 0, what="the station is gone")
+
+
+def pings(first_id: int, count: int) -> bytes:
+    """`count` framed ping commands with ids from `first_id`, to be sent at once."""
+    return b"".join(frame(encode(Command(i, "ping"), i)) for i in range(first_id, first_id + count))
+
+
+def results(conn: Connection, count: int) -> list[CommandResult]:
+    """The next `count` command results on `conn` (other messages skipped)."""
+    out: list[CommandResult] = []
+    while len(out) < count:
+        msg = conn.receive(timeout=5.0).message
+        if isinstance(msg, CommandResult):
+            out.append(msg)
+    return out
+
+
+def test_a_flood_of_commands_gets_every_one_answered_or_refused_busy_and_counted(dock):
+    conn, _ = connect(dock)
+    conn.send_raw(pings(1, 600))  # the dock keeps 256 for the Core (not running here): 344 are busy
+    busy = results(conn, 344)
+    assert all(not r.ok and r.text.startswith("busy:") and "256" in r.text for r in busy)
+    assert dock.refused == 344
+    waiting = dock.take_commands()
+    assert len(waiting) == 256
+    for station, command in waiting:
+        dock.reply(station, CommandResult(command.id, True, "pong"))
+    answered = results(conn, 256)
+    assert all(r.ok for r in answered)
+    assert sorted(r.id for r in busy + answered) == list(range(1, 601)), "each command answered exactly once"
+    conn.close()
+
+
+def test_player_status_counts_the_refused_commands():
+    rig = RunningCore(camera=False)  # the dock listens; the Core starts with the block
+    conn = rig.station({})
+    conn.send_raw(pings(1, 600))
+    wait_for(lambda: rig.dock.refused == 344, what="344 commands refused before the Core takes any")
+    with rig:
+        got = results(conn, 600)
+        assert sum(not r.ok for r in got) == 344 and sorted(r.id for r in got) == list(range(1, 601))
+        conn.send(Subscribe({PlayerStatus.TYPE: 10.0}))
+        while not isinstance(status := conn.receive(timeout=5.0).message, PlayerStatus):
+            pass
+        assert status.refused == 344
+    conn.close()
+
+
+def test_a_station_beyond_the_cap_is_refused_with_an_error_naming_it(dock, caplog):
+    stations = [connect(dock)[0] for _ in range(DEFAULT_MAX_STATIONS)]
+    wait_for(lambda: dock.station_count == DEFAULT_MAX_STATIONS)
+    extra = Connection.connect("127.0.0.1", dock.port)
+    with caplog.at_level(logging.WARNING, "player.tcp_server"):
+        with pytest.raises(ProtocolError, match=f"handshake refused: full: .*at most {DEFAULT_MAX_STATIONS} stations"):
+            extra.client_handshake("station", "ninth")
+        extra.close()
+        wait_for(lambda: "dock refused" in caplog.text, what="a log line on the refusal")
+    assert f"at most {DEFAULT_MAX_STATIONS}" in caplog.text
+    assert dock.station_count == DEFAULT_MAX_STATIONS
+    stations.pop().close()  # a place comes free: the next station gets in
+    wait_for(lambda: dock.station_count == DEFAULT_MAX_STATIONS - 1)
+    stations.append(connect(dock)[0])
+    for conn in stations:
+        conn.close()
+
+
+def test_sequence_numbers_count_up_on_each_link(dock):
+    links = [connect(dock)[0] for _ in range(2)]
+    for conn in links:
+        conn.send(Subscribe({"odometry": 1000.0}))
+        conn.send(Command(1, "ping"))
+    wait_for(lambda: len(dock._inbox) == 2 and all(st.rates for st in dock._stations))
+    for station, command in dock.take_commands():
+        dock.reply(station, CommandResult(command.id, True))
+    for k in range(3):
+        dock.publish(Odometry(float(k), Pose2D(0.0, 0.0, 0.0)))
+        time.sleep(0.002)  # the rate check needs distinct ticks
+    for conn in links:
+        seqs = [conn.receive(timeout=2.0).seq for _ in range(4)]
+        assert seqs == [1, 2, 3, 4], "after the Welcome (seq 0), one more per message on this link"
+        conn.close()

@@ -1,0 +1,19 @@
+"""What a hostile peer sends, for the tests of every end of a link (dock, console, station)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+MB = 1 << 20
+
+
+def send_junk(send: Callable[[bytes], object], megabytes: int) -> int:
+    """Send up to `megabytes` MB of zero bytes with `send`, one MB at a time; how many MB went out before
+    the other end closed (an OSError ends it: that is what a test wants to see)."""
+    junk = b"\x00" * MB
+    for sent in range(megabytes):
+        try:
+            send(junk)
+        except OSError:
+            return sent
+    return megabytes
