@@ -3,8 +3,11 @@
 A background thread connects, does the handshake, subscribes to the wanted
 streams, receives messages and hands each one to the handlers registered for
 its type. When the player vanishes (process killed, restarted, refused the
-handshake, sent garbage) the thread reports why in the link state and tries
-again with a growing backoff; nothing a player sends can end the thread.
+handshake, sent a stream that is not frames) the thread reports why in the link
+state and tries again with a growing backoff; nothing a player sends can end the
+thread. As the dock does: a framing fault closes the link, after telling the player
+why in an Error; a well-framed message that does not decode is answered with an
+Error and skipped.
 
 Handlers run on the link's receive thread, one message at a time, so they must
 be quick (store the message, or push it to a viser handle). A slow handler
@@ -24,7 +27,7 @@ from typing import Any
 
 from protocol.codec import Envelope
 from protocol.errors import ProtocolError
-from protocol.framing import Connection, ConnectionClosed
+from protocol.framing import Connection, ConnectionClosed, FramingError
 from protocol.messages import Command, CommandResult, Error, Subscribe, Welcome
 from protocol.schema import Message
 
@@ -282,6 +285,9 @@ class PlayerLink:
             reason = f"connection lost: {exc}" if connected else f"player closed the connection during handshake: {exc}"
         except TimeoutError as exc:
             reason = f"player silent: {exc}" if connected else "no answer to the handshake"
+        except FramingError as exc:
+            reason = f"protocol error: {exc}"
+            self._tell(conn, Error("framing", f"{exc}; closing the link"))
         except ProtocolError as exc:
             reason = f"protocol error: {exc}"
         except OSError as exc:
@@ -305,6 +311,13 @@ class PlayerLink:
         while not self._stop.is_set():
             try:
                 envelope = conn.receive(timeout=min(1.0, self.idle_timeout))
+            except FramingError:
+                raise  # the stream is out of step: the session ends
+            except ProtocolError as exc:
+                # One message that does not decode: say so, skip it, and read on.
+                log.warning("player %s:%d sent a malformed message: %s", self.host, self.port, exc)
+                self._tell(conn, Error("malformed", str(exc)))
+                continue
             except TimeoutError:
                 silent = time.monotonic() - last_message
                 if silent > 2 * self.idle_timeout:
@@ -344,6 +357,13 @@ class PlayerLink:
             self.handler_errors += 1
             if self.handler_errors & (self.handler_errors - 1) == 0:  # 1st, 2nd, 4th, 8th...: no log flood at 30 Hz
                 log.exception("station handler %r failed (%d failures so far)", fn, self.handler_errors)
+
+    def _tell(self, conn: Connection, error: Error) -> None:
+        """Send `error` to the player if the link still takes it (a refusal is worth a try, not a hang)."""
+        try:
+            conn.send(error)
+        except (OSError, ProtocolError):
+            pass
 
     def _send_subscription(self) -> None:
         """Send the whole subscription (the streams the player offers) on the live connection, if any."""

@@ -13,21 +13,24 @@ import subprocess
 import sys
 import threading
 import time
+import tracemalloc
 import urllib.request
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from protocol.errors import ProtocolError
 from protocol.framing import HEADER, Connection, frame
-from protocol.messages import PLAYER_STREAMS, CameraImage, JointStates, PlayerStatus, Subscribe, Welcome
+from protocol.messages import PLAYER_STREAMS, CameraImage, Error, JointStates, PlayerStatus, Subscribe, Welcome
 from protocol.robot import CAMERA_HEIGHT, CAMERA_WIDTH, JOINT_INDEX
-from protocol.schema import PROTOCOL_VERSION
+from protocol.schema import PROTOCOL_VERSION, Message
 from station.address import parse_address
 from station.app import StationApp
 from station.link import CONNECTED, DISCONNECTED, CommandTimeout, LinkError, LinkState, PlayerLink
 from station.player_process import PlayerProcess, free_port
 from station.ui import EVERY_MESSAGE
+from tests.hostile import MB, send_junk
 from tests.rigs import private_gc
 from tests.waiting import wait_for
 
@@ -248,52 +251,99 @@ def test_wrong_token_is_refused_with_a_clear_state():
         guarded.stop()
 
 
-@pytest.mark.parametrize(
-    ("garbage", "reason"),
-    [(frame(b"\xc1 is no msgpack"), "not a msgpack message"), (HEADER.pack(1 << 30), "peer announced a frame")],
-)
-def test_a_peer_sending_garbage_is_reported_and_reconnected(garbage: bytes, reason: str):
-    # Not a player: a hostile peer on real TCP that shakes hands properly, then sends `garbage`.
-    server = socket.create_server(("127.0.0.1", 0))
-    sessions: list[socket.socket] = []
+class HostilePlayer:
+    """Not a player: a peer on real TCP that shakes hands as one, then runs `act(conn)` in each session
+    and keeps every message the station sends it."""
 
-    def serve() -> None:
+    def __init__(self, act: Callable[[Connection], None]) -> None:
+        self.act = act
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.port = self.server.getsockname()[1]
+        self.sessions: list[Connection] = []
+        self.received: list[Message] = []
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self) -> None:
         while True:
             try:
-                sock, _ = server.accept()
+                sock, _ = self.server.accept()
             except OSError:
                 return
-            sessions.append(sock)
             conn = Connection(sock)
+            self.sessions.append(conn)
             try:
                 conn.server_handshake()
-                conn.send(Welcome(PROTOCOL_VERSION, "liar", 9, 9, (CameraImage.TYPE,), ("ping",)))
-                time.sleep(0.1)  # the link is connected by now: the garbage comes mid-session
-                conn.send_raw(garbage)
+                conn.send(Welcome(PROTOCOL_VERSION, "liar", 9, 9, (CameraImage.TYPE, PlayerStatus.TYPE), ("ping",)))
+                time.sleep(0.1)  # the link is connected by now: what follows comes mid-session
+                self.act(conn)
+                while True:
+                    self.received.append(conn.receive(5.0).message)
             except (OSError, ProtocolError):
                 pass
 
-    threading.Thread(target=serve, daemon=True).start()
+    def errors(self) -> list[Error]:
+        """The Errors the station sent."""
+        return [m for m in list(self.received) if isinstance(m, Error)]
+
+    def close(self) -> None:
+        self.server.close()
+        for conn in self.sessions:
+            conn.close()
+
+
+def test_a_player_announcing_an_overlong_frame_is_cut_off_saying_why_and_reconnected():
+    def overlong_then_junk(conn: Connection) -> None:
+        conn.send_raw(HEADER.pack(1 << 30))
+        send_junk(conn.send_raw, 64)
+
+    player = HostilePlayer(overlong_then_junk)
     states: list[LinkState] = []
-    link = open_link(server.getsockname()[1], {CameraImage.TYPE: 60.0})
+    link = open_link(player.port, {CameraImage.TYPE: 60.0})
     link.on_state(states.append)
+    tracemalloc.start()
     link.start()
     try:
         # A session counts once the link has seen it connected (accept comes before the handshake).
         wait_for(
             lambda: [s.phase for s in list(states)].count(CONNECTED) >= 3,
-            10.0,
-            "the link reconnects after each protocol error",
+            20.0,
+            "the link reconnects after each framing fault",
         )
+        _, peak = tracemalloc.get_traced_memory()
         assert link.running
+        wait_for(lambda: len(player.errors()) >= 2, what="the player is told why, each time")
+    finally:
+        tracemalloc.stop()
+        link.stop()
+        player.close()
+    assert peak < 8 * MB, f"the station held {peak / MB:.0f} MB of a player's junk"
+    errors = [s for s in states if s.phase == DISCONNECTED and s.reason.startswith("protocol error:")]
+    assert errors and f"peer announced a frame of {1 << 30} bytes" in errors[0].reason
+    error = player.errors()[0]
+    assert error.code == "framing" and f"{1 << 30} bytes" in error.text and "closing the link" in error.text
+
+
+def test_a_malformed_message_from_the_player_is_answered_and_skipped():
+    status = PlayerStatus(1.0, 30, 30.0, 1.0, 2.0, 0, 0, 1)
+
+    def garbage_then_status(conn: Connection) -> None:
+        conn.send_raw(frame(b"\xc1 is no msgpack"))
+        conn.send(status)
+
+    player = HostilePlayer(garbage_then_status)
+    statuses: list[Message] = []
+    link = open_link(player.port, {PlayerStatus.TYPE: 1.0})
+    link.add_handler(PlayerStatus.TYPE, statuses.append)
+    try:
+        link.start()
+        wait_for(lambda: statuses, 10.0, "the message after the malformed one arrives")
+        assert statuses == [status] and link.state.connected, str(link.state)
+        wait_for(lambda: player.errors(), what="the station answers the malformed message")
+        (error,) = player.errors()
+        assert error.code == "malformed" and "not a msgpack message" in error.text
     finally:
         link.stop()
-        server.close()
-        for sock in sessions:
-            sock.close()
-    errors = [s for s in states if s.phase == DISCONNECTED and s.reason.startswith("protocol error:")]
-    assert errors and reason in errors[0].reason
-    assert [s.phase for s in states].count(CONNECTED) >= 3
+        player.close()
 
 
 # --- the monitor page, at handle level --------------------------------------------------------

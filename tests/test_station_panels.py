@@ -41,7 +41,7 @@ def test_every_page_panel_takes_its_messages(ui):
     image = np.full((CAMERA_HEIGHT, CAMERA_WIDTH, 3), (120, 90, 160), np.uint8)
     messages = [
         CameraImage(1.0, 30, image),
-        PlayerStatus(1.0, 30, 29.5, 0.98, 3.2, 1, 7, 2),
+        PlayerStatus(1.0, 30, 29.5, 0.98, 3.2, 1, 7, 2, refused=344),
         GameState("PLAYING", our_score=2, their_score=1, secs_remaining=125, penalty="PUSHING"),
         JointStates(1.0, np.zeros(NUM_JOINTS, np.float32), np.full(NUM_JOINTS, math.radians(20), np.float32)),
         TextLog(1.0, "WARNING", "player.core", "ball <lost>"),
@@ -52,6 +52,7 @@ def test_every_page_panel_takes_its_messages(ui):
     ui.render()
     assert ui.camera.shown == 1
     assert ui.status.content.count("29.5 fps") == 1 and "0.98" in ui.status.content
+    assert "commands refused (busy)" in ui.status.content and "344" in ui.status.content
     game = ui.game.content
     assert "PLAYING" in game and "2 : 1" in game and "2:05 left" in game and "PUSHING" in game
     joints = ui.joints.content

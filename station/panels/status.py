@@ -11,7 +11,7 @@ from station.panels.html import table
 
 
 class StatusPanel(HtmlPanel):
-    """Frame, camera rate, real-time factor, Core time, crashes, dropped monitor messages, stations."""
+    """Frame, camera rate, real-time factor, Core time, crashes, dropped monitor messages, stations, refusals."""
 
     message_types = (PlayerStatus.TYPE,)
 
@@ -30,5 +30,6 @@ class StatusPanel(HtmlPanel):
             ["crashes", f"{status.crashes}"],
             ["dropped monitor msgs", f"{status.dropped}"],
             ["stations", f"{status.stations}"],
+            ["commands refused (busy)", f"{status.refused}"],
         ]
         self.show(table(rows))
