@@ -187,7 +187,8 @@ class Dock:
 
     def _refusal(self) -> bytes:
         """What a station beyond the cap receives (it has not shaken hands: its first message is this Error)."""
-        text = f"the player takes at most {self.max_stations} stations at once (--max-stations); try again later"
+        n = self.max_stations
+        text = f"the player takes at most {n} station{'s' if n != 1 else ''} at once (--max-stations); try again later"
         return Outgoing.of(Error("full", text), time.time()).framed(0, self.max_frame)
 
     def _serve(self, sock: socket.socket, address: str) -> None:

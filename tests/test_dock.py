@@ -29,6 +29,7 @@ from protocol.messages import (
 )
 from protocol.schema import PROTOCOL_VERSION
 from tests.hostile import MB, send_junk
+from tests.rigs import refereed_player
 from tests.running_core import RunningCore
 from tests.waiting import wait_for
 
@@ -254,6 +255,17 @@ def test_a_station_beyond_the_cap_is_refused_with_an_error_naming_it(dock, caplo
     stations.append(connect(dock)[0])
     for conn in stations:
         conn.close()
+
+
+def test_the_player_takes_its_cap_from_the_command_line():
+    with refereed_player("--max-stations", "1") as player:
+        first = Connection.connect("127.0.0.1", player.port)
+        assert isinstance(first.client_handshake("station", "first"), Welcome)
+        second = Connection.connect("127.0.0.1", player.port)
+        with pytest.raises(ProtocolError, match="full: the player takes at most 1 station at once"):
+            second.client_handshake("station", "second")
+        second.close()
+        first.close()
 
 
 def test_sequence_numbers_count_up_on_each_link(dock):
