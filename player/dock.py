@@ -51,6 +51,7 @@ class Station:
     rates: dict[str, float] = field(default_factory=dict)  # stream -> max Hz
     last_sent: dict[str, float] = field(default_factory=dict)  # stream -> wall time
     outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(QUEUE_LENGTH))
+    faults: dict[str, int] = field(default_factory=dict)  # kind -> how many: malformed, unexpected, its own Errors
 
     @property
     def alive(self) -> bool:
@@ -69,6 +70,12 @@ class Station:
     def refuse(self, code: str, text: str) -> None:
         """Answer with Error(code, text): something this station sent is refused."""
         self.outbox.answer(Outgoing.of(Error(code, text), time.time()))
+
+    def note(self, kind: str, what: str) -> None:
+        """Log a fault of this station: of each kind the 1st, 2nd, 4th, 8th... (log lines go to the stations too)."""
+        n = self.faults[kind] = self.faults.get(kind, 0) + 1
+        if n & (n - 1) == 0:
+            log.warning("station %s %s (%d %s so far)", self.address, what, n, kind)
 
 
 class Dock:
@@ -227,7 +234,7 @@ class Dock:
             except ProtocolError as exc:
                 # A well-framed message that does not decode is answered and skipped; the link stays up.
                 st.refuse("malformed", str(exc))
-                log.warning("station %s sent a malformed message: %s", st.address, exc)
+                st.note("malformed", f"sent a malformed message: {exc}")
                 continue
             except (ConnectionClosed, OSError):
                 return
@@ -244,9 +251,10 @@ class Dock:
                 if busy is not None:
                     self.reply(st, busy)
             elif isinstance(msg, Error):  # the station refused something we sent: say so, never answer an answer
-                log.warning("station %s refused something: %s: %s", st.address, msg.code, msg.text)
+                st.note("errors", f"refused something: {msg.code}: {msg.text}")
             else:
                 st.refuse("unexpected", f"a player does not take {msg.TYPE}")
+                st.note("unexpected", f"sent {msg.TYPE}, which a player does not take")
 
     def _write_loop(self, st: Station) -> None:
         st.outbox.run(st.conn.send_all)

@@ -96,7 +96,8 @@ class Outgoing:
     @classmethod
     def of(cls, msg: Message, t: float = 0.0, max_frame: int = DEFAULT_MAX_FRAME) -> Outgoing:
         """Encode `msg`; ProtocolError if it cannot be encoded or would not fit a frame on any link."""
-        out = cls(msg.TYPE, t, encode_body(msg))
+        body = encode_body(msg)  # first: it checks that `msg` is a message at all
+        out = cls(msg.TYPE, t, body)
         size = len(envelope_head(out.type, MAX_SEQ, t)) + len(out.body)
         if size > max_frame:
             raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")

@@ -125,6 +125,7 @@ class PlayerLink:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.handler_errors = 0  # exceptions raised by handlers (logged, then ignored)
+        self.malformed = 0  # messages from the player that did not decode (answered, logged, skipped)
         self.received = 0  # messages received over all connections
 
     # --- registration ------------------------------------------------------------
@@ -315,7 +316,10 @@ class PlayerLink:
                 raise  # the stream is out of step: the session ends
             except ProtocolError as exc:
                 # One message that does not decode: say so, skip it, and read on.
-                log.warning("player %s:%d sent a malformed message: %s", self.host, self.port, exc)
+                self.malformed += 1
+                if self.malformed & (self.malformed - 1) == 0:  # 1st, 2nd, 4th...: no log flood
+                    log.warning("player %s:%d sent a malformed message (%d so far): %s", self.host, self.port,
+                                self.malformed, exc)  # fmt: skip
                 self._tell(conn, Error("malformed", str(exc)))
                 continue
             except TimeoutError:

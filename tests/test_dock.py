@@ -154,6 +154,22 @@ def test_malformed_message_is_answered_and_link_survives(dock):
     conn.close()
 
 
+def test_a_flood_of_malformed_messages_is_each_answered_but_logged_sparingly(dock, caplog):
+    conn, _ = connect(dock)
+    with caplog.at_level(logging.WARNING, "player.dock"):
+        conn.send_raw(frame(b"\xc1garbage") * 100)
+        replies = [conn.receive(timeout=2.0).message for _ in range(100)]
+        assert all(isinstance(r, Error) and r.code == "malformed" for r in replies)
+        conn.send(Error("framing", "the station did not like something"))  # logged, never answered
+        conn.send(Subscribe({"nonexistent": 1.0}))
+        assert conn.receive(timeout=2.0).message.code == "unknown_stream", "the station's Error got no answer"
+    malformed = [r for r in caplog.records if "malformed" in r.getMessage()]
+    assert len(malformed) == 7, "the 1st, 2nd, 4th ... 64th: a flood does not flood the log"
+    assert "(64 malformed so far)" in malformed[-1].getMessage()
+    assert "refused something: framing: the station did not like something" in caplog.text
+    conn.close()
+
+
 def test_vanished_station_is_removed(dock):
     conn, _ = connect(dock)
     wait_for(lambda: dock.station_count == 1)

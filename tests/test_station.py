@@ -341,6 +341,7 @@ def test_a_malformed_message_from_the_player_is_answered_and_skipped():
         wait_for(lambda: player.errors(), what="the station answers the malformed message")
         (error,) = player.errors()
         assert error.code == "malformed" and "not a msgpack message" in error.text
+        assert link.malformed == 1
     finally:
         link.stop()
         player.close()
