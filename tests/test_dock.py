@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import socket
+import threading
 import time
 import tracemalloc
 
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from player.dock import DEFAULT_MAX_STATIONS, Dock
+from player.tcp_server import Outbox
 from protocol.codec import encode
 from protocol.errors import ProtocolError
 from protocol.framing import HEADER, Connection, ConnectionClosed, frame
@@ -238,6 +240,24 @@ def test_a_flood_of_commands_gets_every_one_answered_or_refused_busy_and_counted
     assert all(r.ok for r in answered)
     assert sorted(r.id for r in busy + answered) == list(range(1, 601)), "each command answered exactly once"
     conn.close()
+
+
+def test_an_outbox_drops_old_monitor_data_never_answers_and_holds_the_reader_while_answers_wait():
+    box: Outbox[str] = Outbox(length=2, answers=2)
+    for item in ("post 1", "answer 1", "post 2", "post 3", "answer 2"):
+        (box.answer if item.startswith("answer") else box.post)(item)
+    assert box.dropped == 1
+    reader_waited = threading.Event()
+    reader = threading.Thread(target=lambda: box.wait_for_room() and reader_waited.set(), daemon=True)
+    reader.start()
+    assert not reader_waited.wait(0.2), "two answers unsent: the peer's reader waits"
+    sent: list[list[str]] = []
+    writer = threading.Thread(target=box.run, args=(sent.append,), daemon=True)
+    writer.start()
+    assert reader_waited.wait(2.0), "once the writer has them, the reader reads on"
+    box.close()
+    writer.join(2.0)
+    assert sent == [["answer 1", "post 2", "post 3", "answer 2"]], "in order, the oldest post gone"
 
 
 def test_player_status_counts_the_refused_commands():
