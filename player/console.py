@@ -470,7 +470,7 @@ class Console:
         if not s.answered.wait(self.command_timeout) and s.claim(None):
             s.send(f"error: no answer within {self.command_timeout:g} s (is the player's loop stalled?)")
         else:
-            s.answered.wait()  # the reply claimed it: it is printing the answer now
+            s.answered.wait(self.command_timeout)  # the reply claimed it: it is printing the answer now
         return True
 
     def parameter_modules(self) -> list[str]:
