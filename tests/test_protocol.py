@@ -354,6 +354,13 @@ def test_after_an_oversized_header_the_reader_holds_nothing() -> None:
         assert reader.pending == 0, "memory stays bounded by the maximum frame"
 
 
+def test_a_player_status_from_before_the_refused_counter_still_decodes() -> None:
+    body = {"time": 1.0, "frame": 30, "camera_fps": 30.0, "real_time_factor": 1.0, "core_ms": 2.0, "crashes": 0,
+            "dropped": 0, "stations": 1}  # fmt: skip
+    old = msgpack.packb({"type": pm.PlayerStatus.TYPE, "seq": 0, "t": 0.0, "body": body})
+    assert decode(old).message == pm.PlayerStatus(1.0, 30, 30.0, 1.0, 2.0, 0, 0, 1, refused=0)
+
+
 def test_empty_frame_decodes_to_a_protocol_error() -> None:
     (payload,) = FrameReader().feed(HEADER.pack(0))
     with pytest.raises(ProtocolError):
