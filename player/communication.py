@@ -105,7 +105,9 @@ class Communication:
     """UDP: GameController control packets in, return packets out, team messages both ways.
 
     `start()` binds the sockets and starts the threads; `stop()` ends them. Everything else is thread-safe
-    and never blocks on the network. Times (team_mates(), last_packet_age) are time.monotonic() seconds.
+    and never blocks on the network. Times (team_mates(), last_packet_age, gc_timeout) are seconds of
+    `clock`: the wall clock by default, the player's simulated time in a player (cerberus-player passes it),
+    so that a run faster than real time ages packets as the game does.
     """
 
     def __init__(
@@ -123,6 +125,7 @@ class Communication:
         gc_timeout: float = 5.0,
         default_state: str = "INITIAL",
         log: Log | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         """Team 0-254 and player number 1-20 as the GameController knows them.
 
@@ -130,8 +133,9 @@ class Communication:
         gc_return_port: the GameController's port for return packets, at the address control packets came from.
         team_port: team messages' port, 10000 + team unless given. team_host: where team messages are sent
         (a broadcast address); team_bind: where they are heard, team_host unless given.
-        return_interval: s between return packets; gc_timeout: s without a control packet after which
+        return_interval: s of wall time between return packets; gc_timeout: s (of `clock`) without a control packet after which
         return packets stop. default_state: the game state until a control packet arrives.
+        clock: s, what packets are timed by (called from the threads too); the wall clock unless given.
         """
         if not 0 <= team < NO_TEAM:
             raise ValueError(f"team {team} is outside 0..{NO_TEAM - 1}")
@@ -152,6 +156,7 @@ class Communication:
         self.return_interval = return_interval
         self.gc_timeout = gc_timeout
         self._log_fn: Log = log or _stdlib_log
+        self._clock = clock
 
         self._lock = threading.Lock()  # guards everything below that the threads share
         self._game = GameState(state=default_state, team=team)
@@ -235,7 +240,7 @@ class Communication:
         with self._lock:
             game, last = self._game, self._last_packet
             received, rejected = self._accepted, sum(n for r, n in self._rejected.items() if r.startswith("gc_"))
-        age = None if last is None else time.monotonic() - last
+        age = None if last is None else self._clock() - last
         return dataclasses.replace(game, packets_received=received, packets_rejected=rejected, last_packet_age=age)
 
     def set_report(
@@ -321,7 +326,7 @@ class Communication:
         while not self._stop.wait(self.return_interval):
             with self._lock:
                 address, last, report = self._gc_address, self._last_packet, self._report
-            heard = last is not None and time.monotonic() - last <= self.gc_timeout
+            heard = last is not None and self._clock() - last <= self.gc_timeout
             if talking and not heard:
                 self._log("WARNING", f"no control packet for {self.gc_timeout:g} s: return packets stop")
             talking = heard
@@ -370,7 +375,7 @@ class Communication:
         with self._lock:
             before, was_heard = self._game, self._gc_address is not None
             self._game, self._message_budget = game, packet.teams[index].message_budget
-            self._last_packet, self._gc_address = time.monotonic(), address
+            self._last_packet, self._gc_address = self._clock(), address
             self._accepted += 1
         if not was_heard:
             self._log("INFO", f"GameController heard at {address[0]}:{address[1]}")
@@ -413,7 +418,7 @@ class Communication:
                 self._count(self._rejected, "team_same_number", text)
         else:
             with self._lock:
-                self._mates[msg.number] = (time.monotonic(), msg)
+                self._mates[msg.number] = (self._clock(), msg)
                 self._team_in += 1
 
     # --- helpers --------------------------------------------------------------------------

@@ -332,6 +332,21 @@ def test_return_packets_stop_when_the_gamecontroller_goes_quiet(make_rig: Callab
     unpack_return(rig.returns.recv(100))
 
 
+def test_the_gamecontroller_timeout_counts_simulated_time(make_rig: Callable[..., Rig]) -> None:
+    """In a run 20x faster than real time, 2 simulated seconds of silence (0.1 s of wall time) stop the returns."""
+    speedup, start = 20.0, time.monotonic()
+    rig = make_rig(gc_timeout=2.0, clock=lambda: speedup * (time.monotonic() - start))
+    rig.send(control())
+    unpack_return(rig.returns.recv(100))
+    time.sleep(0.1 + 2 * INTERVAL)  # 2 simulated seconds, and a return interval to notice
+    assert rig.comm.game_state().last_packet_age > 2.0  # s, simulated
+    rig.drain_returns()
+    rig.returns.settimeout(0.5)  # 10 simulated seconds: the wall clock's count would still be within 2 s
+    with pytest.raises(TimeoutError):
+        rig.returns.recv(100)
+    assert rig.log.matching("return packets stop")
+
+
 def test_non_finite_report_is_never_sent(rig: Rig) -> None:
     rig.comm.set_report(fallen=False, x=math.nan, y=0.0, theta=0.0, ball_age=-1.0, ball_x=0.0, ball_y=0.0)
     rig.send(control())
