@@ -1,7 +1,8 @@
 """The commands a station (or the console) can give the player, in one table.
 
 Each command takes keyword arguments from Command.args and returns (text, value);
-a wrong name or argument becomes a failed CommandResult naming the problem. The
+a wrong name or argument, or any exception in a handler, becomes a failed
+CommandResult naming the problem. The
 Core's own commands are here; a subsystem adds its own with `CommandTable.add`
 (e.g. the motion engine's walk commands), keeping each next to its module.
 """
@@ -9,6 +10,7 @@ Core's own commands are here; a subsystem adds its own with `CommandTable.add`
 from __future__ import annotations
 
 import inspect
+import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -17,6 +19,8 @@ from protocol.schema import to_plain
 
 if TYPE_CHECKING:
     from player.core import Core
+
+log = logging.getLogger("player.commands")
 
 
 class CommandTable:
@@ -43,7 +47,7 @@ class CommandTable:
         return tuple(self.handlers)
 
     def execute(self, command: Command) -> CommandResult:
-        """Run one command; never raises."""
+        """Run one command; never raises: a handler's exception becomes a failed result naming it."""
         handler = self.handlers.get(command.name)
         if handler is None:
             return CommandResult(command.id, False, f"unknown command {command.name!r}; try: {', '.join(self.names)}")
@@ -53,8 +57,11 @@ class CommandTable:
             return CommandResult(command.id, False, f"{command.name}: {exc}")
         try:
             text, value = handler(**command.args)
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError) as exc:  # a wrong argument: the handler's text says which
             return CommandResult(command.id, False, f"{command.name}: {exc}")
+        except Exception as exc:  # a handler's bug must not reach the Core's loop
+            log.exception("command %s raised", command.name)
+            return CommandResult(command.id, False, f"{command.name} failed: {type(exc).__name__}: {exc}")
         return CommandResult(command.id, True, text, value)
 
     # --- the commands ----------------------------------------------------------------
