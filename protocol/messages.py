@@ -93,14 +93,16 @@ class Pose2D(Message):
 
 @message("sensor_frame")
 class SensorFrame(Message):
-    """What the Body senses at one camera frame (Body.read())."""
+    """What the Body senses at one camera frame (Body.read()). Odometry is not sensed: the motion engine
+    integrates it from the executed walk (the Odometry message)."""
+
+    RETIRED = frozenset({"odometry"})  # was a Pose2D computed from the simulator's truth: old logs have it
 
     time: float  # s, simulated or robot time
     frame: int  # camera frame number
     image: np.ndarray | None = array_field("uint8", 3)  # YUV, 160 x 208 x 3, None between frames
     joints: np.ndarray = array_field("float32", 1)  # rad, measured, in protocol.robot.JOINTS order
     accel: np.ndarray = array_field("float32", 1)  # m/s^2, body frame (x forward, y left, z up)
-    odometry: Pose2D  # the robot's own dead-reckoning estimate, odometry frame
 
 
 @message("joint_targets")

@@ -8,6 +8,7 @@ Supported field types: bool, int, float, str, bytes, numpy arrays (`np.ndarray`,
 with an optional dtype/ndim from `array_field`), other message classes,
 `tuple[T, ...]`, `tuple[T1, T2]`, `dict[str, T]`, `T | None`, and `Any`
 (a plain msgpack value: None, bool, number, str, bytes, list, map with str keys).
+A field removed from a message type is named in its `RETIRED` set: decoding drops it.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ class Message:
     """Base of every message. `TYPE` is the wire name (and the stream name)."""
 
     TYPE: ClassVar[str] = ""
+    #: Fields this message type once had: a decoder drops them, so that old logs still decode.
+    RETIRED: ClassVar[frozenset[str]] = frozenset()
 
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
@@ -126,7 +129,7 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
     if not isinstance(body, dict):
         raise ProtocolError(f"{where}: expected a map of fields, got {type(body).__name__}")
     types_ = field_types(cls)
-    unknown = set(body) - set(types_)
+    unknown = set(body) - set(types_) - cls.RETIRED
     if unknown:
         raise ProtocolError(f"{where}: unknown field(s) {sorted(map(str, unknown))}")
     values = {}

@@ -6,5 +6,5 @@ Imports only `protocol` of our packages. Modules, one concept each:
 - sim.robot: the robot built from protocol.robot, its joints, accelerometer and stand posture;
 - sim.camera: the head camera (TinyRenderer, YUV, radial colour distortion, noise);
 - sim.labels: ground-truth pixel classes and the segmentation-to-label map;
-- sim.body: SimBody, the player's Body in lockstep simulated time, with noisy odometry.
+- sim.body: SimBody, the player's Body in lockstep simulated time.
 """

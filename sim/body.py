@@ -3,13 +3,13 @@
 Time runs in physics steps (SimConfig.physics_hz). Every 8 ms motion frame (protocol.robot.MOTION_FRAME)
 starts by applying the next queued joint target (the last one is held when the queue is empty);
 camera frame k is taken at the first physics step at or after k/30 s. `read()` advances to the next
-camera frame and returns what the robot senses: the YUV image, measured joint angles, the
-accelerometer and its own noisy odometry. `ground_truth()` is the simulator's truth, kept apart.
+camera frame and returns what the robot senses: the YUV image, measured joint angles and the
+accelerometer (odometry is the player's, from its executed walk). `ground_truth()` is the
+simulator's truth, kept apart.
 """
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from types import TracebackType
 
@@ -32,50 +32,6 @@ _LOWER = np.array([j.lower for j in spec.JOINTS])  # rad
 _UPPER = np.array([j.upper for j in spec.JOINTS])  # rad
 
 
-def wrap_angle(angle: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-class Odometry:
-    """The robot's own dead reckoning: true planar displacements, in its frame, with seeded errors.
-
-    Each step's forward, sideways and turn components are scaled by (1 + bias + noise): the biases
-    are drawn once per run (standard deviation `drift`), the noise every step (`noise`); the heading
-    also drifts by a per-run rate (rad per metre travelled, standard deviation `drift`).
-    """
-
-    def __init__(self, rng: np.random.Generator, noise: float, drift: float) -> None:
-        self._rng = rng
-        self._noise = noise
-        self._bias = rng.normal(0.0, drift, 3) if drift > 0 else np.zeros(3)
-        self._turn_drift = float(rng.normal(0.0, drift)) if drift > 0 else 0.0  # rad/m
-        self.pose = (0.0, 0.0, 0.0)  # m, m, rad: odometry frame, starts at the origin
-        self._last: tuple[float, float, float] | None = None  # true pose at the last update, field frame
-
-    def rebase(self, x: float, y: float, theta: float) -> None:
-        """Take (x, y, theta) (field frame) as the true pose of the last update: a teleport is not odometry."""
-        self._last = (x, y, theta)
-
-    def update(self, x: float, y: float, theta: float) -> Pose2D:
-        """Integrate the displacement from the last true pose to (x, y, theta), field frame."""
-        if self._last is None:
-            self._last = (x, y, theta)
-        lx, ly, lt = self._last
-        self._last = (x, y, theta)
-        c, s = math.cos(lt), math.sin(lt)
-        dx, dy = c * (x - lx) + s * (y - ly), -s * (x - lx) + c * (y - ly)  # in the previous robot frame
-        dt = wrap_angle(theta - lt)
-        n = self._rng.standard_normal(3) * self._noise if self._noise > 0 else np.zeros(3)
-        scale = 1.0 + self._bias + n
-        dx, dy = dx * float(scale[0]), dy * float(scale[1])
-        dt = dt * float(scale[2]) + self._turn_drift * math.hypot(dx, dy)
-        ox, oy, ot = self.pose
-        co, so = math.cos(ot), math.sin(ot)
-        self.pose = (ox + co * dx - so * dy, oy + so * dx + co * dy, wrap_angle(ot + dt))
-        return Pose2D(*self.pose)
-
-
 class SimBody:
     """A simulated ERS-7-like robot on the field; implements player.body.Body structurally.
 
@@ -87,9 +43,8 @@ class SimBody:
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config if config is not None else SimConfig()
         cfg = self.config
-        rng_camera, rng_odometry, rng_accel = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(cfg.seed).spawn(3)
-        )
+        # The middle stream was the retired odometry's: kept, so that a seed gives the images it gave.
+        rng_camera, _, rng_accel = (np.random.default_rng(s) for s in np.random.SeedSequence(cfg.seed).spawn(3))
         self.client = BulletClient(pybullet.DIRECT)
         configure_physics(self.client, cfg.physics_hz, cfg.solver_iterations)
         self.world = build_world(self.client)
@@ -106,7 +61,6 @@ class SimBody:
         self._frame = 0  # number of the next camera frame
         self._queue: deque[tuple[float, ...]] = deque()  # rad, one row of targets per motion frame
         self._target = _row(stand_pose())
-        self._odometry = Odometry(rng_odometry, cfg.odometry_noise, cfg.odometry_drift)
         self._accel = Accelerometer()
         self._accel_rng = rng_accel
         self._accel_noise = cfg.accel_noise
@@ -134,13 +88,12 @@ class SimBody:
             self._step += 1
         if self.referee is not None:  # before sensing: the frame shows the ball where the referee put it
             self.referee.watch(self)
-        position, rotation = robot.base_pose()
+        _, rotation = robot.base_pose()
         interval = (self._step - self._last_read_step) / self._hz
         self._last_read_step = self._step
         accel = self._accel.sample(robot.base_velocity(), rotation, interval)
         if self._accel_noise > 0:
             accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
-        odometry = self._odometry.update(float(position[0]), float(position[1]), _yaw(rotation))
         image = None
         if self.camera is not None:
             image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
@@ -150,7 +103,6 @@ class SimBody:
             image=image,
             joints=robot.joint_angles(),
             accel=accel.astype(np.float32),
-            odometry=odometry,
         )
         self._frame += 1
         return frame
@@ -211,14 +163,12 @@ class SimBody:
         """Teleport the robot, standing (stand_pose), to (x, y, theta) in the field frame; drops queued targets.
 
         A `roll` (rad; +pi/2 lays it on its right side, -pi/2 on its left) drops it lying over instead.
-        The odometry does not see the teleport (as when a referee carries the robot).
         """
         self._check_open()
         self._queue.clear()
         self._target = _row(stand_pose())
         self.robot.reset(x, y, theta, self._target, roll)
         self._accel.reset(np.zeros(3))
-        self._odometry.rebase(x, y, wrap_angle(theta))
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Put the ball at (x, y) on the carpet (field frame), rolling at (vx, vy) m/s."""
@@ -242,7 +192,3 @@ def _row(angles: np.ndarray) -> tuple[float, ...]:
     """One row of joint targets as plain floats (cheap to compare and to hand to PyBullet)."""
     return tuple(float(a) for a in angles)
 
-
-def _yaw(rotation: np.ndarray) -> float:
-    """Heading (rad) of a body's x axis projected on the ground."""
-    return math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))

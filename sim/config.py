@@ -22,7 +22,7 @@ class SimConfigError(ValueError):
 class SimConfig:
     """Settings of one simulated robot and its world. Units: SI; image levels are 0..255."""
 
-    seed: int = 0  # seeds every random stream (image noise, odometry, accelerometer)
+    seed: int = 0  # seeds every random stream (image noise, accelerometer)
     # Hz, physics steps per second; 8 ms motion frames need a multiple of 125. DESIGN.md asks for 500 Hz
     # or 1 kHz; the default is lower because PyBullet's stepSimulation alone, with this 18-joint
     # position-controlled robot, runs at only about 20x real time at 500 Hz (about 95 us a step, 40 of
@@ -34,8 +34,6 @@ class SimConfig:
     camera: bool = True  # False: no rendering, SensorFrame.image is None (fast runs)
     distortion: float = 1.0  # strength of the radial colour distortion; 0 = clean image
     noise_sigma: float = 2.0  # image levels, standard deviation of the per-pixel sensor noise
-    odometry_noise: float = 0.03  # relative standard deviation of each odometry step
-    odometry_drift: float = 0.02  # relative standard deviation of the per-run odometry bias
     accel_noise: float = 0.05  # m/s^2, standard deviation of the accelerometer noise
     start_pose: tuple[float, float, float] = (-1.0, 0.0, 0.0)  # m, m, rad: robot pose, field frame
     ball: tuple[float, float] = (0.0, 0.0)  # m, ball position, field frame
@@ -53,8 +51,6 @@ class SimConfig:
         for name, hi in (
             ("distortion", 5.0),
             ("noise_sigma", 64.0),
-            ("odometry_noise", 1.0),
-            ("odometry_drift", 1.0),
             ("accel_noise", 10.0),
         ):
             _check_float(self, name, 0.0, hi)

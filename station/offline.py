@@ -3,14 +3,14 @@
 Report Sec. 2.1: "Since each sub-module of the robot code is hardware independent, all
 modules can be tested and debugged in the station." An offline module takes the
 recorded messages of a frame (the raw camera image, and whatever else it needs:
-joint angles for the camera's pose, odometry) and returns what it computes: a preview
+joint angles for the camera's pose) and returns what it computes: a preview
 image shown beside the recorded one, a line of summary, and messages for a second set
 of monitors (the same panel classes as the live page's).
 
 A module registers a factory in `OFFLINE_MODULES` under its name. Built in:
 
 - `vision`: the player's whole vision (player.vision.vision.Vision, report Chapter 3) on
-  the frame rebuilt from the log (image, measured joints, odometry), with another colour
+  the frame rebuilt from the log (image, measured joints), with another colour
   table, another vision.toml, or single parameters changed (`regions.min_area=8`); its
   classified image, regions, lines and percepts go to the second set of monitors.
 - `colour_table`: only the colour classification (Sec. 3.1), with another table.
@@ -32,7 +32,7 @@ import numpy as np
 from player.vision.colour_table import DEFAULT_TABLE_PATH, ColourTable, load_colour_table
 from player.vision.colours import NUM_COLOURS, Colour
 from player.vision.vision import CONFIG_PATH, Vision, VisionConfig
-from protocol.messages import CameraImage, JointStates, Odometry, Pose2D, SensorFrame
+from protocol.messages import CameraImage, JointStates, SensorFrame
 from protocol.schema import Message
 from station.imaging import classified_rgb
 
@@ -81,10 +81,9 @@ def register_module(name: str, factory: Callable[[], OfflineModule]) -> None:
 
 
 def sensor_frame(image: CameraImage, latest: dict[str, Message]) -> SensorFrame:
-    """The SensorFrame the player had at this camera frame, rebuilt from a log: the image, the measured
-    joints (joint_states of the same frame) and odometry; the accelerometer as standing still (not logged)."""
+    """The SensorFrame the player had at this camera frame, rebuilt from a log: the image and the measured
+    joints (joint_states of the same frame); the accelerometer as standing still (not logged)."""
     joints = latest.get(JointStates.TYPE)
-    odometry = latest.get(Odometry.TYPE)
     if not isinstance(joints, JointStates):
         raise ValueError("the log has no joint_states before this frame: the camera's pose needs the joint angles")
     return SensorFrame(
@@ -93,7 +92,6 @@ def sensor_frame(image: CameraImage, latest: dict[str, Message]) -> SensorFrame:
         image=image.image,
         joints=joints.positions,
         accel=np.array([0.0, 0.0, GRAVITY], np.float32),
-        odometry=odometry.pose if isinstance(odometry, Odometry) else Pose2D(0.0, 0.0, 0.0),
     )
 
 
@@ -149,7 +147,7 @@ class VisionRerun:
     name = "vision"
     description = "re-run vision (report Ch. 3): classified image, regions, lines, percepts"
     trigger = CameraImage.TYPE
-    needs = (JointStates.TYPE, Odometry.TYPE)
+    needs = (JointStates.TYPE,)
 
     def __init__(self) -> None:
         self._lock = threading.Lock()

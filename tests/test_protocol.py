@@ -418,3 +418,16 @@ def test_fuzz_structural_mutations_of_valid_encodings(msg: Message, path: list[i
     """Swap one node of a valid message tree for another value: the schema checks must catch it, or accept it."""
     tree = msgpack.unpackb(encode(msg), ext_hook=_raw_ext, raw=False)
     decode_or_refuse(msgpack.packb(_replace_node(tree, path, new), use_bin_type=True))
+
+
+def test_a_sensor_frame_of_an_old_log_still_decodes_without_its_retired_odometry() -> None:
+    """SensorFrame.odometry (computed from the simulator's truth) is gone; frames recorded with it still decode."""
+    frame = pm.SensorFrame(1.5, 45, None, np.zeros(18, np.float32), np.array([0.0, 0.0, 9.81], np.float32))
+    assert "odometry" not in {f.name for f in dataclasses.fields(frame)}
+    raw = msgpack.unpackb(encode(frame, seq=3, t=0.0), raw=False)
+    raw["body"]["odometry"] = {"x": 0.1, "y": -0.2, "theta": 0.3}  # as the old SimBody sent it
+    old = msgpack.packb(raw, use_bin_type=True)
+    assert decode(old).message == frame
+    raw["body"]["odometer"] = 1.0  # a field never known is still refused by name
+    with pytest.raises(ProtocolError, match=r"unknown field\(s\) \['odometer'\]"):
+        decode(msgpack.packb(raw, use_bin_type=True))

@@ -11,7 +11,7 @@ from protocol import field
 from protocol import robot as spec
 from protocol.messages import GroundTruth, JointTargets, SensorFrame
 from protocol.posture import STAND_PAW_AHEAD, stand_body_pose, stand_pose
-from sim.body import Odometry, SimBody
+from sim.body import SimBody
 from sim.camera import radial_distortion
 from sim.config import SimConfig, SimConfigError
 from sim.labels import BEACON_BAND_LABELS, Label, LabelMap
@@ -198,7 +198,6 @@ def test_lockstep_timing_and_target_queue() -> None:
         assert (first.frame, first.time) == (0, 0.0)
         assert isinstance(first, SensorFrame) and first.image is None and body.labels is None
         assert first.joints.shape == (spec.NUM_JOINTS,) and first.joints.dtype == np.float32
-        assert first.odometry.x == first.odometry.y == first.odometry.theta == 0.0
         pan = with_joint(head_pan=1.0)
         body.write(held(pan, 3))
         assert body.pending == 3
@@ -261,7 +260,7 @@ def test_same_seed_same_run_other_seed_other_noise() -> None:
     assert all(fa == fb and ta == tb for (fa, ta), (fb, tb) in zip(a, b))  # bit-identical (arrays by content)
     assert all(ta == tc for (_, ta), (_, tc) in zip(a, c))  # the physics does not depend on the seed
     assert any(not np.array_equal(fa.image, fc.image) for (fa, _), (fc, _) in zip(a, c))
-    assert a[-1][0].odometry != c[-1][0].odometry
+    assert any(not np.array_equal(fa.accel, fc.accel) for (fa, _), (fc, _) in zip(a, c))
     assert a[-1][1].robot != a[0][1].robot  # something moved
 
 
@@ -380,24 +379,9 @@ def test_ball_rolled_at_the_robot_is_stopped_by_it() -> None:
         assert truth.robot_height > 0.09  # still standing
 
 
-def test_odometry_is_a_noisy_estimate_of_the_true_motion() -> None:
-    exact = Odometry(np.random.default_rng(0), noise=0.0, drift=0.0)
-    noisy = Odometry(np.random.default_rng(0), noise=0.03, drift=0.02)
-    for odo in (exact, noisy):
-        odo.rebase(1.0, 2.0, math.pi / 2)  # robot facing +y in the field
-        for k in range(1, 101):
-            pose = odo.update(1.0, 2.0 + k / 100, math.pi / 2 + 0.5 * k / 100)  # 1 m forward while turning 0.5 rad
-    arc = (exact.pose[0], exact.pose[1])
-    assert exact.pose[2] == pytest.approx(0.5) and math.hypot(*arc) == pytest.approx(1.0, abs=0.05)
-    assert pose.theta == pytest.approx(noisy.pose[2])
-    assert noisy.pose != exact.pose
-    assert math.hypot(noisy.pose[0] - arc[0], noisy.pose[1] - arc[1]) < 0.1 and abs(noisy.pose[2] - 0.5) < 0.1
-
-
-def test_teleporting_does_not_move_the_odometry() -> None:
+def test_place_robot_teleports_it() -> None:
     with SimBody(SimConfig(camera=False)) as body:
         body.read()
         body.place_robot(1.0, 1.0, 1.0)
-        frame = body.read()
-        assert math.hypot(frame.odometry.x, frame.odometry.y) < 0.005
+        body.read()
         assert body.ground_truth().robot.x == pytest.approx(1.0, abs=0.01)

@@ -17,7 +17,7 @@ from player.vision.camera_geometry import CameraPose
 from player.vision.colour_table import load_colour_table
 from player.vision.vision import CONFIG_PATH, Vision, VisionConfig
 from protocol import field
-from protocol.messages import Pose2D, SensorFrame
+from protocol.messages import SensorFrame
 from sim.labels import Label
 from station.vision_eval import Rendered, Scene, SceneRenderer, look_at
 
@@ -244,7 +244,7 @@ def test_nothing_is_seen_looking_at_an_empty_carpet(renderer, vision):
 def frame(image: np.ndarray | None) -> SensorFrame:
     from protocol.posture import stand_pose
 
-    return SensorFrame(1.0, 30, image, stand_pose(), np.zeros(3, np.float32), Pose2D(0.0, 0.0, 0.0))
+    return SensorFrame(1.0, 30, image, stand_pose(), np.zeros(3, np.float32))
 
 
 def test_a_frame_without_an_image_gives_empty_results_and_bad_input_a_clear_error(vision):

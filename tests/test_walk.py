@@ -24,7 +24,7 @@ from player.motion.walk_params import (
     save_walk_params,
 )
 from protocol import robot
-from protocol.messages import HeadRequest, MotionRequest, Pose2D, SensorFrame
+from protocol.messages import HeadRequest, MotionRequest, SensorFrame
 from protocol.posture import stand_pose
 
 PHASES = np.linspace(0.0, 1.0, 400, endpoint=False)
@@ -140,7 +140,7 @@ def test_a_stopped_walk_brings_its_paws_home_and_stands():
 
 
 def frame(time: float, accel: tuple[float, float, float] = (0.0, 0.0, 9.81)) -> SensorFrame:
-    return SensorFrame(time, 0, None, stand_pose(), np.array(accel, dtype=np.float32), Pose2D(0, 0, 0))
+    return SensorFrame(time, 0, None, stand_pose(), np.array(accel, dtype=np.float32))
 
 
 @settings(max_examples=25, deadline=None)
