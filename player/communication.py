@@ -133,8 +133,8 @@ class Communication:
         gc_return_port: the GameController's port for return packets, at the address control packets came from.
         team_port: team messages' port, 10000 + team unless given. team_host: where team messages are sent
         (a broadcast address); team_bind: where they are heard, team_host unless given.
-        return_interval: s of wall time between return packets; gc_timeout: s (of `clock`) without a control packet after which
-        return packets stop. default_state: the game state until a control packet arrives.
+        return_interval: s of wall time between return packets; gc_timeout: s (of `clock`) without a control
+        packet after which return packets stop. default_state: the game state until a control packet arrives.
         clock: s, what packets are timed by (called from the threads too); the wall clock unless given.
         """
         if not 0 <= team < NO_TEAM:
