@@ -2,7 +2,10 @@
 
 This is the only place that joins the player to a body: it picks the Body by its
 command-line option (`--sim`: the PyBullet robot), then wires Core, Dock and
-Communication together and runs the Core's loop until SIGINT or SIGTERM.
+Communication together and runs the Core's loop until SIGINT or SIGTERM. It is also
+the only place under player/ that reads the body's ground truth: the truth monitor
+(`truth_monitor`), a per-frame hook of the Core that hands the truth to the stations
+and never to a module.
 """
 
 from __future__ import annotations
@@ -13,19 +16,21 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
+from typing import Any
 
 from player.body import Body
 from player.communication import Communication
-from player.core import Core, DockLogHandler
+from player.core import Core, DockLogHandler, FrameHook
 from player.dock import DEFAULT_PORT, Dock
 from player.localization.switch import LOCALIZERS
+from player.outlets import Sink
 from player.planner.planner import Planner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
 from player.services import Services, add_options, check_options
 from player.vision.colour_table import DEFAULT_TABLE_PATH, ColourTableError, load_colour_table
 from protocol import field, gamecontroller
-from protocol.messages import PLAYER_STREAMS
+from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
 PLANNERS = {"soccer": Planner, "stand": StandAndScan, "route": ScriptedRoute}  # soccer: the multi-layer planner
@@ -40,7 +45,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sim-referee", action="store_true",
                    help="a simulated referee puts the ball back in play after a goal or an out (sim/referee.py)")
     p.add_argument("--sim-percepts", action="store_true",
-                   help="percepts from the simulator's ground truth plus noise (a stand-in until vision lands)")
+                   help="percepts from the simulator's ground truth plus noise (sim/percept_model.py) instead "
+                        "of vision's")
     p.add_argument("--localizer", default="sloc", choices=LOCALIZERS, help="localizer to start with (set_localizer)")
     p.add_argument("--colour-table", default=None, metavar="FILE", help=f"colour table (default {DEFAULT_TABLE_PATH})")
     p.add_argument("--host", default="127.0.0.1", help="dock address (beyond loopback needs --token)")
@@ -70,6 +76,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         p.error(f"--number {args.number} is outside 1..{gamecontroller.MAX_PLAYERS}")
     if not 0 <= args.team <= 254:
         p.error(f"--team {args.team} is outside 0..254")
+    if not 0 <= args.seed < 2**32:
+        p.error(f"--seed {args.seed} is outside 0..2^32-1")
     return args
 
 
@@ -86,6 +94,32 @@ def make_body(args: argparse.Namespace) -> Body:
 
         body.referee = Referee()
     return body
+
+
+def truth_monitor(body: Body) -> FrameHook:
+    """A Core hook publishing the body's ground truth each frame while an outlet wants it (the station's truth
+    monitor, a recording); a body without truth (a real robot) publishes nothing."""
+
+    def publish(frame: SensorFrame, outlet: Sink) -> None:
+        if outlet.wants(GroundTruth.TYPE):
+            truth = body.ground_truth()
+            if truth is not None:
+                outlet.publish(truth)
+
+    return publish
+
+
+def make_core(args: argparse.Namespace, body: Body, **options: Any) -> Core:
+    """The Core on `body` as the command line asks: seed, localizer, percepts, the truth monitor; `options`
+    go to Core (communication, colour_table, planner)."""
+    core = Core(body, realtime=args.realtime, defend=args.defend, seed=args.seed, **options)
+    core.localization.select(args.localizer)
+    if args.sim_percepts:
+        from sim.percept_model import StandIn
+
+        core.percept_stand_in = StandIn(body)  # type: ignore[arg-type]  # seeded with the body's seed
+    core.add_hook("truth", truth_monitor(body))
+    return core
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -114,16 +148,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         gc_port=args.gc_port,
         gc_return_port=args.gc_return_port,
         default_state=args.state,
+        clock=lambda: core.frame.time if core.frame is not None else 0.0,  # simulated time: the game's
     )
-    core = Core(
-        body, communication=comm, realtime=args.realtime, colour_table=colour_table, planner=planner,
-        defend=args.defend,
-    )
-    core.localization.select(args.localizer)
-    if args.sim_percepts:
-        from sim.percept_model import StandIn
-
-        core.percept_stand_in = StandIn(body)  # type: ignore[arg-type]
+    core = make_core(args, body, communication=comm, colour_table=colour_table, planner=planner)
     services = None
     try:
         services = Services(args, core, name)  # before the dock: their commands are in its Welcome

@@ -1,10 +1,15 @@
 """The Core object (report Sec. 2.2.1): per camera frame, vision -> localization -> planner -> motion.
 
 The Core owns the modules and calls them in order, once per camera frame, in
-`step()`. A module that raises does not stop the robot: the Core records a crash
-report and carries on with that module's last good output. The Core knows the
-Dock (stations) and the Communication object (GameController, team mates) only as
-optional outlets; the modules know neither.
+`step()`. Every stage of a frame (a module, and the Core's own work around them:
+commands, the change of ends, writing to the body, the outlets) runs contained: one
+that raises does not stop the robot. The Core records a crash report naming the
+stage and carries on with its fallback: a module's last good output, except where
+repeating it is unsafe (a failing planner stands still, a failing motion engine
+holds the standing posture). The Core knows the Dock (stations) and the
+Communication object (GameController, team mates) only as optional outlets; the
+modules know neither. Per-frame hooks (`add_hook`) let the composition root add
+outlets of its own (the truth monitor of a simulated body), which the Core never reads.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+import numpy as np
+
 from player.body import Body
 from player.commands import CommandTable
 from player.communication import Communication
@@ -28,6 +35,7 @@ from player.localization.switch import LocalizerSwitch
 from player.motion.commands import MotionCommands
 from player.motion.manager import MotionManager
 from player.motion.trial import WalkTrials
+from player.outlets import Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.stand_and_scan import StandAndScan
 from player.vision.colour_table import ColourTable, add_colour_table_command, load_colour_table
@@ -38,7 +46,9 @@ from protocol.messages import (
     CrashReport,
     Environment,
     GameState,
+    HeadRequest,
     JointStates,
+    JointTargets,
     LinePercepts,
     MotionRequest,
     Odometry,
@@ -49,6 +59,7 @@ from protocol.messages import (
     SensorFrame,
     TextLog,
 )
+from protocol.posture import stand_pose
 
 log = logging.getLogger("player.core")
 T = TypeVar("T")
@@ -56,6 +67,15 @@ CAMERA_PERIOD = 1.0 / robot.CAMERA_FPS  # s
 STATUS_INTERVAL = 1.0  # s of wall time between PlayerStatus messages
 DEFAULT_GAME = GameState(state="PLAYING")  # without a Communication object (tests, offline runs)
 DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker, by planner.toml)
+#: What a failing planner is replaced by: stand still, the head looking ahead (as a penalised robot does).
+STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
+#: The stages of a frame, in order, as crash reports and the `fault` command name them.
+STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
+          "planner", "motion", "write", "report", "publish")  # fmt: skip
+
+
+#: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet.
+FrameHook = Callable[[SensorFrame, Sink], None]
 
 
 class ModuleFault(RuntimeError):
@@ -75,7 +95,9 @@ class Core:
         colour_table: ColourTable | None = None,
         planner: Any = None,
         defend: str = field.YELLOW,
+        seed: int | None = None,
     ) -> None:
+        """`seed`: the run's seed for the modules' random streams (MCL, SRL); None keeps their config files'."""
         self.body = body
         self.dock = dock
         self.communication = communication
@@ -95,13 +117,24 @@ class Core:
         self.landmarks = LandmarkMap(self.defend)
         self.me = MyEnvironment(landmarks=self.landmarks)  # My Environment (report 4.1)
         # S-Loc on ME by default (report 4.2); set_localizer switches
-        self.localization = LocalizerSwitch(landmarks=self.landmarks)
+        self.localization = LocalizerSwitch(landmarks=self.landmarks, seed=seed)
         self.localization.register(self.commands)
         #: Instead of vision's percepts (--sim-percepts, tests): a stand-in giving (Percepts, LinePercepts) per frame.
         self.percept_stand_in: Callable[[SensorFrame], tuple[Percepts, LinePercepts | None]] | None = None
         self.frame: SensorFrame | None = None
         self.crashes = 0
-        self._last_good: dict[str, Any] = {"planner": MotionRequest()}
+        #: The last good output of each stage: the fallback of a stage that has no safer one in _fallbacks.
+        self._last_good: dict[str, Any] = {
+            "game": DEFAULT_GAME if communication is None else GameState("INITIAL", team=communication.team),
+        }
+        #: Stages whose last good output is unsafe or stale to repeat: what they give instead when they raise.
+        self._fallbacks: dict[str, Callable[[], Any]] = {
+            "perceive": self._nothing_seen,
+            "planner": lambda: STAND_STILL,
+            "motion": self._hold_stand,
+        }
+        self._sync_motion = True  # start the motion engine from the measured joints (first frame, after a fault)
+        self._hooks: dict[str, FrameHook] = {}
         self._faults: set[str] = set()
         self._core_ms: deque[float] = deque(maxlen=64)
         self._pace_origin: tuple[float, float] | None = None  # (wall, sim) at the first frame
@@ -111,28 +144,28 @@ class Core:
     # --- one frame ---------------------------------------------------------------
 
     def step(self) -> SensorFrame:
-        """Read one camera frame, run every module, and queue the motion for the next frame."""
-        frame = self.body.read()
+        """Read one camera frame, run every stage (each contained: see `_run`), and queue the next frame's motion."""
+        frame = self.frame = self.body.read()
         started = wallclock.perf_counter()
-        if self.frame is None:
-            self.motion.sync(frame.time, frame.joints)
-        self.frame = frame
-        self.motion.observe(frame)  # accelerometer (falls) and time (odometry)
-        self._serve_commands()
-        game = self.communication.game_state() if self.communication else DEFAULT_GAME
-        self._change_ends(field.defended_goal(self.defend, game.first_half))
-        vision = self._run("vision", self.vision.process, frame, self.colour_table)  # report Chapter 3
-        percepts, lines = self._perceive(frame, vision)
+        run = self._run
+        run("observe", self.motion.observe, frame)  # accelerometer (falls) and time (odometry)
+        run("commands", self._serve_commands)
+        game = run("game", self._game_state)
+        run("change_ends", self._change_ends, game)
+        vision = run("vision", self.vision.process, frame, self.colour_table)  # report Chapter 3
+        percepts, lines = run("perceive", self._perceive, frame, vision)
         odometry = self.motion.odometry
-        environment = self._run("environment", self.me.update, percepts, odometry)
-        pose = self._run("localization", self.localization.update, environment, percepts, lines, odometry)
-        request = self._run("planner", self.planner.step, self._planner_inputs(frame, game, environment, pose))
-        targets = self._run("motion", self.motion.step, request, frame.time + CAMERA_PERIOD)
-        if targets is not None:
-            self.body.write(targets)
+        environment = run("environment", self.me.update, percepts, odometry)
+        pose = run("localization", self.localization.update, environment, percepts, lines, odometry)
+        request = run("planner", self._plan, frame, game, environment, pose)
+        targets = run("motion", self._move, frame, request)
+        run("write", self.body.write, targets)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)
-        self._report(frame)
-        self._publish(frame, game)
+        run("report", self._report)
+        run("publish", self._publish, frame, game)
+        if self.dock is not None:
+            for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
+                run(name, hook, frame, self.dock)
         self._pace(frame.time)
         return frame
 
@@ -143,39 +176,73 @@ class Core:
 
     # --- crash handling ----------------------------------------------------------
 
-    def _run(self, module: str, fn: Callable[..., T], *args: Any) -> T:
-        """Call one module; on an exception report it and return the module's last good output."""
+    def _run(self, stage: str, fn: Callable[..., T], *args: Any) -> T:
+        """Call one stage; on an exception report it and return the stage's fallback (see `_fallbacks`)."""
         try:
-            if module in self._faults:
-                self._faults.discard(module)
-                raise ModuleFault(f"fault injected into {module}")
+            if stage in self._faults:
+                self._faults.discard(stage)
+                raise ModuleFault(f"fault injected into {stage}")
             out = fn(*args)
         except Exception as exc:
             self.crashes += 1
             report = CrashReport(
                 time=self.frame.time if self.frame else 0.0,
                 frame=self.frame.frame if self.frame else -1,
-                module=module,
+                module=stage,
                 exception=f"{type(exc).__name__}: {exc}",
                 traceback=traceback.format_exc(),
             )
-            log.error("module %s raised %s at frame %d; using its last output", module, report.exception, report.frame)
+            log.error("stage %s raised %s at frame %d; carrying on without it", stage, report.exception, report.frame)
             if self.dock:
-                self.dock.publish(report)
-            return self._last_good.get(module)  # type: ignore[return-value]
-        self._last_good[module] = out
+                try:
+                    self.dock.publish(report)
+                except Exception:  # the outlet itself may be what failed: the log line above still tells
+                    log.exception("the crash report of %s could not be published", stage)
+            fallback = self._fallbacks.get(stage)
+            return fallback() if fallback is not None else self._last_good.get(stage)  # type: ignore[no-any-return]
+        self._last_good[stage] = out
         return out
 
-    def inject_fault(self, module: str) -> None:
-        """Make `module` raise on its next call (for tests and the station's crash viewer)."""
-        if module not in ("vision", "environment", "localization", "planner", "motion"):
-            raise ValueError(f"no module named {module!r}; modules: vision, environment, localization, planner, motion")
-        self._faults.add(module)
+    def inject_fault(self, stage: str) -> None:
+        """Make `stage` (one of STAGES, or a hook's name) raise on its next call (tests, the station's crash viewer)."""
+        names = (*STAGES, *self._hooks)
+        if stage not in names:
+            raise ValueError(f"no stage named {stage!r}; stages: {', '.join(names)}")
+        self._faults.add(stage)
 
-    # --- outlets -----------------------------------------------------------------
+    def add_hook(self, name: str, hook: FrameHook) -> None:
+        """Call `hook(frame, outlet)` at the end of every frame while the Core has an outlet (a station or a
+        recorder may want its messages); contained like a stage, under `name`."""
+        if name in STAGES or name in self._hooks:
+            raise ValueError(f"a stage or hook named {name!r} exists already")
+        self._hooks[name] = hook
 
-    def _change_ends(self, defending: str) -> None:
-        """Defend the goal `defending` from now on: ME, the localizer and the planner take that team's map."""
+    def _nothing_seen(self) -> tuple[Percepts, LinePercepts | None]:
+        """The percepts of a frame whose percepts failed: none (not the last frame's, which are stale)."""
+        frame = self.frame
+        assert frame is not None
+        return Percepts(frame.time, frame.frame), None
+
+    def _hold_stand(self) -> JointTargets:
+        """The targets of a frame whose motion failed: hold the standing posture (a replay of the last
+        targets would repeat a leg movement). The engine restarts from the measured joints next frame."""
+        self._sync_motion = True
+        frame = self.frame
+        assert frame is not None
+        return JointTargets(stand_pose()[np.newaxis, :], frame.time)  # the body holds the last row
+
+    # --- the stages ------------------------------------------------------------------
+
+    def _serve_commands(self) -> None:
+        """Answer the commands that came in since the last frame (from stations, the console)."""
+        if self.dock is None:
+            return
+        for station, command in self.dock.take_commands():
+            self.dock.reply(station, self.commands.execute(command))
+
+    def _change_ends(self, game: GameState) -> None:
+        """Defend this half's goal: at a change of ends ME, the localizer and the planner take that team's map."""
+        defending = field.defended_goal(self.defend, game.first_half)
         if defending == self.landmarks.defending:
             return
         log.info("defending the %s goal: our field frame turns half a turn", defending)
@@ -183,13 +250,24 @@ class Core:
         self.me.use_map(self.landmarks)
         self.localization.use_map(self.landmarks)
 
-    def _report(self, frame: SensorFrame) -> None:
-        """What the GameController's return packets say: the pose in our frame (as the estimate), and the ball."""
-        if self.communication is not None:
-            fallen = self.motion.fallen
-            r = localization_report(self.localization.estimate, self._last_good.get("environment"))
-            self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
-                                          ball_x=r.ball_x, ball_y=r.ball_y)  # fmt: skip
+    def _game_state(self) -> GameState:
+        """The game as the Communication object heard it (PLAYING without one)."""
+        return self.communication.game_state() if self.communication is not None else DEFAULT_GAME
+
+    def _plan(
+        self, frame: SensorFrame, game: GameState, environment: Environment | None, pose: PoseEstimate | None
+    ) -> MotionRequest:
+        """The planner's request, given the game, the robot's own estimates (never the truth) and who it is."""
+        number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
+        inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending)
+        return self.planner.step(inputs)
+
+    def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
+        """The motion engine's targets up to the next camera frame (from the measured joints when resynced)."""
+        if self._sync_motion:
+            self.motion.sync(frame.time, frame.joints)
+            self._sync_motion = False
+        return self.motion.step(request, frame.time + CAMERA_PERIOD)
 
     def _perceive(self, frame: SensorFrame, vision: VisionResult | None) -> tuple[Percepts, LinePercepts | None]:
         """This frame's percepts: from the stand-in if one is set, else from vision (none if it failed at once)."""
@@ -197,20 +275,17 @@ class Core:
             return self.percept_stand_in(frame)
         if vision is not None:
             return vision.percepts, vision.lines
-        return Percepts(frame.time, frame.frame), None
+        return self._nothing_seen()
 
-    def _planner_inputs(
-        self, frame: SensorFrame, game: GameState, environment: Environment | None, pose: PoseEstimate | None
-    ) -> PlannerInputs:
-        """What the planner is given: the game, the robot's own estimates (never the truth) and who it is."""
-        number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
-        return PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending)
+    # --- outlets -----------------------------------------------------------------
 
-    def _serve_commands(self) -> None:
-        if self.dock is None:
-            return
-        for station, command in self.dock.take_commands():
-            self.dock.reply(station, self.commands.execute(command))
+    def _report(self) -> None:
+        """What the GameController's return packets say: the pose in our frame (as the estimate), and the ball."""
+        if self.communication is not None:
+            fallen = self.motion.fallen
+            r = localization_report(self.localization.estimate, self._last_good.get("environment"))
+            self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
+                                          ball_x=r.ball_x, ball_y=r.ball_y)  # fmt: skip
 
     def _publish(self, frame: SensorFrame, game: GameState) -> None:
         dock = self.dock
@@ -218,10 +293,6 @@ class Core:
             return
         if frame.image is not None and dock.wants(CameraImage.TYPE):
             dock.publish(CameraImage(frame.time, frame.frame, frame.image))
-        if dock.wants("ground_truth"):
-            truth = self.body.ground_truth()
-            if truth is not None:
-                dock.publish(truth)
         if dock.wants(Odometry.TYPE):
             dock.publish(Odometry(frame.time, self.motion.odometry))  # from the executed walk
         if dock.wants(JointStates.TYPE):

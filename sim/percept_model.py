@@ -1,9 +1,10 @@
 """SimulatedPercepts: a stand-in for vision, percepts computed from ground truth with noise (not from images).
 
-Until vision (report Chapter 3) delivers Percepts and LinePercepts from the camera image, the
-localization harness and the demo take them from this sensor model: for the true robot pose and
-head pan, every landmark (beacon, goal centre) and the ball within the camera's horizontal field
-of view and distance range is seen with probability `detection`, at its true distance and bearing
+Where vision (report Chapter 3) is not wanted (runs without a camera: the localization harness,
+benchmarks, `cerberus-player --sim-percepts`), Percepts and LinePercepts come from this sensor
+model instead of the camera image: for the true robot pose and head pan, every landmark (beacon,
+goal centre) and the ball within the camera's horizontal field of view and distance range is seen
+with probability `detection`, at its true distance and bearing
 plus noise: a distance error relative to the distance and growing with it (vision judges distance
 from apparent size, and a pixel's error matters more the smaller the object: 2.5 % at 1 m, 7.5 %
 at 3 m), and an absolute bearing error (head angles and body sway); now and then (`false_rate`) a
@@ -160,11 +161,14 @@ def _clip(
 
 
 class StandIn:
-    """Vision's stand-in for a player on a SimBody: each frame's percepts from the body's ground truth."""
+    """Vision's stand-in for a player on a SimBody: each frame's percepts from the body's ground truth.
+
+    Without a `model`, the sensor model is seeded with the body's seed (SimConfig.seed): another seed, other
+    percepts."""
 
     def __init__(self, body: SimBody, model: SimulatedPercepts | None = None) -> None:
         self.body = body
-        self.model = model if model is not None else SimulatedPercepts()
+        self.model = model if model is not None else SimulatedPercepts(seed=body.config.seed)
 
     def __call__(self, frame: SensorFrame) -> tuple[Percepts, LinePercepts]:
         truth = self.body.ground_truth()

@@ -6,6 +6,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from player.__main__ import truth_monitor
 from player.core import Core
 from player.dock import Dock
 from protocol.framing import Connection
@@ -23,6 +24,7 @@ class RunningCore:
     ) -> None:
         self.body = SimBody(SimConfig(seed=seed, camera=camera))
         self.core = Core(self.body)
+        self.core.add_hook("truth", truth_monitor(self.body))  # as the composition root does
         if setup is not None:
             setup(self.core, self.body)
         self.dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=self.core.commands.names, port=0)

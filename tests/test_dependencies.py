@@ -2,6 +2,7 @@
 
 protocol imports no other package of ours; player and sim import only protocol (the composition root
 player/__main__.py may also import sim); nothing but station imports station. No pickle anywhere.
+Ground truth stays out of the robot: under player/ only the composition root calls `ground_truth()`.
 """
 
 from __future__ import annotations
@@ -113,3 +114,33 @@ def test_relative_imports_resolve_to_absolute_names() -> None:
     got = [name for _, name in imported_modules(source, "player/vision/colour.py")]
     assert got == ["player.body", "player.vision", "player.vision.lines", "numpy"]
     assert [name for _, name in imported_modules("from . import schema", "protocol/__init__.py")] == ["protocol"]
+
+
+def truth_readers(source: str, path: str) -> list[str]:
+    """Where `source` (at `path`) calls something named ground_truth (a body's truth, a module's own helper)."""
+    found = []
+    for node in ast.walk(ast.parse(source, filename=path)):
+        if isinstance(node, ast.Call):
+            func = node.func
+            name = func.attr if isinstance(func, ast.Attribute) else func.id if isinstance(func, ast.Name) else ""
+            if name == "ground_truth":
+                found.append(f"{path}:{node.lineno}: calls {ast.unparse(func)}()")
+    return found
+
+
+def test_no_player_module_reads_the_ground_truth() -> None:
+    """DESIGN.md: "Ground truth lives in the world, for the station, the referee and benchmarks; no player module
+    reads it." Only the composition root hands it to the stations (its truth monitor)."""
+    sources = [p for p in our_sources() if p.relative_to(ROOT).parts[0] == "player"]
+    assert any(p.relative_to(ROOT).as_posix() == COMPOSITION_ROOT for p in sources)
+    readers = [
+        r
+        for p in sources
+        if (path := p.relative_to(ROOT).as_posix()) != COMPOSITION_ROOT
+        for r in truth_readers(p.read_text("utf-8"), path)
+    ]
+    assert not readers, "ground truth read inside the robot:\n" + "\n".join(readers)
+    assert truth_readers((ROOT / COMPOSITION_ROOT).read_text("utf-8"), COMPOSITION_ROOT)  # the checker sees calls
+    assert truth_readers("truth = self.core.body.ground_truth()", "player/x.py") == [
+        "player/x.py:1: calls self.core.body.ground_truth()"
+    ]

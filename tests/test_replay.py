@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from player.__main__ import truth_monitor
 from player.core import Core, DockLogHandler
 from player.dock import Dock
 from player.outlets import Outlets
@@ -53,6 +54,7 @@ def recorded(tmp_path_factory):
     directory = tmp_path_factory.mktemp("logs")
     body = SimBody(SimConfig(seed=3, camera=True))
     core = Core(body)
+    core.add_hook("truth", truth_monitor(body))  # as the composition root does
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     recorder, collector = LogRecorder(directory), Collector()
     core.dock = Outlets(dock, [recorder, collector])

@@ -25,15 +25,19 @@ from protocol.schema import Message
 LOCALIZERS: tuple[str, ...] = ("sloc", "sloc_raw", "mcl", "srl")
 
 
-def make_localizer(name: str, landmarks: LandmarkMap = DEFAULT_MAP) -> Localizer:
-    """A localizer by name on `landmarks`, with its shipped parameters (player/config/sloc.toml, mcl.toml)."""
+def make_localizer(name: str, landmarks: LandmarkMap = DEFAULT_MAP, seed: int | None = None) -> Localizer:
+    """A localizer by name on `landmarks`, with its shipped parameters (player/config/sloc.toml, mcl.toml).
+
+    `seed`: the run's seed (cerberus-player --seed), replacing mcl.toml's for the particle filters' random
+    streams, so that different seeds give different runs; None keeps mcl.toml's."""
     if name in ("sloc", "sloc_raw"):  # the same parameters, the input by name
         return SLoc(dataclasses.replace(SLocParams.load(), input="me" if name == "sloc" else "raw"), landmarks)
-    if name == "mcl":
+    if name in ("mcl", "srl"):
         observation, params = load_mcl_params()
-        return MonteCarloLocalization(params, observation, landmarks)
-    if name == "srl":
-        observation, params = load_mcl_params()
+        if seed is not None:
+            params = dataclasses.replace(params, seed=seed)
+        if name == "mcl":
+            return MonteCarloLocalization(params, observation, landmarks)
         return SensorResettingLocalization(params, observation, load_srl_params(), landmarks)
     raise ValueError(f"no localizer {name!r}; localizers: {', '.join(LOCALIZERS)}")
 
@@ -44,10 +48,13 @@ class LocalizerSwitch:
     def __init__(
         self,
         name: str = "sloc",
-        factory: Callable[[str, LandmarkMap], Localizer] = make_localizer,
+        factory: Callable[[str, LandmarkMap, int | None], Localizer] = make_localizer,
         landmarks: LandmarkMap = DEFAULT_MAP,
+        seed: int | None = None,
     ) -> None:
+        """`seed`: the run's seed, given to the factory with each localizer's name (see make_localizer)."""
         self._factory = factory
+        self._seed = seed
         self.landmarks = landmarks
         self._made: dict[str, Localizer] = {}
         self.estimate: PoseEstimate | None = None
@@ -108,5 +115,5 @@ class LocalizerSwitch:
         if name not in LOCALIZERS:
             raise ValueError(f"no localizer {name!r}; localizers: {', '.join(LOCALIZERS)}")
         if name not in self._made:
-            self._made[name] = self._factory(name, self.landmarks)
+            self._made[name] = self._factory(name, self.landmarks, self._seed)
         return self._made[name]

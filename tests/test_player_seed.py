@@ -1,0 +1,72 @@
+"""`cerberus-player --seed` reaches every random stream: the same seed gives the same run, another seed another.
+
+Each run is the player as its composition root builds it (player.__main__: parse_args, make_body, make_core) on
+a real SimBody, with the sensor model's percepts (--sim-percepts) and MCL (--localizer mcl), recording every
+stream to a real MCAP log for FRAMES camera frames. The logs are then compared message by message.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from player.__main__ import make_body, make_core, parse_args
+from player.dock import Dock
+from player.outlets import Outlets
+from protocol.logfile import LogReader, LogRecorder
+from protocol.messages import (
+    PLAYER_STREAMS,
+    Environment,
+    Particles,
+    Percepts,
+    PlayerStatus,
+    PoseEstimate,
+    TextLog,
+)
+from protocol.schema import Message
+
+FRAMES = 45
+WALL_CLOCK = (PlayerStatus.TYPE, TextLog.TYPE)  # rates and log lines of the wall clock: not the run's
+
+
+def recorded_run(seed: int, directory: Path, options: tuple[str, ...] = ("--sim-percepts",)) -> list[Message]:
+    """The messages a seeded player records in FRAMES frames (without those of the wall clock)."""
+    args = parse_args(["--sim", "--no-camera", "--localizer", "mcl", "--seed", str(seed), *options])
+    body = make_body(args)
+    try:
+        core = make_core(args, body)
+        dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
+        recorder = LogRecorder(directory)
+        core.dock = Outlets(dock, [recorder])
+        for _ in range(FRAMES):
+            core.step()
+        path = recorder.stop()
+    finally:
+        body.close()
+    with LogReader(path) as reader:
+        return [m.message for m in reader if m.message.TYPE not in WALL_CLOCK]
+
+
+def of_type(messages: list[Message], kind: type[Message]) -> list[Message]:
+    return [m for m in messages if isinstance(m, kind)]
+
+
+def differ(a: list[Message], b: list[Message], kind: type[Message]) -> bool:
+    """Whether the runs' messages of `kind` (as many in each) differ somewhere."""
+    ours, theirs = of_type(a, kind), of_type(b, kind)
+    assert len(ours) == len(theirs) >= FRAMES - 1, kind.TYPE
+    return any(x != y for x, y in zip(ours, theirs))
+
+
+def test_the_same_seed_records_the_same_run_and_another_seed_another(tmp_path: Path) -> None:
+    a, b, c = (recorded_run(seed, tmp_path / name) for seed, name in ((11, "a"), (11, "b"), (12, "c")))
+    assert {"environment", "pose_estimate", "particles", "ground_truth", "joint_states"} <= {m.TYPE for m in a}
+    assert len(a) == len(b) and all(type(x) is type(y) and x == y for x, y in zip(a, b))  # identical bodies
+    assert differ(a, c, Environment)  # ME is not random: the sensor model's percepts differ
+    assert differ(a, c, PoseEstimate) and differ(a, c, Particles)
+
+
+def test_the_seed_reaches_mcl(tmp_path: Path) -> None:
+    """Without percepts (vision on no image) only MCL's own random stream can tell two seeds apart."""
+    a, c = (recorded_run(seed, tmp_path / name, ()) for seed, name in ((11, "a"), (12, "c")))
+    assert not any(m.objects for m in of_type(a, Percepts))  # nothing seen
+    assert not differ(a, c, Environment) and differ(a, c, Particles)
