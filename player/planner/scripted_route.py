@@ -1,7 +1,7 @@
-"""A scripted route, until the real planner arrives: the robot walks a square by the clock, head scanning.
+"""A scripted route (`--planner route`): the robot walks a square by the clock, head scanning.
 
-The route is a list of legs (duration, forward, left, turn), repeated. It is open loop (no
-localization yet), so it drifts over minutes; it is there to show the walk, not to play.
+The route is a list of legs (duration, forward, left, turn), repeated. It is open loop (it does not
+use localization), so it drifts over minutes; it is there to show the walk, not to play.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The placeholder planner: the robot stands and scans with its head, or holds a commanded head pose."""
+"""The simplest planner (`--planner stand`): the robot stands and scans with its head, or holds a given head pose."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ from player.vision.grnn import ColourSamples, GrnnParams, train_table
 from station.calibration.accuracy import Confusion, evaluate
 from station.calibration.samples import LabelledFrame, frames_samples
 
-DEFAULT_SAMPLES = 20_000  # the training set size
+DEFAULT_SAMPLES = 20_000  # class-balanced training samples (labelled pixels) drawn for the GRNN
 Progress = Callable[[str, float], None]  # (phase, fraction done 0..1)
 
 
