@@ -91,6 +91,6 @@ class CommandTable:
         return ("scanning" if on else "scan off"), None
 
     def fault(self, module: str = "planner") -> tuple[str, Any]:
-        """Make a module raise once, to see crash reports travel."""
+        """Make a stage of the frame (a module, or e.g. write, publish) raise once, to see crash reports travel."""
         self.core.inject_fault(module)
         return f"fault armed in {module}", None

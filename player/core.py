@@ -79,7 +79,7 @@ FrameHook = Callable[[SensorFrame, Sink], None]
 
 
 class ModuleFault(RuntimeError):
-    """Raised inside a module on request (the `fault` command), to test crash handling."""
+    """Raised in a stage of the frame on request (the `fault` command), to test crash handling."""
 
 
 class Core:
@@ -192,7 +192,7 @@ class Core:
                 exception=f"{type(exc).__name__}: {exc}",
                 traceback=traceback.format_exc(),
             )
-            log.error("stage %s raised %s at frame %d; carrying on without it", stage, report.exception, report.frame)
+            log.error("module %s raised %s at frame %d; its fallback instead", stage, report.exception, report.frame)
             if self.dock:
                 try:
                     self.dock.publish(report)
