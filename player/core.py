@@ -192,7 +192,7 @@ class Core:
                 exception=f"{type(exc).__name__}: {exc}",
                 traceback=traceback.format_exc(),
             )
-            log.error("module %s raised %s at frame %d; its fallback instead", stage, report.exception, report.frame)
+            log.error("module %s raised %s at frame %d; using its fallback", stage, report.exception, report.frame)
             if self.dock:
                 try:
                     self.dock.publish(report)
