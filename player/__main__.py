@@ -148,7 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         gc_port=args.gc_port,
         gc_return_port=args.gc_return_port,
         default_state=args.state,
-        clock=lambda: core.frame.time if core.frame is not None else 0.0,  # simulated time: the game's
+        # Packets are aged in simulated time, as the game runs (the Core exists by the time comm starts).
+        clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
     core = make_core(args, body, communication=comm, colour_table=colour_table, planner=planner)
     services = None

@@ -4,11 +4,11 @@ Where vision (report Chapter 3) is not wanted (runs without a camera: the locali
 benchmarks, `cerberus-player --sim-percepts`), Percepts and LinePercepts come from this sensor
 model instead of the camera image: for the true robot pose and head pan, every landmark (beacon,
 goal centre) and the ball within the camera's horizontal field of view and distance range is seen
-with probability `detection`, at its true distance and bearing
-plus noise: a distance error relative to the distance and growing with it (vision judges distance
-from apparent size, and a pixel's error matters more the smaller the object: 2.5 % at 1 m, 7.5 %
-at 3 m), and an absolute bearing error (head angles and body sway); now and then (`false_rate`) a
-percept carries the wrong landmark's name, as a misread beacon would. Field lines are clipped to
+with probability `detection`, at its true distance and bearing plus noise: a distance error
+relative to the distance and growing with it (vision judges distance from apparent size, and a
+pixel's error matters more the smaller the object: 2.5 % at 1 m, 7.5 % at 3 m), and an absolute
+bearing error (head angles and body sway); now and then (`false_rate`) a percept carries the wrong
+landmark's name, as a misread beacon would. Field lines are clipped to
 the ground the camera sees (a trapezoid in front of the head, from `line_near` to `line_far`),
 their ends blurred with noise. Occlusion, the image and the camera's tilt are not modelled.
 Everything is seeded: the same seed and the same poses give the same percepts.
