@@ -17,6 +17,11 @@ returns the exit code: 1 when a judged goal is NOT met, so `make bench` is red o
 with `quick=False` cannot be judged honestly by a quick run (too few samples, too short a run); under
 --quick it is printed as skipped, with its reason. Absolute times are medians of repeats: `spread()`
 gives the median with the smallest and largest repeat, so the spread is stated beside the figure.
+`finish` also records the run (`run_date`, `run_commit`, `run_wall`) and whether it was `quick`;
+tests/bench/report.py turns the results files of a full run into tests/bench/RESULTS.md.
+
+Printing is shared too: `show(title, figures)` prints figures as an aligned table, `format_value` is how
+every value is shown (here and in RESULTS.md), and `ratio(a, b)` is a/b, or None when b is not positive.
 """
 
 from __future__ import annotations
@@ -26,14 +31,19 @@ import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
+import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS_DIR = ROOT / "tests" / "bench" / "results"
 FIELDS = {"value", "unit"}
+STARTED = time.monotonic()  # s, when the benchmark imported this module: about when its process started
+RUN_PREFIXES = ("machine_", "run_", "goal: ")  # figures `finish` adds about the run, not measured by the bench
 
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba"))
@@ -79,6 +89,51 @@ def write_results(name: str, figures: Mapping[str, Mapping[str, object]]) -> Pat
     return path
 
 
+def format_value(value: object) -> str:
+    """A figure's value as printed and in RESULTS.md: 4 significant digits, whole numbers >= 10,000 in full."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    if isinstance(value, float) and math.isnan(value):
+        return "nan"
+    if abs(value) >= 10_000 or (isinstance(value, int) and abs(value) >= 1_000):
+        return f"{value:,.0f}"
+    return f"{value:.4g}"
+
+
+def ratio(numerator: float, denominator: float) -> float | None:
+    """numerator / denominator, or None (an undefined figure) when the denominator is not positive or is NaN."""
+    return numerator / denominator if denominator > 0 else None
+
+
+SPREAD_SUFFIXES = ("_min", "_max", "_repeats")  # the figures `spread` adds beside a median
+
+
+def spread_of(figures: Mapping[str, Mapping[str, object]], name: str) -> str:
+    """`(min .. max, n runs)` when `spread` made `name`, else ""."""
+    if not all(name + suffix in figures for suffix in SPREAD_SUFFIXES):
+        return ""
+    low, high, runs = (format_value(figures[name + suffix]["value"]) for suffix in SPREAD_SUFFIXES)
+    return f"({low} .. {high}, {runs} runs)"
+
+
+def show(title: str, figures: Mapping[str, Mapping[str, object]], names: Iterable[str] | None = None) -> None:
+    """Print `title`, then the figures `names` (default: all) as `name  value unit`, aligned; a median made by
+    `spread` gets its spread on its line, and its _min/_max/_repeats figures no lines of their own."""
+    chosen = list(figures) if names is None else list(names)
+    companions = {name + suffix for name in chosen if spread_of(figures, name) for suffix in SPREAD_SUFFIXES}
+    chosen = [name for name in chosen if name not in companions]
+    print(title)
+    if not chosen:
+        return
+    width = max(map(len, chosen))
+    for name in chosen:
+        entry = figures[name]
+        line = f"  {name:<{width}}  {format_value(entry['value']):>12} {entry['unit']}  {spread_of(figures, name)}"
+        print(line.rstrip())
+
+
 @dataclass(frozen=True)
 class Goal:
     """A target on one figure: `figure` `op` `target`, e.g. Goal("ratio_rle_over_grow", ">=", 2.0, "...").
@@ -103,7 +158,7 @@ class Goal:
         return f"{self.text} ({self.figure} {self.op} {self.target:g})"
 
     def judge(self, figures: Mapping[str, Mapping[str, object]], quick: bool) -> str:
-        """"met", "NOT met" or "skipped (--quick)"; a missing or undefined figure is NOT met."""
+        """The verdict, "met", "NOT met" or "skipped (--quick)"; a missing or undefined figure is NOT met."""
         if quick and not self.quick:
             return "skipped (--quick)"
         entry = figures.get(self.figure)
@@ -120,7 +175,8 @@ class Goal:
 
 
 def machine() -> dict[str, dict[str, object]]:
-    """What the figures depend on: CPU model, usable cores, Python, numpy and numba versions."""
+    """What the figures depend on: CPU model, usable cores, Python, numpy and numba versions, and the load
+    average at the end of the run (other work on a shared machine: it moves the wall-clock figures)."""
     model = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -135,6 +191,8 @@ def machine() -> dict[str, dict[str, object]]:
         "machine_cores": {"value": cores, "unit": "cores"},
         "machine_python": {"value": platform.python_version(), "unit": ""},
     }
+    if hasattr(os, "getloadavg"):
+        out["machine_load_1min"] = {"value": round(os.getloadavg()[0], 2), "unit": "runnable tasks"}
     for package in ("numpy", "numba"):
         module = sys.modules.get(package)
         if module is None:
@@ -144,6 +202,23 @@ def machine() -> dict[str, dict[str, object]]:
                 continue
         out[f"machine_{package}"] = {"value": getattr(module, "__version__", "?"), "unit": ""}
     return out
+
+
+def run_figures() -> dict[str, dict[str, object]]:
+    """When and of what this run was: UTC date, the repository's commit (`+dirty` with uncommitted changes), and the
+    wall-clock seconds since the benchmark started (since it imported this module)."""
+    try:
+        git = ["git", "-C", str(ROOT)]
+        commit = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True)
+        dirty = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True)
+        revision = commit.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        revision = "unknown"
+    return {
+        "run_date": {"value": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "unit": ""},
+        "run_commit": {"value": revision, "unit": ""},
+        "run_wall": {"value": round(time.monotonic() - STARTED, 1), "unit": "s"},
+    }
 
 
 def spread(name: str, samples: Iterable[float], unit: str) -> dict[str, dict[str, object]]:
@@ -163,22 +238,23 @@ def finish(name: str, figures: Mapping[str, Mapping[str, object]], goals: Iterab
     """Judge `goals`, print them, write the results (with machine and verdicts); 1 if any judged goal is NOT met."""
     out: dict[str, Mapping[str, object]] = dict(figures)
     goals = list(goals)
-    failed = 0
+    verdicts: list[str] = []
     print(f"{name} goals ({'quick run' if quick else 'full run'}):")
     for goal in goals:
         verdict = goal.judge(figures, quick)
         entry = figures.get(goal.figure)
-        value = None if entry is None else entry.get("value")
-        shown = f"{value:.4g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else repr(value)
+        shown = "missing" if entry is None else format_value(entry.get("value"))
         reason = f": {goal.why_not_quick}" if verdict.startswith("skipped") and goal.why_not_quick else ""
         print(f"  {verdict:<18} {goal.label()}: {shown}{reason}")
-        failed += verdict == "NOT met"
+        verdicts.append(verdict)
         out[f"goal: {goal.label()}"] = {"value": verdict, "unit": ""}
     out.update(machine())
+    out.update(run_figures())
     out["quick"] = {"value": quick, "unit": ""}
     write_results(name, out)
-    if failed:
-        print(f"{name}: {failed} goal(s) NOT met", file=sys.stderr)
+    failed, skipped = verdicts.count("NOT met"), sum(v.startswith("skipped") for v in verdicts)
+    summary = f"{name}: {verdicts.count('met')} goal(s) met, {failed} NOT met, {skipped} skipped"
+    print(summary, file=sys.stderr if failed else sys.stdout)
     return 1 if failed else 0
 
 

@@ -14,7 +14,9 @@ physics rate, with the same world and the same standing robot (no SimBody, no se
 rtf_no_camera / rtf_bare_physics is what SimBody's lockstep and sensors cost on top. `bare_render`
 is one getCameraImage call (TinyRenderer, 208 x 160, segmentation) from the robot's head.
 Goals: rtf_camera >= 3 and rtf_no_camera >= 20 at the default physics rate, judged on the CPU-time
-figures (the wall-clock ones equal them on an idle machine; a warning is printed when they differ).
+figures (the wall-clock ones equal them on an idle machine; a warning is printed when they differ);
+--quick judges them too (shorter runs of the same measurement, per CPU second). Every time is the
+median of the repeats, with the smallest and largest beside it (`_min`, `_max`).
 Results: tests/bench/results/sim_rtf.json (name -> {value, unit}).
 """
 
@@ -24,9 +26,10 @@ import argparse
 import statistics
 import sys
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
-from harness import pin_to_one_core, write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, pin_to_one_core, show, spread  # first: puts the repository on sys.path
 
 from protocol.messages import JointTargets
 from protocol.posture import stand_pose
@@ -36,6 +39,10 @@ from sim.config import SimConfig
 
 GOAL_CAMERA = 3.0  # x real time
 GOAL_NO_CAMERA = 20.0  # x real time
+GOALS = [
+    Goal("rtf_camera_cpu", ">=", GOAL_CAMERA, "with the 30 Hz camera, at the default physics rate, per CPU second"),
+    Goal("rtf_no_camera_cpu", ">=", GOAL_NO_CAMERA, "without the camera, at the default physics rate, per CPU second"),
+]
 
 
 class Clock:
@@ -48,10 +55,19 @@ class Clock:
         return time.perf_counter() - self.wall, time.process_time() - self.cpu
 
 
-def rtf_simbody(config: SimConfig, sim_seconds: float, repeats: int) -> tuple[float, float, float]:
-    """Median real-time factor (wall, CPU) and median CPU ms per camera frame of a standing SimBody."""
+@dataclass
+class Repeats:
+    """One measurement's repeats: real-time factor per wall second and per CPU second (x), CPU ms per frame."""
+
+    wall: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
+    frame_ms: list[float] = field(default_factory=list)
+
+
+def rtf_simbody(config: SimConfig, sim_seconds: float, repeats: int) -> Repeats:
+    """Real-time factors (wall, CPU) and CPU ms per camera frame of a standing SimBody, per repeat."""
     targets = JointTargets(positions=np.tile(stand_pose(), (5, 1)))
-    walls, cpus, frame_ms = [], [], []
+    out = Repeats()
     for _ in range(repeats):
         with SimBody(config) as body:
             body.read()  # first frame: numba's cached kernel loads, nothing to time
@@ -62,15 +78,15 @@ def rtf_simbody(config: SimConfig, sim_seconds: float, repeats: int) -> tuple[fl
                 body.read()
                 frames += 1
             wall, cpu = clock.elapsed()
-            walls.append((body.time - start_sim) / wall)
-            cpus.append((body.time - start_sim) / cpu)
-            frame_ms.append(cpu / frames * 1e3)
-    return statistics.median(walls), statistics.median(cpus), statistics.median(frame_ms)
+            out.wall.append((body.time - start_sim) / wall)
+            out.cpu.append((body.time - start_sim) / cpu)
+            out.frame_ms.append(cpu / frames * 1e3)
+    return out
 
 
-def rtf_bare_physics(physics_hz: int, sim_seconds: float, repeats: int) -> tuple[float, float]:
-    """Median real-time factor (wall, CPU) of stepSimulation alone, same world and standing robot."""
-    walls, cpus = [], []
+def rtf_bare_physics(physics_hz: int, sim_seconds: float, repeats: int) -> Repeats:
+    """Real-time factors (wall, CPU) of stepSimulation alone, same world and standing robot, per repeat."""
+    out = Repeats()
     for _ in range(repeats):
         with SimBody(SimConfig(camera=False, physics_hz=physics_hz)) as body:
             step, steps = body.client.stepSimulation, round(sim_seconds * physics_hz)
@@ -78,13 +94,13 @@ def rtf_bare_physics(physics_hz: int, sim_seconds: float, repeats: int) -> tuple
             for _ in range(steps):
                 step()
             wall, cpu = clock.elapsed()
-            walls.append(sim_seconds / wall)
-            cpus.append(sim_seconds / cpu)
-    return statistics.median(walls), statistics.median(cpus)
+            out.wall.append(sim_seconds / wall)
+            out.cpu.append(sim_seconds / cpu)
+    return out
 
 
-def bare_render_ms(renders: int) -> float:
-    """Median CPU ms of one TinyRenderer call from the standing robot's head (no image processing)."""
+def bare_render_ms(renders: int) -> list[float]:
+    """CPU ms of each of `renders` TinyRenderer calls from the standing robot's head (no image processing)."""
     with SimBody(SimConfig()) as body:
         body.read()
         camera = body.camera
@@ -102,8 +118,8 @@ def bare_render_ms(renders: int) -> float:
                 renderer=body.client.ER_TINY_RENDERER,
                 flags=body.client.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
             )
-            times.append(time.process_time() - start)
-    return statistics.median(times) * 1e3
+            times.append((time.process_time() - start) * 1e3)
+    return times
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,38 +133,29 @@ def main(argv: list[str] | None = None) -> int:
     cam_seconds, nocam_seconds = (4.0, 15.0) if args.quick else (15.0, 60.0)
     where = pin_to_one_core() if args.pin else "one thread, not pinned"
 
-    results: dict[str, dict[str, float | str]] = {}
+    results: dict[str, dict[str, object]] = {}
     for i, hz in enumerate(rates):
         suffix = "" if i == 0 else f"_{hz}hz"
-        cam, cam_cpu, cam_ms = rtf_simbody(SimConfig(physics_hz=hz), cam_seconds, repeats)
-        nocam, nocam_cpu, nocam_ms = rtf_simbody(SimConfig(physics_hz=hz, camera=False), nocam_seconds, repeats)
-        bare, bare_cpu = rtf_bare_physics(hz, nocam_seconds / 2, repeats)
+        cam = rtf_simbody(SimConfig(physics_hz=hz), cam_seconds, repeats)
+        nocam = rtf_simbody(SimConfig(physics_hz=hz, camera=False), nocam_seconds, repeats)
+        bare = rtf_bare_physics(hz, nocam_seconds / 2, repeats)
         results[f"physics_hz{suffix}"] = {"value": float(hz), "unit": "Hz"}
-        results[f"rtf_camera{suffix}"] = {"value": cam, "unit": "x"}
-        results[f"rtf_camera_cpu{suffix}"] = {"value": cam_cpu, "unit": "x"}
-        results[f"rtf_no_camera{suffix}"] = {"value": nocam, "unit": "x"}
-        results[f"rtf_no_camera_cpu{suffix}"] = {"value": nocam_cpu, "unit": "x"}
-        results[f"baseline_rtf_bare_physics{suffix}"] = {"value": bare, "unit": "x"}
-        results[f"baseline_rtf_bare_physics_cpu{suffix}"] = {"value": bare_cpu, "unit": "x"}
-        results[f"ratio_no_camera_vs_bare_physics_cpu{suffix}"] = {"value": nocam_cpu / bare_cpu, "unit": "ratio"}
-        results[f"frame_cpu_camera{suffix}"] = {"value": cam_ms, "unit": "ms"}
-        results[f"frame_cpu_no_camera{suffix}"] = {"value": nocam_ms, "unit": "ms"}
-    results["baseline_bare_render_cpu"] = {"value": bare_render_ms(30 if args.quick else 200), "unit": "ms"}
+        results |= spread(f"rtf_camera{suffix}", cam.wall, "x")
+        results |= spread(f"rtf_camera_cpu{suffix}", cam.cpu, "x")
+        results |= spread(f"rtf_no_camera{suffix}", nocam.wall, "x")
+        results |= spread(f"rtf_no_camera_cpu{suffix}", nocam.cpu, "x")
+        results |= spread(f"baseline_rtf_bare_physics{suffix}", bare.wall, "x")
+        results |= spread(f"baseline_rtf_bare_physics_cpu{suffix}", bare.cpu, "x")
+        ratio = statistics.median(nocam.cpu) / statistics.median(bare.cpu)
+        results[f"ratio_no_camera_vs_bare_physics_cpu{suffix}"] = {"value": ratio, "unit": "ratio"}
+        results |= spread(f"frame_cpu_camera{suffix}", cam.frame_ms, "ms")
+        results |= spread(f"frame_cpu_no_camera{suffix}", nocam.frame_ms, "ms")
+    results |= spread("baseline_bare_render_cpu", bare_render_ms(30 if args.quick else 200), "ms")
 
-    width = max(map(len, results))
-    print(f"sim_rtf ({'quick, ' if args.quick else ''}{repeats} repeats, median; {where})")
-    for name, entry in results.items():
-        print(f"  {name:<{width}}  {entry['value']:10.3f} {entry['unit']}")
-    cam, nocam = results["rtf_camera_cpu"]["value"], results["rtf_no_camera_cpu"]["value"]
-    met = cam >= GOAL_CAMERA and nocam >= GOAL_NO_CAMERA  # type: ignore[operator]
-    print(
-        f"  goal at {rates[0]} Hz (camera >= {GOAL_CAMERA:g}x, no camera >= {GOAL_NO_CAMERA:g}x, CPU time): "
-        f"{'met' if met else 'NOT met'}"
-    )
-    if results["rtf_no_camera"]["value"] < 0.9 * nocam:  # type: ignore[operator]
+    show(f"sim_rtf ({'quick, ' if args.quick else ''}{repeats} repeats, median; {where})", results)
+    if results["rtf_no_camera"]["value"] < 0.9 * results["rtf_no_camera_cpu"]["value"]:  # type: ignore[operator]
         print("  warning: wall-clock figures are well below the CPU-time ones: the machine is busy")
-    write_results("sim_rtf", results)
-    return 0
+    return finish("sim_rtf", results, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
