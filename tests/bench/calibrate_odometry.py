@@ -6,7 +6,15 @@ Walks the default parameters (player/config/walk.toml) through random requests h
 by least squares, the true motion to the executed walk (MotionManager.totals, before calibration),
 summed over 0.1 s steps in the robot frame: forward = k_f * executed forward + k_b * executed backward,
 left = k_l * executed left, turn = k_t * executed turn + k_lt * executed left. `--write` stores the
-factors in walk.toml. Prints the odometry error per metre walked before and after (2 s segments).
+factors in walk.toml.
+
+Figures: the odometry error per metre walked (the summed |modelled - true| (forward, left) displacement
+over the 0.1 s steps, over the metres truly walked) with walk.toml's factors and with the fitted ones,
+and their ratio. Baseline, in the same run: the fit. Goal: walk.toml is calibrated, its factors no
+worse than a fresh fit by more than 10 % (error_ratio_walk_toml_vs_fitted <= 1.1); a regression
+(the walk changed, the factors not re-fitted) turns it red. --quick judges it too: 20 s is 200 steps
+for 5 factors, and a fit to fewer steps fits them more closely (the ratio errs high, not low).
+Results: tests/bench/results/calibrate_odometry.json (name -> {value, unit}).
 """
 
 from __future__ import annotations
@@ -15,14 +23,18 @@ import argparse
 import math
 import sys
 
-import harness  # noqa: F401 (imported for its effect, before anything of ours: the repository on sys.path)
 import numpy as np
+from harness import Goal, finish, ratio, show  # first: puts the repository on sys.path
 
 from player.motion.walk_params import DEFAULT_PATH, NUMERIC, load_walk_params, save_walk_params
 from station.walk_trial import WalkTrial, displacement
 
 SEGMENT = 2.0  # s, one random request
 STEP = 0.1  # s, the truth is summed in the robot frame over steps this short
+GOAL_RATIO = 1.1  # walk.toml's error over the fitted factors' error, at most
+GOALS = [
+    Goal("error_ratio_walk_toml_vs_fitted", "<=", GOAL_RATIO, "walk.toml's odometry factors as good as a fresh fit"),
+]
 
 
 def main() -> int:
@@ -72,13 +84,22 @@ def main() -> int:
         return float(np.sum(np.hypot(*(model - y[:, :2]).T)) / np.sum(np.hypot(y[:, 0], y[:, 1])))
 
     now = {k: getattr(params, k) for k in factors}
-    print(f"{len(rows)} steps of {STEP} s, {float(np.sum(np.hypot(y[:, 0], y[:, 1]))):.1f} m walked")
-    print(f"error per metre over {STEP} s steps: in walk.toml {error(now):.3f}, fitted {error(factors):.3f}")
-    print("fitted: " + ", ".join(f"{k} = {v}" for k, v in factors.items()))
+    walked = float(np.sum(np.hypot(y[:, 0], y[:, 1])))
+    figures: dict[str, dict[str, object]] = {
+        "simulated_seconds": {"value": args.seconds, "unit": "s"},
+        "steps": {"value": len(rows), "unit": f"steps of {STEP:g} s"},
+        "walked": {"value": walked, "unit": "m"},
+        "error_per_metre_walk_toml": {"value": error(now), "unit": "m/m"},
+        "error_per_metre_fitted": {"value": error(factors), "unit": "m/m"},
+        "error_ratio_walk_toml_vs_fitted": {"value": ratio(error(now), error(factors)), "unit": "ratio"},
+    }
+    figures |= {f"walk_toml_{k}": {"value": float(v), "unit": "factor"} for k, v in now.items()}
+    figures |= {f"fitted_{k}": {"value": float(v), "unit": "factor"} for k, v in factors.items()}
+    show(f"calibrate_odometry ({'quick, ' if args.quick else ''}{args.seconds:g} s of random walking)", figures)
     if args.write:
         save_walk_params(params.replace(**factors), DEFAULT_PATH)
         print(f"written to {DEFAULT_PATH}")
-    return 0
+    return finish("calibrate_odometry", figures, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":

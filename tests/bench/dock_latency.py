@@ -17,8 +17,16 @@ Baseline, measured in the same run: `loopback_same_bytes`, a plain thread that
 re-sends the messages the station received (the same types and sizes, freshly
 stamped) over a loopback TCP socket at the same pace, received and decoded the
 same way. The ratio dock / baseline is what the dock's queues and threads add
-over the bare socket and codec. Goal: 30 Hz camera and a median latency under
-20 ms. Results: tests/bench/results/dock_latency.json (name -> {value, unit}).
+over the bare socket and codec.
+
+The measuring time is cut into WINDOWS equal windows; the camera rate and each
+latency median are the median over the windows, their smallest and largest
+beside them. Goals: 30 Hz camera (camera_fps >= 29 Hz) and a median latency under
+20 ms, both wall-clock promises to the user of a realtime player (no baseline
+measures the same thing: the loopback ratio is recorded, not judged); --quick
+judges them too (8 s of every stream is thousands of messages). A ping that
+gets no answer within 2 s is counted (ping_timeouts), not timed.
+Results: tests/bench/results/dock_latency.json (name -> {value, unit}).
 """
 
 from __future__ import annotations
@@ -32,19 +40,25 @@ import threading
 import time
 from collections import defaultdict
 
-from harness import write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, ratio, show, spread  # first: puts the repository on sys.path
 
 from protocol.codec import Envelope, encode
 from protocol.framing import Connection, frame
 from protocol.messages import PLAYER_STREAMS, CameraImage, PlayerStatus
 from protocol.schema import Message
 from station.address import parse_address
-from station.link import PlayerLink
+from station.link import CommandTimeout, PlayerLink
 from station.player_process import PlayerProcess, free_port
 from station.ui import EVERY_MESSAGE
 
 GOAL_FPS = 29.0  # Hz: 30 Hz camera, allowing for the odd late frame
-GOAL_MEDIAN_MS = 20.0
+GOAL_MEDIAN_MS = 20.0  # ms, over every stream
+WINDOWS = 5  # the measuring time is cut into this many windows, each a repeat
+PING_TIMEOUT = 2.0  # s
+GOALS = [
+    Goal("camera_fps", ">=", GOAL_FPS, "30 Hz camera at the station, Hz"),
+    Goal("latency_median_all_streams", "<", GOAL_MEDIAN_MS, "median latency over every stream, ms"),
+]
 
 
 class Recorder:
@@ -70,13 +84,22 @@ class Recorder:
         return (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
 
 
+def by_window(times: list[float], values: list[float], start: float, end: float) -> list[list[float]]:
+    """`values` sorted into WINDOWS equal windows of [start, end] by their `times` (s)."""
+    out: list[list[float]] = [[] for _ in range(WINDOWS)]
+    width = (end - start) / WINDOWS
+    for at, value in zip(times, values):
+        out[min(WINDOWS - 1, max(0, int((at - start) / width)))].append(value)
+    return out
+
+
 def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))] if ordered else float("nan")
 
 
-def measure_dock(host: str, port: int, seconds: float) -> tuple[Recorder, list[float], PlayerStatus | None]:
-    """Station-side figures over `seconds`: the recorder, ping round trips (s), the last PlayerStatus."""
+def measure_dock(host: str, port: int, seconds: float) -> tuple[Recorder, list[float], int, PlayerStatus | None]:
+    """Station-side figures over `seconds`: the recorder, ping round trips (s), pings unanswered, the last status."""
     recorder = Recorder()
     statuses: list[PlayerStatus] = []
     link = PlayerLink(host, port, streams={s: EVERY_MESSAGE for s in PLAYER_STREAMS}, name="bench")
@@ -88,14 +111,18 @@ def measure_dock(host: str, port: int, seconds: float) -> tuple[Recorder, list[f
         time.sleep(min(2.0, seconds / 5))  # warm up: first frames, subscription in effect
         recorder.recording = True
         pings: list[float] = []
+        timeouts = 0
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             started = time.perf_counter()
-            link.command("ping", timeout=2.0)
-            pings.append(time.perf_counter() - started)
+            try:
+                link.command("ping", timeout=PING_TIMEOUT)
+                pings.append(time.perf_counter() - started)
+            except CommandTimeout:
+                timeouts += 1
             time.sleep(random.uniform(0.1, 0.3))  # not a multiple of the frame period: no phase locking
         recorder.recording = False
-    return recorder, pings, statuses[-1] if statuses else None
+    return recorder, pings, timeouts, statuses[-1] if statuses else None
 
 
 def measure_baseline(sample: list[tuple[float, Message]]) -> list[float]:
@@ -142,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
         player = PlayerProcess(port, seed=1, quiet=True).start()
         player.wait_listening(60.0)
     try:
-        recorder, pings, status = measure_dock(host, port, seconds)
+        recorder, pings, timeouts, status = measure_dock(host, port, seconds)
     finally:
         if player is not None:
             player.stop()
@@ -151,20 +178,30 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     baseline = measure_baseline(recorder.sample)
 
+    received = [at for at, _ in recorder.sample]
+    start, end = received[0], received[-1]
     everything = [x for values in recorder.latencies.values() for x in values]
-    dock_median = statistics.median(everything)
-    base_median = statistics.median(baseline)
-    camera = recorder.latencies[CameraImage.TYPE]
-    results: dict[str, dict[str, float | str]] = {
-        "camera_fps": {"value": recorder.rate(CameraImage.TYPE), "unit": "Hz"},
-        "latency_median_all_streams": {"value": dock_median * 1e3, "unit": "ms"},
+    every_time = [t for values in recorder.arrivals.values() for t in values]
+    camera_times, camera = recorder.arrivals[CameraImage.TYPE], recorder.latencies[CameraImage.TYPE]
+    window_s = (end - start) / WINDOWS
+    windows_all = [statistics.median(w) * 1e3 for w in by_window(every_time, everything, start, end) if w]
+    windows_camera = [statistics.median(w) * 1e3 for w in by_window(camera_times, camera, start, end) if w]
+    windows_base = [statistics.median(w) * 1e3 for w in by_window(received, baseline, start, end) if w]
+    windows_fps = [len(w) / window_s for w in by_window(camera_times, camera_times, start, end)]
+    results: dict[str, dict[str, object]] = {
+        **spread("camera_fps", windows_fps, "Hz"),
+        **spread("latency_median_all_streams", windows_all, "ms"),
         "latency_p95_all_streams": {"value": percentile(everything, 0.95) * 1e3, "unit": "ms"},
-        "latency_median_camera_image": {"value": statistics.median(camera) * 1e3, "unit": "ms"},
+        **spread("latency_median_camera_image", windows_camera, "ms"),
         "latency_p95_camera_image": {"value": percentile(camera, 0.95) * 1e3, "unit": "ms"},
-        "baseline_loopback_same_bytes_latency_median": {"value": base_median * 1e3, "unit": "ms"},
+        **spread("baseline_loopback_same_bytes_latency_median", windows_base, "ms"),
         "baseline_loopback_same_bytes_latency_p95": {"value": percentile(baseline, 0.95) * 1e3, "unit": "ms"},
-        "latency_ratio_dock_vs_baseline": {"value": dock_median / base_median, "unit": "x"},
-        "ping_round_trip_median": {"value": statistics.median(pings) * 1e3, "unit": "ms"},
+        "latency_ratio_dock_vs_baseline": {
+            "value": ratio(statistics.median(windows_all), statistics.median(windows_base)),
+            "unit": "x",
+        },  # fmt: skip
+        **(spread("ping_round_trip", [p * 1e3 for p in pings], "ms") if pings else {}),
+        "ping_timeouts": {"value": timeouts, "unit": f"pings unanswered within {PING_TIMEOUT:g} s"},
         "messages_per_second": {"value": len(everything) / seconds, "unit": "Hz"},
     }
     for stream in PLAYER_STREAMS:
@@ -174,16 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         results["player_real_time_factor"] = {"value": status.real_time_factor, "unit": "x"}
         results["player_camera_fps"] = {"value": status.camera_fps, "unit": "Hz"}
         results["player_dropped"] = {"value": float(status.dropped), "unit": "messages"}
-
-    width = max(map(len, results))
-    print(f"dock_latency ({seconds:g} s, every stream at full rate)")
-    for name, entry in results.items():
-        print(f"  {name:<{width}}  {entry['value']:10.3f} {entry['unit']}")
-    fps, median_ms = results["camera_fps"]["value"], dock_median * 1e3
-    met = fps >= GOAL_FPS and median_ms < GOAL_MEDIAN_MS  # type: ignore[operator]
-    print(f"  goal (camera >= {GOAL_FPS:g} Hz, median < {GOAL_MEDIAN_MS:g} ms): {'met' if met else 'NOT met'}")
-    write_results("dock_latency", results)
-    return 0
+    show(f"dock_latency ({seconds:g} s in {WINDOWS} windows, every stream at full rate)", results)
+    return finish("dock_latency", results, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":

@@ -9,8 +9,9 @@ with the same system (its consequent universes have the same 101 points, its ant
 about 1000; no result cache, the inputs never repeat), one compute() per row. Random balls at 0.1..5 m
 and -pi..pi rad. Figures are medians over repeats, per CPU second of this process (other load on
 the shared machine does not change them; numpy's BLAS is held to one thread); the ratios are
-ours / scikit-fuzzy's.
-Goal: a single evaluation well inside a camera frame: at least 1,000 a second (1 ms of the 33 ms).
+ours / scikit-fuzzy's. Each rate is the median of the repeats, the smallest and largest beside it.
+Goal: a single evaluation well inside a camera frame: at least 1,000 a second (1 ms of the 33 ms), per
+CPU second; --quick judges it too (fewer rows, the same measurement).
 Results: tests/bench/results/fis.json (name -> {value, unit}).
 """
 
@@ -21,17 +22,19 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
 for _threads in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_threads, "1")  # one thread: CPU time is then the time of one core (read at numpy's import)
 
 import numpy as np  # noqa: E402
-from harness import write_results  # noqa: E402  before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, show, spread  # noqa: E402  first: puts the repository on sys.path
 
 from player.planner.fis import FisEngine, load_fis  # noqa: E402
 from player.planner.head_tracking import DEFAULT_FIS  # noqa: E402
 
 GOAL_SINGLE = 1000.0  # evaluations/s
+GOALS = [Goal("single", ">=", GOAL_SINGLE, "one row at a time, well inside a camera frame, per CPU second")]
 
 
 def random_rows(count: int, seed: int) -> np.ndarray:
@@ -39,14 +42,14 @@ def random_rows(count: int, seed: int) -> np.ndarray:
     return np.column_stack([rng.uniform(0.1, 5.0, count), rng.uniform(-np.pi, np.pi, count)])
 
 
-def rate(run, count: int, repeats: int) -> float:
-    """Median of `repeats` runs of run(seed) doing `count` evaluations: evaluations per CPU second."""
-    rates = []
+def rates(run: Callable[[int], None], count: int, repeats: int) -> list[float]:
+    """Evaluations per CPU second of each of `repeats` runs of run(seed), each doing `count` evaluations."""
+    out = []
     for r in range(repeats):
         start = time.process_time()
         run(r)
-        rates.append(count / (time.process_time() - start))
-    return statistics.median(rates)
+        out.append(count / (time.process_time() - start))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,29 +78,22 @@ def main(argv: list[str] | None = None) -> int:
         for row in random_rows(n_sk, 1000 + seed):
             sk.run(row)
 
-    single = rate(ours_single, n_single, repeats)
-    vectorised = rate(ours_vectorised, n_vector, repeats)
-    baseline = rate(skfuzzy_single, n_sk, repeats)
-    results = {
+    single = rates(ours_single, n_single, repeats)
+    vectorised = rates(ours_vectorised, n_vector, repeats)
+    baseline = rates(skfuzzy_single, n_sk, repeats)
+    single_median, baseline_median = statistics.median(single), statistics.median(baseline)
+    results: dict[str, dict[str, object]] = {
         "rules": {"value": float(len(system.rules)), "unit": "rules"},
-        "single": {"value": single, "unit": "evaluations/s"},
-        "vectorised": {"value": vectorised, "unit": "evaluations/s"},
-        "baseline_skfuzzy_single": {"value": baseline, "unit": "evaluations/s"},
-        "ratio_single_vs_skfuzzy": {"value": single / baseline, "unit": "ratio"},
-        "ratio_vectorised_vs_skfuzzy": {"value": vectorised / baseline, "unit": "ratio"},
-        "single_cpu_time": {"value": 1e6 / single, "unit": "us"},
+        **spread("single", single, "evaluations/s"),
+        **spread("vectorised", vectorised, "evaluations/s"),
+        **spread("baseline_skfuzzy_single", baseline, "evaluations/s"),
+        "ratio_single_vs_skfuzzy": {"value": single_median / baseline_median, "unit": "ratio"},
+        "ratio_vectorised_vs_skfuzzy": {"value": statistics.median(vectorised) / baseline_median, "unit": "ratio"},
+        "single_cpu_time": {"value": 1e6 / single_median, "unit": "us"},
     }
-    print(
-        f"fis: {DEFAULT_FIS.name}, {len(system.rules)} rules ({'quick, ' if args.quick else ''}{repeats} repeats, "
-        "median)"
-    )
-    width = max(len(k) for k in results)
-    for name, entry in results.items():
-        print(f"  {name:<{width}}  {entry['value']:14.1f} {entry['unit']}")
-    verdict = "met" if single >= GOAL_SINGLE else "NOT met"
-    print(f"  goal: single >= {GOAL_SINGLE:.0f} evaluations/s: {verdict}")
-    write_results("fis", results)
-    return 0
+    title = f"fis: {DEFAULT_FIS.name}, {len(system.rules)} rules ({'quick, ' if args.quick else ''}{repeats} repeats)"
+    show(title, results)
+    return finish("fis", results, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":

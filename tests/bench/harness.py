@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import os
 import platform
 import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -85,7 +86,7 @@ def write_results(name: str, figures: Mapping[str, Mapping[str, object]]) -> Pat
     check_figures(figures, str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(figures, indent=2) + "\n")
-    print(f"results written to {path.relative_to(ROOT)}")
+    print(f"results written to {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
     return path
 
 
@@ -108,35 +109,52 @@ def ratio(numerator: float, denominator: float) -> float | None:
 
 
 SPREAD_SUFFIXES = ("_min", "_max", "_repeats")  # the figures `spread` adds beside a median
+Row = tuple[str, str, str, str]  # a figure as shown: name, value, unit, spread (or "")
+
+
+def about_the_run(name: str) -> bool:
+    """Whether `name` is a figure `finish` adds about the run (machine, date, verdicts, quick), not a measurement."""
+    return name == "quick" or name.startswith(RUN_PREFIXES)
 
 
 def spread_of(figures: Mapping[str, Mapping[str, object]], name: str) -> str:
-    """`(min .. max, n runs)` when `spread` made `name`, else ""."""
+    """`min .. max, n runs` when `spread` made `name`, else ""."""
     if not all(name + suffix in figures for suffix in SPREAD_SUFFIXES):
         return ""
     low, high, runs = (format_value(figures[name + suffix]["value"]) for suffix in SPREAD_SUFFIXES)
-    return f"({low} .. {high}, {runs} runs)"
+    return f"{low} .. {high}, {runs} runs"
+
+
+def rows(figures: Mapping[str, Mapping[str, object]], names: Iterable[str] | None = None) -> list[Row]:
+    """(name, value, unit, spread) of the figures `names` (default: every measurement, none about the run), the
+    values formatted; a median made by `spread` carries its spread, and its _min/_max/_repeats no rows of their own."""
+    chosen = [n for n in figures if not about_the_run(n)] if names is None else list(names)
+    folded = {name + suffix for name in chosen if spread_of(figures, name) for suffix in SPREAD_SUFFIXES}
+    return [
+        (name, format_value(figures[name]["value"]), str(figures[name]["unit"]), spread_of(figures, name))
+        for name in chosen
+        if name not in folded
+    ]
 
 
 def show(title: str, figures: Mapping[str, Mapping[str, object]], names: Iterable[str] | None = None) -> None:
-    """Print `title`, then the figures `names` (default: all) as `name  value unit`, aligned; a median made by
-    `spread` gets its spread on its line, and its _min/_max/_repeats figures no lines of their own."""
-    chosen = list(figures) if names is None else list(names)
-    companions = {name + suffix for name in chosen if spread_of(figures, name) for suffix in SPREAD_SUFFIXES}
-    chosen = [name for name in chosen if name not in companions]
+    """Print `title`, then `rows(figures, names)` aligned: `name  value unit  (min .. max, n runs)`."""
     print(title)
-    if not chosen:
-        return
-    width = max(map(len, chosen))
-    for name in chosen:
-        entry = figures[name]
-        line = f"  {name:<{width}}  {format_value(entry['value']):>12} {entry['unit']}  {spread_of(figures, name)}"
-        print(line.rstrip())
+    table = rows(figures, names)
+    width = max((len(row[0]) for row in table), default=0)
+    for name, value, unit, spread_text in table:
+        print(f"  {name:<{width}}  {value:>12} {unit}  {f'({spread_text})' if spread_text else ''}".rstrip())
+
+
+OPS: dict[str, Callable[[float, float], bool]] = {
+    ">=": operator.ge, "<=": operator.le, "==": operator.eq, ">": operator.gt, "<": operator.lt,
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Goal:
-    """A target on one figure: `figure` `op` `target`, e.g. Goal("ratio_rle_over_grow", ">=", 2.0, "...").
+    """A target on one figure: `figure` `op` `target`, e.g. Goal("ratio_rle_over_grow", ">=", 2.0, "...");
+    `op` is one of OPS (>=, <=, ==, >, <).
 
     `text` says what it means to a reader; `quick=False` marks a goal that a --quick run cannot judge
     honestly, and `why_not_quick` says why (printed when it is skipped).
@@ -150,8 +168,8 @@ class Goal:
     why_not_quick: str = ""
 
     def __post_init__(self) -> None:
-        if self.op not in (">=", "<=", "=="):
-            raise ValueError(f"goal on {self.figure!r}: op {self.op!r} is not one of >=, <=, ==")
+        if self.op not in OPS:
+            raise ValueError(f"goal on {self.figure!r}: op {self.op!r} is not one of {', '.join(OPS)}")
 
     def label(self) -> str:
         """The goal as one short line: `text (figure op target)`."""
@@ -165,13 +183,7 @@ class Goal:
         value = None if entry is None else entry.get("value")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
             return "NOT met"
-        if self.op == ">=":
-            ok = value >= self.target
-        elif self.op == "<=":
-            ok = value <= self.target
-        else:
-            ok = value == self.target
-        return "met" if ok else "NOT met"
+        return "met" if OPS[self.op](value, self.target) else "NOT met"
 
 
 def machine() -> dict[str, dict[str, object]]:

@@ -17,9 +17,11 @@ Rows, per kick, in the same run:
 Figures per row: median ball travel (m, from where the ball lay when the kick action began to where it
 stopped, or where it was ROLL_TIME later), median direction error (deg, |direction - intended|, the
 direction in the robot's frame when the kick action began), median set-up time (s) and the runs in which
-the robot fell. Goal: the forward kick's median travel >= 1 m.
+the robot fell. Goal: the forward kick's median travel >= 1 m (simulated, so the machine does not move it).
+The wall seconds a run takes are recorded as their median with the spread.
 
---quick: the forward kick only, 3 runs a row (about 10 s). Results: tests/bench/results/kicks.json.
+--quick: the forward kick only, 3 runs a row (about 10 s; the first 3 of the full run's starts), which
+judges the goal too. Results: tests/bench/results/kicks.json.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import sys
 import time
 from pathlib import Path
 
-from harness import write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, ratio, spread  # first: puts the repository on sys.path
 
 from player.motion.special_actions import load_action
 from player.planner.params import PlannerParams
@@ -43,6 +45,7 @@ BASELINE_DIR = Path(__file__).resolve().parent / "baseline_actions"
 #: The kicks and the direction each is meant to send the ball (deg, CCW from the robot's forward).
 KICKS = {"kick_forward": 0.0, "head_kick": 90.0, "kick_left": 90.0, "kick_right": -90.0}
 GOAL_TRAVEL = 1.0  # m, the forward kick's median
+GOALS = [Goal("kick_forward_travel_median", ">=", GOAL_TRAVEL, "the forward kick's median ball travel, m")]
 BALL_JITTER = 0.01  # m, the held ball's offset from the middle of the chest, either way (uniform)
 
 
@@ -136,17 +139,12 @@ def main(argv: list[str] | None = None) -> int:
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
             print(f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
                   f"{falls} of {len(rows)} fell")  # fmt: skip
-        base = figures[f"{name}_baseline_travel_median"]["value"]
-        ratio = figures[f"{name}_travel_median"]["value"] / base if base else None  # type: ignore[operator]
-        figures[f"{name}_travel_ratio_vs_baseline"] = {"value": ratio, "unit": "x"}
-    if "kick_forward" in kicks:
-        travel = float(figures["kick_forward_travel_median"]["value"])  # type: ignore[arg-type]
-        verdict = "met" if travel >= GOAL_TRAVEL else "NOT met"
-        print(f"\nforward kick: median travel {travel:.2f} m (goal >= {GOAL_TRAVEL:.0f} m: {verdict})")
+        travel_ratio = ratio(figures[f"{name}_travel_median"]["value"],  # type: ignore[arg-type]
+                             figures[f"{name}_baseline_travel_median"]["value"])  # type: ignore[arg-type]  # fmt: skip
+        figures[f"{name}_travel_ratio_vs_baseline"] = {"value": travel_ratio, "unit": "x"}
     print(f"wall time {wall:.0f} s with {args.workers} workers")
-    figures["wall_time"] = {"value": wall, "unit": "s"}
-    write_results("kicks", figures)
-    return 0
+    figures |= spread("trial_wall_time", [float(o["wall"]) for o in outcomes], "s")  # type: ignore[arg-type]
+    return finish("kicks", figures, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
