@@ -9,9 +9,12 @@ Per gait x locus (the other parameters as in player/config/walk.toml):
   feet after each) and the odometry error, |odometry displacement - true displacement| summed over the
   2 s segments, per metre truly walked.
 Goals: the default trot with the hermite locus walks >= 0.15 m/s forward with no falls, and its odometry
-error is < 10 % of the distance. Baseline in the same run: the rectangular locus (and trapezoidal,
-half-ellipse) at equal other parameters; the report's claim (Sec. 6.3.1) is that hermite beats them, so
-the ratios hermite / other are printed per gait (median over gaits too).
+error is < 10 % of the distance. All three are simulated figures (the machine does not move them).
+--quick judges speed and falls (a fall in 15 s is a fall), not the odometry error: 15 s of random
+walking is about 2 m in 7 segments, too little to tell 9 % from 11 %. Baseline in the same run: the
+rectangular locus (and trapezoidal, half-ellipse) at equal other parameters; the report's claim (Sec.
+6.3.1) is that hermite beats them, so the ratios hermite / other are printed per gait (median over gaits
+too) and recorded; they are not a goal of this project.
 Results: tests/bench/results/locomotion.json (name -> {value, unit}).
 """
 
@@ -25,7 +28,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from harness import write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish  # first: puts the repository on sys.path
 
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
@@ -33,7 +36,13 @@ from player.motion.walk_params import load_walk_params
 from station.walk_trial import Displacement, WalkTrial, displacement
 
 GOAL_SPEED = 0.15  # m/s, default trot + hermite
-GOAL_ODOMETRY = 0.10  # odometry error per metre walked
+GOAL_ODOMETRY = 0.10  # m/m, odometry error per metre walked
+GOALS = [
+    Goal("trot_hermite_forward", ">=", GOAL_SPEED, "default trot + hermite forward speed, m/s"),
+    Goal("trot_hermite_falls", "==", 0, "default trot + hermite falls in the random walk"),
+    Goal("trot_hermite_odometry_error", "<", GOAL_ODOMETRY, "default trot + hermite odometry error, m/m", quick=False,
+         why_not_quick="15 s of random walking (about 2 m) is too little to judge an error near 10 %"),
+]  # fmt: skip
 SEGMENT = 2.0  # s, one random request
 
 
@@ -154,19 +163,8 @@ def main() -> int:
             each = ", ".join(f"{x:.2f}" for x in ratios)
             print(f"  vs {other:13s}: median {med:.2f} over {len(ratios)} gaits ({each})")
             figures[f"hermite_vs_{other}_forward_ratio_median"] = {"value": med, "unit": "ratio"}
-    default = results[("trot", "hermite")]
-    speed_ok = default["forward"] >= GOAL_SPEED and default["falls"] == 0
-    odo_ok = default["odometry_error"] < GOAL_ODOMETRY
-    print(f"\ngoal: trot + hermite forward {default['forward']:.3f} m/s >= {GOAL_SPEED} with no falls "
-          f"({default['falls']:.0f}): {'met' if speed_ok else 'NOT met'}")  # fmt: skip
-    odo = f"{100 * default['odometry_error']:.1f} % < {100 * GOAL_ODOMETRY:.0f} %"
-    print(f"goal: odometry error {odo}: {'met' if odo_ok else 'NOT met'}")
-    figures["goal_speed_met"] = {"value": float(speed_ok), "unit": "bool"}
-    figures["goal_odometry_met"] = {"value": float(odo_ok), "unit": "bool"}
-    figures["wall_s"] = {"value": time.perf_counter() - started, "unit": "s"}
-    print(f"wall time {figures['wall_s']['value']:.0f} s")
-    write_results("locomotion", figures)
-    return 0
+    print(f"wall time {time.perf_counter() - started:.0f} s")
+    return finish("locomotion", figures, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
