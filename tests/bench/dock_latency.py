@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             player.stop()
     if not recorder.latencies.get(CameraImage.TYPE):
         print("dock_latency: no camera image arrived", file=sys.stderr)
-        return 1
+        return finish("dock_latency", {"camera_fps": {"value": 0.0, "unit": "Hz"}}, GOALS, quick=args.quick)
     baseline = measure_baseline(recorder.sample)
 
     received = [at for at, _ in recorder.sample]
@@ -199,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
         "latency_ratio_dock_vs_baseline": {
             "value": ratio(statistics.median(windows_all), statistics.median(windows_base)),
             "unit": "x",
-        },  # fmt: skip
+        },
         **(spread("ping_round_trip", [p * 1e3 for p in pings], "ms") if pings else {}),
         "ping_timeouts": {"value": timeouts, "unit": f"pings unanswered within {PING_TIMEOUT:g} s"},
         "messages_per_second": {"value": len(everything) / seconds, "unit": "Hz"},

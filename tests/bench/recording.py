@@ -4,10 +4,13 @@
 
 1. Recording. `python -m player --sim --realtime --record DIR` (every stream, camera on)
    runs for a while; a station link listens to its player_status only. Figures: the
-   player's camera frame rate and Core time per frame (medians of its status reports),
+   player's camera frame rate and Core time per frame (medians of its status reports,
+   with the smallest and largest),
    and log frames dropped: for each per-frame stream, camera frames the player ran
    minus messages in the log. Baseline: the same player without --record, measured
-   in the same run; ratio recording / baseline. Goal: 30 Hz, no dropped log frames.
+   in the same run; ratio recording / baseline. Goals: 30 Hz, judged as the ratio
+   recording / baseline >= 0.96 (29 Hz of 30: recording costs no camera frames; a busy machine
+   slows both players alike), and no dropped log frames.
 2. Size: bytes per minute of log time of that recording (every stream, raw frames).
 3. Seek. A ten-minute log is made from the recording by repeating its messages with
    shifted times and frame numbers (10 real minutes would take 10 minutes; the
@@ -15,14 +18,18 @@
    Seek time = a random time asked of station.replay.Replay until every monitor of a
    real StationUI has been handed the state at that time (the newest message of each
    stream, the last log lines), including opening no file (the log is open) and the
-   chunk cache cold for the place (a random place). Median, p95, max of 60 seeks,
-   by time and by camera frame number. Baseline: the mcap package's own reader asked
-   for the messages up to that time (what a reader without our index does: read from
-   the start). Goal: at most 100 ms. The file was just written: the OS page cache is warm.
+   chunk cache cold for the place (a random place). Median (with min and max) and
+   p95 of 60 seeks, by time and by camera frame number. Baseline: the mcap package's
+   own reader asked for the messages up to that time (what a reader without our
+   index does: read from the start). Goal: at most 100 ms (p95, by time and by frame), on the 10-minute log;
+   --quick skips it (a 2-minute log is shorter to search). The file was just written:
+   the OS page cache is warm.
 4. Replay at 10x. The replay plays that log at 10x into the StationUI, with the render
    loop at 10 Hz, for a while: achieved speed = log seconds shown per wall second.
    Baseline: the reader alone decoding every message in order (the most any replay
-   could do). Goal: 10x sustained.
+   could do). Goal: 10x sustained (achieved / requested >= 0.97).
+
+Every goal but the seek's is judged under --quick too (the same measurement, shorter).
 
 Results: tests/bench/results/recording.json (name -> {value, unit}).
 """
@@ -41,7 +48,7 @@ import time
 from pathlib import Path
 
 import viser
-from harness import write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, ratio, show, spread  # first: puts the repository on sys.path
 from mcap.reader import make_reader
 
 from protocol.codec import decode
@@ -51,9 +58,18 @@ from station.link import PlayerLink
 from station.player_process import PlayerProcess, free_port
 from station.ui import StationUI
 
-GOAL_FPS = 29.0  # Hz: 30 Hz camera, allowing for the odd late frame
-GOAL_SEEK_MS = 100.0
-GOAL_SPEED = 10.0
+GOAL_FPS_RATIO = 0.96  # camera rate recording / not recording: 29 Hz of 30, allowing for the odd late frame
+GOAL_SEEK_MS = 100.0  # ms, p95
+GOAL_SPEED = 10.0  # x real time, the replay speed asked for
+GOAL_SPEED_RATIO = 0.97  # achieved / asked
+NOT_QUICK_SEEK = "--quick seeks a 2-minute log, the goal is for 10 minutes"
+GOALS = [
+    Goal("camera_fps_ratio_recording_vs_baseline", ">=", GOAL_FPS_RATIO, "30 Hz while recording, as without"),
+    Goal("log_frames_dropped", "==", 0, "no dropped log frames"),
+    Goal("seek_by_time_p95", "<=", GOAL_SEEK_MS, "seek by time, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
+    Goal("seek_by_frame_p95", "<=", GOAL_SEEK_MS, "seek by frame, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
+    Goal("replay_ratio_10x_vs_requested", ">=", GOAL_SPEED_RATIO, "replay at 10x sustained"),
+]
 PER_FRAME = ("camera_image", "joint_states", "odometry", "ground_truth", "game_state")
 
 
@@ -79,8 +95,9 @@ def run_player(seconds: float, record: Path | None) -> tuple[list[PlayerStatus],
     return statuses[2:] or statuses, log  # the first reports include start-up
 
 
-def steady(statuses: list[PlayerStatus], field: str) -> float:
-    return statistics.median(getattr(s, field) for s in statuses) if statuses else float("nan")
+def steady(statuses: list[PlayerStatus], field: str) -> list[float]:
+    """The player's `field` in each status report (about one a second); [nan] when there were none."""
+    return [float(getattr(s, field)) for s in statuses] or [float("nan")]
 
 
 def dropped_frames(log: Path) -> tuple[int, int, dict[str, int]]:
@@ -121,7 +138,8 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def measure_seeks(path: Path, count: int) -> dict[str, float]:
+def measure_seeks(path: Path, count: int) -> tuple[float, dict[str, list[float]]]:
+    """Ms to open `path` in a StationUI, and per seek (ms): `by_time`, `by_frame` and the baseline `naive`."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     ui = StationUI(server, "bench", command=None)
     replay = ui.tools.replay
@@ -155,16 +173,7 @@ def measure_seeks(path: Path, count: int) -> dict[str, float]:
     finally:
         ui.tools.stop()
         server.stop()
-    return {
-        "open_ms": open_ms,
-        "by_time": statistics.median(by_time),
-        "by_time_p95": percentile(by_time, 0.95),
-        "by_time_max": max(by_time),
-        "by_frame": statistics.median(by_frame),
-        "by_frame_p95": percentile(by_frame, 0.95),
-        "by_frame_max": max(by_frame),
-        "naive": statistics.median(naive),
-    }
+    return open_ms, {"by_time": by_time, "by_frame": by_frame, "naive": naive}
 
 
 def measure_replay(path: Path, seconds: float) -> dict[str, float]:
@@ -211,10 +220,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     seconds = 12.0 if args.quick else 60.0
     minutes = 2.0 if args.quick else 10.0
-    results: dict[str, dict[str, float | str]] = {}  # name -> {value: float, unit: str}
+    results: dict[str, dict[str, object]] = {}  # name -> {value: float, unit: str}
 
-    def put(name: str, value: float, unit: str) -> None:
-        results[name] = {"value": float(value), "unit": unit}
+    def put(name: str, value: float | None, unit: str) -> None:
+        """Record a figure; an undefined one (None, nan: nothing to divide by) is null."""
+        results[name] = {"value": None if value is None or value != value else float(value), "unit": unit}
 
     with tempfile.TemporaryDirectory(prefix="bench-recording-") as tmp:
         folder = Path(tmp)
@@ -225,13 +235,12 @@ def main(argv: list[str] | None = None) -> int:
         ran, missing, counts = dropped_frames(log)
         with LogReader(log) as reader:
             size, duration = log.stat().st_size, reader.duration
-        put("camera_fps_recording", steady(rec_status, "camera_fps"), "Hz")
-        put("camera_fps_baseline_no_recording", steady(base_status, "camera_fps"), "Hz")
-        put("camera_fps_ratio_recording_vs_baseline", steady(rec_status, "camera_fps") / steady(base_status,
-            "camera_fps"), "x")  # fmt: skip
-        put("core_ms_recording", steady(rec_status, "core_ms"), "ms")
-        put("core_ms_baseline_no_recording", steady(base_status, "core_ms"), "ms")
-        put("core_ms_ratio_recording_vs_baseline", steady(rec_status, "core_ms") / steady(base_status, "core_ms"), "x")
+        for field, unit in (("camera_fps", "Hz"), ("core_ms", "ms")):
+            recording, baseline = steady(rec_status, field), steady(base_status, field)
+            results |= spread(f"{field}_recording", recording, unit)
+            results |= spread(f"{field}_baseline_no_recording", baseline, unit)
+            put(f"{field}_ratio_recording_vs_baseline", ratio(statistics.median(recording),
+                statistics.median(baseline)), "x")  # fmt: skip
         put("log_frames_run", ran, "frames")
         put("log_frames_dropped", missing, "messages")
         put("log_streams", len(counts), "streams")
@@ -245,16 +254,14 @@ def main(argv: list[str] | None = None) -> int:
             put("long_log_minutes", reader.duration / 60, "min")
             put("long_log_size", long_log.stat().st_size / 1e6, "MB")
             put("long_log_messages", len(reader), "messages")
-        seeks = measure_seeks(long_log, 20 if args.quick else 60)
-        put("log_open", seeks["open_ms"], "ms")
-        put("seek_by_time_median", seeks["by_time"], "ms")
-        put("seek_by_time_p95", seeks["by_time_p95"], "ms")
-        put("seek_by_time_max", seeks["by_time_max"], "ms")
-        put("seek_by_frame_median", seeks["by_frame"], "ms")
-        put("seek_by_frame_p95", seeks["by_frame_p95"], "ms")
-        put("seek_by_frame_max", seeks["by_frame_max"], "ms")
-        put("seek_baseline_mcap_read_to_time_median", seeks["naive"], "ms")
-        put("seek_ratio_baseline_vs_ours", seeks["naive"] / seeks["by_time"], "x")
+        open_ms, seeks = measure_seeks(long_log, 20 if args.quick else 60)
+        put("log_open", open_ms, "ms")
+        for way in ("by_time", "by_frame"):
+            results |= spread(f"seek_{way}", seeks[way], "ms")
+            put(f"seek_{way}_p95", percentile(seeks[way], 0.95), "ms")
+        results |= spread("seek_baseline_mcap_read_to_time", seeks["naive"], "ms")
+        put("seek_ratio_baseline_vs_ours", ratio(statistics.median(seeks["naive"]),
+            statistics.median(seeks["by_time"])), "x")  # fmt: skip
 
         print("replay: 10x into the monitors ...")
         replay = measure_replay(long_log, 8.0 if args.quick else 30.0)
@@ -263,21 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         put("replay_baseline_decode_only_speed", replay["decode_only_speed"], "x")
         put("replay_ratio_10x_vs_requested", replay["speed"] / GOAL_SPEED, "x")
 
-    width = max(len(k) for k in results)
-    for name, figure in results.items():
-        print(f"{name:<{width}}  {figure['value']:12.2f} {figure['unit']}")
-    value = {name: figure["value"] for name, figure in results.items()}
-    worst_seek = max(value["seek_by_time_p95"], value["seek_by_frame_p95"])
-    verdicts = [
-        ("30 Hz while recording", value["camera_fps_recording"] >= GOAL_FPS),
-        ("no dropped log frames", value["log_frames_dropped"] == 0),
-        (f"seek <= {GOAL_SEEK_MS:g} ms (p95, by time and by frame)", worst_seek <= GOAL_SEEK_MS),
-        ("replay at 10x", value["replay_10x_achieved_speed"] >= 0.97 * GOAL_SPEED),
-    ]
-    for what, ok in verdicts:
-        print(f"goal {what}: {'met' if ok else 'NOT met'}")
-    write_results("recording", results)
-    return 0
+    show(f"recording ({'quick' if args.quick else 'full'} run)", results)
+    return finish("recording", results, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
