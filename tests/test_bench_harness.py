@@ -172,7 +172,8 @@ def test_report_renders_full_runs_into_markdown(results_dir: Path, tmp_path: Pat
     assert page.startswith("# Benchmark results")
     assert "## alpha" in page and "## beta" in page
     assert "Full run" in page and "Quick run" not in page
-    assert f"cpu: {harness.machine()['machine_cpu']['value']}" in page
+    machine = harness.machine()
+    assert f"Machine: {machine['machine_cpu']['value']}, {machine['machine_cores']['value']} cores, Python" in page
     assert "| fast enough (speed >= 1) | met |" in page
     assert "| accurate enough (error <= 0.1) | **NOT met** |" in page
     assert "| speed | 2 | m/s | 1.5 .. 2.5, 3 runs |" in page

@@ -3,16 +3,17 @@
     python tests/bench/recording.py [--quick]
 
 1. Recording. `python -m player --sim --realtime --record DIR` (every stream, camera on)
-   runs for a while; a station link listens to its player_status only. Figures: the
-   player's camera frame rate and Core time per frame (medians of its status reports,
-   with the smallest and largest),
-   and log frames dropped: for each per-frame stream, camera frames the player ran
-   minus messages in the log. Baseline: the same player without --record, measured
-   in the same run; ratio recording / baseline. Goals: 30 Hz, judged as the ratio
-   recording / baseline >= 0.96 (29 Hz of 30: recording costs no camera frames; a busy machine
-   slows both players alike), and no dropped log frames.
-2. Size: bytes per minute of log time of that recording (every stream, raw frames).
-3. Seek. A ten-minute log is made from the recording by repeating its messages with
+   runs for 30 s (8 s under --quick), then the same player without --record, and so
+   on in turn for 3 rounds (2 under --quick; the order swaps each round, so a trend
+   in the machine's load cancels); a station link listens to player_status only.
+   Figures: the player's camera frame rate and Core time per frame (medians of its
+   status reports, with the smallest and largest), and log frames dropped: for each
+   per-frame stream, camera frames the player ran minus messages in the logs.
+   Baseline: the player without --record; ratio recording / baseline. Goals: 30 Hz,
+   judged as the ratio recording / baseline >= 0.96 (29 Hz of 30: recording costs no
+   camera frames; a busy machine slows both alike), and no dropped log frames.
+2. Size: bytes per minute of log time of those recordings (every stream, raw frames).
+3. Seek. A ten-minute log is made from the first recording by repeating its messages with
    shifted times and frame numbers (10 real minutes would take 10 minutes; the
    content, and so the compression, is the real player's). `--quick` makes 2 minutes.
    Seek time = a random time asked of station.replay.Replay until every monitor of a
@@ -21,9 +22,9 @@
    chunk cache cold for the place (a random place). Median (with min and max) and
    p95 of 60 seeks, by time and by camera frame number. Baseline: the mcap package's
    own reader asked for the messages up to that time (what a reader without our
-   index does: read from the start). Goal: at most 100 ms (p95, by time and by frame), on the 10-minute log;
-   --quick skips it (a 2-minute log is shorter to search). The file was just written:
-   the OS page cache is warm.
+   index does: read from the start). Goal: at most 100 ms (p95, by time and by
+   frame) on the 10-minute log; --quick skips it (a 2-minute log is shorter to
+   search). The file was just written: the OS page cache is warm.
 4. Replay at 10x. The replay plays that log at 10x into the StationUI, with the render
    loop at 10 Hz, for a while: achieved speed = log seconds shown per wall second.
    Baseline: the reader alone decoding every message in order (the most any replay
@@ -218,7 +219,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a short run (under a minute or so)")
     args = parser.parse_args(argv)
-    seconds = 12.0 if args.quick else 60.0
+    seconds = 8.0 if args.quick else 30.0  # s, each of the `rounds` runs with and without recording
+    rounds = 2 if args.quick else 3
     minutes = 2.0 if args.quick else 10.0
     results: dict[str, dict[str, object]] = {}  # name -> {value: float, unit: str}
 
@@ -228,13 +230,24 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="bench-recording-") as tmp:
         folder = Path(tmp)
-        print(f"recording: a realtime player for {seconds:g} s with --record, then {seconds:g} s without ...")
-        rec_status, log = run_player(seconds, folder / "player")
-        base_status, _ = run_player(seconds, None)
-        assert log is not None
-        ran, missing, counts = dropped_frames(log)
-        with LogReader(log) as reader:
-            size, duration = log.stat().st_size, reader.duration
+        print(f"recording: {rounds} rounds of a realtime player for {seconds:g} s with --record and {seconds:g} s "
+              "without, in turn ...")  # fmt: skip
+        rec_status, base_status, logs = [], [], []
+        for r in range(rounds):
+            for record in (True, False) if r % 2 == 0 else (False, True):  # in turn: a trend in the load cancels
+                statuses, log = run_player(seconds, folder / f"player{r}" if record else None)
+                (rec_status if record else base_status).extend(statuses)
+                if log is not None:
+                    logs.append(log)
+        assert len(logs) == rounds, f"{len(logs)} logs of {rounds} recordings"
+        log = logs[0]
+        ran = missing = size = 0
+        duration = 0.0
+        for each in logs:
+            ran_each, missing_each, counts = dropped_frames(each)
+            ran, missing = ran + ran_each, missing + missing_each
+            with LogReader(each) as reader:
+                size, duration = size + each.stat().st_size, duration + reader.duration
         for field, unit in (("camera_fps", "Hz"), ("core_ms", "ms")):
             recording, baseline = steady(rec_status, field), steady(base_status, field)
             results |= spread(f"{field}_recording", recording, unit)
@@ -245,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
         put("log_frames_dropped", missing, "messages")
         put("log_streams", len(counts), "streams")
         put("log_size_per_minute", size / duration * 60 / 1e6, "MB/min")
-        put("log_bytes_per_camera_frame", size / max(counts.get("camera_image", 1), 1) / 1e3, "kB")
+        put("log_bytes_per_camera_frame", size / max(ran, 1) / 1e3, "kB")
 
         long_log = folder / "long.mcap"
         print(f"seek: making a {minutes:g}-minute log from the recording ...")

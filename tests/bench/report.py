@@ -29,6 +29,11 @@ OUTPUT = BENCH_DIR / "RESULTS.md"
 NOT_BENCHES = frozenset({"harness", "report"})  # scripts in tests/bench/ that are not benchmarks
 GOAL_PREFIX = "goal: "
 MACHINE_PREFIX = "machine_"
+#: How each machine figure of harness.machine() reads on the page ({} is its value); others read `name: value unit`.
+MACHINE_TEXT = {
+    "machine_cpu": "{}", "machine_cores": "{} cores", "machine_python": "Python {}", "machine_numpy": "numpy {}",
+    "machine_numba": "numba {}", "machine_load_1min": "load average {} at the end",
+}  # fmt: skip
 
 Figures = Mapping[str, Mapping[str, object]]
 
@@ -54,10 +59,11 @@ class BenchResults:
         return "unknown" if entry is None else f"{format_value(entry['value'])} {entry['unit']}".strip()
 
     def machine(self) -> str:
-        """The machine figures as one line: `cpu: ..., cores: 2 cores, ...`."""
+        """The machine figures as one line: `AMD EPYC, 2 cores, Python 3.11.7, ...`."""
         return ", ".join(
-            f"{name.removeprefix(MACHINE_PREFIX)}: {self.about(name)}" for name in self.figures
-            if name.startswith(MACHINE_PREFIX)
+            MACHINE_TEXT[name].format(format_value(self.figures[name]["value"])) if name in MACHINE_TEXT
+            else f"{name.removeprefix(MACHINE_PREFIX)}: {self.about(name)}"
+            for name in self.figures if name.startswith(MACHINE_PREFIX)
         )  # fmt: skip
 
     def goals(self) -> list[tuple[str, str]]:
