@@ -125,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         "percepts": {"value": "vision" if args.camera else "model", "unit": ""},
     }
     print()
+    travels: dict[str, float] = {}  # m, median travel per row (kick, or kick_baseline)
     for name in kicks:
         for baseline in (False, True):
             rows = [o for j, o in zip(jobs, outcomes) if j.kick == name and j.baseline == baseline]
@@ -133,18 +134,19 @@ def main(argv: list[str] | None = None) -> int:
             error = statistics.median(float(o["error"]) for o in rows)
             setup = statistics.median(float(o["setup"]) for o in rows)
             falls = sum(not o["upright"] for o in rows)
+            travels[prefix] = travel
             figures[f"{prefix}_travel_median"] = {"value": travel, "unit": "m"}
             figures[f"{prefix}_direction_error_median"] = {"value": error, "unit": "deg"}
             figures[f"{prefix}_setup_time_median"] = {"value": setup, "unit": "s"}
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
             print(f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
                   f"{falls} of {len(rows)} fell")  # fmt: skip
-        travel_ratio = ratio(figures[f"{name}_travel_median"]["value"],  # type: ignore[arg-type]
-                             figures[f"{name}_baseline_travel_median"]["value"])  # type: ignore[arg-type]  # fmt: skip
+        travel_ratio = ratio(travels[name], travels[f"{name}_baseline"])
         figures[f"{name}_travel_ratio_vs_baseline"] = {"value": travel_ratio, "unit": "x"}
     print(f"wall time {wall:.0f} s with {args.workers} workers")
     figures |= spread("trial_wall_time", [float(o["wall"]) for o in outcomes], "s")  # type: ignore[arg-type]
-    return finish("kicks", figures, GOALS, quick=args.quick)
+    goals = GOALS if "kick_forward" in kicks else []  # --only another kick: nothing to judge
+    return finish("kicks", figures, goals, quick=args.quick)
 
 
 if __name__ == "__main__":

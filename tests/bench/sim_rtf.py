@@ -155,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     show(f"sim_rtf ({'quick, ' if args.quick else ''}{repeats} repeats, median; {where})", results)
     if results["rtf_no_camera"]["value"] < 0.9 * results["rtf_no_camera_cpu"]["value"]:  # type: ignore[operator]
         print("  warning: wall-clock figures are well below the CPU-time ones: the machine is busy")
-    return finish("sim_rtf", results, GOALS, quick=args.quick)
+    goals = GOALS if rates[0] == SimConfig().physics_hz else []  # the goals are for the default rate
+    return finish("sim_rtf", results, goals, quick=args.quick)
 
 
 if __name__ == "__main__":
