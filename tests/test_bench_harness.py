@@ -97,7 +97,9 @@ GOALS = [
 ]
 
 
-def test_finish_writes_the_figures_the_machine_and_the_verdicts(results_dir: Path, capsys) -> None:
+def test_finish_writes_the_figures_the_machine_and_the_verdicts(
+    results_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     measured = {"speed": {"value": 2.0, "unit": "m/s"}, "error": {"value": 0.05, "unit": "m/m"}}
     assert finish("demo", measured, GOALS, quick=False) == 0
     written = json.loads((results_dir / "demo.json").read_text())
@@ -112,14 +114,14 @@ def test_finish_writes_the_figures_the_machine_and_the_verdicts(results_dir: Pat
     assert "demo: 2 goal(s) met, 0 NOT met, 0 skipped" in capsys.readouterr().out
 
 
-def test_finish_exits_1_when_a_judged_goal_is_not_met(results_dir: Path, capsys) -> None:
+def test_finish_exits_1_when_a_judged_goal_is_not_met(results_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
     slow = {"speed": {"value": 0.5, "unit": "m/s"}, "error": {"value": 0.05, "unit": "m/m"}}
     assert finish("demo", slow, GOALS, quick=False) == 1
     assert json.loads((results_dir / "demo.json").read_text())["goal: fast enough (speed >= 1)"]["value"] == "NOT met"
     assert "1 NOT met" in capsys.readouterr().err
 
 
-def test_finish_under_quick_skips_and_says_why(results_dir: Path, capsys) -> None:
+def test_finish_under_quick_skips_and_says_why(results_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
     wrong = {"speed": {"value": 2.0, "unit": "m/s"}, "error": {"value": 0.5, "unit": "m/m"}}
     assert finish("demo", wrong, GOALS, quick=True) == 0  # the error's goal is not judged by a quick run
     written = json.loads((results_dir / "demo.json").read_text())
@@ -132,7 +134,7 @@ def test_finish_exits_1_when_a_goals_figure_is_missing(results_dir: Path) -> Non
     assert finish("demo", {"error": {"value": 0.05, "unit": "m/m"}}, GOALS, quick=False) == 1
 
 
-def test_show_puts_a_median_and_its_spread_on_one_line(capsys) -> None:
+def test_show_puts_a_median_and_its_spread_on_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     harness.show("title", {**spread("t", [1.0, 2.0, 3.0], "ms"), "n": {"value": 12_345, "unit": "B"}})
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "title"
@@ -183,7 +185,9 @@ def test_report_renders_full_runs_into_markdown(results_dir: Path, tmp_path: Pat
     assert "machine_cpu" not in page and "run_date" not in page  # about the run, not a figure row
 
 
-def test_report_refuses_quick_runs_unless_allowed(results_dir: Path, tmp_path: Path, capsys) -> None:
+def test_report_refuses_quick_runs_unless_allowed(
+    results_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     write_bench(results_dir, "alpha", quick=False)
     write_bench(results_dir, "beta", quick=True)
     output = tmp_path / "RESULTS.md"
@@ -195,7 +199,9 @@ def test_report_refuses_quick_runs_unless_allowed(results_dir: Path, tmp_path: P
     assert "Quick run" in output.read_text() and "not for committing" in output.read_text()
 
 
-def test_report_refuses_results_not_written_by_finish(results_dir: Path, tmp_path: Path, capsys) -> None:
+def test_report_refuses_results_not_written_by_finish(
+    results_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     results_dir.mkdir(parents=True)
     (results_dir / "old.json").write_text(json.dumps(figures(speed=1.0)))
     assert report.main(["--results", str(results_dir), "--output", str(tmp_path / "R.md")]) == 1
