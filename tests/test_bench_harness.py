@@ -143,6 +143,13 @@ def test_show_puts_a_median_and_its_spread_on_one_line(capsys: pytest.CaptureFix
     assert len(lines) == 3
 
 
+def test_only_what_finish_adds_is_about_the_run() -> None:
+    for name in ("quick", "run_date", "run_commit", "run_wall", "machine_cpu", "goal: fast enough (speed >= 1)"):
+        assert harness.about_the_run(name), name
+    for name in ("run_seconds", "speed", "quick_ratio"):  # a bench's own figures, shown in RESULTS.md
+        assert not harness.about_the_run(name), name
+
+
 def test_the_harness_checks_every_results_file(results_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(harness, "ROOT", results_dir.parent)
     finish("demo", {"speed": {"value": 2.0, "unit": "m/s"}}, GOALS[:1], quick=True)

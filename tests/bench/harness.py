@@ -44,7 +44,9 @@ ROOT = Path(__file__).resolve().parents[2]
 RESULTS_DIR = ROOT / "tests" / "bench" / "results"
 FIELDS = {"value", "unit"}
 STARTED = time.monotonic()  # s, when the benchmark imported this module: about when its process started
-RUN_PREFIXES = ("machine_", "run_", "goal: ")  # figures `finish` adds about the run, not measured by the bench
+# Figures `finish` adds about the run, not measured by the bench: these names, and those with these prefixes.
+RUN_FIGURES = ("quick", "run_date", "run_commit", "run_wall")
+RUN_PREFIXES = ("machine_", "goal: ")
 
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba"))
@@ -114,7 +116,7 @@ Row = tuple[str, str, str, str]  # a figure as shown: name, value, unit, spread 
 
 def about_the_run(name: str) -> bool:
     """Whether `name` is a figure `finish` adds about the run (machine, date, verdicts, quick), not a measurement."""
-    return name == "quick" or name.startswith(RUN_PREFIXES)
+    return name in RUN_FIGURES or name.startswith(RUN_PREFIXES)
 
 
 def spread_of(figures: Mapping[str, Mapping[str, object]], name: str) -> str:
