@@ -1,20 +1,29 @@
-"""Walk-training benchmark (report Sec. 6.5): speed before and after training, ES against CMA-ES, throughput.
+"""Walk-training benchmark (report Sec. 6.5): the ES against CMA-ES from the same base walk, speed, throughput.
 
     python tests/bench/training.py [--quick] [--workers 2] [--seed 0]
 
 With a fixed budget (lambda x generations evaluations of the simulator fitness, MOTIONTIME s x
-NUMOFTRY tries each, walk request 0.5 m/s) it runs
+NUMOFTRY tries each, walk request 0.5 m/s) it runs, on the same process pool:
 
-1. the report's ES (the shipped walk_init.txt with the budget's mu, lambda and generations, its
-   initial population drawn around the player's walk.toml);
-2. the baseline, CMA-ES (pycma) on the same fitness, bounds and budget: ratio ES / CMA-ES;
-3. the steady walking speed (m/s, from 2 s to the end of an 8 s walk, median of 3 jittered
-   starts) of the player's walk.toml (the baseline) and of the ES's best, with their falls;
-4. evaluations per minute on one batch (the ES's generation 0): the process pool (--workers, on
-   2 cores) against serial, back to back.
+1. the report's ES (the shipped walk_init.txt's bounds, step sizes and learning rates, with the
+   budget's mu, lambda and generations) from the base walk, the player's walk.toml: its generation 0
+   is the base walk (individual 0) and lambda - 1 variations of it drawn with sigma_max;
+2. the baseline, CMA-ES (pycma, station.training.cma_baseline), on the same terms: the same fitness,
+   bounds and budget, its distribution centred on the base walk with the same initial step as a share
+   of each gene's range (sigma_max / (max - min)), and the base walk as its first evaluation.
+   Both report the best fitness they ever evaluated, so both know the base walk's: the ratio
+   ES / CMA-ES compares what each found beyond it with the same means;
+3. the steady walking speed (m/s, from 2 s to the end of an 8 s walk, median of 3 jittered starts)
+   of the base walk and of the ES's best, with their falls;
+4. evaluations per minute on one batch (the ES's generation 0), the process pool (--workers) against
+   serial, back to back, repeated (medians of the repeats, min and max beside); the wall time of one
+   generation of each strategy (median over the generations).
 
-Goals: the trained trot walks >= 0.30 m/s without falls; the ES's best fitness within 10% of
-CMA-ES's. Prints a table and writes tests/bench/results/training.json. --quick: a tiny budget.
+Goals (full run): the trained trot walks >= 0.30 m/s, without falls; the ES's best fitness within 10%
+of CMA-ES's. Both runs evaluated the same base walk first, with the same fitness (checked in every run:
+otherwise the comparison is not fair). --quick: a tiny budget (8 evaluations of 1 s trials, a 3 s
+walk), which cannot tell a trained walk nor one strategy from the other: it judges only the fairness
+check and skips the other goals. Prints a table; results: tests/bench/results/training.json.
 """
 
 from __future__ import annotations
@@ -24,29 +33,81 @@ import dataclasses
 import statistics
 import sys
 import tempfile
+import threading
 import time
+from collections.abc import Iterator, Sequence
+from typing import Any
 
-from harness import write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, spread  # before anything of ours: puts the repository on sys.path
 
 from sim.trials import TrialSettings
-from station.training.cma_baseline import run_cma
-from station.training.es import EvolutionStrategy
-from station.training.evaluators import PoolEvaluator, SerialEvaluator
+from station.training.cma_baseline import initial_shares, run_cma
+from station.training.es import EvolutionStrategy, Individual
+from station.training.evaluators import Evaluator, PoolEvaluator, SerialEvaluator, TrialFunction
 from station.training.init_file import load_init_file
 from station.training.session import DEFAULT_INIT
 from station.training.sim_fitness import SimWalkFitness
-from station.training.trainer import SimFitness, Trainer
-from station.training.walk_genes import WALK_GENES, base_params, gene_names
+from station.training.trainer import Trainer
+from station.training.walk_genes import base_params, gene_names
 
 FORWARD = 0.5  # m/s, the trials' walk request (the walk engine's largest)
 SETTLED = 2.0  # s: the steady speed is measured after this
+GOAL_SPEED = 0.30  # m/s, the trained walk's steady speed
+GOAL_ES_OVER_CMA = 0.9  # the ES's best fitness / CMA-ES's, at least
+SAME_BASE = 1e-9  # m: the two runs' fitness of the base walk may differ by this (the fitness is deterministic)
+TINY = "the quick budget (8 evaluations of 1 s trials) trains nothing: its best is the base walk or luck"
 BUDGETS = {
-    "full": {"mu": 2, "lam": 8, "generations": 6, "motion_time": 3.0, "tries": 3, "speed_time": 8.0, "walks": 3},
-    "quick": {"mu": 2, "lam": 4, "generations": 2, "motion_time": 1.0, "tries": 1, "speed_time": 3.0, "walks": 1},
-}
+    "full": {"mu": 2, "lam": 8, "generations": 6, "motion_time": 3.0, "tries": 3, "speed_time": 8.0, "walks": 3,
+             "repeats": 3},
+    "quick": {"mu": 2, "lam": 4, "generations": 2, "motion_time": 1.0, "tries": 1, "speed_time": 3.0, "walks": 1,
+              "repeats": 2},
+}  # fmt: skip
+GOALS = (
+    Goal("base_fitness_difference", "<=", SAME_BASE,
+         "fair baseline: the ES and CMA-ES both evaluated the base walk first, with the same fitness"),
+    Goal("speed_trained", ">=", GOAL_SPEED, "the trained trot's steady speed", quick=False, why_not_quick=TINY),
+    Goal("falls_trained", "<=", 0, "the trained trot does not fall", quick=False, why_not_quick=TINY),
+    Goal("es_over_cma_es", ">=", GOAL_ES_OVER_CMA, "the ES's best fitness within 10% of CMA-ES's, same budget",
+         quick=False, why_not_quick=TINY),
+)  # fmt: skip
 
 
-def steady_speed(genes: list[float], names: tuple[str, ...], walk_time: float, walks: int) -> tuple[float, int]:
+@dataclasses.dataclass
+class Ledger:
+    """One strategy's batches in the order they were evaluated: genes, fitnesses (batch order), wall seconds."""
+
+    evaluator: Evaluator
+    trial: TrialFunction
+    batches: list[tuple[list[tuple[float, ...]], list[float], float]] = dataclasses.field(default_factory=list)
+
+    def __call__(self, genes: Sequence[Sequence[float]]) -> list[float]:
+        """The fitness of each genes (m), evaluated as one batch, recorded."""
+        started = time.perf_counter()
+        results = sorted(self.evaluator.map(self.trial, genes), key=lambda pair: pair[0])
+        values = [float(r.fitness) for _, r in results]
+        self.batches.append(([tuple(g) for g in genes], values, time.perf_counter() - started))
+        return values
+
+    @property
+    def first(self) -> tuple[tuple[float, ...], float]:
+        """The first individual evaluated and its fitness."""
+        genes, values, _ = self.batches[0]
+        return genes[0], values[0]
+
+
+class LedgerFitness:
+    """The Trainer's fitness source on a Ledger (the same pool and trial function as CMA-ES's)."""
+
+    def __init__(self, ledger: Ledger) -> None:
+        self.ledger = ledger
+        self.name = "simulator (recorded)"
+
+    def evaluate(self, batch: Sequence[Individual], stop: threading.Event) -> Iterator[tuple[int, float, Any]]:
+        for index, value in enumerate(self.ledger([ind.genes for ind in batch])):
+            yield index, value, None
+
+
+def steady_speed(genes: Sequence[float], names: tuple[str, ...], walk_time: float, walks: int) -> tuple[float, int]:
     """Median steady speed (m/s) over `walks` jittered starts, and the falls among them."""
     base = base_params()
     speeds, falls = [], 0
@@ -59,88 +120,101 @@ def steady_speed(genes: list[float], names: tuple[str, ...], walk_time: float, w
     return statistics.median(speeds), falls
 
 
+def rates(evaluator: Evaluator, trial: TrialFunction, batch: list[list[float]]) -> float:
+    """Evaluations per minute of `batch` on `evaluator`."""
+    started = time.perf_counter()
+    list(evaluator.map(trial, batch))
+    return len(batch) / (time.perf_counter() - started) * 60
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="a tiny budget (under a minute)")
+    p.add_argument("--quick", action="store_true", help="a tiny budget (about a minute)")
     p.add_argument("--workers", type=int, default=2, help="pool processes (default 2 cores)")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     budget = BUDGETS["quick" if args.quick else "full"]
-    config = load_init_file(DEFAULT_INIT)
-    # From the player's walk.toml (the report's robot experiment): a small budget fine-tunes a working walk.
-    config = dataclasses.replace(config, mu=budget["mu"], lam=budget["lam"], max_generations=budget["generations"],
-                                 n_best=3, initial="base")  # fmt: skip
-    names = gene_names(config)
     base = base_params()
+    config = load_init_file(DEFAULT_INIT)
+    names = gene_names(config)
+    # From the base walk, the player's walk.toml (the report's robot experiment): a small budget fine-tunes it.
+    walk = tuple(float(base.values()[n]) for n in names)
+    config = dataclasses.replace(config, mu=budget["mu"], lam=budget["lam"], max_generations=budget["generations"],
+                                 n_best=3, initial="base", base=walk)  # fmt: skip
     settings = TrialSettings(motion_time=budget["motion_time"], tries=budget["tries"], seed=args.seed)
     fitness = SimWalkFitness.create(names, base, settings, FORWARD)
-    evaluations = config.evaluations
+    repeats = budget["repeats"]
 
     pool = PoolEvaluator(args.workers)
+    serial = SerialEvaluator()
     try:
-        list(pool.map(fitness, [[float(base.values()[n]) for n in names]] * args.workers))  # start the workers
+        list(pool.map(fitness, [list(config.base)] * args.workers))  # start the workers
+        es_ledger, cma_ledger = Ledger(pool, fitness), Ledger(pool, fitness)
         with tempfile.TemporaryDirectory() as folder:
-            started = time.perf_counter()
-            trainer = Trainer(config, SimFitness(fitness, pool), folder, seed=args.seed)
+            trainer = Trainer(config, LedgerFitness(es_ledger), folder, seed=args.seed)
             trainer.run()
-            es_seconds = time.perf_counter() - started
         es_best = trainer.es.best[0]
+        cma = run_cma(cma_ledger, config, config.evaluations, seed=args.seed)
 
-        def batch(genes: list[tuple[float, ...]]) -> list[float]:
-            return [r.fitness for _, r in sorted(pool.map(fitness, genes))]
-
-        started = time.perf_counter()
-        cma = run_cma(batch, config, evaluations, seed=args.seed)
-        cma_seconds = time.perf_counter() - started
-
-        # Throughput on one batch (generation 0 of the ES: the base walk and variations of it), pool then serial.
+        # Throughput on one batch (generation 0 of the ES: the base walk and variations of it), pool and serial.
         sample = [list(ind.genes) for ind in EvolutionStrategy(config, args.seed).ask()]
-        started = time.perf_counter()
-        list(pool.map(fitness, sample))
-        pool_rate = len(sample) / (time.perf_counter() - started) * 60
+        pool_rates, serial_rates = [], []
+        for _ in range(repeats):
+            pool_rates.append(rates(pool, fitness, sample))
+            serial_rates.append(rates(serial, fitness, sample))
     finally:
         pool.close()
-    started = time.perf_counter()
-    list(SerialEvaluator().map(fitness, sample))
-    serial_rate = len(sample) / (time.perf_counter() - started) * 60
 
-    base_genes = [float(base.values()[n]) for n in WALK_GENES]
-    before, before_falls = steady_speed(base_genes, WALK_GENES, budget["speed_time"], budget["walks"])
-    after, after_falls = steady_speed(list(es_best.genes), names, budget["speed_time"], budget["walks"])
-    base_fitness = fitness(base_genes).fitness
-
-    ratio = es_best.fitness / cma.fitness if cma.fitness > 0 else float("nan")
-    results = {
-        "budget_evaluations": {"value": evaluations, "unit": "evaluations"},
+    (es_first, es_base_fitness), (cma_first, cma_base_fitness) = es_ledger.first, cma_ledger.first
+    before, before_falls = steady_speed(config.base, names, budget["speed_time"], budget["walks"])
+    after, after_falls = steady_speed(es_best.genes, names, budget["speed_time"], budget["walks"])
+    ratio = es_best.fitness / cma.fitness if cma.fitness > 0 else None
+    walks = f"of {budget['walks']} walks"
+    shares = initial_shares(config)
+    figures: dict[str, dict[str, object]] = {
+        "budget_evaluations": {"value": config.evaluations, "unit": "evaluations (each strategy)"},
+        "evaluations_es": {"value": sum(len(g) for g, _, _ in es_ledger.batches), "unit": "evaluations"},
+        "evaluations_cma_es": {"value": sum(len(g) for g, _, _ in cma_ledger.batches), "unit": "evaluations"},
         "motion_time": {"value": budget["motion_time"], "unit": "s"},
         "tries": {"value": budget["tries"], "unit": "tries"},
         "walk_request": {"value": FORWARD, "unit": "m/s"},
-        "fitness_untrained": {"value": base_fitness, "unit": "m"},
-        "fitness_es": {"value": es_best.fitness, "unit": "m"},
-        "fitness_cma_es": {"value": cma.fitness, "unit": "m"},
+        "initial_step_share_min": {"value": float(shares.min()), "unit": "of each gene's range (both strategies)"},
+        "initial_step_share_max": {"value": float(shares.max()), "unit": "of each gene's range (both strategies)"},
+        "first_evaluated_is_base_es": {"value": es_first == config.base, "unit": ""},
+        "first_evaluated_is_base_cma_es": {"value": cma_first == config.base, "unit": ""},
+        "fitness_base_walk": {"value": es_base_fitness, "unit": "m (the ES's individual 0)"},
+        "base_fitness_difference": {"value": abs(es_base_fitness - cma_base_fitness)
+                                    if es_first == cma_first == config.base else None,
+                                    "unit": "m (ES's - CMA-ES's first evaluation; null: not both the base)"},
+        "fitness_es": {"value": es_best.fitness, "unit": "m (best ever)"},
+        "fitness_cma_es": {"value": cma.fitness, "unit": "m (best ever)"},
         "es_over_cma_es": {"value": ratio, "unit": "ratio"},
-        "speed_untrained": {"value": before, "unit": "m/s"},
-        "speed_trained": {"value": after, "unit": "m/s"},
-        "speed_trained_over_untrained": {"value": after / before if before > 0 else float("nan"), "unit": "ratio"},
-        "falls_untrained": {"value": before_falls, "unit": f"of {budget['walks']} walks"},
-        "falls_trained": {"value": after_falls, "unit": f"of {budget['walks']} walks"},
-        "evaluations_per_minute_pool": {"value": pool_rate, "unit": f"evaluations/min ({args.workers} workers)"},
-        "evaluations_per_minute_serial": {"value": serial_rate, "unit": "evaluations/min"},
-        "pool_over_serial": {"value": pool_rate / serial_rate, "unit": "ratio"},
-        "es_wall_time": {"value": es_seconds, "unit": "s"},
-        "cma_es_wall_time": {"value": cma_seconds, "unit": "s"},
-        "goal_speed_0_30_without_falls": {"value": bool(after >= 0.30 and after_falls == 0), "unit": "met"},
-        "goal_es_within_10_percent_of_cma_es": {"value": bool(ratio >= 0.9), "unit": "met"},
-    }
-    width = max(map(len, results))
-    print(f"walk training benchmark ({'quick' if args.quick else 'full'} budget: {evaluations} evaluations)")
-    for name, item in results.items():
+        "es_over_base_walk": {"value": es_best.fitness / es_base_fitness if es_base_fitness > 0 else None,
+                              "unit": "ratio"},
+        "cma_es_over_base_walk": {"value": cma.fitness / es_base_fitness if es_base_fitness > 0 else None,
+                                  "unit": "ratio"},
+        "speed_untrained": {"value": before, "unit": "m/s (the base walk)"},
+        "speed_trained": {"value": after, "unit": "m/s (the ES's best)"},
+        "speed_trained_over_untrained": {"value": after / before if before > 0 else None, "unit": "ratio"},
+        "falls_untrained": {"value": before_falls, "unit": walks},
+        "falls_trained": {"value": after_falls, "unit": walks},
+        **spread("evaluations_per_minute_pool", pool_rates, f"evaluations/min ({args.workers} workers)"),
+        **spread("evaluations_per_minute_serial", serial_rates, "evaluations/min"),
+        "pool_over_serial": {"value": statistics.median(pool_rates) / statistics.median(serial_rates),
+                             "unit": "ratio of the medians"},
+        **spread("generation_wall_time_es", [s for _, _, s in es_ledger.batches], f"s ({config.lam} evaluations)"),
+        **spread("generation_wall_time_cma_es", [s for _, _, s in cma_ledger.batches], f"s ({config.lam} evaluations)"),
+    }  # fmt: skip
+    width = max(map(len, figures))
+    print(f"walk training benchmark ({'quick' if args.quick else 'full'} budget: {config.evaluations} evaluations "
+          f"each, from the base walk)")  # fmt: skip
+    for name, item in figures.items():
         value = item["value"]
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         print(f"  {name:<{width}}  {text:>10}  {item['unit']}")
     print("  ES best genes:", " ".join(f"{n}={g:.4g}" for n, g in zip(names, es_best.genes)))
-    write_results("training", results)
-    return 0
+    print("  CMA-ES best genes:", " ".join(f"{n}={g:.4g}" for n, g in zip(names, cma.genes)))
+    return finish("training", figures, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
