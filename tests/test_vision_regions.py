@@ -1,4 +1,4 @@
-"""Region finding (report Sec. 3.2): the one-pass region growing, the RLE baseline and OpenCV agree exactly.
+"""Region finding (report Sec. 3.2): the one-pass region growing, the two RLE baselines and OpenCV agree exactly.
 
 OpenCV's connectedComponentsWithStats, run once per colour with 4-connectivity (the report's
 right-and-bottom neighbours), is the reference for area, box and centroid; the octagon's
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from player.vision.colour_table import load_colour_table
 from player.vision.colours import NUM_COLOURS, Colour
 from player.vision.regions import RegionFinder, find_regions, octagon_vertices
-from player.vision.rle import RleRegionFinder
+from player.vision.rle import Rle8RegionFinder, RleRegionFinder
 from protocol.messages import Regions
 from station.vision_eval import SceneRenderer, random_scenes
 
@@ -60,9 +60,10 @@ def assert_same(found: list[tuple], expected: list[tuple]) -> None:
 def assert_all_agree(image: np.ndarray, min_area: int = 1) -> Regions:
     height, width = image.shape
     grown = RegionFinder(width, height, min_area).find(image)
-    rle = RleRegionFinder(width, height, min_area).find(image)
-    for name in FIELDS:  # identical arrays, in the same (raster) order
-        assert np.array_equal(getattr(grown, name), getattr(rle, name)), name
+    for baseline in (RleRegionFinder, Rle8RegionFinder):  # pixel by pixel, and 8 at a time where it can
+        rle = baseline(width, height, min_area).find(image)
+        for name in FIELDS:  # identical arrays, in the same (raster) order
+            assert np.array_equal(getattr(grown, name), getattr(rle, name)), (baseline.__name__, name)
     assert_same(rows(grown), reference(image, min_area))
     return grown
 

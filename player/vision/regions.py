@@ -16,8 +16,11 @@ with every seam). The statistics are still combined after the pass.
 Where 8 pixels in a row (one 64-bit word) all have the colour of the pixel on their left, and the
 8 above them all have that colour and the left pixel's label, or none has that colour, the rules
 give all 8 the left label and no note; the pass then labels them at once. That is most of a
-camera image, and what makes the pass about twice as fast as the RLE baseline
-(tests/bench/vision.py); the labelling is the same.
+camera image, and what makes the pass about twice as fast as the report's RLE baseline, which
+looks at every pixel (rle.RleRegionFinder); the labelling is the same. That lead is the shortcut's,
+not the one pass's: the RLE with the same shortcut in its encoding (rle.Rle8RegionFinder), which
+writes the runs and connects them in a second pass, has measured faster than this pass on camera
+frames (about 0.8 of its time; tests/bench/vision.py measures all three).
 
 Connectivity is 4 (the report compares a pixel with its right and bottom neighbours only); the
 RLE baseline (rle.py) and the OpenCV comparison in the tests use 4 as well.
@@ -329,18 +332,15 @@ class RegionFinder(Finder):
 
     def _allocate(self, width: int, height: int) -> None:
         labels = width * height + 1
-        padded = -(-width // 8) * 8  # the pass reads rows as 64-bit words
-        # Other widths are copied into a buffer padded with PAD, a value no region is wanted of.
-        self._padded = np.full((height, padded), PAD, np.uint8) if padded != width else None
+        self._padded = word_buffer(width, height)  # the pass reads rows as 64-bit words
+        padded = self._padded.shape[1] if self._padded is not None else width
         self._rows = np.zeros((2, padded), np.int32)
         self._word_labels = np.zeros((2, padded // 8), np.int32)
         self._parent = np.zeros(labels, np.int32)
         self._stats = np.zeros((labels, STATS), np.int64)
 
     def _raw(self, image: np.ndarray) -> np.ndarray:
-        if self._padded is not None:
-            self._padded[:, : self.shape[1]] = image
-            image = self._padded
+        image = in_words(image, self._padded)
         return _grow(
             image,
             image.view(np.uint64),
@@ -351,6 +351,24 @@ class RegionFinder(Finder):
             self._parent,
             self._stats,
         )
+
+
+def word_buffer(width: int, height: int) -> np.ndarray | None:
+    """For a width that is not a multiple of 8, a height x (width rounded up to 8) buffer of PAD; else None.
+
+    A pass that reads rows as 64-bit words of 8 pixels copies such images into it (`in_words`); PAD is a
+    value no region is wanted of.
+    """
+    padded = -(-width // 8) * 8
+    return np.full((height, padded), PAD, np.uint8) if padded != width else None
+
+
+def in_words(image: np.ndarray, buffer: np.ndarray | None) -> np.ndarray:
+    """`image`, or a copy of it in `buffer` (word_buffer's) padded to whole 64-bit words."""
+    if buffer is None:
+        return image
+    buffer[:, : image.shape[1]] = image
+    return buffer
 
 
 def find_regions(classified: np.ndarray, min_area: int | dict[Colour, int] = 1) -> Regions:

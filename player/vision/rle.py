@@ -1,4 +1,4 @@
-"""The RLE baseline of report Sec. 3.2 (CMVision style): run-length encode, connect runs, build regions.
+"""The RLE baselines of report Sec. 3.2 (CMVision style): run-length encode, connect runs, build regions.
 
 1. Each row is encoded as runs of one colour (unwanted colours, e.g. UNKNOWN, make no runs).
 2. Runs of consecutive rows that share a column (4-connectivity, as regions.py) and a colour are
@@ -6,8 +6,12 @@
    run holding its first pixel in raster order).
 3. Each run's pixels are added to its root's statistics; roots big enough are the regions.
 
-It gives the same regions, in the same order, as the one-pass region growing of regions.py,
-which the report found about two times faster (tests/bench/vision.py measures both).
+Two finders: RleRegionFinder, the report's baseline, compares pixel by pixel while encoding;
+Rle8RegionFinder encodes with the shortcut of our region growing (regions.py): where a run reaches
+a whole 64-bit word of 8 pixels all of its colour, it takes the 8 at once. Steps 2 and 3 are the same.
+Both give the same regions, in the same order, as the one-pass region growing of regions.py, which
+the report found about two times faster than RLE; with the shortcut, RLE-8 has measured faster than
+the one pass on camera frames (tests/bench/vision.py measures all three).
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from player.vision.regions import STATS, Finder, add_span, collect, init_stats
+from player.vision.regions import ONES, STATS, Finder, add_span, collect, in_words, init_stats, word_buffer
 
 
 @numba.njit(cache=True, nogil=True)
@@ -32,6 +36,38 @@ def _encode(image: np.ndarray, wanted: np.ndarray, runs: np.ndarray, row_start: 
             u += 1
             while u < width and image[v, u] == colour:
                 u += 1
+            if wanted[colour]:
+                runs[n, 0] = colour
+                runs[n, 1] = start
+                runs[n, 2] = u - 1
+                runs[n, 3] = v
+                n += 1
+    row_start[height] = n
+    return n
+
+
+@numba.njit(cache=True, nogil=True)
+def _encode8(
+    image: np.ndarray, words: np.ndarray, wanted: np.ndarray, runs: np.ndarray, row_start: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """As _encode, taking 8 pixels at a time where a run covers a whole word (`words`: the image as uint64)."""
+    height, width = image.shape
+    n = 0
+    for v in range(height):
+        row_start[v] = n
+        u = 0
+        while u < width:
+            colour = image[v, u]
+            same = ONES * np.uint64(colour)  # the run's colour in every byte
+            start = u
+            u += 1
+            while u < width:
+                if (u & 7) == 0 and words[v, u >> 3] == same:
+                    u += 8  # a whole word of the run's colour
+                elif image[v, u] == colour:
+                    u += 1
+                else:
+                    break
             if wanted[colour]:
                 runs[n, 0] = colour
                 runs[n, 1] = start
@@ -108,6 +144,22 @@ def _rle_regions(
     return _build(runs, n, parent, stats, min_area)
 
 
+@numba.njit(cache=True, nogil=True)
+def _rle8_regions(
+    image: np.ndarray,
+    words: np.ndarray,
+    wanted: np.ndarray,
+    min_area: np.ndarray,
+    runs: np.ndarray,
+    row_start: np.ndarray,
+    parent: np.ndarray,
+    stats: np.ndarray,
+) -> np.ndarray:  # pragma: no cover - compiled
+    n = _encode8(image, words, wanted, runs, row_start)
+    _connect(runs, row_start, image.shape[0], parent, n)
+    return _build(runs, n, parent, stats, min_area)
+
+
 class RleRegionFinder(Finder):
     """The RLE + union-find region finder, with the interface of regions.RegionFinder."""
 
@@ -120,3 +172,16 @@ class RleRegionFinder(Finder):
 
     def _raw(self, image: np.ndarray) -> np.ndarray:
         return _rle_regions(image, self._wanted, self._min_area, self._runs, self._row_start, self._parent, self._stats)
+
+
+class Rle8RegionFinder(RleRegionFinder):
+    """The RLE + union-find region finder encoding 8 pixels at a time where it can (regions.py's shortcut)."""
+
+    def _allocate(self, width: int, height: int) -> None:
+        super()._allocate(width, height)
+        self._padded = word_buffer(width, height)  # the encoding reads rows as 64-bit words
+
+    def _raw(self, image: np.ndarray) -> np.ndarray:
+        image = in_words(image, self._padded)
+        return _rle8_regions(image, image.view(np.uint64), self._wanted, self._min_area, self._runs,
+                             self._row_start, self._parent, self._stats)  # fmt: skip

@@ -6,12 +6,27 @@ Frames: scenes rendered by the simulator at random robot, head and ball poses (s
 seeded), classified by the shipped colour table (player/config/colour_table.ctab), or with --truth
 by the simulator's ground-truth labels instead.
 
-Time (median over the frames, each processed REPEATS times; CPU time of this thread, and wall
-clock): the stages pose, classify, regions, lines, objects, and the whole Vision.process.
-Regions: the one-pass region growing (Sec. 3.2) against, in the same run on the same classified
-frames, the RLE + union-find baseline (rle.py) and OpenCV's connectedComponentsWithStats run once
-per colour (one OpenCV thread; it gives no octagons). Goals: the whole pipeline <= 1.5 ms median per
-frame on one core; region growing >= 2x faster than RLE and faster than the OpenCV loop.
+Time (CPU time of this thread, and wall clock): each frame is processed REPEATS times back to back;
+repeat r of every frame makes one sweep, and a figure is the median over the sweeps of the sweep's
+median per frame, with the fastest and slowest sweep beside it (_min, _max): the stages pose,
+classify, regions, lines, objects, and the whole Vision.process.
+
+Regions: the one-pass region growing (Sec. 3.2, regions.py) against three baselines, in the same run
+on the same classified frames, timed back to back on each frame:
+- RLE, the report's baseline (rle.RleRegionFinder): run-length encode pixel by pixel, connect the
+  runs of consecutive rows (union-find), add up each region's runs. Against it the grower gains two
+  things: it takes 8 pixels (one 64-bit word) at a time where a row goes on in one colour, and it
+  labels the pixels in the one pass, with no runs written and read back.
+- RLE-8 (rle.Rle8RegionFinder): the same RLE, encoding with the grower's shortcut (a whole word of
+  the run's colour at once). What the grower has over it is only the second of the two: no run
+  array, no second pass over the runs to connect them. On our frames that has been worth less than
+  nothing: RLE-8 measured about 0.8 of the grower's time (its per-run connecting is cheaper than the
+  grower's per-pixel work in the words that mix colours), so the grower's 2x over the report's RLE
+  is the 8-pixel shortcut's, which the report's RLE lacks, not the one pass's.
+- OpenCV's connectedComponentsWithStats run once per colour (one OpenCV thread; it gives no octagons).
+All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.5 ms median
+per frame on one core; region growing >= 2x faster than the report's RLE, and faster than the OpenCV
+loop. The ratio to RLE-8 is printed beside them (what the one pass alone is worth); no goal.
 
 Accuracy: ball distance error |d - d_true| / d_true (median, 90th percentile) and detection rate by
 distance band, for balls with at least 20 pixels showing; goal: median <= 10% within 2 m.
@@ -21,7 +36,11 @@ within 10 deg of it, or of the goal's width); goals: precision >= 0.98 and recal
 each kind. Lines: the share of straight lines showing at least 0.4 m within 2 m that are found
 (direction within 6 deg, offset within 4 cm + 4% of the distance, as the camera pose's error
 grows with it), and the share of found lines that are field lines (or pieces of the centre circle).
-Results: tests/bench/results/vision.json (name -> {value, unit}).
+
+--quick (60 scenes, 20 timed): judges the time goals (medians of as many sweeps, on the same frames)
+and skips the accuracy goals, which 60 scenes cannot judge (a few dozen balls within 2 m and landmark
+percepts: one miss moves a precision by more than its margin).
+Results: tests/bench/results/vision.json (name -> {value, unit}); exit 1 if a judged goal is NOT met.
 """
 
 from __future__ import annotations
@@ -34,37 +53,61 @@ import time
 
 import cv2
 import numpy as np
-from harness import pin_to_one_core, write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, pin_to_one_core, spread  # before anything of ours: puts the repository on sys.path
 
 from player.vision.camera_geometry import CameraPose
 from player.vision.colour_table import load_colour_table
 from player.vision.colours import NUM_COLOURS
 from player.vision.regions import RegionFinder
-from player.vision.rle import RleRegionFinder
+from player.vision.rle import Rle8RegionFinder, RleRegionFinder
 from player.vision.vision import STAGES, Vision
 from protocol import field
 from sim.labels import GOAL_LABELS, Label
 from station.vision_eval import Rendered, SceneRenderer, random_scenes
 
-REPEATS = 7  # timed calls per frame and stage
-GOAL_TOTAL_MS = 1.5
-GOAL_RLE_RATIO = 2.0
-GOAL_BALL_ERROR = 0.10  # median within 2 m
-GOAL_PRECISION, GOAL_RECALL = 0.98, 0.9
+REPEATS = 7  # timed calls per frame and stage (sweeps)
+GOAL_TOTAL_MS = 1.5  # ms per frame, median CPU
+GOAL_RLE_RATIO = 2.0  # the report's RLE's time / the grower's, at least
+GOAL_BALL_ERROR = 0.10  # relative distance error, median within 2 m
+GOAL_PRECISION, GOAL_RECALL = 0.98, 0.9  # ratios, for beacons and goals
+FEW = "60 scenes give a few dozen balls and landmark percepts: one miss moves the figure past its margin"
+GOALS = (
+    Goal("time_total_cpu", "<=", GOAL_TOTAL_MS, "whole pipeline, median CPU ms per frame on one core"),
+    Goal("ratio_rle_over_grow", ">=", GOAL_RLE_RATIO, "region growing >= 2x faster than the report's RLE"),
+    Goal("ratio_opencv_loop_over_grow", ">=", 1.0, "region growing at least as fast as the OpenCV loop"),
+    Goal("ball_error_median_within_2m", "<=", GOAL_BALL_ERROR, "ball distance error, median within 2 m",
+         quick=False, why_not_quick=FEW),
+    *(goal for kind in ("beacon", "goal") for goal in (
+        Goal(f"{kind}_precision", ">=", GOAL_PRECISION, f"{kind} precision", quick=False, why_not_quick=FEW),
+        Goal(f"{kind}_recall_full_view", ">=", GOAL_RECALL, f"{kind} recall in full view", quick=False,
+             why_not_quick=FEW),
+    )),
+)  # fmt: skip
+#: The region finders timed: figure name -> (what it is, what the one-pass grower has over it).
+REGION_FINDERS = {
+    "grow": ("one-pass region growing (regions.py)", ""),
+    "rle": ("RLE, the report's (pixel by pixel)", "8 pixels at a time, and one pass (no runs to connect)"),
+    "rle8": ("RLE-8 (encodes 8 pixels at a time)", "only the one pass (no runs written and connected)"),
+    "opencv_loop": ("OpenCV, once per colour", "one pass for all colours, octagons, no OpenCV call per colour"),
+}
 BANDS = ((0.0, 0.5), (0.5, 1.0), (1.0, 1.5), (1.5, 2.0), (2.0, 3.0), (3.0, 6.0))  # m
 BEACONS = {b.name: b for b in field.BEACONS}
 
 
-def timed(fn, *args) -> tuple[float, float]:  # noqa: ANN001
-    """Median (CPU ms, wall ms) of REPEATS calls of fn(*args), after one untimed call."""
+def timed(fn, *args) -> list[tuple[float, float]]:  # noqa: ANN001
+    """(CPU ms, wall ms) of each of REPEATS calls of fn(*args), after one untimed call."""
     fn(*args)
-    cpu, wall = [], []
+    out = []
     for _ in range(REPEATS):
         c, w = time.thread_time(), time.perf_counter()
         fn(*args)
-        cpu.append(time.thread_time() - c)
-        wall.append(time.perf_counter() - w)
-    return statistics.median(cpu) * 1e3, statistics.median(wall) * 1e3
+        out.append(((time.thread_time() - c) * 1e3, (time.perf_counter() - w) * 1e3))
+    return out
+
+
+def sweeps(per_frame: list[list[tuple[float, float]]], which: int) -> list[float]:
+    """Per sweep (repeat r of every frame), the median over the frames of CPU (which 0) or wall (1) times."""
+    return [statistics.median(samples[r][which] for samples in per_frame) for r in range(REPEATS)]
 
 
 def opencv_regions(image: np.ndarray) -> int:
@@ -76,16 +119,16 @@ def opencv_regions(image: np.ndarray) -> int:
     return found
 
 
-def stage_times(vision: Vision, frames: list[Rendered], classified: list[np.ndarray]) -> dict[str, list[tuple]]:
-    """Per frame, (CPU ms, wall ms) of each stage and of the whole Vision.process."""
+def stage_times(vision: Vision, frames: list[Rendered], classified: list[np.ndarray]) -> dict[str, list[list]]:
+    """Per frame, the REPEATS (CPU ms, wall ms) of each stage and of the whole Vision.process."""
     table = vision.table
-    out: dict[str, list[tuple[float, float]]] = {name: [] for name in (*STAGES, "total")}
+    out: dict[str, list[list[tuple[float, float]]]] = {name: [] for name in (*STAGES, "total")}
     for rendered, image in zip(frames, classified):
         frame = rendered.frame
         pose = CameraPose.from_joints(frame.joints)
         regions = vision.regions.find(image)
         out["pose"].append(timed(CameraPose.from_joints, frame.joints))
-        out["classify"].append(timed(table.classify, frame.image) if table is not None else (0.0, 0.0))
+        out["classify"].append(timed(table.classify, frame.image) if table is not None else [(0.0, 0.0)] * REPEATS)
         out["regions"].append(timed(vision.regions.find, image))
         out["lines"].append(timed(vision.lines.detect, frame.image, image, pose))
         out["objects"].append(timed(vision.objects, frame, image, regions, pose))
@@ -224,22 +267,27 @@ def main(argv: list[str] | None = None) -> int:
 
     # --- time -----------------------------------------------------------------------------
     stages = stage_times(vision, frames[:timed_frames], classified[:timed_frames])
-    for name, values in stages.items():
-        out[f"time_{name}_cpu"] = {"value": statistics.median(v[0] for v in values), "unit": "ms"}
-        out[f"time_{name}_wall"] = {"value": statistics.median(v[1] for v in values), "unit": "ms"}
+    for name, per_frame in stages.items():
+        out.update(spread(f"time_{name}_cpu", sweeps(per_frame, 0), "ms"))
+        out.update(spread(f"time_{name}_wall", sweeps(per_frame, 1), "ms"))
     width, height = frames[0].labels.shape[1], frames[0].labels.shape[0]
-    grow, rle = RegionFinder(width, height), RleRegionFinder(width, height)
-    region_times = {"grow": [], "rle": [], "opencv": []}
+    finders = {
+        "grow": RegionFinder(width, height).raw,
+        "rle": RleRegionFinder(width, height).raw,
+        "rle8": Rle8RegionFinder(width, height).raw,
+        "opencv_loop": opencv_regions,
+    }
+    region_times: dict[str, list[list[tuple[float, float]]]] = {name: [] for name in finders}
     for image in classified[:timed_frames]:
-        region_times["grow"].append(timed(grow.raw, image)[0])
-        region_times["rle"].append(timed(rle.raw, image)[0])
-        region_times["opencv"].append(timed(opencv_regions, image)[0])
-    medians = {k: statistics.median(v) * 1e3 for k, v in region_times.items()}
-    out["regions_grow_cpu"] = {"value": medians["grow"], "unit": "us"}
-    out["baseline_regions_rle_cpu"] = {"value": medians["rle"], "unit": "us"}
-    out["baseline_regions_opencv_loop_cpu"] = {"value": medians["opencv"], "unit": "us"}
-    out["ratio_rle_over_grow"] = {"value": medians["rle"] / medians["grow"], "unit": "x"}
-    out["ratio_opencv_loop_over_grow"] = {"value": medians["opencv"] / medians["grow"], "unit": "x"}
+        for name, find in finders.items():  # back to back on the same frame
+            region_times[name].append(timed(find, image))
+    medians = {}
+    for name, per_frame in region_times.items():
+        us = [ms * 1e3 for ms in sweeps(per_frame, 0)]
+        out.update(spread(f"regions_{name}_cpu", us, "us"))
+        medians[name] = statistics.median(us)
+    for name in ("rle", "rle8", "opencv_loop"):
+        out[f"ratio_{name}_over_grow"] = {"value": medians[name] / medians["grow"], "unit": "x (of the medians)"}
 
     # --- accuracy ---------------------------------------------------------------------------
     balls = ball_accuracy(frames, results)
@@ -269,24 +317,20 @@ def main(argv: list[str] | None = None) -> int:
         value = entry["value"]
         shown = f"{value:10.3f}" if isinstance(value, float) else f"{value:>10}"
         print(f"  {name:<{label}}  {shown} {entry['unit']}")
-    total = out["time_total_cpu"]["value"]
-    within = out.get("ball_error_median_within_2m", {"value": math.nan})["value"]
-    goals = [
-        (f"whole pipeline <= {GOAL_TOTAL_MS} ms median (CPU)", total <= GOAL_TOTAL_MS),  # type: ignore[operator]
-        (f"region growing >= {GOAL_RLE_RATIO:g}x RLE", out["ratio_rle_over_grow"]["value"] >= GOAL_RLE_RATIO),  # type: ignore[operator]
-        ("region growing faster than the OpenCV loop", out["ratio_opencv_loop_over_grow"]["value"] > 1.0),  # type: ignore[operator]
-        (f"ball distance error <= {GOAL_BALL_ERROR:.0%} median within 2 m", within <= GOAL_BALL_ERROR),  # type: ignore[operator]
-    ]
-    for kind in ("beacon", "goal"):
-        goals.append((f"{kind} precision >= {GOAL_PRECISION}", out[f"{kind}_precision"]["value"] >= GOAL_PRECISION))  # type: ignore[operator]
-        goals.append((f"{kind} recall in full view >= {GOAL_RECALL}",
-                      out[f"{kind}_recall_full_view"]["value"] >= GOAL_RECALL))  # type: ignore[operator]  # fmt: skip
-    for text, met in goals:
-        print(f"  goal: {text}: {'met' if met else 'NOT met'}")
-    if out["time_total_wall"]["value"] > 1.2 * total:  # type: ignore[operator]
+    print(f"\nregions, median CPU us per frame (fastest-slowest of {REPEATS} sweeps), the same regions from each:")
+    for name, (what, gain) in REGION_FINDERS.items():
+        us, lo, hi = (out[f"regions_{name}_cpu{end}"]["value"] for end in ("", "_min", "_max"))
+        line = f"  {what:<38} {us:7.1f} us ({lo:.1f}-{hi:.1f})"
+        if gain:
+            r = out[f"ratio_{name}_over_grow"]["value"]
+            verdict = f"grower {r:.2f}x faster" if r >= 1 else f"grower {1 / r:.2f}x SLOWER"  # type: ignore[operator]
+            line += f"  {verdict}; what the grower has over it: {gain}"
+        print(line)
+    if out["time_total_wall"]["value"] > 1.2 * out["time_total_cpu"]["value"]:  # type: ignore[operator]
         print("  warning: wall-clock times are well above the CPU times: the machine is busy")
-    write_results("vision", out)
-    return 0
+    print()
+    code = finish("vision", out, GOALS, quick=args.quick)
+    return code
 
 
 if __name__ == "__main__":
