@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from types import TracebackType
+from typing import Any
 
 from player.communication import Communication
 from player.core import Core
@@ -51,15 +52,17 @@ class PlannerTrial:
         state: str = "PLAYING",
         params: PlannerParams | None = None,
         defend: str = field.YELLOW,
+        planner: Any = None,
     ) -> None:
         """Robot at `robot` (the simulator's field frame, m, m, rad), ball at `ball` rolling at `ball_velocity`
         (m/s); player `number` (1 goalie, 2 attacker, ... by planner.toml) in game state `state`, its team
-        defending the goal `defend`."""
+        defending the goal `defend`; `planner` instead of the multi-layer Planner(params) (a baseline, with
+        `step(PlannerInputs) -> MotionRequest`)."""
         self.body = SimBody(SimConfig(seed=seed, camera=camera, start_pose=robot, ball=ball))
         if ball_velocity != (0.0, 0.0):
             self.body.place_ball(*ball, *ball_velocity)
         self.communication = Communication(1, number, default_state=state)  # never started: no sockets
-        self.planner = Planner(params)
+        self.planner = planner if planner is not None else Planner(params)
         self.core = Core(self.body, communication=self.communication, planner=self.planner, defend=defend)
 
     @property
@@ -69,8 +72,8 @@ class PlannerTrial:
 
     @property
     def state(self) -> PlannerState | None:
-        """The planner's state after the last frame."""
-        return self.planner.state
+        """The planner's state after the last frame (None before it, or for a planner that keeps none)."""
+        return getattr(self.planner, "state", None)
 
     def truth(self) -> GroundTruth:
         """The simulator's truth now (for judging only)."""

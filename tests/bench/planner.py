@@ -10,17 +10,23 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
   wholly inside the goal we attack within 60 s; it ends early if the ball leaves the field elsewhere.
   Figures: success rate, median time to score (over the successes), and where the failures stood.
   Goal: at least 80% of the starts within 60 s.
-  Baseline (the same starts, in the same run): the attacker with the crisp head tracker instead of
-  the fuzzy one (planner.toml's head_tracker), i.e. what Sec. 5.2's FIS changes.
+  Baseline (the same starts, in the same run, --quick included): the attacker with the crisp head
+  tracker instead of the fuzzy one (planner.toml's head_tracker), i.e. what Sec. 5.2's FIS changes.
 - Goalie: the goalie in the middle of our goal line's guard place, the ball lying at a random place
   in our half; after 5 s (the goalie localizes and moves between ball and goal) the ball is shot
   towards a random point of the goal mouth at 1.2-2.0 m/s (SimBody.place_ball with a velocity). A
-  save: the ball not in our goal 8 s after the shot. Baseline: the same shots at a robot standing
-  still in the middle of the goal (game state SET: it watches the ball, never moves).
+  save: the ball not in our goal 8 s after the shot. Two baselines face the same shots in the same run:
+  the simple goalie (station.baseline_goalie: it holds the point of its line between the ball and the
+  goal centre, from ME's ball and its own pose estimate like our goalie, through the same motion
+  engine; no shot prediction, no clearing), and a statue (game state SET: it stands in the middle of
+  the goal watching the ball, never moves). Goal: our goalie saves at least as many shots as the
+  simple goalie (percentage points ahead >= 0); the statue is printed beside them.
 
---quick: 3 starts and 3 shots, without the attacker baseline (about 40 s on two idle cores; the full
-run about 7 minutes; both several times longer on a loaded machine, as every start renders the camera).
-Results: tests/bench/results/planner.json (name -> {value, unit}).
+Goals need many runs: a quick run cannot judge them (2 starts give 0, 50 or 100%) and skips them.
+--quick: 2 starts for each head tracker and 2 shots for each keeper (about a minute on two idle
+cores; the full run, 20 of each, about 11 minutes; both several times longer on a loaded machine, as
+every start renders the camera). Results: tests/bench/results/planner.json (name -> {value, unit});
+exit 1 if a judged goal is NOT met.
 """
 
 from __future__ import annotations
@@ -33,17 +39,31 @@ import statistics
 import sys
 import time
 
-from harness import results_path, write_results  # before anything of ours: puts the repository on sys.path
+from harness import Goal, finish, results_path  # before anything of ours: puts the repository on sys.path
 
 from player.planner.params import PlannerParams
 from protocol import field
+from station.baseline_goalie import SimpleGoalie
 from station.planner_trial import PlannerTrial, in_goal, out_of_play
 
 ATTACK_TIME = 60.0  # s per start
 SHOT_TIME = 8.0  # s after the shot
 SETTLE = 5.0  # s the goalie plays before the shot (it localizes and takes its place)
 GOAL_RATE = 80.0  # %: starts scored within ATTACK_TIME
-HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
+QUICK_RUNS = 2  # starts per head tracker and shots per keeper under --quick
+HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2  # m
+KEEPERS = {  # who faces the shots: name -> what it is
+    "goalie": "our goalie (the planner's goalie role)",
+    "simple": "the simple goalie (baseline: holds its line between ball and goal centre)",
+    "statue": "a statue (baseline: stands in the middle of the goal, watching)",
+}
+FEW = f"{QUICK_RUNS} runs give rates in steps of {100 // QUICK_RUNS} points"
+GOALS = (
+    Goal("attacker_success_rate", ">=", GOAL_RATE, f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
+         quick=False, why_not_quick=FEW),
+    Goal("goalie_save_points_over_simple", ">=", 0.0, "our goalie saves at least as many shots as the simple goalie",
+         quick=False, why_not_quick=FEW),
+)  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,13 +79,13 @@ class Start:
 
 @dataclasses.dataclass(frozen=True)
 class Shot:
-    """One shot at the goalie: from `ball` at `velocity` (m/s); `standing`: the baseline robot."""
+    """One shot at a keeper (KEEPERS): from `ball` at `velocity` (m/s)."""
 
     index: int
     ball: tuple[float, float]
     velocity: tuple[float, float]
     seed: int
-    standing: bool = False
+    keeper: str = "goalie"
 
 
 def attacker_starts(count: int, seed: int) -> list[Start]:
@@ -116,34 +136,30 @@ def run_start(start: Start) -> dict[str, object]:
 
 
 def run_shot(shot: Shot) -> dict[str, object]:
-    """One shot at the goalie (or at the standing baseline): saved or not."""
+    """One shot at the keeper: saved or not."""
     guard = (-HALF_X + PlannerParams.load().goalie_depth, 0.0, 0.0)
-    state = "SET" if shot.standing else "PLAYING"
-    with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state) as trial:
-        trial.run(SETTLE)  # the ball lies at the shooter's feet: the goalie sees it and takes its place
+    state = "SET" if shot.keeper == "statue" else "PLAYING"
+    planner = SimpleGoalie() if shot.keeper == "simple" else None
+    with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state, planner=planner) as trial:
+        trial.run(SETTLE)  # the ball lies at the shooter's feet: the keeper sees it and takes its place
         trial.body.place_ball(*shot.ball, *shot.velocity)
         conceded = trial.run(SHOT_TIME, lambda t: in_goal(t, -1.0))
-        return {"index": shot.index, "standing": shot.standing, "saved": conceded is None}
-
-
-def median(values: list[float]) -> float:
-    return statistics.median(values) if values else float("nan")
+        return {"index": shot.index, "keeper": shot.keeper, "saved": conceded is None}
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--quick", action="store_true", help="3 starts and 3 shots, no attacker baseline")
+    p.add_argument("--quick", action="store_true", help=f"{QUICK_RUNS} starts per tracker and shots per keeper")
     p.add_argument("--starts", type=int, default=20)
     p.add_argument("--shots", type=int, default=20)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--only", choices=("attacker", "goalie"), help="run one part (the results file is not written)")
     args = p.parse_args(argv)
-    n_starts, n_shots = (3, 3) if args.quick else (args.starts, args.shots)
+    n_starts, n_shots = (QUICK_RUNS, QUICK_RUNS) if args.quick else (args.starts, args.shots)
     starts = attacker_starts(n_starts, args.seed)
-    jobs_a = starts + ([] if args.quick else [dataclasses.replace(s, tracker="crisp") for s in starts])
-    jobs_g = shots(n_shots, args.seed)
-    jobs_g += [dataclasses.replace(s, standing=True) for s in jobs_g]
+    jobs_a = starts + [dataclasses.replace(s, tracker="crisp") for s in starts]
+    jobs_g = [dataclasses.replace(s, keeper=k) for k in KEEPERS for s in shots(n_shots, args.seed)]
     jobs_a, jobs_g = ([] if args.only == "goalie" else jobs_a), ([] if args.only == "attacker" else jobs_g)
     wall = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
@@ -159,51 +175,59 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
               f"{t:>7} {r['action']:>14} {r['wall']:7.0f}")  # fmt: skip
 
-    def attacker_figures(tracker: str) -> tuple[float, float, int]:
+    def attacker_figures(tracker: str) -> tuple[float | None, float | None, int]:
         rows = [r for r in attack if r["tracker"] == tracker]
         times = [float(r["time"]) for r in rows if r["time"] is not None]  # type: ignore[arg-type]
-        return 100.0 * len(times) / max(len(rows), 1), median(times), len(rows)
+        rate = 100.0 * len(times) / len(rows) if rows else None
+        return rate, statistics.median(times) if times else None, len(rows)
+
+    def save_rate(keeper: str) -> float | None:
+        rows = [r for r in goalie if r["keeper"] == keeper]
+        return 100.0 * sum(bool(r["saved"]) for r in rows) / len(rows) if rows else None
+
+    def ahead(ours: float | None, theirs: float | None) -> float | None:
+        return None if ours is None or theirs is None else ours - theirs
 
     rate, med, n = attacker_figures("fis")
-    saves = [r for r in goalie if not r["standing"]]
-    base_saves = [r for r in goalie if r["standing"]]
-    save_rate = 100.0 * sum(bool(r["saved"]) for r in saves) / max(len(saves), 1)
-    base_rate = 100.0 * sum(bool(r["saved"]) for r in base_saves) / max(len(base_saves), 1)
+    base, base_med, _ = attacker_figures("crisp")
+    saves = {keeper: save_rate(keeper) for keeper in KEEPERS}
     results: dict[str, dict[str, object]] = {
-        "attacker_starts": {"value": n, "unit": "starts"},
+        "attacker_starts": {"value": n, "unit": "starts (each head tracker)"},
         "attacker_success_rate": {"value": rate, "unit": "%"},
-        "attacker_median_time_to_score": {"value": med, "unit": "s"},
-        "goalie_shots": {"value": len(saves), "unit": "shots"},
-        "goalie_save_rate": {"value": save_rate, "unit": "%"},
-        "goalie_baseline_standing_save_rate": {"value": base_rate, "unit": "%"},
-        "goalie_save_ratio_vs_standing": {"value": save_rate / base_rate if base_rate else float("nan"), "unit": "x"},
-        "wall_time": {"value": wall, "unit": "s"},
-    }
-    print(
-        f"\nattacker (fuzzy head tracker): {rate:.0f}% of {n} starts scored within {ATTACK_TIME:.0f} s, "
-        f"median time to score {med:.1f} s (goal: >= {GOAL_RATE:.0f}%: {'met' if rate >= GOAL_RATE else 'NOT met'})"
-    )
-    if not args.quick:
-        base, base_med, _ = attacker_figures("crisp")
-        results["attacker_baseline_crisp_success_rate"] = {"value": base, "unit": "%"}
-        results["attacker_baseline_crisp_median_time_to_score"] = {"value": base_med, "unit": "s"}
-        results["attacker_time_ratio_vs_crisp"] = {"value": med / base_med if base_med else float("nan"), "unit": "x"}
-        print(
-            f"baseline (crisp head tracker): {base:.0f}% scored, median {base_med:.1f} s; "
-            f"time ratio fis / crisp {med / base_med:.2f}"
-        )
+        "attacker_median_time_to_score": {"value": med, "unit": "s simulated (over the scored starts)"},
+        "attacker_baseline_crisp_success_rate": {"value": base, "unit": "%"},
+        "attacker_baseline_crisp_median_time_to_score": {"value": base_med, "unit": "s simulated"},
+        "attacker_time_ratio_vs_crisp": {"value": med / base_med if med and base_med else None, "unit": "x"},
+        "goalie_shots": {"value": n_shots if jobs_g else 0, "unit": "shots (each keeper)"},
+        "goalie_save_rate": {"value": saves["goalie"], "unit": "%"},
+        "goalie_baseline_simple_save_rate": {"value": saves["simple"], "unit": "%"},
+        "goalie_baseline_statue_save_rate": {"value": saves["statue"], "unit": "%"},
+        "goalie_save_points_over_simple": {"value": ahead(saves["goalie"], saves["simple"]),
+                                           "unit": "percentage points"},
+        "goalie_save_points_over_statue": {"value": ahead(saves["goalie"], saves["statue"]),
+                                           "unit": "percentage points"},
+        "wall_time": {"value": wall, "unit": f"s (one run, {args.workers} workers)"},
+    }  # fmt: skip
+
+    def pct(value: float | None) -> str:
+        return "-" if value is None else f"{value:.0f}%"
+
+    def sec(value: float | None) -> str:
+        return "-" if value is None else f"{value:.1f} s"
+
+    print(f"\nattacker, {n} starts each, scored within {ATTACK_TIME:.0f} s (median time to score):")
+    print(f"  fuzzy head tracker (ours)        {pct(rate):>5} ({sec(med)})")
+    print(f"  crisp head tracker (baseline)    {pct(base):>5} ({sec(base_med)})")
     outcomes = {o: sum(r["outcome"] == o for r in attack if r["tracker"] == "fis") for o in ("time", "out", "own goal")}
-    print(f"failures: {outcomes}")
-    print(
-        f"goalie: saved {save_rate:.0f}% of {len(saves)} shots; a robot standing in goal saved {base_rate:.0f}% "
-        f"(ratio {results['goalie_save_ratio_vs_standing']['value']:.2f})"
-    )  # type: ignore[index]
-    print(f"wall time {wall:.0f} s with {args.workers} workers")
-    if args.only is None:
-        write_results("planner", results)
-    else:
+    print(f"  failures (fuzzy): {outcomes}")
+    print(f"goalie, {n_shots} shots each, saved:")
+    for keeper, what in KEEPERS.items():
+        print(f"  {what:<75} {pct(saves[keeper]):>5}")
+    print(f"wall time {wall:.0f} s with {args.workers} workers\n")
+    if args.only is not None:
         print(f"--only {args.only}: {results_path('planner')} not written")
-    return 0
+        return 0
+    return finish("planner", results, GOALS, quick=args.quick)
 
 
 if __name__ == "__main__":
