@@ -294,7 +294,8 @@ class Finder:
     """What the region finders share: the image size, the colours wanted and the area filter.
 
     A finder allocates its work arrays once (`_allocate`) and labels each classified image with them
-    (`_raw`); regions.RegionFinder grows regions in one pass, rle.RleRegionFinder is the RLE baseline.
+    (`_raw`); regions.RegionFinder grows regions in one pass, rle.RleRegionFinder and rle.Rle8RegionFinder are
+    the RLE baselines.
     """
 
     def __init__(

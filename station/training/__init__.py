@@ -9,5 +9,5 @@ Modules, one concept each:
 - robot_fitness: robot-in-the-loop trials over the dock, each with its own trial id;
 - trainer: the training loop (checkpoint after every generation and every trial, resume, stop);
 - output: output.txt, history.csv / history.json and the best walk.toml;
-- cma_baseline: CMA-ES (pycma) on the same fitness and budget, the benchmark's baseline.
+- cma_baseline: CMA-ES (pycma) on the same fitness, start, initial steps and budget, the benchmark's baseline.
 """
