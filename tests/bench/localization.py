@@ -25,7 +25,8 @@ sensor model where they are about localization's own accuracy: position RMSE wit
 MCL-1000's (vision; model); kidnap recovery within 3 s (vision; model); S-Loc's update at most 1/20
 of MCL-1000's, and at most 50 us median (vision, the inputs of a game). S-Loc on raw percepts, SRL
 and MCL-100 are reported for comparison, without goals.
---quick: 15 s runs instead of 60 s (about two minutes on a loaded machine); it skips the RMSE goals,
+--quick: 15 s runs instead of 60 s (about a minute on two idle cores, the full run about 4 minutes; several
+times longer on a loaded machine, as vision renders the camera); it skips the RMSE goals,
 as 15 s walk only a quarter of the full run's route (3 m of 12), where the error has had little time to
 grow, and keeps the rest (one kidnap either way, with 7.5 s after it; costs over 1,350 frames).
 Results: tests/bench/results/localization.json (figure -> {value, unit}); exit 1 if a judged goal is NOT met.
