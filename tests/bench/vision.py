@@ -20,9 +20,10 @@ on the same classified frames, timed back to back on each frame:
 - RLE-8 (rle.Rle8RegionFinder): the same RLE, encoding with the grower's shortcut (a whole word of
   the run's colour at once). What the grower has over it is only the second of the two: no run
   array, no second pass over the runs to connect them. On our frames that has been worth less than
-  nothing: RLE-8 measured about 0.8 of the grower's time (its per-run connecting is cheaper than the
-  grower's per-pixel work in the words that mix colours), so the grower's 2x over the report's RLE
-  is the 8-pixel shortcut's, which the report's RLE lacks, not the one pass's.
+  nothing: RLE-8 measured 0.75-0.8 of the grower's time in our runs (December 2026; likely because
+  connecting a few hundred runs costs less than the grower's per-pixel label work in the words that
+  mix colours, not profiled), so the grower's ~2x over the report's RLE is the 8-pixel shortcut's,
+  which the report's RLE lacks, not the one pass's.
 - OpenCV's connectedComponentsWithStats run once per colour (one OpenCV thread; it gives no octagons).
 All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.5 ms median
 per frame on one core; region growing >= 2x faster than the report's RLE, and faster than the OpenCV
