@@ -24,7 +24,7 @@ of CMA-ES's. Both runs evaluated the same base walk first, with the same fitness
 otherwise the comparison is not fair). --quick: a tiny budget (8 evaluations of 1 s trials, a 3 s
 walk), which cannot tell a trained walk nor one strategy from the other: it judges only the fairness
 check and skips the other goals (about half a minute; the full run, 48 evaluations of 3 x 3 s trials
-for each strategy, about 10 minutes on two idle cores). Prints a table; results:
+for each strategy, about 5 minutes on two idle cores). Prints a table; results:
 tests/bench/results/training.json; exit 1 if a judged goal is NOT met.
 """
 
