@@ -27,8 +27,9 @@ of MCL-1000's, and at most 50 us median (vision, the inputs of a game). S-Loc on
 and MCL-100 are reported for comparison, without goals.
 --quick: 15 s runs instead of 60 s (about a minute on two idle cores, the full run about 4 minutes; several
 times longer on a loaded machine, as vision renders the camera); it skips the RMSE goals,
-as 15 s walk only a quarter of the full run's route (3 m of 12), where the error has had little time to
-grow, and keeps the rest (one kidnap either way, with 7.5 s after it; costs over 1,350 frames).
+as 15 s walk only a quarter of the full run's route (3 m of 12), whose error is not the whole lap's (in
+one run S-Loc's vision RMSE ratio was 1.56 over 15 s and 1.20 over 60 s), and keeps the rest (one kidnap
+either way, with 7.5 s after it; costs over 1,350 frames).
 Results: tests/bench/results/localization.json (figure -> {value, unit}); exit 1 if a judged goal is NOT met.
 """
 
@@ -57,7 +58,7 @@ GOAL_COST_RATIO = 1 / 20  # S-Loc update / MCL-1000's, at most
 GOAL_RECOVERY = 3.0  # s
 GOAL_SLOC_US = 50.0  # us, median S-Loc update
 TRACKING = ("route", "random_walk")
-SHORT = "15 s runs walk a quarter of the 60 s runs' route (3 m of 12): the error has had little time to grow"
+SHORT = "15 s runs walk a quarter of the 60 s runs' route (3 m of 12): not the whole lap's error"
 GOALS = (
     Goal(f"position_rmse_ratio_{PLAYER}_vision", "<=", GOAL_RMSE_RATIO,
          "vision percepts: S-Loc position RMSE within 1.25x MCL-1000's", quick=False, why_not_quick=SHORT),
