@@ -24,7 +24,7 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
 
 Goals need many runs: a quick run cannot judge them (2 starts give 0, 50 or 100%) and skips them.
 --quick: 2 starts for each head tracker and 2 shots for each keeper (about a minute on two idle
-cores; the full run, 20 of each, about 11 minutes; both several times longer on a loaded machine, as
+cores; the full run, 20 of each, about 9 minutes; both several times longer on a loaded machine, as
 every start renders the camera). Results: tests/bench/results/planner.json (name -> {value, unit});
 exit 1 if a judged goal is NOT met.
 """
