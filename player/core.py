@@ -4,9 +4,11 @@ The Core owns the modules and calls them in order, once per camera frame, in
 `step()`. Every stage of a frame (a module, and the Core's own work around them:
 commands, the change of ends, writing to the body, the outlets) runs contained: one
 that raises does not stop the robot. The Core records a crash report naming the
-stage and carries on with its fallback: a module's last good output, except where
-repeating it is unsafe (a failing planner stands still, a failing motion engine
-holds the standing posture). The Core knows the Dock (stations) and the
+stage and carries on with that stage's fallback, never a replay of an earlier frame's
+output: a failing vision or My Environment sees nothing this frame, a failing
+localizer leaves its own estimate as it was, a failing planner stands still, a
+failing motion engine holds the standing posture (see `_fallbacks`). A command
+whose answer fails loses no other command. The Core knows the Dock (stations) and the
 Communication object (GameController, team mates) only as optional outlets; the
 modules know neither. Per-frame hooks (`add_hook`) let the composition root add
 outlets of its own (the truth monitor of a simulated body), which the Core never reads.
@@ -43,6 +45,8 @@ from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
 from protocol.messages import (
     CameraImage,
+    Command,
+    CommandResult,
     CrashReport,
     Environment,
     GameState,
@@ -123,13 +127,21 @@ class Core:
         self.percept_stand_in: Callable[[SensorFrame], tuple[Percepts, LinePercepts | None]] | None = None
         self.frame: SensorFrame | None = None
         self.crashes = 0
-        #: The last good output of each stage: the fallback of a stage that has no safer one in _fallbacks.
-        self._last_good: dict[str, Any] = {
-            "game": DEFAULT_GAME if communication is None else GameState("INITIAL", team=communication.team),
-        }
-        #: Stages whose last good output is unsafe or stale to repeat: what they give instead when they raise.
+        #: The game as last heard: a game state holds until the GameController changes it, so a failing `game`
+        #: stage keeps it (a state, not a frame's output).
+        self._game = DEFAULT_GAME if communication is None else GameState("INITIAL", team=communication.team)
+        #: What a stage with an output gives in a frame in which it raises (the other stages give None). None of
+        #: them is an earlier frame's output passed off as this frame's: stale percepts, or a ball ME saw frames
+        #: ago at age 0, would steer the robot towards what is no longer there.
         self._fallbacks: dict[str, Callable[[], Any]] = {
+            "game": lambda: self._game,
+            "vision": lambda: None,  # nothing seen this frame: _perceive gives ME and the localizer no percepts
             "perceive": self._nothing_seen,
+            "environment": lambda: None,  # no estimates this frame: the planner has no ball from ME, only its memory
+            # The localizer's own estimate, as it stands without this frame's update: not a replay of an output
+            # but the filter's state, which the next update moves on by all the odometry since (it is cumulative);
+            # after a change of ends it is already turned into the new frame (use_map), which an output is not.
+            "localization": lambda: self.localization.estimate,
             "planner": lambda: STAND_STILL,
             "motion": self._hold_stand,
         }
@@ -161,8 +173,8 @@ class Core:
         targets = run("motion", self._move, frame, request)
         run("write", self.body.write, targets)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)
-        run("report", self._report)
-        run("publish", self._publish, frame, game)
+        run("report", self._report, environment)
+        run("publish", self._publish, frame, game, vision, environment)
         if self.dock is not None:
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
                 run(name, hook, frame, self.dock)
@@ -177,7 +189,8 @@ class Core:
     # --- crash handling ----------------------------------------------------------
 
     def _run(self, stage: str, fn: Callable[..., T], *args: Any) -> T:
-        """Call one stage; on an exception report it and return the stage's fallback (see `_fallbacks`)."""
+        """Call one stage; on an exception report it and return the stage's fallback (see `_fallbacks`; None
+        for a stage without one)."""
         try:
             if stage in self._faults:
                 self._faults.discard(stage)
@@ -198,9 +211,7 @@ class Core:
                     self.dock.publish(report)
                 except Exception:  # the outlet itself may be what failed: the log line above still tells
                     log.exception("the crash report of %s could not be published", stage)
-            fallback = self._fallbacks.get(stage)
-            return fallback() if fallback is not None else self._last_good.get(stage)  # type: ignore[no-any-return]
-        self._last_good[stage] = out
+            return self._fallbacks[stage]() if stage in self._fallbacks else None  # type: ignore[no-any-return]
         return out
 
     def inject_fault(self, stage: str) -> None:
@@ -234,11 +245,22 @@ class Core:
     # --- the stages ------------------------------------------------------------------
 
     def _serve_commands(self) -> None:
-        """Answer the commands that came in since the last frame (from stations, the console)."""
+        """Answer the commands that came in since the last frame (from stations, the console), each contained:
+        one whose answer raises is reported under `commands`, and the others are answered all the same."""
         if self.dock is None:
             return
-        for station, command in self.dock.take_commands():
-            self.dock.reply(station, self.commands.execute(command))
+        for origin, command in self.dock.take_commands():
+            self._run("commands", self._answer, origin, command)
+
+    def _answer(self, origin: Any, command: Command) -> None:
+        """Run `command` and reply to `origin`; if the reply raises, try a failed result instead, then re-raise."""
+        assert self.dock is not None
+        try:
+            self.dock.reply(origin, self.commands.execute(command))
+        except Exception as exc:  # e.g. a handler's value that cannot be encoded: the sender still hears of it
+            text = f"{command.name}: the answer could not be sent: {type(exc).__name__}: {exc}"
+            self.dock.reply(origin, CommandResult(command.id, False, text))
+            raise
 
     def _change_ends(self, game: GameState) -> None:
         """Defend this half's goal: at a change of ends ME, the localizer and the planner take that team's map."""
@@ -252,7 +274,8 @@ class Core:
 
     def _game_state(self) -> GameState:
         """The game as the Communication object heard it (PLAYING without one)."""
-        return self.communication.game_state() if self.communication is not None else DEFAULT_GAME
+        self._game = self.communication.game_state() if self.communication is not None else DEFAULT_GAME
+        return self._game
 
     def _plan(
         self, frame: SensorFrame, game: GameState, environment: Environment | None, pose: PoseEstimate | None
@@ -270,7 +293,7 @@ class Core:
         return self.motion.step(request, frame.time + CAMERA_PERIOD)
 
     def _perceive(self, frame: SensorFrame, vision: VisionResult | None) -> tuple[Percepts, LinePercepts | None]:
-        """This frame's percepts: from the stand-in if one is set, else from vision (none if it failed at once)."""
+        """This frame's percepts: from the stand-in if one is set, else from vision (none if vision failed)."""
         if self.percept_stand_in is not None:
             return self.percept_stand_in(frame)
         if vision is not None:
@@ -279,15 +302,20 @@ class Core:
 
     # --- outlets -----------------------------------------------------------------
 
-    def _report(self) -> None:
-        """What the GameController's return packets say: the pose in our frame (as the estimate), and the ball."""
+    def _report(self, environment: Environment | None) -> None:
+        """What the GameController's return packets say: the pose in our frame (as the estimate), and this
+        frame's ball from My Environment (none if ME failed)."""
         if self.communication is not None:
             fallen = self.motion.fallen
-            r = localization_report(self.localization.estimate, self._last_good.get("environment"))
+            r = localization_report(self.localization.estimate, environment)
             self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
                                           ball_x=r.ball_x, ball_y=r.ball_y)  # fmt: skip
 
-    def _publish(self, frame: SensorFrame, game: GameState) -> None:
+    def _publish(
+        self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None
+    ) -> None:
+        """This frame's monitor messages, each only while an outlet wants it (a stage that failed this frame
+        publishes nothing: its monitors show the last frame it worked in), and PlayerStatus once a second."""
         dock = self.dock
         if dock is None:
             return
@@ -300,12 +328,10 @@ class Core:
             dock.publish(JointStates(frame.time, frame.joints, targets.astype(frame.joints.dtype)))
         if dock.wants(GameState.TYPE):
             dock.publish(game)
-        vision = self._last_good.get("vision")
-        if vision is not None:  # the monitors of report Fig. 3.1, each only while a station wants it
+        if vision is not None:  # the monitors of report Fig. 3.1
             for message in (vision.classified, vision.regions, vision.percepts, vision.lines):
                 if message is not None and dock.wants(message.TYPE):
                     dock.publish(message)
-        environment = self._last_good.get("environment")
         if environment is not None and dock.wants(Environment.TYPE):
             dock.publish(environment)
         for message in self.localization.monitor(dock.wants):  # pose_estimate, particles

@@ -3,6 +3,9 @@
 A player process gets GameController ports of its own (`private_gc`), so that no stray GameController
 packet on the machine changes its game. Browser tests drive the system Chromium with Playwright and are
 skipped where either is missing (`needs_chromium`, and `browser_page` skips without Playwright).
+`Collector` is a sink for a Core's outlets that keeps every message it publishes.
+viser and the station are imported where they are used: they are slow to import, and a test of the
+Core alone needs only `Collector`.
 """
 
 from __future__ import annotations
@@ -11,13 +14,18 @@ import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import pytest
-import viser
 
-from station.app import StationApp
+from protocol.messages import CrashReport
+from protocol.schema import Message
 from station.player_process import PlayerProcess, free_port
+
+if TYPE_CHECKING:
+    import viser
+
+    from station.app import StationApp
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -36,9 +44,28 @@ needs_chromium = pytest.mark.skipif(
 PAGE_WIDTH = 1400  # px, wide enough for the station's side panel and the 3D view
 
 
+class Collector:
+    """A sink for the Core's outlets (player.outlets.Outlets), keeping every message it is given, in order."""
+
+    def __init__(self) -> None:
+        self.messages: list[Message] = []
+
+    def wants(self, stream: str) -> bool:
+        return True
+
+    def publish(self, msg: Message) -> None:
+        self.messages.append(msg)
+
+    def crashes(self) -> list[CrashReport]:
+        """The crash reports among the messages."""
+        return [m for m in self.messages if isinstance(m, CrashReport)]
+
+
 @contextmanager
 def viser_server() -> Iterator[viser.ViserServer]:
     """A viser server on a free port of 127.0.0.1, stopped afterwards."""
+    import viser
+
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
         yield server
@@ -69,6 +96,8 @@ def private_gc() -> list[str]:
 @contextmanager
 def station_on_player(seed: int) -> Iterator[StationApp]:
     """A real player process (camera on, private GameController ports) and a StationApp connected to it."""
+    from station.app import StationApp
+
     player = PlayerProcess(0, seed=seed, extra=private_gc(), quiet=True).start()
     try:
         port = player.wait_listening(60.0)

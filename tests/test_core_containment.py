@@ -1,12 +1,17 @@
 """Crash containment in the Core: every stage of a frame can fail without ending the loop, and the fallbacks are safe.
 
-A real Core drives a real SimBody (no camera: fast) with a real Dock behind player.outlets.Outlets; a sink
-keeps every message the Core publishes. Faults are injected with Core.inject_fault (the `fault` command).
+A real Core drives a real SimBody (no camera: fast; with the camera where vision matters) with a real Dock
+behind player.outlets.Outlets; a Collector sink keeps every message the Core publishes. Faults are injected
+with Core.inject_fault (the `fault` command). What the Core hands its modules is read by recording the first
+argument of their calls (the modules still run): the percepts My Environment is given, the request the motion
+engine is asked for, the targets the body is written; the planner keeps the inputs it is given.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any, NamedTuple
 
 import numpy as np
 import pytest
@@ -17,89 +22,113 @@ from player.core import STAGES, STAND_STILL, Core
 from player.dock import Dock
 from player.outlets import Outlets
 from player.planner.inputs import PlannerInputs
+from protocol.framing import Connection
 from protocol.messages import (
     PLAYER_STREAMS,
+    ClassifiedImage,
     Command,
     CommandResult,
     CrashReport,
+    Environment,
     HeadRequest,
     JointTargets,
+    LinePercepts,
     MotionRequest,
+    Percepts,
+    Regions,
 )
 from protocol.posture import stand_pose
-from protocol.schema import Message
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.percept_model import StandIn
+from tests.rigs import Collector
+from tests.waiting import wait_for
 
 WALK = MotionRequest(forward=0.15, turn=0.3, head=HeadRequest(scan=True))
+LOOK = MotionRequest(head=HeadRequest(), special_action="stand")  # stand, looking straight ahead (at the ball)
+VISION_MONITORS = (ClassifiedImage, Regions, Percepts, LinePercepts)
 
 
-class Walker:
-    """A planner that always walks forward while turning, scanning with the head."""
+class Scripted:
+    """A planner that always asks for `request`, keeping every PlannerInputs the Core gave it."""
 
-    head = HeadRequest(scan=True)
+    def __init__(self, request: MotionRequest) -> None:
+        self.request = request
+        self.head = request.head  # the head commands set this; the script ignores it
+        self.inputs: list[PlannerInputs] = []
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:
-        return WALK
+        self.inputs.append(inputs)
+        return self.request
 
 
-class Collector:
-    """A sink keeping every message."""
+def first_arguments(owner: Any, method: str) -> list[Any]:
+    """Replace `owner.method` by a wrapper that calls it and keeps its first argument of every call, in order."""
+    calls: list[Any] = []
+    wrapped = getattr(owner, method)
 
-    def __init__(self) -> None:
-        self.messages: list[Message] = []
+    def recording(first: Any, *rest: Any) -> Any:
+        calls.append(first)
+        return wrapped(first, *rest)
 
-    def wants(self, stream: str) -> bool:
-        return True
-
-    def publish(self, msg: Message) -> None:
-        self.messages.append(msg)
-
-    def crashes(self) -> list[CrashReport]:
-        return [m for m in self.messages if isinstance(m, CrashReport)]
+    setattr(owner, method, recording)
+    return calls
 
 
-class WrittenBody(SimBody):
-    """A SimBody that keeps every JointTargets written to it (what the body receives)."""
+class Rig(NamedTuple):
+    """A Core on a SimBody with a Dock and a collecting sink, and what its modules were handed, frame by frame."""
 
-    def __init__(self, config: SimConfig) -> None:
-        super().__init__(config)
-        self.written: list[JointTargets] = []
+    core: Core
+    body: SimBody
+    dock: Dock
+    collector: Collector
+    planner: Scripted
+    written: list[JointTargets]  # to the body
+    requests: list[MotionRequest]  # of the motion engine
+    percepts: list[Percepts]  # given to My Environment
 
-    def write(self, targets: JointTargets) -> None:
-        self.written.append(targets)
-        super().write(targets)
 
-
-@pytest.fixture
-def rig() -> Iterator[tuple[Core, WrittenBody, Collector]]:
-    """A walking Core on a SimBody, a Dock and a collecting sink; the truth monitor hooked as in the player."""
-    body = WrittenBody(SimConfig(seed=2, camera=False))
-    core = Core(body, planner=Walker())
+@contextmanager
+def core_rig(request: MotionRequest, camera: bool = False, stand_in: bool = False) -> Iterator[Rig]:
+    """A Core whose planner always asks for `request`; `stand_in`: the sensor model's percepts instead of vision's.
+    The truth monitor is hooked as in the player."""
+    body = SimBody(SimConfig(seed=2, camera=camera))
+    planner = Scripted(request)
+    core = Core(body, planner=planner)
+    if stand_in:
+        core.percept_stand_in = StandIn(body)
     core.add_hook("truth", truth_monitor(body))
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     dock.start()
     collector = Collector()
     core.dock = Outlets(dock, [collector])
-    requests: list[MotionRequest] = []
-    motion_step = core.motion.step
-
-    def recording_step(request: MotionRequest, until: float) -> JointTargets:  # what the motion engine is asked
-        requests.append(request)
-        return motion_step(request, until)
-
-    core.motion.step = recording_step  # type: ignore[method-assign]
-    core.requests = requests  # type: ignore[attr-defined]
+    written = first_arguments(body, "write")
+    requests = first_arguments(core.motion, "step")
+    percepts = first_arguments(core.me, "update")
     try:
-        yield core, body, collector
+        yield Rig(core, body, dock, collector, planner, written, requests, percepts)
     finally:
         dock.stop()
         body.close()
 
 
+@pytest.fixture
+def rig() -> Iterator[Rig]:
+    """A walking, turning Core without camera."""
+    with core_rig(WALK) as r:
+        yield r
+
+
+def published_in_next_step(rig: Rig) -> list[Any]:
+    """Step the Core once; the messages it published in that frame."""
+    before = len(rig.collector.messages)
+    rig.core.step()
+    return rig.collector.messages[before:]
+
+
 @pytest.mark.parametrize("stage", [*STAGES, "truth"])
-def test_a_fault_in_any_stage_is_reported_by_name_and_the_robot_keeps_running(rig, stage: str) -> None:
-    core, body, collector = rig
+def test_a_fault_in_any_stage_is_reported_by_name_and_the_robot_keeps_running(rig: Rig, stage: str) -> None:
+    core, collector = rig.core, rig.collector
     for _ in range(10):
         core.step()
     core.inject_fault(stage)
@@ -107,45 +136,113 @@ def test_a_fault_in_any_stage_is_reported_by_name_and_the_robot_keeps_running(ri
     crashes = collector.crashes()
     assert [c.module for c in crashes] == [stage] and "ModuleFault" in crashes[0].exception
     assert "Traceback" in crashes[0].traceback and crashes[0].frame == core.frame.frame
+    # The frame's other stages ran, on this frame's inputs: no fallback hands on an earlier frame's percepts or ME.
+    frame = core.frame
+    assert len(rig.written) == 11 - (stage == "write") and len(rig.requests) == 11 - (stage == "motion")
+    assert len(rig.percepts) == 11 - (stage == "environment")
+    if stage != "environment":
+        assert rig.percepts[-1].frame == frame.frame  # this frame's percepts (none if vision or perceive failed)
+    if stage != "planner":
+        given = rig.planner.inputs[-1]
+        assert given.time == frame.time and (given.environment is None or given.environment.frame == frame.frame)
     for _ in range(10):
         core.step()
     assert core.crashes == 1 and core.frame.frame == 20  # the loop went on, without another fault
     assert collector.messages[-1].TYPE != CrashReport.TYPE
-    assert body.ground_truth().robot_height > 0.08  # still on its feet
+    assert rig.body.ground_truth().robot_height > 0.08  # still on its feet
 
 
-def test_a_failing_planner_stands_still_with_the_head_still(rig) -> None:
-    core, _, collector = rig
+def test_after_a_vision_fault_my_environment_is_given_no_percepts_and_no_stale_monitor_goes_out() -> None:
+    with core_rig(LOOK, camera=True) as rig:
+        for _ in range(10):
+            rig.core.step()
+        assert rig.percepts[-1].objects, "vision sees the ball ahead (and landmarks) before the fault"
+        rig.core.inject_fault("vision")
+        published = published_in_next_step(rig)
+        frame = rig.core.frame
+        assert rig.percepts[-1] == Percepts(frame.time, frame.frame)  # nothing seen: not the last frame's percepts
+        assert [m.module for m in published if isinstance(m, CrashReport)] == ["vision"]
+        assert not [m for m in published if isinstance(m, VISION_MONITORS)]  # the monitors keep the last frame shown
+        published = published_in_next_step(rig)
+        assert rig.percepts[-1].objects and rig.percepts[-1].frame == rig.core.frame.frame  # vision is back
+        assert {type(m) for m in published} >= set(VISION_MONITORS)
+
+
+def test_after_a_fault_in_my_environment_the_planner_is_given_no_ball() -> None:
+    with core_rig(LOOK, stand_in=True) as rig:
+        for _ in range(10):
+            rig.core.step()
+
+        def ball_given() -> bool:
+            environment = rig.planner.inputs[-1].environment
+            return environment is not None and any(o.kind == "ball" for o in environment.objects)
+
+        assert ball_given(), "My Environment has the ball ahead before the fault"
+        rig.core.inject_fault("environment")
+        published = published_in_next_step(rig)
+        assert rig.planner.inputs[-1].environment is None  # not the last frame's ball: it would chase a phantom
+        assert not [m for m in published if isinstance(m, Environment)]
+        rig.core.step()
+        assert ball_given()  # ME is back (its windows kept the earlier records)
+
+
+def test_a_failing_planner_stands_still_with_the_head_still(rig: Rig) -> None:
+    core = rig.core
     for _ in range(10):
         core.step()
-    assert core.requests[-1] == WALK
+    assert rig.requests[-1] == WALK
     core.inject_fault("planner")
     core.step()
-    assert core.requests[-1] == STAND_STILL  # not the last request: that would keep the robot walking
-    assert core.requests[-1].special_action == "stand" and core.requests[-1].head == HeadRequest()
-    assert not core.requests[-1].head.scan and (WALK.forward, WALK.turn) != (0.0, 0.0)
+    assert rig.requests[-1] == STAND_STILL  # not the last request: that would keep the robot walking
+    assert rig.requests[-1].special_action == "stand" and rig.requests[-1].head == HeadRequest()
+    assert not rig.requests[-1].head.scan and (WALK.forward, WALK.turn) != (0.0, 0.0)
     core.step()
-    assert core.requests[-1] == WALK  # the planner is back
+    assert rig.requests[-1] == WALK  # the planner is back
 
 
-def test_a_failing_motion_engine_holds_the_standing_posture(rig) -> None:
-    core, body, _ = rig
+def test_a_failing_motion_engine_holds_the_standing_posture(rig: Rig) -> None:
+    core, body = rig.core, rig.body
     for _ in range(10):
         core.step()
-    walking = body.written[-1].positions
+    walking = rig.written[-1].positions
     assert not np.allclose(walking[-1], stand_pose(), atol=0.02)  # mid-stride
     core.inject_fault("motion")
     core.step()
-    held = body.written[-1].positions
+    held = rig.written[-1].positions
     assert held.shape == (1, len(stand_pose())) and np.array_equal(held[0], stand_pose())  # not a replay
     core.step()
-    resumed = body.written[-1].positions  # the engine again, from the measured joints
+    resumed = rig.written[-1].positions  # the engine again, from the measured joints
     assert len(resumed) <= 5 and not np.array_equal(resumed[0], stand_pose())
     assert np.abs(resumed[0] - core.frame.joints).max() < 0.2
     for _ in range(30):
         core.step()
     assert body.pending <= 5  # no backlog of motion frames after the fault
     assert body.ground_truth().robot_height > 0.08
+
+
+def test_a_reply_that_raises_is_reported_and_the_frames_other_commands_are_answered(rig: Rig) -> None:
+    def cyclic() -> tuple[str, object]:
+        value: list[object] = []
+        value.append(value)  # a handler's bug: a value that contains itself, which no encoder can send
+        return "cyclic", value
+
+    rig.core.commands.add("cyclic", cyclic)
+    conn = Connection.connect("127.0.0.1", rig.dock.port)
+    try:
+        conn.client_handshake("station", "pytest")
+        for number, name in enumerate(("ping", "cyclic", "ping"), 1):
+            conn.send(Command(number, name))
+        # All three wait in the dock's inbox, so that the next frame answers them as one batch.
+        wait_for(lambda: len(rig.dock._inbox) == 3, what="the three commands in the dock's inbox")
+        rig.core.step()
+        got = {m.id: m for m in collect(conn, 1.0) if isinstance(m, CommandResult)}
+    finally:
+        conn.close()
+    assert got[1].ok and got[3].ok and got[1].text == got[3].text == "pong"  # the one after the failure too
+    assert not got[2].ok and "cyclic" in got[2].text and "RecursionError" in got[2].text  # its sender is told
+    crashes = rig.collector.crashes()
+    assert [c.module for c in crashes] == ["commands"] and "RecursionError" in crashes[0].exception
+    assert rig.core.crashes == 1
 
 
 def test_a_handler_that_raises_gives_a_failed_result_and_the_loop_goes_on() -> None:

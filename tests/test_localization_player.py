@@ -179,14 +179,18 @@ def control(first_half: bool, team: int = 5) -> bytes:
     return gc.pack_control(gc.ControlPacket(state=3, first_half=int(first_half), teams=teams))
 
 
-def test_at_half_time_the_player_changes_ends_and_its_estimate_turns_with_the_frame():
+@pytest.mark.parametrize("fault", [None, "localization"])
+def test_at_half_time_the_player_changes_ends_and_its_estimate_turns_with_the_frame(fault: str | None):
     """The GameController says firstHalf = 0: the team defends the other goal, and the estimate (the robot has not
-    moved) is at once the same place in the other team's frame, without having to localize again."""
+    moved) is at once the same place in the other team's frame, without having to localize again. With a fault in
+    localization in that very frame, the planner is given the localizer's own estimate, turned into the new frame
+    (not the last frame's output, in the old one)."""
     comm = Communication(5, 2, gc_port=0, gc_return_port=free_port(kind=socket.SOCK_DGRAM),
                          team_port=free_port(kind=socket.SOCK_DGRAM))  # fmt: skip
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    planner = Recording()
     with SimBody(SimConfig(seed=6, camera=False)) as body:
-        core = Core(body, communication=comm, defend=field.SKYBLUE)
+        core = Core(body, communication=comm, defend=field.SKYBLUE, planner=planner)
         core.percept_stand_in = StandIn(body)
         comm.start()
         try:
@@ -199,6 +203,8 @@ def test_at_half_time_the_player_changes_ends_and_its_estimate_turns_with_the_fr
             assert position_error(before, own_frame(body.ground_truth().robot, field.SKYBLUE)) < 0.2
             udp.sendto(control(first_half=False), ("127.0.0.1", comm.gc_port))
             wait_for(lambda: not comm.game_state().first_half, 5.0, "the second half's packet heard")
+            if fault is not None:
+                core.inject_fault(fault)
             core.step()
             after = core.localization.estimate
             truth = body.ground_truth().robot  # the yellow-defending frame is the simulator's
@@ -206,6 +212,7 @@ def test_at_half_time_the_player_changes_ends_and_its_estimate_turns_with_the_fr
             comm.stop()
             udp.close()
     assert core.landmarks.defending == after.defending == field.YELLOW
+    assert planner.inputs is not None and planner.inputs.pose == after and core.crashes == (fault is not None)
     assert (after.x, after.y) == pytest.approx((-before.x, -before.y), abs=0.05)  # one frame's update on top
     assert angle_error(after.theta, before.theta + math.pi) < 0.1
     assert position_error(after, truth) < 0.2 and angle_error(after.theta, truth.theta) < 0.15

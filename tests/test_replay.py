@@ -28,24 +28,11 @@ from station import __main__ as station_main
 from station import cli
 from station.replay import Replay
 from station.ui import StationUI
-from tests.rigs import viser_server
+from tests.rigs import Collector, viser_server
 
 FRAMES = 60
 CRASH_FRAME = 20
 ROOT = Path(__file__).resolve().parents[1]
-
-
-class Collector:
-    """A sink beside the recorder: every message the Core published, in order."""
-
-    def __init__(self) -> None:
-        self.messages: list[Message] = []
-
-    def wants(self, stream: str) -> bool:
-        return True
-
-    def publish(self, msg: Message) -> None:
-        self.messages.append(msg)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +43,7 @@ def recorded(tmp_path_factory):
     core = Core(body)
     core.add_hook("truth", truth_monitor(body))  # as the composition root does
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
-    recorder, collector = LogRecorder(directory), Collector()
+    recorder, collector = LogRecorder(directory), Collector()  # the collector: every message, beside the log
     core.dock = Outlets(dock, [recorder, collector])
     handler = DockLogHandler(core.dock, lambda: core.frame.time if core.frame else 0.0)
     logging.getLogger("player").addHandler(handler)
