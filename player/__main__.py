@@ -40,7 +40,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="cerberus-player", description="Run one Cerberus player daemon.")
     p.add_argument("--sim", action="store_true", help="drive a simulated ERS-7-like robot in PyBullet")
     p.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock (else as fast as it can)")
-    p.add_argument("--seed", type=int, default=0, help="simulator seed: the same seed gives the same run")
+    p.add_argument("--seed", type=int, default=0,
+                   help="the run's seed: the simulator, the sensor model (--sim-percepts) and MCL/SRL each draw "
+                        "their own stream of it; the same seed gives the same run")
     p.add_argument("--no-camera", action="store_true", help="do not render the camera (faster; no vision)")
     p.add_argument("--sim-referee", action="store_true",
                    help="a simulated referee puts the ball back in play after a goal or an out (sim/referee.py)")

@@ -17,6 +17,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from protocol import random_streams
 from protocol import robot as spec
 from protocol.messages import GroundTruth, JointTargets, Pose2D, SensorFrame
 from protocol.posture import stand_pose
@@ -43,8 +44,10 @@ class SimBody:
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config if config is not None else SimConfig()
         cfg = self.config
-        # The middle stream was the retired odometry's: kept, so that a seed gives the images it gave.
-        rng_camera, _, rng_accel = (np.random.default_rng(s) for s in np.random.SeedSequence(cfg.seed).spawn(3))
+        # The streams SeedSequence(seed).spawn(3) gave (the middle one was the retired odometry's): a seed gives
+        # the images it gave.
+        rng_camera = random_streams.stream(cfg.seed, random_streams.CAMERA)
+        rng_accel = random_streams.stream(cfg.seed, random_streams.ACCELEROMETER)
         self.client = BulletClient(pybullet.DIRECT)
         configure_physics(self.client, cfg.physics_hz, cfg.solver_iterations)
         self.world = build_world(self.client)

@@ -11,7 +11,8 @@ bearing error (head angles and body sway); now and then (`false_rate`) a percept
 landmark's name, as a misread beacon would. Field lines are clipped to
 the ground the camera sees (a trapezoid in front of the head, from `line_near` to `line_far`),
 their ends blurred with noise. Occlusion, the image and the camera's tilt are not modelled.
-Everything is seeded: the same seed and the same poses give the same percepts.
+Everything is seeded: the same seed and the same poses give the same percepts (the sensor model's own
+stream of the seed, protocol.random_streams: not the one MCL draws from the same seed).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from protocol import field
+from protocol import field, random_streams
 from protocol import robot as spec
 from protocol.messages import LinePercept, LinePercepts, Percept, Percepts, Pose2D, SensorFrame
 from sim.body import SimBody
@@ -62,7 +63,7 @@ class SimulatedPercepts:
 
     def __init__(self, config: PerceptModelConfig | None = None, seed: int = 0) -> None:
         self.config = config if config is not None else PerceptModelConfig()
-        self.rng = np.random.default_rng(seed)
+        self.rng = random_streams.stream(seed, random_streams.PERCEPT_MODEL)  # not MCL's stream of the same seed
 
     def sense(
         self, time: float, frame: int, robot: Pose2D, pan: float, ball: tuple[float, float] | None = None

@@ -1,13 +1,17 @@
 """`cerberus-player --seed` reaches every random stream: the same seed gives the same run, another seed another.
 
-Each run is the player as its composition root builds it (player.__main__: parse_args, make_body, make_core) on
-a real SimBody, with the sensor model's percepts (--sim-percepts) and MCL (--localizer mcl), recording every
-stream to a real MCAP log for FRAMES camera frames. The logs are then compared message by message.
+One seed gives each consumer a stream of its own: the sensor model's noise is not MCL's (their errors would be
+correlated). Each run is the player as its composition root builds it (player.__main__: parse_args, make_body,
+make_core) on a real SimBody, with the sensor model's percepts (--sim-percepts) and MCL (--localizer mcl),
+recording every stream to a real MCAP log for FRAMES camera frames. The logs are then compared message by message.
 """
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
+
+import numpy as np
 
 from player.__main__ import make_body, make_core, parse_args
 from player.dock import Dock
@@ -70,3 +74,29 @@ def test_the_seed_reaches_mcl(tmp_path: Path) -> None:
     a, c = (recorded_run(seed, tmp_path / name, ()) for seed, name in ((11, "a"), (12, "c")))
     assert not any(m.objects for m in of_type(a, Percepts))  # nothing seen
     assert not differ(a, c, Environment) and differ(a, c, Particles)
+
+
+def first_draws(rng: np.random.Generator) -> np.ndarray:
+    """The first numbers `rng` drew, however far it has drawn since (a new generator on its seed sequence)."""
+    return np.random.default_rng(rng.bit_generator.seed_seq).random(8)
+
+
+def test_one_seed_gives_the_sensor_model_mcl_and_srl_streams_of_their_own() -> None:
+    args = parse_args(["--sim", "--no-camera", "--localizer", "mcl", "--seed", "11", "--sim-percepts"])
+    body = make_body(args)
+    try:
+        core = make_core(args, body)
+        rngs = {
+            "sensor model": core.percept_stand_in.model.rng,  # type: ignore[union-attr]
+            "mcl": core.localization.active.rng,  # type: ignore[attr-defined]
+            "srl": core.localization.select("srl").rng,  # type: ignore[attr-defined]
+        }
+    finally:
+        body.close()
+    assert all(rng.bit_generator.seed_seq.entropy == 11 for rng in rngs.values())  # each of them the run's seed
+    draws = {name: first_draws(rng) for name, rng in rngs.items()}
+    # SimBody's own streams: SeedSequence(seed).spawn(3) (camera noise, the retired odometry's, accelerometer).
+    for i, child in enumerate(np.random.SeedSequence(11).spawn(3)):
+        draws[f"body's stream {i}"] = np.random.default_rng(child).random(8)
+    for (a, x), (b, y) in itertools.combinations(draws.items(), 2):
+        assert not np.array_equal(x, y), f"the {a} and the {b} draw the same numbers from one seed"

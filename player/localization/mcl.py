@@ -26,7 +26,7 @@ from player.localization.landmarks import DEFAULT_MAP, LandmarkMap, pose_on
 from player.localization.localizer import OnLandmarkMap, frame_time
 from player.localization.observation_model import ObservationParams, likelihoods
 from player.localization.odometry import Motion, OdometryTracker
-from protocol import field
+from protocol import field, random_streams
 from protocol.messages import Environment, LinePercepts, Particles, Percepts, Pose2D, PoseEstimate
 
 CONFIG_PATH = CONFIG_DIR / "mcl.toml"
@@ -48,7 +48,7 @@ class MCLParams:
     random_fraction: float = number(0.0, 0.0, 1.0, "1")  # particles scattered anew per resampling (0: plain MCL)
     initial_spread: float = number(0.3, 0.0, 10.0, "m")  # reset around a pose of confidence 0.5: this spread
     confidence_spread: float = number(0.5, 0.01, 10.0, "m")  # the estimate's confidence is exp(-spread / this)
-    seed: int = integer(0, 0, 2**32 - 1, "1")  # the random stream of the motion noise and resampling
+    seed: int = integer(0, 0, 2**32 - 1, "1")  # the run's seed: the filter's stream is its own key of it
 
     def __post_init__(self) -> None:
         check(self)
@@ -64,6 +64,7 @@ class MonteCarloLocalization(OnLandmarkMap):
     """MCL (see the module docstring); `name` is "mcl"."""
 
     name = "mcl"
+    stream_key = random_streams.MCL  # its random stream of the run's seed, independent of the sensor model's
 
     def __init__(
         self,
@@ -78,7 +79,7 @@ class MonteCarloLocalization(OnLandmarkMap):
         self._set_map(landmarks)
         self.observation = observation
         self.params = params
-        self.rng = np.random.default_rng(params.seed)
+        self.rng = random_streams.stream(params.seed, self.stream_key)
         self.reset()
 
     @property

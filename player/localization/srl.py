@@ -25,6 +25,7 @@ from player.config_file import check, from_table, integer, number, read_toml
 from player.localization.landmarks import DEFAULT_MAP, LandmarkMap
 from player.localization.mcl import CONFIG_PATH, HALF_LENGTH, HALF_WIDTH, MCLParams, MonteCarloLocalization
 from player.localization.observation_model import ObservationParams, likelihoods
+from protocol import random_streams
 from protocol.messages import PoseEstimate
 
 
@@ -50,6 +51,7 @@ class SensorResettingLocalization(MonteCarloLocalization):
     """SRL (see the module docstring); `name` is "srl"."""
 
     name = "srl"
+    stream_key = random_streams.SRL
 
     def __init__(
         self,

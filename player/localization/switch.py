@@ -29,7 +29,8 @@ def make_localizer(name: str, landmarks: LandmarkMap = DEFAULT_MAP, seed: int | 
     """A localizer by name on `landmarks`, with its shipped parameters (player/config/sloc.toml, mcl.toml).
 
     `seed`: the run's seed (cerberus-player --seed), replacing mcl.toml's for the particle filters' random
-    streams, so that different seeds give different runs; None keeps mcl.toml's."""
+    streams (each filter its own stream of it: protocol.random_streams), so that different seeds give different
+    runs; None keeps mcl.toml's."""
     if name in ("sloc", "sloc_raw"):  # the same parameters, the input by name
         return SLoc(dataclasses.replace(SLocParams.load(), input="me" if name == "sloc" else "raw"), landmarks)
     if name in ("mcl", "srl"):
