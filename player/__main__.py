@@ -16,7 +16,7 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from player.body import Body
 from player.communication import Communication
@@ -102,9 +102,19 @@ def make_body(args: argparse.Namespace) -> Body:
     return body
 
 
-def truth_monitor(body: Body) -> FrameHook:
+@runtime_checkable
+class KnowsTruth(Protocol):
+    """A body that knows its world's truth (a simulated one, e.g. sim.body.SimBody): not part of player.body.Body,
+    so that nothing but this composition root can reach it."""
+
+    def ground_truth(self) -> GroundTruth | None:
+        """The simulator's truth now (robot pose, ball), or None if it has none."""
+        ...
+
+
+def truth_monitor(body: KnowsTruth) -> FrameHook:
     """A Core hook publishing the body's ground truth each frame while an outlet wants it (the station's truth
-    monitor, a recording); a body without truth (a real robot) publishes nothing."""
+    monitor, a recording); None from the body publishes nothing."""
 
     def publish(frame: SensorFrame, outlet: Sink) -> None:
         if outlet.wants(GroundTruth.TYPE):
@@ -124,7 +134,8 @@ def make_core(args: argparse.Namespace, body: Body, **options: Any) -> Core:
         from sim.percept_model import StandIn
 
         core.percept_stand_in = StandIn(body)  # type: ignore[arg-type]  # seeded with the body's seed
-    core.add_hook("truth", truth_monitor(body))
+    if isinstance(body, KnowsTruth):  # a real robot has no truth to monitor
+        core.add_hook("truth", truth_monitor(body))
     return core
 
 

@@ -1,10 +1,14 @@
-"""The Body interface: what the player drives. A simulated or a real robot implements it."""
+"""The Body interface: what the player drives. A simulated or a real robot implements it.
+
+It has no ground truth: a real robot knows none, and no module may read it. A simulated body's truth
+reaches the stations through the composition root alone (player/__main__.py, its truth monitor).
+"""
 
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from protocol.messages import GroundTruth, JointTargets, SensorFrame
+from protocol.messages import JointTargets, SensorFrame
 
 
 @runtime_checkable
@@ -23,10 +27,6 @@ class Body(Protocol):
 
     def write(self, targets: JointTargets) -> None:
         """Queue joint targets, one row per 8 ms motion frame, in protocol.robot.JOINTS order."""
-        ...
-
-    def ground_truth(self) -> GroundTruth | None:
-        """Simulator truth for monitors and benchmarks (None on a real robot); modules never read it."""
         ...
 
     def close(self) -> None:

@@ -2,7 +2,8 @@
 
 protocol imports no other package of ours; player and sim import only protocol (the composition root
 player/__main__.py may also import sim); nothing but station imports station. No pickle anywhere.
-Ground truth stays out of the robot: under player/ only the composition root calls `ground_truth()`.
+Ground truth stays out of the robot: under player/ only the composition root names it (the body's `ground_truth`,
+the `GroundTruth` message, the string "ground_truth").
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from protocol.messages import GroundTruth
 
 ROOT = Path(__file__).resolve().parent.parent
 OURS = ("protocol", "player", "sim", "station")
@@ -116,21 +119,36 @@ def test_relative_imports_resolve_to_absolute_names() -> None:
     assert [name for _, name in imported_modules("from . import schema", "protocol/__init__.py")] == ["protocol"]
 
 
+#: What names the ground truth in the source: the body's method (and any helper, argument or attribute of that name),
+#: and the message type.
+TRUTH_NAMES = {"ground_truth", GroundTruth.__name__}
+
+
 def truth_readers(source: str, path: str) -> list[str]:
-    """Where `source` (at `path`) calls something named ground_truth (a body's truth, a module's own helper)."""
+    """Where `source` (at `path`) names the ground truth: an attribute, name, import, definition, argument or keyword
+    `ground_truth` or `GroundTruth`, or the string "ground_truth" (getattr's, a stream's name)."""
     found = []
     for node in ast.walk(ast.parse(source, filename=path)):
-        if isinstance(node, ast.Call):
-            func = node.func
-            name = func.attr if isinstance(func, ast.Attribute) else func.id if isinstance(func, ast.Name) else ""
-            if name == "ground_truth":
-                found.append(f"{path}:{node.lineno}: calls {ast.unparse(func)}()")
+        line = getattr(node, "lineno", 0)
+        if isinstance(node, ast.Attribute) and node.attr in TRUTH_NAMES:
+            found.append(f"{path}:{line}: reads {ast.unparse(node)}")
+        elif isinstance(node, ast.Name) and node.id in TRUTH_NAMES:
+            found.append(f"{path}:{line}: names {node.id}")
+        elif isinstance(node, ast.alias) and TRUTH_NAMES & {node.name.split(".")[-1], node.asname}:
+            found.append(f"{path}:{line}: imports {node.name}")
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.name in TRUTH_NAMES:
+            found.append(f"{path}:{line}: defines {node.name}")
+        elif isinstance(node, (ast.arg, ast.keyword)) and (node.arg or "") in TRUTH_NAMES:
+            found.append(f"{path}:{line}: passes {node.arg}")
+        elif isinstance(node, ast.Constant) and node.value in (GroundTruth.TYPE, *TRUTH_NAMES):
+            found.append(f"{path}:{line}: the string {node.value!r}")
     return found
 
 
 def test_no_player_module_reads_the_ground_truth() -> None:
     """DESIGN.md: "Ground truth lives in the world, for the station, the referee and benchmarks; no player module
-    reads it." Only the composition root hands it to the stations (its truth monitor)."""
+    reads it." Only the composition root hands it to the stations (its truth monitor); not even the Body interface
+    names it."""
     sources = [p for p in our_sources() if p.relative_to(ROOT).parts[0] == "player"]
     assert any(p.relative_to(ROOT).as_posix() == COMPOSITION_ROOT for p in sources)
     readers = [
@@ -139,8 +157,30 @@ def test_no_player_module_reads_the_ground_truth() -> None:
         if (path := p.relative_to(ROOT).as_posix()) != COMPOSITION_ROOT
         for r in truth_readers(p.read_text("utf-8"), path)
     ]
-    assert not readers, "ground truth read inside the robot:\n" + "\n".join(readers)
-    assert truth_readers((ROOT / COMPOSITION_ROOT).read_text("utf-8"), COMPOSITION_ROOT)  # the checker sees calls
-    assert truth_readers("truth = self.core.body.ground_truth()", "player/x.py") == [
-        "player/x.py:1: calls self.core.body.ground_truth()"
-    ]
+    assert not readers, "ground truth named inside the robot:\n" + "\n".join(readers)
+    assert truth_readers((ROOT / COMPOSITION_ROOT).read_text("utf-8"), COMPOSITION_ROOT)  # the checker sees it there
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "truth = self.core.body.ground_truth()",
+        "method = body.ground_truth",  # not called here, called later
+        "read = getattr(body, 'ground_truth')",
+        "ok = hasattr(self.body, 'ground_truth')",
+        "from protocol.messages import GroundTruth",
+        "from protocol import messages\nkind = messages.GroundTruth",
+        "from protocol.messages import GroundTruth as Truth",
+        "def f(ground_truth):\n    return ground_truth.robot",
+        "f(ground_truth=None)",
+        "def ground_truth(self):\n    return None",
+        "wanted = dock.wants('ground_truth')",
+    ],
+)
+def test_the_truth_checker_sees_every_way_of_naming_the_truth(source: str) -> None:
+    assert truth_readers(source, "player/x.py")
+
+
+def test_the_truth_checker_lets_other_truths_pass() -> None:
+    source = '"""Never the simulator\'s truth."""\ntruth_table = {"truth": 1}\nframe = body.read()\nx = pose.x'
+    assert truth_readers(source, "player/x.py") == []
