@@ -20,7 +20,7 @@ sys.path.insert(0, str(BENCH_DIR))  # the scripts import each other by name, as 
 
 import harness  # noqa: E402
 import report  # noqa: E402
-from harness import Goal, finish, spread  # noqa: E402
+from harness import Goal, finish, percentile, put, spread  # noqa: E402
 
 
 def figures(**values: object) -> dict[str, dict[str, object]]:
@@ -89,6 +89,22 @@ def test_spread_is_the_median_with_the_smallest_and_largest_repeat() -> None:
     }
     with pytest.raises(ValueError, match="no samples"):
         spread("t", [], "ms")
+
+
+def test_put_records_a_figure_and_an_undefined_one_as_null() -> None:
+    figures: dict[str, dict[str, object]] = {}
+    put(figures, "rate", 29, "Hz")
+    put(figures, "ratio", float("nan"), "x")
+    put(figures, "none", None, "x")
+    assert figures == {"rate": {"value": 29.0, "unit": "Hz"}, "ratio": {"value": None, "unit": "x"},
+                       "none": {"value": None, "unit": "x"}}  # fmt: skip
+
+
+def test_percentile_is_the_sample_at_the_nearest_rank_and_nan_without_samples() -> None:
+    values = [float(v) for v in range(100, 0, -1)]  # 1..100, unsorted
+    assert (percentile(values, 0.0), percentile(values, 0.5), percentile(values, 0.95)) == (1.0, 51.0, 96.0)
+    assert percentile(values, 1.0) == 100.0 and percentile([7.0], 0.95) == 7.0
+    assert math.isnan(percentile([], 0.95))
 
 
 GOALS = [

@@ -16,9 +16,10 @@ Baselines, measured in the same run:
     the cells and scaled to all 524,288 (marked "extrapolated");
   * classification time: the same look-up as one numpy fancy-indexing expression.
 Goals (issue 4): training 20,000 samples within 60 s on 2 cores; classification well under 0.3 ms per
-208 x 160 frame. Both are judged on CPU time, which other load on a shared machine does not change:
-training within 120 CPU seconds (60 s on each of 2 cores; numba's threads add up), classification at
-most 0.3 CPU ms (the look-up runs on one thread). --quick judges both: it trains on the same 20,000
+208 x 160 frame. Both are judged on CPU time, which other load on a shared machine does not change, and
+are labelled as judged: training within 120 CPU seconds (60 s on each of 2 cores; numba's threads add
+up, so a run on one busy core may take longer than 60 s of wall time and still pass), classification
+at most 0.3 CPU ms (the look-up runs on one thread). --quick judges both: it trains on the same 20,000
 samples and classifies the same frames, fewer of them. Every time is the median of repeats (training,
 the direct sum) or of passes over the held-out frames (classification), the spread beside it; the wall
 clock is recorded too. Results: tests/bench/results/colour_table.json (name -> {value, unit}).
@@ -34,7 +35,7 @@ from collections.abc import Callable
 from typing import TypeVar
 
 import numpy as np
-from harness import Goal, finish, ratio, show, spread  # first: puts the repository on sys.path
+from harness import Goal, finish, put, ratio, show, spread  # first: puts the repository on sys.path
 
 from player.vision.colour_table import (
     RADIUS_LEVELS,
@@ -51,7 +52,8 @@ SAMPLES = 20_000
 GOAL_TRAIN_CPU_S = 2 * 60.0  # CPU s for 20,000 samples: 60 s on each of 2 cores
 GOAL_CLASSIFY_CPU_MS = 0.3  # CPU ms per 208 x 160 frame ("well under")
 GOALS = [
-    Goal("train_cpu_s_radius", "<=", GOAL_TRAIN_CPU_S, f"training {SAMPLES:,} samples within 60 s on 2 cores"),
+    Goal("train_cpu_s_radius", "<=", GOAL_TRAIN_CPU_S,
+         f"training {SAMPLES:,} samples in at most {GOAL_TRAIN_CPU_S:g} CPU s (issue 4: 60 s on 2 cores, as CPU time)"),
     Goal("classify_cpu_ms", "<=", GOAL_CLASSIFY_CPU_MS, "classification of a 208 x 160 frame well under 0.3 ms"),
 ]
 T = TypeVar("T")
@@ -153,17 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     params = GrnnParams.load()
     results: dict[str, dict[str, object]] = {}
 
-    def put(name: str, value: float | None, unit: str) -> None:
-        """Record a figure; an undefined one (nan: no pixels of a class, no errors to compare) is null."""
-        results[name] = {"value": None if value is None or value != value else float(value), "unit": unit}
-
     import numba  # here, not above: numba reads NUMBA_CACHE_DIR when imported, which harness sets
 
     threads = numba.config.NUMBA_NUM_THREADS
     print(f"colour_table ({'quick, ' if args.quick else ''}{n_train} training and {n_test} held-out frames, "
           f"{SAMPLES} samples, numba threads {threads}, {repeats} repeats)")  # fmt: skip
-    put("numba_threads", threads, "threads")
-    put("training_samples", SAMPLES, "samples")
+    put(results, "numba_threads", threads, "threads")
+    put(results, "training_samples", SAMPLES, "samples")
 
     main_table: ColourTable | None = None
     for condition, (distortion, noise) in CONDITIONS.items():
@@ -175,34 +173,34 @@ def main(argv: list[str] | None = None) -> int:
             start = time.perf_counter()
             train_table(samples, params, levels)  # the first call also loads (or compiles) the numba kernels
             if condition == "default":
-                put(f"train_s_{name}_first_call", time.perf_counter() - start, "s")
+                put(results, f"train_s_{name}_first_call", time.perf_counter() - start, "s")
             tables[name], walls, cpus = timed(repeats, train_table, samples, params, levels)
             if condition == "default":
                 results |= spread(f"train_s_{name}", walls, "s")
                 results |= spread(f"train_cpu_s_{name}", cpus, "CPU s")
         tables["baseline_ncm"] = nearest_mean_table(samples, params, RADIUS_LEVELS)
         prefix = "" if condition == "default" else f"{condition}_"
-        put(f"{prefix}distortion", distortion, "strength")
-        put(f"{prefix}noise_sigma", noise, "levels")
+        put(results, f"{prefix}distortion", distortion, "strength")
+        put(results, f"{prefix}noise_sigma", noise, "levels")
         confusions = {name: accuracy_of(table, test) for name, table in tables.items()}
         for name, confusion in confusions.items():
-            put(f"{prefix}accuracy_{name}", 100.0 * confusion.accuracy, "%")
+            put(results, f"{prefix}accuracy_{name}", 100.0 * confusion.accuracy, "%")
         errors = {name: c.total - int(np.trace(c.matrix)) for name, c in confusions.items()}
         for name, count in errors.items():
-            put(f"{prefix}misclassified_{name}", count, "pixels")
-        put(f"{prefix}ratio_error_no_radius_vs_radius", ratio(errors["no_radius"], errors["radius"]), "ratio")
-        put(f"{prefix}ratio_error_ncm_vs_grnn", ratio(errors["baseline_ncm"], errors["radius"]), "ratio")
+            put(results, f"{prefix}misclassified_{name}", count, "pixels")
+        put(results, f"{prefix}ratio_error_no_radius_vs_radius", ratio(errors["no_radius"], errors["radius"]), "ratio")
+        put(results, f"{prefix}ratio_error_ncm_vs_grnn", ratio(errors["baseline_ncm"], errors["radius"]), "ratio")
         for colour in Colour:
             for name in ("radius", "no_radius", "baseline_ncm"):
                 c = confusions[name]
-                put(f"{prefix}precision_{colour.name.lower()}_{name}", 100.0 * c.precision(colour), "%")
-                put(f"{prefix}recall_{colour.name.lower()}_{name}", 100.0 * c.recall(colour), "%")
+                put(results, f"{prefix}precision_{colour.name.lower()}_{name}", 100.0 * c.precision(colour), "%")
+                put(results, f"{prefix}recall_{colour.name.lower()}_{name}", 100.0 * c.recall(colour), "%")
         main = confusions["radius"]
         for t in Colour:
             for p in Colour:
                 total = main.matrix[t].sum()
                 share = 100.0 * main.matrix[t, p] / total if total else float("nan")
-                put(f"{prefix}confusion_{t.name.lower()}_as_{p.name.lower()}", share, "% of true")
+                put(results, f"{prefix}confusion_{t.name.lower()}_as_{p.name.lower()}", share, "% of true")
         print(f"\n[{condition}: distortion {distortion:g}, noise sigma {noise:g}; {main.total} held-out pixels]")
         for name, c in confusions.items():
             print(f"  accuracy {name:<13} {100.0 * c.accuracy:8.3f} %  ({errors[name]} pixels wrong)")
@@ -217,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
             results |= spread("classify_cpu_ms", passes["cpu"], "CPU ms")
             results |= spread("classify_ms", passes["wall"], "ms")
             results |= spread("baseline_classify_numpy_ms", passes["numpy"], "ms")
-            put("ratio_classify_numpy_vs_numba", ratio(statistics.median(passes["numpy"]),
+            put(results, "ratio_classify_numpy_vs_numba", ratio(statistics.median(passes["numpy"]),
                                                        statistics.median(passes["wall"])), "ratio")  # fmt: skip
             no_radius = classify_times(tables["no_radius"], test[:5], repeats)
             results |= spread("classify_cpu_ms_no_radius", no_radius["cpu"], "CPU ms")
@@ -225,11 +223,11 @@ def main(argv: list[str] | None = None) -> int:
             per_cell = [direct_seconds_per_cell(samples, params, cells) for _ in range(repeats)]
             results |= spread("baseline_train_direct_s_extrapolated",
                               [c * RADIUS_LEVELS * RING_CELLS for c in per_cell], "s")  # fmt: skip
-            put("ratio_train_direct_vs_grnn", ratio(results["baseline_train_direct_s_extrapolated"]["value"],
+            put(results, "ratio_train_direct_vs_grnn", ratio(results["baseline_train_direct_s_extrapolated"]["value"],
                                                     results["train_s_radius"]["value"]), "ratio")  # type: ignore[arg-type]  # fmt: skip
-            put("table_bytes_radius", tables["radius"].nbytes, "B")
-            put("table_bytes_no_radius", tables["no_radius"].nbytes, "B")
-            put("file_bytes_radius", len(tables["radius"].to_bytes()), "B")
+            put(results, "table_bytes_radius", tables["radius"].nbytes, "B")
+            put(results, "table_bytes_no_radius", tables["no_radius"].nbytes, "B")
+            put(results, "file_bytes_radius", len(tables["radius"].to_bytes()), "B")
 
     timing = (
         "train_s_radius", "train_cpu_s_radius", "train_s_radius_first_call", "train_s_no_radius",

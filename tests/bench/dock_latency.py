@@ -40,7 +40,7 @@ import threading
 import time
 from collections import defaultdict
 
-from harness import Goal, finish, ratio, show, spread  # first: puts the repository on sys.path
+from harness import Goal, finish, percentile, ratio, show, spread  # first: puts the repository on sys.path
 
 from protocol.codec import Envelope, encode
 from protocol.framing import Connection, frame
@@ -91,11 +91,6 @@ def by_window(times: list[float], values: list[float], start: float, end: float)
     for at, value in zip(times, values):
         out[min(WINDOWS - 1, max(0, int((at - start) / width)))].append(value)
     return out
-
-
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))] if ordered else float("nan")
 
 
 def measure_dock(host: str, port: int, seconds: float) -> tuple[Recorder, list[float], int, PlayerStatus | None]:

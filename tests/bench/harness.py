@@ -22,6 +22,8 @@ tests/bench/report.py turns the results files of a full run into tests/bench/RES
 
 Printing is shared too: `show(title, figures)` prints figures as an aligned table, `format_value` is how
 every value is shown (here and in RESULTS.md), and `ratio(a, b)` is a/b, or None when b is not positive.
+`put(figures, name, value, unit)` records a figure (NaN and None as null), `percentile(values, q)` is the
+q-quantile of samples (the nearest rank at or above it).
 """
 
 from __future__ import annotations
@@ -108,6 +110,17 @@ def format_value(value: object) -> str:
 def ratio(numerator: float, denominator: float) -> float | None:
     """numerator / denominator, or None (an undefined figure) when the denominator is not positive or is NaN."""
     return numerator / denominator if denominator > 0 else None
+
+
+def put(figures: dict[str, dict[str, object]], name: str, value: float | None, unit: str) -> None:
+    """Record figure `name` in `figures`; an undefined one (None, or NaN: nothing to divide by, no samples) is null."""
+    figures[name] = {"value": None if value is None or math.isnan(value) else float(value), "unit": unit}
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The `q`-quantile (0..1) of `values`: the sample at rank floor(q n) of the sorted ones; NaN without samples."""
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))] if ordered else float("nan")
 
 
 SPREAD_SUFFIXES = ("_min", "_max", "_repeats")  # the figures `spread` adds beside a median

@@ -9,9 +9,11 @@
    Figures: the player's camera frame rate and Core time per frame (medians of its
    status reports, with the smallest and largest), and log frames dropped: for each
    per-frame stream, camera frames the player ran minus messages in the logs.
-   Baseline: the player without --record; ratio recording / baseline. Goals: 30 Hz,
-   judged as the ratio recording / baseline >= 0.96 (29 Hz of 30: recording costs no
-   camera frames; a busy machine slows both alike), and no dropped log frames.
+   Baseline: the player without --record; ratio recording / baseline. Goals: 30 Hz while
+   recording, judged twice: the recording run's own camera rate at least 29 Hz (as
+   dock_latency judges it: a wall-clock promise, which a busy machine may break), and
+   the ratio recording / baseline >= 0.96 (recording costs no camera frames; a busy
+   machine slows both alike); and no dropped log frames.
 2. Size: bytes per minute of log time of those recordings (every stream, raw frames).
 3. Seek. A ten-minute log is made from the first recording by repeating its messages with
    shifted times and frame numbers (10 real minutes would take 10 minutes; the
@@ -49,7 +51,7 @@ import time
 from pathlib import Path
 
 import viser
-from harness import Goal, finish, ratio, show, spread  # first: puts the repository on sys.path
+from harness import Goal, finish, percentile, put, ratio, show, spread  # first: puts the repository on sys.path
 from mcap.reader import make_reader
 
 from protocol.codec import decode
@@ -59,13 +61,16 @@ from station.link import PlayerLink
 from station.player_process import PlayerProcess, free_port
 from station.ui import StationUI
 
-GOAL_FPS_RATIO = 0.96  # camera rate recording / not recording: 29 Hz of 30, allowing for the odd late frame
+GOAL_FPS = 29.0  # Hz, the recording run's camera rate: 30 Hz, allowing for the odd late frame (as dock_latency)
+GOAL_FPS_RATIO = 0.96  # camera rate recording / not recording: 29 Hz of 30
 GOAL_SEEK_MS = 100.0  # ms, p95
 GOAL_SPEED = 10.0  # x real time, the replay speed asked for
 GOAL_SPEED_RATIO = 0.97  # achieved / asked
 NOT_QUICK_SEEK = "--quick seeks a 2-minute log, the goal is for 10 minutes"
 GOALS = [
-    Goal("camera_fps_ratio_recording_vs_baseline", ">=", GOAL_FPS_RATIO, "30 Hz while recording, as without"),
+    Goal("camera_fps_recording", ">=", GOAL_FPS, "30 Hz camera while recording, Hz"),
+    Goal("camera_fps_ratio_recording_vs_baseline", ">=", GOAL_FPS_RATIO,
+         "recording costs no camera frames: its rate over the rate without recording"),
     Goal("log_frames_dropped", "==", 0, "no dropped log frames"),
     Goal("seek_by_time_p95", "<=", GOAL_SEEK_MS, "seek by time, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
     Goal("seek_by_frame_p95", "<=", GOAL_SEEK_MS, "seek by frame, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
@@ -132,11 +137,6 @@ def make_long_log(source: Path, target: Path, minutes: float) -> float:
                 writer.write(dataclasses.replace(msg, **changes) if changes else msg, item.wall + dt)
             lap += 1
     return time.perf_counter() - started
-
-
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
 def measure_seeks(path: Path, count: int) -> tuple[float, dict[str, list[float]]]:
@@ -224,10 +224,6 @@ def main(argv: list[str] | None = None) -> int:
     minutes = 2.0 if args.quick else 10.0
     results: dict[str, dict[str, object]] = {}  # name -> {value: float, unit: str}
 
-    def put(name: str, value: float | None, unit: str) -> None:
-        """Record a figure; an undefined one (None, nan: nothing to divide by) is null."""
-        results[name] = {"value": None if value is None or value != value else float(value), "unit": unit}
-
     with tempfile.TemporaryDirectory(prefix="bench-recording-") as tmp:
         folder = Path(tmp)
         print(f"recording: {rounds} rounds of a realtime player for {seconds:g} s with --record and {seconds:g} s "
@@ -252,36 +248,36 @@ def main(argv: list[str] | None = None) -> int:
             recording, baseline = steady(rec_status, field), steady(base_status, field)
             results |= spread(f"{field}_recording", recording, unit)
             results |= spread(f"{field}_baseline_no_recording", baseline, unit)
-            put(f"{field}_ratio_recording_vs_baseline", ratio(statistics.median(recording),
+            put(results, f"{field}_ratio_recording_vs_baseline", ratio(statistics.median(recording),
                 statistics.median(baseline)), "x")  # fmt: skip
-        put("log_frames_run", ran, "frames")
-        put("log_frames_dropped", missing, "messages")
-        put("log_streams", len(counts), "streams")
-        put("log_size_per_minute", size / duration * 60 / 1e6, "MB/min")
-        put("log_bytes_per_camera_frame", size / max(ran, 1) / 1e3, "kB")
+        put(results, "log_frames_run", ran, "frames")
+        put(results, "log_frames_dropped", missing, "messages")
+        put(results, "log_streams", len(counts), "streams")
+        put(results, "log_size_per_minute", size / duration * 60 / 1e6, "MB/min")
+        put(results, "log_bytes_per_camera_frame", size / max(ran, 1) / 1e3, "kB")
 
         long_log = folder / "long.mcap"
         print(f"seek: making a {minutes:g}-minute log from the recording ...")
-        put("long_log_write_s", make_long_log(log, long_log, minutes), "s")
+        put(results, "long_log_write_s", make_long_log(log, long_log, minutes), "s")
         with LogReader(long_log) as reader:
-            put("long_log_minutes", reader.duration / 60, "min")
-            put("long_log_size", long_log.stat().st_size / 1e6, "MB")
-            put("long_log_messages", len(reader), "messages")
+            put(results, "long_log_minutes", reader.duration / 60, "min")
+            put(results, "long_log_size", long_log.stat().st_size / 1e6, "MB")
+            put(results, "long_log_messages", len(reader), "messages")
         open_ms, seeks = measure_seeks(long_log, 20 if args.quick else 60)
-        put("log_open", open_ms, "ms")
+        put(results, "log_open", open_ms, "ms")
         for way in ("by_time", "by_frame"):
             results |= spread(f"seek_{way}", seeks[way], "ms")
-            put(f"seek_{way}_p95", percentile(seeks[way], 0.95), "ms")
+            put(results, f"seek_{way}_p95", percentile(seeks[way], 0.95), "ms")
         results |= spread("seek_baseline_mcap_read_to_time", seeks["naive"], "ms")
-        put("seek_ratio_baseline_vs_ours", ratio(statistics.median(seeks["naive"]),
+        put(results, "seek_ratio_baseline_vs_ours", ratio(statistics.median(seeks["naive"]),
             statistics.median(seeks["by_time"])), "x")  # fmt: skip
 
         print("replay: 10x into the monitors ...")
         replay = measure_replay(long_log, 8.0 if args.quick else 30.0)
-        put("replay_10x_achieved_speed", replay["speed"], "x")
-        put("replay_10x_camera_images_shown", replay["images_per_s"], "Hz")
-        put("replay_baseline_decode_only_speed", replay["decode_only_speed"], "x")
-        put("replay_ratio_10x_vs_requested", replay["speed"] / GOAL_SPEED, "x")
+        put(results, "replay_10x_achieved_speed", replay["speed"], "x")
+        put(results, "replay_10x_camera_images_shown", replay["images_per_s"], "Hz")
+        put(results, "replay_baseline_decode_only_speed", replay["decode_only_speed"], "x")
+        put(results, "replay_ratio_10x_vs_requested", replay["speed"] / GOAL_SPEED, "x")
 
     show(f"recording ({'quick' if args.quick else 'full'} run)", results)
     return finish("recording", results, GOALS, quick=args.quick)

@@ -20,11 +20,15 @@ NUMOFTRY tries each, walk request 0.5 m/s) it runs, on the same process pool:
    generation of each strategy (median over the generations).
 
 Goals (full run): the trained trot walks >= 0.30 m/s, without falls; the ES's best fitness within 10%
-of CMA-ES's. Both runs evaluated the same base walk first, with the same fitness (checked in every run:
-otherwise the comparison is not fair). --quick: a tiny budget (8 evaluations of 1 s trials, a 3 s
-walk), which cannot tell a trained walk nor one strategy from the other: it judges only the fairness
-check and skips the other goals (about half a minute; the full run, 48 evaluations of 3 x 3 s trials
-for each strategy, about 5 minutes on two idle cores). Prints a table; results:
+of CMA-ES's. Every run also judges the fairness of the comparison: both runs evaluated the same base
+walk first, with the same fitness, and both made as many evaluations (the same budget). These are
+guards against regressions of the set-up, not findings: as set up they hold by construction (the
+Trainer's generation 0 starts with the base walk, station.training.cma_baseline injects it as
+CMA-ES's first solution, and both are given config.evaluations), so they fail only if a change breaks
+the set-up. --quick: a tiny budget (8 evaluations of 1 s trials, a 3 s walk), which cannot tell a
+trained walk nor one strategy from the other: it judges only the fairness checks and skips the other
+goals (about half a minute; the full run, 48 evaluations of 3 x 3 s trials for each strategy, about 5
+minutes on two idle cores). Prints a table; results:
 tests/bench/results/training.json; exit 1 if a judged goal is NOT met.
 """
 
@@ -66,7 +70,10 @@ BUDGETS = {
 }  # fmt: skip
 GOALS = (
     Goal("base_fitness_difference", "<=", SAME_BASE,
-         "fair baseline: the ES and CMA-ES both evaluated the base walk first, with the same fitness"),
+         "fair baseline (a guard of the set-up): the ES and CMA-ES both evaluated the base walk first, with the "
+         "same fitness"),
+    Goal("evaluations_difference", "==", 0,
+         "fair baseline (a guard of the set-up): the same budget, as many evaluations for the ES as for CMA-ES"),
     Goal("speed_trained", ">=", GOAL_SPEED, "the trained trot's steady speed", quick=False, why_not_quick=TINY),
     Goal("falls_trained", "<=", 0, "the trained trot does not fall", quick=False, why_not_quick=TINY),
     Goal("es_over_cma_es", ">=", GOAL_ES_OVER_CMA, "the ES's best fitness within 10% of CMA-ES's, same budget",
@@ -95,6 +102,11 @@ class Ledger:
         """The first individual evaluated and its fitness."""
         genes, values, _ = self.batches[0]
         return genes[0], values[0]
+
+    @property
+    def evaluations(self) -> int:
+        """How many individuals were evaluated, over every batch."""
+        return sum(len(genes) for genes, _, _ in self.batches)
 
 
 class LedgerFitness:
@@ -175,8 +187,10 @@ def main() -> int:
     shares = initial_shares(config)
     figures: dict[str, dict[str, object]] = {
         "budget_evaluations": {"value": config.evaluations, "unit": "evaluations (each strategy)"},
-        "evaluations_es": {"value": sum(len(g) for g, _, _ in es_ledger.batches), "unit": "evaluations"},
-        "evaluations_cma_es": {"value": sum(len(g) for g, _, _ in cma_ledger.batches), "unit": "evaluations"},
+        "evaluations_es": {"value": es_ledger.evaluations, "unit": "evaluations"},
+        "evaluations_cma_es": {"value": cma_ledger.evaluations, "unit": "evaluations"},
+        "evaluations_difference": {"value": abs(es_ledger.evaluations - cma_ledger.evaluations),
+                                   "unit": "evaluations (ES's - CMA-ES's)"},
         "motion_time": {"value": budget["motion_time"], "unit": "s"},
         "tries": {"value": budget["tries"], "unit": "tries"},
         "walk_request": {"value": FORWARD, "unit": "m/s"},

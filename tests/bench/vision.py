@@ -1,4 +1,4 @@
-"""Vision benchmark: time per 208 x 160 frame by stage, regions against two baselines, and accuracy.
+"""Vision benchmark: time per 208 x 160 frame by stage, regions against three baselines, and accuracy.
 
     python tests/bench/vision.py [--quick] [--pin] [--truth]
 
