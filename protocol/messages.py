@@ -364,7 +364,9 @@ class TextLog(Message):
 
 @message("crash_report")
 class CrashReport(Message):
-    """A module raised; the Core skipped it for this frame and kept its last good output."""
+    """A stage of the Core's frame raised (`module`: a module, or the Core's own work such as `commands`); the
+    Core went on with that stage's fallback for this frame: nothing seen (vision, My Environment), the
+    localizer's own estimate, standing still (planner), the standing posture (motion), or nothing."""
 
     time: float
     frame: int

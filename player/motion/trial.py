@@ -28,11 +28,14 @@ S-Loc's first fixes jump about: the robot walks to the first target only while t
 of the estimate's confidence (time constant SETTLE_TIME) is MIN_CONFIDENCE or more, standing and
 looking otherwise, and the counted run starts only when, that sure, it faces the second target.
 The counted run walks on the estimate whatever its confidence (stopping to look costs steps, as it
-would on the field), and the timeout bounds a robot that is lost. It ends where the estimate is
-within `arrive_radius` of the target, so the robot is as near as it knows: the estimate's error
-comes on top (a few centimetres at the player's own gait, more for a candidate whose real speed the
-odometry, calibrated for the player's gait, overrates). A `start_pose` (which an older station sent
-for robots without ground truth) is refused.
+would on the field), and `timeout` bounds it: a robot lost on the way is timed out. The approach
+(localizing, walking to the first target, turning) has no bound here: a robot that never gets sure
+enough, or never reaches the first target, is bounded by the station, whose trial timeout
+(station.training.robot_fitness, `trial_timeout`, wall seconds) aborts the trial. The counted run
+ends where the estimate is within `arrive_radius` of the target, so the robot is as near as it
+knows: the estimate's error comes on top (a few centimetres at the player's own gait, more for a
+candidate whose real speed the odometry, calibrated for the player's gait, overrates). A
+`start_pose` (which an older station sent for robots without ground truth) is refused.
 
 Targets are beacon names (protocol.field.BEACONS: the point `BEACON_STANDOFF` inside the field from
 the beacon) or [x, y] points in protocol.field's frame (the yellow-defending team's, the
