@@ -2,7 +2,7 @@
 
 Each command takes keyword arguments from Command.args and returns (text, value);
 a wrong name or argument, or any exception in a handler, becomes a failed
-CommandResult naming the problem. The
+CommandResult naming the problem, its text clipped (it may quote what the peer sent). The
 Core's own commands are here; a subsystem adds its own with `CommandTable.add`
 (e.g. the motion engine's walk commands), keeping each next to its module.
 """
@@ -14,6 +14,7 @@ import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from protocol.errors import clip, quote
 from protocol.messages import Command, CommandResult, HeadRequest
 from protocol.schema import to_plain
 
@@ -50,18 +51,18 @@ class CommandTable:
         """Run one command; never raises: a handler's exception becomes a failed result naming it."""
         handler = self.handlers.get(command.name)
         if handler is None:
-            return CommandResult(command.id, False, f"unknown command {command.name!r}; try: {', '.join(self.names)}")
+            return _failed(command, f"unknown command {quote(command.name)}; try: {', '.join(self.names)}")
         try:
             inspect.signature(handler).bind(**command.args)
-        except TypeError as exc:
-            return CommandResult(command.id, False, f"{command.name}: {exc}")
+        except TypeError as exc:  # names an argument the peer gave, however long
+            return _failed(command, f"{command.name}: {exc}")
         try:
             text, value = handler(**command.args)
-        except (ValueError, TypeError) as exc:  # a wrong argument: the handler's text says which
-            return CommandResult(command.id, False, f"{command.name}: {exc}")
+        except (ValueError, TypeError) as exc:  # a wrong argument: the handler's text says which (and may quote it)
+            return _failed(command, f"{command.name}: {exc}")
         except Exception as exc:  # a handler's bug must not reach the Core's loop
             log.exception("command %s raised", command.name)
-            return CommandResult(command.id, False, f"{command.name} failed: {type(exc).__name__}: {exc}")
+            return _failed(command, f"{command.name} failed: {type(exc).__name__}: {exc}")
         return CommandResult(command.id, True, text, value)
 
     # --- the commands ----------------------------------------------------------------
@@ -94,3 +95,8 @@ class CommandTable:
         """Make a stage of the frame (a module, or e.g. write, publish) raise once, to see crash reports travel."""
         self.core.inject_fault(module)
         return f"fault armed in {module}", None
+
+
+def _failed(command: Command, text: str) -> CommandResult:
+    """The failed result of `command`, its text clipped: an answer quoting a peer is never as long as what it sent."""
+    return CommandResult(command.id, False, clip(text))

@@ -19,13 +19,17 @@ the dock's (the Core takes them with the dock's), so the console can do what a s
 
 A line longer than MAX_LINE bytes ends the session with an error saying so (the stream
 cannot be trusted to be lines); at most MAX_CLIENTS sessions at once, the next is told so.
+A session's last words reach the client before its socket closes: what the client still
+sends is drained first (a reset would destroy them).
 Each command's answer is matched to it by id: an answer that comes after its command
 timed out is dropped, with a log line, and never taken for the next command's.
 
 It listens on 127.0.0.1 unless told otherwise; beyond loopback a session must first
-send `token T` (the dock's shared token), as a station must in its handshake. A
-station that already authenticated on the dock gets a one-time ticket for this from
-the `console` command.
+send `token T` (the dock's shared token), as a station must in its handshake, within
+AUTH_TIMEOUT s (a session counts under MAX_CLIENTS from the start, so one that never
+authenticates must not hold its place; without a token there is no deadline: a user may
+idle). A station that already authenticated on the dock gets a one-time ticket for this
+from the `console` command.
 
 `get M` and `set M ...` are the commands `get_M_params` and `set_M_params` a module
 registers (the motion engine's `get_walk_params`, for instance): a module gets console
@@ -48,6 +52,8 @@ from typing import Any
 
 from player.commands import CommandTable
 from player.tcp_server import CommandInbox, Outbox, TcpServer
+from protocol.errors import quote
+from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
 
 log = logging.getLogger("player.console")
@@ -55,7 +61,8 @@ log = logging.getLogger("player.console")
 MAX_LINE = 4096  # bytes: a longer line ends the session
 MAX_CLIENTS = 8
 CLIENT_QUEUE = 2000  # log lines waiting for a slow client before the oldest are dropped
-FAREWELL_S = 1.0  # s the writer has to send a session's last lines before its socket closes
+FAREWELL_S = 1.0  # s the writer has to send a session's last lines, and the client to read them
+AUTH_TIMEOUT = 10.0  # s a session that needs a token has to give it
 COMMAND_TIMEOUT = 10.0  # s to wait for the Core to answer a command before saying so
 TICKET_SECONDS = 60.0  # how long a ticket from the `console` command stays valid
 BUILTINS = {
@@ -209,7 +216,7 @@ class Session:
         self.address = address
         self.authenticated = authenticated
         self.log_level: int | None = logging.INFO  # None: no log lines
-        self.outbox: Outbox[str] = Outbox(CLIENT_QUEUE)  # log lines may be dropped, answers never
+        self.outbox: Outbox[str] = Outbox(CLIENT_QUEUE, len)  # log lines may be dropped, answers never
         self.show_key: dict[int, str] = {}  # command id -> key of its value to show ("": a `get MODULE`'s values)
         self.answered = threading.Event()  # set by the reply to the command this session waits for
         self._waiting_for: int | None = None  # id of that command; guarded by _lock
@@ -245,18 +252,24 @@ class Session:
             self._waiting_for = None
             return True
 
+    def write(self, lines: list[str]) -> None:
+        """Send `lines` now, each ended by CR LF (the writer's job: see Outbox.run)."""
+        self.sock.sendall("".join(f"{line}\r\n" for line in lines).encode("utf-8", "replace"))
+
     def flush(self, timeout: float) -> bool:
         """Wait until every queued line is sent (or `timeout` s); whether they were."""
         return self.outbox.flush(timeout)
 
-    def close(self) -> None:
-        self.outbox.close()
+    def close(self, linger: float = 0.0) -> None:
+        """Close the session once (the first caller wins: its reader, its writer after a failed send, `stop`).
+
+        `linger` > 0 from its reader only: drain what the client still sends before closing, so that the
+        last line (why it is closed) is not lost to a reset.
+        """
+        if not self.outbox.close():
+            return
         self.answered.set()  # nobody waits for an answer on a closed session
-        try:
-            self.sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
-        self.sock.close()
+        close_draining(self.sock, linger)
 
 
 class Console:
@@ -271,8 +284,10 @@ class Console:
         token: str | None = None,
         name: str = "player",
         command_timeout: float = COMMAND_TIMEOUT,
+        auth_timeout: float = AUTH_TIMEOUT,
     ) -> None:
-        """`command_timeout`: s a session waits for the Core to answer a command before saying so."""
+        """`command_timeout`: s a session waits for the Core to answer a command before saying so;
+        `auth_timeout`: s a session has to give the token, when one is needed."""
         self._server = TcpServer(
             "console", self._serve, host=host, port=port, token=token, max_connections=MAX_CLIENTS,
             refusal=lambda: f"console busy: {MAX_CLIENTS} sessions already\r\n".encode(), backlog=MAX_CLIENTS,
@@ -280,6 +295,7 @@ class Console:
         self.commands = commands
         self.host, self.token, self.name = host, token, name
         self.command_timeout = command_timeout
+        self.auth_timeout = auth_timeout
         self._sessions: list[Session] = []
         self._lock = threading.Lock()
         self._inbox: CommandInbox[Session] = CommandInbox("console")
@@ -386,11 +402,14 @@ class Console:
         if not s.authenticated:
             s.send("token required: type  token T")
         buffer = b""
+        auth_deadline = time.monotonic() + self.auth_timeout
         try:
             while self._server.running:
                 try:
-                    data = s.sock.recv(4096)
-                except OSError:
+                    data = self._read(s, auth_deadline)
+                except TimeoutError:
+                    s.send(f"error: no token within {self.auth_timeout:g} s; bye")
+                    log.warning("console session %s gave no token within %g s; closed", s.address, self.auth_timeout)
                     return
                 if not data:
                     return
@@ -413,8 +432,25 @@ class Console:
                 if s in self._sessions:
                     self._sessions.remove(s)
             s.flush(FAREWELL_S)  # let the writer send the last answer ("bye") before the socket closes
-            s.close()
+            s.close(FAREWELL_S)  # and the client read it: drained, not reset
             log.info("console session %s closed", s.address)
+
+    def _read(self, s: Session, auth_deadline: float) -> bytes:
+        """The client's next bytes, b"" once it is gone; TimeoutError once a session not let in is past `auth_deadline`.
+
+        Against the deadline, not per read: each read gets the time left, and a client sending lines
+        (or trickling bytes) is checked before every read.
+        """
+        left = None if s.authenticated else auth_deadline - time.monotonic()
+        if left is not None and left <= 0:
+            raise TimeoutError("no token in time")
+        s.sock.settimeout(left)
+        try:
+            return s.sock.recv(4096)
+        except TimeoutError:
+            raise
+        except OSError:
+            return b""
 
     def _line(self, s: Session, line: str) -> bool:
         """Handle one line; False ends the session."""
@@ -452,7 +488,7 @@ class Console:
                 return True
         handler = self.commands.handlers.get(name)
         if handler is None:
-            s.send(f"error: unknown command {name[:40]!r}; type help for the commands")
+            s.send(f"error: unknown command {quote(name)}; type help for the commands")
             return True
         try:
             call = bind_positional(handler, name, args, kwargs)
@@ -546,8 +582,12 @@ class Console:
         return lines
 
     def _write_loop(self, s: Session) -> None:
-        s.outbox.run(lambda lines: s.sock.sendall("".join(line + "\r\n" for line in lines).encode("utf-8", "replace")))
-        s.close()
+        try:
+            s.outbox.run(s.write)
+        except Exception:  # a bug, not the client: say so; the session is closed all the same
+            log.exception("console session %s: its writer failed; closing the session", s.address)
+        finally:
+            s.close()  # the send failed, or the session is closed already (then this does nothing)
 
 
 _MISSING = object()

@@ -7,10 +7,13 @@ each station has a bounded queue, and when it is full the oldest monitor message
 dropped and counted (answers are never dropped: see tcp_server.Outbox).
 
 Nothing a station sends grows the player's memory without bound or goes unanswered:
-at most `max_stations` at once (the next is refused with an Error naming the cap); a
-framing fault closes that station's link with an Error naming why, a malformed message
-is answered and skipped; a command that does not fit the inbox is answered busy and
-counted (`refused`).
+at most `max_stations` at once, counted from accept, so a station in its handshake too
+(the next is refused with an Error naming the cap; a handshake has `handshake_timeout` s,
+so tokenless peers cannot hold the places for long); a framing fault closes that
+station's link with an Error naming why, a malformed message is answered and skipped; a
+command that does not fit the inbox is answered busy and counted (`refused`). An answer
+quotes what the station sent in a few dozen characters (protocol.errors.quote) and its
+text is clipped, so answers waiting for a station that does not read stay small.
 
 Envelope time `t` of everything the dock sends is the player's wall clock (Unix s),
 so a station can measure latency; message bodies carry simulated time. Each link
@@ -26,11 +29,12 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from player.tcp_server import CommandInbox, Outbox, TcpServer
-from protocol.errors import ProtocolError
+from player.tcp_server import REFUSAL_LINGER, CommandInbox, Outbox, TcpServer
+from protocol.errors import QUOTE_CHARS, ProtocolError, clip, quote
 from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, FramingError, Outgoing
 from protocol.messages import EVENT_STREAMS, Command, CommandResult, Error, Subscribe, Welcome
 from protocol.schema import PROTOCOL_VERSION, Message
+from protocol.throttle import worth_logging
 
 log = logging.getLogger("player.dock")
 
@@ -38,7 +42,14 @@ DEFAULT_PORT = 54000
 DEFAULT_MAX_STATIONS = 8  # each costs two threads
 QUEUE_LENGTH = 64  # monitor messages per station before the oldest are dropped
 RATE_SLACK = 0.9  # fraction of a stream's period that must have passed before the next message
-FAREWELL_S = 1.0  # s the writer has to send the Error that closes a link
+FAREWELL_S = 1.0  # s the writer has to send the Error that closes a link, and the peer to read it
+HANDSHAKE_TIMEOUT = 2.0  # s a connection has to send its Hello: it holds a place under the cap meanwhile
+MIN_FRAME = 8192  # bytes: the smallest max_frame; it holds any Error we send (TEXT_CHARS of up to 4 bytes each)
+
+
+def _body_bytes(out: Outgoing) -> int:
+    """What an outgoing message weighs in an Outbox."""
+    return len(out.body)
 
 
 @dataclass
@@ -50,7 +61,7 @@ class Station:
     name: str = ""
     rates: dict[str, float] = field(default_factory=dict)  # stream -> max Hz
     last_sent: dict[str, float] = field(default_factory=dict)  # stream -> wall time
-    outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(QUEUE_LENGTH))
+    outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(QUEUE_LENGTH, _body_bytes))
     faults: dict[str, int] = field(default_factory=dict)  # kind -> how many: malformed, unexpected, its own Errors
 
     @property
@@ -67,15 +78,20 @@ class Station:
         # 10% slack: a stream published at exactly the subscribed rate, with jitter, still gets every message.
         return now - self.last_sent.get(stream, -1e9) >= RATE_SLACK / rate
 
+    def answer(self, msg: Message) -> None:
+        """Queue `msg` as an answer (never dropped); ProtocolError if it does not encode or fit this link's frames."""
+        self.outbox.answer(Outgoing.of(msg, time.time(), self.conn.max_frame))
+
     def refuse(self, code: str, text: str) -> None:
-        """Answer with Error(code, text): something this station sent is refused."""
-        self.outbox.answer(Outgoing.of(Error(code, text), time.time()))
+        """Answer with Error(code, text), the text clipped: something this station sent is refused."""
+        self.answer(Error(code, clip(text)))  # fits: the link's max_frame is at least MIN_FRAME
 
     def note(self, kind: str, what: str) -> None:
-        """Log a fault of this station: of each kind the 1st, 2nd, 4th, 8th... (log lines go to the stations too)."""
+        """Log a fault of this station, `what` clipped: of each kind the 1st, 2nd, 4th, 8th... (log lines go to
+        the stations too)."""
         n = self.faults[kind] = self.faults.get(kind, 0) + 1
-        if n & (n - 1) == 0:
-            log.warning("station %s %s (%d %s so far)", self.address, what, n, kind)
+        if worth_logging(n):
+            log.warning("station %s %s (%d %s so far)", self.address, clip(what), n, kind)
 
 
 class Dock:
@@ -95,7 +111,11 @@ class Dock:
         token: str | None = None,
         max_frame: int = DEFAULT_MAX_FRAME,
         max_stations: int = DEFAULT_MAX_STATIONS,
+        handshake_timeout: float = HANDSHAKE_TIMEOUT,
     ) -> None:
+        """`handshake_timeout`: s a new connection has to send its Hello (it holds a place under the cap)."""
+        if max_frame < MIN_FRAME:
+            raise ValueError(f"max_frame {max_frame} is below {MIN_FRAME} bytes: an Error might not fit")
         self._server = TcpServer(
             "dock", self._serve, host=host, port=port, token=token, max_connections=max_stations,
             refusal=self._refusal,
@@ -105,6 +125,7 @@ class Dock:
         self.commands = tuple(commands)
         self.special_actions = tuple(special_actions)
         self.host, self.token, self.max_frame = host, token, max_frame
+        self.handshake_timeout = handshake_timeout
         self._stations: list[Station] = []
         self._lock = threading.Lock()
         self._inbox: CommandInbox[Station] = CommandInbox("dock")
@@ -164,10 +185,9 @@ class Dock:
         if not station.alive:
             return
         try:
-            out = Outgoing.of(result, time.time(), self.max_frame)
-        except ProtocolError as exc:  # e.g. a value that is not plain data: say so instead of failing
-            out = Outgoing.of(CommandResult(result.id, False, f"result cannot be sent: {exc}"), time.time())
-        station.outbox.answer(out)
+            station.answer(result)
+        except ProtocolError as exc:  # e.g. a value that is not plain data, or too big: say so instead of failing
+            station.answer(CommandResult(result.id, False, clip(f"result cannot be sent: {exc}")))
 
     @property
     def refused(self) -> int:
@@ -181,8 +201,8 @@ class Dock:
 
     @property
     def station_count(self) -> int:
-        with self._lock:
-            return len(self._stations)
+        """Stations served now, those still in their handshake too: what the cap counts (below it, the next gets in)."""
+        return self._server.connections
 
     @property
     def dropped(self) -> int:
@@ -196,29 +216,30 @@ class Dock:
         """What a station beyond the cap receives (it has not shaken hands: its first message is this Error)."""
         n = self.max_stations
         text = f"the player takes at most {n} station{'s' if n != 1 else ''} at once (--max-stations); try again later"
-        return Outgoing.of(Error("full", text), time.time()).framed(0, self.max_frame)
+        return Outgoing.of(Error("full", text), time.time(), self.max_frame).framed(0, self.max_frame)
 
     def _serve(self, sock: socket.socket, address: str) -> None:
         conn = Connection(sock, self.max_frame)
         try:
-            hello = conn.server_handshake(self.token, timeout=5.0)
+            hello = conn.server_handshake(self.token, timeout=self.handshake_timeout)
             welcome = Welcome(
                 PROTOCOL_VERSION, self.name, self.team, self.number, self.streams, self.commands, self.special_actions
             )
             conn.send(welcome)
         except (ProtocolError, ConnectionClosed, TimeoutError, OSError) as exc:
             log.warning("station %s refused: %s", address, exc)
-            conn.close()
+            # A refused Hello was answered with an Error: as a station refused for the cap, it gets the time to read it.
+            conn.close(REFUSAL_LINGER if isinstance(exc, ProtocolError) else 0.0)
             return
-        station = Station(conn, address, hello.name)
+        station = Station(conn, address, clip(hello.name, QUOTE_CHARS))
         with self._lock:
             self._stations.append(station)
-        log.info("station %s (%s) connected", address, hello.name or "unnamed")
+        log.info("station %s (%s) connected", address, quote(hello.name) if hello.name else "unnamed")
         self._server.spawn(self._write_loop, f"dock-writer-{address}", station)
         try:
             self._read_loop(station)
         finally:
-            self._drop(station)
+            self._drop(station, FAREWELL_S)  # the reader closes: whatever it last answered gets to the station
 
     def _read_loop(self, st: Station) -> None:
         # Before each read: room for its answer, so a station that does not read them stops being read.
@@ -229,7 +250,7 @@ class Dock:
                 # The stream is out of step for good: say why, then close (memory stays bounded by the reader).
                 log.warning("station %s: %s; closing its link", st.address, exc)
                 st.refuse("framing", f"{exc}; closing the link")
-                st.outbox.flush(FAREWELL_S)
+                st.outbox.flush(FAREWELL_S)  # then _drop drains what the station sends, so no reset destroys it
                 return
             except ProtocolError as exc:
                 # A well-framed message that does not decode is answered and skipped; the link stays up.
@@ -245,27 +266,33 @@ class Dock:
                         if stream in self.streams:
                             st.rates[stream] = rate
                 if unknown:
-                    st.refuse("unknown_stream", f"no such stream: {unknown}")
+                    st.refuse("unknown_stream", f"no such stream: {quote(unknown)}")
             elif isinstance(msg, Command):
                 busy = self._inbox.offer(st, msg)
                 if busy is not None:
                     self.reply(st, busy)
             elif isinstance(msg, Error):  # the station refused something we sent: say so, never answer an answer
-                st.note("errors", f"refused something: {msg.code}: {msg.text}")
+                st.note("errors", f"refused something: {clip(msg.code, QUOTE_CHARS)}: {msg.text}")
             else:
                 st.refuse("unexpected", f"a player does not take {msg.TYPE}")
                 st.note("unexpected", f"sent {msg.TYPE}, which a player does not take")
 
     def _write_loop(self, st: Station) -> None:
-        st.outbox.run(st.conn.send_all)
-        self._drop(st)  # the link failed, or the station was dropped already (then this does nothing)
+        try:
+            st.outbox.run(st.conn.send_all)
+        except Exception:  # a bug, not the peer: say so; the station is dropped all the same
+            log.exception("station %s: its writer failed; dropping the station", st.address)
+        finally:
+            self._drop(st)  # the link failed, or the station was dropped already (then this does nothing)
 
-    def _drop(self, st: Station) -> None:
+    def _drop(self, st: Station, linger: float = 0.0) -> None:
+        """Close a station once (the first caller wins). `linger` > 0 from its reader only: drain what the
+        station still sends before closing, so that the last answer is not lost to a reset."""
         if not st.outbox.close():
             return
         with self._lock:
             if st in self._stations:
                 self._stations.remove(st)
                 self.dropped_closed += st.outbox.dropped
-        st.conn.close()
+        st.conn.close(linger)
         log.info("station %s disconnected", st.address)

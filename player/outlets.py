@@ -18,6 +18,7 @@ from typing import Any, Protocol
 from player.dock import Dock
 from protocol.messages import Command, CommandResult
 from protocol.schema import Message
+from protocol.throttle import worth_logging
 
 log = logging.getLogger("player.outlets")
 
@@ -80,7 +81,7 @@ class Outlets:
                     sink.publish(msg)
             except Exception:  # a sink's bug must not become the Core's
                 self.sink_errors += 1
-                if self.sink_errors & (self.sink_errors - 1) == 0:  # 1st, 2nd, 4th...: no flood at 30 Hz
+                if worth_logging(self.sink_errors):  # no flood at 30 Hz
                     log.exception("outlet %r failed (%d failures so far)", sink, self.sink_errors)
 
     def take_commands(self) -> list[tuple[tuple[CommandSource, Any], Command]]:

@@ -4,13 +4,17 @@ a cap on connections, what waits to be sent to a peer, the commands waiting for 
 A TcpServer binds host:port, accepts connections on a thread of its own and serves each on a
 thread of its own (`serve(sock, "host:port")`), which may start more with `spawn`. Beyond
 `max_connections` a connection is refused with the owner's words (`refusal()`) and a log line.
+The cap counts every connection being served, from accept to the end of `serve`: those still in
+their handshake or token check too (each costs a thread all the same). So an owner gives a peer
+that has not proved itself a short deadline, or tokenless peers could hold every place.
 `close` stops accepting; `join` then waits for every thread.
 The dock speaks framed msgpack with a handshake, the console lines of text: that stays theirs.
 
 What a peer sends can hold neither the Core nor unbounded memory: an `Outbox` per peer bounds
 what waits for it (monitor data goes oldest first; answers are never dropped, and a peer that does
-not read them stops being read), and a `CommandInbox` bounds the commands waiting for the Core
-(one that does not fit is answered busy, and counted).
+not read them stops being read once ANSWERS_UNSENT answers or ANSWER_BYTES bytes of them wait),
+and a `CommandInbox` bounds the commands waiting for the Core (one that does not fit is answered
+busy, and counted).
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
 
+from protocol.errors import quote
+from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
 
 log = logging.getLogger("player.tcp_server")
@@ -31,6 +37,7 @@ JOIN_TIMEOUT = 2.0  # s to wait for each thread when stopping
 REFUSAL_LINGER = 0.5  # s a refused peer has to read why before its socket closes
 INBOX_LENGTH = 256  # commands waiting for the Core, from all peers of one server
 ANSWERS_UNSENT = 256  # answers waiting for a peer before its reader stops reading it
+ANSWER_BYTES = 1 << 20  # bytes of answers waiting for a peer before its reader stops reading it
 T = TypeVar("T")
 Origin = TypeVar("Origin")
 
@@ -131,6 +138,7 @@ class TcpServer:
             return self._connections
 
     def _accept_loop(self) -> None:
+        # Everything here is bounded in time: a refused peer gets REFUSAL_LINGER s of this thread at most.
         while self.running:
             try:
                 sock, addr = self._socket.accept()  # type: ignore[union-attr]
@@ -158,22 +166,17 @@ class TcpServer:
 
 
 def refuse(sock: socket.socket, why: bytes) -> None:
-    """Tell a peer why it is refused, and close.
+    """Tell a peer why it is refused, and close, within REFUSAL_LINGER s whatever the peer does.
 
-    On the accept thread, so a refused peer costs no thread. Whatever the peer sent is read (for at most
-    REFUSAL_LINGER s) before closing: closing on unread bytes resets the connection, and the reset can
-    destroy `why` before the peer reads it.
+    On the accept thread, so a refused peer costs no thread. What the peer still sends is drained
+    before closing (`close_draining`: a reset could destroy `why` before the peer reads it).
     """
     try:
         sock.settimeout(REFUSAL_LINGER)
         sock.sendall(why)
-        sock.shutdown(socket.SHUT_WR)
-        while sock.recv(1 << 16):  # until the peer closes, or the linger runs out
-            pass
-    except OSError:  # includes the linger's timeout
+    except OSError:  # the peer is gone, or does not read: it may never learn why
         pass
-    finally:
-        sock.close()
+    close_draining(sock, REFUSAL_LINGER)
 
 
 class Outbox(Generic[T]):
@@ -182,13 +185,18 @@ class Outbox(Generic[T]):
     `post` is for monitor data: at most `length` posts wait, and when one more comes the oldest post
     goes (counted in `dropped`), so a slow peer never holds the sender up. `answer` is for replies and
     refusals: none is dropped, and the peer's reader calls `wait_for_room` before reading on, so a peer
-    that does not read its answers stops being read (TCP then holds it up, not our memory).
+    that does not read its answers stops being read (TCP then holds it up, not our memory) once
+    `answers` of them, or `answer_bytes` bytes (by `size(item)`), wait. Answers the writer has taken
+    and not sent yet are not counted: at most twice the bound is held.
     """
 
-    def __init__(self, length: int, answers: int = ANSWERS_UNSENT) -> None:
-        self.length, self.answers = length, answers
+    def __init__(
+        self, length: int, size: Callable[[T], int], answers: int = ANSWERS_UNSENT, answer_bytes: int = ANSWER_BYTES
+    ) -> None:
+        self.length, self.size, self.answers, self.answer_bytes = length, size, answers, answer_bytes
         self._items: deque[tuple[T, bool]] = deque()  # (item, is an answer)
         self._posts = 0  # posts among _items
+        self._answer_bytes = 0  # size of the answers among _items
         self._in_flight = 0  # items the writer took and has not sent yet
         self.wake = threading.Condition()
         self.alive = True
@@ -215,12 +223,16 @@ class Outbox(Generic[T]):
             if not self.alive:
                 return
             self._items.extend((item, True) for item in items)
+            self._answer_bytes += sum(self.size(item) for item in items)
             self.wake.notify_all()
 
     def wait_for_room(self) -> bool:
-        """Block while `answers` answers wait to be sent; False once the outbox is closed."""
+        """Block while `answers` answers, or `answer_bytes` bytes of them, wait to be sent; False once closed."""
         with self.wake:
-            self.wake.wait_for(lambda: not self.alive or len(self._items) - self._posts < self.answers)
+            self.wake.wait_for(
+                lambda: not self.alive
+                or (len(self._items) - self._posts < self.answers and self._answer_bytes < self.answer_bytes)
+            )
             return self.alive
 
     def flush(self, timeout: float) -> bool:
@@ -236,7 +248,11 @@ class Outbox(Generic[T]):
         return was_alive
 
     def run(self, send: Callable[[list[T]], None]) -> None:
-        """The writer: `send` what waits, in batches, until closed and empty; returns if `send` raises OSError."""
+        """The writer: `send` what waits, in batches, until closed and empty.
+
+        Returns if `send` raises OSError (the peer is gone); any other exception goes to the caller, who
+        must drop the peer all the same (try/finally): a writer that is gone sends nothing more.
+        """
         while True:
             with self.wake:
                 self.wake.wait_for(lambda: self._items or not self.alive)
@@ -244,7 +260,7 @@ class Outbox(Generic[T]):
                     return
                 batch = [item for item, _ in self._items]
                 self._items.clear()
-                self._posts, self._in_flight = 0, len(batch)
+                self._posts, self._answer_bytes, self._in_flight = 0, 0, len(batch)
                 self.wake.notify_all()  # a reader waiting for room has it now
             try:
                 send(batch)
@@ -279,7 +295,7 @@ class CommandInbox(Generic[Origin]):
             self.refused += 1
         text = (
             f"busy: {self.length} commands already wait for the player's loop (the {self.what}'s limit); "
-            f"{command.name!r} not run, send it again later"
+            f"{quote(command.name)} not run, send it again later"
         )
         return CommandResult(command.id, False, text)
 

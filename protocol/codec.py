@@ -15,7 +15,7 @@ from typing import Any
 import msgpack
 import numpy as np
 
-from protocol.errors import ProtocolError
+from protocol.errors import ProtocolError, quote
 from protocol.schema import Message, from_plain, message_class, to_plain
 
 ARRAY_EXT = 1
@@ -63,13 +63,13 @@ def _ext_hook(code: int, data: bytes) -> Any:
     except Exception as exc:
         raise ProtocolError(f"malformed array extension: {exc}") from None
     if not isinstance(dtype, str) or dtype not in ARRAY_DTYPES:
-        raise ProtocolError(f"array dtype {dtype!r} is not allowed")
+        raise ProtocolError(f"array dtype {quote(dtype)} is not allowed")
     if (
         not isinstance(shape, list)
         or len(shape) > MAX_ARRAY_DIMS
         or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
     ):
-        raise ProtocolError(f"array shape {shape!r} is malformed")
+        raise ProtocolError(f"array shape {quote(shape)} is malformed")
     if not isinstance(raw, bytes):
         raise ProtocolError("array data is not bytes")
     dt = np.dtype(dtype)
@@ -135,14 +135,15 @@ def decode(data: bytes) -> Envelope:
     if missing:
         raise ProtocolError(f"message lacks {sorted(missing)}")
     if len(raw) != 4:
-        # repr: keys may mix str and bytes, which do not sort together
-        raise ProtocolError(f"message has unknown keys {sorted(map(repr, set(raw) - {'type', 'seq', 't', 'body'}))}")
+        # sorted by their quotes: keys may mix str and bytes, which do not sort together
+        extra = sorted(set(raw) - {"type", "seq", "t", "body"}, key=quote)
+        raise ProtocolError(f"message has unknown keys {quote(extra)}")
     name, seq, t = raw["type"], raw["seq"], raw["t"]
     if not isinstance(name, str):
         raise ProtocolError(f"message type is a {type(name).__name__}, not a str")
     if not isinstance(seq, int) or isinstance(seq, bool):
-        raise ProtocolError(f"{name}: seq is not an int")
+        raise ProtocolError(f"{quote(name)}: seq is not an int")
     if not isinstance(t, (int, float)) or isinstance(t, bool):
-        raise ProtocolError(f"{name}: t is not a number")
+        raise ProtocolError(f"{quote(name)}: t is not a number")
     cls = message_class(name)
     return Envelope(seq, float(t), from_plain(cls, raw["body"], name))

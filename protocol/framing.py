@@ -7,8 +7,9 @@ of writers) and does the handshake of both roles.
 
 Two kinds of fault, and every end of a link (dock, station) treats them alike:
 a `FramingError` (a header above the maximum) leaves the stream out of step for
-good, so the link is closed with an Error naming why; a well-framed message that
-does not decode is a plain ProtocolError, answered and skipped.
+good, so the link is closed with an Error naming why (`Connection.close(linger)`, so
+that the Error is not lost to a reset); a well-framed message that does not decode is
+a plain ProtocolError, answered and skipped.
 """
 
 from __future__ import annotations
@@ -17,18 +18,20 @@ import hmac
 import socket
 import struct
 import threading
+import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from protocol.codec import Envelope, decode, encode_body, envelope_head
-from protocol.errors import ProtocolError
+from protocol.errors import ProtocolError, clip
 from protocol.messages import Error, Hello
 from protocol.schema import PROTOCOL_VERSION, Message
 
 HEADER = struct.Struct(">I")
 DEFAULT_MAX_FRAME = 16 * 1024 * 1024  # bytes
 MAX_SEQ = 2**64 - 1  # the largest seq msgpack carries: it has the longest encoding
+DRAIN_BYTES = 1 << 20  # what a closing end reads of a peer's last bytes at most; a peer sending more is reset
 
 
 def frame(payload: bytes, max_frame: int = DEFAULT_MAX_FRAME) -> bytes:
@@ -112,6 +115,31 @@ class Outgoing:
         return HEADER.pack(size) + head + self.body
 
 
+def close_draining(sock: socket.socket, linger: float) -> None:
+    """Close `sock` so that what was sent last (an Error saying why) reaches the peer.
+
+    Closing on unread bytes makes Linux reset the connection, and a reset destroys what still waits to
+    reach the peer. So: stop sending (the peer reads our last bytes, then the end), read and discard
+    what the peer still sends until it closes, `linger` s pass (a deadline: a peer trickling bytes
+    cannot stretch it) or DRAIN_BYTES came (a peer that floods is reset), then close.
+    `linger` 0 closes at once, and wakes a thread blocked reading `sock`.
+    """
+    deadline = time.monotonic() + linger
+    drained = 0
+    try:
+        sock.shutdown(socket.SHUT_WR if linger > 0 else socket.SHUT_RDWR)
+        while drained < DRAIN_BYTES and (remaining := deadline - time.monotonic()) > 0:
+            sock.settimeout(remaining)
+            data = sock.recv(1 << 16)
+            if not data:
+                break
+            drained += len(data)
+    except OSError:  # includes the deadline's timeout, and a peer that is gone already
+        pass
+    finally:
+        sock.close()
+
+
 class ConnectionClosed(ConnectionError):
     """The peer closed the connection (cleanly or not)."""
 
@@ -155,12 +183,21 @@ class Connection:
             self.sock.sendall(data)
 
     def receive(self, timeout: float | None = None) -> Envelope:
-        """The next message; raises ConnectionClosed, TimeoutError, FramingError (close the link) or
-        ProtocolError (that message is malformed; the next one may be fine)."""
+        """The next message within `timeout` s (None: however long it takes); raises ConnectionClosed,
+        TimeoutError, FramingError (close the link) or ProtocolError (that message is malformed; the next
+        one may be fine).
+
+        The timeout is a deadline for the whole message, not for each read: a peer trickling a byte at a
+        time cannot stretch it (the bytes it sent are kept for the next call).
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
         while not self._pending:
             if self._reader.fault:
                 raise FramingError(self._reader.fault)
-            self.sock.settimeout(timeout)
+            remaining = None if deadline is None else deadline - time.monotonic()
+            if remaining is not None and remaining <= 0:
+                raise TimeoutError("no message within the timeout")
+            self.sock.settimeout(remaining)
             try:
                 data = self.sock.recv(1 << 16)
             except TimeoutError:
@@ -172,13 +209,10 @@ class Connection:
             self._pending.extend(self._reader.feed(data))
         return decode(self._pending.popleft())
 
-    def close(self) -> None:
-        """Close the socket; safe to call twice."""
-        try:
-            self.sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
-        self.sock.close()
+    def close(self, linger: float = 0.0) -> None:
+        """Close the socket; safe to call twice. `linger` > 0: drain first (`close_draining`), so that the
+        last message sent (an Error saying why) is not lost to a reset."""
+        close_draining(self.sock, linger)
 
     # --- handshake -----------------------------------------------------------
 
@@ -187,7 +221,7 @@ class Connection:
         self.send(Hello(PROTOCOL_VERSION, role, name, token))
         reply = self.receive(timeout).message
         if isinstance(reply, Error):
-            raise ProtocolError(f"handshake refused: {reply.code}: {reply.text}")
+            raise ProtocolError(clip(f"handshake refused: {reply.code}: {reply.text}"))  # the peer's words, cut
         return reply
 
     def server_handshake(self, token: str | None = None, timeout: float = 5.0) -> Hello:
@@ -199,11 +233,12 @@ class Connection:
         else:
             problem = _refusal(first, token)
         if problem:
+            code, text = problem
             try:
-                self.send(Error(*problem))
+                self.send(Error(code, clip(text)))
             except OSError:
                 pass
-            raise ProtocolError(f"handshake: {problem[1]}")
+            raise ProtocolError(f"handshake: {clip(text)}")
         return first  # type: ignore[return-value]
 
 

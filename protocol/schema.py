@@ -20,7 +20,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from protocol.errors import ProtocolError
+from protocol.errors import ProtocolError, quote
 
 #: Bumped whenever a message type changes incompatibly.
 PROTOCOL_VERSION = 1
@@ -95,7 +95,7 @@ def message_class(name: str) -> type[Message]:
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
-        raise ProtocolError(f"unknown message type {name!r}") from None
+        raise ProtocolError(f"unknown message type {quote(name)}") from None
 
 
 def field_types(cls: type) -> dict[str, Any]:
@@ -131,7 +131,7 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
     types_ = field_types(cls)
     unknown = set(body) - set(types_) - cls.RETIRED
     if unknown:
-        raise ProtocolError(f"{where}: unknown field(s) {sorted(map(str, unknown))}")
+        raise ProtocolError(f"{where}: unknown field(s) {quote(sorted(unknown, key=quote))}")
     values = {}
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         if f.name not in body:
@@ -205,7 +205,7 @@ def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
             raise ProtocolError(f"{where}: expected a map, got {type(value).__name__}")
         key_type, value_type = args
         return {
-            _convert(key_type, k, f"{where} key"): _convert(value_type, v, f"{where}[{k!r}]")
+            _convert(key_type, k, f"{where} key"): _convert(value_type, v, f"{where}[{quote(k)}]")
             for k, v in value.items()
         }
     raise ProtocolError(f"{where}: field type {tp!r} is not supported by the codec")
@@ -237,6 +237,6 @@ def _check_plain(value: Any, where: str, depth: int = 0) -> None:
         for k, v in value.items():
             if not isinstance(k, str):
                 raise ProtocolError(f"{where}: map keys must be str, got {type(k).__name__}")
-            _check_plain(v, f"{where}[{k!r}]", depth + 1)
+            _check_plain(v, f"{where}[{quote(k)}]", depth + 1)
         return
     raise ProtocolError(f"{where}: {type(value).__name__} is not a plain value")

@@ -6,8 +6,10 @@ its type. When the player vanishes (process killed, restarted, refused the
 handshake, sent a stream that is not frames) the thread reports why in the link
 state and tries again with a growing backoff; nothing a player sends can end the
 thread. As the dock does: a framing fault closes the link, after telling the player
-why in an Error; a well-framed message that does not decode is answered with an
-Error and skipped.
+why in an Error (and draining what the player still sends, so that no reset destroys
+it); a well-framed message that does not decode is answered with an Error and skipped.
+An Error's text, and a logged one, is clipped: what a player sent is quoted, never
+echoed whole.
 
 Handlers run on the link's receive thread, one message at a time, so they must
 be quick (store the message, or push it to a viser handle). A slow handler
@@ -26,16 +28,19 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from protocol.codec import Envelope
-from protocol.errors import ProtocolError
+from protocol.errors import QUOTE_CHARS, ProtocolError, clip
 from protocol.framing import Connection, ConnectionClosed, FramingError
 from protocol.messages import Command, CommandResult, Error, Subscribe, Welcome
 from protocol.schema import Message
+from protocol.throttle import worth_logging
 
 log = logging.getLogger(__name__)
 
 CONNECTING = "connecting"
 CONNECTED = "connected"
 DISCONNECTED = "disconnected"
+
+FAREWELL_S = 1.0  # s the player has to read the Error that closes a link
 
 MessageHandler = Callable[[Message], None]
 EnvelopeHandler = Callable[[Envelope, float], None]
@@ -271,6 +276,7 @@ class PlayerLink:
                 return "stopped", False
             self._conn = conn
         connected = False
+        linger = 0.0  # s to drain before closing: only after telling the player why
         try:
             reply = conn.client_handshake("station", self.name, self.token, timeout=self.connect_timeout)
             if not isinstance(reply, Welcome):
@@ -289,6 +295,7 @@ class PlayerLink:
         except FramingError as exc:
             reason = f"protocol error: {exc}"
             self._tell(conn, Error("framing", f"{exc}; closing the link"))
+            linger = FAREWELL_S
         except ProtocolError as exc:
             reason = f"protocol error: {exc}"
         except OSError as exc:
@@ -297,7 +304,7 @@ class PlayerLink:
             with self._lock:
                 self._conn = self._live = None
                 pending, self._pending = self._pending, {}
-            conn.close()
+            conn.close(linger)
             for p in pending.values():
                 p.failure = "connection lost"
                 p.done.set()
@@ -317,7 +324,7 @@ class PlayerLink:
             except ProtocolError as exc:
                 # One message that does not decode: say so, skip it, and read on.
                 self.malformed += 1
-                if self.malformed & (self.malformed - 1) == 0:  # 1st, 2nd, 4th...: no log flood
+                if worth_logging(self.malformed):
                     log.warning("player %s:%d sent a malformed message (%d so far): %s", self.host, self.port,
                                 self.malformed, exc)  # fmt: skip
                 self._tell(conn, Error("malformed", str(exc)))
@@ -344,7 +351,8 @@ class PlayerLink:
                 pending.result = msg
                 pending.done.set()
         elif isinstance(msg, Error):
-            log.warning("player %s:%d refused something: %s: %s", self.host, self.port, msg.code, msg.text)
+            log.warning("player %s:%d refused something: %s: %s", self.host, self.port, clip(msg.code, QUOTE_CHARS),
+                        clip(msg.text))  # fmt: skip
         with self._lock:
             handlers = list(self._handlers.get(msg.TYPE, ()))
             envelope_handlers = list(self._envelope_handlers)
@@ -359,13 +367,14 @@ class PlayerLink:
             fn(*args)
         except Exception:
             self.handler_errors += 1
-            if self.handler_errors & (self.handler_errors - 1) == 0:  # 1st, 2nd, 4th, 8th...: no log flood at 30 Hz
+            if worth_logging(self.handler_errors):  # no log flood at 30 Hz
                 log.exception("station handler %r failed (%d failures so far)", fn, self.handler_errors)
 
     def _tell(self, conn: Connection, error: Error) -> None:
-        """Send `error` to the player if the link still takes it (a refusal is worth a try, not a hang)."""
+        """Send `error`, its text clipped, to the player if the link still takes it (a refusal is worth a try,
+        not a hang)."""
         try:
-            conn.send(error)
+            conn.send(Error(error.code, clip(error.text)))
         except (OSError, ProtocolError):
             pass
 

@@ -29,6 +29,7 @@ import numpy as np
 from protocol.logfile import LogReader
 from protocol.messages import EVENT_STREAMS
 from protocol.schema import Message
+from protocol.throttle import worth_logging
 
 log = logging.getLogger(__name__)
 
@@ -278,7 +279,7 @@ class Replay:
                     fn(item.message)
                 except Exception:
                     self.sink_errors += 1
-                    if self.sink_errors & (self.sink_errors - 1) == 0:
+                    if worth_logging(self.sink_errors):
                         name = item.message.TYPE
                         log.exception("replay: a monitor failed on %s (%d failures)", name, self.sink_errors)
 
