@@ -24,8 +24,13 @@ from tests.waiting import wait_for
 class Client:
     """A plain TCP client, as `nc` would be: send lines, read lines."""
 
-    def __init__(self, port: int) -> None:
-        self.sock = socket.create_connection(("127.0.0.1", port), timeout=10)
+    def __init__(self, port: int, rcvbuf: int | None = None) -> None:
+        """`rcvbuf`: a receive buffer of that many bytes (a small window, as a client that reads slowly has)."""
+        self.sock = socket.socket()
+        if rcvbuf is not None:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)  # before connecting: it sets the window
+        self.sock.settimeout(10)
+        self.sock.connect(("127.0.0.1", port))
         self.buffer = b""
         self.lines: list[str] = []
         self.cursor = 0  # lines before it were returned already
@@ -264,6 +269,49 @@ def test_a_console_with_a_token_lets_in_only_with_it_or_a_ticket_from_the_dock()
         t.close()
         again = Client(p.console.port)
         assert again.ask(f"token {ticket}")[-1] == "error: wrong token; bye", "a ticket is good once"
+
+
+@pytest.mark.parametrize("chatty", [False, True], ids=["silent", "sending lines without the token"])
+def test_a_session_that_never_gives_the_token_is_closed_at_the_deadline(chatty):
+    console = Console(CommandTable(None), port=0, token="s3cret", auth_timeout=0.5).start()  # type: ignore[arg-type]
+    try:
+        c = Client(console.port)
+        c.read_until(lambda s: s.startswith("token required"))
+        started = time.monotonic()
+        if chatty:
+            for _ in range(10):  # one line every 0.1 s: each read comes well within any per-read timeout
+                c.send("status")
+                time.sleep(0.1)
+        assert c.read_until(lambda s: s.startswith("error: no token"), 3.0)[-1] == "error: no token within 0.5 s; bye"
+        assert c.closed() and time.monotonic() - started < 2.0
+        c.close()
+        wait_for(lambda: console._server.connections == 0, what="its place is free")
+    finally:
+        console.stop()
+
+
+def test_without_a_token_an_idle_session_is_not_cut_off(coreless_console):
+    coreless_console.auth_timeout = 0.2  # would it apply, the session would be gone after the sleep
+    c = Client(coreless_console.port)
+    c.read_until(lambda s: s.startswith("cerberus console"))
+    time.sleep(0.5)
+    assert c.ask("log off")[-1] == "ok: log lines off"
+    c.close()
+
+
+def test_the_last_line_reaches_a_client_whose_window_is_full(coreless_console):
+    c = Client(coreless_console.port, rcvbuf=4096)
+    c.read_until(lambda s: s.startswith("cerberus console"))
+    (session,) = coreless_console._sessions
+    session.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)  # the console's kernel takes it all
+    c.send("help\n" * 20)  # some 20 kB of answers the client does not read yet
+    c.send(b"x" * (MAX_LINE + 1000))
+    wait_for(lambda: not session.alive, what="the console closes the session")
+    c.send(b"y" * 32768)  # what the client still sends: unread, it would make the close a reset
+    time.sleep(0.2)
+    assert c.read_until(lambda s: s.startswith("error: a line"))[-1].endswith("closing the session")
+    assert c.closed()
+    c.close()
 
 
 @pytest.mark.parametrize(

@@ -9,14 +9,16 @@ import threading
 import time
 import tracemalloc
 
+import msgpack
 import numpy as np
 import pytest
 
+from player.commands import CommandTable
 from player.dock import DEFAULT_MAX_STATIONS, Dock
-from player.tcp_server import Outbox
+from player.tcp_server import CommandInbox, Outbox
 from protocol.codec import encode
-from protocol.errors import ProtocolError
-from protocol.framing import HEADER, Connection, ConnectionClosed, frame
+from protocol.errors import TEXT_CHARS, ProtocolError
+from protocol.framing import HEADER, Connection, ConnectionClosed, Outgoing, frame
 from protocol.messages import (
     CameraImage,
     Command,
@@ -243,7 +245,7 @@ def test_a_flood_of_commands_gets_every_one_answered_or_refused_busy_and_counted
 
 
 def test_an_outbox_drops_old_monitor_data_never_answers_and_holds_the_reader_while_answers_wait():
-    box: Outbox[str] = Outbox(length=2, answers=2)
+    box: Outbox[str] = Outbox(2, len, answers=2)
     for item in ("post 1", "answer 1", "post 2", "post 3", "answer 2"):
         (box.answer if item.startswith("answer") else box.post)(item)
     assert box.dropped == 1
@@ -319,3 +321,179 @@ def test_sequence_numbers_count_up_on_each_link(dock):
         seqs = [conn.receive(timeout=2.0).seq for _ in range(4)]
         assert seqs == [1, 2, 3, 4], "after the Welcome (seq 0), one more per message on this link"
         conn.close()
+
+
+# --- what a station's own bytes can cost ----------------------------------------------------
+
+
+def unknown_type(name: str) -> bytes:
+    """A framed message of an unknown type named `name` (the dock answers it with an Error quoting the name)."""
+    return frame(msgpack.packb({"type": name, "seq": 0, "t": 0.0, "body": {}}))
+
+
+def test_a_station_sending_megabyte_type_names_and_never_reading_costs_a_few_mb_and_gets_short_errors(dock):
+    conn, _ = connect(dock)
+    (station,) = dock._stations
+    junk = unknown_type("x" * MB)
+    tracemalloc.start()
+    try:
+        for _ in range(64):  # each answered, none read: what waits for the station is what its answers weigh
+            conn.send_raw(junk)
+        wait_for(lambda: station.faults.get("malformed") == 64, 10.0, "every message read and answered")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 8 * MB, f"the player held {peak / MB:.0f} MB of answers echoing a station's names"
+    for _ in range(64):
+        error = conn.receive(timeout=5.0).message
+        assert isinstance(error, Error) and error.code == "malformed"
+        assert error.text.startswith("unknown message type 'xxx") and "..." in error.text and len(error.text) < 200
+    conn.close()
+
+
+def test_an_echo_beyond_the_links_frame_is_answered_short_and_the_link_stays_up():
+    d = Dock(name="t", team=1, number=1, streams=(), commands=("ping",), port=0, max_frame=8192)
+    d.start()
+    try:
+        conn, _ = connect(d)
+        conn.send_raw(unknown_type("y" * 8100))  # fits a frame; its echo would not
+        error = conn.receive(timeout=3.0).message
+        assert isinstance(error, Error) and error.code == "malformed" and len(error.text) < 200
+        conn.send(Command(1, "ping"))
+        wait_for(lambda: len(d._inbox) == 1, what="the link reads on")
+        conn.close()
+    finally:
+        d.stop()
+
+
+def test_answers_waiting_for_a_peer_are_bounded_by_bytes_as_well_as_by_number():
+    box: Outbox[str] = Outbox(8, len, answers=100, answer_bytes=10)
+    box.answer("123456")
+    assert box.wait_for_room(), "6 bytes wait: room"
+    box.answer("7890")
+    reader_waited = threading.Event()
+    threading.Thread(target=lambda: box.wait_for_room() and reader_waited.set(), daemon=True).start()
+    assert not reader_waited.wait(0.2), "10 bytes of answers unsent: the peer's reader waits"
+    sent: list[list[str]] = []
+    writer = threading.Thread(target=box.run, args=(sent.append,), daemon=True)
+    writer.start()
+    assert reader_waited.wait(2.0), "once the writer has them, the reader reads on"
+    box.close()
+    writer.join(2.0)
+    assert sent == [["123456", "7890"]]
+
+
+def test_a_command_answer_quotes_a_huge_name_or_argument_briefly():
+    table = CommandTable(None)  # type: ignore[arg-type]  # ping and the unknown need no Core
+    for command in (Command(1, "z" * MB), Command(2, "ping", {"w" * MB: 1})):
+        result = table.execute(command)
+        assert not result.ok and len(result.text) <= TEXT_CHARS + 10, len(result.text)
+    busy = CommandInbox[str]("dock", length=0).offer("station", Command(3, "z" * MB))
+    assert busy is not None and not busy.ok and len(busy.text) < 300
+
+
+def trickle(sock: socket.socket, stop: threading.Event, period: float = 0.1) -> threading.Thread:
+    """A thread sending `sock` a byte every `period` s until `stop` is set or the peer closes."""
+
+    def run() -> None:
+        while not stop.wait(period):
+            try:
+                sock.sendall(b"x")
+            except OSError:
+                return
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_a_trickling_peer_beyond_the_cap_does_not_hold_up_the_next_station():
+    d = Dock(name="t", team=1, number=1, streams=(), commands=(), port=0, max_stations=1)
+    d.start()
+    stop = threading.Event()
+    try:
+        first, _ = connect(d)
+        over = socket.create_connection(("127.0.0.1", d.port))
+        trickle(over, stop)  # refused on the accept thread, it keeps sending a byte every 0.1 s
+        wait_for(lambda: d._server.refused == 1, what="the peer beyond the cap is refused")
+        first.close()  # a place comes free
+        wait_for(lambda: d.station_count == 0, what="the first station gone")
+        second = Connection.connect("127.0.0.1", d.port)
+        assert isinstance(second.client_handshake("station", timeout=2.0), Welcome), "the accept thread is free"
+        second.close()
+        over.close()
+    finally:
+        stop.set()
+        d.stop()
+
+
+def test_a_peer_that_never_finishes_its_hello_is_closed_at_the_handshake_deadline():
+    d = Dock(name="t", team=1, number=1, streams=(), commands=(), port=0, handshake_timeout=0.5)
+    d.start()
+    stop = threading.Event()
+    try:
+        sock = socket.create_connection(("127.0.0.1", d.port))
+        sock.sendall(HEADER.pack(100))  # a Hello of 100 bytes announced, then a byte every 0.1 s: never complete
+        trickle(sock, stop)
+        wait_for(lambda: d.station_count == 1, what="the peer holds a place")
+        started = time.monotonic()
+        wait_for(lambda: d.station_count == 0, 3.0, "the peer closed at the handshake deadline")
+        assert time.monotonic() - started < 1.5
+        sock.close()
+    finally:
+        stop.set()
+        d.stop()
+
+
+def test_the_station_count_is_what_the_cap_counts():
+    d = Dock(name="t", team=1, number=1, streams=(), commands=(), port=0, max_stations=1)
+    d.start()
+    try:
+        silent = socket.create_connection(("127.0.0.1", d.port))  # connected, no Hello yet: it holds the place
+        wait_for(lambda: d.station_count == 1, what="a station in its handshake is counted, as the cap counts it")
+        extra = Connection.connect("127.0.0.1", d.port)
+        with pytest.raises(ProtocolError, match="full"):
+            extra.client_handshake("station")
+        extra.close()
+        silent.close()
+        wait_for(lambda: d.station_count == 0, what="the place comes free")
+        for _ in range(20):  # below the cap, the next station gets in: every time, not just mostly
+            conn, _ = connect(d)
+            conn.close()
+            wait_for(lambda: d.station_count == 0)
+    finally:
+        d.stop()
+
+
+def test_a_writer_that_fails_drops_its_station(dock):
+    conn, _ = connect(dock)
+    (station,) = dock._stations
+    station.outbox.post(Outgoing("odometry", 0.0, b"\x00" * (dock.max_frame + 1)))  # no frame holds it
+    wait_for(lambda: dock.station_count == 0 and not dock._stations, what="the station dropped with its writer")
+    with pytest.raises(ConnectionClosed):
+        conn.receive(timeout=3.0)
+
+
+def test_the_framing_error_reaches_a_station_whose_window_is_full(dock):
+    sock = socket.socket()
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # before connecting: a small window
+    sock.connect(("127.0.0.1", dock.port))
+    conn = Connection(sock)
+    conn.client_handshake("station")
+    conn.send(Subscribe({"camera_image": 1000.0}))
+    wait_for(lambda: dock.wants("camera_image"))
+    (station,) = dock._stations
+    station.conn.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)  # the dock's kernel takes it all
+    dock.publish(CameraImage(0.0, 0, np.zeros((160, 208, 3), np.uint8)))
+    wait_for(lambda: station.outbox.sent == 1, what="the image handed to the kernel, most of it not yet sent")
+    conn.send_raw(HEADER.pack(1 << 31))
+    wait_for(lambda: not station.alive, what="the dock closes the link")
+    conn.send_raw(b"\x00" * 32768)  # what the station still sends: unread, it would make the close a reset
+    time.sleep(0.2)
+    messages = []
+    with pytest.raises(ConnectionClosed):
+        while True:
+            messages.append(conn.receive(timeout=3.0).message)
+    assert [m.TYPE for m in messages] == ["camera_image", "error"], "the Error after the image, then the end"
+    assert messages[-1].code == "framing"
+    conn.close()

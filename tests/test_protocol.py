@@ -20,9 +20,10 @@ from hypothesis.extra import numpy as hnp
 
 import protocol.messages as pm
 from protocol.codec import ARRAY_DTYPES, ARRAY_EXT, MAX_ARRAY_DIMS, Envelope, decode, encode
-from protocol.errors import ProtocolError
+from protocol.errors import QUOTE_CHARS, TEXT_CHARS, ProtocolError, clip, quote
 from protocol.framing import HEADER, FrameReader, FramingError, Outgoing, frame
 from protocol.schema import Message, field_types, registry, values_equal
+from protocol.throttle import worth_logging
 
 INT64_MIN, UINT64_MAX = -(2**63), 2**64 - 1  # what msgpack can carry
 MESSAGE_TYPES = sorted(registry())
@@ -352,6 +353,44 @@ def test_after_an_oversized_header_the_reader_holds_nothing() -> None:
         with pytest.raises(FramingError, match=f"frame of {1 << 30} bytes, maximum is 1000"):
             reader.feed(b"\x00" * (1 << 20))
         assert reader.pending == 0, "memory stays bounded by the maximum frame"
+
+
+# --- what a peer sent, quoted in a fault -----------------------------------------------------
+
+MB = 1 << 20
+HUGE = "x" * MB  # a peer's name as long as a frame may carry
+
+
+def test_a_peers_value_is_quoted_in_a_few_dozen_characters() -> None:
+    assert quote("ping") == "'ping'" and quote(["a", "b"]) == "['a', 'b']", "short values stay whole"
+    for value in (HUGE, HUGE.encode(), b"\x00" * MB, [HUGE] * 1000, {HUGE: HUGE}, list(range(100_000))):
+        text = quote(value)
+        assert len(text) <= QUOTE_CHARS + 10 and "..." in text, text
+    assert clip("y" * 5000) == "y" * TEXT_CHARS + "...(cut)" and clip("short") == "short"
+
+
+@pytest.mark.parametrize(
+    "data",
+    [
+        envelope(HUGE, POSE),
+        envelope("pose2d", {**POSE, HUGE: 0.0}),
+        envelope("pose2d", POSE, **{HUGE: 1}),
+        envelope("subscribe", {"streams": {HUGE: "fast"}}),
+        envelope("command_result", {"id": 1, "ok": True, "value": {HUGE: array_ext("<f4", [3], bytes(12))}}),
+        msgpack.packb({"type": HUGE, "seq": "one", "t": 0.0, "body": {}}),
+        joint_states(array_ext(HUGE, [3], bytes(12))),
+        joint_states(array_ext("<f4", [HUGE], bytes(12))),
+    ],
+    ids=["type", "field", "envelope key", "map key", "nested key", "type of a bad seq", "dtype", "shape"],
+)
+def test_a_fault_quotes_a_megabyte_of_a_peers_bytes_in_a_short_text(data: bytes) -> None:
+    with pytest.raises(ProtocolError) as fault:
+        decode(data)
+    assert len(str(fault.value)) < 400, f"the fault echoes {len(str(fault.value))} characters of what the peer sent"
+
+
+def test_a_flood_is_logged_at_the_1st_2nd_4th_8th_event() -> None:
+    assert [n for n in range(0, 200) if worth_logging(n)] == [1, 2, 4, 8, 16, 32, 64, 128]
 
 
 def test_a_player_status_from_before_the_refused_counter_still_decodes() -> None:

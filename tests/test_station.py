@@ -17,6 +17,7 @@ import tracemalloc
 import urllib.request
 from collections.abc import Callable
 
+import msgpack
 import numpy as np
 import pytest
 
@@ -342,6 +343,24 @@ def test_a_malformed_message_from_the_player_is_answered_and_skipped():
         (error,) = player.errors()
         assert error.code == "malformed" and "not a msgpack message" in error.text
         assert link.malformed == 1
+    finally:
+        link.stop()
+        player.close()
+
+
+def test_a_megabyte_type_name_from_the_player_is_answered_in_a_short_error():
+    def huge_type_name(conn: Connection) -> None:
+        conn.send_raw(frame(msgpack.packb({"type": "x" * MB, "seq": 1, "t": 0.0, "body": {}})))
+
+    player = HostilePlayer(huge_type_name)
+    link = open_link(player.port, {})
+    try:
+        link.start()
+        wait_for(lambda: player.errors(), 10.0, "the station answers the unknown type")
+        error = player.errors()[0]
+        assert error.code == "malformed" and error.text.startswith("unknown message type 'xxx")
+        assert len(error.text) < 200, f"the station echoed {len(error.text)} characters of the player's name"
+        assert link.state.connected, str(link.state)
     finally:
         link.stop()
         player.close()
