@@ -70,8 +70,9 @@ class TcpServer:
         """`what` names the server in thread names and errors ("dock", "console").
 
         `serve(sock, address)` speaks the owner's protocol on a thread of its own, a connection's whole
-        life; at most `max_connections` at once, and the next ones get `refusal()` (bytes of the owner's
-        protocol saying why) and are closed.
+        life; at most `max_connections` at once, counted from accept (those not yet through their handshake
+        or token check too), and the next ones get `refusal()` (bytes of the owner's protocol saying why)
+        and are closed.
         Beyond loopback a server needs a shared token (DESIGN.md, safety defaults); the owner checks what
         a client sends against it, in its own protocol.
         """

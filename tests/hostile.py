@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import socket
+import threading
 from collections.abc import Callable
 
 MB = 1 << 20
@@ -17,3 +19,19 @@ def send_junk(send: Callable[[bytes], object], megabytes: int) -> int:
         except OSError:
             return sent
     return megabytes
+
+
+def trickle(sock: socket.socket, stop: threading.Event, period: float = 0.1) -> threading.Thread:
+    """A started thread sending `sock` one byte every `period` s until `stop` is set or the other end closes:
+    a peer that is never quite silent, so a timeout per read never fires."""
+
+    def run() -> None:
+        while not stop.wait(period):
+            try:
+                sock.sendall(b"x")
+            except OSError:
+                return
+
+    thread = threading.Thread(target=run, name="trickle", daemon=True)
+    thread.start()
+    return thread

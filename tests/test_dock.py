@@ -32,7 +32,7 @@ from protocol.messages import (
     Welcome,
 )
 from protocol.schema import PROTOCOL_VERSION
-from tests.hostile import MB, send_junk
+from tests.hostile import MB, send_junk, trickle
 from tests.rigs import refereed_player
 from tests.running_core import RunningCore
 from tests.waiting import wait_for
@@ -390,21 +390,6 @@ def test_a_command_answer_quotes_a_huge_name_or_argument_briefly():
         assert not result.ok and len(result.text) <= TEXT_CHARS + 10, len(result.text)
     busy = CommandInbox[str]("dock", length=0).offer("station", Command(3, "z" * MB))
     assert busy is not None and not busy.ok and len(busy.text) < 300
-
-
-def trickle(sock: socket.socket, stop: threading.Event, period: float = 0.1) -> threading.Thread:
-    """A thread sending `sock` a byte every `period` s until `stop` is set or the peer closes."""
-
-    def run() -> None:
-        while not stop.wait(period):
-            try:
-                sock.sendall(b"x")
-            except OSError:
-                return
-
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    return thread
 
 
 def test_a_trickling_peer_beyond_the_cap_does_not_hold_up_the_next_station():
