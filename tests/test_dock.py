@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from player.commands import CommandTable
-from player.dock import DEFAULT_MAX_STATIONS, Dock
+from player.dock import DEFAULT_MAX_STATIONS, Dock, Station
 from player.tcp_server import CommandInbox, Outbox
 from protocol.codec import encode
 from protocol.errors import TEXT_CHARS, ProtocolError
@@ -331,9 +331,15 @@ def unknown_type(name: str) -> bytes:
     return frame(msgpack.packb({"type": name, "seq": 0, "t": 0.0, "body": {}}))
 
 
+def the_station(dock: Dock) -> Station:
+    """The one station the dock serves (it joins the list just after sending its Welcome)."""
+    wait_for(lambda: len(dock._stations) == 1, what="the station listed")
+    return dock._stations[0]
+
+
 def test_a_station_sending_megabyte_type_names_and_never_reading_costs_a_few_mb_and_gets_short_errors(dock):
     conn, _ = connect(dock)
-    (station,) = dock._stations
+    station = the_station(dock)
     junk = unknown_type("x" * MB)
     tracemalloc.start()
     try:
@@ -452,7 +458,7 @@ def test_the_station_count_is_what_the_cap_counts():
 
 def test_a_writer_that_fails_drops_its_station(dock):
     conn, _ = connect(dock)
-    (station,) = dock._stations
+    station = the_station(dock)
     station.outbox.post(Outgoing("odometry", 0.0, b"\x00" * (dock.max_frame + 1)))  # no frame holds it
     wait_for(lambda: dock.station_count == 0 and not dock._stations, what="the station dropped with its writer")
     with pytest.raises(ConnectionClosed):
@@ -467,7 +473,7 @@ def test_the_framing_error_reaches_a_station_whose_window_is_full(dock):
     conn.client_handshake("station")
     conn.send(Subscribe({"camera_image": 1000.0}))
     wait_for(lambda: dock.wants("camera_image"))
-    (station,) = dock._stations
+    station = the_station(dock)
     station.conn.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)  # the dock's kernel takes it all
     dock.publish(CameraImage(0.0, 0, np.zeros((160, 208, 3), np.uint8)))
     wait_for(lambda: station.outbox.sent == 1, what="the image handed to the kernel, most of it not yet sent")
