@@ -444,12 +444,12 @@ class Console:
         left = None if s.authenticated else auth_deadline - time.monotonic()
         if left is not None and left <= 0:
             raise TimeoutError("no token in time")
-        s.sock.settimeout(left)
         try:
+            s.sock.settimeout(left)
             return s.sock.recv(4096)
         except TimeoutError:
             raise
-        except OSError:
+        except OSError:  # includes a socket closed by stop()
             return b""
 
     def _line(self, s: Session, line: str) -> bool:
