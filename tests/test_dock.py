@@ -362,7 +362,7 @@ def test_an_echo_beyond_the_links_frame_is_answered_short_and_the_link_stays_up(
     d.start()
     try:
         conn, _ = connect(d)
-        conn.send_raw(unknown_type("y" * 8100))  # fits a frame; its echo would not
+        conn.send_raw(unknown_type("y" * 8150))  # fits a frame of 8192 bytes; its echo would not
         error = conn.receive(timeout=3.0).message
         assert isinstance(error, Error) and error.code == "malformed" and len(error.text) < 200
         conn.send(Command(1, "ping"))
