@@ -244,21 +244,27 @@ def test_a_flood_of_commands_gets_every_one_answered_or_refused_busy_and_counted
     conn.close()
 
 
-def test_an_outbox_drops_old_monitor_data_never_answers_and_holds_the_reader_while_answers_wait():
-    box: Outbox[str] = Outbox(2, len, answers=2)
-    for item in ("post 1", "answer 1", "post 2", "post 3", "answer 2"):
-        (box.answer if item.startswith("answer") else box.post)(item)
-    assert box.dropped == 1
+def reader_waits_until_the_writer_runs(box: Outbox[str]) -> list[list[str]]:
+    """Assert that the peer's reader waits while the answers in `box` are unsent and reads on once a writer has
+    taken them; the batches the writer sent."""
     reader_waited = threading.Event()
-    reader = threading.Thread(target=lambda: box.wait_for_room() and reader_waited.set(), daemon=True)
-    reader.start()
-    assert not reader_waited.wait(0.2), "two answers unsent: the peer's reader waits"
+    threading.Thread(target=lambda: box.wait_for_room() and reader_waited.set(), daemon=True).start()
+    assert not reader_waited.wait(0.2), "answers unsent: the peer's reader waits"
     sent: list[list[str]] = []
     writer = threading.Thread(target=box.run, args=(sent.append,), daemon=True)
     writer.start()
     assert reader_waited.wait(2.0), "once the writer has them, the reader reads on"
     box.close()
     writer.join(2.0)
+    return sent
+
+
+def test_an_outbox_drops_old_monitor_data_never_answers_and_holds_the_reader_while_answers_wait():
+    box: Outbox[str] = Outbox(2, len, answers=2)
+    for item in ("post 1", "answer 1", "post 2", "post 3", "answer 2"):
+        (box.answer if item.startswith("answer") else box.post)(item)
+    assert box.dropped == 1
+    sent = reader_waits_until_the_writer_runs(box)
     assert sent == [["answer 1", "post 2", "post 3", "answer 2"]], "in order, the oldest post gone"
 
 
@@ -377,16 +383,7 @@ def test_answers_waiting_for_a_peer_are_bounded_by_bytes_as_well_as_by_number():
     box.answer("123456")
     assert box.wait_for_room(), "6 bytes wait: room"
     box.answer("7890")
-    reader_waited = threading.Event()
-    threading.Thread(target=lambda: box.wait_for_room() and reader_waited.set(), daemon=True).start()
-    assert not reader_waited.wait(0.2), "10 bytes of answers unsent: the peer's reader waits"
-    sent: list[list[str]] = []
-    writer = threading.Thread(target=box.run, args=(sent.append,), daemon=True)
-    writer.start()
-    assert reader_waited.wait(2.0), "once the writer has them, the reader reads on"
-    box.close()
-    writer.join(2.0)
-    assert sent == [["123456", "7890"]]
+    assert reader_waits_until_the_writer_runs(box) == [["123456", "7890"]]
 
 
 def test_a_command_answer_quotes_a_huge_name_or_argument_briefly():

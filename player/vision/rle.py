@@ -22,6 +22,15 @@ import numpy as np
 from player.vision.regions import ONES, STATS, Finder, add_span, collect, in_words, init_stats, word_buffer
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _put_run(runs: np.ndarray, n: int, colour: int, u0: int, u1: int, v: int) -> None:  # pragma: no cover
+    """Write run n: (colour, first column, last column, row)."""
+    runs[n, 0] = colour
+    runs[n, 1] = u0
+    runs[n, 2] = u1
+    runs[n, 3] = v
+
+
 @numba.njit(cache=True, nogil=True)
 def _encode(image: np.ndarray, wanted: np.ndarray, runs: np.ndarray, row_start: np.ndarray) -> int:  # pragma: no cover
     """Runs (colour, u0, u1, v) of every row; row_start[v] is row v's first run; returns the number of runs."""
@@ -37,10 +46,7 @@ def _encode(image: np.ndarray, wanted: np.ndarray, runs: np.ndarray, row_start: 
             while u < width and image[v, u] == colour:
                 u += 1
             if wanted[colour]:
-                runs[n, 0] = colour
-                runs[n, 1] = start
-                runs[n, 2] = u - 1
-                runs[n, 3] = v
+                _put_run(runs, n, colour, start, u - 1, v)
                 n += 1
     row_start[height] = n
     return n
@@ -69,10 +75,7 @@ def _encode8(
                 else:
                     break
             if wanted[colour]:
-                runs[n, 0] = colour
-                runs[n, 1] = start
-                runs[n, 2] = u - 1
-                runs[n, 3] = v
+                _put_run(runs, n, colour, start, u - 1, v)
                 n += 1
     row_start[height] = n
     return n
