@@ -36,7 +36,7 @@ from player.localization.report import localization_report
 from player.localization.switch import LocalizerSwitch
 from player.motion.commands import MotionCommands
 from player.motion.manager import MotionManager
-from player.motion.trial import WalkTrials
+from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.stand_and_scan import StandAndScan
@@ -114,7 +114,7 @@ class Core:
         add_colour_table_command(self.commands, lambda table: setattr(self, "colour_table", table))
         self.vision = Vision()  # report Chapter 3: classified image, regions, lines, percepts (vision.toml)
         MotionCommands(self.motion).register(self.commands)
-        WalkTrials(self).register(self.commands)  # robot-in-the-loop walk training (Sec. 6.5)
+        BeaconWalkTrials(self).register(self.commands)  # robot-in-the-loop walk training (Sec. 6.5)
         #: The goal our team defends in the first half (--defend); the other one after half time (_change_ends).
         self.defend = field.check_goal(defend)
         #: The landmarks of the goal defended now: localization, ME and the planner work in that team's frame.

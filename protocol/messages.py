@@ -334,7 +334,7 @@ class PlannerState(Message):
 
 @message("walk_trial_result")
 class WalkTrialResult(Message):
-    """Where a robot-in-the-loop walk trial is (player/motion/trial.py), or how it ended.
+    """Where a robot-in-the-loop walk trial is (player/motion/beacon_trials.py), or how it ended.
 
     The station matches a result to its parameters by `trial_id` (and the parameters' digest), so a
     result can never be given to the wrong parameter set (the failure the report describes).

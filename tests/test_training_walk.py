@@ -19,9 +19,9 @@ from pathlib import Path
 import pytest
 from running_core import RunningCore
 
-import player.motion.trial
+import player.motion.beacon_trials
 from player.core import Core
-from player.motion.trial import target_from, target_point
+from player.motion.beacon_trials import target_from, target_point
 from player.motion.walk_params import load_walk_params
 from protocol import field
 from protocol.framing import Connection
@@ -458,7 +458,7 @@ def test_a_target_is_turned_into_the_frame_of_a_team_defending_the_skyblue_goal(
 
 def test_the_trial_reads_no_ground_truth_and_no_body() -> None:
     """The trial is a player module: it steers on the robot's own estimate, never the simulator's truth."""
-    tree = ast.parse(Path(player.motion.trial.__file__).read_text())
+    tree = ast.parse(Path(player.motion.beacon_trials.__file__).read_text())
     names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
     names |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
     assert "ground_truth" not in names and "body" not in names

@@ -1,6 +1,6 @@
 """Robot-in-the-loop fitness (report Sec. 6.5): each individual is walked by a running player.
 
-The station sends the parameter set (`walk_trial`, player/motion/trial.py), the robot walks on its
+The station sends the parameter set (`walk_trial`, player/motion/beacon_trials.py), the robot walks on its
 own localization to one beacon, then to the other, and the fitness is 1000 / planner steps. The
 report lost good parameter sets when the connection dropped: the robot, waiting again, could
 receive two sets and one got a fitness "without try". Here every attempt has its own trial id (the run's random id,
@@ -27,7 +27,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from player.motion.trial import DEFAULT_END, DEFAULT_START, params_digest
+from player.motion.beacon_trials import DEFAULT_END, DEFAULT_START, params_digest
 from player.motion.walk_params import WalkParams
 from protocol.errors import ProtocolError
 from protocol.messages import CommandResult, WalkTrialResult
@@ -63,7 +63,7 @@ class Link(Protocol):
 class Course:
     """Where the robot walks: first target, second target (beacon names or [x, y] m), arrival radius, timeout.
 
-    The robot finds its way on its own localization (player/motion/trial.py): no start pose is sent.
+    The robot finds its way on its own localization (player/motion/beacon_trials.py): no start pose is sent.
     """
 
     start: Any = DEFAULT_START

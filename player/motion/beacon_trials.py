@@ -1,4 +1,4 @@
-"""Robot-in-the-loop walk trials (report Sec. 6.5): the robot as the actuator of the station's parameter sets.
+"""Beacon walk trials (report Sec. 6.5): the robot in the loop walks beacon to beacon with a station's parameters.
 
     walk_trial {trial_id, params, start, end, arrive_radius, timeout}
     walk_trial_status {trial_id}
@@ -64,7 +64,7 @@ if TYPE_CHECKING:
     from player.core import Core
     from player.planner.inputs import PlannerInputs
 
-log = logging.getLogger("player.trial")
+log = logging.getLogger("player.beacon_trials")
 
 BEACON_STANDOFF = 0.35  # m, a beacon target is this far inside the field from the beacon (it stands beyond the line)
 DEFAULT_START = "yellow-left"
@@ -131,8 +131,8 @@ class _Trial:
     confidence: float = 0.0  # running mean of the estimate's confidence (time constant SETTLE_TIME)
 
 
-class WalkTrials:
-    """The trial commands and, while a trial runs, the planner that walks it."""
+class BeaconWalkTrials:
+    """The beacon walk trial commands and, while a trial runs, the planner that walks it."""
 
     def __init__(self, core: Core) -> None:
         self.core = core
