@@ -2,7 +2,10 @@
 
 This is the only place that joins the player to a body: it picks the Body by its
 command-line option (`--sim`: the PyBullet robot), then wires Core, Dock and
-Communication together and runs the Core's loop until SIGINT or SIGTERM. It is also
+Communication together and runs the Core's loop until SIGINT or SIGTERM. `build_core`
+is the one way to build a full player's Core (the daemon's, and the tests'): it attaches
+the features the Core itself does not wire (the colour-table command, the beacon walk
+trials, the truth monitor) and applies the command line's choices (`CoreOptions`). It is also
 the only place under player/ that reads the body's ground truth: the truth monitor
 (`truth_monitor`), a per-frame hook of the Core that hands the truth to the stations
 and never to a module.
@@ -16,24 +19,34 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
-from typing import Any, Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 from player.body import Body
 from player.communication import Communication
 from player.core import Core, DockLogHandler, FrameHook
 from player.dock import DEFAULT_MAX_STATIONS, DEFAULT_PORT, Dock
 from player.localization.switch import LOCALIZERS
+from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
-from player.planner.planner import Planner
+from player.planner.interface import Planner
+from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
 from player.services import Services, add_options, check_options
-from player.vision.colour_table import DEFAULT_TABLE_PATH, ColourTableError, load_colour_table
+from player.vision.colour_table import (
+    DEFAULT_TABLE_PATH,
+    ColourTable,
+    ColourTableError,
+    add_colour_table_command,
+    load_colour_table,
+)
 from protocol import field, gamecontroller
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
-PLANNERS = {"soccer": Planner, "stand": StandAndScan, "route": ScriptedRoute}  # soccer: the multi-layer planner
+#: soccer: the multi-layer planner
+PLANNERS: dict[str, type[Planner]] = {"soccer": MultiLayerPlanner, "stand": StandAndScan, "route": ScriptedRoute}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -125,12 +138,49 @@ def truth_monitor(body: KnowsTruth) -> FrameHook:
     return publish
 
 
-def make_core(args: argparse.Namespace, body: Body, **options: Any) -> Core:
-    """The Core on `body` as the command line asks: seed, localizer, percepts, the truth monitor; `options`
-    go to Core (communication, colour_table, planner)."""
-    core = Core(body, realtime=args.realtime, defend=args.defend, seed=args.seed, **options)
-    core.localization.select(args.localizer)
-    if args.sim_percepts:
+@dataclass(frozen=True)
+class CoreOptions:
+    """What the command line chooses of a Core (the defaults: a test's Core, the config files' seeds)."""
+
+    realtime: bool = False  # pace the loop to the wall clock
+    defend: str = field.YELLOW  # the goal defended in the first half
+    seed: int | None = None  # the run's seed for MCL and SRL, and the sensor model's (None: the config files')
+    localizer: str = "sloc"  # the localizer to start with (LOCALIZERS)
+    sim_percepts: bool = False  # percepts from the simulated body's truth plus noise instead of vision's
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> CoreOptions:
+        """The options `cerberus-player`'s command line gave."""
+        return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts)
+
+
+def build_core(
+    body: Body,
+    options: CoreOptions = CoreOptions(),
+    *,
+    communication: Communication | None = None,
+    colour_table: ColourTable | None = None,
+    planner: Planner | None = None,
+) -> Core:
+    """A full player's Core on `body`: the Core, the set_colour_table command, the beacon walk trials (Sec. 6.5),
+    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts)."""
+    core = Core(
+        body,
+        communication=communication,
+        realtime=options.realtime,
+        colour_table=colour_table,
+        planner=planner,
+        defend=options.defend,
+        seed=options.seed,
+    )
+
+    def install(table: ColourTable) -> None:
+        core.colour_table = table
+
+    add_colour_table_command(core.commands, install)
+    BeaconWalkTrials(core).register(core.commands)
+    core.localization.select(options.localizer)
+    if options.sim_percepts:
         from sim.percept_model import StandIn
 
         core.percept_stand_in = StandIn(body)  # type: ignore[arg-type]  # seeded with the body's seed
@@ -168,7 +218,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Packets are aged in simulated time, as the game runs (the Core exists by the time comm starts).
         clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
-    core = make_core(args, body, communication=comm, colour_table=colour_table, planner=planner)
+    core = build_core(body, CoreOptions.from_args(args), communication=comm, colour_table=colour_table, planner=planner)
     services = None
     try:
         services = Services(args, core, name)  # before the dock: their commands are in its Welcome

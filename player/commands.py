@@ -3,8 +3,9 @@
 Each command takes keyword arguments from Command.args and returns (text, value);
 a wrong name or argument, or any exception in a handler, becomes a failed
 CommandResult naming the problem, its text clipped (it may quote what the peer sent). The
-Core's own commands are here; a subsystem adds its own with `CommandTable.add`
-(e.g. the motion engine's walk commands), keeping each next to its module.
+table knows no Core: it answers `ping` itself, and every other command is added with
+`CommandTable.add` next to what it works on (the Core's own in player/core.py, the motion
+engine's walk commands in player/motion/commands.py, ...).
 """
 
 from __future__ import annotations
@@ -12,14 +13,10 @@ from __future__ import annotations
 import inspect
 import logging
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from protocol.errors import clip, quote
-from protocol.messages import Command, CommandResult, HeadRequest
-from protocol.schema import to_plain
-
-if TYPE_CHECKING:
-    from player.core import Core
+from protocol.messages import Command, CommandResult
 
 log = logging.getLogger("player.commands")
 
@@ -27,15 +24,8 @@ log = logging.getLogger("player.commands")
 class CommandTable:
     """Name -> handler of every player command."""
 
-    def __init__(self, core: Core) -> None:
-        self.core = core
-        self.handlers: dict[str, Callable[..., tuple[str, Any]]] = {
-            "ping": self.ping,
-            "status": self.status,
-            "set_head": self.set_head,
-            "head_scan": self.head_scan,
-            "fault": self.fault,
-        }
+    def __init__(self) -> None:
+        self.handlers: dict[str, Callable[..., tuple[str, Any]]] = {"ping": self.ping}
 
     def add(self, name: str, handler: Callable[..., tuple[str, Any]]) -> None:
         """Register a command; its keyword arguments are the command's args."""
@@ -65,36 +55,9 @@ class CommandTable:
             return _failed(command, f"{command.name} failed: {type(exc).__name__}: {exc}")
         return CommandResult(command.id, True, text, value)
 
-    # --- the commands ----------------------------------------------------------------
-
     def ping(self) -> tuple[str, Any]:
         """Answer at once (for latency checks)."""
         return "pong", None
-
-    def status(self) -> tuple[str, Any]:
-        """The loop's health as a map."""
-        s = self.core.status()
-        return f"frame {s.frame}, {s.crashes} crashes, {s.stations} stations", to_plain(s)
-
-    def set_head(self, tilt: float = 0.0, pan: float = 0.0, nod: float = 0.0) -> tuple[str, Any]:
-        """Hold the head at tilt/pan/nod (rad); stops the scan."""
-        values = {"tilt": tilt, "pan": pan, "nod": nod}
-        for key, v in values.items():
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ValueError(f"{key} must be a number of radians, got {v!r}")
-        self.core.planner.head = HeadRequest(float(tilt), float(pan), float(nod), scan=False)
-        return f"head at tilt {tilt:.2f}, pan {pan:.2f}, nod {nod:.2f} rad", None
-
-    def head_scan(self, on: bool = True) -> tuple[str, Any]:
-        """Sweep the head across the field (on) or hold it where it is (off)."""
-        old = self.core.planner.head
-        self.core.planner.head = HeadRequest(old.tilt, old.pan, old.nod, scan=bool(on))
-        return ("scanning" if on else "scan off"), None
-
-    def fault(self, module: str = "planner") -> tuple[str, Any]:
-        """Make a stage of the frame (a module, or e.g. write, publish) raise once, to see crash reports travel."""
-        self.core.inject_fault(module)
-        return f"fault armed in {module}", None
 
 
 def _failed(command: Command, text: str) -> CommandResult:

@@ -12,6 +12,11 @@ whose answer fails loses no other command. The Core knows the Dock (stations) an
 Communication object (GameController, team mates) only as optional outlets; the
 modules know neither. Per-frame hooks (`add_hook`) let the composition root add
 outlets of its own (the truth monitor of a simulated body), which the Core never reads.
+
+The Core wires no features: the composition root (player/__main__.py, `build_core`) attaches
+the colour-table command and the beacon walk trials. The Core's own commands (status, the
+station's head, fault) are here, beside what they work on; the planner is swapped only by
+`swap_planner`.
 """
 
 from __future__ import annotations
@@ -34,36 +39,34 @@ from player.localization.landmarks import LandmarkMap
 from player.localization.my_environment import MyEnvironment
 from player.localization.report import localization_report
 from player.localization.switch import LocalizerSwitch
+from player.monitors import FrameMonitors, publish_monitors
 from player.motion.commands import MotionCommands
 from player.motion.manager import MotionManager
-from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
 from player.planner.inputs import PlannerInputs
+from player.planner.interface import Planner, check_planner
 from player.planner.stand_and_scan import StandAndScan
-from player.vision.colour_table import ColourTable, add_colour_table_command, load_colour_table
+from player.vision.colour_table import ColourTable, load_colour_table
 from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
 from protocol.messages import (
-    CameraImage,
     Command,
     CommandResult,
     CrashReport,
     Environment,
     GameState,
     HeadRequest,
-    JointStates,
     JointTargets,
     LinePercepts,
     MotionRequest,
-    Odometry,
     Percepts,
-    PlannerState,
     PlayerStatus,
     PoseEstimate,
     SensorFrame,
     TextLog,
 )
 from protocol.posture import stand_pose
+from protocol.schema import to_plain
 
 log = logging.getLogger("player.core")
 T = TypeVar("T")
@@ -97,7 +100,7 @@ class Core:
         communication: Communication | None = None,
         realtime: bool = False,
         colour_table: ColourTable | None = None,
-        planner: Any = None,
+        planner: Planner | None = None,
         defend: str = field.YELLOW,
         seed: int | None = None,
     ) -> None:
@@ -106,15 +109,16 @@ class Core:
         self.dock = dock
         self.communication = communication
         self.realtime = realtime
-        self.planner = planner if planner is not None else StandAndScan()  # has .step(PlannerInputs) and .head
+        self._planner: Planner = check_planner(planner) if planner is not None else StandAndScan()
+        #: The head a station holds (set_head), kept across planner swaps; None: the planner's own.
+        self._held_head: HeadRequest | None = None
         self.motion = MotionManager()
-        self.commands = CommandTable(self)
-        # Vision's colour table (report 3.1): the shipped default unless given; set_colour_table swaps it.
+        self.commands = CommandTable()
+        self._add_commands()
+        # Vision's colour table (report 3.1): the shipped default unless given (the set_colour_table command swaps it).
         self.colour_table = colour_table if colour_table is not None else load_colour_table()
-        add_colour_table_command(self.commands, lambda table: setattr(self, "colour_table", table))
         self.vision = Vision()  # report Chapter 3: classified image, regions, lines, percepts (vision.toml)
         MotionCommands(self.motion).register(self.commands)
-        BeaconWalkTrials(self).register(self.commands)  # robot-in-the-loop walk training (Sec. 6.5)
         #: The goal our team defends in the first half (--defend); the other one after half time (_change_ends).
         self.defend = field.check_goal(defend)
         #: The landmarks of the goal defended now: localization, ME and the planner work in that team's frame.
@@ -185,6 +189,59 @@ class Core:
         """Step until `should_stop()` is true."""
         while not should_stop():
             self.step()
+
+    # --- the planner and the station's head ---------------------------------------
+
+    @property
+    def planner(self) -> Planner:
+        """The planner the Core steps each frame (changed only by `swap_planner`)."""
+        return self._planner
+
+    def swap_planner(self, planner: Planner) -> Planner:
+        """Put `planner` in the current one's place and return that one: the one way to change the planner at run
+        time (the beacon walk trials do, and give it back when they end). The head goes with the place: a head a
+        station holds stays held by the new planner, else the new planner has the head to itself."""
+        previous, self._planner = self._planner, check_planner(planner)
+        planner.head = self._held_head if self._held_head is not None else HeadRequest(scan=True)
+        return previous
+
+    def hold_head(self, request: HeadRequest) -> None:
+        """A station's head: held where `request` says while its scan is off; with scan on, the planner's again."""
+        self._held_head = None if request.scan else request
+        self._planner.head = request
+
+    # --- the Core's own commands (the table's others come from the modules and the composition root) ---
+
+    def _add_commands(self) -> None:
+        self.commands.add("status", self._status_command)
+        self.commands.add("set_head", self._set_head_command)
+        self.commands.add("head_scan", self._head_scan_command)
+        self.commands.add("fault", self._fault_command)
+
+    def _status_command(self) -> tuple[str, Any]:
+        """The loop's health as a map."""
+        s = self.status()
+        return f"frame {s.frame}, {s.crashes} crashes, {s.stations} stations", to_plain(s)
+
+    def _set_head_command(self, tilt: float = 0.0, pan: float = 0.0, nod: float = 0.0) -> tuple[str, Any]:
+        """Hold the head at tilt/pan/nod (rad); stops the scan."""
+        values = {"tilt": tilt, "pan": pan, "nod": nod}
+        for key, v in values.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ValueError(f"{key} must be a number of radians, got {v!r}")
+        self.hold_head(HeadRequest(float(tilt), float(pan), float(nod), scan=False))
+        return f"head at tilt {tilt:.2f}, pan {pan:.2f}, nod {nod:.2f} rad", None
+
+    def _head_scan_command(self, on: bool = True) -> tuple[str, Any]:
+        """Sweep the head across the field (on) or hold it where it is (off)."""
+        old = self._planner.head
+        self.hold_head(HeadRequest(old.tilt, old.pan, old.nod, scan=bool(on)))
+        return ("scanning" if on else "scan off"), None
+
+    def _fault_command(self, module: str = "planner") -> tuple[str, Any]:
+        """Make a stage of the frame (a module, or e.g. write, publish) raise once, to see crash reports travel."""
+        self.inject_fault(module)
+        return f"fault armed in {module}", None
 
     # --- crash handling ----------------------------------------------------------
 
@@ -283,7 +340,7 @@ class Core:
         """The planner's request, given the game, the robot's own estimates (never the truth) and who it is."""
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
         inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending)
-        return self.planner.step(inputs)
+        return self._planner.step(inputs)
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
         """The motion engine's targets up to the next camera frame (from the measured joints when resynced)."""
@@ -314,38 +371,23 @@ class Core:
     def _publish(
         self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None
     ) -> None:
-        """This frame's monitor messages, each only while an outlet wants it (a stage that failed this frame
-        publishes nothing: its monitors show the last frame it worked in), and PlayerStatus once a second."""
-        dock = self.dock
-        if dock is None:
+        """This frame's monitor messages (player/monitors.py), and PlayerStatus once a second."""
+        if self.dock is None:
             return
-        if frame.image is not None and dock.wants(CameraImage.TYPE):
-            dock.publish(CameraImage(frame.time, frame.frame, frame.image))
-        if dock.wants(Odometry.TYPE):
-            dock.publish(Odometry(frame.time, self.motion.odometry))  # from the executed walk
-        if dock.wants(JointStates.TYPE):
-            targets = self.motion.current
-            dock.publish(JointStates(frame.time, frame.joints, targets.astype(frame.joints.dtype)))
-        if dock.wants(GameState.TYPE):
-            dock.publish(game)
-        if vision is not None:  # the monitors of report Fig. 3.1
-            for message in (vision.classified, vision.regions, vision.percepts, vision.lines):
-                if message is not None and dock.wants(message.TYPE):
-                    dock.publish(message)
-        if environment is not None and dock.wants(Environment.TYPE):
-            dock.publish(environment)
-        for message in self.localization.monitor(dock.wants):  # pose_estimate, particles
-            dock.publish(message)
-        planner_state = getattr(self.planner, "state", None)  # the multi-layer planner's monitor
-        if isinstance(planner_state, PlannerState) and dock.wants(PlannerState.TYPE):
-            dock.publish(planner_state)
+        publish_monitors(
+            self.dock, FrameMonitors(frame, game, vision, environment, self.motion, self.localization, self.planner)
+        )
+        self._publish_status(frame, self.dock)
+
+    def _publish_status(self, frame: SensorFrame, outlet: Sink) -> None:
+        """PlayerStatus, at most once every STATUS_INTERVAL of wall time, with the rates over that interval."""
         now = wallclock.monotonic()
         wall0, sim0, frame0 = self._status_at
         elapsed = now - wall0
         if elapsed >= STATUS_INTERVAL:
             self._status_at = (now, frame.time, frame.frame)
             self._rates = ((frame.frame - frame0) / elapsed, (frame.time - sim0) / elapsed)
-            dock.publish(self.status())
+            outlet.publish(self.status())
 
     def status(self) -> PlayerStatus:
         """Health of the loop: frame, rates over the last second, Core time, crashes, drops, stations, refusals."""

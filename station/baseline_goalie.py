@@ -28,7 +28,7 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.world_model import OWN_GOAL, BallMemory, WorldModel
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest
+from protocol.messages import HeadRequest, MotionRequest, PlannerState
 
 NEAREST_BALL_X = 0.05  # m: a ball this near our goal line (or behind it) counts as this far in front of it
 
@@ -68,6 +68,7 @@ class SimpleGoalie:
         self.memory = BallMemory()
         self.action = HoldTheLine(self.params)
         self.head = HeadRequest(scan=True)  # the Core's head commands set this; the goalie ignores them
+        self.state: PlannerState | None = None  # nothing for the planner monitor
         self.last_target: FieldPose | None = None  # for tests and the curious
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:

@@ -26,7 +26,7 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest
+from protocol.messages import HeadRequest, MotionRequest, PlannerState
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.percept_model import SimulatedPercepts, StandIn
@@ -61,6 +61,7 @@ class _KickOnly:
         self.memory = BallMemory()
         self.dribble = dribble
         self.head = HeadRequest()
+        self.state: PlannerState | None = None  # nothing for the planner monitor
         self.started: float | None = None  # s, when the kick action began
         self.cause: Cause | None = None
 

@@ -15,7 +15,7 @@ from typing import Any
 from player.communication import Communication
 from player.core import Core
 from player.planner.params import PlannerParams
-from player.planner.planner import Planner
+from player.planner.planner import MultiLayerPlanner
 from protocol import field
 from protocol.messages import GroundTruth, PlannerState
 from sim.body import SimBody
@@ -56,13 +56,13 @@ class PlannerTrial:
     ) -> None:
         """Robot at `robot` (the simulator's field frame, m, m, rad), ball at `ball` rolling at `ball_velocity`
         (m/s); player `number` (1 goalie, 2 attacker, ... by planner.toml) in game state `state`, its team
-        defending the goal `defend`; `planner` instead of the multi-layer Planner(params) (a baseline, with
+        defending the goal `defend`; `planner` instead of MultiLayerPlanner(params) (a baseline, with
         `step(PlannerInputs) -> MotionRequest`)."""
         self.body = SimBody(SimConfig(seed=seed, camera=camera, start_pose=robot, ball=ball))
         if ball_velocity != (0.0, 0.0):
             self.body.place_ball(*ball, *ball_velocity)
         self.communication = Communication(1, number, default_state=state)  # never started: no sockets
-        self.planner = planner if planner is not None else Planner(params)
+        self.planner = planner if planner is not None else MultiLayerPlanner(params)
         self.core = Core(self.body, communication=self.communication, planner=self.planner, defend=defend)
 
     @property
@@ -73,7 +73,7 @@ class PlannerTrial:
     @property
     def state(self) -> PlannerState | None:
         """The planner's state after the last frame (None before it, or for a planner that keeps none)."""
-        return getattr(self.planner, "state", None)
+        return self.planner.state
 
     def truth(self) -> GroundTruth:
         """The simulator's truth now (for judging only)."""

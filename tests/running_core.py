@@ -1,4 +1,4 @@
-"""Test helper: a real Core on a SimBody with a Dock, stepping in a background thread."""
+"""Test helper: a full player Core (player.__main__.build_core) on a SimBody with a Dock, stepping in a thread."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from player.__main__ import truth_monitor
+from player.__main__ import build_core
 from player.core import Core
 from player.dock import Dock
 from protocol.framing import Connection
@@ -23,8 +23,7 @@ class RunningCore:
         self, seed: int = 1, camera: bool = True, setup: Callable[[Core, SimBody], None] | None = None
     ) -> None:
         self.body = SimBody(SimConfig(seed=seed, camera=camera))
-        self.core = Core(self.body)
-        self.core.add_hook("truth", truth_monitor(self.body))  # as the composition root does
+        self.core = build_core(self.body)  # as the player daemon builds it: its commands, the truth monitor
         if setup is not None:
             setup(self.core, self.body)
         self.dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=self.core.commands.names, port=0)

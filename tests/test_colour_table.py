@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 import pytest
 
-from player.core import Core
+from player.__main__ import build_core
 from player.dock import Dock
 from player.vision.colour_table import (
     DEFAULT_TABLE_PATH,
@@ -333,7 +333,7 @@ def test_samples_from_a_painted_mask_png(tmp_path):
 
 def test_set_colour_table_over_a_real_dock_swaps_valid_tables_and_refuses_bad_ones():
     body = SimBody(SimConfig(seed=2, camera=False))
-    core = Core(body)
+    core = build_core(body)
     assert core.colour_table == ColourTable.load(DEFAULT_TABLE_PATH), "the player starts with the shipped table"
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     dock.start()

@@ -9,9 +9,9 @@ import time
 
 import pytest
 
+from player.__main__ import build_core
 from player.commands import CommandTable
 from player.console import MAX_LINE, Console, ConsoleSyntaxError, parse_line, parse_value
-from player.core import Core
 from player.dock import Dock
 from player.outlets import Outlets
 from protocol.messages import PLAYER_STREAMS, Command, CommandResult
@@ -83,7 +83,7 @@ class RunningPlayer:
 
     def __init__(self, token: str | None = None) -> None:
         self.body = SimBody(SimConfig(seed=2, camera=False))
-        self.core = Core(self.body)
+        self.core = build_core(self.body)
         self.console = Console(self.core.commands, port=0, token=token, name="player 1-2")
         self.console.register(self.core.commands)
         self.dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=self.core.commands.names, port=0)
@@ -206,7 +206,7 @@ def test_a_line_too_long_closes_the_session_saying_why(player, junk_mb):
 @pytest.fixture
 def coreless_console():
     """A console whose Core is the test: it takes the commands and answers them (or not) itself."""
-    console = Console(CommandTable(None), port=0, command_timeout=0.3).start()  # type: ignore[arg-type]
+    console = Console(CommandTable(), port=0, command_timeout=0.3).start()
     yield console
     console.stop()
 
@@ -227,7 +227,7 @@ def test_a_late_answer_is_not_taken_for_the_next_commands(coreless_console):
 
 
 def test_commands_beyond_the_inbox_are_answered_busy_and_counted():
-    console = Console(CommandTable(None), port=0, command_timeout=0.001).start()  # type: ignore[arg-type]
+    console = Console(CommandTable(), port=0, command_timeout=0.001).start()
     dock = Dock(name="p", team=1, number=2, streams=(), commands=(), port=0)
     try:
         c = Client(console.port)
@@ -273,7 +273,7 @@ def test_a_console_with_a_token_lets_in_only_with_it_or_a_ticket_from_the_dock()
 
 @pytest.mark.parametrize("chatty", [False, True], ids=["silent", "sending lines without the token"])
 def test_a_session_that_never_gives_the_token_is_closed_at_the_deadline(chatty):
-    console = Console(CommandTable(None), port=0, token="s3cret", auth_timeout=0.5).start()  # type: ignore[arg-type]
+    console = Console(CommandTable(), port=0, token="s3cret", auth_timeout=0.5).start()
     try:
         c = Client(console.port)
         c.read_until(lambda s: s.startswith("token required"))

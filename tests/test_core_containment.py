@@ -35,6 +35,7 @@ from protocol.messages import (
     LinePercepts,
     MotionRequest,
     Percepts,
+    PlannerState,
     Regions,
 )
 from protocol.posture import stand_pose
@@ -55,6 +56,7 @@ class Scripted:
     def __init__(self, request: MotionRequest) -> None:
         self.request = request
         self.head = request.head  # the head commands set this; the script ignores it
+        self.state: PlannerState | None = None
         self.inputs: list[PlannerInputs] = []
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:

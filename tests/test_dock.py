@@ -387,7 +387,7 @@ def test_answers_waiting_for_a_peer_are_bounded_by_bytes_as_well_as_by_number():
 
 
 def test_a_command_answer_quotes_a_huge_name_or_argument_briefly():
-    table = CommandTable(None)  # type: ignore[arg-type]  # ping and the unknown need no Core
+    table = CommandTable()  # ping and the unknown need no Core
     for command in (Command(1, "z" * MB), Command(2, "ping", {"w" * MB: 1})):
         result = table.execute(command)
         assert not result.ok and len(result.text) <= TEXT_CHARS + 10, len(result.text)

@@ -19,7 +19,7 @@ from player.planner.basic_skills import FEET_TILT, kick_spots
 from player.planner.factory import ACTIONS, ROLES, PlanFactory
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
-from player.planner.planner import Planner
+from player.planner.planner import MultiLayerPlanner
 from protocol import field
 from protocol.codec import decode, encode
 from protocol.messages import (
@@ -43,8 +43,8 @@ class Crisp:
         return -math.atan2(0.25, distance), bearing, 0.0
 
 
-def planner(**changes: object) -> Planner:
-    return Planner(dataclasses.replace(PARAMS, **changes), tracker=Crisp())
+def planner(**changes: object) -> MultiLayerPlanner:
+    return MultiLayerPlanner(dataclasses.replace(PARAMS, **changes), tracker=Crisp())
 
 
 def scene(
@@ -77,7 +77,7 @@ def scene(
     return PlannerInputs(time, game, Environment(time, round(time * 30), tuple(objects)), pose, number, 1)
 
 
-def run(p: Planner, seconds: float, start: float, **scene_args: object) -> tuple[float, MotionRequest]:
+def run(p: MultiLayerPlanner, seconds: float, start: float, **scene_args: object) -> tuple[float, MotionRequest]:
     """Step `p` for `seconds` with the same scene; the time after and the last request."""
     t, request = start, MotionRequest()
     while t < start + seconds - 1e-9:
@@ -86,14 +86,14 @@ def run(p: Planner, seconds: float, start: float, **scene_args: object) -> tuple
     return t, request
 
 
-def sweeps(p: Planner, start: float, **scene_args: object) -> bool:
+def sweeps(p: MultiLayerPlanner, start: float, **scene_args: object) -> bool:
     """Whether the head looks both near and far, left and right, over the next two scan periods."""
     heads = [p.step(scene(start + i * FRAME, **scene_args)).head for i in range(180)]  # type: ignore[arg-type]
     pans, tilts = [h.pan for h in heads], [h.tilt for h in heads]
     return min(pans) < -1.0 and max(pans) > 1.0 and max(tilts) - min(tilts) > 0.3
 
 
-def causes(p: Planner) -> list[tuple[str, str, str]]:
+def causes(p: MultiLayerPlanner) -> list[tuple[str, str, str]]:
     assert p.state is not None
     return [(h.action, h.cause, h.next_action) for h in p.state.history]
 
@@ -130,7 +130,7 @@ def test_the_factory_hands_back_the_same_action_reset():
 
 def test_the_factory_hands_back_the_same_role_reset():
     factory = PlanFactory(PARAMS)
-    p = Planner(PARAMS, tracker=Crisp())
+    p = MultiLayerPlanner(PARAMS, tracker=Crisp())
     p.factory = factory
     run(p, 1.0, 0.0, robot=(-1.0, 0.0, 0.0), ball=(0.0, 0.0))  # the attacker plays: an action and a halt
     role = factory.role("attacker")

@@ -2,7 +2,7 @@
 
 One seed gives each consumer a stream of its own: the sensor model's noise is not MCL's (their errors would be
 correlated). Each run is the player as its composition root builds it (player.__main__: parse_args, make_body,
-make_core) on a real SimBody, with the sensor model's percepts (--sim-percepts) and MCL (--localizer mcl),
+build_core) on a real SimBody, with the sensor model's percepts (--sim-percepts) and MCL (--localizer mcl),
 recording every stream to a real MCAP log for FRAMES camera frames. The logs are then compared message by message.
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from player.__main__ import make_body, make_core, parse_args
+from player.__main__ import CoreOptions, build_core, make_body, parse_args
 from player.dock import Dock
 from player.outlets import Outlets
 from protocol.logfile import LogReader, LogRecorder
@@ -37,7 +37,7 @@ def recorded_run(seed: int, directory: Path, options: tuple[str, ...] = ("--sim-
     args = parse_args(["--sim", "--no-camera", "--localizer", "mcl", "--seed", str(seed), *options])
     body = make_body(args)
     try:
-        core = make_core(args, body)
+        core = build_core(body, CoreOptions.from_args(args))
         dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
         recorder = LogRecorder(directory)
         core.dock = Outlets(dock, [recorder])
@@ -85,7 +85,7 @@ def test_one_seed_gives_the_sensor_model_mcl_and_srl_streams_of_their_own() -> N
     args = parse_args(["--sim", "--no-camera", "--localizer", "mcl", "--seed", "11", "--sim-percepts"])
     body = make_body(args)
     try:
-        core = make_core(args, body)
+        core = build_core(body, CoreOptions.from_args(args))
         rngs = {
             "sensor model": core.percept_stand_in.model.rng,  # type: ignore[union-attr]
             "mcl": core.localization.active.rng,  # type: ignore[attr-defined]

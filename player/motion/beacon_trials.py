@@ -55,7 +55,7 @@ from typing import TYPE_CHECKING, Any
 from player.motion.walk_params import WalkConfigError, params_from_mapping
 from player.planner.world_model import wrap
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest, PoseEstimate, WalkTrialResult
+from protocol.messages import HeadRequest, MotionRequest, PlannerState, PoseEstimate, WalkTrialResult
 from protocol.robot import CAMERA_FPS
 from protocol.schema import to_plain
 
@@ -63,6 +63,7 @@ if TYPE_CHECKING:
     from player.commands import CommandTable
     from player.core import Core
     from player.planner.inputs import PlannerInputs
+    from player.planner.interface import Planner
 
 log = logging.getLogger("player.beacon_trials")
 
@@ -138,8 +139,9 @@ class BeaconWalkTrials:
         self.core = core
         self.trial: _Trial | None = None
         self.results: OrderedDict[str, WalkTrialResult] = OrderedDict()
-        self.head = LOCALIZE_HEAD  # the head while a trial runs; set_head then lands here (the Core's planner is us)
-        self._planner: Any = None  # the planner a trial replaced
+        self.head = LOCALIZE_HEAD  # the head while a trial runs (Core.swap_planner: a station's held head instead)
+        self.state: PlannerState | None = None  # nothing for the planner monitor while a trial runs
+        self._planner: Planner | None = None  # the planner a trial replaced
         self._params: Any = None  # the walk parameters before the trial
 
     def register(self, table: CommandTable) -> None:
@@ -252,13 +254,11 @@ class BeaconWalkTrials:
     def _begin(self, trial: _Trial) -> None:
         core = self.core
         if self._planner is None:
-            self._planner = core.planner
             self._params = core.motion.params
-            self.head = LOCALIZE_HEAD
+            self._planner = core.swap_planner(self)
         core.motion.release()  # a station's walk command must not override the trial
         core.motion.set_params(self._params)  # the approach walks with the player's own parameters
         self.trial = trial
-        core.planner = self
         log.info("walk trial %s started (parameters %s)", trial.trial_id, trial.digest)
         self._publish(self._report(trial))
 
@@ -273,10 +273,8 @@ class BeaconWalkTrials:
         self.trial = None
         core = self.core
         core.motion.set_params(self._params)
-        if core.planner is self:
-            core.planner = self._planner
-        if self.head != LOCALIZE_HEAD and hasattr(self._planner, "head"):
-            self._planner.head = self.head  # a station held the head during the trial: it keeps holding it
+        if core.planner is self and self._planner is not None:
+            core.swap_planner(self._planner)  # with the head a station holds, if it holds one
         self._planner = self._params = None
         log.info("walk trial %s %s (%s): %d steps", trial.trial_id, state, reason, trial.steps)
         self._publish(result)

@@ -1,4 +1,4 @@
-"""The Planner (report Sec. 5.1.1): the planning module's only interface, `step(inputs) -> MotionRequest`.
+"""The multi-layer planner (report Sec. 5.1.1), a Planner (interface.py): `step(inputs) -> MotionRequest`.
 
 Each camera frame the planner builds its view of the moment (WorldModel) from the robot's own
 estimates, picks the role for the game state (INITIAL, FINISHED: stand; READY: walk to the kick-off
@@ -29,7 +29,7 @@ PENALISED = "PENALISED"  # the game state the monitor shows for a penalised robo
 STATE_ROLES = {"READY": "ready", "SET": "set"}  # PLAYING: the player's own role; anything else: standing
 
 
-class Planner:
+class MultiLayerPlanner:
     """Holds the robot's current role and drives it each frame."""
 
     def __init__(self, params: PlannerParams | None = None, tracker: HeadTracker | None = None) -> None:

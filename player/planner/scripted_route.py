@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 from player.planner.inputs import PlannerInputs
-from protocol.messages import HeadRequest, MotionRequest
+from protocol.messages import HeadRequest, MotionRequest, PlannerState
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,7 @@ class ScriptedRoute:
             raise ValueError("a route needs at least one leg, each of positive duration")
         self.route = route
         self.head: HeadRequest = HeadRequest(scan=True)  # set_head / head_scan commands change it
+        self.state: PlannerState | None = None  # nothing for the planner monitor
         self._start: float | None = None
 
     @property

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from player.planner.inputs import PlannerInputs
-from protocol.messages import HeadRequest, MotionRequest
+from protocol.messages import HeadRequest, MotionRequest, PlannerState
 
 
 class StandAndScan:
@@ -11,6 +11,7 @@ class StandAndScan:
 
     def __init__(self) -> None:
         self.head: HeadRequest = HeadRequest(scan=True)
+        self.state: PlannerState | None = None  # nothing for the planner monitor
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:
         """The motion request for this camera frame."""

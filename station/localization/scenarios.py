@@ -15,7 +15,7 @@ import numpy as np
 
 from player.planner.inputs import PlannerInputs
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest, Pose2D
+from protocol.messages import HeadRequest, MotionRequest, PlannerState, Pose2D
 from sim.body import SimBody
 
 FORWARD = 0.2  # m/s, walking speed along a route
@@ -78,6 +78,7 @@ class Driver:
         self.scenario = scenario
         self.body = body
         self.head = HeadRequest(scan=True)
+        self.state: PlannerState | None = None  # nothing for the planner monitor
         self._waypoint = 0
         self._rng = np.random.default_rng(scenario.seed)
         self._walk = (0.0, 0.0, 0.0)  # forward, left, turn of the random walk's current leg
