@@ -3,7 +3,7 @@
 It keeps itself on the goalie's line (planner.toml's goalie_depth in front of our goal line) where
 the line from our goal centre to the ball crosses it, within the goal's width, facing the ball, and
 watches the ball; without a ball it holds the middle of the line and scans. That is all: unlike
-our goalie (player/planner/roles/goalie.py, GuardGoal) it does not move to where a shot will cross
+our goalie (player/planner/roles/table_role.py, GuardGoal) it does not move to where a shot will cross
 the line, never leaves the line to clear the ball, and keeps glancing at the landmarks even while a
 shot is on its way (our goalie then keeps its eyes on the ball).
 

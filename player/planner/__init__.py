@@ -1,10 +1,12 @@
 """Planning (report Chapter 5): the multi-layer planner and fuzzy inference.
 
-- planner.py: Planner, the module's only interface: step(PlannerInputs) -> MotionRequest (Sec. 5.1.1)
+- interface.py: Planner, what the Core asks of any planner: step(PlannerInputs) -> MotionRequest, head, state
+- planner.py: MultiLayerPlanner, the multi-layer planner (Sec. 5.1.1)
 - inputs.py: PlannerInputs (game state, My Environment, pose estimate, player number and team)
 - world_model.py: the frame's view the layers share (ball, goals, in the robot and field frames)
-- roles/: Role, a finite-state machine of actions (Sec. 5.1.2): attacker (Fig. 5.2), goalie,
-  defender, supporter, and the one-action roles of the game states outside PLAYING
+- roles/: Role, a finite-state machine of actions (Sec. 5.1.2): attacker (Fig. 5.2); goalie,
+  defender and supporter, one table-driven role (table_role.py); and the one-action roles of the
+  game states outside PLAYING
 - actions/: Action, operations with memory and time limits that halt with a Cause (Sec. 5.1.3)
 - basic_skills.py: the robot driver: walk to, turn to, track the ball, search, grab, kick (Sec. 5.1.4)
 - factory.py: roles and actions made once and reset on reuse (Sec. 5.1.3)

@@ -7,6 +7,8 @@ back the same object reset, "as if it were newly generated".
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from typing import TypeVar
 
 from player.planner.actions.action import Action
@@ -21,11 +23,9 @@ from player.planner.actions.stand import Stand
 from player.planner.actions.watch_ball import WatchBall
 from player.planner.params import PlannerParams
 from player.planner.roles.attacker import Attacker
-from player.planner.roles.defender import Defender
 from player.planner.roles.game_states import Ready, Set, Standing
-from player.planner.roles.goalie import Goalie
-from player.planner.roles.role import Role
-from player.planner.roles.supporter import Supporter
+from player.planner.roles.role import ActionMaker, Role
+from player.planner.roles.table_role import DEFENDER, GOALIE, SUPPORTER, TableRole
 
 ACTIONS: dict[str, type[Action]] = {
     a.name: a
@@ -34,7 +34,13 @@ ACTIONS: dict[str, type[Action]] = {
         GuardGoal, DefendPosition, SupportPosition,
     )
 }  # fmt: skip
-ROLES: dict[str, type[Role]] = {r.name: r for r in (Attacker, Goalie, Defender, Supporter, Standing, Ready, Set)}
+#: A role's maker: given the action maker (the factory's `action`) and the parameters, the role.
+RoleMaker = Callable[[ActionMaker, PlannerParams], Role]
+ROLES: dict[str, RoleMaker] = {
+    Attacker.name: Attacker,
+    **{table.name: partial(TableRole, table) for table in (GOALIE, DEFENDER, SUPPORTER)},
+    **{r.name: r for r in (Standing, Ready, Set)},
+}
 T = TypeVar("T")
 
 
@@ -60,14 +66,14 @@ class PlanFactory:
         """Role `name`, reset (ValueError for an unknown name)."""
         made = self._roles.get(name)
         if made is None:
-            made = self._roles[name] = _make(ROLES, name, "role")(self)
+            made = self._roles[name] = _make(ROLES, name, "role")(self.action, self.params)
             self.created += 1
         made.reset()
         return made
 
 
-def _make(table: dict[str, type[T]], name: str, what: str) -> type[T]:
-    cls = table.get(name)
-    if cls is None:
+def _make(table: dict[str, T], name: str, what: str) -> T:
+    maker = table.get(name)
+    if maker is None:
         raise ValueError(f"no {what} named {name!r}; {what}s: {', '.join(table)}")
-    return cls
+    return maker

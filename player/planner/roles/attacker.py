@@ -47,7 +47,7 @@ class Attacker(Role):
                 return self.shoot_or_dribble(world)
             if cause is Cause.HOLD_LIMIT:
                 bearing = world.goal_bearing()
-                aligned = bearing is not None and abs(bearing) <= self.factory.params.kick_anyway
+                aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
                 return self.shoot_or_dribble(world) if aligned else GO
             return GO
         if halted == DRIBBLE:
@@ -59,7 +59,7 @@ class Attacker(Role):
 
     def shoot_or_dribble(self, world: WorldModel) -> str:
         """Kick when the goal is within kick range (a kick configured, none missed yet), else dribble towards it."""
-        p = self.factory.params
+        p = self.params
         goal = world.target_goal
         near = goal is not None and (goal[0] ** 2 + goal[1] ** 2) ** 0.5 <= p.kick_range
         return KICK if p.kick_action and near and not self.kick_missed else DRIBBLE

@@ -2,23 +2,25 @@
 
 A role keeps its current action and passes each request on to it (chain of responsibility). When
 the action halts, the role picks the next one from what halted and why (`next_action`), fetches it
-from the factory (reset, as if new) and passes the same request on to it at once. A role may also
-stop an action on a condition of its own (`interrupt`: the goalie leaves a ball that has gone up
-the field). Every halt is recorded as a Transition for the planner's monitor.
+with the action maker it was given (the factory's: reset, as if new) and passes the same request on
+to it at once. A role may also stop an action on a condition of its own (`interrupt`: the goalie
+leaves a ball that has gone up the field). Every halt is recorded as a Transition for the planner's
+monitor.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
 
 from player.planner.actions.action import Action, Cause
 from player.planner.basic_skills import BasicSkills
+from player.planner.params import PlannerParams
 from player.planner.world_model import WorldModel
 from protocol.messages import MotionRequest
 
-if TYPE_CHECKING:
-    from player.planner.factory import PlanFactory
+#: Makes the action of a name, reset as if new (PlanFactory.action): what a role fetches its actions with.
+ActionMaker = Callable[[str], Action]
 
 MAX_HALTS = 8  # per frame: more means actions that halt at once in a loop; the robot then stands this frame
 
@@ -37,11 +39,12 @@ class Transition:
 class Role:
     """Base of every role: the initial action, the transitions (`next_action`), and `step`."""
 
-    name: ClassVar[str] = ""
-    initial: ClassVar[str] = ""
+    name: str = ""
+    initial: str = ""
 
-    def __init__(self, factory: PlanFactory) -> None:
-        self.factory = factory
+    def __init__(self, make_action: ActionMaker, params: PlannerParams) -> None:
+        self.make_action = make_action
+        self.params = params
         self.action: Action | None = None
         self.last_cause: Cause | None = None
         self.transitions: list[Transition] = []  # since the planner last collected them
@@ -58,7 +61,7 @@ class Role:
         raise NotImplementedError
 
     def entered(self, action: Action) -> None:
-        """Called with each action the role starts (fresh from the factory): a role may set it up."""
+        """Called with each action the role starts (fresh from the action maker): a role may set it up."""
 
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         """An action to switch to at once, stopping `current` (None: let it run). By default none."""
@@ -67,7 +70,7 @@ class Role:
     def step(self, world: WorldModel, skills: BasicSkills) -> MotionRequest:
         """The request of this frame: the current action's, or its successor's when it halts."""
         if self.action is None:
-            self.action = self.factory.action(self.initial)
+            self.action = self.make_action(self.initial)
             self.entered(self.action)
         switch = self.interrupt(self.action.name, world)
         if switch is not None:
@@ -84,5 +87,5 @@ class Role:
         assert self.action is not None
         self.transitions.append(Transition(world.time, self.name, self.action.name, cause, following))
         self.last_cause = cause
-        self.action = self.factory.action(following)
+        self.action = self.make_action(following)
         self.entered(self.action)
