@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from running_core import RunningCore, collect
 
-from player.__main__ import truth_monitor
+from player.__main__ import CoreOptions, build_core
 from player.core import STAGES, STAND_STILL, Core
 from player.dock import Dock
 from player.outlets import Outlets
@@ -41,7 +41,6 @@ from protocol.messages import (
 from protocol.posture import stand_pose
 from sim.body import SimBody
 from sim.config import SimConfig
-from sim.percept_model import StandIn
 from tests.rigs import Collector
 from tests.waiting import wait_for
 
@@ -93,13 +92,10 @@ class Rig(NamedTuple):
 @contextmanager
 def core_rig(request: MotionRequest, camera: bool = False, stand_in: bool = False) -> Iterator[Rig]:
     """A Core whose planner always asks for `request`; `stand_in`: the sensor model's percepts instead of vision's.
-    The truth monitor is hooked as in the player."""
+    Built as the player daemon builds its Core (build_core: the truth monitor hooked)."""
     body = SimBody(SimConfig(seed=2, camera=camera))
     planner = Scripted(request)
-    core = Core(body, planner=planner)
-    if stand_in:
-        core.percept_stand_in = StandIn(body)
-    core.add_hook("truth", truth_monitor(body))
+    core = build_core(body, CoreOptions(sim_percepts=stand_in), planner=planner)
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     dock.start()
     collector = Collector()
