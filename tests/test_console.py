@@ -205,8 +205,10 @@ def test_a_line_too_long_closes_the_session_saying_why(player, junk_mb):
 
 @pytest.fixture
 def coreless_console():
-    """A console whose Core is the test: it takes the commands and answers them (or not) itself."""
-    console = Console(CommandTable(), port=0, command_timeout=0.3).start()
+    """A console whose Core is the test: it takes the commands (ping, status) and answers them (or not) itself."""
+    table = CommandTable()
+    table.add("status", lambda: ("never run: the test answers", None))
+    console = Console(table, port=0, command_timeout=0.3).start()
     yield console
     console.stop()
 
