@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from player.__main__ import truth_monitor
-from player.core import Core, DockLogHandler
+from player.__main__ import build_core
+from player.core import DockLogHandler
 from player.dock import Dock
 from player.outlets import Outlets
 from player.vision.colour_table import ColourTable
@@ -40,8 +40,7 @@ def recorded(tmp_path_factory):
     """A log of FRAMES camera frames of a real Core (every stream, a crash at CRASH_FRAME), and what was published."""
     directory = tmp_path_factory.mktemp("logs")
     body = SimBody(SimConfig(seed=3, camera=True))
-    core = Core(body)
-    core.add_hook("truth", truth_monitor(body))  # as the composition root does
+    core = build_core(body)  # as the player daemon builds it: the truth monitor hooked
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     recorder, collector = LogRecorder(directory), Collector()  # the collector: every message, beside the log
     core.dock = Outlets(dock, [recorder, collector])
