@@ -2,18 +2,20 @@
 
 StationUI builds one and asks it for its panels where they go (the replay and
 record controls on the left, crashes, console and offline in tabs on the right).
-The replay feeds `StationUI.handle`, the live link's sink; while a log is open the
-live feed is held back (`StationUI.handle_live`).
+It knows the page only by the callbacks it is given: the replay feeds `show`
+(StationUI.handle, the live link's sink; while a log is open the live feed is held
+back, StationUI.handle_live), `forget` clears the monitors, and `panel_classes`
+names the page's panel classes by message type (for the offline second set).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import viser
 
+from protocol.schema import Message
 from station.address import parse_address
 from station.crashlog import CrashList, crash_log_beside
 from station.link import PlayerLink
@@ -21,23 +23,30 @@ from station.panels.base import Panel
 from station.panels.console import ConsolePanel
 from station.panels.crashes import CrashesPanel
 from station.panels.head import CommandFn
-from station.panels.offline import OfflinePanel
+from station.panels.offline import OfflinePanel, PanelFactory
 from station.panels.replay import ReplayPanel, list_logs
 from station.recording import DEFAULT_DIRECTORY, StationRecorder
 from station.replay import Replay
-
-if TYPE_CHECKING:
-    from station.ui import StationUI
 
 
 class LogTools:
     """The replay engine, the station's recorder and the crash list, and the panels that drive them."""
 
-    def __init__(self, ui: StationUI, target: str, command: CommandFn | None) -> None:
-        """`target` is the player's HOST:PORT (live) or anything else (a replay); `command` is None in a replay."""
-        self.ui = ui
+    def __init__(
+        self,
+        show: Callable[[Message], None],
+        forget: Callable[[], None],
+        panel_classes: Callable[[], dict[str, list[PanelFactory]]],
+        target: str,
+        command: CommandFn | None,
+    ) -> None:
+        """`show(message)` puts a replayed message on the page's monitors, `forget()` clears them, and
+        `panel_classes()` gives the page's panel classes by the message type they draw (the offline tab
+        builds its own from them). `target` is the player's HOST:PORT (live) or anything else (a replay);
+        `command` is None in a replay."""
         self.command = command
-        self.replay = Replay(ui.handle, ui.forget)
+        self._forget, self._panel_classes = forget, panel_classes
+        self.replay = Replay(show, forget)
         self.recorder = StationRecorder(DEFAULT_DIRECTORY) if command is not None else None
         self.crashes = CrashList()
         try:
@@ -55,7 +64,7 @@ class LogTools:
         """Open/play/step/seek a log, and record (live only)."""
         self.replay_panel = ReplayPanel(
             server, self.replay, self.recorder, DEFAULT_DIRECTORY, on_open=self._opened,
-            on_close=self._back_to_live if self.command is not None else None,
+            on_close=self._forget if self.command is not None else None,
         )  # fmt: skip
         return self.replay_panel
 
@@ -121,10 +130,3 @@ class LogTools:
         """The station's own latest recording, if any (a crash seen live is in it)."""
         last = self.recorder.last if self.recorder is not None else None
         return [last.path] if last is not None else []
-
-    def _panel_classes(self) -> dict[str, list[Callable[[viser.ViserServer], Panel]]]:
-        """The live page's panel classes by the message type they draw (for the offline second set)."""
-        return {name: [type(p) for p in panels] for name, panels in self.ui._routes.items()}
-
-    def _back_to_live(self) -> None:
-        self.ui.forget()

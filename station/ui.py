@@ -46,6 +46,7 @@ from station.panels.head import CommandFn
 from station.panels.html import note
 from station.panels.localization import LocalizationView
 from station.panels.locomotion import LocomotionPanel
+from station.panels.offline import PanelFactory
 from station.panels.planner import PlannerPanel
 from station.panels.training import TrainingPanel
 from station.panels.vision import VisionPanel
@@ -90,7 +91,8 @@ class StationUI:
         server.gui.main_panel.set_width(340)
         self.connection = ConnectionPanel(server, target)
         self.camera = CameraPanel(server)
-        self.tools = LogTools(self, target, command)  # replay, recording, crash list, console, offline re-runs
+        # Replay, recording, crash list, console, offline re-runs: fed through the page's own methods.
+        self.tools = LogTools(self.handle, self.forget, self.panel_classes, target, command)
         with server.gui.add_folder("Replay"):
             self.tools.add_replay(server)
         with server.gui.add_folder("Head"):
@@ -150,6 +152,10 @@ class StationUI:
     def message_types(self) -> tuple[str, ...]:
         """Every message type some panel takes."""
         return tuple(self._routes)
+
+    def panel_classes(self) -> dict[str, list[PanelFactory]]:
+        """The page's panel classes by the message type they draw (the offline tab builds a second set of them)."""
+        return {name: [type(p) for p in panels] for name, panels in self._routes.items()}
 
     def handle(self, message: Message) -> None:
         """Give `message` to the panels that take its type (others are ignored)."""
