@@ -16,7 +16,7 @@ from player.core import Core
 from player.crashlog import CrashLogWriter
 from player.dock import Dock
 from player.outlets import Outlets
-from protocol.logfile import LogRecorder
+from player.recorder import LogRecorder
 from protocol.messages import PLAYER_STREAMS
 
 log = logging.getLogger("player.services")

@@ -10,7 +10,7 @@ import argparse
 import logging
 import sys
 
-from protocol.logfile import LogError
+from protocol.log_format import LogError
 from station.address import parse_address
 from station.app import LOOPBACK, StationApp
 from station.recording import DEFAULT_DIRECTORY

@@ -9,7 +9,8 @@ import argparse
 import sys
 from typing import Any
 
-from protocol.logfile import LogError, LogReader
+from protocol.log_format import LogError
+from protocol.log_reader import LogReader
 
 
 def info(args: argparse.Namespace) -> int:

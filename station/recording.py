@@ -1,7 +1,7 @@
 """StationRecorder: the station records what it receives from its player into a new log.
 
 It is a PlayerLink envelope handler: every monitor message the link receives goes,
-while recording, to a protocol.logfile.LogRecorder (its own thread and bounded queue,
+while recording, to a player.recorder.LogRecorder (its own thread and bounded queue,
 so the link never waits on the disk). The wall time recorded is the player's (the
 envelope's `t`). Session messages (command results, errors) are not recorded.
 """
@@ -11,8 +11,8 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
+from player.recorder import LogRecorder
 from protocol.codec import Envelope
-from protocol.logfile import LogRecorder
 from protocol.messages import Command, CommandResult, Error, Hello, Subscribe, Welcome
 
 DEFAULT_DIRECTORY = Path("logs")

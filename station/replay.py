@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.logfile import LogReader
+from protocol.log_reader import LogReader
 from protocol.messages import EVENT_STREAMS
 from protocol.schema import Message
 from protocol.throttle import worth_logging

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from protocol.logfile import LogWriter
+from protocol.log_writer import LogWriter
 from protocol.messages import CameraImage, Odometry, Pose2D
 from protocol.robot import CAMERA_HEIGHT, CAMERA_WIDTH
 from station.app import StationApp

@@ -13,8 +13,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from player.recorder import LogRecorder
 from protocol.codec import decode
-from protocol.logfile import LogError, LogReader, LogRecorder, LogWriter, create_log_file, log_file_name
+from protocol.log_format import LogError
+from protocol.log_reader import LogReader
+from protocol.log_writer import LogWriter, create_log_file, log_file_name
 from protocol.messages import (
     CameraImage,
     CrashReport,
@@ -182,7 +185,7 @@ WRITER_SCRIPT = textwrap.dedent(
     """
     import sys, time
     import numpy as np
-    from protocol.logfile import LogRecorder
+    from player.recorder import LogRecorder
     from protocol.messages import CameraImage, Odometry, Pose2D
     rec = LogRecorder(sys.argv[1])
     print(rec.path, flush=True)

@@ -16,7 +16,8 @@ import numpy as np
 from player.__main__ import make_body, make_core, parse_args
 from player.dock import Dock
 from player.outlets import Outlets
-from protocol.logfile import LogReader, LogRecorder
+from player.recorder import LogRecorder
+from protocol.log_reader import LogReader
 from protocol.messages import (
     PLAYER_STREAMS,
     Environment,

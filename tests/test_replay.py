@@ -17,9 +17,10 @@ from player.__main__ import truth_monitor
 from player.core import Core, DockLogHandler
 from player.dock import Dock
 from player.outlets import Outlets
+from player.recorder import LogRecorder
 from player.vision.colour_table import ColourTable
 from player.vision.colours import Colour
-from protocol.logfile import LogReader, LogRecorder
+from protocol.log_reader import LogReader
 from protocol.messages import PLAYER_STREAMS, CameraImage, CrashReport, Odometry, Pose2D
 from protocol.schema import Message
 from sim.body import SimBody

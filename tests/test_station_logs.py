@@ -10,7 +10,7 @@ import pytest
 
 from player.__main__ import parse_args
 from protocol.codec import Envelope
-from protocol.logfile import LogReader
+from protocol.log_reader import LogReader
 from protocol.messages import CameraImage
 from station.app import StationApp
 from station.crashlog import crash_log_beside

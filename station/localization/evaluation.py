@@ -25,7 +25,7 @@ from player.localization.mcl import MonteCarloLocalization, load_mcl_params
 from player.localization.my_environment import MEParams, MyEnvironment
 from player.localization.sloc import SLoc, SLocParams
 from player.localization.srl import SensorResettingLocalization, load_srl_params
-from protocol.logfile import LogReader
+from protocol.log_reader import LogReader
 from protocol.messages import GroundTruth, LinePercepts, Odometry, Percepts, Pose2D, PoseEstimate, TextLog
 from station.localization.runs import KIDNAP_SOURCE, SCENARIO_SOURCE
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from player.core import Core
-from protocol.logfile import LogWriter
+from protocol.log_writer import LogWriter
 from protocol.messages import LinePercepts, Odometry, Percepts, SensorFrame, TextLog
 from sim.body import SimBody
 from sim.config import SimConfig

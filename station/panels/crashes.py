@@ -10,7 +10,7 @@ from pathlib import Path
 
 import viser
 
-from protocol.logfile import SUFFIX
+from protocol.log_format import SUFFIX
 from protocol.messages import CrashReport
 from protocol.schema import Message
 from station.crashlog import CRASH_SUFFIX, Crash, CrashList

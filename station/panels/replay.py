@@ -17,7 +17,8 @@ from pathlib import Path
 
 import viser
 
-from protocol.logfile import SUFFIX, LogError, LogReader
+from protocol.log_format import SUFFIX, LogError
+from protocol.log_reader import LogReader
 from station.panels.base import Panel
 from station.panels.html import BAD, BUSY, GOOD, QUIET, banner, note
 from station.recording import StationRecorder

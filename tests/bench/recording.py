@@ -55,7 +55,9 @@ from harness import Goal, finish, percentile, put, ratio, show, spread  # first:
 from mcap.reader import make_reader
 
 from protocol.codec import decode
-from protocol.logfile import NS, LogReader, LogWriter
+from protocol.log_format import NS
+from protocol.log_reader import LogReader
+from protocol.log_writer import LogWriter
 from protocol.messages import PlayerStatus
 from station.link import PlayerLink
 from station.player_process import PlayerProcess, free_port

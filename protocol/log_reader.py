@@ -1,24 +1,4 @@
-"""The log format (DESIGN.md, Wire and files): MCAP files of the wire's msgpack messages.
-
-A log is an MCAP file (the `mcap` package) with profile "cerberus":
-
-- one channel per message type: topic = the type name (also the stream name),
-  message encoding "msgpack", no schema (the message registry is the schema);
-- each MCAP message's data is exactly what the wire carries, `protocol.codec.encode(msg, seq, t)`,
-  with `t` the wall clock (Unix s) when it was sent; numpy arrays, camera images
-  included, are kept byte for byte (lossless);
-- log time = the message's own `time` field (simulated s, as ns); a message without
-  one (GameState) takes the time of the last message that had one. Log time never
-  goes back: a clock that restarts (a restarted player) continues from where the log was;
-- MCAP `sequence` = the camera frame the message belongs to (its `frame` field, or the
-  last frame seen), so a reader finds a frame number without decoding messages;
-- publish time = the wall clock of `t`;
-- zstd chunks, closed when `CHUNK_BYTES` of messages have gathered or `CHUNK_SECONDS`
-  after the chunk's first message, whichever comes first, and handed to the OS at once:
-  a writer killed with SIGKILL loses at most the last second.
-
-Files are named by the local time they were started (`2026-12-12T10-00-00.mcap`)
-and never overwritten: a name that is taken gets a suffix (`...-1.mcap`).
+"""Reading a log (the format: protocol.log_format).
 
 `LogReader` indexes a log without decompressing it (chunk headers and MCAP message
 indexes), so opening and seeking a ten-minute log are fast. It reads what can be
@@ -31,41 +11,26 @@ from __future__ import annotations
 
 import collections
 import logging
-import math
 import os
-import queue
 import struct
 import threading
-import time
 import zlib
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
-from datetime import datetime
 from pathlib import Path
-from typing import IO, Any
 
 import numpy as np
 import zstandard
-from mcap.writer import CompressionType, IndexType, Writer
 
-from protocol.codec import decode, encode
+from protocol.codec import decode
 from protocol.errors import ProtocolError
-from protocol.schema import PROTOCOL_VERSION, Message
+from protocol.log_format import NS, LogError
+from protocol.schema import Message
 
-log = logging.getLogger("protocol.logfile")
+log = logging.getLogger("protocol.log_reader")
 
-PROFILE = "cerberus"
-ENCODING = "msgpack"
-SUFFIX = ".mcap"
 MAGIC = b"\x89MCAP0\r\n"
-CHUNK_BYTES = 1024 * 1024  # uncompressed bytes: about 10 raw camera frames, what a seek decompresses
-CHUNK_SECONDS = 1.0  # s of wall time: the most a killed writer loses
-BACKWARDS_RESTART = 1.0  # s: a clock that jumps back further than this has restarted
-NS = 1_000_000_000  # ns per s
-QUEUE_LENGTH = 16384  # messages waiting for the recorder's thread
-QUEUE_BYTES = 256 * 1024 * 1024  # bytes waiting for the recorder's thread (about 80 s of raw camera frames)
 CHUNK_CACHE = 8  # decompressed chunks a reader keeps (about 3 MB each)
-MAX_FRAME_SEQUENCE = 2**32 - 1  # MCAP's sequence field is a uint32
 
 # MCAP opcodes (https://mcap.dev/spec).
 _HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07
@@ -80,291 +45,8 @@ _CHANNEL_HEAD = struct.Struct("<HHI")  # id, schema id, topic length
 FRAME_CHANNELS = ("camera_image", "sensor_frame")
 
 
-class LogError(ValueError):
-    """A log cannot be written or read at all; the text names the file and what is wrong."""
-
-
 class _DamagedChunk(LogError):
     """A chunk of a log cannot be read (already warned about)."""
-
-
-# --- writing ------------------------------------------------------------------------
-
-
-def log_file_name(when: datetime | None = None) -> str:
-    """The file name for a log started at `when` (local time, now by default)."""
-    return (when or datetime.now()).strftime("%Y-%m-%dT%H-%M-%S") + SUFFIX
-
-
-def create_log_file(directory: str | Path, when: datetime | None = None) -> tuple[Path, IO[bytes]]:
-    """A new file in `directory` named by the time, opened for writing; never an existing file (a suffix is added)."""
-    folder = Path(directory)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise LogError(f"cannot create the log directory {folder}: {exc.strerror or exc}") from None
-    stem = log_file_name(when).removesuffix(SUFFIX)
-    for n in range(10_000):
-        path = folder / (f"{stem}{SUFFIX}" if n == 0 else f"{stem}-{n}{SUFFIX}")
-        try:
-            return path, open(path, "xb")  # exclusive: a file another writer just created is not taken over
-        except FileExistsError:
-            continue
-        except OSError as exc:
-            raise LogError(f"cannot create log {path}: {exc.strerror or exc}") from None
-    raise LogError(f"{folder}: 10,000 logs named {stem}: choose another directory")
-
-
-class Stamper:
-    """Log time and frame of each message, by the rules in the module docstring (one per log, one thread)."""
-
-    def __init__(self) -> None:
-        self.clock = 0.0  # s, the latest message time seen
-        self.frame = 0  # the latest frame number seen
-        self._offset = 0  # ns added after a clock restart
-        self._last = 0  # ns, the latest log time given
-
-    def stamp(self, msg: Message) -> tuple[int, int]:
-        """(log time in ns, frame number) of `msg`."""
-        t = getattr(msg, "time", None)
-        if isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t):
-            self.clock = float(t)
-        frame = getattr(msg, "frame", None)
-        if isinstance(frame, int) and not isinstance(frame, bool):
-            self.frame = min(max(frame, 0), MAX_FRAME_SEQUENCE)
-        ns = round(self.clock * NS) + self._offset
-        if ns < self._last - BACKWARDS_RESTART * NS:
-            self._offset += self._last - ns  # a restarted clock: go on from where the log is
-            ns = self._last
-        ns = max(ns, self._last, 0)
-        self._last = ns
-        return ns, self.frame
-
-
-@dataclass(frozen=True)
-class Encoded:
-    """One message ready for the file: its type, wire bytes, log time (ns), frame and wall time (ns)."""
-
-    type: str
-    data: bytes
-    log_time: int
-    frame: int
-    wall_time: int
-
-
-class LogWriter:
-    """Writes messages to one new MCAP log (in the caller's thread; `LogRecorder` adds a thread and a queue).
-
-    `chunk_bytes` and `chunk_seconds` bound what a killed writer loses (module docstring).
-    """
-
-    def __init__(
-        self,
-        file: str | Path | IO[bytes],
-        *,
-        chunk_bytes: int = CHUNK_BYTES,
-        chunk_seconds: float = CHUNK_SECONDS,
-        metadata: dict[str, str] | None = None,
-    ) -> None:
-        """`file`: a path (created; an existing file is an error: logs are never overwritten) or an open binary file."""
-        if isinstance(file, (str, Path)):
-            self.path = Path(file)
-            try:
-                self._file: IO[bytes] = open(self.path, "xb")
-            except FileExistsError:
-                raise LogError(f"{self.path} exists: logs are never overwritten") from None
-            except OSError as exc:
-                raise LogError(f"cannot create log {self.path}: {exc.strerror or exc}") from None
-        else:
-            self._file = file
-            self.path = Path(getattr(file, "name", "<stream>"))
-        self.chunk_bytes = chunk_bytes
-        self.chunk_seconds = chunk_seconds
-        # Chunks are closed here (by size and age), not by the mcap Writer: its size limit is out of reach.
-        self._writer = Writer(
-            self._file, chunk_size=2**62, compression=CompressionType.ZSTD, index_types=IndexType.ALL
-        )
-        self._writer.start(profile=PROFILE, library=f"cerberus protocol {PROTOCOL_VERSION}")
-        if metadata:
-            self._writer.add_metadata("cerberus", {str(k): str(v) for k, v in metadata.items()})
-        self._channels: dict[str, int] = {}
-        self._stamper = Stamper()
-        self._seq = 0
-        self._pending_bytes = 0  # uncompressed bytes in the open chunk
-        self._chunk_started: float | None = None  # monotonic time of the open chunk's first message
-        self.counts: collections.Counter[str] = collections.Counter()
-        self.closed = False
-
-    def encode(self, msg: Message, wall_time: float | None = None) -> Encoded:
-        """`msg` stamped and encoded (ProtocolError if it cannot be encoded); cheap, in the caller's thread."""
-        wall = time.time() if wall_time is None else wall_time
-        log_time, frame = self._stamper.stamp(msg)
-        self._seq += 1
-        return Encoded(msg.TYPE, encode(msg, self._seq, wall), log_time, frame, round(wall * NS))
-
-    def write(self, msg: Message, wall_time: float | None = None) -> None:
-        """Stamp, encode and write one message (wall_time: Unix s, now by default)."""
-        self.write_encoded(self.encode(msg, wall_time))
-
-    def write_encoded(self, item: Encoded) -> None:
-        """Write a message encoded by `encode()`; closes the chunk when it is full or old enough."""
-        if self.closed:
-            raise LogError(f"{self.path}: log already closed")
-        channel = self._channels.get(item.type)
-        if channel is None:
-            channel = self._writer.register_channel(item.type, ENCODING, 0, {"protocol_version": str(PROTOCOL_VERSION)})
-            self._channels[item.type] = channel
-        self._writer.add_message(channel, item.log_time, item.data, item.wall_time, item.frame)
-        self.counts[item.type] += 1
-        self._pending_bytes += len(item.data) + 31  # + the record's own header
-        if self._chunk_started is None:
-            self._chunk_started = time.monotonic()
-        self.tick()
-
-    def tick(self) -> None:
-        """Close the open chunk if it is full or older than `chunk_seconds` (call when idle, too)."""
-        if self._chunk_started is None:
-            return
-        if self._pending_bytes >= self.chunk_bytes or time.monotonic() - self._chunk_started >= self.chunk_seconds:
-            self.flush()
-
-    def flush(self) -> None:
-        """Close the open chunk and hand everything to the OS (it survives this process being killed)."""
-        self._writer.flush()
-        self._pending_bytes = 0
-        self._chunk_started = None
-
-    def close(self) -> None:
-        """Write the summary and footer and close the file; safe to call twice."""
-        if self.closed:
-            return
-        self.closed = True
-        try:
-            self._writer.finish()
-        finally:
-            self._file.close()
-
-    def __enter__(self) -> LogWriter:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-
-_STOP = object()
-
-
-class LogRecorder:
-    """A LogWriter on its own thread behind a bounded queue, for a loop that must never wait on a disk.
-
-    `record()` stamps and encodes in the caller's thread (cheap) and queues; when the
-    queue is full the message is dropped and counted in `dropped`. A disk error ends
-    the recording (`error` says why); it is never raised into the caller.
-    """
-
-    def __init__(
-        self,
-        directory: str | Path,
-        streams: Collection[str] | None = None,
-        *,
-        chunk_bytes: int = CHUNK_BYTES,
-        chunk_seconds: float = CHUNK_SECONDS,
-        queue_length: int = QUEUE_LENGTH,
-        queue_bytes: int = QUEUE_BYTES,
-        metadata: dict[str, str] | None = None,
-    ) -> None:
-        """Creates a new time-named log in `directory`; `streams`: the message types to record (None: all)."""
-        path, file = create_log_file(directory)
-        self.path = path
-        self.streams = frozenset(streams) if streams is not None else None
-        self._writer = LogWriter(file, chunk_bytes=chunk_bytes, chunk_seconds=chunk_seconds, metadata=metadata)
-        self._writer.path = path
-        self._queue: queue.Queue[Any] = queue.Queue(queue_length)
-        self._queue_bytes = queue_bytes
-        self._queued = 0  # bytes in the queue
-        self._lock = threading.Lock()  # guards _queued, dropped, _encode_lock users
-        self._encode_lock = threading.Lock()  # one stamper: record() may be called from more than one thread
-        self.dropped = 0
-        self.refused = 0  # messages that could not be encoded
-        self.written = 0
-        self.error: str | None = None
-        self._running = True
-        self._thread = threading.Thread(target=self._run, name=f"log-writer-{path.name}", daemon=True)
-        self._thread.start()
-
-    @property
-    def counts(self) -> dict[str, int]:
-        """Messages written so far, per type."""
-        return dict(self._writer.counts)
-
-    def wants(self, stream: str) -> bool:
-        """Whether a message of `stream` would be recorded."""
-        return self._running and (self.streams is None or stream in self.streams)
-
-    def record(self, msg: Message, wall_time: float | None = None) -> None:
-        """Queue `msg` for the file if its type is recorded; never blocks, never raises."""
-        if not self.wants(msg.TYPE):
-            return
-        try:
-            with self._encode_lock:
-                item = self._writer.encode(msg, wall_time)
-        except ProtocolError as exc:
-            self.refused += 1
-            log.error("%s: cannot record %s: %s", self.path, msg.TYPE, exc)
-            return
-        with self._lock:
-            full = self._queued + len(item.data) > self._queue_bytes
-            if not full:
-                try:
-                    self._queue.put_nowait(item)
-                    self._queued += len(item.data)
-                except queue.Full:
-                    full = True
-            if full:
-                self.dropped += 1
-                first = self.dropped == 1
-        if full and first:
-            log.warning("%s: the disk is not keeping up; dropping log messages", self.path)
-
-    publish = record  # the outlet interface the player's Core publishes to (wants/publish)
-
-    def stop(self, timeout: float = 30.0) -> Path:
-        """Write what is queued, close the file, end the thread; the log's path. Safe to call twice."""
-        self._running = False
-        if self._thread.is_alive():
-            self._queue.put(_STOP)  # after everything queued: nothing recorded before stop() is lost
-            self._thread.join(timeout)
-        return self.path
-
-    def _run(self) -> None:
-        writer = self._writer
-        idle = writer.chunk_seconds / 4
-        try:
-            while True:
-                try:
-                    item = self._queue.get(timeout=idle)
-                except queue.Empty:
-                    writer.tick()
-                    continue
-                if item is _STOP:
-                    break
-                with self._lock:
-                    self._queued -= len(item.data)
-                writer.write_encoded(item)
-                self.written += 1
-        except Exception as exc:  # a full disk, a vanished directory: stop recording, say why
-            self.error = f"{type(exc).__name__}: {exc}"
-            self._running = False
-            log.error("%s: recording stopped: %s", self.path, self.error)
-        finally:
-            try:
-                writer.close()
-            except Exception as exc:
-                self.error = self.error or f"cannot close: {exc}"
-                log.error("%s: cannot close the log: %s", self.path, exc)
-
-
-# --- reading ------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
