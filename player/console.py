@@ -12,10 +12,10 @@ It streams the player's log and takes one command per line::
     log off | log on | log DEBUG  this session's log lines
     quit
 
-Arguments are `key=value` (or positional, in the command's order); values are typed:
-`12` int, `0.5` float, `true`/`false`, `none`, `[1,2]` a list, `"a b"` or `'a b'` text,
-anything else text. Commands run on the Core's thread through the same CommandTable as
-the dock's (the Core takes them with the dock's), so the console can do what a station can.
+The line syntax (arguments, typed values, `get`/`set`, the replies' text) is
+player.console_syntax's; this module is the sessions and TCP. Commands run on the Core's
+thread through the same CommandTable as the dock's (the Core takes them with the dock's),
+so the console can do what a station can.
 
 A line longer than MAX_LINE bytes ends the session with an error saying so (the stream
 cannot be trusted to be lines); at most MAX_CLIENTS sessions at once, the next is told so.
@@ -30,19 +30,12 @@ AUTH_TIMEOUT s (a session counts under MAX_CLIENTS from the start, so one that n
 authenticates must not hold its place; without a token there is no deadline: a user may
 idle). A station that already authenticated on the dock gets a one-time ticket for this
 from the `console` command.
-
-`get M` and `set M ...` are the commands `get_M_params` and `set_M_params` a module
-registers (the motion engine's `get_walk_params`, for instance): a module gets console
-get/set by naming its commands so.
 """
 
 from __future__ import annotations
 
-import inspect
 import itertools
-import json
 import logging
-import re
 import secrets
 import socket
 import threading
@@ -51,7 +44,16 @@ from collections.abc import Callable
 from typing import Any
 
 from player.commands import CommandTable
-from player.tcp_server import CommandInbox, Outbox, TcpServer
+from player.console_syntax import (
+    ConsoleSyntaxError,
+    bind_positional,
+    help_lines,
+    parameter_modules,
+    parameters_command,
+    parse_line,
+    result_lines,
+)
+from player.tcp_server import CommandServer, Outbox, TcpCommandSource
 from protocol.errors import quote
 from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
@@ -65,95 +67,7 @@ FAREWELL_S = 1.0  # s the writer has to send a session's last lines, and the cli
 AUTH_TIMEOUT = 10.0  # s a session that needs a token has to give it
 COMMAND_TIMEOUT = 10.0  # s to wait for the Core to answer a command before saying so
 TICKET_SECONDS = 60.0  # how long a ticket from the `console` command stays valid
-BUILTINS = {
-    "help": "help [COMMAND]: the commands, or one command's arguments",
-    "get": "get [MODULE [KEY]]: a module's parameters (its get_MODULE_params command); no MODULE: which have some",
-    "set": "set MODULE key=value ...: change a module's parameters (its set_MODULE_params command)",
-    "log": "log on|off|DEBUG|INFO|WARNING|ERROR: this session's log lines (on: INFO)",
-    "quit": "quit: close this session (also: exit)",
-}
 LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
-_TOKEN = re.compile(
-    r"""\s*(?:(?P<key>[A-Za-z_][A-Za-z0-9_.]*)=)?(?:"(?P<dq>(?:[^"\\]|\\.)*)"|'(?P<sq>[^']*)'|(?P<bare>[^\s"']+))"""
-)
-_PARAMS = re.compile(r"(get|set)_(?P<module>\w+)_params")
-_INT = re.compile(r"[+-]?\d+")
-_FLOAT = re.compile(r"[+-]?(\d+\.\d*|\.\d+|\d+)([eE][+-]?\d+)?")
-
-
-class ConsoleSyntaxError(ValueError):
-    """A console line cannot be parsed; the text says where."""
-
-
-def parse_value(text: str) -> Any:
-    """A typed value from an unquoted token: int, float, bool, None, JSON list or map, else the text itself."""
-    low = text.lower()
-    if low in ("true", "false"):
-        return low == "true"
-    if low in ("none", "null"):
-        return None
-    if _INT.fullmatch(text):
-        return int(text)
-    if _FLOAT.fullmatch(text):
-        return float(text)
-    if text[:1] in "[{":
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ConsoleSyntaxError(f"{text!r} is not a valid list or map: {exc.msg}") from None
-    return text
-
-
-def parse_line(line: str) -> tuple[str, list[Any], dict[str, Any]]:
-    """(command name, positional values, keyword values) of a console line; ConsoleSyntaxError if malformed."""
-    pos, tokens = 0, []
-    line = line.rstrip()
-    while pos < len(line):
-        found = _TOKEN.match(line, pos)
-        if found is None or found.end() == pos:
-            raise ConsoleSyntaxError(f"cannot read column {pos + 1}: {line[pos:pos + 20]!r} (unclosed quote?)")
-        if found["dq"] is not None:
-            value: Any = re.sub(r"\\(.)", r"\1", found["dq"])
-        elif found["sq"] is not None:
-            value = found["sq"]
-        else:
-            value = parse_value(found["bare"])
-        tokens.append((found["key"], value))
-        pos = found.end()
-        while pos < len(line) and line[pos].isspace():
-            pos += 1
-    if not tokens:
-        return "", [], {}
-    key, name = tokens[0]
-    if key is not None or not isinstance(name, str):
-        raise ConsoleSyntaxError("a line starts with a command name")
-    args: list[Any] = []
-    kwargs: dict[str, Any] = {}
-    for key, value in tokens[1:]:
-        if key is None:
-            if kwargs:
-                raise ConsoleSyntaxError(f"positional value {value!r} after key=value arguments")
-            args.append(value)
-        elif key in kwargs:
-            raise ConsoleSyntaxError(f"{key} is given twice")
-        else:
-            kwargs[key] = value
-    return name, args, kwargs
-
-
-def bind_positional(handler: Callable[..., Any], name: str, args: list[Any], kwargs: dict[str, Any]) -> dict[str, Any]:
-    """Keyword arguments for `handler` from positional and keyword values (positional in its parameter order)."""
-    if not args:
-        return kwargs
-    params = [
-        p.name
-        for p in inspect.signature(handler).parameters.values()
-        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-    ]
-    free = [p for p in params if p not in kwargs]
-    if len(args) > len(free):
-        raise ConsoleSyntaxError(f"{name} takes {', '.join(params) or 'no arguments'}; got {len(args)} positional")
-    return {**dict(zip(free, args)), **kwargs}
 
 
 def _strip_telnet(data: bytes) -> bytes:
@@ -179,33 +93,6 @@ def _strip_telnet(data: bytes) -> bytes:
             out.append(b)
             i += 1
     return bytes(out)
-
-
-def format_value(value: Any, indent: str = "  ") -> list[str]:
-    """A command's value as text lines (maps one key a line, lists one item a line)."""
-    if value is None:
-        return []
-    if isinstance(value, dict):
-        lines = []
-        for key, item in value.items():
-            if isinstance(item, (dict, list)) and item:
-                lines.append(f"{indent}{key}:")
-                lines += format_value(item, indent + "  ")
-            else:
-                lines.append(f"{indent}{key}: {_short(item)}")
-        return lines
-    if isinstance(value, list):
-        return [f"{indent}{item if isinstance(item, str) else _short(item)}" for item in value]
-    return [f"{indent}{line}" for line in str(value).splitlines()]
-
-
-def _short(item: Any) -> str:
-    """A value for people: text quoted, floats to 6 significant digits."""
-    if isinstance(item, str):
-        return repr(item)
-    if isinstance(item, float):
-        return f"{item:.6g}"
-    return str(item)
 
 
 class Session:
@@ -256,23 +143,17 @@ class Session:
         """Send `lines` now, each ended by CR LF (the writer's job: see Outbox.run)."""
         self.sock.sendall("".join(f"{line}\r\n" for line in lines).encode("utf-8", "replace"))
 
-    def flush(self, timeout: float) -> bool:
-        """Wait until every queued line is sent (or `timeout` s); whether they were."""
-        return self.outbox.flush(timeout)
-
     def close(self, linger: float = 0.0) -> None:
-        """Close the session once (the first caller wins: its reader, its writer after a failed send, `stop`).
+        """Close the socket (the Console's CommandServer does, once: see CommandServer.drop).
 
         `linger` > 0 from its reader only: drain what the client still sends before closing, so that the
         last line (why it is closed) is not lost to a reset.
         """
-        if not self.outbox.close():
-            return
         self.answered.set()  # nobody waits for an answer on a closed session
         close_draining(self.sock, linger)
 
 
-class Console:
+class Console(TcpCommandSource[Session]):
     """TCP console server; a command source of the Core (take_commands / reply), like the Dock."""
 
     def __init__(
@@ -288,44 +169,22 @@ class Console:
     ) -> None:
         """`command_timeout`: s a session waits for the Core to answer a command before saying so;
         `auth_timeout`: s a session has to give the token, when one is needed."""
-        self._server = TcpServer(
-            "console", self._serve, host=host, port=port, token=token, max_connections=MAX_CLIENTS,
-            refusal=lambda: f"console busy: {MAX_CLIENTS} sessions already\r\n".encode(), backlog=MAX_CLIENTS,
-        )  # fmt: skip
+        super().__init__(CommandServer(
+            "console", "console session", self._serve, host=host, port=port, token=token,
+            max_connections=MAX_CLIENTS, refusal=lambda: f"console busy: {MAX_CLIENTS} sessions already\r\n".encode(),
+            backlog=MAX_CLIENTS,
+        ))  # fmt: skip
         self.commands = commands
         self.host, self.token, self.name = host, token, name
         self.command_timeout = command_timeout
         self.auth_timeout = auth_timeout
-        self._sessions: list[Session] = []
-        self._lock = threading.Lock()
-        self._inbox: CommandInbox[Session] = CommandInbox("console")
+        self._lock = threading.Lock()  # guards the tickets
         self._ids = itertools.count(1)
         self._tickets: dict[str, float] = {}  # one-time ticket -> expiry (monotonic s)
-
-    # --- lifecycle ---------------------------------------------------------------
-
-    def start(self) -> Console:
-        """Bind and accept sessions."""
-        self._server.start()
-        return self
-
-    @property
-    def port(self) -> int:
-        """The port actually bound."""
-        return self._server.port
 
     @property
     def needs_token(self) -> bool:
         return self.token is not None
-
-    def stop(self) -> None:
-        """Close every session and the server; safe to call twice."""
-        self._server.close()
-        with self._lock:
-            sessions = list(self._sessions)
-        for s in sessions:
-            s.close()
-        self._server.join()
 
     def register(self, commands: CommandTable) -> None:
         """Add the `console` command: where the console listens, and a one-time ticket if it needs a token."""
@@ -348,15 +207,6 @@ class Console:
 
     # --- used by the Core (through Outlets) ----------------------------------------------
 
-    def take_commands(self) -> list[tuple[Session, Command]]:
-        """Commands typed since the last call, oldest first."""
-        return self._inbox.take()
-
-    @property
-    def refused(self) -> int:
-        """Commands refused (answered busy) because the inbox was full, over the console's life."""
-        return self._inbox.refused
-
     def reply(self, session: Session, result: CommandResult) -> None:
         """Print a command's result in the session that typed it, if that session still waits for it."""
         if not session.claim(result.id):
@@ -364,25 +214,12 @@ class Console:
             log.warning("console session %s: late answer to command %d dropped (%s)", session.address, result.id,
                         "ok" if result.ok else "error")  # fmt: skip
             return
-        head = f"{'ok' if result.ok else 'error'}: {result.text}" if result.text else ("ok" if result.ok else "error")
-        value = result.value
-        key = session.show_key.pop(result.id, None)
-        if key == "" and result.ok and isinstance(value, dict) and isinstance(value.get("values"), dict):
-            value = value["values"]  # `get MODULE`: the values, not their specs
-        elif key and result.ok:
-            value = _pick(value, key)
-            if value is _MISSING:
-                head, value = f"error: no parameter {key!r}; type get and the module name for the list", None
-            else:
-                head, value = f"ok: {key} = {value!r}", None
-        session.send(head, *format_value(value))
+        session.send(*result_lines(result, session.show_key.pop(result.id, None)))
         session.answered.set()
 
     def broadcast_log(self, level: int, line: str) -> None:
         """Send a log line to every session that wants this level."""
-        with self._lock:
-            sessions = list(self._sessions)
-        for s in sessions:
+        for s in self._server.peers():
             if s.authenticated and s.log_level is not None and level >= s.log_level:
                 s.send_log(line)
 
@@ -394,9 +231,7 @@ class Console:
 
     def _serve(self, sock: socket.socket, address: str) -> None:
         s = Session(sock, address, authenticated=not self.needs_token)
-        with self._lock:
-            self._sessions.append(s)
-        self._server.spawn(self._write_loop, f"console-writer-{address}", s)
+        self._server.add(s)
         log.info("console session %s opened", s.address)
         s.send(f"cerberus console: {self.name}. Type help for the commands.")
         if not s.authenticated:
@@ -428,11 +263,9 @@ class Console:
                 log.warning("console session %s sent a line of more than %d bytes; closed", s.address, MAX_LINE)
                 return
         finally:
-            with self._lock:
-                if s in self._sessions:
-                    self._sessions.remove(s)
-            s.flush(FAREWELL_S)  # let the writer send the last answer ("bye") before the socket closes
-            s.close(FAREWELL_S)  # and the client read it: drained, not reset
+            # The writer sends the last answer ("bye") before the socket closes, and the client reads it:
+            # drained, not reset.
+            self._server.drop(s, linger=FAREWELL_S, flush=FAREWELL_S)
             log.info("console session %s closed", s.address)
 
     def _read(self, s: Session, auth_deadline: float) -> bytes:
@@ -467,7 +300,7 @@ class Console:
             s.send("bye")
             return False
         if name == "help":
-            s.send(*self._help(args[0] if args else kwargs.get("command")))
+            s.send(*help_lines(self.commands.handlers, args[0] if args else kwargs.get("command")))
             return True
         if name == "log":
             s.send(self._set_log(s, args[0] if args else kwargs.get("level", "")))
@@ -478,12 +311,12 @@ class Console:
         key = None
         if name in ("get", "set"):
             try:
-                name, args, key = self._parameters_command(name, args, kwargs)
+                name, args, key = parameters_command(name, args, kwargs, self.commands.handlers)
             except ConsoleSyntaxError as exc:
                 s.send(f"error: {exc}")
                 return True
             if not name:
-                modules = self.parameter_modules()
+                modules = parameter_modules(self.commands.handlers)
                 s.send(f"ok: modules with parameters: {', '.join(modules) or 'none'}")
                 return True
         handler = self.commands.handlers.get(name)
@@ -499,7 +332,7 @@ class Console:
         if key is not None:
             s.show_key[command.id] = key
         s.expect(command.id)
-        busy = self._inbox.offer(s, command)
+        busy = self._server.inbox.offer(s, command)
         if busy is not None:
             self.reply(s, busy)
         # One line at a time: answers come in the order the lines were typed.
@@ -508,31 +341,6 @@ class Console:
         else:
             s.answered.wait(self.command_timeout)  # the reply claimed it: it is printing the answer now
         return True
-
-    def parameter_modules(self) -> list[str]:
-        """Modules whose parameters `get` reads (they register get_MODULE_params)."""
-        found = (_PARAMS.fullmatch(name) for name in self.commands.handlers)
-        return sorted({m["module"] for m in found if m and m[1] == "get"})
-
-    def _parameters_command(self, verb: str, args: list[Any], kwargs: dict[str, Any]) -> tuple[str, list[Any], Any]:
-        """`get M [KEY]` / `set M k=v` as (command name, positional values, key to show)."""
-        if not args:
-            if verb == "set" or kwargs:
-                modules = ", ".join(self.parameter_modules()) or "none"
-                raise ConsoleSyntaxError(f"{verb} MODULE ...: name the module first ({modules})")
-            return "", [], None
-        module, rest = str(args[0]), args[1:]
-        command = f"{verb}_{module}_params"
-        if command not in self.commands.handlers:
-            modules = ", ".join(self.parameter_modules()) or "none"
-            raise ConsoleSyntaxError(f"module {module!r} has no parameters to {verb}; these do: {modules}")
-        if verb == "get":
-            if len(rest) > 1 or kwargs:
-                raise ConsoleSyntaxError("get MODULE [KEY]")
-            return command, [], (str(rest[0]) if rest else "")
-        if rest:
-            raise ConsoleSyntaxError(f"set {module}: give key=value pairs")
-        return command, [], None
 
     def _authenticate(self, s: Session, line: str) -> bool:
         word, _, given = line.partition(" ")
@@ -563,57 +371,6 @@ class Console:
             return f"error: log takes on, off or one of {', '.join(LEVELS)}"
         s.log_level = getattr(logging, word)
         return f"ok: log lines from {word}"
-
-    def _help(self, command: Any = None) -> list[str]:
-        handlers = self.commands.handlers
-        if command:
-            if command in BUILTINS:
-                return [BUILTINS[command]]
-            handler = handlers.get(command)
-            if handler is None:
-                return [f"error: unknown command {command!r}; type help for the commands"]
-            doc = (inspect.getdoc(handler) or "").strip()
-            return [f"{command}{_signature(handler)}", *(f"  {line}" for line in doc.splitlines())]
-        lines = ["commands (arguments as key=value, or positional in this order):"]
-        for name, handler in handlers.items():
-            doc = (inspect.getdoc(handler) or "").strip().splitlines()
-            lines.append(f"  {name}{_signature(handler)}  -  {doc[0] if doc else ''}")
-        lines += [f"  {text}" for text in BUILTINS.values()]
-        return lines
-
-    def _write_loop(self, s: Session) -> None:
-        try:
-            s.outbox.run(s.write)
-        except Exception:  # a bug, not the client: say so; the session is closed all the same
-            log.exception("console session %s: its writer failed; closing the session", s.address)
-        finally:
-            s.close()  # the send failed, or the session is closed already (then this does nothing)
-
-
-_MISSING = object()
-
-
-def _pick(value: Any, key: str) -> Any:
-    """`value[key]`, looking one level down into a "values" map (get_walk_params returns values with specs)."""
-    if isinstance(value, dict):
-        if key in value:
-            return value[key]
-        inner = value.get("values")
-        if isinstance(inner, dict) and key in inner:
-            return inner[key]
-    return _MISSING
-
-
-def _signature(handler: Callable[..., Any]) -> str:
-    parts = []
-    for p in inspect.signature(handler).parameters.values():
-        if p.kind is p.VAR_KEYWORD:
-            parts.append("key=value ...")
-        elif p.default is p.empty:
-            parts.append(p.name)
-        else:
-            parts.append(f"[{p.name}={p.default!r}]")
-    return (" " + " ".join(parts)) if parts else ""
 
 
 class ConsoleLogHandler(logging.Handler):

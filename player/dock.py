@@ -29,7 +29,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from player.tcp_server import REFUSAL_LINGER, CommandInbox, Outbox, TcpServer
+from player.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
 from protocol.errors import QUOTE_CHARS, ProtocolError, clip, quote
 from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, FramingError, Outgoing
 from protocol.messages import EVENT_STREAMS, Command, CommandResult, Error, Subscribe, Welcome
@@ -68,6 +68,14 @@ class Station:
     def alive(self) -> bool:
         return self.outbox.alive
 
+    def write(self, batch: list[Outgoing]) -> None:
+        """Send `batch` now, numbered on this link (the writer's job: see Outbox.run)."""
+        self.conn.send_all(batch)
+
+    def close(self, linger: float = 0.0) -> None:
+        """Close the link (the Dock's CommandServer does, once); `linger` > 0: drain what the station sends first."""
+        self.conn.close(linger)
+
     def due(self, stream: str, now: float) -> bool:
         """Whether a message of `stream` should go to this station now (subscription and rate)."""
         rate = self.rates.get(stream, 0.0)
@@ -94,8 +102,8 @@ class Station:
             log.warning("station %s %s (%d %s so far)", self.address, clip(what), n, kind)
 
 
-class Dock:
-    """TCP server for stations: handshake, stream subscriptions, commands."""
+class Dock(TcpCommandSource[Station]):
+    """TCP server for stations: handshake, stream subscriptions, commands (start, stop, take_commands: its base)."""
 
     def __init__(
         self,
@@ -116,54 +124,33 @@ class Dock:
         """`handshake_timeout`: s a new connection has to send its Hello (it holds a place under the cap)."""
         if max_frame < MIN_FRAME:
             raise ValueError(f"max_frame {max_frame} is below {MIN_FRAME} bytes: an Error might not fit")
-        self._server = TcpServer(
-            "dock", self._serve, host=host, port=port, token=token, max_connections=max_stations,
+        super().__init__(CommandServer(
+            "dock", "station", self._serve, host=host, port=port, token=token, max_connections=max_stations,
             refusal=self._refusal,
-        )  # fmt: skip
+        ))  # fmt: skip
         self.name, self.team, self.number = name, team, number
         self.streams = tuple(streams)
         self.commands = tuple(commands)
         self.special_actions = tuple(special_actions)
         self.host, self.token, self.max_frame = host, token, max_frame
         self.handshake_timeout = handshake_timeout
-        self._stations: list[Station] = []
-        self._lock = threading.Lock()
-        self._inbox: CommandInbox[Station] = CommandInbox("dock")
-        self.dropped_closed = 0  # drops of stations that are gone
-
-    # --- lifecycle ---------------------------------------------------------------
-
-    def start(self) -> None:
-        """Bind and start accepting stations."""
-        self._server.start()
-
-    @property
-    def port(self) -> int:
-        """The port actually bound (useful with port 0)."""
-        return self._server.port
-
-    def stop(self) -> None:
-        """Close every station and the server socket; safe to call twice."""
-        self._server.close()
-        with self._lock:
-            stations = list(self._stations)
-        for st in stations:
-            self._drop(st)
-        self._server.join()
+        self._lock = threading.Lock()  # guards the stations' subscriptions (rates, last_sent)
 
     # --- used by the Core ------------------------------------------------------------
 
     def wants(self, stream: str) -> bool:
         """Whether any station would take a message of `stream` now (saves building it)."""
         now = time.monotonic()
+        stations = self._server.peers()
         with self._lock:
-            return any(st.due(stream, now) for st in self._stations)
+            return any(st.due(stream, now) for st in stations)
 
     def publish(self, msg: Message) -> None:
         """Send `msg` on its stream to every station due for it; never blocks."""
         now = time.monotonic()
+        stations = self._server.peers()
         with self._lock:
-            targets = [st for st in self._stations if st.due(msg.TYPE, now)]
+            targets = [st for st in stations if st.due(msg.TYPE, now)]
             for st in targets:
                 st.last_sent[msg.TYPE] = now
         if not targets:
@@ -176,10 +163,6 @@ class Dock:
         for st in targets:
             st.outbox.post(out)
 
-    def take_commands(self) -> list[tuple[Station, Command]]:
-        """Commands received since the last call, oldest first."""
-        return self._inbox.take()
-
     def reply(self, station: Station, result: CommandResult) -> None:
         """Answer a command on the station that sent it."""
         if not station.alive:
@@ -188,11 +171,6 @@ class Dock:
             station.answer(result)
         except ProtocolError as exc:  # e.g. a value that is not plain data, or too big: say so instead of failing
             station.answer(CommandResult(result.id, False, clip(f"result cannot be sent: {exc}")))
-
-    @property
-    def refused(self) -> int:
-        """Commands refused (answered busy) because the inbox was full, over the dock's life."""
-        return self._inbox.refused
 
     @property
     def max_stations(self) -> int:
@@ -207,8 +185,7 @@ class Dock:
     @property
     def dropped(self) -> int:
         """Messages dropped because a station was slow, over the dock's life."""
-        with self._lock:
-            return self.dropped_closed + sum(st.outbox.dropped for st in self._stations)
+        return self._server.dropped
 
     # --- threads -----------------------------------------------------------------
 
@@ -232,14 +209,14 @@ class Dock:
             conn.close(REFUSAL_LINGER if isinstance(exc, ProtocolError) else 0.0)
             return
         station = Station(conn, address, clip(hello.name, QUOTE_CHARS))
-        with self._lock:
-            self._stations.append(station)
+        self._server.add(station)
         log.info("station %s (%s) connected", address, quote(hello.name) if hello.name else "unnamed")
-        self._server.spawn(self._write_loop, f"dock-writer-{address}", station)
         try:
             self._read_loop(station)
         finally:
-            self._drop(station, FAREWELL_S)  # the reader closes: whatever it last answered gets to the station
+            # The reader closes, draining: whatever it last answered gets to the station.
+            self._server.drop(station, FAREWELL_S)
+            log.info("station %s disconnected", address)
 
     def _read_loop(self, st: Station) -> None:
         # Before each read: room for its answer, so a station that does not read them stops being read.
@@ -250,7 +227,7 @@ class Dock:
                 # The stream is out of step for good: say why, then close (memory stays bounded by the reader).
                 log.warning("station %s: %s; closing its link", st.address, exc)
                 st.refuse("framing", f"{exc}; closing the link")
-                st.outbox.flush(FAREWELL_S)  # then _drop drains what the station sends, so no reset destroys it
+                st.outbox.flush(FAREWELL_S)  # then the drop drains what the station sends: no reset destroys it
                 return
             except ProtocolError as exc:
                 # A well-framed message that does not decode is answered and skipped; the link stays up.
@@ -268,7 +245,7 @@ class Dock:
                 if unknown:
                     st.refuse("unknown_stream", f"no such stream: {quote(unknown)}")
             elif isinstance(msg, Command):
-                busy = self._inbox.offer(st, msg)
+                busy = self._server.inbox.offer(st, msg)
                 if busy is not None:
                     self.reply(st, busy)
             elif isinstance(msg, Error):  # the station refused something we sent: say so, never answer an answer
@@ -276,23 +253,3 @@ class Dock:
             else:
                 st.refuse("unexpected", f"a player does not take {msg.TYPE}")
                 st.note("unexpected", f"sent {msg.TYPE}, which a player does not take")
-
-    def _write_loop(self, st: Station) -> None:
-        try:
-            st.outbox.run(st.conn.send_all)
-        except Exception:  # a bug, not the peer: say so; the station is dropped all the same
-            log.exception("station %s: its writer failed; dropping the station", st.address)
-        finally:
-            self._drop(st)  # the link failed, or the station was dropped already (then this does nothing)
-
-    def _drop(self, st: Station, linger: float = 0.0) -> None:
-        """Close a station once (the first caller wins). `linger` > 0 from its reader only: drain what the
-        station still sends before closing, so that the last answer is not lost to a reset."""
-        if not st.outbox.close():
-            return
-        with self._lock:
-            if st in self._stations:
-                self._stations.remove(st)
-                self.dropped_closed += st.outbox.dropped
-        st.conn.close(linger)
-        log.info("station %s disconnected", st.address)

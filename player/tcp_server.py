@@ -1,5 +1,5 @@
 """What the player's TCP servers (the Dock and the console) share: listening, accepting, their threads,
-a cap on connections, what waits to be sent to a peer, the commands waiting for the Core, closing.
+a cap on connections, what waits to be sent to a peer, its writer, the commands waiting for the Core, closing.
 
 A TcpServer binds host:port, accepts connections on a thread of its own and serves each on a
 thread of its own (`serve(sock, "host:port")`), which may start more with `spawn`. Beyond
@@ -15,6 +15,11 @@ what waits for it (monitor data goes oldest first; answers are never dropped, an
 not read them stops being read once ANSWERS_UNSENT answers or ANSWER_BYTES bytes of them wait),
 and a `CommandInbox` bounds the commands waiting for the Core (one that does not fit is answered
 busy, and counted).
+
+A `CommandServer` is a TcpServer with both: the peers it serves (each a `Peer`: an address, an
+Outbox, a way to write a batch and to close), a writer thread per peer, and one inbox for the
+commands they send. The Dock and the console are each a `TcpCommandSource`: a command source of
+the Core (take_commands, reply, refused) served by a CommandServer, with their own protocol on top.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import socket
 import threading
 from collections import deque
 from collections.abc import Callable
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, Protocol, TypeVar
 
 from protocol.errors import quote
 from protocol.framing import close_draining
@@ -310,3 +315,124 @@ class CommandInbox(Generic[Origin]):
     def __len__(self) -> int:
         with self._lock:
             return len(self._waiting)
+
+
+class Peer(Protocol):
+    """What a CommandServer serves: one connection, with what waits to be sent to it."""
+
+    address: str
+    outbox: Outbox[Any]
+
+    def write(self, batch: list[Any]) -> None:
+        """Send `batch` now (the writer thread's job: see Outbox.run); OSError once the peer is gone."""
+
+    def close(self, linger: float) -> None:
+        """Close the connection; `linger` > 0: drain what the peer still sends first (close_draining)."""
+
+
+P = TypeVar("P", bound=Peer)
+Source = TypeVar("Source", bound="TcpCommandSource[Any]")
+
+
+class CommandServer(TcpServer, Generic[P]):
+    """A TcpServer whose peers each have an Outbox and a writer thread, and send commands for the Core.
+
+    The owner's `serve` speaks its protocol: it `add`s a peer once it is let in (listed, and its writer
+    started) and `drop`s it when its reader ends. A peer is closed once, by whoever drops it first: its
+    reader, its writer after a failed send, or `stop`.
+    """
+
+    def __init__(self, what: str, peer_kind: str, serve: Callable[[socket.socket, str], None], **server: Any) -> None:
+        """`peer_kind` names a peer in log lines ("station", "console session"); `server`: TcpServer's options."""
+        super().__init__(what, serve, **server)
+        self.peer_kind = peer_kind
+        self.inbox: CommandInbox[P] = CommandInbox(what)
+        self._peers: list[P] = []
+        self._peers_lock = threading.Lock()
+        self._dropped_closed = 0  # monitor data dropped for peers that are gone
+
+    def add(self, peer: P) -> None:
+        """List `peer` (it gets what is sent to every peer) and start its writer."""
+        with self._peers_lock:
+            self._peers.append(peer)
+        self.spawn(self._write_loop, f"{self.what}-writer-{peer.address}", peer)
+
+    def peers(self) -> list[P]:
+        """The peers listed now (a copy)."""
+        with self._peers_lock:
+            return list(self._peers)
+
+    def drop(self, peer: P, linger: float = 0.0, flush: float = 0.0) -> None:
+        """Stop serving `peer`: unlist it and close it, once (the first caller closes; later calls do nothing).
+
+        `flush` > 0 (its reader only): first give its writer that long to send what waits, so that the last
+        answer (why it is closed, "bye") goes out; `linger` > 0 (its reader only): then drain what the peer
+        still sends before closing, so that a reset does not destroy that answer.
+        """
+        if flush > 0:
+            self._unlist(peer)  # nothing more is sent to it while its last answers go out
+            peer.outbox.flush(flush)
+        if not peer.outbox.close():
+            return
+        self._unlist(peer)
+        peer.close(linger)
+
+    def stop(self) -> None:
+        """Stop accepting, close every peer, wait for every thread; safe to call twice."""
+        self.close()
+        for peer in self.peers():
+            self.drop(peer)
+        self.join()
+
+    @property
+    def dropped(self) -> int:
+        """Monitor data dropped because a peer was slow, over the server's life."""
+        with self._peers_lock:
+            return self._dropped_closed + sum(peer.outbox.dropped for peer in self._peers)
+
+    def _unlist(self, peer: P) -> None:
+        with self._peers_lock:
+            if peer in self._peers:
+                self._peers.remove(peer)
+                self._dropped_closed += peer.outbox.dropped
+
+    def _write_loop(self, peer: P) -> None:
+        try:
+            peer.outbox.run(peer.write)
+        except Exception:  # a bug, not the peer: say so; the peer is dropped all the same
+            log.exception("%s %s: its writer failed; dropping it", self.peer_kind, peer.address)
+        finally:
+            self.drop(peer)  # the send failed, or the peer was dropped already (then this does nothing)
+
+
+class TcpCommandSource(Generic[P]):
+    """A command source of the Core served over TCP (the Dock, the console): its lifecycle and its commands.
+
+    The owner makes the CommandServer (its protocol is `serve`) and answers commands itself (`reply`).
+    """
+
+    def __init__(self, server: CommandServer[P]) -> None:
+        self._server = server
+
+    def start(self: Source) -> Source:
+        """Bind and start accepting; OSError naming the server and address if it cannot bind."""
+        self._server.start()
+        return self
+
+    @property
+    def port(self) -> int:
+        """The port actually bound (useful with port 0)."""
+        return self._server.port
+
+    def stop(self) -> None:
+        """Close every peer and the listening socket, wait for their threads; safe to call twice."""
+        self._server.stop()
+
+    def take_commands(self) -> list[tuple[P, Command]]:
+        """Commands received since the last call, oldest first."""
+        return self._server.inbox.take()
+
+    @property
+    def refused(self) -> int:
+        """Commands refused (answered busy) because the inbox was full, over the server's life."""
+        return self._server.inbox.refused

@@ -10,7 +10,8 @@ import time
 import pytest
 
 from player.commands import CommandTable
-from player.console import MAX_LINE, Console, ConsoleSyntaxError, parse_line, parse_value
+from player.console import MAX_LINE, Console
+from player.console_syntax import ConsoleSyntaxError, parse_line, parse_value
 from player.core import Core
 from player.dock import Dock
 from player.outlets import Outlets
@@ -216,7 +217,7 @@ def test_a_late_answer_is_not_taken_for_the_next_commands(coreless_console):
     c.read_until(lambda s: s.startswith("cerberus console"))
     assert c.ask("ping")[-1].startswith("error: no answer within 0.3 s")
     c.send("status")
-    wait_for(lambda: len(coreless_console._inbox) == 2)
+    wait_for(lambda: len(coreless_console._server.inbox) == 2)
     (first_session, first), (session, second) = coreless_console.take_commands()
     assert (first.name, second.name) == ("ping", "status")
     coreless_console.reply(first_session, CommandResult(first.id, True, "late pong"))
@@ -235,7 +236,7 @@ def test_commands_beyond_the_inbox_are_answered_busy_and_counted():
         c.send("ping\n" * 256)  # nobody takes them: they fill the inbox, each timing out
         for _ in range(256):
             c.read_until(lambda s: s.startswith("error: no answer"))
-        assert len(console._inbox) == 256
+        assert len(console._server.inbox) == 256
         busy = c.ask("ping")[-1]
         assert busy.startswith("error: busy: 256 commands already wait"), busy
         assert console.refused == 1
@@ -302,7 +303,7 @@ def test_without_a_token_an_idle_session_is_not_cut_off(coreless_console):
 def test_the_last_line_reaches_a_client_whose_window_is_full(coreless_console):
     c = Client(coreless_console.port, rcvbuf=4096)
     c.read_until(lambda s: s.startswith("cerberus console"))
-    (session,) = coreless_console._sessions
+    (session,) = coreless_console._server.peers()
     session.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)  # the console's kernel takes it all
     c.send("help\n" * 20)  # some 20 kB of answers the client does not read yet
     c.send(b"x" * (MAX_LINE + 1000))

@@ -233,7 +233,7 @@ def test_a_reply_that_raises_is_reported_and_the_frames_other_commands_are_answe
         for number, name in enumerate(("ping", "cyclic", "ping"), 1):
             conn.send(Command(number, name))
         # All three wait in the dock's inbox, so that the next frame answers them as one batch.
-        wait_for(lambda: len(rig.dock._inbox) == 3, what="the three commands in the dock's inbox")
+        wait_for(lambda: len(rig.dock._server.inbox) == 3, what="the three commands in the dock's inbox")
         rig.core.step()
         got = {m.id: m for m in collect(conn, 1.0) if isinstance(m, CommandResult)}
     finally:

@@ -152,7 +152,7 @@ def test_malformed_message_is_answered_and_link_survives(dock):
     reply = conn.receive(timeout=2.0).message
     assert isinstance(reply, Error) and "nonexistent" in reply.text
     conn.send(Command(7, "ping"))
-    wait_for(lambda: len(dock._inbox) > 0)
+    wait_for(lambda: len(dock._server.inbox) > 0)
     ((station, command),) = dock.take_commands()
     assert command == Command(7, "ping")
     conn.close()
@@ -185,7 +185,7 @@ def test_several_stations_at_once(dock):
     conns = [connect(dock)[0] for _ in range(3)]
     for c in conns:
         c.send(Subscribe({"odometry": 1000.0}))
-    wait_for(lambda: dock.station_count == 3 and all(st.rates for st in dock._stations))
+    wait_for(lambda: dock.station_count == 3 and all(st.rates for st in dock._server.peers()))
     dock.publish(Odometry(2.0, Pose2D(0.0, 0.0, 0.0)))
     for c in conns:
         assert c.receive(timeout=2.0).message.time == 2.0
@@ -317,7 +317,7 @@ def test_sequence_numbers_count_up_on_each_link(dock):
     for conn in links:
         conn.send(Subscribe({"odometry": 1000.0}))
         conn.send(Command(1, "ping"))
-    wait_for(lambda: len(dock._inbox) == 2 and all(st.rates for st in dock._stations))
+    wait_for(lambda: len(dock._server.inbox) == 2 and all(st.rates for st in dock._server.peers()))
     for station, command in dock.take_commands():
         dock.reply(station, CommandResult(command.id, True))
     for k in range(3):
@@ -339,8 +339,8 @@ def unknown_type(name: str) -> bytes:
 
 def the_station(dock: Dock) -> Station:
     """The one station the dock serves (it joins the list just after sending its Welcome)."""
-    wait_for(lambda: len(dock._stations) == 1, what="the station listed")
-    return dock._stations[0]
+    wait_for(lambda: len(dock._server.peers()) == 1, what="the station listed")
+    return dock._server.peers()[0]
 
 
 def test_a_station_sending_megabyte_type_names_and_never_reading_costs_a_few_mb_and_gets_short_errors(dock):
@@ -372,7 +372,7 @@ def test_an_echo_beyond_the_links_frame_is_answered_short_and_the_link_stays_up(
         error = conn.receive(timeout=3.0).message
         assert isinstance(error, Error) and error.code == "malformed" and len(error.text) < 200
         conn.send(Command(1, "ping"))
-        wait_for(lambda: len(d._inbox) == 1, what="the link reads on")
+        wait_for(lambda: len(d._server.inbox) == 1, what="the link reads on")
         conn.close()
     finally:
         d.stop()
@@ -457,7 +457,7 @@ def test_a_writer_that_fails_drops_its_station(dock):
     conn, _ = connect(dock)
     station = the_station(dock)
     station.outbox.post(Outgoing("odometry", 0.0, b"\x00" * (dock.max_frame + 1)))  # no frame holds it
-    wait_for(lambda: dock.station_count == 0 and not dock._stations, what="the station dropped with its writer")
+    wait_for(lambda: dock.station_count == 0 and not dock._server.peers(), what="the station dropped with its writer")
     with pytest.raises(ConnectionClosed):
         conn.receive(timeout=3.0)
 

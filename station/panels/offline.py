@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 import viser
 
-from player.console import ConsoleSyntaxError, parse_line
+from player.console_syntax import ConsoleSyntaxError, parse_line
 from protocol.messages import CameraImage, ClassifiedImage
 from protocol.robot import CAMERA_HEIGHT, CAMERA_WIDTH
 from protocol.schema import Message
