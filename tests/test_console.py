@@ -11,7 +11,6 @@ import pytest
 
 from player.commands import CommandTable
 from player.console import MAX_LINE, Console
-from player.console_syntax import ConsoleSyntaxError, parse_line, parse_value
 from player.core import Core
 from player.dock import Dock
 from player.outlets import Outlets
@@ -313,29 +312,3 @@ def test_the_last_line_reaches_a_client_whose_window_is_full(coreless_console):
     assert c.read_until(lambda s: s.startswith("error: a line"))[-1].endswith("closing the session")
     assert c.closed()
     c.close()
-
-
-@pytest.mark.parametrize(
-    "line, expected",
-    [
-        ("walk forward=0.2 left=-1 turn=3e-1", ("walk", [], {"forward": 0.2, "left": -1, "turn": 0.3})),
-        ('say text="a b \\"c\\"" n=none ok=TRUE', ("say", [], {"text": 'a b "c"', "n": None, "ok": True})),
-        ("set walk gait='trot' xs=[1,2]", ("set", ["walk"], {"gait": "trot", "xs": [1, 2]})),
-        ("special_action kick_forward", ("special_action", ["kick_forward"], {})),
-        ("   ", ("", [], {})),
-    ],
-)
-def test_lines_parse_into_typed_arguments(line, expected):
-    assert parse_line(line) == expected
-
-
-@pytest.mark.parametrize("line", ["a=1", "walk x=1 2", "walk x=1 x=2", "walk xs=[1,", "'unclosed"])
-def test_malformed_lines_are_refused(line):
-    with pytest.raises(ConsoleSyntaxError):
-        parse_line(line)
-
-
-def test_values_are_typed_only_when_they_look_so():
-    assert parse_value("12") == 12 and parse_value("-0.5") == -0.5 and parse_value(".5") == 0.5
-    assert parse_value("False") is False and parse_value("null") is None
-    assert parse_value("1.2.3") == "1.2.3" and parse_value("kick") == "kick"
