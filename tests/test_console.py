@@ -11,7 +11,7 @@ import pytest
 
 from player.__main__ import build_core
 from player.commands import CommandTable
-from player.console import MAX_LINE, Console, ConsoleSyntaxError, parse_line, parse_value
+from player.console import MAX_LINE, Console
 from player.dock import Dock
 from player.outlets import Outlets
 from protocol.messages import PLAYER_STREAMS, Command, CommandResult
@@ -218,7 +218,7 @@ def test_a_late_answer_is_not_taken_for_the_next_commands(coreless_console):
     c.read_until(lambda s: s.startswith("cerberus console"))
     assert c.ask("ping")[-1].startswith("error: no answer within 0.3 s")
     c.send("status")
-    wait_for(lambda: len(coreless_console._inbox) == 2)
+    wait_for(lambda: len(coreless_console._server.inbox) == 2)
     (first_session, first), (session, second) = coreless_console.take_commands()
     assert (first.name, second.name) == ("ping", "status")
     coreless_console.reply(first_session, CommandResult(first.id, True, "late pong"))
@@ -237,7 +237,7 @@ def test_commands_beyond_the_inbox_are_answered_busy_and_counted():
         c.send("ping\n" * 256)  # nobody takes them: they fill the inbox, each timing out
         for _ in range(256):
             c.read_until(lambda s: s.startswith("error: no answer"))
-        assert len(console._inbox) == 256
+        assert len(console._server.inbox) == 256
         busy = c.ask("ping")[-1]
         assert busy.startswith("error: busy: 256 commands already wait"), busy
         assert console.refused == 1
@@ -304,7 +304,7 @@ def test_without_a_token_an_idle_session_is_not_cut_off(coreless_console):
 def test_the_last_line_reaches_a_client_whose_window_is_full(coreless_console):
     c = Client(coreless_console.port, rcvbuf=4096)
     c.read_until(lambda s: s.startswith("cerberus console"))
-    (session,) = coreless_console._sessions
+    (session,) = coreless_console._server.peers()
     session.sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)  # the console's kernel takes it all
     c.send("help\n" * 20)  # some 20 kB of answers the client does not read yet
     c.send(b"x" * (MAX_LINE + 1000))
@@ -314,29 +314,3 @@ def test_the_last_line_reaches_a_client_whose_window_is_full(coreless_console):
     assert c.read_until(lambda s: s.startswith("error: a line"))[-1].endswith("closing the session")
     assert c.closed()
     c.close()
-
-
-@pytest.mark.parametrize(
-    "line, expected",
-    [
-        ("walk forward=0.2 left=-1 turn=3e-1", ("walk", [], {"forward": 0.2, "left": -1, "turn": 0.3})),
-        ('say text="a b \\"c\\"" n=none ok=TRUE', ("say", [], {"text": 'a b "c"', "n": None, "ok": True})),
-        ("set walk gait='trot' xs=[1,2]", ("set", ["walk"], {"gait": "trot", "xs": [1, 2]})),
-        ("special_action kick_forward", ("special_action", ["kick_forward"], {})),
-        ("   ", ("", [], {})),
-    ],
-)
-def test_lines_parse_into_typed_arguments(line, expected):
-    assert parse_line(line) == expected
-
-
-@pytest.mark.parametrize("line", ["a=1", "walk x=1 2", "walk x=1 x=2", "walk xs=[1,", "'unclosed"])
-def test_malformed_lines_are_refused(line):
-    with pytest.raises(ConsoleSyntaxError):
-        parse_line(line)
-
-
-def test_values_are_typed_only_when_they_look_so():
-    assert parse_value("12") == 12 and parse_value("-0.5") == -0.5 and parse_value(".5") == 0.5
-    assert parse_value("False") is False and parse_value("null") is None
-    assert parse_value("1.2.3") == "1.2.3" and parse_value("kick") == "kick"
