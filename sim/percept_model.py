@@ -24,6 +24,7 @@ import numpy as np
 
 from protocol import field, random_streams
 from protocol import robot as spec
+from protocol.angles import wrap
 from protocol.messages import LinePercept, LinePercepts, Percept, Percepts, Pose2D, SensorFrame
 from sim.body import SimBody
 
@@ -78,9 +79,9 @@ class SimulatedPercepts:
         for kind, name, x, y in targets:
             dx, dy = x - robot.x, y - robot.y
             d = math.hypot(dx, dy)
-            bearing = math.remainder(math.atan2(dy, dx) - robot.theta, math.tau)
+            bearing = wrap(math.atan2(dy, dx) - robot.theta)
             far = cfg.ball_max_distance if kind == "ball" else cfg.max_distance
-            if not cfg.min_distance <= d <= far or abs(math.remainder(bearing - pan, math.tau)) > half:
+            if not cfg.min_distance <= d <= far or abs(wrap(bearing - pan)) > half:
                 continue
             if rng.random() > cfg.detection:
                 continue
@@ -88,7 +89,7 @@ class SimulatedPercepts:
                 kind, name = LANDMARKS[rng.integers(len(LANDMARKS))][:2]  # a misread: any landmark's name
             relative = cfg.distance_noise * d  # distance from apparent size: a pixel's error weighs more far away
             seen_d = max(0.01, d * (1.0 + relative * rng.standard_normal()))
-            seen_b = math.remainder(bearing + cfg.bearing_noise * rng.standard_normal(), math.tau)
+            seen_b = wrap(bearing + cfg.bearing_noise * rng.standard_normal())
             position = None if kind == "ball" else next((px, py) for _, n, px, py in LANDMARKS if n == name)
             objects.append(Percept(kind, name, seen_d, seen_b, cfg.confidence, position))
         lines = self._lines(robot, pan) if cfg.lines else ()

@@ -26,6 +26,7 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
 from sim.body import SimBody
 from sim.config import SimConfig
@@ -137,7 +138,7 @@ class KickTrial:
         kicked = planner.action.kicked
         setup = (kicked if kicked is not None else body.time) - planner.started
         cause = planner.cause.value if planner.cause is not None else ""
-        direction = math.remainder(math.atan2(dy, dx) - start[2], math.tau)
+        direction = wrap(math.atan2(dy, dx) - start[2])
         return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause)
 
     def close(self) -> None:

@@ -19,6 +19,7 @@ import numpy as np
 from player.vision.camera_geometry import CameraPose
 from protocol import field
 from protocol import robot as spec
+from protocol.angles import wrap
 from protocol.messages import GroundTruth, JointTargets, SensorFrame
 from protocol.posture import stand_pose
 from sim.body import SimBody
@@ -203,7 +204,7 @@ def look_at(robot: tuple[float, float, float], target: tuple[float, float, float
     """
     x, y, theta = robot
     tx, ty, tz = target
-    pan = math.remainder(math.atan2(ty - y, tx - x) - theta, 2 * math.pi)
+    pan = wrap(math.atan2(ty - y, tx - x) - theta)
     distance = math.hypot(tx - x, ty - y)
     below = math.atan2(0.2 - tz, max(distance, 0.05))  # rad the target lies below the camera's horizontal
     stand_pitch = 0.25  # rad, the standing body's nose-down pitch (protocol.posture.stand_body_pose)

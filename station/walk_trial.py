@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from player.motion.manager import MotionManager
 from player.motion.walk_params import WalkParams
+from protocol.angles import wrap
 from protocol.messages import GroundTruth, HeadRequest, MotionRequest, SensorFrame
 from protocol.robot import CAMERA_FPS
 from sim.body import SimBody
@@ -47,7 +48,7 @@ def displacement(x0: float, y0: float, th0: float, x1: float, y1: float, th1: fl
     """The motion from pose 0 to pose 1, in the frame of pose 0."""
     c, s = math.cos(th0), math.sin(th0)
     dx, dy = x1 - x0, y1 - y0
-    return Displacement(c * dx + s * dy, -s * dx + c * dy, (th1 - th0 + math.pi) % (2 * math.pi) - math.pi)
+    return Displacement(c * dx + s * dy, -s * dx + c * dy, wrap(th1 - th0))
 
 
 class WalkTrial:

@@ -1,21 +1,13 @@
-"""Angle wrapping, as numba kernels (math.remainder is not available in numba), callable from Python too."""
+"""protocol.angles' wraps compiled by numba, for the localization kernels (a kernel calls only compiled functions).
+
+Python code calls protocol.angles directly: a numba dispatcher costs more per call than the arithmetic.
+"""
 
 from __future__ import annotations
 
-import math
-
 import numba
 
-TAU = 2.0 * math.pi
+from protocol import angles
 
-
-@numba.njit(cache=True, inline="always")
-def wrap_period(angle: float, period: float) -> float:
-    """`angle` shifted by whole periods into [-period/2, period/2)."""
-    return angle - period * math.floor(angle / period + 0.5)
-
-
-@numba.njit(cache=True, inline="always")
-def wrap(angle: float) -> float:
-    """The angle in [-pi, pi)."""
-    return angle - TAU * math.floor(angle / TAU + 0.5)
+wrap_period = numba.njit(cache=True, inline="always")(angles.wrap_period)
+wrap = numba.njit(cache=True, inline="always")(angles.wrap)

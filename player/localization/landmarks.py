@@ -10,12 +10,12 @@ change ends (`pose_on` turns an estimate made on the other map).
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import PoseEstimate
 
 BEACON = "beacon"
@@ -64,7 +64,7 @@ def pose_on(pose: PoseEstimate, landmarks: LandmarkMap) -> PoseEstimate:
     if pose.defending == landmarks.defending:
         return pose
     x, y, theta = field.half_turn(pose.x, pose.y, pose.theta)
-    return dataclasses.replace(pose, x=x, y=y, theta=math.remainder(theta, math.tau), defending=landmarks.defending)
+    return dataclasses.replace(pose, x=x, y=y, theta=wrap(theta), defending=landmarks.defending)
 
 
 #: The map of the team defending the yellow goal (the simulator's field frame).

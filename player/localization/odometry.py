@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from player.localization.angles import wrap
+from protocol.angles import wrap
 from protocol.messages import Pose2D
 
 __all__ = ["NO_MOTION", "Motion", "OdometryTracker", "motion_between", "move_pose", "move_records", "wrap"]

@@ -35,6 +35,7 @@ from functools import cache
 import numpy as np
 
 from protocol import robot
+from protocol.angles import wrap
 
 #: Joint-space search for the nearest reachable point: Gauss-Newton iterations and stop size (m).
 NEAREST_ITERATIONS = 40
@@ -151,7 +152,7 @@ def _analytic(g: LegGeometry, tx: float, ty: float, tz: float) -> tuple[float, f
     for b in (s - phase, math.pi - s - phase):  # both abductor angles give p_y; the rotator range decides
         b = _clip(b, b_lo, b_hi)
         w = o * math.sin(b) - b_ * math.cos(b)
-        r = _clip(_wrap(math.atan2(tz, tx) - math.atan2(w, a_)), r_lo, r_hi)  # Eq. 6.5 as an atan2 (errata 8, 9)
+        r = _clip(wrap(math.atan2(tz, tx) - math.atan2(w, a_)), r_lo, r_hi)  # Eq. 6.5 as an atan2 (errata 8, 9)
         error = math.dist(forward(g, (r, b, k)), (tx, ty, tz))
         if error < best_error:
             best, best_error = (r, b, k), error
@@ -253,7 +254,3 @@ def body_pitch(front_height: float, hind_height: float) -> float:
 
 def _clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else hi if v > hi else v
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi

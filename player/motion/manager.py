@@ -31,6 +31,7 @@ from player.motion.special_actions import SpecialAction, load_actions
 from player.motion.walk import WalkEngine, WalkVelocity
 from player.motion.walk_params import WalkParams, load_walk_params
 from protocol import robot
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, JointTargets, MotionRequest, Pose2D, SensorFrame
 from protocol.posture import stand_pose
 
@@ -280,7 +281,7 @@ class MotionManager:
         mid = th + dth / 2  # the heading halfway through the frame
         x += df * math.cos(mid) - ds * math.sin(mid)
         y += df * math.sin(mid) + ds * math.cos(mid)
-        th = (th + dth + math.pi) % (2 * math.pi) - math.pi
+        th = wrap(th + dth)
         self._pose = (x, y, th)
         self._history.append((self.time + robot.MOTION_FRAME, self._pose))
 

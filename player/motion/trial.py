@@ -53,8 +53,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from player.motion.walk_params import WalkConfigError, params_from_mapping
-from player.planner.world_model import wrap
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest, PoseEstimate, WalkTrialResult
 from protocol.robot import CAMERA_FPS
 from protocol.schema import to_plain

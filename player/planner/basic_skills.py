@@ -16,8 +16,9 @@ from pathlib import Path
 from player.motion.special_actions import DEFAULT_DIR, load_actions
 from player.planner.head_tracking import HeadTracker
 from player.planner.params import PlannerParams
-from player.planner.world_model import Ball, WorldModel, wrap
+from player.planner.world_model import Ball, WorldModel
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
 
 LOOK_STRAIGHT = HeadRequest()  # tilt, pan, nod 0: level, ahead

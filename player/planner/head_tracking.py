@@ -27,6 +27,7 @@ from player.motion.head_kinematics import look_at
 from player.motion.kinematics import body_from_ground
 from player.planner.fis import DEFAULT_POINTS, FisEngine, FisError, load_fis
 from protocol import robot
+from protocol.angles import wrap, wrap_array
 from protocol.field import BALL_RADIUS
 from protocol.posture import stand_body_pose
 
@@ -45,15 +46,11 @@ class HeadTracker(Protocol):
         ...
 
 
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
-
-
 def _checked(distance: float, bearing: float) -> tuple[float, float]:
     if not (math.isfinite(distance) and math.isfinite(bearing)) or distance < 0:
         raise ValueError(f"head tracking: distance must be a finite number >= 0 m and bearing finite, "
                          f"got {distance!r}, {bearing!r}")
-    return float(distance), _wrap(float(bearing))
+    return float(distance), wrap(float(bearing))
 
 
 class CrispHeadTracker:
@@ -106,7 +103,7 @@ class FuzzyHeadTracker:
             raise ValueError("head tracking: distances must be finite numbers >= 0 m and bearings finite")
         rows = np.empty((d.size, len(self.engine.input_names)))
         rows[:, self._inputs[0]] = d.ravel()
-        rows[:, self._inputs[1]] = np.arctan2(np.sin(b), np.cos(b)).ravel()
+        rows[:, self._inputs[1]] = wrap_array(b).ravel()
         out = self.engine.evaluate(rows, clip=True)[:, self._outputs]
         return np.clip(out, self._lower, self._upper)
 

@@ -20,11 +20,6 @@ FRESH = 0.3  # s: a ball seen this recently is taken as seen now
 NOW = 0.02  # s: less than a camera frame
 
 
-def wrap(angle: float) -> float:
-    """The angle in [-pi, pi]."""
-    return math.remainder(angle, math.tau)
-
-
 @dataclass(frozen=True)
 class Ball:
     """The ball in the robot frame (m, m/s), how old the estimate is, and where it is on the field if known."""

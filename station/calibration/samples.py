@@ -19,6 +19,7 @@ import numpy as np
 from player.vision.grnn import ColourSamples
 from protocol import field
 from protocol import robot as spec
+from protocol.angles import wrap
 from protocol.messages import JointTargets
 from protocol.posture import stand_pose
 from sim.body import SimBody
@@ -95,7 +96,7 @@ class SimFrameSource:
         self.body.place_ball(float(np.clip(bx, -cx, cx)), float(np.clip(by, -cy, cy)))
         # Head: pan towards the target (the body's heading is noisy), tilt down by more when it is near.
         pose = stand_pose().astype(np.float64)
-        pan = math.remainder(to_target - theta, 2 * math.pi) + rng.normal(0.0, 0.25)
+        pan = wrap(to_target - theta) + rng.normal(0.0, 0.25)
         tilt = -math.atan2(0.25 - tz, math.hypot(tx - x, ty - y)) + rng.normal(0.0, 0.25)
         for joint, value in (("head_pan", pan), ("head_tilt", tilt), ("head_nod", rng.uniform(-0.1, 0.4))):
             pose[spec.JOINT_INDEX[joint]] = spec.JOINTS[spec.JOINT_INDEX[joint]].clamp(value)

@@ -25,6 +25,7 @@ from player.localization.mcl import MonteCarloLocalization, load_mcl_params
 from player.localization.my_environment import MEParams, MyEnvironment
 from player.localization.sloc import SLoc, SLocParams
 from player.localization.srl import SensorResettingLocalization, load_srl_params
+from protocol.angles import wrap
 from protocol.logfile import LogReader
 from protocol.messages import GroundTruth, LinePercepts, Odometry, Percepts, Pose2D, PoseEstimate, TextLog
 from station.localization.runs import KIDNAP_SOURCE, SCENARIO_SOURCE
@@ -146,7 +147,7 @@ def replay(run: Run, contender: Contender, me_params: MEParams | None = None) ->
         est = localizer.update(environment, f.percepts, f.lines, f.odometry)
         update_us[i] = (clock() - t0) / 1000
         position[i] = math.hypot(est.x - f.truth.x, est.y - f.truth.y)
-        heading[i] = abs(math.remainder(est.theta - f.truth.theta, math.tau))
+        heading[i] = abs(wrap(est.theta - f.truth.theta))
     times = np.array([f.time for f in run.frames])
     recoveries = tuple(recovery_time(times, position, k) for k in run.kidnaps)
     return Result(contender.label, run.name, times, position, heading, update_us,

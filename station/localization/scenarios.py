@@ -15,6 +15,7 @@ import numpy as np
 
 from player.planner.inputs import PlannerInputs
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest, Pose2D
 from sim.body import SimBody
 
@@ -111,7 +112,7 @@ class Driver:
 
     @staticmethod
     def _towards(truth: Pose2D, x: float, y: float, speed: float) -> tuple[float, float, float]:
-        error = math.remainder(math.atan2(y - truth.y, x - truth.x) - truth.theta, math.tau)
+        error = wrap(math.atan2(y - truth.y, x - truth.x) - truth.theta)
         turn = max(-MAX_TURN, min(MAX_TURN, TURN_GAIN * error))
         forward = speed * max(0.0, math.cos(error))  # turn on the spot first when facing away
         return forward, 0.0, turn

@@ -9,6 +9,7 @@ import viser
 import viser.transforms as vtf
 
 from protocol import field as F
+from protocol.angles import wrap
 from protocol.messages import GroundTruth, Odometry, Pose2D
 from protocol.robot import BODY_HEIGHT, BODY_LENGTH, BODY_WIDTH, HEAD_RADIUS, NECK_BASE_X, STAND_HIND_SHOULDER_HEIGHT
 from protocol.schema import Message
@@ -202,7 +203,7 @@ class FieldView(Panel):
         last = self._placed.get(node.name)
         if last is not None and node.visible:
             moved = max(abs(a - b) for a, b in zip(pose[:3], last[:3]))
-            turned = max(abs(math.remainder(a - b, math.tau)) for a, b in zip(pose[3:], last[3:]))
+            turned = max(abs(wrap(a - b)) for a, b in zip(pose[3:], last[3:]))
             if moved < MIN_MOVE and turned < MIN_TURN:
                 return
         self._placed[node.name] = pose

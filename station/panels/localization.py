@@ -27,6 +27,7 @@ import viser.transforms as vtf
 
 from player.localization.switch import LOCALIZERS
 from protocol import field as F
+from protocol.angles import wrap
 from protocol.messages import Environment, GroundTruth, Particles, Pose2D, PoseEstimate
 from protocol.schema import Message
 from station.panels.base import Panel
@@ -138,7 +139,7 @@ class LocalizationView(Panel):
             parts.append(f"defending {e.defending} (its frame: the field turned half a turn)")
         if truth is not None:
             error = math.hypot(on_field.x - truth.robot.x, on_field.y - truth.robot.y)
-            turn = math.degrees(abs(math.remainder(on_field.theta - truth.robot.theta, math.tau)))
+            turn = math.degrees(abs(wrap(on_field.theta - truth.robot.theta)))
             parts.append(f"error {error:.2f} m, {turn:.0f}\u00b0")
         html = note(" \u00b7 ".join(parts))
         if html != self._line.content:

@@ -31,6 +31,7 @@ from player.motion.walk_params import (
     load_walk_params,
     params_from_mapping,
 )
+from protocol.angles import wrap
 from protocol.messages import GroundTruth, JointStates, Odometry, Pose2D
 from protocol.robot import JOINT_INDEX, LEG_JOINTS, LEGS
 from protocol.schema import Message
@@ -45,10 +46,6 @@ SPEED_WINDOW = 0.5  # s, measured speed = displacement over this window
 LIMITS = {"forward": 0.5, "left": 0.4, "turn": 4.0}  # m/s, m/s, rad/s: the sliders' ends (walk_params' widest)
 LOCUS_SIZE = (320, 150)  # px, the locus picture (width, height)
 LOCUS_PREVIEW_SPEED = 0.15  # m/s forward, drawn when the sliders stand at zero
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class LocomotionPanel(Panel):
@@ -268,7 +265,7 @@ class LocomotionPanel(Panel):
                 return
             dx, dy = pose.x - p0.x, pose.y - p0.y
             c, s = math.cos(p0.theta), math.sin(p0.theta)
-            measured = ((c * dx + s * dy) / dt, (-s * dx + c * dy) / dt, _wrap(pose.theta - p0.theta) / dt)
+            measured = ((c * dx + s * dy) / dt, (-s * dx + c * dy) / dt, wrap(pose.theta - p0.theta) / dt)
             f, lt, tr = self._commanded
             self._append(self._speeds, (t, f, measured[0], lt, measured[1], tr, measured[2]))
 

@@ -10,7 +10,8 @@ import math
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
-from player.planner.world_model import WorldModel, wrap
+from player.planner.world_model import WorldModel
+from protocol.angles import wrap
 
 AROUND = 0.2  # m: the way round the ball passes this much wider than the approach distance
 FACING = 0.5  # rad: heading error to the approach line accepted at the hand-over

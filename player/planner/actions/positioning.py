@@ -11,8 +11,9 @@ import math
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
-from player.planner.world_model import OWN_GOAL, WorldModel, wrap
+from player.planner.world_model import OWN_GOAL, WorldModel
 from protocol import field
+from protocol.angles import wrap
 from protocol.messages import HeadRequest
 
 #: Field pose: x, y (m), theta (rad), our field frame.
