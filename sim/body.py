@@ -90,7 +90,7 @@ class SimBody:
             step()
             self._step += 1
         if self.referee is not None:  # before sensing: the frame shows the ball where the referee put it
-            self.referee.watch(self)
+            self._follow_referee(self.referee)
         _, rotation = robot.base_pose()
         interval = (self._step - self._last_read_step) / self._hz
         self._last_read_step = self._step
@@ -185,6 +185,13 @@ class SimBody:
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
         self.close()
+
+    def _follow_referee(self, referee: Referee) -> None:
+        """Ask `referee` for its decision on the ball now and carry it out; the robot is left alone."""
+        (x, y, _), _ = self.world.ball_state()
+        placement = referee.decide(self.time, x, y)
+        if placement is not None:
+            self.place_ball(placement.x, placement.y)
 
     def _check_open(self) -> None:
         if self._closed:

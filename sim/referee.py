@@ -13,8 +13,9 @@ touches a robot) and decides, with rules of our own (SPECS.md gives the field, n
   that side's throw-in line, beside the penalty box, never in front of the goal. (The league moves
   a thrown-in ball towards the goal of the team that played it out; we do not track who touched it.)
 
-The decisions (`Referee.decide`) are pure geometry on (time, x, y); `Referee.watch` applies them to a
-SimBody. Each decision is logged at INFO on the "sim.referee" logger, with the score.
+The decisions (`Referee.decide`) are pure geometry on (time, x, y) and know no body: the SimBody that has a
+referee asks for one each camera frame and places the ball itself. Each decision is logged at INFO on the
+"sim.referee" logger, with the score.
 """
 
 from __future__ import annotations
@@ -22,12 +23,8 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from protocol import field
-
-if TYPE_CHECKING:
-    from sim.body import SimBody
 
 log = logging.getLogger("sim.referee")
 
@@ -129,14 +126,6 @@ class Referee:
             *self._out_at, px, py, self.score_text(),
         )  # fmt: skip
         return Placement(px, py, "out")
-
-    def watch(self, body: SimBody) -> Placement | None:
-        """Decide on the body's ball now and carry the decision out (SimBody.place_ball); the robot is left alone."""
-        (x, y, _), _ = body.world.ball_state()
-        placement = self.decide(body.time, x, y)
-        if placement is not None:
-            body.place_ball(placement.x, placement.y)
-        return placement
 
     def score_text(self) -> str:
         """The score, goals in each goal: "yellow goal 0 : sky-blue goal 1"."""
