@@ -6,7 +6,8 @@ with `dataclasses.replace` (the `set` command) is checked too. `load(cls, path, 
 table of a TOML file into it: an unknown key, a value of the wrong type or out of its range, a
 missing table or a file that does not parse raises ConfigError naming the file and the key. Keys
 left out take the dataclass's defaults, so a file lists only what it changes (the shipped files
-list every key, with units and ranges as comments).
+list every key, with units and ranges as comments; the range is declared here, in the field, and
+tests/test_config_files.py checks that each comment states the same).
 """
 
 from __future__ import annotations
