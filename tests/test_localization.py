@@ -20,7 +20,7 @@ from player.localization.mcl import MCLParams, MonteCarloLocalization, load_mcl_
 from player.localization.my_environment import MEParams, MyEnvironment, f_wc, f_wd, f_ws
 from player.localization.observation_model import ObservationParams, likelihoods
 from player.localization.odometry import Motion, motion_between, move_pose, move_records
-from player.localization.sloc import SLoc, SLocParams, perception_update
+from player.localization.sloc import Prm, SLoc, SLocParams, perception_update
 from player.localization.srl import SensorResettingLocalization, SRLParams, load_srl_params
 from player.localization.switch import LocalizerSwitch
 from protocol import field
@@ -279,6 +279,16 @@ def sloc_kernel(pe: tuple[float, float, float, float], percepts: Percepts, param
     lm = np.array([(*DEFAULT_MAP.positions[DEFAULT_MAP.index[p.name]], p.distance, p.bearing, p.confidence)
                    for p in percepts.objects]).reshape(-1, 5)  # fmt: skip
     return perception_update(*pe, lm, np.zeros((0, 5)), DEFAULT_MAP.segments, params.vector(), np.array(params.history))
+
+
+def test_sloc_kernel_parameters_sit_where_their_names_say():
+    params = SLocParams(weight_distance=2.5, weight_slope=0.7, pair_samples=True, line_samples=False)
+    prm = params.vector()
+    assert prm.shape == (len(Prm),) and [int(name) for name in Prm] == list(range(len(Prm)))  # one entry per name
+    assert (prm[Prm.WEIGHT_DISTANCE], prm[Prm.WEIGHT_SLOPE]) == (2.5, 0.7)
+    assert (prm[Prm.PAIR_SAMPLES], prm[Prm.LINE_SAMPLES], prm[Prm.HEADING_HISTORY]) == (1.0, 0.0, 0.0)
+    assert (prm[Prm.HALF_LENGTH], prm[Prm.HALF_WIDTH]) == (field.CARPET_LENGTH / 2, field.CARPET_WIDTH / 2)
+    assert prm[Prm.ERROR_SIGMA] == params.error_sigma and prm[Prm.ERROR_FLOOR] == params.error_floor
 
 
 def test_sloc_sample_of_one_landmark_lies_on_its_circle_nearest_the_estimate():

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from pathlib import Path
 
 import numba
@@ -46,6 +47,22 @@ from protocol.messages import Environment, LinePercepts, Particles, Percepts, Po
 
 CONFIG_PATH = CONFIG_DIR / "sloc.toml"
 HALF_LENGTH, HALF_WIDTH = field.CARPET_LENGTH / 2, field.CARPET_WIDTH / 2  # m, where the robot can be
+
+
+class Prm(IntEnum):
+    """The entries of the kernels' parameter vector `prm` (SLocParams.vector; numba kernels take one float array)."""
+
+    ERROR_SIGMA = 0  # m: f_wpu3's error scale for a landmark at 0 m (Eq. 4.30; ours a Gaussian)
+    ERROR_SIGMA_PER_METRE = 1  # m/m: its growth with the landmark's distance
+    LINE_SIGMA = 2  # m: f_wpu3's scale for a seen line's ends off the field line (our extension)
+    ERROR_FLOOR = 3  # 1: the least f_wpu3 returns (a false percept cannot zero a good sample)
+    WEIGHT_DISTANCE = 4  # m: f_wpu1 (Eq. 4.27): a percept this far weighs half its confidence
+    WEIGHT_SLOPE = 5  # m: f_wpu1: the width of that sigmoid
+    LINE_SAMPLES = 6  # 1 or 0: a pose sample per seen line (our extension)
+    HALF_LENGTH = 7  # m: the new position's |x| at most (our guard: on the carpet)
+    HALF_WIDTH = 8  # m: the new position's |y| at most
+    HEADING_HISTORY = 9  # 1 or 0: the heading, too, keeps f_HP of the previous one (not in the report)
+    PAIR_SAMPLES = 10  # 1 or 0: a triangulated sample per pair of landmarks seen (not in the report)
 
 
 @dataclass(frozen=True)
@@ -79,17 +96,27 @@ class SLocParams:
         return load(cls, path, "sloc")
 
     def vector(self) -> np.ndarray:
-        """The kernel's numeric parameters."""
-        return np.array([self.error_sigma, self.error_sigma_per_metre, self.line_sigma, self.error_floor,
-                         self.weight_distance, self.weight_slope, 1.0 if self.line_samples else 0.0,
-                         HALF_LENGTH, HALF_WIDTH, 1.0 if self.heading_history else 0.0,
-                         1.0 if self.pair_samples else 0.0])  # fmt: skip
+        """The kernel's numeric parameters, indexed by Prm."""
+        values = {
+            Prm.ERROR_SIGMA: self.error_sigma,
+            Prm.ERROR_SIGMA_PER_METRE: self.error_sigma_per_metre,
+            Prm.LINE_SIGMA: self.line_sigma,
+            Prm.ERROR_FLOOR: self.error_floor,
+            Prm.WEIGHT_DISTANCE: self.weight_distance,
+            Prm.WEIGHT_SLOPE: self.weight_slope,
+            Prm.LINE_SAMPLES: float(self.line_samples),
+            Prm.HALF_LENGTH: HALF_LENGTH,
+            Prm.HALF_WIDTH: HALF_WIDTH,
+            Prm.HEADING_HISTORY: float(self.heading_history),
+            Prm.PAIR_SAMPLES: float(self.pair_samples),
+        }
+        return np.array([values[name] for name in Prm])
 
 
 @numba.njit(cache=True, inline="always")
 def f_wpu1(confidence: float, distance: float, prm: np.ndarray) -> float:
     """The weight a percept lends its sample: its confidence, less for far percepts (a sigmoid of distance)."""
-    return confidence / (1.0 + math.exp((distance - prm[4]) / prm[5]))
+    return confidence / (1.0 + math.exp((distance - prm[Prm.WEIGHT_DISTANCE]) / prm[Prm.WEIGHT_SLOPE]))
 
 
 @numba.njit(cache=True)
@@ -97,7 +124,8 @@ def f_wpu2(
     x: float, y: float, theta: float, lm: np.ndarray, ln: np.ndarray, segs: np.ndarray, prm: np.ndarray
 ) -> float:
     """How well pose (x, y, theta) explains every landmark (and line) seen: a product of f_wpu3 (Eqs. 4.28-4.30)."""
-    s0, sk, sl, floor = prm[0], prm[1], prm[2], prm[3]
+    s0, sk = prm[Prm.ERROR_SIGMA], prm[Prm.ERROR_SIGMA_PER_METRE]
+    sl, floor = prm[Prm.LINE_SIGMA], prm[Prm.ERROR_FLOOR]
     w = 1.0
     for j in range(lm.shape[0]):
         d, a = lm[j, 2], theta + lm[j, 3]
@@ -158,7 +186,7 @@ def perception_update(
 ) -> tuple[float, float, float, float]:
     """One S-Loc perception update (Eqs. 4.15-4.38, errata 1, 7, 8): the new (x, y, theta, confidence)."""
     n, m = lm.shape[0], ln.shape[0]
-    line_samples = prm[6] > 0.5
+    line_samples = prm[Prm.LINE_SAMPLES] > 0.5
     # Sample 0: the previous estimate (Eqs. 4.15-4.20).
     w = pe_c * f_wpu2(pe_x, pe_y, pe_th, lm, ln, segs, prm)  # Eq. 4.19
     tw, sx, sy, sc = w, pe_x * w, pe_y * w, pe_c * w
@@ -175,7 +203,7 @@ def perception_update(
         sx += qx * w
         sy += qy * w
         sc += c * w
-    if prm[10] > 0.5:  # our option: a triangulated sample per pair of landmarks
+    if prm[Prm.PAIR_SAMPLES] > 0.5:  # our option: a triangulated sample per pair of landmarks
         for i in range(n):
             for j in range(i + 1, n):
                 qx, qy, _, fit = _pair_sample(lm, i, j, ln, segs, prm)
@@ -199,8 +227,8 @@ def perception_update(
     hp = history[min(n + m, history.shape[0] - 1)]  # Eq. 4.31
     x = hp * pe_x + (1.0 - hp) * sx / tw  # Eq. 4.33 (erratum 1: PE_x, not PE_y)
     y = hp * pe_y + (1.0 - hp) * sy / tw  # Eq. 4.34
-    x = min(prm[7], max(-prm[7], x))  # our guard: on the carpet
-    y = min(prm[8], max(-prm[8], y))
+    x = min(prm[Prm.HALF_LENGTH], max(-prm[Prm.HALF_LENGTH], x))  # our guard: on the carpet
+    y = min(prm[Prm.HALF_WIDTH], max(-prm[Prm.HALF_WIDTH], y))
     conf = hp * pe_c + (1.0 - hp) * sc / tw  # Eq. 4.38
     # Heading from the new position and the percepts (Eqs. 4.35-4.37, erratum 7).
     ss, cs = 0.0, 0.0
@@ -218,7 +246,7 @@ def perception_update(
     if ss == 0.0 and cs == 0.0:
         return x, y, pe_th, conf
     th = math.atan2(ss, cs)  # Eq. 4.37 (erratum 8)
-    if prm[9] > 0.5:  # our option: the heading, too, keeps hp of the previous one (on the circle)
+    if prm[Prm.HEADING_HISTORY] > 0.5:  # our option: the heading, too, keeps hp of the previous one (on the circle)
         th = pe_th + (1.0 - hp) * wrap(th - pe_th)
     return x, y, th, conf
 
