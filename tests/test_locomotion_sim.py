@@ -11,6 +11,7 @@ from player.motion.gaits import GAITS
 from player.motion.head_kinematics import camera_pose
 from player.motion.walk_params import load_walk_params
 from protocol import robot
+from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
 from sim.camera import Camera
 from station.walk_trial import WalkTrial, displacement, upright
@@ -129,5 +130,5 @@ def test_the_demo_route_walks_a_square():
         after_turn = body.ground_truth().robot
     side = displacement(start.x, start.y, start.theta, after_side.x, after_side.y, after_side.theta)
     assert 0.6 * SIDE < side.forward < 1.3 * SIDE and abs(side.turn) < 0.5
-    turned = (after_turn.theta - after_side.theta + math.pi) % (2 * math.pi) - math.pi
+    turned = wrap(after_turn.theta - after_side.theta)
     assert 0.8 < turned < 2.2, "about a quarter turn to the left"
