@@ -1,7 +1,8 @@
 """The dependency rule of DESIGN.md, checked on the source with `ast`.
 
 protocol imports no other package of ours; player and sim import only protocol (the composition root
-player/__main__.py may also import sim); nothing but station imports station. No pickle anywhere.
+player/__main__.py may also import sim); nothing but station imports station. No pickle anywhere. No import circle:
+our modules' module-level imports (those under `if TYPE_CHECKING:` too) form no loop.
 Ground truth stays out of the robot: under player/ only the composition root names it (the body's `ground_truth`,
 the `GroundTruth` message, the string "ground_truth").
 """
