@@ -1,10 +1,10 @@
 """Angle wrapping: the one definition of "the same angle, within one turn" that every package uses.
 
-`wrap` and `wrap_period` are plain Python on floats with nothing but `math.floor`, so that numba can compile
-them into its kernels as they are (player/localization/angles.py does); `wrap_array` is the same for numpy
-arrays. All three are half-open: an angle of exactly +pi comes back as -pi. Within the interval an angle comes
-back unchanged; outside it, the shift by whole turns may round the last bit (math.remainder would not, but
-numba cannot compile it).
+`wrap` and `wrap_period` are plain Python on floats, with nothing numba cannot compile, so that the localization
+kernels compile them as they are (player/localization/angles.py); `wrap_array` does the same for numpy arrays.
+The interval is half-open: exactly +pi comes back as -pi. An angle already in it comes back unchanged, bit for
+bit; one outside it is shifted by whole turns (which may round its last bit: math.remainder would not, but numba
+cannot compile it). An infinite or NaN angle has no direction: NaN.
 """
 
 from __future__ import annotations
@@ -17,16 +17,28 @@ TAU = 2.0 * math.pi
 
 
 def wrap_period(angle: float, period: float) -> float:
-    """`angle` shifted by whole periods into [-period/2, period/2)."""
-    return angle - period * math.floor(angle / period + 0.5)
+    """`angle` shifted by whole periods into [-period/2, period/2) (see the module docstring)."""
+    half = 0.5 * period
+    if -half <= angle < half:
+        return angle
+    if not math.isfinite(angle):
+        return math.nan
+    wrapped = angle - period * math.floor(angle / period + 0.5)
+    if wrapped >= half:  # the shift rounds, and next to an end of the interval that may leave it one period out
+        return wrapped - period
+    if wrapped < -half:
+        return wrapped + period
+    return wrapped
 
 
 def wrap(angle: float) -> float:
     """The angle (rad) in [-pi, pi)."""
-    # wrap_period(angle, TAU) written out: a numba kernel can only call what numba compiled, and this is compiled alone
-    return angle - TAU * math.floor(angle / TAU + 0.5)
+    return wrap_period(angle, TAU)
 
 
 def wrap_array(angles: np.ndarray) -> np.ndarray:
-    """Each angle (rad) of `angles` in [-pi, pi), as `wrap` does for one."""
-    return angles - TAU * np.floor(angles / TAU + 0.5)
+    """Each angle (rad) of `angles` in [-pi, pi), as `wrap` gives it."""
+    with np.errstate(invalid="ignore"):  # an infinite angle gives NaN, as wrap's does, without a warning
+        shifted = angles - TAU * np.floor(angles / TAU + 0.5)
+    shifted = np.where(shifted >= math.pi, shifted - TAU, np.where(shifted < -math.pi, shifted + TAU, shifted))
+    return np.where((-math.pi <= angles) & (angles < math.pi), angles, shifted)

@@ -10,4 +10,9 @@ import numba
 from protocol import angles
 
 wrap_period = numba.njit(cache=True, inline="always")(angles.wrap_period)
-wrap = numba.njit(cache=True, inline="always")(angles.wrap)
+
+
+@numba.njit(cache=True, inline="always")
+def wrap(angle: float) -> float:
+    """The angle (rad) in [-pi, pi): protocol.angles.wrap, whose Python body calls the Python wrap_period."""
+    return wrap_period(angle, angles.TAU)
