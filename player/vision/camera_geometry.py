@@ -22,6 +22,7 @@ OpenGL projection), so the focal length is (H/2)/tan(FOV_V/2), about 192.6 px.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -191,6 +192,17 @@ def _chain(
     return out
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _direction(rotation: np.ndarray, u: float, v: float) -> tuple[float, float, float]:  # pragma: no cover
+    """Direction (robot frame, not unit) of the ray through image point (u, v)."""
+    a, b = -(u - CX) / FOCAL, -(v - CY) / FOCAL  # camera axes: (1, a, b) = forward, left, up
+    return (
+        rotation[0, 0] + rotation[0, 1] * a + rotation[0, 2] * b,
+        rotation[1, 0] + rotation[1, 1] * a + rotation[1, 2] * b,
+        rotation[2, 0] + rotation[2, 1] * a + rotation[2, 2] * b,
+    )
+
+
 @numba.njit(cache=True, nogil=True)
 def _ground(
     position: np.ndarray, rotation: np.ndarray, uv: np.ndarray, z: float, max_distance: float
@@ -199,15 +211,14 @@ def _ground(
     out = np.empty((uv.shape[0], 2))
     drop = position[2] - z
     for i in range(uv.shape[0]):
-        a, b = -(uv[i, 0] - CX) / FOCAL, -(uv[i, 1] - CY) / FOCAL  # camera axes: (1, a, b) = forward, left, up
-        dz = rotation[2, 0] + rotation[2, 1] * a + rotation[2, 2] * b
+        dx, dy, dz = _direction(rotation, uv[i, 0], uv[i, 1])
         out[i, 0] = np.nan
         out[i, 1] = np.nan
         if dz >= -1e-9:
             continue  # at or above the horizon
         t = drop / -dz
-        x = position[0] + t * (rotation[0, 0] + rotation[0, 1] * a + rotation[0, 2] * b)
-        y = position[1] + t * (rotation[1, 0] + rotation[1, 1] * a + rotation[1, 2] * b)
+        x = position[0] + t * dx
+        y = position[1] + t * dy
         if math.hypot(x, y) <= max_distance:
             out[i, 0] = x
             out[i, 1] = y
@@ -229,6 +240,30 @@ def _pixels(position: np.ndarray, rotation: np.ndarray, points: np.ndarray) -> n
         else:
             out[i, 0] = CX - FOCAL * left / f
             out[i, 1] = CY - FOCAL * up / f
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _rays(rotation: np.ndarray, uv: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """Unit directions (N x 3, robot frame) of the rays through image points uv (N x 2)."""
+    out = np.empty((uv.shape[0], 3))
+    for i in range(uv.shape[0]):
+        x, y, z = _direction(rotation, uv[i, 0], uv[i, 1])
+        norm = math.sqrt(x * x + y * y + z * z)
+        out[i, 0], out[i, 1], out[i, 2] = x / norm, y / norm, z / norm
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _turn(uv: np.ndarray, angle: float) -> np.ndarray:  # pragma: no cover - compiled
+    """Image points (N x 2) rotated by `angle` about the image centre (in image axes, u right, v down, a turn
+    by a > 0 looks clockwise)."""
+    c, s = math.cos(angle), math.sin(angle)
+    out = np.empty_like(uv)
+    for i in range(uv.shape[0]):
+        pu, pv = uv[i, 0] - CX, uv[i, 1] - CY
+        out[i, 0] = (c * pu - s * pv) + CX
+        out[i, 1] = (s * pu + c * pv) + CY
     return out
 
 
@@ -256,15 +291,11 @@ class CameraPose:
 
     def ray(self, u: float, v: float) -> np.ndarray:
         """Unit direction (robot frame) of the ray through image point (u, v)."""
-        d = self.rotation @ np.array([1.0, -(u - CX) / FOCAL, -(v - CY) / FOCAL])
-        return d / np.linalg.norm(d)
+        return _rays(self.rotation, np.array([[u, v]], dtype=np.float64))[0]
 
     def rays(self, uv: np.ndarray) -> np.ndarray:
         """Unit directions (N x 3, robot frame) of the rays through image points `uv` (N x 2)."""
-        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
-        cam = np.stack([np.ones(len(uv)), -(uv[:, 0] - CX) / FOCAL, -(uv[:, 1] - CY) / FOCAL], axis=1)
-        d = cam @ self.rotation.T
-        return d / np.linalg.norm(d, axis=1, keepdims=True)
+        return _rays(self.rotation, np.asarray(uv, dtype=np.float64).reshape(-1, 2))
 
     def ground_point(self, u: float, v: float, z: float = 0.0, max_distance: float = math.inf) -> np.ndarray | None:
         """Where the ray through (u, v) meets the plane at height `z` (m): (x, y) robot frame, or None.
@@ -288,30 +319,23 @@ class CameraPose:
         """Image points (N x 2) of robot-frame points (N x 3); NaN rows for points behind the camera."""
         return _pixels(self.position, self.rotation, np.asarray(points, dtype=np.float64).reshape(-1, 3))
 
-    @property
+    @functools.cached_property
     def image_roll(self) -> float:
         """rad, angle from the image's up (-v) to the world's up as seen in the image, positive towards +u.
 
         Rotating image points by -image_roll about the image centre (`level`) makes world verticals
         vertical (report Sec. 3.4.1: regions are rotated by the head pose, not the whole image).
         """
-        up = self.rotation.T @ np.array([0.0, 0.0, 1.0])  # world up in camera axes (forward, left, up)
+        up = self.rotation[2]  # world up in camera axes (forward, left, up): rotation.T @ (0, 0, 1)
         return math.atan2(-up[1], up[2])
 
     def level(self, uv: np.ndarray) -> np.ndarray:
         """Image points (N x 2) rotated about the image centre so that world up points to -v."""
-        a = -self.image_roll
-        c, s = math.cos(a), math.sin(a)
-        p = np.asarray(uv, dtype=np.float64).reshape(-1, 2) - (CX, CY)
-        # Rotating a vector by a, in image axes (u right, v down), is a clockwise-looking turn for a > 0.
-        return np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]], axis=1) + (CX, CY)
+        return _turn(np.asarray(uv, dtype=np.float64).reshape(-1, 2), -self.image_roll)
 
     def unlevel(self, uv: np.ndarray) -> np.ndarray:
         """The inverse of `level`: levelled image points back to image points."""
-        a = self.image_roll
-        c, s = math.cos(a), math.sin(a)
-        p = np.asarray(uv, dtype=np.float64).reshape(-1, 2) - (CX, CY)
-        return np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]], axis=1) + (CX, CY)
+        return _turn(np.asarray(uv, dtype=np.float64).reshape(-1, 2), self.image_roll)
 
     def horizon_v(self, u: float) -> float:
         """Image row v where the horizon (rays parallel to the ground) crosses column u (inf if it does not)."""

@@ -26,10 +26,11 @@ from player.vision.objects import FieldRegion, Levelled, ObjectConfig, egocentri
 from protocol import field as pitch
 from protocol.messages import Percept, Regions
 
-GOAL_COLOURS: dict[int, str] = {int(Colour.YELLOW): pitch.YELLOW, int(Colour.SKYBLUE): pitch.SKYBLUE}
+YELLOW, SKYBLUE, PINK = int(Colour.YELLOW), int(Colour.SKYBLUE), int(Colour.PINK)
+GOAL_COLOURS: dict[int, str] = {YELLOW: pitch.YELLOW, SKYBLUE: pitch.SKYBLUE}
 #: Beacon name by (lower band colour, upper band colour), from protocol.field.BEACONS (bands bottom to top).
 BEACON_BY_BANDS: dict[tuple[str, str], pitch.Beacon] = {(b.bands[1], b.bands[2]): b for b in pitch.BEACONS}
-COLOUR_NAMES: dict[int, str] = {**GOAL_COLOURS, int(Colour.PINK): pitch.PINK}
+COLOUR_NAMES: dict[int, str] = {**GOAL_COLOURS, PINK: pitch.PINK}
 GOAL_TOP = pitch.GOAL_HEIGHT + pitch.GOAL_WALL  # m, top of the bar over the mouth
 
 
@@ -46,25 +47,30 @@ class LandmarkCandidate:
     factors: dict[str, float] = field(default_factory=dict)
 
 
-def _box(regions: Regions, ids: tuple[int, ...]) -> tuple[float, float, float, float]:
-    b = regions.box[list(ids)]
-    return float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()), float(b[:, 3].max())
+def goal_coloured(colour: np.ndarray) -> np.ndarray:
+    """Which of the regions' colours are a goal's (yellow or sky-blue), as a mask."""
+    return (colour == YELLOW) | (colour == SKYBLUE)
 
 
-def _cut(regions: Regions, i: int, shape: tuple[int, int]) -> tuple[bool, bool]:
-    """Whether region i touches the image's top or bottom border, and its left or right border."""
-    u0, v0, u1, v1 = regions.box[i]
-    return bool(v0 == 0 or v1 == shape[0] - 1), bool(u0 == 0 or u1 == shape[1] - 1)
+def _box(boxes: list[list[int]], ids: tuple[int, ...]) -> tuple[float, float, float, float]:
+    """The box (u0, v0, u1, v1) around the boxes (regions' box rows, as lists) of regions `ids`."""
+    b = [boxes[i] for i in ids]
+    return (float(min(r[0] for r in b)), float(min(r[1] for r in b)), float(max(r[2] for r in b)),
+            float(max(r[3] for r in b)))  # fmt: skip
 
 
-def _vertical_distance(pose: CameraPose, top: np.ndarray, bottom: np.ndarray, height: float) -> tuple[float, float]:
+def _cut(box: list[int], shape: tuple[int, int]) -> tuple[bool, bool]:
+    """Whether a region's box touches the image's top or bottom border, and its left or right border."""
+    u0, v0, u1, v1 = box
+    return v0 == 0 or v1 == shape[0] - 1, u0 == 0 or u1 == shape[1] - 1
+
+
+def _vertical_distance(pose: CameraPose, ends: np.ndarray, height: float) -> tuple[float, float]:
     """Horizontal distance (m) from the camera, and direction (rad, robot frame), of a vertical segment
-    of `height` m seen from image point `bottom` to `top`."""
-    rays = pose.rays(np.stack([top, bottom]))
-    flat = np.hypot(rays[:, 0], rays[:, 1])
-    tan_top, tan_bottom = rays[0, 2] / flat[0], rays[1, 2] / flat[1]
-    spread = tan_top - tan_bottom
-    bearing = math.atan2(rays[0, 1] + rays[1, 1], rays[0, 0] + rays[1, 0])
+    of `height` m seen from image point ends[1] (bottom) to ends[0] (top)."""
+    (x0, y0, z0), (x1, y1, z1) = pose.rays(ends).tolist()
+    spread = z0 / math.hypot(x0, y0) - z1 / math.hypot(x1, y1)  # tan of the top's elevation - the bottom's
+    bearing = math.atan2(y0 + y1, x0 + x1)
     return (height / spread if spread > 1e-6 else math.inf), bearing
 
 
@@ -73,62 +79,63 @@ def beacon_candidates(
 ) -> list[LandmarkCandidate]:
     """Phases 1 and 2 for every pink region paired with a goal-coloured one."""
     big = regions.area >= config.beacon_min_area
-    pinks = np.flatnonzero((regions.colour == Colour.PINK) & big)
-    others = np.flatnonzero(np.isin(regions.colour, list(GOAL_COLOURS)) & big)
+    pinks = np.flatnonzero((regions.colour == PINK) & big).tolist()
+    others = np.flatnonzero(goal_coloured(regions.colour) & big).tolist()
+    if not pinks or not others:
+        return []
+    # Python numbers: the pairs read them one at a time, which is slow on numpy arrays.
+    low, high, boxes, colours = (a.tolist() for a in (levelled.low, levelled.high, regions.box, regions.colour))
     out = []
     for p in pinks:
         for c in others:
-            lo_u = max(levelled.low[p, 0], levelled.low[c, 0])
-            hi_u = min(levelled.high[p, 0], levelled.high[c, 0])
-            width_p = levelled.high[p, 0] - levelled.low[p, 0]
-            width_c = levelled.high[c, 0] - levelled.low[c, 0]
+            lo_u = max(low[p][0], low[c][0])
+            hi_u = min(high[p][0], high[c][0])
+            width_p = high[p][0] - low[p][0]
+            width_c = high[c][0] - low[c][0]
             # Phase 1: one above the other, overlapping in u, touching (small gap) in v.
             if hi_u - lo_u < 0.5 * min(width_p, width_c):
                 continue
-            upper, lower = (p, c) if levelled.low[p, 1] < levelled.low[c, 1] else (c, p)
-            gap = levelled.low[lower, 1] - levelled.high[upper, 1]
-            h_up = levelled.high[upper, 1] - levelled.low[upper, 1]
-            h_low = levelled.high[lower, 1] - levelled.low[lower, 1]
+            upper, lower = (p, c) if low[p][1] < low[c][1] else (c, p)
+            gap = low[lower][1] - high[upper][1]
+            h_up = high[upper][1] - low[upper][1]
+            h_low = high[lower][1] - low[lower][1]
             if gap > 0.5 * max(h_up, h_low) + 2.0 or gap < -0.5 * min(h_up, h_low) - 2.0:
                 continue
-            beacon = BEACON_BY_BANDS.get(
-                (COLOUR_NAMES[int(regions.colour[lower])], COLOUR_NAMES[int(regions.colour[upper])])
-            )
+            beacon = BEACON_BY_BANDS.get((COLOUR_NAMES[colours[lower]], COLOUR_NAMES[colours[upper]]))
             if beacon is None:
                 continue
             # Distance from the bands' height, using the bands the image border does not cut.
-            cut_up, cut_low = _cut(regions, upper, shape)[0], _cut(regions, lower, shape)[0]
+            cut_up, cut_low = _cut(boxes[upper], shape)[0], _cut(boxes[lower], shape)[0]
             centre_u = (lo_u + hi_u) / 2
             if not cut_up and not cut_low:
-                top_v, bottom_v, height = levelled.low[upper, 1], levelled.high[lower, 1], 2 * pitch.BEACON_BAND_HEIGHT
+                top_v, bottom_v, height = low[upper][1], high[lower][1], 2 * pitch.BEACON_BAND_HEIGHT
             elif not cut_low:
-                top_v, bottom_v, height = levelled.low[lower, 1], levelled.high[lower, 1], pitch.BEACON_BAND_HEIGHT
+                top_v, bottom_v, height = low[lower][1], high[lower][1], pitch.BEACON_BAND_HEIGHT
             elif not cut_up:
-                top_v, bottom_v, height = levelled.low[upper, 1], levelled.high[upper, 1], pitch.BEACON_BAND_HEIGHT
+                top_v, bottom_v, height = low[upper][1], high[upper][1], pitch.BEACON_BAND_HEIGHT
             else:
                 continue
             ends = pose.unlevel(np.array([[centre_u, top_v - 0.5], [centre_u, bottom_v + 0.5]]))
-            distance, bearing = _vertical_distance(pose, ends[0], ends[1], height)
+            distance, bearing = _vertical_distance(pose, ends, height)
             distance += pitch.BEACON_RADIUS  # the segment is on the cylinder's near side; the beacon is its axis
             if not distance < config.max_distance:
                 continue
             # Phase 2: alignment, equal widths and heights, and the width expected at that distance.
             factors = {
-                "aligned": max(0.0, 1.0 - abs((levelled.low[p, 0] + levelled.high[p, 0]) / 2 - (levelled.low[c, 0]
-                               + levelled.high[c, 0]) / 2) / max(1.0, min(width_p, width_c))),
+                "aligned": max(0.0, 1.0 - abs((low[p][0] + high[p][0]) / 2 - (low[c][0] + high[c][0]) / 2)
+                               / max(1.0, min(width_p, width_c))),
                 "widths": min(width_p, width_c) / max(width_p, width_c, 1e-9),
                 "gap": max(0.0, 1.0 - abs(gap) / max(2.0, 0.5 * max(h_up, h_low))),
             }  # fmt: skip
             if not (cut_up or cut_low):
                 factors["heights"] = min(h_up, h_low) / max(h_up, h_low, 1e-9)
-            if not _cut(regions, p, shape)[1] and not _cut(regions, c, shape)[1]:
+            if not _cut(boxes[p], shape)[1] and not _cut(boxes[c], shape)[1]:
                 expected_width = 2 * pitch.BEACON_RADIUS * FOCAL / max(distance - pitch.BEACON_RADIUS, 1e-3)
                 factors["size"] = size_factor(max(width_p, width_c) + 1.0, expected_width, config.size_tolerance)
-            probability = float(np.prod(list(factors.values())))
             point = pose.position[:2] + distance * np.array([math.cos(bearing), math.sin(bearing)])  # from the camera
             out.append(
-                LandmarkCandidate("beacon", beacon.name, (int(upper), int(lower)), point, probability,
-                                  _box(regions, (int(upper), int(lower))), factors)
+                LandmarkCandidate("beacon", beacon.name, (upper, lower), point, math.prod(factors.values()),
+                                  _box(boxes, (upper, lower)), factors)
             )  # fmt: skip
     return out
 
@@ -143,47 +150,49 @@ def goal_candidates(
     config: ObjectConfig,
 ) -> list[LandmarkCandidate]:
     """Phases 1 and 2 for every yellow or sky-blue region not taken by a beacon."""
+    wanted = np.flatnonzero(goal_coloured(regions.colour) & (regions.area >= config.goal_min_area)).tolist()
+    wanted = [i for i in wanted if i not in used]
+    if not wanted:
+        return []
+    low, high, boxes = levelled.low.tolist(), levelled.high.tolist(), regions.box.tolist()  # Python numbers
     out = []
-    for i in np.flatnonzero(np.isin(regions.colour, list(GOAL_COLOURS)) & (regions.area >= config.goal_min_area)):
-        if int(i) in used:
-            continue
+    for i in wanted:
         colour = GOAL_COLOURS[int(regions.colour[i])]
-        bottom, top = float(levelled.high[i, 1]), float(levelled.low[i, 1])
-        mid_u = float(levelled.low[i, 0] + levelled.high[i, 0]) / 2
-        cut_v, cut_u = _cut(regions, int(i), shape)
+        bottom, top = high[i][1], low[i][1]
+        mid_u = (low[i][0] + high[i][0]) / 2
+        cut_v, cut_u = _cut(boxes[i], shape)
         # Phase 1: the lower edge is on the field, and its ends project onto the ground.
         if not on_field(bottom, mid_u, region, config.goal_field_margin):
             continue
         corners = levelled.corners[i]
-        ends = np.stack([corners[np.argmin(corners[:, 0] - corners[:, 1])], corners[np.argmax(corners.sum(axis=1))]])
-        ends[:, 1] += 0.5  # the pixels' lower edge
-        feet = pose.ground_points(pose.unlevel(ends), 0.0, config.max_distance)
-        if np.isnan(feet).any():
+        left, right = corners[np.argmin(corners[:, 0] - corners[:, 1])], corners[np.argmax(corners.sum(axis=1))]
+        # The lower left and right ends and the middle column's foot (the pixels' lower edges), its top.
+        points = pose.unlevel(
+            np.array([[left[0], left[1] + 0.5], [right[0], right[1] + 0.5], [mid_u, bottom + 0.5], [mid_u, top - 0.5]])
+        )
+        feet = pose.ground_points(points[:3], 0.0, config.max_distance)
+        if np.isnan(feet[:2]).any():
             continue
-        ground = feet.mean(axis=0)  # between the lower left and lower right ends: about the goal's middle
-        distance, bearing = egocentric(ground)
-        foot = pose.unlevel(np.array([[mid_u, bottom + 0.5]]))[0]
+        ground = (feet[0] + feet[1]) / 2  # between the lower left and lower right ends: about the goal's middle
         # Phase 2: the height expected at that distance (unless cut), the fill of the octagon, the aspect.
         factors: dict[str, float] = {}
-        mid_ground = pose.ground_point(float(foot[0]), float(foot[1]), 0.0, config.max_distance)
-        if not cut_v and mid_ground is not None:
+        if not cut_v and not np.isnan(feet[2, 0]):
             # The height seen in the middle column against the distance of its foot, both from the camera.
-            top_px = pose.unlevel(np.array([[mid_u, top - 0.5]]))[0]
-            seen, _ = _vertical_distance(pose, top_px, foot, GOAL_TOP)
-            factors["size"] = size_factor(
-                seen, float(np.hypot(*(mid_ground - pose.position[:2]))), config.size_tolerance
-            )
-        width = float(levelled.high[i, 0] - levelled.low[i, 0]) + 1.0
+            seen, _ = _vertical_distance(pose, points[[3, 2]], GOAL_TOP)
+            far = math.hypot(feet[2, 0] - pose.position[0], feet[2, 1] - pose.position[1])
+            factors["size"] = size_factor(seen, far, config.size_tolerance)
+        width = high[i][0] - low[i][0] + 1.0
         height = bottom - top + 1.0
-        u0, v0, u1, v1 = (int(b) for b in regions.box[i])  # int16 in the message: the product would overflow
+        u0, v0, u1, v1 = boxes[i]
         box_area = float((u1 - u0 + 1) * (v1 - v0 + 1))
         factors["fill"] = min(1.0, float(regions.area[i]) / box_area / 0.35)
         if cut_u:
             factors["cut"] = 0.7  # part of the goal is outside the image: its middle is a guess
         else:
             factors["aspect"] = min(1.0, width / height / 0.8)  # 0.84 m wide by 0.32 m high; less when oblique
-        probability = float(np.prod(list(factors.values())))
-        out.append(LandmarkCandidate("goal", colour, (int(i),), ground, probability, _box(regions, (int(i),)), factors))
+        out.append(
+            LandmarkCandidate("goal", colour, (i,), ground, math.prod(factors.values()), _box(boxes, (i,)), factors)
+        )
     return out
 
 

@@ -29,7 +29,7 @@ from player.config_file import check, integer, number
 from player.vision.ball import Circle, ball_circle
 from player.vision.camera_geometry import FOCAL, CameraPose
 from player.vision.colours import Colour
-from player.vision.regions import octagon_vertices
+from player.vision.regions import octagons
 from protocol import field as pitch
 from protocol.messages import Percept, Regions
 
@@ -69,8 +69,7 @@ def level_regions(regions: Regions, pose: CameraPose) -> Levelled:
     if n == 0:
         empty = np.zeros((0, 2))
         return Levelled(np.zeros((0, 8, 2)), empty, empty)
-    corners = np.stack([octagon_vertices(b, d) for b, d in zip(regions.box, regions.diagonals)])
-    levelled = pose.level(corners.reshape(-1, 2)).reshape(n, 8, 2)
+    levelled = pose.level(octagons(regions.box, regions.diagonals).reshape(-1, 2)).reshape(n, 8, 2)
     return Levelled(levelled, levelled.min(axis=1), levelled.max(axis=1))
 
 

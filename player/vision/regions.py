@@ -391,17 +391,27 @@ def octagon_vertices(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:
     The octagon is the intersection of the box u0 <= u <= u1, v0 <= v <= v1 with the bands
     s0 <= u + v <= s1 and d0 <= u - v <= d1 (some corners coincide when a cut is inactive).
     """
-    u0, v0, u1, v1 = (float(x) for x in box)
-    s0, s1, d0, d1 = (float(x) for x in diagonals)
-    return np.array(
-        [
-            (max(u0, s0 - v0), v0),  # top edge, left end (cut by u + v >= s0)
-            (min(u1, d1 + v0), v0),  # top edge, right end (u - v <= d1)
-            (u1, max(v0, u1 - d1)),  # right edge
-            (u1, min(v1, s1 - u1)),  # (u + v <= s1)
-            (min(u1, s1 - v1), v1),  # bottom edge, right end
-            (max(u0, d0 + v1), v1),  # bottom edge, left end (u - v >= d0)
-            (u0, min(v1, u0 - d0)),  # left edge
-            (u0, max(v0, s0 - u0)),
-        ]
-    )
+    return octagons(np.reshape(box, (1, 4)), np.reshape(diagonals, (1, 4)))[0]
+
+
+def octagons(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:
+    """octagon_vertices of N regions at once: N x 8 x 2 from boxes and diagonals (N x 4 each, Regions' columns)."""
+    return _octagons(np.asarray(box, np.float64), np.asarray(diagonals, np.float64))
+
+
+@numba.njit(cache=True, nogil=True)
+def _octagons(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    out = np.empty((box.shape[0], 8, 2))
+    for i in range(box.shape[0]):
+        u0, v0, u1, v1 = box[i, 0], box[i, 1], box[i, 2], box[i, 3]
+        s0, s1, d0, d1 = diagonals[i, 0], diagonals[i, 1], diagonals[i, 2], diagonals[i, 3]
+        c = out[i]
+        c[0, 0], c[0, 1] = max(u0, s0 - v0), v0  # top edge, left end (cut by u + v >= s0)
+        c[1, 0], c[1, 1] = min(u1, d1 + v0), v0  # top edge, right end (u - v <= d1)
+        c[2, 0], c[2, 1] = u1, max(v0, u1 - d1)  # right edge
+        c[3, 0], c[3, 1] = u1, min(v1, s1 - u1)  # (u + v <= s1)
+        c[4, 0], c[4, 1] = min(u1, s1 - v1), v1  # bottom edge, right end
+        c[5, 0], c[5, 1] = max(u0, d0 + v1), v1  # bottom edge, left end (u - v >= d0)
+        c[6, 0], c[6, 1] = u0, min(v1, u0 - d0)  # left edge
+        c[7, 0], c[7, 1] = u0, max(v0, s0 - u0)
+    return out
