@@ -227,6 +227,18 @@ def segment(
 
 
 @numba.njit(cache=True, nogil=True)
+def segments(
+    points: np.ndarray, n: int, lines: np.ndarray, tolerance: float, window: float, max_gap: float
+) -> np.ndarray:  # pragma: no cover - compiled
+    """`segment` of each line (rows theta, rho, ...) in turn, each marking its points used: rows (t0, t1, points)."""
+    used = np.zeros(n, np.bool_)
+    out = np.empty((lines.shape[0], 3))
+    for i in range(lines.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = segment(points, n, used, lines[i, 0], lines[i, 1], tolerance, window, max_gap)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def centre_offset(
     classified: np.ndarray, theta: float, rho: float, t0: float, t1: float, samples: int, max_width: int
 ) -> tuple[float, float, float]:  # pragma: no cover - compiled
@@ -318,12 +330,11 @@ class LineDetector:
         hough(self._points, n, self._cos, self._sin, cfg.rho_step, self._window, self._acc)
         k = peaks(self._acc, cfg.min_votes, cfg.min_neighbourhood_votes, cfg.rho_step, self._peaks)
         found = self._peaks[:k]
-        order = np.argsort(-found[:, 2], kind="stable")[: cfg.max_lines]
-        lines = []
-        used = np.zeros(n, np.bool_)
+        strongest = found[np.argsort(-found[:, 2], kind="stable")[: cfg.max_lines]]
         window = cfg.vote_window + math.pi / cfg.theta_bins
-        for theta, rho, votes in found[order]:
-            t0, t1, support = segment(self._points, n, used, theta, rho, cfg.point_tolerance, window, cfg.max_gap)
+        spans = segments(self._points, n, strongest, cfg.point_tolerance, window, cfg.max_gap)
+        lines = []
+        for (theta, rho, votes), (t0, t1, support) in zip(strongest.tolist(), spans.tolist()):
             if t1 - t0 < cfg.min_length or support < cfg.min_votes or support < cfg.min_density * (t1 - t0):
                 continue
             shift, line_width, too_wide = centre_offset(
@@ -350,41 +361,40 @@ class LineDetector:
     def to_ground(self, line: ImageLine, pose: CameraPose) -> LinePercept | None:
         """Steps 7-8: the image segment on the ground (robot frame), or None if it is not a field line there."""
         cfg = self.config
-        a, b = np.array(line.start), np.array(line.end)
-        mid = (a + b) / 2
-        direction = (b - a) / max(1e-9, float(np.hypot(*(b - a))))
-        across = np.array([-direction[1], direction[0]])
-        ground = pose.ground_points(np.stack([a, b, mid - across, mid + across]), 0.0, cfg.max_distance)
+        (au, av), (bu, bv) = line.start, line.end
+        length_px = max(1e-9, math.hypot(bu - au, bv - av))
+        across_u, across_v = -((bv - av) / length_px), (bu - au) / length_px  # unit normal to the segment
+        mid_u, mid_v = (au + bu) / 2, (av + bv) / 2
+        beside = [[mid_u - across_u, mid_v - across_v], [mid_u + across_u, mid_v + across_v]]
+        ground = pose.ground_points(np.array([line.start, line.end, *beside]), 0.0, cfg.max_distance)
+        a, b = line.start, line.end
         if np.isnan(ground[:2]).any():  # an end beyond max_distance or the horizon: keep the part within
-            a, b = _clip_to_ground(a, b, pose, cfg.max_distance)
+            a, b = _clip_to_ground(np.array(a), np.array(b), pose, cfg.max_distance)
             if a is None or b is None:
                 return None
             ground[:2] = pose.ground_points(np.stack([a, b]), 0.0, cfg.max_distance)
-        if not np.isnan(ground[2:]).any():
+        (x0, y0), (x1, y1), (xl, yl), (xr, yr) = ground.tolist()
+        if not math.isnan(xl) and not math.isnan(xr):
             # The apparent width of a field line (LINE_WIDTH) across the segment's middle, in px. The
             # ground distance across the image normal overstates the distance across an obliquely seen
             # line, which only makes the test more lenient.
-            metres_per_px = float(np.hypot(*(ground[3] - ground[2]))) / 2.0
+            metres_per_px = math.hypot(xr - xl, yr - yl) / 2.0
             expected = field.LINE_WIDTH / max(metres_per_px, 1e-9)
             if line.width > cfg.width_factor * expected + 2.0:
                 return None  # too wide for a field line here (a beacon's white pole, say)
-        p0, p1 = ground[0], ground[1]
-        if np.hypot(*p0) > np.hypot(*p1):
-            p0, p1, a, b = p1, p0, b, a
-        step = p1 - p0
-        length = float(np.hypot(*step))
+        if math.hypot(x0, y0) > math.hypot(x1, y1):
+            x0, y0, x1, y1, a, b = x1, y1, x0, y0, b, a
+        length = math.hypot(x1 - x0, y1 - y0)
         if length < max(cfg.min_ground_length, 1e-6):
             return None  # a short piece (a corner's or the circle's) gives no reliable direction
-        normal = np.array([-step[1], step[0]]) / length
-        distance = float(normal @ p0)
+        normal_x, normal_y = -(y1 - y0) / length, (x1 - x0) / length
+        distance = normal_x * x0 + normal_y * y0
         if distance < 0:
-            normal, distance = -normal, -distance
+            normal_x, normal_y, distance = -normal_x, -normal_y, -distance
         confidence = min(1.0, line.points / (4.0 * cfg.min_votes)) * min(1.0, length / 0.3)
         return LinePercept(
-            x0=float(p0[0]), y0=float(p0[1]), x1=float(p1[0]), y1=float(p1[1]),
-            distance=distance, angle=math.atan2(normal[1], normal[0]),
-            image=(float(a[0]), float(a[1]), float(b[0]), float(b[1])),
-            votes=line.votes, confidence=float(confidence),
+            x0=x0, y0=y0, x1=x1, y1=y1, distance=distance, angle=math.atan2(normal_y, normal_x),
+            image=(float(a[0]), float(a[1]), float(b[0]), float(b[1])), votes=line.votes, confidence=float(confidence),
         )  # fmt: skip
 
 

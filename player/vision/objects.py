@@ -23,16 +23,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from player.config_file import check, integer, number
-from player.vision.ball import Circle, ball_circle
+from player.vision.ball import ORANGE, Circle, ball_circle
 from player.vision.camera_geometry import FOCAL, CameraPose
 from player.vision.colours import Colour
 from player.vision.regions import octagons
 from protocol import field as pitch
 from protocol.messages import Percept, Regions
 
+GREEN = int(Colour.GREEN)  # (numpy compares arrays with an int much faster than with an IntEnum)
 
 @dataclass(frozen=True)
 class ObjectConfig:
@@ -69,8 +71,21 @@ def level_regions(regions: Regions, pose: CameraPose) -> Levelled:
     if n == 0:
         empty = np.zeros((0, 2))
         return Levelled(np.zeros((0, 8, 2)), empty, empty)
-    levelled = pose.level(octagons(regions.box, regions.diagonals).reshape(-1, 2)).reshape(n, 8, 2)
-    return Levelled(levelled, levelled.min(axis=1), levelled.max(axis=1))
+    corners = pose.level(octagons(regions.box, regions.diagonals).reshape(-1, 2)).reshape(n, 8, 2)
+    return Levelled(corners, *_extents(corners))
+
+
+@numba.njit(cache=True, nogil=True)
+def _extents(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The smallest and the largest u and v (N x 2 each) of N polygons' corners (N x K x 2)."""
+    low, high = np.empty((corners.shape[0], 2)), np.empty((corners.shape[0], 2))
+    for i in range(corners.shape[0]):
+        for j in range(2):
+            low[i, j] = high[i, j] = corners[i, 0, j]
+            for k in range(1, corners.shape[1]):
+                low[i, j] = min(low[i, j], corners[i, k, j])
+                high[i, j] = max(high[i, j], corners[i, k, j])
+    return low, high
 
 
 @dataclass(frozen=True)
@@ -84,7 +99,7 @@ class FieldRegion:
 
 def field_region(regions: Regions, levelled: Levelled, config: ObjectConfig) -> FieldRegion | None:
     """Merge the green regions of at least field_min_area into one field region."""
-    green = (regions.colour == Colour.GREEN) & (regions.area >= config.field_min_area)
+    green = (regions.colour == GREEN) & (regions.area >= config.field_min_area)
     if not green.any():
         return None
     return FieldRegion(
@@ -158,7 +173,7 @@ def ball_candidates(
 ) -> list[BallCandidate]:
     """Phases 1 and 2 for every orange region."""
     out = []
-    for i in np.flatnonzero((regions.colour == Colour.ORANGE) & (regions.area >= config.ball_min_area)):
+    for i in np.flatnonzero((regions.colour == ORANGE) & (regions.area >= config.ball_min_area)).tolist():
         box = regions.box[i]
         circle = ball_circle(classified, box, int(regions.area[i]), regions.centroid[i])
         if circle is None or circle.radius <= 0:
@@ -181,8 +196,8 @@ def ball_candidates(
             factors["fill"] = min(1.0, float(regions.area[i]) / (math.pi * ((w + h) / 4) ** 2) / 0.7)
         if math.isfinite(by_ground):
             factors["size"] = size_factor(by_size, by_ground, config.size_tolerance)
-        probability = float(np.prod(list(factors.values()))) if factors else 0.5
-        out.append(BallCandidate(int(i), circle, centre, probability, factors))
+        probability = math.prod(factors.values()) if factors else 0.5
+        out.append(BallCandidate(i, circle, centre, probability, factors))
     return out
 
 
