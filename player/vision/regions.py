@@ -144,7 +144,6 @@ HIGHS = np.uint64(0x8080808080808080)  # the top bit of every byte
 @numba.njit(cache=True, nogil=True)
 def _grow(
     image: np.ndarray,
-    words: np.ndarray,
     wanted: np.ndarray,
     min_area: np.ndarray,
     rows: np.ndarray,
@@ -154,7 +153,7 @@ def _grow(
 ) -> np.ndarray:  # pragma: no cover - compiled
     """The one pass, the merge and the filter; returns the raw region rows (see AREA ... COLOUR).
 
-    `words` is the image seen as 64-bit words of 8 pixels (the width is a multiple of 8: RegionFinder
+    The pass reads the image as 64-bit words of 8 pixels too (the width is a multiple of 8: RegionFinder
     pads). `rows` holds the labels of the row above and of this row; `word_labels` the label shared
     by all 8 pixels of a word of those rows, or -1 where they differ (then `rows` has them).
     Where 8 pixels share the colour of their left neighbour, and the 8 above are either all that
@@ -162,6 +161,7 @@ def _grow(
     with no note: the pass then labels the 8 at once (the same labelling, fewer steps).
     """
     height, width = image.shape
+    words = image.view(np.uint64)  # (here: one array fewer to pass costs less per call)
     n_words = width >> 3
     init_stats(stats, 0, 0)
     count = 1  # labels given; label 0 is "none" (unwanted colours)
@@ -192,22 +192,23 @@ def _grow(
                     word_labels[here, w] = span_label
                     w += 1
             else:
+                # A word above labelled span_label (not 0) is all of span_label's colour, left_colour: the
+                # label test is the colour test too.
                 while (
                     w + 1 < n_words
-                    and words[v, w] == same
-                    and words[v, w + 1] == same
-                    and words[vu, w] == same
-                    and words[vu, w + 1] == same
                     and word_labels[above, w] == span_label
                     and word_labels[above, w + 1] == span_label
+                    and words[v, w] == same
+                    and words[v, w + 1] == same
                 ):
                     word_labels[here, w] = span_label  # the common case, two words at a time
                     word_labels[here, w + 1] = span_label
                     w += 2
                 while w < n_words and words[v, w] == same:
-                    x = words[vu, w] ^ same  # zero bytes: pixels above of this colour
-                    if not ((x == 0 and word_labels[above, w] == span_label) or ((x - ONES) & ~x & HIGHS) == 0):
-                        break
+                    if word_labels[above, w] != span_label:
+                        x = words[vu, w] ^ same  # zero bytes: pixels above of this colour
+                        if ((x - ONES) & ~x & HIGHS) != 0:
+                            break
                     word_labels[here, w] = span_label
                     w += 1
             if w == n_words:
@@ -344,7 +345,6 @@ class RegionFinder(Finder):
         image = in_words(image, self._padded)
         return _grow(
             image,
-            image.view(np.uint64),
             self._wanted,
             self._min_area,
             self._rows,
