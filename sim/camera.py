@@ -68,6 +68,16 @@ def _sensor_kernel(  # pragma: no cover - compiled
         r[i] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 
 
+@numba.njit(cache=True, nogil=True)
+def _drawn_rgb(rgba: np.ndarray, seg: np.ndarray, background: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """out (H x W x 3) = rgba's RGB where a body was drawn (seg >= 0), else the background colour."""
+    height, width = seg.shape
+    for v in range(height):
+        for u in range(width):
+            source = rgba[v, u] if seg[v, u] >= 0 else background
+            out[v, u, 0], out[v, u, 1], out[v, u, 2] = source[0], source[1], source[2]
+
+
 def rgb_to_yuv(rgb: np.ndarray) -> np.ndarray:
     """YUV (uint8, full range, U and V centred on 128) of an RGB uint8 image, with OpenCV."""
     return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YUV)
@@ -102,6 +112,8 @@ class Camera:
         aspect = self.width / self.height
         self.projection = client.computeProjectionMatrixFOV(math.degrees(spec.CAMERA_FOV_V), aspect, NEAR, FAR)
         self._gain, self._offset = radial_distortion(self.width, self.height, distortion)
+        self._background = np.array(BACKGROUND_RGB, np.uint8)
+        self._rgb = np.empty((self.height, self.width, 3), np.uint8)  # reused: cvtColor copies it
         self._noise_table = gaussian_table() * np.float32(noise_sigma)
 
     @staticmethod
@@ -127,9 +139,8 @@ class Camera:
         )
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)
         seg = np.asarray(seg, dtype=np.int32).reshape(self.height, self.width)
-        rgb = rgba[..., :3].copy()
-        rgb[seg < 0] = BACKGROUND_RGB
-        return self.sensor(rgb_to_yuv(rgb)), self._labels.convert(seg)
+        _drawn_rgb(rgba, seg, self._background, self._rgb)
+        return self.sensor(rgb_to_yuv(self._rgb)), self._labels.convert(seg)
 
     def sensor(self, yuv: np.ndarray) -> np.ndarray:
         """The clean YUV image as the sensor delivers it: radial distortion, then noise, rounded to uint8."""

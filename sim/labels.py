@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from enum import IntEnum
 
+import numba
 import numpy as np
 
 from protocol import field
@@ -42,6 +43,15 @@ BEACON_BAND_LABELS: dict[str, Label] = {
 GOAL_LABELS: dict[str, Label] = {field.YELLOW: Label.GOAL_YELLOW, field.SKYBLUE: Label.GOAL_SKYBLUE}
 
 _OBJECT_MASK = (1 << 24) - 1  # low 24 bits of a segmentation value: the body id
+_UNKNOWN = np.uint8(Label.UNKNOWN)  # (compiled code cannot mix an IntEnum and uint8)
+
+
+@numba.njit(cache=True, nogil=True)
+def _body_labels(seg: np.ndarray, lut: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """out = the label of each segmentation value's body (lut[body]); UNKNOWN where none was drawn or unknown."""
+    for i in range(seg.size):
+        body = seg[i] & _OBJECT_MASK
+        out[i] = lut[body] if seg[i] >= 0 and body < lut.size else _UNKNOWN
 
 
 class LabelMap:
@@ -76,11 +86,9 @@ class LabelMap:
 
     def convert(self, segmentation: np.ndarray) -> np.ndarray:
         """A uint8 label image (same shape) from a PyBullet segmentation mask (int32)."""
-        seg = np.asarray(segmentation)
-        drawn = seg >= 0
-        body = np.where(drawn, seg & _OBJECT_MASK, 0)
-        known = body < len(self._lut)
-        labels = np.where(drawn & known, self._lut[np.where(known, body, 0)], Label.UNKNOWN).astype(np.uint8)
+        seg = np.ascontiguousarray(segmentation, dtype=np.int32)
+        labels = np.empty(seg.shape, np.uint8)
+        _body_labels(seg.reshape(-1), self._lut, labels.reshape(-1))
         for (b, link), label in self._links.items():
             labels[seg == b + ((link + 1) << 24)] = label
         return labels
