@@ -65,7 +65,7 @@ def _sensor_kernel(  # pragma: no cover - compiled
     y, g, o, n, r = yuv.ravel(), gain.ravel(), offset.ravel(), noise.ravel(), out.ravel()
     for i in range(y.size):
         v = np.float32(y[i]) * g[i] + o[i] + table[n[i]] + np.float32(0.5)
-        r[i] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+        r[i] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))  # (min and max: no branch, faster)
 
 
 @numba.njit(cache=True, nogil=True)
