@@ -20,7 +20,8 @@ camera image, and what makes the pass about twice as fast as the report's RLE ba
 looks at every pixel (rle.RleRegionFinder); the labelling is the same. That lead is the shortcut's,
 not the one pass's: the RLE with the same shortcut in its encoding (rle.Rle8RegionFinder), which
 writes the runs and connects them in a second pass, has measured faster than this pass on camera
-frames (0.75-0.8 of its time; tests/bench/vision.py measures all three).
+frames (0.8-0.85 of its time, December 2026, after the label-first test below; tests/bench/vision.py
+measures all three).
 
 Connectivity is 4 (the report compares a pixel with its right and bottom neighbours only); the
 RLE baseline (rle.py) and the OpenCV comparison in the tests use 4 as well.

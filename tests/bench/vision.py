@@ -20,13 +20,13 @@ on the same classified frames, timed back to back on each frame:
 - RLE-8 (rle.Rle8RegionFinder): the same RLE, encoding with the grower's shortcut (a whole word of
   the run's colour at once). What the grower has over it is only the second of the two: no run
   array, no second pass over the runs to connect them. On our frames that has been worth less than
-  nothing: RLE-8 measured 0.75-0.8 of the grower's time in our runs (December 2026; likely because
+  nothing: RLE-8 measured 0.8-0.85 of the grower's time in our runs (December 2026; likely because
   connecting a few hundred runs costs less than the grower's per-pixel label work in the words that
   mix colours, not profiled), so the grower's ~2x over the report's RLE is the 8-pixel shortcut's,
   which the report's RLE lacks, not the one pass's.
 - OpenCV's connectedComponentsWithStats run once per colour (one OpenCV thread; it gives no octagons).
-All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.5 ms median
-per frame on one core; region growing >= 2x faster than the report's RLE, and faster than the OpenCV
+All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.0 ms median
+per frame on one core (issue 13); region growing >= 2x faster than the report's RLE, and faster than the OpenCV
 loop. The ratio to RLE-8 is printed beside them (what the one pass alone is worth); no goal.
 
 Accuracy: ball distance error |d - d_true| / d_true (median, 90th percentile) and detection rate by
@@ -67,7 +67,7 @@ from sim.labels import GOAL_LABELS, Label
 from station.vision_eval import Rendered, SceneRenderer, random_scenes
 
 REPEATS = 7  # timed calls per frame and stage (sweeps)
-GOAL_TOTAL_MS = 1.5  # ms per frame, median CPU
+GOAL_TOTAL_MS = 1.0  # ms per frame, median CPU (issue 13; 1.5 before)
 GOAL_RLE_RATIO = 2.0  # the report's RLE's time / the grower's, at least
 GOAL_BALL_ERROR = 0.10  # relative distance error, median within 2 m
 GOAL_PRECISION, GOAL_RECALL = 0.98, 0.9  # ratios, for beacons and goals
