@@ -94,9 +94,7 @@ def record() -> list[dict]:
     """The record of every scene, rendered now."""
     vision = Vision(load_colour_table())
     with SceneRenderer(seed=RENDER_SEED) as renderer:
-        return [
-            record_scene(vision, r.frame, r.labels) for r in renderer.render_all(random_scenes(SCENES, SCENE_SEED))
-        ]
+        return [record_scene(vision, r.frame, r.labels) for r in renderer.render_all(random_scenes(SCENES, SCENE_SEED))]
 
 
 def differences(found: object, expected: object, where: str = "") -> list[str]:

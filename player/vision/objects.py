@@ -36,6 +36,7 @@ from protocol.messages import Percept, Regions
 
 GREEN = int(Colour.GREEN)  # (numpy compares arrays with an int much faster than with an IntEnum)
 
+
 @dataclass(frozen=True)
 class ObjectConfig:
     """Parameters of object detection (player/config/vision.toml, table [objects])."""
