@@ -20,7 +20,8 @@ camera image, and what makes the pass about twice as fast as the report's RLE ba
 looks at every pixel (rle.RleRegionFinder); the labelling is the same. That lead is the shortcut's,
 not the one pass's: the RLE with the same shortcut in its encoding (rle.Rle8RegionFinder), which
 writes the runs and connects them in a second pass, has measured faster than this pass on camera
-frames (0.75-0.8 of its time; tests/bench/vision.py measures all three).
+frames (0.8-0.85 of its time, December 2026, after the label-first test below; tests/bench/vision.py
+measures all three).
 
 Connectivity is 4 (the report compares a pixel with its right and bottom neighbours only); the
 RLE baseline (rle.py) and the OpenCV comparison in the tests use 4 as well.
@@ -144,7 +145,6 @@ HIGHS = np.uint64(0x8080808080808080)  # the top bit of every byte
 @numba.njit(cache=True, nogil=True)
 def _grow(
     image: np.ndarray,
-    words: np.ndarray,
     wanted: np.ndarray,
     min_area: np.ndarray,
     rows: np.ndarray,
@@ -154,7 +154,7 @@ def _grow(
 ) -> np.ndarray:  # pragma: no cover - compiled
     """The one pass, the merge and the filter; returns the raw region rows (see AREA ... COLOUR).
 
-    `words` is the image seen as 64-bit words of 8 pixels (the width is a multiple of 8: RegionFinder
+    The pass reads the image as 64-bit words of 8 pixels too (the width is a multiple of 8: RegionFinder
     pads). `rows` holds the labels of the row above and of this row; `word_labels` the label shared
     by all 8 pixels of a word of those rows, or -1 where they differ (then `rows` has them).
     Where 8 pixels share the colour of their left neighbour, and the 8 above are either all that
@@ -162,6 +162,7 @@ def _grow(
     with no note: the pass then labels the 8 at once (the same labelling, fewer steps).
     """
     height, width = image.shape
+    words = image.view(np.uint64)  # (here: one array fewer to pass costs less per call)
     n_words = width >> 3
     init_stats(stats, 0, 0)
     count = 1  # labels given; label 0 is "none" (unwanted colours)
@@ -192,22 +193,23 @@ def _grow(
                     word_labels[here, w] = span_label
                     w += 1
             else:
+                # A word above labelled span_label (not 0) is all of span_label's colour, left_colour: the
+                # label test is the colour test too.
                 while (
                     w + 1 < n_words
-                    and words[v, w] == same
-                    and words[v, w + 1] == same
-                    and words[vu, w] == same
-                    and words[vu, w + 1] == same
                     and word_labels[above, w] == span_label
                     and word_labels[above, w + 1] == span_label
+                    and words[v, w] == same
+                    and words[v, w + 1] == same
                 ):
                     word_labels[here, w] = span_label  # the common case, two words at a time
                     word_labels[here, w + 1] = span_label
                     w += 2
                 while w < n_words and words[v, w] == same:
-                    x = words[vu, w] ^ same  # zero bytes: pixels above of this colour
-                    if not ((x == 0 and word_labels[above, w] == span_label) or ((x - ONES) & ~x & HIGHS) == 0):
-                        break
+                    if word_labels[above, w] != span_label:
+                        x = words[vu, w] ^ same  # zero bytes: pixels above of this colour
+                        if ((x - ONES) & ~x & HIGHS) != 0:
+                            break
                     word_labels[here, w] = span_label
                     w += 1
             if w == n_words:
@@ -344,7 +346,6 @@ class RegionFinder(Finder):
         image = in_words(image, self._padded)
         return _grow(
             image,
-            image.view(np.uint64),
             self._wanted,
             self._min_area,
             self._rows,
@@ -391,17 +392,27 @@ def octagon_vertices(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:
     The octagon is the intersection of the box u0 <= u <= u1, v0 <= v <= v1 with the bands
     s0 <= u + v <= s1 and d0 <= u - v <= d1 (some corners coincide when a cut is inactive).
     """
-    u0, v0, u1, v1 = (float(x) for x in box)
-    s0, s1, d0, d1 = (float(x) for x in diagonals)
-    return np.array(
-        [
-            (max(u0, s0 - v0), v0),  # top edge, left end (cut by u + v >= s0)
-            (min(u1, d1 + v0), v0),  # top edge, right end (u - v <= d1)
-            (u1, max(v0, u1 - d1)),  # right edge
-            (u1, min(v1, s1 - u1)),  # (u + v <= s1)
-            (min(u1, s1 - v1), v1),  # bottom edge, right end
-            (max(u0, d0 + v1), v1),  # bottom edge, left end (u - v >= d0)
-            (u0, min(v1, u0 - d0)),  # left edge
-            (u0, max(v0, s0 - u0)),
-        ]
-    )
+    return octagons(np.reshape(box, (1, 4)), np.reshape(diagonals, (1, 4)))[0]
+
+
+def octagons(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:
+    """octagon_vertices of N regions at once: N x 8 x 2 from boxes and diagonals (N x 4 each, Regions' columns)."""
+    return _octagons(np.asarray(box, np.float64), np.asarray(diagonals, np.float64))
+
+
+@numba.njit(cache=True, nogil=True)
+def _octagons(box: np.ndarray, diagonals: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    out = np.empty((box.shape[0], 8, 2))
+    for i in range(box.shape[0]):
+        u0, v0, u1, v1 = box[i, 0], box[i, 1], box[i, 2], box[i, 3]
+        s0, s1, d0, d1 = diagonals[i, 0], diagonals[i, 1], diagonals[i, 2], diagonals[i, 3]
+        c = out[i]
+        c[0, 0], c[0, 1] = max(u0, s0 - v0), v0  # top edge, left end (cut by u + v >= s0)
+        c[1, 0], c[1, 1] = min(u1, d1 + v0), v0  # top edge, right end (u - v <= d1)
+        c[2, 0], c[2, 1] = u1, max(v0, u1 - d1)  # right edge
+        c[3, 0], c[3, 1] = u1, min(v1, s1 - u1)  # (u + v <= s1)
+        c[4, 0], c[4, 1] = min(u1, s1 - v1), v1  # bottom edge, right end
+        c[5, 0], c[5, 1] = max(u0, d0 + v1), v1  # bottom edge, left end (u - v >= d0)
+        c[6, 0], c[6, 1] = u0, min(v1, u0 - d0)  # left edge
+        c[7, 0], c[7, 1] = u0, max(v0, s0 - u0)
+    return out
