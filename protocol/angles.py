@@ -4,7 +4,14 @@
 kernels compile them as they are (player/localization/angles.py); `wrap_array` does the same for numpy arrays.
 The interval is half-open: exactly +pi comes back as -pi. An angle already in it comes back unchanged, bit for
 bit; one outside it is shifted by whole turns (which may round its last bit: math.remainder would not, but numba
-cannot compile it). An infinite or NaN angle has no direction: NaN.
+cannot compile it). An infinite or NaN angle has no direction: NaN. Compiled by numba, whose floor is a 64-bit
+integer, an angle beyond about 5.8e19 rad is not wrapped (no sensor or sum of steps comes near it).
+
+The old copies differed at the ends: those built on math.remainder kept +pi as +pi, so a target exactly behind
+(atan2(+0.0, -x) is exactly pi) is now turned to clockwise rather than counter-clockwise: a tie either way.
+
+Editing this file: numba's cache keys a compiled kernel by its own file only, so the localization kernels that
+inline these functions keep their old machine code until `.cache/numba` is removed (`rm -rf .cache/numba`).
 """
 
 from __future__ import annotations

@@ -78,3 +78,16 @@ def test_a_swap_returns_the_planner_it_replaced_and_the_held_head_goes_with_the_
     assert second.head.scan
     assert core.swap_planner(first) is second
     assert first.head.scan, "the head given back while the other planner played is the first's again"
+
+
+def test_a_head_held_before_a_beacon_trial_does_not_stop_the_trial_s_sweep(core: Core) -> None:
+    before = core.planner
+    command(core, "set_head", tilt=HELD.tilt, pan=HELD.pan)
+    command(core, "walk_trial", trial_id="t1", params={})
+    trials = core.planner
+    assert isinstance(trials, BeaconWalkTrials)
+    assert trials.head.scan, "the trial sweeps for landmarks, whatever head was held before it"
+    command(core, "set_head", tilt=HELD.tilt, pan=HELD.pan)
+    assert trials.head == HELD, "a set_head during the trial holds the head"
+    command(core, "walk_trial_abort", trial_id="t1")
+    assert core.planner is before and before.head == HELD, "the old planner comes back with the held head"

@@ -139,7 +139,7 @@ class BeaconWalkTrials:
         self.core = core
         self.trial: _Trial | None = None
         self.results: OrderedDict[str, WalkTrialResult] = OrderedDict()
-        self.head = LOCALIZE_HEAD  # the head while a trial runs (Core.swap_planner: a station's held head instead)
+        self.head = LOCALIZE_HEAD  # the head while a trial runs (a station's set_head during the trial holds it)
         self.state: PlannerState | None = None  # nothing for the planner monitor while a trial runs
         self._planner: Planner | None = None  # the planner a trial replaced
         self._params: Any = None  # the walk parameters before the trial
@@ -256,6 +256,10 @@ class BeaconWalkTrials:
         if self._planner is None:
             self._params = core.motion.params
             self._planner = core.swap_planner(self)
+            # A trial localizes with the sweep, whatever head a station held before it (the head panel sends
+            # set_head whenever a slider moves); a set_head during the trial still holds the head, and the held
+            # head comes back with the old planner.
+            self.head = LOCALIZE_HEAD
         core.motion.release()  # a station's walk command must not override the trial
         core.motion.set_params(self._params)  # the approach walks with the player's own parameters
         self.trial = trial
