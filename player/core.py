@@ -360,6 +360,8 @@ class Core:
             dropped=self.dock.dropped if self.dock else 0,
             stations=self.dock.station_count if self.dock else 0,
             refused=self.dock.refused if self.dock else 0,
+            ik_calls=self.motion.reach.calls,
+            ik_out_of_reach=self.motion.reach.out_of_reach,
         )
 
     def _pace(self, sim_time: float) -> None:

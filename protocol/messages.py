@@ -388,6 +388,8 @@ class PlayerStatus(Message):
     dropped: int  # monitor messages dropped for slow stations
     stations: int  # connected stations
     refused: int = 0  # commands answered busy (the player's inbox was full); absent in older logs
+    ik_calls: int = 0  # the walk's inverse-kinematics calls since start; absent in older logs
+    ik_out_of_reach: int = 0  # of those, paw targets out of the legs' reach; absent in older logs
 
 
 #: Messages a player publishes as monitor streams (stream name == message type).

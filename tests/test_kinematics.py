@@ -10,11 +10,12 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from player.motion.head_kinematics import aim_error, camera_pose, look_at
-from player.motion.kinematics import forward, inverse, leg_geometry
+from player.motion.kinematics import ReachCount, forward, inverse, leg_geometry, reach_shell
 from protocol import robot
 from sim.body import SimBody
 from sim.camera import Camera
 from sim.config import SimConfig
+from tests.ik_baseline import nearest_reachable_descent
 
 LEGS = st.sampled_from(robot.LEGS)
 
@@ -77,6 +78,44 @@ def test_an_unreachable_target_goes_to_the_nearest_reachable_point(leg, target):
     # No point of a dense sample of the workspace is nearer than the one chosen (1 mm of slack).
     nearest = min(math.dist(p, target) for p in _workspace(leg))
     assert solution.error <= nearest + 1e-3
+
+
+@settings(max_examples=150, deadline=None)
+@given(leg=LEGS, target=st.tuples(*(st.floats(-0.2, 0.2) for _ in range(3))), hinted=st.booleans())
+def test_the_nearest_reachable_point_is_no_farther_than_the_old_search_finds(leg, target, hinted):
+    """The shell clamp and the compiled search against the Python lstsq descent they replaced (with and
+    without a hint, as a walking leg gives one): reachable, and as near as the old one's point within 0.01 mm."""
+    g = leg_geometry(leg)
+    hint = inverse(g, (0.0, 0.03, -0.11)).angles if hinted else None
+    solution = inverse(g, target, hint)
+    assert all(lo - 1e-9 <= a <= hi + 1e-9 for a, lo, hi in zip(solution.angles, g.lower_limits, g.upper_limits))
+    assert not inverse(g, solution.reached).clamped, "the point given as reached is reachable"
+    old = math.dist(forward(g, nearest_reachable_descent(g, target, hint)), target)
+    assert solution.error <= old + 1e-5
+
+
+@settings(max_examples=100, deadline=None)
+@given(data=st.data(), leg=LEGS, scale=st.floats(0.3, 2.0))
+def test_a_target_beyond_the_shell_goes_to_its_radial_projection_when_that_is_reachable(data, leg, scale):
+    """Too near or too far, but in a reachable direction: the nearest point is exactly on the shell, radially."""
+    g = leg_geometry(leg)
+    point = np.array(forward(g, data.draw(angles_within(leg))))
+    near, far = reach_shell(g)
+    target = tuple(point * scale)
+    solution = inverse(g, target)
+    radius = min(max(np.linalg.norm(target), near), far)
+    on_shell = np.asarray(target) * radius / np.linalg.norm(target)
+    if not inverse(g, tuple(on_shell)).clamped:  # the direction is reachable at the shell's radius
+        assert math.dist(solution.reached, on_shell) < 1e-5
+
+
+def test_the_reach_count_counts_calls_and_misses():
+    g, count = leg_geometry("lf"), ReachCount()
+    for target in ((0.0, 0.02, -0.12), (0.0, 0.0, -0.5), (0.0, 0.02, -0.03)):
+        count.add(inverse(g, target))
+    assert (count.calls, count.out_of_reach) == (3, 2)
+    assert count.fraction == pytest.approx(2 / 3)
+    assert ReachCount().fraction == 0.0
 
 
 _SAMPLES: dict[str, list[tuple[float, float, float]]] = {}

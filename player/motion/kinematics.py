@@ -22,8 +22,10 @@ and so
 
 The reachable workspace is what the joints reach within their ranges with the knee bent the
 natural way (k >= 0; the knee's small negative range is left to special actions). A target outside
-it is moved to the nearest reachable point (a bounded least-squares search in joint space) and the
-solution says so; nothing here returns NaN.
+it is moved to the nearest reachable point and the solution says so; nothing here returns NaN. That point
+is found in two ways: the radial clamp onto the reach shell (|p| depends on the knee alone), exact whenever
+the clamped point is reachable (a walk's paw too near or too far), else a compiled (numba) projected
+Gauss-Newton search in joint space (a rotator or abductor at its limit).
 """
 
 from __future__ import annotations
@@ -32,11 +34,12 @@ import math
 from dataclasses import dataclass
 from functools import cache
 
+import numba
 import numpy as np
 
 from protocol import robot
 
-#: Joint-space search for the nearest reachable point: Gauss-Newton iterations and stop size (m).
+#: Joint-space search for the nearest reachable point (`_search`): Gauss-Newton iterations and stop size (m).
 NEAREST_ITERATIONS = 40
 NEAREST_TOLERANCE = 1e-7  # m, the search stops when a step brings the paw less nearer than this
 REACH_TOLERANCE = 1e-6  # m, an analytic solution this close to the target counts as exact
@@ -97,18 +100,29 @@ class LegSolution:
     error: float  # m, distance from the target to `reached`
 
 
+@dataclass
+class ReachCount:
+    """Inverse-kinematics calls and how many asked for a paw point out of reach (the player reports both)."""
+
+    calls: int = 0
+    out_of_reach: int = 0
+
+    def add(self, solution: LegSolution) -> None:
+        """Count one call and its solution."""
+        self.calls += 1
+        self.out_of_reach += solution.clamped
+
+    @property
+    def fraction(self) -> float:
+        """The share of the calls out of reach (0 before the first)."""
+        return self.out_of_reach / self.calls if self.calls else 0.0
+
+
 def forward(geometry: LegGeometry, angles: tuple[float, float, float]) -> tuple[float, float, float]:
     """Paw centre (m, from the rotator axis, body frame) for joint angles (rotator, abductor, knee) in rad."""
-    r, b, k = angles
     g = geometry
-    a_ = g.bend * g.lower * math.sin(k)
-    b_ = g.upper + g.lower * math.cos(k)
-    w = g.offset * math.sin(b) - b_ * math.cos(b)
-    cr, sr = math.cos(r), math.sin(r)
-    x = a_ * cr - w * sr
-    y = g.offset * math.cos(b) + b_ * math.sin(b)
-    z = a_ * sr + w * cr
-    return (x, g.side * y, z)
+    r, b, k = angles
+    return _paw(g.upper, g.lower, g.offset, g.bend, g.side, float(r), float(b), float(k))  # type: ignore[no-any-return]
 
 
 def inverse(
@@ -128,7 +142,7 @@ def inverse(
     error = math.dist(reached, (tx, ty, tz))
     if error <= REACH_TOLERANCE:
         return LegSolution(angles, reached, False, error)
-    angles = _nearest(g, np.array((tx, ty, tz)), angles, hint)
+    angles = _nearest(g, (tx, ty, tz), angles, hint)
     reached = forward(g, angles)
     return LegSolution(angles, reached, True, math.dist(reached, (tx, ty, tz)))
 
@@ -159,58 +173,49 @@ def _analytic(g: LegGeometry, tx: float, ty: float, tz: float) -> tuple[float, f
 
 
 def _nearest(
-    g: LegGeometry, target: np.ndarray, start: tuple[float, float, float], hint: tuple[float, float, float] | None
+    g: LegGeometry,
+    target: tuple[float, float, float],
+    start: tuple[float, float, float],
+    hint: tuple[float, float, float] | None,
 ) -> tuple[float, float, float]:
-    """Joint angles within range whose paw point is nearest `target`: projected Gauss-Newton from a few starts."""
-    lo, hi = np.array(g.lower_limits), np.array(g.upper_limits)
-    if hint is not None:
-        starts = [np.array(start), np.array(hint)]
-    else:
-        grid_angles, grid_points = _start_grid(g)
-        nearest = np.argsort(np.sum((grid_points - target) ** 2, axis=1))[:NEAREST_STARTS]
-        starts = [np.array(start), *grid_angles[nearest]]
-    best, best_error = np.array(start), math.inf
-    for q in starts:
-        q = np.clip(q, lo, hi)
-        for _ in range(NEAREST_ITERATIONS):
-            p = np.array(forward(g, tuple(q)))
-            residual = target - p
-            jac = _jacobian(g, q)
-            descent = jac.T @ residual  # -gradient of |p - target|^2 / 2
-            pinned = ((q <= lo + 1e-12) & (descent < 0)) | ((q >= hi - 1e-12) & (descent > 0))
-            free = ~pinned
-            if not free.any():
-                break
-            gauss_newton = np.zeros(3)
-            gauss_newton[free] = np.linalg.lstsq(jac[:, free], residual, rcond=None)[0]  # on the free joints
-            gradient = np.where(free, descent, 0.0)
-            cauchy = float(gradient @ gradient) / max(float(np.sum((jac @ gradient) ** 2)), 1e-12)
-            error = float(np.linalg.norm(residual))
-            new = _descend(g, target, q, lo, hi, gauss_newton, error)
-            if new is None:  # near a singular pose (a straight leg) Gauss-Newton may not descend: steepest descent
-                new = _descend(g, target, q, lo, hi, cauchy * gradient, error)
-            if new is None:
-                break
-            gain = error - float(np.linalg.norm(np.array(forward(g, tuple(new))) - target))
-            q = new
-            if gain < NEAREST_TOLERANCE:
-                break
-        error = float(np.linalg.norm(np.array(forward(g, tuple(q))) - target))
-        if error < best_error:
-            best, best_error = q, error
-    return (float(best[0]), float(best[1]), float(best[2]))
+    """Joint angles within range whose paw point is nearest `target` (out of reach).
+
+    First the shell clamp: the workspace lies within the shell between the bent and the straight leg's reach
+    (|p| depends on the knee only), so if the target's radial projection onto the shell is reachable, it is
+    the nearest point, found exactly by the analytic inverse. Otherwise a joint other than the knee is at its
+    limit, and the compiled projected Gauss-Newton search (`_search`) starts from the analytic clamp and the
+    hint (fast, continuous from frame to frame), or without a hint from the nearest points of a grid.
+    """
+    shell = _onto_shell(g, target)
+    if shell is not None:
+        angles = _analytic(g, *shell)
+        if math.dist(forward(g, angles), shell) <= REACH_TOLERANCE:
+            return angles
+    shape, lo, hi, grid_angles, grid_points = _search_inputs(g)
+    starts = np.array([start] if hint is None else [start, hint], dtype=np.float64)
+    q = _search(shape, lo, hi, np.array(target, dtype=np.float64), starts,
+                grid_angles, grid_points, 0 if hint is not None else NEAREST_STARTS)  # fmt: skip
+    return (float(q[0]), float(q[1]), float(q[2]))
 
 
-def _descend(
-    g: LegGeometry, target: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, step: np.ndarray, error: float
-) -> np.ndarray | None:
-    """q + step (halved up to 12 times, kept in range) if that brings the paw nearer than `error`, else None."""
-    for _ in range(12):
-        new = np.clip(q + step, lo, hi)
-        if float(np.linalg.norm(np.array(forward(g, tuple(new))) - target)) < error:
-            return new
-        step = step / 2
-    return None
+def reach_shell(g: LegGeometry) -> tuple[float, float]:
+    """m: the nearest and farthest the paw centre gets from the rotator axis (knee fully bent, straight)."""
+    return _reach(g, g.upper_limits[2]), _reach(g, g.lower_limits[2])
+
+
+def _reach(g: LegGeometry, knee: float) -> float:
+    """m, |paw| at knee angle `knee` (Eqs. 6.1-6.3 with the offset)."""
+    return math.sqrt(g.upper**2 + g.lower**2 + 2 * g.upper * g.lower * math.cos(knee) + g.offset**2)
+
+
+def _onto_shell(g: LegGeometry, target: tuple[float, float, float]) -> tuple[float, float, float] | None:
+    """`target` moved radially onto the reach shell (unchanged if within it); None at the rotator axis itself."""
+    near, far = reach_shell(g)
+    distance = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
+    if distance < 1e-12:
+        return None
+    scale = _clip(distance, near, far) / distance
+    return (target[0] * scale, target[1] * scale, target[2] * scale)
 
 
 @cache
@@ -221,14 +226,171 @@ def _start_grid(g: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     return angles, np.array([forward(g, tuple(q)) for q in angles])
 
 
-def _jacobian(g: LegGeometry, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """d paw / d angles (m/rad), 3 x 3, by central differences."""
-    cols = []
+@cache
+def _search_inputs(g: LegGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The leg as the compiled search takes it: (l1, l2, o, bend, side), joint ranges, and the start grid."""
+    shape = np.array((g.upper, g.lower, g.offset, g.bend, g.side), dtype=np.float64)
+    return (shape, np.array(g.lower_limits, dtype=np.float64), np.array(g.upper_limits, dtype=np.float64),
+            *_start_grid(g))  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _paw(
+    l1: float, l2: float, o: float, bend: float, side: float, r: float, b: float, k: float
+) -> tuple[float, float, float]:
+    """The forward kinematics (see `forward`), compiled: one definition for Python and the search kernel."""
+    a_ = bend * l2 * math.sin(k)
+    b_ = l1 + l2 * math.cos(k)
+    w = o * math.sin(b) - b_ * math.cos(b)
+    cr, sr = math.cos(r), math.sin(r)
+    return (a_ * cr - w * sr, side * (o * math.cos(b) + b_ * math.sin(b)), a_ * sr + w * cr)
+
+
+@numba.njit(cache=True)
+def _miss(shape: np.ndarray, q: np.ndarray, target: np.ndarray) -> float:
+    """m, distance from the paw at angles `q` to `target`."""
+    x, y, z = _paw(shape[0], shape[1], shape[2], shape[3], shape[4], q[0], q[1], q[2])
+    return math.sqrt((target[0] - x) ** 2 + (target[1] - y) ** 2 + (target[2] - z) ** 2)
+
+
+@numba.njit(cache=True)
+def _jacobian(shape: np.ndarray, q: np.ndarray, jac: np.ndarray) -> None:
+    """d paw / d angles (m/rad) into `jac` (3 x 3), analytic: the derivatives of `_paw`."""
+    l2, o, bend, side = shape[1], shape[2], shape[3], shape[4]
+    r, b, k = q[0], q[1], q[2]
+    a_, b_ = bend * l2 * math.sin(k), shape[0] + l2 * math.cos(k)
+    da, db = bend * l2 * math.cos(k), -l2 * math.sin(k)  # dA/dk, dB/dk
+    cr, sr, cb, sb = math.cos(r), math.sin(r), math.cos(b), math.sin(b)
+    w, y = o * sb - b_ * cb, o * cb + b_ * sb
+    dw = -db * cb  # dw/dk
+    jac[0, 0], jac[1, 0], jac[2, 0] = -(a_ * sr + w * cr), 0.0, a_ * cr - w * sr  # rotator: about -y
+    jac[0, 1], jac[1, 1], jac[2, 1] = -y * sr, -side * w, y * cr  # abductor: dy/db = -w, dw/db = y
+    jac[0, 2], jac[1, 2], jac[2, 2] = da * cr - dw * sr, side * db * sb, da * sr + dw * cr  # knee
+
+
+@numba.njit(cache=True)
+def _gauss_newton(
+    jac: np.ndarray, residual: np.ndarray, free: np.ndarray, out: np.ndarray, m: np.ndarray, rhs: np.ndarray
+) -> None:
+    """The Gauss-Newton step on the free joints into `out`: (Jf^T Jf + mu) d = Jf^T r by Cramer's rule, the
+    pinned joints not moving; the small damping mu keeps it finite at a singular pose (a straight leg).
+    `m` (3 x 3) and `rhs` (3) are work space."""
     for i in range(3):
-        dq = np.zeros(3)
-        dq[i] = h
-        cols.append((np.array(forward(g, tuple(q + dq))) - np.array(forward(g, tuple(q - dq)))) / (2 * h))
-    return np.stack(cols, axis=1)
+        rhs[i] = jac[0, i] * residual[0] + jac[1, i] * residual[1] + jac[2, i] * residual[2]
+        for j in range(3):
+            m[i, j] = jac[0, i] * jac[0, j] + jac[1, i] * jac[1, j] + jac[2, i] * jac[2, j]
+    mu = 1e-12 * (m[0, 0] + m[1, 1] + m[2, 2]) + 1e-18
+    for i in range(3):
+        m[i, i] += mu
+        if not free[i]:
+            for j in range(3):
+                m[i, j] = 0.0
+                m[j, i] = 0.0
+            m[i, i] = 1.0
+            rhs[i] = 0.0
+    det = _det3(m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+    # Cramer's rule: column c of m replaced by rhs
+    out[0] = _det3(rhs[0], m[0, 1], m[0, 2], rhs[1], m[1, 1], m[1, 2], rhs[2], m[2, 1], m[2, 2]) / det
+    out[1] = _det3(m[0, 0], rhs[0], m[0, 2], m[1, 0], rhs[1], m[1, 2], m[2, 0], rhs[2], m[2, 2]) / det
+    out[2] = _det3(m[0, 0], m[0, 1], rhs[0], m[1, 0], m[1, 1], rhs[1], m[2, 0], m[2, 1], rhs[2]) / det
+
+
+@numba.njit(cache=True, inline="always")
+def _det3(a: float, b: float, c: float, d: float, e: float, f: float, g: float, h: float, i: float) -> float:
+    """The determinant of the 3 x 3 matrix with rows (a, b, c), (d, e, f), (g, h, i)."""
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+@numba.njit(cache=True)
+def _try_step(
+    shape: np.ndarray,
+    target: np.ndarray,
+    q: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    step: np.ndarray,
+    error: float,
+    new: np.ndarray,
+) -> float:
+    """Into `new`: q + step, halved up to 12 times and kept in range, until the paw is nearer than `error`;
+    its miss (m), or `error` if no such step was found."""
+    scale = 1.0
+    for _ in range(12):
+        for j in range(3):
+            new[j] = min(max(q[j] + scale * step[j], lo[j]), hi[j])
+        miss = _miss(shape, new, target)
+        if miss < error:
+            return miss
+        scale /= 2
+    return error
+
+
+@numba.njit(cache=True)
+def _search(
+    shape: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    target: np.ndarray,
+    starts: np.ndarray,
+    grid_angles: np.ndarray,
+    grid_points: np.ndarray,
+    grid_starts: int,
+) -> np.ndarray:
+    """Projected Gauss-Newton (steepest descent where it does not descend) from each of `starts` and the
+    `grid_starts` grid points nearest `target`; the angles of the nearest paw point found."""
+    chosen = np.full(grid_starts, -1)
+    chosen_d = np.full(grid_starts, np.inf)
+    for i in range(grid_points.shape[0] if grid_starts > 0 else 0):  # the nearest grid points, by insertion
+        d = (grid_points[i, 0] - target[0]) ** 2 + (grid_points[i, 1] - target[1]) ** 2
+        d += (grid_points[i, 2] - target[2]) ** 2
+        j = grid_starts - 1
+        if d >= chosen_d[j]:
+            continue
+        while j > 0 and chosen_d[j - 1] > d:
+            chosen_d[j], chosen[j] = chosen_d[j - 1], chosen[j - 1]
+            j -= 1
+        chosen_d[j], chosen[j] = d, i
+    q, new, step, residual, descent = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    free = np.empty(3, dtype=np.bool_)
+    jac, m, rhs = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    best, best_error = starts[0].copy(), np.inf
+    for s in range(starts.shape[0] + grid_starts):
+        origin = starts[s] if s < starts.shape[0] else grid_angles[chosen[s - starts.shape[0]]]
+        for j in range(3):
+            q[j] = min(max(origin[j], lo[j]), hi[j])
+        error = _miss(shape, q, target)
+        for _ in range(NEAREST_ITERATIONS):
+            x, y, z = _paw(shape[0], shape[1], shape[2], shape[3], shape[4], q[0], q[1], q[2])
+            residual[0], residual[1], residual[2] = target[0] - x, target[1] - y, target[2] - z
+            _jacobian(shape, q, jac)
+            for j in range(3):  # -gradient of |p - target|^2 / 2, and the joints not pinned at a limit by it
+                descent[j] = jac[0, j] * residual[0] + jac[1, j] * residual[1] + jac[2, j] * residual[2]
+                free[j] = not ((q[j] <= lo[j] + 1e-12 and descent[j] < 0) or (q[j] >= hi[j] - 1e-12 and descent[j] > 0))
+            if not (free[0] or free[1] or free[2]):
+                break
+            _gauss_newton(jac, residual, free, step, m, rhs)
+            miss = _try_step(shape, target, q, lo, hi, step, error, new)
+            if miss >= error:  # near a singular pose Gauss-Newton may not descend: steepest descent
+                moved = 0.0  # |J g|^2, for the Cauchy step length |g|^2 / |J g|^2 along the gradient g
+                for i in range(3):
+                    step[i] = descent[i] if free[i] else 0.0
+                for i in range(3):
+                    moved += (jac[i, 0] * step[0] + jac[i, 1] * step[1] + jac[i, 2] * step[2]) ** 2
+                cauchy = (step[0] ** 2 + step[1] ** 2 + step[2] ** 2) / max(moved, 1e-12)
+                for i in range(3):
+                    step[i] *= cauchy
+                miss = _try_step(shape, target, q, lo, hi, step, error, new)
+            if miss >= error:
+                break
+            gain = error - miss
+            q[:] = new
+            error = miss
+            if gain < NEAREST_TOLERANCE:
+                break
+        if error < best_error:
+            best[:] = q
+            best_error = error
+    return best
 
 
 def body_from_ground(pitch: float, vector: tuple[float, float, float]) -> tuple[float, float, float]:

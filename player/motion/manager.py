@@ -25,7 +25,7 @@ import numpy as np
 
 from player.motion.head import HeadScan
 from player.motion.head_kinematics import look_at
-from player.motion.kinematics import body_from_ground
+from player.motion.kinematics import ReachCount, body_from_ground
 from player.motion.robot_model import Robot
 from player.motion.special_actions import SpecialAction, load_actions
 from player.motion.walk import WalkEngine, WalkVelocity
@@ -91,7 +91,8 @@ class MotionManager:
         #: The executed walk summed since start, before calibration: forward (m, > 0), backward (m, < 0), left (m),
         #: turn (rad). What tests/bench/calibrate_odometry.py fits the calibration to.
         self.totals = (0.0, 0.0, 0.0, 0.0)
-        self.unreachable = 0  # walk paw targets out of the legs' reach (each moved to the nearest reachable point)
+        #: The walk's inverse-kinematics calls, and those out of the legs' reach (moved to the nearest reachable point).
+        self.reach = ReachCount()
 
     # --- the Core's interface --------------------------------------------------------
 
@@ -104,6 +105,11 @@ class MotionManager:
     def action_names(self) -> tuple[str, ...]:
         """The special actions this manager can play."""
         return tuple(self.actions)
+
+    @property
+    def unreachable(self) -> int:
+        """Walk paw targets out of the legs' reach so far."""
+        return self.reach.out_of_reach
 
     @property
     def params(self) -> WalkParams:
@@ -246,8 +252,8 @@ class MotionManager:
             sx, sy, sz = walk.shoulders[name]
             px, py, pz = paws[name]
             solution = leg.move_to(body_from_ground(walk.pitch, (px - sx, py - sy, pz - sz)))
+            self.reach.add(solution)
             if solution.clamped:
-                self.unreachable += 1
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
                     log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
                                 name, solution.error * 1000, self.unreachable)  # fmt: skip
