@@ -10,7 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from player.motion.commands import MotionCommands
 from player.motion.gaits import gait
+from player.motion.kinematics import leg_geometry, reach_shell
 from player.motion.limits import MAX_SPEED
 from player.motion.loci import TRAPEZOID_TOP, cut_ellipse, ellipse_point, hermite_knots, locus
 from player.motion.manager import MotionManager
@@ -311,3 +313,44 @@ def test_a_walk_beyond_the_legs_reach_is_clamped_and_counted_never_nan():
         rows = manager.step(MotionRequest(0.5, special_action=""), t).positions
         assert np.all(np.isfinite(rows))
     assert manager.unreachable > 0
+
+
+def test_the_default_walk_clips_its_locus_to_the_legs_reach_and_says_so():
+    engine = WalkEngine(load_walk_params())
+    assert engine.reach.swing_clipped["lf"] > 0.005 and not any(engine.reach.stance_beyond.values())
+    assert "clipped to the legs' reach" in engine.reach.text() and "stance" not in engine.reach.text()
+    for leg in robot.LEGS:
+        near = reach_shell(leg_geometry(leg))[0]
+        for velocity in (WalkVelocity(0.25, 0.0, 0.0), WalkVelocity(-0.25, 0.12, 1.2)):
+            drawn, flown = engine.locus_points(leg, velocity, clip=False), engine.locus_points(leg, velocity)
+            assert [p[:2] for p in drawn] == [p[:2] for p in flown], "the course over the ground is kept"
+            assert min(math.dist(p, engine.shoulders[leg]) for p in flown) >= near
+            assert max(a[2] - b[2] for a, b in zip(drawn, flown)) > 0.0, "the apex is above the reach"
+
+
+def test_a_low_locus_is_not_clipped():
+    engine = WalkEngine(load_walk_params().replace(fLocH=0.006, fLocDH=0.0, bLocH=0.006, bLocDH=0.0))
+    assert engine.reach.in_reach and engine.reach.text() == ""
+
+
+def test_the_default_walk_stays_in_reach_at_every_request_limit():
+    """4 s of walking at corners of the request limits: the paw targets stay in reach, but for a few (< 1 %)
+    that a sideways turn pushes past the abductor's inward limit (walk_reach.py checks the reach shell only)."""
+    params = load_walk_params()
+    for request in ((1, 0, 0), (-1, 1, 0), (1, -1, 1), (0, 0, -1)):
+        manager = MotionManager(params=params)
+        manager.sync(0.0, stand_pose())
+        f, s, t = (a * b for a, b in zip(request, (params.max_forward, params.max_left, params.max_turn)))
+        manager.step(MotionRequest(f, s, t, special_action=""), 4.0)
+        assert manager.reach.calls > 1500 and manager.reach.fraction < 0.01, request
+        assert manager.reach.out_of_reach == 0 or request == (1, -1, 1), request
+
+
+def test_setting_a_walk_beyond_reach_answers_what_is_clipped_and_what_is_out_of_reach():
+    manager = MotionManager()
+    commands = MotionCommands(manager)
+    text, _ = commands.set_walk_params(hF=0.13, hB=0.14, ff0=0.06, bf0=-0.06, max_forward=0.5, pStep=120)
+    assert "stance out of reach" in text and manager.walk.reach.stance_beyond["lf"] > 0.01
+    low = {"fLocH": 0.006, "fLocDH": 0.0, "bLocH": 0.006, "bLocDH": 0.0}
+    text, _ = commands.set_walk_params(**low, hF=0.095, hB=0.11, ff0=0.03, bf0=0.01, max_forward=0.25, pStep=24)
+    assert "reach" not in text

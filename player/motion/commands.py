@@ -88,8 +88,9 @@ class MotionCommands:
             params = self.motion.params.replace(source="set_walk_params", **changes)
         except WalkConfigError as exc:
             raise ValueError(f"{exc.key}: {str(exc).split(': ', 2)[-1]}") from None
-        self.motion.set_params(params)
-        return "walk parameters: " + ", ".join(f"{k}={v}" for k, v in changes.items()), params.values()
+        reach = self.motion.set_params(params)
+        text = "walk parameters: " + ", ".join(f"{k}={v}" for k, v in changes.items())
+        return text + (f" ({reach})" if reach else ""), params.values()
 
     def get_walk_params(self) -> tuple[str, Any]:
         """The parameters in use, their units and ranges, and the choices of gait and locus."""
@@ -101,8 +102,9 @@ class MotionCommands:
 
     def reset_walk_params(self) -> tuple[str, Any]:
         """Back to the parameters loaded at start."""
-        self.motion.set_params(self.motion.defaults)
-        return f"walk parameters from {self.motion.defaults.source}", self.motion.defaults.values()
+        reach = self.motion.set_params(self.motion.defaults)
+        text = f"walk parameters from {self.motion.defaults.source}"
+        return text + (f" ({reach})" if reach else ""), self.motion.defaults.values()
 
     def save_walk_params(self, path: str = "") -> tuple[str, Any]:
         """Write the parameters in use to `path` (a .toml file; default: the file loaded at start)."""

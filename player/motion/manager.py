@@ -73,6 +73,7 @@ class MotionManager:
         self.actions = actions if actions is not None else load_actions()
         self.head = head or HeadScan()
         self.walk = WalkEngine(self.defaults)
+        self._state_reach()
         self._stand = stand_pose()  # rad: the tail and mouth while walking
         self.robot = Robot(initial if initial is not None else self._stand)
         self.time = 0.0  # s, time of the next motion frame
@@ -182,9 +183,17 @@ class MotionManager:
         """Whether the station drives the walk and special actions now."""
         return self._remote is not None
 
-    def set_params(self, params: WalkParams) -> None:
-        """Walk with `params` from the next frame on."""
+    def set_params(self, params: WalkParams) -> str:
+        """Walk with `params` from the next frame on; what of their paw paths is clipped to or beyond the
+        legs' reach ("" if nothing: walk_reach.py), also logged."""
         self.walk.set_params(params)
+        return self._state_reach()
+
+    def _state_reach(self) -> str:
+        text = self.walk.reach.text()
+        if text:
+            log.info("walk parameters from %s: %s", self.walk.params.source, text)
+        return text
 
     # --- one frame ------------------------------------------------------------------------
 

@@ -19,9 +19,10 @@ import math
 from dataclasses import dataclass
 
 from player.motion.gaits import Gait, gait
-from player.motion.kinematics import body_pitch, ground_from_body, leg_geometry
+from player.motion.kinematics import body_pitch, ground_from_body, leg_geometry, reach_shell
 from player.motion.loci import locus
 from player.motion.walk_params import WalkParams
+from player.motion.walk_reach import WalkReach, check_reach, clip_under_reach
 from protocol import robot
 
 Vector = tuple[float, float, float]
@@ -70,6 +71,9 @@ class WalkEngine:
         self.height = (params.hF + params.hB) / 2  # m, body centre (between the rotator axes) above the ground
         self.shoulders = {leg: ground_from_body(self.pitch, leg_geometry(leg).shoulder) for leg in robot.LEGS}
         self.neutral = {leg: self._neutral(leg) for leg in robot.LEGS}
+        self._near = {leg: reach_shell(leg_geometry(leg))[0] for leg in robot.LEGS}  # m, the bent knee's reach
+        #: How these parameters' paw paths fit the legs' reach (the locus is clipped under it: walk_reach.py).
+        self.reach: WalkReach = check_reach(self)
 
     def _neutral(self, leg: str) -> Vector:
         """The paw's standing point (walk frame): the report's initial paw location (hF, hB, fs0, ff0, bs0, bf0)."""
@@ -176,11 +180,12 @@ class WalkEngine:
         p = self.params
         front = leg.endswith("f")
         height, dh = (p.fLocH, p.fLocDH) if front else (p.bLocH, p.bLocDH)
-        x0, y0, ground = self._liftoff[leg]
-        x1, y1, _ = self.landing(leg)
         u, z = self._locus(s, height, dh)
-        mx, my, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
-        return (mx + u * hx, my + u * hy, ground + self.lift * z)
+        return self._in_reach(leg, on_chord(self._liftoff[leg], self.landing(leg), u, self.lift * z))
+
+    def _in_reach(self, leg: str, point: Vector) -> Vector:
+        """A swing point lowered under the knee's reach where the locus would leave it (walk_reach.py)."""
+        return clip_under_reach(point, self.shoulders[leg], self._near[leg], self.neutral[leg][2])
 
     def landing(self, leg: str) -> Vector:
         """Where the paw lands for the executed motion: half a stance stroke ahead of its neutral point."""
@@ -200,13 +205,22 @@ class WalkEngine:
         nx, ny, nz = self.neutral[leg]
         return (2 * nx - land[0], 2 * ny - land[1], nz), land
 
-    def locus_points(self, leg: str, velocity: WalkVelocity, count: int = 40) -> list[Vector]:
-        """The swing locus of a steady walk at `velocity`, `count` points from lift-off to landing (walk frame)."""
+    def locus_points(self, leg: str, velocity: WalkVelocity, count: int = 40, clip: bool = True) -> list[Vector]:
+        """The swing locus of a steady walk at `velocity`, `count` points from lift-off to landing (walk frame),
+        clipped under the legs' reach as the paw flies it (`clip`), or as the locus draws it."""
+        start, end = self.stance_chord(leg, velocity)
+        points = [on_chord(start, end, u, z) for u, z in self.locus_shape(leg, count)]
+        return [self._in_reach(leg, point) for point in points] if clip else points
+
+    def locus_shape(self, leg: str, count: int) -> list[tuple[float, float]]:
+        """The leg's locus at `count` even steps of swing progress: (u along the chord, -1..1; z above ground, m)."""
         p = self.params
         height, dh = (p.fLocH, p.fLocDH) if leg.endswith("f") else (p.bLocH, p.bLocDH)
-        (x0, y0, ground), (x1, y1, _) = self.stance_chord(leg, velocity)
-        points = []
-        for i in range(count):
-            u, z = self._locus(i / (count - 1), height, dh)
-            points.append(((x0 + x1) / 2 + u * (x1 - x0) / 2, (y0 + y1) / 2 + u * (y1 - y0) / 2, ground + z))
-        return points
+        return [self._locus(i / (count - 1), height, dh) for i in range(count)]
+
+
+def on_chord(start: Vector, end: Vector, u: float, z: float) -> Vector:
+    """The locus point at `u` (-1 at `start`, +1 at `end`) along the chord between two ground points, `z` above
+    the ground (the chord's height, that of `start`)."""
+    (x0, y0, ground), (x1, y1, _) = start, end
+    return ((x0 + x1) / 2 + u * (x1 - x0) / 2, (y0 + y1) / 2 + u * (y1 - y0) / 2, ground + z)

@@ -1,0 +1,102 @@
+"""The walk within the legs' reach: the swing locus clipped under the knee's reach, and the check made when
+walk parameters are set (issue 13).
+
+A paw cannot come nearer its rotator axis than the fully bent knee allows (kinematics.reach_shell), and the
+default locus asks for more lift than that: the hermite ellipse's apex (fLocH + fLocDH above the ground) lies
+inside that inner shell. Such a locus is clipped, not refused: where it would leave the workspace the paw
+flies along the shell (REACH_MARGIN inside it), as high as the leg lifts it, and keeps the locus's course
+over the ground (x, y), so that the step's length, the landing point and the odometry stay as planned. The
+clipping is stated when the parameters are set (logged, and in set_walk_params' answer). Refusing would
+reject the shipped walk and much of what walk training explores, for a locus the leg can still follow.
+
+A stance point out of reach (the leg too short for the ground at a long stride or a high body) cannot be
+clipped without the paw slipping or leaving the ground; the check states it as well, and the inverse
+kinematics moves each such target to the nearest reachable point (counted in PlayerStatus). The check is
+of the reach shell (the knee); a combined sideways and turning request may still push a hind paw a fraction of
+a millimetre past the abductor's inward limit for a few frames (about 1 % of a leg's targets at that corner
+of the limits, 0.01 % in play), which the inverse kinematics moves to the nearest point and counts too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from player.motion.kinematics import leg_geometry, reach_shell
+
+if TYPE_CHECKING:
+    from player.motion.walk import WalkEngine
+
+Vector = tuple[float, float, float]
+
+#: m: the clipped locus keeps this far outside the inner shell, so that its points are reached exactly.
+REACH_MARGIN = 0.0005
+#: Points sampled along each locus and stance chord by the check.
+CHECK_POINTS = 24
+
+
+def clip_under_reach(point: Vector, shoulder: Vector, near: float, ground: float) -> Vector:
+    """`point` (walk frame, m) lowered, if need be, to at least `near` + REACH_MARGIN from `shoulder` (the
+    rotator axis), never below `ground`; x and y unchanged."""
+    x, y, z = point
+    radius = near + REACH_MARGIN
+    across = (x - shoulder[0]) ** 2 + (y - shoulder[1]) ** 2
+    if across >= radius * radius:
+        return point
+    top = shoulder[2] - math.sqrt(radius * radius - across)  # the highest point of the leg's reach here
+    return (x, y, max(ground, min(z, top))) if z > top else point
+
+
+@dataclass(frozen=True)
+class WalkReach:
+    """How the paw paths fit the legs' reach at the limits of the walk's requests (forward, left, turn each
+    at -max, 0 or +max): the most a swing point is lowered, and the farthest a stance point lies out of reach."""
+
+    swing_clipped: dict[str, float]  # m, per leg: "lf", "rf", "lh", "rh" (0: the locus stays in reach)
+    stance_beyond: dict[str, float]  # m, per leg (0: in reach)
+
+    @property
+    def in_reach(self) -> bool:
+        """Whether the walk asks for nothing out of reach (no clipping, no stance beyond reach)."""
+        return not any(self.swing_clipped.values()) and not any(self.stance_beyond.values())
+
+    def text(self) -> str:
+        """What was clipped or is out of reach, in a sentence or two ("" when everything is in reach)."""
+        parts = []
+        clipped = {leg: m for leg, m in self.swing_clipped.items() if m > 0}
+        if clipped:
+            each = ", ".join(f"{leg} {m * 1000:.1f} mm" for leg, m in clipped.items())
+            parts.append(f"swing locus clipped to the legs' reach (lowered by up to {each})")
+        beyond = {leg: m for leg, m in self.stance_beyond.items() if m > 0}
+        if beyond:
+            each = ", ".join(f"{leg} {m * 1000:.1f} mm" for leg, m in beyond.items())
+            parts.append(f"stance out of reach at the request limits (by up to {each}): moved to the nearest point")
+        return "; ".join(parts)
+
+
+def check_reach(engine: WalkEngine) -> WalkReach:
+    """The WalkReach of `engine`'s parameters: its steady walks at the corners of the request limits."""
+    from player.motion.walk import WalkVelocity, on_chord  # that module imports this one
+
+    p = engine.params
+    corners = [(f, s, t) for f in (-1, 0, 1) for s in (-1, 0, 1) for t in (-1, 0, 1)]
+    velocities = [WalkVelocity(f * p.max_forward, s * p.max_left, t * p.max_turn) for f, s, t in corners]
+    clipped: dict[str, float] = {}
+    beyond: dict[str, float] = {}
+    for leg in engine.neutral:
+        near, far = reach_shell(leg_geometry(leg))
+        shoulder = engine.shoulders[leg]
+        shape = engine.locus_shape(leg, CHECK_POINTS)
+        stance = [(i / (CHECK_POINTS - 1) * 2 - 1, 0.0) for i in range(CHECK_POINTS)]
+        worst_clip = worst_stance = 0.0
+        for velocity in velocities:
+            start, end = engine.stance_chord(leg, velocity)
+            for u, z in shape:
+                point = on_chord(start, end, u, z)
+                worst_clip = max(worst_clip, point[2] - clip_under_reach(point, shoulder, near, start[2])[2])
+            for u, z in stance:
+                d = math.dist(on_chord(start, end, u, z), shoulder)
+                worst_stance = max(worst_stance, d - far, near - d)
+        clipped[leg], beyond[leg] = worst_clip, worst_stance
+    return WalkReach(clipped, beyond)
