@@ -323,9 +323,11 @@ def test_the_default_walk_clips_its_locus_to_the_legs_reach_and_says_so():
         near = reach_shell(leg_geometry(leg))[0]
         for velocity in (WalkVelocity(0.25, 0.0, 0.0), WalkVelocity(-0.25, 0.12, 1.2)):
             drawn, flown = engine.locus_points(leg, velocity, clip=False), engine.locus_points(leg, velocity)
-            assert [p[:2] for p in drawn] == [p[:2] for p in flown], "the course over the ground is kept"
             assert min(math.dist(p, engine.shoulders[leg]) for p in flown) >= near
-            assert max(a[2] - b[2] for a, b in zip(drawn, flown)) > 0.0, "the apex is above the reach"
+            assert max(math.dist(a, b) for a, b in zip(drawn, flown)) > 0.005, "the apex is out of reach"
+            for a, b in zip(drawn, flown):  # clipped radially, as the nearest reachable point lies
+                out, moved = np.subtract(a, engine.shoulders[leg]), np.subtract(b, engine.shoulders[leg])
+                assert np.allclose(np.cross(out, moved), 0.0, atol=1e-9) and np.dot(out, moved) > 0
 
 
 def test_a_low_locus_is_not_clipped():

@@ -22,7 +22,7 @@ from player.motion.gaits import Gait, gait
 from player.motion.kinematics import body_pitch, ground_from_body, leg_geometry, reach_shell
 from player.motion.loci import locus
 from player.motion.walk_params import WalkParams
-from player.motion.walk_reach import WalkReach, check_reach, clip_under_reach
+from player.motion.walk_reach import WalkReach, check_reach, clip_to_reach
 from protocol import robot
 
 Vector = tuple[float, float, float]
@@ -184,8 +184,8 @@ class WalkEngine:
         return self._in_reach(leg, on_chord(self._liftoff[leg], self.landing(leg), u, self.lift * z))
 
     def _in_reach(self, leg: str, point: Vector) -> Vector:
-        """A swing point lowered under the knee's reach where the locus would leave it (walk_reach.py)."""
-        return clip_under_reach(point, self.shoulders[leg], self._near[leg], self.neutral[leg][2])
+        """A swing point moved onto the knee's reach where the locus would leave it (walk_reach.py)."""
+        return clip_to_reach(point, self.shoulders[leg], self._near[leg])
 
     def landing(self, leg: str) -> Vector:
         """Where the paw lands for the executed motion: half a stance stroke ahead of its neutral point."""

@@ -1,13 +1,15 @@
-"""The walk within the legs' reach: the swing locus clipped under the knee's reach, and the check made when
+"""The walk within the legs' reach: the swing locus clipped to the knee's reach, and the check made when
 walk parameters are set (issue 13).
 
 A paw cannot come nearer its rotator axis than the fully bent knee allows (kinematics.reach_shell), and the
 default locus asks for more lift than that: the hermite ellipse's apex (fLocH + fLocDH above the ground) lies
 inside that inner shell. Such a locus is clipped, not refused: where it would leave the workspace the paw
-flies along the shell (REACH_MARGIN inside it), as high as the leg lifts it, and keeps the locus's course
-over the ground (x, y), so that the step's length, the landing point and the odometry stay as planned. The
-clipping is stated when the parameters are set (logged, and in set_walk_params' answer). Refusing would
-reject the shipped walk and much of what walk training explores, for a locus the leg can still follow.
+flies along the shell, moved radially out from the rotator axis onto it (REACH_MARGIN beyond it). That is
+the nearest reachable point, where the inverse kinematics put such a target before (at about 2.3 ms a
+target), so the walk the robot executes, its speed and its odometry calibration stay as they were; only
+the engine now plans it and says so. The clipping is stated when the parameters are set (logged, and in
+set_walk_params' answer). Refusing would reject the shipped walk and much of what walk training explores,
+for a locus the leg can still follow.
 
 A stance point out of reach (the leg too short for the ground at a long stride or a high body) cannot be
 clipped without the paw slipping or leaving the ground; the check states it as well, and the inverse
@@ -31,27 +33,27 @@ if TYPE_CHECKING:
 Vector = tuple[float, float, float]
 
 #: m: the clipped locus keeps this far outside the inner shell, so that its points are reached exactly.
-REACH_MARGIN = 0.0005
+REACH_MARGIN = 1e-5
 #: Points sampled along each locus and stance chord by the check.
 CHECK_POINTS = 24
 
 
-def clip_under_reach(point: Vector, shoulder: Vector, near: float, ground: float) -> Vector:
-    """`point` (walk frame, m) lowered, if need be, to at least `near` + REACH_MARGIN from `shoulder` (the
-    rotator axis), never below `ground`; x and y unchanged."""
-    x, y, z = point
+def clip_to_reach(point: Vector, shoulder: Vector, near: float) -> Vector:
+    """`point` (walk frame, m) moved radially out from `shoulder` (the rotator axis) to at least `near` +
+    REACH_MARGIN from it, if it is nearer."""
+    dx, dy, dz = point[0] - shoulder[0], point[1] - shoulder[1], point[2] - shoulder[2]
+    distance = math.sqrt(dx * dx + dy * dy + dz * dz)
     radius = near + REACH_MARGIN
-    across = (x - shoulder[0]) ** 2 + (y - shoulder[1]) ** 2
-    if across >= radius * radius:
+    if distance >= radius or distance == 0.0:
         return point
-    top = shoulder[2] - math.sqrt(radius * radius - across)  # the highest point of the leg's reach here
-    return (x, y, max(ground, min(z, top))) if z > top else point
+    scale = radius / distance
+    return (shoulder[0] + dx * scale, shoulder[1] + dy * scale, shoulder[2] + dz * scale)
 
 
 @dataclass(frozen=True)
 class WalkReach:
     """How the paw paths fit the legs' reach at the limits of the walk's requests (forward, left, turn each
-    at -max, 0 or +max): the most a swing point is lowered, and the farthest a stance point lies out of reach."""
+    at -max, 0 or +max): the most a swing point is moved, and the farthest a stance point lies out of reach."""
 
     swing_clipped: dict[str, float]  # m, per leg: "lf", "rf", "lh", "rh" (0: the locus stays in reach)
     stance_beyond: dict[str, float]  # m, per leg (0: in reach)
@@ -67,7 +69,7 @@ class WalkReach:
         clipped = {leg: m for leg, m in self.swing_clipped.items() if m > 0}
         if clipped:
             each = ", ".join(f"{leg} {m * 1000:.1f} mm" for leg, m in clipped.items())
-            parts.append(f"swing locus clipped to the legs' reach (lowered by up to {each})")
+            parts.append(f"swing locus clipped to the legs' reach (moved by up to {each})")
         beyond = {leg: m for leg, m in self.stance_beyond.items() if m > 0}
         if beyond:
             each = ", ".join(f"{leg} {m * 1000:.1f} mm" for leg, m in beyond.items())
@@ -94,7 +96,7 @@ def check_reach(engine: WalkEngine) -> WalkReach:
             start, end = engine.stance_chord(leg, velocity)
             for u, z in shape:
                 point = on_chord(start, end, u, z)
-                worst_clip = max(worst_clip, point[2] - clip_under_reach(point, shoulder, near, start[2])[2])
+                worst_clip = max(worst_clip, math.dist(point, clip_to_reach(point, shoulder, near)))
             for u, z in stance:
                 d = math.dist(on_chord(start, end, u, z), shoulder)
                 worst_stance = max(worst_stance, d - far, near - d)

@@ -36,10 +36,10 @@ from __future__ import annotations
 import argparse
 import cProfile
 import math
+import multiprocessing
 import pstats
 import statistics
 import sys
-import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -130,31 +130,43 @@ class StageTimer:
 
 
 class Station:
-    """A TCP client on the dock subscribed to every monitor stream, reading all it is sent in a thread."""
+    """A station in a process of its own (as a real one is: its decoding takes no time from the player's
+    process): a TCP client on the dock subscribed to every monitor stream, reading all it is sent."""
 
     def __init__(self, port: int) -> None:
-        self.conn = Connection.connect("127.0.0.1", port)
-        self.conn.client_handshake("station", "player_frame bench")
-        self.conn.send(Subscribe({stream: 1000.0 for stream in PLAYER_STREAMS}))
-        self.received = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._read, daemon=True)
-        self._thread.start()
+        context = multiprocessing.get_context("spawn")
+        self._stop = context.Event()
+        self._received = context.Value("q", 0)
+        self._subscribed = context.Event()
+        self._process = context.Process(target=_station, args=(port, self._stop, self._subscribed, self._received))
+        self._process.start()
+        if not self._subscribed.wait(60):
+            raise RuntimeError("the station process did not subscribe within 60 s")
 
-    def _read(self) -> None:
-        while not self._stop.is_set():
+    def close(self) -> int:
+        """Stop the station; how many messages it received."""
+        self._stop.set()
+        self._process.join(10)
+        return int(self._received.value)
+
+
+def _station(port: int, stop: Any, subscribed: Any, received: Any) -> None:
+    """The station process: connect, subscribe to every stream, read until `stop`, counting in `received`."""
+    conn = Connection.connect("127.0.0.1", port)
+    conn.client_handshake("station", "player_frame bench")
+    conn.send(Subscribe({stream: 1000.0 for stream in PLAYER_STREAMS}))
+    subscribed.set()
+    try:
+        while not stop.is_set():
             try:
-                self.conn.receive(timeout=0.2)
-                self.received += 1
+                conn.receive(timeout=0.2)
+                received.value += 1
             except TimeoutError:
                 continue
-            except (ConnectionClosed, OSError):
-                return
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5)
-        self.conn.close()
+    except (ConnectionClosed, OSError):
+        pass
+    finally:
+        conn.close()
 
 
 def play(seed: int, seconds: float, setup: str, profiler: cProfile.Profile | None = None) -> dict[str, Any]:
@@ -181,10 +193,8 @@ def play(seed: int, seconds: float, setup: str, profiler: cProfile.Profile | Non
             core.step()
             frames.append(timer.take())
         status = core.status()
-        received = station.received if station is not None else 0
     finally:
-        if station is not None:
-            station.close()
+        received = station.close() if station is not None else 0
         dock.stop()
         body.close()
     return {
