@@ -187,7 +187,7 @@ def _nearest(
     hint (fast, continuous from frame to frame), or without a hint from the nearest points of a grid.
     """
     shell = _onto_shell(g, target)
-    if shell is not None:
+    if shell is not None and shell != target:  # (a target within the shell is out of reach by a joint's limit)
         angles = _analytic(g, *shell)
         if math.dist(forward(g, angles), shell) <= REACH_TOLERANCE:
             return angles
@@ -198,6 +198,7 @@ def _nearest(
     return (float(q[0]), float(q[1]), float(q[2]))
 
 
+@cache
 def reach_shell(g: LegGeometry) -> tuple[float, float]:
     """m: the nearest and farthest the paw centre gets from the rotator axis (knee fully bent, straight)."""
     return _reach(g, g.upper_limits[2]), _reach(g, g.lower_limits[2])

@@ -6,15 +6,16 @@ The attacker (player 2, the multi-layer planner) plays on a SimBody with the cam
 images, the simulated referee on (it puts the ball back after a goal or an out), game state PLAYING, for
 60 s of simulated time (--quick: 15 s) at each fixed seed, in two setups:
 - "alone": a Dock attached, no station connected (the player as it runs by itself);
-- "station": a real Dock on 127.0.0.1 and a real TCP client subscribed to every monitor stream
-  (PLAYER_STREAMS) at a rate no stream reaches, reading everything it is sent.
-The Core time of a frame is the time of every stage the Core runs in it (its `_run` is timed stage by
-stage, from the commands to the outlets and the truth hook), not the body's read, which is the simulator
-stepping and rendering. Stages are grouped into modules: vision (vision, perceive), ME (environment),
-localization, planner, motion (observe, motion, write), outlets (report, publish, the truth hook) and
-other (commands, game, change_ends). Figures per setup: the median and 99th percentile of the Core time
-(ms), each module's median ms a frame and share of the mean Core time, the out-of-reach share of the
-walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls).
+- "station": a real Dock on 127.0.0.1 and a real TCP client, in a process of its own, subscribed to
+  every monitor stream (PLAYER_STREAMS) at a rate no stream reaches, reading everything it is sent.
+The Core time of a frame is the time of every stage the Core runs in it (its `_run` is timed stage by stage,
+from the commands to the outlets and the truth hook), not the body's read, which is the simulator stepping and
+rendering. Wall clock (the goals, as PlayerStatus's core_ms), and beside it the Core thread's CPU time (_cpu_:
+what a loaded machine's other processes leave out of it). Stages are grouped into modules: vision (vision,
+perceive), ME (environment), localization, planner, motion (observe, motion, write), outlets (report, publish,
+the truth hook) and other (commands, game, change_ends). Figures per setup: the median and 99th percentile of
+the Core time (ms), each module's median ms a frame and share of the mean Core time, the out-of-reach share of
+the walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls).
 
 Inverse kinematics, in the same run: the nearest reachable point for out-of-reach targets, the shipped
 one (kinematics.inverse: shell clamp, then the compiled search) against the Python lstsq descent it
@@ -107,25 +108,28 @@ class StageTimer:
         self.profiler = profiler  # enabled in the stages only (not in the simulator's read)
         self._depth = 0
         self.frame: dict[str, float] = defaultdict(float)  # s, this frame's stages
+        self.cpu = 0.0  # s, this thread's CPU time in this frame's stages (what other processes' load leaves out)
         core._run = self._timed  # type: ignore[method-assign]
 
     def _timed(self, stage: str, fn: Callable[..., Any], *args: Any) -> Any:
         self._depth += 1
         if self.profiler is not None and self._depth == 1:
             self.profiler.enable()
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         try:
             return self._run(stage, fn, *args)
         finally:
             self._depth -= 1
             if self._depth == 0:
                 self.frame[stage] += time.perf_counter() - started
+                self.cpu += time.thread_time() - cpu
                 if self.profiler is not None:
                     self.profiler.disable()
 
     def take(self) -> dict[str, float]:
-        """The frame's stage times (s), and a fresh frame."""
-        out, self.frame = dict(self.frame), defaultdict(float)
+        """The frame's stage times (s) and its CPU time (s, under "cpu"), and a fresh frame."""
+        out, self.frame = {**self.frame, "cpu": self.cpu}, defaultdict(float)
+        self.cpu = 0.0
         return out
 
 
@@ -220,7 +224,10 @@ def show_profile(profiler: cProfile.Profile, frames: int) -> None:
 def summarise(figures: dict[str, dict[str, object]], setup: str, runs: list[dict[str, Any]]) -> None:
     """The Core time and module figures of one setup over its runs (every frame of every seed together)."""
     frames = [f for run in runs for f in run["frames"]]
-    core_ms = [sum(f.values()) * 1000 for f in frames]
+    core_ms = [sum(v for k, v in f.items() if k != "cpu") * 1000 for f in frames]
+    cpu_ms = [f["cpu"] * 1000 for f in frames]
+    put(figures, f"{setup}_core_cpu_ms_median", statistics.median(cpu_ms), "ms")
+    put(figures, f"{setup}_core_cpu_ms_p99", percentile(cpu_ms, 0.99), "ms")
     put(figures, f"{setup}_core_ms_median", statistics.median(core_ms), "ms")
     put(figures, f"{setup}_core_ms_p99", percentile(core_ms, 0.99), "ms")
     put(figures, f"{setup}_core_ms_mean", statistics.fmean(core_ms), "ms")
