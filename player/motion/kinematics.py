@@ -193,8 +193,8 @@ def _nearest(
             return angles
     shape, lo, hi, grid_angles, grid_points = _search_inputs(g)
     starts = np.array([start] if hint is None else [start, hint], dtype=np.float64)
-    q = _search(shape, lo, hi, np.array(target, dtype=np.float64), starts,
-                grid_angles, grid_points, 0 if hint is not None else NEAREST_STARTS)  # fmt: skip
+    grid_starts = 0 if hint is not None else NEAREST_STARTS
+    q = _search(shape, lo, hi, np.array(target, dtype=np.float64), starts, grid_angles, grid_points, grid_starts)
     return (float(q[0]), float(q[1]), float(q[2]))
 
 
@@ -231,8 +231,8 @@ def _start_grid(g: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
 def _search_inputs(g: LegGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The leg as the compiled search takes it: (l1, l2, o, bend, side), joint ranges, and the start grid."""
     shape = np.array((g.upper, g.lower, g.offset, g.bend, g.side), dtype=np.float64)
-    return (shape, np.array(g.lower_limits, dtype=np.float64), np.array(g.upper_limits, dtype=np.float64),
-            *_start_grid(g))  # fmt: skip
+    lo, hi = np.array(g.lower_limits, dtype=np.float64), np.array(g.upper_limits, dtype=np.float64)
+    return (shape, lo, hi, *_start_grid(g))
 
 
 @numba.njit(cache=True)
