@@ -130,8 +130,9 @@ def inverse(
 ) -> LegSolution:
     """Joint angles putting the paw centre at `target` (m, from the rotator axis, body frame).
 
-    Out of reach (too near, too far, or beyond a joint's range): the nearest reachable point, searched
-    from a grid over the joint ranges, or only from `hint` (e.g. the last frame's angles: fast, continuous).
+    Out of reach (too near, too far, or beyond a joint's range): the nearest reachable point (`_nearest`:
+    the shell clamp, else a search from a grid over the joint ranges, or only from `hint`, e.g. the last
+    frame's angles: continuous from frame to frame).
     """
     g = geometry
     tx, ty, tz = (float(v) for v in target)
