@@ -14,9 +14,10 @@ for a locus the leg can still follow.
 A stance point out of reach (the leg too short for the ground at a long stride or a high body) cannot be
 clipped without the paw slipping or leaving the ground; the check states it as well, and the inverse
 kinematics moves each such target to the nearest reachable point (counted in PlayerStatus). The check is
-of the reach shell (the knee); a combined sideways and turning request may still push a hind paw a fraction of
-a millimetre past the abductor's inward limit for a few frames (about 1 % of a leg's targets at that corner
-of the limits, 0.01 % in play), which the inverse kinematics moves to the nearest point and counts too.
+of the reach shell (the knee); a combined sideways and turning request may still push a paw a fraction of a
+millimetre past the abductor's inward limit for a few frames (about 1 % of a leg's targets at that corner of
+the limits; 0.17 % of the IK calls in 2 x 60 s of the attacker's play, tests/bench/player_frame.py), which
+the inverse kinematics moves to the nearest point and counts too.
 """
 
 from __future__ import annotations
