@@ -25,7 +25,7 @@ import numpy as np
 
 from player.motion.head import HeadScan
 from player.motion.head_kinematics import look_at
-from player.motion.kinematics import body_from_ground
+from player.motion.kinematics import ReachCount, body_from_ground
 from player.motion.robot_model import Robot
 from player.motion.special_actions import SpecialAction, load_actions
 from player.motion.walk import WalkEngine, WalkVelocity
@@ -74,6 +74,7 @@ class MotionManager:
         self.actions = actions if actions is not None else load_actions()
         self.head = head or HeadScan()
         self.walk = WalkEngine(self.defaults)
+        self._state_reach()
         self._stand = stand_pose()  # rad: the tail and mouth while walking
         self.robot = Robot(initial if initial is not None else self._stand)
         self.time = 0.0  # s, time of the next motion frame
@@ -92,7 +93,8 @@ class MotionManager:
         #: The executed walk summed since start, before calibration: forward (m, > 0), backward (m, < 0), left (m),
         #: turn (rad). What tests/bench/calibrate_odometry.py fits the calibration to.
         self.totals = (0.0, 0.0, 0.0, 0.0)
-        self.unreachable = 0  # walk paw targets out of the legs' reach (each moved to the nearest reachable point)
+        #: The walk's inverse-kinematics calls, and those out of the legs' reach (moved to the nearest reachable point).
+        self.reach = ReachCount()
 
     # --- the Core's interface --------------------------------------------------------
 
@@ -105,6 +107,11 @@ class MotionManager:
     def action_names(self) -> tuple[str, ...]:
         """The special actions this manager can play."""
         return tuple(self.actions)
+
+    @property
+    def unreachable(self) -> int:
+        """Walk paw targets out of the legs' reach so far."""
+        return self.reach.out_of_reach
 
     @property
     def params(self) -> WalkParams:
@@ -177,9 +184,17 @@ class MotionManager:
         """Whether the station drives the walk and special actions now."""
         return self._remote is not None
 
-    def set_params(self, params: WalkParams) -> None:
-        """Walk with `params` from the next frame on."""
+    def set_params(self, params: WalkParams) -> str:
+        """Walk with `params` from the next frame on; what of their paw paths is clipped to or beyond the
+        legs' reach ("" if nothing: walk_reach.py), also logged."""
         self.walk.set_params(params)
+        return self._state_reach()
+
+    def _state_reach(self) -> str:
+        text = self.walk.reach.text()
+        if text:
+            log.info("walk parameters from %s: %s", self.walk.params.source, text)
+        return text
 
     # --- one frame ------------------------------------------------------------------------
 
@@ -247,8 +262,8 @@ class MotionManager:
             sx, sy, sz = walk.shoulders[name]
             px, py, pz = paws[name]
             solution = leg.move_to(body_from_ground(walk.pitch, (px - sx, py - sy, pz - sz)))
+            self.reach.add(solution)
             if solution.clamped:
-                self.unreachable += 1
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
                     log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
                                 name, solution.error * 1000, self.unreachable)  # fmt: skip
