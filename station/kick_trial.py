@@ -16,7 +16,6 @@ import math
 from collections.abc import Mapping
 from types import TracebackType
 
-from player.core import Core
 from player.motion.special_actions import SpecialAction
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import KickBall
@@ -26,11 +25,12 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
-from protocol.messages import HeadRequest, MotionRequest
+from protocol.messages import GroundTruth, HeadRequest, MotionRequest, SensorFrame
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.harness import Harness
 from sim.percept_model import SimulatedPercepts, StandIn
-from station.walk_trial import upright
+from station.player_controllers import CoreController
 
 AT_CHEST = 0.13  # m ahead of the body centre: where a held ball lies (its centre; the chest is 0.09 m ahead)
 DRIBBLE_TIME = 1.0  # s of walking the ball forward before the kick action starts
@@ -111,38 +111,44 @@ class KickTrial:
             if action.ball is not None:
                 spots[name] = action.ball
         self.planner = _KickOnly(self.params, spots, self.body.time + dribble)
-        self.core = Core(self.body, planner=self.planner)
+        player = CoreController(planner=self.planner)
+        self.core = player.core
         self.core.motion.actions.update(actions or {})
         if not camera:
             self.core.percept_stand_in = StandIn(self.body, SimulatedPercepts(seed=seed))
+        self.harness = Harness(self.body, player, on_frame=self._note_start)
+        self._start: tuple[float, float, float] | None = None  # (ball x, y, robot heading) when the kick began
+
+    def _note_start(self, frame: SensorFrame, truth: GroundTruth) -> None:
+        if self._start is None and self.planner.started is not None:
+            self._start = (truth.ball[0], truth.ball[1], truth.robot.theta)
+
+    def _over(self, truth: GroundTruth) -> bool:
+        """The kick is judged: the ball at rest after the action halted, ROLL_TIME up, or the ball gone."""
+        planner = self.planner
+        if planner.started is not None and truth.time >= planner.started + ROLL_TIME:
+            return True
+        if self._start is not None and planner.cause is not None and math.hypot(*truth.ball_velocity[:2]) < AT_REST:
+            return True
+        return abs(truth.ball[0]) > field.FIELD_LENGTH / 2 + field.GOAL_DEPTH  # into a goal or off the field's end
 
     def run(self) -> KickOutcome:
         """Dribble, kick, and wait for the ball to stop (or ROLL_TIME); the outcome by the simulator's truth."""
-        planner, body = self.planner, self.body
-        stayed = True
-        start = None  # (ball x, y, robot heading) when the kick action began
-        while planner.started is None or body.time < planner.started + ROLL_TIME:
-            self.core.step()
-            truth = body.ground_truth()
-            stayed = stayed and upright(truth)
-            if start is None and planner.started is not None:
-                start = (truth.ball[0], truth.ball[1], truth.robot.theta)
-            if start is not None and planner.cause is not None and math.hypot(*truth.ball_velocity[:2]) < AT_REST:
-                break
-            if abs(truth.ball[0]) > field.FIELD_LENGTH / 2 + field.GOAL_DEPTH:
-                break  # into a goal or off the end of the field
+        planner = self.planner
+        stayed = not self.harness.run(until=self._over).fell
+        start = self._start
         assert start is not None and planner.started is not None
-        truth = body.ground_truth()
+        truth = self.harness.truth()
         dx, dy = truth.ball[0] - start[0], truth.ball[1] - start[1]
         kicked = planner.action.kicked
-        setup = (kicked if kicked is not None else body.time) - planner.started
+        setup = (kicked if kicked is not None else truth.time) - planner.started
         cause = planner.cause.value if planner.cause is not None else ""
         direction = math.remainder(math.atan2(dy, dx) - start[2], math.tau)
         return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause)
 
     def close(self) -> None:
         """Release the simulator."""
-        self.body.close()
+        self.harness.close()
 
     def __enter__(self) -> KickTrial:
         return self

@@ -8,18 +8,18 @@ The simulator's truth is read only to judge the outcome (a goal, a save); the pl
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
 from player.communication import Communication
-from player.core import Core
 from player.planner.params import PlannerParams
 from player.planner.planner import Planner
 from protocol import field
 from protocol.messages import GroundTruth, PlannerState
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.harness import Harness, Until
+from station.player_controllers import CoreController
 
 GOAL_LINE = field.FIELD_LENGTH / 2  # m
 IN_GOAL = GOAL_LINE + field.BALL_RADIUS  # m: the whole ball past the goal line
@@ -63,12 +63,14 @@ class PlannerTrial:
             self.body.place_ball(*ball, *ball_velocity)
         self.communication = Communication(1, number, default_state=state)  # never started: no sockets
         self.planner = planner if planner is not None else Planner(params)
-        self.core = Core(self.body, communication=self.communication, planner=self.planner, defend=defend)
+        player = CoreController(communication=self.communication, planner=self.planner, defend=defend)
+        self.core = player.core
+        self.harness = Harness(self.body, player)
 
     @property
     def time(self) -> float:
         """s, simulated time."""
-        return self.body.time
+        return self.harness.time
 
     @property
     def state(self) -> PlannerState | None:
@@ -77,20 +79,15 @@ class PlannerTrial:
 
     def truth(self) -> GroundTruth:
         """The simulator's truth now (for judging only)."""
-        return self.body.ground_truth()
+        return self.harness.truth()
 
-    def run(self, seconds: float, until: Callable[[GroundTruth], bool] | None = None) -> float | None:
+    def run(self, seconds: float, until: Until | None = None) -> float | None:
         """Step the player for up to `seconds` s; the simulated time at which `until(truth)` first held, or None."""
-        end = self.body.time + seconds
-        while self.body.time < end:
-            self.core.step()
-            if until is not None and until(self.truth()):
-                return self.body.time
-        return None
+        return self.harness.run(seconds, until=until).stopped
 
     def close(self) -> None:
         """Release the simulator."""
-        self.body.close()
+        self.harness.close()
 
     def __enter__(self) -> PlannerTrial:
         return self

@@ -13,18 +13,19 @@ from player.motion.walk_params import load_walk_params
 from protocol import robot
 from protocol.messages import HeadRequest, MotionRequest
 from sim.camera import Camera
-from station.walk_trial import WalkTrial, displacement, upright
+from sim.falls import fallen
+from station.motion_run import MotionRun, displacement
 
 pytestmark = pytest.mark.timeout(300)
 
 
 @pytest.fixture(scope="module")
 def trial():
-    with WalkTrial(seed=2) as t:
+    with MotionRun(seed=2) as t:
         yield t
 
 
-def pose(trial: WalkTrial) -> tuple[float, float, float]:
+def pose(trial: MotionRun) -> tuple[float, float, float]:
     g = trial.truth().robot
     return g.x, g.y, g.theta
 
@@ -76,7 +77,7 @@ def test_each_special_action_ends_with_the_robot_standing(trial, name):
     trial.motion.play(name)
     trial.run(action.duration + 1.0)
     truth = trial.truth()
-    assert upright(truth), (name, truth)
+    assert not fallen(truth), (name, truth)
     trial.motion.release()
     trial.body.place_ball(1.0, 1.0)
 
@@ -85,12 +86,12 @@ def test_each_special_action_ends_with_the_robot_standing(trial, name):
 def test_the_robot_gets_up_from_either_side(trial, roll, action):
     trial.place(0.0, 0.0, 0.0, roll=roll)
     trial.run(0.6)
-    assert not upright(trial.truth())
+    assert fallen(trial.truth())
     trial.run(0.6)
     assert trial.motion.fallen, "the accelerometer sees the fall"
     assert trial.motion.playing is not None and trial.motion.playing.action.name == action
     trial.run(6.0)
-    assert upright(trial.truth()), trial.truth()
+    assert not fallen(trial.truth()), trial.truth()
     assert not trial.motion.fallen
 
 

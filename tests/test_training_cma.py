@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sim.trials import TrialSettings
+from sim.training_supervisor import TrialSettings
 from station.training.cma_baseline import UNIFORM_SHARE, initial_shares, make_strategy, run_cma
 from station.training.es import ESConfig, EvolutionStrategy, Individual
 from station.training.init_file import load_init_file

@@ -28,15 +28,16 @@ from protocol.framing import Connection
 from protocol.messages import Command, CommandResult, PoseEstimate, Subscribe, WalkTrialResult
 from sim.body import SimBody
 from sim.percept_model import StandIn
-from sim.trials import TrialSettings, TrialSupervisor, trimmed_mean
+from sim.training_supervisor import TrialSettings, TrialSupervisor, trimmed_mean
 from station.link import PlayerLink
+from station.player_controllers import MotionController
 from station.player_process import PlayerProcess, free_port
 from station.training.es import Individual
 from station.training.evaluators import PoolEvaluator, RayEvaluator, SerialEvaluator
 from station.training.init_file import parse_init_file
 from station.training.robot_fitness import Course, RobotFitness
 from station.training.session import TrainingOptions, TrainingSession
-from station.training.sim_fitness import ManagerWalker, SimWalkFitness
+from station.training.sim_fitness import SimWalkFitness
 from station.training.walk_genes import WALK_GENES, base_params, decode, save_best
 from tests.rigs import private_gc
 
@@ -79,12 +80,12 @@ def test_sim_fitness_walks_forward_from_the_yellow_goal_and_is_repeatable() -> N
 
 
 def test_a_fall_ends_the_try_and_costs_the_penalty() -> None:
-    class Collapse(ManagerWalker):
+    class Collapse(MotionController):
         """Plays the get-up-left action from standing: the robot ends on its side (or at least not upright)."""
 
         def start(self, frame):  # type: ignore[no-untyped-def]
             super().start(frame)
-            self.manager.observe(frame)
+            self.motion.observe(frame)
 
         def step(self, frame):  # type: ignore[no-untyped-def]
             import numpy as np
@@ -100,7 +101,7 @@ def test_a_fall_ends_the_try_and_costs_the_penalty() -> None:
             return JointTargets(np.repeat(row[None, :], 4, axis=0))
 
     settings = TrialSettings(motion_time=3.0, tries=1, fall_penalty=1.5)
-    result = TrialSupervisor(settings).run(lambda: Collapse(BASE, 0.3))
+    result = TrialSupervisor(settings).run(lambda: Collapse(BASE))
     (one,) = result.tries
     assert one.fell and one.duration < 3.0
     assert result.fitness == pytest.approx(one.distance - 1.5)

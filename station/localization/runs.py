@@ -17,13 +17,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-from player.core import Core
 from protocol.logfile import LogWriter
-from protocol.messages import LinePercepts, Odometry, Percepts, SensorFrame, TextLog
+from protocol.messages import GroundTruth, LinePercepts, Odometry, Percepts, SensorFrame, TextLog
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.harness import Harness
 from sim.percept_model import PerceptModelConfig, SimulatedPercepts, StandIn
 from station.localization.scenarios import Driver, Scenario
+from station.player_controllers import CoreController
 
 SCENARIO_SOURCE = "scenario"
 KIDNAP_SOURCE = "kidnap"
@@ -71,40 +72,42 @@ def record(
         raise ValueError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
     start = scenario.start
     camera = source == "vision"
-    body = SimBody(SimConfig(seed=scenario.seed, camera=camera, start_pose=(start.x, start.y, start.theta)))
-    try:
-        core = Core(body, planner=Driver(scenario, body))
+    kidnaps = list(scenario.kidnaps)
+    description = {
+        "name": scenario.name,
+        "duration": scenario.duration,
+        "seed": scenario.seed,
+        "start": [start.x, start.y, start.theta],
+        "kidnaps": [k.time for k in kidnaps],
+        "percepts": "player.vision" if camera else "sim.percept_model.SimulatedPercepts",
+    }
+    with SimBody(SimConfig(seed=scenario.seed, camera=camera, start_pose=(start.x, start.y, start.theta))) as body:
+        player = CoreController(planner=Driver(scenario, body))
+        core = player.core
         watched: _Recording | _Watched
         if camera:
             watched = core.vision = _Watched(core.vision)
         else:
             watched = core.percept_stand_in = _Recording(body, SimulatedPercepts(percepts, seed=scenario.seed))
-        kidnaps = list(scenario.kidnaps)
-        description = {
-            "name": scenario.name,
-            "duration": scenario.duration,
-            "seed": scenario.seed,
-            "start": [start.x, start.y, start.theta],
-            "kidnaps": [k.time for k in kidnaps],
-            "percepts": "player.vision" if camera else "sim.percept_model.SimulatedPercepts",
-        }
         with LogWriter(path) as log:
-            log.write(TextLog(0.0, "INFO", SCENARIO_SOURCE, json.dumps(description)))
-            for _ in range(round(scenario.duration * FPS)):
-                if kidnaps and body.time >= kidnaps[0].time:
-                    to = kidnaps.pop(0).destination(body.ground_truth().robot)
-                    body.place_robot(to.x, to.y, to.theta)
-                    log.write(TextLog(body.time, "INFO", KIDNAP_SOURCE, json.dumps([to.x, to.y, to.theta])))
-                frame = core.step()
+
+            def log_frame(frame: SensorFrame, truth: GroundTruth) -> None:
                 seen, lines = watched.last
                 log.write(seen)
                 if lines is not None:
                     log.write(lines)
                 log.write(Odometry(frame.time, core.motion.odometry))
-                log.write(body.ground_truth())
+                log.write(truth)
                 for message in (core.me.environment, core.localization.estimate):
                     if message is not None:
                         log.write(message)
-        return Path(path)
-    finally:
-        body.close()
+
+            harness = Harness(body, player, on_frame=log_frame)
+            log.write(TextLog(0.0, "INFO", SCENARIO_SOURCE, json.dumps(description)))
+            for _ in range(round(scenario.duration * FPS)):
+                if kidnaps and body.time >= kidnaps[0].time:
+                    to = kidnaps.pop(0).destination(body.ground_truth().robot)
+                    body.place_robot(to.x, to.y, to.theta)  # carried away: the player is not told (no restart)
+                    log.write(TextLog(body.time, "INFO", KIDNAP_SOURCE, json.dumps([to.x, to.y, to.theta])))
+                harness.run(frames=1)
+    return Path(path)

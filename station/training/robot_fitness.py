@@ -32,7 +32,7 @@ from player.motion.walk_params import WalkParams
 from protocol.errors import ProtocolError
 from protocol.messages import CommandResult, WalkTrialResult
 from protocol.schema import Message, from_plain
-from sim.trials import trimmed_mean
+from sim.training_supervisor import trimmed_mean
 from station.link import LinkError
 from station.training.es import Individual
 from station.training.walk_genes import decode

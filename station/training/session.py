@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from player.motion.walk_params import WalkParams
-from sim.trials import TrialSettings
+from sim.training_supervisor import TrialSettings
 from station.link import PlayerLink
 from station.training.evaluators import Evaluator, make_evaluator
 from station.training.init_file import load_init_file

@@ -1,10 +1,11 @@
 """The simulator fitness: an individual walks on a simulated robot, driven by the player's own motion engine.
 
-This is where station joins the two halves the dependency rule keeps apart: sim.trials supervises
-the tries (placement, MOTIONTIME, NUMOFTRY, the trimmed mean), and the walker is the player's
-MotionManager with the candidate's parameters, asked to walk straight ahead at `forward` m/s (the
-report's simulator experiment: "the robot moves only forward with maximum value"); the candidate's
-max_forward is raised to that speed, so the request is not cut. The head is held still.
+This is where station joins the two halves the dependency rule keeps apart: sim.training_supervisor
+supervises the tries (placement, MOTIONTIME, NUMOFTRY, the trimmed mean), and the walker is the player's
+MotionManager with the candidate's parameters (station.player_controllers.MotionController), asked to
+walk straight ahead at `forward` m/s (the report's simulator experiment: "the robot moves only forward
+with maximum value"); the candidate's max_forward is raised to that speed, so the request is not cut.
+The head is held still.
 
 `SimWalkFitness` holds plain data only, so a process pool or Ray can ship it to a worker; calling
 it with genes runs one whole trial there and returns a TrialResult.
@@ -16,11 +17,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from player.motion.manager import MotionManager
 from player.motion.special_actions import SpecialAction, load_actions
 from player.motion.walk_params import WalkParams, params_from_mapping
-from protocol.messages import HeadRequest, JointTargets, MotionRequest, SensorFrame
-from sim.trials import CAMERA_PERIOD, TrialResult, TrialSettings, TrialSupervisor
+from protocol.messages import HeadRequest, MotionRequest
+from sim.training_supervisor import TrialResult, TrialSettings, TrialSupervisor
+from station.player_controllers import MotionController
 from station.training.walk_genes import decode
 
 #: m/s, the walk request of a simulator trial (walk_params allows up to 0.5).
@@ -38,19 +39,9 @@ def _actions() -> dict[str, SpecialAction]:
     return _ACTIONS
 
 
-class ManagerWalker:
-    """The player's MotionManager as a sim.trials.Walker: walks straight at `forward` m/s."""
-
-    def __init__(self, params: WalkParams, forward: float) -> None:
-        self.manager = MotionManager(params=params, actions=_actions())
-        self.request = MotionRequest(forward=forward, head=TRIAL_HEAD)
-
-    def start(self, frame: SensorFrame) -> None:
-        self.manager.sync(frame.time, frame.joints)
-
-    def step(self, frame: SensorFrame) -> JointTargets:
-        self.manager.observe(frame)
-        return self.manager.step(self.request, frame.time + CAMERA_PERIOD)
+def trial_walker(params: WalkParams, forward: float) -> MotionController:
+    """The player's MotionManager with `params`, walking straight ahead at `forward` m/s, the head still."""
+    return MotionController(params, _actions(), MotionRequest(forward=forward, head=TRIAL_HEAD))
 
 
 @dataclass(frozen=True)
@@ -78,4 +69,4 @@ class SimWalkFitness:
 
     def __call__(self, genes: Sequence[float]) -> TrialResult:
         params = self.params(genes)
-        return TrialSupervisor(self.trial_settings).run(lambda: ManagerWalker(params, self.forward))
+        return TrialSupervisor(self.trial_settings).run(lambda: trial_walker(params, self.forward))

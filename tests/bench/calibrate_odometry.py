@@ -27,7 +27,7 @@ import numpy as np
 from harness import Goal, finish, ratio, show  # first: puts the repository on sys.path
 
 from player.motion.walk_params import DEFAULT_PATH, NUMERIC, load_walk_params, save_walk_params
-from station.walk_trial import WalkTrial, displacement
+from station.motion_run import MotionRun, displacement
 
 SEGMENT = 2.0  # s, one random request
 STEP = 0.1  # s, the truth is summed in the robot frame over steps this short
@@ -49,7 +49,7 @@ def main() -> int:
     params = load_walk_params()
     rng = np.random.default_rng(args.seed)
     rows, truths = [], []  # per step: executed (forward, backward, left, turn); true (forward, left, turn)
-    with WalkTrial(params, seed=args.seed) as trial:
+    with MotionRun(params, seed=args.seed) as trial:
         t = 0.0
         while t < args.seconds:
             request = [float(rng.uniform(-1, 1) * m) for m in (params.max_forward, params.max_left, params.max_turn)]

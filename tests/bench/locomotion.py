@@ -33,7 +33,7 @@ from harness import Goal, finish  # first: puts the repository on sys.path
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
 from player.motion.walk_params import load_walk_params
-from station.walk_trial import Displacement, WalkTrial, displacement
+from station.motion_run import Displacement, MotionRun, displacement
 
 GOAL_SPEED = 0.15  # m/s, default trot + hermite
 GOAL_ODOMETRY = 0.10  # m/m, odometry error per metre walked
@@ -46,7 +46,7 @@ GOALS = [
 SEGMENT = 2.0  # s, one random request
 
 
-def pose(trial: WalkTrial) -> tuple[float, float, float]:
+def pose(trial: MotionRun) -> tuple[float, float, float]:
     t = trial.truth().robot
     return t.x, t.y, t.theta
 
@@ -58,7 +58,7 @@ def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, floa
     random_seconds = 15.0 if quick else 60.0
     out: dict[str, float] = {}
     started = time.perf_counter()
-    with WalkTrial(params, seed=seed) as trial:
+    with MotionRun(params, seed=seed) as trial:
         for name, request in (
             ("forward", (params.max_forward, 0.0, 0.0)),
             ("sideways", (0.0, params.max_left, 0.0)),

@@ -46,7 +46,7 @@ from typing import Any
 
 from harness import Goal, finish, spread  # before anything of ours: puts the repository on sys.path
 
-from sim.trials import TrialSettings
+from sim.training_supervisor import TrialSettings
 from station.training.cma_baseline import initial_shares, run_cma
 from station.training.es import EvolutionStrategy, Individual
 from station.training.evaluators import Evaluator, PoolEvaluator, SerialEvaluator, TrialFunction

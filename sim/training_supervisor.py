@@ -6,12 +6,12 @@ times. Each try's result is the forward distance along the start heading (the re
 optionally less a penalty for falling and for sideways drift. The overall fitness is the mean of
 the tries without the largest and the smallest (with fewer than three tries, the plain mean).
 
-The supervisor knows nothing of the player: what walks is a `Walker` (start with the first frame,
-then joint targets for every camera frame), which the station builds from the player's motion
-engine (station.training.sim_fitness). Every trial builds its own SimBody from the settings' seed,
-so the same parameters give the same fitness in any process, in any order. The tries differ by a
-small seeded jitter of the start pose (a simulator is otherwise exactly repeatable, and dropping
-the extremes of identical runs would mean nothing).
+The supervisor knows nothing of the player: what walks is a sim.harness Controller (started on the
+settled robot's frame, then joint targets for every camera frame), which the station builds from the
+player's motion engine (station.training.sim_fitness); sim.harness steps it and judges falls (sim.falls).
+Every trial builds its own SimBody from the settings' seed, so the same parameters give the same fitness
+in any process, in any order. The tries differ by a small seeded jitter of the start pose (a simulator is
+otherwise exactly repeatable, and dropping the extremes of identical runs would mean nothing).
 """
 
 from __future__ import annotations
@@ -20,33 +20,17 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from protocol import field
-from protocol import robot as spec
-from protocol.messages import GroundTruth, JointTargets, SensorFrame
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.harness import Controller, Harness
 
 #: The middle of the yellow goal (on its goal line), facing the sky-blue goal: m, m, rad.
 YELLOW_GOAL_START = (-field.FIELD_LENGTH / 2, 0.0, 0.0)
-#: A try ends as a fall when the body's up axis leans more than this from vertical (rad; standing: ~0.25).
-FALL_TILT = 1.0
-FALL_HEIGHT = 0.05  # m: or when the body centre sinks below this
-
-
-class Walker(Protocol):
-    """What walks in a trial: the player's motion engine with the candidate parameters, say."""
-
-    def start(self, frame: SensorFrame) -> None:
-        """The first frame of the try (the robot stands where the supervisor put it)."""
-        ...
-
-    def step(self, frame: SensorFrame) -> JointTargets:
-        """Joint targets up to the next camera frame."""
-        ...
 
 
 class TrialSettingsError(ValueError):
@@ -135,18 +119,13 @@ def trimmed_mean(values: Sequence[float]) -> float:
     return sum(kept) / len(kept)
 
 
-def tilt(truth: GroundTruth) -> float:
-    """rad, angle between the body's up axis and the vertical."""
-    return math.acos(max(-1.0, min(1.0, math.cos(truth.robot_roll) * math.cos(truth.robot_pitch))))
-
-
 class TrialSupervisor:
     """Runs the tries of one candidate on a fresh simulated robot and computes its fitness."""
 
     def __init__(self, settings: TrialSettings) -> None:
         self.settings = settings
 
-    def run(self, make_walker: Callable[[], Walker]) -> TrialResult:
+    def run(self, make_walker: Callable[[], Controller]) -> TrialResult:
         """Try a new walker from `make_walker()` NUMOFTRY times; the trimmed-mean fitness."""
         s = self.settings
         rng = np.random.default_rng(s.seed)
@@ -155,37 +134,22 @@ class TrialSupervisor:
         with SimBody(config) as body:
             for _ in range(s.tries):
                 dy, dth = rng.normal(0.0, 1.0, 2) * np.array(s.jitter)
-                tries.append(self._try(body, make_walker(), float(dy), float(dth)))
+                tries.append(self._try(Harness(body, make_walker()), float(dy), float(dth)))
         return TrialResult(trimmed_mean([t.fitness for t in tries]), tuple(tries))
 
-    def _try(self, body: SimBody, walker: Walker, dy: float, dth: float) -> TryResult:
+    def _try(self, harness: Harness, dy: float, dth: float) -> TryResult:
+        """One try: placed, settled, MOTIONTIME of walking (a fall ends it), measured along the start heading."""
         s = self.settings
         x0, y0, th0 = s.start
         x0, y0 = x0 - math.sin(th0) * dy, y0 + math.cos(th0) * dy  # sideways of the start heading
-        body.place_robot(x0, y0, th0 + dth)
-        body.place_ball(0.0, field.FIELD_WIDTH / 2 + field.BORDER_SIDE / 2)  # out of the way, beside the field
-        placed = body.time
-        frame = body.read()
-        while body.time - placed < s.settle_time - 1e-9:
-            frame = body.read()
-        start = body.ground_truth()
-        walker.start(frame)
-        t0 = frame.time
-        fell = False
-        truth = start
-        while frame.time - t0 < s.motion_time - 1e-9:
-            body.write(walker.step(frame))
-            frame = body.read()
-            truth = body.ground_truth()
-            if tilt(truth) > FALL_TILT or truth.robot_height < FALL_HEIGHT:
-                fell = True
-                break
+        harness.place(x0, y0, th0 + dth)
+        harness.body.place_ball(0.0, field.FIELD_WIDTH / 2 + field.BORDER_SIDE / 2)  # out of the way, beside the field
+        t0 = harness.settle(s.settle_time).time
+        start = harness.truth()
+        walked = harness.run(s.motion_time, stop_on_fall=True)
+        truth = harness.truth()
         dx, dyw = truth.robot.x - start.robot.x, truth.robot.y - start.robot.y
         c, sn = math.cos(th0), math.sin(th0)  # measured along the nominal start heading
         distance, drift = c * dx + sn * dyw, -sn * dx + c * dyw
-        fitness = distance - s.drift_penalty * abs(drift) - (s.fall_penalty if fell else 0.0)
-        return TryResult(distance, drift, fell, frame.time - t0, fitness)
-
-
-#: Camera frame period (s), for walkers that step a motion engine up to the next frame.
-CAMERA_PERIOD = 1.0 / spec.CAMERA_FPS
+        fitness = distance - s.drift_penalty * abs(drift) - (s.fall_penalty if walked.fell else 0.0)
+        return TryResult(distance, drift, walked.fell, walked.end - t0, fitness)
