@@ -64,7 +64,7 @@ class Harness:
         #: The last frame read (None before the first).
         self.frame: SensorFrame | None = None
         self._pending: SensorFrame | None = None  # read by `settle`, not answered yet
-        self._fresh = True  # the controller starts on the next frame it answers
+        self._fresh = True  # the controller starts on the next frame it settles on or answers
 
     @property
     def time(self) -> float:
@@ -87,12 +87,13 @@ class Harness:
 
     def settle(self, seconds: float) -> SensorFrame:
         """Let the robot stand as it is, nothing written, for `seconds` s; the frame it ends on (returned) is the
-        one the next run answers first."""
+        one the next run answers first, and a restarted controller is started on it now."""
         since = self.body.time
         frame = self.body.read()
         while frame.time - since < seconds - TIME_EPSILON:
             frame = self.body.read()
         self.frame = self._pending = frame
+        self._start_if_fresh(frame)
         return frame
 
     def run(
@@ -158,9 +159,7 @@ class Harness:
 
     def _answer(self, frame: SensorFrame) -> GroundTruth:
         """The controller's targets for `frame`, written; the truth after it, recorded."""
-        if self._fresh:
-            self._fresh = False
-            self.controller.start(frame)
+        self._start_if_fresh(frame)
         targets = self.controller.step(frame)
         if targets is not None:
             self.body.write(targets)
@@ -168,3 +167,8 @@ class Harness:
         if self.on_frame is not None:
             self.on_frame(frame, truth)
         return truth
+
+    def _start_if_fresh(self, frame: SensorFrame) -> None:
+        if self._fresh:
+            self._fresh = False
+            self.controller.start(frame)
