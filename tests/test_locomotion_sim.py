@@ -112,22 +112,20 @@ def test_look_at_points_the_simulated_camera_at_a_point_on_the_field(trial):
 
 def test_the_demo_route_walks_a_square():
     """The scripted-route planner (the demo's default) walks a side of its square, turns left, and goes on."""
-    from player.core import Core
     from player.planner.scripted_route import SIDE, ScriptedRoute
     from sim.body import SimBody
     from sim.config import SimConfig
+    from sim.harness import Harness
+    from station.player_controllers import CoreController
 
-    with SimBody(SimConfig(seed=4, camera=False)) as body:
-        core = Core(body, planner=ScriptedRoute())
-        route = core.planner.route
-        first_side, first_turn = route[0].duration, route[1].duration
-        start = body.ground_truth().robot
-        while body.time < first_side + 0.3:
-            core.step()
-        after_side = body.ground_truth().robot
-        while body.time < first_side + first_turn + 1.0:
-            core.step()
-        after_turn = body.ground_truth().robot
+    route = ScriptedRoute()
+    with Harness(SimBody(SimConfig(seed=4, camera=False)), CoreController(planner=route)) as harness:
+        first_side, first_turn = route.route[0].duration, route.route[1].duration
+        start = harness.truth().robot
+        harness.run(first_side + 0.3)
+        after_side = harness.truth().robot
+        harness.run(first_turn + 0.7)
+        after_turn = harness.truth().robot
     side = displacement(start.x, start.y, start.theta, after_side.x, after_side.y, after_side.theta)
     assert 0.6 * SIDE < side.forward < 1.3 * SIDE and abs(side.turn) < 0.5
     turned = (after_turn.theta - after_side.theta + math.pi) % (2 * math.pi) - math.pi
