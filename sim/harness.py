@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 from protocol.messages import GroundTruth, JointTargets, SensorFrame
 from sim.body import SimBody
@@ -25,6 +25,7 @@ from sim.falls import fallen
 #: s: frame times are whole physics steps, a run's end a sum of floats; this much short of it counts as there.
 TIME_EPSILON = 1e-9
 
+_Owner = TypeVar("_Owner", bound="BodyOwner")
 #: A trial's stop condition on the truth of a frame (it may read the controller too): True ends the run.
 Until = Callable[[GroundTruth], bool]
 #: What a trial records per frame: called with the frame read and the truth after it was answered.
@@ -54,7 +55,35 @@ class Run:
     stopped: float | None
 
 
-class Harness:
+class BodyOwner:
+    """What owns one SimBody (the harness, and the trials built on one): the simulated time, the truth, and a
+    context manager that closes the body."""
+
+    body: SimBody
+
+    @property
+    def time(self) -> float:
+        """s, simulated time now."""
+        return self.body.time
+
+    def truth(self) -> GroundTruth:
+        """The simulator's truth now (for judging only)."""
+        return self.body.ground_truth()
+
+    def close(self) -> None:
+        """Release the simulator."""
+        self.body.close()
+
+    def __enter__(self: _Owner) -> _Owner:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+class Harness(BodyOwner):
     """A SimBody driven by a Controller, one camera frame at a time; a context manager that closes the body."""
 
     def __init__(self, body: SimBody, controller: Controller, on_frame: FrameHook | None = None) -> None:
@@ -65,15 +94,6 @@ class Harness:
         self.frame: SensorFrame | None = None
         self._pending: SensorFrame | None = None  # read by `settle`, not answered yet
         self._fresh = True  # the controller starts on the next frame it settles on or answers
-
-    @property
-    def time(self) -> float:
-        """s, simulated time now."""
-        return self.body.time
-
-    def truth(self) -> GroundTruth:
-        """The simulator's truth now (for judging only)."""
-        return self.body.ground_truth()
 
     def restart(self) -> None:
         """Start the controller afresh on the next frame (after the robot was moved)."""
@@ -137,18 +157,6 @@ class Harness:
             if down and stop_on_fall:
                 break
         return Run(count, self.body.time, fell, None)
-
-    def close(self) -> None:
-        """Release the simulator."""
-        self.body.close()
-
-    def __enter__(self) -> Harness:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
 
     def _take_frame(self) -> SensorFrame:
         """The frame in hand (read by `settle` or at the end of the last run), else the next one read."""

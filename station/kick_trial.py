@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from types import TracebackType
 
 from player.motion.special_actions import SpecialAction
 from player.planner.actions.action import Cause
@@ -28,7 +27,7 @@ from protocol import field
 from protocol.messages import GroundTruth, HeadRequest, MotionRequest, SensorFrame
 from sim.body import SimBody
 from sim.config import SimConfig
-from sim.harness import Harness
+from sim.harness import BodyOwner, Harness
 from sim.percept_model import SimulatedPercepts, StandIn
 from station.player_controllers import CoreController
 
@@ -83,7 +82,7 @@ class _KickOnly:
         return request
 
 
-class KickTrial:
+class KickTrial(BodyOwner):
     """One robot with the ball at its chest; `run()` dribbles, kicks with the planner's action and judges."""
 
     def __init__(
@@ -145,15 +144,3 @@ class KickTrial:
         cause = planner.cause.value if planner.cause is not None else ""
         direction = math.remainder(math.atan2(dy, dx) - start[2], math.tau)
         return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause)
-
-    def close(self) -> None:
-        """Release the simulator."""
-        self.harness.close()
-
-    def __enter__(self) -> KickTrial:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import TracebackType
 
 from player.motion.manager import MotionManager
 from player.motion.walk_params import WalkParams
-from protocol.messages import GroundTruth, HeadRequest, MotionRequest
+from protocol.messages import HeadRequest, MotionRequest
 from sim.body import SimBody
 from sim.config import SimConfig
-from sim.harness import Harness
+from sim.harness import BodyOwner, Harness
 from station.player_controllers import STAND, MotionController
 
 
@@ -41,7 +40,7 @@ def displacement(x0: float, y0: float, th0: float, x1: float, y1: float, th1: fl
     return Displacement(c * dx + s * dy, -s * dx + c * dy, (th1 - th0 + math.pi) % (2 * math.pi) - math.pi)
 
 
-class MotionRun:
+class MotionRun(BodyOwner):
     """One simulated robot driven by a MotionManager; `run()` advances simulated time."""
 
     def __init__(self, params: WalkParams | None = None, seed: int = 0, config: SimConfig | None = None) -> None:
@@ -55,15 +54,6 @@ class MotionRun:
     def motion(self) -> MotionManager:
         """The player's motion engine (its parameters, actions, odometry)."""
         return self.controller.motion
-
-    @property
-    def time(self) -> float:
-        """s, simulated time."""
-        return self.harness.time
-
-    def truth(self) -> GroundTruth:
-        """The simulator's truth now."""
-        return self.harness.truth()
 
     def run(self, seconds: float, request: MotionRequest | None = None) -> bool:
         """Drive with `request` (default: stand) for `seconds` s; True if the robot stayed up throughout."""
@@ -80,15 +70,3 @@ class MotionRun:
         """Teleport the robot (standing, or lying with `roll`) and start the motion afresh from there."""
         self.harness.place(x, y, theta, roll)
         self.harness.settle(0.0)  # the frame it lands on, as in __init__
-
-    def close(self) -> None:
-        """Release the simulator."""
-        self.harness.close()
-
-    def __enter__(self) -> MotionRun:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()

@@ -8,7 +8,6 @@ The simulator's truth is read only to judge the outcome (a goal, a save); the pl
 
 from __future__ import annotations
 
-from types import TracebackType
 from typing import Any
 
 from player.communication import Communication
@@ -18,7 +17,7 @@ from protocol import field
 from protocol.messages import GroundTruth, PlannerState
 from sim.body import SimBody
 from sim.config import SimConfig
-from sim.harness import Harness, Until
+from sim.harness import BodyOwner, Harness, Until
 from station.player_controllers import CoreController
 
 GOAL_LINE = field.FIELD_LENGTH / 2  # m
@@ -37,7 +36,7 @@ def out_of_play(truth: GroundTruth) -> bool:
     return abs(y) > field.FIELD_WIDTH / 2 + field.BALL_RADIUS or (abs(x) > IN_GOAL and abs(y) >= field.GOAL_WIDTH / 2)
 
 
-class PlannerTrial:
+class PlannerTrial(BodyOwner):
     """One simulated robot and its player; `run()` advances simulated time until a condition on the truth."""
 
     def __init__(
@@ -68,31 +67,10 @@ class PlannerTrial:
         self.harness = Harness(self.body, player)
 
     @property
-    def time(self) -> float:
-        """s, simulated time."""
-        return self.harness.time
-
-    @property
     def state(self) -> PlannerState | None:
         """The planner's state after the last frame (None before it, or for a planner that keeps none)."""
         return getattr(self.planner, "state", None)
 
-    def truth(self) -> GroundTruth:
-        """The simulator's truth now (for judging only)."""
-        return self.harness.truth()
-
     def run(self, seconds: float, until: Until | None = None) -> float | None:
         """Step the player for up to `seconds` s; the simulated time at which `until(truth)` first held, or None."""
         return self.harness.run(seconds, until=until).stopped
-
-    def close(self) -> None:
-        """Release the simulator."""
-        self.harness.close()
-
-    def __enter__(self) -> PlannerTrial:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
