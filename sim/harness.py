@@ -36,7 +36,7 @@ class Controller(Protocol):
     """What drives the body: started on the first frame it gets (after a placement, again), then stepped."""
 
     def start(self, frame: SensorFrame) -> None:
-        """The first frame it answers: the robot stands where it was put."""
+        """The first frame it answers (the robot stands where it was put); given before `step` on it."""
         ...
 
     def step(self, frame: SensorFrame) -> JointTargets | None:
@@ -92,7 +92,7 @@ class Harness(BodyOwner):
         self.on_frame = on_frame
         #: The last frame read (None before the first).
         self.frame: SensorFrame | None = None
-        self._pending: SensorFrame | None = None  # read by `settle`, not answered yet
+        self._pending: SensorFrame | None = None  # the frame in hand: read (settled, or past a run's end), unanswered
         self._fresh = True  # the controller starts on the next frame it settles on or answers
 
     def restart(self) -> None:
@@ -136,25 +136,23 @@ class Harness(BodyOwner):
         end = None if seconds is None else self.body.time + seconds
         count, fell = 0, False
         while frames is None or count < frames:
-            judged = self._pending is not None
+            in_hand = self._pending is not None  # read before this run: judged then, or settled
             frame = self._take_frame()
-            if end is not None and frame.time >= end - TIME_EPSILON:
+            at_end = end is not None and frame.time >= end - TIME_EPSILON
+            if at_end:
                 self._pending = frame  # the next run answers it first, without judging it again
-                if not judged:
-                    truth = self.body.ground_truth()
-                    fell = fell or fallen(truth)
-                    if until is not None and until(truth):
-                        return Run(count, self.body.time, fell, self.body.time)
-                break
-            truth = self._answer(frame)
-            count += 1
-            if judged:
-                continue
-            down = fallen(truth)
-            fell = fell or down
-            if until is not None and until(truth):
-                return Run(count, self.body.time, fell, self.body.time)
-            if down and stop_on_fall:
+                truth = self.body.ground_truth()
+            else:
+                truth = self._answer(frame)
+                count += 1
+            if not in_hand:
+                down = fallen(truth)
+                fell = fell or down
+                if until is not None and until(truth):
+                    return Run(count, self.body.time, fell, self.body.time)
+                if down and stop_on_fall:
+                    break
+            if at_end:
                 break
         return Run(count, self.body.time, fell, None)
 
