@@ -1,14 +1,14 @@
 """Recording scripted runs: the walking robot in the simulator, its percepts, odometry and ground truth in an MCAP log.
 
 The player's own Core runs the robot (real walk engine, real motion odometry) with the scenario's
-Driver as its planner. Percepts come either from the player's vision on the rendered camera image
-(`source="vision"`), or from the simulated-percept sensor model (`source="model"`,
-sim.percept_model: ground truth plus noise, no camera: faster, and independent of vision). Per
-camera frame the log holds, in this order: Percepts, LinePercepts, Odometry (the Core's motion
-odometry, what the localizers are given), GroundTruth, and the Core's own Environment and
-PoseEstimate (for viewing the run in the station's replay). A TextLog from "scenario" at the start
-names the run (JSON), one from "kidnap" marks each kidnap. Replaying such a log
-(station.localization.evaluation) gives every localizer exactly the same input.
+Driver as its planner, on sim.harness (station.player_controllers.CoreController). Percepts come
+either from the player's vision on the rendered camera image (`source="vision"`), or from the
+simulated-percept sensor model (`source="model"`, sim.percept_model: ground truth plus noise, no
+camera: faster, and independent of vision). Per camera frame the log holds, in this order: Percepts,
+LinePercepts, Odometry (the Core's motion odometry, what the localizers are given), GroundTruth, and
+the Core's own Environment and PoseEstimate (for viewing the run in the station's replay). A TextLog
+from "scenario" at the start names the run (JSON), one from "kidnap" marks each kidnap. Replaying
+such a log (station.localization.evaluation) gives every localizer exactly the same input.
 """
 
 from __future__ import annotations
