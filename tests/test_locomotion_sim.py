@@ -14,18 +14,19 @@ from protocol import robot
 from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
 from sim.camera import Camera
-from station.walk_trial import WalkTrial, displacement, upright
+from sim.falls import fallen
+from station.motion_run import MotionRun, displacement
 
 pytestmark = pytest.mark.timeout(300)
 
 
 @pytest.fixture(scope="module")
 def trial():
-    with WalkTrial(seed=2) as t:
+    with MotionRun(seed=2) as t:
         yield t
 
 
-def pose(trial: WalkTrial) -> tuple[float, float, float]:
+def pose(trial: MotionRun) -> tuple[float, float, float]:
     g = trial.truth().robot
     return g.x, g.y, g.theta
 
@@ -77,7 +78,7 @@ def test_each_special_action_ends_with_the_robot_standing(trial, name):
     trial.motion.play(name)
     trial.run(action.duration + 1.0)
     truth = trial.truth()
-    assert upright(truth), (name, truth)
+    assert not fallen(truth), (name, truth)
     trial.motion.release()
     trial.body.place_ball(1.0, 1.0)
 
@@ -86,12 +87,12 @@ def test_each_special_action_ends_with_the_robot_standing(trial, name):
 def test_the_robot_gets_up_from_either_side(trial, roll, action):
     trial.place(0.0, 0.0, 0.0, roll=roll)
     trial.run(0.6)
-    assert not upright(trial.truth())
+    assert fallen(trial.truth())
     trial.run(0.6)
     assert trial.motion.fallen, "the accelerometer sees the fall"
     assert trial.motion.playing is not None and trial.motion.playing.action.name == action
     trial.run(6.0)
-    assert upright(trial.truth()), trial.truth()
+    assert not fallen(trial.truth()), trial.truth()
     assert not trial.motion.fallen
 
 
@@ -112,22 +113,20 @@ def test_look_at_points_the_simulated_camera_at_a_point_on_the_field(trial):
 
 def test_the_demo_route_walks_a_square():
     """The scripted-route planner (the demo's default) walks a side of its square, turns left, and goes on."""
-    from player.core import Core
     from player.planner.scripted_route import SIDE, ScriptedRoute
     from sim.body import SimBody
     from sim.config import SimConfig
+    from sim.harness import Harness
+    from station.player_controllers import CoreController
 
-    with SimBody(SimConfig(seed=4, camera=False)) as body:
-        core = Core(body, planner=ScriptedRoute())
-        route = core.planner.route
-        first_side, first_turn = route[0].duration, route[1].duration
-        start = body.ground_truth().robot
-        while body.time < first_side + 0.3:
-            core.step()
-        after_side = body.ground_truth().robot
-        while body.time < first_side + first_turn + 1.0:
-            core.step()
-        after_turn = body.ground_truth().robot
+    route = ScriptedRoute()
+    with Harness(SimBody(SimConfig(seed=4, camera=False)), CoreController(planner=route)) as harness:
+        first_side, first_turn = route.route[0].duration, route.route[1].duration
+        start = harness.truth().robot
+        harness.run(first_side + 0.3)
+        after_side = harness.truth().robot
+        harness.run(first_turn + 0.7)
+        after_turn = harness.truth().robot
     side = displacement(start.x, start.y, start.theta, after_side.x, after_side.y, after_side.theta)
     assert 0.6 * SIDE < side.forward < 1.3 * SIDE and abs(side.turn) < 0.5
     turned = wrap(after_turn.theta - after_side.theta)

@@ -33,7 +33,8 @@ from harness import Goal, finish  # first: puts the repository on sys.path
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
 from player.motion.walk_params import load_walk_params
-from station.walk_trial import Displacement, WalkTrial, displacement
+from protocol.angles import wrap
+from station.motion_run import Displacement, MotionRun, displacement
 
 GOAL_SPEED = 0.15  # m/s, default trot + hermite
 GOAL_ODOMETRY = 0.10  # m/m, odometry error per metre walked
@@ -46,7 +47,7 @@ GOALS = [
 SEGMENT = 2.0  # s, one random request
 
 
-def pose(trial: WalkTrial) -> tuple[float, float, float]:
+def pose(trial: MotionRun) -> tuple[float, float, float]:
     t = trial.truth().robot
     return t.x, t.y, t.theta
 
@@ -58,7 +59,7 @@ def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, floa
     random_seconds = 15.0 if quick else 60.0
     out: dict[str, float] = {}
     started = time.perf_counter()
-    with WalkTrial(params, seed=seed) as trial:
+    with MotionRun(params, seed=seed) as trial:
         for name, request in (
             ("forward", (params.max_forward, 0.0, 0.0)),
             ("sideways", (0.0, params.max_left, 0.0)),
@@ -71,7 +72,7 @@ def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, floa
             for _ in range(round(hold / 0.5)):
                 before = pose(trial)[2]
                 trial.walk(0.5, *request)
-                turned += (pose(trial)[2] - before + math.pi) % (2 * math.pi) - math.pi
+                turned += wrap(pose(trial)[2] - before)
             d = displacement(x0, y0, th0, *pose(trial))
             d = Displacement(d.forward, d.left, turned)
             if name == "forward":
