@@ -8,9 +8,8 @@ The simulator's truth is read only to judge the outcome (a goal, a save); the pl
 
 from __future__ import annotations
 
-from typing import Any
-
 from player.communication import Communication
+from player.planner.interface import Planner
 from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
 from protocol import field
@@ -51,12 +50,12 @@ class PlannerTrial(BodyOwner):
         state: str = "PLAYING",
         params: PlannerParams | None = None,
         defend: str = field.YELLOW,
-        planner: Any = None,
+        planner: Planner | None = None,
     ) -> None:
         """Robot at `robot` (the simulator's field frame, m, m, rad), ball at `ball` rolling at `ball_velocity`
         (m/s); player `number` (1 goalie, 2 attacker, ... by planner.toml) in game state `state`, its team
-        defending the goal `defend`; `planner` instead of MultiLayerPlanner(params) (a baseline, with
-        `step(PlannerInputs) -> MotionRequest`)."""
+        defending the goal `defend`; `planner` instead of MultiLayerPlanner(params) (a baseline: any
+        player.planner.interface.Planner, with step, head and state)."""
         self.body = SimBody(SimConfig(seed=seed, camera=camera, start_pose=robot, ball=ball))
         if ball_velocity != (0.0, 0.0):
             self.body.place_ball(*ball, *ball_velocity)

@@ -12,13 +12,12 @@ knows no simulator): sim.harness runs the lockstep loop on a SimBody, these wrap
 
 from __future__ import annotations
 
-from typing import Any
-
 from player.communication import Communication
 from player.core import Core
 from player.motion.manager import MotionManager
 from player.motion.special_actions import SpecialAction
 from player.motion.walk_params import WalkParams
+from player.planner.interface import Planner
 from protocol import field
 from protocol.messages import HeadRequest, JointTargets, MotionRequest, SensorFrame
 from protocol.robot import CAMERA_FPS
@@ -74,7 +73,7 @@ class CoreController:
     """A whole player, the Core, driving the body; `core` is the Core (its modules, its planner, its motion)."""
 
     def __init__(
-        self, *, planner: Any = None, communication: Communication | None = None, defend: str = field.YELLOW
+        self, *, planner: Planner | None = None, communication: Communication | None = None, defend: str = field.YELLOW
     ) -> None:
         """`planner`, `communication`, `defend`: as for player.core.Core (default: stand and scan, no
         GameController, defending the yellow goal)."""

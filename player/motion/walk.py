@@ -22,7 +22,7 @@ from player.motion.gaits import Gait, gait
 from player.motion.kinematics import body_pitch, ground_from_body, leg_geometry, reach_shell
 from player.motion.loci import locus
 from player.motion.walk_params import WalkParams
-from player.motion.walk_reach import WalkReach, check_reach, clip_to_reach
+from player.motion.walk_reach import CHECK_POINTS, WalkReach, clip_to_reach
 from protocol import robot
 
 Vector = tuple[float, float, float]
@@ -224,3 +224,28 @@ def on_chord(start: Vector, end: Vector, u: float, z: float) -> Vector:
     the ground (the chord's height, that of `start`)."""
     (x0, y0, ground), (x1, y1, _) = start, end
     return ((x0 + x1) / 2 + u * (x1 - x0) / 2, (y0 + y1) / 2 + u * (y1 - y0) / 2, ground + z)
+
+
+def check_reach(engine: WalkEngine) -> WalkReach:
+    """The WalkReach of `engine`'s parameters: its steady walks at the corners of the request limits."""
+    p = engine.params
+    corners = [(f, s, t) for f in (-1, 0, 1) for s in (-1, 0, 1) for t in (-1, 0, 1)]
+    velocities = [WalkVelocity(f * p.max_forward, s * p.max_left, t * p.max_turn) for f, s, t in corners]
+    clipped: dict[str, float] = {}
+    beyond: dict[str, float] = {}
+    for leg in engine.neutral:
+        near, far = reach_shell(leg_geometry(leg))
+        shoulder = engine.shoulders[leg]
+        shape = engine.locus_shape(leg, CHECK_POINTS)
+        stance = [(i / (CHECK_POINTS - 1) * 2 - 1, 0.0) for i in range(CHECK_POINTS)]
+        worst_clip = worst_stance = 0.0
+        for velocity in velocities:
+            start, end = engine.stance_chord(leg, velocity)
+            for u, z in shape:
+                point = on_chord(start, end, u, z)
+                worst_clip = max(worst_clip, math.dist(point, clip_to_reach(point, shoulder, near)))
+            for u, z in stance:
+                d = math.dist(on_chord(start, end, u, z), shoulder)
+                worst_stance = max(worst_stance, d - far, near - d)
+        clipped[leg], beyond[leg] = worst_clip, worst_stance
+    return WalkReach(clipped, beyond)

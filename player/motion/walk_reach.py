@@ -7,8 +7,8 @@ inside that inner shell. Such a locus is clipped, not refused: where it would le
 flies along the shell, moved radially out from the rotator axis onto it (REACH_MARGIN beyond it). That is
 the nearest reachable point, where the inverse kinematics put such a target before (at about 2.3 ms a
 target), so the walk the robot executes, its speed and its odometry calibration stay as they were; only
-the engine now plans it and says so. The clipping is stated when the parameters are set (logged, and in
-set_walk_params' answer). Refusing would reject the shipped walk and much of what walk training explores,
+the engine now plans it and says so. The clipping is stated when the parameters are set (walk.check_reach:
+logged, and in set_walk_params' answer). Refusing would reject the shipped walk and much of what walk training explores,
 for a locus the leg can still follow.
 
 A stance point out of reach (the leg too short for the ground at a long stride or a high body) cannot be
@@ -24,12 +24,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
-from player.motion.kinematics import leg_geometry, reach_shell
-
-if TYPE_CHECKING:
-    from player.motion.walk import WalkEngine
 
 Vector = tuple[float, float, float]
 
@@ -76,30 +70,3 @@ class WalkReach:
             each = ", ".join(f"{leg} {m * 1000:.1f} mm" for leg, m in beyond.items())
             parts.append(f"stance out of reach at the request limits (by up to {each}): moved to the nearest point")
         return "; ".join(parts)
-
-
-def check_reach(engine: WalkEngine) -> WalkReach:
-    """The WalkReach of `engine`'s parameters: its steady walks at the corners of the request limits."""
-    from player.motion.walk import WalkVelocity, on_chord  # that module imports this one
-
-    p = engine.params
-    corners = [(f, s, t) for f in (-1, 0, 1) for s in (-1, 0, 1) for t in (-1, 0, 1)]
-    velocities = [WalkVelocity(f * p.max_forward, s * p.max_left, t * p.max_turn) for f, s, t in corners]
-    clipped: dict[str, float] = {}
-    beyond: dict[str, float] = {}
-    for leg in engine.neutral:
-        near, far = reach_shell(leg_geometry(leg))
-        shoulder = engine.shoulders[leg]
-        shape = engine.locus_shape(leg, CHECK_POINTS)
-        stance = [(i / (CHECK_POINTS - 1) * 2 - 1, 0.0) for i in range(CHECK_POINTS)]
-        worst_clip = worst_stance = 0.0
-        for velocity in velocities:
-            start, end = engine.stance_chord(leg, velocity)
-            for u, z in shape:
-                point = on_chord(start, end, u, z)
-                worst_clip = max(worst_clip, math.dist(point, clip_to_reach(point, shoulder, near)))
-            for u, z in stance:
-                d = math.dist(on_chord(start, end, u, z), shoulder)
-                worst_stance = max(worst_stance, d - far, near - d)
-        clipped[leg], beyond[leg] = worst_clip, worst_stance
-    return WalkReach(clipped, beyond)
