@@ -226,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             name=name, team=args.team, number=args.number, streams=PLAYER_STREAMS,
             commands=core.commands.names, special_actions=core.motion.action_names,
             host=args.host, port=args.port, token=args.token, max_stations=args.max_stations,
-        )  # fmt: skip
+        )
         dock.start()
         comm.start()
         services.start()

@@ -173,7 +173,7 @@ class Console(TcpCommandSource[Session]):
             "console", "console session", self._serve, host=host, port=port, token=token,
             max_connections=MAX_CLIENTS, refusal=lambda: f"console busy: {MAX_CLIENTS} sessions already\r\n".encode(),
             backlog=MAX_CLIENTS,
-        ))  # fmt: skip
+        ))
         self.commands = commands
         self.host, self.token, self.name = host, token, name
         self.command_timeout = command_timeout
@@ -212,7 +212,7 @@ class Console(TcpCommandSource[Session]):
         if not session.claim(result.id):
             session.show_key.pop(result.id, None)
             log.warning("console session %s: late answer to command %d dropped (%s)", session.address, result.id,
-                        "ok" if result.ok else "error")  # fmt: skip
+                        "ok" if result.ok else "error")
             return
         session.send(*result_lines(result, session.show_key.pop(result.id, None)))
         session.answered.set()

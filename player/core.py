@@ -78,7 +78,7 @@ DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker
 STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
 #: The stages of a frame, in order, as crash reports and the `fault` command name them.
 STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
-          "planner", "motion", "write", "report", "publish")  # fmt: skip
+          "planner", "motion", "write", "report", "publish")
 
 
 #: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet.
@@ -366,7 +366,7 @@ class Core:
             fallen = self.motion.fallen
             r = localization_report(self.localization.estimate, environment)
             self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
-                                          ball_x=r.ball_x, ball_y=r.ball_y)  # fmt: skip
+                                          ball_x=r.ball_x, ball_y=r.ball_y)
 
     def _publish(
         self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None

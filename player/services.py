@@ -54,7 +54,7 @@ def check_options(args: argparse.Namespace, p: argparse.ArgumentParser) -> None:
         unknown = sorted(set(names) - set(PLAYER_STREAMS))
         if unknown or not names:
             p.error(f"--record-streams: unknown stream(s) {', '.join(unknown) or '(none given)'}; "
-                    f"streams: {', '.join(PLAYER_STREAMS)}")  # fmt: skip
+                    f"streams: {', '.join(PLAYER_STREAMS)}")
         args.record_streams = names
         if args.record is None:
             p.error("--record-streams needs --record DIR")
@@ -85,7 +85,7 @@ class Services:
             self.crash_log.install_hooks()
         if args.console_port >= 0:
             self.console = Console(core.commands, host=args.console_host, port=args.console_port, token=args.token,
-                                   name=name)  # fmt: skip
+                                   name=name)
             self.console.register(core.commands)
 
     def _clock(self) -> tuple[float | None, int | None]:
@@ -139,4 +139,4 @@ class Services:
             path = self.recorder.stop()
             r = self.recorder
             log.info("log %s: %d messages written, %d dropped%s", path, r.written, r.dropped,
-                     f", stopped early: {r.error}" if r.error else "")  # fmt: skip
+                     f", stopped early: {r.error}" if r.error else "")

@@ -112,7 +112,7 @@ def pack_control(p: ControlPacket) -> bytes:
             CONTROL_HEADER, CONTROL_VERSION, p.packet_number, p.players_per_team, p.competition_phase,
             p.competition_type, p.game_phase, p.state, p.set_play, p.first_half, p.kicking_team,
             p.secs_remaining, p.secondary_time,
-        )  # fmt: skip
+        )
         teams = b""
         for t in p.teams:
             if len(t.players) != MAX_PLAYERS:
@@ -121,7 +121,7 @@ def pack_control(p: ControlPacket) -> bytes:
             teams += _TEAM_INFO.pack(
                 t.team_number, t.field_player_colour, t.goalkeeper_colour, t.goalkeeper, t.score,
                 t.penalty_shot, t.single_shots, t.message_budget, *flat,
-            )  # fmt: skip
+            )
     except struct.error as exc:
         raise ProtocolError(f"control packet field out of range: {exc}") from None
     return head + teams

@@ -35,7 +35,7 @@ class TeamMessage:
 _FIELDS = {
     "team": int, "number": int, "x": float, "y": float, "theta": float, "confidence": float,
     "ball_x": float, "ball_y": float, "ball_age": float, "fallen": bool, "role": str,
-}  # fmt: skip
+}
 
 
 def pack_team_message(m: TeamMessage) -> bytes:

@@ -130,7 +130,7 @@ class SimulatedPercepts:
             if normal_distance < 0:
                 nx, ny, normal_distance = -nx, -ny, -normal_distance
             out.append(LinePercept(u0, v0, u1, v1, normal_distance, math.atan2(ny, nx), (0.0, 0.0, 0.0, 0.0), 0,
-                                   cfg.line_confidence))  # fmt: skip
+                                   cfg.line_confidence))
         return tuple(out)
 
 

@@ -110,7 +110,7 @@ class Referee:
             log.info(
                 "referee: goal in the %s goal (%s); the ball goes back to the centre spot in %.0f s",
                 _NAMES[colour], self.score_text(), self.goal_pause,
-            )  # fmt: skip
+            )
             return None
         if not is_out(x, y):
             self._out_since = None
@@ -124,7 +124,7 @@ class Referee:
         log.info(
             "referee: ball out at (%.2f, %.2f) m; thrown in at (%.2f, %.2f) m (%s)",
             *self._out_at, px, py, self.score_text(),
-        )  # fmt: skip
+        )
         return Placement(px, py, "out")
 
     def score_text(self) -> str:

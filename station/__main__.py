@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             app = StationApp(
                 player_host, player_port, token=args.token, host=args.host, port=args.port,
                 replay=args.replay, log_directory=args.log_dir,
-            ).start()  # fmt: skip
+            ).start()
         except LogError as exc:
             print(f"cerberus-station: --replay: {exc}", file=sys.stderr)
             return 2

@@ -326,7 +326,7 @@ class PlayerLink:
                 self.malformed += 1
                 if worth_logging(self.malformed):
                     log.warning("player %s:%d sent a malformed message (%d so far): %s", self.host, self.port,
-                                self.malformed, exc)  # fmt: skip
+                                self.malformed, exc)
                 self._tell(conn, Error("malformed", str(exc)))
                 continue
             except TimeoutError:
@@ -352,7 +352,7 @@ class PlayerLink:
                 pending.done.set()
         elif isinstance(msg, Error):
             log.warning("player %s:%d refused something: %s: %s", self.host, self.port, clip(msg.code, QUOTE_CHARS),
-                        clip(msg.text))  # fmt: skip
+                        clip(msg.text))
         with self._lock:
             handlers = list(self._handlers.get(msg.TYPE, ()))
             envelope_handlers = list(self._envelope_handlers)

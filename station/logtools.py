@@ -65,7 +65,7 @@ class LogTools:
         self.replay_panel = ReplayPanel(
             server, self.replay, self.recorder, DEFAULT_DIRECTORY, on_open=self._opened,
             on_close=self._forget if self.command is not None else None,
-        )  # fmt: skip
+        )
         return self.replay_panel
 
     def add_crashes(self, server: viser.ViserServer) -> CrashesPanel:

@@ -177,7 +177,7 @@ class VisionRerun:
             section, _, field_name = key.partition(".")
             if section not in VISION_SECTIONS or not field_name:
                 raise ValueError(f"vision has no parameter {key!r}; it takes table, config and "
-                                 f"{', '.join(s + '.KEY' for s in VISION_SECTIONS)} (see vision.toml)")  # fmt: skip
+                                 f"{', '.join(s + '.KEY' for s in VISION_SECTIONS)} (see vision.toml)")
             part = getattr(config, section)
             if field_name not in {f.name for f in dataclasses.fields(part)}:
                 names = ", ".join(f.name for f in dataclasses.fields(part))
@@ -203,7 +203,7 @@ class VisionRerun:
         preview = classified_rgb(result.classified.image) if result.classified is not None else None
         seen = ", ".join(f"{p.name} {p.distance:.2f} m" for p in result.percepts.objects) or "no objects"
         summary = (f"{seen}; {len(result.lines.lines)} lines, {len(result.regions.area)} regions, "
-                   f"{sum(result.timings.values()):.1f} ms")  # fmt: skip
+                   f"{sum(result.timings.values()):.1f} ms")
         return OfflineResult(trigger.frame, trigger.time, preview, summary, out)
 
 

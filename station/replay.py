@@ -239,7 +239,7 @@ class Replay:
             return ReplayState(
                 str(reader.path), self._playing, self._speed, self._loop, self._time,
                 reader.start, reader.end, k, len(reader.frames), number,
-            )  # fmt: skip
+            )
 
     # --- inside ----------------------------------------------------------------------------
 

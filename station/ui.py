@@ -138,7 +138,7 @@ class StationUI:
 
         self.panels: tuple[Panel, ...] = (
             self.camera, self.status, self.game, self.joints, self.log, self.locomotion, self.calibration, self.field,
-        )  # fmt: skip
+        )
         self.panels += (self.training, self.localization)
         self.panels += (self.vision,)
         self.panels += (self.planner,)

@@ -85,7 +85,7 @@ class Rendered:
         corners = [
             self.pixel(beacon.x, beacon.y, z)
             for z in (z0, z0 + 2 * field.BEACON_BAND_HEIGHT)
-        ]  # fmt: skip
+        ]
         if not all(self.in_image(c) for c in corners):
             return False
         for k, colour in ((1, beacon.bands[1]), (2, beacon.bands[2])):
@@ -93,7 +93,7 @@ class Rendered:
             if middle is None or not self.in_image(middle, 0.0):
                 return False
             want = Label.BEACON_PINK if colour == field.PINK else {
-                field.YELLOW: Label.BEACON_YELLOW, field.SKYBLUE: Label.BEACON_SKYBLUE}[colour]  # fmt: skip
+                field.YELLOW: Label.BEACON_YELLOW, field.SKYBLUE: Label.BEACON_SKYBLUE}[colour]
             # The band's middle, or a pixel beside it (the axis may fall on an edge of the rendering).
             u, v = int(round(middle[0])), int(round(middle[1]))
             window = self.labels[max(0, v - 1) : v + 2, max(0, u - 1) : u + 2]
@@ -188,7 +188,7 @@ class SceneRenderer:
         return Rendered(
             scene, frame, body.labels.copy(), colours_from_labels(body.labels), body.ground_truth(),
             CameraPose(eye, rotation),
-        )  # fmt: skip
+        )
 
     def render_all(self, scenes: list[Scene]) -> Iterator[Rendered]:
         """Render scenes one after another."""
@@ -231,7 +231,7 @@ def random_scenes(count: int, seed: int = 0) -> list[Scene]:
             target = (ball[0], ball[1], field.BALL_RADIUS)
         else:
             target = targets[rng.integers(len(targets))] if kind == 1 else (
-                float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)), 0.0)  # fmt: skip
+                float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)), 0.0)
             ball = None
             if rng.random() < 0.5:
                 d, a = rng.uniform(0.3, 2.5), rng.uniform(-math.pi, math.pi)

@@ -125,7 +125,7 @@ def refereed_player(*extra: str) -> Iterator[RefereedPlayer]:
         returns.bind(("127.0.0.1", return_port))
         returns.settimeout(3.0)
         options = ["--no-camera", *extra, "--team", "5", "--number", "3", "--gc-port", str(gc_port),
-                   "--gc-return-port", str(return_port)]  # fmt: skip
+                   "--gc-return-port", str(return_port)]
         process = PlayerProcess(port=0, extra=options, realtime=True, quiet=True).start()
         try:
             yield RefereedPlayer(process, process.wait_listening(60), gc_port, returns)

@@ -97,7 +97,7 @@ def test_put_records_a_figure_and_an_undefined_one_as_null() -> None:
     put(figures, "ratio", float("nan"), "x")
     put(figures, "none", None, "x")
     assert figures == {"rate": {"value": 29.0, "unit": "Hz"}, "ratio": {"value": None, "unit": "x"},
-                       "none": {"value": None, "unit": "x"}}  # fmt: skip
+                       "none": {"value": None, "unit": "x"}}
 
 
 def test_percentile_is_the_sample_at_the_nearest_rank_and_nan_without_samples() -> None:

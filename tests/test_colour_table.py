@@ -72,7 +72,7 @@ def test_grnn_matches_a_direct_nadaraya_watson_computation(cutoff):
     cells = rng.integers(0, [16, 64, 64, RADIUS_LEVELS], (3000, 4))
     # and the cells under the samples themselves, where the scores are largest
     near = np.stack([samples.yuv[:, 0] >> 4, samples.yuv[:, 1] >> 2, samples.yuv[:, 2] >> 2,
-                     radius_level(samples.radius, RADIUS_LEVELS)], axis=1)  # fmt: skip
+                     radius_level(samples.radius, RADIUS_LEVELS)], axis=1)
     cells = np.concatenate([cells, near])
     yc, uc, vc, rc = cell_centres(RADIUS_LEVELS)
     points = np.stack([yc[cells[:, 0]], uc[cells[:, 1]], vc[cells[:, 2]], rc[cells[:, 3]]], axis=1)
@@ -280,7 +280,7 @@ def test_a_table_trained_on_rendered_frames_classifies_objects_mostly_right(rend
         Label.FIELD: Colour.GREEN, Label.LINE: Colour.WHITE, Label.BALL: Colour.ORANGE,
         Label.GOAL_YELLOW: Colour.YELLOW, Label.GOAL_SKYBLUE: Colour.SKYBLUE, Label.BEACON_PINK: Colour.PINK,
         Label.BEACON_YELLOW: Colour.YELLOW, Label.BEACON_SKYBLUE: Colour.SKYBLUE, Label.BEACON_WHITE: Colour.WHITE,
-    }  # fmt: skip
+    }
     hits = {label: [0, 0] for label in want}
     for frame in test:
         classified = result.table.classify(frame.yuv)
@@ -386,19 +386,19 @@ def test_cli_trains_a_table_and_checks_files(tmp_path):
         [sys.executable, "-m", "station.cli", "colour-table", "train", "--frames", "6", "--test-frames", "3",
          "--samples", "2000", "--out", str(out)],
         capture_output=True, text=True, timeout=150,
-    )  # fmt: skip
+    )
     assert run.returncode == 0, run.stderr
     assert "accuracy" in run.stdout and "confusion" in run.stdout and f"wrote {out}" in run.stdout
     assert ColourTable.load(out).radius_levels == RADIUS_LEVELS
 
     check = subprocess.run([sys.executable, "-m", "station.cli", "colour-table", "check", str(out)],
-                           capture_output=True, text=True, timeout=60)  # fmt: skip
+                           capture_output=True, text=True, timeout=60)
     assert check.returncode == 0 and "512 KiB" in check.stdout
     out.write_bytes(out.read_bytes()[:5000])
     check = subprocess.run([sys.executable, "-m", "station.cli", "colour-table", "check", str(out)],
-                           capture_output=True, text=True, timeout=60)  # fmt: skip
+                           capture_output=True, text=True, timeout=60)
     assert check.returncode == 1 and str(out) in check.stderr and "truncated" in check.stderr
 
     player = subprocess.run([sys.executable, "-m", "player", "--sim", "--colour-table", str(out)],
-                            capture_output=True, text=True, timeout=60)  # fmt: skip
+                            capture_output=True, text=True, timeout=60)
     assert player.returncode == 2 and str(out) in player.stderr and "truncated" in player.stderr

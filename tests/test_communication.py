@@ -137,7 +137,7 @@ def make_rig() -> Iterator[Callable[..., Rig]]:
         returns = udp_socket(("127.0.0.1", 0))
         log = Log()
         settings = {"gc_port": 0, "gc_return_port": returns.getsockname()[1], "team_port": free_udp_port(),
-                    "return_interval": INTERVAL, "log": log, **options}  # fmt: skip
+                    "return_interval": INTERVAL, "log": log, **options}
         comm = Communication(TEAM, NUMBER, **settings)  # type: ignore[arg-type]
         rig = Rig(comm, udp_socket(), returns, log)
         made.append(rig)
@@ -163,7 +163,7 @@ def test_defaults_before_any_packet(make_rig: Callable[..., Rig]) -> None:
     game = make_rig().comm.game_state()
     assert (game.state, game.penalty, game.team, game.packets_received, game.last_packet_age) == (
         "INITIAL", "NONE", TEAM, 0, None,
-    )  # fmt: skip
+    )
     assert make_rig(default_state="PLAYING").comm.game_state().state == "PLAYING"
 
 
@@ -171,7 +171,7 @@ def test_defaults_before_any_packet(make_rig: Callable[..., Rig]) -> None:
     "args, options",
     [((TEAM, 0), {}), ((TEAM, 21), {}), ((255, 1), {}), ((-1, 1), {}), ((TEAM, 1), {"default_state": "PLAY"}),
      ((TEAM, 1), {"return_interval": 0.0})],
-)  # fmt: skip
+)
 def test_bad_construction(args: tuple[int, int], options: dict[str, object]) -> None:
     with pytest.raises(ValueError):
         Communication(*args, **options)  # type: ignore[arg-type]
@@ -200,7 +200,7 @@ def test_control_packets_drive_the_game_state(rig: Rig) -> None:
     game = rig.comm.game_state()
     assert (game.state, game.set_play, game.first_half, game.kicking_team, game.secs_remaining) == (
         "PLAYING", "KICK_IN", False, OTHER, -3,
-    )  # fmt: skip
+    )
     assert (game.our_score, game.their_score) == (2, 1)
     assert (game.penalty, game.secs_till_unpenalised) == ("PUSHING", 30)
 
@@ -248,7 +248,7 @@ def test_log_is_rate_limited(rig: Rig) -> None:
     assert rig.comm.counters.rejected == {"gc_header": 2 * LOG_EVERY + 50}
     assert [text.split("[")[-1] for _, text in rig.log.matching("gc_header")] == [
         "gc_header x1]", f"gc_header x{LOG_EVERY + 1}]", f"gc_header x{2 * LOG_EVERY + 1}]",
-    ]  # fmt: skip
+    ]
 
 
 def corrupt(rng: random.Random, valid: bytes) -> bytes:
@@ -438,7 +438,7 @@ def test_send_team_message_checks(make_rig: Callable[..., Rig]) -> None:
 def test_broadcast_gamecontroller_reaches_every_player() -> None:
     port = free_udp_port()
     players = [Communication(TEAM, n, gc_host=LOOPBACK_BROADCAST, gc_port=port, team_port=free_udp_port(),
-                             log=Log()) for n in (1, 2)]  # fmt: skip
+                             log=Log()) for n in (1, 2)]
     with players[0], players[1], udp_socket() as gc:
         gc.sendto(control(1), (LOOPBACK_BROADCAST, port))
         for p in players:

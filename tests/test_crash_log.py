@@ -103,7 +103,7 @@ def test_an_uncaught_exception_that_ends_a_process_is_in_its_crash_log(tmp_path)
     program = tmp_path / "daemon.py"
     program.write_text(script)
     out = subprocess.run([sys.executable, str(program)], capture_output=True, text=True, cwd=ROOT, timeout=60,
-                         env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert out.returncode == 1 and "OSError: the disk went away" in out.stderr  # still printed as before
     entries = CrashList()
     added, warnings = entries.load_file(path)

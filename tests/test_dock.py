@@ -43,7 +43,7 @@ JUNK_MB = 64  # what a hostile station sends after an over-long header
 @pytest.fixture
 def dock():
     d = Dock(name="test", team=3, number=2, streams=("camera_image", "odometry", "text_log"),
-             commands=("ping",), port=0)  # fmt: skip
+             commands=("ping",), port=0)
     d.start()
     yield d
     d.stop()

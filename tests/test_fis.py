@@ -361,7 +361,7 @@ def test_mamdani_matches_scikit_fuzzy_control_on_random_inputs(text, and_method,
     ("prod", "max", "centroid", False), ("min", "sum", "centroid", False), ("prod", "sum", "mom", False),
     ("min", "probor", "centroid", False), ("prod", "probor", "lom", False), ("min", "max", "mom", True),
     ("prod", "sum", "som", True),
-])  # fmt: skip
+])
 def test_implication_aggregation_and_not_consequents_against_the_rebuilt_output_set(
     imp_method, agg_method, defuzz_method, negate
 ):

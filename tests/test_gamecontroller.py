@@ -72,16 +72,16 @@ TEAM_A = TeamInfo(
     team_number=42, field_player_colour=1, goalkeeper_colour=2, goalkeeper=3, score=4, penalty_shot=5,
     single_shots=0x1234, message_budget=1200,
     players=tuple(RobotInfo(penalty=k % 16, secs_till_unpenalised=10 + k) for k in range(MAX_PLAYERS)),
-)  # fmt: skip
+)
 TEAM_B = TeamInfo(
     team_number=7, field_player_colour=9, goalkeeper_colour=8, goalkeeper=1, score=0, penalty_shot=0,
     single_shots=0xBEEF, message_budget=0xFFFF,
     players=tuple(RobotInfo(15 if k == 19 else 0, 255 if k == 19 else 0) for k in range(MAX_PLAYERS)),
-)  # fmt: skip
+)
 CONTROL = ControlPacket(
     packet_number=0xA5, players_per_team=7, competition_phase=1, competition_type=1, game_phase=2, state=3,
     set_play=4, first_half=0, kicking_team=42, secs_remaining=-5, secondary_time=300, teams=(TEAM_A, TEAM_B),
-)  # fmt: skip
+)
 
 
 def put_team(buf: bytearray, base: int, t: TeamInfo) -> None:
@@ -179,11 +179,11 @@ robots = st.builds(RobotInfo, u8s, u8s)
 teams = st.builds(
     TeamInfo, u8s, u8s, u8s, u8s, u8s, u8s, st.integers(0, 0xFFFF), st.integers(0, 0xFFFF),
     st.lists(robots, min_size=MAX_PLAYERS, max_size=MAX_PLAYERS).map(tuple),
-)  # fmt: skip
+)
 controls = st.builds(
     ControlPacket, u8s, u8s, u8s, u8s, u8s, u8s, u8s, u8s, u8s, st.integers(-0x8000, 0x7FFF),
     st.integers(-0x8000, 0x7FFF), st.tuples(teams, teams),
-)  # fmt: skip
+)
 
 
 @settings(max_examples=200, deadline=None)
@@ -322,7 +322,7 @@ team_messages = st.builds(
     TeamMessage, team=u8s, number=st.integers(1, 20),
     **{name: st.floats(width=32) for name in ("x", "y", "theta", "confidence", "ball_x", "ball_y", "ball_age")},
     fallen=st.booleans(), role=st.text("abcdefghijklmnopqrstuvwxyz_", max_size=24),
-)  # fmt: skip
+)
 
 
 def same_team_message(a: TeamMessage, b: TeamMessage) -> bool:
@@ -346,7 +346,7 @@ def test_team_message_hand_built_bytes() -> None:
     data = (
         b"CBtm" + bytes([0x9B, 5, 2]) + f32(1.5) + f32(-0.5) + f32(0.25) + f32(0.75) + f32(2.0) + f32(-1.0)
         + f32(3.5) + b"\xc3" + bytes([0xA8]) + b"attacker"
-    )  # fmt: skip
+    )
     msg = TeamMessage(5, 2, 1.5, -0.5, 0.25, 0.75, 2.0, -1.0, 3.5, True, "attacker")
     assert pack_team_message(msg) == data
     assert unpack_team_message(data) == msg

@@ -207,7 +207,7 @@ def test_percepts_with_unusable_values_poison_nothing():
         Percept("goal", "skyblue", 2.0, 0.0, 7.0),
     )
     lines = LinePercepts(0.0, 0, (LinePercept(math.nan, 0.0, 1.0, 0.0, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 0, 1.0),
-                                  LinePercept(0.5, 0.1, 0.5, 0.1, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 0, 1.0)))  # fmt: skip
+                                  LinePercept(0.5, 0.1, 0.5, 0.1, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 0, 1.0)))
     me = MyEnvironment(MEParams())
     mcl, srl = MonteCarloLocalization(*tiny_params(200)), SensorResettingLocalization(*tiny_params(200), SRLParams())
     localizers = [SLoc(SLocParams(input="me")), SLoc(SLocParams(input="raw")), mcl, srl]
@@ -226,7 +226,7 @@ def test_percepts_with_unusable_values_poison_nothing():
 def test_unknown_objects_are_dropped_and_counted():
     me = MyEnvironment(MEParams())
     env = me.update(Percepts(0.0, 0, (Percept("beacon", "no-such-beacon", 1.0, 0.0, 1.0),
-                                      Percept("goal", "yellow-left", 1.0, 0.0, 1.0))), ORIGIN)  # fmt: skip
+                                      Percept("goal", "yellow-left", 1.0, 0.0, 1.0))), ORIGIN)
     assert env.objects == () and me.dropped == 2
 
 
@@ -277,7 +277,7 @@ def test_known_objects_can_be_given_at_initialization():
 
 def sloc_kernel(pe: tuple[float, float, float, float], percepts: Percepts, params: SLocParams) -> tuple:
     lm = np.array([(*DEFAULT_MAP.positions[DEFAULT_MAP.index[p.name]], p.distance, p.bearing, p.confidence)
-                   for p in percepts.objects]).reshape(-1, 5)  # fmt: skip
+                   for p in percepts.objects]).reshape(-1, 5)
     return perception_update(*pe, lm, np.zeros((0, 5)), DEFAULT_MAP.segments, params.vector(), np.array(params.history))
 
 
@@ -469,7 +469,7 @@ def tiny_params(n: int = 300, **changes: float) -> tuple[MCLParams, ObservationP
 def test_observation_likelihood_peaks_at_the_true_pose():
     truth = Pose2D(0.4, -0.8, 1.0)
     lm = np.array([(*DEFAULT_MAP.positions[DEFAULT_MAP.index[p.name]], p.distance, p.bearing, 1.0)
-                   for p in exact_percepts(truth, ("yellow-left", "skyblue")).objects])  # fmt: skip
+                   for p in exact_percepts(truth, ("yellow-left", "skyblue")).objects])
     xs = truth.x + np.array([0.0, 0.2, 0.0, 0.0, -0.3])
     ys = truth.y + np.array([0.0, 0.0, -0.2, 0.0, 0.3])
     ths = truth.theta + np.array([0.0, 0.0, 0.0, 0.2, 0.0])
@@ -647,7 +647,7 @@ def test_changing_ends_turns_every_localizers_estimate_with_the_frame():
     the first update on the new map already agrees with what is seen (MCL could not find itself otherwise)."""
     truth = Pose2D(-0.8, 0.5, 0.4)
     localizers = [SLoc(SLocParams(input="raw")), MonteCarloLocalization(*tiny_params(300)),
-                  SensorResettingLocalization(*tiny_params(300), SRLParams())]  # fmt: skip
+                  SensorResettingLocalization(*tiny_params(300), SRLParams())]
     for loc in localizers:
         loc.reset(PoseEstimate(0.0, truth.x, truth.y, truth.theta, 0.9, loc.name))
         loc.update(None, exact_percepts(truth, None, 0.0, 0), None, ORIGIN)
@@ -687,4 +687,4 @@ def test_my_environment_keeps_its_windows_when_the_ends_change():
     me.use_map(LandmarkMap(field.SKYBLUE))
     after = me.update(Percepts(5 / FPS, 5), ORIGIN)  # nothing seen this frame: the windows answer
     assert [(o.name, round(o.distance, 9)) for o in after.objects] == [(o.name, round(o.distance, 9))
-                                                                         for o in before.objects]  # fmt: skip
+                                                                         for o in before.objects]

@@ -78,7 +78,7 @@ def test_the_core_localizes_and_the_localizer_switches_on_command():
         conn = Connection.connect("127.0.0.1", rc.dock.port)
         conn.client_handshake("station", "pytest")
         conn.send(Subscribe({"pose_estimate": 100.0, "ground_truth": 100.0, "environment": 100.0,
-                             "particles": 100.0, "crash_report": 100.0}))  # fmt: skip
+                             "particles": 100.0, "crash_report": 100.0}))
         until(conn, lambda m: isinstance(m, PoseEstimate) and m.time > 3.0)
         got = collect(conn, 1.0)
         truth = [m for m in got if isinstance(m, GroundTruth)][-1]
@@ -186,7 +186,7 @@ def test_at_half_time_the_player_changes_ends_and_its_estimate_turns_with_the_fr
     localization in that very frame, the planner is given the localizer's own estimate, turned into the new frame
     (not the last frame's output, in the old one)."""
     comm = Communication(5, 2, gc_port=0, gc_return_port=free_port(kind=socket.SOCK_DGRAM),
-                         team_port=free_port(kind=socket.SOCK_DGRAM))  # fmt: skip
+                         team_port=free_port(kind=socket.SOCK_DGRAM))
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     planner = Recording()
     with SimBody(SimConfig(seed=6, camera=False)) as body:
@@ -242,7 +242,7 @@ def daemon():
 
 def test_the_return_packet_carries_the_estimated_pose_and_the_ball(daemon):
     packet = referee(daemon, control(first_half=True),
-                     lambda p: p.ball_age >= 0 and abs(p.x + 1.0) < 0.2 and abs(p.y) < 0.2)  # fmt: skip
+                     lambda p: p.ball_age >= 0 and abs(p.x + 1.0) < 0.2 and abs(p.y) < 0.2)
     # The simulator's robot starts at (-1, 0) facing +x, the ball at the centre spot: 1 m ahead.
     assert daemon.process.returncode is None
     assert packet.x == pytest.approx(-1.0, abs=0.2) and packet.y == pytest.approx(0.0, abs=0.2)
@@ -257,7 +257,7 @@ def test_the_return_packet_of_a_sky_blue_defender_is_in_its_frame_until_half_tim
     yellow team's frame. (It stands: the soccer planner would walk it to its place.)"""
     with refereed_player("--sim-percepts", "--defend", "skyblue", "--planner", "stand") as player:
         first = referee(player, control(first_half=True),
-                        lambda p: p.ball_age >= 0 and abs(p.x - 1.0) < 0.2 and abs(p.y) < 0.2)  # fmt: skip
+                        lambda p: p.ball_age >= 0 and abs(p.x - 1.0) < 0.2 and abs(p.y) < 0.2)
         second = referee(player, control(first_half=False), lambda p: abs(p.x + 1.0) < 0.2 and abs(p.y) < 0.2)
         assert player.process.returncode is None
     assert first.x == pytest.approx(1.0, abs=0.2) and angle_error(first.theta, math.pi) < 0.2

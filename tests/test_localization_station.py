@@ -26,7 +26,7 @@ def test_the_view_draws_the_estimate_me_objects_and_particles(server):
     beacon = EnvironmentObject("beacon", "yellow-left", 2.0, 0.0, 0.9, 20, 0.1)  # 2 m straight ahead
     ball = EnvironmentObject("ball", "ball", 1.0, math.pi / 2, 0.8, 5, 0.0, (0.1, 0.0))  # 1 m to the left
     particles = Particles(1.0, "srl", np.array([0.4, 0.6], np.float32), np.array([-0.2, -0.3], np.float32),
-                          np.zeros(2, np.float32), np.full(2, 0.5, np.float32))  # fmt: skip
+                          np.zeros(2, np.float32), np.full(2, 0.5, np.float32))
     truth = GroundTruth(1.0, Pose2D(0.5, -0.15, math.pi / 2), 0.12, 0.0, 0.0, (0.0, 0.0, 0.04), (0.0, 0.0, 0.0))
     for m in (truth, estimate, Environment(1.0, 30, (beacon, ball)), particles):
         view.handle(m)
@@ -56,7 +56,7 @@ def test_the_estimate_of_a_sky_blue_defender_is_drawn_turned_onto_the_field(serv
     estimate = PoseEstimate(1.0, -1.0, -0.5, 0.0, 1.0, "mcl", "skyblue")
     goal = EnvironmentObject("goal", "yellow", 3.7, 0.0, 0.9, 20, 0.1)  # the goal it attacks, straight ahead
     particles = Particles(1.0, "mcl", np.array([-1.0, -0.9], np.float32), np.array([-0.5, -0.4], np.float32),
-                          np.zeros(2, np.float32), np.full(2, 0.5, np.float32), "skyblue")  # fmt: skip
+                          np.zeros(2, np.float32), np.full(2, 0.5, np.float32), "skyblue")
     for m in (truth, estimate, Environment(1.0, 30, (goal,)), particles):
         view.handle(m)
     view.render()
@@ -103,13 +103,13 @@ def test_the_station_switches_the_players_localizer_from_the_dropdown(player):
 def test_the_station_shows_a_sky_blue_defender_where_the_truth_is():
     """A real player `--defend skyblue` (estimating in its own frame) and the station: drawn on the truth."""
     proc = PlayerProcess(0, seed=2, extra=["--no-camera", "--sim-percepts", "--defend", "skyblue", *private_gc()],
-                         quiet=True).start()  # fmt: skip
+                         quiet=True).start()
     try:
         proc.wait_listening(60)
         with StationApp("127.0.0.1", proc.port, port=0) as app:
             view = app.ui.localization
             wait_for(lambda: "defending skyblue" in view.text and "error" in view.text and shown_error(view.text) < 0.2,
-                     30.0, "the sky-blue defender's estimate within 0.2 m of the truth")  # fmt: skip
+                     30.0, "the sky-blue defender's estimate within 0.2 m of the truth")
             truth = app.ui.field.robot.position
             assert math.hypot(view.pose.position[0] - truth[0], view.pose.position[1] - truth[1]) < 0.2
             assert float(re.search(r": x ([-+.\d]+) m", view.text).group(1)) > 0.5  # its own frame: at +1 m

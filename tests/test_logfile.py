@@ -308,7 +308,7 @@ def test_a_message_that_cannot_be_decoded_is_skipped_with_one_warning(tmp_path):
         bogus = w.encode(CrashReport(0.1, 3, "planner", "E", "tb"))
         for k in range(3):  # the same bytes under a type this code does not know (a newer player's)
             w.write_encoded(type(bogus)("from_the_future", bogus.data.replace(b"crash_report", b"future_type_"),
-                                        bogus.log_time + k, 3, bogus.wall_time))  # fmt: skip
+                                        bogus.log_time + k, 3, bogus.wall_time))
         w.write(Odometry(0.2, Pose2D(1, 0, 0)))
     with LogReader(path) as reader:
         got = list(reader)

@@ -13,7 +13,7 @@ def state(**changes: object) -> PlannerState:
         PlannerTransition(9.5, "attacker", "align_to_goal", "hold limit", "kick_ball"),
     )
     values = dict(time=10.0, game_state="PLAYING", role="attacker", player_role="attacker", action="kick_ball",
-                  action_time=0.4, last_cause="hold limit", history=history)  # fmt: skip
+                  action_time=0.4, last_cause="hold limit", history=history)
     values.update(changes)
     return PlannerState(**values)  # type: ignore[arg-type]
 

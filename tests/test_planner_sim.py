@@ -81,7 +81,7 @@ def test_cerberus_demo_starts_a_robot_that_plays_the_attacker():
     tool = subprocess.Popen(
         [sys.executable, "-m", "station.cli", "demo", "--station-port", "0", "--seed", "6"],
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )  # fmt: skip
+    )
     ports: list[int] = []
 
     def scan() -> None:

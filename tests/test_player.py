@@ -137,7 +137,7 @@ def test_daemon_stops_cleanly_on_sigterm(daemon):
 def test_a_goal_to_defend_that_is_not_a_goal_is_refused_by_name():
     """`--defend` takes yellow or skyblue; anything else stops the daemon before it starts, saying what it takes."""
     run = subprocess.run([sys.executable, "-m", "player", "--sim", "--no-camera", "--defend", "blue"],
-                         capture_output=True, text=True, timeout=60)  # fmt: skip
+                         capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and "dock on" not in run.stdout
     assert "argument --defend: invalid choice: 'blue'" in run.stderr
     assert "yellow" in run.stderr and "skyblue" in run.stderr

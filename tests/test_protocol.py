@@ -246,12 +246,12 @@ MALFORMED = {
         envelope("ground_truth", {"time": 0.0, "robot": POSE, "robot_height": 0.1, "robot_roll": 0.0,
                                   "robot_pitch": 0.0, "ball": [1.0, 2.0], "ball_velocity": [0.0, 0.0, 0.0]}),
         "ground_truth.ball: expected 3 items, got 2",
-    ),  # fmt: skip
+    ),
     "tuple item wrong": (
         envelope("welcome", {"protocol_version": 1, "name": "p", "team": 1, "number": 2, "streams": ["a", 3],
                              "commands": []}),
         r"welcome.streams\[1\]: expected str",
-    ),  # fmt: skip
+    ),
     "dict value wrong": (envelope("subscribe", {"streams": {"odometry": "fast"}}), r"subscribe.streams\['odometry'\]"),
     "dict bytes key": (envelope("subscribe", {"streams": {b"odometry": 1.0}}), "subscribe.streams key: expected str"),
     "array for plain": (envelope("command_result", {"id": 1, "ok": True, "value": F32_3}), "not a plain value"),
@@ -274,7 +274,7 @@ MALFORMED = {
     "array ext not msgpack": (joint_states(msgpack.ExtType(ARRAY_EXT, b"\xc1")), "malformed array"),
     "unknown ext code": (joint_states(msgpack.ExtType(5, b"abc")), "unknown msgpack extension type 5"),
     "too deep": (b"\x91" * 5000 + b"\xc0", "msgpack"),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("name", sorted(MALFORMED))
@@ -395,7 +395,7 @@ def test_a_flood_is_logged_at_the_1st_2nd_4th_8th_event() -> None:
 
 def test_a_player_status_from_before_the_refused_counter_still_decodes() -> None:
     body = {"time": 1.0, "frame": 30, "camera_fps": 30.0, "real_time_factor": 1.0, "core_ms": 2.0, "crashes": 0,
-            "dropped": 0, "stations": 1}  # fmt: skip
+            "dropped": 0, "stations": 1}
     old = msgpack.packb({"type": pm.PlayerStatus.TYPE, "seq": 0, "t": 0.0, "body": body})
     assert decode(old).message == pm.PlayerStatus(1.0, 30, 30.0, 1.0, 2.0, 0, 0, 1, refused=0)
 
@@ -467,7 +467,7 @@ def _replace_node(tree: Any, path: list[int], new: Any) -> Any:
 
 
 wire_values = plain_values | st.builds(array_ext, st.sampled_from(sorted(ARRAY_DTYPES) + [">f4", "O"]),
-                                       st.lists(st.integers(-1, 4), max_size=3), st.binary(max_size=16))  # fmt: skip
+                                       st.lists(st.integers(-1, 4), max_size=3), st.binary(max_size=16))
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -132,7 +132,7 @@ def test_a_ball_rolled_over_the_side_line_comes_back_inset_where_it_went_out(cap
         ball = body.ground_truth().ball
         assert ball[:2] == pytest.approx((0.5, HY - THROW_IN_INSET), abs=0.01)
     assert any("ball out at (0.50, 1.8" in r.getMessage() and "thrown in at (0.50, 1.40) m" in r.getMessage()
-               for r in caplog.records)  # fmt: skip
+               for r in caplog.records)
 
 
 def test_a_ball_on_the_field_is_never_touched(caplog):

@@ -75,7 +75,7 @@ def same(a: list, b: list) -> bool:
 def test_record_then_replay_gives_identical_messages(recorded):
     path, published = recorded
     assert {m.TYPE for m in published} >= {"camera_image", "joint_states", "odometry", "ground_truth", "game_state",
-                                           "crash_report", "text_log"}  # fmt: skip
+                                           "crash_report", "text_log"}
     with LogReader(path) as reader:
         assert reader.complete and same([m.message for m in reader], published)
     delivered: list[Message] = []
@@ -233,7 +233,7 @@ def test_cerberus_log_info_prints_channels_counts_duration_and_size(recorded, tm
 def test_cerberus_station_replay_opens_straight_into_the_log(recorded, tmp_path, capsys):
     path, _ = recorded
     proc = subprocess.Popen([sys.executable, "-m", "station", "--replay", str(path), "--port", "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         line = ""
         while not line.startswith("station:"):  # after viser's banner

@@ -402,7 +402,7 @@ def test_parse_address_accepts_host_port_and_names_the_fault():
     assert parse_address("127.0.0.1:54000") == ("127.0.0.1", 54000)
     assert parse_address("[::1]:9") == ("::1", 9)
     for text, fault in [("54000", "HOST:PORT"), ("host:", "HOST:PORT"), ("h:x", "not a number"),
-                        ("h:70000", "outside"), ("::1:5", "brackets")]:  # fmt: skip
+                        ("h:70000", "outside"), ("::1:5", "brackets")]:
         with pytest.raises(ValueError, match=fault):
             parse_address(text)
 

@@ -36,7 +36,7 @@ def config(n: int = 3, gens: int = 60, **kw: object) -> ESConfig:
         n_params=n, mu=5, lam=35, rho=2, neighbourhood=2, tau_i=tau_i, tau_o=tau_o, n_best=3,
         max_generations=gens, base=(1.0,) * n, upper=(5.0,) * n, lower=(-5.0,) * n,
         sigma_min=(1e-9,) * n, sigma_max=(2.0,) * n,
-    )  # fmt: skip
+    )
     values.update(kw)
     return ESConfig(**values)  # type: ignore[arg-type]
 
@@ -77,7 +77,7 @@ def test_sphere_converges_from_uniform_start() -> None:
 def test_rosenbrock_walks_down_the_valley(seed: int) -> None:
     """From the classic start (-1.2, 1) the ES follows the curved valley towards (1, 1)."""
     c = config(n=2, gens=150, base=(-1.2, 1.0), upper=(2.0, 2.0), lower=(-2.0, -2.0), sigma_max=(0.5, 0.5),
-               initial="base")  # fmt: skip
+               initial="base")
     es = EvolutionStrategy(c, seed)
     best = es.run(rosenbrock)
     assert rosenbrock((-1.2, 1.0)) < -24
@@ -92,7 +92,7 @@ def test_self_adaptation_shrinks_step_sizes_near_the_optimum_and_grows_them_on_a
     assert max(es.history[-1].mean_sigma) < 1e-3 * min(es.history[0].mean_sigma)
     # On a linear slope (no optimum in reach) they grow from a small start towards sigma_max.
     c = config(n=3, gens=40, upper=(1e6,) * 3, lower=(-1e6,) * 3, base=(0.0,) * 3, sigma_max=(100.0,) * 3,
-               initial="base")  # fmt: skip
+               initial="base")
     es = EvolutionStrategy(c, seed=4)
     pop = es.ask()
     small = [ind.__class__(ind.genes, (0.01,) * 3, 0, ind.index) for ind in pop]
@@ -103,7 +103,7 @@ def test_self_adaptation_shrinks_step_sizes_near_the_optimum_and_grows_them_on_a
 
 def test_bounds_of_genes_and_step_sizes_hold() -> None:
     c = config(n=4, gens=15, upper=(1.0, 2.0, 3.0, 4.0), lower=(0.0, -2.0, 2.5, 3.9), sigma_min=(0.05,) * 4,
-               sigma_max=(0.3,) * 4, base=(0.5, 0.0, 2.7, 3.95))  # fmt: skip
+               sigma_max=(0.3,) * 4, base=(0.5, 0.0, 2.7, 3.95))
     es = EvolutionStrategy(c, seed=5)
     while not es.done:
         pop = es.ask()
@@ -131,7 +131,7 @@ def test_comma_selection_forgets_parents_plus_keeps_them() -> None:
 
 def test_discrete_crossover_takes_each_gene_and_its_step_size_from_one_parent() -> None:
     c = config(n=6, gens=2, tau_i=0.0, tau_o=0.0, sigma_min=(1e-12,) * 6, sigma_max=(1e-12,) * 6, mu=2, lam=8,
-               rho=2, neighbourhood=1)  # fmt: skip
+               rho=2, neighbourhood=1)
     es = EvolutionStrategy(c, seed=7)
     es.tell([sphere(i.genes) for i in es.ask()])
     parents = [p.genes for p in es.parents]
@@ -188,7 +188,7 @@ def test_failed_trials_rank_last() -> None:
     "changes, key",
     [({"rho": 6}, "rho"), ({"lam": 3}, "lam"), ({"neighbourhood": 0}, "neighbourhood"), ({"base": (9.0,) * 3}, "base"),
      ({"sigma_min": (3.0,) * 3}, "sigma_min"), ({"upper": (1.0,) * 2}, "upper"), ({"selection": "best"}, "selection")],
-)  # fmt: skip
+)
 def test_bad_settings_name_the_setting(changes: dict, key: str) -> None:
     with pytest.raises(ESConfigError) as err:
         config(**changes)

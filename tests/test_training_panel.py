@@ -20,7 +20,7 @@ def tiny_init(folder: Path) -> Path:
     """The shipped walk init file cut down to 2 generations of 2 individuals."""
     text = WALK_INIT.read_text()
     for old, new in (("mu:            4", "mu: 1"), ("lambda:        16", "lambda: 2"), ("rho:           2", "rho: 1"),
-                     ("generations:   15", "generations: 2")):  # fmt: skip
+                     ("generations:   15", "generations: 2")):
         text = text.replace(old, new)
     path = folder / "tiny.init"
     path.write_text(text)

@@ -224,7 +224,7 @@ class Proxy:
 def start_player(port: int) -> PlayerProcess:
     """A player on its own simulated robot, localizing on the sensor model's percepts (no camera: faster)."""
     player = PlayerProcess(port, seed=3, realtime=False, quiet=True,
-                           extra=["--no-camera", "--sim-percepts", *private_gc()]).start()  # fmt: skip
+                           extra=["--no-camera", "--sim-percepts", *private_gc()]).start()
     player.wait_listening(90.0)
     return player
 
@@ -361,7 +361,7 @@ def test_robot_training_resumes_from_its_checkpoint_after_the_station_restarts(r
     init = tmp_path / "robot.init"
     text = (Path(__file__).resolve().parent.parent / "station" / "training" / "walk_init.txt").read_text()
     for old, new in (("mu:            4", "mu: 1"), ("lambda:        16", "lambda: 2"), ("rho:           2", "rho: 1"),
-                     ("generations:   15", "generations: 1"), ("initial:       uniform", "initial: base")):  # fmt: skip
+                     ("generations:   15", "generations: 1"), ("initial:       uniform", "initial: base")):
         text = text.replace(old, new)
     init.write_text(text)
     options = TrainingOptions(init_file=init, folder=tmp_path / "out", backend="robot", course=COURSE)

@@ -116,7 +116,7 @@ def on_centre_circle(line, rendered: Rendered) -> bool:
         abs(math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
             - field.CENTRE_CIRCLE_RADIUS) < 0.08
         for t in np.linspace(0, 1, 5)
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.parametrize("robot, target", LINE_SCENES)

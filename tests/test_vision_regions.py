@@ -38,7 +38,7 @@ def reference(image: np.ndarray, min_area: int = 1) -> list[tuple]:
             mask = labels == k
             s, d = (us + vs)[mask], (us - vs)[mask]
             out.append((colour, area, x, y, x + w - 1, y + h - 1, int(s.min()), int(s.max()), int(d.min()),
-                        int(d.max()), float(centroids[k, 0]), float(centroids[k, 1])))  # fmt: skip
+                        int(d.max()), float(centroids[k, 0]), float(centroids[k, 1])))
     return sorted(out)
 
 
@@ -116,7 +116,7 @@ def test_regions_come_in_raster_order_of_their_first_pixel(rendered):
                 first[(colour, area, x, y, x + w - 1, y + h - 1)] = int(np.flatnonzero(labels.ravel() == k)[0])
         regions = find_regions(image)
         order = [first[(int(c), int(a), *(int(x) for x in b))] for c, a, b in zip(regions.colour, regions.area,
-                                                                                 regions.box)]  # fmt: skip
+                                                                                 regions.box)]
         assert order == sorted(order) and len(order) == len(first)
 
 

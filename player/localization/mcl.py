@@ -131,7 +131,7 @@ class MonteCarloLocalization(OnLandmarkMap):
         """The sample set as a message."""
         f32 = np.float32
         return Particles(time, self.name, self.x.astype(f32), self.y.astype(f32), self.theta.astype(f32),
-                         self.weight.astype(f32), self.landmarks.defending)  # fmt: skip
+                         self.weight.astype(f32), self.landmarks.defending)
 
     # --- steps ------------------------------------------------------------------------
 
@@ -183,7 +183,7 @@ class MonteCarloLocalization(OnLandmarkMap):
         """k poses uniformly over the carpet, any heading."""
         rng = self.rng
         return (rng.uniform(-HALF_LENGTH, HALF_LENGTH, k), rng.uniform(-HALF_WIDTH, HALF_WIDTH, k),
-                rng.uniform(-math.pi, math.pi, k))  # fmt: skip
+                rng.uniform(-math.pi, math.pi, k))
 
     def _estimate(self, now: float) -> PoseEstimate:
         w = self.weight

@@ -126,7 +126,7 @@ class _Windows:
         """The available estimates (Eqs. 4.5-4.11), rows of ESTIMATE_COLUMNS in object order: those with n_j > 0
         and c_j >= threshold."""
         available = _estimate(self.known, self.distance, self.bearing, self.confidence, self.time, self.windows,
-                              self.by_age, self.full_records, self.head, threshold, self.out)  # fmt: skip
+                              self.by_age, self.full_records, self.head, threshold, self.out)
         return self.out[:available].tolist()
 
 
@@ -312,4 +312,4 @@ def _windows(params: MEParams, static: int, dynamic: int) -> _Windows:
 def _usable(p: Percept) -> bool:
     """A percept with finite values, a distance >= 0 and a confidence in 0..1 (anything else would poison a window)."""
     return (math.isfinite(p.distance) and math.isfinite(p.bearing) and p.distance >= 0.0
-            and 0.0 <= p.confidence <= 1.0)  # fmt: skip
+            and 0.0 <= p.confidence <= 1.0)

@@ -37,7 +37,7 @@ class ObservationParams:
     def vector(self) -> np.ndarray:
         """The parameters as the kernel takes them."""
         return np.array([self.distance_sigma, self.distance_sigma_per_metre, self.bearing_sigma,
-                         self.line_sigma, self.outlier])  # fmt: skip
+                         self.line_sigma, self.outlier])
 
 
 @numba.njit(cache=True, nogil=True)

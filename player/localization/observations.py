@@ -37,7 +37,7 @@ class ObservationBuilder:
         for o in objects:
             i = find(o.kind, o.name)
             if i < 0 or not (o.distance >= 0.0 and math.isfinite(o.distance) and math.isfinite(o.bearing)
-                             and 0.0 <= o.confidence <= 1.0):  # fmt: skip
+                             and 0.0 <= o.confidence <= 1.0):
                 continue  # no landmark, or values no localizer can use (NaN would poison the estimate)
             if n == buf.shape[0]:
                 buf = self._buffer = np.concatenate([buf, np.zeros_like(buf)])

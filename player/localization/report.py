@@ -37,4 +37,4 @@ def localization_report(estimate: PoseEstimate | None, environment: Environment 
     if ball is None or not (math.isfinite(ball.distance) and math.isfinite(ball.bearing)):
         return LocalizationReport(x, y, theta)
     return LocalizationReport(x, y, theta, max(0.0, ball.age), ball.distance * math.cos(ball.bearing),
-                              ball.distance * math.sin(ball.bearing))  # fmt: skip
+                              ball.distance * math.sin(ball.bearing))

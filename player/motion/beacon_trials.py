@@ -181,7 +181,7 @@ class BeaconWalkTrials:
         trial = _Trial(
             trial_id, params_digest(params), walk, target_point(start), target_point(end), float(arrive_radius),
             max(1, round(float(timeout) * CAMERA_FPS)),
-        )  # fmt: skip
+        )
         if self.trial is not None:
             self._finish("aborted", f"aborted by trial {trial_id}")
         self._begin(trial)
@@ -284,7 +284,7 @@ class BeaconWalkTrials:
         self._publish(result)
 
     def _report(self, trial: _Trial, state: str | None = None, reason: str = "", fitness: float | None = None
-                ) -> WalkTrialResult:  # fmt: skip
+                ) -> WalkTrialResult:
         time = self.core.frame.time if self.core.frame is not None else 0.0
         return WalkTrialResult(trial.trial_id, state or trial.phase, trial.digest, trial.steps, fitness, reason, time)
 

@@ -96,7 +96,7 @@ class MotionCommands:
         """The parameters in use, their units and ranges, and the choices of gait and locus."""
         values = self.motion.params.values()
         specs = {k: {"unit": s.unit, "lower": s.lower, "upper": s.upper, "integer": s.integer, "text": s.text}
-                 for k, s in NUMERIC.items()}  # fmt: skip
+                 for k, s in NUMERIC.items()}
         value = {"values": values, "specs": specs, "choices": {k: list(v) for k, v in CHOICES.items()}}
         return f"{values['gait']} gait, {values['locus']} locus, pStep {values['pStep']}", value
 

@@ -266,7 +266,7 @@ class MotionManager:
             if solution.clamped:
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
                     log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
-                                name, solution.error * 1000, self.unreachable)  # fmt: skip
+                                name, solution.error * 1000, self.unreachable)
         for i in [*_TAIL, _MOUTH]:
             self.robot.joints[i].set(float(self._stand[i]))
 
@@ -288,7 +288,7 @@ class MotionManager:
         self.totals = (
             self.totals[0] + max(forward, 0.0), self.totals[1] + min(forward, 0.0),
             self.totals[2] + v.left * dt, self.totals[3] + v.turn * dt,
-        )  # fmt: skip
+        )
         df = forward * (p.odometry_forward if forward >= 0 else p.odometry_backward)
         ds = v.left * dt * p.odometry_left
         dth = v.turn * dt * p.odometry_turn + v.left * dt * p.odometry_left_turn

@@ -33,7 +33,7 @@ ACTIONS: dict[str, type[Action]] = {
         Stand, WatchBall, GoToKickoff, SearchBall, GoToBall, GrabBall, AlignToGoal, Dribble, KickBall,
         GuardGoal, DefendPosition, SupportPosition,
     )
-}  # fmt: skip
+}
 #: A role's maker: given the action maker (the factory's `action`) and the parameters, the role.
 RoleMaker = Callable[[ActionMaker, PlannerParams], Role]
 ROLES: dict[str, RoleMaker] = {

@@ -124,7 +124,7 @@ class WorldModel:
             inputs.time, inputs.game, inputs.number, inputs.team, pose, ball, last,
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
             _goal(base, objects, inputs.defending, OWN_GOAL),
-        )  # fmt: skip
+        )
 
 
 def _find(objects: tuple[EnvironmentObject, ...], kind: str, name: str) -> EnvironmentObject | None:

@@ -200,7 +200,7 @@ class ColourTable:
         header = _HEADER.pack(
             MAGIC, VERSION, HEADER_SIZE, Y_LEVELS, U_LEVELS, V_LEVELS, self.radius_levels, NUM_COLOURS, 0,
             len(payload), zlib.crc32(payload) & 0xFFFFFFFF,
-        )  # fmt: skip
+        )
         return header + payload
 
     @classmethod

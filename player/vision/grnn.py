@@ -158,7 +158,7 @@ class ColourSamples:
             raise ValueError(f"expected an H x W x 3 uint8 YUV image, got {yuv.shape} {yuv.dtype}")
         if colours.shape != yuv.shape[:2]:
             raise ValueError(f"colour image is {colours.shape[1]} x {colours.shape[0]}, image is "
-                             f"{yuv.shape[1]} x {yuv.shape[0]} (width x height): they must match")  # fmt: skip
+                             f"{yuv.shape[1]} x {yuv.shape[0]} (width x height): they must match")
         radius = pixel_radius(yuv.shape[1], yuv.shape[0])
         mask = np.ones(colours.shape, bool) if keep is None else keep
         return cls(
@@ -232,7 +232,7 @@ def _scores_kernel(  # pragma: no cover - compiled
     wr: np.ndarray, r_lo: np.ndarray, r_hi: np.ndarray,
     colour: np.ndarray, members: np.ndarray, member_start: np.ndarray,
     scores: np.ndarray,
-) -> None:  # fmt: skip
+) -> None:
     """scores[y, u, v, r, c] += the kernels of class-c samples, for every (y, u) block in `blocks`."""
     n_u = scores.shape[1]
     for k in numba.prange(blocks.size):

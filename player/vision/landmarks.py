@@ -56,7 +56,7 @@ def _box(boxes: list[list[int]], ids: tuple[int, ...]) -> tuple[float, float, fl
     """The box (u0, v0, u1, v1) around the boxes (regions' box rows, as lists) of regions `ids`."""
     b = [boxes[i] for i in ids]
     return (float(min(r[0] for r in b)), float(min(r[1] for r in b)), float(max(r[2] for r in b)),
-            float(max(r[3] for r in b)))  # fmt: skip
+            float(max(r[3] for r in b)))
 
 
 def _cut(box: list[int], shape: tuple[int, int]) -> tuple[bool, bool]:
@@ -126,7 +126,7 @@ def beacon_candidates(
                                / max(1.0, min(width_p, width_c))),
                 "widths": min(width_p, width_c) / max(width_p, width_c, 1e-9),
                 "gap": max(0.0, 1.0 - abs(gap) / max(2.0, 0.5 * max(h_up, h_low))),
-            }  # fmt: skip
+            }
             if not (cut_up or cut_low):
                 factors["heights"] = min(h_up, h_low) / max(h_up, h_low, 1e-9)
             if not _cut(boxes[p], shape)[1] and not _cut(boxes[c], shape)[1]:
@@ -136,7 +136,7 @@ def beacon_candidates(
             out.append(
                 LandmarkCandidate("beacon", beacon.name, (upper, lower), point, math.prod(factors.values()),
                                   _box(boxes, (upper, lower)), factors)
-            )  # fmt: skip
+            )
     return out
 
 

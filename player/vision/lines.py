@@ -395,7 +395,7 @@ class LineDetector:
         return LinePercept(
             x0=x0, y0=y0, x1=x1, y1=y1, distance=distance, angle=math.atan2(normal_y, normal_x),
             image=(float(a[0]), float(a[1]), float(b[0]), float(b[1])), votes=line.votes, confidence=float(confidence),
-        )  # fmt: skip
+        )
 
 
 def _clip_to_ground(

@@ -108,7 +108,7 @@ class Vision:
             return self._empty(frame, pose)
         if frame.image.shape != (*self.shape, 3):
             raise ValueError(f"Vision.process: expected a {self.shape[0]} x {self.shape[1]} x 3 image, "
-                             f"got {frame.image.shape}")  # fmt: skip
+                             f"got {frame.image.shape}")
         classified = table.classify(frame.image)
         marks.append(time.perf_counter())
         return self._from_classified(frame, frame.image, classified, pose, marks)

@@ -59,7 +59,7 @@ def train(args: argparse.Namespace) -> int:
     result = calibrate(train_frames, test_frames, args.samples, params, levels, extra=extra, seed=args.seed)
     print(f"trained on {result.samples} samples in {result.train_seconds:.2f} s "
           f"({len(train_frames)} frames{f', {len(extra)} painted pixels' if extra else ''}); "
-          f"table {result.table.describe()}")  # fmt: skip
+          f"table {result.table.describe()}")
     print(f"held-out frames: {len(test_frames)} (seed {args.seed + TEST_SEED_OFFSET})")
     print(result.confusion.text())
     try:
@@ -94,7 +94,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_TABLE_PATH, help=f"table file (default {DEFAULT_TABLE_PATH})")
     p.add_argument("--no-radius", action="store_true", help="one radius level: the table without the radius input")
     p.add_argument("--mask", action="append", default=[], metavar="IMAGE",
-                   help="a camera image PNG whose painted IMAGE.mask.png adds samples (repeatable)")  # fmt: skip
+                   help="a camera image PNG whose painted IMAGE.mask.png adds samples (repeatable)")
     p.add_argument("--config", type=Path, default=CONFIG_PATH, help="GRNN parameters (TOML)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed of the training frames")
     p.add_argument("--distortion", type=float, default=1.0, help="radial colour distortion strength (sim default 1)")

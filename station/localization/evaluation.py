@@ -77,7 +77,7 @@ def load_run(path: str | Path) -> Run:
             continue  # an incomplete frame (a log cut short)
         lines = p.get(LinePercepts.TYPE)
         frames.append(Frame(percepts.time, percepts, lines if isinstance(lines, LinePercepts) else None,
-                            odometry.pose, truth.robot))  # fmt: skip
+                            odometry.pose, truth.robot))
     return Run(name, tuple(frames), tuple(kidnaps), Path(path))
 
 
@@ -99,7 +99,7 @@ def contenders() -> tuple[Contender, ...]:
         Contender("sloc_me", lambda: SLoc(dataclasses.replace(sloc, input="me")), uses_me=True),
         Contender("sloc_raw", lambda: SLoc(dataclasses.replace(sloc, input="raw"))),
         Contender("srl", lambda: SensorResettingLocalization(dataclasses.replace(mcl, particles=1000), observation,
-                                                             srl)),  # fmt: skip
+                                                             srl)),
         Contender("mcl_100", lambda: MonteCarloLocalization(dataclasses.replace(mcl, particles=100), observation)),
         Contender("mcl_1000", lambda: MonteCarloLocalization(dataclasses.replace(mcl, particles=1000), observation)),
     )
@@ -151,7 +151,7 @@ def replay(run: Run, contender: Contender, me_params: MEParams | None = None) ->
     times = np.array([f.time for f in run.frames])
     recoveries = tuple(recovery_time(times, position, k) for k in run.kidnaps)
     return Result(contender.label, run.name, times, position, heading, update_us,
-                  me_us if contender.uses_me else np.empty(0), recoveries)  # fmt: skip
+                  me_us if contender.uses_me else np.empty(0), recoveries)
 
 
 def recovery_time(times: np.ndarray, errors: np.ndarray, kidnap: float) -> float | None:

@@ -182,7 +182,7 @@ class CrashesPanel(Panel):
                 f"{escape(where)} <code>{escape(source)}</code></td></tr>"
             )
         head = "".join(f'<th style="padding:1px 4px;text-align:left">{h}</th>' for h in ("t (s)", "frame", "module",
-                                                                                         "exception"))  # fmt: skip
+                                                                                         "exception"))
         return (
             f'<div id="{ELEMENT_ID}" style="margin:4px 8px;max-height:300px;overflow-y:auto">'
             f'<table style="border-collapse:collapse;{FONT}"><tr>{head}</tr>{"".join(rows)}</table></div>'

@@ -194,7 +194,7 @@ class FieldView(Panel):
         )
         # A heading arrow on the carpet: the robot is small at field scale, the arrow reads from afar.
         arrow = np.array([[(0.0, 0.0, 0.0), (0.30, 0.0, 0.0)], [(0.30, 0.0, 0.0), (0.22, 0.05, 0.0)],
-                          [(0.30, 0.0, 0.0), (0.22, -0.05, 0.0)]], np.float32)  # fmt: skip
+                          [(0.30, 0.0, 0.0), (0.22, -0.05, 0.0)]], np.float32)
         self._scene.add_line_segments(f"{name}/heading", points=arrow, colors=colour, thickness=0.02)
         return frame
 

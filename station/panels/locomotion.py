@@ -97,7 +97,7 @@ class LocomotionPanel(Panel):
                 self.numbers[key] = server.gui.add_number(
                     f"{key} ({spec.unit})", initial, min=spec.lower, max=spec.upper, step=step, disabled=disabled,
                     hint=f"{spec.text}; {spec.lower:g}..{spec.upper:g} {spec.unit}",
-                )  # fmt: skip
+                )
             self.apply_button = server.gui.add_button(
                 "Apply", disabled=disabled, hint="set_walk_params with the values above"
             )
@@ -146,7 +146,7 @@ class LocomotionPanel(Panel):
                     viser.uplot.Series(label=f"{j} target", stroke=c, dash=(4, 4))
                     for j, c in zip(LEG_JOINTS, ("#1f77b4", "#2ca02c", "#d62728"))
                 ),
-            ),  # fmt: skip
+            ),
         )
         self.locus_image = server.gui.add_image(self._locus_picture(None), label="swing loci (side view)", format="png")
         self._locus_note = server.gui.add_html(note("loci: this station's walk.toml until read from the player"))
@@ -247,7 +247,7 @@ class LocomotionPanel(Panel):
             idx = [JOINT_INDEX[f"{self.leg.value}_{j}"] for j in LEG_JOINTS]
             if len(message.positions) > max(idx) and len(message.targets) > max(idx):
                 row = (message.time, *(math.degrees(float(message.positions[i])) for i in idx),
-                       *(math.degrees(float(message.targets[i])) for i in idx))  # fmt: skip
+                       *(math.degrees(float(message.targets[i])) for i in idx))
                 with self._history_lock:
                     self._append(self._joints, row)
 

@@ -110,7 +110,7 @@ def egocentric_view(percepts: Percepts | None, lines: LinePercepts | None, size:
     for r in range(1, int(EGO_RANGE) + 1):
         cv2.circle(img, origin, int(r * scale), (60, 130, 70), 1)
         cv2.putText(img, f"{r} m", (origin[0] + 3, origin[1] - int(r * scale) + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (150, 200, 150), 1, cv2.LINE_AA)  # fmt: skip
+                    (150, 200, 150), 1, cv2.LINE_AA)
     for line in lines.lines if lines is not None else ():
         cv2.line(img, px(line.x0, line.y0), px(line.x1, line.y1), (245, 245, 245), 2)
     for p in percepts.objects if percepts is not None else ():
@@ -125,7 +125,7 @@ def egocentric_view(percepts: Percepts | None, lines: LinePercepts | None, size:
             cv2.circle(img, px(x, y), 7, DISPLAY_RGB[Colour.PINK], -1)
             cv2.circle(img, px(x, y), 4, band, -1)
         cv2.putText(img, p.name, (px(x, y)[0] + 8, px(x, y)[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (255, 255, 255), 1,
-                    cv2.LINE_AA)  # fmt: skip
+                    cv2.LINE_AA)
     cv2.fillConvexPoly(img, np.array([px(0.1, 0), px(-0.05, 0.06), px(-0.05, -0.06)], np.int32), (40, 40, 40))
     return img
 

@@ -34,7 +34,7 @@ def progress_line(status: TrainingStatus) -> str:
     best = "-" if status.best is None else f"{status.best:.4g}"
     gen = min(status.generation + (status.state != DONE), status.max_generations)
     return (f"[{'#' * filled}{'.' * (BAR - filled)}] {100 * status.progress:5.1f}%  generation {gen}/"
-            f"{status.max_generations}  {status.evaluated}/{status.lam}  best {best}  {status.message}")  # fmt: skip
+            f"{status.max_generations}  {status.evaluated}/{status.lam}  best {best}  {status.message}")
 
 
 class ProgressPrinter:
@@ -64,7 +64,7 @@ def train(args: argparse.Namespace) -> int:
             init_file=args.init, folder=args.out, seed=args.seed, backend=args.backend, workers=args.workers,
             ray_address=args.ray_address, walk_file=args.walk, motion_time=args.motion_time, tries=args.tries,
             forward=args.forward, fall_penalty=args.fall_penalty, drift_penalty=args.drift_penalty, course=course,
-        )  # fmt: skip
+        )
     except ValueError as exc:
         print(f"cerberus train: {exc}", file=sys.stderr)
         return 2

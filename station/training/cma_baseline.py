@@ -65,7 +65,7 @@ def make_strategy(config: ESConfig, seed: int = 0) -> Any:
     options = {
         "bounds": [0.0, 1.0], "popsize": config.lam, "seed": seed + 1, "maxfevals": config.evaluations,
         "verbose": -9, "CMA_stds": (shares / sigma0).tolist(),
-    }  # fmt: skip
+    }
     strategy = cma.CMAEvolutionStrategy(start.tolist(), sigma0, options)
     if config.initial == "base":
         strategy.inject([start.tolist()], force=True)

@@ -57,7 +57,7 @@ ALIASES = {"neighborhood": "neighbourhood", "lam": "lambda"}
 _CONFIG_KEY = {
     "parameters": "n_params", "lambda": "lam", "best": "n_best", "generations": "max_generations",
     "max": "upper", "min": "lower",
-}  # fmt: skip
+}
 
 
 class InitFileError(ValueError):

@@ -126,7 +126,7 @@ class RobotFitness:
                 results.append(result)
             fitness = trimmed_mean([r.fitness or 0.0 for r in results])
             yield j, fitness, {"trials": [{"trial_id": r.trial_id, "steps": r.steps, "fitness": r.fitness,
-                                           "reason": r.reason} for r in results]}  # fmt: skip
+                                           "reason": r.reason} for r in results]}
 
     def params(self, genes: Sequence[float]) -> dict[str, Any]:
         """The parameters sent for `genes`: the genes' walk parameters, decoded (rounded, clipped, repaired)."""
@@ -149,7 +149,7 @@ class RobotFitness:
         raise TrialLost(f"trial {label} lost {self.max_attempts} times; the checkpoint keeps the training's progress")
 
     def _attempt(self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
-                 ) -> tuple[WalkTrialResult | None, str]:  # fmt: skip
+                 ) -> tuple[WalkTrialResult | None, str]:
         with self._lock:
             self._waiting, self._pushed = (trial_id, digest), None
         try:
@@ -159,7 +159,7 @@ class RobotFitness:
                 self._waiting = None
 
     def _follow(self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
-                ) -> tuple[WalkTrialResult | None, str]:  # fmt: skip
+                ) -> tuple[WalkTrialResult | None, str]:
         deadline = time.monotonic() + self.trial_timeout
         started = False  # the player has answered our walk_trial
         while not stop.is_set():
@@ -180,7 +180,7 @@ class RobotFitness:
                         status, self._pushed = self._pushed, None
                     if status is None:
                         status = self._accept(self.link.command("walk_trial_status", {"trial_id": trial_id}).value,
-                                              trial_id, digest)  # fmt: skip
+                                              trial_id, digest)
             except LinkError as exc:
                 log.info("walk trial %s: %s; waiting for the player", trial_id, exc)
                 if not self.link.wait_connected(self.reconnect_timeout):
@@ -209,7 +209,7 @@ class RobotFitness:
             return True
         self.refused.append(status)
         log.warning("refused a walk trial result for %s (%s) while waiting for %s", status.trial_id,
-                    status.params_digest, trial_id)  # fmt: skip
+                    status.params_digest, trial_id)
         return False
 
     def _on_result(self, message: Message) -> None:

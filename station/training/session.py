@@ -69,7 +69,7 @@ class TrainingSession:
         self.trial_settings = TrialSettings(
             motion_time=options.motion_time, tries=options.tries, fall_penalty=options.fall_penalty,
             drift_penalty=options.drift_penalty, seed=options.seed,
-        )  # fmt: skip
+        )
         self.sim_trial = SimWalkFitness.create(self.names, self.base, self.trial_settings, options.forward)
         if options.backend == "robot":
             if link is None:

@@ -55,7 +55,7 @@ class SimWalkFitness:
 
     @classmethod
     def create(cls, names: Sequence[str], base: WalkParams, settings: TrialSettings,
-               forward: float = DEFAULT_FORWARD) -> SimWalkFitness:  # fmt: skip
+               forward: float = DEFAULT_FORWARD) -> SimWalkFitness:
         return cls(tuple(names), base.values(), settings.to_plain(), float(forward))
 
     @property

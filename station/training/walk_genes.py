@@ -75,6 +75,6 @@ def base_params(path: str | Path | None = None) -> WalkParams:
 
 
 def save_best(genes: Sequence[float], names: Sequence[str], base: WalkParams, path: str | Path,
-              **overrides: float) -> Path:  # fmt: skip
+              **overrides: float) -> Path:
     """Write an individual as a walk.toml the player can load."""
     return save_walk_params(decode(genes, names, base, **overrides), path)

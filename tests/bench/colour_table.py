@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
 
     threads = numba.config.NUMBA_NUM_THREADS
     print(f"colour_table ({'quick, ' if args.quick else ''}{n_train} training and {n_test} held-out frames, "
-          f"{SAMPLES} samples, numba threads {threads}, {repeats} repeats)")  # fmt: skip
+          f"{SAMPLES} samples, numba threads {threads}, {repeats} repeats)")
     put(results, "numba_threads", threads, "threads")
     put(results, "training_samples", SAMPLES, "samples")
 
@@ -216,15 +216,15 @@ def main(argv: list[str] | None = None) -> int:
             results |= spread("classify_ms", passes["wall"], "ms")
             results |= spread("baseline_classify_numpy_ms", passes["numpy"], "ms")
             put(results, "ratio_classify_numpy_vs_numba", ratio(statistics.median(passes["numpy"]),
-                                                       statistics.median(passes["wall"])), "ratio")  # fmt: skip
+                                                       statistics.median(passes["wall"])), "ratio")
             no_radius = classify_times(tables["no_radius"], test[:5], repeats)
             results |= spread("classify_cpu_ms_no_radius", no_radius["cpu"], "CPU ms")
             cells = 256 if args.quick else 1024
             per_cell = [direct_seconds_per_cell(samples, params, cells) for _ in range(repeats)]
             results |= spread("baseline_train_direct_s_extrapolated",
-                              [c * RADIUS_LEVELS * RING_CELLS for c in per_cell], "s")  # fmt: skip
+                              [c * RADIUS_LEVELS * RING_CELLS for c in per_cell], "s")
             put(results, "ratio_train_direct_vs_grnn", ratio(results["baseline_train_direct_s_extrapolated"]["value"],
-                                                    results["train_s_radius"]["value"]), "ratio")  # type: ignore[arg-type]  # fmt: skip
+                                                    results["train_s_radius"]["value"]), "ratio")  # type: ignore[arg-type]
             put(results, "table_bytes_radius", tables["radius"].nbytes, "B")
             put(results, "table_bytes_no_radius", tables["no_radius"].nbytes, "B")
             put(results, "file_bytes_radius", len(tables["radius"].to_bytes()), "B")
@@ -234,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         "train_cpu_s_no_radius", "baseline_train_direct_s_extrapolated", "ratio_train_direct_vs_grnn",
         "classify_cpu_ms", "classify_ms", "classify_cpu_ms_no_radius", "baseline_classify_numpy_ms",
         "ratio_classify_numpy_vs_numba", "table_bytes_radius", "table_bytes_no_radius", "file_bytes_radius",
-    )  # fmt: skip
+    )
     show("\n[timing and size]", results, timing)
     return finish("colour_table", results, GOALS, quick=args.quick)
 

@@ -163,7 +163,7 @@ def show(title: str, figures: Mapping[str, Mapping[str, object]], names: Iterabl
 
 OPS: dict[str, Callable[[float, float], bool]] = {
     ">=": operator.ge, "<=": operator.le, "==": operator.eq, ">": operator.gt, "<": operator.lt,
-}  # fmt: skip
+}
 
 
 @dataclass(frozen=True)

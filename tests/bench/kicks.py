@@ -73,7 +73,7 @@ def runs(kicks: list[str], count: int, seed: int, camera: bool) -> list[Run]:
             offset = (rng.uniform(-BALL_JITTER, BALL_JITTER) / 2, rng.uniform(-BALL_JITTER, BALL_JITTER))
             for baseline in (False, True):
                 out.append(Run(kick, baseline, tuple(map(float, robot)), tuple(map(float, offset)), seed * 1000 + i,
-                               camera))  # fmt: skip
+                               camera))
     return out
 
 
@@ -88,13 +88,13 @@ def kick(run: Run) -> dict[str, object]:
             actions[run.kick] = load_action(old)
     wall = time.perf_counter()
     with KickTrial(run.robot, ball_offset=run.ball_offset, seed=run.seed, camera=run.camera, params=params,
-                   actions=actions) as trial:  # fmt: skip
+                   actions=actions) as trial:
         outcome = trial.run()
     error = math.degrees(math.remainder(outcome.direction - math.radians(KICKS[run.kick]), math.tau))
     return {
         "travel": outcome.travel, "error": abs(error) if outcome.travel > 0.01 else 180.0,
         "setup": outcome.setup_time, "upright": outcome.upright, "wall": time.perf_counter() - wall,
-    }  # fmt: skip
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,11 +114,11 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - wall
 
     print(f"{'kick':>12} {'row':>8} {'robot (x, y, theta)':>22} {'travel m':>8} {'error deg':>9} {'set-up s':>8} "
-          f"{'upright':>7}")  # fmt: skip
+          f"{'upright':>7}")
     for job, o in zip(jobs, outcomes):
         robot = f"({job.robot[0]:5.2f}, {job.robot[1]:5.2f}, {job.robot[2]:5.2f})"
         print(f"{job.kick:>12} {'baseline' if job.baseline else 'shipped':>8} {robot:>22} {o['travel']:8.2f} "
-              f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7}")  # fmt: skip
+              f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7}")
 
     figures: dict[str, dict[str, object]] = {
         "runs_per_row": {"value": count, "unit": "runs"},
@@ -140,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
             figures[f"{prefix}_setup_time_median"] = {"value": setup, "unit": "s"}
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
             print(f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
-                  f"{falls} of {len(rows)} fell")  # fmt: skip
+                  f"{falls} of {len(rows)} fell")
         travel_ratio = ratio(travels[name], travels[f"{name}_baseline"])
         figures[f"{name}_travel_ratio_vs_baseline"] = {"value": travel_ratio, "unit": "x"}
     print(f"wall time {wall:.0f} s with {args.workers} workers")

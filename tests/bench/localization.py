@@ -69,7 +69,7 @@ GOALS = (
     Goal(f"position_rmse_ratio_{PLAYER}_model", "<=", GOAL_RMSE_RATIO,
          "sensor model: S-Loc position RMSE within 1.25x MCL-1000's", quick=False, why_not_quick=SHORT),
     Goal(f"kidnap_recovery_{PLAYER}_model", "<=", GOAL_RECOVERY, "sensor model: S-Loc recovers from the kidnap"),
-)  # fmt: skip
+)
 
 
 def recorded_runs(source: str, duration: float, seed: int, directory: Path) -> list[Run]:
@@ -171,19 +171,19 @@ def main() -> int:
             base_us = statistics.median(base["costs"]["localizer"])  # type: ignore[index]
             rec = "never" if s["recovery"] is None else f"{s['recovery']:.2f} s"
             cells.append(f"{s['position_rmse']:8.3f}m {s['position_rmse'] / base['position_rmse']:7.2f} "  # type: ignore[operator]
-                         f"{s['heading_rmse']:7.3f}rd {rec:>7s} {us:9.1f} {us / base_us:7.3f}")  # fmt: skip
+                         f"{s['heading_rmse']:7.3f}rd {rec:>7s} {us:9.1f} {us / base_us:7.3f}")
         print(f"{label:10s} | " + " | ".join(cells))
     for source in SOURCES:
         s = summaries[source][PLAYER]
         me = statistics.median(s["costs"]["me"])  # type: ignore[index]
         with_me = statistics.median(s["costs"]["with_me"])  # type: ignore[index]
         print(f"({SOURCES[source]}: S-Loc on ME costs {with_me:.1f} us with ME's {me:.1f} us; medians over "
-              f"{s['frames']} frames of 3 runs of {duration:g} s, {REPEATS} replays)")  # fmt: skip
+              f"{s['frames']} frames of 3 runs of {duration:g} s, {REPEATS} replays)")
     print("us/update: the localizer's update alone (ME, which the Core runs for any localizer, left out)\n")
 
     figures["run_seconds"] = {"value": duration, "unit": "s simulated per run"}
     figures["percept_sources"] = {"value": ", ".join(SOURCES.values()), "unit": "vision: player.vision on the "
-                                  "camera; sensor model: sim.percept_model"}  # fmt: skip
+                                  "camera; sensor model: sim.percept_model"}
     figures["wall_seconds"] = {"value": round(time.monotonic() - started, 1), "unit": "s (one run)"}
     return finish("localization", figures, GOALS, quick=args.quick)
 

@@ -63,7 +63,7 @@ GOALS = (
          quick=False, why_not_quick=FEW),
     Goal("goalie_save_points_over_simple", ">=", 0.0, "our goalie saves at least as many shots as the simple goalie",
          quick=False, why_not_quick=FEW),
-)  # fmt: skip
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,7 +96,7 @@ def attacker_starts(count: int, seed: int) -> list[Start]:
     starts = []
     while len(starts) < count:
         robot = (rng.uniform(-HALF_X + 0.3, HALF_X - 0.3), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3),
-                 rng.uniform(-math.pi, math.pi))  # fmt: skip
+                 rng.uniform(-math.pi, math.pi))
         ball = (rng.uniform(-HALF_X + 0.5, HALF_X - 0.5), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3))
         if math.hypot(ball[0] - robot[0], ball[1] - robot[1]) < 0.5:
             continue
@@ -132,7 +132,7 @@ def run_start(start: Start) -> dict[str, object]:
             "index": start.index, "tracker": start.tracker, "outcome": outcome,
             "time": ended if outcome == "scored" else None,
             "action": state.action if state else "", "ball": truth.ball[:2], "wall": time.perf_counter() - wall,
-        }  # fmt: skip
+        }
 
 
 def run_shot(shot: Shot) -> dict[str, object]:
@@ -168,12 +168,12 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - wall
 
     print(f"{'start':>5} {'robot (x, y, theta)':>22} {'ball':>14} {'tracker':>7} {'outcome':>8} {'time s':>7} "
-          f"{'last action':>14} {'wall s':>7}")  # fmt: skip
+          f"{'last action':>14} {'wall s':>7}")
     for s, r in zip(jobs_a, attack):
         t = f"{r['time']:.1f}" if r["time"] is not None else "-"
         robot = f"({s.robot[0]:5.2f}, {s.robot[1]:5.2f}, {s.robot[2]:5.2f})"
         print(f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
-              f"{t:>7} {r['action']:>14} {r['wall']:7.0f}")  # fmt: skip
+              f"{t:>7} {r['action']:>14} {r['wall']:7.0f}")
 
     def attacker_figures(tracker: str) -> tuple[float | None, float | None, int]:
         rows = [r for r in attack if r["tracker"] == tracker]
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         "goalie_save_points_over_statue": {"value": ahead(saves["goalie"], saves["statue"]),
                                            "unit": "percentage points"},
         "wall_time": {"value": wall, "unit": f"s (one run, {args.workers} workers)"},
-    }  # fmt: skip
+    }
 
     def pct(value: float | None) -> str:
         return "-" if value is None else f"{value:.0f}%"

@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-recording-") as tmp:
         folder = Path(tmp)
         print(f"recording: {rounds} rounds of a realtime player for {seconds:g} s with --record and {seconds:g} s "
-              "without, in turn ...")  # fmt: skip
+              "without, in turn ...")
         rec_status, base_status, logs = [], [], []
         for r in range(rounds):
             for record in (True, False) if r % 2 == 0 else (False, True):  # in turn: a trend in the load cancels
@@ -251,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
             results |= spread(f"{field}_recording", recording, unit)
             results |= spread(f"{field}_baseline_no_recording", baseline, unit)
             put(results, f"{field}_ratio_recording_vs_baseline", ratio(statistics.median(recording),
-                statistics.median(baseline)), "x")  # fmt: skip
+                statistics.median(baseline)), "x")
         put(results, "log_frames_run", ran, "frames")
         put(results, "log_frames_dropped", missing, "messages")
         put(results, "log_streams", len(counts), "streams")
@@ -272,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
             put(results, f"seek_{way}_p95", percentile(seeks[way], 0.95), "ms")
         results |= spread("seek_baseline_mcap_read_to_time", seeks["naive"], "ms")
         put(results, "seek_ratio_baseline_vs_ours", ratio(statistics.median(seeks["naive"]),
-            statistics.median(seeks["by_time"])), "x")  # fmt: skip
+            statistics.median(seeks["by_time"])), "x")
 
         print("replay: 10x into the monitors ...")
         replay = measure_replay(long_log, 8.0 if args.quick else 30.0)

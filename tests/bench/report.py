@@ -33,7 +33,7 @@ MACHINE_PREFIX = "machine_"
 MACHINE_TEXT = {
     "machine_cpu": "{}", "machine_cores": "{} cores", "machine_python": "Python {}", "machine_numpy": "numpy {}",
     "machine_numba": "numba {}", "machine_load_1min": "load average {} at the end",
-}  # fmt: skip
+}
 
 Figures = Mapping[str, Mapping[str, object]]
 
@@ -64,12 +64,12 @@ class BenchResults:
             MACHINE_TEXT[name].format(format_value(self.figures[name]["value"])) if name in MACHINE_TEXT
             else f"{name.removeprefix(MACHINE_PREFIX)}: {self.about(name)}"
             for name in self.figures if name.startswith(MACHINE_PREFIX)
-        )  # fmt: skip
+        )
 
     def goals(self) -> list[tuple[str, str]]:
         """(goal, verdict) for every goal the benchmark judged, in its order."""
         return [(name.removeprefix(GOAL_PREFIX), str(entry["value"])) for name, entry in self.figures.items()
-                if name.startswith(GOAL_PREFIX)]  # fmt: skip
+                if name.startswith(GOAL_PREFIX)]
 
     def count(self, verdict: str) -> int:
         """How many goals got `verdict` ("met", "NOT met"; "skipped" counts every skipped one)."""
@@ -128,7 +128,7 @@ def render(benches: list[BenchResults], missing: list[str]) -> str:
         ("bench", "run", "date", "commit", "goals met", "NOT met", "skipped"),
         [(f"[{b.name}](#{b.name})", "quick" if b.quick else "full", b.about("run_date"), b.about("run_commit"),
           str(b.count("met")), str(b.count("NOT met")), str(b.count("skipped"))) for b in benches],
-    )  # fmt: skip
+    )
     if missing:
         out += ["", "No results (the bench did not finish): " + ", ".join(f"`{name}`" for name in missing) + "."]
     for b in benches:

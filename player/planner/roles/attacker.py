@@ -16,7 +16,7 @@ from player.planner.world_model import WorldModel
 
 SEARCH, GO, GRAB, ALIGN, DRIBBLE, KICK = (
     "search_ball", "go_to_ball", "grab_ball", "align_to_goal", "dribble", "kick_ball",
-)  # fmt: skip
+)
 
 
 class Attacker(Role):
