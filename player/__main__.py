@@ -24,9 +24,10 @@ from typing import Protocol, runtime_checkable
 
 from player.body import Body
 from player.communication import Communication
-from player.core import Core, DockLogHandler, FrameHook
+from player.core import Core, FrameHook
 from player.dock import DEFAULT_MAX_STATIONS, DEFAULT_PORT, Dock
 from player.localization.switch import LOCALIZERS
+from player.log_forwarder import text_log_handler
 from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
 from player.planner.interface import Planner
@@ -237,7 +238,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
     core.dock = services.attach(dock)  # the dock, plus the recorder, crash log and console
-    handler = DockLogHandler(core.dock, lambda: core.frame.time if core.frame else 0.0)
+    handler = text_log_handler(core.dock, lambda: core.frame.time if core.frame else 0.0)
     logging.getLogger().addHandler(handler)
     # One line a supervisor (the demo, tests) can wait for: where the dock listens.
     print(f"cerberus-player: {name} dock on {args.host}:{dock.port}", flush=True)

@@ -53,6 +53,7 @@ from player.console_syntax import (
     parse_line,
     result_lines,
 )
+from player.log_forwarder import LogForwarder
 from player.tcp_server import CommandServer, Outbox, TcpCommandSource
 from protocol.errors import quote
 from protocol.framing import close_draining
@@ -225,7 +226,10 @@ class Console(TcpCommandSource[Session]):
 
     def log_handler(self, clock: Callable[[], float]) -> logging.Handler:
         """A logging handler that streams records to the sessions; `clock` gives the player's time (s)."""
-        return ConsoleLogHandler(self, clock)
+        def send(at: float, record: logging.LogRecord) -> None:
+            self.broadcast_log(record.levelno, f"{at:.2f} {record.levelname} {record.name}: {record.getMessage()}")
+
+        return LogForwarder(send, clock, logging.DEBUG)
 
     # --- threads -----------------------------------------------------------------------
 
@@ -371,19 +375,3 @@ class Console(TcpCommandSource[Session]):
             return f"error: log takes on, off or one of {', '.join(LEVELS)}"
         s.log_level = getattr(logging, word)
         return f"ok: log lines from {word}"
-
-
-class ConsoleLogHandler(logging.Handler):
-    """Streams the player's log records to the console sessions (never blocks, never raises)."""
-
-    def __init__(self, console: Console, clock: Callable[[], float]) -> None:
-        super().__init__(logging.DEBUG)
-        self.console = console
-        self.clock = clock
-
-    def emit(self, record: logging.LogRecord) -> None:
-        try:
-            line = f"{self.clock():.2f} {record.levelname} {record.name}: {record.getMessage()}"
-            self.console.broadcast_log(record.levelno, line)
-        except Exception:
-            self.handleError(record)

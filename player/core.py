@@ -63,7 +63,6 @@ from protocol.messages import (
     PlayerStatus,
     PoseEstimate,
     SensorFrame,
-    TextLog,
 )
 from protocol.posture import stand_pose
 from protocol.schema import to_plain
@@ -420,18 +419,3 @@ class Core:
             wallclock.sleep(ahead)
         elif ahead < -0.5:
             self._pace_origin = (now, sim_time)  # fell behind (e.g. paused): do not rush to catch up
-
-
-class DockLogHandler(logging.Handler):
-    """Forwards the player's log records to the stations as TextLog messages."""
-
-    def __init__(self, dock: Dock, clock: Callable[[], float]) -> None:
-        super().__init__(logging.INFO)
-        self.dock = dock
-        self.clock = clock
-
-    def emit(self, record: logging.LogRecord) -> None:
-        try:
-            self.dock.publish(TextLog(self.clock(), record.levelname, record.name, record.getMessage()))
-        except Exception:  # a log handler must never raise into the caller
-            self.handleError(record)

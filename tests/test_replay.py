@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from player.__main__ import build_core
-from player.core import DockLogHandler
 from player.dock import Dock
+from player.log_forwarder import text_log_handler
 from player.outlets import Outlets
 from player.recorder import LogRecorder
 from player.vision.colour_table import ColourTable
@@ -45,7 +45,7 @@ def recorded(tmp_path_factory):
     dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     recorder, collector = LogRecorder(directory), Collector()  # the collector: every message, beside the log
     core.dock = Outlets(dock, [recorder, collector])
-    handler = DockLogHandler(core.dock, lambda: core.frame.time if core.frame else 0.0)
+    handler = text_log_handler(core.dock, lambda: core.frame.time if core.frame else 0.0)
     logging.getLogger("player").addHandler(handler)
     try:
         for k in range(FRAMES):
