@@ -204,6 +204,10 @@ class Core:
         planner.head = self._held_head if self._held_head is not None else HeadRequest(scan=True)
         return previous
 
+    def resync_motion(self) -> None:
+        """Start the motion engine from the measured joints on the next frame (the robot was moved)."""
+        self._sync_motion = True
+
     def hold_head(self, request: HeadRequest) -> None:
         """A station's head: held where `request` says while its scan is off; with scan on, the planner's again."""
         self._held_head = None if request.scan else request

@@ -7,6 +7,12 @@ whether a trial's stop condition holds, and what a trial records (`on_frame`). T
 targets are written, so a controller's own state (a planner's action, say) belongs to the same frame as
 the truth it is judged with; writing moves nothing, so it is the truth the frame was read at.
 
+The frame a timed run reads at or past its end is, by default, kept for the next run to answer first (a walk
+run: the next request answers it, as the walk trials always did); for that frame a stop condition sees the
+new truth beside the controller's state of the frame before. With `answer_last` the run answers and judges
+it itself (a Core's trials, as the Core's own loop does), so that what is changed between runs (a ball put
+somewhere else) is in the first frame the next run answers.
+
 The harness knows nothing of the player (sim imports protocol only): station.player_controllers wraps the
 MotionManager and the Core as Controllers. The same seed gives the same run.
 """
@@ -86,10 +92,15 @@ class BodyOwner:
 class Harness(BodyOwner):
     """A SimBody driven by a Controller, one camera frame at a time; a context manager that closes the body."""
 
-    def __init__(self, body: SimBody, controller: Controller, on_frame: FrameHook | None = None) -> None:
+    def __init__(
+        self, body: SimBody, controller: Controller, on_frame: FrameHook | None = None, answer_last: bool = False
+    ) -> None:
+        """`on_frame`: what a trial records per frame; `answer_last`: a timed run answers the frame at its end
+        itself instead of keeping it for the next run (see the module docstring)."""
         self.body = body
         self.controller = controller
         self.on_frame = on_frame
+        self.answer_last = answer_last
         #: The last frame read (None before the first).
         self.frame: SensorFrame | None = None
         self._pending: SensorFrame | None = None  # the frame in hand: read (settled, or past a run's end), unanswered
@@ -129,8 +140,9 @@ class Harness(BodyOwner):
 
         A run of `seconds` answers the frames before its end: it reads the first frame at or past it (the truth
         there is the state the run leaves), judges it, and keeps it for the next run, which answers it first
-        without judging it again. Every other frame is judged right after it is answered; the frames `settle`
-        read are not judged. A stop by `frames`, `until` or a fall comes after the frame is answered."""
+        without judging it again (with `answer_last`, it answers that frame too). Every other frame is judged
+        right after it is answered; the frames `settle` read are not judged. A stop by `frames`, `until` or a
+        fall comes after the frame is answered."""
         if seconds is None and frames is None and until is None:
             raise ValueError("Harness.run: give seconds, frames or until, or it would never end")
         end = None if seconds is None else self.body.time + seconds
@@ -139,7 +151,7 @@ class Harness(BodyOwner):
             in_hand = self._pending is not None  # read before this run: judged then, or settled
             frame = self._take_frame()
             at_end = end is not None and frame.time >= end - TIME_EPSILON
-            if at_end:
+            if at_end and not self.answer_last:
                 self._pending = frame  # the next run answers it first, without judging it again
                 truth = self.body.ground_truth()
             else:

@@ -112,12 +112,12 @@ class KickTrial(BodyOwner):
             if action.ball is not None:
                 spots[name] = action.ball
         self.planner = _KickOnly(self.params, spots, self.body.time + dribble)
-        player = CoreController(planner=self.planner)
+        player = CoreController(self.body, planner=self.planner)
         self.core = player.core
         self.core.motion.actions.update(actions or {})
         if not camera:
             self.core.percept_stand_in = StandIn(self.body, SimulatedPercepts(seed=seed))
-        self.harness = Harness(self.body, player, on_frame=self._note_start)
+        self.harness = Harness(self.body, player, on_frame=self._note_start, answer_last=True)
         self._start: tuple[float, float, float] | None = None  # (ball x, y, robot heading) when the kick began
 
     def _note_start(self, frame: SensorFrame, truth: GroundTruth) -> None:

@@ -61,9 +61,9 @@ class PlannerTrial(BodyOwner):
             self.body.place_ball(*ball, *ball_velocity)
         self.communication = Communication(1, number, default_state=state)  # never started: no sockets
         self.planner = planner if planner is not None else MultiLayerPlanner(params)
-        player = CoreController(communication=self.communication, planner=self.planner, defend=defend)
+        player = CoreController(self.body, communication=self.communication, planner=self.planner, defend=defend)
         self.core = player.core
-        self.harness = Harness(self.body, player)
+        self.harness = Harness(self.body, player, answer_last=True)
 
     @property
     def state(self) -> PlannerState | None:

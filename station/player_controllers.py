@@ -21,6 +21,7 @@ from player.planner.interface import Planner
 from protocol import field
 from protocol.messages import HeadRequest, JointTargets, MotionRequest, SensorFrame
 from protocol.robot import CAMERA_FPS
+from sim.body import SimBody
 
 CAMERA_PERIOD = 1.0 / CAMERA_FPS  # s: a controller answers a frame with the targets up to the next one
 #: Standing still, the head looking ahead: what a MotionController does until asked otherwise.
@@ -52,40 +53,47 @@ class MotionController:
 
 
 class _Relay:
-    """The Core's Body under a harness: `read` is the frame the harness read, `write` keeps the targets."""
+    """The Core's Body under a harness: `read` is the frame the harness read, `write` the real body's (inside
+    the Core's contained write stage, so a write the body refuses is a crash report, not the end of the run)."""
 
-    def __init__(self) -> None:
+    def __init__(self, body: SimBody) -> None:
+        self.body = body
         self.frame: SensorFrame | None = None
-        self.targets: JointTargets | None = None
 
     def read(self) -> SensorFrame:
         assert self.frame is not None, "the harness gives the frame before the Core reads it"
         return self.frame
 
     def write(self, targets: JointTargets) -> None:
-        self.targets = targets
+        self.body.write(targets)
 
     def close(self) -> None:
         """The harness owns the real body."""
 
 
 class CoreController:
-    """A whole player, the Core, driving the body; `core` is the Core (its modules, its planner, its motion)."""
+    """A whole player, the Core, driving `body` (the harness's); `core` is the Core (its modules, its planner, its
+    motion). Use it in a Harness with `answer_last=True`, as the Core's own loop answers every frame it reads."""
 
     def __init__(
-        self, *, planner: Planner | None = None, communication: Communication | None = None, defend: str = field.YELLOW
+        self,
+        body: SimBody,
+        *,
+        planner: Planner | None = None,
+        communication: Communication | None = None,
+        defend: str = field.YELLOW,
     ) -> None:
         """`planner`, `communication`, `defend`: as for player.core.Core (default: stand and scan, no
         GameController, defending the yellow goal)."""
-        self._relay = _Relay()
+        self._relay = _Relay(body)
         self.core = Core(self._relay, planner=planner, communication=communication, defend=defend)
 
     def start(self, frame: SensorFrame) -> None:
-        """Nothing: the Core starts its motion engine from the measured joints on its first frame itself."""
+        """After a placement: the motion engine starts again from the measured joints (on the first frame, the
+        Core does so anyway)."""
+        self.core.resync_motion()
 
-    def step(self, frame: SensorFrame) -> JointTargets | None:
-        """One frame of the Core; the targets it wrote (None if its write stage failed: nothing to write)."""
-        relay = self._relay
-        relay.frame, relay.targets = frame, None
+    def step(self, frame: SensorFrame) -> None:
+        """One frame of the Core, which writes its targets to the body itself (nothing for the harness to write)."""
+        self._relay.frame = frame
         self.core.step()
-        return relay.targets

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import json
 import math
+import subprocess
 import sys
 from pathlib import Path
 
@@ -250,3 +251,22 @@ def test_every_bench_declares_goals_and_ends_in_finish(name: str) -> None:
     calls = called_names(BENCH_DIR / f"{name}.py")
     assert "Goal" in calls, f"tests/bench/{name}.py declares no Goal"
     assert "finish" in calls, f"tests/bench/{name}.py does not end in harness.finish (its goals would not fail it)"
+
+
+def test_every_bench_starts() -> None:
+    """Each bench imports what it uses and parses its options (`--help`): a rename elsewhere cannot leave a bench
+    that fails only when `make bench` runs it. All at once, each in a process of its own."""
+    names = report.bench_names(BENCH_DIR)
+    runs = {
+        name: subprocess.Popen(
+            [sys.executable, str(BENCH_DIR / f"{name}.py"), "--help"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        )
+        for name in names
+    }
+    failed = {}
+    for name, process in runs.items():
+        _, err = process.communicate(timeout=120)
+        if process.returncode != 0:
+            failed[name] = err.strip().splitlines()[-1:] if err.strip() else [f"exit {process.returncode}"]
+    assert not failed, f"benches that do not start: {failed}"

@@ -60,6 +60,21 @@ def test_standing_walking_and_kicking_are_not_falls(run: MotionRun) -> None:
     assert max(leans) < FALL_TILT - 0.2 and min(heights) > FALL_HEIGHT + 0.01, (max(leans), min(heights))
 
 
+def test_the_lowest_body_the_walk_parameters_allow_is_not_a_fall(run: MotionRun) -> None:
+    low = load_walk_params().replace(hF=0.07, hB=0.08)  # the ranges' lower ends (walk_params.NUMERIC)
+    run.motion.set_params(low)
+    try:
+        run.place(-1.0, 0.0, 0.0)
+        seen = extremes(run)
+        assert run.run(1.0)
+        for request in ((0.25, 0.0, 0.0), (-0.25, 0.0, 0.0), (0.0, 0.12, 0.0), (0.0, 0.0, 1.2)):
+            assert run.walk(2.0, *request), request
+        run.harness.on_frame = None
+    finally:
+        run.motion.set_params(run.motion.defaults)
+    assert min(height for _, height in seen) > FALL_HEIGHT + 0.01, "a walk the parameters allow is never down"
+
+
 @pytest.mark.parametrize("roll", [math.pi / 2, -math.pi / 2, math.pi], ids=["right side", "left side", "back"])
 def test_a_robot_dropped_on_its_side_or_back_has_fallen(run: MotionRun, roll: float) -> None:
     run.place(0.0, 0.0, 0.0, roll=roll)

@@ -68,3 +68,37 @@ def test_settle_reads_without_writing_and_a_placement_restarts_the_controller(ha
     assert holder.started == [0.0, frame.time] and holder.answered[-1] == frame.time
     robot = harness.truth().robot
     assert abs(robot.x - 0.5) < 0.02 and abs(robot.theta - 1.0) < 0.05
+
+
+def test_with_answer_last_a_timed_run_answers_the_frame_at_its_end_and_the_next_reads_afresh() -> None:
+    with Harness(SimBody(SimConfig(seed=1, camera=False)), Holder(), answer_last=True) as harness:
+        holder = harness.controller
+        assert isinstance(holder, Holder)
+        run = harness.run(1.0)
+        assert run.frames == 31 and holder.answered[-1] == pytest.approx(1.0), "the frame at the end is answered"
+        harness.body.place_ball(0.5, 0.5)  # changed between runs: the next run's first frame must see it
+        harness.run(0.5)
+        assert holder.answered[31] > 1.0, "the next run answers a frame read after the change"
+        assert len(set(holder.answered)) == len(holder.answered), "no frame answered twice"
+
+
+def test_a_core_under_the_harness_keeps_its_write_stage_contained() -> None:
+    """A body that refuses the Core's targets (not finite) is a crash report, as on the player, not the run's end."""
+    from station.player_controllers import CoreController
+
+    body = SimBody(SimConfig(seed=1, camera=False))
+    player = CoreController(body)
+    motion = player.core.motion
+    good_step = motion.step
+
+    def not_finite(*args: object, **kwargs: object) -> JointTargets:
+        targets = good_step(*args, **kwargs)
+        return JointTargets(np.full_like(targets.positions, np.nan), targets.time)
+
+    with Harness(body, player, answer_last=True) as harness:
+        harness.run(0.3)
+        motion.step = not_finite  # type: ignore[method-assign]
+        run = harness.run(0.3)
+        motion.step = good_step  # type: ignore[method-assign]
+        harness.run(0.3)
+    assert run.frames >= 9 and player.core.status().crashes >= 1

@@ -120,7 +120,8 @@ def test_the_demo_route_walks_a_square():
     from station.player_controllers import CoreController
 
     route = ScriptedRoute()
-    with Harness(SimBody(SimConfig(seed=4, camera=False)), CoreController(planner=route)) as harness:
+    body = SimBody(SimConfig(seed=4, camera=False))
+    with Harness(body, CoreController(body, planner=route), answer_last=True) as harness:
         first_side, first_turn = route.route[0].duration, route.route[1].duration
         start = harness.truth().robot
         harness.run(first_side + 0.3)

@@ -74,7 +74,7 @@ class MotionManager:
         self.actions = actions if actions is not None else load_actions()
         self.head = head or HeadScan()
         self.walk = WalkEngine(self.defaults)
-        self._state_reach()
+        self._state_reach(logging.DEBUG)  # each training try builds one: stated where parameters are set
         self._stand = stand_pose()  # rad: the tail and mouth while walking
         self.robot = Robot(initial if initial is not None else self._stand)
         self.time = 0.0  # s, time of the next motion frame
@@ -190,10 +190,10 @@ class MotionManager:
         self.walk.set_params(params)
         return self._state_reach()
 
-    def _state_reach(self) -> str:
+    def _state_reach(self, level: int = logging.INFO) -> str:
         text = self.walk.reach.text()
         if text:
-            log.info("walk parameters from %s: %s", self.walk.params.source, text)
+            log.log(level, "walk parameters from %s: %s", self.walk.params.source, text)
         return text
 
     # --- one frame ------------------------------------------------------------------------

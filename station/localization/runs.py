@@ -82,7 +82,7 @@ def record(
         "percepts": "player.vision" if camera else "sim.percept_model.SimulatedPercepts",
     }
     with SimBody(SimConfig(seed=scenario.seed, camera=camera, start_pose=(start.x, start.y, start.theta))) as body:
-        player = CoreController(planner=Driver(scenario, body))
+        player = CoreController(body, planner=Driver(scenario, body))
         core = player.core
         watched: _Recording | _Watched
         if camera:
@@ -102,7 +102,7 @@ def record(
                     if message is not None:
                         log.write(message)
 
-            harness = Harness(body, player, on_frame=log_frame)
+            harness = Harness(body, player, on_frame=log_frame, answer_last=True)
             log.write(TextLog(0.0, "INFO", SCENARIO_SOURCE, json.dumps(description)))
             for _ in range(round(scenario.duration * FPS)):
                 if kidnaps and body.time >= kidnaps[0].time:
