@@ -15,6 +15,7 @@ from typing import Any
 import msgpack
 import numpy as np
 
+from protocol.checked_plain import Unfit, checked_plain
 from protocol.errors import ProtocolError, quote
 from protocol.schema import Message, from_plain, message_class, to_plain
 
@@ -24,6 +25,7 @@ ARRAY_DTYPES = frozenset(
     ["|b1", "|u1", "|i1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f2", "<f4", "<f8"]
 )
 MAX_ARRAY_DIMS = 8
+_BODY_KEY = msgpack.packb("body")
 
 
 @dataclass(frozen=True)
@@ -96,9 +98,13 @@ def encode_body(msg: Message) -> bytes:
     """
     if not isinstance(msg, Message) or not msg.TYPE:
         raise ProtocolError(f"{type(msg).__name__} is not a registered message")
-    body = to_plain(msg)
     # The receiver's own checks: never send what every receiver must refuse (e.g. an array in an Any field).
-    from_plain(type(msg), body, msg.TYPE)
+    # Built and checked in one cheap pass; what that pass cannot vouch for gets the full check and its error.
+    try:
+        body = checked_plain(msg)
+    except Unfit:
+        body = to_plain(msg)
+        from_plain(type(msg), body, msg.TYPE)
     try:
         return msgpack.packb(body, default=_default, use_bin_type=True)
     except ProtocolError:
@@ -115,8 +121,9 @@ def envelope_head(name: str, seq: int, t: float) -> bytes:
     if isinstance(seq, bool) or not isinstance(seq, Integral) or isinstance(t, bool) or not isinstance(t, Real):
         raise ProtocolError(f"cannot encode {name}: seq must be an int and t a number, got {seq!r}, {t!r}")
     try:
-        entries = ("type", name, "seq", int(seq), "t", float(t), "body")
-        return b"\x84" + b"".join(msgpack.packb(x) for x in entries)  # 0x84: a map of 4 entries
+        # One packb: the entries packed as an array of 6, the array's 1-byte head (0x96) dropped.
+        entries = msgpack.packb(("type", name, "seq", int(seq), "t", float(t)))[1:]
+        return b"\x84" + entries + _BODY_KEY  # 0x84: a map of 4 entries
     except OverflowError:
         raise ProtocolError(f"cannot encode {name}: seq {seq} is outside msgpack's 64-bit range") from None
 

@@ -55,7 +55,7 @@ from player.dock import Dock
 from player.motion.kinematics import body_from_ground, inverse, leg_geometry
 from player.motion.walk import WalkEngine, WalkVelocity
 from player.motion.walk_params import load_walk_params
-from player.planner.planner import Planner
+from player.planner.planner import MultiLayerPlanner
 from protocol import robot
 from protocol.framing import Connection, ConnectionClosed
 from protocol.messages import PLAYER_STREAMS, Subscribe
@@ -178,7 +178,7 @@ def play(seed: int, seconds: float, setup: str, profiler: cProfile.Profile | Non
     `profiler`, the stages profiled: their times then are cProfile's, not for the figures)."""
     body = SimBody(SimConfig(seed=seed, camera=True))
     body.referee = Referee()
-    core = Core(body, planner=Planner(), seed=seed)  # no Communication: PLAYING, player 2 (the attacker)
+    core = Core(body, planner=MultiLayerPlanner(), seed=seed)  # no Communication: PLAYING, player 2 (the attacker)
     core.add_hook("truth", truth_monitor(body))
     dock = Dock(name="bench", team=1, number=2, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
     dock.start()

@@ -1,0 +1,180 @@
+"""A message's plain body built and checked in one pass: the send path's cheap receiver check.
+
+`to_plain` then `from_plain` on every message sent (what the codec did) builds the body and then decodes it
+back, walking the field types anew each time. Here each message class gets, once, a converter per field, made
+from its field type: it turns the value into its plain form, as `to_plain` does, and checks as it goes that
+`from_plain` would take that plain form. The converters are stricter than `from_plain` where being exact would
+cost (e.g. a field typed as a message class must hold an instance of that very class): what they refuse, the
+codec hands to the full check, which refuses it with its own clear error or lets it through. So a body they
+accept is what `to_plain` gives, byte for byte once packed, and one every receiver takes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from protocol.schema import Message, field_types
+
+Converter = Callable[[Any], Any]
+MAX_PLAIN_DEPTH = 32  # as protocol.schema's check of an Any field: deeper is refused
+_PLAIN = frozenset([bool, int, float, str, bytes])  # exact types: the common case, one set look-up
+
+_CONVERTERS: dict[type, tuple[tuple[str, Converter], ...]] = {}
+
+
+class Unfit(Exception):
+    """A value the converters cannot vouch for (the full check decides)."""
+
+
+def checked_plain(msg: Message) -> dict[str, Any]:
+    """`to_plain(msg)`, checked as `from_plain` would check it; Unfit if it may not pass that check."""
+    converters = _CONVERTERS.get(type(msg))
+    if converters is None:
+        converters = _CONVERTERS[type(msg)] = _message_converters(type(msg))
+    return {name: convert(getattr(msg, name)) for name, convert in converters}
+
+
+def _message_converters(cls: type[Message]) -> tuple[tuple[str, Converter], ...]:
+    types_ = field_types(cls)
+    return tuple(
+        (f.name, _converter(types_[f.name], f.metadata))
+        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+    )
+
+
+def _converter(tp: Any, meta: Any = None) -> Converter:
+    """The converter for field type `tp` (array fields: dtype and ndim from `meta`)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if tp is Any:
+        return _any
+    if origin in (typing.Union, types.UnionType):
+        return _union([_converter(a, meta) for a in args if a is not type(None)], type(None) in args)
+    if tp in _SCALARS:
+        return _SCALARS[tp]
+    if tp is np.ndarray:
+        return _array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
+    if isinstance(tp, type) and issubclass(tp, Message):
+        return _message(tp)
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return _sequence(_converter(args[0]))
+        return _fixed_tuple([_converter(a) for a in args])
+    if origin is dict:
+        return _mapping(_converter(args[0]), _converter(args[1]))
+    return _unsupported
+
+
+def _unsupported(value: Any) -> Any:
+    raise Unfit
+
+
+def _scalar(accepts: Callable[[Any], bool]) -> Converter:
+    def convert(value: Any) -> Any:
+        if isinstance(value, np.generic):
+            value = value.item()
+        if not accepts(value):
+            raise Unfit
+        return value
+
+    return convert
+
+
+_SCALARS: dict[type, Converter] = {
+    bool: _scalar(lambda v: isinstance(v, bool)),
+    int: _scalar(lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    float: _scalar(lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
+    str: _scalar(lambda v: isinstance(v, str)),
+    bytes: _scalar(lambda v: isinstance(v, bytes)),
+}
+
+
+def _any(value: Any, depth: int = 0) -> Any:
+    """A plain msgpack value (None, bool, number, str, bytes, list, map with str keys), as to_plain makes it."""
+    if depth > MAX_PLAIN_DEPTH:
+        raise Unfit
+    if value is None or type(value) in _PLAIN:
+        return value
+    if isinstance(value, np.generic):  # before the subclasses: np.float64 is a float, to_plain takes its item
+        return _any(value.item(), depth)
+    if isinstance(value, (bool, int, float, str, bytes)):
+        return value
+    if isinstance(value, (tuple, list)):
+        return [_any(v, depth + 1) for v in value]
+    if isinstance(value, dict):
+        if not all(isinstance(k, str) for k in value):
+            raise Unfit
+        return {k: _any(v, depth + 1) for k, v in value.items()}
+    raise Unfit  # an array, a message, any other object: not plain
+
+
+def _union(options: list[Converter], optional: bool) -> Converter:
+    def convert(value: Any) -> Any:
+        if value is None and optional:
+            return None
+        for option in options:
+            try:
+                return option(value)
+            except Unfit:
+                continue
+        raise Unfit
+
+    return convert
+
+
+def _array(dtype: str | None, ndim: int | None) -> Converter:
+    expected = np.dtype(dtype) if dtype is not None else None
+
+    def convert(value: Any) -> Any:
+        if not isinstance(value, np.ndarray):
+            raise Unfit
+        if expected is not None and value.dtype.newbyteorder("=") != expected:
+            raise Unfit
+        if ndim is not None and value.ndim != ndim:
+            raise Unfit
+        return value
+
+    return convert
+
+
+def _message(cls: type[Message]) -> Converter:
+    def convert(value: Any) -> Any:
+        if type(value) is not cls:  # a map or another class might fit too: the full check decides
+            raise Unfit
+        return checked_plain(value)
+
+    return convert
+
+
+def _sequence(item: Converter) -> Converter:
+    def convert(value: Any) -> Any:
+        if not isinstance(value, (tuple, list)):
+            raise Unfit
+        return [item(v) for v in value]
+
+    return convert
+
+
+def _fixed_tuple(items: list[Converter]) -> Converter:
+    def convert(value: Any) -> Any:
+        if not isinstance(value, (tuple, list)) or len(value) != len(items):
+            raise Unfit
+        return [item(v) for item, v in zip(items, value)]
+
+    return convert
+
+
+def _mapping(key: Converter, item: Converter) -> Converter:
+    def convert(value: Any) -> Any:
+        if not isinstance(value, dict):
+            raise Unfit
+        for k in value:
+            key(k)  # to_plain keeps keys as they are; from_plain checks them
+        return {k: item(v) for k, v in value.items()}
+
+    return convert
