@@ -99,4 +99,5 @@ def test_what_the_one_pass_cannot_vouch_for_but_a_receiver_takes_is_sent_as_befo
     with pytest.raises(Unfit):
         checked_plain(msg)
     assert encode_body(msg) == msgpack.packb(to_plain(msg), use_bin_type=True)
-    assert checked_plain(pm.CommandResult(1, True, value=nested(32))) == to_plain(pm.CommandResult(1, True, value=nested(32)))
+    deepest = pm.CommandResult(1, True, value=nested(32))  # as deep as a receiver takes
+    assert checked_plain(deepest) == to_plain(deepest)
