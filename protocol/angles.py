@@ -1,7 +1,7 @@
 """Angle wrapping: the one definition of "the same angle, within one turn" that every package uses.
 
 `wrap` and `wrap_period` are plain Python on floats, with nothing numba cannot compile, so that the localization
-kernels compile them as they are (player/localization/angles.py); `wrap_array` does the same for numpy arrays.
+kernels compile them as they are (player/compiled_angles.py); `wrap_array` does the same for numpy arrays.
 The interval is half-open: exactly +pi comes back as -pi. An angle already in it comes back unchanged, bit for
 bit; one outside it is shifted by whole turns (which may round its last bit: math.remainder would not, but numba
 cannot compile it). An infinite or NaN angle has no direction: NaN. Compiled by numba, whose floor is a 64-bit

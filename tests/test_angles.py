@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from player.localization import angles as compiled
+from player import compiled_angles as compiled
 from protocol.angles import wrap, wrap_array, wrap_period
 
 ANGLES = st.floats(-1e4, 1e4, allow_nan=False)

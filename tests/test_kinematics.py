@@ -10,12 +10,12 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from player.motion.head_kinematics import aim_error, camera_pose, look_at
-from player.motion.kinematics import ReachCount, forward, inverse, leg_geometry, reach_shell
+from player.motion.kinematics import ReachCount, _analytic, forward, inverse, leg_geometry, reach_shell
 from protocol import robot
 from sim.body import SimBody
 from sim.camera import Camera
 from sim.config import SimConfig
-from tests.ik_baseline import nearest_reachable_descent
+from tests.ik_baseline import analytic_python, nearest_reachable_descent
 
 LEGS = st.sampled_from(robot.LEGS)
 
@@ -107,6 +107,15 @@ def test_a_target_beyond_the_shell_goes_to_its_radial_projection_when_that_is_re
     on_shell = np.asarray(target) * radius / np.linalg.norm(target)
     if not inverse(g, tuple(on_shell)).clamped:  # the direction is reachable at the shell's radius
         assert math.dist(solution.reached, on_shell) < 1e-5
+
+
+@pytest.mark.parametrize("leg", robot.LEGS)
+def test_the_compiled_analytic_inverse_is_the_python_one(leg):
+    g = leg_geometry(leg)
+    rng = np.random.default_rng(13)
+    for target in rng.uniform(-0.25, 0.25, (4000, 3)):
+        compiled, python = _analytic(g, *target), analytic_python(g, *(float(v) for v in target))
+        assert np.allclose(compiled, python, rtol=0, atol=1e-12), (target, compiled, python)
 
 
 def test_the_reach_count_counts_calls_and_misses():

@@ -13,7 +13,7 @@ import math
 import numba
 import numpy as np
 
-from player.localization.angles import wrap, wrap_period
+from player.compiled_angles import wrap, wrap_period
 
 
 @numba.njit(cache=True, inline="always")

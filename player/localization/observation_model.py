@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from player.compiled_angles import wrap
 from player.config_file import check, number
-from player.localization.angles import wrap
 from player.localization.lines import match_line
 
 

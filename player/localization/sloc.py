@@ -36,8 +36,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from player.compiled_angles import wrap
 from player.config_file import CONFIG_DIR, ConfigError, check, choice, flag, load, number, numbers
-from player.localization.angles import wrap
 from player.localization.landmarks import DEFAULT_MAP, LandmarkMap, pose_on
 from player.localization.lines import line_correction, match_line
 from player.localization.localizer import OnLandmarkMap, frame_time

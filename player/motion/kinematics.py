@@ -25,7 +25,8 @@ natural way (k >= 0; the knee's small negative range is left to special actions)
 it is moved to the nearest reachable point and the solution says so; nothing here returns NaN. That point
 is found in two ways: the radial clamp onto the reach shell (|p| depends on the knee alone), exact whenever
 the clamped point is reachable (a walk's paw too near or too far), else a compiled (numba) projected
-Gauss-Newton search in joint space (a rotator or abductor at its limit).
+Gauss-Newton search in joint space (a rotator or abductor at its limit). The whole inverse is one compiled call
+(`_inverse`): the walk makes a dozen a frame.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ from functools import cache
 import numba
 import numpy as np
 
+from player.compiled_angles import wrap
 from protocol import robot
-from protocol.angles import wrap
 
 #: Joint-space search for the nearest reachable point (`_search`): Gauss-Newton iterations and stop size (m).
 NEAREST_ITERATIONS = 40
@@ -131,94 +132,125 @@ def inverse(
 ) -> LegSolution:
     """Joint angles putting the paw centre at `target` (m, from the rotator axis, body frame).
 
-    Out of reach (too near, too far, or beyond a joint's range): the nearest reachable point (`_nearest`:
-    the shell clamp, else a search from a grid over the joint ranges, or only from `hint`, e.g. the last
-    frame's angles: continuous from frame to frame).
+    Out of reach (too near, too far, or beyond a joint's range): the nearest reachable point (`_inverse`: the
+    shell clamp, else a search from a grid over the joint ranges, or only from `hint`, e.g. the last frame's
+    angles: continuous from frame to frame). One compiled call: the Python around it is most of its time.
     """
     g = geometry
-    tx, ty, tz = (float(v) for v in target)
-    if not all(math.isfinite(v) for v in (tx, ty, tz)):
+    tx, ty, tz = float(target[0]), float(target[1]), float(target[2])
+    if not (math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
         raise ValueError(f"leg {g.leg}: paw target {target!r} is not finite")
-    angles = _analytic(g, tx, ty, tz)
-    reached = forward(g, angles)
-    error = math.dist(reached, (tx, ty, tz))
-    if error <= REACH_TOLERANCE:
-        return LegSolution(angles, reached, False, error)
-    angles = _nearest(g, (tx, ty, tz), angles, hint)
-    reached = forward(g, angles)
-    return LegSolution(angles, reached, True, math.dist(reached, (tx, ty, tz)))
+    shape, lo, hi, grid_angles, grid_points = _search_inputs(g)
+    hr, hb, hk = hint if hint is not None else (0.0, 0.0, 0.0)
+    r, b, k, x, y, z, clamped, error = _inverse(
+        shape, lo, hi, tx, ty, tz, hint is not None, float(hr), float(hb), float(hk), grid_angles, grid_points
+    )
+    return LegSolution((r, b, k), (x, y, z), clamped, error)
 
 
 def _analytic(g: LegGeometry, tx: float, ty: float, tz: float) -> tuple[float, float, float]:
-    """Eqs. 6.1-6.5 for this leg (knee offset, atan2), each angle clamped to its range."""
-    (r_lo, b_lo, k_lo), (r_hi, b_hi, k_hi) = g.lower_limits, g.upper_limits
-    y = g.side * ty  # leg frame: y outwards
+    """Eqs. 6.1-6.5 for this leg (knee offset, atan2), each angle clamped to its range (`_analytic_angles`)."""
+    shape, lo, hi = _search_inputs(g)[:3]
+    return _analytic_angles(shape, lo, hi, float(tx), float(ty), float(tz))  # type: ignore[no-any-return]
+
+
+@numba.njit(cache=True)
+def _inverse(
+    shape: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    tx: float,
+    ty: float,
+    tz: float,
+    has_hint: bool,
+    hr: float,
+    hb: float,
+    hk: float,
+    grid_angles: np.ndarray,
+    grid_points: np.ndarray,
+) -> tuple[float, float, float, float, float, float, bool, float]:
+    """`inverse` compiled: angles, the paw point they reach, whether the target was out of reach, the miss (m).
+
+    Out of reach, the shell clamp first: the workspace lies within the shell between the bent and the straight
+    leg's reach (|p| depends on the knee only), so if the target's radial projection onto the shell is
+    reachable, it is the nearest point, found exactly by the analytic inverse. Otherwise a joint other than the
+    knee is at its limit, and the projected Gauss-Newton search (`_search`) starts from the analytic clamp and
+    the hint (fast, continuous from frame to frame), or without a hint from the nearest points of a grid.
+    """
+    l1, l2, o, bend, side = shape[0], shape[1], shape[2], shape[3], shape[4]
+    r, b, k = _analytic_angles(shape, lo, hi, tx, ty, tz)
+    x, y, z = _paw(l1, l2, o, bend, side, r, b, k)
+    error = _distance(x, y, z, tx, ty, tz)
+    if error <= REACH_TOLERANCE:
+        return r, b, k, x, y, z, False, error
+    distance = math.sqrt(tx * tx + ty * ty + tz * tz)
+    found = False
+    if distance >= 1e-12:  # (at the rotator axis itself there is no radial direction)
+        scale = _clip_compiled(distance, _reach(l1, l2, o, hi[2]), _reach(l1, l2, o, lo[2])) / distance
+        sx, sy, sz = tx * scale, ty * scale, tz * scale
+        if sx != tx or sy != ty or sz != tz:  # (a target within the shell is out of reach by a joint's limit)
+            sr, sb, sk = _analytic_angles(shape, lo, hi, sx, sy, sz)
+            px, py, pz = _paw(l1, l2, o, bend, side, sr, sb, sk)
+            if _distance(px, py, pz, sx, sy, sz) <= REACH_TOLERANCE:
+                r, b, k, found = sr, sb, sk, True
+    if not found:
+        starts = np.empty((2 if has_hint else 1, 3))
+        starts[0, 0], starts[0, 1], starts[0, 2] = r, b, k
+        if has_hint:
+            starts[1, 0], starts[1, 1], starts[1, 2] = hr, hb, hk
+        goal = np.empty(3)
+        goal[0], goal[1], goal[2] = tx, ty, tz
+        q = _search(shape, lo, hi, goal, starts, grid_angles, grid_points, 0 if has_hint else NEAREST_STARTS)
+        r, b, k = q[0], q[1], q[2]
+    x, y, z = _paw(l1, l2, o, bend, side, r, b, k)
+    return r, b, k, x, y, z, True, _distance(x, y, z, tx, ty, tz)
+
+
+@numba.njit(cache=True)
+def _analytic_angles(
+    shape: np.ndarray, lo: np.ndarray, hi: np.ndarray, tx: float, ty: float, tz: float
+) -> tuple[float, float, float]:
+    """Eqs. 6.1-6.5 (knee offset, atan2), each angle clamped to its range; `shape` and ranges as `_search`'s."""
+    l1, l2, o, bend, side = shape[0], shape[1], shape[2], shape[3], shape[4]
+    y = side * ty  # leg frame: y outwards
     d2 = tx * tx + y * y + tz * tz  # Eq. 6.1
-    l1, l2, o = g.upper, g.lower, g.offset
     cos_k = (d2 - o * o - l1 * l1 - l2 * l2) / (2 * l1 * l2)  # Eqs. 6.2-6.3 with the offset
-    k = _clip(math.acos(_clip(cos_k, -1.0, 1.0)), k_lo, k_hi)
-    a_ = g.bend * l2 * math.sin(k)
+    k = _clip_compiled(math.acos(_clip_compiled(cos_k, -1.0, 1.0)), lo[2], hi[2])
+    a_ = bend * l2 * math.sin(k)
     b_ = l1 + l2 * math.cos(k)
     radius = math.hypot(o, b_)
     phase = math.atan2(o, b_)
-    s = math.asin(_clip(y / radius, -1.0, 1.0))  # Eq. 6.4 with the offset: radius sin(b + phase) = y
-    best: tuple[float, float, float] = (0.0, 0.0, k)
-    best_error = math.inf
+    s = math.asin(_clip_compiled(y / radius, -1.0, 1.0))  # Eq. 6.4 with the offset: radius sin(b + phase) = y
+    best_r, best_b, best_error = 0.0, 0.0, math.inf
     for b in (s - phase, math.pi - s - phase):  # both abductor angles give p_y; the rotator range decides
-        b = _clip(b, b_lo, b_hi)
+        b = _clip_compiled(b, lo[1], hi[1])
         w = o * math.sin(b) - b_ * math.cos(b)
-        r = _clip(wrap(math.atan2(tz, tx) - math.atan2(w, a_)), r_lo, r_hi)  # Eq. 6.5 as an atan2 (errata 8, 9)
-        error = math.dist(forward(g, (r, b, k)), (tx, ty, tz))
+        r = _clip_compiled(
+            wrap(math.atan2(tz, tx) - math.atan2(w, a_)), lo[0], hi[0]
+        )  # Eq. 6.5 as an atan2 (errata 8, 9)
+        x, py, z = _paw(l1, l2, o, bend, side, r, b, k)
+        error = _distance(x, py, z, tx, ty, tz)
         if error < best_error:
-            best, best_error = (r, b, k), error
-    return best
+            best_r, best_b, best_error = r, b, error
+    return best_r, best_b, k
 
 
-def _nearest(
-    g: LegGeometry,
-    target: tuple[float, float, float],
-    start: tuple[float, float, float],
-    hint: tuple[float, float, float] | None,
-) -> tuple[float, float, float]:
-    """Joint angles within range whose paw point is nearest `target` (out of reach).
-
-    First the shell clamp: the workspace lies within the shell between the bent and the straight leg's reach
-    (|p| depends on the knee only), so if the target's radial projection onto the shell is reachable, it is
-    the nearest point, found exactly by the analytic inverse. Otherwise a joint other than the knee is at its
-    limit, and the compiled projected Gauss-Newton search (`_search`) starts from the analytic clamp and the
-    hint (fast, continuous from frame to frame), or without a hint from the nearest points of a grid.
-    """
-    shell = _onto_shell(g, target)
-    if shell is not None and shell != target:  # (a target within the shell is out of reach by a joint's limit)
-        angles = _analytic(g, *shell)
-        if math.dist(forward(g, angles), shell) <= REACH_TOLERANCE:
-            return angles
-    shape, lo, hi, grid_angles, grid_points = _search_inputs(g)
-    starts = np.array([start] if hint is None else [start, hint], dtype=np.float64)
-    grid_starts = 0 if hint is not None else NEAREST_STARTS
-    q = _search(shape, lo, hi, np.array(target, dtype=np.float64), starts, grid_angles, grid_points, grid_starts)
-    return (float(q[0]), float(q[1]), float(q[2]))
+@numba.njit(cache=True, inline="always")
+def _distance(x: float, y: float, z: float, tx: float, ty: float, tz: float) -> float:
+    """m, from (x, y, z) to (tx, ty, tz)."""
+    return math.sqrt((x - tx) ** 2 + (y - ty) ** 2 + (z - tz) ** 2)
 
 
 @cache
 def reach_shell(g: LegGeometry) -> tuple[float, float]:
     """m: the nearest and farthest the paw centre gets from the rotator axis (knee fully bent, straight)."""
-    return _reach(g, g.upper_limits[2]), _reach(g, g.lower_limits[2])
+    return _reach(g.upper, g.lower, g.offset, g.upper_limits[2]), _reach(g.upper, g.lower, g.offset, g.lower_limits[2])
 
 
-def _reach(g: LegGeometry, knee: float) -> float:
+@numba.njit(cache=True)
+def _reach(l1: float, l2: float, o: float, knee: float) -> float:
     """m, |paw| at knee angle `knee` (Eqs. 6.1-6.3 with the offset)."""
-    return math.sqrt(g.upper**2 + g.lower**2 + 2 * g.upper * g.lower * math.cos(knee) + g.offset**2)
-
-
-def _onto_shell(g: LegGeometry, target: tuple[float, float, float]) -> tuple[float, float, float] | None:
-    """`target` moved radially onto the reach shell (unchanged if within it); None at the rotator axis itself."""
-    near, far = reach_shell(g)
-    distance = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
-    if distance < 1e-12:
-        return None
-    scale = _clip(distance, near, far) / distance
-    return (target[0] * scale, target[1] * scale, target[2] * scale)
+    return math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * math.cos(knee) + o**2)
 
 
 @cache
@@ -229,9 +261,20 @@ def _start_grid(g: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     return angles, np.array([forward(g, tuple(q)) for q in angles])
 
 
-@cache
-def _search_inputs(g: LegGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The leg as the compiled search takes it: (l1, l2, o, bend, side), joint ranges, and the start grid."""
+KernelInputs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+_KERNEL_INPUTS: dict[int, tuple[LegGeometry, KernelInputs]] = {}  # id -> (geometry, inputs): no hashing per call
+
+
+def _search_inputs(g: LegGeometry) -> KernelInputs:
+    """The leg as the compiled search takes it: (l1, l2, o, bend, side), joint ranges, and the start grid (made
+    once per geometry: looked up by identity, a geometry's hash costs more than the kernel call's arguments)."""
+    entry = _KERNEL_INPUTS.get(id(g))
+    if entry is None or entry[0] is not g:
+        entry = _KERNEL_INPUTS[id(g)] = (g, _make_search_inputs(g))
+    return entry[1]
+
+
+def _make_search_inputs(g: LegGeometry) -> KernelInputs:
     shape = np.array((g.upper, g.lower, g.offset, g.bend, g.side), dtype=np.float64)
     lo, hi = np.array(g.lower_limits, dtype=np.float64), np.array(g.upper_limits, dtype=np.float64)
     return (shape, lo, hi, *_start_grid(g))
@@ -418,3 +461,6 @@ def body_pitch(front_height: float, hind_height: float) -> float:
 
 def _clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else hi if v > hi else v
+
+
+_clip_compiled = numba.njit(cache=True, inline="always")(_clip)  # for the kernels

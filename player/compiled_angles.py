@@ -1,4 +1,5 @@
-"""protocol.angles' wraps compiled by numba, for the localization kernels (a kernel calls only compiled functions).
+"""protocol.angles' wraps compiled by numba, for the localization and motion kernels (a kernel calls only
+compiled functions).
 
 Python code calls protocol.angles directly: a numba dispatcher costs more per call than the arithmetic.
 """
