@@ -15,6 +15,7 @@ own numbers (the tipper test) are what our 101-sample default reproduces.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import subprocess
 import sys
@@ -23,8 +24,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from player.config_file import CONFIG_DIR
 from player.planner.fis import FisEngine, FisError, FuzzySystem, MembershipFunction, format_fis, load_fis, parse_fis
 from player.planner.fis import membership as mf
+from player.planner.fis.model import AND, OR, Rule
 from station import cli
 
 fuzz = pytest.importorskip("skfuzzy")
@@ -645,3 +648,50 @@ def test_cerberus_fis_loads_neither_the_station_nor_the_simulator(tmp_path):
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == ["tip=7.01688", "loaded: []"]
+
+
+# --- the compiled evaluation ------------------------------------------------------------
+
+
+def scrambled_rules(system: FuzzySystem, seed: int) -> FuzzySystem:
+    """`system` with its rules mixed up: random NOT and don't-care antecedents and consequents, OR rules, weights."""
+    rng = np.random.default_rng(seed)
+
+    def index(count: int) -> int:
+        return int(rng.integers(-count, count + 1))
+
+    rules = tuple(
+        Rule(
+            tuple(index(len(v.mfs)) for v in system.inputs),
+            tuple(index(len(v.mfs)) for v in system.outputs),
+            float(rng.choice([1.0, 0.5, 0.0])),
+            int(rng.choice([AND, OR])),
+        )
+        for _ in system.rules[:40]
+    )
+    return dataclasses.replace(system, rules=rules)
+
+
+@pytest.mark.parametrize("scrambled", [False, True], ids=["shipped_rules", "scrambled_rules"])
+@pytest.mark.parametrize("and_method", ["min", "prod"])
+@pytest.mark.parametrize("or_method", ["max", "probor"])
+@pytest.mark.parametrize("imp_method", ["min", "prod"])
+@pytest.mark.parametrize("agg_method", ["max", "sum", "probor"])
+def test_the_compiled_evaluation_equals_the_numpy_one(scrambled, and_method, or_method, imp_method, agg_method):
+    shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
+    methods = {"and_method": and_method, "or_method": or_method, "imp_method": imp_method, "agg_method": agg_method}
+    system = dataclasses.replace(scrambled_rules(shipped, seed=3) if scrambled else shipped, **methods)
+    compiled, reference = FisEngine(system), FisEngine(system, compiled=False)
+    assert compiled._compiled is not None and reference._compiled is None
+    rows = random_rows(system, 3000, seed=5) * 1.2  # some beyond the ranges (used as given, unclipped)
+    breakpoints = [mf.params for v in system.inputs for mf in v.mfs]  # on the MFs' feet and peaks exactly
+    rows[: len(breakpoints)] = [(p[0], p[-1]) for p in breakpoints]
+    for clip in (False, True):
+        assert np.allclose(compiled.evaluate(rows, clip), reference.evaluate(rows, clip), rtol=0, atol=1e-12)
+    assert np.allclose(compiled.evaluate(rows[7]), reference.evaluate(rows[7]), rtol=0, atol=1e-12)  # one row
+
+
+def test_systems_the_kernel_does_not_cover_are_evaluated_with_numpy():
+    assert FisEngine(parse_fis(TIPPER))._compiled is None  # gaussmf inputs
+    system = dataclasses.replace(load_fis(CONFIG_DIR / "head_tracking.fis"), defuzz_method="mom")
+    assert FisEngine(system)._compiled is None

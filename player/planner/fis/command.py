@@ -55,7 +55,7 @@ def run_fis(args: argparse.Namespace) -> int:
         if not math.isfinite(value):
             return fail(f"input {name}: {text!r} is not a finite number")
         values.append(value)
-    engine = FisEngine(system, num_points=args.points)
+    engine = FisEngine(system, num_points=args.points, compiled=False)  # one evaluation: numba's import would cost more
     if not args.clip:
         for warning in engine.out_of_range(values):
             print(f"cerberus fis: warning: {warning}", file=sys.stderr)

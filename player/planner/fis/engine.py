@@ -22,6 +22,7 @@ usually wants (a ball further away than the range ends is still "far").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from player.planner.fis.membership import evaluate as evaluate_mf
 from player.planner.fis.membership import evaluate_many, sugeno_output
 from player.planner.fis.model import AND, MAMDANI, FuzzySystem
 from player.planner.fis.parser import load_fis
+
+if TYPE_CHECKING:
+    from player.planner.fis.compiled import CompiledMamdani
 
 DEFAULT_POINTS = 101  # evalfis NumSamplePoints default
 BLOCK_ELEMENTS = 1 << 20  # largest rows x sets x points array built at once (8 MB of float64)
@@ -59,8 +63,10 @@ class _SugenoOutput:
 class FisEngine:
     """Evaluates a FuzzySystem: `evaluate(inputs)` for one row of inputs or many (rows x inputs)."""
 
-    def __init__(self, system: FuzzySystem, num_points: int = DEFAULT_POINTS) -> None:
-        """`num_points`: samples of each Mamdani output range (evalfis's NumSamplePoints, 101 by default)."""
+    def __init__(self, system: FuzzySystem, num_points: int = DEFAULT_POINTS, compiled: bool = True) -> None:
+        """`num_points`: samples of each Mamdani output range (evalfis's NumSamplePoints, 101 by default);
+        `compiled`: `evaluate` with the compiled kernel where it covers the system (fis/compiled.py), else with
+        numpy; False: always with numpy (the reference the kernel is tested against)."""
         if isinstance(num_points, bool) or not isinstance(num_points, int) or num_points < 2:
             raise ValueError(f"num_points must be a whole number >= 2, got {num_points!r}")
         self.system = system
@@ -74,7 +80,12 @@ class FisEngine:
         self._or_rules = np.flatnonzero(connections != AND)
         if system.type == MAMDANI:
             self._mamdani = tuple(self._mamdani_output(o) for o in range(len(system.outputs)))
-        else:
+        self._compiled: CompiledMamdani | None = None
+        if compiled and system.type == MAMDANI:
+            from player.planner.fis.compiled import CompiledMamdani  # here: numba's import, for the engines using it
+
+            self._compiled = CompiledMamdani.of(system, self._offsets, self._columns, self._weights, self._mamdani)
+        if system.type != MAMDANI:
             self._sugeno = tuple(self._sugeno_output(o) for o in range(len(system.outputs)))
 
     @classmethod
@@ -210,6 +221,9 @@ class FisEngine:
         as given (MATLAB) unless `clip`.
         """
         x, single = self._rows(inputs, clip)
+        if self._compiled is not None:
+            out = self._compiled.evaluate(x)
+            return out[0] if single else out
         out = np.empty((x.shape[0], len(self.system.outputs)), dtype=np.float64)
         block = max(1, BLOCK_ELEMENTS // self._block_cost())
         for start in range(0, x.shape[0], block):
