@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 
 LOCI = ("rectangular", "trapezoidal", "half_ellipse", "hermite")
 
@@ -55,16 +56,30 @@ def hermite_knots(height: float, dh: float) -> list[float]:
 
 def hermite(s: float, height: float, dh: float) -> tuple[float, float]:
     """The cut-ellipse locus as cubic Hermite segments, at swing progress `s` (uniform in ellipse angle)."""
-    knots = hermite_knots(height, dh)
+    knots, ends = _hermite_segments(height, dh)
     theta = knots[0] + _clip01(s) * (knots[-1] - knots[0])
     i = next((j for j in range(len(knots) - 2) if theta < knots[j + 1]), len(knots) - 2)
     t0, t1 = knots[i], knots[i + 1]
     span = t1 - t0
     t = (theta - t0) / span
-    p0, p1 = ellipse_point(height, dh, t0), ellipse_point(height, dh, t1)
-    m0, m1 = _ellipse_tangent(height, dh, t0), _ellipse_tangent(height, dh, t1)
+    p0, p1, m0, m1 = ends[i]
     h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
     return tuple(h00 * p0[k] + h10 * span * m0[k] + h01 * p1[k] + h11 * span * m1[k] for k in range(2))  # type: ignore[return-value]
+
+
+Point = tuple[float, float]
+
+
+@lru_cache(maxsize=64)  # a walk has two loci (front, hind) until its parameters change
+def _hermite_segments(height: float, dh: float) -> tuple[list[float], list[tuple[Point, Point, Point, Point]]]:
+    """The knots and, per segment, its end points and the tangents there (p0, p1, m0, m1)."""
+    knots = hermite_knots(height, dh)
+    point, tangent = ellipse_point, _ellipse_tangent
+    ends = [
+        (point(height, dh, t0), point(height, dh, t1), tangent(height, dh, t0), tangent(height, dh, t1))
+        for t0, t1 in zip(knots, knots[1:])
+    ]
+    return knots, ends
 
 
 def rectangular(s: float, height: float, dh: float = 0.0) -> tuple[float, float]:
