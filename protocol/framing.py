@@ -22,6 +22,7 @@ import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 
 from protocol.codec import Envelope, decode, encode_body, envelope_head
 from protocol.errors import ProtocolError, clip
@@ -101,7 +102,8 @@ class Outgoing:
         """Encode `msg`; ProtocolError if it cannot be encoded or would not fit a frame on any link."""
         body = encode_body(msg)  # first: it checks that `msg` is a message at all
         out = cls(msg.TYPE, t, body)
-        size = len(envelope_head(out.type, MAX_SEQ, t)) + len(out.body)
+        head = _longest_head(out.type) if type(t) is float else len(envelope_head(out.type, MAX_SEQ, t))
+        size = head + len(out.body)
         if size > max_frame:
             raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")
         return out
@@ -113,6 +115,12 @@ class Outgoing:
         if size > max_frame:
             raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")
         return HEADER.pack(size) + head + self.body
+
+
+@cache
+def _longest_head(name: str) -> int:
+    """Bytes of the longest envelope head of message type `name` (any float t packs in 9 bytes)."""
+    return len(envelope_head(name, MAX_SEQ, 0.0))
 
 
 def close_draining(sock: socket.socket, linger: float) -> None:
