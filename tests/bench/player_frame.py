@@ -15,7 +15,9 @@ what a loaded machine's other processes leave out of it). Stages are grouped int
 perceive), ME (environment), localization, planner, motion (observe, motion, write), outlets (report, publish,
 the truth hook) and other (commands, game, change_ends). Figures per setup: the median and 99th percentile of
 the Core time (ms), each module's median ms a frame and share of the mean Core time, the out-of-reach share of
-the walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls).
+the walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls). Each module's median CPU ms a
+frame is printed beside its wall time (_cpu_ms_median), and at the end the judged wall figures beside the CPU
+ones, with the machine's load: on a loaded machine wall time is inflated, judge progress by the CPU time.
 
 Inverse kinematics, in the same run: the nearest reachable point for out-of-reach targets, the shipped
 one (kinematics.inverse: shell clamp, then the compiled search) against the Python lstsq descent it
@@ -38,6 +40,7 @@ import argparse
 import cProfile
 import math
 import multiprocessing
+import os
 import pstats
 import statistics
 import sys
@@ -74,6 +77,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     "outlets": ("report", "publish", "truth"),
     "other": ("commands", "game", "change_ends"),
 }
+CPU = "cpu:"  # a frame's key for a stage's CPU time: CPU + stage
 WARM_UP = 1.0  # s of play before timing: numba kernels loaded, the station's subscription in place
 IK_RANDOM = 2000  # random targets per leg for the shipped IK (the baseline gets IK_BASELINE of them)
 IK_BASELINE = 60
@@ -108,6 +112,7 @@ class StageTimer:
         self.profiler = profiler  # enabled in the stages only (not in the simulator's read)
         self._depth = 0
         self.frame: dict[str, float] = defaultdict(float)  # s, this frame's stages
+        self.stage_cpu: dict[str, float] = defaultdict(float)  # s, this thread's CPU time in each of them
         self.cpu = 0.0  # s, this thread's CPU time in this frame's stages (what other processes' load leaves out)
         core._run = self._timed  # type: ignore[method-assign]
 
@@ -122,14 +127,17 @@ class StageTimer:
             self._depth -= 1
             if self._depth == 0:
                 self.frame[stage] += time.perf_counter() - started
-                self.cpu += time.thread_time() - cpu
+                used = time.thread_time() - cpu
+                self.cpu += used
+                self.stage_cpu[stage] += used
                 if self.profiler is not None:
                     self.profiler.disable()
 
     def take(self) -> dict[str, float]:
-        """The frame's stage times (s) and its CPU time (s, under "cpu"), and a fresh frame."""
-        out, self.frame = {**self.frame, "cpu": self.cpu}, defaultdict(float)
-        self.cpu = 0.0
+        """The frame's stage times (s), its CPU time (s, under "cpu") and each stage's (under "cpu:" + stage),
+        and a fresh frame."""
+        out = {**self.frame, "cpu": self.cpu, **{CPU + stage: v for stage, v in self.stage_cpu.items()}}
+        self.frame, self.stage_cpu, self.cpu = defaultdict(float), defaultdict(float), 0.0
         return out
 
 
@@ -224,7 +232,7 @@ def show_profile(profiler: cProfile.Profile, frames: int) -> None:
 def summarise(figures: dict[str, dict[str, object]], setup: str, runs: list[dict[str, Any]]) -> None:
     """The Core time and module figures of one setup over its runs (every frame of every seed together)."""
     frames = [f for run in runs for f in run["frames"]]
-    core_ms = [sum(v for k, v in f.items() if k != "cpu") * 1000 for f in frames]
+    core_ms = [sum(v for k, v in f.items() if not k.startswith("cpu")) * 1000 for f in frames]
     cpu_ms = [f["cpu"] * 1000 for f in frames]
     put(figures, f"{setup}_core_cpu_ms_median", statistics.median(cpu_ms), "ms")
     put(figures, f"{setup}_core_cpu_ms_p99", percentile(cpu_ms, 0.99), "ms")
@@ -235,7 +243,9 @@ def summarise(figures: dict[str, dict[str, object]], setup: str, runs: list[dict
     mean_total = statistics.fmean(core_ms)
     for module, stages in MODULES.items():
         ms = [sum(f.get(s, 0.0) for s in stages) * 1000 for f in frames]
+        cpu = [sum(f.get(CPU + s, 0.0) for s in stages) * 1000 for f in frames]
         put(figures, f"{setup}_{module}_ms_median", statistics.median(ms), "ms")
+        put(figures, f"{setup}_{module}_cpu_ms_median", statistics.median(cpu), "ms")
         put(figures, f"{setup}_{module}_share", 100 * statistics.fmean(ms) / mean_total, "%")
     calls = sum(run["ik_calls"] for run in runs)
     out = sum(run["ik_out_of_reach"] for run in runs)
@@ -305,7 +315,17 @@ def main() -> int:
         profiler = cProfile.Profile()
         profiled = play(seeds[0], args.profile / robot.CAMERA_FPS, "station", profiler)
         show_profile(profiler, len(profiled["frames"]))
+    wall_and_cpu(figures)
     return finish("player_frame", figures, GOALS, quick=args.quick)
+
+
+def wall_and_cpu(figures: dict[str, dict[str, object]]) -> None:
+    """The judged wall-clock figures with the Core thread's CPU time beside them: on a loaded machine the wall
+    clock also holds the time other processes took the core from the player, the CPU time does not."""
+    print(f"\nstation setup, wall clock (the goals) and CPU time beside it (load average {os.getloadavg()[0]:.1f}):")
+    for figure in ("median", "p99"):
+        wall, cpu = figures[f"station_core_ms_{figure}"]["value"], figures[f"station_core_cpu_ms_{figure}"]["value"]
+        print(f"  Core time {figure:<6}  wall {wall:7.3f} ms   CPU {cpu:7.3f} ms")
 
 
 if __name__ == "__main__":
