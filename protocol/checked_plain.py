@@ -74,8 +74,13 @@ def _unsupported(value: Any) -> Any:
     raise Unfit
 
 
-def _scalar(accepts: Callable[[Any], bool]) -> Converter:
+def _scalar(exact: frozenset[type], accepts: Callable[[Any], bool]) -> Converter:
+    """A converter for a scalar field: values of the `exact` types pass at once (the common case), others
+    (numpy scalars, subclasses) as to_plain makes them and if `accepts` them."""
+
     def convert(value: Any) -> Any:
+        if type(value) in exact:
+            return value
         if isinstance(value, np.generic):
             value = value.item()
         if not accepts(value):
@@ -86,11 +91,11 @@ def _scalar(accepts: Callable[[Any], bool]) -> Converter:
 
 
 _SCALARS: dict[type, Converter] = {
-    bool: _scalar(lambda v: isinstance(v, bool)),
-    int: _scalar(lambda v: isinstance(v, int) and not isinstance(v, bool)),
-    float: _scalar(lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
-    str: _scalar(lambda v: isinstance(v, str)),
-    bytes: _scalar(lambda v: isinstance(v, bytes)),
+    bool: _scalar(frozenset([bool]), lambda v: isinstance(v, bool)),
+    int: _scalar(frozenset([int]), lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    float: _scalar(frozenset([float, int]), lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
+    str: _scalar(frozenset([str]), lambda v: isinstance(v, str)),
+    bytes: _scalar(frozenset([bytes]), lambda v: isinstance(v, bytes)),
 }
 
 
