@@ -672,26 +672,37 @@ def scrambled_rules(system: FuzzySystem, seed: int) -> FuzzySystem:
     return dataclasses.replace(system, rules=rules)
 
 
+def assert_compiled_equals_numpy(system: FuzzySystem) -> None:
+    """The compiled evaluation of `system` is the numpy one bit for bit, on random rows, some beyond the ranges
+    (used as given unless clipped), and on the input MFs' feet and peaks exactly."""
+    compiled, reference = FisEngine(system), FisEngine(system, compiled=False)
+    assert compiled._compiled is not None and reference._compiled is None
+    rows = random_rows(system, 3000, seed=5) * 1.2
+    breakpoints = [mf.params for v in system.inputs for mf in v.mfs]
+    rows[: len(breakpoints)] = [(p[0], p[-1]) for p in breakpoints]
+    for clip in (False, True):
+        assert np.array_equal(compiled.evaluate(rows, clip), reference.evaluate(rows, clip))
+    assert np.array_equal(compiled.evaluate(rows[7]), reference.evaluate(rows[7]))  # one row
+
+
 @pytest.mark.parametrize("scrambled", [False, True], ids=["shipped_rules", "scrambled_rules"])
 @pytest.mark.parametrize("and_method", ["min", "prod"])
 @pytest.mark.parametrize("or_method", ["max", "probor"])
 @pytest.mark.parametrize("imp_method", ["min", "prod"])
-@pytest.mark.parametrize("agg_method", ["max", "sum", "probor"])
-def test_the_compiled_evaluation_equals_the_numpy_one(scrambled, and_method, or_method, imp_method, agg_method):
+def test_the_compiled_evaluation_equals_the_numpy_one(scrambled, and_method, or_method, imp_method):
     shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
-    methods = {"and_method": and_method, "or_method": or_method, "imp_method": imp_method, "agg_method": agg_method}
-    system = dataclasses.replace(scrambled_rules(shipped, seed=3) if scrambled else shipped, **methods)
-    compiled, reference = FisEngine(system), FisEngine(system, compiled=False)
-    assert compiled._compiled is not None and reference._compiled is None
-    rows = random_rows(system, 3000, seed=5) * 1.2  # some beyond the ranges (used as given, unclipped)
-    breakpoints = [mf.params for v in system.inputs for mf in v.mfs]  # on the MFs' feet and peaks exactly
-    rows[: len(breakpoints)] = [(p[0], p[-1]) for p in breakpoints]
-    for clip in (False, True):
-        assert np.allclose(compiled.evaluate(rows, clip), reference.evaluate(rows, clip), rtol=0, atol=1e-12)
-    assert np.allclose(compiled.evaluate(rows[7]), reference.evaluate(rows[7]), rtol=0, atol=1e-12)  # one row
+    methods = {"and_method": and_method, "or_method": or_method, "imp_method": imp_method}
+    assert_compiled_equals_numpy(dataclasses.replace(scrambled_rules(shipped, 3) if scrambled else shipped, **methods))
+
+
+@pytest.mark.parametrize("defuzz_method", ["centroid", "bisector", "mom", "som", "lom"])
+def test_the_compiled_evaluation_equals_the_numpy_one_with_every_defuzzification(defuzz_method):
+    shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
+    assert_compiled_equals_numpy(dataclasses.replace(scrambled_rules(shipped, 4), defuzz_method=defuzz_method))
 
 
 def test_systems_the_kernel_does_not_cover_are_evaluated_with_numpy():
     assert FisEngine(parse_fis(TIPPER))._compiled is None  # gaussmf inputs
-    system = dataclasses.replace(load_fis(CONFIG_DIR / "head_tracking.fis"), defuzz_method="mom")
-    assert FisEngine(system)._compiled is None
+    for agg_method in ("sum", "probor"):
+        system = dataclasses.replace(load_fis(CONFIG_DIR / "head_tracking.fis"), agg_method=agg_method)
+        assert FisEngine(system)._compiled is None

@@ -2,11 +2,13 @@
 of small numpy operations, which cost more than the arithmetic on one row of inputs (the head tracker's).
 
 It takes the engine's own tables (antecedent columns, output sets sampled at the sample points) and does, row by
-row and in the same order, what engine.FisEngine.evaluate does with numpy: the same degrees, strengths, sets and
-centroid. Sums are sequential here where numpy's may be pairwise or BLAS's, so outputs agree to rounding
-(~1e-15), not bit for bit. It covers input MFs trimf and trapmf (their formulas as membership.py's), the AND,
-OR, implication and aggregation methods, and the centroid; `CompiledMamdani.of` gives None for anything else,
-which the engine evaluates with numpy.
+row, what engine.FisEngine.evaluate does with numpy up to defuzzification: the same degrees, strengths and
+aggregated output sets, bit for bit (min, max and the products and sums over rules in the same order). The
+engine defuzzifies them with numpy as before, so its outputs are the numpy evaluation's exactly. It covers
+input MFs trimf and trapmf (their formulas as membership.py's), every AND, OR and implication method and max
+aggregation (MATLAB's default); `CompiledMamdani.of` gives None for anything else (sum and probor aggregation:
+numpy's sums and products over the rules are not sequential, so not the same bits), which the engine
+evaluates with numpy.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ class CompiledMamdani:
         if (
             system.type != MAMDANI
             or not system.inputs
-            or system.defuzz_method != "centroid"
+            or system.agg_method != "max"  # numpy's sum and product over the rules are not sequential: other bits
             or not outputs
             or any(mf.type not in INPUT_SHAPES for _, _, mf in mfs)
         ):
@@ -107,8 +109,9 @@ class CompiledMamdani:
             midpoints=np.array([t.midpoint for t in outputs], dtype=np.float64),
         )
 
-    def evaluate(self, x: np.ndarray) -> np.ndarray:
-        """The crisp outputs (rows x outputs) for input rows x (rows x inputs, float64)."""
+    def output_sets(self, x: np.ndarray) -> np.ndarray:
+        """The aggregated output sets (outputs x rows x points) for input rows x (rows x inputs, float64): each
+        output's rows x points C-contiguous, as the engine's numpy aggregation gives them."""
         tables = (self.methods, self.offsets, self.mf_input, self.mf_column, self.mf_count, self.mf_shape)
         rules = (self.mf_params, self.columns, self.is_and, self.weights, self.rule_offsets, self.rules)
         outputs = (self.group_offsets, self.starts, self.sets, self.points, self.midpoints)
@@ -157,7 +160,7 @@ def _evaluate(  # the arguments: CompiledMamdani's fields, in order
     and_method, or_method, imp_method, agg_method = methods[0], methods[1], methods[2], methods[3]
     n_rules, n_inputs = columns.shape
     n_outputs, n_points = points.shape
-    out = np.empty((x.shape[0], n_outputs))
+    out = np.empty((n_outputs, x.shape[0], n_points))
     table = np.empty(offsets[-1])
     w = np.empty(n_rules)
     mu = np.empty(n_points)
@@ -204,16 +207,11 @@ def _evaluate(  # the arguments: CompiledMamdani's fields, in order
                         mu[p] += implied
                     else:
                         mu[p] *= 1.0 - implied
-            if g1 == g0:
-                out[row, o] = midpoints[o]
-                continue
             if agg_method == 2:
                 for p in range(n_points):
                     mu[p] = 1.0 - mu[p]
-            total, moment, peak = 0.0, 0.0, 0.0
-            for p in range(n_points):
-                total += mu[p]
-                moment += mu[p] * points[o, p]
-                peak = max(peak, mu[p])
-            out[row, o] = moment / total if total > 0 and peak > 0 else midpoints[o]
+            if g1 == g0:  # no rule names this output: an empty set
+                for p in range(n_points):
+                    mu[p] = 0.0
+            out[o, row, :] = mu
     return out

@@ -221,13 +221,15 @@ class FisEngine:
         as given (MATLAB) unless `clip`.
         """
         x, single = self._rows(inputs, clip)
-        if self._compiled is not None:
-            out = self._compiled.evaluate(x)
-            return out[0] if single else out
         out = np.empty((x.shape[0], len(self.system.outputs)), dtype=np.float64)
         block = max(1, BLOCK_ELEMENTS // self._block_cost())
         for start in range(0, x.shape[0], block):
             rows = slice(start, start + block)
+            if self._compiled is not None:  # the same blocks: numpy's defuzzification then sees the same arrays
+                sets = self._compiled.output_sets(x[rows])
+                for o, table in enumerate(self._mamdani):
+                    out[rows, o] = self._defuzzified(table, sets[o])
+                continue
             w = self._firing(x[rows])
             if self.system.type == MAMDANI:
                 for o, table in enumerate(self._mamdani):
