@@ -15,6 +15,7 @@ own numbers (the tipper test) are what our 101-sample default reproduces.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import subprocess
 import sys
@@ -23,8 +24,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from player.config_file import CONFIG_DIR
 from player.planner.fis import FisEngine, FisError, FuzzySystem, MembershipFunction, format_fis, load_fis, parse_fis
 from player.planner.fis import membership as mf
+from player.planner.fis.model import AND, OR, Rule
 from station import cli
 
 fuzz = pytest.importorskip("skfuzzy")
@@ -645,3 +648,61 @@ def test_cerberus_fis_loads_neither_the_station_nor_the_simulator(tmp_path):
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == ["tip=7.01688", "loaded: []"]
+
+
+# --- the compiled evaluation ------------------------------------------------------------
+
+
+def scrambled_rules(system: FuzzySystem, seed: int) -> FuzzySystem:
+    """`system` with its rules mixed up: random NOT and don't-care antecedents and consequents, OR rules, weights."""
+    rng = np.random.default_rng(seed)
+
+    def index(count: int) -> int:
+        return int(rng.integers(-count, count + 1))
+
+    rules = tuple(
+        Rule(
+            tuple(index(len(v.mfs)) for v in system.inputs),
+            tuple(index(len(v.mfs)) for v in system.outputs),
+            float(rng.choice([1.0, 0.5, 0.0])),
+            int(rng.choice([AND, OR])),
+        )
+        for _ in system.rules[:40]
+    )
+    return dataclasses.replace(system, rules=rules)
+
+
+def assert_compiled_equals_numpy(system: FuzzySystem) -> None:
+    """The compiled evaluation of `system` is the numpy one bit for bit, on random rows, some beyond the ranges
+    (used as given unless clipped), and on the input MFs' feet and peaks exactly."""
+    compiled, reference = FisEngine(system), FisEngine(system, compiled=False)
+    assert compiled._compiled is not None and reference._compiled is None
+    rows = random_rows(system, 3000, seed=5) * 1.2
+    breakpoints = [mf.params for v in system.inputs for mf in v.mfs]
+    rows[: len(breakpoints)] = [(p[0], p[-1]) for p in breakpoints]
+    for clip in (False, True):
+        assert np.array_equal(compiled.evaluate(rows, clip), reference.evaluate(rows, clip))
+    assert np.array_equal(compiled.evaluate(rows[7]), reference.evaluate(rows[7]))  # one row
+
+
+@pytest.mark.parametrize("scrambled", [False, True], ids=["shipped_rules", "scrambled_rules"])
+@pytest.mark.parametrize("and_method", ["min", "prod"])
+@pytest.mark.parametrize("or_method", ["max", "probor"])
+@pytest.mark.parametrize("imp_method", ["min", "prod"])
+def test_the_compiled_evaluation_equals_the_numpy_one(scrambled, and_method, or_method, imp_method):
+    shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
+    methods = {"and_method": and_method, "or_method": or_method, "imp_method": imp_method}
+    assert_compiled_equals_numpy(dataclasses.replace(scrambled_rules(shipped, 3) if scrambled else shipped, **methods))
+
+
+@pytest.mark.parametrize("defuzz_method", ["centroid", "bisector", "mom", "som", "lom"])
+def test_the_compiled_evaluation_equals_the_numpy_one_with_every_defuzzification(defuzz_method):
+    shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
+    assert_compiled_equals_numpy(dataclasses.replace(scrambled_rules(shipped, 4), defuzz_method=defuzz_method))
+
+
+def test_systems_the_kernel_does_not_cover_are_evaluated_with_numpy():
+    assert FisEngine(parse_fis(TIPPER))._compiled is None  # gaussmf inputs
+    for agg_method in ("sum", "probor"):
+        system = dataclasses.replace(load_fis(CONFIG_DIR / "head_tracking.fis"), agg_method=agg_method)
+        assert FisEngine(system)._compiled is None
