@@ -127,7 +127,7 @@ class Dock(TcpCommandSource[Station]):
         super().__init__(CommandServer(
             "dock", "station", self._serve, host=host, port=port, token=token, max_connections=max_stations,
             refusal=self._refusal,
-        ))  # fmt: skip
+        ))
         self.name, self.team, self.number = name, team, number
         self.streams = tuple(streams)
         self.commands = tuple(commands)

@@ -72,7 +72,7 @@ def main() -> int:
     kl = float(x[:, 2] @ y[:, 1]) / max(float(x[:, 2] @ x[:, 2]), 1e-12)
     kt, klt = np.linalg.lstsq(x[:, [3, 2]], y[:, 2], rcond=None)[0]
     factors = {"odometry_forward": kf, "odometry_backward": kb, "odometry_left": kl, "odometry_turn": kt,
-               "odometry_left_turn": klt}  # fmt: skip
+               "odometry_left_turn": klt}
     for key, spec in NUMERIC.items():
         if key in factors:
             factors[key] = round(float(np.clip(factors[key], spec.lower, spec.upper)), 3)

@@ -43,7 +43,7 @@ GOALS = [
     Goal("trot_hermite_falls", "==", 0, "default trot + hermite falls in the random walk"),
     Goal("trot_hermite_odometry_error", "<", GOAL_ODOMETRY, "default trot + hermite odometry error, m/m", quick=False,
          why_not_quick="15 s of random walking (about 2 m) is too little to judge an error near 10 %"),
-]  # fmt: skip
+]
 SEGMENT = 2.0  # s, one random request
 
 
@@ -141,7 +141,7 @@ def main() -> int:
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = {(g, lc): r for g, lc, r in pool.map(_job, [(g, lc, args.quick) for g, lc in combos])}
     print(f"{'gait':6s} {'locus':13s} {'fwd m/s':>8s} {'side m/s':>8s} {'turn r/s':>8s} {'drift m/m':>9s} "
-          f"{'drift r/m':>9s} {'falls':>5s} {'odo err':>7s} {'metres':>6s}")  # fmt: skip
+          f"{'drift r/m':>9s} {'falls':>5s} {'odo err':>7s} {'metres':>6s}")
     figures: dict[str, dict[str, float | str]] = {}
     for (gait, locus), r in results.items():
         cells = [f"{r[k]:8.3f}" for k in ("forward", "sideways", "turn")]
@@ -151,14 +151,14 @@ def main() -> int:
         for key, unit in (
             ("forward", "m/s"), ("sideways", "m/s"), ("turn", "rad/s"), ("drift_sideways", "m/m"),
             ("drift_heading", "rad/m"), ("falls", "falls"), ("odometry_error", "m/m"),
-        ):  # fmt: skip
+        ):
             figures[f"{gait}_{locus}_{key}"] = {"value": r[key], "unit": unit}
     # The report's claim: hermite beats the other loci at equal other parameters.
     print("\nhermite / other locus, forward speed (ratio > 1: hermite faster):")
     for other in ("rectangular", "trapezoidal", "half_ellipse"):
         ratios = [results[(g, "hermite")]["forward"] / results[(g, other)]["forward"]
                   for g in GAITS if (g, other) in results and (g, "hermite") in results
-                  and results[(g, other)]["forward"] > 1e-3]  # fmt: skip
+                  and results[(g, other)]["forward"] > 1e-3]
         if ratios:
             med = statistics.median(ratios)
             each = ", ".join(f"{x:.2f}" for x in ratios)

@@ -67,7 +67,7 @@ BUDGETS = {
              "repeats": 3},
     "quick": {"mu": 2, "lam": 4, "generations": 2, "motion_time": 1.0, "tries": 1, "speed_time": 3.0, "walks": 1,
               "repeats": 2},
-}  # fmt: skip
+}
 GOALS = (
     Goal("base_fitness_difference", "<=", SAME_BASE,
          "fair baseline (a guard of the set-up): the ES and CMA-ES both evaluated the base walk first, with the "
@@ -78,7 +78,7 @@ GOALS = (
     Goal("falls_trained", "<=", 0, "the trained trot does not fall", quick=False, why_not_quick=TINY),
     Goal("es_over_cma_es", ">=", GOAL_ES_OVER_CMA, "the ES's best fitness within 10% of CMA-ES's, same budget",
          quick=False, why_not_quick=TINY),
-)  # fmt: skip
+)
 
 
 @dataclasses.dataclass
@@ -154,7 +154,7 @@ def main() -> int:
     # From the base walk, the player's walk.toml (the report's robot experiment): a small budget fine-tunes it.
     walk = tuple(float(base.values()[n]) for n in names)
     config = dataclasses.replace(config, mu=budget["mu"], lam=budget["lam"], max_generations=budget["generations"],
-                                 n_best=3, initial="base", base=walk)  # fmt: skip
+                                 n_best=3, initial="base", base=walk)
     settings = TrialSettings(motion_time=budget["motion_time"], tries=budget["tries"], seed=args.seed)
     fitness = SimWalkFitness.create(names, base, settings, FORWARD)
     repeats = budget["repeats"]
@@ -220,10 +220,10 @@ def main() -> int:
                              "unit": "ratio of the medians"},
         **spread("generation_wall_time_es", [s for _, _, s in es_ledger.batches], f"s ({config.lam} evaluations)"),
         **spread("generation_wall_time_cma_es", [s for _, _, s in cma_ledger.batches], f"s ({config.lam} evaluations)"),
-    }  # fmt: skip
+    }
     width = max(map(len, figures))
     print(f"walk training benchmark ({'quick' if args.quick else 'full'} budget: {config.evaluations} evaluations "
-          f"each, from the base walk)")  # fmt: skip
+          f"each, from the base walk)")
     for name, item in figures.items():
         value = item["value"]
         text = f"{value:.4g}" if isinstance(value, float) else str(value)

@@ -101,7 +101,7 @@ def parse_fis(text: str, source: str = "<fis>") -> FuzzySystem:
         and_method=header["AndMethod"], or_method=header["OrMethod"], imp_method=header["ImpMethod"],
         agg_method=header["AggMethod"], defuzz_method=header["DefuzzMethod"], version=header["Version"],
         source=source,
-    )  # fmt: skip
+    )
 
 
 def _split_sections(text: str, source: str) -> dict[str, _Section]:
