@@ -6,7 +6,9 @@ from its field type: it turns the value into its plain form, as `to_plain` does,
 `from_plain` would take that plain form. The converters are stricter than `from_plain` where being exact would
 cost (e.g. a field typed as a message class must hold an instance of that very class): what they refuse, the
 codec hands to the full check, which refuses it with its own clear error or lets it through. So a body they
-accept is what `to_plain` gives, byte for byte once packed, and one every receiver takes.
+accept is what `to_plain` gives, byte for byte once packed, and one every receiver takes, as long as the
+receiver's `cls(**values)` takes what the sender's constructor took: no message has a validating
+`__post_init__` or an `init=False` field (a test checks the latter; the former would need the full check).
 """
 
 from __future__ import annotations
@@ -106,7 +108,10 @@ def _any(value: Any, depth: int = 0) -> Any:
     if value is None or type(value) in _PLAIN:
         return value
     if isinstance(value, np.generic):  # before the subclasses: np.float64 is a float, to_plain takes its item
-        return _any(value.item(), depth)
+        item = value.item()
+        if isinstance(item, np.generic):  # longdouble, clongdouble: item() gives the numpy scalar back
+            raise Unfit
+        return _any(item, depth)
     if isinstance(value, (bool, int, float, str, bytes)):
         return value
     if isinstance(value, (tuple, list)):

@@ -27,6 +27,8 @@ foreign_values = st.one_of(
     st.integers(-5, 5).map(np.int64),
     st.floats(-1, 1).map(np.float32),
     st.booleans().map(np.bool_),
+    st.just(np.longdouble(1)),  # item() gives a numpy scalar back: refused, not recursed on
+    st.just(np.clongdouble(1)),
     array_strategy(None),
     st.lists(st.floats(-1, 1), max_size=3).map(tuple),
     st.just(pm.Pose2D(0.0, 1.0, 2.0)),
@@ -101,3 +103,14 @@ def test_what_the_one_pass_cannot_vouch_for_but_a_receiver_takes_is_sent_as_befo
     assert encode_body(msg) == msgpack.packb(to_plain(msg), use_bin_type=True)
     deepest = pm.CommandResult(1, True, value=nested(32))  # as deep as a receiver takes
     assert checked_plain(deepest) == to_plain(deepest)
+
+
+def test_no_message_has_a_field_the_receiver_cannot_pass_by_keyword() -> None:
+    """The one-pass check does not rehearse the receiver's cls(**values): an init=False field would break it."""
+    import dataclasses
+
+    import protocol.messages  # noqa: F401  (registers every message)
+    from protocol.schema import registry
+
+    fixed = [f"{cls.__name__}.{f.name}" for cls in registry().values() for f in dataclasses.fields(cls) if not f.init]
+    assert not fixed, fixed

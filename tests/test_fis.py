@@ -706,3 +706,11 @@ def test_systems_the_kernel_does_not_cover_are_evaluated_with_numpy():
     for agg_method in ("sum", "probor"):
         system = dataclasses.replace(load_fis(CONFIG_DIR / "head_tracking.fis"), agg_method=agg_method)
         assert FisEngine(system)._compiled is None
+
+
+def test_a_method_or_shape_the_kernel_does_not_know_is_evaluated_with_numpy_not_refused():
+    shipped = load_fis(CONFIG_DIR / "head_tracking.fis")
+    for odd in ({"and_method": "weird"}, {"or_method": "weird"}, {"imp_method": "weird"}):
+        engine = FisEngine(dataclasses.replace(shipped, **odd))  # numpy: any AND but min is prod, and so on
+        assert engine._compiled is None
+        assert np.isfinite(engine.evaluate(random_rows(shipped, 5, seed=1))).all()

@@ -90,6 +90,7 @@ class FuzzyHeadTracker:
         self.engine = FisEngine(system, num_points)
         self._lower = np.array([j.lower for j in _JOINTS])
         self._upper = np.array([j.upper for j in _JOINTS])
+        self.angles(1.0, 0.0)  # compiles (or loads) the FIS kernel now, not at the first ball seen in play
 
     def angles(self, distance: float, bearing: float) -> tuple[float, float, float]:
         """(tilt, pan, nod) rad; inputs beyond the FIS's ranges count as at their ends."""

@@ -23,6 +23,7 @@ import numpy as np
 from player.planner.fis.model import AND, MAMDANI, FuzzySystem
 
 INPUT_SHAPES = {"trimf": 0, "trapmf": 1}  # MF type -> code in the kernel
+INPUT_PARAMS = {"trimf": 3, "trapmf": 4}  # MF type -> how many parameters it takes
 AND_CODES = {"min": 0, "prod": 1}
 OR_CODES = {"max": 0, "probor": 1}
 IMP_CODES = {"min": 0, "prod": 1}
@@ -78,8 +79,12 @@ class CompiledMamdani:
             or system.agg_method != "max"  # numpy's sum and product over the rules are not sequential: other bits
             or not outputs
             or any(mf.type not in INPUT_SHAPES for _, _, mf in mfs)
+            or any(len(mf.params) != INPUT_PARAMS[mf.type] for _, _, mf in mfs)
+            or system.and_method not in AND_CODES
+            or system.or_method not in OR_CODES
+            or system.imp_method not in IMP_CODES
         ):
-            return None
+            return None  # not a system the kernel covers as numpy evaluates it: numpy evaluates it
         params = np.zeros((len(mfs), 4))
         for m, (_, _, mf) in enumerate(mfs):
             params[m, : len(mf.params)] = mf.params
