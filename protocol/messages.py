@@ -152,6 +152,31 @@ class GroundTruth(Message):
     ball_velocity: tuple[float, float, float]  # m/s
 
 
+@message("robot_truth")
+class RobotTruth(Message):
+    """One robot of a many-robot world, as the simulator has it (part of WorldTruth)."""
+
+    colour: str  # "red" or "blue", the uniform
+    number: int  # 1..4, the player number (1: the goalie)
+    pose: Pose2D  # field frame (the yellow goal at -x)
+    height: float  # m, body centre above the carpet
+    roll: float  # rad, positive: left side up
+    pitch: float  # rad, positive: nose down
+    fallen: bool  # down by sim.falls' definition
+
+
+@message("world_truth")
+class WorldTruth(Message):
+    """The truth of a many-robot world at one camera frame: every robot and the ball. Ground truth: for the
+    world's station link, the referee, the station and benchmarks only; no player receives it."""
+
+    time: float  # s, simulated
+    frame: int  # the camera frame reached (-1 before the first)
+    robots: tuple[RobotTruth, ...]
+    ball: tuple[float, float, float]  # m, field frame
+    ball_velocity: tuple[float, float, float]  # m/s
+
+
 # --- game -------------------------------------------------------------------
 
 

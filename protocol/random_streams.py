@@ -24,3 +24,11 @@ SRL = 5  # player.localization.srl.SensorResettingLocalization
 def stream(seed: int, key: int) -> np.random.Generator:
     """The random stream of consumer `key` for the run's `seed`, independent of every other key's."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key,)))
+
+
+def robot_stream(seed: int, key: int, robot: int) -> np.random.Generator:
+    """Consumer `key`'s stream for robot `robot` (>= 0) of a many-robot world: one child of the key's stream each
+    (spawn key (key, robot)), independent of each other and of `stream(seed, key)`."""
+    if robot < 0:
+        raise ValueError(f"robot_stream: robot must be >= 0, got {robot}")
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key, robot)))

@@ -5,12 +5,12 @@ starts by applying the next queued joint target (the last one is held when the q
 camera frame k is taken at the first physics step at or after k/30 s. `read()` advances to the next
 camera frame and returns what the robot senses: the YUV image, measured joint angles and the
 accelerometer (odometry is the player's, from its executed walk). `ground_truth()` is the
-simulator's truth, kept apart.
+simulator's truth, kept apart. The robot's own part (queue, held target, accelerometer, camera) is a
+sim.robot_driver.RobotDriver, the same one each robot of a many-robot world (sim.arena) has.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from types import TracebackType
 
 import numpy as np
@@ -20,17 +20,20 @@ from pybullet_utils.bullet_client import BulletClient
 from protocol import random_streams
 from protocol import robot as spec
 from protocol.messages import GroundTruth, JointTargets, Pose2D, SensorFrame
-from protocol.posture import stand_pose
 from sim.camera import Camera
 from sim.config import SimConfig
 from sim.labels import Label
 from sim.referee import Referee
-from sim.robot import Accelerometer, Robot
+from sim.robot import Robot
+from sim.robot_driver import RobotDriver, run_physics
 from sim.world import build_world, configure_physics
 
 CAMERA_FPS = round(spec.CAMERA_FPS)  # frames per second, an integer for exact frame times
-_LOWER = np.array([j.lower for j in spec.JOINTS])  # rad
-_UPPER = np.array([j.upper for j in spec.JOINTS])  # rad
+
+
+def frame_step(frame: int, physics_hz: int) -> int:
+    """The physics step camera frame `frame` is taken at: the first at or after frame / 30 s (exact integers)."""
+    return -(-frame * physics_hz // CAMERA_FPS)
 
 
 class SimBody:
@@ -56,18 +59,12 @@ class SimBody:
         self.camera = (
             Camera(self.client, self.world.labels, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
         )
-        #: The last label image (uint8, 160 x 208, sim.labels.Label values); None without a camera.
-        self.labels: np.ndarray | None = None
+        self._driver = RobotDriver(self.robot, self.camera, rng_accel, cfg.accel_noise, cfg.physics_hz)
+        self._drivers = (self._driver,)
         self._hz = cfg.physics_hz
         self._steps_per_motion = round(cfg.physics_hz * spec.MOTION_FRAME)
         self._step = 0  # physics steps done
         self._frame = 0  # number of the next camera frame
-        self._queue: deque[tuple[float, ...]] = deque()  # rad, one row of targets per motion frame
-        self._target = _row(stand_pose())
-        self._accel = Accelerometer()
-        self._accel_rng = rng_accel
-        self._accel_noise = cfg.accel_noise
-        self._last_read_step = 0
         self._closed = False
         self._stepper = self.client.stepSimulation
         #: Watches the ball once per camera frame, before the robot senses it; None: nobody does.
@@ -80,33 +77,11 @@ class SimBody:
     def read(self) -> SensorFrame:
         """Advance to the next camera frame (k/30 s) executing queued targets; return what the robot senses."""
         self._check_open()
-        until = -(-self._frame * self._hz // CAMERA_FPS)  # ceil(k * hz / fps): first step at or after k/30 s
-        spm, robot, step = self._steps_per_motion, self.robot, self._stepper
-        while self._step < until:
-            if self._step % spm == 0:
-                if self._queue:
-                    self._target = self._queue.popleft()
-                robot.command(self._target)
-            step()
-            self._step += 1
+        until = frame_step(self._frame, self._hz)
+        self._step = run_physics(self._stepper, self._drivers, self._step, until, self._steps_per_motion)
         if self.referee is not None:  # before sensing: the frame shows the ball where the referee put it
             self._follow_referee(self.referee)
-        _, rotation = robot.base_pose()
-        interval = (self._step - self._last_read_step) / self._hz
-        self._last_read_step = self._step
-        accel = self._accel.sample(robot.base_velocity(), rotation, interval)
-        if self._accel_noise > 0:
-            accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
-        image = None
-        if self.camera is not None:
-            image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
-        frame = SensorFrame(
-            time=self.time,
-            frame=self._frame,
-            image=image,
-            joints=robot.joint_angles(),
-            accel=accel.astype(np.float32),
-        )
+        frame = self._driver.sense(self._step, self._frame)
         self._frame += 1
         return frame
 
@@ -116,12 +91,7 @@ class SimBody:
         Rows run in the order written, after those already queued; `targets.time` is not used.
         """
         self._check_open()
-        rows = np.asarray(targets.positions, dtype=np.float64)
-        if rows.ndim != 2 or rows.shape[1] != spec.NUM_JOINTS:
-            raise ValueError(f"JointTargets.positions: expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
-        if not np.all(np.isfinite(rows)):
-            raise ValueError("JointTargets.positions: every target must be finite")
-        self._queue.extend(map(tuple, np.clip(rows, _LOWER, _UPPER).tolist()))
+        self._driver.write(targets)
 
     def ground_truth(self) -> GroundTruth:
         """The simulator's truth now: robot pose (field frame), body height, roll, pitch, ball state."""
@@ -160,7 +130,12 @@ class SimBody:
     @property
     def pending(self) -> int:
         """Motion frames queued and not yet executed."""
-        return len(self._queue)
+        return self._driver.pending
+
+    @property
+    def labels(self) -> np.ndarray | None:
+        """The last label image (uint8, 160 x 208, sim.labels.Label values); None without a camera."""
+        return self._driver.labels
 
     def place_robot(self, x: float, y: float, theta: float, roll: float = 0.0) -> None:
         """Teleport the robot, standing (stand_pose), to (x, y, theta) in the field frame; drops queued targets.
@@ -168,10 +143,7 @@ class SimBody:
         A `roll` (rad; +pi/2 lays it on its right side, -pi/2 on its left) drops it lying over instead.
         """
         self._check_open()
-        self._queue.clear()
-        self._target = _row(stand_pose())
-        self.robot.reset(x, y, theta, self._target, roll)
-        self._accel.reset(np.zeros(3))
+        self._driver.place(x, y, theta, roll)
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Put the ball at (x, y) on the carpet (field frame), rolling at (vx, vy) m/s."""
@@ -196,9 +168,3 @@ class SimBody:
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError("SimBody is closed")
-
-
-def _row(angles: np.ndarray) -> tuple[float, ...]:
-    """One row of joint targets as plain floats (cheap to compare and to hand to PyBullet)."""
-    return tuple(float(a) for a in angles)
-

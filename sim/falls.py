@@ -24,11 +24,21 @@ FALL_TILT = 1.0  # rad between the body's up axis and the vertical
 FALL_HEIGHT = 0.06  # m, body centre above the carpet: below the lowest walk allowed (0.073 m), above a sunk one
 
 
+def lean(roll: float, pitch: float) -> float:
+    """rad, the angle between the body's up axis and the vertical of a body at `roll` and `pitch` (rad)."""
+    return math.acos(max(-1.0, min(1.0, math.cos(roll) * math.cos(pitch))))
+
+
 def tilt(truth: GroundTruth) -> float:
     """rad, the angle between the body's up axis and the vertical (0 level, pi upside down)."""
-    return math.acos(max(-1.0, min(1.0, math.cos(truth.robot_roll) * math.cos(truth.robot_pitch))))
+    return lean(truth.robot_roll, truth.robot_pitch)
+
+
+def down(height: float, roll: float, pitch: float) -> bool:
+    """Whether a body centre `height` m above the carpet at `roll`, `pitch` (rad) is down (see `fallen`)."""
+    return lean(roll, pitch) > FALL_TILT or height < FALL_HEIGHT
 
 
 def fallen(truth: GroundTruth) -> bool:
     """Whether the robot is down: leaning more than FALL_TILT, or its body centre below FALL_HEIGHT."""
-    return tilt(truth) > FALL_TILT or truth.robot_height < FALL_HEIGHT
+    return down(truth.robot_height, truth.robot_roll, truth.robot_pitch)

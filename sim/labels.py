@@ -28,7 +28,13 @@ class Label(IntEnum):
     BEACON_YELLOW = 7
     BEACON_SKYBLUE = 8
     BEACON_WHITE = 9  # the beacons' white bottom band (and the pole below it)
-    ROBOT = 10  # any robot, including the camera's own body
+    ROBOT = 10  # any robot, including the camera's own body (its shell, legs, head)
+    ROBOT_RED = 11  # a red uniform's patches (sim.robot.UNIFORMS)
+    ROBOT_BLUE = 12  # a blue uniform's patches
+
+
+#: The label of each uniform colour (sim.robot.UNIFORMS' keys).
+UNIFORM_LABELS: dict[str, Label] = {"red": Label.ROBOT_RED, "blue": Label.ROBOT_BLUE}
 
 
 #: The beacon band label of each colour name of protocol.field.
@@ -54,6 +60,22 @@ def _body_labels(seg: np.ndarray, lut: np.ndarray, out: np.ndarray) -> None:  # 
         out[i] = lut[body] if seg[i] >= 0 and body < lut.size else _UNKNOWN
 
 
+@numba.njit(cache=True, nogil=True)
+def _link_labels(seg: np.ndarray, lut: np.ndarray, links: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """_body_labels, then links[body, link + 1] where that link has a label of its own (non-zero)."""
+    for i in range(seg.size):
+        value = seg[i]
+        if value < 0:
+            out[i] = _UNKNOWN
+            continue
+        body, column = value & _OBJECT_MASK, value >> 24
+        own = links[body, column] if body < links.shape[0] and column < links.shape[1] else _UNKNOWN
+        if own != _UNKNOWN:
+            out[i] = own
+        else:
+            out[i] = lut[body] if body < lut.size else _UNKNOWN
+
+
 class LabelMap:
     """Which label each PyBullet body (or one link of it) shows; converts segmentation masks.
 
@@ -65,6 +87,7 @@ class LabelMap:
         self._bodies: dict[int, Label] = {}
         self._links: dict[tuple[int, int], Label] = {}
         self._lut = np.zeros(1, dtype=np.uint8)
+        self._link_lut = np.zeros((0, 0), dtype=np.uint8)  # [body, link + 1]: a link's own label, 0: the body's
 
     def add(self, body: int, label: Label, link: int | None = None) -> None:
         """Label body `body` (all its links), or only its link `link` (-1 is the base)."""
@@ -78,7 +101,17 @@ class LabelMap:
             lut[body] = label
             self._lut = lut
         else:
+            if link < -1 or label == Label.UNKNOWN:
+                raise ValueError(
+                    f"LabelMap.add: a link's own label must not be UNKNOWN, link >= -1 (body {body}, link {link})"
+                )
             self._links[(body, link)] = label
+            rows = max(self._link_lut.shape[0], body + 1)
+            columns = max(self._link_lut.shape[1], link + 2)
+            lut = np.zeros((rows, columns), dtype=np.uint8)
+            lut[: self._link_lut.shape[0], : self._link_lut.shape[1]] = self._link_lut
+            lut[body, link + 1] = label
+            self._link_lut = lut
 
     def label_of(self, body: int, link: int = -1) -> Label:
         """The label of one link of one body."""
@@ -88,7 +121,8 @@ class LabelMap:
         """A uint8 label image (same shape) from a PyBullet segmentation mask (int32)."""
         seg = np.ascontiguousarray(segmentation, dtype=np.int32)
         labels = np.empty(seg.shape, np.uint8)
-        _body_labels(seg.reshape(-1), self._lut, labels.reshape(-1))
-        for (b, link), label in self._links.items():
-            labels[seg == b + ((link + 1) << 24)] = label
+        if self._links:
+            _link_labels(seg.reshape(-1), self._lut, self._link_lut, labels.reshape(-1))
+        else:
+            _body_labels(seg.reshape(-1), self._lut, labels.reshape(-1))
         return labels

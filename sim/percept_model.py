@@ -12,21 +12,23 @@ landmark's name, as a misread beacon would. Field lines are clipped to
 the ground the camera sees (a trapezoid in front of the head, from `line_near` to `line_far`),
 their ends blurred with noise. Occlusion, the image and the camera's tilt are not modelled.
 Everything is seeded: the same seed and the same poses give the same percepts (the sensor model's own
-stream of the seed, protocol.random_streams: not the one MCL draws from the same seed).
+stream of the seed, protocol.random_streams: not the one MCL draws from the same seed; in a many-robot world,
+sim.arena, each robot has a stream of its own). The model's input is a robot's true pose and head pan, wherever
+they come from: SimBody's ground truth (StandIn) or a many-robot world's truth (sim.arena.Arena.percepts).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from protocol import field, random_streams
 from protocol import robot as spec
 from protocol.angles import wrap
-from protocol.messages import LinePercept, LinePercepts, Percept, Percepts, Pose2D, SensorFrame
-from sim.body import SimBody
+from protocol.messages import GroundTruth, LinePercept, LinePercepts, Percept, Percepts, Pose2D, SensorFrame
 
 _PAN = spec.JOINT_INDEX["head_pan"]
 
@@ -62,9 +64,11 @@ SEGMENTS = np.array([(s.x0, s.y0, s.x1, s.y1) for s in field.line_segments()])
 class SimulatedPercepts:
     """Percepts and line percepts of one frame from the true pose (see the module docstring)."""
 
-    def __init__(self, config: PerceptModelConfig | None = None, seed: int = 0) -> None:
+    def __init__(self, config: PerceptModelConfig | None = None, seed: int = 0, robot: int | None = None) -> None:
+        """`robot`: that robot's own stream (>= 0) in a many-robot world; None: the single robot's stream."""
         self.config = config if config is not None else PerceptModelConfig()
-        self.rng = random_streams.stream(seed, random_streams.PERCEPT_MODEL)  # not MCL's stream of the same seed
+        key = random_streams.PERCEPT_MODEL  # not MCL's stream of the same seed
+        self.rng = random_streams.stream(seed, key) if robot is None else random_streams.robot_stream(seed, key, robot)
 
     def sense(
         self, time: float, frame: int, robot: Pose2D, pan: float, ball: tuple[float, float] | None = None
@@ -129,8 +133,11 @@ class SimulatedPercepts:
             nx, ny = dy / length, -dx / length
             if normal_distance < 0:
                 nx, ny, normal_distance = -nx, -ny, -normal_distance
-            out.append(LinePercept(u0, v0, u1, v1, normal_distance, math.atan2(ny, nx), (0.0, 0.0, 0.0, 0.0), 0,
-                                   cfg.line_confidence))
+            out.append(
+                LinePercept(
+                    u0, v0, u1, v1, normal_distance, math.atan2(ny, nx), (0.0, 0.0, 0.0, 0.0), 0, cfg.line_confidence
+                )
+            )
         return tuple(out)
 
 
@@ -162,13 +169,26 @@ def _clip(
     return (ax + t0 * dx, ay + t0 * dy), (ax + t1 * dx, ay + t1 * dy)
 
 
+class _SeededConfig(Protocol):
+    seed: int
+
+
+class TruthSource(Protocol):
+    """What StandIn reads: a single-robot world's truth and its seed (SimBody is one)."""
+
+    @property
+    def config(self) -> _SeededConfig: ...
+
+    def ground_truth(self) -> GroundTruth: ...
+
+
 class StandIn:
     """Vision's stand-in for a player on a SimBody: each frame's percepts from the body's ground truth.
 
     Without a `model`, the sensor model is seeded with the body's seed (SimConfig.seed): another seed, other
     percepts."""
 
-    def __init__(self, body: SimBody, model: SimulatedPercepts | None = None) -> None:
+    def __init__(self, body: TruthSource, model: SimulatedPercepts | None = None) -> None:
         self.body = body
         self.model = model if model is not None else SimulatedPercepts(seed=body.config.seed)
 

@@ -5,7 +5,10 @@ Links (parent -> child, joint): torso -> {leg}_shoulder (rotator) -> {leg}_thigh
 head (head_nod) -> jaw (mouth); torso -> tail_base (tail_tilt) -> tail (tail_pan).
 Joint axes follow the sign conventions at the top of protocol/robot.py. With all joints at 0 the
 legs hang straight down, the neck points up, the head looks forward and the tail points backwards.
-Only the torso, the head and the paws collide (boxes and spheres); self-collision is off.
+Only the torso, the head and the paws collide (boxes and spheres); self-collision is off, and robots in one
+world collide with each other (PyBullet's default between bodies). A robot in a team wears its uniform: thin
+coloured patches on the torso's top and sides (UNIFORM_PATCHES), each a link of its own, fixed to the torso and
+visual only, so that the camera's segmentation tells them apart from the shell.
 """
 
 from __future__ import annotations
@@ -45,6 +48,16 @@ VELOCITY_GAIN = 1.0
 
 COLOUR_BODY = (0.25, 0.25, 0.27, 1.0)  # RGBA, the robot's dark shell
 COLOUR_JOINT = (0.12, 0.12, 0.12, 1.0)  # RGBA, joints and paws
+LIMP_FRICTION = 0.02  # N m, what an unpowered joint's gears resist with (a limp robot folds, slowly)
+
+#: Uniform colours (RGBA): a deep red and a dark blue, chosen away from the ball's orange (1.0, 0.42, 0.0) and the
+#: beacons' pink (more blue than the red), the sky-blue goal (lighter, greener than the blue) and the dark shell.
+UNIFORMS: dict[str, tuple[float, float, float, float]] = {
+    "red": (0.80, 0.04, 0.08, 1.0),
+    "blue": (0.06, 0.12, 0.62, 1.0),
+}
+UNIFORM_PATCH_MASS = 0.002  # kg, each patch (taken from the torso's mass)
+UNIFORM_THICKNESS = 0.004  # m
 
 
 @dataclass(frozen=True)
@@ -248,35 +261,75 @@ def joint_links() -> tuple[JointLink, ...]:
     return tuple(by_name[name] for name in spec.JOINT_NAMES)
 
 
-def torso() -> LinkSpec:
-    """The base link: the torso box, centred on the body centre."""
+def _uniform_patches() -> tuple[tuple[str, Shape], ...]:
+    """The uniform's patches (link name, shape in the torso frame): on the top and on both sides of the torso."""
+    t, length = UNIFORM_THICKNESS, 0.7 * spec.BODY_LENGTH
+    top_z, side_y = spec.BODY_HEIGHT / 2 + t / 2, spec.BODY_WIDTH / 2 + t / 2
+    return (
+        ("uniform_top", Shape("box", (length, 0.8 * spec.BODY_WIDTH, t), (0.0, 0.0, top_z))),
+        ("uniform_left", Shape("box", (length, t, 0.7 * spec.BODY_HEIGHT), (0.0, side_y, 0.0))),
+        ("uniform_right", Shape("box", (length, t, 0.7 * spec.BODY_HEIGHT), (0.0, -side_y, 0.0))),
+    )
+
+
+#: Names of the uniform's links (each fixed to the torso), in the order they are built.
+UNIFORM_PATCHES: tuple[str, ...] = tuple(name for name, _ in _uniform_patches())
+
+
+def torso(uniform: bool = False) -> LinkSpec:
+    """The base link: the torso box, centred on the body centre (lighter by the patches with a uniform)."""
     box = Shape("box", (spec.BODY_LENGTH, spec.BODY_WIDTH, spec.BODY_HEIGHT))
-    return LinkSpec("torso", spec.MASS_BODY, (box,), (box,))
+    mass = spec.MASS_BODY - (len(UNIFORM_PATCHES) * UNIFORM_PATCH_MASS if uniform else 0.0)
+    return LinkSpec("torso", mass, (box,), (box,))
 
 
-def urdf() -> str:
-    """The robot as a URDF document, one element a line (PyBullet's parser refuses it all on one line)."""
-    doc = f'<?xml version="1.0"?><robot name="ers7">{torso().urdf()}{"".join(j.urdf() for j in joint_links())}</robot>'
+def _uniform_urdf(colour: tuple[float, float, float, float]) -> str:
+    """The uniform's patches as visual-only links, each on a fixed joint to the torso."""
+    parts = []
+    for name, shape in _uniform_patches():
+        # The link's frame is the torso's: the patch's offset lives in its shape, like every other link's.
+        link = LinkSpec(name, UNIFORM_PATCH_MASS, (shape,), colour=colour)
+        parts.append(
+            f'<joint name="{name}" type="fixed"><parent link="torso"/><child link="{name}"/>'
+            f'<origin xyz="0 0 0" rpy="0 0 0"/></joint>{link.urdf()}'
+        )
+    return "".join(parts)
+
+
+def urdf(uniform: str | None = None) -> str:
+    """The robot as a URDF document, one element a line (PyBullet's parser refuses it all on one line).
+
+    `uniform`: a key of UNIFORMS ("red", "blue") dresses the robot in that colour; None: no uniform."""
+    patches = "" if uniform is None else _uniform_urdf(UNIFORMS[uniform])
+    links = "".join(j.urdf() for j in joint_links())
+    doc = f'<?xml version="1.0"?><robot name="ers7">{torso(uniform is not None).urdf()}{links}{patches}</robot>'
     return doc.replace("><", ">\n<")
 
 
-def total_mass() -> float:
-    """kg, the sum of all link masses (protocol.robot.MASS_TOTAL)."""
-    return torso().mass + sum(j.child.mass for j in joint_links())
+def total_mass(uniform: bool = False) -> float:
+    """kg, the sum of all link masses (protocol.robot.MASS_TOTAL, with or without a uniform)."""
+    patches = len(UNIFORM_PATCHES) * UNIFORM_PATCH_MASS if uniform else 0.0
+    return torso(uniform).mass + patches + sum(j.child.mass for j in joint_links())
 
 
 # --- the robot in a PyBullet client -----------------------------------------------------
 
 
 class Robot:
-    """One ERS-7-like robot in a PyBullet client, position-controlled joint by joint."""
+    """One ERS-7-like robot in a PyBullet client, position-controlled joint by joint.
 
-    def __init__(self, client: BulletClient, physics_hz: int) -> None:
+    `uniform` (a key of UNIFORMS, or None for none) dresses it; `uniform_links` are then its patches' link indices.
+    """
+
+    def __init__(self, client: BulletClient, physics_hz: int, uniform: str | None = None) -> None:
+        if uniform is not None and uniform not in UNIFORMS:
+            raise ValueError(f"Robot: uniform must be one of {sorted(UNIFORMS)} or None, got {uniform!r}")
         self.client = client
+        self.uniform = uniform
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix="ers7-")
         try:
             with os.fdopen(fd, "w") as f:
-                f.write(urdf())
+                f.write(urdf(uniform))
             self.body: int = client.loadURDF(path, flags=client.URDF_USE_INERTIA_FROM_FILE)
         finally:
             os.unlink(path)
@@ -284,6 +337,7 @@ class Robot:
         #: PyBullet joint index of each joint, in protocol.robot.JOINTS order.
         self.joint_ids: tuple[int, ...] = tuple(names[n] for n in spec.JOINT_NAMES)
         self.head_link: int = names["head_nod"]  # a link's index is its parent joint's
+        self.uniform_links: tuple[int, ...] = tuple(names[n] for n in UNIFORM_PATCHES) if uniform else ()
         links = joint_links()
         self._torques = tuple(j.torque for j in links)
         self._speeds = tuple(j.max_speed for j in spec.JOINTS)
@@ -330,6 +384,13 @@ class Robot:
                 velocityGain=VELOCITY_GAIN,
                 maxVelocity=speed,
             )
+
+    def relax(self) -> None:
+        """Unpower every joint: each then resists only with LIMP_FRICTION (a later command() powers it again)."""
+        self._commanded = None
+        control, mode = self._control, self.client.VELOCITY_CONTROL
+        for jid in self.joint_ids:
+            control(self.body, jid, mode, targetVelocity=0.0, force=LIMP_FRICTION)
 
     def joint_angles(self) -> np.ndarray:
         """Measured joint angles (rad, float32, JOINTS order)."""

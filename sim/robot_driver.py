@@ -1,0 +1,151 @@
+"""RobotDriver: one simulated robot's part of lockstep time, the same for SimBody (one robot) and Arena (many).
+
+Per robot: the queue of joint targets (one row per 8 ms motion frame, protocol.robot.MOTION_FRAME), the target
+held when the queue runs dry (or no target at all: limp), the accelerometer and its noise, and the head camera.
+The physics steps belong to the world and are shared: `run_physics` steps a client and starts each driver's
+motion frame every 8 ms, so that one robot alone steps exactly as it did before there were many.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from protocol import robot as spec
+from protocol.messages import JointTargets, SensorFrame
+from protocol.posture import stand_pose
+from sim.camera import Camera
+from sim.robot import Accelerometer, Robot
+
+_LOWER = np.array([j.lower for j in spec.JOINTS])  # rad
+_UPPER = np.array([j.upper for j in spec.JOINTS])  # rad
+HOLD_MODES = ("stand", "limp")  # what a robot without a player does (RobotDriver.hold)
+
+
+def stand_row() -> tuple[float, ...]:
+    """The stand pose as one row of joint targets (plain floats: cheap to compare and to hand to PyBullet)."""
+    return tuple(float(a) for a in stand_pose())
+
+
+class RobotDriver:
+    """One robot's targets, motion frames and senses; the world around it steps the physics (`run_physics`)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        camera: Camera | None,
+        accel_rng: np.random.Generator,
+        accel_noise: float,
+        physics_hz: int,
+    ) -> None:
+        self.robot = robot
+        self.camera = camera
+        #: The last label image (uint8, 160 x 208, sim.labels.Label values); None without a camera.
+        self.labels: np.ndarray | None = None
+        self._hz = physics_hz
+        self._queue: deque[tuple[float, ...]] = deque()  # rad, one row of targets per motion frame
+        self._target = stand_row()
+        self._limp = False
+        self._accel = Accelerometer()
+        self._accel_rng = accel_rng
+        self._accel_noise = accel_noise
+        self._last_read_step = 0
+        self._sensed: SensorFrame | None = None
+
+    @property
+    def pending(self) -> int:
+        """Motion frames queued and not yet executed."""
+        return len(self._queue)
+
+    @property
+    def limp(self) -> bool:
+        """Whether the joints are unpowered (hold("limp")) until the next queued target runs."""
+        return self._limp
+
+    def write(self, targets: JointTargets) -> None:
+        """Queue joint targets (rad, frames x 18, JOINTS order), one row per motion frame; clamped to the ranges.
+
+        Rows run in the order written, after those already queued; `targets.time` is not used. A bad shape or a
+        non-finite target is refused with a ValueError naming the field, and nothing is queued.
+        """
+        rows = np.asarray(targets.positions, dtype=np.float64)
+        if rows.ndim != 2 or rows.shape[1] != spec.NUM_JOINTS:
+            raise ValueError(f"JointTargets.positions: expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
+        if not np.all(np.isfinite(rows)):
+            raise ValueError("JointTargets.positions: every target must be finite")
+        self._queue.extend(map(tuple, np.clip(rows, _LOWER, _UPPER).tolist()))
+
+    def motion_frame(self) -> None:
+        """Start an 8 ms motion frame: the next queued target, or the one held (nothing while limp and idle)."""
+        if self._queue:
+            self._target = self._queue.popleft()
+            self._limp = False
+        if not self._limp:
+            self.robot.command(self._target)
+
+    def hold(self, mode: str) -> None:
+        """Drop the queue and hold: "stand" servos to the stand pose, "limp" unpowers the joints.
+
+        A later write() takes the robot back at its first motion frame."""
+        if mode not in HOLD_MODES:
+            raise ValueError(f"hold: mode must be one of {HOLD_MODES}, got {mode!r}")
+        self._queue.clear()
+        self._target = stand_row()
+        self._limp = mode == "limp"
+        if self._limp:
+            self.robot.relax()
+
+    def place(self, x: float, y: float, theta: float, roll: float = 0.0) -> None:
+        """Teleport the robot standing (stand pose) to (x, y, theta), field frame; drops queued targets.
+
+        A `roll` (rad; +pi/2 lays it on its right side, -pi/2 on its left) drops it lying over instead."""
+        self._queue.clear()
+        self._target = stand_row()
+        self._limp = False
+        self.robot.reset(x, y, theta, self._target, roll)
+        self._accel.reset(np.zeros(3))
+
+    def sense(self, step: int, frame: int) -> SensorFrame:
+        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera).
+
+        Sensing again at the same frame returns the same SensorFrame (no second draw of noise)."""
+        if self._sensed is not None and self._sensed.frame == frame:
+            return self._sensed
+        robot = self.robot
+        _, rotation = robot.base_pose()
+        interval = (step - self._last_read_step) / self._hz
+        self._last_read_step = step
+        accel = self._accel.sample(robot.base_velocity(), rotation, interval)
+        if self._accel_noise > 0:
+            accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
+        image = None
+        if self.camera is not None:
+            image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
+        self._sensed = SensorFrame(
+            time=step / self._hz,
+            frame=frame,
+            image=image,
+            joints=robot.joint_angles(),
+            accel=accel.astype(np.float32),
+        )
+        return self._sensed
+
+
+def run_physics(
+    step_simulation: Callable[[], object],
+    drivers: Sequence[RobotDriver],
+    step: int,
+    until: int,
+    steps_per_motion: int,
+) -> int:
+    """Step the world from physics step `step` to `until`, each driver starting a motion frame every
+    `steps_per_motion` steps (8 ms); returns `until` (or `step` if already there)."""
+    while step < until:
+        if step % steps_per_motion == 0:
+            for driver in drivers:
+                driver.motion_frame()
+        step_simulation()
+        step += 1
+    return step
