@@ -50,11 +50,14 @@ COLOUR_BODY = (0.25, 0.25, 0.27, 1.0)  # RGBA, the robot's dark shell
 COLOUR_JOINT = (0.12, 0.12, 0.12, 1.0)  # RGBA, joints and paws
 LIMP_FRICTION = 0.02  # N m, what an unpowered joint's gears resist with (a limp robot folds, slowly)
 
-#: Uniform colours (RGBA): a deep red and a dark blue, chosen away from the ball's orange (1.0, 0.42, 0.0) and the
-#: beacons' pink (more blue than the red), the sky-blue goal (lighter, greener than the blue) and the dark shell.
+#: Uniform colours (RGBA): a deep red and a dark blue. As the camera sees them (median YUV over a few views), red
+#: is about (41, 112, 204): as red as the ball (89, 87, 196) and the beacons' pink (88, 136, 186) but darker by
+#: some 45 levels, its U half way between theirs; blue about (29, 171, 113): as blue as the sky-blue goal
+#: (89, 163, 82) but darker by 60 and redder by 30. The shell is (18, 130, 127). Today's colour classes
+#: (player/vision/colours.py) have no red or blue: the colour table reads both uniforms as UNKNOWN.
 UNIFORMS: dict[str, tuple[float, float, float, float]] = {
-    "red": (0.80, 0.04, 0.08, 1.0),
-    "blue": (0.06, 0.12, 0.62, 1.0),
+    "red": (0.80, 0.03, 0.06, 1.0),
+    "blue": (0.08, 0.14, 0.72, 1.0),
 }
 UNIFORM_PATCH_MASS = 0.002  # kg, each patch (taken from the torso's mass)
 UNIFORM_THICKNESS = 0.004  # m
@@ -101,6 +104,9 @@ class LinkSpec:
     visuals: tuple[Shape, ...]
     collisions: tuple[Shape, ...] = ()
     colour: tuple[float, float, float, float] = COLOUR_BODY
+    # PyBullet keeps one colour per material name: every link of the robot shows the same "c" (as rendered, the
+    # joints' dark COLOUR_JOINT). Kept so, for the robot's images to stay; the uniform's material has its own name.
+    material: str = "c"
 
     def urdf(self) -> str:
         """The <link> element."""
@@ -111,10 +117,8 @@ class LinkSpec:
             f'<mass value="{self.mass:.6f}"/>'
             f'<inertia ixx="{ixx:.9g}" ixy="0" ixz="0" iyy="{iyy:.9g}" iyz="0" izz="{izz:.9g}"/></inertial>'
         ]
-        for shape in self.visuals:
-            parts.append(
-                f'<visual>{shape.urdf()}<material name="c"><color rgba="{_v(self.colour)}"/></material></visual>'
-            )
+        material = f'<material name="{self.material}"><color rgba="{_v(self.colour)}"/></material>'
+        parts.extend(f"<visual>{shape.urdf()}{material}</visual>" for shape in self.visuals)
         parts.extend(f"<collision>{shape.urdf()}</collision>" for shape in self.collisions)
         parts.append("</link>")
         return "".join(parts)
@@ -288,7 +292,7 @@ def _uniform_urdf(colour: tuple[float, float, float, float]) -> str:
     parts = []
     for name, shape in _uniform_patches():
         # The link's frame is the torso's: the patch's offset lives in its shape, like every other link's.
-        link = LinkSpec(name, UNIFORM_PATCH_MASS, (shape,), colour=colour)
+        link = LinkSpec(name, UNIFORM_PATCH_MASS, (shape,), colour=colour, material="uniform")
         parts.append(
             f'<joint name="{name}" type="fixed"><parent link="torso"/><child link="{name}"/>'
             f'<origin xyz="0 0 0" rpy="0 0 0"/></joint>{link.urdf()}'

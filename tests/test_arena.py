@@ -167,23 +167,25 @@ def test_a_robot_pushes_the_ball() -> None:
 
 @pytest.mark.parametrize(("colour", "label"), [("red", Label.ROBOT_RED), ("blue", Label.ROBOT_BLUE)])
 def test_a_robot_in_front_of_a_camera_shows_its_uniform(colour: str, label: Label) -> None:
+    """Red pixels (high V) or blue ones (high U) where the labels say the uniform is, darker than the ball."""
     watcher, shown = (BLUE1, RED1) if colour == "red" else (RED1, BLUE1)
     with Arena(ArenaConfig(red=1, blue=1, seed=1)) as arena:
-        arena.place_ball(0.0, 1.5)
+        arena.place_ball(0.7, -0.25)
         arena.place_robot(watcher, 0.0, 0.0, 0.0)
-        arena.place_robot(shown, 0.55, 0.0, math.pi / 2)  # side on, 0.55 m ahead
+        arena.place_robot(shown, 0.55, 0.05, math.pi / 2)  # side on, 0.55 m ahead
         arena.advance()
         image, labels = arena.sense(watcher).image, arena.labels(watcher)
     assert image is not None and labels is not None
-    patch = labels == label
-    assert patch.sum() > 200, f"{colour} patches seen on {patch.sum()} pixels"
+    patch, ball = labels == label, labels == Label.BALL
+    assert patch.sum() > 200 and ball.sum() > 200, (patch.sum(), ball.sum())
     other = Label.ROBOT_BLUE if label == Label.ROBOT_RED else Label.ROBOT_RED
     assert not (labels == other).any()
-    u, v = image[..., 1][patch].astype(float), image[..., 2][patch].astype(float)
+    y, u, v = (np.median(image[..., c][patch]) for c in range(3))
     if colour == "red":
-        assert np.median(v) > 170 and np.median(u) < 128, (np.median(u), np.median(v))
+        assert v > 170 and u < 128, (y, u, v)
     else:
-        assert np.median(u) > 160 and np.median(v) < 128, (np.median(u), np.median(v))
+        assert u > 155 and v < 128, (y, u, v)
+    assert y < np.median(image[..., 0][ball]) - 25, "the uniform is darker than the ball"
 
 
 # --- time, determinism, holds ------------------------------------------------------------------------------
