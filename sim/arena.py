@@ -34,24 +34,21 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from protocol import field, random_streams
 from protocol import robot as spec
 from protocol.messages import JointTargets, LinePercepts, Percepts, Pose2D, RobotTruth, SensorFrame, WorldTruth
-from sim.body import frame_step
 from sim.camera import Camera
 from sim.config import SimConfig, SimConfigError
 from sim.falls import down
 from sim.labels import UNIFORM_LABELS, Label
+from sim.lockstep import LockstepWorld
 from sim.percept_model import SimulatedPercepts
 from sim.robot import Robot
-from sim.robot_driver import RobotDriver, run_physics
-from sim.world import build_world, configure_physics
+from sim.robot_driver import RobotDriver
+from sim.world import build_world
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -233,7 +230,7 @@ def _check_position(key: str, value: object) -> None:
 # --- the arena ---------------------------------------------------------------------------------------------------
 
 
-class Arena:
+class Arena(LockstepWorld):
     """Many robots in one PyBullet world, in lockstep simulated time (see the module docstring)."""
 
     def __init__(self, config: ArenaConfig | None = None) -> None:
@@ -244,10 +241,8 @@ class Arena:
             if cfg.placement is None
             else load_placement(cfg.placement, self.robots)
         )
-        self.client = BulletClient(pybullet.DIRECT)
-        self._closed = False
+        super().__init__(cfg.physics_hz, cfg.solver_iterations)
         try:
-            configure_physics(self.client, cfg.physics_hz, cfg.solver_iterations)
             self.world = build_world(self.client)
             self._drivers: dict[RobotId, RobotDriver] = {}
             self._models: dict[RobotId, SimulatedPercepts] = {}
@@ -257,12 +252,7 @@ class Arena:
         except BaseException:
             self.close()
             raise
-        self._driver_list = tuple(self._drivers.values())
-        self._hz = cfg.physics_hz
-        self._steps_per_motion = round(cfg.physics_hz * spec.MOTION_FRAME)
-        self._step = 0  # physics steps done
-        self._frame = 0  # number of the next camera frame
-        self._stepper = self.client.stepSimulation
+        self.start_clock(tuple(self._drivers.values()))
         for rid, pose in placement.robots.items():
             self.place_robot(rid, *pose)
         self.place_ball(*placement.ball)
@@ -282,22 +272,10 @@ class Arena:
 
     # --- time -------------------------------------------------------------------------------------------------
 
-    @property
-    def time(self) -> float:
-        """s, simulated time now."""
-        return self._step / self._hz
-
-    @property
-    def frame(self) -> int:
-        """Number of the next camera frame `advance()` reaches."""
-        return self._frame
-
     def advance(self) -> None:
         """Run the physics to the next camera frame (k/30 s); every robot executes its own queue, held ones hold."""
         self._check_open()
-        until = frame_step(self._frame, self._hz)
-        self._step = run_physics(self._stepper, self._driver_list, self._step, until, self._steps_per_motion)
-        self._frame += 1
+        self.clock.advance()
 
     # --- one robot --------------------------------------------------------------------------------------------
 
@@ -309,7 +287,7 @@ class Arena:
     def sense(self, robot: RobotId) -> SensorFrame:
         """What `robot` senses at the frame just reached (its image rendered if config.camera)."""
         driver = self._driver(robot)
-        return driver.sense(self._step, self._reached())
+        return driver.sense(self.clock.step, self._reached())
 
     def labels(self, robot: RobotId) -> np.ndarray | None:
         """The label image (uint8, sim.labels.Label values) of `robot`'s last sensed frame; None before, or without
@@ -367,7 +345,7 @@ class Arena:
             pose, height, roll, pitch = self._pose(driver)
             robots.append(RobotTruth(rid.colour, rid.number, pose, height, roll, pitch, down(height, roll, pitch)))
         ball, ball_velocity = self.world.ball_state()
-        return WorldTruth(self.time, self._frame - 1, tuple(robots), ball, ball_velocity)
+        return WorldTruth(self.time, self.clock.frame - 1, tuple(robots), ball, ball_velocity)
 
     def _pose(self, driver: RobotDriver) -> tuple[Pose2D, float, float, float]:
         """A robot's pose (field frame), body height (m), roll and pitch (rad)."""
@@ -375,21 +353,7 @@ class Arena:
         roll, pitch, yaw = self.client.getEulerFromQuaternion(quat)
         return Pose2D(float(pos[0]), float(pos[1]), float(yaw)), float(pos[2]), float(roll), float(pitch)
 
-    # --- life -------------------------------------------------------------------------------------------------
-
-    def close(self) -> None:
-        """Disconnect from PyBullet; the arena can no longer be used."""
-        if not self._closed:
-            self._closed = True
-            self.client.disconnect()
-
-    def __enter__(self) -> Arena:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
+    # --- internals ---------------------------------------------------------------------------------------------
 
     def _driver(self, robot: RobotId) -> RobotDriver:
         self._check_open()
@@ -401,10 +365,6 @@ class Arena:
 
     def _reached(self) -> int:
         """The camera frame just reached; a RuntimeError before the first advance()."""
-        if self._frame == 0:
+        if self.clock.frame == 0:
             raise RuntimeError("Arena: no camera frame reached yet: call advance() first")
-        return self._frame - 1
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("Arena is closed")
+        return self.clock.frame - 1

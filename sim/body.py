@@ -11,32 +11,21 @@ sim.robot_driver.RobotDriver, the same one each robot of a many-robot world (sim
 
 from __future__ import annotations
 
-from types import TracebackType
-
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from protocol import random_streams
-from protocol import robot as spec
 from protocol.messages import GroundTruth, JointTargets, Pose2D, SensorFrame
 from sim.camera import Camera
 from sim.config import SimConfig
 from sim.labels import Label
+from sim.lockstep import LockstepWorld
 from sim.referee import Referee
 from sim.robot import Robot
-from sim.robot_driver import RobotDriver, run_physics
-from sim.world import build_world, configure_physics
-
-CAMERA_FPS = round(spec.CAMERA_FPS)  # frames per second, an integer for exact frame times
+from sim.robot_driver import RobotDriver
+from sim.world import build_world
 
 
-def frame_step(frame: int, physics_hz: int) -> int:
-    """The physics step camera frame `frame` is taken at: the first at or after frame / 30 s (exact integers)."""
-    return -(-frame * physics_hz // CAMERA_FPS)
-
-
-class SimBody:
+class SimBody(LockstepWorld):
     """A simulated ERS-7-like robot on the field; implements player.body.Body structurally.
 
     Extras for tests, training and monitors: `labels` (the last ground-truth label image, see
@@ -51,8 +40,7 @@ class SimBody:
         # the images it gave.
         rng_camera = random_streams.stream(cfg.seed, random_streams.CAMERA)
         rng_accel = random_streams.stream(cfg.seed, random_streams.ACCELEROMETER)
-        self.client = BulletClient(pybullet.DIRECT)
-        configure_physics(self.client, cfg.physics_hz, cfg.solver_iterations)
+        super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self.world = build_world(self.client)
         self.robot = Robot(self.client, cfg.physics_hz)
         self.world.labels.add(self.robot.body, Label.ROBOT)
@@ -60,13 +48,7 @@ class SimBody:
             Camera(self.client, self.world.labels, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
         )
         self._driver = RobotDriver(self.robot, self.camera, rng_accel, cfg.accel_noise, cfg.physics_hz)
-        self._drivers = (self._driver,)
-        self._hz = cfg.physics_hz
-        self._steps_per_motion = round(cfg.physics_hz * spec.MOTION_FRAME)
-        self._step = 0  # physics steps done
-        self._frame = 0  # number of the next camera frame
-        self._closed = False
-        self._stepper = self.client.stepSimulation
+        self.start_clock((self._driver,))
         #: Watches the ball once per camera frame, before the robot senses it; None: nobody does.
         self.referee: Referee | None = None
         self.place_robot(*cfg.start_pose)
@@ -77,13 +59,10 @@ class SimBody:
     def read(self) -> SensorFrame:
         """Advance to the next camera frame (k/30 s) executing queued targets; return what the robot senses."""
         self._check_open()
-        until = frame_step(self._frame, self._hz)
-        self._step = run_physics(self._stepper, self._drivers, self._step, until, self._steps_per_motion)
+        frame = self.clock.advance()
         if self.referee is not None:  # before sensing: the frame shows the ball where the referee put it
             self._follow_referee(self.referee)
-        frame = self._driver.sense(self._step, self._frame)
-        self._frame += 1
-        return frame
+        return self._driver.sense(self.clock.step, frame)
 
     def write(self, targets: JointTargets) -> None:
         """Queue joint targets (rad, frames x 18, JOINTS order), one row per motion frame; clamped to the ranges.
@@ -109,23 +88,7 @@ class SimBody:
             ball_velocity=ball_velocity,
         )
 
-    def close(self) -> None:
-        """Disconnect from PyBullet; the body can no longer be used."""
-        if not self._closed:
-            self._closed = True
-            self.client.disconnect()
-
     # --- extras ---------------------------------------------------------------------------
-
-    @property
-    def time(self) -> float:
-        """s, simulated time now."""
-        return self._step / self._hz
-
-    @property
-    def frame(self) -> int:
-        """Number of the next camera frame `read()` returns."""
-        return self._frame
 
     @property
     def pending(self) -> int:
@@ -150,21 +113,9 @@ class SimBody:
         self._check_open()
         self.world.place_ball(x, y, vx, vy)
 
-    def __enter__(self) -> SimBody:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
-
     def _follow_referee(self, referee: Referee) -> None:
         """Ask `referee` for its decision on the ball now and carry it out; the robot is left alone."""
         (x, y, _), _ = self.world.ball_state()
         placement = referee.decide(self.time, x, y)
         if placement is not None:
             self.place_ball(placement.x, placement.y)
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("SimBody is closed")

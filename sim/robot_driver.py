@@ -2,14 +2,13 @@
 
 Per robot: the queue of joint targets (one row per 8 ms motion frame, protocol.robot.MOTION_FRAME), the target
 held when the queue runs dry (or no target at all: limp), the accelerometer and its noise, and the head camera.
-The physics steps belong to the world and are shared: `run_physics` steps a client and starts each driver's
-motion frame every 8 ms, so that one robot alone steps exactly as it did before there were many.
+The physics steps belong to the world and are shared: sim.lockstep.Lockstep steps a client and starts each
+driver's motion frame every 8 ms, so that one robot alone steps exactly as it did before there were many.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -30,7 +29,7 @@ def stand_row() -> tuple[float, ...]:
 
 
 class RobotDriver:
-    """One robot's targets, motion frames and senses; the world around it steps the physics (`run_physics`)."""
+    """One robot's targets, motion frames and senses; the world around it steps the physics (Lockstep)."""
 
     def __init__(
         self,
@@ -131,21 +130,3 @@ class RobotDriver:
             accel=accel.astype(np.float32),
         )
         return self._sensed
-
-
-def run_physics(
-    step_simulation: Callable[[], object],
-    drivers: Sequence[RobotDriver],
-    step: int,
-    until: int,
-    steps_per_motion: int,
-) -> int:
-    """Step the world from physics step `step` to `until`, each driver starting a motion frame every
-    `steps_per_motion` steps (8 ms); returns `until` (or `step` if already there)."""
-    while step < until:
-        if step % steps_per_motion == 0:
-            for driver in drivers:
-                driver.motion_frame()
-        step_simulation()
-        step += 1
-    return step
