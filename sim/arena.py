@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,10 +44,10 @@ from protocol.messages import JointTargets, LinePercepts, Percepts, Pose2D, Robo
 from sim.camera import Camera
 from sim.config import SimConfig, SimConfigError
 from sim.falls import down
-from sim.labels import UNIFORM_LABELS, Label
 from sim.lockstep import LockstepWorld
 from sim.percept_model import SimulatedPercepts
-from sim.robot import Robot
+from sim.render_pool import RenderPool, camera_pose, world_state
+from sim.robot import add_robot
 from sim.robot_driver import RobotDriver
 from sim.world import build_world
 
@@ -59,6 +60,7 @@ COLOURS = ("red", "blue")  # the uniforms, in the order robots are built
 TEAM_SIZE = 4  # robots a team at most (RULES-2006.md), numbers 1..4
 #: The goal each colour defends (RULES-2006.md: red defends the yellow goal).
 DEFENDS: dict[str, str] = {"red": field.YELLOW, "blue": field.SKYBLUE}
+MAX_RENDER_WORKERS = 16  # processes
 MAX_BALL_SPEED = 10.0  # m/s, the fastest ball place_ball takes (a hard kick is about 2 m/s)
 _PAN = spec.JOINT_INDEX["head_pan"]
 
@@ -109,12 +111,16 @@ class ArenaConfig:
     distortion: float = 1.0  # strength of the radial colour distortion
     noise_sigma: float = 2.0  # image levels, per-pixel sensor noise
     accel_noise: float = 0.05  # m/s^2, accelerometer noise
+    render_workers: int = 0  # processes rendering cameras besides this one (sim/render_pool.py); 0: all here
 
     def __post_init__(self) -> None:
         for name in ("red", "blue"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= TEAM_SIZE:
                 raise ArenaConfigError(name, f"must be an int in 0..{TEAM_SIZE}, got {value!r}")
+        value = self.render_workers
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_RENDER_WORKERS:
+            raise ArenaConfigError("render_workers", f"must be an int in 0..{MAX_RENDER_WORKERS}, got {value!r}")
         if self.kick_off not in COLOURS:
             raise ArenaConfigError("kick_off", f"must be one of {COLOURS}, got {self.kick_off!r}")
         if self.placement is not None and not isinstance(self.placement, Path):
@@ -242,6 +248,7 @@ class Arena(LockstepWorld):
             else load_placement(cfg.placement, self.robots)
         )
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
+        self._pool: RenderPool | None = None
         try:
             self.world = build_world(self.client)
             self._drivers: dict[RobotId, RobotDriver] = {}
@@ -249,6 +256,11 @@ class Arena(LockstepWorld):
             for rid in self.robots:
                 self._drivers[rid] = self._build_robot(rid)
                 self._models[rid] = SimulatedPercepts(seed=cfg.seed, robot=rid.index)
+            self._pool = (
+                RenderPool([rid.colour for rid in self.robots], cfg.physics_hz, cfg.render_workers)
+                if cfg.camera and cfg.render_workers
+                else None
+            )
         except BaseException:
             self.close()
             raise
@@ -259,10 +271,7 @@ class Arena(LockstepWorld):
 
     def _build_robot(self, rid: RobotId) -> RobotDriver:
         cfg, labels = self.config, self.world.labels
-        robot = Robot(self.client, cfg.physics_hz, uniform=rid.colour)
-        labels.add(robot.body, Label.ROBOT)
-        for link in robot.uniform_links:
-            labels.add(robot.body, UNIFORM_LABELS[rid.colour], link)
+        robot = add_robot(self.world, cfg.physics_hz, rid.colour)
         camera = None
         if cfg.camera:
             rng = random_streams.robot_stream(cfg.seed, random_streams.CAMERA, rid.index)
@@ -285,9 +294,27 @@ class Arena(LockstepWorld):
         self._driver(robot).write(targets)
 
     def sense(self, robot: RobotId) -> SensorFrame:
-        """What `robot` senses at the frame just reached (its image rendered if config.camera)."""
+        """What `robot` senses at the frame just reached (its image rendered if config.camera; with render
+        workers, a robot not rendered by `render()` yet has its camera drawn here)."""
         driver = self._driver(robot)
         return driver.sense(self.clock.step, self._reached())
+
+    def render(self, robots: Sequence[RobotId] | None = None) -> None:
+        """Render the cameras of `robots` (default: all) for the frame just reached, at once: shared among the
+        render workers and this process when there are workers; `sense()` then returns them."""
+        frame = self._reached()
+        drivers = [self._driver(rid) for rid in (self.robots if robots is None else robots)]
+        todo = [d for d in dict.fromkeys(drivers) if not d.sensed(frame)]
+        if self._pool is None or len(todo) < 2:
+            for driver in todo:
+                driver.sense(self.clock.step, frame)
+            return
+        state = world_state(self.world, [d.robot for d in self._drivers.values()])
+        local = todo[0].camera
+        assert local is not None  # a pool only with cameras
+        views = self._pool.render(state, [camera_pose(d.robot) for d in todo], local)
+        for driver, view in zip(todo, views):
+            driver.sense(self.clock.step, frame, view)
 
     def labels(self, robot: RobotId) -> np.ndarray | None:
         """The label image (uint8, sim.labels.Label values) of `robot`'s last sensed frame; None before, or without
@@ -352,6 +379,13 @@ class Arena(LockstepWorld):
         pos, quat = self.client.getBasePositionAndOrientation(driver.robot.body)
         roll, pitch, yaw = self.client.getEulerFromQuaternion(quat)
         return Pose2D(float(pos[0]), float(pos[1]), float(yaw)), float(pos[2]), float(roll), float(pitch)
+
+    def close(self) -> None:
+        """Stop the render workers and disconnect from PyBullet; the arena can no longer be used."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+        super().close()
 
     # --- internals ---------------------------------------------------------------------------------------------
 

@@ -17,10 +17,9 @@ from protocol import random_streams
 from protocol.messages import GroundTruth, JointTargets, Pose2D, SensorFrame
 from sim.camera import Camera
 from sim.config import SimConfig
-from sim.labels import Label
 from sim.lockstep import LockstepWorld
 from sim.referee import Referee
-from sim.robot import Robot
+from sim.robot import add_robot
 from sim.robot_driver import RobotDriver
 from sim.world import build_world
 
@@ -42,8 +41,7 @@ class SimBody(LockstepWorld):
         rng_accel = random_streams.stream(cfg.seed, random_streams.ACCELEROMETER)
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self.world = build_world(self.client)
-        self.robot = Robot(self.client, cfg.physics_hz)
-        self.world.labels.add(self.robot.body, Label.ROBOT)
+        self.robot = add_robot(self.world, cfg.physics_hz)
         self.camera = (
             Camera(self.client, self.world.labels, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
         )

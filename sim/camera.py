@@ -124,6 +124,13 @@ class Camera:
 
     def render(self, eye: np.ndarray, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """YUV image (uint8, H x W x 3) and labels (uint8, H x W) of the camera at `eye`, `rotation` (world)."""
+        yuv, labels = self.clean(eye, rotation)
+        return self.sensor(yuv), labels
+
+    def clean(self, eye: np.ndarray, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The clean YUV image (before `sensor`: no distortion, no noise) and the labels, as `render`'s.
+
+        A render worker (sim.render_pool) draws this; the camera of the robot in the world adds its sensor."""
         _, _, rgba, _, seg = self.client.getCameraImage(
             self.width,
             self.height,
@@ -140,7 +147,7 @@ class Camera:
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)
         seg = np.asarray(seg, dtype=np.int32).reshape(self.height, self.width)
         _drawn_rgb(rgba, seg, self._background, self._rgb)
-        return self.sensor(rgb_to_yuv(self._rgb)), self._labels.convert(seg)
+        return rgb_to_yuv(self._rgb), self._labels.convert(seg)
 
     def sensor(self, yuv: np.ndarray) -> np.ndarray:
         """The clean YUV image as the sensor delivers it: radial distortion, then noise, rounded to uint8."""

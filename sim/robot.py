@@ -23,7 +23,8 @@ from pybullet_utils.bullet_client import BulletClient
 
 from protocol import robot as spec
 from protocol.posture import SHOULDER_Z, stand_body_pose
-from sim.world import GRAVITY
+from sim.labels import UNIFORM_LABELS, Label
+from sim.world import GRAVITY, World
 
 # --- our choices, where protocol.robot and SPECS.md say nothing ------------------
 SHOULDER_MASS = 0.01  # kg, the small link between rotator and abductor (taken from the upper leg)
@@ -417,6 +418,15 @@ class Robot:
     def _rotation(self, quaternion: tuple[float, ...]) -> np.ndarray:
         """3 x 3 rotation matrix (link to world) of a PyBullet quaternion (x, y, z, w)."""
         return np.array(self._matrix(quaternion), dtype=np.float64).reshape(3, 3)
+
+
+def add_robot(world: World, physics_hz: int, uniform: str | None = None) -> Robot:
+    """A robot (in `uniform`, or none) added to `world`'s client, labelled: ROBOT, its patches their colour's."""
+    robot = Robot(world.client, physics_hz, uniform)
+    world.labels.add(robot.body, Label.ROBOT)
+    for link in robot.uniform_links:
+        world.labels.add(robot.body, UNIFORM_LABELS[uniform], link)  # type: ignore[index]  # links: a uniform
+    return robot
 
 
 class Accelerometer:

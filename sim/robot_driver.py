@@ -106,8 +106,13 @@ class RobotDriver:
         self.robot.reset(x, y, theta, self._target, roll)
         self._accel.reset(np.zeros(3))
 
-    def sense(self, step: int, frame: int) -> SensorFrame:
-        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera).
+    def sensed(self, frame: int) -> bool:
+        """Whether the robot has sensed camera frame `frame` already."""
+        return self._sensed is not None and self._sensed.frame == frame
+
+    def sense(self, step: int, frame: int, view: tuple[np.ndarray, np.ndarray] | None = None) -> SensorFrame:
+        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera;
+        `view`: the clean image and labels drawn elsewhere, sim.render_pool, to which only the sensor is added).
 
         Sensing again at the same frame returns the same SensorFrame (no second draw of noise)."""
         if self._sensed is not None and self._sensed.frame == frame:
@@ -120,7 +125,9 @@ class RobotDriver:
         if self._accel_noise > 0:
             accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
         image = None
-        if self.camera is not None:
+        if self.camera is not None and view is not None:
+            image, self.labels = self.camera.sensor(view[0]), view[1]
+        elif self.camera is not None:
             image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
         self._sensed = SensorFrame(
             time=step / self._hz,
