@@ -354,6 +354,11 @@ class Arena(LockstepWorld):
         joints; a later write() takes it back."""
         self._driver(robot).hold(mode)
 
+    @property
+    def render_pids(self) -> tuple[int, ...]:
+        """Process ids of the render workers (none without); for benches."""
+        return () if self._pool is None else self._pool.pids
+
     def body_id(self, robot: RobotId) -> int:
         """`robot`'s PyBullet body id in `client` (for tests and benches that look at contacts)."""
         return self._driver(robot).robot.body

@@ -143,6 +143,11 @@ class RenderPool:
         """Worker processes in the pool."""
         return len(self._processes)
 
+    @property
+    def pids(self) -> tuple[int, ...]:
+        """The workers' process ids (for benches that read their CPU time)."""
+        return tuple(p.pid for p in self._processes if p.pid is not None)
+
     def render(
         self,
         state: np.ndarray,
@@ -150,12 +155,12 @@ class RenderPool:
         local: Camera,
     ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Clean images and labels (Camera.clean) of cameras at `poses` (camera_pose) in the world at `state`
-        (world_state), in that order: one share a worker, the first share drawn here with `local` meanwhile."""
+        (world_state), in that order: one share a worker, the last share drawn here with `local` meanwhile."""
         shares = self.workers + 1
-        mine = list(range(0, len(poses), shares))
-        asked: list[tuple[int, list[int]]] = []
+        mine = list(range(self.workers, len(poses), shares))  # the last share, the smallest if they differ: this
+        asked: list[tuple[int, list[int]]] = []  # process has the physics and the sensors to do too
         for k, conn in enumerate(self._connections):
-            ones = list(range(k + 1, len(poses), shares))
+            ones = list(range(k, len(poses), shares))
             if ones:
                 try:
                     conn.send_bytes(np.concatenate([state, *(poses[i] for i in ones)]).tobytes())
