@@ -363,6 +363,10 @@ class Arena(LockstepWorld):
         """`robot`'s PyBullet body id in `client` (for tests and benches that look at contacts)."""
         return self._driver(robot).robot.body
 
+    def refused(self, robot: RobotId) -> int:
+        """Writes refused for `robot` so far (bad shape, non-finite target, queue full)."""
+        return self._driver(robot).refused
+
     def pending(self, robot: RobotId) -> int:
         """Motion frames queued for `robot` and not yet executed."""
         return self._driver(robot).pending

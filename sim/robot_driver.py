@@ -21,6 +21,7 @@ from sim.robot import Accelerometer, Robot
 _LOWER = np.array([j.lower for j in spec.JOINTS])  # rad
 _UPPER = np.array([j.upper for j in spec.JOINTS])  # rad
 HOLD_MODES = ("stand", "limp")  # what a robot without a player does (RobotDriver.hold)
+MAX_QUEUED = 1250  # motion frames (10 s) a robot's queue may hold: a write beyond it is refused, not queued
 
 
 def stand_row() -> tuple[float, ...]:
@@ -52,6 +53,7 @@ class RobotDriver:
         self._accel_noise = accel_noise
         self._last_read_step = 0
         self._sensed: SensorFrame | None = None
+        self.refused = 0  # writes refused (bad shape, non-finite, queue full)
 
     @property
     def pending(self) -> int:
@@ -66,15 +68,22 @@ class RobotDriver:
     def write(self, targets: JointTargets) -> None:
         """Queue joint targets (rad, frames x 18, JOINTS order), one row per motion frame; clamped to the ranges.
 
-        Rows run in the order written, after those already queued; `targets.time` is not used. A bad shape or a
-        non-finite target is refused with a ValueError naming the field, and nothing is queued.
+        Rows run in the order written, after those already queued; `targets.time` is not used. A bad shape, a
+        non-finite target or more rows than the queue may hold (MAX_QUEUED) is refused with a ValueError naming
+        the field, nothing is queued, and `refused` counts it.
         """
         rows = np.asarray(targets.positions, dtype=np.float64)
         if rows.ndim != 2 or rows.shape[1] != spec.NUM_JOINTS:
-            raise ValueError(f"JointTargets.positions: expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
+            self._refuse(f"expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
+        if len(self._queue) + len(rows) > MAX_QUEUED:
+            self._refuse(f"{len(rows)} rows on {len(self._queue)} queued: more than {MAX_QUEUED} motion frames")
         if not np.all(np.isfinite(rows)):
-            raise ValueError("JointTargets.positions: every target must be finite")
+            self._refuse("every target must be finite")
         self._queue.extend(map(tuple, np.clip(rows, _LOWER, _UPPER).tolist()))
+
+    def _refuse(self, why: str) -> None:
+        self.refused += 1
+        raise ValueError(f"JointTargets.positions: {why}")
 
     def motion_frame(self) -> None:
         """Start an 8 ms motion frame: the next queued target, or the one held (nothing while limp and idle)."""

@@ -17,6 +17,7 @@ from protocol.messages import HeadRequest, JointTargets, MotionRequest, WorldTru
 from protocol.posture import stand_body_pose, stand_pose
 from sim.arena import Arena, ArenaConfig, ArenaConfigError, PlacementError, RobotId
 from sim.labels import Label
+from sim.robot_driver import MAX_QUEUED
 from station.player_controllers import STAND, MotionController
 
 RED1, RED2, BLUE1, BLUE2 = RobotId("red", 1), RobotId("red", 2), RobotId("blue", 1), RobotId("blue", 2)
@@ -261,7 +262,17 @@ def test_bad_writes_are_refused_naming_the_field(positions: np.ndarray) -> None:
     with Arena(ArenaConfig(red=1, blue=0, camera=False)) as arena:
         with pytest.raises(ValueError, match=r"JointTargets\.positions"):
             arena.write(RED1, JointTargets(positions=positions))
-        assert arena.pending(RED1) == 0
+        assert arena.pending(RED1) == 0 and arena.refused(RED1) == 1
+
+
+def test_a_queue_is_bounded() -> None:
+    with Arena(ArenaConfig(red=1, blue=0, camera=False)) as arena:
+        rows = JointTargets(positions=np.tile(stand_pose(), (MAX_QUEUED // 2, 1)))
+        arena.write(RED1, rows)
+        arena.write(RED1, rows)
+        with pytest.raises(ValueError, match=rf"JointTargets\.positions: .*more than {MAX_QUEUED} motion frames"):
+            arena.write(RED1, JointTargets(positions=np.tile(stand_pose(), (1, 1))))
+        assert arena.pending(RED1) == 2 * (MAX_QUEUED // 2) and arena.refused(RED1) == 1
 
 
 def test_bad_robots_and_placements_are_refused() -> None:
