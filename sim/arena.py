@@ -249,6 +249,7 @@ class Arena(LockstepWorld):
         )
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self._pool: RenderPool | None = None
+        self._asked: dict[RobotId, int] = {}  # the last frame each robot was sensed (or rendered by name) at
         try:
             self.world = build_world(self.client)
             self._drivers: dict[RobotId, RobotDriver] = {}
@@ -294,16 +295,29 @@ class Arena(LockstepWorld):
         self._driver(robot).write(targets)
 
     def sense(self, robot: RobotId) -> SensorFrame:
-        """What `robot` senses at the frame just reached (its image rendered if config.camera; with render
-        workers, a robot not rendered by `render()` yet has its camera drawn here)."""
+        """What `robot` senses at the frame just reached (its image rendered if config.camera).
+
+        With render workers, the first robot sensed in a frame has its camera drawn at once with those of every
+        robot sensed in the frame before (the claimed ones, as a rule), shared among the workers: a caller that
+        senses its robots one by one gets the pool's speed without naming them (`render` names them)."""
         driver = self._driver(robot)
-        return driver.sense(self.clock.step, self._reached())
+        frame = self._reached()
+        if self._pool is not None and not driver.sensed(frame):
+            watched = [rid for rid in self.robots if self._asked.get(rid) == frame - 1]
+            self._render([*watched, robot], frame)
+        self._asked[robot] = frame
+        return driver.sense(self.clock.step, frame)
 
     def render(self, robots: Sequence[RobotId] | None = None) -> None:
         """Render the cameras of `robots` (default: all) for the frame just reached, at once: shared among the
         render workers and this process when there are workers; `sense()` then returns them."""
         frame = self._reached()
-        drivers = [self._driver(rid) for rid in (self.robots if robots is None else robots)]
+        chosen = self.robots if robots is None else tuple(robots)
+        self._render(chosen, frame)
+        self._asked.update(dict.fromkeys(chosen, frame))
+
+    def _render(self, robots: Sequence[RobotId], frame: int) -> None:
+        drivers = [self._driver(rid) for rid in robots]
         todo = [d for d in dict.fromkeys(drivers) if not d.sensed(frame)]
         if self._pool is None or len(todo) < 2:
             for driver in todo:

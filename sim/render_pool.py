@@ -120,6 +120,7 @@ class RenderPool:
         context = multiprocessing.get_context("spawn")  # not fork: the parent holds a PyBullet client
         self._connections: list[Connection] = []
         self._processes: list[multiprocessing.process.BaseProcess] = []
+        self.rendered = 0  # cameras the workers have rendered
         try:
             for k in range(workers):
                 ours, theirs = context.Pipe()
@@ -175,6 +176,7 @@ class RenderPool:
         for k, ones in asked:
             for i in ones:
                 views[i] = _view(self._receive(k, FRAME_TIMEOUT), k)
+                self.rendered += 1
         return views  # type: ignore[return-value]  # every slot was filled
 
     def _receive(self, k: int, timeout: float) -> bytes:

@@ -17,8 +17,9 @@ from sim.render_pool import RenderPoolError
 RED1, RED2, BLUE1 = RobotId("red", 1), RobotId("red", 2), RobotId("blue", 1)
 
 
-def frames(workers: int, count: int = 3) -> list[list[tuple[np.ndarray, np.ndarray]]]:
-    """Images and labels of three robots facing each other, `count` frames, the head panning."""
+def frames(workers: int, count: int = 3, named: bool = True) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Images and labels of three robots facing each other, `count` frames, the head panning; `named`: the
+    cameras rendered with render(), else by sensing the robots one by one."""
     config = ArenaConfig(red=2, blue=1, seed=5, render_workers=workers)
     out = []
     with Arena(config) as arena:
@@ -32,13 +33,21 @@ def frames(workers: int, count: int = 3) -> list[list[tuple[np.ndarray, np.ndarr
             for rid in arena.robots:
                 arena.write(rid, JointTargets(positions=np.tile(pose, (5, 1))))
             arena.advance()
-            arena.render()
+            if named:
+                arena.render()
             out.append([(arena.sense(rid).image, arena.labels(rid)) for rid in arena.robots])
+        if workers:
+            assert arena._pool is not None
+            in_workers = arena._pool.rendered
+            assert in_workers == (count if named else count - 1) * 2, "the worker drew 2 of the 3 cameras a frame"
     return out
 
 
-def test_cameras_rendered_in_a_worker_give_the_images_rendered_in_process() -> None:
-    here, pooled = frames(0), frames(1)
+@pytest.mark.parametrize("named", [True, False])
+def test_cameras_rendered_in_a_worker_give_the_images_rendered_in_process(named: bool) -> None:
+    """Byte for byte, whether the cameras are named (render) or the robots sensed one by one (the pool then
+    renders, from the second frame, every robot sensed in the frame before)."""
+    here, pooled = frames(0), frames(1, named=named)
     for frame_here, frame_pooled in zip(here, pooled):
         for (image, labels), (image_pooled, labels_pooled) in zip(frame_here, frame_pooled):
             assert image is not None and labels is not None and labels_pooled is not None
