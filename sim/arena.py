@@ -2,19 +2,28 @@
 
 The world of a match (DESIGN.md, "A match"; issue 14). Robots are named by uniform colour and player number
 (RobotId); each has its own sim.robot_driver.RobotDriver (the same per-robot part SimBody has: queue of joint
-targets, held target, accelerometer, camera), its own random streams (protocol.random_streams.robot_stream) and
-its own sensor model (sim.percept_model). Robots collide with each other and with the ball. The world knows
-physics, not rules: the referee acts on it from outside (place_robot, place_ball, hold).
+targets, held target, accelerometer, camera) and its own sensor model (sim.percept_model), and wears its team's
+uniform (red or blue patches on the torso's top and sides, labelled ROBOT_RED / ROBOT_BLUE in the label image).
+The world knows physics, not rules: the referee acts on it from outside (place_robot, place_ball, hold).
 
 Time is lockstep: `advance()` runs the physics to the next camera frame (k/30 s), every robot executing its own
 queue on the shared 8 ms motion-frame schedule; `sense(robot)` and `percepts(robot)` are then what that robot
-senses at the frame just reached, and `truth()` is every robot's and the ball's truth (WorldTruth).
+senses at the frame just reached, and `truth()` is every robot's and the ball's truth (WorldTruth). A frame
+of a server: advance(); for each claimed robot sense() (and percepts() for `--percepts model`); write() each
+answer. With `render_workers` (sim/render_pool.py) the cameras are drawn in worker processes mirroring the
+world, byte for byte the images drawn here; `render(robots)` names the cameras of a frame, and without it the
+first sense() of a frame draws those of every robot sensed in the frame before. The same seed and the same
+writes give the same truth, byte for byte; the seed enters only where noise does (images, accelerometer,
+the sensor model), each robot with streams of its own (protocol.random_streams.robot_stream).
+
+Robots collide with each other by their torso boxes, head spheres and paw spheres (sim/robot.py: the legs'
+boxes are visual only, as for SimBody's robot, whose physics must not change); a robot's uniform is visual.
 
 Start positions: the rules' kick-off set-up (RULES-2006.md, protocol.field.kickoff_position): red defends the
 yellow goal (at -x), blue the sky-blue goal, each team in its own half, the goalie (1) in its goal area, the
 kicking team's player 2 just behind the ball on the centre spot. Or a placement file, TOML:
 
-    kick_off = "blue"            # optional: the team kicking off in the default set-up ("red" or "blue")
+    kick_off = "blue"            # optional: the team kicking off in the default set-up (else ArenaConfig's)
     [red.1]                      # a robot, by colour and number; robots not listed keep the default set-up
     x = -2.4                     # m, field frame (the yellow goal at -x); on the carpet
     y = 0.0                      # m
@@ -170,8 +179,9 @@ def kickoff_placement(robots: tuple[RobotId, ...], kick_off: str = "red") -> Pla
     return Placement(poses, (0.0, 0.0))
 
 
-def load_placement(path: Path, robots: tuple[RobotId, ...]) -> Placement:
-    """A placement file (module docstring) for an arena of `robots`; robots it leaves out keep the kick-off set-up."""
+def load_placement(path: Path, robots: tuple[RobotId, ...], kick_off: str = "red") -> Placement:
+    """A placement file (module docstring) for an arena of `robots`; robots it leaves out keep the kick-off set-up
+    (`kick_off` kicking, unless the file names another team)."""
     try:
         doc = tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError) as error:
@@ -181,7 +191,7 @@ def load_placement(path: Path, robots: tuple[RobotId, ...]) -> Placement:
     unknown = sorted(set(doc) - {"kick_off", "ball", *COLOURS})
     if unknown:
         raise PlacementError(f"{path}: [{unknown[0]}]: unknown entry (known: kick_off, ball, red, blue)")
-    kick_off = doc.get("kick_off", "red")
+    kick_off = doc.get("kick_off", kick_off)
     if kick_off not in COLOURS:
         raise PlacementError(f"{path}: kick_off: must be one of {COLOURS}, got {kick_off!r}")
     default = kickoff_placement(robots, kick_off)
@@ -245,7 +255,7 @@ class Arena(LockstepWorld):
         placement = (
             kickoff_placement(self.robots, cfg.kick_off)
             if cfg.placement is None
-            else load_placement(cfg.placement, self.robots)
+            else load_placement(cfg.placement, self.robots, cfg.kick_off)
         )
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self._pool: RenderPool | None = None

@@ -10,7 +10,10 @@ sensor's distortion and noise are added by each robot's own Camera in the world,
 image does not depend on where it was drawn.
 
 Between the processes only bytes cross (multiprocessing pipes, send_bytes): the state as float64, the images as
-uint8. A worker that fails reports its traceback as the reply; the pool then raises RenderPoolError with it.
+uint8. A worker that fails reports its traceback as the reply; the pool then raises RenderPoolError with it (and
+is of no further use: close it). Workers are started with multiprocessing's "spawn" (the parent holds a PyBullet
+client, which a fork must not copy), so a script that starts a pool guards its main code with
+`if __name__ == "__main__":`, as entry points and `python -m` modules do.
 """
 
 from __future__ import annotations
