@@ -291,6 +291,15 @@ def test_bad_robots_and_placements_are_refused() -> None:
         arena.truth()
 
 
+def test_a_robot_laid_over_is_fallen_in_the_truth() -> None:
+    with Arena(ArenaConfig(red=2, blue=0, camera=False)) as arena:
+        arena.place_robot(RED2, 0.5, 0.5, 0.3, roll=math.pi / 2)
+        for _ in range(30):
+            arena.advance()
+        truth = arena.truth()
+    assert robot(truth, RED2).fallen and not robot(truth, RED1).fallen
+
+
 def test_stand_requests_keep_a_full_arena_up() -> None:
     with Arena(ArenaConfig(camera=False)) as arena:
         truths = drive(arena, {rid: STAND for rid in arena.robots}, 1.0)
