@@ -123,13 +123,10 @@ class ArenaConfig:
     render_workers: int = 0  # processes rendering cameras besides this one (sim/render_pool.py); 0: all here
 
     def __post_init__(self) -> None:
-        for name in ("red", "blue"):
+        for name, most in (("red", TEAM_SIZE), ("blue", TEAM_SIZE), ("render_workers", MAX_RENDER_WORKERS)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= TEAM_SIZE:
-                raise ArenaConfigError(name, f"must be an int in 0..{TEAM_SIZE}, got {value!r}")
-        value = self.render_workers
-        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_RENDER_WORKERS:
-            raise ArenaConfigError("render_workers", f"must be an int in 0..{MAX_RENDER_WORKERS}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= most:
+                raise ArenaConfigError(name, f"must be an int in 0..{most}, got {value!r}")
         if self.kick_off not in COLOURS:
             raise ArenaConfigError("kick_off", f"must be one of {COLOURS}, got {self.kick_off!r}")
         if self.placement is not None and not isinstance(self.placement, Path):
