@@ -1,7 +1,7 @@
 """cerberus-station: the web station for one player.
 
-    cerberus-station --player 127.0.0.1:54000 [--token T] [--host 127.0.0.1] [--port 8080] [--log-dir logs]
-    cerberus-station --replay logs/2026-12-12T10-00-00.mcap     (no player: straight into the replay)
+cerberus-station --player 127.0.0.1:54000 [--token T] [--host 127.0.0.1] [--port 8080] [--log-dir logs]
+cerberus-station --replay logs/2026-12-12T10-00-00.mcap     (no player: straight into the replay)
 """
 
 from __future__ import annotations
@@ -57,8 +57,13 @@ def main(argv: list[str] | None = None) -> int:
     with StopSignals() as signals:
         try:
             app = StationApp(
-                player_host, player_port, token=args.token, host=args.host, port=args.port,
-                replay=args.replay, log_directory=args.log_dir,
+                player_host,
+                player_port,
+                token=args.token,
+                host=args.host,
+                port=args.port,
+                replay=args.replay,
+                log_directory=args.log_dir,
             ).start()
         except LogError as exc:
             print(f"cerberus-station: --replay: {exc}", file=sys.stderr)

@@ -1,10 +1,10 @@
 """cerberus: one command for the common jobs. Sub-commands:
 
-    cerberus demo [--station-port 8080] [--seed N]    a simulated player and a station connected to it
-    cerberus colour-table train [--frames N] [--samples 20000] [--out FILE]    train a colour table in the simulator
-    cerberus log info FILE    a recorded log's channels, message counts, duration and size
-    cerberus train [INIT] [--out DIR] [--backend pool|serial|ray|robot]    train the walk (report Sec. 6.5)
-    cerberus fis FILE.fis X1 X2 ...    evaluate a fuzzy inference system once: name=value per output
+cerberus demo [--station-port 8080] [--seed N]    a simulated player and a station connected to it
+cerberus colour-table train [--frames N] [--samples 20000] [--out FILE]    train a colour table in the simulator
+cerberus log info FILE    a recorded log's channels, message counts, duration and size
+cerberus train [INIT] [--out DIR] [--backend pool|serial|ray|robot]    train the walk (report Sec. 6.5)
+cerberus fis FILE.fis X1 X2 ...    evaluate a fuzzy inference system once: name=value per output
 """
 
 from __future__ import annotations

@@ -325,8 +325,13 @@ class PlayerLink:
                 # One message that does not decode: say so, skip it, and read on.
                 self.malformed += 1
                 if worth_logging(self.malformed):
-                    log.warning("player %s:%d sent a malformed message (%d so far): %s", self.host, self.port,
-                                self.malformed, exc)
+                    log.warning(
+                        "player %s:%d sent a malformed message (%d so far): %s",
+                        self.host,
+                        self.port,
+                        self.malformed,
+                        exc,
+                    )
                 self._tell(conn, Error("malformed", str(exc)))
                 continue
             except TimeoutError:
@@ -351,8 +356,13 @@ class PlayerLink:
                 pending.result = msg
                 pending.done.set()
         elif isinstance(msg, Error):
-            log.warning("player %s:%d refused something: %s: %s", self.host, self.port, clip(msg.code, QUOTE_CHARS),
-                        clip(msg.text))
+            log.warning(
+                "player %s:%d refused something: %s: %s",
+                self.host,
+                self.port,
+                clip(msg.code, QUOTE_CHARS),
+                clip(msg.text),
+            )
         with self._lock:
             handlers = list(self._handlers.get(msg.TYPE, ()))
             envelope_handlers = list(self._envelope_handlers)

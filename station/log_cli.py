@@ -1,6 +1,6 @@
 """`cerberus log ...`: look at a recorded log from the command line.
 
-    cerberus log info FILE [--quick]    channels, message counts, duration, size, damage
+cerberus log info FILE [--quick]    channels, message counts, duration, size, damage
 """
 
 from __future__ import annotations

@@ -63,7 +63,11 @@ class LogTools:
     def add_replay(self, server: viser.ViserServer) -> ReplayPanel:
         """Open/play/step/seek a log, and record (live only)."""
         self.replay_panel = ReplayPanel(
-            server, self.replay, self.recorder, DEFAULT_DIRECTORY, on_open=self._opened,
+            server,
+            self.replay,
+            self.recorder,
+            DEFAULT_DIRECTORY,
+            on_open=self._opened,
             on_close=self._forget if self.command is not None else None,
         )
         return self.replay_panel

@@ -176,8 +176,10 @@ class VisionRerun:
         for key, value in overrides.items():
             section, _, field_name = key.partition(".")
             if section not in VISION_SECTIONS or not field_name:
-                raise ValueError(f"vision has no parameter {key!r}; it takes table, config and "
-                                 f"{', '.join(s + '.KEY' for s in VISION_SECTIONS)} (see vision.toml)")
+                raise ValueError(
+                    f"vision has no parameter {key!r}; it takes table, config and "
+                    f"{', '.join(s + '.KEY' for s in VISION_SECTIONS)} (see vision.toml)"
+                )
             part = getattr(config, section)
             if field_name not in {f.name for f in dataclasses.fields(part)}:
                 names = ", ".join(f.name for f in dataclasses.fields(part))
@@ -186,7 +188,10 @@ class VisionRerun:
         vision = Vision(table, config)
         with self._lock:
             self._table_path, self._config_path, self._overrides, self._vision = (
-                table_path, config_path, overrides, vision
+                table_path,
+                config_path,
+                overrides,
+                vision,
             )
 
     def reset(self) -> None:
@@ -202,8 +207,10 @@ class VisionRerun:
         out = tuple(m for m in (result.classified, result.regions, result.lines, result.percepts) if m is not None)
         preview = classified_rgb(result.classified.image) if result.classified is not None else None
         seen = ", ".join(f"{p.name} {p.distance:.2f} m" for p in result.percepts.objects) or "no objects"
-        summary = (f"{seen}; {len(result.lines.lines)} lines, {len(result.regions.area)} regions, "
-                   f"{sum(result.timings.values()):.1f} ms")
+        summary = (
+            f"{seen}; {len(result.lines.lines)} lines, {len(result.regions.area)} regions, "
+            f"{sum(result.timings.values()):.1f} ms"
+        )
         return OfflineResult(trigger.frame, trigger.time, preview, summary, out)
 
 
@@ -294,4 +301,3 @@ def make_module(name: str) -> OfflineModule:
     if factory is None:
         raise ValueError(f"no offline module {name!r}; modules: {', '.join(module_names())}")
     return factory()
-

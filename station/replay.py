@@ -237,8 +237,16 @@ class Replay:
                 except Exception:  # a damaged chunk: warned by the reader
                     number = -1
             return ReplayState(
-                str(reader.path), self._playing, self._speed, self._loop, self._time,
-                reader.start, reader.end, k, len(reader.frames), number,
+                str(reader.path),
+                self._playing,
+                self._speed,
+                self._loop,
+                self._time,
+                reader.start,
+                reader.end,
+                k,
+                len(reader.frames),
+                number,
             )
 
     # --- inside ----------------------------------------------------------------------------

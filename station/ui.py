@@ -74,6 +74,15 @@ DEFAULT_STREAMS: dict[str, float] = {
 }
 
 
+#: What a live page says until the player's first image and status: a player just started compiles its
+#: numba kernels for 10-15 s on a fresh machine (cached afterwards) before its loop runs.
+WAITING_IMAGE = "waiting for the player's first image (a player just started compiles its kernels: 10-15 s)"
+WAITING_STATUS = (
+    "waiting for the player's first status (sent once a second once its loop runs; a player just "
+    "started compiles its kernels first: 10-15 s)"
+)
+
+
 class StationUI:
     """The monitor page: connection, camera and head controls on the left; status and game, joints, and log
     in tabs on the right; the 3D field in the middle."""
@@ -89,8 +98,9 @@ class StationUI:
         server.gui.set_panel_label("Cerberus station")
         server.gui.main_panel.dock_left()
         server.gui.main_panel.set_width(340)
-        self.connection = ConnectionPanel(server, target)
-        self.camera = CameraPanel(server)
+        live = command is not None
+        self.connection = ConnectionPanel(server, target, replay_only=not live)
+        self.camera = CameraPanel(server, waiting=WAITING_IMAGE if live else "no image yet: open a log (Replay, below)")
         # Replay, recording, crash list, console, offline re-runs: fed through the page's own methods.
         self.tools = LogTools(self.handle, self.forget, self.panel_classes, target, command)
         with server.gui.add_folder("Replay"):
@@ -101,7 +111,7 @@ class StationUI:
         # Right: the player's insides, one tab each.
         details = server.gui.add_panel()
         with details.add_tab("Status", viser.Icon.HEART_RATE_MONITOR):
-            self.status = StatusPanel(server)
+            self.status = StatusPanel(server, WAITING_STATUS if live else "no status yet: open a log")
             self.game = GamePanel(server)
         with details.add_tab("Planner", viser.Icon.ROUTE):
             self.planner = PlannerPanel(server)  # role, action, the last halt's cause, history (Sec. 5.1)
@@ -137,7 +147,14 @@ class StationUI:
             realign.on_click(lambda _event: self.field.realign())
 
         self.panels: tuple[Panel, ...] = (
-            self.camera, self.status, self.game, self.joints, self.log, self.locomotion, self.calibration, self.field,
+            self.camera,
+            self.status,
+            self.game,
+            self.joints,
+            self.log,
+            self.locomotion,
+            self.calibration,
+            self.field,
         )
         self.panels += (self.training, self.localization)
         self.panels += (self.vision,)

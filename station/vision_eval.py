@@ -82,18 +82,18 @@ class Rendered:
     def beacon_in_full_view(self, beacon: field.Beacon) -> bool:
         """Both coloured bands inside the image and showing (the middle of each band is its label)."""
         z0 = field.BEACON_BASE_HEIGHT + field.BEACON_BAND_HEIGHT
-        corners = [
-            self.pixel(beacon.x, beacon.y, z)
-            for z in (z0, z0 + 2 * field.BEACON_BAND_HEIGHT)
-        ]
+        corners = [self.pixel(beacon.x, beacon.y, z) for z in (z0, z0 + 2 * field.BEACON_BAND_HEIGHT)]
         if not all(self.in_image(c) for c in corners):
             return False
         for k, colour in ((1, beacon.bands[1]), (2, beacon.bands[2])):
             middle = self.pixel(beacon.x, beacon.y, field.BEACON_BASE_HEIGHT + (k + 0.5) * field.BEACON_BAND_HEIGHT)
             if middle is None or not self.in_image(middle, 0.0):
                 return False
-            want = Label.BEACON_PINK if colour == field.PINK else {
-                field.YELLOW: Label.BEACON_YELLOW, field.SKYBLUE: Label.BEACON_SKYBLUE}[colour]
+            want = (
+                Label.BEACON_PINK
+                if colour == field.PINK
+                else {field.YELLOW: Label.BEACON_YELLOW, field.SKYBLUE: Label.BEACON_SKYBLUE}[colour]
+            )
             # The band's middle, or a pixel beside it (the axis may fall on an edge of the rendering).
             u, v = int(round(middle[0])), int(round(middle[1]))
             window = self.labels[max(0, v - 1) : v + 2, max(0, u - 1) : u + 2]
@@ -186,7 +186,11 @@ class SceneRenderer:
         assert body.labels is not None and frame.image is not None
         eye, rotation = Camera.pose(*body.robot.head_pose())
         return Rendered(
-            scene, frame, body.labels.copy(), colours_from_labels(body.labels), body.ground_truth(),
+            scene,
+            frame,
+            body.labels.copy(),
+            colours_from_labels(body.labels),
+            body.ground_truth(),
             CameraPose(eye, rotation),
         )
 
@@ -230,8 +234,11 @@ def random_scenes(count: int, seed: int = 0) -> list[Scene]:
             ball = (float(np.clip(x + d * math.cos(a), -hx, hx)), float(np.clip(y + d * math.sin(a), -hy, hy)))
             target = (ball[0], ball[1], field.BALL_RADIUS)
         else:
-            target = targets[rng.integers(len(targets))] if kind == 1 else (
-                float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)), 0.0)
+            target = (
+                targets[rng.integers(len(targets))]
+                if kind == 1
+                else (float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)), 0.0)
+            )
             ball = None
             if rng.random() < 0.5:
                 d, a = rng.uniform(0.3, 2.5), rng.uniform(-math.pi, math.pi)

@@ -22,7 +22,9 @@ from protocol.messages import (
 from protocol.robot import CAMERA_HEIGHT, CAMERA_WIDTH, NUM_JOINTS
 from station.imaging import yuv_to_rgb
 from station.link import CONNECTED, DISCONNECTED, LinkState
+from station.panels.connection import ConnectionPanel
 from station.panels.field import compose, inverse
+from station.panels.html import BAD
 from station.ui import StationUI
 from tests.rigs import viser_server
 
@@ -81,14 +83,32 @@ def test_pose_algebra():
     assert compose(Pose2D(0.0, 0.0, math.pi / 2), Pose2D(1.0, 0.0, 0.0)).y == pytest.approx(1.0)
 
 
-def test_connection_panel_names_the_player_or_the_reason(ui):
-    welcome = Welcome(1, "player 3-4", 3, 4, (), ())
-    ui.show_state(LinkState(CONNECTED, welcome=welcome))
-    shown = ui.connection.content
-    assert "connected" in shown and "player 3-4" in shown and "team <b>3</b>" in shown
-    ui.show_state(LinkState(DISCONNECTED, "cannot connect to 127.0.0.1:9: Connection refused"))
-    shown = ui.connection.content
-    assert "disconnected" in shown and "Connection refused" in shown and "retrying" in shown
+def test_connection_panel_names_the_player_or_the_reason():
+    with viser_server() as server:
+        connection = ConnectionPanel(server, "127.0.0.1:54000")
+        welcome = Welcome(1, "player 3-4", 3, 4, (), ())
+        connection.show_state(LinkState(CONNECTED, welcome=welcome))
+        shown = connection.content
+        assert "connected" in shown and "player 3-4" in shown and "team <b>3</b>" in shown
+        connection.show_state(LinkState(DISCONNECTED, "cannot connect to 127.0.0.1:9: Connection refused"))
+        shown = connection.content
+        assert "disconnected" in shown and "Connection refused" in shown and "retrying" in shown
+
+
+def test_a_replay_only_station_says_so_calmly_and_what_its_panels_wait_for():
+    with viser_server() as server:
+        page = StationUI(server, "no player (replay)", command=None)
+        page.show_state(LinkState(DISCONNECTED, "stopped"))  # what a replay-only StationApp tells its page
+        shown = page.connection.content
+        assert "replay only" in shown and "disconnected" not in shown and BAD[0] not in shown
+        assert "open a log" in page.status.content
+
+
+def test_a_live_page_says_what_it_waits_for():
+    with viser_server() as server:
+        page = StationUI(server, "127.0.0.1:54000", command=lambda *a, **k: None)
+        assert "compiles its kernels" in page.status.content
+        assert "connecting" in page.connection.content
 
 
 def test_head_controls_are_disabled_without_a_player(ui):

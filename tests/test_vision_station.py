@@ -26,7 +26,7 @@ from protocol.messages import (
 )
 from station.app import StationApp
 from station.imaging import classified_rgb
-from station.panels.vision import EGO_SIZE, OWN_STREAMS, SCALE, VisionPanel, egocentric_view
+from station.panels.vision import EGO_SIZE, MONITORS, OWN_STREAMS, SCALE, VisionPanel, egocentric_view
 from station.vision_eval import Scene, SceneRenderer, look_at
 from tests.rigs import viser_server
 from tests.waiting import wait_for
@@ -58,8 +58,25 @@ def feed(panel: VisionPanel, camera: CameraImage, result) -> None:  # noqa: ANN0
     panel.render()
 
 
+def test_the_original_and_classified_monitors_are_on_at_start(panel, seen):
+    vision, _ = panel
+    assert [name for name in MONITORS if vision.on(name)] == ["original", "classified"]
+    assert vision.wanted_streams() == {
+        ClassifiedImage.TYPE: 10.0,
+        Regions.TYPE: 0.0,
+        Percepts.TYPE: 0.0,
+        LinePercepts.TYPE: 0.0,
+    }
+    assert vision.images["original"].visible and vision.images["classified"].visible
+    feed(vision, *seen)
+    assert vision.drawn["original"] == 1 and vision.drawn["classified"] == 1
+    assert vision.drawn["regions"] == vision.drawn["objects"] == vision.drawn["egocentric"] == 0
+
+
 def test_monitors_are_off_until_switched_on_and_ask_only_for_their_streams(panel, seen):
     vision, asked = panel
+    for name in MONITORS:
+        vision.toggles[name].value = False
     assert vision.wanted_streams() == {s: 0.0 for s in OWN_STREAMS}
     feed(vision, *seen)
     assert sum(vision.drawn.values()) == 0, "monitors that are off draw nothing"
@@ -117,6 +134,10 @@ def test_switched_on_monitors_get_the_player_s_vision_and_switched_off_ones_cost
             app.link.add_handler(stream, count)
         assert app.link.wait_connected(60.0)
         vision = app.ui.vision
+        for name in MONITORS:  # the page opens with some on: switch all off to see that off costs nothing
+            vision.toggles[name].value = False
+        time.sleep(1.0)  # messages already on their way
+        received.update({s: 0 for s in OWN_STREAMS})
         time.sleep(1.0)
         assert sum(received.values()) == 0, "nothing is sent for monitors that are off"
         vision.toggles["regions"].value = True

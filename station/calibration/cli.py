@@ -1,8 +1,8 @@
 """`cerberus colour-table ...`: train a colour table from the simulator (and painted masks), check a table file.
 
-    cerberus colour-table train [--frames N] [--test-frames M] [--samples 20000] [--out FILE] [--no-radius]
-                                [--mask IMAGE.png ...] [--seed S] [--distortion D] [--noise SIGMA]
-    cerberus colour-table check FILE
+cerberus colour-table train [--frames N] [--test-frames M] [--samples 20000] [--out FILE] [--no-radius]
+                            [--mask IMAGE.png ...] [--seed S] [--distortion D] [--noise SIGMA]
+cerberus colour-table check FILE
 """
 
 from __future__ import annotations
@@ -57,9 +57,11 @@ def train(args: argparse.Namespace) -> int:
         test_frames = source.frames(args.test_frames, lambda d, t: _bar("rendering held-out frames", d, t))
     levels = 1 if args.no_radius else RADIUS_LEVELS
     result = calibrate(train_frames, test_frames, args.samples, params, levels, extra=extra, seed=args.seed)
-    print(f"trained on {result.samples} samples in {result.train_seconds:.2f} s "
-          f"({len(train_frames)} frames{f', {len(extra)} painted pixels' if extra else ''}); "
-          f"table {result.table.describe()}")
+    print(
+        f"trained on {result.samples} samples in {result.train_seconds:.2f} s "
+        f"({len(train_frames)} frames{f', {len(extra)} painted pixels' if extra else ''}); "
+        f"table {result.table.describe()}"
+    )
     print(f"held-out frames: {len(test_frames)} (seed {args.seed + TEST_SEED_OFFSET})")
     print(result.confusion.text())
     try:
@@ -93,8 +95,13 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--samples", type=_at_least(1), default=DEFAULT_SAMPLES, help="training samples (default 20000)")
     p.add_argument("--out", type=Path, default=DEFAULT_TABLE_PATH, help=f"table file (default {DEFAULT_TABLE_PATH})")
     p.add_argument("--no-radius", action="store_true", help="one radius level: the table without the radius input")
-    p.add_argument("--mask", action="append", default=[], metavar="IMAGE",
-                   help="a camera image PNG whose painted IMAGE.mask.png adds samples (repeatable)")
+    p.add_argument(
+        "--mask",
+        action="append",
+        default=[],
+        metavar="IMAGE",
+        help="a camera image PNG whose painted IMAGE.mask.png adds samples (repeatable)",
+    )
     p.add_argument("--config", type=Path, default=CONFIG_PATH, help="GRNN parameters (TOML)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed of the training frames")
     p.add_argument("--distortion", type=float, default=1.0, help="radial colour distortion strength (sim default 1)")

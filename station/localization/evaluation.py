@@ -76,8 +76,11 @@ def load_run(path: str | Path) -> Run:
         if not (isinstance(percepts, Percepts) and isinstance(odometry, Odometry) and isinstance(truth, GroundTruth)):
             continue  # an incomplete frame (a log cut short)
         lines = p.get(LinePercepts.TYPE)
-        frames.append(Frame(percepts.time, percepts, lines if isinstance(lines, LinePercepts) else None,
-                            odometry.pose, truth.robot))
+        frames.append(
+            Frame(
+                percepts.time, percepts, lines if isinstance(lines, LinePercepts) else None, odometry.pose, truth.robot
+            )
+        )
     return Run(name, tuple(frames), tuple(kidnaps), Path(path))
 
 
@@ -98,8 +101,9 @@ def contenders() -> tuple[Contender, ...]:
     return (
         Contender("sloc_me", lambda: SLoc(dataclasses.replace(sloc, input="me")), uses_me=True),
         Contender("sloc_raw", lambda: SLoc(dataclasses.replace(sloc, input="raw"))),
-        Contender("srl", lambda: SensorResettingLocalization(dataclasses.replace(mcl, particles=1000), observation,
-                                                             srl)),
+        Contender(
+            "srl", lambda: SensorResettingLocalization(dataclasses.replace(mcl, particles=1000), observation, srl)
+        ),
         Contender("mcl_100", lambda: MonteCarloLocalization(dataclasses.replace(mcl, particles=100), observation)),
         Contender("mcl_1000", lambda: MonteCarloLocalization(dataclasses.replace(mcl, particles=1000), observation)),
     )
@@ -150,8 +154,16 @@ def replay(run: Run, contender: Contender, me_params: MEParams | None = None) ->
         heading[i] = abs(wrap(est.theta - f.truth.theta))
     times = np.array([f.time for f in run.frames])
     recoveries = tuple(recovery_time(times, position, k) for k in run.kidnaps)
-    return Result(contender.label, run.name, times, position, heading, update_us,
-                  me_us if contender.uses_me else np.empty(0), recoveries)
+    return Result(
+        contender.label,
+        run.name,
+        times,
+        position,
+        heading,
+        update_us,
+        me_us if contender.uses_me else np.empty(0),
+        recoveries,
+    )
 
 
 def recovery_time(times: np.ndarray, errors: np.ndarray, kidnap: float) -> float | None:

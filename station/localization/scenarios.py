@@ -28,7 +28,10 @@ EDGE = 0.5  # m from the carpet's edge: the random walk turns back to the centre
 
 #: Where a kidnap without a given pose carries the robot: the one of these farthest from where it is.
 KIDNAP_PLACES: tuple[Pose2D, ...] = (
-    Pose2D(1.2, 0.8, 2.5), Pose2D(-1.2, -0.8, -0.6), Pose2D(1.2, -0.8, 2.0), Pose2D(-1.2, 0.8, -1.0),
+    Pose2D(1.2, 0.8, 2.5),
+    Pose2D(-1.2, -0.8, -0.6),
+    Pose2D(1.2, -0.8, 2.0),
+    Pose2D(-1.2, 0.8, -1.0),
 )
 
 

@@ -26,14 +26,17 @@ class CameraPanel(Panel):
 
     message_types = (CameraImage.TYPE,)
 
-    def __init__(self, server: viser.ViserServer, jpeg_quality: int = 85, scale: int = 2) -> None:
+    def __init__(
+        self, server: viser.ViserServer, jpeg_quality: int = 85, scale: int = 2, waiting: str = "no image yet"
+    ) -> None:
         """`scale`: each camera pixel is shown as scale x scale pixels (the browser shows an image no
-        larger than its own size, and 208 x 160 is small in a 340-pixel panel)."""
+        larger than its own size, and 208 x 160 is small in a 340-pixel panel). `waiting`: the caption
+        until the first image, saying what the panel waits for."""
         super().__init__()
         self._scale = scale
         blank = np.zeros((CAMERA_HEIGHT * scale, CAMERA_WIDTH * scale, 3), np.uint8)
         self._image = server.gui.add_image(blank, label="Camera", format="jpeg", jpeg_quality=jpeg_quality)
-        self._caption = server.gui.add_html(note("no image yet"))
+        self._caption = server.gui.add_html(note(waiting))
         self._arrivals: deque[float] = deque(maxlen=60)  # wall times of recent images, for the received rate
         self._frame = -1
         self.shown = 0  # images pushed to viser

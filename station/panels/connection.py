@@ -7,7 +7,7 @@ from html import escape
 import viser
 
 from station.link import CONNECTED, CONNECTING, LinkState
-from station.panels.html import BAD, BUSY, GOOD, banner
+from station.panels.html import BAD, BUSY, GOOD, QUIET, banner
 
 #: The id of the banner's element on the page (tests and users find the state by it).
 ELEMENT_ID = "station-connection"
@@ -16,9 +16,11 @@ ELEMENT_ID = "station-connection"
 class ConnectionPanel:
     """Shows a LinkState: connected (with the player's name, team and number), connecting, or why not."""
 
-    def __init__(self, server: viser.ViserServer, target: str) -> None:
-        """`target` names where the station looks for the player (e.g. "127.0.0.1:54000" or a log file)."""
+    def __init__(self, server: viser.ViserServer, target: str, replay_only: bool = False) -> None:
+        """`target` names where the station looks for the player (e.g. "127.0.0.1:54000" or a log file).
+        `replay_only`: no player is linked on purpose (a station for logs), which the banner says calmly."""
         self._target = target
+        self._replay_only = replay_only
         self._html = server.gui.add_html(self._render(LinkState(CONNECTING)))
 
     def show_state(self, state: LinkState) -> None:
@@ -31,6 +33,12 @@ class ConnectionPanel:
         return self._html.content
 
     def _render(self, state: LinkState) -> str:
+        if self._replay_only:
+            lines = [
+                "no player linked: this station plays recorded logs (Replay, below)",
+                "<i>to watch a player live, start the station with --player HOST:PORT</i>",
+            ]
+            return banner("\u25b6 replay only", lines, QUIET, ELEMENT_ID)
         target = f"player at <b>{escape(self._target)}</b>"
         if state.phase == CONNECTED and state.welcome is not None:
             w = state.welcome

@@ -181,8 +181,9 @@ class CrashesPanel(Panel):
                 f'<td colspan="4" style="padding:0 4px 4px 12px;color:#555" title="{escape(file)}">'
                 f"{escape(where)} <code>{escape(source)}</code></td></tr>"
             )
-        head = "".join(f'<th style="padding:1px 4px;text-align:left">{h}</th>' for h in ("t (s)", "frame", "module",
-                                                                                         "exception"))
+        head = "".join(
+            f'<th style="padding:1px 4px;text-align:left">{h}</th>' for h in ("t (s)", "frame", "module", "exception")
+        )
         return (
             f'<div id="{ELEMENT_ID}" style="margin:4px 8px;max-height:300px;overflow-y:auto">'
             f'<table style="border-collapse:collapse;{FONT}"><tr>{head}</tr>{"".join(rows)}</table></div>'

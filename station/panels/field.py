@@ -193,8 +193,14 @@ class FieldView(Panel):
             **FLAT,
         )
         # A heading arrow on the carpet: the robot is small at field scale, the arrow reads from afar.
-        arrow = np.array([[(0.0, 0.0, 0.0), (0.30, 0.0, 0.0)], [(0.30, 0.0, 0.0), (0.22, 0.05, 0.0)],
-                          [(0.30, 0.0, 0.0), (0.22, -0.05, 0.0)]], np.float32)
+        arrow = np.array(
+            [
+                [(0.0, 0.0, 0.0), (0.30, 0.0, 0.0)],
+                [(0.30, 0.0, 0.0), (0.22, 0.05, 0.0)],
+                [(0.30, 0.0, 0.0), (0.22, -0.05, 0.0)],
+            ],
+            np.float32,
+        )
         self._scene.add_line_segments(f"{name}/heading", points=arrow, colors=colour, thickness=0.02)
         return frame
 

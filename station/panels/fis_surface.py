@@ -105,7 +105,7 @@ def render_surface(surface: Surface, size: tuple[int, int] = IMAGE_SIZE, title: 
         mask = (scaled >= k / CONTOURS).astype(np.uint8)
         contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(heat, contours, -1, (255, 255, 255), 1, cv2.LINE_AA)
-    img[y0:y0 + ph, x0:x0 + pw] = heat
+    img[y0 : y0 + ph, x0 : x0 + pw] = heat
     cv2.rectangle(img, (x0 - 1, y0 - 1), (x0 + pw, y0 + ph), INK, 1)
 
     # Axes: ticks and values along x (bottom) and y (left), then the input names.
@@ -124,12 +124,12 @@ def render_surface(surface: Surface, size: tuple[int, int] = IMAGE_SIZE, title: 
     cv2.putText(strip, surface.y_name, (2, th + 2), FONT, NAME_SCALE, INK, 1, cv2.LINE_AA)
     strip = cv2.rotate(strip, cv2.ROTATE_90_COUNTERCLOCKWISE)[:ph]  # reads bottom to top
     sy = y0 + (ph - strip.shape[0]) // 2
-    img[sy:sy + strip.shape[0], 4:4 + strip.shape[1]] = strip
+    img[sy : sy + strip.shape[0], 4 : 4 + strip.shape[1]] = strip
 
     # Colour bar with the output's lowest and highest value.
     bx, bw = x0 + pw + 14, 14
     bar = np.linspace(255, 0, ph).astype(np.uint8)[:, None].repeat(bw, axis=1)
-    img[y0:y0 + ph, bx:bx + bw] = cv2.cvtColor(cv2.applyColorMap(bar, cv2.COLORMAP_VIRIDIS), cv2.COLOR_BGR2RGB)
+    img[y0 : y0 + ph, bx : bx + bw] = cv2.cvtColor(cv2.applyColorMap(bar, cv2.COLORMAP_VIRIDIS), cv2.COLOR_BGR2RGB)
     cv2.rectangle(img, (bx - 1, y0 - 1), (bx + bw, y0 + ph), INK, 1)
     for t in _ticks(lo, hi, 4) if hi > lo else [lo]:
         py = int(round(y0 + ph - 1 - (t - lo) / span * (ph - 1)))
@@ -155,8 +155,9 @@ class FisSurfacePanel:
         self.y_input = server.gui.add_dropdown("Y input", ("-",))
         self.output = server.gui.add_dropdown("Output", ("-",))
         self._status = server.gui.add_html(note("no file loaded"))
-        self.image = server.gui.add_image(np.full((IMAGE_SIZE[1], IMAGE_SIZE[0], 3), 255, np.uint8),
-                                          label="Surface", format="png")
+        self.image = server.gui.add_image(
+            np.full((IMAGE_SIZE[1], IMAGE_SIZE[0], 3), 255, np.uint8), label="Surface", format="png"
+        )
         self._fixed = server.gui.add_html("")
         self.load_button.on_click(lambda _event: self.load(self.file.value))
         for dropdown in (self.x_input, self.y_input, self.output):
@@ -207,8 +208,10 @@ class FisSurfacePanel:
             z = surface.z
             self._status.content = banner(
                 f"{surface.z_name} over {surface.x_name}, {surface.y_name}",
-                [escape(f"{len(system.rules)} rules; {surface.z_name} {z.min():.4g} .. {z.max():.4g}")], GOOD,
-                ELEMENT_ID)
+                [escape(f"{len(system.rules)} rules; {surface.z_name} {z.min():.4g} .. {z.max():.4g}")],
+                GOOD,
+                ELEMENT_ID,
+            )
             fixed = ", ".join(f"{k} = {v:g}" for k, v in surface.fixed.items())
             self._fixed.content = note(f"other inputs at mid-range: {fixed}") if fixed else ""
             return True

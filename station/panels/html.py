@@ -30,10 +30,14 @@ def table(rows: Sequence[Sequence[str]], header: Sequence[str] | None = None, al
     """A compact table of already-escaped cells; columns from `align_right_from` on are right-aligned (numbers)."""
 
     def row(cells: Sequence[str], tag: str) -> str:
-        return "<tr>" + "".join(
-            f'<{tag} style="padding:1px 6px;text-align:{"right" if i >= align_right_from else "left"}">{c}</{tag}>'
-            for i, c in enumerate(cells)
-        ) + "</tr>"
+        return (
+            "<tr>"
+            + "".join(
+                f'<{tag} style="padding:1px 6px;text-align:{"right" if i >= align_right_from else "left"}">{c}</{tag}>'
+                for i, c in enumerate(cells)
+            )
+            + "</tr>"
+        )
 
     head = row(header, "th") if header else ""
     body = "".join(row(r, "td") for r in rows)

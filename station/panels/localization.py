@@ -57,7 +57,10 @@ class LocalizationView(Panel):
         self._estimate: PoseEstimate | None = None
         self._truth: GroundTruth | None = None
         self.dropdown = server.gui.add_dropdown(
-            "Localizer", LOCALIZERS, initial_value="sloc", disabled=command is None,
+            "Localizer",
+            LOCALIZERS,
+            initial_value="sloc",
+            disabled=command is None,
             hint="S-Loc on My Environment, S-Loc on raw percepts, MCL or SRL (set_localizer)",
         )
         self._line = server.gui.add_html(note("no estimate yet"))
@@ -65,22 +68,36 @@ class LocalizationView(Panel):
         self._sender = CommandSender(command, lambda text: setattr(self._feedback, "content", note(text)))
         self._syncing = False  # the dropdown follows the player's localizer without sending it back
         self.dropdown.on_update(lambda _event: self._select())
-        server.gui.add_html(note("cyan: estimate (ring: the less sure, the wider) and ME's landmarks seen from it "
-                                 "\u00b7 orange dot: ME's ball \u00b7 purple: particles"))
+        server.gui.add_html(
+            note(
+                "cyan: estimate (ring: the less sure, the wider) and ME's landmarks seen from it "
+                "\u00b7 orange dot: ME's ball \u00b7 purple: particles"
+            )
+        )
         self.pose = scene.add_frame(f"{root}/estimate", show_axes=False, visible=False)
-        arrow = np.array([[(0.0, 0.0, Z), (0.5, 0.0, Z)], [(0.5, 0.0, Z), (0.4, 0.07, Z)],
-                          [(0.5, 0.0, Z), (0.4, -0.07, Z)]], np.float32)
+        arrow = np.array(
+            [[(0.0, 0.0, Z), (0.5, 0.0, Z)], [(0.5, 0.0, Z), (0.4, 0.07, Z)], [(0.5, 0.0, Z), (0.4, -0.07, Z)]],
+            np.float32,
+        )
         scene.add_line_segments(f"{root}/estimate/heading", points=arrow, colors=ESTIMATE, thickness=0.03)
         self.ring = scene.add_line_segments(
             f"{root}/estimate/ring", points=_ring(RING_UNSURE), colors=ESTIMATE, thickness=0.02
         )
         self.objects = scene.add_point_cloud(
-            f"{root}/objects", points=np.zeros((1, 3), np.float32), colors=LANDMARK, point_size=0.12,
-            point_shape="circle", visible=False,
+            f"{root}/objects",
+            points=np.zeros((1, 3), np.float32),
+            colors=LANDMARK,
+            point_size=0.12,
+            point_shape="circle",
+            visible=False,
         )
         self.particles = scene.add_point_cloud(
-            f"{root}/particles", points=np.zeros((1, 3), np.float32), colors=PARTICLE, point_size=0.018,
-            point_shape="circle", visible=False,
+            f"{root}/particles",
+            points=np.zeros((1, 3), np.float32),
+            colors=PARTICLE,
+            point_size=0.018,
+            point_shape="circle",
+            visible=False,
         )
         self._ring_radius = RING_UNSURE
 
@@ -133,8 +150,10 @@ class LocalizationView(Panel):
             self._ring_radius = radius
             self.ring.points = _ring(radius)
         label = LABELS.get(e.localizer, e.localizer)
-        parts = [f"{label}: x {e.x:+.2f} m, y {e.y:+.2f} m, \u03b8 {math.degrees(e.theta):+.0f}\u00b0",
-                 f"confidence {e.confidence:.2f}"]
+        parts = [
+            f"{label}: x {e.x:+.2f} m, y {e.y:+.2f} m, \u03b8 {math.degrees(e.theta):+.0f}\u00b0",
+            f"confidence {e.confidence:.2f}",
+        ]
         if e.defending != F.YELLOW:
             parts.append(f"defending {e.defending} (its frame: the field turned half a turn)")
         if truth is not None:

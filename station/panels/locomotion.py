@@ -95,7 +95,12 @@ class LocomotionPanel(Panel):
                 step = 1 if spec.integer else 0.001
                 initial = self._player_params[key]
                 self.numbers[key] = server.gui.add_number(
-                    f"{key} ({spec.unit})", initial, min=spec.lower, max=spec.upper, step=step, disabled=disabled,
+                    f"{key} ({spec.unit})",
+                    initial,
+                    min=spec.lower,
+                    max=spec.upper,
+                    step=step,
+                    disabled=disabled,
                     hint=f"{spec.text}; {spec.lower:g}..{spec.upper:g} {spec.unit}",
                 )
             self.apply_button = server.gui.add_button(
@@ -246,8 +251,11 @@ class LocomotionPanel(Panel):
         elif isinstance(message, JointStates):
             idx = [JOINT_INDEX[f"{self.leg.value}_{j}"] for j in LEG_JOINTS]
             if len(message.positions) > max(idx) and len(message.targets) > max(idx):
-                row = (message.time, *(math.degrees(float(message.positions[i])) for i in idx),
-                       *(math.degrees(float(message.targets[i])) for i in idx))
+                row = (
+                    message.time,
+                    *(math.degrees(float(message.positions[i])) for i in idx),
+                    *(math.degrees(float(message.targets[i])) for i in idx),
+                )
                 with self._history_lock:
                     self._append(self._joints, row)
 

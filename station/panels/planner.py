@@ -51,9 +51,7 @@ class PlannerPanel(HtmlPanel):
             f"last halt: <b>{escape(state.last_cause) or 'none yet'}</b>",
         ]
         colours = BAD if state.game_state == "PENALISED" else CAUSE_COLOURS.get(state.last_cause, QUIET)
-        rows = [
-            [f"{h.time:.1f}", _halt(h, state.role), escape(h.cause)] for h in reversed(state.history[-SHOWN:])
-        ]
+        rows = [[f"{h.time:.1f}", _halt(h, state.role), escape(h.cause)] for h in reversed(state.history[-SHOWN:])]
         history = table(rows, header=["t s", "halted &rarr; then", "cause"], align_right_from=3) if rows else None
         self.show(banner(state.game_state, lines, colours, ELEMENT_ID) + (history or note("no halts yet")))
 

@@ -15,8 +15,9 @@ class StatusPanel(HtmlPanel):
 
     message_types = (PlayerStatus.TYPE,)
 
-    def __init__(self, server: viser.ViserServer) -> None:
-        super().__init__(server, "no player status yet")
+    def __init__(self, server: viser.ViserServer, waiting: str = "no player status yet") -> None:
+        """`waiting`: shown until the first status, saying what the panel waits for."""
+        super().__init__(server, waiting)
 
     def draw(self, latest: dict[str, Message]) -> None:
         status = latest[PlayerStatus.TYPE]

@@ -83,8 +83,12 @@ class TrainingPanel(Panel):
             "Upload init file", icon=viser.Icon.UPLOAD, hint="saved in the output folder"
         )
         self.folder = gui.add_text("Output folder", folder, hint="checkpoint, output.txt, history, best walk.toml")
-        self.backend = gui.add_dropdown("Fitness", PANEL_BACKENDS, initial_value="pool",
-                                        hint="pool/serial: the simulator; robot: the connected player")
+        self.backend = gui.add_dropdown(
+            "Fitness",
+            PANEL_BACKENDS,
+            initial_value="pool",
+            hint="pool/serial: the simulator; robot: the connected player",
+        )
         self.seed = gui.add_number("Seed", 0, min=0, step=1)
         self.motion_time = gui.add_number("MOTIONTIME (s)", 6.0, min=0.5, max=60.0, step=0.5)
         self.tries = gui.add_number("NUMOFTRY", 3, min=1, max=20, step=1)
@@ -127,8 +131,12 @@ class TrainingPanel(Panel):
 
     def options(self) -> TrainingOptions:
         return TrainingOptions(
-            init_file=self.init_path.value.strip(), folder=self.folder.value.strip(), seed=int(self.seed.value),
-            backend=self.backend.value, workers=None, motion_time=float(self.motion_time.value),
+            init_file=self.init_path.value.strip(),
+            folder=self.folder.value.strip(),
+            seed=int(self.seed.value),
+            backend=self.backend.value,
+            workers=None,
+            motion_time=float(self.motion_time.value),
             tries=int(self.tries.value),
         )
 

@@ -42,6 +42,8 @@ MONITORS: dict[str, tuple[str, tuple[str, ...]]] = {
     "objects": ("Objects and lines", (CameraImage.TYPE, Percepts.TYPE, LinePercepts.TYPE)),
     "egocentric": ("Egocentric view", (Percepts.TYPE, LinePercepts.TYPE)),
 }
+#: Monitors on when the page opens, so a newcomer sees the robot's view and its colours at once.
+ON_AT_START = ("original", "classified")
 #: Streams this panel subscribes to itself (camera_image belongs to the page's default subscription).
 OWN_STREAMS = (ClassifiedImage.TYPE, Regions.TYPE, Percepts.TYPE, LinePercepts.TYPE)
 
@@ -109,8 +111,16 @@ def egocentric_view(percepts: Percepts | None, lines: LinePercepts | None, size:
 
     for r in range(1, int(EGO_RANGE) + 1):
         cv2.circle(img, origin, int(r * scale), (60, 130, 70), 1)
-        cv2.putText(img, f"{r} m", (origin[0] + 3, origin[1] - int(r * scale) + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (150, 200, 150), 1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            f"{r} m",
+            (origin[0] + 3, origin[1] - int(r * scale) + 12),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.35,
+            (150, 200, 150),
+            1,
+            cv2.LINE_AA,
+        )
     for line in lines.lines if lines is not None else ():
         cv2.line(img, px(line.x0, line.y0), px(line.x1, line.y1), (245, 245, 245), 2)
     for p in percepts.objects if percepts is not None else ():
@@ -124,14 +134,22 @@ def egocentric_view(percepts: Percepts | None, lines: LinePercepts | None, size:
             band = NAME_RGB.get(p.name.split("-")[0], (255, 255, 255))
             cv2.circle(img, px(x, y), 7, DISPLAY_RGB[Colour.PINK], -1)
             cv2.circle(img, px(x, y), 4, band, -1)
-        cv2.putText(img, p.name, (px(x, y)[0] + 8, px(x, y)[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (255, 255, 255), 1,
-                    cv2.LINE_AA)
+        cv2.putText(
+            img,
+            p.name,
+            (px(x, y)[0] + 8, px(x, y)[1] + 4),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.35,
+            (255, 255, 255),
+            1,
+            cv2.LINE_AA,
+        )
     cv2.fillConvexPoly(img, np.array([px(0.1, 0), px(-0.05, 0.06), px(-0.05, -0.06)], np.int32), (40, 40, 40))
     return img
 
 
 class VisionPanel(Panel):
-    """The five monitors of Fig. 3.1, each with a checkbox; off by default."""
+    """The five monitors of Fig. 3.1, each with a checkbox; ON_AT_START on when the page opens, the others off."""
 
     message_types = (CameraImage.TYPE, *OWN_STREAMS)
 
@@ -146,12 +164,12 @@ class VisionPanel(Panel):
         self.toggles: dict[str, viser.GuiCheckboxHandle] = {}
         self.images: dict[str, viser.GuiImageHandle] = {}
         for name, (label, _streams) in MONITORS.items():
-            toggle = server.gui.add_checkbox(label, initial_value=False)
+            toggle = server.gui.add_checkbox(label, initial_value=name in ON_AT_START)
             image = server.gui.add_image(
                 np.zeros((EGO_SIZE, EGO_SIZE, 3), np.uint8) if name == "egocentric" else blank,
                 label=label,
                 format="png" if name in ("classified", "regions", "egocentric") else "jpeg",
-                visible=False,
+                visible=name in ON_AT_START,
             )
             toggle.on_update(lambda _event, n=name: self._toggled(n))
             self.toggles[name], self.images[name] = toggle, image

@@ -33,8 +33,10 @@ def progress_line(status: TrainingStatus) -> str:
     filled = round(BAR * status.progress)
     best = "-" if status.best is None else f"{status.best:.4g}"
     gen = min(status.generation + (status.state != DONE), status.max_generations)
-    return (f"[{'#' * filled}{'.' * (BAR - filled)}] {100 * status.progress:5.1f}%  generation {gen}/"
-            f"{status.max_generations}  {status.evaluated}/{status.lam}  best {best}  {status.message}")
+    return (
+        f"[{'#' * filled}{'.' * (BAR - filled)}] {100 * status.progress:5.1f}%  generation {gen}/"
+        f"{status.max_generations}  {status.evaluated}/{status.lam}  best {best}  {status.message}"
+    )
 
 
 class ProgressPrinter:
@@ -61,9 +63,19 @@ def train(args: argparse.Namespace) -> int:
     course = Course(start=args.start, end=args.end, arrive_radius=args.arrive_radius, timeout=args.course_timeout)
     try:
         options = TrainingOptions(
-            init_file=args.init, folder=args.out, seed=args.seed, backend=args.backend, workers=args.workers,
-            ray_address=args.ray_address, walk_file=args.walk, motion_time=args.motion_time, tries=args.tries,
-            forward=args.forward, fall_penalty=args.fall_penalty, drift_penalty=args.drift_penalty, course=course,
+            init_file=args.init,
+            folder=args.out,
+            seed=args.seed,
+            backend=args.backend,
+            workers=args.workers,
+            ray_address=args.ray_address,
+            walk_file=args.walk,
+            motion_time=args.motion_time,
+            tries=args.tries,
+            forward=args.forward,
+            fall_penalty=args.fall_penalty,
+            drift_penalty=args.drift_penalty,
+            course=course,
         )
     except ValueError as exc:
         print(f"cerberus train: {exc}", file=sys.stderr)

@@ -63,8 +63,12 @@ def make_strategy(config: ESConfig, seed: int = 0) -> Any:
     shares = initial_shares(config)
     sigma0 = float(shares.max())
     options = {
-        "bounds": [0.0, 1.0], "popsize": config.lam, "seed": seed + 1, "maxfevals": config.evaluations,
-        "verbose": -9, "CMA_stds": (shares / sigma0).tolist(),
+        "bounds": [0.0, 1.0],
+        "popsize": config.lam,
+        "seed": seed + 1,
+        "maxfevals": config.evaluations,
+        "verbose": -9,
+        "CMA_stds": (shares / sigma0).tolist(),
     }
     strategy = cma.CMAEvolutionStrategy(start.tolist(), sigma0, options)
     if config.initial == "base":

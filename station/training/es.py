@@ -170,8 +170,13 @@ class Individual:
     @classmethod
     def from_plain(cls, data: dict[str, Any]) -> Individual:
         f = data["fitness"]
-        return cls(tuple(data["genes"]), tuple(data["sigmas"]), data["generation"], data["index"],
-                   None if f is None else float(f))
+        return cls(
+            tuple(data["genes"]),
+            tuple(data["sigmas"]),
+            data["generation"],
+            data["index"],
+            None if f is None else float(f),
+        )
 
 
 @dataclass(frozen=True)
@@ -194,8 +199,9 @@ class GenerationRecord:
 
     @classmethod
     def from_plain(cls, data: dict[str, Any]) -> GenerationRecord:
-        return cls(**{k: tuple(v) if isinstance(v, list) else (float(v) if isinstance(v, str) else v)
-                      for k, v in data.items()})
+        return cls(
+            **{k: tuple(v) if isinstance(v, list) else (float(v) if isinstance(v, str) else v) for k, v in data.items()}
+        )
 
 
 def _json_float(v: Any) -> Any:
@@ -300,8 +306,9 @@ class EvolutionStrategy:
             pick = np.array(mates)[rng.integers(0, len(mates), n)]  # discrete cross-over, gene by gene
             x = genes[pick, np.arange(n)]
             s = sigmas[pick, np.arange(n)]  # the step size travels with its gene
-            s = np.clip(s * np.exp(c.tau_o * rng.standard_normal() + c.tau_i * rng.standard_normal(n)),
-                        self._smin, self._smax)
+            s = np.clip(
+                s * np.exp(c.tau_o * rng.standard_normal() + c.tau_i * rng.standard_normal(n)), self._smin, self._smax
+            )
             x = self._reflect(x + s * rng.standard_normal(n))
             out.append(Individual(tuple(float(v) for v in x), tuple(float(v) for v in s), self.generation, k))
         return out
@@ -379,8 +386,10 @@ class EvolutionStrategy:
 
 def _plain_rng(state: dict[str, Any]) -> dict[str, Any]:
     """A bit generator's state with numpy scalars as plain ints (JSON-able; Python ints are exact)."""
-    return {k: _plain_rng(v) if isinstance(v, dict) else (int(v) if isinstance(v, np.integer) else v)
-            for k, v in state.items()}
+    return {
+        k: _plain_rng(v) if isinstance(v, dict) else (int(v) if isinstance(v, np.integer) else v)
+        for k, v in state.items()
+    }
 
 
 def recommended_taus(n: int) -> tuple[float, float]:

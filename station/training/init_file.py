@@ -55,8 +55,12 @@ OPTIONAL = ("names", "selection", "initial")
 ALIASES = {"neighborhood": "neighbourhood", "lam": "lambda"}
 #: init-file field -> ESConfig field
 _CONFIG_KEY = {
-    "parameters": "n_params", "lambda": "lam", "best": "n_best", "generations": "max_generations",
-    "max": "upper", "min": "lower",
+    "parameters": "n_params",
+    "lambda": "lam",
+    "best": "n_best",
+    "generations": "max_generations",
+    "max": "upper",
+    "min": "lower",
 }
 
 

@@ -55,11 +55,33 @@ def history_csv(es: EvolutionStrategy) -> str:
     names = es.config.gene_names
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["generation", "evaluations", "best", "mean", "median", "worst", "overall_best",
-                     *(f"sigma_{n}" for n in names), *(f"best_{n}" for n in names)])
+    writer.writerow(
+        [
+            "generation",
+            "evaluations",
+            "best",
+            "mean",
+            "median",
+            "worst",
+            "overall_best",
+            *(f"sigma_{n}" for n in names),
+            *(f"best_{n}" for n in names),
+        ]
+    )
     for r in es.history:
-        writer.writerow([r.generation, r.evaluations, r.best, r.mean, r.median, r.worst, r.overall_best,
-                         *r.mean_sigma, *r.best_genes])
+        writer.writerow(
+            [
+                r.generation,
+                r.evaluations,
+                r.best,
+                r.mean,
+                r.median,
+                r.worst,
+                r.overall_best,
+                *r.mean_sigma,
+                *r.best_genes,
+            ]
+        )
     return out.getvalue()
 
 

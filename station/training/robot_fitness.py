@@ -125,8 +125,16 @@ class RobotFitness:
                     return  # stopped
                 results.append(result)
             fitness = trimmed_mean([r.fitness or 0.0 for r in results])
-            yield j, fitness, {"trials": [{"trial_id": r.trial_id, "steps": r.steps, "fitness": r.fitness,
-                                           "reason": r.reason} for r in results]}
+            yield (
+                j,
+                fitness,
+                {
+                    "trials": [
+                        {"trial_id": r.trial_id, "steps": r.steps, "fitness": r.fitness, "reason": r.reason}
+                        for r in results
+                    ]
+                },
+            )
 
     def params(self, genes: Sequence[float]) -> dict[str, Any]:
         """The parameters sent for `genes`: the genes' walk parameters, decoded (rounded, clipped, repaired)."""
@@ -148,8 +156,9 @@ class RobotFitness:
             log.warning("walk trial %s lost (%s); trying again", trial_id, why)
         raise TrialLost(f"trial {label} lost {self.max_attempts} times; the checkpoint keeps the training's progress")
 
-    def _attempt(self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
-                 ) -> tuple[WalkTrialResult | None, str]:
+    def _attempt(
+        self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
+    ) -> tuple[WalkTrialResult | None, str]:
         with self._lock:
             self._waiting, self._pushed = (trial_id, digest), None
         try:
@@ -158,8 +167,9 @@ class RobotFitness:
             with self._lock:
                 self._waiting = None
 
-    def _follow(self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
-                ) -> tuple[WalkTrialResult | None, str]:
+    def _follow(
+        self, trial_id: str, params: dict[str, Any], digest: str, stop: threading.Event
+    ) -> tuple[WalkTrialResult | None, str]:
         deadline = time.monotonic() + self.trial_timeout
         started = False  # the player has answered our walk_trial
         while not stop.is_set():
@@ -179,8 +189,9 @@ class RobotFitness:
                     with self._lock:
                         status, self._pushed = self._pushed, None
                     if status is None:
-                        status = self._accept(self.link.command("walk_trial_status", {"trial_id": trial_id}).value,
-                                              trial_id, digest)
+                        status = self._accept(
+                            self.link.command("walk_trial_status", {"trial_id": trial_id}).value, trial_id, digest
+                        )
             except LinkError as exc:
                 log.info("walk trial %s: %s; waiting for the player", trial_id, exc)
                 if not self.link.wait_connected(self.reconnect_timeout):
@@ -208,8 +219,12 @@ class RobotFitness:
         if status.trial_id == trial_id and (status.state == "unknown" or status.params_digest == digest):
             return True
         self.refused.append(status)
-        log.warning("refused a walk trial result for %s (%s) while waiting for %s", status.trial_id,
-                    status.params_digest, trial_id)
+        log.warning(
+            "refused a walk trial result for %s (%s) while waiting for %s",
+            status.trial_id,
+            status.params_digest,
+            trial_id,
+        )
         return False
 
     def _on_result(self, message: Message) -> None:

@@ -67,8 +67,11 @@ class TrainingSession:
         self.evaluator: Evaluator | None = None
         fitness: Fitness
         self.trial_settings = TrialSettings(
-            motion_time=options.motion_time, tries=options.tries, fall_penalty=options.fall_penalty,
-            drift_penalty=options.drift_penalty, seed=options.seed,
+            motion_time=options.motion_time,
+            tries=options.tries,
+            fall_penalty=options.fall_penalty,
+            drift_penalty=options.drift_penalty,
+            seed=options.seed,
         )
         self.sim_trial = SimWalkFitness.create(self.names, self.base, self.trial_settings, options.forward)
         if options.backend == "robot":

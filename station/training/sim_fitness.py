@@ -54,8 +54,9 @@ class SimWalkFitness:
     forward: float = DEFAULT_FORWARD
 
     @classmethod
-    def create(cls, names: Sequence[str], base: WalkParams, settings: TrialSettings,
-               forward: float = DEFAULT_FORWARD) -> SimWalkFitness:
+    def create(
+        cls, names: Sequence[str], base: WalkParams, settings: TrialSettings, forward: float = DEFAULT_FORWARD
+    ) -> SimWalkFitness:
         return cls(tuple(names), base.values(), settings.to_plain(), float(forward))
 
     @property

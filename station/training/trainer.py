@@ -147,8 +147,10 @@ class Trainer:
             raise CheckpointError(f"{path}: cannot resume: {exc}") from None
         if es.config != self.config:
             diff = [k for k, v in self.config.to_plain().items() if es.config.to_plain().get(k) != v]
-            raise CheckpointError(f"{path}: made with another init file ({', '.join(diff)} differ); "
-                                  "use another output folder, or delete the checkpoint to start afresh")
+            raise CheckpointError(
+                f"{path}: made with another init file ({', '.join(diff)} differ); "
+                "use another output folder, or delete the checkpoint to start afresh"
+            )
         if es.seed != self.seed:
             raise CheckpointError(f"{path}: made with seed {es.seed}, not {self.seed}")
         self._partial = partial
@@ -213,9 +215,13 @@ class Trainer:
         self._save()
         self.outputs.write(self.es)
         history = (*self._status.history, (record.generation, record.best, record.mean, record.overall_best))
-        self._set_status(generation=self.es.generation, evaluated=0, best=record.overall_best, history=history,
-                         message=f"generation {record.generation}: best {record.best:.4g}, "
-                         f"overall {record.overall_best:.4g}")
+        self._set_status(
+            generation=self.es.generation,
+            evaluated=0,
+            best=record.overall_best,
+            history=history,
+            message=f"generation {record.generation}: best {record.best:.4g}, overall {record.overall_best:.4g}",
+        )
         return record
 
     def _best(self) -> float | None:

@@ -74,7 +74,8 @@ def base_params(path: str | Path | None = None) -> WalkParams:
     return load_walk_params(path if path is not None else DEFAULT_PATH)
 
 
-def save_best(genes: Sequence[float], names: Sequence[str], base: WalkParams, path: str | Path,
-              **overrides: float) -> Path:
+def save_best(
+    genes: Sequence[float], names: Sequence[str], base: WalkParams, path: str | Path, **overrides: float
+) -> Path:
     """Write an individual as a walk.toml the player can load."""
     return save_walk_params(decode(genes, names, base, **overrides), path)
