@@ -5,6 +5,7 @@ cerberus colour-table train [--frames N] [--samples 20000] [--out FILE]    train
 cerberus log info FILE    a recorded log's channels, message counts, duration and size
 cerberus train [INIT] [--out DIR] [--backend pool|serial|ray|robot]    train the walk (report Sec. 6.5)
 cerberus fis FILE.fis X1 X2 ...    evaluate a fuzzy inference system once: name=value per output
+cerberus match [--red cerberus|baseline|fixed] [--blue ...] [--players 4] [--half 600] [--seed N]    a whole match
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ SUBCOMMANDS: dict[str, str] = {
     "log": "station.log_cli",
     "train": "station.training.cli",
     "fis": "player.planner.fis.command",
+    "match": "station.match.cli",
 }
 
 

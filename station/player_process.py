@@ -71,6 +71,13 @@ class DaemonProcess:
         threading.Thread(target=self._read_stdout, name=f"{self.name}-stdout", daemon=True).start()
         return self
 
+    def restart(self) -> Self:
+        """Start the same command again after the child exited (a crashed player rebooted in a match)."""
+        if self.process is not None and self.process.poll() is None:
+            raise RuntimeError(f"{self.name} is still running")
+        self._listening.clear()
+        return self.start()
+
     def wait_listening(self, timeout: float = 60.0) -> int:
         """Block until the child says it listens; its port. RuntimeError if it exits or takes too long."""
         if self.process is None:

@@ -1,0 +1,72 @@
+"""`cerberus match`: two teams play a whole match in one shared world (station/match/runner.py)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+from station.match.rules import HALF
+from station.match.runner import TEAM_KINDS, Match, MatchConfig
+
+
+def add_commands(commands: Any) -> None:
+    """Add `match` to cerberus's sub-commands (an argparse subparsers object)."""
+    p = commands.add_parser("match", help="two teams of player daemons play a match in one simulated world")
+    for colour, default in (("red", "cerberus"), ("blue", "baseline")):
+        p.add_argument(
+            f"--{colour}",
+            default=default,
+            choices=tuple(TEAM_KINDS),
+            help=f"how the {colour} team plays (default {default})",
+        )
+    p.add_argument("--players", type=int, default=4, help="robots a team, the goalie included (1..4, default 4)")
+    p.add_argument("--half", type=float, default=HALF, help=f"s of game time a half (default {HALF:g})")
+    p.add_argument("--seed", type=int, default=0, help="the match's seed (the world's and each player's)")
+    p.add_argument(
+        "--percepts",
+        default="camera",
+        choices=("camera", "model"),
+        help="camera: vision on every robot's image; model: the sensor model's percepts (cheap)",
+    )
+    p.add_argument("--realtime", action="store_true", help="pace the world to the wall clock (else lockstep)")
+    p.add_argument("--record", type=Path, metavar="DIR", help="record the world, the officials and every player")
+    p.add_argument("--summary", type=Path, metavar="FILE.json", help="write the match summary here")
+    p.add_argument("--station-port", type=int, metavar="N", help="a station on this web port")
+    p.add_argument("--ready-time", type=float, default=45.0, help="s of READY at the longest (default 45)")
+    p.add_argument("--verbose", action="store_true", help="pass on every child process's output")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    logging.getLogger("station.match").setLevel(logging.INFO)
+    try:
+        config = MatchConfig(
+            red=args.red,
+            blue=args.blue,
+            players=args.players,
+            half=args.half,
+            seed=args.seed,
+            percepts=args.percepts,
+            realtime=args.realtime,
+            record=args.record,
+            summary=args.summary,
+            station_port=args.station_port,
+            ready_time=args.ready_time,
+            quiet=not args.verbose,
+        )
+    except ValueError as exc:
+        print(f"cerberus match: {exc}", file=sys.stderr)
+        return 2
+    try:
+        result = Match(config).run()
+    except KeyboardInterrupt:
+        print("cerberus match: stopped (every process it started is stopped)", file=sys.stderr)
+        return 130
+    except RuntimeError as exc:
+        print(f"cerberus match: {exc}", file=sys.stderr)
+        return 1
+    print(result.line(), flush=True)
+    return 0

@@ -1,0 +1,484 @@
+"""`cerberus match`: two teams play a whole match in one shared world, with no hand on them.
+
+The runner starts the world (cerberus-sim), one real player daemon per robot (`cerberus-player --body`), and
+the officials: the GameController (game_controller.py, its UDP side gc_link.py) and the referee
+(referee.py), which watch the world's truth over its station link and act through it (DESIGN.md, "A match").
+Each world frame: the GameController's clocks advance to the frame's time, the referee judges it, and the
+calls are carried out (a goal or a penalty told to the GameController, the ball or a robot moved by the
+world); a player that crashes is restarted and counted, as a robot is rebooted in a game.
+
+A penalised robot is taken off the field (held standing beside its own half, outside the carpet) for the
+penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md).
+At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
+goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
+ball possession by team, the seed and the settings.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import json
+import logging
+import math
+import queue
+import select
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from protocol import field as pitch
+from protocol.gamecontroller import TEAM_PORT_BASE
+from protocol.log_writer import LogWriter
+from protocol.messages import TextLog, WorldTruth
+from station.link import PlayerLink
+from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
+from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
+from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, touches
+from station.match.rules import HALF
+from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
+
+log = logging.getLogger("station.match")
+
+#: How each kind of team plays: the player daemon's options (issue 15).
+TEAM_KINDS: dict[str, tuple[str, ...]] = {
+    "cerberus": (),  # our planner, roles by auction, team messages
+    "fixed": ("--team-comm", "off"),  # our planner, roles by number, no team messages (the ablation)
+    "baseline": ("--planner", "chaser", "--team-comm", "off"),  # four ball chasers, no roles, no messages
+}
+SIDELINE_OFF = pitch.CARPET_WIDTH / 2 + 0.3  # m, |y| where a penalised robot waits, off the carpet
+RETURN_INSET = 0.15  # m, a returning robot is put this far inside the side line, at the halfway line
+SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME are in place
+SETTLE_TIME = 1.5  # s
+READY_MIN = 5.0  # s of READY before the referee may call everyone in place
+PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
+TRUTH_RATE = 1000.0  # Hz asked of the world's truth stream: every frame
+
+
+@dataclass(frozen=True)
+class MatchConfig:
+    """One match's settings (the CLI's options)."""
+
+    red: str = "cerberus"  # TEAM_KINDS
+    blue: str = "baseline"
+    players: int = 4  # per team
+    half: float = HALF  # s of game time
+    seed: int = 0
+    percepts: str = "camera"  # camera (each player's vision) or model (the sensor model's percepts)
+    realtime: bool = False
+    record: Path | None = None  # a directory for the world's, the officials' and every player's logs
+    summary: Path | None = None
+    station_port: int | None = None  # a station on this web port, linked to red's player 2
+    red_team: int = 1
+    blue_team: int = 2
+    ready_time: float = 45.0  # s, READY at the longest
+    quiet: bool = True  # the children's output not passed on
+
+    def __post_init__(self) -> None:
+        for colour in COLOURS:
+            if getattr(self, colour) not in TEAM_KINDS:
+                raise ValueError(f"--{colour} {getattr(self, colour)!r}: one of {', '.join(TEAM_KINDS)}")
+        if not 1 <= self.players <= 4:
+            raise ValueError(f"--players {self.players}: 1..4 a team")
+        if self.percepts not in ("camera", "model"):
+            raise ValueError(f"--percepts {self.percepts!r}: camera or model")
+
+    def team_number(self, colour: str) -> int:
+        return self.red_team if colour == "red" else self.blue_team
+
+
+@dataclass
+class MatchResult:
+    """What the match summary holds (written as JSON)."""
+
+    score: dict[str, int]
+    goals: list[dict[str, object]] = field(default_factory=list)
+    penalties: dict[str, dict[str, int]] = field(default_factory=dict)  # colour -> call -> count
+    calls: list[dict[str, object]] = field(default_factory=list)  # every referee call and GameController event
+    team_messages: dict[str, int] = field(default_factory=dict)
+    largest_message: dict[str, int] = field(default_factory=dict)  # bytes
+    possession: dict[str, float] = field(default_factory=dict)  # share of PLAYING time, by team
+    crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
+    seed: int = 0
+    settings: dict[str, object] = field(default_factory=dict)
+    game_time: float = 0.0  # s
+    wall_time: float = 0.0  # s
+
+    def line(self) -> str:
+        """The one result line: 'red 1 : 3 blue'."""
+        return f"red {self.score['red']} : {self.score['blue']} blue"
+
+
+class TeamEar:
+    """Listens to both teams' team messages (the broadcast ports), counting them and the largest, per team."""
+
+    def __init__(self, ports: dict[str, int], on_message: Callable[[str, int], None]) -> None:
+        self._on_message = on_message
+        self._sockets: dict[socket.socket, str] = {}
+        for colour, port in ports.items():
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.bind((LOOPBACK_BROADCAST, port))
+            self._sockets[sock] = colour
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="team-ear", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        for sock in self._sockets:
+            sock.close()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            ready, _, _ = select.select(list(self._sockets), [], [], 0.1)
+            for sock in ready:
+                try:
+                    data = sock.recv(65535)
+                except OSError:
+                    continue
+                self._on_message(self._sockets[sock], len(data))
+
+
+class Match:
+    """One match: `run()` starts every process, plays both halves and stops them all (Ctrl-C too)."""
+
+    def __init__(self, config: MatchConfig) -> None:
+        self.config = config
+        self.gc = GameController(
+            GameSettings(
+                red_team=config.red_team,
+                blue_team=config.blue_team,
+                players=config.players,
+                half=config.half,
+                ready_time=config.ready_time,
+            )
+        )
+        self.referee = MatchReferee()
+        self.result = MatchResult(
+            score={c: 0 for c in COLOURS},
+            seed=config.seed,
+            settings={k: str(v) for k, v in dataclasses.asdict(config).items()},
+        )
+        self._truths: queue.Queue[WorldTruth] = queue.Queue(maxsize=600)
+        self._dropped_truths = 0
+        self._players: dict[tuple[str, int], PlayerProcess] = {}
+        self._messages: collections.Counter[str] = collections.Counter()
+        self._largest: dict[str, int] = {c: 0 for c in COLOURS}
+        self._message_lock = threading.Lock()
+        self._possession: collections.Counter[str] = collections.Counter()
+        self._last_time: float | None = None
+        self._events_handled = 0  # GameController events carried out
+        self._moving_since = 0.0  # s, game time a robot last moved in READY
+        self._last_poses: dict[tuple[str, int], tuple[float, float]] = {}
+        self._writer: LogWriter | None = None
+        self.world: WorldProcess | None = None
+        self.link: PlayerLink | None = None
+
+    # --- the match --------------------------------------------------------------------------------------------
+
+    def run(self, progress: Callable[[str], None] = print) -> MatchResult:
+        """Play the match; every process started is stopped at the end, on an error and on Ctrl-C."""
+        started = time.monotonic()
+        stack: list[Callable[[], None]] = []
+        try:
+            self._start(stack, progress)
+            self._play(progress)
+        finally:
+            for stop in reversed(stack):
+                try:
+                    stop()
+                except Exception as exc:  # noqa: BLE001  (stopping the rest matters more)
+                    log.warning("match: stopping: %s", exc)
+            self.result.wall_time = time.monotonic() - started
+            self._finish()
+        return self.result
+
+    def _start(self, stack: list[Callable[[], None]], progress: Callable[[str], None]) -> None:
+        cfg = self.config
+        world_port, station_port = free_port(), free_port()
+        gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
+        if cfg.record is not None:
+            cfg.record.mkdir(parents=True, exist_ok=True)
+            self._writer = LogWriter(cfg.record / "world.mcap", metadata={"match": json.dumps(self.result.settings)})
+            stack.append(self._writer.close)
+        world_args = [
+            "--station-port",
+            str(station_port),
+            "--seed",
+            str(cfg.seed),
+            "--red",
+            str(cfg.players),
+            "--blue",
+            str(cfg.players),
+            "--red-team",
+            str(cfg.red_team),
+            "--blue-team",
+            str(cfg.blue_team),
+            "--percepts",
+            cfg.percepts,
+            "--wait-players",
+            str(2 * cfg.players),
+        ]
+        if cfg.realtime:
+            world_args.append("--realtime")
+        self.world = WorldProcess(world_port, extra=world_args, quiet=cfg.quiet)
+        self.world.start()
+        stack.append(self.world.stop)
+        self.world.wait_listening(60.0)
+        progress(f"match: world on {LOOPBACK}:{self.world.port}; {2 * cfg.players} players starting")
+        ear = TeamEar({c: TEAM_PORT_BASE + cfg.team_number(c) for c in COLOURS}, self._heard_message)
+        ear.start()
+        stack.append(ear.stop)
+        self.gc_link = GameControllerLink(host=LOOPBACK_BROADCAST, port=gc_port, return_port=return_port)
+        self.gc_link.start()
+        stack.append(self.gc_link.stop)
+        self.gc_link.set_packet(self.gc.packet())
+        for colour in COLOURS:
+            for number in range(1, cfg.players + 1):
+                self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
+        stack.append(self._stop_players)
+        for player in self._players.values():
+            player.wait_listening(PLAYER_START_TIMEOUT)
+        self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
+        self.link.add_handler(WorldTruth.TYPE, self._queue_truth)
+        self.link.start()
+        stack.append(self.link.stop)
+        if not self.link.wait_connected(30.0):
+            raise RuntimeError(f"match: the world's station link at {LOOPBACK}:{station_port} did not answer")
+        if cfg.station_port is not None:
+            stack.append(self._start_station(cfg.station_port))
+
+    def _player(self, colour: str, number: int, world_port: int, gc_port: int, return_port: int) -> PlayerProcess:
+        cfg = self.config
+        body = (
+            "--body",
+            f"tcp://{LOOPBACK}:{world_port}",
+            "--team",
+            str(cfg.team_number(colour)),
+            "--number",
+            str(number),
+        )
+        extra = [
+            "--gc-host",
+            LOOPBACK_BROADCAST,
+            "--gc-port",
+            str(gc_port),
+            "--gc-return-port",
+            str(return_port),
+            "--seed",
+            str(cfg.seed * 16 + COLOURS.index(colour) * 8 + number),
+            *TEAM_KINDS[getattr(cfg, colour)],
+        ]
+        if cfg.record is not None:
+            directory = cfg.record / "players" / f"{colour}-{number}"
+            directory.mkdir(parents=True, exist_ok=True)
+            extra += ["--record", str(directory)]
+        player = PlayerProcess(0, body=body, extra=extra, realtime=False, quiet=cfg.quiet, name=f"{colour}-{number}")
+        return player.start()
+
+    def _start_station(self, web_port: int) -> Callable[[], None]:
+        """A station on `web_port` linked to red's player 2 (issue 16 makes it watch the whole match)."""
+        dock = self._players[("red", min(2, self.config.players))].port
+        argv = [sys.executable, "-m", "station", "--player", f"{LOOPBACK}:{dock}", "--port", str(web_port)]
+        station = subprocess.Popen(argv, start_new_session=True)
+
+        def stop() -> None:
+            station.terminate()
+            try:
+                station.wait(5.0)
+            except subprocess.TimeoutExpired:
+                station.kill()
+
+        return stop
+
+    def _stop_players(self) -> None:
+        for player in self._players.values():
+            player.stop()
+
+    def _play(self, progress: Callable[[str], None]) -> None:
+        last_progress = 0.0
+        while self.gc.state != "FINISHED":
+            try:
+                truth = self._truths.get(timeout=1.0)
+            except queue.Empty:
+                self._check_processes()
+                continue
+            if self.gc.state == "INITIAL":
+                self.gc.start(truth.time)
+            self._frame(truth)
+            self._check_processes()
+            if truth.time - last_progress >= 30.0:
+                last_progress = truth.time
+                half = "first" if self.gc.first_half else "second"
+                progress(f"match: {truth.time:6.1f} s, {half} half, {self.gc.state}, {self.gc.score_text()}")
+
+    def _frame(self, truth: WorldTruth) -> None:
+        """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
+        self.gc.update(truth.time)
+        for call in self.referee.judge(truth, self.gc):
+            self._on_call(call, truth)
+        if self.gc.state == "READY":
+            self._check_in_place(truth)
+        for event in self.gc.events[self._events_handled :]:  # the clocks' and the calls' alike
+            self._on_event(event, truth)
+        self._events_handled = len(self.gc.events)
+        self.gc_link.set_packet(self.gc.packet())
+        if self.gc.state == "PLAYING" and self._last_time is not None:
+            holder = self._ball_holder(truth)
+            if holder is not None:
+                self._possession[holder] += truth.time - self._last_time
+        self._last_time = truth.time
+        if self._writer is not None:
+            self._writer.write(truth)
+        self.result.game_time = truth.time
+
+    # --- carrying out ------------------------------------------------------------------------------------------
+
+    def _on_call(self, call: RefereeCall, truth: WorldTruth) -> None:
+        self._record("referee", call.kind, call.reason, call.time, call.colour, call.number, call.evidence)
+        if call.kind == "goal":
+            assert call.colour is not None
+            scorer = call.evidence.get("last_touch")
+            if self.gc.goal(call.colour, call.time, call.reason):
+                self.result.goals.append(
+                    {
+                        "time": round(call.time, 2),
+                        "team": call.colour,
+                        "scorer": " ".join(map(str, scorer)) if scorer else None,
+                    }
+                )
+        elif call.kind == "penalty":
+            assert call.colour is not None and call.number is not None and call.call is not None
+            self.gc.penalise(call.colour, call.number, call.call, call.time, call.reason)
+            counts = self.result.penalties.setdefault(call.colour, {})
+            counts[call.call.value] = counts.get(call.call.value, 0) + 1
+            self._take_off(call.colour, call.number)
+        elif call.ball is not None:  # ball out, a kick-off goal refused, the game stuck
+            self._command("place_ball", x=call.ball[0], y=call.ball[1])
+
+    def _on_event(self, event: GameEvent, truth: WorldTruth) -> None:
+        self._record("gamecontroller", event.kind, event.text, event.time, event.colour, event.number, {})
+        if event.kind == "released" and event.colour is not None and event.number is not None:
+            self._put_back(event.colour, event.number, truth)
+        elif event.kind == "state" and event.text.startswith("READY"):  # a half begins, or after a goal
+            self._command("place_ball", x=0.0, y=0.0)
+            self._moving_since = event.time
+
+    def _take_off(self, colour: str, number: int) -> None:
+        side = 1.0 if colour == "red" else -1.0
+        x = own_goal_sign(colour, self.gc.first_half) * (0.4 + 0.35 * number)
+        self._command("place_robot", colour=colour, number=number, x=x, y=side * SIDELINE_OFF, theta=0.0)
+        self._command("hold", colour=colour, number=number, mode="stand")
+
+    def _put_back(self, colour: str, number: int, truth: WorldTruth) -> None:
+        ball_y = truth.ball[1]
+        y = -math.copysign(pitch.FIELD_WIDTH / 2 - RETURN_INSET, ball_y if ball_y != 0 else 1.0)
+        x = own_goal_sign(colour, self.gc.first_half) * 0.2
+        theta = -math.copysign(math.pi / 2, y)  # facing into the field
+        self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
+        self._command("release", colour=colour, number=number)
+
+    def _check_in_place(self, truth: WorldTruth) -> None:
+        """READY ends early once every robot has stood still for SETTLE_TIME (all walked to their places)."""
+        dt = truth.time - (self._last_time if self._last_time is not None else truth.time)
+        moving = False
+        for robot in truth.robots:
+            key = (robot.colour, robot.number)
+            before = self._last_poses.get(key)
+            self._last_poses[key] = (robot.pose.x, robot.pose.y)
+            if self.gc.penalty(robot.colour, robot.number) is not None or before is None or dt <= 0:
+                continue
+            if math.dist(before, (robot.pose.x, robot.pose.y)) / dt > SETTLE_SPEED:
+                moving = True
+        if moving:
+            self._moving_since = truth.time
+        since_ready = truth.time - self.gc.events[-1].time if self.gc.events else 0.0
+        if truth.time - self._moving_since >= SETTLE_TIME and since_ready >= READY_MIN:
+            self.gc.all_in_place(truth.time)
+
+    def _command(self, name: str, **args: object) -> None:
+        assert self.link is not None
+        try:
+            result = self.link.command(name, dict(args), timeout=5.0)
+        except Exception as exc:  # noqa: BLE001  (a failed command is logged; the match goes on)
+            log.warning("match: world command %s %s failed: %s", name, args, exc)
+            return
+        if not result.ok:
+            log.warning("match: world refused %s %s: %s", name, args, result.text)
+
+    # --- watching ------------------------------------------------------------------------------------------
+
+    def _queue_truth(self, message: object) -> None:
+        assert isinstance(message, WorldTruth)
+        try:
+            self._truths.put_nowait(message)
+        except queue.Full:
+            self._dropped_truths += 1  # the officials fell behind: counted, said at the end
+
+    def _heard_message(self, colour: str, size: int) -> None:
+        with self._message_lock:
+            self._messages[colour] += 1
+            self._largest[colour] = max(self._largest[colour], size)
+        if self._last_time is not None:
+            self.gc.count_message(colour, self._last_time)
+
+    def _ball_holder(self, truth: WorldTruth) -> str | None:
+        """The team of the robot touching the ball now, if one team's does."""
+        ball = (truth.ball[0], truth.ball[1])
+        teams = {r.colour for r in truth.robots if touches(r.pose, ball)}
+        return teams.pop() if len(teams) == 1 else None
+
+    def _check_processes(self) -> None:
+        """A player that exited is restarted (a robot rebooted in a game) and counted; the world must live."""
+        if self.world is not None and self.world.returncode is not None:
+            raise RuntimeError(f"match: the world exited with code {self.world.returncode}")
+        for key, player in list(self._players.items()):
+            if player.returncode is None:
+                continue
+            name = f"{key[0]} {key[1]}"
+            self.result.crashes[name] = self.result.crashes.get(name, 0) + 1
+            log.warning("match: player %s exited with code %s; restarting it", name, player.returncode)
+            self._record(
+                "match",
+                "crash",
+                f"player {name} exited with code {player.returncode}; restarted",
+                self.result.game_time,
+                key[0],
+                key[1],
+                {},
+            )
+            player.restart()
+
+    def _record(
+        self, source: str, kind: str, text: str, t: float, colour: str | None, number: int | None, evidence: dict
+    ) -> None:
+        entry = {"time": round(t, 3), "source": source, "kind": kind, "text": text}
+        if colour is not None:
+            entry["robot" if number is not None else "team"] = f"{colour} {number}" if number is not None else colour
+        if evidence:
+            entry["evidence"] = {k: v for k, v in evidence.items()}
+        self.result.calls.append(entry)
+        log.info("match %7.2f s: %s %s: %s", t, source, kind, text)
+        if self._writer is not None:
+            self._writer.write(TextLog(t, "INFO", f"match.{source}", f"{kind}: {text}"))
+
+    def _finish(self) -> None:
+        self.result.score = {c: self.gc.score(c) for c in COLOURS}
+        with self._message_lock:
+            self.result.team_messages = {c: self._messages[c] for c in COLOURS}
+            self.result.largest_message = dict(self._largest)
+        played = sum(self._possession.values())
+        self.result.possession = {c: (self._possession[c] / played if played else 0.0) for c in COLOURS}
+        if self._dropped_truths:
+            log.warning("match: the officials missed %d world frames (they fell behind)", self._dropped_truths)
+        if self.config.summary is not None:
+            self.config.summary.write_text(json.dumps(dataclasses.asdict(self.result), indent=2, default=str))
