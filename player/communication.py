@@ -30,6 +30,7 @@ from collections.abc import Callable
 
 from protocol.errors import ProtocolError
 from protocol.gamecontroller import (
+    COLOURS,
     CONTROL_HEADER,
     CONTROL_PORT,
     CONTROL_VERSION,
@@ -399,6 +400,8 @@ class Communication:
             # A code we do not know is still a penalty: the robot stands, which is the safe side.
             penalty=PENALTIES.get(robot.penalty, f"UNKNOWN({robot.penalty})"),
             secs_till_unpenalised=robot.secs_till_unpenalised,
+            # A colour code we do not know names no colour: the player keeps the goal --defend gave it.
+            colour=COLOURS[ours.field_player_colour].lower() if ours.field_player_colour < len(COLOURS) else "",
         )
 
     def _on_team(self, data: bytes, address: Address) -> None:

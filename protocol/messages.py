@@ -173,6 +173,7 @@ class GameState(Message):
     packets_received: int = 0
     packets_rejected: int = 0
     last_packet_age: float | None = None  # s since the last accepted control packet
+    colour: str = ""  # our field players' colour (protocol.gamecontroller.COLOURS, lower case), "" before a packet
 
 
 # --- vision (report Chapter 3) ---------------------------------------------------

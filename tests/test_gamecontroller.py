@@ -379,7 +379,7 @@ GOOD = (5, 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, False, "")
         (_body(*GOOD) + b"\x00", "not msgpack"),
         (b"CBtm" + b"\x80", "must be a list of 11"),  # a map
         (_body(*GOOD[:-1]), "must be a list of 11"),
-        (_body(*GOOD, "extra"), "must be a list of 11"),
+        (_body(*GOOD, "extra"), "'ball_confidence' is str"),  # the twelfth field is the auction's first
         (_body("5", *GOOD[1:]), "'team' is str, expected int"),
         (_body(True, *GOOD[1:]), "'team' is bool, expected int"),
         (_body(5, 2.0, *GOOD[2:]), "'number' is float, expected int"),

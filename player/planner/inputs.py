@@ -1,15 +1,17 @@
 """What the planner is given each camera frame: the game, the robot's own estimates, and who it is.
 
 Only the robot's own estimates come in (the pose from localization, the ball and the goals from My
-Environment); never the simulator's truth.
+Environment) and its mates' words (their latest team messages, player/team.py); never the simulator's truth.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from player.team import MateState
 from protocol import field
 from protocol.messages import Environment, GameState, PoseEstimate
+from protocol.teammessage import TeamMessage
 
 
 @dataclass(frozen=True)
@@ -23,3 +25,6 @@ class PlannerInputs:
     number: int = 2  # our player number (1 is the goalie)
     team: int = 0  # our team number
     defending: str = field.YELLOW  # the colour of the goal we defend (the other one is the target)
+    mates: tuple[MateState, ...] = ()  # the team mates heard lately, by number (none: roles by number)
+    told: TeamMessage | None = None  # our last team message: what the mates know of us
+    fallen: bool = False  # whether we lie on the ground (the motion engine's accelerometer)

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from player.config_file import CONFIG_DIR, check, choice, load, number
+from player.config_file import CONFIG_DIR, check, choice, integer, load, number
 
 CONFIG_PATH = CONFIG_DIR / "planner.toml"
 ROLES: tuple[str, ...] = ("goalie", "attacker", "defender", "supporter")
@@ -77,6 +77,26 @@ class PlannerParams:
     defender_clear_distance: float = number(0.6, 0.0, 3.0, "m")  # the ball this near (in our half): clear it
     supporter_behind: float = number(1.0, 0.0, 3.0, "m")  # behind the ball (towards our goal)
     supporter_side: float = number(0.7, 0.0, 2.0, "m")  # to the side of the ball, towards the field's centre line
+    # Roles by auction (Cerberus 2005's market-driven auction, Kose et al. 2003; player/planner/roles/auction.py).
+    auction_ball_weight: float = number(1.0, 0.0, 10.0, "1")  # attack cost per metre from the robot to the ball
+    auction_goal_weight: float = number(0.5, 0.0, 10.0, "1")  # ... per metre from the ball to the opponent goal
+    auction_fallen: float = number(2.0, 0.0, 20.0, "m")  # added to the attack cost of a fallen robot
+    auction_no_ball: float = number(10.0, 0.0, 100.0, "m")  # the attack cost of a robot that knows of no ball
+    auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
+    # Team messages (player/team.py): mates, the team ball, when to send within the budget.
+    mate_stale: float = number(10.0, 1.0, 60.0, "s")  # a mate not heard for this long is left out
+    team_ball_age: float = number(4.0, 0.1, 30.0, "s")  # a mate's ball older than this is not used
+    team_ball_age_scale: float = number(1.0, 0.1, 30.0, "s")  # a mate's ball this old weighs half as much
+    team_ball_agree: float = number(0.5, 0.0, 5.0, "m")  # estimates this near the weightiest are averaged with it
+    team_ball_near: float = number(0.6, 0.0, 5.0, "m")  # a team ball this near us is left to our own eyes
+    send_min_interval: float = number(0.5, 0.05, 10.0, "s")  # between two of our messages, at least
+    send_heartbeat: float = number(3.0, 0.1, 60.0, "s")  # a message after this long without news, budget allowing
+    send_moved: float = number(0.3, 0.01, 5.0, "m")  # news: the pose moved this far since the last message
+    send_burst: float = number(2.0, 1.0, 10.0, "messages")  # messages saved up for news at most
+    budget_reserve: float = number(0.1, 0.0, 0.9, "1")  # the part of the budget left over time left kept unspent
+    team_size: int = integer(4, 1, 20, "robots")  # robots sharing the team's budget
+    game_messages: int = integer(1200, 0, 65535, "messages")  # a team's budget before the GameController says
+    game_length: float = number(1200.0, 1.0, 7200.0, "s")  # the game's length before the GameController says
 
     def __post_init__(self) -> None:
         check(self)

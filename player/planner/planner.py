@@ -1,9 +1,10 @@
 """The multi-layer planner (report Sec. 5.1.1), a Planner (interface.py): `step(inputs) -> MotionRequest`.
 
 Each camera frame the planner builds its view of the moment (WorldModel) from the robot's own
-estimates, picks the role for the game state (INITIAL, FINISHED: stand; READY: walk to the kick-off
-position; SET: stand and watch the ball; PLAYING: the role of our player number; penalised: stand
-until unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
+estimates and its mates' words (the team ball), picks the role for the game state (INITIAL, FINISHED:
+stand; READY: walk to the kick-off position; SET: stand and watch the ball; PLAYING: the role the auction
+gives, roles/auction.py, or with no mate heard the role of our player number; penalised: stand until
+unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
 responsibility). Roles and actions come from the factory, made once and reset on reuse.
 
 A station may take the head over (`head = HeadRequest(...)`, the set_head command); a request with
@@ -20,8 +21,10 @@ from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
+from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
 from player.planner.world_model import BallMemory, WorldModel
+from player.team import Claim, team_ball
 from protocol.messages import HeadRequest, MotionRequest, PlannerState, PlannerTransition
 
 HISTORY = 24  # halts kept for the monitor
@@ -39,6 +42,9 @@ class MultiLayerPlanner:
         self.skills = BasicSkills(self.params, tracker)
         self.factory = PlanFactory(self.params)
         self.memory = BallMemory()
+        self.auction = Auction(self.params)
+        #: What we would tell our mates of our part in the auction, after the last frame (player/team.py's Claims).
+        self.claim: Claim | None = None
         self.role: Role | None = None
         self.history: deque[PlannerTransition] = deque(maxlen=HISTORY)
         self.state: PlannerState | None = None  # for the monitor, after the first step
@@ -55,14 +61,19 @@ class MultiLayerPlanner:
     def head(self, request: HeadRequest) -> None:
         self._head_override = None if request.scan else request
 
-    def role_for(self, inputs: PlannerInputs) -> str:
-        """The role to play now: by the game state, and in PLAYING by our player number."""
+    def role_for(self, inputs: PlannerInputs, world: WorldModel) -> str:
+        """The role to play now: by the game state, and in PLAYING by the auction (which also sets our claim)."""
+        playing, self.claim = self.auction.decide(inputs, world)
         game = inputs.game
         if game.penalty != "NONE":
             return "standing"
         if game.state == "PLAYING":
-            return self.params.role_for(inputs.number)
+            return playing
         return STATE_ROLES.get(game.state, "standing")
+
+    def make_role(self, name: str) -> Role:
+        """Role `name`, reset (from the factory)."""
+        return self.factory.role(name)
 
     def step(self, inputs: PlannerInputs) -> MotionRequest:
         """The motion request for this camera frame."""
@@ -70,10 +81,11 @@ class MultiLayerPlanner:
         if penalised != self._penalised:
             self.memory.reset()  # the referee carries the robot off and back: where the ball was means nothing
             self._penalised = penalised
-        name = self.role_for(inputs)
+        p = self.params
+        world = WorldModel.build(inputs, self.memory, p.ball_lost_time, team_ball(inputs.mates, p), p.team_ball_near)
+        name = self.role_for(inputs, world)
         if self.role is None or self.role.name != name:
-            self.role = self.factory.role(name)
-        world = WorldModel.build(inputs, self.memory, self.params.ball_lost_time)
+            self.role = self.make_role(name)
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
         if self._head_override is not None:

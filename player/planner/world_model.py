@@ -2,7 +2,9 @@
 
 Built once per frame from PlannerInputs (and the planner's memory of where the ball was last seen),
 so that every layer below reads the same geometry: positions in the robot frame (x forward, y left)
-and, with a pose estimate, in our field frame (+x towards the goal we attack).
+and, with a pose estimate, in our field frame (+x towards the goal we attack). When our own ball is lost,
+the mates' (the team ball, player/team.py) stands in for it, marked `shared`: the robot turns its head and
+walks to it, but never takes it for one it sees (it is not `fresh`), and near it leaves the ball to its own eyes.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from player.planner.inputs import PlannerInputs
+from player.team import TeamBall
 from protocol import field
 from protocol.messages import EnvironmentObject, GameState, PoseEstimate
 
@@ -29,6 +32,7 @@ class Ball:
     velocity: tuple[float, float]  # m/s, robot frame
     age: float  # s since it was last seen (0: seen this frame)
     field_position: tuple[float, float] | None = None  # m, our field frame (needs a pose)
+    shared: bool = False  # the mates' ball (the team ball), not one we see or remember
 
     @property
     def distance(self) -> float:
@@ -37,12 +41,12 @@ class Ball:
     @property
     def seen_now(self) -> bool:
         """Seen in this frame (My Environment's newest record is this frame's percept)."""
-        return self.age < NOW
+        return self.age < NOW and not self.shared
 
     @property
     def fresh(self) -> bool:
-        """Seen within the last FRESH s (not only remembered)."""
-        return self.age <= FRESH
+        """Seen by us within the last FRESH s (not only remembered, nor only told by the mates)."""
+        return self.age <= FRESH and not self.shared
 
     @property
     def bearing(self) -> float:
@@ -106,8 +110,15 @@ class WorldModel:
         return None if goal is None else math.atan2(goal[1], goal[0])
 
     @staticmethod
-    def build(inputs: PlannerInputs, memory: BallMemory, lost_after: float) -> WorldModel:
-        """The view of `inputs`; updates `memory` with this frame's ball (a ball older than `lost_after` s is lost)."""
+    def build(
+        inputs: PlannerInputs,
+        memory: BallMemory,
+        lost_after: float,
+        team_ball: TeamBall | None = None,
+        team_ball_near: float = 0.0,
+    ) -> WorldModel:
+        """The view of `inputs`; updates `memory` with this frame's ball (a ball older than `lost_after` s is lost,
+        and then `team_ball` stands in for it, unless it lies within `team_ball_near` m of us: see _shared)."""
         pose = inputs.pose
         objects = inputs.environment.objects if inputs.environment is not None else ()
         base = WorldModel(inputs.time, inputs.game, inputs.number, inputs.team, pose, None, None, None, None)
@@ -120,8 +131,18 @@ class WorldModel:
         last = ball if ball is not None else _recall(base, memory)
         if ball is None and last is not None and last.age <= lost_after:
             ball = last
+        if ball is None:
+            ball = _shared(base, team_ball, team_ball_near)
+            if ball is not None and (last is None or last.age > ball.age):
+                last = ball  # a search turns towards where the mates saw it
         return WorldModel(
-            inputs.time, inputs.game, inputs.number, inputs.team, pose, ball, last,
+            inputs.time,
+            inputs.game,
+            inputs.number,
+            inputs.team,
+            pose,
+            ball,
+            last,
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
             _goal(base, objects, inputs.defending, OWN_GOAL),
         )
@@ -141,6 +162,17 @@ def _recall(base: WorldModel, memory: BallMemory) -> Ball | None:
         assert here is not None
         return Ball(here[0], here[1], (0.0, 0.0), age, memory.field_position)
     return Ball(memory.robot[0], memory.robot[1], (0.0, 0.0), age, None)
+
+
+def _shared(base: WorldModel, team_ball: TeamBall | None, near: float) -> Ball | None:
+    """The team ball in the robot frame (needs our pose), None within `near` m of us: there our own eyes must find
+    it, or it has gone (a grab on a ball nobody sees would close on nothing)."""
+    if team_ball is None:
+        return None
+    here = base.to_robot(team_ball.x, team_ball.y)
+    if here is None or math.hypot(*here) < near:
+        return None
+    return Ball(here[0], here[1], (0.0, 0.0), team_ball.age, (team_ball.x, team_ball.y), shared=True)
 
 
 def _goal(

@@ -21,7 +21,7 @@ class SearchBall(Action):
         self.direction = 1.0  # turn counter-clockwise unless the ball was last seen on the right
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
-        if world.ball is not None and world.ball.fresh:
+        if world.ball is not None and (world.ball.fresh or world.ball.shared):  # seen, or the mates say where
             return Cause.SUCCESS
         if self.started == world.time and world.last_ball is not None:
             self.direction = 1.0 if world.last_ball.bearing >= 0 else -1.0  # memory: which way it went

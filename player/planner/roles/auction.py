@@ -1,0 +1,115 @@
+"""Roles by auction: Cerberus 2005's market-driven team play (Kose et al. 2003; RULES-2006.md "Team communication").
+
+Every field player bids for each role (its costs, in metres, each weighted, planner.toml's auction_*):
+
+- attacker: its distance to the ball plus the ball's distance to the opponent goal (plus auction_fallen if it
+  lies; auction_no_ball if it knows of no ball);
+- defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets).
+
+The cheapest attack bid attacks; of the others the one that gains most by defending rather than supporting
+(lowest defend - support) defends, and the rest support; the goalie (player 1) stays goalie. Ties go to the
+lower player number. Hysteresis: a role's holder (the player whose last message claims it) keeps it unless a
+challenger bids auction_margin less.
+
+Every player computes the assignment the same way from the same bids: the mates' as their messages say, and its
+own as its last message said (what the mates know of it), so all agree without a negotiator. Its bid of now
+gives the role it would claim (`Claim`); when that differs from what it told, it has news to send, and the
+change happens for everyone with that message. With no mate heard the roles fall back to planner.toml's, by
+number.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+from player.planner.actions.positioning import DefendPosition, KeepPosition, SupportPosition
+from player.planner.inputs import PlannerInputs
+from player.planner.params import PlannerParams
+from player.planner.world_model import OPPONENT_GOAL, WorldModel
+from player.team import Claim
+from protocol.teammessage import TeamMessage
+
+GOALIE_NUMBER = 1
+GOALIE, ATTACKER, DEFENDER, SUPPORTER = "goalie", "attacker", "defender", "supporter"
+
+
+@dataclass(frozen=True)
+class Bid:
+    """One player's bids (m) and the role its last message claims (for the hysteresis)."""
+
+    number: int
+    attack: float
+    defend: float
+    support: float
+    holds: str = ""  # the role it claims to play now
+
+    @classmethod
+    def of(cls, message: TeamMessage) -> Bid | None:
+        """The bid a message makes (None: it makes none: penalised, the goalie's, or without costs)."""
+        costs = (message.attack_cost, message.defend_cost, message.support_cost)
+        if message.penalised or message.number == GOALIE_NUMBER or min(costs) < 0:
+            return None
+        return cls(message.number, *costs, holds=message.role)
+
+
+def assign(bids: Sequence[Bid], margin: float) -> dict[int, str]:
+    """Player number -> role for the field players bidding (the goalie is not among them)."""
+    left = sorted(bids, key=lambda b: b.number)
+    roles: dict[int, str] = {}
+    for role, cost in ((ATTACKER, lambda b: b.attack), (DEFENDER, lambda b: b.defend - b.support)):
+        if left:
+            winner = _cheapest(left, cost, role, margin)
+            roles[winner.number] = role
+            left = [b for b in left if b is not winner]
+    roles.update((b.number, SUPPORTER) for b in left)
+    return roles
+
+
+def _cheapest(bids: list[Bid], cost: Callable[[Bid], float], role: str, margin: float) -> Bid:
+    """The lowest bid for `role`, its holder's taken `margin` lower; a tie to the lower number (bids are sorted)."""
+    return min(bids, key=lambda b: cost(b) - (margin if b.holds == role else 0.0))
+
+
+class Auction:
+    """Our bids each frame, and the role the team's bids give us."""
+
+    def __init__(self, params: PlannerParams) -> None:
+        self.params = params
+        self._places: dict[str, KeepPosition] = {DEFENDER: DefendPosition(params), SUPPORTER: SupportPosition(params)}
+
+    def bid(self, inputs: PlannerInputs, world: WorldModel, holds: str) -> Bid:
+        """Our bid of now, from our own view of the moment (`world`, the team ball included)."""
+        p = self.params
+        pose = world.pose
+        unknown = Bid(inputs.number, p.auction_no_ball, p.auction_no_ball, p.auction_no_ball, holds)
+        if pose is None or not all(math.isfinite(v) for v in (pose.x, pose.y, pose.theta)):
+            return unknown
+        places = []
+        for action in self._places.values():
+            target = action.target(world)
+            places.append(p.auction_no_ball if target is None else math.hypot(target[0] - pose.x, target[1] - pose.y))
+        ball = world.ball.field_position if world.ball is not None else None
+        if ball is None:
+            return replace(unknown, defend=places[0], support=places[1])
+        attack = p.auction_ball_weight * math.hypot(ball[0] - pose.x, ball[1] - pose.y)
+        attack += p.auction_goal_weight * math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
+        attack += p.auction_fallen if inputs.fallen else 0.0
+        return Bid(inputs.number, attack, places[0], places[1], holds)
+
+    def decide(self, inputs: PlannerInputs, world: WorldModel) -> tuple[str, Claim]:
+        """The role to play in PLAYING, and our claim (the role our bid of now would give, and that bid)."""
+        fixed = self.params.role_for(inputs.number)
+        told = inputs.told
+        now = self.bid(inputs, world, told.role if told is not None else "")
+        if inputs.number == GOALIE_NUMBER:
+            return GOALIE, Claim(GOALIE)
+        mates = [b for b in (Bid.of(m.message) for m in inputs.mates if m.number != inputs.number) if b is not None]
+        if not mates:
+            return fixed, Claim(fixed, now.attack, now.defend, now.support)
+        known = Bid.of(told) if told is not None else None
+        known = known if known is not None and known.number == inputs.number else now
+        role = assign([known, *mates], self.params.auction_margin)[inputs.number]
+        claimed = assign([now, *mates], self.params.auction_margin)[inputs.number]
+        return role, Claim(claimed, now.attack, now.defend, now.support)
