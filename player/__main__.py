@@ -30,11 +30,13 @@ from player.localization.switch import LOCALIZERS
 from player.log_forwarder import text_log_handler
 from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
+from player.planner.ball_chaser import BallChaser
 from player.planner.interface import Planner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
 from player.services import Services, add_options, check_options
+from player.team import TeamChannel
 from player.vision.colour_table import (
     DEFAULT_TABLE_PATH,
     ColourTable,
@@ -46,8 +48,10 @@ from protocol import field, gamecontroller
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
-#: soccer: the multi-layer planner
-PLANNERS: dict[str, type[Planner]] = {"soccer": MultiLayerPlanner, "stand": StandAndScan, "route": ScriptedRoute}
+#: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
+PLANNERS: dict[str, type[Planner]] = {
+    "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
+}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -86,7 +90,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     p.add_argument("--planner", default="soccer", choices=PLANNERS,
-                   help="soccer: the multi-layer planner (roles by --number, planner.toml); stand (and scan); route")
+                   help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
+                        "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
+                        "(and scan); route")
+    p.add_argument("--team-comm", default="on", choices=("on", "off"),
+                   help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
     add_options(p)  # --record, --record-streams, --crash-log, --console-port, --console-host
     args = p.parse_args(argv)
     check_options(args, p)
@@ -148,11 +156,13 @@ class CoreOptions:
     seed: int | None = None  # the run's seed for MCL and SRL, and the sensor model's (None: the config files')
     localizer: str = "sloc"  # the localizer to start with (LOCALIZERS)
     sim_percepts: bool = False  # percepts from the simulated body's truth plus noise instead of vision's
+    team_comm: bool = True  # team messages (with a Communication object)
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> CoreOptions:
-        """The options `cerberus-player`'s command line gave."""
-        return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts)
+        """The options `cerberus-player`'s command line gave (team messages: the soccer planner's only)."""
+        team_comm = args.team_comm == "on" and args.planner == "soccer"
+        return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts, team_comm)
 
 
 def build_core(
@@ -164,7 +174,8 @@ def build_core(
     planner: Planner | None = None,
 ) -> Core:
     """A full player's Core on `body`: the Core, the set_colour_table command, the beacon walk trials (Sec. 6.5),
-    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts)."""
+    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts, team
+    messages)."""
     core = Core(
         body,
         communication=communication,
@@ -181,6 +192,8 @@ def build_core(
     add_colour_table_command(core.commands, install)
     BeaconWalkTrials(core).register(core.commands)
     core.localization.select(options.localizer)
+    if communication is not None and options.team_comm:
+        core.team = TeamChannel(communication, planner.params if isinstance(planner, MultiLayerPlanner) else None)
     if options.sim_percepts:
         from sim.percept_model import StandIn
 

@@ -46,6 +46,7 @@ from player.outlets import Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.interface import Planner, check_planner
 from player.planner.stand_and_scan import StandAndScan
+from player.team import Claims, MateState, TeamChannel, TeamNews, defended_goal
 from player.vision.colour_table import ColourTable, load_colour_table
 from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
@@ -77,7 +78,7 @@ DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker
 STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
 #: The stages of a frame, in order, as crash reports and the `fault` command name them.
 STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
-          "planner", "motion", "write", "report", "publish")
+          "mates", "planner", "motion", "write", "report", "tell", "publish")
 
 
 #: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet.
@@ -118,8 +119,11 @@ class Core:
         self.colour_table = colour_table if colour_table is not None else load_colour_table()
         self.vision = Vision()  # report Chapter 3: classified image, regions, lines, percepts (vision.toml)
         MotionCommands(self.motion).register(self.commands)
-        #: The goal our team defends in the first half (--defend); the other one after half time (_change_ends).
+        #: The goal our team defends in the first half (--defend) until the GameController names our colour; the
+        #: other one after half time (_change_ends).
         self.defend = field.check_goal(defend)
+        #: Team messages in and out (the composition root attaches them); None: no mates, roles by number.
+        self.team: TeamChannel | None = None
         #: The landmarks of the goal defended now: localization, ME and the planner work in that team's frame.
         self.landmarks = LandmarkMap(self.defend)
         self.me = MyEnvironment(landmarks=self.landmarks)  # My Environment (report 4.1)
@@ -145,6 +149,7 @@ class Core:
             # but the filter's state, which the next update moves on by all the odometry since (it is cumulative);
             # after a change of ends it is already turned into the new frame (use_map), which an output is not.
             "localization": lambda: self.localization.estimate,
+            "mates": lambda: (),  # no mates heard this frame: roles by number, no team ball
             "planner": lambda: STAND_STILL,
             "motion": self._hold_stand,
         }
@@ -172,11 +177,13 @@ class Core:
         odometry = self.motion.odometry
         environment = run("environment", self.me.update, percepts, odometry)
         pose = run("localization", self.localization.update, environment, percepts, lines, odometry)
-        request = run("planner", self._plan, frame, game, environment, pose)
+        mates = run("mates", self._mates, frame)
+        request = run("planner", self._plan, frame, game, environment, pose, mates)
         targets = run("motion", self._move, frame, request)
         run("write", self.body.write, targets)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)
         run("report", self._report, environment)
+        run("tell", self._tell, frame, game, pose, environment)
         run("publish", self._publish, frame, game, vision, environment)
         if self.dock is not None:
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
@@ -323,8 +330,9 @@ class Core:
             raise
 
     def _change_ends(self, game: GameState) -> None:
-        """Defend this half's goal: at a change of ends ME, the localizer and the planner take that team's map."""
-        defending = field.defended_goal(self.defend, game.first_half)
+        """Defend this half's goal (our colour's, else --defend's; player/team.py): at a change of ends ME, the
+        localizer and the planner take that team's map."""
+        defending = defended_goal(game, self.defend)
         if defending == self.landmarks.defending:
             return
         log.info("defending the %s goal: our field frame turns half a turn", defending)
@@ -337,12 +345,24 @@ class Core:
         self._game = self.communication.game_state() if self.communication is not None else DEFAULT_GAME
         return self._game
 
+    def _mates(self, frame: SensorFrame) -> tuple[MateState, ...]:
+        """The team mates heard lately (none without team messages)."""
+        return self.team.mates(frame.time) if self.team is not None else ()
+
     def _plan(
-        self, frame: SensorFrame, game: GameState, environment: Environment | None, pose: PoseEstimate | None
+        self,
+        frame: SensorFrame,
+        game: GameState,
+        environment: Environment | None,
+        pose: PoseEstimate | None,
+        mates: tuple[MateState, ...],
     ) -> MotionRequest:
-        """The planner's request, given the game, the robot's own estimates (never the truth) and who it is."""
+        """The planner's request, given the game, the robot's own estimates (never the truth), its mates' words
+        and who it is."""
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
-        inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending)
+        told = self.team.told if self.team is not None else None
+        inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending,
+                               mates, told, self.motion.fallen)
         return self._planner.step(inputs)
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
@@ -370,6 +390,14 @@ class Core:
             r = localization_report(self.localization.estimate, environment)
             self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
                                           ball_x=r.ball_x, ball_y=r.ball_y)
+
+    def _tell(
+        self, frame: SensorFrame, game: GameState, pose: PoseEstimate | None, environment: Environment | None
+    ) -> None:
+        """Our team message, when there is news and the budget allows (player/team.py decides)."""
+        if self.team is not None:
+            claim = self._planner.claim if isinstance(self._planner, Claims) else None
+            self.team.tell(frame.time, game, TeamNews(pose, environment, self.motion.fallen, claim))
 
     def _publish(
         self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None

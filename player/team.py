@@ -29,7 +29,7 @@ from player.planner.params import PlannerParams
 from protocol import field
 from protocol.errors import ProtocolError
 from protocol.messages import Environment, GameState, PoseEstimate
-from protocol.teammessage import NO_BID, TeamMessage
+from protocol.teammessage import NO_BID, TeamMessage, pack_team_message, unpack_team_message
 
 log = logging.getLogger("player.team")
 
@@ -164,13 +164,13 @@ def finite(message: TeamMessage) -> bool:
 
 class Pacer:
     """When the budget lets us send: a bucket of tokens, filled at our share of the budget left over the time
-    left (less budget_reserve), at most send_burst; news takes a token, a heartbeat a full bucket, and no two
-    messages come within send_min_interval. Nothing is sent once the budget left is down to team_size (one
-    message each may be on its way)."""
+    left (less budget_reserve), at most send_burst; news takes a token, a heartbeat one while another is kept
+    for news, and no two messages come within send_min_interval. Nothing is sent once the budget left is down
+    to team_size (one message each may be on its way)."""
 
     def __init__(self, params: PlannerParams) -> None:
         self.params = params
-        self.tokens = 1.0  # messages we may send now
+        self.tokens = params.send_burst  # messages we may send now (a full bucket at the start)
         self.half_length = 0.0  # s, the longest secs_remaining heard: the half's length
         self._filled: float | None = None  # s, when the bucket was last filled
         self._sent: float | None = None  # s, when we last sent
@@ -197,15 +197,15 @@ class Pacer:
         self._filled = now
 
     def may_send(self, now: float, news: bool) -> bool:
-        """Whether a message may go now: news needs a token, a heartbeat a full bucket and send_heartbeat s of
-        silence; both need send_min_interval since the last one."""
+        """Whether a message may go now: news needs a token, a heartbeat two (one is kept for news) and
+        send_heartbeat s of silence; both need send_min_interval since the last one."""
         p = self.params
         since = math.inf if self._sent is None else now - self._sent
         if since < p.send_min_interval:
             return False
         if news:
             return self.tokens >= 1.0
-        return self.tokens >= p.send_burst and since >= p.send_heartbeat
+        return self.tokens >= 2.0 and since >= p.send_heartbeat
 
     def spend(self, now: float) -> None:
         """One message went."""
@@ -220,7 +220,7 @@ class TeamChannel:
         self.communication = communication
         self.params = params if params is not None else PlannerParams.load()
         self.pacer = Pacer(self.params)
-        self.told: TeamMessage | None = None  # our last message sent
+        self.told: TeamMessage | None = None  # our last message sent, as the mates decoded it
         self.told_at: float | None = None  # s, when
         self.sent: Counter[str] = Counter()  # messages sent, by the news that sent them
         self.refused: Counter[str] = Counter()  # mates' messages refused (not_finite), ours not sent (why)
@@ -263,7 +263,8 @@ class TeamChannel:
             self._refuse("not_encodable", f"our team message cannot be sent: {exc}")
             return None
         self.pacer.spend(now)
-        self.told, self.told_at = message, now
+        # As the mates decoded it (float32): our own bid must be theirs to the last bit, or a tie splits us.
+        self.told, self.told_at = unpack_team_message(pack_team_message(message)), now
         self.sent[reason] += 1
         self._ball_lost = not 0 <= message.ball_age <= self.params.ball_lost_time  # what the mates know now
         return reason

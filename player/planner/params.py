@@ -92,7 +92,7 @@ class PlannerParams:
     send_min_interval: float = number(0.5, 0.05, 10.0, "s")  # between two of our messages, at least
     send_heartbeat: float = number(3.0, 0.1, 60.0, "s")  # a message after this long without news, budget allowing
     send_moved: float = number(0.3, 0.01, 5.0, "m")  # news: the pose moved this far since the last message
-    send_burst: float = number(2.0, 1.0, 10.0, "messages")  # messages saved up for news at most
+    send_burst: float = number(3.0, 2.0, 10.0, "messages")  # messages saved up at most (a heartbeat keeps one)
     budget_reserve: float = number(0.1, 0.0, 0.9, "1")  # the part of the budget left over time left kept unspent
     team_size: int = integer(4, 1, 20, "robots")  # robots sharing the team's budget
     game_messages: int = integer(1200, 0, 65535, "messages")  # a team's budget before the GameController says

@@ -62,14 +62,18 @@ class MultiLayerPlanner:
         self._head_override = None if request.scan else request
 
     def role_for(self, inputs: PlannerInputs, world: WorldModel) -> str:
-        """The role to play now: by the game state, and in PLAYING by the auction (which also sets our claim)."""
-        playing, self.claim = self.auction.decide(inputs, world)
+        """The role to play now: by the game state, and in PLAYING `playing_role`'s."""
         game = inputs.game
         if game.penalty != "NONE":
             return "standing"
         if game.state == "PLAYING":
-            return playing
+            return self.playing_role(inputs, world)
         return STATE_ROLES.get(game.state, "standing")
+
+    def playing_role(self, inputs: PlannerInputs, world: WorldModel) -> str:
+        """The role in PLAYING: the auction's (with no mate heard, ours by number); sets our claim."""
+        role, self.claim = self.auction.decide(inputs, world)
+        return role
 
     def make_role(self, name: str) -> Role:
         """Role `name`, reset (from the factory)."""

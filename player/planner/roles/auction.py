@@ -24,6 +24,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from player.planner.actions.positioning import DefendPosition, KeepPosition, SupportPosition
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
@@ -72,6 +74,12 @@ def _cheapest(bids: list[Bid], cost: Callable[[Bid], float], role: str, margin: 
     return min(bids, key=lambda b: cost(b) - (margin if b.holds == role else 0.0))
 
 
+def _as_sent(*costs: float) -> tuple[float, ...]:
+    """`costs` as a team message carries them (float32): our bid of now against the mates' to the last bit, or
+    an exact tie would go to each of two players, each taking its unrounded bid for the lower."""
+    return tuple(float(c) for c in np.array(costs, dtype=np.float32))
+
+
 class Auction:
     """Our bids each frame, and the role the team's bids give us."""
 
@@ -92,11 +100,11 @@ class Auction:
             places.append(p.auction_no_ball if target is None else math.hypot(target[0] - pose.x, target[1] - pose.y))
         ball = world.ball.field_position if world.ball is not None else None
         if ball is None:
-            return replace(unknown, defend=places[0], support=places[1])
+            return replace(unknown, defend=_as_sent(places[0])[0], support=_as_sent(places[1])[0])
         attack = p.auction_ball_weight * math.hypot(ball[0] - pose.x, ball[1] - pose.y)
         attack += p.auction_goal_weight * math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
         attack += p.auction_fallen if inputs.fallen else 0.0
-        return Bid(inputs.number, attack, places[0], places[1], holds)
+        return Bid(inputs.number, *_as_sent(attack, *places), holds)
 
     def decide(self, inputs: PlannerInputs, world: WorldModel) -> tuple[str, Claim]:
         """The role to play in PLAYING, and our claim (the role our bid of now would give, and that bid)."""
