@@ -188,12 +188,14 @@ class Pacer:
         return (1.0 - p.budget_reserve) * (budget - p.team_size) / (p.team_size * max(left, 1.0))
 
     def update(self, now: float, game: GameState, budget: int | None) -> None:
-        """Fill the bucket for the time since the last update."""
+        """Fill the bucket for the time since the last update; never above our share of the budget left (what
+        the team saved up must not overdraw it before the GameController's next word)."""
+        p = self.params
         rate = self.rate(game, budget)
-        if rate == 0.0:
-            self.tokens = 0.0  # the budget is spent: not even what was saved up
-        elif self._filled is not None:
-            self.tokens = min(self.params.send_burst, self.tokens + rate * max(0.0, now - self._filled))
+        if self._filled is not None:
+            self.tokens = min(p.send_burst, self.tokens + rate * max(0.0, now - self._filled))
+        if budget is not None:
+            self.tokens = min(self.tokens, max(0.0, budget - p.team_size) / p.team_size)
         self._filled = now
 
     def may_send(self, now: float, news: bool) -> bool:

@@ -18,7 +18,7 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
 from player.team import TeamChannel, TeamNews
-from protocol.messages import Environment, EnvironmentObject, GameState, PoseEstimate
+from protocol.messages import Environment, EnvironmentObject, GameState, MotionRequest, PoseEstimate
 from tests.waiting import wait_for
 
 FRAME = 1.0 / 30.0  # s
@@ -58,6 +58,7 @@ class Player:
     pose: Pose
     ball: Point | None  # where it sees the ball (None: it does not)
     silent: bool = False  # stopped: neither hears nor tells
+    request: MotionRequest | None = None  # its planner's last
 
     @property
     def role(self) -> str:
@@ -105,7 +106,7 @@ class Squad:
             inputs = PlannerInputs(
                 self.now, self.game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.told
             )
-            p.planner.step(inputs)
+            p.request = p.planner.step(inputs)
             if p.channel.tell(self.now, self.game, TeamNews(pose, env, False, p.planner.claim)) is not None:
                 for n in expected:
                     expected[n] += n != p.number

@@ -1,0 +1,277 @@
+"""player/team.py: the pacing of team messages within the budget over a whole game (real UDP on loopback, a
+stand-in GameController sending real control packets), the mates' states, the team ball, and our ends by colour
+and half (real Communication and a real Core on a simulated robot)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+import socket
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+
+import pytest
+
+from player.communication import LOOPBACK_BROADCAST, Communication
+from player.core import Core
+from player.planner.inputs import PlannerInputs
+from player.planner.world_model import BallMemory, WorldModel
+from player.team import MateState, TeamChannel, TeamNews, defended_goal, team_ball
+from protocol import field
+from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
+from protocol.messages import GameState, PoseEstimate
+from protocol.teammessage import MAX_SIZE, TeamMessage, pack_team_message
+from sim.body import SimBody
+from sim.config import SimConfig
+from tests.team_squad import PARAMS, TEAM, Squad, free_udp_port, sees
+from tests.waiting import wait_for
+
+OTHER = 9  # the other team's number
+BLUE, RED = 0, 1  # GameController colour codes
+HALF = 600  # s
+BUDGET = 1200  # messages a team per game (RULES-2006.md)
+
+
+def control(*, budget: int = BUDGET, colour: int = RED, first_half: bool = True, secs: int = HALF) -> bytes:
+    """A PLAYING control packet for our team (and the other)."""
+    ours = TeamInfo(team_number=TEAM, field_player_colour=colour, message_budget=budget)
+    theirs = TeamInfo(team_number=OTHER, field_player_colour=1 - colour, message_budget=BUDGET)
+    return pack_control(ControlPacket(state=3, first_half=int(first_half), secs_remaining=secs, teams=(ours, theirs)))
+
+
+def deliver(sender: socket.socket, data: bytes, comms: list[Communication]) -> None:
+    """Send control packet `data` to every player and wait until each has taken it."""
+    before = [c.counters.accepted for c in comms]
+    for c in comms:
+        sender.sendto(data, ("127.0.0.1", c.gc_port))
+    for c, n in zip(comms, before):
+        wait_for(lambda c=c, n=n: c.counters.accepted > n, what=f"player {c.number}'s control packet")
+
+
+# --- ends and colours ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "colour, first_half, defend, expected",
+    [
+        ("red", True, field.SKYBLUE, field.YELLOW),  # the red team defends the yellow goal, whatever --defend says
+        ("red", False, field.YELLOW, field.SKYBLUE),  # ... and the other one after half time
+        ("blue", True, field.YELLOW, field.SKYBLUE),
+        ("blue", False, field.YELLOW, field.YELLOW),
+        ("", True, field.SKYBLUE, field.SKYBLUE),  # no packet yet: --defend
+        ("", False, field.SKYBLUE, field.YELLOW),
+        ("yellow", True, field.SKYBLUE, field.SKYBLUE),  # a colour the 2006 rules do not know: --defend
+    ],
+)
+def test_colour_and_half_give_the_defended_goal(colour: str, first_half: bool, defend: str, expected: str) -> None:
+    assert defended_goal(GameState("PLAYING", first_half=first_half, colour=colour), defend) == expected
+
+
+def test_the_gamecontrollers_colour_turns_a_core_round() -> None:
+    """A Core started with --defend yellow, on a simulated robot, hears it plays in blue, then half time."""
+    body = SimBody(SimConfig(seed=1, camera=False))
+    comm = Communication(TEAM, 2, gc_port=0, team_port=free_udp_port(), clock=lambda: body.time)
+    try:
+        core = Core(body, communication=comm, defend=field.YELLOW)
+        comm.start()
+        core.step()
+        assert core.landmarks.defending == field.YELLOW  # no packet yet
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gc:
+            for colour, first_half, expected in [
+                (BLUE, True, field.SKYBLUE),
+                (BLUE, False, field.YELLOW),
+                (RED, False, field.SKYBLUE),
+                (RED, True, field.YELLOW),
+            ]:
+                deliver(gc, control(colour=colour, first_half=first_half), [comm])
+                core.step()
+                assert comm.game_state().colour == ("blue" if colour == BLUE else "red")
+                assert core.landmarks.defending == expected
+                assert core.localization.estimate.defending == expected  # the localizer works in that frame
+    finally:
+        comm.stop()
+        body.close()
+
+
+# --- pacing within the budget --------------------------------------------------------------------------
+
+
+@contextmanager
+def team_channels(
+    numbers: range, state: str = "INITIAL"
+) -> Iterator[tuple[list[Communication], list[TeamChannel], list[float]]]:
+    """Started Communications (real UDP, one team port; `state` until a packet) and their TeamChannels, timed by a
+    shared simulated clock (`clock[0]`, s)."""
+    clock = [0.0]
+    port = free_udp_port()
+    with ExitStack() as stack:
+        comms = [
+            Communication(TEAM, n, gc_port=0, team_port=port, default_state=state, clock=lambda: clock[0])
+            for n in numbers
+        ]
+        for c in comms:
+            c.start()
+            stack.callback(c.stop)
+        yield comms, [TeamChannel(c, PARAMS) for c in comms], clock
+
+
+def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game() -> None:
+    """Two halves of 600 s; every player has news all the time (its pose jumps 0.5 m each frame: the worst case).
+    A stand-in GameController hears the team port (as GameController3 counts), and its packets, once a second,
+    tell the budget left; the players pace themselves by it."""
+    rng = random.Random(5)
+    step = 0.1  # s between two frames of each player (the Core's are 1/30 s: fewer here, the same pacing)
+    with team_channels(range(1, 5)) as (comms, channels, clock):
+        heard: list[int] = []  # bytes of every team message the GameController heard
+        by_half = [0, 0]
+        with ExitStack() as stack:
+            gc = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+            ear = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+            ear.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            ear.bind((LOOPBACK_BROADCAST, comms[0].team_port))
+            ear.setblocking(False)
+
+            def listen() -> None:
+                while True:
+                    try:
+                        heard.append(len(ear.recv(65535)))
+                    except BlockingIOError:
+                        return
+
+            for half, first in enumerate((True, False)):
+                for k in range(round(HALF / step)):
+                    clock[0] = half * HALF + k * step
+                    if k % 10 == 0:  # every second
+                        listen()
+                        deliver(
+                            gc,
+                            control(budget=max(0, BUDGET - len(heard)), first_half=first, secs=HALF - k // 10),
+                            comms,
+                        )
+                    before = sum(c.counters.team_out for c in comms)
+                    for c, channel in zip(comms, channels):
+                        pose = PoseEstimate(clock[0], rng.uniform(-2, 2), rng.uniform(-1.5, 1.5), 0.0, 0.8, "sloc")
+                        channel.tell(
+                            clock[0], c.game_state(), TeamNews(pose, sees(clock[0], (0, 0, 0), None), False, None)
+                        )
+                    by_half[half] += sum(c.counters.team_out for c in comms) - before
+            wait_for(lambda: (listen(), len(heard))[1] == sum(c.counters.team_out for c in comms), what="all heard")
+    total = len(heard)
+    sent = {reason for ch in channels for reason in ch.sent}
+    print(f"team messages: {total} of {BUDGET} ({by_half[0]} + {by_half[1]}), largest {max(heard)} B")
+    assert total <= BUDGET, "within the budget"
+    assert total >= 0.85 * BUDGET, "and it spends it: news goes out as often as the budget allows"
+    assert by_half[1] >= 0.4 * total, "spread over the game, not spent in the first half"
+    assert max(heard) <= MAX_SIZE and sent == {"first", "moved"}
+
+
+def test_without_a_gamecontroller_a_player_paces_by_the_leagues_budget() -> None:
+    """No packet (--state PLAYING): the budget of a game (game_messages over game_length), team_size players."""
+    with team_channels(range(2, 3), "PLAYING") as (comms, channels, clock):
+        rng = random.Random(1)
+        for k in range(3000):  # 300 s of news every frame
+            clock[0] = k * 0.1
+            pose = PoseEstimate(clock[0], rng.uniform(-2, 2), 0.0, 0.0, 0.8, "sloc")
+            channels[0].tell(clock[0], comms[0].game_state(), TeamNews(pose, None, False, None))
+    p = PARAMS
+    share = (1 - p.budget_reserve) * (p.game_messages - p.team_size) / p.team_size * 300 / p.game_length
+    assert share - 1 <= comms[0].counters.team_out <= share + p.send_burst, f"about {share:.0f} messages"
+
+
+def test_nothing_is_sent_outside_playing() -> None:
+    with team_channels(range(2, 3)) as (comms, channels, clock):
+        for k in range(100):
+            clock[0] = k * 0.1
+            pose = PoseEstimate(clock[0], k * 0.5, 0.0, 0.0, 0.8, "sloc")
+            channels[0].tell(clock[0], comms[0].game_state(), TeamNews(pose, None, False, None))
+    assert comms[0].game_state().state == "INITIAL" and comms[0].counters.team_out == 0
+
+
+# --- the mates and the team ball -----------------------------------------------------------------------
+
+
+def mate(
+    number: int,
+    ball: tuple[float, float],
+    *,
+    age: float = 0.0,
+    ball_age: float = 0.0,
+    confidence: float = 0.9,
+    ball_confidence: float = 0.9,
+    penalised: bool = False,
+) -> MateState:
+    message = TeamMessage(
+        TEAM,
+        number,
+        confidence=confidence,
+        ball_x=ball[0],
+        ball_y=ball[1],
+        ball_age=ball_age,
+        ball_confidence=ball_confidence,
+        penalised=penalised,
+    )
+    return MateState(message, age)
+
+
+def test_the_team_ball_weighs_age_and_confidence_and_leaves_out_a_lost_mate() -> None:
+    a, b = mate(2, (1.0, 0.0), ball_age=0.0), mate(3, (1.2, 0.0), age=1.0)  # b's word is a second old
+    fused = team_ball((a, b), PARAMS)
+    assert fused is not None and fused.mates == 2
+    assert fused.x == pytest.approx((1.0 * 1.0 + 1.2 * 0.5) / 1.5) and fused.age == pytest.approx(1.0 / 3)
+    lost = mate(4, (-2.0, 1.0), confidence=0.2)  # a mate that does not know where it is sees the ball elsewhere
+    assert team_ball((a, b, lost), PARAMS) == fused
+    too_old = mate(2, (1.0, 0.0), age=PARAMS.team_ball_age - 1.0, ball_age=1.5)
+    off_the_field = mate(3, (1.0, 0.0), penalised=True)
+    never_seen = mate(4, (0.0, 0.0), ball_age=-1.0)
+    assert team_ball((too_old, off_the_field, never_seen), PARAMS) is None
+
+
+def test_the_team_ball_stands_in_for_our_lost_ball_but_not_near_us() -> None:
+    pose = PoseEstimate(10.0, -1.0, 0.0, 0.0, 0.9, "sloc")
+    mates = (mate(3, (1.0, 0.5)),)
+    shared = team_ball(mates, PARAMS)
+
+    def world(ball: tuple[float, float] | None, memory: BallMemory, at: PoseEstimate = pose) -> WorldModel:
+        inputs = PlannerInputs(
+            at.time, GameState("PLAYING"), sees(at.time, (at.x, at.y, at.theta), ball), at, mates=mates
+        )
+        return WorldModel.build(inputs, memory, PARAMS.ball_lost_time, shared, PARAMS.team_ball_near)
+
+    memory = BallMemory()
+    own = world((0.0, 0.0), memory).ball
+    assert own is not None and not own.shared and own.field_position == pytest.approx((0.0, 0.0))  # ours first
+    later = dataclasses.replace(pose, time=pose.time + PARAMS.ball_lost_time + 0.5)
+    told = world(None, memory, later).ball  # ours lost: the mates'
+    assert told is not None and told.shared and not told.fresh and told.field_position == (1.0, 0.5)
+    assert told.x == pytest.approx(2.0) and told.y == pytest.approx(0.5)
+    near = dataclasses.replace(later, x=0.7, y=0.3)
+    assert world(None, BallMemory(), near).ball is None, "within team_ball_near our own eyes must find it"
+
+
+def test_a_player_that_does_not_see_the_ball_walks_to_the_mates_ball() -> None:
+    """Player 3, blind to the ball, is nearest to where its mates see it: it attacks and walks there."""
+    poses = {2: (-2.0, 1.0, 0.0), 3: (0.0, -0.8, 0.0), 4: (-1.5, -1.0, 0.0)}
+    with Squad(poses, (1.2, -0.6)) as squad:
+        squad.players[3].ball = None
+        squad.run(1.0)
+        player = squad.players[3]
+        assert player.role == "attacker" and player.planner.state is not None
+        assert player.planner.state.action == "go_to_ball", player.planner.state.history
+        assert player.request is not None and player.request.forward > 0.05  # on its way, facing the ball
+        assert abs(player.planner.head.pan) < 0.6  # and looking where it goes
+
+
+def test_mates_go_stale_and_a_mates_not_finite_message_is_refused_and_counted() -> None:
+    with team_channels(range(2, 3)) as (comms, channels, clock):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as peer:
+            peer.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+            for msg in (TeamMessage(TEAM, 3, x=math.nan), TeamMessage(TEAM, 4, x=1.0)):
+                peer.sendto(pack_team_message(msg), (LOOPBACK_BROADCAST, comms[0].team_port))
+            wait_for(lambda: comms[0].counters.team_in == 2, what="two messages")
+        channel = channels[0]
+        for _ in range(3):
+            assert [m.number for m in channel.mates(clock[0])] == [4]  # 3's NaN reaches neither auction nor ball
+        assert channel.refused == {"not_finite": 1}, "counted once, not once a frame"
+        clock[0] = PARAMS.mate_stale + 0.1
+        assert channel.mates(clock[0]) == ()
