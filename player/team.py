@@ -1,7 +1,8 @@
 """Team play, the player's side (issue 15): team messages in and out, the mates' states, the team ball, our ends.
 
-- In: the latest message of each mate (player/communication.py keeps them), with its age; a mate not heard for
-  mate_stale s is left out, and a message with a value that is not a finite number is refused and counted.
+- In: the latest message of each mate (player/communication.py keeps them, and refuses and counts junk, foreign
+  and oversized ones), with its age; a mate not heard for mate_stale s is left out, as is a message with a value
+  that is not a finite number, each counted.
 - Out: what the player tells its mates (protocol.teammessage.TeamMessage: pose, ball in the field frame, fallen,
   penalised, the role it claims and its bids), sent on news (the role it claims changed, the ball seen after it
   was lost, the pose moved send_moved, fallen or penalised changed) and as a heartbeat, never more often than
@@ -225,25 +226,22 @@ class TeamChannel:
         self.told: TeamMessage | None = None  # our last message sent, as the mates decoded it
         self.told_at: float | None = None  # s, when
         self.sent: Counter[str] = Counter()  # messages sent, by the news that sent them
-        self.refused: Counter[str] = Counter()  # mates' messages refused (not_finite), ours not sent (why)
-        self._refused_seen: set[tuple[int, float]] = set()  # (number, receive time) already counted
+        self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite), ours not sent (why)
+        self._counted: dict[int, float] = {}  # player number -> receive time of its message counted in `refused`
         self._ball_lost = True  # our ball was lost since our last message
 
     def mates(self, now: float) -> tuple[MateState, ...]:
-        """The mates heard within mate_stale s, by number, each with its latest message (a message with a number
-        that is not finite is refused and counted once)."""
+        """The mates heard within mate_stale s, by number, each with its latest message. A message left out, stale
+        or with a number that is not finite, is counted once (refused: stale, not_finite)."""
         out = []
         for number, (received, message) in sorted(self.communication.team_mates().items()):
             age = now - received
-            if age > self.params.mate_stale:
-                continue
-            if not finite(message):
-                if (number, received) not in self._refused_seen:
-                    self._refused_seen.add((number, received))
-                    self._refuse("not_finite", f"team message from player {number} has a number that is not finite")
-                continue
-            out.append(MateState(message, max(0.0, age)))
-        self._refused_seen = {k for k in self._refused_seen if now - k[1] <= self.params.mate_stale}  # bounded
+            problem = "stale" if age > self.params.mate_stale else None if finite(message) else "not_finite"
+            if problem is None:
+                out.append(MateState(message, max(0.0, age)))
+            elif self._counted.get(number) != received:  # at most one entry a player number: bounded
+                self._counted[number] = received
+                self._refuse(problem, f"player {number}'s team message left out ({problem}, {age:.1f} s old)")
         return tuple(out)
 
     def tell(self, now: float, game: GameState, news: TeamNews) -> str | None:

@@ -274,4 +274,5 @@ def test_mates_go_stale_and_a_mates_not_finite_message_is_refused_and_counted() 
             assert [m.number for m in channel.mates(clock[0])] == [4]  # 3's NaN reaches neither auction nor ball
         assert channel.refused == {"not_finite": 1}, "counted once, not once a frame"
         clock[0] = PARAMS.mate_stale + 0.1
-        assert channel.mates(clock[0]) == ()
+        assert channel.mates(clock[0]) == () == channel.mates(clock[0] + 1.0)
+        assert channel.refused == {"not_finite": 1, "stale": 1}, "4 went stale (3's message was counted already)"

@@ -1,10 +1,11 @@
 """The `baseline` team's planner (issue 15): a ball chaser, with no roles and no team messages.
 
 In PLAYING it searches the ball, walks to it (to a point behind it, on the line from the goal through it, as
-the attacker does), takes it at the chest and kicks it straight ahead, towards the goal it faces; then after
-the ball again. It plays the game states as the multi-layer planner does (READY: to the kick-off position, SET:
-watch, INITIAL, FINISHED and penalised: stand) with the same actions, basic skills and motion engine: it is the
-MultiLayerPlanner with one role in PLAYING, whatever its number and whatever its mates do.
+the attacker does), takes it at the chest and kicks it straight ahead, towards the goal it faces, without
+aligning or dribbling; then after the ball again. It plays the other game states as the multi-layer planner
+does (READY: to the kick-off position, SET: watch, INITIAL, FINISHED and penalised: stand) with the same
+actions, basic skills and motion engine: it is the MultiLayerPlanner with one role in PLAYING, whatever its
+number and whatever its mates do.
 """
 
 from __future__ import annotations
@@ -14,28 +15,21 @@ from player.planner.head_tracking import HeadTracker
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
+from player.planner.roles.attacker import GRAB, KICK, Attacker
 from player.planner.roles.role import Role
 from player.planner.world_model import WorldModel
 
-SEARCH, GO, GRAB, KICK = "search_ball", "go_to_ball", "grab_ball", "kick_ball"
 
-
-class Chaser(Role):
-    """Search ball -> go to ball -> grab -> kick, and after the ball again; a ball lost on the way: search."""
+class Chaser(Attacker):
+    """The attacker without aligning or dribbling: search ball -> go to ball -> grab -> kick, and after the ball
+    again (a ball lost on the way: search)."""
 
     name = "chaser"
-    initial = SEARCH
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
-        if cause is Cause.BALL_LOST:
-            return SEARCH
-        if halted == SEARCH:
-            return GO if cause is Cause.SUCCESS else SEARCH
-        if halted == GO:
-            return GRAB if cause is Cause.SUCCESS else SEARCH
-        if halted == GRAB:
-            return KICK if cause is Cause.SUCCESS else GO
-        return GO  # after a kick, or anything else: after the ball
+        if halted == GRAB and cause is Cause.SUCCESS:
+            return KICK  # straight ahead: the approach from behind the ball faced the goal
+        return super().next_action(halted, cause, world)
 
 
 class BallChaser(MultiLayerPlanner):
