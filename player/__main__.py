@@ -95,6 +95,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         "(and scan); route")
     p.add_argument("--team-comm", default="on", choices=("on", "off"),
                    help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
+    p.add_argument("--team-port", type=int, default=None,
+                   help="UDP port of the team messages (default 10000 + team; another keeps a test's or a "
+                        "match's team apart from any other on the machine)")
     add_options(p)  # --record, --record-streams, --crash-log, --console-port, --console-host
     args = p.parse_args(argv)
     check_options(args, p)
@@ -104,6 +107,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         p.error(f"--max-stations {args.max_stations} must be at least 1")
     if not 0 <= args.team <= 254:
         p.error(f"--team {args.team} is outside 0..254")
+    if args.team_port is not None and not 1 <= args.team_port <= 65535:
+        p.error(f"--team-port {args.team_port} is outside 1..65535")
     if not 0 <= args.seed < 2**32:
         p.error(f"--seed {args.seed} is outside 0..2^32-1")
     return args
@@ -229,6 +234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         gc_port=args.gc_port,
         gc_return_port=args.gc_return_port,
         default_state=args.state,
+        team_port=args.team_port,
         # Packets are aged in simulated time, as the game runs (the Core exists by the time comm starts).
         clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
