@@ -8,6 +8,7 @@ import dataclasses
 import math
 import random
 import socket
+import time
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
 
@@ -21,9 +22,11 @@ from player.team import MateState, TeamChannel, TeamNews, defended_goal, team_ba
 from protocol import field
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
 from protocol.messages import GameState, PoseEstimate
-from protocol.teammessage import MAX_SIZE, TeamMessage, pack_team_message
+from protocol.teammessage import MAX_SIZE, TeamMessage, pack_team_message, unpack_team_message
 from sim.body import SimBody
 from sim.config import SimConfig
+from station.player_process import PlayerProcess
+from tests.rigs import private_gc
 from tests.team_squad import PARAMS, TEAM, Squad, free_udp_port, sees
 from tests.waiting import wait_for
 
@@ -276,3 +279,32 @@ def test_mates_go_stale_and_a_mates_not_finite_message_is_refused_and_counted() 
         clock[0] = PARAMS.mate_stale + 0.1
         assert channel.mates(clock[0]) == () == channel.mates(clock[0] + 1.0)
         assert channel.refused == {"not_finite": 1, "stale": 1}, "4 went stale (3's message was counted already)"
+
+
+def test_two_player_daemons_tell_each_other_and_share_out_the_roles() -> None:
+    """Two `cerberus-player` processes of one team on a private team port, each on its own simulated robot placed
+    alike: they hear each other, and of the two, equally placed, the lower number attacks (ties by number)."""
+    port = free_udp_port()
+    latest: dict[int, TeamMessage] = {}
+    with ExitStack() as stack:
+        ear = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+        ear.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        ear.bind((LOOPBACK_BROADCAST, port))
+        ear.settimeout(0.5)
+        for number in (2, 3):
+            options = ["--no-camera", "--sim-percepts", "--state", "PLAYING", "--team-port", str(port)]
+            extra = [*options, "--team", str(TEAM), "--number", str(number), *private_gc()]
+            player = stack.enter_context(PlayerProcess(0, seed=number, quiet=True, extra=extra))
+            player.wait_listening(60.0)
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            try:
+                message = unpack_team_message(ear.recv(65535))
+            except TimeoutError:
+                continue
+            latest[message.number] = message
+            roles = {n: m.role for n, m in latest.items()}
+            if roles == {2: "attacker", 3: "defender"}:
+                break
+    assert {n: m.role for n, m in latest.items()} == {2: "attacker", 3: "defender"}, latest
+    assert all(m.team == TEAM and m.attack_cost >= 0 for m in latest.values())
