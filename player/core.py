@@ -8,10 +8,11 @@ stage and carries on with that stage's fallback, never a replay of an earlier fr
 output: a failing vision or My Environment sees nothing this frame, a failing
 localizer leaves its own estimate as it was, a failing planner stands still, a
 failing motion engine holds the standing posture (see `_fallbacks`). A command
-whose answer fails loses no other command. The Core knows the Dock (stations) and the
-Communication object (GameController, team mates) only as optional outlets; the
-modules know neither. Per-frame hooks (`add_hook`) let the composition root add
-outlets of its own (the truth monitor of a simulated body), which the Core never reads.
+whose answer fails loses no other command. The Core knows the Dock (stations), the
+Communication object (GameController) and the TeamChannel (team mates, player/team.py:
+their states in, ours out) only as optional outlets; the modules know none of them (the
+planner is handed the mates' states). Per-frame hooks (`add_hook`) let the composition
+root add outlets of its own (the truth monitor of a simulated body), which the Core never reads.
 
 The Core wires no features: the composition root (player/__main__.py, `build_core`) attaches
 the colour-table command and the beacon walk trials. The Core's own commands (status, the
