@@ -363,7 +363,7 @@ class Core:
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
         told = self.team.told if self.team is not None else None
         inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending,
-                               mates, told, self.motion.fallen)
+                               mates=mates, told=told, fallen=self.motion.fallen)
         return self._planner.step(inputs)
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:

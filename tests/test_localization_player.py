@@ -172,10 +172,11 @@ def test_a_player_defending_the_sky_blue_goal_localizes_in_its_own_frame():
     assert planner.inputs.pose == estimate
 
 
-def control(first_half: bool, team: int = 5) -> bytes:
-    """A PLAYING control packet of the first or the second half naming team `team` (and team 99)."""
+def control(first_half: bool, team: int = 5, colour: int = 0) -> bytes:
+    """A PLAYING control packet of the first or the second half naming team `team` (and team 99), whose field
+    players wear `colour` (0 blue: it defends the sky-blue goal in the first half, 1 red: the yellow one)."""
     players = tuple(gc.RobotInfo() for _ in range(gc.MAX_PLAYERS))
-    teams = (gc.TeamInfo(team_number=team, players=players), gc.TeamInfo(team_number=99))
+    teams = (gc.TeamInfo(team_number=team, field_player_colour=colour, players=players), gc.TeamInfo(team_number=99))
     return gc.pack_control(gc.ControlPacket(state=3, first_half=int(first_half), teams=teams))
 
 
@@ -241,7 +242,7 @@ def daemon():
 
 
 def test_the_return_packet_carries_the_estimated_pose_and_the_ball(daemon):
-    packet = referee(daemon, control(first_half=True),
+    packet = referee(daemon, control(first_half=True, colour=1),  # red: the yellow goal, as --defend's default
                      lambda p: p.ball_age >= 0 and abs(p.x + 1.0) < 0.2 and abs(p.y) < 0.2)
     # The simulator's robot starts at (-1, 0) facing +x, the ball at the centre spot: 1 m ahead.
     assert daemon.process.returncode is None
