@@ -348,7 +348,7 @@ class Core:
 
     def _mates(self, frame: SensorFrame) -> tuple[MateState, ...]:
         """The team mates heard lately (none without team messages)."""
-        return self.team.mates(frame.time) if self.team is not None else ()
+        return self.team.mates(frame.time, self.landmarks.defending) if self.team is not None else ()
 
     def _plan(
         self,

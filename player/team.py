@@ -229,13 +229,23 @@ class TeamChannel:
         self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite), ours not sent (why)
         self._counted: dict[int, float] = {}  # player number -> receive time of its message counted in `refused`
         self._ball_lost = True  # our ball was lost since our last message
+        self._defending: str | None = None  # the goal we defended at the last `mates`
+        self._frame_since = -math.inf  # s, since when (messages heard before are in the other frame)
 
-    def mates(self, now: float) -> tuple[MateState, ...]:
+    def mates(self, now: float, defending: str | None = None) -> tuple[MateState, ...]:
         """The mates heard within mate_stale s, by number, each with its latest message. A message left out, stale
-        or with a number that is not finite, is counted once (refused: stale, not_finite)."""
+        or with a number that is not finite, is counted once (refused: stale, not_finite). `defending`: the goal we
+        defend now (None: not checked); after it changes (half time), a message heard before is in the other team's
+        frame: left out."""
+        if defending is not None and defending != self._defending:
+            if self._defending is not None:
+                self._frame_since = now
+            self._defending = defending
         out = []
         for number, (received, message) in sorted(self.communication.team_mates().items()):
             age = now - received
+            if received < self._frame_since:
+                continue  # the mate's words from the other half: not counted, they are not wrong
             problem = "stale" if age > self.params.mate_stale else None if finite(message) else "not_finite"
             if problem is None:
                 out.append(MateState(message, max(0.0, age)))

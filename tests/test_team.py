@@ -281,6 +281,19 @@ def test_mates_go_stale_and_a_mates_not_finite_message_is_refused_and_counted() 
         assert channel.refused == {"not_finite": 1, "stale": 1}, "4 went stale (3's message was counted already)"
 
 
+def test_after_the_change_of_ends_a_mates_message_from_the_first_half_is_left_out() -> None:
+    with team_channels(range(2, 4)) as (comms, channels, clock):
+        comms[1].send_team_message(TeamMessage(TEAM, 3, x=1.0))
+        wait_for(lambda: comms[0].counters.team_in == 1, what="a message")
+        channel = channels[0]
+        assert [m.message.x for m in channel.mates(0.0, field.YELLOW)] == [1.0]
+        clock[0] = 0.5
+        assert channel.mates(0.5, field.SKYBLUE) == (), "the second half: +x is the other way now"
+        comms[1].send_team_message(TeamMessage(TEAM, 3, x=-1.0))
+        wait_for(lambda: comms[0].counters.team_in == 2, what="another")
+        assert [m.message.x for m in channel.mates(0.6, field.SKYBLUE)] == [-1.0]
+
+
 def test_two_player_daemons_tell_each_other_and_share_out_the_roles() -> None:
     """Two `cerberus-player` processes of one team on a private team port, each on its own simulated robot placed
     alike: they hear each other, and of the two, equally placed, the lower number attacks (ties by number)."""
