@@ -88,9 +88,9 @@ def browser_page(url: str, height: int = 900) -> Iterator[Any]:
 
 
 def private_gc() -> list[str]:
-    """Player options naming free GameController and return ports, which nothing else on the machine sends to."""
-    gc_port, return_port = (free_port(kind=socket.SOCK_DGRAM) for _ in range(2))
-    return ["--gc-port", str(gc_port), "--gc-return-port", str(return_port)]
+    """Player options naming free GameController, return and team ports, which nothing else on the machine sends to."""
+    gc_port, return_port, team_port = (free_port(kind=socket.SOCK_DGRAM) for _ in range(3))
+    return ["--gc-port", str(gc_port), "--gc-return-port", str(return_port), "--team-port", str(team_port)]
 
 
 @contextmanager

@@ -306,7 +306,7 @@ def test_two_player_daemons_tell_each_other_and_share_out_the_roles() -> None:
         ear.settimeout(0.5)
         for number in (2, 3):
             options = ["--no-camera", "--sim-percepts", "--state", "PLAYING", "--team-port", str(port)]
-            extra = [*options, "--team", str(TEAM), "--number", str(number), *private_gc()]
+            extra = [*private_gc(), *options, "--team", str(TEAM), "--number", str(number)]  # our --team-port last
             player = stack.enter_context(PlayerProcess(0, seed=number, quiet=True, extra=extra))
             player.wait_listening(60.0)
         deadline = time.monotonic() + 60.0
