@@ -269,8 +269,11 @@ class TeamChannel:
         reason = reason or "heartbeat"
         try:
             self.communication.send_team_message(message)
-        except ProtocolError as exc:  # e.g. a role name too long: said once per reason, counted always
+        except ProtocolError as exc:  # e.g. a role name too long for 128 bytes: said once, counted always
             self._refuse("not_encodable", f"our team message cannot be sent: {exc}")
+            return None
+        except RuntimeError as exc:  # Communication not started (or stopped): nothing to send through
+            self._refuse("not_running", f"our team message cannot be sent: {exc}")
             return None
         self.pacer.spend(now)
         # As the mates decoded it (float32): our own bid must be theirs to the last bit, or a tie splits us.

@@ -18,7 +18,7 @@ from player.communication import LOOPBACK_BROADCAST, Communication
 from player.core import Core
 from player.planner.inputs import PlannerInputs
 from player.planner.world_model import BallMemory, WorldModel
-from player.team import MateState, TeamChannel, TeamNews, defended_goal, team_ball
+from player.team import Claim, MateState, TeamChannel, TeamNews, defended_goal, team_ball
 from protocol import field
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
 from protocol.messages import GameState, PoseEstimate
@@ -321,3 +321,13 @@ def test_two_player_daemons_tell_each_other_and_share_out_the_roles() -> None:
                 break
     assert {n: m.role for n, m in latest.items()} == {2: "attacker", 3: "defender"}, latest
     assert all(m.team == TEAM and m.attack_cost >= 0 for m in latest.values())
+
+
+def test_a_message_that_cannot_go_is_counted_not_raised() -> None:
+    """Our own message too long for 128 bytes, or no running Communication: the Core's frame goes on."""
+    comm = Communication(TEAM, 2, gc_port=0, team_port=free_udp_port(), default_state="PLAYING")
+    channel = TeamChannel(comm, PARAMS)
+    assert channel.tell(0.0, comm.game_state(), TeamNews(None, None, False, Claim("attacker"))) is None  # not started
+    with comm:
+        assert channel.tell(1.0, comm.game_state(), TeamNews(None, None, False, Claim("x" * 200))) is None
+    assert channel.refused == {"not_running": 1, "not_encodable": 1} and channel.told is None
