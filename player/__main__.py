@@ -30,11 +30,13 @@ from player.localization.switch import LOCALIZERS
 from player.log_forwarder import text_log_handler
 from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
+from player.planner.ball_chaser import BallChaser
 from player.planner.interface import Planner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
 from player.services import Services, add_options, check_options
+from player.team import TeamChannel
 from player.vision.colour_table import (
     DEFAULT_TABLE_PATH,
     ColourTable,
@@ -46,8 +48,10 @@ from protocol import field, gamecontroller
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
-#: soccer: the multi-layer planner
-PLANNERS: dict[str, type[Planner]] = {"soccer": MultiLayerPlanner, "stand": StandAndScan, "route": ScriptedRoute}
+#: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
+PLANNERS: dict[str, type[Planner]] = {
+    "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
+}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -86,7 +90,14 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     p.add_argument("--planner", default="soccer", choices=PLANNERS,
-                   help="soccer: the multi-layer planner (roles by --number, planner.toml); stand (and scan); route")
+                   help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
+                        "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
+                        "(and scan); route")
+    p.add_argument("--team-comm", default="on", choices=("on", "off"),
+                   help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
+    p.add_argument("--team-port", type=int, default=None,
+                   help="UDP port of the team messages (default 10000 + team; another keeps a test's or a "
+                        "match's team apart from any other on the machine)")
     add_options(p)  # --record, --record-streams, --crash-log, --console-port, --console-host
     args = p.parse_args(argv)
     check_options(args, p)
@@ -96,6 +107,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         p.error(f"--max-stations {args.max_stations} must be at least 1")
     if not 0 <= args.team <= 254:
         p.error(f"--team {args.team} is outside 0..254")
+    if args.team_port is not None and not 1 <= args.team_port <= 65535:
+        p.error(f"--team-port {args.team_port} is outside 1..65535")
     if not 0 <= args.seed < 2**32:
         p.error(f"--seed {args.seed} is outside 0..2^32-1")
     return args
@@ -148,11 +161,13 @@ class CoreOptions:
     seed: int | None = None  # the run's seed for MCL and SRL, and the sensor model's (None: the config files')
     localizer: str = "sloc"  # the localizer to start with (LOCALIZERS)
     sim_percepts: bool = False  # percepts from the simulated body's truth plus noise instead of vision's
+    team_comm: bool = True  # team messages (with a Communication object)
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> CoreOptions:
-        """The options `cerberus-player`'s command line gave."""
-        return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts)
+        """The options `cerberus-player`'s command line gave (team messages: the soccer planner's only)."""
+        team_comm = args.team_comm == "on" and args.planner == "soccer"
+        return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts, team_comm)
 
 
 def build_core(
@@ -164,7 +179,8 @@ def build_core(
     planner: Planner | None = None,
 ) -> Core:
     """A full player's Core on `body`: the Core, the set_colour_table command, the beacon walk trials (Sec. 6.5),
-    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts)."""
+    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts, team
+    messages)."""
     core = Core(
         body,
         communication=communication,
@@ -181,6 +197,8 @@ def build_core(
     add_colour_table_command(core.commands, install)
     BeaconWalkTrials(core).register(core.commands)
     core.localization.select(options.localizer)
+    if communication is not None and options.team_comm:
+        core.team = TeamChannel(communication, planner.params if isinstance(planner, MultiLayerPlanner) else None)
     if options.sim_percepts:
         from sim.percept_model import StandIn
 
@@ -216,6 +234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         gc_port=args.gc_port,
         gc_return_port=args.gc_return_port,
         default_state=args.state,
+        team_port=args.team_port,
         # Packets are aged in simulated time, as the game runs (the Core exists by the time comm starts).
         clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
