@@ -54,7 +54,7 @@ from player.console_syntax import (
     result_lines,
 )
 from player.log_forwarder import LogForwarder
-from player.tcp_server import CommandServer, Outbox, TcpCommandSource
+from protocol.tcp_server import CommandServer, Outbox, TcpCommandSource
 from protocol.errors import quote
 from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult

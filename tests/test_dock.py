@@ -15,7 +15,7 @@ import pytest
 
 from player.commands import CommandTable
 from player.dock import DEFAULT_MAX_STATIONS, Dock, Station
-from player.tcp_server import CommandInbox, Outbox
+from protocol.tcp_server import CommandInbox, Outbox
 from protocol.codec import encode
 from protocol.errors import TEXT_CHARS, ProtocolError
 from protocol.framing import HEADER, Connection, ConnectionClosed, Outgoing, frame
@@ -287,7 +287,7 @@ def test_a_station_beyond_the_cap_is_refused_with_an_error_naming_it(dock, caplo
     stations = [connect(dock)[0] for _ in range(DEFAULT_MAX_STATIONS)]
     wait_for(lambda: dock.station_count == DEFAULT_MAX_STATIONS)
     extra = Connection.connect("127.0.0.1", dock.port)
-    with caplog.at_level(logging.WARNING, "player.tcp_server"):
+    with caplog.at_level(logging.WARNING, "protocol.tcp_server"):
         with pytest.raises(ProtocolError, match=f"handshake refused: full: .*at most {DEFAULT_MAX_STATIONS} stations"):
             extra.client_handshake("station", "ninth")
         extra.close()

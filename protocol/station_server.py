@@ -29,7 +29,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from player.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
+from protocol.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
 from protocol.errors import QUOTE_CHARS, ProtocolError, clip, quote
 from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, FramingError, Outgoing
 from protocol.messages import EVENT_STREAMS, Command, CommandResult, Error, Subscribe, Welcome

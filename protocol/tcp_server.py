@@ -36,7 +36,7 @@ from protocol.errors import quote
 from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
 
-log = logging.getLogger("player.tcp_server")
+log = logging.getLogger("protocol.tcp_server")
 
 JOIN_TIMEOUT = 2.0  # s to wait for each thread when stopping
 REFUSAL_LINGER = 0.5  # s a refused peer has to read why before its socket closes
