@@ -54,10 +54,10 @@ from player.console_syntax import (
     result_lines,
 )
 from player.log_forwarder import LogForwarder
-from protocol.tcp_server import CommandServer, Outbox, TcpCommandSource
 from protocol.errors import quote
 from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
+from protocol.tcp_server import CommandServer, Outbox, TcpCommandSource
 
 log = logging.getLogger("player.console")
 

@@ -1,12 +1,13 @@
-"""The Dock object (report Sec. 2.2.3): the TCP link between the player and its stations.
+"""A station server: the TCP link between a program and its stations (the player's Dock, report Sec. 2.2.3,
+and the world's station link).
 
-It redirects the stations' messages to the Core (commands, taken by the Core once
-per frame) and sends the monitor streams to each station that subscribed to them,
-at most at the rate it asked for. A slow or vanished station never stalls the Core:
-each station has a bounded queue, and when it is full the oldest monitor message is
-dropped and counted (answers are never dropped: see tcp_server.Outbox).
+It redirects the stations' messages to its owner's loop (commands, taken once per frame) and
+sends the streams to each station that subscribed to them, at most at the rate it asked for. A
+slow or vanished station never stalls the loop: each station has a bounded queue, and when it is
+full the oldest stream message is dropped and counted (answers are never dropped: see
+tcp_server.Outbox).
 
-Nothing a station sends grows the player's memory without bound or goes unanswered:
+Nothing a station sends grows the owner's memory without bound or goes unanswered:
 at most `max_stations` at once, counted from accept, so a station in its handshake too
 (the next is refused with an Error naming the cap; a handshake has `handshake_timeout` s,
 so tokenless peers cannot hold the places for long); a framing fault closes that
@@ -15,7 +16,7 @@ command that does not fit the inbox is answered busy and counted (`refused`). An
 quotes what the station sent in a few dozen characters (protocol.errors.quote) and its
 text is clipped, so answers waiting for a station that does not read stay small.
 
-Envelope time `t` of everything the dock sends is the player's wall clock (Unix s),
+Envelope time `t` of everything the server sends is its wall clock (Unix s),
 so a station can measure latency; message bodies carry simulated time. Each link
 numbers what it sends (`seq`) from 0, in the order it goes on the wire.
 """
@@ -29,16 +30,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from protocol.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
 from protocol.errors import QUOTE_CHARS, ProtocolError, clip, quote
 from protocol.framing import DEFAULT_MAX_FRAME, Connection, ConnectionClosed, FramingError, Outgoing
 from protocol.messages import EVENT_STREAMS, Command, CommandResult, Error, Subscribe, Welcome
 from protocol.schema import PROTOCOL_VERSION, Message
+from protocol.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
 from protocol.throttle import worth_logging
 
-log = logging.getLogger("player.dock")
-
-DEFAULT_PORT = 54000
 DEFAULT_MAX_STATIONS = 8  # each costs two threads
 QUEUE_LENGTH = 64  # monitor messages per station before the oldest are dropped
 RATE_SLACK = 0.9  # fraction of a stream's period that must have passed before the next message
@@ -63,6 +61,7 @@ class Station:
     last_sent: dict[str, float] = field(default_factory=dict)  # stream -> wall time
     outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(QUEUE_LENGTH, _body_bytes))
     faults: dict[str, int] = field(default_factory=dict)  # kind -> how many: malformed, unexpected, its own Errors
+    log: logging.Logger = logging.getLogger("protocol.station_server")  # the server's
 
     @property
     def alive(self) -> bool:
@@ -73,7 +72,7 @@ class Station:
         self.conn.send_all(batch)
 
     def close(self, linger: float = 0.0) -> None:
-        """Close the link (the Dock's CommandServer does, once); `linger` > 0: drain what the station sends first."""
+        """Close the link (the server's CommandServer does, once); `linger` > 0: drain what the station sends first."""
         self.conn.close(linger)
 
     def due(self, stream: str, now: float) -> bool:
@@ -99,15 +98,19 @@ class Station:
         the stations too)."""
         n = self.faults[kind] = self.faults.get(kind, 0) + 1
         if worth_logging(n):
-            log.warning("station %s %s (%d %s so far)", self.address, clip(what), n, kind)
+            self.log.warning("station %s %s (%d %s so far)", self.address, clip(what), n, kind)
 
 
-class Dock(TcpCommandSource[Station]):
+class StationServer(TcpCommandSource[Station]):
     """TCP server for stations: handshake, stream subscriptions, commands (start, stop, take_commands: its base)."""
 
     def __init__(
         self,
         *,
+        owner: str,
+        what: str,
+        port: int,
+        log: logging.Logger,
         name: str,
         team: int,
         number: int,
@@ -115,19 +118,30 @@ class Dock(TcpCommandSource[Station]):
         commands: Sequence[str],
         special_actions: Sequence[str] = (),
         host: str = "127.0.0.1",
-        port: int = DEFAULT_PORT,
         token: str | None = None,
         max_frame: int = DEFAULT_MAX_FRAME,
         max_stations: int = DEFAULT_MAX_STATIONS,
         handshake_timeout: float = HANDSHAKE_TIMEOUT,
     ) -> None:
-        """`handshake_timeout`: s a new connection has to send its Hello (it holds a place under the cap)."""
+        """`owner` names what serves ("player", "world") in what stations are told, `what` the server in thread
+        names and errors ("dock"), `log` where its log lines go; `name`, `team` and `number` go in the Welcome
+        (a world has no team: 0); `handshake_timeout`: s a new connection has to send its Hello (it holds a
+        place under the cap)."""
         if max_frame < MIN_FRAME:
             raise ValueError(f"max_frame {max_frame} is below {MIN_FRAME} bytes: an Error might not fit")
-        super().__init__(CommandServer(
-            "dock", "station", self._serve, host=host, port=port, token=token, max_connections=max_stations,
-            refusal=self._refusal,
-        ))
+        super().__init__(
+            CommandServer(
+                what,
+                "station",
+                self._serve,
+                host=host,
+                port=port,
+                token=token,
+                max_connections=max_stations,
+                refusal=self._refusal,
+            )
+        )
+        self.owner, self.log = owner, log
         self.name, self.team, self.number = name, team, number
         self.streams = tuple(streams)
         self.commands = tuple(commands)
@@ -136,7 +150,7 @@ class Dock(TcpCommandSource[Station]):
         self.handshake_timeout = handshake_timeout
         self._lock = threading.Lock()  # guards the stations' subscriptions (rates, last_sent)
 
-    # --- used by the Core ------------------------------------------------------------
+    # --- used by the owner's loop (the Core, the world) ---------------------------------
 
     def wants(self, stream: str) -> bool:
         """Whether any station would take a message of `stream` now (saves building it)."""
@@ -158,7 +172,7 @@ class Dock(TcpCommandSource[Station]):
         try:
             out = Outgoing.of(msg, time.time(), self.max_frame)  # encoded once; each link stamps its seq
         except ProtocolError as exc:
-            log.error("cannot publish %s: %s", msg.TYPE, exc)
+            self.log.error("cannot publish %s: %s", msg.TYPE, exc)
             return
         for st in targets:
             st.outbox.post(out)
@@ -174,7 +188,7 @@ class Dock(TcpCommandSource[Station]):
 
     @property
     def max_stations(self) -> int:
-        """How many stations the dock serves at once."""
+        """How many stations the server serves at once."""
         return self._server.max_connections
 
     @property
@@ -184,7 +198,7 @@ class Dock(TcpCommandSource[Station]):
 
     @property
     def dropped(self) -> int:
-        """Messages dropped because a station was slow, over the dock's life."""
+        """Messages dropped because a station was slow, over the server's life."""
         return self._server.dropped
 
     # --- threads -----------------------------------------------------------------
@@ -192,7 +206,8 @@ class Dock(TcpCommandSource[Station]):
     def _refusal(self) -> bytes:
         """What a station beyond the cap receives (it has not shaken hands: its first message is this Error)."""
         n = self.max_stations
-        text = f"the player takes at most {n} station{'s' if n != 1 else ''} at once (--max-stations); try again later"
+        stations = f"{n} station{'s' if n != 1 else ''}"
+        text = f"the {self.owner} takes at most {stations} at once (--max-stations); try again later"
         return Outgoing.of(Error("full", text), time.time(), self.max_frame).framed(0, self.max_frame)
 
     def _serve(self, sock: socket.socket, address: str) -> None:
@@ -204,19 +219,19 @@ class Dock(TcpCommandSource[Station]):
             )
             conn.send(welcome)
         except (ProtocolError, ConnectionClosed, TimeoutError, OSError) as exc:
-            log.warning("station %s refused: %s", address, exc)
+            self.log.warning("station %s refused: %s", address, exc)
             # A refused Hello was answered with an Error: as a station refused for the cap, it gets the time to read it.
             conn.close(REFUSAL_LINGER if isinstance(exc, ProtocolError) else 0.0)
             return
-        station = Station(conn, address, clip(hello.name, QUOTE_CHARS))
+        station = Station(conn, address, clip(hello.name, QUOTE_CHARS), log=self.log)
         self._server.add(station)
-        log.info("station %s (%s) connected", address, quote(hello.name) if hello.name else "unnamed")
+        self.log.info("station %s (%s) connected", address, quote(hello.name) if hello.name else "unnamed")
         try:
             self._read_loop(station)
         finally:
             # The reader closes, draining: whatever it last answered gets to the station.
             self._server.drop(station, FAREWELL_S)
-            log.info("station %s disconnected", address)
+            self.log.info("station %s disconnected", address)
 
     def _read_loop(self, st: Station) -> None:
         # Before each read: room for its answer, so a station that does not read them stops being read.
@@ -225,7 +240,7 @@ class Dock(TcpCommandSource[Station]):
                 msg = st.conn.receive().message
             except FramingError as exc:
                 # The stream is out of step for good: say why, then close (memory stays bounded by the reader).
-                log.warning("station %s: %s; closing its link", st.address, exc)
+                self.log.warning("station %s: %s; closing its link", st.address, exc)
                 st.refuse("framing", f"{exc}; closing the link")
                 st.outbox.flush(FAREWELL_S)  # then the drop drains what the station sends: no reset destroys it
                 return
@@ -251,5 +266,5 @@ class Dock(TcpCommandSource[Station]):
             elif isinstance(msg, Error):  # the station refused something we sent: say so, never answer an answer
                 st.note("errors", f"refused something: {clip(msg.code, QUOTE_CHARS)}: {msg.text}")
             else:
-                st.refuse("unexpected", f"a player does not take {msg.TYPE}")
-                st.note("unexpected", f"sent {msg.TYPE}, which a player does not take")
+                st.refuse("unexpected", f"a {self.owner} does not take {msg.TYPE}")
+                st.note("unexpected", f"sent {msg.TYPE}, which a {self.owner} does not take")

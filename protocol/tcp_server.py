@@ -1,5 +1,6 @@
-"""What the player's TCP servers (the Dock and the console) share: listening, accepting, their threads,
-a cap on connections, what waits to be sent to a peer, its writer, the commands waiting for the Core, closing.
+"""What the TCP servers share (the player's Dock and console, the world's station link and body links):
+listening, accepting, their threads, a cap on connections, what waits to be sent to a peer, its writer, the
+commands waiting for the owner's loop (the player's Core, the world's), closing.
 
 A TcpServer binds host:port, accepts connections on a thread of its own and serves each on a
 thread of its own (`serve(sock, "host:port")`), which may start more with `spawn`. Beyond
@@ -8,7 +9,8 @@ The cap counts every connection being served, from accept to the end of `serve`:
 their handshake or token check too (each costs a thread all the same). So an owner gives a peer
 that has not proved itself a short deadline, or tokenless peers could hold every place.
 `close` stops accepting; `join` then waits for every thread.
-The dock speaks framed msgpack with a handshake, the console lines of text: that stays theirs.
+The station servers and the body link speak framed msgpack with a handshake, the console lines of text:
+that stays theirs.
 
 What a peer sends can hold neither the Core nor unbounded memory: an `Outbox` per peer bounds
 what waits for it (monitor data goes oldest first; answers are never dropped, and a peer that does
@@ -18,8 +20,9 @@ busy, and counted).
 
 A `CommandServer` is a TcpServer with both: the peers it serves (each a `Peer`: an address, an
 Outbox, a way to write a batch and to close), a writer thread per peer, and one inbox for the
-commands they send. The Dock and the console are each a `TcpCommandSource`: a command source of
-the Core (take_commands, reply, refused) served by a CommandServer, with their own protocol on top.
+commands they send. A station server (protocol/station_server.py) and the console are each a
+`TcpCommandSource`: a command source of their owner's loop (take_commands, reply, refused) served by a
+CommandServer, with their own protocol on top.
 """
 
 from __future__ import annotations
@@ -236,8 +239,10 @@ class Outbox(Generic[T]):
         """Block while `answers` answers, or `answer_bytes` bytes of them, wait to be sent; False once closed."""
         with self.wake:
             self.wake.wait_for(
-                lambda: not self.alive
-                or (len(self._items) - self._posts < self.answers and self._answer_bytes < self.answer_bytes)
+                lambda: (
+                    not self.alive
+                    or (len(self._items) - self._posts < self.answers and self._answer_bytes < self.answer_bytes)
+                )
             )
             return self.alive
 
@@ -300,7 +305,7 @@ class CommandInbox(Generic[Origin]):
                 return None
             self.refused += 1
         text = (
-            f"busy: {self.length} commands already wait for the player's loop (the {self.what}'s limit); "
+            f"busy: {self.length} commands already wait to be run (the {self.what}'s limit); "
             f"{quote(command.name)} not run, send it again later"
         )
         return CommandResult(command.id, False, text)

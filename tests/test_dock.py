@@ -15,7 +15,6 @@ import pytest
 
 from player.commands import CommandTable
 from player.dock import DEFAULT_MAX_STATIONS, Dock, Station
-from protocol.tcp_server import CommandInbox, Outbox
 from protocol.codec import encode
 from protocol.errors import TEXT_CHARS, ProtocolError
 from protocol.framing import HEADER, Connection, ConnectionClosed, Outgoing, frame
@@ -32,6 +31,7 @@ from protocol.messages import (
     Welcome,
 )
 from protocol.schema import PROTOCOL_VERSION
+from protocol.tcp_server import CommandInbox, Outbox
 from tests.hostile import MB, send_junk, trickle
 from tests.rigs import refereed_player
 from tests.running_core import RunningCore
