@@ -1,7 +1,8 @@
 """`cerberus-player`: the player daemon, and the composition root.
 
 This is the only place that joins the player to a body: it picks the Body by its
-command-line option (`--sim`: the PyBullet robot), then wires Core, Dock and
+command-line option (`--sim`: the PyBullet robot in process; `--body tcp://HOST:PORT`: a robot of a
+shared world, `cerberus-sim`, over the body link), then wires Core, Dock and
 Communication together and runs the Core's loop until SIGINT or SIGTERM. `build_core`
 is the one way to build a full player's Core (the daemon's, and the tests'): it attaches
 the features the Core itself does not wire (the colour-table command, the beacon walk
@@ -18,11 +19,11 @@ import logging
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from player.body import Body
+from player.body import Body, PerceptSource
 from player.communication import Communication
 from player.core import Core, FrameHook
 from player.dock import DEFAULT_MAX_STATIONS, DEFAULT_PORT, Dock
@@ -34,6 +35,7 @@ from player.planner.interface import Planner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
+from player.remote_body import BodyStopped, RemoteBody, parse_body_address
 from player.services import Services, add_options, check_options
 from player.vision.colour_table import (
     DEFAULT_TABLE_PATH,
@@ -52,7 +54,10 @@ PLANNERS: dict[str, type[Planner]] = {"soccer": MultiLayerPlanner, "stand": Stan
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="cerberus-player", description="Run one Cerberus player daemon.")
-    p.add_argument("--sim", action="store_true", help="drive a simulated ERS-7-like robot in PyBullet")
+    body = p.add_mutually_exclusive_group()
+    body.add_argument("--sim", action="store_true", help="drive a simulated ERS-7-like robot in PyBullet")
+    body.add_argument("--body", metavar="tcp://HOST:PORT", default=None,
+                      help="drive robot --team/--number of a shared world (cerberus-sim) over its body link")
     p.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock (else as fast as it can)")
     p.add_argument("--seed", type=int, default=0,
                    help="the run's seed: the simulator, the sensor model (--sim-percepts) and MCL/SRL each draw "
@@ -67,7 +72,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--colour-table", default=None, metavar="FILE", help=f"colour table (default {DEFAULT_TABLE_PATH})")
     p.add_argument("--host", default="127.0.0.1", help="dock address (beyond loopback needs --token)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="dock TCP port (0: any free port)")
-    p.add_argument("--token", default=None, help="shared token stations must present")
+    p.add_argument("--token", default=None,
+                   help="shared token stations must present (and the one presented to a world, with --body)")
     p.add_argument("--max-stations", type=int, default=DEFAULT_MAX_STATIONS,
                    help=f"stations the dock serves at once; the next is refused (default {DEFAULT_MAX_STATIONS})")
     p.add_argument("--team", type=int, default=1, help="team number (GameController)")
@@ -98,13 +104,29 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         p.error(f"--team {args.team} is outside 0..254")
     if not 0 <= args.seed < 2**32:
         p.error(f"--seed {args.seed} is outside 0..2^32-1")
+    if args.body is not None:
+        try:
+            args.body = parse_body_address(args.body)
+        except ValueError as exc:
+            p.error(str(exc))
+        for flag, given in (("--sim-percepts", args.sim_percepts), ("--sim-referee", args.sim_referee),
+                            ("--no-camera", args.no_camera)):
+            if given:  # the world decides these for all its robots (cerberus-sim --percepts model, its station link)
+                p.error(f"{flag} is for --sim; with --body the world decides (cerberus-sim --percepts)")
     return args
 
 
-def make_body(args: argparse.Namespace) -> Body:
-    """The Body chosen on the command line."""
+def make_body(args: argparse.Namespace, should_stop: Callable[[], bool]) -> Body:
+    """The Body chosen on the command line (`should_stop`: a remote body stops waiting for its world once true).
+
+    ConnectionError or ProtocolError (its claim refused) naming why, if a remote body cannot be had."""
+    if args.body is not None:
+        host, port = args.body
+        return RemoteBody(host, port, args.team, args.number, token=args.token,
+                          name=f"player {args.team}-{args.number}", should_stop=should_stop)
     if not args.sim:
-        raise SystemExit("cerberus-player: no robot hardware is supported here; use --sim for the simulated robot")
+        raise SystemExit("cerberus-player: no robot hardware is supported here; use --sim for the simulated robot, "
+                         "or --body tcp://HOST:PORT for a robot of a shared world")
     from sim.body import SimBody
     from sim.config import SimConfig
 
@@ -162,9 +184,13 @@ def build_core(
     communication: Communication | None = None,
     colour_table: ColourTable | None = None,
     planner: Planner | None = None,
+    percepts: PerceptSource | None = None,
 ) -> Core:
     """A full player's Core on `body`: the Core, the set_colour_table command, the beacon walk trials (Sec. 6.5),
-    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts)."""
+    the truth monitor of a body that knows its truth, and `options` (localizer, the sensor model's percepts).
+
+    `percepts`: where percepts come from instead of vision (a remote world's sensor model); with
+    `options.sim_percepts`, the in-process sensor model on `body` (a SimBody)."""
     core = Core(
         body,
         communication=communication,
@@ -184,7 +210,8 @@ def build_core(
     if options.sim_percepts:
         from sim.percept_model import StandIn
 
-        core.percept_stand_in = StandIn(body)  # type: ignore[arg-type]  # seeded with the body's seed
+        percepts = StandIn(body)  # type: ignore[arg-type]  # seeded with the body's seed
+    core.percept_stand_in = percepts
     if isinstance(body, KnowsTruth):  # a real robot has no truth to monitor
         core.add_hook("truth", truth_monitor(body))
     return core
@@ -208,7 +235,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # a broken planner.toml or head-tracking .fis: ConfigError, FisError name file and key
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
-    body = make_body(args)
+    try:
+        body = make_body(args, stop.is_set)
+    except (ConnectionError, ValueError) as exc:  # a ProtocolError is a ValueError: the claim was refused
+        print(f"cerberus-player: {exc}", file=sys.stderr)
+        return 2
+    remote = body if isinstance(body, RemoteBody) else None
     comm = Communication(
         args.team,
         args.number,
@@ -219,7 +251,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Packets are aged in simulated time, as the game runs (the Core exists by the time comm starts).
         clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
-    core = build_core(body, CoreOptions.from_args(args), communication=comm, colour_table=colour_table, planner=planner)
+    percepts = remote.percepts if remote is not None and remote.model_percepts else None  # the world's sensor model
+    core = build_core(body, CoreOptions.from_args(args), communication=comm, colour_table=colour_table,
+                      planner=planner, percepts=percepts)
+    if remote is not None:
+        remote.on_reconnect = core.resync_motion  # the robot stood or lay limp meanwhile: start from its joints
     services = None
     try:
         services = Services(args, core, name)  # before the dock: their commands are in its Welcome
@@ -242,10 +278,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.getLogger().addHandler(handler)
     # One line a supervisor (the demo, tests) can wait for: where the dock listens.
     print(f"cerberus-player: {name} dock on {args.host}:{dock.port}", flush=True)
+    if remote is not None:
+        c = remote.claimed
+        print(f"cerberus-player: {name} drives {c.colour} {c.number} of the world on {remote.host}:{remote.port}"
+              f" (percepts: {c.percepts})", flush=True)
     services.announce("cerberus-player")
     log.info("%s running (%s)", name, "real time" if args.realtime else "as fast as possible")
     try:
         core.run(stop.is_set)
+    except BodyStopped:  # stopped while waiting for the world
+        pass
     finally:
         logging.getLogger().removeHandler(handler)
         comm.stop()

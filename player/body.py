@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from protocol.messages import JointTargets, SensorFrame
+from protocol.messages import JointTargets, LinePercepts, Percepts, SensorFrame
 
 
 @runtime_checkable
@@ -31,4 +31,13 @@ class Body(Protocol):
 
     def close(self) -> None:
         """Release the body's resources."""
+        ...
+
+
+class PerceptSource(Protocol):
+    """Where the Core's percepts come from instead of vision: a sensor model of a simulated world (the in-process
+    StandIn of `--sim-percepts`, a remote world's `--percepts model`). Called once a frame with that frame."""
+
+    def __call__(self, frame: SensorFrame) -> tuple[Percepts, LinePercepts | None]:
+        """The percepts and line percepts of `frame` (line percepts None: none this frame)."""
         ...
