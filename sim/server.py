@@ -1,0 +1,522 @@
+"""The world server of `cerberus-sim`: one Arena, a body link per robot, and a station link.
+
+**Body links** (protocol/body_link.py). A player connects, shakes hands (role "body", the token beyond
+loopback) and claims a robot by its GameController team number and player number; the world maps team
+numbers to colours (`red_team`, `blue_team`). A robot already claimed, an unknown one, a wrong version or a
+malformed claim is refused with an Error naming why (counted). Each camera frame the world sends every
+claimed robot its BodyFrame and takes its BodyTargets back.
+
+**Lockstep.** A frame advances once every connected player has answered the last one, or `step_timeout` s
+of wall time after it was sent: a late player's robot keeps executing its last targets (the arena holds
+the last row), and the lateness is counted per robot (WorldStatus on the station link, and `summary()` at
+exit). Before the world starts it waits until `wait_players` robots are claimed (so that a match starts
+with everyone, the same way at the same seed); once started it never waits for a player that is not
+connected: with none connected it runs on at real time (nothing to wait for, and no core spent racing
+ahead). `realtime` paces every frame to the wall clock: a player that falls behind loses frames (a link
+holds one unsent frame at most; the older one is dropped, counted).
+
+**Faults.** A link that closes (the player stopped, crashed or was killed) leaves its robot held, standing
+or limp (`on_disconnect`); the world goes on, and a player claiming it again drives it. A frame above
+the body link's MAX_FRAME, one that does not decode, a message other than BodyTargets, or targets the arena
+refuses (wrong shape, not finite) close that link with an Error naming why (counted per robot as
+`refused`). What a player sends costs the world at most one frame's bytes and one answer per link, and at
+most MAX_LINKS links are served at once.
+
+**The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
+WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
+(what a referee and a GameController do) and status. A robot a station holds ignores its player's targets
+(its player still gets its frames and its answers still count) until it is released.
+
+PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import socket
+import statistics
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from protocol.body_link import (
+    BODY_LINK_VERSION,
+    CLAIM_TIMEOUT,
+    MAX_FRAME,
+    PERCEPTS_MODES,
+    ROLE,
+    BodyFrame,
+    BodyTargets,
+    Claim,
+    Claimed,
+    RobotLink,
+    WorldStatus,
+)
+from protocol.command_table import CommandTable
+from protocol.errors import ProtocolError, clip, quote
+from protocol.framing import Connection, ConnectionClosed, Outgoing, fault_code
+from protocol.messages import Error, Welcome, WorldTruth
+from protocol.robot import CAMERA_FPS
+from protocol.schema import PROTOCOL_VERSION
+from protocol.station_server import StationServer
+from protocol.tcp_server import REFUSAL_LINGER, Outbox, TcpServer
+from sim.arena import Arena, RobotId
+
+log = logging.getLogger("sim.server")
+
+STEP_TIMEOUT = 1.0  # s of wall time the world waits for a player's answer before moving on
+MAX_LINKS = 16  # body links served at once (8 robots, and room for claims refused while they are taken)
+FAREWELL_S = 1.0  # s a closing link has to send its Error, and the player to read it
+STATUS_INTERVAL = 1.0  # s of wall time between WorldStatus messages
+HOLD_MODES = ("stand", "limp")
+FRAME_PERIOD = 1.0 / CAMERA_FPS  # s, simulated, between camera frames
+WORLD_STREAMS = (WorldTruth.TYPE, WorldStatus.TYPE)
+STEP_SAMPLES = 64  # frames the median step time is taken over
+
+
+@dataclass(frozen=True)
+class WorldOptions:
+    """How the world serves its robots (`cerberus-sim`'s options but the arena's own)."""
+
+    host: str = "127.0.0.1"  # where the body and station links listen (beyond loopback needs a token)
+    port: int = 0  # body links (0: a free port)
+    station_port: int = 0  # the station link (0: a free port)
+    token: str | None = None  # what players and stations must present
+    percepts: str = "camera"  # PERCEPTS_MODES
+    realtime: bool = False  # pace frames to the wall clock
+    step_timeout: float = STEP_TIMEOUT  # s of wall time, lockstep
+    on_disconnect: str = "stand"  # HOLD_MODES: what a robot does when its player's link closes
+    red_team: int = 1  # GameController team number of the red robots
+    blue_team: int = 2  # of the blue robots
+    wait_players: int = 1  # claims before the world starts (0: start at once)
+
+    def __post_init__(self) -> None:
+        if self.percepts not in PERCEPTS_MODES:
+            raise ValueError(f"percepts: one of {PERCEPTS_MODES}, not {self.percepts!r}")
+        if self.on_disconnect not in HOLD_MODES:
+            raise ValueError(f"on_disconnect: one of {HOLD_MODES}, not {self.on_disconnect!r}")
+        if not (math.isfinite(self.step_timeout) and 0 < self.step_timeout <= 60):
+            raise ValueError(f"step_timeout: s in (0, 60], not {self.step_timeout!r}")
+        for name in ("red_team", "blue_team"):
+            if not 0 <= getattr(self, name) <= 254:
+                raise ValueError(f"{name}: a team number in 0..254, not {getattr(self, name)!r}")
+        if self.red_team == self.blue_team:
+            raise ValueError(f"red_team and blue_team are both {self.red_team}: a claim could not tell them apart")
+        if not 0 <= self.wait_players <= 8:
+            raise ValueError(f"wait_players: 0..8, not {self.wait_players!r}")
+
+
+@dataclass
+class RobotStats:
+    """What one robot's links did, over the world's life (RobotLink counts it)."""
+
+    claims: int = 0
+    frames: int = 0
+    answered: int = 0
+    late: int = 0
+    dropped_closed: int = 0  # frames dropped on links that are closed now
+    refused: int = 0
+
+
+class _Refusal(Exception):
+    """A claim the world refuses: the Error's code and text."""
+
+    def __init__(self, code: str, text: str) -> None:
+        super().__init__(text)
+        self.code, self.text = code, text
+
+
+def _outgoing_bytes(out: Outgoing) -> int:
+    return len(out.body)
+
+
+@dataclass(eq=False)
+class BodyLink:
+    """One player's link to its robot, from the claim to the close."""
+
+    robot: RobotId
+    team: int  # the GameController team number it was claimed by
+    conn: Connection
+    address: str
+    #: What waits to be sent: one frame at most (an older one not yet sent is dropped), and Errors.
+    outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(1, _outgoing_bytes))
+    answer: BodyTargets | None = None  # the latest answer not yet used (guarded by the server's condition)
+    closed: bool = False  # its reader has ended (guarded by the server's condition)
+
+
+class WorldServer:
+    """An Arena served to players over body links and to stations over the station link (module docstring)."""
+
+    def __init__(self, arena: Arena, options: WorldOptions = WorldOptions()) -> None:
+        """Nothing listens before `start()`; `run()` then steps the world until told to stop."""
+        if options.percepts == "camera" and not arena.config.camera:
+            raise ValueError("percepts 'camera' needs an arena with cameras (ArenaConfig.camera)")
+        self.arena, self.options = arena, options
+        self.colours = {options.red_team: "red", options.blue_team: "blue"}  # team number -> colour
+        self.stats = {robot: RobotStats() for robot in arena.robots}
+        self.refused_claims = 0
+        self._cond = threading.Condition()  # guards _links, _released and every link's answer and closed
+        self._links: dict[RobotId, BodyLink] = {}
+        self._released: list[RobotId] = []  # robots whose link closed, for the world thread to hold
+        self._held: dict[RobotId, str] = {}  # robots a station holds (their players' targets are not used)
+        self._started = options.wait_players == 0
+        self._frame_now = (arena.frame, arena.time)  # what a Claimed tells (next frame, time), set by the world
+        self._step_ms: deque[float] = deque(maxlen=STEP_SAMPLES)
+        self._writes_s = 0.0  # s, the last frame's writes (part of the world's own work)
+        self._status_at = (time.monotonic(), arena.time)
+        self._rtf = 0.0
+        self.commands = CommandTable()
+        for name, handler in (
+            ("place_ball", self._place_ball),
+            ("place_robot", self._place_robot),
+            ("hold", self._hold),
+            ("release", self._release_command),
+            ("status", self._status_command),
+        ):
+            self.commands.add(name, handler)
+        self.body_server = TcpServer(
+            "body link",
+            self._serve_link,
+            host=options.host,
+            port=options.port,
+            token=options.token,
+            max_connections=MAX_LINKS,
+            refusal=self._full,
+        )
+        self.station = StationServer(
+            owner="world",
+            what="station link",
+            port=options.station_port,
+            log=logging.getLogger("sim.station_link"),
+            name="world",
+            team=0,
+            number=0,
+            streams=WORLD_STREAMS,
+            commands=self.commands.names,
+            host=options.host,
+            token=options.token,
+        )
+
+    # --- life -----------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Listen on the body and station links; OSError naming the server if a port is taken."""
+        self.body_server.start()
+        try:
+            self.station.start()
+        except OSError:
+            self.body_server.close()
+            raise
+
+    @property
+    def port(self) -> int:
+        """The body links' port."""
+        return self.body_server.port
+
+    @property
+    def station_port(self) -> int:
+        """The station link's port."""
+        return self.station.port
+
+    def run(self, should_stop: Callable[[], bool]) -> None:
+        """Step the world until `should_stop()` is true (the one thread that uses the arena)."""
+        while not should_stop():
+            self.step()
+
+    def step(self) -> None:
+        """One turn of the world: the stations' commands, then (once started) one camera frame with its exchange."""
+        self._serve_commands()
+        self._hold_released()
+        if not self._started:
+            self._publish_status()
+            with self._cond:  # a claim wakes us
+                self._cond.wait(0.05)
+                self._started = sum(s.claims for s in self.stats.values()) >= self.options.wait_players
+            return
+        started = time.perf_counter()
+        self.arena.advance()
+        self._frame_now = (self.arena.frame, self.arena.time)
+        if self.station.wants(WorldTruth.TYPE):
+            self.station.publish(self.arena.truth())
+        links = self._send_frames()
+        work = time.perf_counter() - started
+        self._exchange(links, started)
+        self._step_ms.append((work + self._writes_s) * 1000)
+        self._publish_status()
+
+    def stop(self) -> None:
+        """Stop listening, close every link and wait for their threads; safe to call twice."""
+        self.body_server.close()
+        with self._cond:
+            links = list(self._links.values())
+        for link in links:
+            link.outbox.close()
+            link.conn.close()
+        self.station.stop()
+        self.body_server.join()
+
+    def status(self) -> WorldStatus:
+        """How the world and each robot's link fare now."""
+        with self._cond:
+            claimed = {robot: link for robot, link in self._links.items() if not link.closed}
+        robots = []
+        for robot, s in self.stats.items():
+            link = claimed.get(robot)
+            dropped = s.dropped_closed + (link.outbox.dropped if link is not None else 0)
+            held = self._held.get(robot, "" if link is not None else self.options.on_disconnect)
+            robots.append(RobotLink(robot.colour, robot.number, link is not None, held, s.claims, s.frames,
+                                    s.answered, s.late, dropped, s.refused))
+        step_ms = statistics.median(self._step_ms) if self._step_ms else 0.0
+        frame, now = self._frame_now
+        return WorldStatus(now, frame, self._rtf, step_ms, not self._started, tuple(robots), self.refused_claims)
+
+    def summary(self) -> list[str]:
+        """One line per robot: its claims, frames, answers, lateness, drops and refusals (printed at exit)."""
+        return [
+            f"{r.colour} {r.number}: {r.claims} claims, {r.frames} frames sent, {r.answered} answered in time, "
+            f"{r.late} late, {r.dropped} dropped, {r.refused} links refused"
+            for r in self.status().robots
+        ] + [f"{self.refused_claims} claims refused"]
+
+    # --- one frame (the world's thread) ------------------------------------------------------------
+
+    def _send_frames(self) -> list[BodyLink]:
+        """Send each claimed robot its frame; the links sent to."""
+        with self._cond:
+            links = [link for link in self._links.values() if not link.closed]
+        model = self.options.percepts == "model"
+        for link in links:
+            sensor = self.arena.sense(link.robot)
+            percepts, lines = self.arena.percepts(link.robot) if model else (None, None)
+            try:
+                out = Outgoing.of(BodyFrame(sensor, percepts, lines), time.time(), MAX_FRAME)
+            except ProtocolError as exc:  # a bug of ours, not the player's: say so and go on
+                log.error("%s: cannot send its frame: %s", link.robot, exc)
+                continue
+            link.outbox.post(out)
+            self.stats[link.robot].frames += 1
+        return links
+
+    def _exchange(self, links: list[BodyLink], started: float) -> None:
+        """Wait for the answers to the frame just sent (lockstep) or for the frame's wall time (real time, or no
+        player); write what came; count who was late."""
+        frame = self.arena.frame - 1
+        pace = self.options.realtime or not links
+        deadline = started + (FRAME_PERIOD if pace else self.options.step_timeout)
+
+        def answered() -> bool:
+            return all(link.closed or (link.answer is not None and link.answer.frame >= frame) for link in links)
+
+        with self._cond:
+            self._cond.wait_for(answered, max(0.0, deadline - time.perf_counter()))
+            answers = [(link, link.answer, link.closed) for link in links]
+            for link in links:
+                link.answer = None
+        writing = time.perf_counter()
+        for link, answer, closed in answers:
+            if closed:
+                continue
+            stats = self.stats[link.robot]
+            if answer is not None and answer.frame >= frame:
+                stats.answered += 1
+            else:
+                stats.late += 1
+            if answer is not None and link.robot not in self._held:
+                try:
+                    self.arena.write(link.robot, answer.targets)
+                except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
+                    self.body_server.spawn(self._close_link, f"body-close-{link.address}", link, "targets", str(exc))
+        self._writes_s = time.perf_counter() - writing
+        if pace:
+            rest = deadline - time.perf_counter()
+            if rest > 0:
+                time.sleep(rest)
+
+    def _hold_released(self) -> None:
+        """Hold the robots whose link closed since the last frame (unless a player claimed them meanwhile)."""
+        with self._cond:
+            released, self._released = self._released, []
+            claimed = set(self._links)
+        for robot in released:
+            if robot not in claimed and robot not in self._held:
+                self.arena.hold(robot, self.options.on_disconnect)
+
+    def _publish_status(self) -> None:
+        now = time.monotonic()
+        wall, sim = self._status_at
+        if now - wall < STATUS_INTERVAL:
+            return
+        self._rtf = (self.arena.time - sim) / (now - wall)
+        self._status_at = (now, self.arena.time)
+        if self.station.wants(WorldStatus.TYPE):
+            self.station.publish(self.status())
+
+    # --- the station link's commands (the world's thread) -------------------------------------------
+
+    def _serve_commands(self) -> None:
+        for station, command in self.station.take_commands():
+            self.station.reply(station, self.commands.execute(command))
+
+    def _robot(self, colour: str, number: int) -> RobotId:
+        """The robot `colour` `number` of this world; ValueError naming it if there is none."""
+        for robot in self.arena.robots:
+            if robot.colour == colour and robot.number == number:
+                return robot
+        here = ", ".join(map(str, self.arena.robots)) or "none"
+        raise ValueError(f"no robot {quote(colour)} {quote(number)} in this world (robots: {here})")
+
+    def _place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> tuple[str, Any]:
+        """Put the ball at (x, y) m, rolling at (vx, vy) m/s."""
+        self.arena.place_ball(x, y, vx, vy)
+        return f"ball at ({x:.2f}, {y:.2f})", None
+
+    def _place_robot(
+        self, colour: str, number: int, x: float, y: float, theta: float = 0.0, roll: float = 0.0
+    ) -> tuple[str, Any]:
+        """Teleport a robot, standing (or lying over by `roll`), to (x, y, theta), field frame."""
+        robot = self._robot(colour, number)
+        self.arena.place_robot(robot, x, y, theta, roll)
+        return f"{robot} at ({x:.2f}, {y:.2f}, {theta:.2f})", None
+
+    def _hold(self, colour: str, number: int, mode: str = "stand") -> tuple[str, Any]:
+        """Take a robot from its player: it stands or goes limp, its player's targets unused, until released."""
+        robot = self._robot(colour, number)
+        if mode not in HOLD_MODES:
+            raise ValueError(f"mode must be one of {HOLD_MODES}, not {quote(mode)}")
+        self.arena.hold(robot, mode)
+        self._held[robot] = mode
+        return f"{robot} held ({mode})", None
+
+    def _release_command(self, colour: str, number: int) -> tuple[str, Any]:
+        """Give a held robot back to its player (its next targets drive it)."""
+        robot = self._robot(colour, number)
+        if self._held.pop(robot, None) is None:
+            return f"{robot} was not held", None
+        return f"{robot} released", None
+
+    def _status_command(self) -> tuple[str, Any]:
+        """The world's status as text and as a map."""
+        status = self.status()
+        return "\n".join(self.summary()), {"frame": status.frame, "time": status.time, "waiting": status.waiting}
+
+    # --- body links (a thread each) -------------------------------------------------------------------
+
+    def _full(self) -> bytes:
+        text = f"the world serves at most {MAX_LINKS} body links at once; try again later"
+        return Outgoing.of(Error("full", text), time.time(), MAX_FRAME).framed(0, MAX_FRAME)
+
+    def _serve_link(self, sock: socket.socket, address: str) -> None:
+        conn = Connection(sock, MAX_FRAME)
+        try:
+            link = self._open(conn, address)
+        except ProtocolError as exc:  # refused, and told why (the handshake's own, or a claim's)
+            with self._cond:
+                self.refused_claims += 1
+            log.warning("body link %s refused: %s", address, exc)
+            conn.close(REFUSAL_LINGER)
+            return
+        except (ConnectionClosed, TimeoutError, OSError) as exc:
+            log.info("body link %s gone before its claim: %s", address, exc)
+            conn.close()
+            return
+        robot = link.robot
+        try:
+            frame, now = self._frame_now
+            claimed = Claimed(robot.colour, robot.number, link.team, self.options.percepts, CAMERA_FPS, frame, now)
+            conn.send(claimed)  # before the writer starts: the player hears Claimed before any frame
+            log.info("body link %s claimed %s (team %d)", address, robot, link.team)
+            self.body_server.spawn(self._write_loop, f"body-writer-{address}", link)
+            self._read_loop(link)
+        except OSError:  # gone before it heard Claimed
+            pass
+        finally:
+            with self._cond:
+                link.closed = True
+                if self._links.get(robot) is link:
+                    del self._links[robot]
+                    self._released.append(robot)
+                self.stats[robot].dropped_closed += link.outbox.dropped
+                self._cond.notify_all()
+            link.outbox.close()
+            link.conn.close()
+            log.info("body link %s (%s) closed", address, robot)
+
+    def _open(self, conn: Connection, address: str) -> BodyLink:
+        """Handshake and claim: the link of the robot claimed (listed); ProtocolError once refused and told why."""
+        hello = conn.server_handshake(self.options.token, timeout=CLAIM_TIMEOUT)
+        try:
+            if hello.role != ROLE:
+                raise _Refusal("handshake", f"the world's body link takes role {ROLE!r}, not {quote(hello.role)}")
+            conn.send(Welcome(PROTOCOL_VERSION, "world", 0, 0, (), ()))
+            try:
+                claim = conn.receive(CLAIM_TIMEOUT).message
+            except ProtocolError as exc:
+                raise _Refusal(fault_code(exc), f"{exc}; expected a claim") from None
+            link = self._grant(claim, conn, address)
+        except _Refusal as refusal:
+            try:
+                conn.send(Error(refusal.code, clip(refusal.text)))
+            except OSError:
+                pass
+            raise ProtocolError(f"{refusal.code}: {clip(refusal.text)}") from None
+        return link
+
+    def _grant(self, claim: object, conn: Connection, address: str) -> BodyLink:
+        """The link to the robot `claim` asks for, listed; _Refusal naming why not."""
+        if not isinstance(claim, Claim):
+            raise _Refusal("claim", f"expected a claim, got {getattr(claim, 'TYPE', type(claim).__name__)}")
+        if claim.version != BODY_LINK_VERSION:
+            raise _Refusal("link_version", f"body link version {claim.version} is not {BODY_LINK_VERSION}")
+        colour = self.colours.get(claim.team)
+        if colour is None:
+            raise _Refusal("no_robot", f"team {claim.team} plays in neither colour (red is team "
+                                       f"{self.options.red_team}, blue team {self.options.blue_team})")
+        try:
+            robot = self._robot(colour, claim.number)
+        except ValueError as exc:
+            raise _Refusal("no_robot", f"team {claim.team} ({colour}): {exc}") from None
+        with self._cond:
+            held = self._links.get(robot)
+            if held is not None:
+                raise _Refusal("claimed", f"{robot} is claimed already (by {held.address})")
+            link = self._links[robot] = BodyLink(robot, claim.team, conn, address)
+            self.stats[robot].claims += 1
+            self._cond.notify_all()
+        return link
+
+    def _read_loop(self, link: BodyLink) -> None:
+        while True:
+            try:
+                msg = link.conn.receive().message
+            except ProtocolError as exc:  # a framing fault, or a message that does not decode
+                self._close_link(link, fault_code(exc), str(exc))
+                return
+            except (ConnectionClosed, OSError):
+                return
+            if isinstance(msg, BodyTargets):
+                with self._cond:
+                    link.answer = msg  # only the latest is kept: a flood costs no memory
+                    self._cond.notify_all()
+            else:
+                self._close_link(link, "unexpected", f"the body link takes body_targets, not {msg.TYPE}")
+                return
+
+    def _close_link(self, link: BodyLink, code: str, text: str) -> None:
+        """Close `link` for what its player sent, with an Error saying why (counted); from any thread."""
+        with self._cond:
+            self.stats[link.robot].refused += 1
+        log.warning("body link %s (%s): %s; closing it", link.address, link.robot, clip(text))
+        link.outbox.answer(Outgoing.of(Error(code, clip(f"{text}; closing the link")), time.time(), MAX_FRAME))
+        link.outbox.flush(FAREWELL_S)
+        link.outbox.close()
+        link.conn.close(FAREWELL_S)
+
+    def _write_loop(self, link: BodyLink) -> None:
+        try:
+            link.outbox.run(link.conn.send_all)
+        finally:
+            link.outbox.close()
