@@ -26,27 +26,50 @@ log = logging.getLogger("sim")
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="cerberus-sim", description="Run one simulated world that players drive.")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="body link port (0: any free port)")
-    p.add_argument("--station-port", type=int, default=None,
-                   help="station link port (WorldTruth, commands); default: --port + 1 (0: any free port)")
+    p.add_argument(
+        "--station-port",
+        type=int,
+        default=None,
+        help="station link port (WorldTruth, commands); default: --port + 1 (0: any free port)",
+    )
     p.add_argument("--host", default="127.0.0.1", help="where both links listen (beyond loopback needs --token)")
     p.add_argument("--token", default=None, help="shared token players and stations must present")
     p.add_argument("--seed", type=int, default=0, help="the world's seed (every robot's noise, the sensor model)")
-    p.add_argument("--realtime", action="store_true",
-                   help="pace the world to the wall clock; players that fall behind lose frames")
+    p.add_argument(
+        "--realtime", action="store_true", help="pace the world to the wall clock; players that fall behind lose frames"
+    )
     p.add_argument("--red", type=int, default=4, help=f"robots in red, 0..{TEAM_SIZE}")
     p.add_argument("--blue", type=int, default=4, help=f"robots in blue, 0..{TEAM_SIZE}")
     p.add_argument("--red-team", type=int, default=1, help="GameController team number of the red robots")
     p.add_argument("--blue-team", type=int, default=2, help="GameController team number of the blue robots")
-    p.add_argument("--placement", type=Path, default=None, metavar="FILE",
-                   help="start positions (TOML, see sim/arena.py); default: the rules' kick-off set-up")
-    p.add_argument("--percepts", default="camera", choices=PERCEPTS_MODES,
-                   help="camera: each robot's image (the player's vision); model: the sensor model's percepts")
-    p.add_argument("--step-timeout", type=float, default=STEP_TIMEOUT,
-                   help=f"s of wall time the world waits for a player's answer (default {STEP_TIMEOUT:g})")
-    p.add_argument("--on-disconnect", default="stand", choices=HOLD_MODES,
-                   help="what a robot does when its player's link closes")
-    p.add_argument("--wait-players", type=int, default=1,
-                   help="claims the world waits for before its first frame (default 1; 0: start at once)")
+    p.add_argument(
+        "--placement",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="start positions (TOML, see sim/arena.py); default: the rules' kick-off set-up",
+    )
+    p.add_argument(
+        "--percepts",
+        default="camera",
+        choices=PERCEPTS_MODES,
+        help="camera: each robot's image (the player's vision); model: the sensor model's percepts",
+    )
+    p.add_argument(
+        "--step-timeout",
+        type=float,
+        default=STEP_TIMEOUT,
+        help=f"s of wall time the world waits for a player's answer (default {STEP_TIMEOUT:g})",
+    )
+    p.add_argument(
+        "--on-disconnect", default="stand", choices=HOLD_MODES, help="what a robot does when its player's link closes"
+    )
+    p.add_argument(
+        "--wait-players",
+        type=int,
+        default=1,
+        help="claims the world waits for before its first frame (default 1; 0: start at once)",
+    )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     args = p.parse_args(argv)
     if args.station_port is None:
@@ -66,12 +89,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     try:
-        config = ArenaConfig(red=args.red, blue=args.blue, seed=args.seed, camera=args.percepts == "camera",
-                             placement=args.placement)
+        config = ArenaConfig(
+            red=args.red, blue=args.blue, seed=args.seed, camera=args.percepts == "camera", placement=args.placement
+        )
         options = WorldOptions(
-            host=args.host, port=args.port, station_port=args.station_port, token=args.token,
-            percepts=args.percepts, realtime=args.realtime, step_timeout=args.step_timeout,
-            on_disconnect=args.on_disconnect, red_team=args.red_team, blue_team=args.blue_team,
+            host=args.host,
+            port=args.port,
+            station_port=args.station_port,
+            token=args.token,
+            percepts=args.percepts,
+            realtime=args.realtime,
+            step_timeout=args.step_timeout,
+            on_disconnect=args.on_disconnect,
+            red_team=args.red_team,
+            blue_team=args.blue_team,
             wait_players=args.wait_players,
         )
     except ValueError as exc:  # ArenaConfigError, a bad option: each names what
@@ -93,8 +124,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"cerberus-sim: world on {args.host}:{server.port}", flush=True)
     print(f"cerberus-sim: station link on {args.host}:{server.station_port}", flush=True)
     robots = ", ".join(map(str, arena.robots)) or "no robots"
-    log.info("world of %s (red: team %d, blue: team %d), %s", robots, args.red_team, args.blue_team,
-             "real time" if args.realtime else "lockstep")
+    log.info(
+        "world of %s (red: team %d, blue: team %d), %s",
+        robots,
+        args.red_team,
+        args.blue_team,
+        "real time" if args.realtime else "lockstep",
+    )
     try:
         server.run(stop.is_set)
     finally:

@@ -268,8 +268,20 @@ class WorldServer:
             link = claimed.get(robot)
             dropped = s.dropped_closed + (link.outbox.dropped if link is not None else 0)
             held = self._held.get(robot, "" if link is not None else self.options.on_disconnect)
-            robots.append(RobotLink(robot.colour, robot.number, link is not None, held, s.claims, s.frames,
-                                    s.answered, s.late, dropped, s.refused))
+            robots.append(
+                RobotLink(
+                    robot.colour,
+                    robot.number,
+                    link is not None,
+                    held,
+                    s.claims,
+                    s.frames,
+                    s.answered,
+                    s.late,
+                    dropped,
+                    s.refused,
+                )
+            )
         step_ms = statistics.median(self._step_ms) if self._step_ms else 0.0
         frame, now = self._frame_now
         return WorldStatus(now, frame, self._rtf, step_ms, not self._started, tuple(robots), self.refused_claims)
@@ -473,8 +485,11 @@ class WorldServer:
             raise _Refusal("link_version", f"body link version {claim.version} is not {BODY_LINK_VERSION}")
         colour = self.colours.get(claim.team)
         if colour is None:
-            raise _Refusal("no_robot", f"team {claim.team} plays in neither colour (red is team "
-                                       f"{self.options.red_team}, blue team {self.options.blue_team})")
+            raise _Refusal(
+                "no_robot",
+                f"team {claim.team} plays in neither colour (red is team "
+                f"{self.options.red_team}, blue team {self.options.blue_team})",
+            )
         try:
             robot = self._robot(colour, claim.number)
         except ValueError as exc:
