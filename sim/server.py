@@ -318,7 +318,8 @@ class WorldServer:
         player); write what came; count who was late."""
         frame = self.arena.frame - 1
         pace = self.options.realtime or not links
-        deadline = started + (FRAME_PERIOD if pace else self.options.step_timeout)
+        # Lockstep: the timeout runs from the frames' sending (the first frames render slowly: not the players').
+        deadline = started + FRAME_PERIOD if pace else time.perf_counter() + self.options.step_timeout
 
         def answered() -> bool:
             return all(link.closed or (link.answer is not None and link.answer.frame >= frame) for link in links)
@@ -337,6 +338,7 @@ class WorldServer:
                 stats.answered += 1
             else:
                 stats.late += 1
+                log.debug("%s late for frame %d", link.robot, frame)
             if answer is not None and link.robot not in self._held:
                 try:
                     self.arena.write(link.robot, answer.targets)
@@ -425,9 +427,7 @@ class WorldServer:
         conn = Connection(sock, MAX_FRAME)
         try:
             link = self._open(conn, address)
-        except ProtocolError as exc:  # refused, and told why (the handshake's own, or a claim's)
-            with self._cond:
-                self.refused_claims += 1
+        except ProtocolError as exc:  # refused, told why and counted (the handshake's own, or a claim's)
             log.warning("body link %s refused: %s", address, exc)
             conn.close(REFUSAL_LINGER)
             return
@@ -446,20 +446,18 @@ class WorldServer:
         except OSError:  # gone before it heard Claimed
             pass
         finally:
-            with self._cond:
-                link.closed = True
-                if self._links.get(robot) is link:
-                    del self._links[robot]
-                    self._released.append(robot)
-                self.stats[robot].dropped_closed += link.outbox.dropped
-                self._cond.notify_all()
+            self._unlist(link)
             link.outbox.close()
             link.conn.close()
             log.info("body link %s (%s) closed", address, robot)
 
     def _open(self, conn: Connection, address: str) -> BodyLink:
         """Handshake and claim: the link of the robot claimed (listed); ProtocolError once refused and told why."""
-        hello = conn.server_handshake(self.options.token, timeout=CLAIM_TIMEOUT)
+        try:
+            hello = conn.server_handshake(self.options.token, timeout=CLAIM_TIMEOUT)
+        except ProtocolError:
+            self._count_refusal()
+            raise
         try:
             if hello.role != ROLE:
                 raise _Refusal("handshake", f"the world's body link takes role {ROLE!r}, not {quote(hello.role)}")
@@ -470,12 +468,17 @@ class WorldServer:
                 raise _Refusal(fault_code(exc), f"{exc}; expected a claim") from None
             link = self._grant(claim, conn, address)
         except _Refusal as refusal:
+            self._count_refusal()  # before the player hears it: what it reads next counts it
             try:
                 conn.send(Error(refusal.code, clip(refusal.text)))
             except OSError:
                 pass
             raise ProtocolError(f"{refusal.code}: {clip(refusal.text)}") from None
         return link
+
+    def _count_refusal(self) -> None:
+        with self._cond:
+            self.refused_claims += 1
 
     def _grant(self, claim: object, conn: Connection, address: str) -> BodyLink:
         """The link to the robot `claim` asks for, listed; _Refusal naming why not."""
@@ -520,10 +523,22 @@ class WorldServer:
                 self._close_link(link, "unexpected", f"the body link takes body_targets, not {msg.TYPE}")
                 return
 
+    def _unlist(self, link: BodyLink) -> None:
+        """The robot of `link` is free from now on (held by the world's thread at its next frame); once."""
+        with self._cond:
+            if link.closed:
+                return
+            link.closed = True
+            if self._links.get(link.robot) is link:
+                del self._links[link.robot]
+                self._released.append(link.robot)
+            self._cond.notify_all()
+
     def _close_link(self, link: BodyLink, code: str, text: str) -> None:
         """Close `link` for what its player sent, with an Error saying why (counted); from any thread."""
         with self._cond:
             self.stats[link.robot].refused += 1
+        self._unlist(link)  # before the player hears why: it may claim the robot again at once
         log.warning("body link %s (%s): %s; closing it", link.address, link.robot, clip(text))
         link.outbox.answer(Outgoing.of(Error(code, clip(f"{text}; closing the link")), time.time(), MAX_FRAME))
         link.outbox.flush(FAREWELL_S)
@@ -535,3 +550,5 @@ class WorldServer:
             link.outbox.run(link.conn.send_all)
         finally:
             link.outbox.close()
+            with self._cond:
+                self.stats[link.robot].dropped_closed += link.outbox.dropped  # the writer is its last user
