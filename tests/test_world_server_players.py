@@ -1,0 +1,192 @@
+"""Players on the world: a full player's Core over RemoteBody walks as over SimBody; a lost world link is claimed
+again; and, with real processes (cerberus-sim, cerberus-player), a player killed mid-run is replaced while the
+world goes on."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from player.__main__ import build_core
+from player.body import Body
+from player.planner.scripted_route import SQUARE, ScriptedRoute
+from player.remote_body import RemoteBody
+from protocol.body_link import WorldStatus
+from protocol.framing import Connection
+from protocol.messages import JointTargets, Pose2D, SensorFrame, Subscribe, WorldTruth
+from sim.arena import Arena, ArenaConfig
+from sim.body import SimBody
+from sim.config import SimConfig
+from sim.server import WorldOptions
+from tests.world_rig import STAND, Daemon, RunningWorld
+
+SEED = 3
+START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's default start pose
+SQUARE_FRAMES = round(sum(leg.duration for leg in SQUARE) * 30)  # camera frames of one lap of the square
+#: How far a lap over the world's robot may end from one over SimBody: the world's robot wears uniform patches
+#: and draws its own accelerometer noise, and the walk is open loop, so the lap's end drifts with any
+#: difference (measured: 9 cm and 0.14 rad after the 29 s lap, at seed 3; m, rad).
+POSITION_TOLERANCE = 0.2
+HEADING_TOLERANCE = 0.3
+
+
+class ArenaBody:
+    """The world's robot driven in process (the reference the body link must not change): a Body on an Arena."""
+
+    def __init__(self, arena: Arena) -> None:
+        self.arena, self.robot = arena, arena.robots[0]
+
+    def read(self) -> SensorFrame:
+        self.arena.advance()
+        return self.arena.sense(self.robot)
+
+    def write(self, targets: JointTargets) -> None:
+        self.arena.write(self.robot, targets)
+
+    def close(self) -> None:
+        pass
+
+
+def walk_square(body: Body) -> SensorFrame:
+    """Walk one lap of the square with a full player's Core; the frame after the lap (its targets executed)."""
+    core = build_core(body, planner=ScriptedRoute())
+    for _ in range(SQUARE_FRAMES):
+        core.step()
+    return body.read()
+
+
+def near(a: Pose2D, b: Pose2D, position: float, heading: float) -> bool:
+    return math.hypot(a.x - b.x, a.y - b.y) < position and abs(math.remainder(a.theta - b.theta, math.tau)) < heading
+
+
+def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: Path):
+    with SimBody(SimConfig(seed=SEED, camera=False, start_pose=START)) as sim_body:
+        walk_square(sim_body)
+        local = sim_body.ground_truth().robot
+    placement = tmp_path / "square.toml"
+    placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n[ball]\nx = 0.0\ny = 0.0\n")
+    config = ArenaConfig(red=1, blue=0, seed=SEED, camera=False, placement=placement)
+    with Arena(config) as arena:
+        walk_square(ArenaBody(arena))
+        in_process = arena.truth()
+    with RunningWorld(config, WorldOptions(percepts="model", step_timeout=30.0)) as world:
+        body = RemoteBody("127.0.0.1", world.server.port, 1, 1)
+        walk_square(body)  # the world then waits for the answer to the frame after the lap
+        world.stop.set()
+        body.close()
+        world.thread.join(30)
+        remote = world.arena.truth()
+        assert sum(r.late for r in world.server.status().robots) == 0
+    assert math.hypot(local.x - START[0], local.y - START[1]) > 0.1, f"the square was not walked: {local}"
+    assert remote == in_process  # the body link changes nothing: the same frames, the same targets
+    assert near(remote.robots[0].pose, local, POSITION_TOLERANCE, HEADING_TOLERANCE), (remote.robots[0].pose, local)
+
+
+def test_a_lost_world_link_is_claimed_again_and_the_motion_resynced():
+    config = ArenaConfig(red=1, blue=0, camera=False)
+    with RunningWorld(config, WorldOptions(percepts="model")) as first:
+        port = first.server.port
+        body = RemoteBody("127.0.0.1", port, 1, 1)
+        resynced = threading.Event()
+        body.on_reconnect = resynced.set
+        for _ in range(3):
+            body.read()
+            body.write(STAND)
+    # The world is gone; a new one comes up on the same port a moment later.
+    second: list[RunningWorld] = []
+
+    def restart() -> None:
+        time.sleep(0.5)
+        second.append(RunningWorld(config, WorldOptions(port=port, percepts="model")).__enter__())
+
+    threading.Thread(target=restart, daemon=True).start()
+    try:
+        frame = body.read()  # waits, reconnecting with backoff, until the new world sends its first frame
+        assert frame.frame == 0  # the new world's
+        assert body.reconnects == 1 and resynced.is_set()
+        assert body.model_percepts and body.percepts(frame)[0].frame == frame.frame
+        body.close()
+    finally:
+        for world in second:
+            world.__exit__(None, None, None)
+
+
+# --- real processes -----------------------------------------------------------------------------------
+
+
+def world_station(port: int) -> Connection:
+    conn = Connection.connect("127.0.0.1", port)
+    conn.client_handshake("station", "pytest")
+    conn.send(Subscribe({WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0}))
+    return conn
+
+
+def latest(conn: Connection, kind: type, within: float = 1.0):
+    """The last message of `kind` received within `within` s (AssertionError if none came)."""
+    found, deadline = None, time.monotonic() + within
+    while (remaining := deadline - time.monotonic()) > 0:
+        try:
+            msg = conn.receive(remaining).message
+        except TimeoutError:
+            break
+        if isinstance(msg, kind):
+            found = msg
+    assert found is not None, f"no {kind.__name__} within {within:g} s"
+    return found
+
+
+def player_argv(port: int) -> list[str]:
+    return [
+        "-m",
+        "player",
+        "--body",
+        f"tcp://127.0.0.1:{port}",
+        "--team",
+        "1",
+        "--number",
+        "1",
+        "--planner",
+        "stand",
+        "--port",
+        "0",
+        "--console-port",
+        "-1",
+    ]
+
+
+@pytest.mark.timeout(400)
+def test_killing_a_player_the_world_goes_on_and_a_restarted_player_claims_its_robot_again():
+    sim = Daemon(
+        "-m", "sim", "--port", "0", "--red", "1", "--blue", "1", "--percepts", "model", "--step-timeout", "0.5"
+    )
+    players: list[Daemon] = []
+    try:
+        port = int(sim.wait_line(r"world on [\d.]+:(\d+)").group(1))
+        station_port = int(sim.wait_line(r"station link on [\d.]+:(\d+)").group(1))
+        players.append(Daemon(*player_argv(port)))
+        players[0].wait_line("drives red 1 of the world", timeout=120)
+        station = world_station(station_port)
+        before = latest(station, WorldTruth).frame
+
+        players[0].kill()
+        during = [latest(station, WorldTruth, 0.5).frame for _ in range(4)]  # two seconds without the player
+        assert before < during[0] < during[1] < during[2] < during[3], (before, during)  # the world never stopped
+        status = latest(station, WorldStatus, 1.5)
+        red = next(r for r in status.robots if r.colour == "red")
+        assert not red.claimed and red.held == "stand"
+
+        players.append(Daemon(*player_argv(port)))
+        players[1].wait_line("drives red 1 of the world", timeout=120)
+        red = next(r for r in latest(station, WorldStatus, 1.5).robots if r.colour == "red")
+        assert red.claimed and red.claims == 2
+        station.close()
+    finally:
+        for p in players:
+            p.stop()
+        code = sim.stop()
+    assert code == 0
+    assert any("red 1: 2 claims" in line for line in sim.lines), sim.lines[-4:]
