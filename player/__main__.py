@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import sys
-import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -45,6 +43,7 @@ from player.vision.colour_table import (
     load_colour_table,
 )
 from protocol import field, gamecontroller
+from protocol.daemon import start_daemon
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
@@ -219,10 +218,7 @@ def build_core(
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    stop = start_daemon(args.log_level)
 
     name = f"player {args.team}-{args.number}"
     try:

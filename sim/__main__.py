@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import sys
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 from protocol.body_link import PERCEPTS_MODES
+from protocol.daemon import start_daemon
 from sim.arena import TEAM_SIZE, Arena, ArenaConfig
 from sim.server import HOLD_MODES, STEP_TIMEOUT, WorldOptions, WorldServer
 
@@ -84,10 +83,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    stop = start_daemon(args.log_level)
     try:
         config = ArenaConfig(
             red=args.red, blue=args.blue, seed=args.seed, camera=args.percepts == "camera", placement=args.placement

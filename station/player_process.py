@@ -31,6 +31,18 @@ def _die_with_parent() -> None:
         pass
 
 
+def stop_process(process: subprocess.Popen[str], timeout: float) -> int:
+    """Stop a child daemon: SIGTERM, then SIGKILL after `timeout` s; its exit code. Safe to call twice."""
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
+
+
 #: The line the player prints once its dock listens (player/__main__.py).
 LISTENING = re.compile(r"dock on (?P<host>\S+):(?P<port>\d+)\s*$")
 
@@ -128,16 +140,7 @@ class PlayerProcess:
 
     def stop(self, timeout: float = 5.0) -> int | None:
         """SIGTERM, then SIGKILL after `timeout` s; returns the exit code. Safe to call twice."""
-        if self.process is None:
-            return None
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        return self.process.returncode
+        return None if self.process is None else stop_process(self.process, timeout)
 
     def __enter__(self) -> PlayerProcess:
         return self.start()

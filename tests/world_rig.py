@@ -18,6 +18,7 @@ from protocol.messages import JointTargets, Subscribe
 from protocol.posture import stand_pose
 from sim.arena import Arena, ArenaConfig
 from sim.server import WorldOptions, WorldServer
+from station.player_process import stop_process
 
 #: Four motion frames of the stand pose: a camera frame's worth of targets.
 STAND = JointTargets(np.tile(stand_pose().astype(np.float32), (4, 1)))
@@ -130,11 +131,4 @@ class Daemon:
 
     def stop(self, timeout: float = 20.0) -> int:
         """SIGTERM, then SIGKILL after `timeout` s; the exit code."""
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(10)
-        return self.process.returncode
+        return stop_process(self.process, timeout)
