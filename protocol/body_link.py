@@ -89,6 +89,7 @@ class RobotLink(Message):
     late: int  # frames its player did not answer in time: the robot kept its last targets
     dropped: int  # frames not sent because its player had not read the one before (--realtime)
     refused: int  # links closed for what the player sent (malformed, unexpected, bad targets)
+    reply_ms: float | None = None  # ms, median from a frame's sending to its answer, latest frames (None: none yet)
 
 
 @message("world_status")

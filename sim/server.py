@@ -120,6 +120,8 @@ class RobotStats:
     late: int = 0
     dropped_closed: int = 0  # frames dropped on links that are closed now
     refused: int = 0
+    #: ms from a frame's sending to its answer (the link both ways and the player's own time), latest frames
+    replies: deque[float] = field(default_factory=lambda: deque(maxlen=STEP_SAMPLES))
 
 
 class _Refusal(Exception):
@@ -145,6 +147,7 @@ class BodyLink:
     #: What waits to be sent: one frame at most (an older one not yet sent is dropped), and Errors.
     outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(1, _outgoing_bytes))
     answer: BodyTargets | None = None  # the latest answer not yet used (guarded by the server's condition)
+    sent: tuple[int, float] = (-1, 0.0)  # the last frame posted and when (perf_counter s; guarded likewise)
     closed: bool = False  # its reader has ended (guarded by the server's condition)
 
 
@@ -268,6 +271,8 @@ class WorldServer:
             link = claimed.get(robot)
             dropped = s.dropped_closed + (link.outbox.dropped if link is not None else 0)
             held = self._held.get(robot, "" if link is not None else self.options.on_disconnect)
+            with self._cond:
+                reply_ms = statistics.median(s.replies) if s.replies else None
             robots.append(
                 RobotLink(
                     robot.colour,
@@ -280,6 +285,7 @@ class WorldServer:
                     s.late,
                     dropped,
                     s.refused,
+                    reply_ms,
                 )
             )
         step_ms = statistics.median(self._step_ms) if self._step_ms else 0.0
@@ -309,6 +315,8 @@ class WorldServer:
             except ProtocolError as exc:  # a bug of ours, not the player's: say so and go on
                 log.error("%s: cannot send its frame: %s", link.robot, exc)
                 continue
+            with self._cond:
+                link.sent = (sensor.frame, time.perf_counter())
             link.outbox.post(out)
             self.stats[link.robot].frames += 1
         return links
@@ -518,6 +526,10 @@ class WorldServer:
             if isinstance(msg, BodyTargets):
                 with self._cond:
                     link.answer = msg  # only the latest is kept: a flood costs no memory
+                    frame, sent_at = link.sent
+                    if msg.frame == frame:
+                        self.stats[link.robot].replies.append((time.perf_counter() - sent_at) * 1000)
+                        link.sent = (-1, 0.0)  # one sample per frame
                     self._cond.notify_all()
             else:
                 self._close_link(link, "unexpected", f"the body link takes body_targets, not {msg.TYPE}")

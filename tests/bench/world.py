@@ -1,0 +1,390 @@
+"""The shared world (cerberus-sim) and its body links: what a player over the link costs, how fast worlds of
+2 and 8 robots run, the link's own overhead, and a player killed and restarted.
+
+    python tests/bench/world.py [--quick]
+
+Rows (issue 14):
+- `one_*`: one robot, its camera and a full player's Core (vision, localization, planner: the soccer
+  planner's attacker), over the body link (the world a `cerberus-sim` process, the Core here, on a
+  RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
+  per wall second and per CPU second (of every process involved: the world's too); the goal is on the
+  CPU ratio (the machine is shared: wall time moves with the others' load). `one_pose_gap` is how far the
+  two runs end apart (the world's robot wears uniforms and draws its own noise: tests/test_world_server_players
+  shows the link itself changes nothing against the Arena in process).
+- `two_*`: two robots with cameras (red 1, blue 1), two `cerberus-player --body` processes, lockstep; the world
+  in this process. Real-time factor over a window after both claimed.
+- `eight_model_*`: eight robots with `--percepts model` (no images), eight light players (threads here that
+  answer each frame with the stand pose at once), the world a `cerberus-sim` process.
+- `link_*`: the body link's overhead per frame: the world's time from sending a frame to the answer back,
+  with a light player that answers at once (its own time, decoding aside, is nil), for camera frames and
+  model frames.
+- `restart_*`: a `cerberus-player --body` killed (SIGKILL) mid-run: the world's frames during the gap (it
+  never stops), and the time until a restarted player has claimed the robot again, from its start.
+- `eight_cameras_*` (projection, not run: eight player processes do not fit this shared machine): physics
+  of eight robots per frame and the render of one camera, measured in process; the CPU budget per
+  simulated second and the real-time factor they give on 2 and on 16 cores (rendering spread over
+  worker processes, players on cores of their own, the world's physics serial).
+Results: tests/bench/results/world.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from harness import Goal, finish, put, show, spread  # first: puts the repository on sys.path
+
+from player.__main__ import build_core
+from player.remote_body import RemoteBody
+from protocol.body_link import BodyFrame, BodyTargets, WorldStatus, claim_robot
+from protocol.framing import Connection, ConnectionClosed
+from protocol.messages import Subscribe, WorldTruth
+from sim.arena import Arena, ArenaConfig
+from sim.body import SimBody
+from sim.config import SimConfig
+from sim.server import WorldOptions
+from tests.world_rig import STAND, Daemon, RunningWorld
+
+SEED = 5
+START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
+CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
+GOALS = [
+    Goal(
+        "one_ratio_link_over_sim_cpu",
+        ">=",
+        0.8,
+        "one robot over the body link: at least 0.8x of --sim's real-time factor (per CPU second)",
+    ),
+    Goal(
+        "two_rtf",
+        ">=",
+        1.5,
+        "two robots with cameras, two players, lockstep: at least 1.5x real time",
+        quick=False,
+        why_not_quick="a short window on a shared machine",
+    ),
+    Goal("eight_model_rtf", ">=", 2.0, "eight robots with --percepts model: at least 2x real time"),
+    Goal("link_reply_camera_ms", "<", 1.0, "the body link's overhead per camera frame: median under 1 ms"),
+    Goal("restart_claim_s", "<", 5.0, "a restarted player claims its robot again within 5 s of its start"),
+]
+
+
+def cpu_of(pid: int) -> float:
+    """CPU s (user + system) a process has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) * CLOCK_TICK
+
+
+def sim_process(*options: str) -> tuple[Daemon, int, int]:
+    """A cerberus-sim process on free ports: it, its body link port and its station link port."""
+    world = Daemon("-m", "sim", "--port", "0", "--seed", str(SEED), "--log-level", "WARNING", *options)
+    port = int(world.wait_line(r"world on [\d.]+:(\d+)").group(1))
+    station = int(world.wait_line(r"station link on [\d.]+:(\d+)").group(1))
+    return world, port, station
+
+
+def station(port: int, streams: dict[str, float]) -> Connection:
+    conn = Connection.connect("127.0.0.1", port)
+    conn.client_handshake("station", "bench")
+    conn.send(Subscribe(streams))
+    return conn
+
+
+def latest(conn: Connection, kind: type, within: float):
+    """The last message of `kind` received within `within` s, or None."""
+    found, deadline = None, time.monotonic() + within
+    while (remaining := deadline - time.monotonic()) > 0:
+        try:
+            msg = conn.receive(remaining).message
+        except TimeoutError:
+            break
+        if isinstance(msg, kind):
+            found = msg
+    return found
+
+
+# --- one robot: over the link against --sim ------------------------------------------------------------
+
+
+def run_core(body, frames: int) -> tuple[float, float, float]:
+    """A full player's Core on `body` for `frames` camera frames: (simulated s, wall s, CPU s of this process)."""
+    core = build_core(body)
+    core.step()  # the first frame: kernels load, nothing to time
+    first = core.frame.time
+    wall, cpu = time.perf_counter(), time.process_time()
+    for _ in range(frames):
+        core.step()
+    return core.frame.time - first, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str, object]]:
+    sim_wall, sim_cpu, link_wall, link_cpu, player_ms, gaps = [], [], [], [], [], []
+    for _ in range(repeats):
+        with SimBody(SimConfig(seed=SEED, start_pose=START)) as body:
+            simulated, wall, cpu = run_core(body, frames)
+            sim_pose = body.ground_truth().robot
+        sim_wall.append(simulated / wall)
+        sim_cpu.append(simulated / cpu)
+        world, port, station_port = sim_process("--red", "1", "--blue", "0", "--placement", str(placement))
+        try:
+            watch = station(station_port, {WorldTruth.TYPE: 1000.0})
+            body = RemoteBody("127.0.0.1", port, 1, 1)
+            world_cpu = cpu_of(world.process.pid)
+            simulated, wall, cpu = run_core(body, frames)
+            world_cpu = cpu_of(world.process.pid) - world_cpu
+            truth = latest(watch, WorldTruth, 0.5)
+            body.close()
+            watch.close()
+        finally:
+            world.stop()
+        link_wall.append(simulated / wall)
+        link_cpu.append(simulated / (cpu + world_cpu))
+        player_ms.append(cpu / frames * 1e3)
+        if truth is not None:
+            pose = truth.robots[0].pose
+            gaps.append(math.hypot(pose.x - sim_pose.x, pose.y - sim_pose.y))
+    out = spread("one_rtf_sim", sim_wall, "x") | spread("one_rtf_link", link_wall, "x")
+    out |= spread("one_rtf_sim_cpu", sim_cpu, "x") | spread("one_rtf_link_cpu", link_cpu, "x")
+    put(out, "one_ratio_link_over_sim", statistics.median(link_wall) / statistics.median(sim_wall), "ratio")
+    put(out, "one_ratio_link_over_sim_cpu", statistics.median(link_cpu) / statistics.median(sim_cpu), "ratio")
+    out |= spread("one_player_cpu_ms", player_ms, "CPU ms per frame")
+    put(out, "one_pose_gap", statistics.median(gaps) if gaps else None, "m")
+    put(out, "one_frames", frames, "frames")
+    return out
+
+
+# --- two robots, two player processes --------------------------------------------------------------------
+
+
+def two_players(window: float) -> dict[str, dict[str, object]]:
+    out: dict[str, dict[str, object]] = {}
+    config = ArenaConfig(red=1, blue=1, seed=SEED)
+    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2)) as world:
+        players = [
+            Daemon(
+                "-m",
+                "player",
+                "--body",
+                f"tcp://127.0.0.1:{world.server.port}",
+                "--team",
+                str(team),
+                "--number",
+                "2",
+                "--port",
+                "0",
+                "--console-port",
+                "-1",
+                "--state",
+                "PLAYING",
+                "--log-level",
+                "WARNING",
+            )
+            for team in (1, 2)
+        ]
+        try:
+            for p in players:
+                p.wait_line("drives", timeout=180)
+            time.sleep(2.0)  # both past their first frames
+            frame0, wall0 = world.arena.frame, time.perf_counter()
+            cpu0 = [cpu_of(p.process.pid) for p in players] + [time.process_time()]
+            time.sleep(window)
+            frames, wall = world.arena.frame - frame0, time.perf_counter() - wall0
+            cpu = [cpu_of(p.process.pid) for p in players] + [time.process_time()]
+            status = world.server.status()
+        finally:
+            for p in players:
+                p.stop()
+    simulated = frames / 30
+    put(out, "two_rtf", simulated / wall, "x")
+    put(out, "two_cpu_per_sim_s_world", (cpu[2] - cpu0[2]) / simulated, "CPU s")
+    put(out, "two_cpu_per_sim_s_players", sum(cpu[i] - cpu0[i] for i in range(2)) / simulated, "CPU s")
+    put(out, "two_late", sum(r.late for r in status.robots), "frames")
+    put(out, "two_world_step_ms", status.step_ms, "ms")
+    return out
+
+
+# --- light players: eight robots on the sensor model, and the link's overhead -----------------------------------
+
+
+def light_player(port: int, team: int, number: int, stop: threading.Event) -> None:
+    """Claim a robot and answer every frame with the stand pose at once, until `stop`."""
+    conn = Connection.connect("127.0.0.1", port)
+    try:
+        claim_robot(conn, team, number, name="light")
+        while not stop.is_set():
+            try:
+                msg = conn.receive(0.5).message
+            except TimeoutError:
+                continue
+            if isinstance(msg, BodyFrame):
+                conn.send(BodyTargets(msg.sensor.frame, STAND))
+    except (ConnectionClosed, OSError):
+        pass
+    finally:
+        conn.close()
+
+
+def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> tuple[float, WorldStatus, float]:
+    """A cerberus-sim process with light players on `robots` (team, number): its real-time factor over `window`
+    s of wall time, its last WorldStatus, and its CPU s per simulated s."""
+    world, port, station_port = sim_process("--wait-players", str(len(robots)), *options)
+    stop = threading.Event()
+    threads = [threading.Thread(target=light_player, args=(port, t, n, stop), daemon=True) for t, n in robots]
+    try:
+        watch = station(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
+        for t in threads:
+            t.start()
+        first = None
+        while first is None:
+            first = latest(watch, WorldTruth, 1.0)
+        cpu0, wall0 = cpu_of(world.process.pid), time.perf_counter()
+        last, status = first, None
+        deadline = wall0 + window
+        while time.perf_counter() < deadline:
+            msg = watch.receive(5.0).message
+            if isinstance(msg, WorldTruth):
+                last = msg
+            elif isinstance(msg, WorldStatus):
+                status = msg
+        wall, cpu = time.perf_counter() - wall0, cpu_of(world.process.pid) - cpu0
+        watch.close()
+    finally:
+        stop.set()
+        for t in threads:
+            t.join(5)
+        world.stop()
+    simulated = last.time - first.time
+    assert status is not None, "no world_status"
+    return simulated / wall, status, cpu / simulated
+
+
+def eight_model(window: float) -> dict[str, dict[str, object]]:
+    robots = [(team, n) for team in (1, 2) for n in range(1, 5)]
+    rtf, status, cpu = light_world(robots, window, "--percepts", "model")
+    out: dict[str, dict[str, object]] = {}
+    put(out, "eight_model_rtf", rtf, "x")
+    put(out, "eight_model_world_cpu_per_sim_s", cpu, "CPU s")
+    put(out, "eight_model_world_step_ms", status.step_ms, "ms")
+    put(out, "eight_model_late", sum(r.late for r in status.robots), "frames")
+    return out
+
+
+def link_overhead(window: float) -> dict[str, dict[str, object]]:
+    out: dict[str, dict[str, object]] = {}
+    for mode in ("camera", "model"):
+        _, status, _ = light_world([(1, 1)], window, "--red", "1", "--blue", "0", "--percepts", mode)
+        put(out, f"link_reply_{mode}_ms", status.robots[0].reply_ms, "ms")
+    return out
+
+
+# --- a player killed and restarted --------------------------------------------------------------------------------
+
+
+def restart(repeats: int) -> dict[str, dict[str, object]]:
+    claims, gaps = [], []
+    world, port, station_port = sim_process("--red", "1", "--blue", "0", "--percepts", "model", "--step-timeout", "0.5")
+    argv = [
+        "-m",
+        "player",
+        "--body",
+        f"tcp://127.0.0.1:{port}",
+        "--team",
+        "1",
+        "--number",
+        "1",
+        "--planner",
+        "stand",
+        "--port",
+        "0",
+        "--console-port",
+        "-1",
+        "--log-level",
+        "WARNING",
+    ]
+    try:
+        watch = station(station_port, {WorldTruth.TYPE: 1000.0})
+        player = Daemon(*argv)
+        player.wait_line("drives", timeout=180)
+        for _ in range(repeats):
+            player.kill()
+            before = latest(watch, WorldTruth, 0.5)
+            started = time.perf_counter()
+            player = Daemon(*argv)
+            player.wait_line("drives", timeout=180)
+            claims.append(time.perf_counter() - started)
+            after = latest(watch, WorldTruth, 0.5)
+            gaps.append((after.frame - before.frame) / 30 / (time.perf_counter() - started))
+        player.stop()
+        watch.close()
+    finally:
+        world.stop()
+    out = spread("restart_claim_s", claims, "s")
+    put(out, "restart_world_rtf_during_gap", min(gaps), "x")  # > 0: the world went on without its player
+    return out
+
+
+# --- eight robots with cameras: where the time would go ------------------------------------------------------
+
+
+def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[str, object]]:
+    """Physics of eight robots and one camera's render, CPU ms per frame in process; the budget they give."""
+    with Arena(ArenaConfig(seed=SEED)) as arena:
+        arena.advance()
+        for robot in arena.robots:
+            arena.sense(robot)  # first renders: textures load
+        physics, render = [], []
+        for _ in range(frames):
+            t = time.process_time()
+            arena.advance()
+            physics.append(time.process_time() - t)
+            t = time.process_time()
+            for robot in arena.robots:
+                arena.sense(robot)
+            render.append((time.process_time() - t) / len(arena.robots))
+    physics_ms, render_ms = statistics.median(physics) * 1e3, statistics.median(render) * 1e3
+    out: dict[str, dict[str, object]] = {}
+    put(out, "eight_cameras_physics_ms", physics_ms, "CPU ms per frame")
+    put(out, "eight_cameras_render_ms", render_ms, "CPU ms per camera")
+    put(out, "eight_cameras_player_ms", player_ms, "CPU ms per frame (one player, measured in one_*)")
+    per_s = 30 / 1000  # s of CPU per simulated s, per ms of a frame's work
+    put(out, "eight_cameras_budget_physics", physics_ms * per_s, "CPU s per sim s")
+    put(out, "eight_cameras_budget_render", 8 * render_ms * per_s, "CPU s per sim s")
+    put(out, "eight_cameras_budget_players", 8 * player_ms * per_s, "CPU s per sim s")
+    total = (physics_ms + 8 * render_ms + 8 * player_ms) * per_s
+    put(out, "eight_cameras_rtf_2_cores", 2 / total, "x (projected: all work spread evenly on 2 cores)")
+    # 16 cores: physics serial on the world's core, eight cameras on eight render workers, eight players on
+    # their own cores; the stages of a frame follow each other (lockstep).
+    frame_ms = physics_ms + render_ms + player_ms
+    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render + one player)")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a short run (a few minutes)")
+    args = parser.parse_args(argv)
+    quick = args.quick
+    results: dict[str, dict[str, object]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        placement = Path(tmp) / "one.toml"
+        placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n[ball]\nx = 0.0\ny = 0.0\n")
+        results |= one_robot(150 if quick else 600, 2 if quick else 3, placement)
+    results |= link_overhead(5.0 if quick else 15.0)
+    results |= eight_model(8.0 if quick else 30.0)
+    results |= restart(1 if quick else 3)
+    results |= two_players(8.0 if quick else 30.0)
+    player_ms = results["one_player_cpu_ms"]["value"]
+    results |= eight_cameras_projection(5 if quick else 30, player_ms)  # type: ignore[arg-type]
+    show(f"world ({'quick' if quick else 'full'})", results)
+    return finish("world", results, GOALS, quick=quick)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
