@@ -1,7 +1,7 @@
 """The shared world (cerberus-sim) and its body links: what a player over the link costs, how fast worlds of
 2 and 8 robots run, the link's own overhead, and a player killed and restarted.
 
-    python tests/bench/world.py [--quick]
+    python tests/bench/world.py [--quick] [--rows one,link,eight_model,restart,two,eight_cameras]
 
 Rows (issue 14):
 - `one_*`: one robot, its camera and a full player's Core (vision, localization, planner: the soccer
@@ -11,8 +11,8 @@ Rows (issue 14):
   CPU ratio (the machine is shared: wall time moves with the others' load). `one_pose_gap` is how far the
   two runs end apart (the world's robot wears uniforms and draws its own noise: tests/test_world_server_players
   shows the link itself changes nothing against the Arena in process).
-- `two_*`: two robots with cameras (red 1, blue 1), two `cerberus-player --body` processes, lockstep; the world
-  in this process. Real-time factor over a window after both claimed.
+- `two_*`: two robots with cameras (red 1 and 2: the goalie and the attacker), two `cerberus-player --body`
+  processes, lockstep; the world in this process. Real-time factor over a window after both claimed.
 - `eight_model_*`: eight robots with `--percepts model` (no images), eight light players (threads here that
   answer each frame with the stand pose at once), the world a `cerberus-sim` process.
 - `link_*`: the body link's overhead per frame: the world's time from sending a frame to the answer back,
@@ -54,6 +54,8 @@ from tests.world_rig import STAND, Daemon, RunningWorld
 
 SEED = 5
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
+ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras")
+PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 GOALS = [
     Goal(
@@ -163,31 +165,32 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
 # --- two robots, two player processes --------------------------------------------------------------------
 
 
+def player_process(port: int, team: int, number: int, *options: str) -> Daemon:
+    """A cerberus-player driving robot `team`-`number` of the world on `port` (its dock on a free port)."""
+    return Daemon(
+        "-m",
+        "player",
+        "--body",
+        f"tcp://127.0.0.1:{port}",
+        "--team",
+        str(team),
+        "--number",
+        str(number),
+        "--port",
+        "0",
+        "--console-port",
+        "-1",
+        "--log-level",
+        "WARNING",
+        *options,
+    )
+
+
 def two_players(window: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
-    config = ArenaConfig(red=1, blue=1, seed=SEED)
+    config = ArenaConfig(red=2, blue=0, seed=SEED)  # the goalie and the attacker of one team
     with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2)) as world:
-        players = [
-            Daemon(
-                "-m",
-                "player",
-                "--body",
-                f"tcp://127.0.0.1:{world.server.port}",
-                "--team",
-                str(team),
-                "--number",
-                "2",
-                "--port",
-                "0",
-                "--console-port",
-                "-1",
-                "--state",
-                "PLAYING",
-                "--log-level",
-                "WARNING",
-            )
-            for team in (1, 2)
-        ]
+        players = [player_process(world.server.port, 1, number, "--state", "PLAYING") for number in (1, 2)]
         try:
             for p in players:
                 p.wait_line("drives", timeout=180)
@@ -290,33 +293,15 @@ def link_overhead(window: float) -> dict[str, dict[str, object]]:
 def restart(repeats: int) -> dict[str, dict[str, object]]:
     claims, gaps = [], []
     world, port, station_port = sim_process("--red", "1", "--blue", "0", "--percepts", "model", "--step-timeout", "0.5")
-    argv = [
-        "-m",
-        "player",
-        "--body",
-        f"tcp://127.0.0.1:{port}",
-        "--team",
-        "1",
-        "--number",
-        "1",
-        "--planner",
-        "stand",
-        "--port",
-        "0",
-        "--console-port",
-        "-1",
-        "--log-level",
-        "WARNING",
-    ]
     try:
         watch = station(station_port, {WorldTruth.TYPE: 1000.0})
-        player = Daemon(*argv)
+        player = player_process(port, 1, 1, "--planner", "stand")
         player.wait_line("drives", timeout=180)
         for _ in range(repeats):
             player.kill()
             before = latest(watch, WorldTruth, 0.5)
             started = time.perf_counter()
-            player = Daemon(*argv)
+            player = player_process(port, 1, 1, "--planner", "stand")
             player.wait_line("drives", timeout=180)
             claims.append(time.perf_counter() - started)
             after = latest(watch, WorldTruth, 0.5)
@@ -369,19 +354,32 @@ def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[st
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a short run (a few minutes)")
+    parser.add_argument("--rows", default=",".join(ROWS), help=f"the rows to run, of {','.join(ROWS)}")
     args = parser.parse_args(argv)
-    quick = args.quick
+    quick, rows = args.quick, args.rows.split(",")
+    unknown = sorted(set(rows) - set(ROWS))
+    if unknown:
+        parser.error(f"--rows: unknown row(s) {', '.join(unknown)}; rows: {', '.join(ROWS)}")
     results: dict[str, dict[str, object]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         placement = Path(tmp) / "one.toml"
-        placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n[ball]\nx = 0.0\ny = 0.0\n")
-        results |= one_robot(150 if quick else 600, 2 if quick else 3, placement)
-    results |= link_overhead(5.0 if quick else 15.0)
-    results |= eight_model(8.0 if quick else 30.0)
-    results |= restart(1 if quick else 3)
-    results |= two_players(8.0 if quick else 30.0)
-    player_ms = results["one_player_cpu_ms"]["value"]
-    results |= eight_cameras_projection(5 if quick else 30, player_ms)  # type: ignore[arg-type]
+        placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n")
+        runs = {
+            "one": lambda: one_robot(150 if quick else 600, 2 if quick else 3, placement),
+            "link": lambda: link_overhead(5.0 if quick else 15.0),
+            "eight_model": lambda: eight_model(8.0 if quick else 30.0),
+            "restart": lambda: restart(1 if quick else 3),
+            "two": lambda: two_players(8.0 if quick else 30.0),
+            "eight_cameras": lambda: eight_cameras_projection(
+                5 if quick else 30,
+                results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
+            ),
+        }
+        for row in ROWS:
+            if row in rows:
+                part = runs[row]()
+                show(row, part)  # as it comes: a later row that fails loses nothing printed
+                results |= part
     show(f"world ({'quick' if quick else 'full'})", results)
     return finish("world", results, GOALS, quick=quick)
 
