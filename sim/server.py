@@ -76,6 +76,7 @@ HOLD_MODES = ("stand", "limp")
 FRAME_PERIOD = 1.0 / CAMERA_FPS  # s, simulated, between camera frames
 WORLD_STREAMS = (WorldTruth.TYPE, WorldStatus.TYPE)
 STEP_SAMPLES = 64  # frames the median step time is taken over
+MAX_BEHIND = 1.0  # s a paced world may fall behind the wall clock and make up for; beyond, its pace starts anew
 
 
 @dataclass(frozen=True)
@@ -170,6 +171,7 @@ class WorldServer:
         self._frame_now = (arena.frame, arena.time)  # what a Claimed tells (next frame, time), set by the world
         self._step_ms: deque[float] = deque(maxlen=STEP_SAMPLES)
         self._writes_s = 0.0  # s, the last frame's writes (part of the world's own work)
+        self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
         self.commands = CommandTable()
@@ -326,8 +328,11 @@ class WorldServer:
         player); write what came; count who was late."""
         frame = self.arena.frame - 1
         pace = self.options.realtime or not links
-        # Lockstep: the timeout runs from the frames' sending (the first frames render slowly: not the players').
-        deadline = started + FRAME_PERIOD if pace else time.perf_counter() + self.options.step_timeout
+        if pace:
+            deadline = self._pace_deadline(started)
+        else:  # the timeout runs from the frames' sending (the first frames render slowly: not the players' time)
+            self._pace_origin = None
+            deadline = time.perf_counter() + self.options.step_timeout
 
         def answered() -> bool:
             return all(link.closed or (link.answer is not None and link.answer.frame >= frame) for link in links)
@@ -357,6 +362,15 @@ class WorldServer:
             rest = deadline - time.perf_counter()
             if rest > 0:
                 time.sleep(rest)
+
+    def _pace_deadline(self, now: float) -> float:
+        """When the next frame is due by the wall clock (perf_counter s): the world's time kept to the wall's since
+        pacing began, so a slow frame is made up by the next ones; more than MAX_BEHIND s behind, it starts anew."""
+        sim = self.arena.time
+        if self._pace_origin is None or now - (self._pace_origin[0] + sim - self._pace_origin[1]) > MAX_BEHIND:
+            self._pace_origin = (now, sim)
+        wall, origin_sim = self._pace_origin
+        return wall + (sim - origin_sim) + FRAME_PERIOD
 
     def _hold_released(self) -> None:
         """Hold the robots whose link closed since the last frame (unless a player claimed them meanwhile)."""
