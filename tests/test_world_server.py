@@ -329,3 +329,16 @@ def test_a_held_robot_ignores_its_player_until_released(world):
     wait_for(lambda: world.arena.pending(robot) > 0, what="targets used again")
     conn.close()
     station.close()
+
+
+def test_in_real_time_the_world_keeps_to_the_wall_clock_and_a_player_that_does_not_read_loses_frames():
+    options = WorldOptions(percepts="camera", realtime=True)
+    with RunningWorld(ArenaConfig(red=1, blue=0), options) as world:
+        conn, _ = world.link()  # claims, then neither reads nor answers
+        wait_for(lambda: world.arena.frame > 0, 10, "the first frame")
+        wall, simulated = time.monotonic(), world.arena.time
+        wait_for(lambda: robot_link(world, "red", 1).dropped > 0, 60, "frames dropped for a player not reading")
+        assert world.arena.time - simulated <= time.monotonic() - wall + 0.1  # never ahead of the wall clock
+        red = robot_link(world, "red", 1)
+        assert red.late > 0 and red.answered == 0
+        conn.close()
