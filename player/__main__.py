@@ -115,7 +115,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def make_body(args: argparse.Namespace, should_stop: Callable[[], bool]) -> Body:
+def make_body(args: argparse.Namespace, should_stop: Callable[[], bool] = lambda: False) -> Body:
     """The Body chosen on the command line (`should_stop`: a remote body stops waiting for its world once true).
 
     ConnectionError or ProtocolError (its claim refused) naming why, if a remote body cannot be had."""
