@@ -5,6 +5,8 @@ world goes on."""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -190,3 +192,19 @@ def test_killing_a_player_the_world_goes_on_and_a_restarted_player_claims_its_ro
         code = sim.stop()
     assert code == 0
     assert any("red 1: 2 claims" in line for line in sim.lines), sim.lines[-4:]
+
+
+def test_a_player_whose_claim_is_refused_exits_naming_why():
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), WorldOptions(percepts="model")) as world:
+        argv = player_argv(world.server.port)
+        argv[argv.index("--team") + 1] = "9"
+        done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=180)
+    assert done.returncode == 2
+    assert "no_robot" in done.stderr and "team 9" in done.stderr, done.stderr[-500:]
+
+
+def test_a_body_address_that_is_not_one_is_refused_by_name():
+    done = subprocess.run(
+        [sys.executable, "-m", "player", "--body", "127.0.0.1:55000"], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 2 and "tcp://HOST:PORT" in done.stderr
