@@ -15,15 +15,18 @@ import pytest
 
 from player.__main__ import build_core
 from player.body import Body
+from player.dock import Dock
+from player.outlets import Outlets
 from player.planner.scripted_route import SQUARE, ScriptedRoute
 from player.remote_body import RemoteBody
 from protocol.body_link import WorldStatus
 from protocol.framing import Connection
-from protocol.messages import JointTargets, Pose2D, SensorFrame, Subscribe, WorldTruth
+from protocol.messages import PLAYER_STREAMS, Environment, JointTargets, Pose2D, SensorFrame, Subscribe, WorldTruth
 from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
+from tests.rigs import Collector
 from tests.world_rig import STAND, Daemon, RunningWorld
 
 SEED = 3
@@ -208,3 +211,22 @@ def test_a_body_address_that_is_not_one_is_refused_by_name():
         [sys.executable, "-m", "player", "--body", "127.0.0.1:55000"], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 2 and "tcp://HOST:PORT" in done.stderr
+
+
+def test_with_the_worlds_sensor_model_the_core_perceives_what_the_world_sends():
+    """`--percepts model`: the frames carry percepts, and the Core takes them where --sim-percepts' go (its
+    percept source): My Environment fills with the landmarks the world's sensor model saw."""
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), WorldOptions(percepts="model")) as world:
+        body = RemoteBody("127.0.0.1", world.server.port, 1, 1)
+        core = build_core(body, percepts=body.percepts)
+        dock = Dock(name="p", team=1, number=1, streams=PLAYER_STREAMS, commands=core.commands.names, port=0)
+        collector = Collector()
+        core.dock = Outlets(dock, [collector])
+        seen = 0
+        for _ in range(90):
+            frame = core.step()
+            seen += len(body.percepts(frame)[0].objects)
+        body.close()
+    assert seen > 0, "the world's sensor model saw nothing in 3 s of head scanning"
+    environments = [m for m in collector.messages if isinstance(m, Environment)]
+    assert any(env.objects for env in environments), "My Environment never had an object"
