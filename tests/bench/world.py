@@ -122,32 +122,36 @@ def latest(conn: Connection, kind: type, within: float):
 # --- one robot: over the link against --sim ------------------------------------------------------------
 
 
-def run_core(body, frames: int) -> tuple[float, float, float]:
-    """A full player's Core on `body` for `frames` camera frames: (simulated s, wall s, CPU s of this process)."""
+def run_core(body, frames: int, world_pid: int | None = None) -> tuple[float, float, float, float]:
+    """A full player's Core on `body` for `frames` camera frames: (simulated s, wall s, CPU s of this process,
+    CPU s of the world's process `world_pid` meanwhile, 0 without one)."""
     core = build_core(body)
     core.step()  # the first frame: kernels load, nothing to time
     first = core.frame.time
+    world = 0.0 if world_pid is None else cpu_of(world_pid)
     wall, cpu = time.perf_counter(), time.process_time()
     for _ in range(frames):
         core.step()
-    return core.frame.time - first, time.perf_counter() - wall, time.process_time() - cpu
+    world = 0.0 if world_pid is None else cpu_of(world_pid) - world
+    return core.frame.time - first, time.perf_counter() - wall, time.process_time() - cpu, world
 
 
 def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str, object]]:
     sim_wall, sim_cpu, link_wall, link_cpu, player_ms, gaps = [], [], [], [], [], []
     for _ in range(repeats):
         with SimBody(SimConfig(seed=SEED, start_pose=START)) as body:
-            simulated, wall, cpu = run_core(body, frames)
+            simulated, wall, cpu, _ = run_core(body, frames)
             sim_pose = body.ground_truth().robot
         sim_wall.append(simulated / wall)
         sim_cpu.append(simulated / cpu)
-        world, port, station_port = sim_process("--red", "1", "--blue", "0", "--placement", str(placement))
+        # A long step timeout: the world waits while the Core is built, as SimBody does.
+        world, port, station_port = sim_process(
+            "--red", "1", "--blue", "0", "--placement", str(placement), "--step-timeout", "30"
+        )
         try:
             watch = station(station_port, {WorldTruth.TYPE: 1000.0})
             body = RemoteBody("127.0.0.1", port, 1, 1)
-            world_cpu = cpu_of(world.process.pid)
-            simulated, wall, cpu = run_core(body, frames)
-            world_cpu = cpu_of(world.process.pid) - world_cpu
+            simulated, wall, cpu, world_cpu = run_core(body, frames, world.process.pid)
             truth = latest(watch, WorldTruth, 0.5)
             body.close()
             watch.close()
