@@ -342,3 +342,29 @@ def test_in_real_time_the_world_keeps_to_the_wall_clock_and_a_player_that_does_n
         red = robot_link(world, "red", 1)
         assert red.late > 0 and red.answered == 0
         conn.close()
+
+
+def truth_run(seed: int, frames: int) -> dict[int, WorldTruth]:
+    """The truth of each frame of a world at `seed` whose robot walks in place to the same targets, by frame."""
+    squat = JointTargets(np.tile(STAND.positions[0] * 0.7, (4, 1)))
+    with RunningWorld(ArenaConfig(red=1, blue=1, seed=seed, camera=False), WorldOptions(percepts="model")) as world:
+        station = world.station({WorldTruth.TYPE: 1000.0})
+        wait_for(lambda: world.server.station.wants(WorldTruth.TYPE), what="the subscription")  # before frame 0
+        conn, _ = world.link()
+        for k in range(frames):
+            answer(conn, next_frame(conn), squat if k % 20 < 10 else STAND)
+        seen: dict[int, WorldTruth] = {}
+        while len(seen) < frames - 1:
+            truth = station.receive(10).message
+            if isinstance(truth, WorldTruth) and truth.frame < frames - 1:
+                seen[truth.frame] = truth
+        conn.close()
+        station.close()
+    return seen
+
+
+def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame():
+    first, second = truth_run(2, 60), truth_run(2, 60)
+    assert first.keys() == second.keys() and len(first) == 59
+    assert all(encode(first[k]) == encode(second[k]) for k in first)  # byte for byte, as a recording has it
+    assert first[58].robots[0].height != first[1].robots[0].height  # the robot did move
