@@ -2,19 +2,28 @@
 
 The world of a match (DESIGN.md, "A match"; issue 14). Robots are named by uniform colour and player number
 (RobotId); each has its own sim.robot_driver.RobotDriver (the same per-robot part SimBody has: queue of joint
-targets, held target, accelerometer, camera), its own random streams (protocol.random_streams.robot_stream) and
-its own sensor model (sim.percept_model). Robots collide with each other and with the ball. The world knows
-physics, not rules: the referee acts on it from outside (place_robot, place_ball, hold).
+targets, held target, accelerometer, camera) and its own sensor model (sim.percept_model), and wears its team's
+uniform (red or blue patches on the torso's top and sides, labelled ROBOT_RED / ROBOT_BLUE in the label image).
+The world knows physics, not rules: the referee acts on it from outside (place_robot, place_ball, hold).
 
 Time is lockstep: `advance()` runs the physics to the next camera frame (k/30 s), every robot executing its own
 queue on the shared 8 ms motion-frame schedule; `sense(robot)` and `percepts(robot)` are then what that robot
-senses at the frame just reached, and `truth()` is every robot's and the ball's truth (WorldTruth).
+senses at the frame just reached, and `truth()` is every robot's and the ball's truth (WorldTruth). A frame
+of a server: advance(); for each claimed robot sense() (and percepts() for `--percepts model`); write() each
+answer. With `render_workers` (sim/render_pool.py) the cameras are drawn in worker processes mirroring the
+world, byte for byte the images drawn here; `render(robots)` names the cameras of a frame, and without it the
+first sense() of a frame draws those of every robot sensed in the frame before. The same seed and the same
+writes give the same truth, byte for byte; the seed enters only where noise does (images, accelerometer,
+the sensor model), each robot with streams of its own (protocol.random_streams.robot_stream).
+
+Robots collide with each other by their torso boxes, head spheres and paw spheres (sim/robot.py: the legs'
+boxes are visual only, as for SimBody's robot, whose physics must not change); a robot's uniform is visual.
 
 Start positions: the rules' kick-off set-up (RULES-2006.md, protocol.field.kickoff_position): red defends the
 yellow goal (at -x), blue the sky-blue goal, each team in its own half, the goalie (1) in its goal area, the
 kicking team's player 2 just behind the ball on the centre spot. Or a placement file, TOML:
 
-    kick_off = "blue"            # optional: the team kicking off in the default set-up ("red" or "blue")
+    kick_off = "blue"            # optional: the team kicking off in the default set-up (else ArenaConfig's)
     [red.1]                      # a robot, by colour and number; robots not listed keep the default set-up
     x = -2.4                     # m, field frame (the yellow goal at -x); on the carpet
     y = 0.0                      # m
@@ -32,26 +41,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from protocol import field, random_streams
 from protocol import robot as spec
 from protocol.messages import JointTargets, LinePercepts, Percepts, Pose2D, RobotTruth, SensorFrame, WorldTruth
-from sim.body import frame_step
 from sim.camera import Camera
 from sim.config import SimConfig, SimConfigError
 from sim.falls import down
-from sim.labels import UNIFORM_LABELS, Label
+from sim.lockstep import LockstepWorld
 from sim.percept_model import SimulatedPercepts
-from sim.robot import Robot
-from sim.robot_driver import RobotDriver, run_physics
-from sim.world import build_world, configure_physics
+from sim.render_pool import RenderPool, camera_pose, world_state
+from sim.robot import add_robot
+from sim.robot_driver import RobotDriver
+from sim.world import build_world
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -62,6 +69,7 @@ COLOURS = ("red", "blue")  # the uniforms, in the order robots are built
 TEAM_SIZE = 4  # robots a team at most (RULES-2006.md), numbers 1..4
 #: The goal each colour defends (RULES-2006.md: red defends the yellow goal).
 DEFENDS: dict[str, str] = {"red": field.YELLOW, "blue": field.SKYBLUE}
+MAX_RENDER_WORKERS = 16  # processes
 MAX_BALL_SPEED = 10.0  # m/s, the fastest ball place_ball takes (a hard kick is about 2 m/s)
 _PAN = spec.JOINT_INDEX["head_pan"]
 
@@ -112,12 +120,13 @@ class ArenaConfig:
     distortion: float = 1.0  # strength of the radial colour distortion
     noise_sigma: float = 2.0  # image levels, per-pixel sensor noise
     accel_noise: float = 0.05  # m/s^2, accelerometer noise
+    render_workers: int = 0  # processes rendering cameras besides this one (sim/render_pool.py); 0: all here
 
     def __post_init__(self) -> None:
-        for name in ("red", "blue"):
+        for name, most in (("red", TEAM_SIZE), ("blue", TEAM_SIZE), ("render_workers", MAX_RENDER_WORKERS)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= TEAM_SIZE:
-                raise ArenaConfigError(name, f"must be an int in 0..{TEAM_SIZE}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= most:
+                raise ArenaConfigError(name, f"must be an int in 0..{most}, got {value!r}")
         if self.kick_off not in COLOURS:
             raise ArenaConfigError("kick_off", f"must be one of {COLOURS}, got {self.kick_off!r}")
         if self.placement is not None and not isinstance(self.placement, Path):
@@ -167,8 +176,9 @@ def kickoff_placement(robots: tuple[RobotId, ...], kick_off: str = "red") -> Pla
     return Placement(poses, (0.0, 0.0))
 
 
-def load_placement(path: Path, robots: tuple[RobotId, ...]) -> Placement:
-    """A placement file (module docstring) for an arena of `robots`; robots it leaves out keep the kick-off set-up."""
+def load_placement(path: Path, robots: tuple[RobotId, ...], kick_off: str = "red") -> Placement:
+    """A placement file (module docstring) for an arena of `robots`; robots it leaves out keep the kick-off set-up
+    (`kick_off` kicking, unless the file names another team)."""
     try:
         doc = tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError) as error:
@@ -178,7 +188,7 @@ def load_placement(path: Path, robots: tuple[RobotId, ...]) -> Placement:
     unknown = sorted(set(doc) - {"kick_off", "ball", *COLOURS})
     if unknown:
         raise PlacementError(f"{path}: [{unknown[0]}]: unknown entry (known: kick_off, ball, red, blue)")
-    kick_off = doc.get("kick_off", "red")
+    kick_off = doc.get("kick_off", kick_off)
     if kick_off not in COLOURS:
         raise PlacementError(f"{path}: kick_off: must be one of {COLOURS}, got {kick_off!r}")
     default = kickoff_placement(robots, kick_off)
@@ -233,7 +243,7 @@ def _check_position(key: str, value: object) -> None:
 # --- the arena ---------------------------------------------------------------------------------------------------
 
 
-class Arena:
+class Arena(LockstepWorld):
     """Many robots in one PyBullet world, in lockstep simulated time (see the module docstring)."""
 
     def __init__(self, config: ArenaConfig | None = None) -> None:
@@ -242,37 +252,34 @@ class Arena:
         placement = (
             kickoff_placement(self.robots, cfg.kick_off)
             if cfg.placement is None
-            else load_placement(cfg.placement, self.robots)
+            else load_placement(cfg.placement, self.robots, cfg.kick_off)
         )
-        self.client = BulletClient(pybullet.DIRECT)
-        self._closed = False
+        super().__init__(cfg.physics_hz, cfg.solver_iterations)
+        self._pool: RenderPool | None = None
+        self._asked: dict[RobotId, int] = {}  # the last frame each robot was sensed (or rendered by name) at
         try:
-            configure_physics(self.client, cfg.physics_hz, cfg.solver_iterations)
             self.world = build_world(self.client)
             self._drivers: dict[RobotId, RobotDriver] = {}
             self._models: dict[RobotId, SimulatedPercepts] = {}
             for rid in self.robots:
                 self._drivers[rid] = self._build_robot(rid)
                 self._models[rid] = SimulatedPercepts(seed=cfg.seed, robot=rid.index)
+            self._pool = (
+                RenderPool([rid.colour for rid in self.robots], cfg.physics_hz, cfg.render_workers)
+                if cfg.camera and cfg.render_workers
+                else None
+            )
         except BaseException:
             self.close()
             raise
-        self._driver_list = tuple(self._drivers.values())
-        self._hz = cfg.physics_hz
-        self._steps_per_motion = round(cfg.physics_hz * spec.MOTION_FRAME)
-        self._step = 0  # physics steps done
-        self._frame = 0  # number of the next camera frame
-        self._stepper = self.client.stepSimulation
+        self.start_clock(tuple(self._drivers.values()))
         for rid, pose in placement.robots.items():
             self.place_robot(rid, *pose)
         self.place_ball(*placement.ball)
 
     def _build_robot(self, rid: RobotId) -> RobotDriver:
         cfg, labels = self.config, self.world.labels
-        robot = Robot(self.client, cfg.physics_hz, uniform=rid.colour)
-        labels.add(robot.body, Label.ROBOT)
-        for link in robot.uniform_links:
-            labels.add(robot.body, UNIFORM_LABELS[rid.colour], link)
+        robot = add_robot(self.world, cfg.physics_hz, rid.colour)
         camera = None
         if cfg.camera:
             rng = random_streams.robot_stream(cfg.seed, random_streams.CAMERA, rid.index)
@@ -282,22 +289,10 @@ class Arena:
 
     # --- time -------------------------------------------------------------------------------------------------
 
-    @property
-    def time(self) -> float:
-        """s, simulated time now."""
-        return self._step / self._hz
-
-    @property
-    def frame(self) -> int:
-        """Number of the next camera frame `advance()` reaches."""
-        return self._frame
-
     def advance(self) -> None:
         """Run the physics to the next camera frame (k/30 s); every robot executes its own queue, held ones hold."""
         self._check_open()
-        until = frame_step(self._frame, self._hz)
-        self._step = run_physics(self._stepper, self._driver_list, self._step, until, self._steps_per_motion)
-        self._frame += 1
+        self.clock.advance()
 
     # --- one robot --------------------------------------------------------------------------------------------
 
@@ -307,9 +302,40 @@ class Arena:
         self._driver(robot).write(targets)
 
     def sense(self, robot: RobotId) -> SensorFrame:
-        """What `robot` senses at the frame just reached (its image rendered if config.camera)."""
+        """What `robot` senses at the frame just reached (its image rendered if config.camera).
+
+        With render workers, the first robot sensed in a frame has its camera drawn at once with those of every
+        robot sensed in the frame before (the claimed ones, as a rule), shared among the workers: a caller that
+        senses its robots one by one gets the pool's speed without naming them (`render` names them)."""
         driver = self._driver(robot)
-        return driver.sense(self._step, self._reached())
+        frame = self._reached()
+        if self._pool is not None and not driver.sensed(frame):
+            watched = [rid for rid in self.robots if self._asked.get(rid) == frame - 1]
+            self._render([*watched, robot], frame)
+        self._asked[robot] = frame
+        return driver.sense(self.clock.step, frame)
+
+    def render(self, robots: Sequence[RobotId] | None = None) -> None:
+        """Render the cameras of `robots` (default: all) for the frame just reached, at once: shared among the
+        render workers and this process when there are workers; `sense()` then returns them."""
+        frame = self._reached()
+        chosen = self.robots if robots is None else tuple(robots)
+        self._render(chosen, frame)
+        self._asked.update(dict.fromkeys(chosen, frame))
+
+    def _render(self, robots: Sequence[RobotId], frame: int) -> None:
+        drivers = [self._driver(rid) for rid in robots]
+        todo = [d for d in dict.fromkeys(drivers) if not d.sensed(frame)]
+        if self._pool is None or len(todo) < 2:
+            for driver in todo:
+                driver.sense(self.clock.step, frame)
+            return
+        state = world_state(self.world, [d.robot for d in self._drivers.values()])
+        local = todo[0].camera
+        assert local is not None  # a pool only with cameras
+        views = self._pool.render(state, [camera_pose(d.robot) for d in todo], local)
+        for driver, view in zip(todo, views):
+            driver.sense(self.clock.step, frame, view)
 
     def labels(self, robot: RobotId) -> np.ndarray | None:
         """The label image (uint8, sim.labels.Label values) of `robot`'s last sensed frame; None before, or without
@@ -349,9 +375,18 @@ class Arena:
         joints; a later write() takes it back."""
         self._driver(robot).hold(mode)
 
+    @property
+    def render_pids(self) -> tuple[int, ...]:
+        """Process ids of the render workers (none without); for benches."""
+        return () if self._pool is None else self._pool.pids
+
     def body_id(self, robot: RobotId) -> int:
         """`robot`'s PyBullet body id in `client` (for tests and benches that look at contacts)."""
         return self._driver(robot).robot.body
+
+    def refused(self, robot: RobotId) -> int:
+        """Writes refused for `robot` so far (bad shape, non-finite target, queue full)."""
+        return self._driver(robot).refused
 
     def pending(self, robot: RobotId) -> int:
         """Motion frames queued for `robot` and not yet executed."""
@@ -367,7 +402,7 @@ class Arena:
             pose, height, roll, pitch = self._pose(driver)
             robots.append(RobotTruth(rid.colour, rid.number, pose, height, roll, pitch, down(height, roll, pitch)))
         ball, ball_velocity = self.world.ball_state()
-        return WorldTruth(self.time, self._frame - 1, tuple(robots), ball, ball_velocity)
+        return WorldTruth(self.time, self.clock.frame - 1, tuple(robots), ball, ball_velocity)
 
     def _pose(self, driver: RobotDriver) -> tuple[Pose2D, float, float, float]:
         """A robot's pose (field frame), body height (m), roll and pitch (rad)."""
@@ -375,21 +410,14 @@ class Arena:
         roll, pitch, yaw = self.client.getEulerFromQuaternion(quat)
         return Pose2D(float(pos[0]), float(pos[1]), float(yaw)), float(pos[2]), float(roll), float(pitch)
 
-    # --- life -------------------------------------------------------------------------------------------------
-
     def close(self) -> None:
-        """Disconnect from PyBullet; the arena can no longer be used."""
-        if not self._closed:
-            self._closed = True
-            self.client.disconnect()
+        """Stop the render workers and disconnect from PyBullet; the arena can no longer be used."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+        super().close()
 
-    def __enter__(self) -> Arena:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
+    # --- internals ---------------------------------------------------------------------------------------------
 
     def _driver(self, robot: RobotId) -> RobotDriver:
         self._check_open()
@@ -401,10 +429,6 @@ class Arena:
 
     def _reached(self) -> int:
         """The camera frame just reached; a RuntimeError before the first advance()."""
-        if self._frame == 0:
+        if self.clock.frame == 0:
             raise RuntimeError("Arena: no camera frame reached yet: call advance() first")
-        return self._frame - 1
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("Arena is closed")
+        return self.clock.frame - 1

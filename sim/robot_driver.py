@@ -2,14 +2,13 @@
 
 Per robot: the queue of joint targets (one row per 8 ms motion frame, protocol.robot.MOTION_FRAME), the target
 held when the queue runs dry (or no target at all: limp), the accelerometer and its noise, and the head camera.
-The physics steps belong to the world and are shared: `run_physics` steps a client and starts each driver's
-motion frame every 8 ms, so that one robot alone steps exactly as it did before there were many.
+The physics steps belong to the world and are shared: sim.lockstep.Lockstep steps a client and starts each
+driver's motion frame every 8 ms, so that one robot alone steps exactly as it did before there were many.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -22,6 +21,7 @@ from sim.robot import Accelerometer, Robot
 _LOWER = np.array([j.lower for j in spec.JOINTS])  # rad
 _UPPER = np.array([j.upper for j in spec.JOINTS])  # rad
 HOLD_MODES = ("stand", "limp")  # what a robot without a player does (RobotDriver.hold)
+MAX_QUEUED = 1250  # motion frames (10 s) a robot's queue may hold: a write beyond it is refused, not queued
 
 
 def stand_row() -> tuple[float, ...]:
@@ -30,7 +30,7 @@ def stand_row() -> tuple[float, ...]:
 
 
 class RobotDriver:
-    """One robot's targets, motion frames and senses; the world around it steps the physics (`run_physics`)."""
+    """One robot's targets, motion frames and senses; the world around it steps the physics (Lockstep)."""
 
     def __init__(
         self,
@@ -53,6 +53,7 @@ class RobotDriver:
         self._accel_noise = accel_noise
         self._last_read_step = 0
         self._sensed: SensorFrame | None = None
+        self.refused = 0  # writes refused (bad shape, non-finite, queue full)
 
     @property
     def pending(self) -> int:
@@ -67,15 +68,22 @@ class RobotDriver:
     def write(self, targets: JointTargets) -> None:
         """Queue joint targets (rad, frames x 18, JOINTS order), one row per motion frame; clamped to the ranges.
 
-        Rows run in the order written, after those already queued; `targets.time` is not used. A bad shape or a
-        non-finite target is refused with a ValueError naming the field, and nothing is queued.
+        Rows run in the order written, after those already queued; `targets.time` is not used. A bad shape, a
+        non-finite target or more rows than the queue may hold (MAX_QUEUED) is refused with a ValueError naming
+        the field, nothing is queued, and `refused` counts it.
         """
         rows = np.asarray(targets.positions, dtype=np.float64)
         if rows.ndim != 2 or rows.shape[1] != spec.NUM_JOINTS:
-            raise ValueError(f"JointTargets.positions: expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
+            self._refuse(f"expected shape (frames, {spec.NUM_JOINTS}), got {rows.shape}")
+        if len(self._queue) + len(rows) > MAX_QUEUED:
+            self._refuse(f"{len(rows)} rows on {len(self._queue)} queued: more than {MAX_QUEUED} motion frames")
         if not np.all(np.isfinite(rows)):
-            raise ValueError("JointTargets.positions: every target must be finite")
+            self._refuse("every target must be finite")
         self._queue.extend(map(tuple, np.clip(rows, _LOWER, _UPPER).tolist()))
+
+    def _refuse(self, why: str) -> None:
+        self.refused += 1
+        raise ValueError(f"JointTargets.positions: {why}")
 
     def motion_frame(self) -> None:
         """Start an 8 ms motion frame: the next queued target, or the one held (nothing while limp and idle)."""
@@ -107,8 +115,13 @@ class RobotDriver:
         self.robot.reset(x, y, theta, self._target, roll)
         self._accel.reset(np.zeros(3))
 
-    def sense(self, step: int, frame: int) -> SensorFrame:
-        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera).
+    def sensed(self, frame: int) -> bool:
+        """Whether the robot has sensed camera frame `frame` already."""
+        return self._sensed is not None and self._sensed.frame == frame
+
+    def sense(self, step: int, frame: int, view: tuple[np.ndarray, np.ndarray] | None = None) -> SensorFrame:
+        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera;
+        `view`: the clean image and labels drawn elsewhere, sim.render_pool, to which only the sensor is added).
 
         Sensing again at the same frame returns the same SensorFrame (no second draw of noise)."""
         if self._sensed is not None and self._sensed.frame == frame:
@@ -121,7 +134,9 @@ class RobotDriver:
         if self._accel_noise > 0:
             accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
         image = None
-        if self.camera is not None:
+        if self.camera is not None and view is not None:
+            image, self.labels = self.camera.sensor(view[0]), view[1]
+        elif self.camera is not None:
             image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
         self._sensed = SensorFrame(
             time=step / self._hz,
@@ -131,21 +146,3 @@ class RobotDriver:
             accel=accel.astype(np.float32),
         )
         return self._sensed
-
-
-def run_physics(
-    step_simulation: Callable[[], object],
-    drivers: Sequence[RobotDriver],
-    step: int,
-    until: int,
-    steps_per_motion: int,
-) -> int:
-    """Step the world from physics step `step` to `until`, each driver starting a motion frame every
-    `steps_per_motion` steps (8 ms); returns `until` (or `step` if already there)."""
-    while step < until:
-        if step % steps_per_motion == 0:
-            for driver in drivers:
-                driver.motion_frame()
-        step_simulation()
-        step += 1
-    return step

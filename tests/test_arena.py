@@ -17,6 +17,7 @@ from protocol.messages import HeadRequest, JointTargets, MotionRequest, WorldTru
 from protocol.posture import stand_body_pose, stand_pose
 from sim.arena import Arena, ArenaConfig, ArenaConfigError, PlacementError, RobotId
 from sim.labels import Label
+from sim.robot_driver import MAX_QUEUED
 from station.player_controllers import STAND, MotionController
 
 RED1, RED2, BLUE1, BLUE2 = RobotId("red", 1), RobotId("red", 2), RobotId("blue", 1), RobotId("blue", 2)
@@ -167,23 +168,25 @@ def test_a_robot_pushes_the_ball() -> None:
 
 @pytest.mark.parametrize(("colour", "label"), [("red", Label.ROBOT_RED), ("blue", Label.ROBOT_BLUE)])
 def test_a_robot_in_front_of_a_camera_shows_its_uniform(colour: str, label: Label) -> None:
+    """Red pixels (high V) or blue ones (high U) where the labels say the uniform is, darker than the ball."""
     watcher, shown = (BLUE1, RED1) if colour == "red" else (RED1, BLUE1)
     with Arena(ArenaConfig(red=1, blue=1, seed=1)) as arena:
-        arena.place_ball(0.0, 1.5)
+        arena.place_ball(0.7, -0.25)
         arena.place_robot(watcher, 0.0, 0.0, 0.0)
-        arena.place_robot(shown, 0.55, 0.0, math.pi / 2)  # side on, 0.55 m ahead
+        arena.place_robot(shown, 0.55, 0.05, math.pi / 2)  # side on, 0.55 m ahead
         arena.advance()
         image, labels = arena.sense(watcher).image, arena.labels(watcher)
     assert image is not None and labels is not None
-    patch = labels == label
-    assert patch.sum() > 200, f"{colour} patches seen on {patch.sum()} pixels"
+    patch, ball = labels == label, labels == Label.BALL
+    assert patch.sum() > 200 and ball.sum() > 200, (patch.sum(), ball.sum())
     other = Label.ROBOT_BLUE if label == Label.ROBOT_RED else Label.ROBOT_RED
     assert not (labels == other).any()
-    u, v = image[..., 1][patch].astype(float), image[..., 2][patch].astype(float)
+    y, u, v = (np.median(image[..., c][patch]) for c in range(3))
     if colour == "red":
-        assert np.median(v) > 170 and np.median(u) < 128, (np.median(u), np.median(v))
+        assert v > 170 and u < 128, (y, u, v)
     else:
-        assert np.median(u) > 160 and np.median(v) < 128, (np.median(u), np.median(v))
+        assert u > 155 and v < 128, (y, u, v)
+    assert y < np.median(image[..., 0][ball]) - 25, "the uniform is darker than the ball"
 
 
 # --- time, determinism, holds ------------------------------------------------------------------------------
@@ -259,7 +262,17 @@ def test_bad_writes_are_refused_naming_the_field(positions: np.ndarray) -> None:
     with Arena(ArenaConfig(red=1, blue=0, camera=False)) as arena:
         with pytest.raises(ValueError, match=r"JointTargets\.positions"):
             arena.write(RED1, JointTargets(positions=positions))
-        assert arena.pending(RED1) == 0
+        assert arena.pending(RED1) == 0 and arena.refused(RED1) == 1
+
+
+def test_a_queue_is_bounded() -> None:
+    with Arena(ArenaConfig(red=1, blue=0, camera=False)) as arena:
+        rows = JointTargets(positions=np.tile(stand_pose(), (MAX_QUEUED // 2, 1)))
+        arena.write(RED1, rows)
+        arena.write(RED1, rows)
+        with pytest.raises(ValueError, match=rf"JointTargets\.positions: .*more than {MAX_QUEUED} motion frames"):
+            arena.write(RED1, JointTargets(positions=np.tile(stand_pose(), (1, 1))))
+        assert arena.pending(RED1) == 2 * (MAX_QUEUED // 2) and arena.refused(RED1) == 1
 
 
 def test_bad_robots_and_placements_are_refused() -> None:
@@ -276,6 +289,15 @@ def test_bad_robots_and_placements_are_refused() -> None:
         RobotId("red", 5)
     with pytest.raises(RuntimeError, match="closed"):
         arena.truth()
+
+
+def test_a_robot_laid_over_is_fallen_in_the_truth() -> None:
+    with Arena(ArenaConfig(red=2, blue=0, camera=False)) as arena:
+        arena.place_robot(RED2, 0.5, 0.5, 0.3, roll=math.pi / 2)
+        for _ in range(30):
+            arena.advance()
+        truth = arena.truth()
+    assert robot(truth, RED2).fallen and not robot(truth, RED1).fallen
 
 
 def test_stand_requests_keep_a_full_arena_up() -> None:
