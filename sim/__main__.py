@@ -64,6 +64,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--on-disconnect", default="stand", choices=HOLD_MODES, help="what a robot does when its player's link closes"
     )
     p.add_argument(
+        "--render-workers",
+        type=int,
+        default=0,
+        help="processes drawing the cameras besides the world's (sim/render_pool.py; default 0: none)",
+    )
+    p.add_argument(
         "--wait-players",
         type=int,
         default=1,
@@ -85,8 +91,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     stop = start_daemon(args.log_level)
     try:
+        camera = args.percepts == "camera"
         config = ArenaConfig(
-            red=args.red, blue=args.blue, seed=args.seed, camera=args.percepts == "camera", placement=args.placement
+            red=args.red,
+            blue=args.blue,
+            seed=args.seed,
+            camera=camera,
+            placement=args.placement,
+            render_workers=args.render_workers if camera else 0,
         )
         options = WorldOptions(
             host=args.host,

@@ -309,6 +309,8 @@ class WorldServer:
         with self._cond:
             links = [link for link in self._links.values() if not link.closed]
         model = self.options.percepts == "model"
+        if not model and links:  # every claimed camera at once: shared among the render workers, if any
+            self.arena.render([link.robot for link in links])
         for link in links:
             sensor = self.arena.sense(link.robot)
             percepts, lines = self.arena.percepts(link.robot) if model else (None, None)

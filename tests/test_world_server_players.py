@@ -21,13 +21,13 @@ from player.planner.scripted_route import SQUARE, ScriptedRoute
 from player.remote_body import RemoteBody
 from protocol.body_link import WorldStatus
 from protocol.framing import Connection
-from protocol.messages import PLAYER_STREAMS, Environment, JointTargets, Pose2D, SensorFrame, Subscribe, WorldTruth
+from protocol.messages import PLAYER_STREAMS, Environment, JointTargets, Pose2D, SensorFrame, WorldTruth
 from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
 from tests.rigs import Collector
-from tests.world_rig import STAND, Daemon, RunningWorld
+from tests.world_rig import STAND, Daemon, M, RunningWorld, latest, station_link
 
 SEED = 3
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's default start pose
@@ -123,23 +123,9 @@ def test_a_lost_world_link_is_claimed_again_and_the_motion_resynced():
 # --- real processes -----------------------------------------------------------------------------------
 
 
-def world_station(port: int) -> Connection:
-    conn = Connection.connect("127.0.0.1", port)
-    conn.client_handshake("station", "pytest")
-    conn.send(Subscribe({WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0}))
-    return conn
-
-
-def latest(conn: Connection, kind: type, within: float = 1.0):
+def latest_of(conn: Connection, kind: type[M], within: float = 1.0) -> M:
     """The last message of `kind` received within `within` s (AssertionError if none came)."""
-    found, deadline = None, time.monotonic() + within
-    while (remaining := deadline - time.monotonic()) > 0:
-        try:
-            msg = conn.receive(remaining).message
-        except TimeoutError:
-            break
-        if isinstance(msg, kind):
-            found = msg
+    found = latest(conn, kind, within)
     assert found is not None, f"no {kind.__name__} within {within:g} s"
     return found
 
@@ -174,19 +160,19 @@ def test_killing_a_player_the_world_goes_on_and_a_restarted_player_claims_its_ro
         station_port = int(sim.wait_line(r"station link on [\d.]+:(\d+)").group(1))
         players.append(Daemon(*player_argv(port)))
         players[0].wait_line("drives red 1 of the world", timeout=120)
-        station = world_station(station_port)
-        before = latest(station, WorldTruth).frame
+        station = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
+        before = latest_of(station, WorldTruth).frame
 
         players[0].kill()
-        during = [latest(station, WorldTruth, 0.5).frame for _ in range(4)]  # two seconds without the player
+        during = [latest_of(station, WorldTruth, 0.5).frame for _ in range(4)]  # two seconds without the player
         assert before < during[0] < during[1] < during[2] < during[3], (before, during)  # the world never stopped
-        status = latest(station, WorldStatus, 1.5)
+        status = latest_of(station, WorldStatus, 1.5)
         red = next(r for r in status.robots if r.colour == "red")
         assert not red.claimed and red.held == "stand"
 
         players.append(Daemon(*player_argv(port)))
         players[1].wait_line("drives red 1 of the world", timeout=120)
-        red = next(r for r in latest(station, WorldStatus, 1.5).robots if r.colour == "red")
+        red = next(r for r in latest_of(station, WorldStatus, 1.5).robots if r.colour == "red")
         assert red.claimed and red.claims == 2
         station.close()
     finally:

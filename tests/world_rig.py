@@ -9,6 +9,7 @@ import subprocess
 import sys
 import threading
 import time
+from typing import TypeVar
 
 import numpy as np
 
@@ -16,9 +17,12 @@ from protocol.body_link import MAX_FRAME, BodyFrame, BodyTargets, Claimed, claim
 from protocol.framing import Connection
 from protocol.messages import JointTargets, Subscribe
 from protocol.posture import stand_pose
+from protocol.schema import Message
 from sim.arena import Arena, ArenaConfig
 from sim.server import WorldOptions, WorldServer
 from station.player_process import stop_process
+
+M = TypeVar("M", bound=Message)
 
 #: Four motion frames of the stand pose: a camera frame's worth of targets.
 STAND = JointTargets(np.tile(stand_pose().astype(np.float32), (4, 1)))
@@ -61,11 +65,29 @@ class RunningWorld:
             raise
 
     def station(self, streams: dict[str, float], token: str | None = None) -> Connection:
-        """A station on the world's station link, subscribed to `streams` (name -> Hz)."""
-        conn = Connection.connect("127.0.0.1", self.server.station_port)
-        conn.client_handshake("station", "pytest", token)
-        conn.send(Subscribe(streams))
-        return conn
+        """A station on this world's station link, subscribed to `streams` (name -> Hz)."""
+        return station_link(self.server.station_port, streams, token)
+
+
+def station_link(port: int, streams: dict[str, float], token: str | None = None) -> Connection:
+    """A station on the station link of the world on `port` (loopback), subscribed to `streams` (name -> Hz)."""
+    conn = Connection.connect("127.0.0.1", port)
+    conn.client_handshake("station", "pytest", token)
+    conn.send(Subscribe(streams))
+    return conn
+
+
+def latest(conn: Connection, kind: type[M], within: float) -> M | None:
+    """The last message of `kind` received on `conn` within `within` s, or None if none came."""
+    found, deadline = None, time.monotonic() + within
+    while (remaining := deadline - time.monotonic()) > 0:
+        try:
+            msg = conn.receive(remaining).message
+        except TimeoutError:
+            break
+        if isinstance(msg, kind):
+            found = msg
+    return found
 
 
 def next_frame(conn: Connection, timeout: float = 10.0) -> BodyFrame:

@@ -45,12 +45,12 @@ from player.__main__ import build_core
 from player.remote_body import RemoteBody
 from protocol.body_link import BodyFrame, BodyTargets, WorldStatus, claim_robot
 from protocol.framing import Connection, ConnectionClosed
-from protocol.messages import Subscribe, WorldTruth
+from protocol.messages import WorldTruth
 from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
-from tests.world_rig import STAND, Daemon, RunningWorld
+from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
@@ -99,26 +99,6 @@ def sim_process(*options: str) -> tuple[Daemon, int, int]:
     return world, port, station
 
 
-def station(port: int, streams: dict[str, float]) -> Connection:
-    conn = Connection.connect("127.0.0.1", port)
-    conn.client_handshake("station", "bench")
-    conn.send(Subscribe(streams))
-    return conn
-
-
-def latest(conn: Connection, kind: type, within: float):
-    """The last message of `kind` received within `within` s, or None."""
-    found, deadline = None, time.monotonic() + within
-    while (remaining := deadline - time.monotonic()) > 0:
-        try:
-            msg = conn.receive(remaining).message
-        except TimeoutError:
-            break
-        if isinstance(msg, kind):
-            found = msg
-    return found
-
-
 # --- one robot: over the link against --sim ------------------------------------------------------------
 
 
@@ -149,7 +129,7 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
             "--red", "1", "--blue", "0", "--placement", str(placement), "--step-timeout", "30"
         )
         try:
-            watch = station(station_port, {WorldTruth.TYPE: 1000.0})
+            watch = station_link(station_port, {WorldTruth.TYPE: 1000.0})
             body = RemoteBody("127.0.0.1", port, 1, 1)
             simulated, wall, cpu, world_cpu = run_core(body, frames, world.process.pid)
             truth = latest(watch, WorldTruth, 0.5)
@@ -256,7 +236,7 @@ def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> 
     stop = threading.Event()
     threads = [threading.Thread(target=light_player, args=(port, t, n, stop), daemon=True) for t, n in robots]
     try:
-        watch = station(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
+        watch = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
         for t in threads:
             t.start()
         first = None
@@ -312,7 +292,7 @@ def restart(repeats: int) -> dict[str, dict[str, object]]:
     claims, gaps = [], []
     world, port, station_port = sim_process("--red", "1", "--blue", "0", "--percepts", "model", "--step-timeout", "0.5")
     try:
-        watch = station(station_port, {WorldTruth.TYPE: 1000.0})
+        watch = station_link(station_port, {WorldTruth.TYPE: 1000.0})
         player = player_process(port, 1, 1, "--planner", "stand")
         player.wait_line("drives", timeout=180)
         for _ in range(repeats):
