@@ -274,3 +274,14 @@ def _pushes(pose: Pose2D, other_pose: Pose2D) -> bool:
     if math.hypot(dx, dy) > PUSH_DISTANCE:
         return False
     return abs(wrap(math.atan2(dy, dx) - pose.theta)) <= PUSH_CONE
+
+
+def tell_game(game: GameController, call: RefereeCall) -> bool:
+    """Tell the GameController what `call` decides for the game: a goal scored, a robot penalised. True if the
+    game changed (a refused goal, e.g. of a team over its budget, does not); ball placements are the world's."""
+    if call.kind == "goal" and call.colour is not None:
+        return game.goal(call.colour, call.time, call.reason)
+    if call.kind == "penalty" and call.colour is not None and call.number is not None and call.call is not None:
+        game.penalise(call.colour, call.number, call.call, call.time, call.reason)
+        return True
+    return False

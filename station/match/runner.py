@@ -7,7 +7,7 @@ Each world frame: the GameController's clocks advance to the frame's time, the r
 calls are carried out (a goal or a penalty told to the GameController, the ball or a robot moved by the
 world); a player that crashes is restarted and counted, as a robot is rebooted in a game.
 
-A penalised robot is taken off the field (held standing beside its own half, outside the carpet) for the
+A penalised robot is taken off the field (held standing on the carpet's border beside its own half) for the
 penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md).
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
 goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
@@ -39,7 +39,7 @@ from protocol.messages import TextLog, WorldTruth
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
-from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, touches
+from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
@@ -51,7 +51,8 @@ TEAM_KINDS: dict[str, tuple[str, ...]] = {
     "fixed": ("--team-comm", "off"),  # our planner, roles by number, no team messages (the ablation)
     "baseline": ("--planner", "chaser", "--team-comm", "off"),  # four ball chasers, no roles, no messages
 }
-SIDELINE_OFF = pitch.CARPET_WIDTH / 2 + 0.3  # m, |y| where a penalised robot waits, off the carpet
+SIDELINE_OFF = pitch.FIELD_WIDTH / 2 + 0.12  # m, |y| where a penalised robot waits: the carpet's border
+PARKING_X = (0.25, 0.3)  # m, |x| of player 1's parking place in its own half, and the step between numbers
 RETURN_INSET = 0.15  # m, a returning robot is put this far inside the side line, at the halfway line
 SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME are in place
 SETTLE_TIME = 1.5  # s
@@ -345,20 +346,13 @@ class Match:
 
     def _on_call(self, call: RefereeCall, truth: WorldTruth) -> None:
         self._record("referee", call.kind, call.reason, call.time, call.colour, call.number, call.evidence)
-        if call.kind == "goal":
-            assert call.colour is not None
+        changed = tell_game(self.gc, call)
+        if call.kind == "goal" and changed:
             scorer = call.evidence.get("last_touch")
-            if self.gc.goal(call.colour, call.time, call.reason):
-                self.result.goals.append(
-                    {
-                        "time": round(call.time, 2),
-                        "team": call.colour,
-                        "scorer": " ".join(map(str, scorer)) if scorer else None,
-                    }
-                )
+            goal = {"time": round(call.time, 2), "team": call.colour, "scorer": " ".join(map(str, scorer or ()))}
+            self.result.goals.append(goal)
         elif call.kind == "penalty":
             assert call.colour is not None and call.number is not None and call.call is not None
-            self.gc.penalise(call.colour, call.number, call.call, call.time, call.reason)
             counts = self.result.penalties.setdefault(call.colour, {})
             counts[call.call.value] = counts.get(call.call.value, 0) + 1
             self._take_off(call.colour, call.number)
@@ -374,8 +368,8 @@ class Match:
             self._moving_since = event.time
 
     def _take_off(self, colour: str, number: int) -> None:
-        side = 1.0 if colour == "red" else -1.0
-        x = own_goal_sign(colour, self.gc.first_half) * (0.4 + 0.35 * number)
+        side = 1.0 if colour == "red" else -1.0  # each team waits on a side line of its own, between the beacons
+        x = own_goal_sign(colour, self.gc.first_half) * (PARKING_X[0] + PARKING_X[1] * (number - 1))
         self._command("place_robot", colour=colour, number=number, x=x, y=side * SIDELINE_OFF, theta=0.0)
         self._command("hold", colour=colour, number=number, mode="stand")
 
