@@ -106,8 +106,8 @@ def test_every_2006_call_goes_out_as_a_v18_code() -> None:
 def test_over_the_message_budget_a_team_loses_its_goals() -> None:
     gc = playing()
     budget = rules.message_budget(SHORT.half)
-    assert budget == 120  # 1,200 for 20 minutes, pro rata for a 2 x 60 s game
-    assert rules.message_budget(600.0) == 1200 and rules.message_budget(900.0) == 1800  # 30 minutes: 10 extra
+    assert budget == 120  # 1,200 a 10-minute half, pro rata for a 60 s half
+    assert rules.message_budget(600.0) == 1200 and rules.message_budget(900.0) == 1500  # 5 extra minutes
     gc.goal("red", 13.0, "test")
     gc.update(30.0)
     gc.update(32.0)
@@ -118,6 +118,11 @@ def test_over_the_message_budget_a_team_loses_its_goals() -> None:
     assert gc.score("red") == 0 and gc.events[-1].kind == "budget"
     assert not gc.goal("red", 35.0, "scored while over budget")
     assert gc.score("red") == 0
+    for t in range(36, 200):  # on to half time: a new budget, the goals stay lost
+        gc.update(float(t))
+        if not gc.first_half:
+            break
+    assert not gc.first_half and gc.messages_left("red") == budget and gc.score("red") == 0
 
 
 @pytest.mark.parametrize(

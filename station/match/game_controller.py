@@ -195,7 +195,7 @@ class GameController:
         self._release(colour, number, now, reason)
 
     def count_message(self, colour: str, now: float) -> None:
-        """One team message of `colour` was sent; past the budget the team's goals are lost (RULES-2006.md)."""
+        """One team message of `colour` was sent; past the half's budget the team's goals are lost (RULES-2006.md)."""
         self._check_colour(colour)
         self.update(now)
         team = self._teams[colour]
@@ -221,7 +221,7 @@ class GameController:
         return self._teams[colour].penalties.get(number)
 
     def messages_left(self, colour: str) -> int:
-        """Team messages `colour` may still send."""
+        """Team messages `colour` may still send in this half."""
         return max(0, self.budget - self._teams[colour].messages)
 
     def packet(self, packet_number: int = 0) -> ControlPacket:
@@ -275,6 +275,8 @@ class GameController:
             return
         self.first_half = False
         self.remaining = self.settings.half
+        for team in self._teams.values():  # a budget for each half (rules.message_budget)
+            team.messages = 0
         self.kicking = other(self.settings.first_kick_off)
         self._event(now, "half", f"half time, {self.score_text()}; the teams change ends")
         self._enter("READY", now, f"second half, {self.kicking} kicks off")

@@ -24,19 +24,21 @@ PUSHING_TIME = 3.0  # s, pushing another robot longer (later rule books)
 FALLEN_TIME = 10.0  # s, a fallen robot not up in this time is taken out (request for pick-up; issue 15)
 GAME_STUCK_TIME = 30.0  # s, no robot touches the ball this long: the game is restarted (later)
 
-# --- team communication (RULES-2006.md: the modern league's budget; GameController3 team_message.rs) -----
-MESSAGES_PER_GAME = 1200  # a team's team messages in a 2 x 10 minute game
+# --- team communication ----------------------------------------------------------------------------------
+# Issue 15 sets the budget at 1,200 messages a team per 10-minute half (the modern limit, GameController3's
+# team_message.rs has 1,200 a game plus 60 an extra minute; RULES-2006.md). We follow the issue: the budget is
+# per half, refilled at half time.
+MESSAGES_PER_HALF = 1200  # a team's team messages in a 10-minute half
 MESSAGES_PER_EXTRA_MINUTE = 60
-STANDARD_GAME = 2 * HALF  # s, the game the budget is written for
+STANDARD_HALF = HALF  # s, the half the budget is written for
 
 
 def message_budget(half: float) -> int:
-    """A team's team messages for a game of two halves of `half` s: the league's 1,200 for 2 x 10 minutes,
-    60 more for each extra minute, and pro rata (1 a second) for a shorter simulated game."""
-    game = 2.0 * half
-    if game >= STANDARD_GAME:
-        return MESSAGES_PER_GAME + round(MESSAGES_PER_EXTRA_MINUTE * (game - STANDARD_GAME) / 60.0)
-    return round(MESSAGES_PER_GAME * game / STANDARD_GAME)
+    """A team's team messages for one half of `half` s: 1,200 for 10 minutes, 60 more for each minute beyond,
+    and pro rata (2 a second) for a shorter simulated half."""
+    if half >= STANDARD_HALF:
+        return MESSAGES_PER_HALF + round(MESSAGES_PER_EXTRA_MINUTE * (half - STANDARD_HALF) / 60.0)
+    return round(MESSAGES_PER_HALF * half / STANDARD_HALF)
 
 
 class Call(Enum):
