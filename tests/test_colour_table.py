@@ -211,7 +211,7 @@ def test_bad_table_files_give_a_clear_error_naming_the_file(tmp_path):
         "wrong-magic": (b"PNG\r\n\x1a\n\x00" + good[8:], "not a colour table"),
         "wrong-dimensions": (_header(good, u=32), "wrong dimensions Y x U x V = 16 x 32 x 64"),
         "wrong-radius": (_header(good, radius=4), "4 radius levels, expected 8"),
-        "wrong-classes": (_header(good, classes=9), "9 colour classes"),
+        "wrong-classes": (_header(good, classes=10), "10 colour classes"),
         "wrong-size": (_header(good, size=1234), "header payload size 1234"),
         "wrong-version": (_header(good, version=7), "format version 7"),
         "trailing": (good + b"extra", "5 bytes of trailing data"),

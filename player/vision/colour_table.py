@@ -25,7 +25,7 @@ File format (little-endian): a 32-byte header, then the cells in C order of (rad
     14      2     U levels (64)
     16      2     V levels (64)
     18      2     radius levels (8, or 1 for a table without the radius input)
-    20      2     colour classes (len(Colour))
+    20      2     colour classes (len(Colour); a file of fewer, written before classes were appended, loads)
     22      2     reserved (0)
     24      4     payload size in bytes
     28      4     CRC-32 (zlib) of the payload
@@ -224,7 +224,7 @@ class ColourTable:
             )
         if radius not in (1, RADIUS_LEVELS):
             raise ColourTableError(f"{source}: {radius} radius levels, expected {RADIUS_LEVELS} (or 1)")
-        if classes != NUM_COLOURS:
+        if not 1 <= classes <= NUM_COLOURS:  # a table of fewer classes (before the uniforms) still means the same
             raise ColourTableError(f"{source}: {classes} colour classes, this player has {NUM_COLOURS}")
         expected = radius * RING_CELLS
         if size != expected:

@@ -15,6 +15,8 @@ class Colour(IntEnum):
     YELLOW = 4  # yellow goal, yellow beacon bands
     SKYBLUE = 5  # sky-blue goal, sky-blue beacon bands
     PINK = 6  # beacon bands
+    RED = 7  # red team's uniform (appended: values 0..6 keep their meaning in old logs and tables)
+    BLUE = 8  # blue team's uniform
 
 
 NUM_COLOURS = len(Colour)
@@ -28,4 +30,9 @@ DISPLAY_RGB: dict[Colour, tuple[int, int, int]] = {
     Colour.YELLOW: (240, 220, 0),
     Colour.SKYBLUE: (60, 170, 240),
     Colour.PINK: (255, 90, 200),
+    Colour.RED: (200, 0, 20),
+    Colour.BLUE: (20, 40, 200),
 }
+
+#: The uniform colour class of each team colour name (sim.robot.UNIFORMS' keys, GameState.colour's values).
+UNIFORM_COLOURS: dict[str, Colour] = {"red": Colour.RED, "blue": Colour.BLUE}

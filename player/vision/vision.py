@@ -5,9 +5,9 @@
     regions    one-pass region growing (Sec. 3.2)                  regions.py
     lines      Hough on white next to green (Sec. 3.3)             lines.py
     objects    rotated octagons, ball, goals, beacons, checks      objects.py, ball.py, landmarks.py
-               (Sec. 3.4)
+               (Sec. 3.4); robots from their uniforms              robots.py
 
-Parameters: player/config/vision.toml, tables [regions], [lines] and [objects].
+Parameters: player/config/vision.toml, tables [regions], [lines], [objects] and [robots].
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from player.vision.landmarks import beacon_candidates, goal_candidates, landmark
 from player.vision.lines import LineConfig, LineDetector
 from player.vision.objects import ObjectConfig, ball_candidates, ball_percept, field_region, level_regions
 from player.vision.regions import RegionFinder
+from player.vision.robots import RobotConfig, robot_candidates, robot_percepts
 from protocol import robot
 from protocol.messages import ClassifiedImage, LinePercepts, Percepts, Regions, SensorFrame
 
@@ -59,6 +60,7 @@ class VisionConfig:
     regions: RegionConfig = dataclasses.field(default_factory=RegionConfig)
     lines: LineConfig = dataclasses.field(default_factory=LineConfig)
     objects: ObjectConfig = dataclasses.field(default_factory=ObjectConfig)
+    robots: RobotConfig = dataclasses.field(default_factory=RobotConfig)
 
     @classmethod
     def load(cls, path: str | Path = CONFIG_PATH) -> VisionConfig:
@@ -69,6 +71,7 @@ class VisionConfig:
             config_from_table(RegionConfig, data, source, "regions"),
             config_from_table(LineConfig, data, source, "lines"),
             config_from_table(ObjectConfig, data, source, "objects"),
+            config_from_table(RobotConfig, data, source, "robots"),
         )
 
 
@@ -136,7 +139,7 @@ class Vision:
         )
 
     def objects(self, frame: SensorFrame, classified: np.ndarray, regions: Regions, pose: CameraPose) -> Percepts:
-        """Sec. 3.4: rotate the regions, then the ball, the beacons, and the goals among the rest."""
+        """Sec. 3.4: rotate the regions, then the ball, the beacons, the goals among the rest, and the robots."""
         cfg = self.config.objects
         levelled = level_regions(regions, pose)
         region = field_region(regions, levelled, cfg)
@@ -150,6 +153,7 @@ class Vision:
         goals = goal_candidates(regions, levelled, region, pose, self.shape, used, cfg)
         objects.extend(found)
         objects.extend(landmark_percepts(goals, cfg.goal_min_probability))
+        objects.extend(robot_percepts(robot_candidates(classified, regions, levelled, pose, self.config.robots)))
         horizon = (pose.horizon_v(0.0), pose.horizon_v(float(self.shape[1] - 1)))
         return Percepts(frame.time, frame.frame, tuple(objects), horizon)
 

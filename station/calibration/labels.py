@@ -2,7 +2,8 @@
 
 Vision tests and benchmarks use it to make "perfectly classified" images from a rendered frame's
 label image, and the colour calibration uses it to label training pixels automatically. The
-robots' dark shells carry no colour class of the report, so ROBOT maps to UNKNOWN.
+robots' dark shells carry no colour class of the report, so ROBOT maps to UNKNOWN; their uniforms'
+patches (ROBOT_RED, ROBOT_BLUE) are the RED and BLUE classes.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ LABEL_COLOURS: dict[Label, Colour] = {
     Label.BEACON_SKYBLUE: Colour.SKYBLUE,
     Label.BEACON_WHITE: Colour.WHITE,
     Label.ROBOT: Colour.UNKNOWN,
+    Label.ROBOT_RED: Colour.RED,
+    Label.ROBOT_BLUE: Colour.BLUE,
 }
 
 #: LABEL_COLOUR_LUT[label] is the Colour value of that label (uint8, indexed by Label value).

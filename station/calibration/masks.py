@@ -6,6 +6,7 @@ player.vision.colours.DISPLAY_RGB, exactly (no anti-aliasing):
 
     green (30, 140, 40)    white (245, 245, 245)   orange (255, 130, 0)
     yellow (240, 220, 0)   sky-blue (60, 170, 240)  pink (255, 90, 200)
+    red (200, 0, 20)       blue (20, 40, 200)       (the uniforms)
 
 Every pixel painted in one of these colours is a sample of that class; any other colour, the
 UNKNOWN monitor colour (40, 40, 40) included, and any pixel with alpha 0, is ignored, so a user
