@@ -26,12 +26,13 @@ SETTLE_FRAMES = 8  # camera frames after placing, for the robots to stand still 
 
 @dataclass(frozen=True)
 class Placed:
-    """A robot put in the scene: its uniform ("red", "blue" or "" for none), and its centre's distance (m) and
-    bearing (rad) from the camera robot, robot frame."""
+    """A robot put in the scene: its uniform ("red", "blue" or "" for none), its centre's distance (m) and
+    bearing (rad) from the camera robot, robot frame, and its heading (rad, 0: facing as the camera robot)."""
 
     uniform: str
     distance: float
     bearing: float
+    heading: float = math.pi / 2  # side on: both the top and a side patch show
 
     @property
     def xy(self) -> tuple[float, float]:
@@ -57,19 +58,18 @@ class RobotScenes:
         self.close()
 
     def show(
-        self, placed: list[Placed], ball: tuple[float, float] | None = None, heading: float = 0.0, seed: int = 0
+        self, placed: list[Placed], ball: tuple[float, float] | None = None
     ) -> tuple[SensorFrame, VisionResult, np.ndarray]:
-        """Place the camera robot at the field centre facing +x, the robots of `placed` (each uniform used in order
-        of the arena's robots; the others parked out of view behind the camera robot) facing `heading` + a turn
-        drawn from `seed`, the ball at `ball` (robot frame, or out of view); settle; sense and run vision.
-        Returns the frame, vision's result and the label image."""
-        arena, rng = self.arena, np.random.default_rng(seed)
+        """Place the camera robot at (-1, 0) facing +x, the robots of `placed` (each uniform's robots taken in the
+        arena's order; the others parked out of view behind the camera robot), the ball at `ball` (robot frame, or
+        out of view); settle; sense and run vision. Returns the frame, vision's result and the label image."""
+        arena = self.arena
         origin = (-1.0, 0.0)
         arena.place_robot(CAMERA, *origin, 0.0)
         free = {colour: [r for r in arena.robots if r.colour == colour and r != CAMERA] for colour in ("red", "blue")}
         for p in placed:
             x, y = origin[0] + p.xy[0], origin[1] + p.xy[1]
-            theta = heading + float(rng.uniform(-math.pi, math.pi))
+            theta = p.heading
             if p.uniform == "":
                 assert self.plain is not None, "a scene without the plain robot"
                 self.plain.reset(x, y, theta, stand_row())

@@ -253,7 +253,7 @@ def test_confusion_counts_precision_and_recall():
     assert np.isnan(c.recall(Colour.PINK)) and np.isnan(c.precision(Colour.PINK))
     assert (c + c).total == 16
     rows = {r[0]: r for r in c.rows(short=True)}
-    assert rows["gre"][1:] == ["0", "67", "0", "33", "0", "0", "0"] and rows["pin"][1] == "-"
+    assert rows["gre"][1:] == ["0", "67", "0", "33", "0", "0", "0", "0", "0"] and rows["pin"][1] == "-"
     assert "accuracy 75.00% of 8 pixels" in c.text()
 
 

@@ -32,11 +32,13 @@ import numpy as np
 from player.config_file import CONFIG_DIR, check, integer, load, number
 from player.localization.landmarks import BALL, DEFAULT_MAP, LandmarkMap
 from player.localization.odometry import NO_MOTION, Motion, OdometryTracker
+from player.localization.seen_robots import ROBOT, SeenRobots, SeenRobotsParams
 from protocol.messages import Environment, EnvironmentObject, Percept, Percepts, Pose2D
 
 CONFIG_PATH = CONFIG_DIR / "me.toml"
 
-#: Dynamic objects ME tracks, as (kind, name) of their percepts; robots join when vision perceives them.
+#: Dynamic objects ME tracks in windows, as (kind, name) of their percepts; robots, many to a name, are tracked
+#: by seen_robots.SeenRobots instead.
 DYNAMIC_OBJECTS: tuple[tuple[str, str], ...] = ((BALL, BALL),)
 
 
@@ -211,8 +213,14 @@ class _Track:
 class MyEnvironment:
     """The ME module: `update(percepts, odometry)` once per camera frame -> Environment."""
 
-    def __init__(self, params: MEParams | None = None, landmarks: LandmarkMap = DEFAULT_MAP) -> None:
+    def __init__(
+        self,
+        params: MEParams | None = None,
+        landmarks: LandmarkMap = DEFAULT_MAP,
+        robots: SeenRobotsParams | None = None,
+    ) -> None:
         self.landmarks = landmarks
+        self.robot_params = robots if robots is not None else SeenRobotsParams.load()
         self.params = params if params is not None else MEParams.load()
 
     def use_map(self, landmarks: LandmarkMap) -> None:
@@ -237,6 +245,7 @@ class MyEnvironment:
         self.windows = _windows(self._params, len(self.landmarks), len(DYNAMIC_OBJECTS))
         self._tracks: list[_Track | None] = [None] * len(DYNAMIC_OBJECTS)
         self._odometry = OdometryTracker()
+        self.robots = SeenRobots(self.robot_params)  # the robots seen, many to a colour (their own tracks)
         self.dropped = 0  # percepts of objects ME does not know, or with values it cannot use (NaN, d < 0)
         self.environment: Environment | None = None  # the last update's output
         for p in known:
@@ -255,12 +264,15 @@ class MyEnvironment:
                     ct, st = math.cos(motion.turn), math.sin(motion.turn)
                     track.x, track.y = ct * c + st * s, -st * c + ct * s
         for p in percepts.objects:
+            if p.kind == ROBOT:
+                continue  # SeenRobots takes them (and counts what it refuses)
             row = self._row(p)
             if row < 0 or not _usable(p):
                 self.dropped += 1
             else:
                 self.windows.put(row, p, percepts.time)
-        self.environment = Environment(percepts.time, percepts.frame, self._estimates(percepts.time))
+        robots = self.robots.update(percepts.objects, motion, percepts.time)
+        self.environment = Environment(percepts.time, percepts.frame, self._estimates(percepts.time) + robots)
         return self.environment
 
     def _row(self, p: Percept) -> int:

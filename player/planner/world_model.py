@@ -2,7 +2,9 @@
 
 Built once per frame from PlannerInputs (and the planner's memory of where the ball was last seen),
 so that every layer below reads the same geometry: positions in the robot frame (x forward, y left)
-and, with a pose estimate, in our field frame (+x towards the goal we attack).
+and, with a pose estimate, in our field frame (+x towards the goal we attack). The robots My Environment
+remembers are obstacles, told apart by uniform: our mates' colour is ours (a planner input until the
+GameController's colour reaches the planner), the others are opponents.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from protocol.messages import EnvironmentObject, GameState, PoseEstimate
 OPPONENT_GOAL = (field.FIELD_LENGTH / 2, 0.0)  # m, field frame: the goal we attack
 OWN_GOAL = (-field.FIELD_LENGTH / 2, 0.0)  # m, field frame
 FRESH = 0.3  # s: a ball seen this recently is taken as seen now
+OUR_COLOUR = "red"  # our uniform when the planner is told none (player.vision.robots' team colours)
 NOW = 0.02  # s: less than a camera frame
 
 
@@ -49,6 +52,32 @@ class Ball:
         return math.atan2(self.y, self.x)
 
 
+@dataclass(frozen=True)
+class SeenRobot:
+    """A robot My Environment remembers, robot frame (m): a mate (our uniform) or an opponent."""
+
+    x: float
+    y: float
+    colour: str  # its uniform, "red" or "blue"
+    mate: bool  # wears our colour
+    age: float  # s since it was last seen
+    confidence: float  # 0..1
+
+    @property
+    def distance(self) -> float:
+        return math.hypot(self.x, self.y)
+
+
+def seen_robots(objects: tuple[EnvironmentObject, ...], colour: str) -> tuple[SeenRobot, ...]:
+    """The robots among My Environment's objects, mates being those in `colour`, nearest first."""
+    robots = [
+        SeenRobot(o.distance * math.cos(o.bearing), o.distance * math.sin(o.bearing), o.name, o.name == colour,
+                  o.age, o.confidence)
+        for o in objects if o.kind == "robot"
+    ]
+    return tuple(sorted(robots, key=lambda r: r.distance))
+
+
 @dataclass
 class BallMemory:
     """Where the ball was last seen (field frame if the pose was known, else robot frame) and when."""
@@ -77,6 +106,7 @@ class WorldModel:
     last_ball: Ball | None  # the last sighting, however old (for searching where it went)
     target_goal: tuple[float, float] | None  # m, robot frame: the goal we attack (centre of its mouth)
     own_goal: tuple[float, float] | None  # m, robot frame
+    robots: tuple[SeenRobot, ...] = ()  # obstacles: mates and opponents remembered, nearest first
 
     @property
     def kicking(self) -> bool:
@@ -106,8 +136,9 @@ class WorldModel:
         return None if goal is None else math.atan2(goal[1], goal[0])
 
     @staticmethod
-    def build(inputs: PlannerInputs, memory: BallMemory, lost_after: float) -> WorldModel:
-        """The view of `inputs`; updates `memory` with this frame's ball (a ball older than `lost_after` s is lost)."""
+    def build(inputs: PlannerInputs, memory: BallMemory, lost_after: float, colour: str = OUR_COLOUR) -> WorldModel:
+        """The view of `inputs`; updates `memory` with this frame's ball (a ball older than `lost_after` s is lost);
+        `colour` is our uniform (robots in it are mates)."""
         pose = inputs.pose
         objects = inputs.environment.objects if inputs.environment is not None else ()
         base = WorldModel(inputs.time, inputs.game, inputs.number, inputs.team, pose, None, None, None, None)
@@ -123,7 +154,7 @@ class WorldModel:
         return WorldModel(
             inputs.time, inputs.game, inputs.number, inputs.team, pose, ball, last,
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
-            _goal(base, objects, inputs.defending, OWN_GOAL),
+            _goal(base, objects, inputs.defending, OWN_GOAL), seen_robots(objects, colour),
         )
 
 

@@ -51,7 +51,7 @@ class RobotConfig:
 
     min_area: int = integer(3, 1, 40000, "px")  # a robot's patches together
     merge_gap: float = number(3.0, 0.0, 50.0, "px")  # patches this close (levelled boxes) are one robot's, ...
-    merge_scale: float = number(1.0, 0.0, 10.0, "1")  # ... plus this times the larger patch's larger side
+    merge_scale: float = number(1.5, 0.0, 10.0, "1")  # ... plus this times the larger patch's larger side
     paw_widen: float = number(0.5, 0.0, 5.0, "1")  # paws are looked for this times the box's height either side
     centre_offset: float = number(0.06, 0.0, 0.5, "m")  # from the nearest paw's ground point to the centre
     top_offset: float = number(0.04, 0.0, 0.5, "m")  # from the top patch's far edge back to the centre
