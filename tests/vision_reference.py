@@ -10,8 +10,12 @@ classified by the shipped colour table. Per scene the file holds:
 - every ball, beacon and goal candidate (after phases 1 and 2: probability, factors, point), the
   percepts, the horizon, the image lines and the line percepts (floats, compared to 1e-9).
 The file was written by the code of main at 17dd8be, before vision was made faster
-(tests/test_vision_reference.py compares). Rewrite it only for a change that is meant to change what
-vision sees, and say so in the commit.
+(tests/test_vision_reference.py compares), and rewritten once since, on purpose: for the colour table
+that learnt the uniforms (issue 15: 4 pixels of the 60 scenes classified otherwise, 2 in scene 19 and 2 in
+scene 48, misclassified pixels against the labels 30 before and after; scene 48's beacon candidate rose
+from 0.18 to 0.49 and is now perceived). Rewrite it only for a change that is meant to change what
+vision sees, and say so in the commit (scenes whose record moved by less than the tolerance keep their old
+line).
 """
 
 from __future__ import annotations
