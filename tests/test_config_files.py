@@ -22,12 +22,14 @@ from player.config_file import CONFIG_DIR
 from player.localization.mcl import MCLParams
 from player.localization.my_environment import MEParams
 from player.localization.observation_model import ObservationParams
+from player.localization.seen_robots import SeenRobotsParams
 from player.localization.sloc import SLocParams
 from player.localization.srl import SRLParams
 from player.motion.walk_params import DEFAULT_PATH, NUMERIC, load_walk_params
 from player.planner.params import PlannerParams
 from player.vision.lines import LineConfig
 from player.vision.objects import ObjectConfig
+from player.vision.robots import RobotConfig
 from player.vision.vision import RegionConfig
 
 
@@ -61,10 +63,12 @@ DECLARED: dict[tuple[str, str], Callable[[], dict[str, Range]]] = {
     ("mcl.toml", "srl"): lambda: field_ranges(SRLParams),
     ("sloc.toml", "sloc"): lambda: field_ranges(SLocParams),
     ("me.toml", "me"): lambda: field_ranges(MEParams),
+    ("me.toml", "robots"): lambda: field_ranges(SeenRobotsParams),
     ("planner.toml", "planner"): lambda: field_ranges(PlannerParams),
     ("vision.toml", "regions"): lambda: field_ranges(RegionConfig),
     ("vision.toml", "lines"): lambda: field_ranges(LineConfig),
     ("vision.toml", "objects"): lambda: field_ranges(ObjectConfig),
+    ("vision.toml", "robots"): lambda: field_ranges(RobotConfig),
     ("walk.toml", ""): walk_ranges,
     ("grnn.toml", "grnn"): dict,
 }

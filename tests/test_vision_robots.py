@@ -118,8 +118,7 @@ def test_seen_robots_are_bounded_and_refuse_bad_percepts():
     for k in range(10):
         robots.update((_robot("red", 2.0, 0.6 * k),), NO_MOTION, 0.1 * k)  # each a robot apart from the others
     assert len(robots.tracks) == 3 and robots.evicted == 7
-    robots.update((_robot("green", 1.0, 0.0), _robot("red", math.nan, 0.0), _robot("blue", -1.0, 0.0)),
-                  NO_MOTION, 1.0)
+    robots.update((_robot("green", 1.0, 0.0), _robot("red", math.nan, 0.0), _robot("blue", -1.0, 0.0)), NO_MOTION, 1.0)
     assert robots.refused == 3 and len(robots.tracks) == 3
 
 

@@ -71,8 +71,9 @@ class SeenRobots:
         for seen in percepts:
             if seen.kind != ROBOT:
                 continue
-            if seen.name not in COLOURS or not (math.isfinite(seen.distance) and math.isfinite(seen.bearing)
-                                                and seen.distance >= 0.0):
+            if seen.name not in COLOURS or not (
+                math.isfinite(seen.distance) and math.isfinite(seen.bearing) and seen.distance >= 0.0
+            ):
                 self.refused += 1
                 continue
             x, y = seen.distance * math.cos(seen.bearing), seen.distance * math.sin(seen.bearing)
@@ -90,9 +91,15 @@ class SeenRobots:
             taken.add(id(track))
         self.tracks = [t for t in self.tracks if time - t.seen <= p.memory]
         return tuple(
-            EnvironmentObject(ROBOT, t.colour, math.hypot(t.x, t.y), math.atan2(t.y, t.x),
-                              t.confidence * (1.0 - (time - t.seen) / p.memory if p.memory > 0 else 1.0),
-                              t.records, time - t.seen)
+            EnvironmentObject(
+                ROBOT,
+                t.colour,
+                math.hypot(t.x, t.y),
+                math.atan2(t.y, t.x),
+                t.confidence * (1.0 - (time - t.seen) / p.memory if p.memory > 0 else 1.0),
+                t.records,
+                time - t.seen,
+            )
             for t in self.tracks
         )
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from player.localization.seen_robots import ROBOT
 from player.planner.inputs import PlannerInputs
 from protocol import field
 from protocol.messages import EnvironmentObject, GameState, PoseEstimate
@@ -70,11 +71,11 @@ class SeenRobot:
 
 def seen_robots(objects: tuple[EnvironmentObject, ...], colour: str) -> tuple[SeenRobot, ...]:
     """The robots among My Environment's objects, mates being those in `colour`, nearest first."""
-    robots = [
-        SeenRobot(o.distance * math.cos(o.bearing), o.distance * math.sin(o.bearing), o.name, o.name == colour,
-                  o.age, o.confidence)
-        for o in objects if o.kind == "robot"
-    ]
+    robots = []
+    for o in objects:
+        if o.kind == ROBOT:
+            x, y = o.distance * math.cos(o.bearing), o.distance * math.sin(o.bearing)
+            robots.append(SeenRobot(x, y, o.name, o.name == colour, o.age, o.confidence))
     return tuple(sorted(robots, key=lambda r: r.distance))
 
 
@@ -154,7 +155,8 @@ class WorldModel:
         return WorldModel(
             inputs.time, inputs.game, inputs.number, inputs.team, pose, ball, last,
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
-            _goal(base, objects, inputs.defending, OWN_GOAL), seen_robots(objects, colour),
+            _goal(base, objects, inputs.defending, OWN_GOAL),
+            seen_robots(objects, colour),
         )
 
 

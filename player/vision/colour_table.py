@@ -239,7 +239,9 @@ class ColourTable:
             raise ColourTableError(f"{source}: checksum mismatch (header {crc:08x}, data {actual:08x}): corrupt file")
         cells = np.frombuffer(payload, np.uint8).reshape(radius, Y_LEVELS, U_LEVELS, V_LEVELS)
         if cells.size and int(cells.max()) >= classes:
-            raise ColourTableError(f"{source}: cell value {int(cells.max())} is not a Colour of the file's {classes} classes")
+            raise ColourTableError(
+                f"{source}: cell value {int(cells.max())} is not a Colour of the file's {classes} classes"
+            )
         try:
             return cls(cells)
         except ColourTableError as exc:

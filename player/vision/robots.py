@@ -17,8 +17,9 @@ A team robot wears red or blue patches on its torso's top and sides. Per team co
 4. candidates of one colour whose centres lie closer than two robots can stand (`same_robot`) are one
    robot's patches seen apart (a robot from behind shows slivers of its side patches): the likelier stays.
 
-The ground point is taken in the column of the cluster's centroid, so the bearing is the centroid's. The percept: kind "robot", name the team colour
-("red" or "blue"), robot frame; image_box is the cluster's box in the image.
+The ground point is taken in the column of the cluster's centroid, so the bearing is the centroid's. The
+percept: kind "robot", name the team colour ("red" or "blue"), robot frame; image_box is the cluster's box in
+the image.
 """
 
 from __future__ import annotations
@@ -86,7 +87,14 @@ class RobotCandidate:
 def _clusters(ids: list[int], low: np.ndarray, high: np.ndarray, gap: float, scale: float) -> list[list[int]]:
     """Groups of regions `ids` whose levelled boxes are within `gap` px plus `scale` times the larger box's
     larger side of each other (transitively): a robot's patches lie apart by up to about its own size."""
-    parent = {i: i for i in ids}
+    if len(ids) < 2:
+        return [ids] if ids else []
+    lo, hi = low[ids], high[ids]  # n x 2 each
+    apart = np.maximum(lo[:, None, :], lo[None, :, :]) - np.minimum(hi[:, None, :], hi[None, :, :])  # n x n x 2
+    size = (hi - lo).max(axis=1)
+    allowed = gap + scale * np.maximum(size[:, None], size[None, :])
+    near = (apart <= allowed[..., None]).all(axis=2)
+    parent = list(range(len(ids)))
 
     def root(i: int) -> int:
         while parent[i] != i:
@@ -94,16 +102,11 @@ def _clusters(ids: list[int], low: np.ndarray, high: np.ndarray, gap: float, sca
             i = parent[i]
         return i
 
-    for k, a in enumerate(ids):
-        for b in ids[k + 1 :]:
-            apart_u = max(low[a, 0], low[b, 0]) - min(high[a, 0], high[b, 0])
-            apart_v = max(low[a, 1], low[b, 1]) - min(high[a, 1], high[b, 1])
-            allowed = gap + scale * max(float((high[a] - low[a]).max()), float((high[b] - low[b]).max()))
-            if apart_u <= allowed and apart_v <= allowed:
-                parent[root(a)] = root(b)
+    for a, b in zip(*np.nonzero(np.triu(near, 1))):
+        parent[root(int(a))] = root(int(b))
     groups: dict[int, list[int]] = {}
-    for i in ids:
-        groups.setdefault(root(i), []).append(i)
+    for k, i in enumerate(ids):
+        groups.setdefault(root(k), []).append(i)
     return list(groups.values())
 
 
@@ -164,8 +167,17 @@ def robot_candidates(
             probability = 1.0 if cut else _width_factor(width, distance, config.size_tolerance)
             if probability < config.min_probability:
                 continue
-            out.append(RobotCandidate(team, tuple(group), distance, math.atan2(centre[1], centre[0]), probability,
-                                      row is not None, tuple(float(b) for b in box)))  # type: ignore[arg-type]
+            out.append(
+                RobotCandidate(
+                    team,
+                    tuple(group),
+                    distance,
+                    math.atan2(centre[1], centre[0]),
+                    probability,
+                    row is not None,
+                    tuple(float(b) for b in box),  # type: ignore[arg-type]
+                )
+            )
     return _one_per_robot(out, config.same_robot)
 
 
@@ -191,8 +203,12 @@ def _one_per_robot(candidates: list[RobotCandidate], apart: float) -> list[Robot
         if same is None:
             kept.append(c)
             continue
-        box = (min(same.box[0], c.box[0]), min(same.box[1], c.box[1]), max(same.box[2], c.box[2]),
-               max(same.box[3], c.box[3]))
+        box = (
+            min(same.box[0], c.box[0]),
+            min(same.box[1], c.box[1]),
+            max(same.box[2], c.box[2]),
+            max(same.box[3], c.box[3]),
+        )
         kept[kept.index(same)] = dataclasses.replace(same, regions=same.regions + c.regions, box=box)
     return kept
 
@@ -200,7 +216,8 @@ def _one_per_robot(candidates: list[RobotCandidate], apart: float) -> list[Robot
 def robot_percepts(candidates: list[RobotCandidate]) -> list[Percept]:
     """The candidates as Percepts (kind "robot", name the team colour), nearest first."""
     return [
-        Percept(kind=KIND, name=c.team, distance=c.distance, bearing=c.bearing, confidence=c.probability,
-                image_box=c.box)
+        Percept(
+            kind=KIND, name=c.team, distance=c.distance, bearing=c.bearing, confidence=c.probability, image_box=c.box
+        )
         for c in sorted(candidates, key=lambda c: c.distance)
     ]

@@ -72,8 +72,9 @@ class SimFrameSource:
     """Renders labelled frames from a local arena at random robot and head poses (seeded)."""
 
     def __init__(self, seed: int = 0, distortion: float = 1.0, noise_sigma: float = 2.0) -> None:
-        config = ArenaConfig(red=1 + OTHERS // 2, blue=OTHERS - OTHERS // 2, seed=seed, distortion=distortion,
-                             noise_sigma=noise_sigma)
+        config = ArenaConfig(
+            red=1 + OTHERS // 2, blue=OTHERS - OTHERS // 2, seed=seed, distortion=distortion, noise_sigma=noise_sigma
+        )
         self.arena = Arena(config)
         self._others = [rid for rid in self.arena.robots if rid != CAMERA_ROBOT]
         self._rng = np.random.default_rng(seed)
@@ -136,8 +137,10 @@ class SimFrameSource:
         for attempt in range(SPOT_ATTEMPTS):
             if near and attempt < SPOT_ATTEMPTS // 2:
                 d, a = rng.uniform(*VIEW_DISTANCE), view[2] + rng.uniform(-VIEW_HALF_ANGLE, VIEW_HALF_ANGLE)
-                spot = (float(np.clip(view[0] + d * math.cos(a), -hx, hx)),
-                        float(np.clip(view[1] + d * math.sin(a), -hy, hy)))
+                spot = (
+                    float(np.clip(view[0] + d * math.cos(a), -hx, hx)),
+                    float(np.clip(view[1] + d * math.sin(a), -hy, hy)),
+                )
             else:
                 spot = (float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)))
             clear = all(math.dist(spot, p) >= ROBOT_CLEARANCE for p in placed)
