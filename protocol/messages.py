@@ -231,8 +231,9 @@ class Regions(Message):
 class Percept(Message):
     """One perceived object (Sec. 3.4): egocentric distance and bearing, a confidence, where it was seen."""
 
-    kind: str  # "ball", "goal" or "beacon"
-    name: str  # "ball", a goal colour (protocol.field.YELLOW, SKYBLUE) or a beacon name (protocol.field.BEACONS)
+    kind: str  # "ball", "goal", "beacon" or "robot" (player/vision/robots.py)
+    name: str  # "ball", a goal colour (protocol.field.YELLOW, SKYBLUE), a beacon name (protocol.field.BEACONS) or
+    # a robot's uniform ("red", "blue")
     distance: float  # m, on the ground from the robot frame's origin
     bearing: float  # rad, counter-clockwise from forward
     confidence: float  # 0..1, the sanity checks' probability
@@ -281,7 +282,7 @@ class LinePercepts(Message):
 class EnvironmentObject(Message):
     """One object as My Environment estimates it from its window of records (Sec. 4.1), robot frame."""
 
-    kind: str  # "beacon", "goal" or "ball" (as in Percept)
+    kind: str  # "beacon", "goal", "ball" or "robot" (as in Percept; robots: player/localization/seen_robots.py)
     name: str
     distance: float  # m (Eq. 4.10)
     bearing: float  # rad, counter-clockwise from forward (Eq. 4.11)

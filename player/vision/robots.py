@@ -28,6 +28,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from player.config_file import check, integer, number
@@ -40,8 +41,8 @@ from protocol.posture import stand_body_pose
 
 KIND = "robot"  # Percept.kind of a robot
 TEAM_OF_COLOUR: dict[int, str] = {int(c): name for name, c in UNIFORM_COLOURS.items()}
-#: Colour classes a walk down from a uniform passes through: the robot's own shell and legs read UNKNOWN.
-_FIELD = (int(Colour.GREEN), int(Colour.WHITE))
+#: What a walk down from a uniform passes through besides its colour: the robot's own shell and legs.
+UNKNOWN = int(Colour.UNKNOWN)
 TOP_HEIGHT = stand_body_pose()[0] + spec.BODY_HEIGHT / 2  # m, the torso's top (the top patch) standing
 WIDEST = math.hypot(spec.BODY_LENGTH, spec.BODY_WIDTH)  # m, a torso seen across its diagonal
 
@@ -54,6 +55,7 @@ class RobotConfig:
     merge_gap: float = number(3.0, 0.0, 50.0, "px")  # patches this close (levelled boxes) are one robot's, ...
     merge_scale: float = number(1.5, 0.0, 10.0, "1")  # ... plus this times the larger patch's larger side
     paw_widen: float = number(0.5, 0.0, 5.0, "1")  # paws are looked for this times the box's height either side
+    paw_reach: float = number(2.5, 0.1, 20.0, "1")  # ... and at most this times its larger side below it
     centre_offset: float = number(0.06, 0.0, 0.5, "m")  # from the nearest paw's ground point to the centre
     top_offset: float = number(0.04, 0.0, 0.5, "m")  # from the top patch's far edge back to the centre
     min_distance: float = number(0.15, 0.0, 5.0, "m")  # nearer percepts are dropped (our own body)
@@ -84,47 +86,104 @@ class RobotCandidate:
         return self.distance * math.cos(self.bearing), self.distance * math.sin(self.bearing)
 
 
-def _clusters(ids: list[int], low: np.ndarray, high: np.ndarray, gap: float, scale: float) -> list[list[int]]:
-    """Groups of regions `ids` whose levelled boxes are within `gap` px plus `scale` times the larger box's
-    larger side of each other (transitively): a robot's patches lie apart by up to about its own size."""
-    if len(ids) < 2:
-        return [ids] if ids else []
-    lo, hi = low[ids], high[ids]  # n x 2 each
-    apart = np.maximum(lo[:, None, :], lo[None, :, :]) - np.minimum(hi[:, None, :], hi[None, :, :])  # n x n x 2
-    size = (hi - lo).max(axis=1)
-    allowed = gap + scale * np.maximum(size[:, None], size[None, :])
-    near = (apart <= allowed[..., None]).all(axis=2)
-    parent = list(range(len(ids)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for a, b in zip(*np.nonzero(np.triu(near, 1))):
-        parent[root(int(a))] = root(int(b))
-    groups: dict[int, list[int]] = {}
-    for k, i in enumerate(ids):
-        groups.setdefault(root(k), []).append(i)
-    return list(groups.values())
+#: A cluster's row of _clusters' stats: area (px); image box u0, v0, u1, v1; levelled low u, v and high u, v;
+#: centroid u, v (area-weighted over its regions).
+STATS = 11
 
 
-def paw_row(classified: np.ndarray, box: tuple[int, int, int, int], colour: int, widen: float) -> int | None:
+@numba.njit(cache=True, nogil=True)
+def _clusters(
+    colours: np.ndarray,
+    area: np.ndarray,
+    box: np.ndarray,
+    centroid: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    colour: int,
+    gap: float,
+    scale: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The regions of `colour` grouped: those whose levelled boxes lie within `gap` px plus `scale` times the
+    larger box's larger side of each other, transitively (a robot's patches lie apart by up to about its own
+    size). Returns the regions' indices, each one's cluster number and the clusters' STATS rows."""
+    ids = np.flatnonzero(colours == colour)
+    n = ids.size
+    parent = np.arange(n)
+    for a in range(n):
+        i = ids[a]
+        size_i = max(high[i, 0] - low[i, 0], high[i, 1] - low[i, 1])
+        for b in range(a + 1, n):
+            j = ids[b]
+            allowed = gap + scale * max(size_i, high[j, 0] - low[j, 0], high[j, 1] - low[j, 1])
+            apart_u = max(low[i, 0], low[j, 0]) - min(high[i, 0], high[j, 0])
+            apart_v = max(low[i, 1], low[j, 1]) - min(high[i, 1], high[j, 1])
+            if apart_u <= allowed and apart_v <= allowed:
+                ra, rb = a, b
+                while parent[ra] != ra:
+                    ra = parent[ra]
+                while parent[rb] != rb:
+                    rb = parent[rb]
+                parent[ra] = rb
+    cluster = np.full(n, -1)
+    count = 0
+    for a in range(n):
+        r = a
+        while parent[r] != r:
+            r = parent[r]
+        if cluster[r] < 0:
+            cluster[r] = count
+            count += 1
+        cluster[a] = cluster[r]
+    stats = np.zeros((count, STATS))
+    stats[:, 1:3] = np.inf
+    stats[:, 5:7] = np.inf
+    stats[:, 3:5] = -np.inf
+    stats[:, 7:9] = -np.inf
+    for a in range(n):
+        i, k = ids[a], cluster[a]
+        w = float(area[i])
+        stats[k, 0] += w
+        for c in range(2):
+            stats[k, 1 + c] = min(stats[k, 1 + c], box[i, c])
+            stats[k, 3 + c] = max(stats[k, 3 + c], box[i, 2 + c])
+            stats[k, 5 + c] = min(stats[k, 5 + c], low[i, c])
+            stats[k, 7 + c] = max(stats[k, 7 + c], high[i, c])
+            stats[k, 9 + c] += w * centroid[i, c]
+    for k in range(count):
+        stats[k, 9:11] /= stats[k, 0]
+    return ids, cluster, stats
+
+
+@numba.njit(cache=True, nogil=True)
+def _paw_row(
+    classified: np.ndarray, u0: int, u1: int, v1: int, colour: int, rows: int
+) -> int:  # pragma: no cover - compiled
+    """paw_row's search in columns u0..u1 from row v1 + 1, at most `rows` rows: the row, or -1."""
+    height, width = classified.shape
+    lowest = -1
+    for u in range(max(u0, 0), min(u1, width - 1) + 1):
+        for v in range(v1 + 1, min(v1 + 1 + rows, height)):
+            value = classified[v, u]
+            if value != UNKNOWN and value != colour:
+                lowest = max(lowest, v - 1)  # the column's last robot pixel
+                break
+    return lowest
+
+
+def paw_row(
+    classified: np.ndarray, box: tuple[int, int, int, int], colour: int, widen: float, reach: float
+) -> int | None:
     """Image row of the lowest robot pixel below a uniform's box (u0, v0, u1, v1): down each column from the box's
     bottom through UNKNOWN and `colour` pixels to the first field pixel, in the box's columns and `widen` times
     its height more on each side (the legs stand at the torso's corners, beyond a sliver of uniform seen from
-    behind); None if a column reaches the image's bottom first (the paws are out of the image)."""
+    behind). A column counts only if it meets the field within `reach` times the box's larger side: one that
+    goes on leaves the image (a near robot's leg) or runs into another robot in front. None if no column counts.
+    """
     u0, v0, u1, v1 = box
     more = int(round(widen * (v1 - v0 + 1)))
-    below = classified[v1 + 1 :, max(u0 - more, 0) : u1 + more + 1]
-    if below.shape[0] == 0:
-        return None
-    stop = (below != int(Colour.UNKNOWN)) & (below != colour)
-    hit = stop.any(axis=0)
-    if not hit.all():
-        return None
-    return v1 + int(stop.argmax(axis=0).max())  # the last robot pixel of the column whose robot reaches lowest
+    rows = int(math.ceil(reach * max(v1 - v0 + 1, u1 - u0 + 1)))
+    row = _paw_row(classified, u0 - more, u1 + more, v1, colour, rows)
+    return None if row < 0 else row
 
 
 def robot_candidates(
@@ -134,24 +193,32 @@ def robot_candidates(
     out = []
     height = classified.shape[0]
     for colour, team in TEAM_OF_COLOUR.items():
-        ids = np.flatnonzero(regions.colour == colour).tolist()
-        for group in _clusters(ids, levelled.low, levelled.high, config.merge_gap, config.merge_scale):
-            area = float(regions.area[group].sum())
+        ids, cluster, stats = _clusters(
+            regions.colour,
+            regions.area,
+            regions.box,
+            regions.centroid,
+            levelled.low,
+            levelled.high,
+            colour,
+            config.merge_gap,
+            config.merge_scale,
+        )
+        for k, (area, *rest) in enumerate(stats.tolist()):
             if area < config.min_area:
                 continue
-            boxes = regions.box[group]
-            box = (int(boxes[:, 0].min()), int(boxes[:, 1].min()), int(boxes[:, 2].max()), int(boxes[:, 3].max()))
-            low, high = levelled.low[group].min(axis=0), levelled.high[group].max(axis=0)
-            centroid = (regions.centroid[group] * regions.area[group, None]).sum(axis=0) / area
-            u_mid = float(low[0] + high[0]) / 2
+            box = tuple(int(b) for b in rest[0:4])
+            low, high, centroid = rest[4:6], rest[6:8], rest[8:10]
+            group = ids[cluster == k].tolist()
+            u_mid = (low[0] + high[0]) / 2
             (bottom_u, bottom_v), (top_u, top_v) = pose.unlevel(np.array([[u_mid, high[1]], [u_mid, low[1]]]))
             if bottom_v < pose.horizon_v(bottom_u):
                 continue  # a uniform is lower than the camera: never above the horizon
-            row = paw_row(classified, box, colour, config.paw_widen) if box[3] < height - 1 else None
+            row = paw_row(classified, box, colour, config.paw_widen, config.paw_reach) if box[3] < height - 1 else None
             camera = pose.position[:2]
             centre = None
             if row is not None:
-                paw = pose.ground_point(float(centroid[0]), row + 0.5)
+                paw = pose.ground_point(centroid[0], row + 0.5)
                 if paw is not None:
                     centre = _along(camera, paw, config.centre_offset)
             if centre is None:
@@ -162,7 +229,7 @@ def robot_candidates(
             distance = float(math.hypot(centre[0], centre[1]))
             if not config.min_distance <= distance <= config.max_distance:
                 continue
-            width = float(high[0] - low[0]) + 1.0
+            width = high[0] - low[0] + 1.0
             cut = box[0] == 0 or box[2] == classified.shape[1] - 1
             probability = 1.0 if cut else _width_factor(width, distance, config.size_tolerance)
             if probability < config.min_probability:
