@@ -13,7 +13,8 @@ counted); a percept of its colour within 8 deg of its bearing finds it. A percep
 colour is false (the plain robot and the ball among the candidates for it).
 
 Figures by band (each DISTANCES value +-0.25 m, truth distance): detection rate of robots in view, median and
-90th percentile of |d - d_true| / d_true, median |bearing error|; over all: precision (percepts that find a
+90th percentile of |d - d_true| / d_true, the median of (d - d_true) / d_true (the bias), median |bearing
+error|; over all: precision (percepts that find a
 robot / all robot percepts), and the robots stage's CPU time per frame (player.vision.robots, median).
 Goals: detection >= 80 % within 2 m; median distance error <= 15 % within 2 m; median bearing error <= 3 deg;
 precision >= 95 %. --quick runs 6 scenes a distance (under a minute) and judges the same goals on them.
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(15)
     in_view: dict[float, int] = dict.fromkeys(DISTANCES, 0)
     found: dict[float, int] = dict.fromkeys(DISTANCES, 0)
-    errors: dict[float, list[float]] = {d: [] for d in DISTANCES}
+    errors: dict[float, list[float]] = {d: [] for d in DISTANCES}  # relative, signed
     bearings: list[float] = []
     percepts = right = hidden = 0
     stage_us: list[float] = []
@@ -107,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
                 m = match([s for s in seen if s[0] == t.uniform], t, WINDOW)
                 if m is not None:
                     found[b] += 1
-                    errors[b].append(abs(m[1] - t.distance) / t.distance)
+                    errors[b].append((m[1] - t.distance) / t.distance)
                     bearings.append(abs(math.degrees(math.remainder(m[2] - t.bearing, math.tau))))
             c0 = time.thread_time()
             robot_candidates(
@@ -125,11 +126,13 @@ def main(argv: list[str] | None = None) -> int:
         tag = f"{d:.1f}m".replace(".", "_")
         put(figures, f"in_view_{tag}", in_view[d], "robots")
         put(figures, f"detection_{tag}", found[d] / in_view[d] if in_view[d] else None, "ratio")
-        put(figures, f"distance_error_median_{tag}", statistics.median(errors[d]) if errors[d] else None, "ratio")
-        put(figures, f"distance_error_p90_{tag}", percentile(errors[d], 0.9) if errors[d] else None, "ratio")
+        size = [abs(e) for e in errors[d]]
+        put(figures, f"distance_error_median_{tag}", statistics.median(size) if size else None, "ratio")
+        put(figures, f"distance_error_p90_{tag}", percentile(size, 0.9) if size else None, "ratio")
+        put(figures, f"distance_bias_median_{tag}", statistics.median(errors[d]) if size else None, "ratio")
     near = [d for d in DISTANCES if d <= NEAR]
     seen_near, found_near = sum(in_view[d] for d in near), sum(found[d] for d in near)
-    errors_near = [e for d in near for e in errors[d]]
+    errors_near = [abs(e) for d in near for e in errors[d]]
     put(figures, "detection_within_2m", found_near / seen_near if seen_near else None, "ratio")
     put(figures, "distance_error_median_within_2m", statistics.median(errors_near) if errors_near else None, "ratio")
     put(figures, "bearing_error_median_deg", statistics.median(bearings) if bearings else None, "deg")
