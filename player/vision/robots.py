@@ -6,14 +6,16 @@ A team robot wears red or blue patches on its torso's top and sides. Per team co
    larger one's size are one robot's patches (the top and a side are seen together, adjacent in the image;
    from behind, slivers of both sides): they are merged;
 2. its distance comes from the ground point below it: from the cluster's bottom, down each of its image
-   columns through the robot's own pixels (its dark shell and legs classify as UNKNOWN, the uniform as its
-   colour) to the first field pixel (green or white): the lowest such point is its nearest paw on the
-   ground, a point of the plane z = 0 through the camera model, and the robot's centre lies a little
-   farther along the ray (`centre_offset`). When the paws are out of the image (a near robot), the
-   cluster's top edge, the far edge of the top patch, is met with the plane at the top's height instead;
+   columns (and a few beside them, where the legs stand) through the robot's own pixels (its dark shell and
+   legs classify as UNKNOWN, the uniform as its colour) to the first pixel of another class (the field's
+   green or white, as a rule), within reach of the cluster's size: the lowest such point is its nearest
+   paw on the ground, a point of the plane z = 0 through the camera model, and the robot's centre lies a
+   little farther along the ray (`centre_offset`). When no column meets the field in reach (a near robot
+   whose legs leave the image), the cluster's top edge, the far edge of the top patch, is met with the plane
+   at the top's height instead;
 3. sanity checks: the cluster is big enough, its bottom is below the horizon (a uniform is lower than the
-   camera), the distance is within range, and its width is what a torso shows at that distance (between
-   a torso seen across its diagonal, or less); the size factor is the confidence;
+   camera), the distance is within range, and its width is at most what a torso seen across its diagonal
+   shows at that distance (narrower is no sign against it); the width factor is the confidence;
 4. candidates of one colour whose centres lie closer than two robots can stand (`same_robot`) are one
    robot's patches seen apart (a robot from behind shows slivers of its side patches): the likelier stays.
 
