@@ -5,6 +5,8 @@ so that every layer below reads the same geometry: positions in the robot frame 
 and, with a pose estimate, in our field frame (+x towards the goal we attack). When our own ball is lost,
 the mates' (the team ball, player/team.py) stands in for it, marked `shared`: the robot turns its head and
 walks to it, but never takes it for one it sees (it is not `fresh`), and near it leaves the ball to its own eyes.
+The robots My Environment remembers are obstacles, told apart by uniform: our mates' colour is ours (the
+GameController's colour for our team, OUR_COLOUR before a packet says), the others are opponents.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from player.localization.seen_robots import ROBOT
 from player.planner.inputs import PlannerInputs
 from player.team import TeamBall
 from protocol import field
@@ -20,6 +23,7 @@ from protocol.messages import EnvironmentObject, GameState, PoseEstimate
 OPPONENT_GOAL = (field.FIELD_LENGTH / 2, 0.0)  # m, field frame: the goal we attack
 OWN_GOAL = (-field.FIELD_LENGTH / 2, 0.0)  # m, field frame
 FRESH = 0.3  # s: a ball seen this recently is taken as seen now
+OUR_COLOUR = "red"  # our uniform when the planner is told none (player.vision.robots' team colours)
 NOW = 0.02  # s: less than a camera frame
 
 
@@ -53,6 +57,32 @@ class Ball:
         return math.atan2(self.y, self.x)
 
 
+@dataclass(frozen=True)
+class SeenRobot:
+    """A robot My Environment remembers, robot frame (m): a mate (our uniform) or an opponent."""
+
+    x: float
+    y: float
+    colour: str  # its uniform, "red" or "blue"
+    mate: bool  # wears our colour
+    age: float  # s since it was last seen
+    confidence: float  # 0..1
+
+    @property
+    def distance(self) -> float:
+        return math.hypot(self.x, self.y)
+
+
+def seen_robots(objects: tuple[EnvironmentObject, ...], colour: str) -> tuple[SeenRobot, ...]:
+    """The robots among My Environment's objects, mates being those in `colour`, nearest first."""
+    robots = []
+    for o in objects:
+        if o.kind == ROBOT:
+            x, y = o.distance * math.cos(o.bearing), o.distance * math.sin(o.bearing)
+            robots.append(SeenRobot(x, y, o.name, o.name == colour, o.age, o.confidence))
+    return tuple(sorted(robots, key=lambda r: r.distance))
+
+
 @dataclass
 class BallMemory:
     """Where the ball was last seen (field frame if the pose was known, else robot frame) and when."""
@@ -81,6 +111,7 @@ class WorldModel:
     last_ball: Ball | None  # the last sighting, however old (for searching where it went)
     target_goal: tuple[float, float] | None  # m, robot frame: the goal we attack (centre of its mouth)
     own_goal: tuple[float, float] | None  # m, robot frame
+    robots: tuple[SeenRobot, ...] = ()  # obstacles: mates and opponents remembered, nearest first
 
     @property
     def kicking(self) -> bool:
@@ -116,9 +147,12 @@ class WorldModel:
         lost_after: float,
         team_ball: TeamBall | None = None,
         team_ball_near: float = 0.0,
+        colour: str | None = None,
     ) -> WorldModel:
         """The view of `inputs`; updates `memory` with this frame's ball (a ball older than `lost_after` s is lost,
-        and then `team_ball` stands in for it, unless it lies within `team_ball_near` m of us: see _shared)."""
+        and then `team_ball` stands in for it, unless it lies within `team_ball_near` m of us: see _shared).
+        `colour` is our uniform (robots in it are mates): the GameController's for our team unless given."""
+        colour = colour or inputs.game.colour or OUR_COLOUR
         pose = inputs.pose
         objects = inputs.environment.objects if inputs.environment is not None else ()
         base = WorldModel(inputs.time, inputs.game, inputs.number, inputs.team, pose, None, None, None, None)
@@ -145,6 +179,7 @@ class WorldModel:
             last,
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
             _goal(base, objects, inputs.defending, OWN_GOAL),
+            seen_robots(objects, colour),
         )
 
 
