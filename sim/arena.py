@@ -12,9 +12,13 @@ senses at the frame just reached, and `truth()` is every robot's and the ball's 
 of a server: advance(); for each claimed robot sense() (and percepts() for `--percepts model`); write() each
 answer. With `render_workers` (sim/render_pool.py) the cameras are drawn in worker processes mirroring the
 world, byte for byte the images drawn here; `render(robots)` names the cameras of a frame, and without it the
-first sense() of a frame draws those of every robot sensed in the frame before. The same seed and the same
-writes give the same truth, byte for byte; the seed enters only where noise does (images, accelerometer,
-the sensor model), each robot with streams of its own (protocol.random_streams.robot_stream).
+first sense() of a frame draws those of every robot sensed in the frame before. Only clean views are drawn ahead:
+each robot's sensor noise and accelerometer are read when that robot is sensed, so the pool changes nothing a
+robot senses. A pool that fails is closed (logged, `render_failure` says why) and the cameras are drawn here from
+then on: the world does not die of a worker. A placement (place_robot, place_ball) is seen at once, by truth()
+and by every robot sensed after it, in this frame too. The same seed and the same calls give the same world,
+byte for byte, with or without workers; the seed enters only where noise does (images, accelerometer, the sensor
+model), each robot with streams of its own (protocol.random_streams.robot_stream).
 
 Robots collide with each other by their torso boxes, head spheres and paw spheres (sim/robot.py: the legs'
 boxes are visual only, as for SimBody's robot, whose physics must not change); a robot's uniform is visual.
@@ -39,6 +43,7 @@ with a PlacementError naming the file and the entry.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import sys
 from collections.abc import Sequence
@@ -55,7 +60,7 @@ from sim.config import SimConfig, SimConfigError
 from sim.falls import down
 from sim.lockstep import LockstepWorld
 from sim.percept_model import SimulatedPercepts
-from sim.render_pool import RenderPool, camera_pose, world_state
+from sim.render_pool import RenderPool, RenderPoolError, camera_pose, world_state
 from sim.robot import add_robot
 from sim.robot_driver import RobotDriver
 from sim.world import build_world
@@ -72,6 +77,7 @@ DEFENDS: dict[str, str] = {"red": field.YELLOW, "blue": field.SKYBLUE}
 MAX_RENDER_WORKERS = 16  # processes
 MAX_BALL_SPEED = 10.0  # m/s, the fastest ball place_ball takes (a hard kick is about 2 m/s)
 _PAN = spec.JOINT_INDEX["head_pan"]
+log = logging.getLogger("sim.arena")
 
 
 @dataclass(frozen=True, order=True)
@@ -257,6 +263,8 @@ class Arena(LockstepWorld):
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self._pool: RenderPool | None = None
         self._asked: dict[RobotId, int] = {}  # the last frame each robot was sensed (or rendered by name) at
+        #: Why the render pool failed (it was closed and the cameras are drawn in process since); None: it did not.
+        self.render_failure: str | None = None
         try:
             self.world = build_world(self.client)
             self._drivers: dict[RobotId, RobotDriver] = {}
@@ -269,13 +277,13 @@ class Arena(LockstepWorld):
                 if cfg.camera and cfg.render_workers
                 else None
             )
-        except BaseException:
+            self.start_clock(tuple(self._drivers.values()))
+            for rid, pose in placement.robots.items():
+                self.place_robot(rid, *pose)
+            self.place_ball(*placement.ball)
+        except BaseException:  # nothing leaks: the workers stopped, the client disconnected
             self.close()
             raise
-        self.start_clock(tuple(self._drivers.values()))
-        for rid, pose in placement.robots.items():
-            self.place_robot(rid, *pose)
-        self.place_ball(*placement.ball)
 
     def _build_robot(self, rid: RobotId) -> RobotDriver:
         cfg, labels = self.config, self.world.labels
@@ -304,38 +312,50 @@ class Arena(LockstepWorld):
     def sense(self, robot: RobotId) -> SensorFrame:
         """What `robot` senses at the frame just reached (its image rendered if config.camera).
 
-        With render workers, the first robot sensed in a frame has its camera drawn at once with those of every
-        robot sensed in the frame before (the claimed ones, as a rule), shared among the workers: a caller that
-        senses its robots one by one gets the pool's speed without naming them (`render` names them)."""
+        With render workers, the first robot of a frame whose camera is not drawn yet has it drawn at once with
+        those of every robot sensed in the frame before (the claimed ones, as a rule), shared among the workers: a
+        caller that senses its robots one by one gets the pool's speed without naming them (`render` names them).
+        Only the clean views are drawn ahead: the sensor's noise and the accelerometer are read here, for this
+        robot alone, so a robot nobody senses draws nothing, and pooled and in-process runs sense the same."""
         driver = self._driver(robot)
         frame = self._reached()
-        if self._pool is not None and not driver.sensed(frame):
+        if self._pool is not None and driver.needs_view(frame):
             watched = [rid for rid in self.robots if self._asked.get(rid) == frame - 1]
-            self._render([*watched, robot], frame)
+            self._draw([*watched, robot], frame)
         self._asked[robot] = frame
         return driver.sense(self.clock.step, frame)
 
     def render(self, robots: Sequence[RobotId] | None = None) -> None:
-        """Render the cameras of `robots` (default: all) for the frame just reached, at once: shared among the
-        render workers and this process when there are workers; `sense()` then returns them."""
+        """Draw the cameras of `robots` (default: all) for the frame just reached, at once: shared among the
+        render workers and this process when there are workers; `sense()` then adds each one's sensor."""
         frame = self._reached()
         chosen = self.robots if robots is None else tuple(robots)
-        self._render(chosen, frame)
+        self._draw(chosen, frame)
         self._asked.update(dict.fromkeys(chosen, frame))
 
-    def _render(self, robots: Sequence[RobotId], frame: int) -> None:
-        drivers = [self._driver(rid) for rid in robots]
-        todo = [d for d in dict.fromkeys(drivers) if not d.sensed(frame)]
-        if self._pool is None or len(todo) < 2:
-            for driver in todo:
-                driver.sense(self.clock.step, frame)
-            return
-        state = world_state(self.world, [d.robot for d in self._drivers.values()])
-        local = todo[0].camera
-        assert local is not None  # a pool only with cameras
-        views = self._pool.render(state, [camera_pose(d.robot) for d in todo], local)
-        for driver, view in zip(todo, views):
-            driver.sense(self.clock.step, frame, view)
+    def _draw(self, robots: Sequence[RobotId], frame: int) -> None:
+        """Draw the clean views of `robots`' cameras not yet drawn for `frame` and store them on their drivers:
+        with the pool if there is one (in process if it fails: the world does not die of a worker)."""
+        todo = [d for d in dict.fromkeys(self._driver(rid) for rid in robots) if d.needs_view(frame)]
+        views = None
+        if self._pool is not None and len(todo) > 1:
+            state = world_state(self.world, [d.robot for d in self._drivers.values()])
+            local = todo[0].camera
+            assert local is not None  # a pool only with cameras
+            try:
+                views = self._pool.render(state, [camera_pose(d.robot) for d in todo], local)
+            except RenderPoolError as error:
+                self._drop_pool(error)
+        for driver, view in zip(todo, views or (driver.clean_view() for driver in todo)):
+            driver.store_view(frame, view)
+
+    def _drop_pool(self, error: RenderPoolError) -> None:
+        """Close a failed pool: from now on every camera is drawn in this process (byte for byte the same)."""
+        self.render_failure = str(error)
+        log.warning("Arena: render pool failed, cameras drawn in process from now on: %s", error)
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.close()
 
     def labels(self, robot: RobotId) -> np.ndarray | None:
         """The label image (uint8, sim.labels.Label values) of `robot`'s last sensed frame; None before, or without
@@ -353,15 +373,18 @@ class Arena(LockstepWorld):
         return self._models[robot].sense(self.time, frame, pose, pan, (x, y))
 
     def place_robot(self, robot: RobotId, x: float, y: float, theta: float, roll: float = 0.0) -> None:
-        """Teleport `robot`, standing, to (x, y, theta), field frame (on the carpet); drops its queue. A `roll`
-        (rad) lays it over (as SimBody.place_robot)."""
+        """Teleport `robot` to (x, y, theta), field frame (on the carpet), standing (or limp, if held limp); drops
+        its queue. A `roll` (rad) lays it over (as SimBody.place_robot). Seen at once: in truth(), and by every
+        robot sensed after it, in this frame too (the frame's views drawn before are dropped)."""
         driver = self._driver(robot)
         for key, value in (("x", x), ("y", y), ("theta", theta), ("roll", roll)):
             _check_position(key, value)
         driver.place(float(x), float(y), float(theta), float(roll))
+        self._invalidate()
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
-        """Put the ball at (x, y) on the carpet (field frame), rolling at (vx, vy) m/s (each within 10 m/s)."""
+        """Put the ball at (x, y) on the carpet (field frame), rolling at (vx, vy) m/s (each within 10 m/s). Seen at
+        once, as a robot's placement (place_robot)."""
         self._check_open()
         _check_position("x", x)
         _check_position("y", y)
@@ -369,10 +392,16 @@ class Arena(LockstepWorld):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= MAX_BALL_SPEED:
                 raise ValueError(f"place_ball: {key} must be a number within +-{MAX_BALL_SPEED:g} m/s, got {value!r}")
         self.world.place_ball(float(x), float(y), float(vx), float(vy))
+        self._invalidate()
+
+    def _invalidate(self) -> None:
+        """The world was changed between frames: every view and SensorFrame of this frame is stale."""
+        for driver in self._drivers.values():
+            driver.invalidate()
 
     def hold(self, robot: RobotId, mode: str) -> None:
         """What `robot` does without a player: "stand" holds the stand pose (queue dropped), "limp" unpowers its
-        joints; a later write() takes it back."""
+        joints (and a placement keeps it limp); a later write() takes it back."""
         self._driver(robot).hold(mode)
 
     @property

@@ -9,11 +9,17 @@ process renders a share of its own meanwhile. A worker returns the clean image a
 sensor's distortion and noise are added by each robot's own Camera in the world, from its own stream, so that an
 image does not depend on where it was drawn.
 
-Between the processes only bytes cross (multiprocessing pipes, send_bytes): the state as float64, the images as
-uint8. A worker that fails reports its traceback as the reply; the pool then raises RenderPoolError with it (and
-is of no further use: close it). Workers are started with multiprocessing's "spawn" (the parent holds a PyBullet
-client, which a fork must not copy), so a script that starts a pool guards its main code with
-`if __name__ == "__main__":`, as entry points and `python -m` modules do.
+Between the processes only bytes cross (multiprocessing pipes, send_bytes): a request is its sequence number, the
+state and the camera poses as float64; each reply is the request's sequence number (SEQUENCE_BYTES) and an image
+with its labels as uint8, or a worker's traceback. Any failure inside `render` (a worker's error or silence, a
+send to a dead worker, a failure drawing this process's share) leaves the pool broken: replies may be left unread
+in the pipes, so every later `render` raises RenderPoolError saying why, and a reply of another request than the
+one being read is refused too, never taken for this frame's view. A broken pool is of no further use: close it
+(sim.arena.Arena then draws its cameras in process).
+
+Workers are started with multiprocessing's "spawn" (the parent holds a PyBullet client, which a fork must not
+copy), so a script that starts a pool guards its main code with `if __name__ == "__main__":`, as entry points
+and `python -m` modules do.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ BALL_STATE = 3 + 4  # floats: the ball's position and quaternion
 CAMERA_POSE = 3 + 9  # floats: eye and rotation matrix
 START_TIMEOUT = 120.0  # s, for a worker to build its world (a cold numba cache compiles the kernels)
 FRAME_TIMEOUT = 30.0  # s, for a worker's share of one frame
+SEQUENCE_BYTES = 8  # a reply's first bytes: its request's sequence number, unsigned little-endian
 
 
 class RenderPoolError(RuntimeError):
@@ -102,15 +109,17 @@ def _worker(conn: Connection, uniforms: tuple[str | None, ...], physics_hz: int)
             return
         if not request:
             return
+        sequence = b"\0" * SEQUENCE_BYTES
         try:
             values = np.frombuffer(request, dtype=np.float64)
-            mirror(world, robots, values[:state_size])
-            poses = values[state_size:].reshape(-1, CAMERA_POSE)
+            sequence = int(values[0]).to_bytes(SEQUENCE_BYTES, "little")
+            mirror(world, robots, values[1 : 1 + state_size])
+            poses = values[1 + state_size :].reshape(-1, CAMERA_POSE)
             for pose in poses:
                 yuv, labels = camera.clean(pose[:3], pose[3:].reshape(3, 3))
-                conn.send_bytes(yuv.tobytes() + labels.tobytes())
+                conn.send_bytes(sequence + yuv.tobytes() + labels.tobytes())
         except Exception:
-            conn.send_bytes(traceback.format_exc().encode())
+            conn.send_bytes(sequence + traceback.format_exc().encode())
 
 
 class RenderPool:
@@ -124,6 +133,8 @@ class RenderPool:
         self._connections: list[Connection] = []
         self._processes: list[multiprocessing.process.BaseProcess] = []
         self.rendered = 0  # cameras the workers have rendered
+        self.broken: str | None = None  # why a render() failed: the pool is then of no further use
+        self._sequence = 0  # the last request's number
         try:
             for k in range(workers):
                 ours, theirs = context.Pipe()
@@ -159,7 +170,29 @@ class RenderPool:
         local: Camera,
     ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Clean images and labels (Camera.clean) of cameras at `poses` (camera_pose) in the world at `state`
-        (world_state), in that order: one share a worker, the last share drawn here with `local` meanwhile."""
+        (world_state), in that order: one share a worker, the last share drawn here with `local` meanwhile.
+
+        A RenderPoolError if the pool is broken; any failure here breaks it (and is raised as a RenderPoolError
+        unless it is one already, or not an Exception: an interrupt goes through as it is)."""
+        if self.broken is not None:
+            raise RenderPoolError(f"render pool broken by an earlier failure ({self.broken}): close it")
+        try:
+            return self._render(state, poses, local)
+        except RenderPoolError as error:
+            self.broken = str(error)
+            raise
+        except Exception as error:
+            self.broken = f"{type(error).__name__}: {error}"
+            raise RenderPoolError(f"render failed partway: {self.broken}") from error
+        except BaseException as error:
+            self.broken = f"interrupted ({type(error).__name__})"
+            raise
+
+    def _render(
+        self, state: np.ndarray, poses: Sequence[np.ndarray], local: Camera
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        self._sequence += 1
+        head = np.array([self._sequence], dtype=np.float64)  # exact up to 2**53 requests
         shares = self.workers + 1
         mine = list(range(self.workers, len(poses), shares))  # the last share, the smallest if they differ: this
         asked: list[tuple[int, list[int]]] = []  # process has the physics and the sensors to do too
@@ -167,7 +200,7 @@ class RenderPool:
             ones = list(range(k, len(poses), shares))
             if ones:
                 try:
-                    conn.send_bytes(np.concatenate([state, *(poses[i] for i in ones)]).tobytes())
+                    conn.send_bytes(np.concatenate([head, state, *(poses[i] for i in ones)]).tobytes())
                 except OSError as error:
                     code = self._processes[k].exitcode
                     raise RenderPoolError(f"render worker {k} is gone (exit code {code}): {error}") from None
@@ -178,7 +211,7 @@ class RenderPool:
             views[i] = local.clean(pose[:3], pose[3:].reshape(3, 3))
         for k, ones in asked:
             for i in ones:
-                views[i] = _view(self._receive(k, FRAME_TIMEOUT), k)
+                views[i] = _view(self._receive(k, FRAME_TIMEOUT), k, self._sequence)
                 self.rendered += 1
         return views  # type: ignore[return-value]  # every slot was filled
 
@@ -217,10 +250,15 @@ class RenderPool:
         self.close()
 
 
-def _view(reply: bytes, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """A worker's reply as (clean YUV image, labels); a RenderPoolError with its traceback if it is not one."""
-    if len(reply) != VIEW_BYTES:
-        raise RenderPoolError(f"render worker {k} failed: {reply.decode(errors='replace')}")
-    data = np.frombuffer(reply, dtype=np.uint8)
+def _view(reply: bytes, k: int, sequence: int) -> tuple[np.ndarray, np.ndarray]:
+    """Worker `k`'s reply to request `sequence` as (clean YUV image, labels); a RenderPoolError with the worker's
+    traceback if it is not one, or naming both numbers if it answers another request."""
+    answered = int.from_bytes(reply[:SEQUENCE_BYTES], "little")
+    body = reply[SEQUENCE_BYTES:]
+    if len(reply) < SEQUENCE_BYTES or (answered != sequence and len(body) == VIEW_BYTES):
+        raise RenderPoolError(f"render worker {k} answered request {answered}, not request {sequence}")
+    if len(body) != VIEW_BYTES:
+        raise RenderPoolError(f"render worker {k} failed: {body.decode(errors='replace')}")
+    data = np.frombuffer(body, dtype=np.uint8)
     split = HEIGHT * WIDTH * 3
     return data[:split].reshape(HEIGHT, WIDTH, 3), data[split:].reshape(HEIGHT, WIDTH).copy()

@@ -52,6 +52,8 @@ class RobotDriver:
         self._accel_rng = accel_rng
         self._accel_noise = accel_noise
         self._last_read_step = 0
+        self._reading: tuple[int, np.ndarray] | None = None  # (camera frame, m/s^2): the frame's accelerometer
+        self._view: tuple[int, np.ndarray, np.ndarray] | None = None  # (camera frame, clean YUV, labels)
         self._sensed: SensorFrame | None = None
         self.refused = 0  # writes refused (bad shape, non-finite, queue full)
 
@@ -106,43 +108,72 @@ class RobotDriver:
             self.robot.relax()
 
     def place(self, x: float, y: float, theta: float, roll: float = 0.0) -> None:
-        """Teleport the robot standing (stand pose) to (x, y, theta), field frame; drops queued targets.
+        """Teleport the robot (stand pose) to (x, y, theta), field frame; drops queued targets and this frame's views.
 
-        A `roll` (rad; +pi/2 lays it on its right side, -pi/2 on its left) drops it lying over instead."""
+        A `roll` (rad; +pi/2 lays it on its right side, -pi/2 on its left) drops it lying over instead. A robot
+        held limp stays limp (a referee moving a robot without a player does not power it); otherwise it stands.
+        The accelerometer starts again at rest: sensed again in this frame, it reads gravity in the new pose."""
         self._queue.clear()
         self._target = stand_row()
-        self._limp = False
         self.robot.reset(x, y, theta, self._target, roll)
+        if self._limp:
+            self.robot.relax()
         self._accel.reset(np.zeros(3))
+        self._reading = None
+        self.invalidate()
+
+    def invalidate(self) -> None:
+        """Forget this frame's clean view and SensorFrame (the world was changed: a robot or the ball placed), so
+        that the next sense() draws the world as it is now; the frame's accelerometer reading is kept."""
+        self._sensed = None
+        self._view = None
 
     def sensed(self, frame: int) -> bool:
-        """Whether the robot has sensed camera frame `frame` already."""
+        """Whether the robot has sensed camera frame `frame` already (and nothing was placed since)."""
         return self._sensed is not None and self._sensed.frame == frame
 
-    def sense(self, step: int, frame: int, view: tuple[np.ndarray, np.ndarray] | None = None) -> SensorFrame:
-        """What the robot senses at physics step `step`, camera frame `frame` (image rendered if it has a camera;
-        `view`: the clean image and labels drawn elsewhere, sim.render_pool, to which only the sensor is added).
+    def needs_view(self, frame: int) -> bool:
+        """Whether sensing camera frame `frame` would draw the camera's clean view (no view stored, not sensed)."""
+        stored = self._view is not None and self._view[0] == frame
+        return self.camera is not None and not stored and not self.sensed(frame)
 
-        Sensing again at the same frame returns the same SensorFrame (no second draw of noise)."""
+    def clean_view(self) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's clean image and labels (Camera.clean) from the head's pose now."""
+        assert self.camera is not None, "clean_view: the robot has no camera"
+        return self.camera.clean(*Camera.pose(*self.robot.head_pose()))
+
+    def store_view(self, frame: int, view: tuple[np.ndarray, np.ndarray]) -> None:
+        """Keep `view`, camera frame `frame`'s clean image and labels drawn ahead (here or by sim.render_pool), for
+        sense() to add the sensor to: drawing a view draws no noise, so it changes nothing the robot senses."""
+        self._view = (frame, view[0], view[1])
+
+    def sense(self, step: int, frame: int) -> SensorFrame:
+        """What the robot senses at physics step `step`, camera frame `frame`: its image (the stored clean view of
+        the frame, else one drawn now, plus the sensor's noise) if it has a camera, joints and accelerometer.
+
+        Sensing again at the same frame returns the same SensorFrame (no second draw of noise), unless the world
+        was changed in between (invalidate): then the image is drawn again, the accelerometer's reading kept."""
         if self._sensed is not None and self._sensed.frame == frame:
             return self._sensed
         robot = self.robot
-        _, rotation = robot.base_pose()
-        interval = (step - self._last_read_step) / self._hz
-        self._last_read_step = step
-        accel = self._accel.sample(robot.base_velocity(), rotation, interval)
-        if self._accel_noise > 0:
-            accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
+        if self._reading is None or self._reading[0] != frame:  # once a frame: a finite difference over a frame
+            _, rotation = robot.base_pose()
+            interval = (step - self._last_read_step) / self._hz
+            self._last_read_step = step
+            accel = self._accel.sample(robot.base_velocity(), rotation, interval)
+            if self._accel_noise > 0:
+                accel = accel + self._accel_rng.normal(0.0, self._accel_noise, 3)
+            self._reading = (frame, accel.astype(np.float32))
         image = None
-        if self.camera is not None and view is not None:
+        if self.camera is not None:
+            view = self._view[1:] if self._view is not None and self._view[0] == frame else self.clean_view()
             image, self.labels = self.camera.sensor(view[0]), view[1]
-        elif self.camera is not None:
-            image, self.labels = self.camera.render(*Camera.pose(*robot.head_pose()))
+            self._view = None
         self._sensed = SensorFrame(
             time=step / self._hz,
             frame=frame,
             image=image,
             joints=robot.joint_angles(),
-            accel=accel.astype(np.float32),
+            accel=self._reading[1],
         )
         return self._sensed
