@@ -192,13 +192,16 @@ def test_a_robot_in_front_of_a_camera_shows_its_uniform(colour: str, label: Labe
 # --- time, determinism, holds ------------------------------------------------------------------------------
 
 
-def scripted_run(seed: int) -> tuple[list[bytes], list[bytes]]:
-    """A scripted run: the truth (encoded) and the sensed frames (encoded) of every frame."""
+def scripted_run(seed: int, camera: bool = False, workers: int = 0, seconds: float = 1.0) -> tuple[list, list]:
+    """A scripted run: the truth (encoded) of every frame, and the last frame's senses (encoded, with the images
+    if `camera`) and label images."""
     requests = {RED2: walk(0.15, 0.3), BLUE2: walk(0.1, -0.2)}
-    with Arena(ArenaConfig(red=2, blue=2, seed=seed, camera=False)) as arena:
-        truths = [codec.encode(t) for t in drive(arena, requests, 1.0)]
+    config = ArenaConfig(red=2, blue=2, seed=seed, camera=camera, render_workers=workers)
+    with Arena(config) as arena:
+        truths = [codec.encode(t) for t in drive(arena, requests, seconds)]
         senses = [codec.encode(arena.sense(rid)) for rid in arena.robots]
-    return truths, senses
+        labels = [arena.labels(rid) for rid in arena.robots]
+    return truths, senses + [b"" if a is None else a.tobytes() for a in labels]
 
 
 def test_one_seed_gives_the_same_truth_byte_for_byte_and_another_seed_other_sensor_noise() -> None:
@@ -206,9 +209,52 @@ def test_one_seed_gives_the_same_truth_byte_for_byte_and_another_seed_other_sens
     again_truths, again_senses = scripted_run(7)
     assert truths == again_truths and senses == again_senses
     other_truths, other_senses = scripted_run(8)
-    # The physics draws no noise: the same targets give the same truth; the accelerometer's noise differs.
+    # The arena's physics draws no noise: the same targets give the same truth whatever the seed, so "two seeds
+    # give different truth" is for the match level (players' noise changes their targets); here only the
+    # accelerometer's noise differs.
     assert other_truths == truths
-    assert all(a != b for a, b in zip(senses, other_senses))
+    assert all(a != b for a, b in zip(senses[:4], other_senses[:4]))
+
+
+def test_with_cameras_one_seed_gives_the_same_images_in_process_and_with_a_render_worker() -> None:
+    """The same seed and calls: the same truth, images, labels and accelerometer, byte for byte, twice in
+    process and once with a render worker drawing the cameras."""
+    here = scripted_run(7, camera=True, seconds=0.5)
+    assert len(here[1][0]) > spec.CAMERA_WIDTH * spec.CAMERA_HEIGHT * 3, "the senses carry images"
+    assert scripted_run(7, camera=True, seconds=0.5) == here
+    assert scripted_run(7, camera=True, workers=1, seconds=0.5) == here
+
+
+@pytest.mark.parametrize("physics_hz", [250, 500])
+def test_each_robot_runs_its_own_queue_one_row_per_8_ms_motion_frame(physics_hz: int) -> None:
+    """Camera frame 1 is at step ceil(hz / 30): 9 steps at 250 Hz, 17 at 500 Hz, 5 motion frames either way
+    (steps 0, 2, .. 8 or 0, 4, .. 16); each robot's queue loses 5 rows, whatever the others hold."""
+    with Arena(ArenaConfig(red=2, blue=1, camera=False, physics_hz=physics_hz)) as arena:
+        arena.advance()  # frame 0, at step 0: no motion frame yet
+        queued = {RED1: 12, RED2: 7, BLUE1: 30}
+        for rid, rows in queued.items():
+            arena.write(rid, JointTargets(positions=np.tile(stand_pose(), (rows, 1))))
+        arena.advance()
+        assert {rid: arena.pending(rid) for rid in queued} == {rid: rows - 5 for rid, rows in queued.items()}
+
+
+def test_a_robot_held_limp_stays_limp_when_placed() -> None:
+    """A referee moving a robot without a player: held limp, it is placed and sinks again; held standing, it
+    stands where it was put."""
+    with Arena(ArenaConfig(red=2, blue=0, camera=False)) as arena:
+        arena.hold(RED1, "limp")
+        arena.hold(RED2, "stand")
+        for _ in range(10):
+            arena.advance()
+        arena.place_robot(RED1, -1.0, 0.5, 0.0)
+        arena.place_robot(RED2, -1.0, -0.5, 0.0)
+        for _ in range(60):
+            arena.advance()
+        truth = arena.truth()
+    height, _ = stand_body_pose()
+    assert robot(truth, RED1).height < height - 0.03, "still limp after the placement"
+    assert robot(truth, RED2).height == pytest.approx(height, abs=0.01), "still standing"
+    assert robot(truth, RED1).pose.x == pytest.approx(-1.0, abs=0.05)
 
 
 def test_each_robot_draws_its_own_noise() -> None:
