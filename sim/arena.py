@@ -409,6 +409,12 @@ class Arena(LockstepWorld):
         """Process ids of the render workers (none without); for benches."""
         return () if self._pool is None else self._pool.pids
 
+    @property
+    def render_local_cpu(self) -> float:
+        """s, CPU time this process spent drawing its own share of the render pool's cameras (0 without a pool);
+        for benches."""
+        return 0.0 if self._pool is None else self._pool.local_cpu
+
     def body_id(self, robot: RobotId) -> int:
         """`robot`'s PyBullet body id in `client` (for tests and benches that look at contacts)."""
         return self._driver(robot).robot.body

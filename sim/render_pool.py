@@ -25,6 +25,7 @@ and `python -m` modules do.
 from __future__ import annotations
 
 import multiprocessing
+import time
 import traceback
 from collections.abc import Sequence
 from multiprocessing.connection import Connection
@@ -133,6 +134,7 @@ class RenderPool:
         self._connections: list[Connection] = []
         self._processes: list[multiprocessing.process.BaseProcess] = []
         self.rendered = 0  # cameras the workers have rendered
+        self.local_cpu = 0.0  # s, this thread's CPU time drawing the calling process's shares (for benches)
         self.broken: str | None = None  # why a render() failed: the pool is then of no further use
         self._sequence = 0  # the last request's number
         try:
@@ -206,9 +208,11 @@ class RenderPool:
                     raise RenderPoolError(f"render worker {k} is gone (exit code {code}): {error}") from None
                 asked.append((k, ones))
         views: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(poses)
+        started = time.thread_time()
         for i in mine:
             pose = poses[i]
             views[i] = local.clean(pose[:3], pose[3:].reshape(3, 3))
+        self.local_cpu += time.thread_time() - started
         for k, ones in asked:
             for i in ones:
                 views[i] = _view(self._receive(k, FRAME_TIMEOUT), k, self._sequence)

@@ -7,21 +7,24 @@ written each frame) and every camera rendered each frame (Arena.render, then sen
 2 render workers (sim/render_pool.py: worker processes mirroring the world's poses, the cameras shared among
 them and this process).
 
-Measured in CPU time, per camera frame: this process's physics (advance) and rendering (render + sense, which
-with workers includes sending the state, receiving the images and adding the sensor noise), and each worker's
+Measured in CPU time, per camera frame: this process's physics (advance); its drawing of its own share of the
+clean views (Arena.render in process, or RenderPool's local share: Arena.render_local_cpu); the transfer (the
+rest of Arena.render with workers: sending the state, receiving the views); the sensor stage (every robot's
+sense(): distortion, noise, accelerometer, which with workers runs only once the views are in); and each worker's
 whole CPU (from /proc/PID/stat, 10 ms ticks, summed over the run). Wall time on this shared machine says more
 about the other users than about the pool, so the figures that matter are CPU-based: the critical path of a
-frame with a core for each process, `path_ms` = physics + the slowest renderer's share (this process's render
-CPU or a worker's; this process takes the smallest share), and `speedup` = in-process path / that path. Wall
-medians are recorded for reference.
+frame with a core for each process, `path_ms` = physics + max(this process's clean share, the busiest worker)
++ transfer + sensor for all (the sensor stage does not overlap the workers'), and `speedup` = in-process path
+/ that path. Wall medians are recorded for reference.
 
-Figures (n robots, w workers): `physics_ms_{n}r`, `render_cpu_ms_{n}r_{w}w` (this process),
-`worker_cpu_ms_{n}r_{w}w` (the busiest worker), `total_cpu_ms_{n}r_{w}w` (all processes: the pool's overhead shows
-here), `path_ms_{n}r_{w}w`, `speedup_{n}r_{w}w`, `rtf_path_{n}r_{w}w` (simulated seconds per second of critical
-path), `wall_ms_{n}r_{w}w`,
-`camera_ms` (one camera in process, CPU, 8 robots), `pool_overhead_ms_8r` (per frame, all processes, 2 workers,
-over in process), and `projected_rtf_8r_16cores` (physics serial, each camera on its own core: physics_ms_8r +
-camera_ms + the overhead). `pool_images_differing`: last-frame images of a pooled run unlike the in-process run's.
+Figures (n robots, w workers): `physics_ms_{n}r`, `render_cpu_ms_{n}r_{w}w` (this process: clean share, transfer
+and sensor), `local_clean_ms_{n}r_{w}w`, `transfer_ms_{n}r_{w}w`, `sensor_ms_{n}r_{w}w`, `worker_cpu_ms_{n}r_{w}w`
+(the busiest worker), `total_cpu_ms_{n}r_{w}w` (all processes: the pool's overhead shows here),
+`path_ms_{n}r_{w}w`, `speedup_{n}r_{w}w`, `rtf_path_{n}r_{w}w` (simulated seconds per second of critical path),
+`wall_ms_{n}r_{w}w`, `camera_ms` (one camera in process, CPU, 8 robots: clean view and sensor),
+`pool_overhead_ms_8r` (per frame, all processes, 2 workers, over in process), and `projected_rtf_8r_16cores`
+(physics serial, each camera on its own core: physics_ms_8r + camera_ms + the overhead).
+`pool_images_differing`: last-frame images of a pooled run unlike the in-process run's.
 Goals: with 2 workers at 8 robots the critical path at least 1.6x shorter than in process (three processes: at
 best about 2.3x, physics staying serial); the pool's images identical to in-process ones.
 Results: tests/bench/results/world_render.json.
@@ -63,18 +66,27 @@ def process_cpu(pid: int) -> float:
 
 @dataclass(frozen=True)
 class Run:
-    """One configuration's CPU ms per frame (this process's physics and render, each worker's), wall ms per frame."""
+    """One configuration's CPU ms per frame (this process's physics, clean share, transfer and sensor stage, each
+    worker's), wall ms per frame, and the last frame's images."""
 
     physics: float
-    render: float
+    clean: float
+    transfer: float
+    sensor: float
     workers: tuple[float, ...]
     wall: float
     images: list[np.ndarray]
 
     @property
+    def render(self) -> float:
+        """ms, this process's CPU a frame besides the physics."""
+        return self.clean + self.transfer + self.sensor
+
+    @property
     def path(self) -> float:
-        """ms, a frame's critical path with a core per process."""
-        return self.physics + max((self.render, *self.workers))
+        """ms, a frame's critical path with a core per process: the clean views drawn side by side, then the
+        transfer and the sensor stage in this process."""
+        return self.physics + max((self.clean, *self.workers)) + self.transfer + self.sensor
 
     @property
     def total(self) -> float:
@@ -86,7 +98,7 @@ def run(robots: int, workers: int, frames: int) -> Run:
     """Stand, render every camera every frame; CPU per frame over `frames` after the warm-up."""
     config = ArenaConfig(red=robots // 2, blue=robots - robots // 2, seed=1, render_workers=workers)
     rows = np.tile(stand_pose(), (5, 1))
-    physics = render = 0.0
+    physics = drawing = local = sensor = 0.0
     walls = []
     with Arena(config) as arena:
         for k in range(WARMUP + frames):
@@ -96,19 +108,24 @@ def run(robots: int, workers: int, frames: int) -> Run:
                 arena.write(rid, JointTargets(positions=rows))
             c0, t0 = time.process_time(), time.perf_counter()
             arena.advance()
-            c1 = time.process_time()
+            c1, l1 = time.process_time(), arena.render_local_cpu
             arena.render()
+            c2, l2 = time.process_time(), arena.render_local_cpu
             images = [arena.sense(rid).image for rid in arena.robots]
-            c2, t2 = time.process_time(), time.perf_counter()
+            c3, t3 = time.process_time(), time.perf_counter()
             if k >= WARMUP:
                 physics += c1 - c0
-                render += c2 - c1
-                walls.append(t2 - t0)
+                drawing += c2 - c1
+                local += l2 - l1 if workers else c2 - c1  # in process, render() is all clean drawing
+                sensor += c3 - c2
+                walls.append(t3 - t0)
         spent = [process_cpu(pid) - s for pid, s in zip(arena.render_pids, start)]
     per_frame = 1000.0 / frames
     return Run(
         physics * per_frame,
-        render * per_frame,
+        local * per_frame,
+        max(0.0, drawing - local) * per_frame,
+        sensor * per_frame,
         tuple(s * per_frame for s in spent),
         1000.0 * statistics.median(walls),
         images,  # type: ignore[arg-type]  # with cameras, every image is there
@@ -128,13 +145,17 @@ def main() -> int:
             r = runs[robots, workers] = run(robots, workers, frames)
             key = f"{robots}r_{workers}w"
             print(
-                f"{robots} robots, {workers} workers: physics {r.physics:.1f} ms, render {r.render:.1f} ms, "
-                f"workers {[round(w, 1) for w in r.workers]} ms CPU; wall {r.wall:.1f} ms",
+                f"{robots} robots, {workers} workers: physics {r.physics:.1f} ms, clean here {r.clean:.1f} ms, "
+                f"transfer {r.transfer:.1f} ms, sensor {r.sensor:.1f} ms, workers {[round(w, 1) for w in r.workers]}"
+                f" ms CPU; path {r.path:.1f} ms; wall {r.wall:.1f} ms",
                 flush=True,
             )
             if workers == 0:
                 put(figures, f"physics_ms_{robots}r", r.physics, "ms")
             put(figures, f"render_cpu_ms_{key}", r.render, "ms")
+            put(figures, f"local_clean_ms_{key}", r.clean, "ms")
+            put(figures, f"transfer_ms_{key}", r.transfer, "ms")
+            put(figures, f"sensor_ms_{key}", r.sensor, "ms")
             put(figures, f"worker_cpu_ms_{key}", max(r.workers, default=0.0), "ms")
             put(figures, f"total_cpu_ms_{key}", r.total, "ms")
             put(figures, f"path_ms_{key}", r.path, "ms")
