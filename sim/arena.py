@@ -346,7 +346,9 @@ class Arena(LockstepWorld):
                 views = self._pool.render(state, [camera_pose(d.robot) for d in todo], local)
             except RenderPoolError as error:
                 self._drop_pool(error)
-        for driver, view in zip(todo, views or (driver.clean_view() for driver in todo)):
+        if views is None:
+            views = [driver.clean_view() for driver in todo]
+        for driver, view in zip(todo, views):
             driver.store_view(frame, view)
 
     def _drop_pool(self, error: RenderPoolError) -> None:
