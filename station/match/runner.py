@@ -33,9 +33,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from protocol import field as pitch
+from protocol.errors import ProtocolError
 from protocol.gamecontroller import TEAM_PORT_BASE
 from protocol.log_writer import LogWriter
 from protocol.messages import TextLog, WorldTruth
+from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
@@ -105,6 +107,8 @@ class MatchResult:
     largest_message: dict[str, int] = field(default_factory=dict)  # bytes
     possession: dict[str, float] = field(default_factory=dict)  # share of PLAYING time, by team
     crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
+    role_changes: dict[str, int] = field(default_factory=dict)  # by team: roles claimed in team messages changed
+    undecoded_messages: dict[str, int] = field(default_factory=dict)  # by team: team messages not ours
     seed: int = 0
     settings: dict[str, object] = field(default_factory=dict)
     game_time: float = 0.0  # s
@@ -116,9 +120,10 @@ class MatchResult:
 
 
 class TeamEar:
-    """Listens to both teams' team messages (the broadcast ports), counting them and the largest, per team."""
+    """Listens to both teams' team messages (the broadcast ports): `on_message(colour, size, message or None)`
+    for each (None: it does not decode as ours)."""
 
-    def __init__(self, ports: dict[str, int], on_message: Callable[[str, int], None]) -> None:
+    def __init__(self, ports: dict[str, int], on_message: Callable[[str, int, TeamMessage | None], None]) -> None:
         self._on_message = on_message
         self._sockets: dict[socket.socket, str] = {}
         for colour, port in ports.items():
@@ -146,7 +151,11 @@ class TeamEar:
                     data = sock.recv(65535)
                 except OSError:
                     continue
-                self._on_message(self._sockets[sock], len(data))
+                try:
+                    message: TeamMessage | None = unpack_team_message(data)
+                except ProtocolError:
+                    message = None
+                self._on_message(self._sockets[sock], len(data), message)
 
 
 class Match:
@@ -174,7 +183,10 @@ class Match:
         self._players: dict[tuple[str, int], PlayerProcess] = {}
         self._messages: collections.Counter[str] = collections.Counter()
         self._largest: dict[str, int] = {c: 0 for c in COLOURS}
-        self._message_lock = threading.Lock()
+        self._message_lock = threading.Lock()  # the TeamEar's thread and ours
+        self._roles: dict[tuple[str, int], str] = {}  # the role each robot last claimed
+        self._role_changes: collections.Counter[str] = collections.Counter()
+        self._undecoded: collections.Counter[str] = collections.Counter()
         self._possession: collections.Counter[str] = collections.Counter()
         self._last_time: float | None = None
         self._events_handled = 0  # GameController events carried out
@@ -418,10 +430,17 @@ class Match:
         except queue.Full:
             self._dropped_truths += 1  # the officials fell behind: counted, said at the end
 
-    def _heard_message(self, colour: str, size: int) -> None:
+    def _heard_message(self, colour: str, size: int, message: TeamMessage | None) -> None:
         with self._message_lock:
             self._messages[colour] += 1
             self._largest[colour] = max(self._largest[colour], size)
+            if message is None:
+                self._undecoded[colour] += 1
+            else:
+                before = self._roles.get((colour, message.number))
+                if before is not None and before != message.role:
+                    self._role_changes[colour] += 1
+                self._roles[(colour, message.number)] = message.role
         if self._last_time is not None:
             self.gc.count_message(colour, self._last_time)
 
@@ -470,6 +489,8 @@ class Match:
         with self._message_lock:
             self.result.team_messages = {c: self._messages[c] for c in COLOURS}
             self.result.largest_message = dict(self._largest)
+            self.result.role_changes = {c: self._role_changes[c] for c in COLOURS}
+            self.result.undecoded_messages = {c: self._undecoded[c] for c in COLOURS}
         played = sum(self._possession.values())
         self.result.possession = {c: (self._possession[c] / played if played else 0.0) for c in COLOURS}
         if self._dropped_truths:
