@@ -143,7 +143,8 @@ def _array(dtype: str | None, ndim: int | None) -> Converter:
     def convert(value: Any) -> Any:
         if not isinstance(value, np.ndarray):
             raise Unfit
-        if expected is not None and value.dtype.newbyteorder("=") != expected:
+        dtype = value.dtype
+        if expected is not None and dtype != expected and dtype.newbyteorder("=") != expected:  # the first: cheap
             raise Unfit
         if ndim is not None and value.ndim != ndim:
             raise Unfit

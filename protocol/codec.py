@@ -7,7 +7,9 @@ raises ProtocolError, never another exception type.
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any
@@ -21,11 +23,10 @@ from protocol.schema import Message, from_plain, message_class, to_plain
 
 ARRAY_EXT = 1
 #: dtypes an array may have on the wire (little-endian or byte-order free).
-ARRAY_DTYPES = frozenset(
-    ["|b1", "|u1", "|i1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f2", "<f4", "<f8"]
-)
+ARRAY_DTYPES = frozenset(["|b1", "|u1", "|i1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f2", "<f4", "<f8"])
 MAX_ARRAY_DIMS = 8
 _BODY_KEY = msgpack.packb("body")
+ARRAY_HEADS = 1024  # (dtype, shape) pairs whose extension head is kept (Regions' shapes vary with the regions seen)
 
 
 @dataclass(frozen=True)
@@ -43,18 +44,47 @@ class Envelope:
 
 def _default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
+        if obj.flags.c_contiguous and obj.dtype.byteorder != ">":  # the common case: sent as it lies in memory
+            return msgpack.ExtType(ARRAY_EXT, _array_head(obj.dtype, obj.shape) + obj.data)
         arr = np.ascontiguousarray(obj)
         if arr.dtype.byteorder == ">":
             arr = arr.astype(arr.dtype.newbyteorder("<"))
-        if arr.dtype.str not in ARRAY_DTYPES:
-            raise ProtocolError(f"arrays of dtype {arr.dtype} cannot be sent")
-        payload = msgpack.packb([arr.dtype.str, list(arr.shape), arr.tobytes()], use_bin_type=True)
-        return msgpack.ExtType(ARRAY_EXT, payload)
+        return msgpack.ExtType(ARRAY_EXT, _array_head(arr.dtype, arr.shape) + arr.tobytes())
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, int):  # msgpack hands us the ints it cannot pack
         raise ProtocolError(f"integer {obj} is outside msgpack's 64-bit range")
     raise ProtocolError(f"{type(obj).__name__} cannot be encoded")
+
+
+@functools.lru_cache(maxsize=ARRAY_HEADS)
+def _array_head(dtype: np.dtype, shape: tuple[int, ...]) -> bytes:
+    """The array extension's payload up to the data: what `msgpack.packb([dtype.str, list(shape), data],
+    use_bin_type=True)` gives before `data`'s bytes (packed once per dtype and shape, not per message)."""
+    if dtype.str not in ARRAY_DTYPES:
+        raise ProtocolError(f"arrays of dtype {dtype} cannot be sent")
+    size = dtype.itemsize * math.prod(shape)
+    return b"\x93" + msgpack.packb(dtype.str) + msgpack.packb(list(shape)) + _bin_head(size)
+
+
+def _bin_head(size: int) -> bytes:
+    """The msgpack head of a bin of `size` bytes (bin 8, 16 or 32, as msgpack packs bytes with use_bin_type)."""
+    if size < 1 << 8:
+        return b"\xc4" + size.to_bytes(1, "big")
+    if size < 1 << 16:
+        return b"\xc5" + size.to_bytes(2, "big")
+    return b"\xc6" + size.to_bytes(4, "big")
+
+
+_packers = threading.local()  # one msgpack Packer per thread, kept: packb makes (and frees) a new one per call
+
+
+def _pack(body: Any) -> bytes:
+    """msgpack.packb(body, default=_default, use_bin_type=True), with this thread's Packer (it resets on errors)."""
+    packer = getattr(_packers, "packer", None)
+    if packer is None:
+        packer = _packers.packer = msgpack.Packer(default=_default, use_bin_type=True)
+    return packer.pack(body)  # type: ignore[no-any-return]
 
 
 def _ext_hook(code: int, data: bytes) -> Any:
@@ -106,7 +136,7 @@ def encode_body(msg: Message) -> bytes:
         body = to_plain(msg)
         from_plain(type(msg), body, msg.TYPE)
     try:
-        return msgpack.packb(body, default=_default, use_bin_type=True)
+        return _pack(body)
     except ProtocolError:
         raise
     except Exception as exc:

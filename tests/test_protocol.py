@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+import protocol.codec as codec
 import protocol.messages as pm
 from protocol.codec import ARRAY_DTYPES, ARRAY_EXT, MAX_ARRAY_DIMS, Envelope, decode, encode
 from protocol.errors import QUOTE_CHARS, TEXT_CHARS, ProtocolError, clip, quote
@@ -176,6 +177,36 @@ def test_encoder_normalises_arrays() -> None:
     got = decode(encode(msg)).message
     assert got.positions.dtype == np.dtype("<f4")
     np.testing.assert_array_equal(got.positions, [0.0, 2.0, 4.0])
+
+
+@pytest.mark.parametrize("size", [0, 1, 255, 256, 65535, 65536, 208 * 160 * 3])
+def test_an_array_travels_as_the_extension_of_dtype_shape_and_bytes_as_msgpack_packs_them(size: int) -> None:
+    """The codec packs an array's extension head once per dtype and shape: byte for byte what packing
+    [dtype, shape, bytes] gives, at each of msgpack's bin sizes (8, 16 and 32 bits), for arrays sent as they
+    lie in memory and for those sent as little-endian contiguous copies."""
+    data = np.arange(size, dtype=np.uint8)
+    floats = data[: size // 4 * 4].view("<f4")
+    for arr in (data.reshape(1, size), data.reshape(1, size).T, floats, floats.astype(">f4"), floats[::2]):
+        sent = np.ascontiguousarray(arr).astype(arr.dtype.newbyteorder("<"))
+        expected = array_ext(sent.dtype.str, list(sent.shape), sent.tobytes())
+        for _ in range(2):  # the second time from the kept head
+            assert codec._default(arr) == expected
+    image = pm.ClassifiedImage(1.0, 2, data.reshape(1, size))
+    reference = msgpack.packb({"time": 1.0, "frame": 2, "image": array_ext("|u1", [1, size], data.tobytes())})
+    assert codec.encode_body(image) == reference
+
+
+def test_a_message_that_fails_to_encode_leaves_nothing_in_the_threads_packer() -> None:
+    """The codec keeps one msgpack Packer per thread: an error half-way through a body leaves nothing behind."""
+    good = pm.JointStates(1.0, np.zeros(3, np.float32), np.ones(3, np.float32))
+    before = codec.encode_body(good)
+    with pytest.raises(ProtocolError, match="64-bit range"):
+        codec.encode_body(pm.CommandResult(1, True, value=[1, 2**70]))
+    assert codec.encode_body(good) == before
+    assert before == msgpack.packb(
+        {"time": 1.0, "positions": F32_3, "targets": array_ext("<f4", [3], np.ones(3, np.float32).tobytes())},
+        use_bin_type=True,
+    )
 
 
 def test_defaults_fill_missing_optional_fields() -> None:
