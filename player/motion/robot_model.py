@@ -16,6 +16,8 @@ from player.motion.limits import LOWER, MAX_SPEED, UPPER
 from protocol import robot
 from protocol.robot import JointSpec
 
+MAX_STEP = MAX_SPEED * robot.MOTION_FRAME  # rad, the most a joint moves in one motion frame
+
 
 @dataclass
 class Joint:
@@ -25,9 +27,14 @@ class Joint:
     index: int
     angle: float = 0.0  # rad, the target set for the next frame
 
+    def __post_init__(self) -> None:
+        self._lower, self._upper = self.spec.lower, self.spec.upper  # rad, read ~80 times a camera frame
+
     def set(self, angle: float) -> bool:
         """Want `angle` (rad), limited to the range; True if it had to be limited."""
-        self.angle = self.spec.clamp(float(angle))
+        a = float(angle)
+        a = a if a > self._lower else self._lower  # JointSpec.clamp's min(upper, max(lower, a)), NaN and all
+        self.angle = a if a < self._upper else self._upper
         return self.angle != angle
 
 
@@ -100,8 +107,10 @@ class Robot:
 
     def frame(self, dt: float = robot.MOTION_FRAME) -> np.ndarray:
         """The next row of targets: each joint moves towards its wish by at most its speed limit x `dt`."""
-        max_step = MAX_SPEED * dt
-        self.current = (self.current + np.clip(self.wanted() - self.current, -max_step, max_step)).astype(np.float32)
+        max_step = MAX_STEP if dt == robot.MOTION_FRAME else MAX_SPEED * dt
+        # np.clip's values (max_step > 0: no signed zero to tell them apart) without its Python wrapper's cost
+        step = np.minimum(np.maximum(self.wanted() - self.current, -max_step), max_step)
+        self.current = (self.current + step).astype(np.float32)
         return self.current.copy()
 
     def reset(self, angles: np.ndarray) -> None:
