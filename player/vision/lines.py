@@ -110,7 +110,11 @@ def hough(
         x, y = points[i, 0] - CX, points[i, 1] - CY
         t0 = int(math.floor(points[i, 2] / step + 0.5))
         for dt in range(-window, window + 1):
-            t = (t0 + dt) % n_theta
+            t = t0 + dt  # modulo n_theta by adding or taking it: an integer division per vote costs more
+            while t < 0:
+                t += n_theta
+            while t >= n_theta:
+                t -= n_theta
             r = int(math.floor((x * cos_t[t] + y * sin_t[t]) / rho_step + 0.5)) + centre
             if 0 <= r < n_rho:
                 acc[t, r] += 1
