@@ -58,13 +58,19 @@ def hermite(s: float, height: float, dh: float) -> tuple[float, float]:
     """The cut-ellipse locus as cubic Hermite segments, at swing progress `s` (uniform in ellipse angle)."""
     knots, ends = _hermite_segments(height, dh)
     theta = knots[0] + _clip01(s) * (knots[-1] - knots[0])
-    i = next((j for j in range(len(knots) - 2) if theta < knots[j + 1]), len(knots) - 2)
+    i = 0  # the segment theta is in: the first whose end lies beyond it, else the last
+    while i < len(knots) - 2 and not theta < knots[i + 1]:  # (NaN: the last, as before)
+        i += 1
     t0, t1 = knots[i], knots[i + 1]
     span = t1 - t0
     t = (theta - t0) / span
     p0, p1, m0, m1 = ends[i]
-    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
-    return tuple(h00 * p0[k] + h10 * span * m0[k] + h01 * p1[k] + h11 * span * m1[k] for k in range(2))  # type: ignore[return-value]
+    t2, t3 = t**2, t**3  # each power once (the walk calls this ~9 times a camera frame)
+    h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + t, -2 * t3 + 3 * t2, t3 - t2
+    return (
+        h00 * p0[0] + h10 * span * m0[0] + h01 * p1[0] + h11 * span * m1[0],
+        h00 * p0[1] + h10 * span * m0[1] + h01 * p1[1] + h11 * span * m1[1],
+    )
 
 
 Point = tuple[float, float]

@@ -76,6 +76,7 @@ class MotionManager:
         self.walk = WalkEngine(self.defaults)
         self._state_reach(logging.DEBUG)  # each training try builds one: stated where parameters are set
         self._stand = stand_pose()  # rad: the tail and mouth while walking
+        self._resting = [(i, float(self._stand[i])) for i in [*_TAIL, _MOUTH]]  # (joint, rad) held while walking
         self.robot = Robot(initial if initial is not None else self._stand)
         self.time = 0.0  # s, time of the next motion frame
         self.playing: Playing | None = None
@@ -267,8 +268,8 @@ class MotionManager:
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
                     log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
                                 name, solution.error * 1000, self.unreachable)
-        for i in [*_TAIL, _MOUTH]:
-            self.robot.joints[i].set(float(self._stand[i]))
+        for i, angle in self._resting:
+            self.robot.joints[i].set(angle)
 
     def _point_head(self, head: HeadRequest) -> None:
         if self.playing is not None and any(self.playing.action.drives(i) for i in _HEAD):

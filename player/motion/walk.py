@@ -109,8 +109,7 @@ class WalkEngine:
         """Advance one frame of `dt` s towards `request`; the paw targets (walk frame, m) for that frame."""
         target = self._limit(request)
         self.executed = self._follow(self.executed, target, dt)
-        home = all(math.dist(self.paws[leg][:2], self.neutral[leg][:2]) <= HOME_TOLERANCE for leg in robot.LEGS)
-        stopping = target.is_zero and self.executed.is_zero and home
+        stopping = target.is_zero and self.executed.is_zero and self._home()  # paws home: asked only when stopped
         fade = dt / (FADE_CYCLES * self.period)
         self.lift = max(0.0, self.lift - fade) if stopping else min(1.0, self.lift + fade)
         if self.lift == 0.0 and stopping:
@@ -122,6 +121,10 @@ class WalkEngine:
         for leg in robot.LEGS:
             self.paws[leg] = self._paw(leg, dt)
         return dict(self.paws)
+
+    def _home(self) -> bool:
+        """Whether every paw is within HOME_TOLERANCE of its neutral point (on the ground plane)."""
+        return all(math.dist(self.paws[leg][:2], self.neutral[leg][:2]) <= HOME_TOLERANCE for leg in robot.LEGS)
 
     def _limit(self, request: WalkVelocity) -> WalkVelocity:
         """The request within the configured maximum speeds; a combined request is scaled as a whole."""
