@@ -26,7 +26,7 @@ import logging
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from player.tcp_server import REFUSAL_LINGER, CommandServer, Outbox, TcpCommandSource
@@ -140,28 +140,45 @@ class Dock(TcpCommandSource[Station]):
 
     def wants(self, stream: str) -> bool:
         """Whether any station would take a message of `stream` now (saves building it)."""
+        return stream in self.wanted((stream,))
+
+    def wanted(self, streams: Iterable[str]) -> frozenset[str]:
+        """Those of `streams` some station would take a message of now: one look for a frame's monitors."""
         now = time.monotonic()
         stations = self._server.peers()
         with self._lock:
-            return any(st.due(stream, now) for st in stations)
+            return frozenset(s for s in streams if any(st.due(s, now) for st in stations))
 
     def publish(self, msg: Message) -> None:
         """Send `msg` on its stream to every station due for it; never blocks."""
+        self.publish_all((msg,))
+
+    def publish_all(self, messages: Sequence[Message]) -> None:
+        """Send each message on its stream to every station due for it, in order: each encoded once, and queued
+        for a station in one go (one wake-up of its writer); never blocks."""
         now = time.monotonic()
         stations = self._server.peers()
+        targets: list[list[int]] = []  # per message, the stations (indices) due for it
         with self._lock:
-            targets = [st for st in stations if st.due(msg.TYPE, now)]
-            for st in targets:
-                st.last_sent[msg.TYPE] = now
-        if not targets:
-            return
-        try:
-            out = Outgoing.of(msg, time.time(), self.max_frame)  # encoded once; each link stamps its seq
-        except ProtocolError as exc:
-            log.error("cannot publish %s: %s", msg.TYPE, exc)
-            return
-        for st in targets:
-            st.outbox.post(out)
+            for msg in messages:  # one after the other: a stream's second message in a batch is not due
+                due = [i for i, st in enumerate(stations) if st.due(msg.TYPE, now)]
+                for i in due:
+                    stations[i].last_sent[msg.TYPE] = now
+                targets.append(due)
+        batches: list[list[Outgoing]] = [[] for _ in stations]
+        for msg, due in zip(messages, targets):
+            if not due:
+                continue
+            try:
+                out = Outgoing.of(msg, time.time(), self.max_frame)  # encoded once; each link stamps its seq
+            except ProtocolError as exc:
+                log.error("cannot publish %s: %s", msg.TYPE, exc)
+                continue
+            for i in due:
+                batches[i].append(out)
+        for st, batch in zip(stations, batches):
+            if batch:
+                st.outbox.post(*batch)
 
     def reply(self, station: Station, result: CommandResult) -> None:
         """Answer a command on the station that sent it."""

@@ -12,7 +12,7 @@ Core's per-frame flow stays as it is. The composition root sets `core.dock = out
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any, Protocol
 
 from player.dock import Dock
@@ -29,6 +29,19 @@ class Sink(Protocol):
     def wants(self, stream: str) -> bool: ...
 
     def publish(self, msg: Message) -> None: ...
+
+
+class FrameOutlet(Sink, Protocol):
+    """What the Core publishes a frame's monitors to (the Dock, Outlets): a Sink that answers for a frame's
+    streams at once and takes its messages together, so the per-message bookkeeping is paid once a frame."""
+
+    def wanted(self, streams: Iterable[str]) -> frozenset[str]:
+        """Those of `streams` a message of which would be taken now."""
+        ...
+
+    def publish_all(self, messages: Sequence[Message]) -> None:
+        """`publish` each message, in order."""
+        ...
 
 
 class CommandSource(Protocol):
@@ -72,17 +85,28 @@ class Outlets:
         """Whether the dock or any sink would take a message of `stream` now."""
         return self.dock.wants(stream) or any(sink.wants(stream) for sink in list(self.sinks))
 
+    def wanted(self, streams: Iterable[str]) -> frozenset[str]:
+        """Those of `streams` the dock or some sink would take a message of now."""
+        streams = tuple(streams)
+        sinks = list(self.sinks)
+        return self.dock.wanted(streams) | {s for s in streams if any(sink.wants(s) for sink in sinks)}
+
     def publish(self, msg: Message) -> None:
         """To the dock (which sends it to the stations due for it) and to every sink that wants it; never raises."""
-        self.dock.publish(msg)
+        self.publish_all((msg,))
+
+    def publish_all(self, messages: Sequence[Message]) -> None:
+        """`publish` each message, in order: the dock takes them in one go."""
+        self.dock.publish_all(messages)
         for sink in list(self.sinks):
-            try:
-                if sink.wants(msg.TYPE):
-                    sink.publish(msg)
-            except Exception:  # a sink's bug must not become the Core's
-                self.sink_errors += 1
-                if worth_logging(self.sink_errors):  # no flood at 30 Hz
-                    log.exception("outlet %r failed (%d failures so far)", sink, self.sink_errors)
+            for msg in messages:
+                try:
+                    if sink.wants(msg.TYPE):
+                        sink.publish(msg)
+                except Exception:  # a sink's bug must not become the Core's
+                    self.sink_errors += 1
+                    if worth_logging(self.sink_errors):  # no flood at 30 Hz
+                        log.exception("outlet %r failed (%d failures so far)", sink, self.sink_errors)
 
     def take_commands(self) -> list[tuple[tuple[CommandSource, Any], Command]]:
         """Commands from every source since the last call; each comes with where its reply goes."""

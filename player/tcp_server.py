@@ -209,18 +209,19 @@ class Outbox(Generic[T]):
         self.dropped = 0  # posts dropped because the peer was slow
         self.sent = 0
 
-    def post(self, item: T) -> None:
-        """Queue monitor data (never blocks; the oldest post goes when `length` wait)."""
+    def post(self, *items: T) -> None:
+        """Queue monitor data, in order (never blocks; the oldest post goes when `length` wait); one wake-up."""
         with self.wake:
             if not self.alive:
                 return
-            if self._posts == self.length:
-                oldest = next(i for i, (_, answer) in enumerate(self._items) if not answer)
-                del self._items[oldest]
-                self._posts -= 1
-                self.dropped += 1
-            self._items.append((item, False))
-            self._posts += 1
+            for item in items:
+                if self._posts == self.length:
+                    oldest = next(i for i, (_, answer) in enumerate(self._items) if not answer)
+                    del self._items[oldest]
+                    self._posts -= 1
+                    self.dropped += 1
+                self._items.append((item, False))
+                self._posts += 1
             self.wake.notify_all()
 
     def answer(self, *items: T) -> None:

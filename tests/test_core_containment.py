@@ -39,6 +39,7 @@ from protocol.messages import (
     Regions,
 )
 from protocol.posture import stand_pose
+from protocol.schema import Message
 from sim.body import SimBody
 from sim.config import SimConfig
 from tests.rigs import Collector
@@ -256,3 +257,20 @@ def test_a_handler_that_raises_gives_a_failed_result_and_the_loop_goes_on() -> N
         assert not got[1].ok and "ZeroDivisionError" in got[1].text and "broken" in got[1].text
         assert got[2].ok and got[2].text == "pong"
         assert rc.thread.is_alive() and rc.core.crashes == 0
+
+
+def test_a_sink_that_raises_loses_nothing_for_the_others_and_is_counted() -> None:
+    """A frame's messages go to every sink in order (publish_all); a sink's failure is counted, never raised."""
+
+    class Broken(Collector):
+        def publish(self, msg: Message) -> None:
+            raise RuntimeError("disk full")
+
+    dock = Dock(name="p", team=1, number=2, streams=PLAYER_STREAMS, commands=(), port=0)  # no station: wants none
+    first, broken, last = Collector(), Broken(), Collector()
+    outlets = Outlets(dock, [first, broken, last])
+    messages = [Percepts(float(i), i) for i in range(3)]
+    assert outlets.wanted((Percepts.TYPE, Regions.TYPE)) == {Percepts.TYPE, Regions.TYPE}  # the sinks want all
+    outlets.publish_all(messages)
+    assert first.messages == last.messages == messages
+    assert outlets.sink_errors == 3

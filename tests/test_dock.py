@@ -106,6 +106,24 @@ def test_event_streams_are_never_thinned(dock):
     conn.close()
 
 
+def test_a_frames_messages_published_together_arrive_in_order_as_each_stream_is_due(dock):
+    """publish_all (a frame's monitors in one go) is publish of each message in turn: in order, each stream at
+    most at its rate (its second message of a batch is not due), events all, unsubscribed streams none."""
+    conn, _ = connect(dock)
+    conn.send(Subscribe({"odometry": 5.0, "text_log": 1.0}))
+    wait_for(lambda: dock.wanted(("odometry", "text_log", "camera_image")) == {"odometry", "text_log"})
+    image = CameraImage(0.0, 0, np.zeros((2, 2, 3), np.uint8))
+    odometry = [Odometry(float(i), Pose2D(float(i), 0.0, 0.0)) for i in range(2)]
+    logs = [TextLog(0.0, "INFO", "t", f"line {i}") for i in range(2)]
+    dock.publish_all([logs[0], image, odometry[0], odometry[1], logs[1]])
+    got = [conn.receive(timeout=2.0).message for _ in range(3)]
+    assert got == [logs[0], odometry[0], logs[1]]
+    assert dock.wanted(("odometry", "text_log")) == {"text_log"}  # odometry was sent just now: not due at 5 Hz
+    with pytest.raises(TimeoutError):
+        conn.receive(timeout=0.3)
+    conn.close()
+
+
 def test_stalled_station_loses_frames_and_never_blocks_publish(dock):
     sock = socket.create_connection(("127.0.0.1", dock.port))
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
