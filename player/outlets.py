@@ -1,6 +1,7 @@
 """Outlets: the Dock as the Core sees it, plus the player's other outlets (log recorder, crash log, console).
 
-The Core publishes every message with `dock.wants(stream)` / `dock.publish(msg)` and
+The Core publishes with `dock.wants(stream)` / `dock.publish(msg)`, a frame's monitors with
+`dock.wanted(streams)` / `dock.publish_all(messages)` (one look and one hand-over a frame), and
 takes commands with `dock.take_commands()` / `dock.reply(...)`. Outlets offers that
 same interface and fans it out: a message goes to the dock and to every sink that
 wants its stream (a LogRecorder recording every stream, the crash log taking crash
