@@ -175,12 +175,12 @@ class Core:
         request = run("planner", self._plan, frame, game, environment, pose)
         targets = run("motion", self._move, frame, request)
         run("write", self.body.write, targets)
-        self._core_ms.append((wallclock.perf_counter() - started) * 1000)
         run("report", self._report, environment)
         run("publish", self._publish, frame, game, vision, environment)
         if self.dock is not None:
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
                 run(name, hook, frame, self.dock)
+        self._core_ms.append((wallclock.perf_counter() - started) * 1000)  # every stage, the outlets too
         self._pace(frame.time)
         return frame
 
