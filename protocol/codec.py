@@ -44,7 +44,8 @@ class Envelope:
 
 def _default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
-        if obj.flags.c_contiguous and obj.dtype.byteorder != ">":  # the common case: sent as it lies in memory
+        # The common case, sent as it lies in memory (a subclass's `data` may be no buffer: it takes the copy below)
+        if type(obj) is np.ndarray and obj.flags.c_contiguous and obj.dtype.byteorder != ">":
             return msgpack.ExtType(ARRAY_EXT, _array_head(obj.dtype, obj.shape) + obj.data)
         arr = np.ascontiguousarray(obj)
         if arr.dtype.byteorder == ">":

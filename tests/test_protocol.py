@@ -186,7 +186,8 @@ def test_an_array_travels_as_the_extension_of_dtype_shape_and_bytes_as_msgpack_p
     lie in memory and for those sent as little-endian contiguous copies."""
     data = np.arange(size, dtype=np.uint8)
     floats = data[: size // 4 * 4].view("<f4")
-    for arr in (data.reshape(1, size), data.reshape(1, size).T, floats, floats.astype(">f4"), floats[::2]):
+    masked = np.ma.masked_array(floats, mask=floats > 1)  # a subclass: sent as its data, a plain copy
+    for arr in (data.reshape(1, size), data.reshape(1, size).T, floats, floats.astype(">f4"), floats[::2], masked):
         sent = np.ascontiguousarray(arr).astype(arr.dtype.newbyteorder("<"))
         expected = array_ext(sent.dtype.str, list(sent.shape), sent.tobytes())
         for _ in range(2):  # the second time from the kept head
