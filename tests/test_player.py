@@ -35,6 +35,10 @@ def test_core_streams_camera_and_the_robot_stands_and_scans():
     with RunningCore() as rc:
         conn = rc.station({"camera_image": 100.0, "joint_states": 100.0, "ground_truth": 100.0})
         got = collect(conn, 4.0)
+        deadline = time.monotonic() + 30.0  # a loaded machine runs the player slower than real time
+        while max((m.time for m in got if isinstance(m, GroundTruth)), default=0.0) <= 3.0:
+            assert time.monotonic() < deadline, "the player ran less than 3 s of simulated time in 34 s"
+            got += collect(conn, 1.0)
         conn.close()
         images = [m for m in got if isinstance(m, CameraImage)]
         joints = [m for m in got if isinstance(m, JointStates)]
