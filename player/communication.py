@@ -162,6 +162,7 @@ class Communication:
         self._lock = threading.Lock()  # guards everything below that the threads share
         self._game = GameState(state=default_state, team=team)
         self._message_budget: int | None = None
+        self._team_at_packet = 0  # team messages heard and sent when the last control packet came
         self._last_packet: float | None = None
         self._gc_address: Address | None = None
         self._report = ReturnPacket(number, team)
@@ -295,6 +296,16 @@ class Communication:
         with self._lock:
             return self._message_budget
 
+    @property
+    def budget_left(self) -> int | None:
+        """Team messages our team may still send as we reckon it: the last control packet's budget less the team
+        messages heard (team_in) and sent (team_out) since, so that it runs down while the GameController is
+        silent (None before a packet). Messages of mates we did not hear are not counted: pace with a reserve."""
+        with self._lock:
+            if self._message_budget is None:
+                return None
+            return self._message_budget - (self._team_in + self._team_out - self._team_at_packet)
+
     # --- threads ------------------------------------------------------------------------
 
     def _receive_loop(self, handlers: dict[socket.socket, Handler], wake: socket.socket) -> None:
@@ -376,6 +387,7 @@ class Communication:
         with self._lock:
             before, was_heard = self._game, self._gc_address is not None
             self._game, self._message_budget = game, packet.teams[index].message_budget
+            self._team_at_packet = self._team_in + self._team_out
             self._last_packet, self._gc_address = self._clock(), address
             self._accepted += 1
         if not was_heard:
@@ -416,7 +428,9 @@ class Communication:
         elif not 1 <= msg.number <= MAX_PLAYERS:
             self._count(self._rejected, "team_bad_number", f"team message from player number {msg.number}")
         elif msg.number == self.number:
-            if address[1] != self._send_port:  # not our own broadcast coming back: a namesake
+            if address[1] == self._send_port:  # our own broadcast coming back: expected, not worth a warning
+                self._count(self._rejected, "team_own_echo", "our own team message came back", level="DEBUG")
+            else:  # a namesake
                 text = f"team message from {address[0]}:{address[1]} claims our number {self.number}"
                 self._count(self._rejected, "team_same_number", text)
         else:

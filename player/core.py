@@ -47,7 +47,8 @@ from player.outlets import Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.interface import Planner, check_planner
 from player.planner.stand_and_scan import StandAndScan
-from player.team import Claims, MateState, TeamChannel, TeamNews, defended_goal
+from player.planner.team_view import Claims, MateState
+from player.team import TeamChannel, TeamNews, defended_goal
 from player.vision.colour_table import ColourTable, load_colour_table
 from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
@@ -178,7 +179,7 @@ class Core:
         odometry = self.motion.odometry
         environment = run("environment", self.me.update, percepts, odometry)
         pose = run("localization", self.localization.update, environment, percepts, lines, odometry)
-        mates = run("mates", self._mates, frame)
+        mates = run("mates", self._mates, frame, game)
         request = run("planner", self._plan, frame, game, environment, pose, mates)
         targets = run("motion", self._move, frame, request)
         run("write", self.body.write, targets)
@@ -346,9 +347,9 @@ class Core:
         self._game = self.communication.game_state() if self.communication is not None else DEFAULT_GAME
         return self._game
 
-    def _mates(self, frame: SensorFrame) -> tuple[MateState, ...]:
+    def _mates(self, frame: SensorFrame, game: GameState) -> tuple[MateState, ...]:
         """The team mates heard lately (none without team messages)."""
-        return self.team.mates(frame.time, self.landmarks.defending) if self.team is not None else ()
+        return self.team.mates(frame.time, self.landmarks.defending, game.state) if self.team is not None else ()
 
     def _plan(
         self,
@@ -361,7 +362,7 @@ class Core:
         """The planner's request, given the game, the robot's own estimates (never the truth), its mates' words
         and who it is."""
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
-        told = self.team.told if self.team is not None else None
+        told = self.team.own(frame.time) if self.team is not None else None  # as the mates hold it
         inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending,
                                mates=mates, told=told, fallen=self.motion.fallen)
         return self._planner.step(inputs)

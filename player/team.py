@@ -23,92 +23,34 @@ import logging
 import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
 from player.communication import Communication
 from player.planner.params import PlannerParams
+from player.planner.team_view import Claim, MateState
 from protocol import field
 from protocol.errors import ProtocolError
 from protocol.messages import Environment, GameState, PoseEstimate
-from protocol.teammessage import NO_BID, TeamMessage, pack_team_message, unpack_team_message
+from protocol.teammessage import NEVER_SEEN, TeamMessage, pack_team_message, unpack_team_message
 
 log = logging.getLogger("player.team")
 
 #: The goal each uniform colour defends in the first half (2006 rule book; RULES-2006.md "Teams, time, colours").
 FIRST_HALF_GOAL = {"red": field.YELLOW, "blue": field.SKYBLUE}
 BALL_SEEN = 0.3  # s: our ball this young is seen now (the planner's FRESH)
-FLOAT_FIELDS = tuple(f.name for f in dataclasses.fields(TeamMessage) if f.type in ("float", float))
+#: A message's numbers by the part they tell (`faults` checks each part, `clean` resets it as a whole).
+PARTS = {
+    "pose": ("x", "y", "theta", "confidence"),
+    "ball": ("ball_x", "ball_y", "ball_age", "ball_confidence"),
+    "bids": ("attack_cost", "defend_cost", "support_cost"),
+}
+UNSET = TeamMessage(0, 0)  # every field at its default: a part unknown
+KEEPALIVE = 0.5  # of mate_stale: silence after which a heartbeat takes the last token (the mates keep us)
 
 
 def defended_goal(game: GameState, default: str) -> str:
     """The goal we defend now: by our colour from the GameController (red: yellow, blue: sky blue), else
     `default` (--defend), in the first half; the other one in the second."""
     return field.defended_goal(FIRST_HALF_GOAL.get(game.colour, default), game.first_half)
-
-
-@dataclass(frozen=True)
-class MateState:
-    """A team mate as its latest message tells: the message and how long ago it came (s)."""
-
-    message: TeamMessage
-    age: float  # s since it was received
-
-    @property
-    def number(self) -> int:
-        return self.message.number
-
-    @property
-    def ball_age(self) -> float | None:
-        """s since the mate saw the ball, as of now (None: it has not seen it)."""
-        return None if self.message.ball_age < 0 else self.message.ball_age + self.age
-
-
-@dataclass(frozen=True)
-class TeamBall:
-    """The ball as the mates see it: field frame (m), its age (s, weighted mean), and how many mates said so."""
-
-    x: float
-    y: float
-    age: float
-    mates: int
-
-
-def team_ball(mates: tuple[MateState, ...], params: PlannerParams) -> TeamBall | None:
-    """The mates' ball estimates fused: each weighs its pose confidence x ball confidence / (1 + age / scale);
-    the weightiest one and those within team_ball_agree of it are averaged (a mate that is lost does not drag
-    the others' ball). None if no mate on the field has seen the ball within team_ball_age."""
-    estimates = []
-    for mate in mates:
-        m, age = mate.message, mate.ball_age
-        if age is None or age > params.team_ball_age or m.penalised:
-            continue
-        weight = m.confidence * m.ball_confidence / (1.0 + age / params.team_ball_age_scale)
-        if weight > 0:
-            estimates.append((weight, m.ball_x, m.ball_y, age))
-    if not estimates:
-        return None
-    _, bx, by, _ = max(estimates)
-    agreeing = [e for e in estimates if math.hypot(e[1] - bx, e[2] - by) <= params.team_ball_agree]
-    total = sum(e[0] for e in agreeing)
-    x, y, age = (sum(e[0] * e[i] for e in agreeing) / total for i in (1, 2, 3))
-    return TeamBall(x, y, age, len(agreeing))
-
-
-@dataclass(frozen=True)
-class Claim:
-    """What a planner tells its mates of its part in the auction: the role it claims, and its bids (m)."""
-
-    role: str
-    attack: float = NO_BID
-    defend: float = NO_BID
-    support: float = NO_BID
-
-
-@runtime_checkable
-class Claims(Protocol):
-    """A planner that takes part in the auction: its claim after the last frame (None before one)."""
-
-    claim: Claim | None
 
 
 @dataclass(frozen=True)
@@ -122,11 +64,9 @@ class TeamNews:
 
 
 def compose(team: int, number: int, game: GameState, news: TeamNews) -> TeamMessage:
-    """The message telling `news`: a pose that is not finite is sent with confidence 0, a ball without a pose (or
-    not finite) as never seen."""
-    pose = news.pose
-    if pose is None or not all(math.isfinite(v) for v in (pose.x, pose.y, pose.theta, pose.confidence)):
-        pose = PoseEstimate(0.0, 0.0, 0.0, 0.0, 0.0, "")
+    """The message telling `news`, as our estimates give it (unchecked: see `clean`). No pose: sent with confidence
+    0; a ball without a pose we believe in: as never seen."""
+    pose = news.pose if news.pose is not None else PoseEstimate(0.0, 0.0, 0.0, 0.0, 0.0, "")
     ball = None
     if news.environment is not None:
         ball = next((o for o in news.environment.objects if o.kind == "ball"), None)
@@ -145,7 +85,7 @@ def compose(team: int, number: int, game: GameState, news: TeamNews) -> TeamMess
         support_cost=claim.support,
         penalised=game.penalty != "NONE",
     )
-    if ball is None or pose.confidence <= 0 or not all(math.isfinite(v) for v in (ball.distance, ball.bearing)):
+    if ball is None or not pose.confidence > 0:
         return message
     c, s = math.cos(pose.theta), math.sin(pose.theta)
     bx, by = ball.distance * math.cos(ball.bearing), ball.distance * math.sin(ball.bearing)
@@ -153,26 +93,59 @@ def compose(team: int, number: int, game: GameState, news: TeamNews) -> TeamMess
         message,
         ball_x=pose.x + c * bx - s * by,
         ball_y=pose.y + s * bx + c * by,
-        ball_age=max(0.0, ball.age),
+        ball_age=max(0.0, ball.age) if math.isfinite(ball.age) else ball.age,  # NaN must meet the check, not pass as 0
         ball_confidence=ball.confidence,
     )
 
 
-def finite(message: TeamMessage) -> bool:
-    """Whether every number in `message` is finite (a peer's NaN must not reach the auction or the team ball)."""
-    return all(math.isfinite(getattr(message, name)) for name in FLOAT_FIELDS)
+def faults(message: TeamMessage, params: PlannerParams) -> dict[str, str]:
+    """The parts of `message` (pose, ball, bids) that no mate may believe, each with why: not_finite (a number that
+    is not finite), out_of_range (a confidence outside [0, 1], a ball age below -1, a pose or ball more than
+    mate_field_margin off the carpet, a bid above mate_cost_limit). A junk part must not take the team ball or
+    the auction over; an empty dict: all is believable."""
+    m, p = message, params
+    half_x, half_y = field.CARPET_LENGTH / 2 + p.mate_field_margin, field.CARPET_WIDTH / 2 + p.mate_field_margin
+    in_range = {
+        "pose": abs(m.x) <= half_x and abs(m.y) <= half_y and 0.0 <= m.confidence <= 1.0,
+        "ball": abs(m.ball_x) <= half_x
+        and abs(m.ball_y) <= half_y
+        and m.ball_age >= NEVER_SEEN
+        and 0.0 <= m.ball_confidence <= 1.0,
+        "bids": max(m.attack_cost, m.defend_cost, m.support_cost) <= p.mate_cost_limit,
+    }
+    found = {}
+    for part, names in PARTS.items():
+        if not all(math.isfinite(getattr(m, name)) for name in names):
+            found[part] = "not_finite"
+        elif not in_range[part]:
+            found[part] = "out_of_range"
+    return found
+
+
+def clean(message: TeamMessage, params: PlannerParams) -> tuple[TeamMessage, tuple[str, ...]]:
+    """`message` with every part `faults` finds reset to its default (a pose: unknown, and then the ball too, which
+    came through it; a ball: never seen; bids: none), so that the mates believe all of it as we do; and the parts
+    reset."""
+    found = faults(message, params)
+    parts = tuple(part for part in PARTS if part in found or (part == "ball" and "pose" in found))
+    defaults = {name: getattr(UNSET, name) for part in parts for name in PARTS[part]}
+    return (dataclasses.replace(message, **defaults) if defaults else message), parts
 
 
 class Pacer:
     """When the budget lets us send: a bucket of tokens, filled at our share of the budget left over the time
     left (less budget_reserve), at most send_burst; news takes a token, a heartbeat one while another is kept
-    for news, and no two messages come within send_min_interval. Nothing is sent once the budget left is down
-    to team_size (one message each may be on its way)."""
+    for news, and no two messages come within send_min_interval. A heartbeat after KEEPALIVE x mate_stale s of
+    silence takes the last token: the mates must not drop us as stale. Nothing is sent once the budget left is
+    down to team_size (one message each may be on its way), nor while the GameController is silent (`silent`)."""
 
     def __init__(self, params: PlannerParams) -> None:
         self.params = params
         self.tokens = params.send_burst  # messages we may send now (a full bucket at the start)
-        self.half_length = 0.0  # s, the longest secs_remaining heard: the half's length
+        #: s, the half's length: the longest secs_remaining heard, at least half the game (a player restarted
+        #: late in a half must not take the time left for a whole half and overspend)
+        self.half_length = params.game_length / 2
+        self.silent = False  # the GameController has not been heard for gc_timeout: send nothing
         self._filled: float | None = None  # s, when the bucket was last filled
         self._sent: float | None = None  # s, when we last sent
 
@@ -188,25 +161,27 @@ class Pacer:
             return 0.0
         return (1.0 - p.budget_reserve) * (budget - p.team_size) / (p.team_size * max(left, 1.0))
 
-    def update(self, now: float, game: GameState, budget: int | None) -> None:
+    def update(self, now: float, game: GameState, budget: int | None, silent: bool = False) -> None:
         """Fill the bucket for the time since the last update; never above our share of the budget left (what
-        the team saved up must not overdraw it before the GameController's next word)."""
+        the team saved up must not overdraw it before the GameController's next word). `budget`: the team's
+        messages left as we reckon it (Communication.budget_left); `silent`: the GameController went quiet."""
         p = self.params
         rate = self.rate(game, budget)
         if self._filled is not None:
             self.tokens = min(p.send_burst, self.tokens + rate * max(0.0, now - self._filled))
         if budget is not None:
             self.tokens = min(self.tokens, max(0.0, budget - p.team_size) / p.team_size)
-        self._filled = now
+        self._filled, self.silent = now, silent
 
     def may_send(self, now: float, news: bool) -> bool:
         """Whether a message may go now: news needs a token, a heartbeat two (one is kept for news) and
-        send_heartbeat s of silence; both need send_min_interval since the last one."""
+        send_heartbeat s of silence, or one after KEEPALIVE x mate_stale s; all need send_min_interval since the
+        last one, and a GameController that is not silent."""
         p = self.params
         since = math.inf if self._sent is None else now - self._sent
-        if since < p.send_min_interval:
+        if self.silent or since < p.send_min_interval:
             return False
-        if news:
+        if news or since >= KEEPALIVE * p.mate_stale:
             return self.tokens >= 1.0
         return self.tokens >= 2.0 and since >= p.send_heartbeat
 
@@ -217,7 +192,8 @@ class Pacer:
 
 
 class TeamChannel:
-    """The team's messages for the Core: the mates' states in (`mates`), ours out (`tell`), through Communication."""
+    """The team's messages for the Core: the mates' states in (`mates`), ours out (`tell`), through Communication,
+    and ours as the mates hold it (`own`)."""
 
     def __init__(self, communication: Communication, params: PlannerParams | None = None) -> None:
         self.communication = communication
@@ -226,27 +202,35 @@ class TeamChannel:
         self.told: TeamMessage | None = None  # our last message sent, as the mates decoded it
         self.told_at: float | None = None  # s, when
         self.sent: Counter[str] = Counter()  # messages sent, by the news that sent them
-        self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite), ours not sent (why)
+        self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite, out_of_range), ours
+        # not sent (why)
+        self.cleaned: Counter[str] = Counter()  # parts of our own messages sent as unknown (pose, ball, bids)
         self._counted: dict[int, float] = {}  # player number -> receive time of its message counted in `refused`
         self._ball_lost = True  # our ball was lost since our last message
         self._defending: str | None = None  # the goal we defended at the last `mates`
-        self._frame_since = -math.inf  # s, since when (messages heard before are in the other frame)
+        self._state: str | None = None  # the game state at the last `mates`
+        self._since = -math.inf  # s, since when messages hold (those before: another half, or before the kick-off)
 
-    def mates(self, now: float, defending: str | None = None) -> tuple[MateState, ...]:
+    def mates(self, now: float, defending: str | None = None, state: str | None = None) -> tuple[MateState, ...]:
         """The mates heard within mate_stale s, by number, each with its latest message. A message left out, stale
-        or with a number that is not finite, is counted once (refused: stale, not_finite). `defending`: the goal we
-        defend now (None: not checked); after it changes (half time), a message heard before is in the other team's
-        frame: left out."""
+        or one `faults` finds junk in, is counted once (refused: stale, not_finite, out_of_range). `defending`: the
+        goal we defend now, `state`: the game state (None: not checked). Messages heard before a change of ends
+        (half time: they are in the other team's frame) or before PLAYING starts again (after a goal: bids and balls
+        from before the kick-off) are left out, ours too (`own`)."""
         if defending is not None and defending != self._defending:
             if self._defending is not None:
-                self._frame_since = now
+                self._since = now
             self._defending = defending
+        if state is not None and state != self._state:
+            if state == "PLAYING" and self._state is not None:
+                self._since = now
+            self._state = state
         out = []
         for number, (received, message) in sorted(self.communication.team_mates().items()):
+            if received < self._since:
+                continue  # the mate's words from before: not counted, they are not wrong
             age = now - received
-            if received < self._frame_since:
-                continue  # the mate's words from the other half: not counted, they are not wrong
-            problem = "stale" if age > self.params.mate_stale else None if finite(message) else "not_finite"
+            problem = self._problem(message, received, now)
             if problem is None:
                 out.append(MateState(message, max(0.0, age)))
             elif self._counted.get(number) != received:  # at most one entry a player number: bounded
@@ -254,16 +238,36 @@ class TeamChannel:
                 self._refuse(problem, f"player {number}'s team message left out ({problem}, {age:.1f} s old)")
         return tuple(out)
 
+    def own(self, now: float) -> MateState | None:
+        """Our last message as the mates hold it now, with its age: None if they hold none (none sent yet, or it is
+        stale, or from before the change of ends or the kick-off, as `mates` leaves theirs out)."""
+        told, at = self.told, self.told_at
+        if told is None or at is None or at < self._since or self._stale(at, now):
+            return None
+        return MateState(told, max(0.0, now - at))
+
     def tell(self, now: float, game: GameState, news: TeamNews) -> str | None:
         """Send our message if there is news (or a heartbeat is due) and the budget allows; the reason it went
-        (first, role, fallen, penalised, ball, moved, heartbeat), or None."""
-        self.pacer.update(now, game, self.communication.message_budget)
+        (first, again, role, fallen, penalised, ball, moved, heartbeat), or None. The budget is the team's as we
+        reckon it (the GameController's last word less the team's messages since); while the GameController is
+        silent (no packet for gc_timeout) nothing goes: no budget would reflect it."""
+        age = game.last_packet_age
+        silent = age is not None and age > self.communication.gc_timeout
+        if silent and not self.pacer.silent:
+            log.warning("no GameController packet for %.1f s: team messages stop until it is heard", age)
+        self.pacer.update(now, game, self.communication.budget_left, silent)
         if game.state != "PLAYING":
             return None
-        message = compose(self.communication.team, self.communication.number, game, news)
+        message, parts = clean(compose(self.communication.team, self.communication.number, game, news), self.params)
+        for part in parts:  # said once, counted always
+            self.cleaned[part] += 1
+            if self.cleaned[part] == 1:
+                log.warning(
+                    "our team message's %s is not believable (not finite or out of range): sent as unknown", part
+                )
         if not (0 <= message.ball_age <= self.params.ball_lost_time):
             self._ball_lost = True
-        reason = self._news(message)
+        reason = self._news(message, now)
         if not self.pacer.may_send(now, reason is not None):
             return None
         reason = reason or "heartbeat"
@@ -282,11 +286,26 @@ class TeamChannel:
         self._ball_lost = not 0 <= message.ball_age <= self.params.ball_lost_time  # what the mates know now
         return reason
 
-    def _news(self, message: TeamMessage) -> str | None:
+    def _problem(self, message: TeamMessage, received: float, now: float) -> str | None:
+        """Why a mate's message received at `received` is left out at `now` (stale, not_finite, out_of_range)."""
+        if self._stale(received, now):
+            return "stale"
+        found = faults(message, self.params).values()
+        if "not_finite" in found:
+            return "not_finite"
+        return "out_of_range" if found else None
+
+    def _stale(self, received: float, now: float) -> bool:
+        """Whether a message received (ours: sent) at `received` is too old to hold at `now`."""
+        return now - received > self.params.mate_stale
+
+    def _news(self, message: TeamMessage, now: float) -> str | None:
         """What in `message` is news to our mates, or None."""
         told = self.told
         if told is None:
             return "first"
+        if self.own(now) is None:
+            return "again"  # the mates hold none of ours (stale, or from before the kick-off or half time)
         if message.role != told.role:
             return "role"
         if message.fallen != told.fallen:

@@ -17,6 +17,7 @@ from protocol.errors import ProtocolError
 HEADER = b"CBtm"
 MAX_SIZE = 128  # bytes, league limit
 NO_BID = -1.0  # m: the cost fields of a player that makes no bid
+NEVER_SEEN = -1.0  # s: the ball age of a ball never seen
 
 
 @dataclass(frozen=True)
@@ -31,7 +32,7 @@ class TeamMessage:
     confidence: float = 0.0  # [0, 1]
     ball_x: float = 0.0  # m, field frame
     ball_y: float = 0.0  # m
-    ball_age: float = -1.0  # s, -1 if never seen
+    ball_age: float = NEVER_SEEN  # s, -1 if never seen
     fallen: bool = False
     role: str = ""  # the role it plays
     ball_confidence: float = 0.0  # [0, 1], My Environment's

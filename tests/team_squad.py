@@ -104,7 +104,7 @@ class Squad:
             env = sees(self.now, p.pose, p.ball)
             pose = PoseEstimate(self.now, *p.pose, 0.9, "sloc")
             inputs = PlannerInputs(
-                self.now, self.game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.told
+                self.now, self.game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.own(self.now)
             )
             p.request = p.planner.step(inputs)
             if p.channel.tell(self.now, self.game, TeamNews(pose, env, False, p.planner.claim)) is not None:

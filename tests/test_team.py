@@ -17,8 +17,9 @@ import pytest
 from player.communication import LOOPBACK_BROADCAST, Communication
 from player.core import Core
 from player.planner.inputs import PlannerInputs
+from player.planner.team_view import Claim, MateState, team_ball
 from player.planner.world_model import BallMemory, WorldModel
-from player.team import Claim, MateState, TeamChannel, TeamNews, defended_goal, team_ball
+from player.team import TeamChannel, TeamNews, defended_goal
 from protocol import field
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
 from protocol.messages import GameState, PoseEstimate

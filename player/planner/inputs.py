@@ -8,10 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from player.team import MateState
+from player.planner.team_view import MateState
 from protocol import field
 from protocol.messages import Environment, GameState, PoseEstimate
-from protocol.teammessage import TeamMessage
 
 
 @dataclass(frozen=True)
@@ -26,5 +25,7 @@ class PlannerInputs:
     team: int = 0  # our team number
     defending: str = field.YELLOW  # the colour of the goal we defend (the other one is the target)
     mates: tuple[MateState, ...] = ()  # the team mates heard lately, by number (none: roles by number)
-    told: TeamMessage | None = None  # our last team message: what the mates know of us
+    #: Our last team message as the mates hold it, with its age (s since sent); None when they hold none: none
+    #: sent yet, stale, or from before the change of ends or the kick-off (player/team.py's TeamChannel.own)
+    told: MateState | None = None
     fallen: bool = False  # whether we lie on the ground (the motion engine's accelerometer)

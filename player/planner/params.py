@@ -85,6 +85,8 @@ class PlannerParams:
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
     # Team messages (player/team.py): mates, the team ball, when to send within the budget.
     mate_stale: float = number(10.0, 1.0, 60.0, "s")  # a mate not heard for this long is left out
+    mate_field_margin: float = number(0.5, 0.0, 5.0, "m")  # a mate's pose or ball this far off the carpet: junk
+    mate_cost_limit: float = number(100.0, 1.0, 10000.0, "m")  # a mate's bid above this: junk
     team_ball_age: float = number(4.0, 0.1, 30.0, "s")  # a mate's ball older than this is not used
     team_ball_age_scale: float = number(1.0, 0.1, 30.0, "s")  # a mate's ball this old weighs half as much
     team_ball_agree: float = number(0.5, 0.0, 5.0, "m")  # estimates this near the weightiest are averaged with it

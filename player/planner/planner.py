@@ -23,8 +23,8 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
+from player.planner.team_view import Claim, team_ball
 from player.planner.world_model import BallMemory, WorldModel
-from player.team import Claim, team_ball
 from protocol.messages import HeadRequest, MotionRequest, PlannerState, PlannerTransition
 
 HISTORY = 24  # halts kept for the monitor

@@ -3,7 +3,7 @@
 Built once per frame from PlannerInputs (and the planner's memory of where the ball was last seen),
 so that every layer below reads the same geometry: positions in the robot frame (x forward, y left)
 and, with a pose estimate, in our field frame (+x towards the goal we attack). When our own ball is lost,
-the mates' (the team ball, player/team.py) stands in for it, marked `shared`: the robot turns its head and
+the mates' (the team ball, player/planner/team_view.py) stands in for it, marked `shared`: the robot turns its head and
 walks to it, but never takes it for one it sees (it is not `fresh`), and near it leaves the ball to its own eyes.
 """
 
@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 from player.planner.inputs import PlannerInputs
-from player.team import TeamBall
+from player.planner.team_view import TeamBall
 from protocol import field
 from protocol.messages import EnvironmentObject, GameState, PoseEstimate
 

@@ -12,10 +12,12 @@ lower player number. Hysteresis: a role's holder (the player whose last message 
 challenger bids auction_margin less.
 
 Every player computes the assignment the same way from the same bids: the mates' as their messages say, and its
-own as its last message said (what the mates know of it), so all agree without a negotiator. Its bid of now
-gives the role it would claim (`Claim`); when that differs from what it told, it has news to send, and the
-change happens for everyone with that message. With no mate heard the roles fall back to planner.toml's, by
-number.
+own as its last message said, held exactly as the mates hold it (PlannerInputs.told: none when it is stale, from
+before the change of ends or the kick-off, penalised, or not sent yet), so all agree without a negotiator. A
+player the mates do not count is left out of the assignment too and plays what the others leave (`left_over`)
+until its next message goes. Its bid of now gives the role it would claim (`Claim`); when that differs from what
+it told, it has news to send, and the change happens for everyone with that message. With no mate heard the
+roles fall back to planner.toml's, by number.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ import numpy as np
 from player.planner.actions.positioning import DefendPosition, KeepPosition, SupportPosition
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
+from player.planner.team_view import Claim
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
-from player.team import Claim
 from protocol.teammessage import TeamMessage
 
 GOALIE_NUMBER = 1
@@ -109,15 +111,22 @@ class Auction:
     def decide(self, inputs: PlannerInputs, world: WorldModel) -> tuple[str, Claim]:
         """The role to play in PLAYING, and our claim (the role our bid of now would give, and that bid)."""
         fixed = self.params.role_for(inputs.number)
-        told = inputs.told
+        told = inputs.told.message if inputs.told is not None else None
         now = self.bid(inputs, world, told.role if told is not None else "")
         if inputs.number == GOALIE_NUMBER:
             return GOALIE, Claim(GOALIE)
         mates = [b for b in (Bid.of(m.message) for m in inputs.mates if m.number != inputs.number) if b is not None]
         if not mates:
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
-        known = Bid.of(told) if told is not None else None
-        known = known if known is not None and known.number == inputs.number else now
-        role = assign([known, *mates], self.params.auction_margin)[inputs.number]
-        claimed = assign([now, *mates], self.params.auction_margin)[inputs.number]
-        return role, Claim(claimed, now.attack, now.defend, now.support)
+        margin = self.params.auction_margin
+        claim = Claim(assign([now, *mates], margin)[inputs.number], now.attack, now.defend, now.support)
+        known = Bid.of(told) if told is not None and told.number == inputs.number else None
+        if known is None:  # the mates count us out (no message of ours that they hold bids): what they leave
+            return left_over(assign(mates, margin)), claim
+        return assign([known, *mates], margin)[inputs.number], claim
+
+
+def left_over(roles: dict[int, str]) -> str:
+    """The role a player the others do not count plays: the first of attacker and defender none of them took, else
+    supporter (never a second attacker, never no defender)."""
+    return next((r for r in (ATTACKER, DEFENDER) if r not in roles.values()), SUPPORTER)
