@@ -349,7 +349,7 @@ class Core:
 
     def _mates(self, frame: SensorFrame, game: GameState) -> tuple[MateState, ...]:
         """The team mates heard lately (none without team messages)."""
-        return self.team.mates(frame.time, self.landmarks.defending, game.state) if self.team is not None else ()
+        return self.team.mates(frame.time, self.landmarks.defending, game) if self.team is not None else ()
 
     def _plan(
         self,

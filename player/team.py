@@ -211,20 +211,22 @@ class TeamChannel:
         self._state: str | None = None  # the game state at the last `mates`
         self._since = -math.inf  # s, since when messages hold (those before: another half, or before the kick-off)
 
-    def mates(self, now: float, defending: str | None = None, state: str | None = None) -> tuple[MateState, ...]:
+    def mates(self, now: float, defending: str | None = None, game: GameState | None = None) -> tuple[MateState, ...]:
         """The mates heard within mate_stale s, by number, each with its latest message. A message left out, stale
         or one `faults` finds junk in, is counted once (refused: stale, not_finite, out_of_range). `defending`: the
-        goal we defend now, `state`: the game state (None: not checked). Messages heard before a change of ends
-        (half time: they are in the other team's frame) or before PLAYING starts again (after a goal: bids and balls
-        from before the kick-off) are left out, ours too (`own`)."""
+        goal we defend now, `game`: the game as last heard (None: not checked). Messages heard before a change of
+        ends (half time: they are in the other team's frame) or before PLAYING starts again (after a goal: bids and
+        balls from before the kick-off) are left out, ours too (`own`): all heard before the packet that told it,
+        which reached the mates as it reached us (a mate's first word after it is not lost to our frame's lag)."""
+        told_at = now - game.last_packet_age if game is not None and game.last_packet_age is not None else now
         if defending is not None and defending != self._defending:
             if self._defending is not None:
-                self._since = now
+                self._since = told_at
             self._defending = defending
-        if state is not None and state != self._state:
-            if state == "PLAYING" and self._state is not None:
-                self._since = now
-            self._state = state
+        if game is not None and game.state != self._state:
+            if game.state == "PLAYING" and self._state is not None:
+                self._since = told_at
+            self._state = game.state
         out = []
         for number, (received, message) in sorted(self.communication.team_mates().items()):
             if received < self._since:

@@ -58,6 +58,7 @@ class Player:
     pose: Pose
     ball: Point | None  # where it sees the ball (None: it does not)
     silent: bool = False  # stopped: neither hears nor tells
+    mute: bool = False  # hears but its messages are lost (its radio's sending side failed)
     request: MotionRequest | None = None  # its planner's last
 
     @property
@@ -94,6 +95,10 @@ class Squad:
         player.silent = True
         player.communication.stop()
 
+    def mute(self, number: int) -> None:
+        """Player `number`'s messages are lost from now on; it still hears its mates."""
+        self.players[number].mute = True
+
     def step(self) -> dict[int, str]:
         """One frame of every talking player, each message delivered to every mate; number -> role played."""
         self.now += FRAME
@@ -107,6 +112,8 @@ class Squad:
                 self.now, self.game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.own(self.now)
             )
             p.request = p.planner.step(inputs)
+            if p.mute:
+                continue
             if p.channel.tell(self.now, self.game, TeamNews(pose, env, False, p.planner.claim)) is not None:
                 for n in expected:
                     expected[n] += n != p.number

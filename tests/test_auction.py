@@ -115,6 +115,20 @@ def test_roles_fall_back_to_fixed_roles_when_the_mates_go_silent() -> None:
         assert frames[-1] == {3: PARAMS.role_for(3)} == {3: DEFENDER}, "alone: its role by number"
 
 
+def test_a_player_whose_own_message_went_stale_plays_what_its_mates_leave() -> None:
+    """Player 3 attacks, then its messages are lost: after mate_stale its mates leave it out and share attack and
+    defence; it must leave itself out as they do (its stale bid would make a second attacker) and support."""
+    with Squad(POSES, BALL) as squad:
+        assert squad.run(1.0)[-1][3] == ATTACKER
+        squad.mute(3)
+        frames = squad.run(PARAMS.mate_stale + 1.0)
+        assert frames[0][3] == ATTACKER, "its last message holds for the mates until it is stale"
+        assert all(sorted(f.values()) == ["attacker", "defender", "goalie", "supporter"] for f in frames), [
+            f for f in frames if sorted(f.values()) != ["attacker", "defender", "goalie", "supporter"]
+        ][:3]
+        assert frames[-1][3] == SUPPORTER and squad.players[3].channel.own(squad.now) is None
+
+
 # --- real Cores -------------------------------------------------------------------------------------------
 
 

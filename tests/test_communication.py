@@ -384,10 +384,12 @@ def test_team_mates_hear_each_other_but_not_themselves(squad: list[Communication
         for number, (received, msg) in p.team_mates().items():
             assert (msg.number, msg.x, msg.role) == (number, float(number), f"role{number}")
             assert 0 <= time.monotonic() - received < 3
-    time.sleep(0.05)  # own echoes have arrived by now, and were ignored
-    for p in squad:
+    for p in squad:  # own echoes: dropped and counted, not logged as a warning
+        wait_for(lambda p=p: p.counters.rejected.get("team_own_echo") == 1, what=f"player {p.number}'s echo")
         c = p.counters
-        assert (c.team_in, c.team_out, c.rejected) == (2, 1, {})
+        assert (c.team_in, c.team_out, c.rejected) == (2, 1, {"team_own_echo": 1})
+        log = p._log_fn  # the fixture's Log
+        assert isinstance(log, Log) and [level for level, _ in log.matching("came back")] == ["DEBUG"]
 
 
 def test_latest_message_per_player_wins(squad: list[Communication]) -> None:

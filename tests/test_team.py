@@ -19,10 +19,10 @@ from player.core import Core
 from player.planner.inputs import PlannerInputs
 from player.planner.team_view import Claim, MateState, team_ball
 from player.planner.world_model import BallMemory, WorldModel
-from player.team import TeamChannel, TeamNews, defended_goal
+from player.team import Pacer, TeamChannel, TeamNews, defended_goal, faults
 from protocol import field
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
-from protocol.messages import GameState, PoseEstimate
+from protocol.messages import Environment, EnvironmentObject, GameState, PoseEstimate
 from protocol.teammessage import MAX_SIZE, TeamMessage, pack_team_message, unpack_team_message
 from sim.body import SimBody
 from sim.config import SimConfig
@@ -183,6 +183,64 @@ def test_without_a_gamecontroller_a_player_paces_by_the_leagues_budget() -> None
     assert share - 1 <= comms[0].counters.team_out <= share + p.send_burst, f"about {share:.0f} messages"
 
 
+def sends(channel: TeamChannel, comm: Communication, clock: list[float], seconds: float, pose_at) -> list[float]:
+    """Frames every 0.1 s for `seconds` s of `clock`, the pose `pose_at(t)` told each frame (no ball); when
+    messages went (s)."""
+    went = []
+    for k in range(round(seconds / 0.1)):
+        clock[0] = k * 0.1
+        pose = PoseEstimate(clock[0], *pose_at(clock[0]), 0.0, 0.8, "sloc")
+        if channel.tell(clock[0], comm.game_state(), TeamNews(pose, None, False, None)) is not None:
+            went.append(clock[0])
+    return went
+
+
+def test_a_standing_player_is_heard_before_its_mates_drop_it_as_stale() -> None:
+    """A budget that fills a token in 6 s: news spends the bucket, then the player stands. Two tokens for a heartbeat
+    would take 11 s, beyond mate_stale; the keepalive at mate_stale / 2 takes one."""
+    params = dataclasses.replace(PARAMS, game_messages=893)  # (1 - reserve) x 889 / (4 x 1200 s): 1/6 a second
+    with team_channels(range(2, 3), "PLAYING") as (comms, _, clock):
+        channel = TeamChannel(comms[0], params)
+        went = sends(channel, comms[0], clock, 60.0, lambda t: (-1.0 if t > 0.95 or round(t * 10) % 2 == 0 else 1.0, 0))
+    assert went[:3] == pytest.approx([0.0, 0.5, 1.0]), "news spent the bucket"
+    gaps = [b - a for a, b in zip(went, went[1:])]
+    assert max(gaps) < params.mate_stale, gaps
+    assert channel.sent["heartbeat"] >= 8
+
+
+def test_while_the_gamecontroller_is_silent_no_message_goes() -> None:
+    """One packet, then silence: the budget the packet told is frozen, so nothing may go after gc_timeout."""
+    with team_channels(range(2, 3)) as (comms, channels, clock):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gc:
+            deliver(gc, control(), comms)
+        went = sends(channels[0], comms[0], clock, 60.0, lambda t: (math.sin(t), 0.0))  # news all the time
+    assert comms[0].game_state().state == "PLAYING"
+    assert went and max(went) <= comms[0].gc_timeout, went
+
+
+def test_the_mates_messages_since_the_last_packet_count_against_the_budget() -> None:
+    """The packet leaves the team 40 messages; a mate sends 36 of them after it: 4 left, one each on the way, so
+    we send nothing (the packet's 40 alone would let us)."""
+    with team_channels(range(2, 4)) as (comms, channels, clock):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gc:
+            deliver(gc, control(budget=40), comms)
+        assert comms[0].budget_left == 40
+        for k in range(36):
+            comms[1].send_team_message(TeamMessage(TEAM, 3, x=0.01 * k))
+        wait_for(lambda: comms[0].counters.team_in == 36, what="the mate's messages")
+        assert comms[0].budget_left == 4 and comms[1].budget_left == 4  # heard, or sent
+        went = sends(channels[0], comms[0], clock, 3.0, lambda t: (math.sin(t), 0.0))
+    assert went == [] and comms[0].counters.team_out == 0
+
+
+def test_a_player_restarted_late_in_the_first_half_paces_for_a_whole_second_half() -> None:
+    """100 s left of the first half when it first hears the GameController: the second half is still to come."""
+    pacer = Pacer(PARAMS)
+    rate = pacer.rate(GameState("PLAYING", first_half=True, secs_remaining=100), BUDGET)
+    expected = (1 - PARAMS.budget_reserve) * (BUDGET - PARAMS.team_size) / (PARAMS.team_size * (100 + HALF))
+    assert rate == pytest.approx(expected) and pacer.half_length == PARAMS.game_length / 2 == HALF
+
+
 def test_nothing_is_sent_outside_playing() -> None:
     with team_channels(range(2, 3)) as (comms, channels, clock):
         for k in range(100):
@@ -280,6 +338,85 @@ def test_mates_go_stale_and_a_mates_not_finite_message_is_refused_and_counted() 
         clock[0] = PARAMS.mate_stale + 0.1
         assert channel.mates(clock[0]) == () == channel.mates(clock[0] + 1.0)
         assert channel.refused == {"not_finite": 1, "stale": 1}, "4 went stale (3's message was counted already)"
+
+
+def broadcast(comm: Communication, messages: list[TeamMessage]) -> None:
+    """`messages` from a peer socket on `comm`'s team port, and wait until `comm` has heard them all."""
+    before = comm.counters.team_in
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as peer:
+        peer.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+        for msg in messages:
+            peer.sendto(pack_team_message(msg), (LOOPBACK_BROADCAST, comm.team_port))
+        wait_for(lambda: comm.counters.team_in == before + len(messages), what=f"{len(messages)} messages")
+
+
+def test_a_junk_mate_message_is_refused_and_counted_and_the_good_mates_ball_is_used() -> None:
+    """As an attacker would: each junk field alone (numbers 4-10), and all of them at once (11), whose weight would
+    outweigh the real mate's ball (-1 x -1 > 0.9 x 0.9)."""
+    good = TeamMessage(TEAM, 3, confidence=0.9, ball_x=1.0, ball_age=0.0, ball_confidence=0.9, attack_cost=2.0)
+    junk = [
+        {"confidence": -1.0},
+        {"ball_confidence": 1.5},
+        {"ball_x": 40.0, "ball_y": -30.0},
+        {"ball_age": -5.0},
+        {"x": 40.0},
+        {"support_cost": 1e9},  # defend - support would win the defence
+        {"y": -PARAMS.mate_field_margin - 2.5},
+        {"confidence": -1.0, "ball_confidence": -1.0, "ball_x": 40.0, "ball_y": -30.0},
+    ]
+    bad = [dataclasses.replace(good, number=4 + k, **fields) for k, fields in enumerate(junk)]
+    for message in bad:
+        assert set(faults(message, PARAMS).values()) == {"out_of_range"}, message
+    assert faults(good, PARAMS) == {}
+    with team_channels(range(2, 3)) as (comms, channels, clock):
+        broadcast(comms[0], [good, *bad])
+        channel = channels[0]
+        for _ in range(3):
+            mates = channel.mates(clock[0])
+            assert [m.number for m in mates] == [3]
+        assert channel.refused == {"out_of_range": len(bad)}, "each counted once, not once a frame"
+    fused = team_ball(mates, PARAMS)
+    assert fused is not None and (fused.x, fused.y, fused.mates) == (1.0, 0.0, 1)
+
+
+def test_our_own_junk_ball_goes_out_as_no_ball_and_the_mates_believe_the_rest() -> None:
+    """My Environment's ball with a NaN age (max(0, nan) is 0: it would go out as seen now) or a NaN confidence
+    (the mates would refuse the whole message): sent as never seen, counted."""
+    with team_channels(range(2, 4), "PLAYING") as (comms, channels, clock):
+        pose = PoseEstimate(0.0, 0.5, 0.2, 0.0, 0.8, "sloc")
+        ball = EnvironmentObject("ball", "ball", 1.0, 0.0, 0.9, 10, 0.0, (0.0, 0.0))
+        for k, junk in enumerate(({"age": math.nan}, {"confidence": math.nan}, {"distance": 50.0})):
+            clock[0] = k * 4.0  # a heartbeat each
+            environment = Environment(clock[0], k, (dataclasses.replace(ball, **junk),))
+            claim = Claim("attacker", 1.0, 2.0, math.inf) if k == 2 else None  # an infinite bid too
+            assert channels[0].tell(clock[0], comms[0].game_state(), TeamNews(pose, environment, False, claim))
+            wait_for(lambda k=k: comms[1].counters.team_in == k + 1, what="our message")
+            heard = comms[1].team_mates()[2][1]
+            assert (heard.ball_age, heard.ball_confidence, heard.x) == (-1.0, 0.0, 0.5), heard
+            assert faults(heard, PARAMS) == {} and [m.number for m in channels[1].mates(clock[0])] == [2]
+        assert heard.attack_cost == heard.support_cost == -1.0, "no bid rather than junk"
+        assert channels[0].cleaned == {"ball": 3, "bids": 1} and channels[1].refused == {}
+
+
+def test_after_a_goal_the_bids_from_before_the_kick_off_are_left_out_ours_too() -> None:
+    with team_channels(range(2, 4), "PLAYING") as (comms, channels, clock):
+        pose = PoseEstimate(0.0, 0.5, 0.2, 0.0, 0.8, "sloc")
+        for c in channels:
+            assert c.tell(0.0, comms[0].game_state(), TeamNews(pose, None, False, Claim("attacker", 1.0, 1.0, 1.0)))
+        wait_for(lambda: all(c.counters.team_in == 1 for c in comms), what="the messages")
+        channel = channels[0]
+        assert [m.number for m in channel.mates(0.1, field.YELLOW, GameState("PLAYING"))] == [3] and channel.own(0.1)
+        for t, state in ((1.0, "READY"), (2.0, "SET")):  # a goal; READY and SET shorter than mate_stale
+            assert [m.number for m in channel.mates(t, field.YELLOW, GameState(state))] == [3]
+        clock[0] = 2.495  # the mate heard the kick-off (at 2.48) and spoke before our frame (at 2.5) saw it
+        comms[1].send_team_message(TeamMessage(TEAM, 3, x=-0.5, attack_cost=1.0, defend_cost=1.0, support_cost=1.0))
+        wait_for(lambda: comms[0].counters.team_in == 2, what="the mate's word after the kick-off")
+        kick_off = GameState("PLAYING", last_packet_age=0.02)  # the packet saying so came 20 ms ago
+        assert [m.message.x for m in channel.mates(2.5, field.YELLOW, kick_off)] == [-0.5], "only what came after"
+        assert channel.own(2.5) is None, "ours from before the kick-off too"
+        assert channel.tell(2.5, comms[0].game_state(), TeamNews(pose, None, False, Claim("attacker", 1.0, 1.0, 1.0)))
+        assert channel.sent["again"] == 1 and channel.own(2.6) is not None
+        assert channel.refused == {}, "left out, not refused: they were not wrong"
 
 
 def test_after_the_change_of_ends_a_mates_message_from_the_first_half_is_left_out() -> None:
