@@ -11,6 +11,7 @@ import socket
 import time
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
+from pathlib import Path
 
 import pytest
 
@@ -24,12 +25,15 @@ from protocol import field
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
 from protocol.messages import Environment, EnvironmentObject, GameState, PoseEstimate
 from protocol.teammessage import MAX_SIZE, TeamMessage, pack_team_message, unpack_team_message
+from sim.arena import ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.server import WorldOptions
 from station.player_process import PlayerProcess
 from tests.rigs import private_gc
 from tests.team_squad import PARAMS, TEAM, Squad, free_udp_port, sees
 from tests.waiting import wait_for
+from tests.world_rig import RunningWorld
 
 OTHER = 9  # the other team's number
 BLUE, RED = 0, 1  # GameController colour codes
@@ -432,32 +436,35 @@ def test_after_the_change_of_ends_a_mates_message_from_the_first_half_is_left_ou
         assert [m.message.x for m in channel.mates(0.6, field.SKYBLUE)] == [-1.0]
 
 
-def test_two_player_daemons_tell_each_other_and_share_out_the_roles() -> None:
-    """Two `cerberus-player` processes of one team on a private team port, each on its own simulated robot placed
-    alike: they hear each other, and of the two, equally placed, the lower number attacks (ties by number)."""
+def test_two_player_daemons_on_one_world_tell_each_other_and_share_out_the_roles(tmp_path: Path) -> None:
+    """Two `cerberus-player --body` processes of one team on a private team port, driving two robots of one world
+    (the sensor model's percepts), player 3 near the ball and player 2 far from it: by number 2 would attack and 3
+    defend; only by hearing each other do 3 attack and 2 defend (alone, each claims its role by number)."""
+    placement = tmp_path / "placement.toml"
+    placement.write_text("[red.2]\nx = -1.6\ny = 0.8\n[red.3]\nx = 0.2\ny = -0.3\n[ball]\nx = 0.7\ny = -0.2\n")
+    config = ArenaConfig(red=3, blue=0, camera=False, placement=placement)
     port = free_udp_port()
     latest: dict[int, TeamMessage] = {}
+    expected = {2: "defender", 3: "attacker"}
     with ExitStack() as stack:
+        world = stack.enter_context(RunningWorld(config, WorldOptions(percepts="model", red_team=TEAM, wait_players=2)))
         ear = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
         ear.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         ear.bind((LOOPBACK_BROADCAST, port))
         ear.settimeout(0.5)
         for number in (2, 3):
-            options = ["--no-camera", "--sim-percepts", "--state", "PLAYING", "--team-port", str(port)]
-            extra = [*private_gc(), *options, "--team", str(TEAM), "--number", str(number)]  # our --team-port last
-            player = stack.enter_context(PlayerProcess(0, seed=number, quiet=True, extra=extra))
-            player.wait_listening(60.0)
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:
+            body = ["--body", f"tcp://127.0.0.1:{world.server.port}", "--team", str(TEAM), "--number", str(number)]
+            extra = [*private_gc(), "--state", "PLAYING", "--team-port", str(port)]  # our --team-port last
+            player = PlayerProcess(0, realtime=False, quiet=True, body=body, extra=extra)
+            stack.enter_context(player)
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline and {n: m.role for n, m in latest.items()} != expected:
             try:
                 message = unpack_team_message(ear.recv(65535))
             except TimeoutError:
                 continue
             latest[message.number] = message
-            roles = {n: m.role for n, m in latest.items()}
-            if roles == {2: "attacker", 3: "defender"}:
-                break
-    assert {n: m.role for n, m in latest.items()} == {2: "attacker", 3: "defender"}, latest
+    assert {n: m.role for n, m in latest.items()} == expected, latest
     assert all(m.team == TEAM and m.attack_cost >= 0 for m in latest.values())
 
 
