@@ -1,15 +1,21 @@
-"""Team play, the player's side (issue 15): team messages in and out, the mates' states, the team ball, our ends.
+"""Team play, the player's side (issue 15): team messages in and out, the mates' states, our ends.
 
 - In: the latest message of each mate (player/communication.py keeps them, and refuses and counts junk, foreign
   and oversized ones), with its age; a mate not heard for mate_stale s is left out, as is a message with a value
-  that is not a finite number, each counted.
+  that is not a finite number or out of range (`faults`: a confidence outside [0, 1], a pose or ball off the
+  carpet, a bid above mate_cost_limit), each counted; so are messages heard before a change of ends or before
+  PLAYING starts again (after a goal). Our own last message is held exactly as the mates hold it (`own`), so that
+  the auction counts us only when they do.
 - Out: what the player tells its mates (protocol.teammessage.TeamMessage: pose, ball in the field frame, fallen,
-  penalised, the role it claims and its bids), sent on news (the role it claims changed, the ball seen after it
-  was lost, the pose moved send_moved, fallen or penalised changed) and as a heartbeat, never more often than
-  the budget allows: the GameController's packets carry the messages our team may still send (about 1,200 a
-  game); the Pacer spreads what is left over the time left, in tokens (a bucket of send_burst), and keeps
-  budget_reserve of it unspent. Only in PLAYING.
-- The team ball: the mates' fresh ball estimates, weighted by their age and confidence (`team_ball`).
+  penalised, the role it claims and its bids), with any part the mates would refuse sent as unknown (`clean`),
+  sent on news (the mates hold none of ours, the role it claims changed, the ball seen after it was lost, the
+  pose moved send_moved, fallen or penalised changed) and as a heartbeat (at least every mate_stale / 2 s),
+  never more often than the budget allows: the GameController's packets carry the messages our team may still
+  send (about 1,200 a game), less the team's messages heard and sent since (Communication.budget_left); the
+  Pacer spreads what is left over the time left, in tokens (a bucket of send_burst), and keeps budget_reserve
+  of it unspent. Only in PLAYING, and not while the GameController is silent (no packet for gc_timeout: no
+  budget would reflect what went).
+- The team ball and the claims: player/planner/team_view.py (the planner's side, without the radio).
 - Ends and colours (RULES-2006.md): the red team defends the yellow goal, the blue team the sky-blue goal, and
   the teams change ends at half time (`defended_goal`).
 
@@ -218,14 +224,14 @@ class TeamChannel:
         ends (half time: they are in the other team's frame) or before PLAYING starts again (after a goal: bids and
         balls from before the kick-off) are left out, ours too (`own`): all heard before the packet that told it,
         which reached the mates as it reached us (a mate's first word after it is not lost to our frame's lag)."""
-        told_at = now - game.last_packet_age if game is not None and game.last_packet_age is not None else now
+        changed_at = now - game.last_packet_age if game is not None and game.last_packet_age is not None else now
         if defending is not None and defending != self._defending:
             if self._defending is not None:
-                self._since = told_at
+                self._since = changed_at
             self._defending = defending
         if game is not None and game.state != self._state:
             if game.state == "PLAYING" and self._state is not None:
-                self._since = told_at
+                self._since = changed_at
             self._state = game.state
         out = []
         for number, (received, message) in sorted(self.communication.team_mates().items()):

@@ -340,3 +340,25 @@ def test_the_truth_checker_sees_every_way_of_naming_the_truth(source: str) -> No
 def test_the_truth_checker_lets_other_truths_pass() -> None:
     source = '"""Never the simulator\'s truth."""\ntruth_table = {"truth": 1}\nframe = body.read()\nx = pose.x'
     assert truth_readers(source, "player/x.py") == []
+
+
+def reached(graph: ImportGraph, start: str) -> set[str]:
+    """Every module `start` imports when it is imported, directly or through others."""
+    seen, frontier = set(), [start]
+    while frontier:
+        for target in graph[frontier.pop()]:
+            if target not in seen:
+                seen.add(target)
+                frontier.append(target)
+    return seen
+
+
+def test_the_planner_never_reaches_the_radio() -> None:
+    """player/planner/ (the roles, the auction, the team's view of player/planner/team_view.py) imports nothing that
+    opens a socket: neither player.communication nor player.team, which drives it, directly or through another."""
+    graph = import_graph({p.relative_to(ROOT).as_posix(): p.read_text("utf-8") for p in our_sources()})
+    radio = {"player.communication", "player.team"}
+    assert radio <= reached(graph, "player.core")  # the Core does reach them: the check can see it
+    found = {m: sorted(reached(graph, m) & radio) for m in graph if m.startswith("player.planner")}
+    assert "player.planner.roles.auction" in found
+    assert not any(found.values()), {m: r for m, r in found.items() if r}
