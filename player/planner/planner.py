@@ -43,7 +43,7 @@ class MultiLayerPlanner:
         self.factory = PlanFactory(self.params)
         self.memory = BallMemory()
         self.auction = Auction(self.params)
-        #: What we would tell our mates of our part in the auction, after the last frame (player/team.py's Claims).
+        #: What we would tell our mates of our part in the auction, after the last frame (team_view.py's Claims).
         self.claim: Claim | None = None
         self.role: Role | None = None
         self.history: deque[PlannerTransition] = deque(maxlen=HISTORY)
