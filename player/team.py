@@ -156,13 +156,15 @@ class Pacer:
         self._sent: float | None = None  # s, when we last sent
 
     def rate(self, game: GameState, budget: int | None) -> float:
-        """Messages per second we may send from now on: our share of the budget left over the game left."""
+        """Messages per second we may send from now on: our share of the budget left over the time it must last (the
+        half left, or with budget_refill "game" in the first half, the half left and the second half)."""
         p = self.params
         if budget is None:  # no GameController yet: the league's budget over the whole game
             budget, left = p.game_messages, p.game_length
-        else:
+        else:  # the half left, and with a budget for the game the second half too
             self.half_length = max(self.half_length, float(game.secs_remaining))
-            left = max(0.0, float(game.secs_remaining)) + (self.half_length if game.first_half else 0.0)
+            whole_game = p.budget_refill == "game" and game.first_half
+            left = max(0.0, float(game.secs_remaining)) + (self.half_length if whole_game else 0.0)
         if budget <= p.team_size:
             return 0.0
         return (1.0 - p.budget_reserve) * (budget - p.team_size) / (p.team_size * max(left, 1.0))

@@ -18,6 +18,7 @@ import pytest
 from player.communication import LOOPBACK_BROADCAST, Communication
 from player.core import Core
 from player.planner.inputs import PlannerInputs
+from player.planner.params import PlannerParams
 from player.planner.team_view import Claim, MateState, team_ball
 from player.planner.world_model import BallMemory, WorldModel
 from player.team import Pacer, TeamChannel, TeamNews, defended_goal, faults
@@ -107,10 +108,10 @@ def test_the_gamecontrollers_colour_turns_a_core_round() -> None:
 
 @contextmanager
 def team_channels(
-    numbers: range, state: str = "INITIAL"
+    numbers: range, state: str = "INITIAL", params: PlannerParams = PARAMS
 ) -> Iterator[tuple[list[Communication], list[TeamChannel], list[float]]]:
-    """Started Communications (real UDP, one team port; `state` until a packet) and their TeamChannels, timed by a
-    shared simulated clock (`clock[0]`, s)."""
+    """Started Communications (real UDP, one team port; `state` until a packet) and their TeamChannels (`params`),
+    timed by a shared simulated clock (`clock[0]`, s)."""
     clock = [0.0]
     port = free_udp_port()
     with ExitStack() as stack:
@@ -121,16 +122,21 @@ def team_channels(
         for c in comms:
             c.start()
             stack.callback(c.stop)
-        yield comms, [TeamChannel(c, PARAMS) for c in comms], clock
+        yield comms, [TeamChannel(c, params) for c in comms], clock
 
 
-def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game() -> None:
+@pytest.mark.parametrize("refill", ["game", "half"])
+def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game(refill: str) -> None:
     """Two halves of 600 s; every player has news all the time (its pose jumps 0.5 m each frame: the worst case).
     A stand-in GameController hears the team port (as GameController3 counts), and its packets, once a second,
-    tell the budget left; the players pace themselves by it."""
+    tell the budget left: of the game (`game`, GameController3's), or of the half, half as many refilled at half
+    time (`half`, ours in station/match); the players pace themselves by it."""
     rng = random.Random(5)
     step = 0.1  # s between two frames of each player (the Core's are 1/30 s: fewer here, the same pacing)
-    with team_channels(range(1, 5)) as (comms, channels, clock):
+    per_half = refill == "half"
+    allowed = BUDGET // 2 if per_half else BUDGET  # messages the GameController's budget starts each count with
+    params = dataclasses.replace(PARAMS, budget_refill=refill)
+    with team_channels(range(1, 5), params=params) as (comms, channels, clock):
         heard: list[int] = []  # bytes of every team message the GameController heard
         by_half = [0, 0]
         with ExitStack() as stack:
@@ -148,13 +154,17 @@ def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game() -> None:
                         return
 
             for half, first in enumerate((True, False)):
+                listen()
+                start = len(heard) if per_half else 0  # the count the budget is refilled from
                 for k in range(round(HALF / step)):
                     clock[0] = half * HALF + k * step
                     if k % 10 == 0:  # every second
                         listen()
                         deliver(
                             gc,
-                            control(budget=max(0, BUDGET - len(heard)), first_half=first, secs=HALF - k // 10),
+                            control(
+                                budget=max(0, allowed - (len(heard) - start)), first_half=first, secs=HALF - k // 10
+                            ),
                             comms,
                         )
                     before = sum(c.counters.team_out for c in comms)
@@ -171,6 +181,8 @@ def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game() -> None:
     assert total <= BUDGET, "within the budget"
     assert total >= 0.85 * BUDGET, "and it spends it: news goes out as often as the budget allows"
     assert by_half[1] >= 0.4 * total, "spread over the game, not spent in the first half"
+    if per_half:
+        assert all(0.85 * allowed <= n <= allowed for n in by_half), "each half's budget spent, none overrun"
     assert max(heard) <= MAX_SIZE and sent == {"first", "moved"}
 
 
@@ -239,10 +251,14 @@ def test_the_mates_messages_since_the_last_packet_count_against_the_budget() -> 
 
 def test_a_player_restarted_late_in_the_first_half_paces_for_a_whole_second_half() -> None:
     """100 s left of the first half when it first hears the GameController: the second half is still to come."""
-    pacer = Pacer(PARAMS)
+    pacer = Pacer(dataclasses.replace(PARAMS, budget_refill="game"))
     rate = pacer.rate(GameState("PLAYING", first_half=True, secs_remaining=100), BUDGET)
     expected = (1 - PARAMS.budget_reserve) * (BUDGET - PARAMS.team_size) / (PARAMS.team_size * (100 + HALF))
     assert rate == pytest.approx(expected) and pacer.half_length == PARAMS.game_length / 2 == HALF
+    per_half = Pacer(PARAMS).rate(GameState("PLAYING", first_half=True, secs_remaining=100), BUDGET // 2)
+    assert PARAMS.budget_refill == "half" and per_half == pytest.approx(
+        (1 - PARAMS.budget_reserve) * (BUDGET // 2 - PARAMS.team_size) / (PARAMS.team_size * 100)
+    ), "a budget refilled at half time lasts the half left"
 
 
 def test_nothing_is_sent_outside_playing() -> None:

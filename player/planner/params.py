@@ -15,6 +15,7 @@ from player.config_file import CONFIG_DIR, check, choice, integer, load, number
 CONFIG_PATH = CONFIG_DIR / "planner.toml"
 ROLES: tuple[str, ...] = ("goalie", "attacker", "defender", "supporter")
 HEAD_TRACKERS: tuple[str, ...] = ("fis", "crisp")
+BUDGET_REFILLS: tuple[str, ...] = ("half", "game")
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,7 @@ class PlannerParams:
     budget_reserve: float = number(0.1, 0.0, 0.9, "1")  # the part of the budget left over time left kept unspent
     team_size: int = integer(4, 1, 20, "robots")  # robots sharing the team's budget
     game_messages: int = integer(1200, 0, 65535, "messages")  # a team's budget before the GameController says
+    budget_refill: str = choice("half", BUDGET_REFILLS)  # the GameController's budget lasts a half, or the game
     game_length: float = number(1200.0, 1.0, 7200.0, "s")  # the game's length before the GameController says
 
     def __post_init__(self) -> None:
