@@ -15,6 +15,7 @@ from player.config_file import CONFIG_DIR, check, choice, integer, load, number
 CONFIG_PATH = CONFIG_DIR / "planner.toml"
 ROLES: tuple[str, ...] = ("goalie", "attacker", "defender", "supporter")
 HEAD_TRACKERS: tuple[str, ...] = ("fis", "crisp")
+BUDGET_REFILLS: tuple[str, ...] = ("half", "game")
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,8 @@ class PlannerParams:
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
     # Team messages (player/team.py): mates, the team ball, when to send within the budget.
     mate_stale: float = number(10.0, 1.0, 60.0, "s")  # a mate not heard for this long is left out
+    mate_field_margin: float = number(0.5, 0.0, 5.0, "m")  # a mate's pose or ball this far off the carpet: junk
+    mate_cost_limit: float = number(100.0, 1.0, 10000.0, "m")  # a mate's bid above this: junk
     team_ball_age: float = number(4.0, 0.1, 30.0, "s")  # a mate's ball older than this is not used
     team_ball_age_scale: float = number(1.0, 0.1, 30.0, "s")  # a mate's ball this old weighs half as much
     team_ball_agree: float = number(0.5, 0.0, 5.0, "m")  # estimates this near the weightiest are averaged with it
@@ -96,6 +99,7 @@ class PlannerParams:
     budget_reserve: float = number(0.1, 0.0, 0.9, "1")  # the part of the budget left over time left kept unspent
     team_size: int = integer(4, 1, 20, "robots")  # robots sharing the team's budget
     game_messages: int = integer(1200, 0, 65535, "messages")  # a team's budget before the GameController says
+    budget_refill: str = choice("half", BUDGET_REFILLS)  # the GameController's budget lasts a half, or the game
     game_length: float = number(1200.0, 1.0, 7200.0, "s")  # the game's length before the GameController says
 
     def __post_init__(self) -> None:

@@ -23,8 +23,8 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
+from player.planner.team_view import Claim, team_ball
 from player.planner.world_model import BallMemory, WorldModel
-from player.team import Claim, team_ball
 from protocol.messages import HeadRequest, MotionRequest, PlannerState, PlannerTransition
 
 HISTORY = 24  # halts kept for the monitor
@@ -43,7 +43,7 @@ class MultiLayerPlanner:
         self.factory = PlanFactory(self.params)
         self.memory = BallMemory()
         self.auction = Auction(self.params)
-        #: What we would tell our mates of our part in the auction, after the last frame (player/team.py's Claims).
+        #: What we would tell our mates of our part in the auction, after the last frame (team_view.py's Claims).
         self.claim: Claim | None = None
         self.role: Role | None = None
         self.history: deque[PlannerTransition] = deque(maxlen=HISTORY)
