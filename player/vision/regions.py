@@ -1,43 +1,48 @@
 """Finding regions (report Sec. 3.2): one-pass region growing with merge notes.
 
-Starting from the top-left pixel, each pixel in raster order gets a label: the label of the
-pixel above if it has the same colour (the report's "consecutive pixel at the bottom" rule, seen
-from below), else that of the pixel on its left if it has the same colour (the "consecutive pixel
-on the right" rule), else a new one. When a pixel took the label from above and its left
-neighbour has the same colour but another label, the two labels are noted to be united. After
-the one pass the sub-regions are combined according to the notes, and the regions filtered by area.
+Starting from the top-left pixel, the pass goes through the image in raster order and gives every
+pixel a label by the report's two rules: a pixel passes its label to the consecutive pixel on its
+right and to the one below it when they have its colour, and where two labels meet in one colour
+they are noted to be united. The pass applies the right-hand rule a run at a time: the pixels of a
+row from a change of colour to the next one all get one label, so a label is given to a run, not to
+each of its pixels. The bottom rule then connects a run with the runs of the row above it that it
+touches (shares a column with) and that have its colour: it takes the label of the first of them,
+and the labels of the others are noted to be united with it; a run touching none gets a new label.
+After the one pass the sub-regions are combined according to the notes, and the regions filtered
+by area. Only the runs of the row above are kept (no labels per pixel, no run-length code of the
+image): finding the components and building the regions happen in the same pass, as the report's
+grower does, where its RLE baseline (rle.RleRegionFinder) encodes the whole image first, then
+connects the runs, then adds them up.
 
 The notes are kept as a union-find forest (the smaller label is the root) while the pass runs, and
-a pixel taking a label from above takes that label's root: the rows below then inherit the
-united label, so a seam between two sub-regions does not run down the rest of the image (with
-notes kept in a list, a sloping edge leaves one sub-region per row under it, and the pass slows
-with every seam). The statistics are still combined after the pass.
+a run taking a label from above takes that label's root: the rows below then inherit the united
+label, so a seam between two sub-regions does not run down the rest of the image. The statistics
+are still combined after the pass.
 
-Where 8 pixels in a row (one 64-bit word) all have the colour of the pixel on their left, and the
-8 above them all have that colour and the left pixel's label, or none has that colour, the rules
-give all 8 the left label and no note; the pass then labels them at once. That is most of a
-camera image, and what makes the pass about twice as fast as the report's RLE baseline, which
-looks at every pixel (rle.RleRegionFinder); the labelling is the same. That lead is the shortcut's,
-not the one pass's: the RLE with the same shortcut in its encoding (rle.Rle8RegionFinder), which
-writes the runs and connects them in a second pass, has measured faster than this pass on camera
-frames (0.8-0.85 of its time, December 2026, after the label-first test below; tests/bench/vision.py
-measures all three).
+A run's end is found 8 pixels (one 64-bit word) at a time: a word equal to the run's colour in every
+byte is skipped whole, and in the word where the run ends, the first byte of another colour (the
+lowest non-zero byte of the word XOR the colour in every byte) is where the next run starts. That is
+what makes the pass more than twice as fast as the report's RLE baseline, which compares pixel by
+pixel; rle.Rle8RegionFinder, the RLE with the whole-word skip in its encoding, shows what the one
+pass alone is worth (tests/bench/vision.py measures all three).
 
 Connectivity is 4 (the report compares a pixel with its right and bottom neighbours only); the
 RLE baseline (rle.py) and the OpenCV comparison in the tests use 4 as well.
 
-Each sub-region's statistics are gathered during the pass, span by span (a span is a run of
-pixels of one row with the same label), so combining regions is a merge of a few numbers per
-label and no second pass over the image: area, sums of u and v (centroid), bounding box, and the
-extremes of u + v and u - v, which with the box give the bounding octagon (Sec. 3.4.1).
+Each sub-region's statistics are gathered during the pass, run by run, so combining regions is a
+merge of a few numbers per label and no second pass over the image: area, sums of u and v
+(centroid), bounding box, and the extremes of u + v and u - v, which with the box give the bounding
+octagon (Sec. 3.4.1).
 
-Regions come out in raster order of their first pixel (the root label is the first pixel's).
+Regions come out in raster order of their first pixel (a region's root is its smallest label, the
+one given to the run holding its first pixel).
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from player.vision.colours import Colour
 from protocol.messages import Regions
@@ -139,7 +144,8 @@ def collect(stats: np.ndarray, roots: np.ndarray, count: int, min_area: np.ndarr
 
 
 ONES = np.uint64(0x0101010101010101)  # one in every byte of a 64-bit word
-HIGHS = np.uint64(0x8080808080808080)  # the top bit of every byte
+# Columns of a run of the row above (int32): first and last column, colour, label.
+RUN_U0, RUN_U1, RUN_COLOUR, RUN_LABEL = range(4)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -147,121 +153,82 @@ def _grow(
     image: np.ndarray,
     wanted: np.ndarray,
     min_area: np.ndarray,
-    rows: np.ndarray,
-    word_labels: np.ndarray,
+    runs: np.ndarray,
     parent: np.ndarray,
     stats: np.ndarray,
 ) -> np.ndarray:  # pragma: no cover - compiled
     """The one pass, the merge and the filter; returns the raw region rows (see AREA ... COLOUR).
 
     The pass reads the image as 64-bit words of 8 pixels too (the width is a multiple of 8: RegionFinder
-    pads). `rows` holds the labels of the row above and of this row; `word_labels` the label shared
-    by all 8 pixels of a word of those rows, or -1 where they differ (then `rows` has them).
-    Where 8 pixels share the colour of their left neighbour, and the 8 above are either all that
-    colour with the left pixel's label or none of that colour, the rules give all 8 the left label
-    with no note: the pass then labels the 8 at once (the same labelling, fewer steps).
+    pads). `runs[above]` holds the runs (RUN_U0 ... RUN_LABEL) of wanted colours of the row above,
+    `runs[here]` those of this row.
     """
     height, width = image.shape
     words = image.view(np.uint64)  # (here: one array fewer to pass costs less per call)
     n_words = width >> 3
-    init_stats(stats, 0, 0)
-    count = 1  # labels given; label 0 is "none" (unwanted colours)
-    above, here = 0, 1  # which row of `rows` and `word_labels` is the row above and which this row
+    count = 0  # labels given
+    above, here, n_above = 0, 1, 0
     for v in range(height):
-        vu = v - 1 if v > 0 else 0  # the row above (2-D indexing: row views would cost reference counting)
-        # The row's first pixel has no left neighbour: label it by the rules, then go on word by word.
-        colour = np.int64(image[v, 0])
-        if wanted[colour] == 0:
-            label = 0
-        elif v > 0 and image[vu, 0] == colour:
-            label = _find(parent, word_labels[above, 0] if word_labels[above, 0] >= 0 else rows[above, 0])
-        else:
-            label = count
-            parent[count] = count
-            init_stats(stats, count, colour)
-            count += 1
-        rows[here, 0] = label
-        span_label, span_start, left_colour = label, 0, colour
-        same = ONES * np.uint64(colour)  # left_colour in every byte
-        w = 0
-        while True:
-            # Words handled at once: all 8 pixels have the left pixel's colour, and above them either
-            # all have that colour and the left pixel's label, or none has the colour (or an unwanted
-            # colour, or the first row: no label to take from above).
-            if span_label == 0 or v == 0:
+        n_here = 0
+        first = 0  # the first run above that may touch this run
+        u = 0
+        while u < width:
+            colour = image[v, u]
+            start = u
+            # The right-hand rule, a run at once: the run ends at the first pixel of another colour, the
+            # lowest non-zero byte of a word XOR the colour in every byte (the image is little-endian),
+            # after any whole words of the run's colour. (Written out here: as a function it cost more.)
+            same = ONES * np.uint64(colour)
+            w = u >> 3
+            shift = np.uint64((u & 7) * 8)
+            other = ((words[v, w] ^ same) >> shift) << shift  # non-zero bytes: other colours, from u on
+            if other == 0:
+                w += 1
                 while w < n_words and words[v, w] == same:
-                    word_labels[here, w] = span_label
                     w += 1
-            else:
-                # A word above labelled span_label (not 0) is all of span_label's colour, left_colour: the
-                # label test is the colour test too.
-                while (
-                    w + 1 < n_words
-                    and word_labels[above, w] == span_label
-                    and word_labels[above, w + 1] == span_label
-                    and words[v, w] == same
-                    and words[v, w + 1] == same
-                ):
-                    word_labels[here, w] = span_label  # the common case, two words at a time
-                    word_labels[here, w + 1] = span_label
-                    w += 2
-                while w < n_words and words[v, w] == same:
-                    if word_labels[above, w] != span_label:
-                        x = words[vu, w] ^ same  # zero bytes: pixels above of this colour
-                        if ((x - ONES) & ~x & HIGHS) != 0:
-                            break
-                    word_labels[here, w] = span_label
-                    w += 1
-            if w == n_words:
-                break
-            u0 = w << 3
-            mixed = False
-            above_label = word_labels[above, w]
-            for u in range(u0 + (1 if w == 0 else 0), u0 + 8):
-                colour = np.int64(image[v, u])
-                if colour == left_colour:
-                    label = span_label  # the pixel on the left labelled this one ...
-                    if label != 0 and v > 0 and image[vu, u] == colour:
-                        up = above_label if above_label >= 0 else rows[above, u]  # ... and so did the one above
-                        if up != label:
-                            # The merge note: the two labels are one region. The notes are kept as a
-                            # union-find forest (the smaller label is the root) while the pass runs, so
-                            # the rows below inherit the root and the seam does not run down the image.
-                            up = _find(parent, up)
-                            if up < label:
-                                parent[label] = up
-                                label = up
-                            elif label < up:
-                                parent[up] = label
-                elif wanted[colour] == 0:
-                    label = 0
-                elif v > 0 and image[vu, u] == colour:
-                    label = _find(parent, above_label if above_label >= 0 else rows[above, u])  # from above
-                else:
-                    label = count
-                    parent[count] = count
-                    init_stats(stats, count, colour)
-                    count += 1
-                rows[here, u] = label
-                if label != span_label:
-                    if span_label != 0:
-                        add_span(stats, span_label, span_start, u - 1, v)
-                    span_label, span_start = label, u
-                    mixed = mixed or u > u0
-                left_colour = colour
-            word_labels[here, w] = -1 if mixed else span_label
-            same = ONES * np.uint64(left_colour)
-            w += 1
-        if span_label != 0:
-            add_span(stats, span_label, span_start, width - 1, v)
-        above, here = here, above
+                if w < n_words:
+                    other = words[v, w] ^ same
+            u = width if other == 0 else (w << 3) + (trailing_zeros(other) >> 3)
+            if wanted[colour] == 0:
+                continue
+            end = u - 1
+            while first < n_above and runs[above, first, RUN_U1] < start:
+                first += 1
+            # The bottom rule: the runs above of this colour sharing a column with this one give it their
+            # label; where two labels meet, the merge note (the root of both is the smaller one).
+            label = -1
+            k = first
+            while k < n_above and runs[above, k, RUN_U0] <= end:
+                if runs[above, k, RUN_COLOUR] == colour:
+                    up = _find(parent, runs[above, k, RUN_LABEL])
+                    if label < 0:
+                        label = up
+                    elif up < label:
+                        parent[label] = up
+                        label = up
+                    elif label < up:
+                        parent[up] = label
+                k += 1
+            if k > first:
+                first = k - 1  # the last run above touching this one may touch the next one too
+            if label < 0:
+                label = count
+                parent[count] = count
+                init_stats(stats, count, colour)
+                count += 1
+            add_span(stats, label, start, end, v)
+            runs[here, n_here, RUN_U0] = start
+            runs[here, n_here, RUN_U1] = end
+            runs[here, n_here, RUN_COLOUR] = colour
+            runs[here, n_here, RUN_LABEL] = label
+            n_here += 1
+        above, here, n_above = here, above, n_here
     # Combine the sub-regions according to the notes.
-    for k in range(1, count):
+    for k in range(count):
         r = _find(parent, k)
         parent[k] = r
         if r != k:
             merge_stats(stats, r, k)  # r < k: k is folded once, into its final root
-    parent[0] = -1
     return collect(stats, parent, count, min_area)
 
 
@@ -334,25 +301,16 @@ class RegionFinder(Finder):
     """Finds the regions of classified images of one size by one-pass region growing, reusing its work arrays."""
 
     def _allocate(self, width: int, height: int) -> None:
-        labels = width * height + 1
         self._padded = word_buffer(width, height)  # the pass reads rows as 64-bit words
         padded = self._padded.shape[1] if self._padded is not None else width
-        self._rows = np.zeros((2, padded), np.int32)
-        self._word_labels = np.zeros((2, padded // 8), np.int32)
+        self._runs = np.zeros((2, padded, 4), np.int32)  # at most one run per pixel of a row
+        labels = width * height  # at most one per pixel
         self._parent = np.zeros(labels, np.int32)
         self._stats = np.zeros((labels, STATS), np.int64)
 
     def _raw(self, image: np.ndarray) -> np.ndarray:
         image = in_words(image, self._padded)
-        return _grow(
-            image,
-            self._wanted,
-            self._min_area,
-            self._rows,
-            self._word_labels,
-            self._parent,
-            self._stats,
-        )
+        return _grow(image, self._wanted, self._min_area, self._runs, self._parent, self._stats)
 
 
 def word_buffer(width: int, height: int) -> np.ndarray | None:

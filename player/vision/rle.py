@@ -10,8 +10,7 @@ Two finders: RleRegionFinder, the report's baseline, compares pixel by pixel whi
 Rle8RegionFinder encodes with the shortcut of our region growing (regions.py): where a run reaches
 a whole 64-bit word of 8 pixels all of its colour, it takes the 8 at once. Steps 2 and 3 are the same.
 Both give the same regions, in the same order, as the one-pass region growing of regions.py, which
-the report found about two times faster than RLE; with the shortcut, RLE-8 has measured faster than
-the one pass on camera frames (tests/bench/vision.py measures all three).
+the report found about two times faster than RLE (tests/bench/vision.py measures all three).
 """
 
 from __future__ import annotations

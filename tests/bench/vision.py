@@ -15,19 +15,17 @@ Regions: the one-pass region growing (Sec. 3.2, regions.py) against three baseli
 on the same classified frames, timed back to back on each frame:
 - RLE, the report's baseline (rle.RleRegionFinder): run-length encode pixel by pixel, connect the
   runs of consecutive rows (union-find), add up each region's runs. Against it the grower gains two
-  things: it takes 8 pixels (one 64-bit word) at a time where a row goes on in one colour, and it
-  labels the pixels in the one pass, with no runs written and read back.
-- RLE-8 (rle.Rle8RegionFinder): the same RLE, encoding with the grower's shortcut (a whole word of
-  the run's colour at once). What the grower has over it is only the second of the two: no run
-  array, no second pass over the runs to connect them. On our frames that has been worth less than
-  nothing: RLE-8 measured 0.8-0.85 of the grower's time in our runs (December 2026; likely because
-  connecting a few hundred runs costs less than the grower's per-pixel label work in the words that
-  mix colours, not profiled), so the grower's ~2x over the report's RLE is the 8-pixel shortcut's,
-  which the report's RLE lacks, not the one pass's.
+  things: it finds where a run ends 8 pixels (one 64-bit word) at a time, and it connects each run
+  with the row above and adds it to its region in the one pass, with no run array written and read back.
+- RLE-8, the word-at-a-time RLE (rle.Rle8RegionFinder): the same RLE, encoding a whole word of the run's
+  colour at once, pixel by pixel elsewhere. What the grower has over it: the one pass, and the end of
+  a run inside a word found at once (the word's first byte of another colour) rather than pixel by pixel.
+  (Before December 2026's run-at-a-time grower, which labelled pixels, RLE-8 measured 0.8-0.85 of the
+  grower's time.)
 - OpenCV's connectedComponentsWithStats run once per colour (one OpenCV thread; it gives no octagons).
 All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.0 ms median
 per frame on one core (issue 13); region growing >= 2x faster than the report's RLE, and faster than the OpenCV
-loop. The ratio to RLE-8 is printed beside them (what the one pass alone is worth); no goal.
+loop. The ratio to RLE-8, the word-at-a-time RLE, is reported beside them (ratio_rle8_over_grow); no goal.
 
 Accuracy: ball distance error |d - d_true| / d_true (median, 90th percentile) and detection rate by
 distance band, for balls with at least 20 pixels showing; goal: median <= 10% within 2 m.
@@ -88,7 +86,7 @@ GOALS = (
 REGION_FINDERS = {
     "grow": ("one-pass region growing (regions.py)", ""),
     "rle": ("RLE, the report's (pixel by pixel)", "8 pixels at a time, and one pass (no runs to connect)"),
-    "rle8": ("RLE-8 (encodes 8 pixels at a time)", "only the one pass (no runs written and connected)"),
+    "rle8": ("RLE-8 (encodes 8 pixels at a time)", "one pass, and a run's end in a word at once"),
     "opencv_loop": ("OpenCV, once per colour", "one pass for all colours, octagons, no OpenCV call per colour"),
 }
 BANDS = ((0.0, 0.5), (0.5, 1.0), (1.0, 1.5), (1.5, 2.0), (2.0, 3.0), (3.0, 6.0))  # m
