@@ -185,5 +185,13 @@ class Rle8RegionFinder(RleRegionFinder):
 
     def _raw(self, image: np.ndarray) -> np.ndarray:
         image = in_words(image, self._padded)
-        return _rle8_regions(image, image.view(np.uint64), self._wanted, self._min_area, self._runs,
-                             self._row_start, self._parent, self._stats)
+        return _rle8_regions(
+            image,
+            image.view(np.uint64),
+            self._wanted,
+            self._min_area,
+            self._runs,
+            self._row_start,
+            self._parent,
+            self._stats,
+        )

@@ -74,13 +74,29 @@ GOALS = (
     Goal("time_total_cpu", "<=", GOAL_TOTAL_MS, "whole pipeline, median CPU ms per frame on one core"),
     Goal("ratio_rle_over_grow", ">=", GOAL_RLE_RATIO, "region growing >= 2x faster than the report's RLE"),
     Goal("ratio_opencv_loop_over_grow", ">=", 1.0, "region growing at least as fast as the OpenCV loop"),
-    Goal("ball_error_median_within_2m", "<=", GOAL_BALL_ERROR, "ball distance error, median within 2 m",
-         quick=False, why_not_quick=FEW),
-    *(goal for kind in ("beacon", "goal") for goal in (
-        Goal(f"{kind}_precision", ">=", GOAL_PRECISION, f"{kind} precision", quick=False, why_not_quick=FEW),
-        Goal(f"{kind}_recall_full_view", ">=", GOAL_RECALL, f"{kind} recall in full view", quick=False,
-             why_not_quick=FEW),
-    )),
+    Goal(
+        "ball_error_median_within_2m",
+        "<=",
+        GOAL_BALL_ERROR,
+        "ball distance error, median within 2 m",
+        quick=False,
+        why_not_quick=FEW,
+    ),
+    *(
+        goal
+        for kind in ("beacon", "goal")
+        for goal in (
+            Goal(f"{kind}_precision", ">=", GOAL_PRECISION, f"{kind} precision", quick=False, why_not_quick=FEW),
+            Goal(
+                f"{kind}_recall_full_view",
+                ">=",
+                GOAL_RECALL,
+                f"{kind} recall in full view",
+                quick=False,
+                why_not_quick=FEW,
+            ),
+        )
+    ),
 )
 #: The region finders timed: figure name -> (what it is, what the one-pass grower has over it).
 REGION_FINDERS = {
@@ -186,8 +202,9 @@ def landmark_accuracy(frames: list[Rendered], results: list) -> dict[str, dict[s
             if p.kind == "beacon":
                 beacon = BEACONS[p.name]
                 shows = any(rendered.in_image(rendered.pixel(beacon.x, beacon.y, z), -3.0) for z in (0.15, 0.25, 0.35))
-                right = shows and abs(math.remainder(p.bearing - rendered.egocentric(beacon.x, beacon.y)[1],
-                                                     2 * math.pi)) < math.radians(10)
+                right = shows and abs(
+                    math.remainder(p.bearing - rendered.egocentric(beacon.x, beacon.y)[1], 2 * math.pi)
+                ) < math.radians(10)
                 counts["beacon"]["tp" if right else "fp"] += 1
             elif p.kind == "goal":
                 shows = bool((rendered.labels == GOAL_LABELS[p.name]).any())
@@ -227,8 +244,14 @@ def line_accuracy(frames: list[Rendered], results: list) -> dict[str, int]:
                 matched.add(best)
                 continue
             cx, cy = rendered.to_robot(0.0, 0.0)
-            if all(abs(math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
-                       - field.CENTRE_CIRCLE_RADIUS) < 0.1 for t in np.linspace(0, 1, 5)):
+            if all(
+                abs(
+                    math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
+                    - field.CENTRE_CIRCLE_RADIUS
+                )
+                < 0.1
+                for t in np.linspace(0, 1, 5)
+            ):
                 counts["circle"] += 1
         visible = rendered.visible_lines(min_length=0.4, max_distance=2.0)
         counts["visible"] += len(visible)
@@ -310,8 +333,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # --- report -----------------------------------------------------------------------------
     label = max(map(len, out))
-    print(f"vision ({'quick, ' if args.quick else ''}{scenes} scenes rendered in {render_s:.0f} s, "
-          f"{timed_frames} timed x {REPEATS}; {where}; {out['classification']['value']})")
+    print(
+        f"vision ({'quick, ' if args.quick else ''}{scenes} scenes rendered in {render_s:.0f} s, "
+        f"{timed_frames} timed x {REPEATS}; {where}; {out['classification']['value']})"
+    )
     for name, entry in out.items():
         value = entry["value"]
         shown = f"{value:10.3f}" if isinstance(value, float) else f"{value:>10}"
