@@ -94,6 +94,32 @@ def test_the_nearest_reachable_point_is_no_farther_than_the_old_search_finds(leg
     assert solution.error <= old + 1e-5
 
 
+@settings(max_examples=200, deadline=None)
+@given(
+    leg=LEGS,
+    target=st.tuples(*(st.floats(-0.22, 0.22) for _ in range(3))),
+    hint=st.tuples(*(st.floats(-3.5, 3.5) for _ in range(3))),
+)
+@example(leg="lh", target=(0.0018, 0.0029, 0.1737), hint=(1.271, 1.147, 1.264))  # was 0.118 m farther
+@example(leg="lf", target=(-0.006, -0.0114, 0.1487), hint=(0.188, 1.085, 0.456))  # straight knee, 0.111 m
+def test_with_any_hint_the_point_is_reachable_and_no_farther_than_without(leg, target, hint):
+    """A hint (here any angles, in range or not) adds a start to the search: the point found is reachable, the
+    angles within their ranges, and the target no farther than without a hint; in reach, the hint changes nothing."""
+    g = leg_geometry(leg)
+    free, hinted = inverse(g, target), inverse(g, target, hint)
+    assert all(lo - 1e-9 <= a <= hi + 1e-9 for a, lo, hi in zip(hinted.angles, g.lower_limits, g.upper_limits))
+    assert math.dist(forward(g, hinted.angles), hinted.reached) < 1e-9
+    assert not inverse(g, hinted.reached).clamped, "the point given as reached is reachable"
+    assert hinted.error <= free.error + 1e-9
+    if not free.clamped:
+        assert hinted.angles == free.angles
+
+
+def test_a_hint_that_is_not_a_number_is_refused():
+    with pytest.raises(ValueError, match="hint"):
+        inverse(leg_geometry("lf"), (0.0, 0.0, 0.2), (0.0, math.inf, 0.0))
+
+
 @settings(max_examples=100, deadline=None)
 @given(data=st.data(), leg=LEGS, scale=st.floats(0.3, 2.0))
 def test_a_target_beyond_the_shell_goes_to_its_radial_projection_when_that_is_reachable(data, leg, scale):

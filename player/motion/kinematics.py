@@ -133,17 +133,21 @@ def inverse(
     """Joint angles putting the paw centre at `target` (m, from the rotator axis, body frame).
 
     Out of reach (too near, too far, or beyond a joint's range): the nearest reachable point (`_inverse`: the
-    shell clamp, else a search from a grid over the joint ranges, or only from `hint`, e.g. the last frame's
-    angles: continuous from frame to frame). One compiled call: the Python around it is most of its time.
+    shell clamp, else a search from the analytic clamp and the grid points over the joint ranges nearest the
+    target, and from `hint` too when given, e.g. the last frame's angles: continuous from frame to frame where
+    that is the nearest). A hint adds a start and takes none away, so the point found with one is never farther
+    than without. One compiled call: the Python around it is most of its time.
     """
     g = geometry
     tx, ty, tz = float(target[0]), float(target[1]), float(target[2])
     if not (math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
         raise ValueError(f"leg {g.leg}: paw target {target!r} is not finite")
     shape, lo, hi, grid_angles, grid_points = _search_inputs(g)
-    hr, hb, hk = hint if hint is not None else (0.0, 0.0, 0.0)
+    hr, hb, hk = (float(a) for a in hint) if hint is not None else (0.0, 0.0, 0.0)
+    if not (math.isfinite(hr) and math.isfinite(hb) and math.isfinite(hk)):
+        raise ValueError(f"leg {g.leg}: hint {hint!r} (joint angles) is not finite")
     r, b, k, x, y, z, clamped, error = _inverse(
-        shape, lo, hi, tx, ty, tz, hint is not None, float(hr), float(hb), float(hk), grid_angles, grid_points
+        shape, lo, hi, tx, ty, tz, hint is not None, hr, hb, hk, grid_angles, grid_points
     )
     return LegSolution((r, b, k), (x, y, z), clamped, error)
 
@@ -174,8 +178,10 @@ def _inverse(
     Out of reach, the shell clamp first: the workspace lies within the shell between the bent and the straight
     leg's reach (|p| depends on the knee only), so if the target's radial projection onto the shell is
     reachable, it is the nearest point, found exactly by the analytic inverse. Otherwise a joint other than the
-    knee is at its limit, and the projected Gauss-Newton search (`_search`) starts from the analytic clamp and
-    the hint (fast, continuous from frame to frame), or without a hint from the nearest points of a grid.
+    knee is at its limit, and the projected Gauss-Newton search (`_search`) starts from the analytic clamp, the
+    hint if any, and the nearest points of a grid. The grid starts stay with a hint: the nearest point may lie
+    in another basin than the hint's (e.g. a hint that descends to the leg straight, the knee and the rotator at
+    their limits: a local nearest point, where the Jacobian is singular), and only a start there finds it.
     """
     l1, l2, o, bend, side = shape[0], shape[1], shape[2], shape[3], shape[4]
     r, b, k = _analytic_angles(shape, lo, hi, tx, ty, tz)
@@ -200,7 +206,7 @@ def _inverse(
             starts[1, 0], starts[1, 1], starts[1, 2] = hr, hb, hk
         goal = np.empty(3)
         goal[0], goal[1], goal[2] = tx, ty, tz
-        q = _search(shape, lo, hi, goal, starts, grid_angles, grid_points, 0 if has_hint else NEAREST_STARTS)
+        q = _search(shape, lo, hi, goal, starts, grid_angles, grid_points, NEAREST_STARTS)
         r, b, k = q[0], q[1], q[2]
     x, y, z = _paw(l1, l2, o, bend, side, r, b, k)
     return r, b, k, x, y, z, True, _distance(x, y, z, tx, ty, tz)
