@@ -59,10 +59,22 @@ KEEPERS = {  # who faces the shots: name -> what it is
 }
 FEW = f"{QUICK_RUNS} runs give rates in steps of {100 // QUICK_RUNS} points"
 GOALS = (
-    Goal("attacker_success_rate", ">=", GOAL_RATE, f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
-         quick=False, why_not_quick=FEW),
-    Goal("goalie_save_points_over_simple", ">=", 0.0, "our goalie saves at least as many shots as the simple goalie",
-         quick=False, why_not_quick=FEW),
+    Goal(
+        "attacker_success_rate",
+        ">=",
+        GOAL_RATE,
+        f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
+        quick=False,
+        why_not_quick=FEW,
+    ),
+    Goal(
+        "goalie_save_points_over_simple",
+        ">=",
+        0.0,
+        "our goalie saves at least as many shots as the simple goalie",
+        quick=False,
+        why_not_quick=FEW,
+    ),
 )
 
 
@@ -95,8 +107,11 @@ def attacker_starts(count: int, seed: int) -> list[Start]:
     rng = np.random.default_rng(seed)
     starts = []
     while len(starts) < count:
-        robot = (rng.uniform(-HALF_X + 0.3, HALF_X - 0.3), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3),
-                 rng.uniform(-math.pi, math.pi))
+        robot = (
+            rng.uniform(-HALF_X + 0.3, HALF_X - 0.3),
+            rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3),
+            rng.uniform(-math.pi, math.pi),
+        )
         ball = (rng.uniform(-HALF_X + 0.5, HALF_X - 0.5), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3))
         if math.hypot(ball[0] - robot[0], ball[1] - robot[1]) < 0.5:
             continue
@@ -129,9 +144,13 @@ def run_start(start: Start) -> dict[str, object]:
         outcome = "scored" if in_goal(truth) else "own goal" if in_goal(truth, -1.0) else "out" if ended else "time"
         state = trial.state
         return {
-            "index": start.index, "tracker": start.tracker, "outcome": outcome,
+            "index": start.index,
+            "tracker": start.tracker,
+            "outcome": outcome,
             "time": ended if outcome == "scored" else None,
-            "action": state.action if state else "", "ball": truth.ball[:2], "wall": time.perf_counter() - wall,
+            "action": state.action if state else "",
+            "ball": truth.ball[:2],
+            "wall": time.perf_counter() - wall,
         }
 
 
@@ -167,13 +186,17 @@ def main(argv: list[str] | None = None) -> int:
         goalie = pool.map(run_shot, jobs_g, chunksize=1)
     wall = time.perf_counter() - wall
 
-    print(f"{'start':>5} {'robot (x, y, theta)':>22} {'ball':>14} {'tracker':>7} {'outcome':>8} {'time s':>7} "
-          f"{'last action':>14} {'wall s':>7}")
+    print(
+        f"{'start':>5} {'robot (x, y, theta)':>22} {'ball':>14} {'tracker':>7} {'outcome':>8} {'time s':>7} "
+        f"{'last action':>14} {'wall s':>7}"
+    )
     for s, r in zip(jobs_a, attack):
         t = f"{r['time']:.1f}" if r["time"] is not None else "-"
         robot = f"({s.robot[0]:5.2f}, {s.robot[1]:5.2f}, {s.robot[2]:5.2f})"
-        print(f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
-              f"{t:>7} {r['action']:>14} {r['wall']:7.0f}")
+        print(
+            f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
+            f"{t:>7} {r['action']:>14} {r['wall']:7.0f}"
+        )
 
     def attacker_figures(tracker: str) -> tuple[float | None, float | None, int]:
         rows = [r for r in attack if r["tracker"] == tracker]
@@ -202,10 +225,14 @@ def main(argv: list[str] | None = None) -> int:
         "goalie_save_rate": {"value": saves["goalie"], "unit": "%"},
         "goalie_baseline_simple_save_rate": {"value": saves["simple"], "unit": "%"},
         "goalie_baseline_statue_save_rate": {"value": saves["statue"], "unit": "%"},
-        "goalie_save_points_over_simple": {"value": ahead(saves["goalie"], saves["simple"]),
-                                           "unit": "percentage points"},
-        "goalie_save_points_over_statue": {"value": ahead(saves["goalie"], saves["statue"]),
-                                           "unit": "percentage points"},
+        "goalie_save_points_over_simple": {
+            "value": ahead(saves["goalie"], saves["simple"]),
+            "unit": "percentage points",
+        },
+        "goalie_save_points_over_statue": {
+            "value": ahead(saves["goalie"], saves["statue"]),
+            "unit": "percentage points",
+        },
         "wall_time": {"value": wall, "unit": f"s (one run, {args.workers} workers)"},
     }
 
