@@ -162,8 +162,32 @@ def run_shot(shot: Shot) -> dict[str, object]:
     with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state, planner=planner) as trial:
         trial.run(SETTLE)  # the ball lies at the shooter's feet: the keeper sees it and takes its place
         trial.body.place_ball(*shot.ball, *shot.velocity)
+        shot_at = trial.truth().time
         conceded = trial.run(SHOT_TIME, lambda t: in_goal(t, -1.0))
-        return {"index": shot.index, "keeper": shot.keeper, "saved": conceded is None}
+        truth = trial.truth()
+        return {
+            "index": shot.index,
+            "keeper": shot.keeper,
+            "saved": conceded is None,
+            "conceded_after": None if conceded is None else conceded - shot_at,  # s after the shot
+            "keeper_at": (truth.robot.x, truth.robot.y),  # where the keeper stood at the end (the truth: judging)
+            "action": trial.state.action if trial.state else "",
+        }
+
+
+def paired(results: list[dict[str, object]], ours: str, theirs: str) -> tuple[int, int, float | None]:
+    """On the shots both keepers faced: those `ours` saved and `theirs` conceded, the reverse, and the two-sided
+    sign test's p-value on those discordant shots (None without any): how likely a split at least this uneven
+    is if neither keeper is better."""
+    saved = {(r["keeper"], r["index"]): bool(r["saved"]) for r in results}
+    shared = sorted(i for k, i in saved if k == ours and (theirs, i) in saved)
+    only_ours = sum(saved[(ours, i)] and not saved[(theirs, i)] for i in shared)
+    only_theirs = sum(saved[(theirs, i)] and not saved[(ours, i)] for i in shared)
+    n = only_ours + only_theirs
+    if n == 0:
+        return only_ours, only_theirs, None
+    tail = sum(math.comb(n, k) for k in range(min(only_ours, only_theirs) + 1)) / 2**n
+    return only_ours, only_theirs, min(1.0, 2 * tail)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -174,11 +198,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--only", choices=("attacker", "goalie"), help="run one part (the results file is not written)")
+    p.add_argument(
+        "--keepers", nargs="+", choices=tuple(KEEPERS), default=tuple(KEEPERS), help="the keepers facing the shots"
+    )
     args = p.parse_args(argv)
     n_starts, n_shots = (QUICK_RUNS, QUICK_RUNS) if args.quick else (args.starts, args.shots)
     starts = attacker_starts(n_starts, args.seed)
     jobs_a = starts + [dataclasses.replace(s, tracker="crisp") for s in starts]
-    jobs_g = [dataclasses.replace(s, keeper=k) for k in KEEPERS for s in shots(n_shots, args.seed)]
+    jobs_g = [dataclasses.replace(s, keeper=k) for k in args.keepers for s in shots(n_shots, args.seed)]
     jobs_a, jobs_g = ([] if args.only == "goalie" else jobs_a), ([] if args.only == "attacker" else jobs_g)
     wall = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
@@ -235,6 +262,14 @@ def main(argv: list[str] | None = None) -> int:
         },
         "wall_time": {"value": wall, "unit": f"s (one run, {args.workers} workers)"},
     }
+    for theirs in ("simple", "statue"):
+        only_ours, only_theirs, p_value = paired(goalie, "goalie", theirs)
+        results[f"goalie_saved_conceded_by_{theirs}"] = {"value": only_ours, "unit": f"shots ours saved, {theirs} not"}
+        results[f"goalie_conceded_saved_by_{theirs}"] = {
+            "value": only_theirs,
+            "unit": f"shots {theirs} saved, ours not",
+        }
+        results[f"goalie_sign_test_p_vs_{theirs}"] = {"value": p_value, "unit": "two-sided, on those shots"}
 
     def pct(value: float | None) -> str:
         return "-" if value is None else f"{value:.0f}%"
@@ -247,12 +282,34 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  crisp head tracker (baseline)    {pct(base):>5} ({sec(base_med)})")
     outcomes = {o: sum(r["outcome"] == o for r in attack if r["tracker"] == "fis") for o in ("time", "out", "own goal")}
     print(f"  failures (fuzzy): {outcomes}")
+    if goalie:
+        print(f"\n{'shot':>4} {'ball':>14} {'speed':>5} {'aim y':>6}  " + "  ".join(f"{k:>22}" for k in args.keepers))
+        outcome = {(r["keeper"], r["index"]): r for r in goalie}
+        for shot in shots(n_shots, args.seed):
+            cells = []
+            for keeper in args.keepers:
+                r = outcome[(keeper, shot.index)]
+                kx, ky = r["keeper_at"]  # type: ignore[misc]
+                verdict = "saved" if r["saved"] else f"in {r['conceded_after']:.1f}s"
+                cells.append(f"{verdict:>8} ({kx:5.2f},{ky:5.2f})")
+            bx, by = shot.ball
+            vx, vy = shot.velocity
+            aim = by + vy * (-HALF_X - bx) / vx
+            print(f"{shot.index:>4} ({bx:5.2f}, {by:5.2f}) {math.hypot(vx, vy):5.2f} {aim:6.2f}  " + "  ".join(cells))
     print(f"goalie, {n_shots} shots each, saved:")
     for keeper, what in KEEPERS.items():
         print(f"  {what:<75} {pct(saves[keeper]):>5}")
+    for theirs in ("simple", "statue"):
+        a, b = (
+            results[f"goalie_saved_conceded_by_{theirs}"]["value"],
+            results[f"goalie_conceded_saved_by_{theirs}"]["value"],
+        )
+        p_value = results[f"goalie_sign_test_p_vs_{theirs}"]["value"]
+        shown = "-" if p_value is None else f"{p_value:.2f}"
+        print(f"  paired with {theirs}: ours saved {a} it conceded, it saved {b} ours conceded (sign test p {shown})")
     print(f"wall time {wall:.0f} s with {args.workers} workers\n")
-    if args.only is not None:
-        print(f"--only {args.only}: {results_path('planner')} not written")
+    if args.only is not None or len(args.keepers) < len(KEEPERS):
+        print(f"--only or --keepers: {results_path('planner')} not written")
         return 0
     return finish("planner", results, GOALS, quick=args.quick)
 

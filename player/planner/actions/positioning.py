@@ -19,7 +19,10 @@ from protocol.messages import HeadRequest
 #: Field pose: x, y (m), theta (rad), our field frame.
 FieldPose = tuple[float, float, float]
 HALF_LENGTH, HALF_WIDTH = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2  # m
-SHOT_SPEED = 0.2  # m/s: a ball rolling towards our goal faster than this is a shot to stand in the way of
+# m/s: a ball rolling towards the goalie faster than this is a shot to block (My Environment's velocity of a ball
+# lying still reads up to about 0.5 m/s while the robot turns; a shot at 1.2 m/s still comes in at about 1 m/s)
+SHOT_SPEED = 0.4
+SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its side than this is not its to block
 WATCH_CLOSELY = 1.0  # m: the goalie never looks away from a ball this near
 
 
@@ -80,7 +83,9 @@ class GoToKickoff(KeepPosition):
 class GuardGoal(KeepPosition):
     """Goalie: on a line goalie_depth in front of our goal, between the ball and the goal centre, facing the ball.
 
-    A ball rolling towards our goal is met where it will cross that line (from ME's velocity estimate).
+    A shot on its way (`shot_crossing`) is blocked: the goalie sidesteps to where the ball will pass it, from
+    the ball's place and velocity relative to itself (My Environment's, robot frame), so that an error of its
+    pose estimate does not move the block; and it does so at once, without the hold's slack about its place.
     """
 
     name = "guard_goal"
@@ -92,24 +97,42 @@ class GuardGoal(KeepPosition):
             return x, 0.0, 0.0
         bx, by = ball
         y = by * (x - OWN_GOAL[0]) / max(bx - OWN_GOAL[0], 0.05)  # on the line from the goal centre to the ball
-        vx, vy = field_velocity(world)
-        if vx < -SHOT_SPEED and bx > x:
-            y = by + vy * (x - bx) / vx  # where the shot crosses the line
         y = max(-field.GOAL_WIDTH / 2, min(field.GOAL_WIDTH / 2, y))
         return x, y, math.atan2(by - y, bx - x)
 
+    def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
+        crossing = shot_crossing(world)
+        if crossing is None:
+            return super().operate(world, skills)
+        self.arrived = False  # after the block, walk back to the place before holding it again
+        return skills.walk(0.0, self.params.position_gain * crossing, 0.0, skills.track_ball(world.ball))
+
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         ball = world.ball
-        if ball is not None and (ball.distance < WATCH_CLOSELY or field_velocity(world)[0] < -SHOT_SPEED):
-            return skills.track_ball(ball)  # a shot on its way, or a ball at our feet: no glances away
+        if ball is not None and ball.distance < WATCH_CLOSELY:
+            return skills.track_ball(ball)  # a ball at our feet: no glances away
         return skills.watch(ball)
 
     def ball_near(self, world: WorldModel) -> bool:
         ball = world.ball
-        if ball is None or ball.field_position is None or field_velocity(world)[0] < -SHOT_SPEED:
+        if ball is None or ball.field_position is None or shot_crossing(world) is not None:
             return False  # a shot on its way is blocked, not run at
         bx, by = ball.field_position
         return math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) <= self.params.goalie_clear_distance
+
+
+def shot_crossing(world: WorldModel) -> float | None:
+    """Where a shot at the robot will pass it: the ball's sideways offset (m, robot frame, + left) when it comes
+    level with the robot, for a fresh ball in front rolling towards it faster than SHOT_SPEED and passing within
+    SHOT_REACH; None if there is no such shot. Robot-frame only: it needs no pose estimate."""
+    ball = world.ball
+    if ball is None or not ball.fresh or ball.x <= 0.0:
+        return None
+    vx, vy = ball.velocity
+    if vx > -SHOT_SPEED:
+        return None
+    crossing = ball.y + vy * ball.x / -vx  # straight on at this velocity for the time it takes to come level
+    return crossing if abs(crossing) <= SHOT_REACH else None
 
 
 class DefendPosition(KeepPosition):
@@ -150,12 +173,3 @@ class SupportPosition(KeepPosition):
         y = by - math.copysign(p.supporter_side, by) if abs(by) > p.supporter_side else by + p.supporter_side
         y = max(-HALF_WIDTH, min(HALF_WIDTH, y))
         return x, y, math.atan2(by - y, bx - x)
-
-
-def field_velocity(world: WorldModel) -> tuple[float, float]:
-    """The ball's velocity (m/s) in the field frame (0, 0 without a ball or a pose)."""
-    if world.ball is None or world.pose is None:
-        return 0.0, 0.0
-    vx, vy = world.ball.velocity
-    c, s = math.cos(world.pose.theta), math.sin(world.pose.theta)
-    return c * vx - s * vy, s * vx + c * vy
