@@ -8,6 +8,8 @@ finish on their own, except when the ball comes into the zone where the role pla
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Sequence
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
@@ -23,6 +25,8 @@ HALF_LENGTH, HALF_WIDTH = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2  # m
 # lying still reads up to about 0.5 m/s while the robot turns; a shot at 1.2 m/s still comes in at about 1 m/s)
 SHOT_SPEED = 0.4
 SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its side than this is not its to block
+SHOT_TRACK = 8  # frames (about 0.27 s at 30 Hz): the ball's latest places a shot's line is fitted to
+SHOT_SPAN = 0.1  # m: the places must span this much towards the goalie to fit a line
 WATCH_CLOSELY = 1.0  # m: the goalie never looks away from a ball this near
 
 
@@ -83,12 +87,17 @@ class GoToKickoff(KeepPosition):
 class GuardGoal(KeepPosition):
     """Goalie: on a line goalie_depth in front of our goal, between the ball and the goal centre, facing the ball.
 
-    A shot on its way (`shot_crossing`) is blocked: the goalie sidesteps to where the ball will pass it, from
-    the ball's place and velocity relative to itself (My Environment's, robot frame), so that an error of its
-    pose estimate does not move the block; and it does so at once, without the hold's slack about its place.
+    A shot on its way is blocked: the goalie sidesteps to where the ball will pass it (`crossing`), from the
+    ball's places relative to itself (My Environment's, robot frame), so that an error of its pose estimate
+    does not move the block; and it does so at once, without the hold's slack about its place.
     """
 
     name = "guard_goal"
+
+    def reset(self) -> None:
+        super().reset()
+        self.track: deque[tuple[float, float]] = deque(maxlen=SHOT_TRACK)  # a shot's latest places, robot frame
+        self.passes: float | None = None  # this frame's `crossing`
 
     def target(self, world: WorldModel) -> FieldPose | None:
         x = OWN_GOAL[0] + self.params.goalie_depth
@@ -101,11 +110,29 @@ class GuardGoal(KeepPosition):
         return x, y, math.atan2(by - y, bx - x)
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
-        crossing = shot_crossing(world)
-        if crossing is None:
+        self.passes = self.crossing(world)
+        if self.passes is None:
             return super().operate(world, skills)
         self.arrived = False  # after the block, walk back to the place before holding it again
-        return skills.walk(0.0, self.params.position_gain * crossing, 0.0, skills.track_ball(world.ball))
+        return skills.walk(0.0, self.params.position_gain * self.passes, 0.0, skills.track_ball(world.ball))
+
+    def crossing(self, world: WorldModel) -> float | None:
+        """Where a shot at the goalie will pass it: the ball's sideways offset (m, robot frame, + left) when it
+        comes level, or None if no shot is on its way (a fresh ball in front, rolling towards the goalie faster
+        than SHOT_SPEED, passing within SHOT_REACH). The offset is that of the straight line through the ball's
+        latest places (SHOT_TRACK frames): My Environment's velocity, from two frames only, swings too much
+        sideways; it serves until the places span SHOT_SPAN."""
+        ball = world.ball
+        vx, vy = ball.velocity if ball is not None else (0.0, 0.0)
+        if ball is None or not ball.fresh or ball.x <= 0.0 or vx > -SHOT_SPEED:
+            self.track.clear()  # the track holds the places of one shot only
+            return None
+        if ball.seen_now:
+            self.track.append((ball.x, ball.y))
+        passes = line_at_zero(self.track)
+        if passes is None:
+            passes = ball.y + vy * ball.x / -vx  # straight on at this velocity until it comes level
+        return passes if abs(passes) <= SHOT_REACH else None
 
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         ball = world.ball
@@ -115,24 +142,23 @@ class GuardGoal(KeepPosition):
 
     def ball_near(self, world: WorldModel) -> bool:
         ball = world.ball
-        if ball is None or ball.field_position is None or shot_crossing(world) is not None:
+        if ball is None or ball.field_position is None or self.passes is not None:
             return False  # a shot on its way is blocked, not run at
         bx, by = ball.field_position
         return math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) <= self.params.goalie_clear_distance
 
 
-def shot_crossing(world: WorldModel) -> float | None:
-    """Where a shot at the robot will pass it: the ball's sideways offset (m, robot frame, + left) when it comes
-    level with the robot, for a fresh ball in front rolling towards it faster than SHOT_SPEED and passing within
-    SHOT_REACH; None if there is no such shot. Robot-frame only: it needs no pose estimate."""
-    ball = world.ball
-    if ball is None or not ball.fresh or ball.x <= 0.0:
+def line_at_zero(points: Sequence[tuple[float, float]]) -> float | None:
+    """y at x = 0 of the least-squares line y = a + b x through the (x, y) points (m), or None if their x values
+    span less than SHOT_SPAN (too short a track to fit a direction to)."""
+    xs = [x for x, _ in points]
+    if len(xs) < 2 or max(xs) - min(xs) < SHOT_SPAN:
         return None
-    vx, vy = ball.velocity
-    if vx > -SHOT_SPEED:
-        return None
-    crossing = ball.y + vy * ball.x / -vx  # straight on at this velocity for the time it takes to come level
-    return crossing if abs(crossing) <= SHOT_REACH else None
+    n = len(points)
+    mx, my = sum(xs) / n, sum(y for _, y in points) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    sxy = sum((x - mx) * (y - my) for x, y in points)
+    return my - sxy / sxx * mx
 
 
 class DefendPosition(KeepPosition):
