@@ -15,11 +15,13 @@ import pytest
 from player.config_file import ConfigError
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import SETTLE
+from player.planner.actions.positioning import GuardGoal, line_at_zero
 from player.planner.basic_skills import FEET_TILT, kick_spots
 from player.planner.factory import ACTIONS, ROLES, PlanFactory
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
+from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
 from protocol.codec import decode, encode
 from protocol.messages import (
@@ -296,13 +298,77 @@ def test_goalie_stands_between_ball_and_goal_and_meets_a_shot():
     t, request = run(p, 0.2, 0.0, robot=robot, ball=(0.0, 1.5), number=1)
     assert p.state.role == "goalie" and p.state.action == "guard_goal"
     assert request.left > 0, "steps left, towards the line from the goal to the ball"
-    # A shot from the left wing towards the right post: meet it where it crosses the goalie's line.
-    t, request = run(p, 0.2, t, robot=robot, ball=(-1.0, 1.0), ball_velocity=(-1.0, -0.9), number=1)
+    # A shot from the left wing towards the right post: met where it will pass the goalie.
+    t, request = roll(p, 0.3, t, robot, (-1.0, 1.0), (-1.0, -0.9))
     assert request.left < 0, "steps right, where the shot will cross"
     assert p.state.action == "guard_goal"
-    # Still rolling in, near the goal: blocked where it will cross (y = 0.15), not run at.
-    t, request = run(p, 0.2, t, robot=robot, ball=(-2.2, 0.3), ball_velocity=(-1.0, -0.5), number=1)
+    # Still rolling in, near the goal: blocked where it will pass (y = 0.15), not run at.
+    t, request = roll(p, 0.2, t, robot, (-2.0, 0.4), (-1.0, -0.5))
     assert p.state.action == "guard_goal" and request.left > 0
+    # A ball lying still (its velocity estimate a shot's, but its places not moving) is no shot: the goalie
+    # holds its place between the ball and the goal (to the left), not where that velocity would take it.
+    t, request = run(p, 0.3, t, robot=robot, ball=(-1.0, 1.0), ball_velocity=(-1.0, -0.9), number=1)
+    assert request.left > 0
+
+
+def roll(
+    p: MultiLayerPlanner,
+    seconds: float,
+    start: float,
+    robot: tuple[float, float, float],
+    ball: tuple[float, float],
+    velocity: tuple[float, float],
+) -> tuple[float, MotionRequest]:
+    """As `run`, for goalie `p` at `robot`, the ball rolling from field point `ball` at `velocity` (m/s)."""
+    t, request = start, MotionRequest()
+    while t < start + seconds - 1e-9:
+        dt = t - start
+        place = (ball[0] + velocity[0] * dt, ball[1] + velocity[1] * dt)
+        request = p.step(scene(t, robot, place, ball_velocity=velocity, number=1))
+        t += FRAME
+    return t, request
+
+
+def shot_requests(believed: tuple[float, float, float], truth: tuple[float, float, float]) -> list[MotionRequest]:
+    """The goalie's requests, frame by frame, while a ball rolls at it from (-1.0, -0.2) at 1 m/s to pass the
+    goal line at y = -0.15 (field frame), the goalie at `truth` believing itself at `believed`."""
+    p, out = planner(), []
+    start, velocity = (-1.0, -0.2), (-1.0, 0.05 / 1.5)
+    for i in range(20):  # 0.67 s: the ball comes within 0.5 m of the goalie
+        t = i * FRAME
+        ball = (start[0] + velocity[0] * t, start[1] + velocity[1] * t)
+        out.append(p.step(scene(t, believed, ball, ball_velocity=velocity, truth=truth, number=1)))
+        assert p.state.action == "guard_goal"
+    return out
+
+
+def test_goalie_blocks_a_shot_where_it_passes_it_whatever_its_pose_estimate():
+    """The block is worked out in the robot frame: 0.35 m of error in the pose estimate (as S-Loc has had in the
+    bench's shots) changes none of its steps; the goalie 0.3 m right of the goal centre steps left."""
+    goal_x = -field.FIELD_LENGTH / 2 + PARAMS.goalie_depth
+    truth = (goal_x, -0.3, 0.0)
+    right = shot_requests(truth, truth)
+    off = shot_requests((goal_x, 0.05, 0.2), truth)
+    block = slice(4, None)  # from the 5th frame: the ball's places span SHOT_SPAN (10 cm at 1 m/s)
+    assert all(r.left > 0.1 and r.forward == 0.0 and r.turn == 0.0 for r in right[block])
+    assert [(r.forward, r.left, r.turn) for r in right[block]] == [(r.forward, r.left, r.turn) for r in off[block]]
+
+
+def test_a_still_ball_whose_velocity_swings_and_a_shot_going_wide_are_not_blocked():
+    goal_x = -field.FIELD_LENGTH / 2 + PARAMS.goalie_depth
+    guard = GuardGoal(PARAMS)
+    for i in range(10):  # a ball lying 1 m out, its velocity estimate swinging as My Environment's does
+        swing = (-0.35, 0.5) if i % 2 else (0.3, -0.5)
+        inputs = scene(i * FRAME, (goal_x, 0.0, 0.0), (goal_x + 1.0, 0.1), ball_velocity=swing, number=1)
+        assert guard.crossing(WorldModel.build(inputs, BallMemory(), PARAMS.ball_lost_time)) is None
+    wide = scene(1.0, (goal_x, 0.0, 0.0), (goal_x + 1.0, 1.0), ball_velocity=(-1.0, 0.0), number=1)
+    assert guard.crossing(WorldModel.build(wide, BallMemory(), PARAMS.ball_lost_time)) is None  # 1 m to the side
+
+
+def test_a_shot_line_is_fitted_to_places_spanning_enough_of_its_way():
+    assert line_at_zero([(1.0, 0.3), (0.8, 0.26), (0.6, 0.22)]) == pytest.approx(0.1)
+    assert line_at_zero([(1.0, 0.3), (0.95, 0.0)]) is None  # 5 cm: too short to fit a direction to
+    assert line_at_zero([(1.0, 0.3)]) is None
 
 
 def test_goalie_clears_a_ball_near_the_goal_then_guards_again():

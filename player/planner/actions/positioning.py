@@ -118,21 +118,19 @@ class GuardGoal(KeepPosition):
 
     def crossing(self, world: WorldModel) -> float | None:
         """Where a shot at the goalie will pass it: the ball's sideways offset (m, robot frame, + left) when it
-        comes level, or None if no shot is on its way (a fresh ball in front, rolling towards the goalie faster
-        than SHOT_SPEED, passing within SHOT_REACH). The offset is that of the straight line through the ball's
-        latest places (SHOT_TRACK frames): My Environment's velocity, from two frames only, swings too much
-        sideways; it serves until the places span SHOT_SPAN."""
+        comes level, or None if no shot is on its way: a fresh ball in front, rolling towards the goalie faster
+        than SHOT_SPEED (My Environment's velocity) for as long as its places span SHOT_SPAN, and passing within
+        SHOT_REACH. The offset is that of the straight line through those places (the latest SHOT_TRACK frames):
+        My Environment's velocity, from two frames only, swings too much sideways, and reads a still ball as
+        rolling now and then; the places of one do not span SHOT_SPAN."""
         ball = world.ball
-        vx, vy = ball.velocity if ball is not None else (0.0, 0.0)
-        if ball is None or not ball.fresh or ball.x <= 0.0 or vx > -SHOT_SPEED:
+        if ball is None or not ball.fresh or ball.x <= 0.0 or ball.velocity[0] > -SHOT_SPEED:
             self.track.clear()  # the track holds the places of one shot only
             return None
         if ball.seen_now:
             self.track.append((ball.x, ball.y))
         passes = line_at_zero(self.track)
-        if passes is None:
-            passes = ball.y + vy * ball.x / -vx  # straight on at this velocity until it comes level
-        return passes if abs(passes) <= SHOT_REACH else None
+        return passes if passes is not None and abs(passes) <= SHOT_REACH else None
 
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         ball = world.ball
