@@ -1,6 +1,7 @@
 """The planner on the field: an attacker alone scoring, and a goalie against shots (report Chapter 5).
 
-    python tests/bench/planner.py [--quick] [--starts 20] [--shots 20] [--workers 2] [--seed 0]
+    python tests/bench/planner.py [--quick] [--starts 20] [--shots 30] [--workers 2] [--seed 0]
+                                  [--only attacker|goalie] [--keepers goalie simple statue]
 
 Full perception and localization: the camera, vision, My Environment and S-Loc run as in a game;
 the simulator's truth only judges. Each start is its own process (a pool of `--workers`).
@@ -21,12 +22,18 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
   engine; no shot prediction, no clearing), and a statue (game state SET: it stands in the middle of
   the goal watching the ball, never moves). Goal: our goalie saves at least as many shots as the
   simple goalie (percentage points ahead >= 0); the statue is printed beside them.
+  Paired: every keeper faces the same shots (ball, velocity and the world's seed), so the shots one
+  saved and the other conceded are counted both ways beside the rates, with the two-sided sign test's
+  p-value on them (how likely so uneven a split is if neither keeper is better: one shot is 1/30 of a
+  rate, and 30 shots tell only large differences apart). A table gives each shot's outcome per keeper
+  and where the keeper stood at the end (the truth, for judging).
 
 Goals need many runs: a quick run cannot judge them (2 starts give 0, 50 or 100%) and skips them.
 --quick: 2 starts for each head tracker and 2 shots for each keeper (about a minute on two idle
-cores; the full run, 20 of each, about 9 minutes; both several times longer on a loaded machine, as
-every start renders the camera). Results: tests/bench/results/planner.json (name -> {value, unit});
-exit 1 if a judged goal is NOT met.
+cores; the full run, 20 starts and 30 shots, about 10 minutes; both several times longer on a loaded
+machine, as every start renders the camera). --only and --keepers (e.g. only ours, to look at a change;
+the others' outcomes do not change with our goalie) run a part and write no results file.
+Results: tests/bench/results/planner.json (name -> {value, unit}); exit 1 if a judged goal is NOT met.
 """
 
 from __future__ import annotations
@@ -194,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help=f"{QUICK_RUNS} starts per tracker and shots per keeper")
     p.add_argument("--starts", type=int, default=20)
-    p.add_argument("--shots", type=int, default=20)
+    p.add_argument("--shots", type=int, default=30)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--only", choices=("attacker", "goalie"), help="run one part (the results file is not written)")

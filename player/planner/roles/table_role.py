@@ -4,8 +4,8 @@ They are one state machine (TableRole): hold the home action (a positioning acti
 until it halts, then follow the role's table (RoleTable) from what halted and why; an action the table does
 not list leads home. Where they differ is data:
 
-- the goalie: stay between the ball and our goal; clear a ball that comes near (go to it, grab, kick), and
-  leave one that is far from our goal to the others;
+- the goalie: stay between the ball and our goal, and step into a shot's way (GuardGoal); clear a ball that
+  comes near (go to it, grab, kick), and leave one that is far from our goal to the others;
 - the defender: hold a place between the ball and our goal; clear a ball that comes near in our half, and
   leave one that has gone up the field or away to the others;
 - the supporter: follow the play behind the ball and to its side, ready to take over; search a lost ball.
