@@ -1,6 +1,7 @@
 """The planner on the field: an attacker alone scoring, and a goalie against shots (report Chapter 5).
 
-    python tests/bench/planner.py [--quick] [--starts 20] [--shots 20] [--workers 2] [--seed 0]
+    python tests/bench/planner.py [--quick] [--starts 20] [--shots 30] [--workers 2] [--seed 0]
+                                  [--only attacker|goalie] [--keepers goalie simple statue]
 
 Full perception and localization: the camera, vision, My Environment and S-Loc run as in a game;
 the simulator's truth only judges. Each start is its own process (a pool of `--workers`).
@@ -21,12 +22,18 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
   engine; no shot prediction, no clearing), and a statue (game state SET: it stands in the middle of
   the goal watching the ball, never moves). Goal: our goalie saves at least as many shots as the
   simple goalie (percentage points ahead >= 0); the statue is printed beside them.
+  Paired: every keeper faces the same shots (ball, velocity and the world's seed), so the shots one
+  saved and the other conceded are counted both ways beside the rates, with the two-sided sign test's
+  p-value on them (how likely so uneven a split is if neither keeper is better: one shot is 1/30 of a
+  rate, and 30 shots tell only large differences apart). A table gives each shot's outcome per keeper
+  and where the keeper stood at the end (the truth, for judging).
 
 Goals need many runs: a quick run cannot judge them (2 starts give 0, 50 or 100%) and skips them.
 --quick: 2 starts for each head tracker and 2 shots for each keeper (about a minute on two idle
-cores; the full run, 20 of each, about 9 minutes; both several times longer on a loaded machine, as
-every start renders the camera). Results: tests/bench/results/planner.json (name -> {value, unit});
-exit 1 if a judged goal is NOT met.
+cores; the full run, 20 starts and 30 shots, about 10 minutes; both several times longer on a loaded
+machine, as every start renders the camera). --only and --keepers (e.g. only ours, to look at a change;
+the others' outcomes do not change with our goalie) run a part and write no results file.
+Results: tests/bench/results/planner.json (name -> {value, unit}); exit 1 if a judged goal is NOT met.
 """
 
 from __future__ import annotations
@@ -59,10 +66,22 @@ KEEPERS = {  # who faces the shots: name -> what it is
 }
 FEW = f"{QUICK_RUNS} runs give rates in steps of {100 // QUICK_RUNS} points"
 GOALS = (
-    Goal("attacker_success_rate", ">=", GOAL_RATE, f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
-         quick=False, why_not_quick=FEW),
-    Goal("goalie_save_points_over_simple", ">=", 0.0, "our goalie saves at least as many shots as the simple goalie",
-         quick=False, why_not_quick=FEW),
+    Goal(
+        "attacker_success_rate",
+        ">=",
+        GOAL_RATE,
+        f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
+        quick=False,
+        why_not_quick=FEW,
+    ),
+    Goal(
+        "goalie_save_points_over_simple",
+        ">=",
+        0.0,
+        "our goalie saves at least as many shots as the simple goalie",
+        quick=False,
+        why_not_quick=FEW,
+    ),
 )
 
 
@@ -95,8 +114,11 @@ def attacker_starts(count: int, seed: int) -> list[Start]:
     rng = np.random.default_rng(seed)
     starts = []
     while len(starts) < count:
-        robot = (rng.uniform(-HALF_X + 0.3, HALF_X - 0.3), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3),
-                 rng.uniform(-math.pi, math.pi))
+        robot = (
+            rng.uniform(-HALF_X + 0.3, HALF_X - 0.3),
+            rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3),
+            rng.uniform(-math.pi, math.pi),
+        )
         ball = (rng.uniform(-HALF_X + 0.5, HALF_X - 0.5), rng.uniform(-HALF_Y + 0.3, HALF_Y - 0.3))
         if math.hypot(ball[0] - robot[0], ball[1] - robot[1]) < 0.5:
             continue
@@ -129,9 +151,13 @@ def run_start(start: Start) -> dict[str, object]:
         outcome = "scored" if in_goal(truth) else "own goal" if in_goal(truth, -1.0) else "out" if ended else "time"
         state = trial.state
         return {
-            "index": start.index, "tracker": start.tracker, "outcome": outcome,
+            "index": start.index,
+            "tracker": start.tracker,
+            "outcome": outcome,
             "time": ended if outcome == "scored" else None,
-            "action": state.action if state else "", "ball": truth.ball[:2], "wall": time.perf_counter() - wall,
+            "action": state.action if state else "",
+            "ball": truth.ball[:2],
+            "wall": time.perf_counter() - wall,
         }
 
 
@@ -143,23 +169,50 @@ def run_shot(shot: Shot) -> dict[str, object]:
     with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state, planner=planner) as trial:
         trial.run(SETTLE)  # the ball lies at the shooter's feet: the keeper sees it and takes its place
         trial.body.place_ball(*shot.ball, *shot.velocity)
+        shot_at = trial.truth().time
         conceded = trial.run(SHOT_TIME, lambda t: in_goal(t, -1.0))
-        return {"index": shot.index, "keeper": shot.keeper, "saved": conceded is None}
+        truth = trial.truth()
+        return {
+            "index": shot.index,
+            "keeper": shot.keeper,
+            "saved": conceded is None,
+            "conceded_after": None if conceded is None else conceded - shot_at,  # s after the shot
+            "keeper_at": (truth.robot.x, truth.robot.y),  # where the keeper stood at the end (the truth: judging)
+            "action": trial.state.action if trial.state else "",
+        }
+
+
+def paired(results: list[dict[str, object]], ours: str, theirs: str) -> tuple[int, int, float | None]:
+    """On the shots both keepers faced: those `ours` saved and `theirs` conceded, the reverse, and the two-sided
+    sign test's p-value on those discordant shots (None without any): how likely a split at least this uneven
+    is if neither keeper is better."""
+    saved = {(r["keeper"], r["index"]): bool(r["saved"]) for r in results}
+    shared = sorted(i for k, i in saved if k == ours and (theirs, i) in saved)
+    only_ours = sum(saved[(ours, i)] and not saved[(theirs, i)] for i in shared)
+    only_theirs = sum(saved[(theirs, i)] and not saved[(ours, i)] for i in shared)
+    n = only_ours + only_theirs
+    if n == 0:
+        return only_ours, only_theirs, None
+    tail = sum(math.comb(n, k) for k in range(min(only_ours, only_theirs) + 1)) / 2**n
+    return only_ours, only_theirs, min(1.0, 2 * tail)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help=f"{QUICK_RUNS} starts per tracker and shots per keeper")
     p.add_argument("--starts", type=int, default=20)
-    p.add_argument("--shots", type=int, default=20)
+    p.add_argument("--shots", type=int, default=30)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--only", choices=("attacker", "goalie"), help="run one part (the results file is not written)")
+    p.add_argument(
+        "--keepers", nargs="+", choices=tuple(KEEPERS), default=tuple(KEEPERS), help="the keepers facing the shots"
+    )
     args = p.parse_args(argv)
     n_starts, n_shots = (QUICK_RUNS, QUICK_RUNS) if args.quick else (args.starts, args.shots)
     starts = attacker_starts(n_starts, args.seed)
     jobs_a = starts + [dataclasses.replace(s, tracker="crisp") for s in starts]
-    jobs_g = [dataclasses.replace(s, keeper=k) for k in KEEPERS for s in shots(n_shots, args.seed)]
+    jobs_g = [dataclasses.replace(s, keeper=k) for k in args.keepers for s in shots(n_shots, args.seed)]
     jobs_a, jobs_g = ([] if args.only == "goalie" else jobs_a), ([] if args.only == "attacker" else jobs_g)
     wall = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
@@ -167,13 +220,17 @@ def main(argv: list[str] | None = None) -> int:
         goalie = pool.map(run_shot, jobs_g, chunksize=1)
     wall = time.perf_counter() - wall
 
-    print(f"{'start':>5} {'robot (x, y, theta)':>22} {'ball':>14} {'tracker':>7} {'outcome':>8} {'time s':>7} "
-          f"{'last action':>14} {'wall s':>7}")
+    print(
+        f"{'start':>5} {'robot (x, y, theta)':>22} {'ball':>14} {'tracker':>7} {'outcome':>8} {'time s':>7} "
+        f"{'last action':>14} {'wall s':>7}"
+    )
     for s, r in zip(jobs_a, attack):
         t = f"{r['time']:.1f}" if r["time"] is not None else "-"
         robot = f"({s.robot[0]:5.2f}, {s.robot[1]:5.2f}, {s.robot[2]:5.2f})"
-        print(f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
-              f"{t:>7} {r['action']:>14} {r['wall']:7.0f}")
+        print(
+            f"{s.index:>5} {robot:>22} ({s.ball[0]:5.2f}, {s.ball[1]:5.2f}) {s.tracker:>7} {r['outcome']:>8} "
+            f"{t:>7} {r['action']:>14} {r['wall']:7.0f}"
+        )
 
     def attacker_figures(tracker: str) -> tuple[float | None, float | None, int]:
         rows = [r for r in attack if r["tracker"] == tracker]
@@ -202,12 +259,24 @@ def main(argv: list[str] | None = None) -> int:
         "goalie_save_rate": {"value": saves["goalie"], "unit": "%"},
         "goalie_baseline_simple_save_rate": {"value": saves["simple"], "unit": "%"},
         "goalie_baseline_statue_save_rate": {"value": saves["statue"], "unit": "%"},
-        "goalie_save_points_over_simple": {"value": ahead(saves["goalie"], saves["simple"]),
-                                           "unit": "percentage points"},
-        "goalie_save_points_over_statue": {"value": ahead(saves["goalie"], saves["statue"]),
-                                           "unit": "percentage points"},
+        "goalie_save_points_over_simple": {
+            "value": ahead(saves["goalie"], saves["simple"]),
+            "unit": "percentage points",
+        },
+        "goalie_save_points_over_statue": {
+            "value": ahead(saves["goalie"], saves["statue"]),
+            "unit": "percentage points",
+        },
         "wall_time": {"value": wall, "unit": f"s (one run, {args.workers} workers)"},
     }
+    for theirs in ("simple", "statue"):
+        only_ours, only_theirs, p_value = paired(goalie, "goalie", theirs)
+        results[f"goalie_saved_conceded_by_{theirs}"] = {"value": only_ours, "unit": f"shots ours saved, {theirs} not"}
+        results[f"goalie_conceded_saved_by_{theirs}"] = {
+            "value": only_theirs,
+            "unit": f"shots {theirs} saved, ours not",
+        }
+        results[f"goalie_sign_test_p_vs_{theirs}"] = {"value": p_value, "unit": "two-sided, on those shots"}
 
     def pct(value: float | None) -> str:
         return "-" if value is None else f"{value:.0f}%"
@@ -220,12 +289,34 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  crisp head tracker (baseline)    {pct(base):>5} ({sec(base_med)})")
     outcomes = {o: sum(r["outcome"] == o for r in attack if r["tracker"] == "fis") for o in ("time", "out", "own goal")}
     print(f"  failures (fuzzy): {outcomes}")
+    if goalie:
+        print(f"\n{'shot':>4} {'ball':>14} {'speed':>5} {'aim y':>6}  " + "  ".join(f"{k:>22}" for k in args.keepers))
+        outcome = {(r["keeper"], r["index"]): r for r in goalie}
+        for shot in shots(n_shots, args.seed):
+            cells = []
+            for keeper in args.keepers:
+                r = outcome[(keeper, shot.index)]
+                kx, ky = r["keeper_at"]  # type: ignore[misc]
+                verdict = "saved" if r["saved"] else f"in {r['conceded_after']:.1f}s"
+                cells.append(f"{verdict:>8} ({kx:5.2f},{ky:5.2f})")
+            bx, by = shot.ball
+            vx, vy = shot.velocity
+            aim = by + vy * (-HALF_X - bx) / vx
+            print(f"{shot.index:>4} ({bx:5.2f}, {by:5.2f}) {math.hypot(vx, vy):5.2f} {aim:6.2f}  " + "  ".join(cells))
     print(f"goalie, {n_shots} shots each, saved:")
     for keeper, what in KEEPERS.items():
         print(f"  {what:<75} {pct(saves[keeper]):>5}")
+    for theirs in ("simple", "statue"):
+        a, b = (
+            results[f"goalie_saved_conceded_by_{theirs}"]["value"],
+            results[f"goalie_conceded_saved_by_{theirs}"]["value"],
+        )
+        p_value = results[f"goalie_sign_test_p_vs_{theirs}"]["value"]
+        shown = "-" if p_value is None else f"{p_value:.2f}"
+        print(f"  paired with {theirs}: ours saved {a} it conceded, it saved {b} ours conceded (sign test p {shown})")
     print(f"wall time {wall:.0f} s with {args.workers} workers\n")
-    if args.only is not None:
-        print(f"--only {args.only}: {results_path('planner')} not written")
+    if args.only is not None or len(args.keepers) < len(KEEPERS):
+        print(f"--only or --keepers: {results_path('planner')} not written")
         return 0
     return finish("planner", results, GOALS, quick=args.quick)
 

@@ -15,19 +15,17 @@ Regions: the one-pass region growing (Sec. 3.2, regions.py) against three baseli
 on the same classified frames, timed back to back on each frame:
 - RLE, the report's baseline (rle.RleRegionFinder): run-length encode pixel by pixel, connect the
   runs of consecutive rows (union-find), add up each region's runs. Against it the grower gains two
-  things: it takes 8 pixels (one 64-bit word) at a time where a row goes on in one colour, and it
-  labels the pixels in the one pass, with no runs written and read back.
-- RLE-8 (rle.Rle8RegionFinder): the same RLE, encoding with the grower's shortcut (a whole word of
-  the run's colour at once). What the grower has over it is only the second of the two: no run
-  array, no second pass over the runs to connect them. On our frames that has been worth less than
-  nothing: RLE-8 measured 0.8-0.85 of the grower's time in our runs (December 2026; likely because
-  connecting a few hundred runs costs less than the grower's per-pixel label work in the words that
-  mix colours, not profiled), so the grower's ~2x over the report's RLE is the 8-pixel shortcut's,
-  which the report's RLE lacks, not the one pass's.
+  things: it finds where a run ends 8 pixels (one 64-bit word) at a time, and it connects each run
+  with the row above and adds it to its region in the one pass, with no run array written and read back.
+- RLE-8, the word-at-a-time RLE (rle.Rle8RegionFinder): the same RLE, encoding a whole word of the run's
+  colour at once, pixel by pixel elsewhere. What the grower has over it: the one pass, and the end of
+  a run inside a word found at once (the word's first byte of another colour) rather than pixel by pixel.
+  (Before December 2026's run-at-a-time grower, which labelled pixels, RLE-8 measured 0.8-0.85 of the
+  grower's time.)
 - OpenCV's connectedComponentsWithStats run once per colour (one OpenCV thread; it gives no octagons).
 All give the same regions (tests/test_vision_regions.py). Goals: the whole pipeline <= 1.0 ms median
 per frame on one core (issue 13); region growing >= 2x faster than the report's RLE, and faster than the OpenCV
-loop. The ratio to RLE-8 is printed beside them (what the one pass alone is worth); no goal.
+loop. The ratio to RLE-8, the word-at-a-time RLE, is reported beside them (ratio_rle8_over_grow); no goal.
 
 Accuracy: ball distance error |d - d_true| / d_true (median, 90th percentile) and detection rate by
 distance band, for balls with at least 20 pixels showing; goal: median <= 10% within 2 m.
@@ -76,19 +74,35 @@ GOALS = (
     Goal("time_total_cpu", "<=", GOAL_TOTAL_MS, "whole pipeline, median CPU ms per frame on one core"),
     Goal("ratio_rle_over_grow", ">=", GOAL_RLE_RATIO, "region growing >= 2x faster than the report's RLE"),
     Goal("ratio_opencv_loop_over_grow", ">=", 1.0, "region growing at least as fast as the OpenCV loop"),
-    Goal("ball_error_median_within_2m", "<=", GOAL_BALL_ERROR, "ball distance error, median within 2 m",
-         quick=False, why_not_quick=FEW),
-    *(goal for kind in ("beacon", "goal") for goal in (
-        Goal(f"{kind}_precision", ">=", GOAL_PRECISION, f"{kind} precision", quick=False, why_not_quick=FEW),
-        Goal(f"{kind}_recall_full_view", ">=", GOAL_RECALL, f"{kind} recall in full view", quick=False,
-             why_not_quick=FEW),
-    )),
+    Goal(
+        "ball_error_median_within_2m",
+        "<=",
+        GOAL_BALL_ERROR,
+        "ball distance error, median within 2 m",
+        quick=False,
+        why_not_quick=FEW,
+    ),
+    *(
+        goal
+        for kind in ("beacon", "goal")
+        for goal in (
+            Goal(f"{kind}_precision", ">=", GOAL_PRECISION, f"{kind} precision", quick=False, why_not_quick=FEW),
+            Goal(
+                f"{kind}_recall_full_view",
+                ">=",
+                GOAL_RECALL,
+                f"{kind} recall in full view",
+                quick=False,
+                why_not_quick=FEW,
+            ),
+        )
+    ),
 )
 #: The region finders timed: figure name -> (what it is, what the one-pass grower has over it).
 REGION_FINDERS = {
     "grow": ("one-pass region growing (regions.py)", ""),
     "rle": ("RLE, the report's (pixel by pixel)", "8 pixels at a time, and one pass (no runs to connect)"),
-    "rle8": ("RLE-8 (encodes 8 pixels at a time)", "only the one pass (no runs written and connected)"),
+    "rle8": ("RLE-8 (encodes 8 pixels at a time)", "one pass, and a run's end in a word at once"),
     "opencv_loop": ("OpenCV, once per colour", "one pass for all colours, octagons, no OpenCV call per colour"),
 }
 BANDS = ((0.0, 0.5), (0.5, 1.0), (1.0, 1.5), (1.5, 2.0), (2.0, 3.0), (3.0, 6.0))  # m
@@ -188,8 +202,9 @@ def landmark_accuracy(frames: list[Rendered], results: list) -> dict[str, dict[s
             if p.kind == "beacon":
                 beacon = BEACONS[p.name]
                 shows = any(rendered.in_image(rendered.pixel(beacon.x, beacon.y, z), -3.0) for z in (0.15, 0.25, 0.35))
-                right = shows and abs(math.remainder(p.bearing - rendered.egocentric(beacon.x, beacon.y)[1],
-                                                     2 * math.pi)) < math.radians(10)
+                right = shows and abs(
+                    math.remainder(p.bearing - rendered.egocentric(beacon.x, beacon.y)[1], 2 * math.pi)
+                ) < math.radians(10)
                 counts["beacon"]["tp" if right else "fp"] += 1
             elif p.kind == "goal":
                 shows = bool((rendered.labels == GOAL_LABELS[p.name]).any())
@@ -229,8 +244,14 @@ def line_accuracy(frames: list[Rendered], results: list) -> dict[str, int]:
                 matched.add(best)
                 continue
             cx, cy = rendered.to_robot(0.0, 0.0)
-            if all(abs(math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
-                       - field.CENTRE_CIRCLE_RADIUS) < 0.1 for t in np.linspace(0, 1, 5)):
+            if all(
+                abs(
+                    math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
+                    - field.CENTRE_CIRCLE_RADIUS
+                )
+                < 0.1
+                for t in np.linspace(0, 1, 5)
+            ):
                 counts["circle"] += 1
         visible = rendered.visible_lines(min_length=0.4, max_distance=2.0)
         counts["visible"] += len(visible)
@@ -312,8 +333,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # --- report -----------------------------------------------------------------------------
     label = max(map(len, out))
-    print(f"vision ({'quick, ' if args.quick else ''}{scenes} scenes rendered in {render_s:.0f} s, "
-          f"{timed_frames} timed x {REPEATS}; {where}; {out['classification']['value']})")
+    print(
+        f"vision ({'quick, ' if args.quick else ''}{scenes} scenes rendered in {render_s:.0f} s, "
+        f"{timed_frames} timed x {REPEATS}; {where}; {out['classification']['value']})"
+    )
     for name, entry in out.items():
         value = entry["value"]
         shown = f"{value:10.3f}" if isinstance(value, float) else f"{value:>10}"
