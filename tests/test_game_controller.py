@@ -123,6 +123,10 @@ def test_over_the_message_budget_a_team_loses_its_goals() -> None:
         if not gc.first_half:
             break
     assert not gc.first_half and gc.messages_left("red") == budget and gc.score("red") == 0
+    gc.all_in_place(gc.events[-1].time)
+    gc.update(gc.events[-1].time + SHORT.set_time)
+    assert gc.state == "PLAYING" and gc.goal("red", gc.events[-1].time, "a new half, a new budget")
+    assert gc.score("red") == 1
 
 
 @pytest.mark.parametrize(

@@ -135,7 +135,8 @@ def test_a_whole_match_plays_both_halves_and_a_crashed_player_is_restarted(tmp_p
     states = [c["text"].split(":")[0] for c in summary["calls"] if c["kind"] == "state"]
     assert states[:4] == ["READY", "SET", "PLAYING", "READY"] and states[-1] == "FINISHED"
     assert result.team_messages["blue"] == 0, "the baseline team sends no team messages"
-    assert 0 < result.largest_message["red"] <= 128 or result.team_messages["red"] == 0
+    assert result.team_messages["red"] > 0 and 0 < result.largest_message["red"] <= 128, "cerberus talks"
+    assert result.dropped_frames >= 0 and not [c for c in summary["calls"] if c["kind"] == "command_failed"]
     assert result.line() == f"red {result.score['red']} : {result.score['blue']} blue"
     assert (tmp_path / "record" / "world.mcap").stat().st_size > 0
     assert any((tmp_path / "record" / "players" / "red-1").iterdir()), "each player records its own log"

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from station.match.rules import HALF
+from station.match.rules import HALF, READY_TIME
 from station.match.runner import TEAM_KINDS, Match, MatchConfig
 
 
@@ -35,7 +35,9 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--record", type=Path, metavar="DIR", help="record the world, the officials and every player")
     p.add_argument("--summary", type=Path, metavar="FILE.json", help="write the match summary here")
     p.add_argument("--station-port", type=int, metavar="N", help="a station on this web port")
-    p.add_argument("--ready-time", type=float, default=45.0, help="s of READY at the longest (default 45)")
+    p.add_argument(
+        "--ready-time", type=float, default=READY_TIME, help=f"s of READY at the longest (default {READY_TIME:g})"
+    )
     p.add_argument("--verbose", action="store_true", help="pass on every child process's output")
     p.set_defaults(run=run)
 

@@ -275,8 +275,8 @@ class GameController:
             return
         self.first_half = False
         self.remaining = self.settings.half
-        for team in self._teams.values():  # a budget for each half (rules.message_budget)
-            team.messages = 0
+        for team in self._teams.values():  # a budget for each half (rules.message_budget); goals lost stay lost
+            team.messages, team.over_budget = 0, False
         self.kicking = other(self.settings.first_kick_off)
         self._event(now, "half", f"half time, {self.score_text()}; the teams change ends")
         self._enter("READY", now, f"second half, {self.kicking} kicks off")

@@ -21,7 +21,6 @@ import dataclasses
 import json
 import logging
 import math
-import queue
 import select
 import socket
 import subprocess
@@ -34,7 +33,7 @@ from pathlib import Path
 
 from protocol import field as pitch
 from protocol.errors import ProtocolError
-from protocol.gamecontroller import TEAM_PORT_BASE
+from protocol.gamecontroller import NO_TEAM, TEAM_PORT_BASE
 from protocol.log_writer import LogWriter
 from protocol.messages import TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
@@ -42,7 +41,7 @@ from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
-from station.match.rules import HALF
+from station.match.rules import HALF, READY_TIME
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
 log = logging.getLogger("station.match")
@@ -61,6 +60,9 @@ SETTLE_TIME = 1.5  # s
 READY_MIN = 5.0  # s of READY before the referee may call everyone in place
 PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
 TRUTH_RATE = 1000.0  # Hz asked of the world's truth stream: every frame
+TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped and counted
+WORLD_SILENCE = 60.0  # s of wall time without a world frame: the world is stuck, the match ends with an error
+MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
 
 
 @dataclass(frozen=True)
@@ -77,9 +79,9 @@ class MatchConfig:
     record: Path | None = None  # a directory for the world's, the officials' and every player's logs
     summary: Path | None = None
     station_port: int | None = None  # a station on this web port, linked to red's player 2
-    red_team: int = 1
-    blue_team: int = 2
-    ready_time: float = 45.0  # s, READY at the longest
+    red_team: int | None = None  # GameController team numbers; None: a free pair (team ports no other match uses)
+    blue_team: int | None = None
+    ready_time: float = READY_TIME  # s, READY at the longest
     quiet: bool = True  # the children's output not passed on
 
     def __post_init__(self) -> None:
@@ -91,8 +93,21 @@ class MatchConfig:
         if self.percepts not in ("camera", "model"):
             raise ValueError(f"--percepts {self.percepts!r}: camera or model")
 
-    def team_number(self, colour: str) -> int:
-        return self.red_team if colour == "red" else self.blue_team
+
+def free_team_numbers(first: int = 1) -> tuple[int, int]:
+    """Two team numbers whose team-message ports (10000 + team) no other process on this machine has bound: a
+    concurrent match must not hear our teams (a bind without SO_REUSEADDR fails where another socket is)."""
+    free: list[int] = []
+    for team in range(first, NO_TEAM):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind((LOOPBACK_BROADCAST, TEAM_PORT_BASE + team))
+            except OSError:
+                continue
+        free.append(team)
+        if len(free) == 2:
+            return free[0], free[1]
+    raise RuntimeError("match: no two free team-message ports (10000 + team) on this machine")
 
 
 @dataclass
@@ -109,6 +124,7 @@ class MatchResult:
     crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
     role_changes: dict[str, int] = field(default_factory=dict)  # by team: roles claimed in team messages changed
     undecoded_messages: dict[str, int] = field(default_factory=dict)  # by team: team messages not ours
+    dropped_frames: int = 0  # world frames the officials did not judge (they fell behind)
     seed: int = 0
     settings: dict[str, object] = field(default_factory=dict)
     game_time: float = 0.0  # s
@@ -155,7 +171,10 @@ class TeamEar:
                     message: TeamMessage | None = unpack_team_message(data)
                 except ProtocolError:
                     message = None
-                self._on_message(self._sockets[sock], len(data), message)
+                try:
+                    self._on_message(self._sockets[sock], len(data), message)
+                except Exception:  # noqa: BLE001  (the ear must live: one bad message is logged, not fatal)
+                    log.exception("match: a team message could not be counted")
 
 
 class Match:
@@ -163,23 +182,28 @@ class Match:
 
     def __init__(self, config: MatchConfig) -> None:
         self.config = config
-        self.gc = GameController(
-            GameSettings(
-                red_team=config.red_team,
-                blue_team=config.blue_team,
-                players=config.players,
-                half=config.half,
-                ready_time=config.ready_time,
-            )
+        red_team, blue_team = config.red_team, config.blue_team
+        if red_team is None or blue_team is None:
+            red_team, blue_team = free_team_numbers()
+        self.settings = GameSettings(
+            red_team=red_team,
+            blue_team=blue_team,
+            players=config.players,
+            half=config.half,
+            ready_time=config.ready_time,
         )
+        self.gc = GameController(self.settings)
+        chosen = {"red_team": str(self.settings.red_team), "blue_team": str(self.settings.blue_team)}
         self.referee = MatchReferee()
         self.result = MatchResult(
             score={c: 0 for c in COLOURS},
             seed=config.seed,
-            settings={k: str(v) for k, v in dataclasses.asdict(config).items()},
+            settings={**{k: str(v) for k, v in dataclasses.asdict(config).items()}, **chosen},
         )
-        self._truths: queue.Queue[WorldTruth] = queue.Queue(maxsize=600)
-        self._dropped_truths = 0
+        # The newest world frames, the oldest dropped (counted): officials judge the present, not a backlog.
+        self._truths: collections.deque[WorldTruth] = collections.deque(maxlen=TRUTH_QUEUE)
+        self._truth_ready = threading.Condition()
+        self._heard: collections.deque[str] = collections.deque()  # teams of messages heard, for the budget
         self._players: dict[tuple[str, int], PlayerProcess] = {}
         self._messages: collections.Counter[str] = collections.Counter()
         self._largest: dict[str, int] = {c: 0 for c in COLOURS}
@@ -191,6 +215,7 @@ class Match:
         self._last_time: float | None = None
         self._events_handled = 0  # GameController events carried out
         self._moving_since = 0.0  # s, game time a robot last moved in READY
+        self._ready_since = 0.0  # s, game time READY began
         self._last_poses: dict[tuple[str, int], tuple[float, float]] = {}
         self._writer: LogWriter | None = None
         self.world: WorldProcess | None = None
@@ -233,9 +258,9 @@ class Match:
             "--blue",
             str(cfg.players),
             "--red-team",
-            str(cfg.red_team),
+            str(self.settings.red_team),
             "--blue-team",
-            str(cfg.blue_team),
+            str(self.settings.blue_team),
             "--percepts",
             cfg.percepts,
             "--wait-players",
@@ -248,17 +273,17 @@ class Match:
         stack.append(self.world.stop)
         self.world.wait_listening(60.0)
         progress(f"match: world on {LOOPBACK}:{self.world.port}; {2 * cfg.players} players starting")
-        ear = TeamEar({c: TEAM_PORT_BASE + cfg.team_number(c) for c in COLOURS}, self._heard_message)
+        ear = TeamEar({c: TEAM_PORT_BASE + self.settings.team_number(c) for c in COLOURS}, self._heard_message)
         ear.start()
         stack.append(ear.stop)
         self.gc_link = GameControllerLink(host=LOOPBACK_BROADCAST, port=gc_port, return_port=return_port)
         self.gc_link.start()
         stack.append(self.gc_link.stop)
         self.gc_link.set_packet(self.gc.packet())
+        stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
         for colour in COLOURS:
             for number in range(1, cfg.players + 1):
                 self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
-        stack.append(self._stop_players)
         for player in self._players.values():
             player.wait_listening(PLAYER_START_TIMEOUT)
         self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
@@ -276,7 +301,7 @@ class Match:
             "--body",
             f"tcp://{LOOPBACK}:{world_port}",
             "--team",
-            str(cfg.team_number(colour)),
+            str(self.settings.team_number(colour)),
             "--number",
             str(number),
         )
@@ -319,12 +344,15 @@ class Match:
 
     def _play(self, progress: Callable[[str], None]) -> None:
         last_progress = 0.0
+        heard_world = time.monotonic()
         while self.gc.state != "FINISHED":
-            try:
-                truth = self._truths.get(timeout=1.0)
-            except queue.Empty:
+            truth = self._next_truth(timeout=1.0)
+            if truth is None:
                 self._check_processes()
+                if time.monotonic() - heard_world > WORLD_SILENCE:
+                    raise RuntimeError(f"match: no world frame for {WORLD_SILENCE:g} s: the world is stuck")
                 continue
+            heard_world = time.monotonic()
             if self.gc.state == "INITIAL":
                 self.gc.start(truth.time)
             self._frame(truth)
@@ -337,6 +365,10 @@ class Match:
     def _frame(self, truth: WorldTruth) -> None:
         """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
         self.gc.update(truth.time)
+        with self._message_lock:
+            heard, self._heard = self._heard, collections.deque()
+        for colour in heard:  # the messages heard since the last frame, against the budget, at this frame's time
+            self.gc.count_message(colour, truth.time)
         for call in self.referee.judge(truth, self.gc):
             self._on_call(call, truth)
         if self.gc.state == "READY":
@@ -377,7 +409,7 @@ class Match:
             self._put_back(event.colour, event.number, truth)
         elif event.kind == "state" and event.text.startswith("READY"):  # a half begins, or after a goal
             self._command("place_ball", x=0.0, y=0.0)
-            self._moving_since = event.time
+            self._moving_since = self._ready_since = event.time
 
     def _take_off(self, colour: str, number: int) -> None:
         side = 1.0 if colour == "red" else -1.0  # each team waits on a side line of its own, between the beacons
@@ -407,28 +439,50 @@ class Match:
                 moving = True
         if moving:
             self._moving_since = truth.time
-        since_ready = truth.time - self.gc.events[-1].time if self.gc.events else 0.0
-        if truth.time - self._moving_since >= SETTLE_TIME and since_ready >= READY_MIN:
+        if truth.time - self._moving_since >= SETTLE_TIME and truth.time - self._ready_since >= READY_MIN:
             self.gc.all_in_place(truth.time)
 
-    def _command(self, name: str, **args: object) -> None:
+    def _command(self, name: str, **args: object) -> bool:
+        """Send a command to the world; tried twice, and a failure is a call in the summary (the match goes on)."""
         assert self.link is not None
-        try:
-            result = self.link.command(name, dict(args), timeout=5.0)
-        except Exception as exc:  # noqa: BLE001  (a failed command is logged; the match goes on)
-            log.warning("match: world command %s %s failed: %s", name, args, exc)
-            return
-        if not result.ok:
-            log.warning("match: world refused %s %s: %s", name, args, result.text)
+        why = ""
+        for _ in range(2):
+            try:
+                result = self.link.command(name, dict(args), timeout=5.0)
+            except Exception as exc:  # noqa: BLE001  (a link fault is reported like a refusal)
+                why = f"failed: {exc}"
+                continue
+            if result.ok:
+                return True
+            why = f"refused: {result.text}"
+            break  # a refusal is the world's answer: asking again gives the same
+        colour, number = args.get("colour"), args.get("number")
+        self._record(
+            "match",
+            "command_failed",
+            f"world command {name} {args} {why}",
+            self.result.game_time,
+            colour if isinstance(colour, str) else None,
+            number if isinstance(number, int) else None,
+            {},
+        )
+        return False
 
     # --- watching ------------------------------------------------------------------------------------------
 
     def _queue_truth(self, message: object) -> None:
         assert isinstance(message, WorldTruth)
-        try:
-            self._truths.put_nowait(message)
-        except queue.Full:
-            self._dropped_truths += 1  # the officials fell behind: counted, said at the end
+        with self._truth_ready:
+            if len(self._truths) == self._truths.maxlen:
+                self.result.dropped_frames += 1  # the officials fell behind: counted, in the summary
+            self._truths.append(message)
+            self._truth_ready.notify()
+
+    def _next_truth(self, timeout: float) -> WorldTruth | None:
+        with self._truth_ready:
+            if not self._truths:
+                self._truth_ready.wait(timeout)
+            return self._truths.popleft() if self._truths else None
 
     def _heard_message(self, colour: str, size: int, message: TeamMessage | None) -> None:
         with self._message_lock:
@@ -441,8 +495,7 @@ class Match:
                 if before is not None and before != message.role:
                     self._role_changes[colour] += 1
                 self._roles[(colour, message.number)] = message.role
-        if self._last_time is not None:
-            self.gc.count_message(colour, self._last_time)
+            self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)
 
     def _ball_holder(self, truth: WorldTruth) -> str | None:
         """The team of the robot touching the ball now, if one team's does."""
@@ -458,7 +511,14 @@ class Match:
             if player.returncode is None:
                 continue
             name = f"{key[0]} {key[1]}"
+            if self.result.crashes.get(name, 0) >= MAX_RESTARTS:
+                continue  # out for good (held limp when it last failed)
             self.result.crashes[name] = self.result.crashes.get(name, 0) + 1
+            if self.result.crashes[name] == MAX_RESTARTS:
+                text = f"player {name} exited {MAX_RESTARTS} times (code {player.returncode}); its robot stays out"
+                self._record("match", "crash", text, self.result.game_time, key[0], key[1], {})
+                self._command("hold", colour=key[0], number=key[1], mode="limp")
+                continue
             log.warning("match: player %s exited with code %s; restarting it", name, player.returncode)
             self._record(
                 "match",
@@ -493,7 +553,7 @@ class Match:
             self.result.undecoded_messages = {c: self._undecoded[c] for c in COLOURS}
         played = sum(self._possession.values())
         self.result.possession = {c: (self._possession[c] / played if played else 0.0) for c in COLOURS}
-        if self._dropped_truths:
-            log.warning("match: the officials missed %d world frames (they fell behind)", self._dropped_truths)
+        if self.result.dropped_frames:
+            log.warning("match: the officials missed %d world frames (they fell behind)", self.result.dropped_frames)
         if self.config.summary is not None:
             self.config.summary.write_text(json.dumps(dataclasses.asdict(self.result), indent=2, default=str))
