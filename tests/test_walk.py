@@ -18,8 +18,10 @@ from player.motion.loci import TRAPEZOID_TOP, cut_ellipse, ellipse_point, hermit
 from player.motion.manager import MotionManager
 from player.motion.special_actions import DEFAULT_DIR, ActionFileError, load_action, load_actions, parse_action
 from player.motion.walk import WalkEngine, WalkVelocity
+from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.walk_params import (
     DEFAULT_PATH,
+    NUMERIC,
     REPORT_PARAMETERS,
     WalkConfigError,
     load_walk_params,
@@ -174,9 +176,10 @@ def test_no_request_makes_a_joint_move_faster_than_its_speed_limit(requests):
 
 
 def test_odometry_integrates_the_executed_walk_on_an_arc():
-    manager = MotionManager(
-        params=load_walk_params().replace(odometry_forward=1.0, odometry_left=1.0, odometry_turn=1.0)
-    )
+    # The executed walk itself: every factor 1, every coupling (speed, creep, turn while walking) 0.
+    uncalibrated = {k: 1.0 for k in ("odometry_forward", "odometry_backward", "odometry_left", "odometry_turn")}
+    uncalibrated |= {k: 0.0 for k in NUMERIC if k.startswith("odometry_") and k not in uncalibrated}
+    manager = MotionManager(params=load_walk_params().replace(**uncalibrated))
     manager.sync(0.0, stand_pose())
     v, w = 0.1, 0.5
     t = 0.0
@@ -191,6 +194,44 @@ def test_odometry_integrates_the_executed_walk_on_an_arc():
     radius = v / w
     # With the ramp-up the arc starts slower, but every point of it stays on the circle of radius v / w.
     assert math.hypot(pose.x, pose.y - radius) == pytest.approx(radius, rel=0.05)
+
+
+def test_the_odometry_creeps_forward_while_stepping_on_the_spot():
+    """A trot drifts forward while it steps (odometry_creep), also when asked only to turn on the spot."""
+    params = load_walk_params().replace(odometry_creep=0.03, odometry_turn=0.2, odometry_turn_forward=0.0)
+    params = params.replace(odometry_turn_left=0.0, odometry_left_turn=0.0)
+    manager = MotionManager(params=params)
+    manager.sync(0.0, stand_pose())
+    t = 0.0
+    while t < 2.0:
+        manager.observe(frame(t))
+        t += 1 / 30
+        manager.step(MotionRequest(0.0, 0.0, 1.0, special_action=""), t)
+    manager.observe(frame(t + 1.0))  # every frame integrated so far
+    totals, pose = manager.totals, manager.odometry
+    assert totals.forward == totals.backward == totals.left == 0.0
+    assert 1.5 < totals.stepping <= 2.0  # s: stepping the whole time but the lift's fade-in
+    assert math.hypot(pose.x, pose.y) > 0.9 * 0.03 * totals.stepping  # along an arc: the chord is a little shorter
+    assert pose.theta == pytest.approx(0.2 * totals.turn, abs=1e-9)
+
+
+def test_the_odometry_model_is_linear_in_its_terms():
+    """What the calibration fits to summed terms is what the manager integrates frame by frame."""
+    params = load_walk_params().replace(odometry_creep=0.02, odometry_forward_speed=-0.4, odometry_turn_left=-1.0)
+    frames = [
+        frame_terms(f, lt, w, lift, robot.MOTION_FRAME)
+        for f, lt, w, lift in (
+            (0.3, 0.0, 0.5, 1.0),
+            (-0.2, 0.1, -1.0, 0.5),
+            (0.1, -0.1, 0.0, 0.0),
+            (0.0, 0.05, 0.8, 1.0),
+        )
+    ]
+    summed = sum(frames, OdometryTerms())
+    each = np.sum([calibrated(t, params) for t in frames], axis=0)
+    assert calibrated(summed, params) == pytest.approx(tuple(each), abs=1e-12)
+    assert summed.forward_speed == pytest.approx((0.3 * 0.3 + 0.1 * 0.1) * robot.MOTION_FRAME)
+    assert summed.stepping == pytest.approx(2.5 * robot.MOTION_FRAME)
 
 
 def test_a_fall_seen_by_the_accelerometer_starts_the_get_up_of_that_side():

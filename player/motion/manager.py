@@ -26,6 +26,7 @@ import numpy as np
 from player.motion.head import HeadScan
 from player.motion.head_kinematics import look_at
 from player.motion.kinematics import ReachCount, body_from_ground
+from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.robot_model import Robot
 from player.motion.special_actions import SpecialAction, load_actions
 from player.motion.walk import WalkEngine, WalkVelocity
@@ -90,9 +91,10 @@ class MotionManager:
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=64)
         self._observed_time = 0.0
         self.executed = WalkVelocity()  # the walk executed in the last frame
-        #: The executed walk summed since start, before calibration: forward (m, > 0), backward (m, < 0), left (m),
-        #: turn (rad). What tests/bench/calibrate_odometry.py fits the calibration to.
-        self.totals = (0.0, 0.0, 0.0, 0.0)
+        self.stepping = 0.0  # the walk's lift in the last frame (0..1; 0 while a special action plays)
+        #: The executed walk's odometry terms summed since start, before calibration: what
+        #: tests/bench/calibrate_odometry.py fits the calibration to.
+        self.totals = OdometryTerms()
         #: The walk's inverse-kinematics calls, and those out of the legs' reach (moved to the nearest reachable point).
         self.reach = ReachCount()
 
@@ -204,6 +206,7 @@ class MotionManager:
         if self.playing is not None:
             self._act()
             self.executed = WalkVelocity()
+            self.stepping = 0.0
         else:
             self._walk(WalkVelocity(wanted.forward, wanted.left, wanted.turn))
         self._point_head(request.head)
@@ -257,6 +260,7 @@ class MotionManager:
     def _walk(self, request: WalkVelocity) -> None:
         paws = self.walk.step(request)
         self.executed = self.walk.executed
+        self.stepping = self.walk.lift
         walk = self.walk
         for name, leg in self.robot.legs.items():
             sx, sy, sz = walk.shoulders[name]
@@ -265,8 +269,12 @@ class MotionManager:
             self.reach.add(solution)
             if solution.clamped:
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
-                    log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
-                                name, solution.error * 1000, self.unreachable)
+                    log.warning(
+                        "paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
+                        name,
+                        solution.error * 1000,
+                        self.unreachable,
+                    )
         for i in [*_TAIL, _MOUTH]:
             self.robot.joints[i].set(float(self._stand[i]))
 
@@ -282,16 +290,12 @@ class MotionManager:
             self.robot.head.point(*self.head.angles(head, self.time))
 
     def _integrate_odometry(self) -> None:
-        """Odometry from the executed walk through the calibration of walk.toml, then erratum 5's formula."""
-        p, v, dt = self.walk.params, self.executed, robot.MOTION_FRAME
-        forward = v.forward * dt
-        self.totals = (
-            self.totals[0] + max(forward, 0.0), self.totals[1] + min(forward, 0.0),
-            self.totals[2] + v.left * dt, self.totals[3] + v.turn * dt,
-        )
-        df = forward * (p.odometry_forward if forward >= 0 else p.odometry_backward)
-        ds = v.left * dt * p.odometry_left
-        dth = v.turn * dt * p.odometry_turn + v.left * dt * p.odometry_left_turn
+        """Odometry from the executed walk through the calibration of walk.toml (odometry.py), then erratum 5's
+        formula."""
+        v = self.executed
+        terms = frame_terms(v.forward, v.left, v.turn, self.stepping, robot.MOTION_FRAME)
+        self.totals = self.totals + terms
+        df, ds, dth = calibrated(terms, self.walk.params)
         x, y, th = self._pose
         mid = th + dth / 2  # the heading halfway through the frame
         x += df * math.cos(mid) - ds * math.sin(mid)

@@ -63,6 +63,21 @@ OTHER_PARAMETERS: dict[str, ParameterSpec] = {
     "odometry_left": ParameterSpec("1", 0.2, 2.0, "measured / executed sideways distance (calibration)"),
     "odometry_turn": ParameterSpec("1", 0.2, 2.0, "measured / executed turn angle (calibration)"),
     "odometry_left_turn": ParameterSpec("rad/m", -5.0, 5.0, "turn measured per metre of executed leftward walk"),
+    "odometry_forward_speed": ParameterSpec(
+        "s/m", -5.0, 5.0, "change of odometry_forward per m/s of executed forward speed (calibration)"
+    ),
+    "odometry_backward_speed": ParameterSpec(
+        "s/m", -5.0, 5.0, "change of odometry_backward per m/s of executed backward speed (calibration)"
+    ),
+    "odometry_creep": ParameterSpec(
+        "m/s", -0.1, 0.1, "forward drift while stepping, whatever the request (calibration)"
+    ),
+    "odometry_turn_forward": ParameterSpec(
+        "s/m", -5.0, 5.0, "change of odometry_turn per m/s of executed forward or backward speed (calibration)"
+    ),
+    "odometry_turn_left": ParameterSpec(
+        "s/m", -5.0, 5.0, "change of odometry_turn per m/s of executed sideways speed (calibration)"
+    ),
 }
 
 NUMERIC: dict[str, ParameterSpec] = {**REPORT_PARAMETERS, **OTHER_PARAMETERS}
@@ -106,6 +121,11 @@ class WalkParams:
     odometry_left: float
     odometry_turn: float
     odometry_left_turn: float
+    odometry_forward_speed: float
+    odometry_backward_speed: float
+    odometry_creep: float
+    odometry_turn_forward: float
+    odometry_turn_left: float
     source: str = dataclasses.field(default="walk parameters", compare=False)  # where they came from, for errors
 
     def __post_init__(self) -> None:

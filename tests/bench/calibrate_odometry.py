@@ -3,17 +3,21 @@
     python tests/bench/calibrate_odometry.py [--quick] [--seconds 120] [--write]
 
 Walks the default parameters (player/config/walk.toml) through random requests held 2 s each and fits,
-by least squares, the true motion to the executed walk (MotionManager.totals, before calibration),
-summed over 0.1 s steps in the robot frame: forward = k_f * executed forward + k_b * executed backward,
-left = k_l * executed left, turn = k_t * executed turn + k_lt * executed left. `--write` stores the
-factors in walk.toml.
+by least squares, the true motion to the executed walk's odometry terms (MotionManager.totals, before
+calibration; player/motion/odometry.py), summed over 0.1 s steps in the robot frame:
+forward = k_f * executed forward + k_fv * forward x speed + k_b * executed backward + k_bv * backward x |speed|
+  + creep * time stepping,
+left = k_l * executed left,
+turn = k_t * executed turn + k_tf * turn x |forward speed| + k_tl * turn x |left speed| + k_lt * executed left.
+`--write` stores the factors in walk.toml.
 
 Figures: the odometry error per metre walked (the summed |modelled - true| (forward, left) displacement
 over the 0.1 s steps, over the metres truly walked) with walk.toml's factors and with the fitted ones,
-and their ratio. Baseline, in the same run: the fit. Goal: walk.toml is calibrated, its factors no
-worse than a fresh fit by more than 10 % (error_ratio_walk_toml_vs_fitted <= 1.1); a regression
-(the walk changed, the factors not re-fitted) turns it red. --quick judges it too: 20 s is 200 steps
-for 5 factors, and a fit to fewer steps fits them more closely (the ratio errs high, not low).
+and their ratio; beside them (not judged) the turn error per radian truly turned, likewise. Baseline, in
+the same run: the fit. Goal: walk.toml is calibrated, its factors no worse than a fresh fit by more than
+10 % (error_ratio_walk_toml_vs_fitted <= 1.1); a regression (the walk changed, the factors not re-fitted)
+turns it red. --quick judges it too: 20 s is 200 steps for 10 factors, and a fit to fewer steps fits them
+more closely (the ratio errs high, not low).
 Results: tests/bench/results/calibrate_odometry.json (name -> {value, unit}).
 """
 
@@ -26,11 +30,23 @@ import sys
 import numpy as np
 from harness import Goal, finish, ratio, show  # first: puts the repository on sys.path
 
+from player.motion.odometry import OdometryTerms, calibrated
 from player.motion.walk_params import DEFAULT_PATH, NUMERIC, load_walk_params, save_walk_params
 from station.motion_run import MotionRun, displacement
 
 SEGMENT = 2.0  # s, one random request
 STEP = 0.1  # s, the truth is summed in the robot frame over steps this short
+#: What each true component is fitted to: the odometry terms (OdometryTerms fields) and the walk.toml factor
+#: each one's weight is stored in, in the same order (player/motion/odometry.py's calibrated() uses them so).
+FORWARD_TERMS, FORWARD_FACTORS = (
+    ("forward", "forward_speed", "backward", "backward_speed", "stepping"),
+    ("odometry_forward", "odometry_forward_speed", "odometry_backward", "odometry_backward_speed", "odometry_creep"),
+)
+LEFT_TERMS, LEFT_FACTORS = ("left",), ("odometry_left",)
+TURN_TERMS, TURN_FACTORS = (
+    ("turn", "turn_forward", "turn_left", "left"),
+    ("odometry_turn", "odometry_turn_forward", "odometry_turn_left", "odometry_left_turn"),
+)
 GOAL_RATIO = 1.1  # walk.toml's error over the fitted factors' error, at most
 GOALS = [
     Goal("error_ratio_walk_toml_vs_fitted", "<=", GOAL_RATIO, "walk.toml's odometry factors as good as a fresh fit"),
@@ -48,7 +64,8 @@ def main() -> int:
         args.seconds = min(args.seconds, 20.0)
     params = load_walk_params()
     rng = np.random.default_rng(args.seed)
-    rows, truths = [], []  # per step: executed (forward, backward, left, turn); true (forward, left, turn)
+    rows: list[OdometryTerms] = []  # per step: the executed walk's odometry terms
+    truths = []  # per step: true (forward, left, turn)
     with MotionRun(params, seed=args.seed) as trial:
         t = 0.0
         while t < args.seconds:
@@ -61,27 +78,31 @@ def main() -> int:
                     trial.place(0.0, 0.0, 0.0)
                     break
                 d = displacement(g.x, g.y, g.theta, g1.x, g1.y, g1.theta)
-                rows.append([a - b for a, b in zip(after, before)])
+                rows.append(after - before)
                 truths.append((d.forward, d.left, d.turn))
             g1 = trial.truth().robot
             if abs(g1.x) > 2.3 or abs(g1.y) > 1.6:
                 trial.place(0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
             t += SEGMENT
-    x, y = np.array(rows), np.array(truths)
-    kf, kb = np.linalg.lstsq(x[:, :2], y[:, 0], rcond=None)[0]
-    kl = float(x[:, 2] @ y[:, 1]) / max(float(x[:, 2] @ x[:, 2]), 1e-12)
-    kt, klt = np.linalg.lstsq(x[:, [3, 2]], y[:, 2], rcond=None)[0]
-    factors = {"odometry_forward": kf, "odometry_backward": kb, "odometry_left": kl, "odometry_turn": kt,
-               "odometry_left_turn": klt}
+    x = {name: np.array([getattr(r, name) for r in rows]) for name in OdometryTerms.__slots__}
+    y = np.array(truths)
+    factors = dict(zip(FORWARD_FACTORS, _fit([x[n] for n in FORWARD_TERMS], y[:, 0])))
+    factors |= dict(zip(LEFT_FACTORS, _fit([x[n] for n in LEFT_TERMS], y[:, 1])))
+    factors |= dict(zip(TURN_FACTORS, _fit([x[n] for n in TURN_TERMS], y[:, 2])))
     for key, spec in NUMERIC.items():
         if key in factors:
             factors[key] = round(float(np.clip(factors[key], spec.lower, spec.upper)), 3)
 
+    def modelled(f: dict[str, float]) -> np.ndarray:
+        with_factors = params.replace(**f)
+        return np.array([calibrated(r, with_factors) for r in rows])
+
     def error(f: dict[str, float]) -> float:
-        model = np.stack(
-            [x[:, 0] * f["odometry_forward"] + x[:, 1] * f["odometry_backward"], x[:, 2] * f["odometry_left"]], 1
-        )
-        return float(np.sum(np.hypot(*(model - y[:, :2]).T)) / np.sum(np.hypot(y[:, 0], y[:, 1])))
+        model = modelled(f)
+        return float(np.sum(np.hypot(*(model[:, :2] - y[:, :2]).T)) / np.sum(np.hypot(y[:, 0], y[:, 1])))
+
+    def turn_error(f: dict[str, float]) -> float:
+        return float(np.sum(np.abs(modelled(f)[:, 2] - y[:, 2])) / max(float(np.sum(np.abs(y[:, 2]))), 1e-12))
 
     now = {k: getattr(params, k) for k in factors}
     walked = float(np.sum(np.hypot(y[:, 0], y[:, 1])))
@@ -92,6 +113,8 @@ def main() -> int:
         "error_per_metre_walk_toml": {"value": error(now), "unit": "m/m"},
         "error_per_metre_fitted": {"value": error(factors), "unit": "m/m"},
         "error_ratio_walk_toml_vs_fitted": {"value": ratio(error(now), error(factors)), "unit": "ratio"},
+        "turn_error_per_radian_walk_toml": {"value": turn_error(now), "unit": "rad/rad"},
+        "turn_error_per_radian_fitted": {"value": turn_error(factors), "unit": "rad/rad"},
     }
     figures |= {f"walk_toml_{k}": {"value": float(v), "unit": "factor"} for k, v in now.items()}
     figures |= {f"fitted_{k}": {"value": float(v), "unit": "factor"} for k, v in factors.items()}
@@ -100,6 +123,11 @@ def main() -> int:
         save_walk_params(params.replace(**factors), DEFAULT_PATH)
         print(f"written to {DEFAULT_PATH}")
     return finish("calibrate_odometry", figures, GOALS, quick=args.quick)
+
+
+def _fit(columns: list[np.ndarray], truth: np.ndarray) -> list[float]:
+    """Least-squares weights of `columns` (one per term) that best give `truth`."""
+    return [float(w) for w in np.linalg.lstsq(np.stack(columns, 1), truth, rcond=None)[0]]
 
 
 if __name__ == "__main__":

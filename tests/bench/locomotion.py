@@ -1,20 +1,23 @@
 """Locomotion benchmark: every gait x locus with the default walk parameters, in the simulator.
 
-    python tests/bench/locomotion.py [--quick] [--jobs 2]
+    python tests/bench/locomotion.py [--quick] [--jobs 2] [--default-only]
 
 Per gait x locus (the other parameters as in player/config/walk.toml):
 - forward, sideways and turn: the mean speed over the last part of a walk at the engine's maximum request;
 - drift: while walking forward, sideways deviation (m) and heading change (rad) per metre walked;
-- random walk: 60 s (quick: 15 s) of random requests, each held 2 s: falls (the robot is put back on its
-  feet after each) and the odometry error, |odometry displacement - true displacement| summed over the
-  2 s segments, per metre truly walked.
-Goals: the default trot with the hermite locus walks >= 0.15 m/s forward with no falls, and its odometry
-error is < 10 % of the distance. All three are simulated figures (the machine does not move them).
---quick judges speed and falls (a fall in 15 s is a fall), not the odometry error: 15 s of random
-walking is about 2 m in 7 segments, too little to tell 9 % from 11 %. Baseline in the same run: the
-rectangular locus (and trapezoidal, half-ellipse) at equal other parameters; the report's claim (Sec.
-6.3.1) is that hermite beats them, so the ratios hermite / other are printed per gait (median over gaits
-too) and recorded; they are not a goal of this project.
+- random walk: 60 s (quick: 15 s) of random requests, each held 2 s, from a fresh simulator: falls (the
+  robot is put back on its feet after each) and the odometry error, |odometry displacement - true
+  displacement| summed over the 2 s segments, per metre truly walked. Every gait x locus walks it at seed
+  1; the default trot + hermite at each of ODOMETRY_SEEDS too, as the error swings by seed (0.09 to 0.19
+  for one walk at seeds 1-4 before issue 13's odometry model): its judged odometry error is the median over
+  those seeds, its spread printed beside it, and its falls are summed over them.
+Goals: the default trot with the hermite locus walks >= 0.30 m/s forward (issue 13) with no falls at any
+seed, and its median odometry error is < 10 % of the distance. All three are simulated figures (the machine
+does not move them). --quick judges speed and falls (a fall in 15 s is a fall) at seed 1 only, not the
+odometry error: 15 s of random walking is about 2 m in 7 segments, too little to tell 9 % from 11 %.
+Baseline in the same run: the rectangular locus (and trapezoidal, half-ellipse) at equal other parameters;
+the report's claim (Sec. 6.3.1) is that hermite beats them, so the ratios hermite / other are printed per
+gait (median over gaits too) and recorded; they are not a goal of this project.
 Results: tests/bench/results/locomotion.json (name -> {value, unit}).
 """
 
@@ -28,23 +31,31 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from harness import Goal, finish  # first: puts the repository on sys.path
+from harness import Goal, finish, spread  # first: puts the repository on sys.path
 
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
-from player.motion.walk_params import load_walk_params
+from player.motion.walk_params import WalkParams, load_walk_params
 from protocol.angles import wrap
 from station.motion_run import Displacement, MotionRun, displacement
 
-GOAL_SPEED = 0.15  # m/s, default trot + hermite
+GOAL_SPEED = 0.30  # m/s, default trot + hermite (issue 13)
 GOAL_ODOMETRY = 0.10  # m/m, odometry error per metre walked
 GOALS = [
     Goal("trot_hermite_forward", ">=", GOAL_SPEED, "default trot + hermite forward speed, m/s"),
-    Goal("trot_hermite_falls", "==", 0, "default trot + hermite falls in the random walk"),
-    Goal("trot_hermite_odometry_error", "<", GOAL_ODOMETRY, "default trot + hermite odometry error, m/m", quick=False,
-         why_not_quick="15 s of random walking (about 2 m) is too little to judge an error near 10 %"),
+    Goal("trot_hermite_falls", "==", 0, "default trot + hermite falls in the random walks, all seeds"),
+    Goal(
+        "trot_hermite_odometry_error",
+        "<",
+        GOAL_ODOMETRY,
+        "default trot + hermite odometry error, median over the seeds, m/m",
+        quick=False,
+        why_not_quick="15 s of random walking (about 2 m) is too little to judge an error near 10 %",
+    ),
 ]
 SEGMENT = 2.0  # s, one random request
+DEFAULT = ("trot", "hermite")  # walk.toml's gait and locus
+ODOMETRY_SEEDS = (1, 2, 3, 4, 5)  # the default walk's random walks (full run; --quick: the first only)
 
 
 def pose(trial: MotionRun) -> tuple[float, float, float]:
@@ -53,10 +64,9 @@ def pose(trial: MotionRun) -> tuple[float, float, float]:
 
 
 def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, float]:
-    """All figures of one gait x locus."""
+    """The speeds and drift of one gait x locus, and its random walk at `seed`."""
     params = load_walk_params().replace(gait=gait, locus=locus)
     ramp, hold = (1.0, 3.0) if quick else (1.5, 6.0)
-    random_seconds = 15.0 if quick else 60.0
     out: dict[str, float] = {}
     started = time.perf_counter()
     with MotionRun(params, seed=seed) as trial:
@@ -83,7 +93,16 @@ def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, floa
                 out["sideways"] = d.left / hold
             else:
                 out["turn"] = d.turn / hold
-        # Random requests: falls and odometry error.
+    out |= random_walk(params, quick, seed)
+    out["wall_s"] = time.perf_counter() - started
+    return out
+
+
+def random_walk(params: WalkParams, quick: bool, seed: int) -> dict[str, float]:
+    """Falls and odometry error in 60 s (quick: 15 s) of random requests at `seed`, from a fresh simulator."""
+    random_seconds = 15.0 if quick else 60.0
+    out: dict[str, float] = {}
+    with MotionRun(params, seed=seed) as trial:
         rng = np.random.default_rng(seed)
         trial.place(-1.0, 0.0, 0.0)
         falls_before = trial.falls
@@ -113,7 +132,6 @@ def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, floa
         out["falls"] = float(trial.falls - falls_before)
         out["odometry_error"] = error / walked if walked > 0 else math.nan
         out["random_metres"] = walked
-    out["wall_s"] = time.perf_counter() - started
     return out
 
 
@@ -123,7 +141,13 @@ def _inside(p: tuple[float, float, float]) -> tuple[float, float, float]:
 
 def _job(args: tuple[str, str, bool]) -> tuple[str, str, dict[str, float]]:
     gait, locus, quick = args
-    return gait, locus, measure(gait, locus, quick)
+    return gait, locus, measure(gait, locus, quick, seed=ODOMETRY_SEEDS[0])
+
+
+def _random_job(args: tuple[bool, int]) -> tuple[int, dict[str, float]]:
+    quick, seed = args
+    gait, locus = DEFAULT
+    return seed, random_walk(load_walk_params().replace(gait=gait, locus=locus), quick, seed)
 
 
 def main() -> int:
@@ -132,16 +156,26 @@ def main() -> int:
         "--quick", action="store_true", help="shorter runs, trot with every locus and hermite with every gait"
     )
     parser.add_argument("--jobs", type=int, default=2, help="processes (one simulator each)")
+    parser.add_argument(
+        "--default-only", action="store_true", help="the default trot + hermite alone (checking a new walk.toml)"
+    )
     args = parser.parse_args()
-    if args.quick:
+    if args.default_only:
+        combos = [DEFAULT]
+    elif args.quick:
         combos = sorted({("trot", locus) for locus in LOCI} | {(gait, "hermite") for gait in GAITS})
     else:
         combos = [(gait, locus) for gait in GAITS for locus in LOCI]
     started = time.perf_counter()
+    more_seeds = () if args.quick else ODOMETRY_SEEDS[1:]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        seeded = pool.map(_random_job, [(args.quick, seed) for seed in more_seeds])
         results = {(g, lc): r for g, lc, r in pool.map(_job, [(g, lc, args.quick) for g, lc in combos])}
-    print(f"{'gait':6s} {'locus':13s} {'fwd m/s':>8s} {'side m/s':>8s} {'turn r/s':>8s} {'drift m/m':>9s} "
-          f"{'drift r/m':>9s} {'falls':>5s} {'odo err':>7s} {'metres':>6s}")
+        walks = {ODOMETRY_SEEDS[0]: results[DEFAULT]} | dict(seeded)
+    print(
+        f"{'gait':6s} {'locus':13s} {'fwd m/s':>8s} {'side m/s':>8s} {'turn r/s':>8s} {'drift m/m':>9s} "
+        f"{'drift r/m':>9s} {'falls':>5s} {'odo err':>7s} {'metres':>6s}"
+    )
     figures: dict[str, dict[str, float | str]] = {}
     for (gait, locus), r in results.items():
         cells = [f"{r[k]:8.3f}" for k in ("forward", "sideways", "turn")]
@@ -149,16 +183,41 @@ def main() -> int:
         cells += [f"{r['falls']:5.0f}", f"{r['odometry_error']:7.3f}", f"{r['random_metres']:6.1f}"]
         print(f"{gait:6s} {locus:13s} " + " ".join(cells))
         for key, unit in (
-            ("forward", "m/s"), ("sideways", "m/s"), ("turn", "rad/s"), ("drift_sideways", "m/m"),
-            ("drift_heading", "rad/m"), ("falls", "falls"), ("odometry_error", "m/m"),
+            ("forward", "m/s"),
+            ("sideways", "m/s"),
+            ("turn", "rad/s"),
+            ("drift_sideways", "m/m"),
+            ("drift_heading", "rad/m"),
+            ("falls", "falls"),
+            ("odometry_error", "m/m"),
         ):
             figures[f"{gait}_{locus}_{key}"] = {"value": r[key], "unit": unit}
+    # The default walk's random walks at every seed: its judged odometry error is their median, its falls their sum.
+    name = "_".join(DEFAULT)
+    print(
+        f"\n{name} random walks: "
+        + ", ".join(
+            f"seed {seed}: {r['odometry_error']:.3f} m/m over {r['random_metres']:.1f} m, {r['falls']:.0f} falls"
+            for seed, r in sorted(walks.items())
+        )
+    )
+    figures |= spread(f"{name}_odometry_error", [r["odometry_error"] for r in walks.values()], "m/m")
+    figures[f"{name}_falls"] = {"value": sum(r["falls"] for r in walks.values()), "unit": "falls"}
+    for seed, r in sorted(walks.items()):
+        figures[f"{name}_odometry_error_seed_{seed}"] = {"value": r["odometry_error"], "unit": "m/m"}
+    print(
+        f"{name} odometry error: median {figures[f'{name}_odometry_error']['value']:.3f} over seeds "
+        f"{', '.join(map(str, sorted(walks)))} ({figures[f'{name}_odometry_error_min']['value']:.3f} .. "
+        f"{figures[f'{name}_odometry_error_max']['value']:.3f}); falls {figures[f'{name}_falls']['value']:.0f}"
+    )
     # The report's claim: hermite beats the other loci at equal other parameters.
     print("\nhermite / other locus, forward speed (ratio > 1: hermite faster):")
     for other in ("rectangular", "trapezoidal", "half_ellipse"):
-        ratios = [results[(g, "hermite")]["forward"] / results[(g, other)]["forward"]
-                  for g in GAITS if (g, other) in results and (g, "hermite") in results
-                  and results[(g, other)]["forward"] > 1e-3]
+        ratios = [
+            results[(g, "hermite")]["forward"] / results[(g, other)]["forward"]
+            for g in GAITS
+            if (g, other) in results and (g, "hermite") in results and results[(g, other)]["forward"] > 1e-3
+        ]
         if ratios:
             med = statistics.median(ratios)
             each = ", ".join(f"{x:.2f}" for x in ratios)
