@@ -16,9 +16,9 @@ from player.motion.kinematics import leg_geometry, reach_shell
 from player.motion.limits import MAX_SPEED
 from player.motion.loci import TRAPEZOID_TOP, cut_ellipse, ellipse_point, hermite_knots, locus
 from player.motion.manager import MotionManager
+from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.special_actions import DEFAULT_DIR, ActionFileError, load_action, load_actions, parse_action
 from player.motion.walk import WalkEngine, WalkVelocity
-from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.walk_params import (
     DEFAULT_PATH,
     NUMERIC,
@@ -147,6 +147,18 @@ def frame(time: float, accel: tuple[float, float, float] = (0.0, 0.0, 9.81)) -> 
     return SensorFrame(time, 0, None, stand_pose(), np.array(accel, dtype=np.float32))
 
 
+def walk_for(manager: MotionManager, request: MotionRequest, seconds: float) -> tuple[float, list[np.ndarray]]:
+    """From standing, drive `manager` as the Core does (observe a frame, then the rows up to the next one) for
+    `seconds`; the time reached (s) and the rows of every camera frame."""
+    manager.sync(0.0, stand_pose())
+    t, rows = 0.0, []
+    while t < seconds:
+        manager.observe(frame(t))
+        t += 1 / 30
+        rows.append(manager.step(request, t).positions)
+    return t, rows
+
+
 @settings(max_examples=25, deadline=None)
 @given(
     st.lists(
@@ -180,13 +192,8 @@ def test_odometry_integrates_the_executed_walk_on_an_arc():
     uncalibrated = {k: 1.0 for k in ("odometry_forward", "odometry_backward", "odometry_left", "odometry_turn")}
     uncalibrated |= {k: 0.0 for k in NUMERIC if k.startswith("odometry_") and k not in uncalibrated}
     manager = MotionManager(params=load_walk_params().replace(**uncalibrated))
-    manager.sync(0.0, stand_pose())
     v, w = 0.1, 0.5
-    t = 0.0
-    while t < 3.0:
-        manager.observe(frame(t))
-        t += 1 / 30
-        manager.step(MotionRequest(v, 0.0, w, special_action=""), t)
+    t, _ = walk_for(manager, MotionRequest(v, 0.0, w, special_action=""), 3.0)
     manager.observe(frame(t))
     # Replay the executed speeds exactly: the pose must be the arc they describe.
     pose = manager.odometry
@@ -201,12 +208,7 @@ def test_the_odometry_creeps_forward_while_stepping_on_the_spot():
     params = load_walk_params().replace(odometry_creep=0.03, odometry_turn=0.2, odometry_turn_forward=0.0)
     params = params.replace(odometry_turn_left=0.0, odometry_left_turn=0.0)
     manager = MotionManager(params=params)
-    manager.sync(0.0, stand_pose())
-    t = 0.0
-    while t < 2.0:
-        manager.observe(frame(t))
-        t += 1 / 30
-        manager.step(MotionRequest(0.0, 0.0, 1.0, special_action=""), t)
+    t, _ = walk_for(manager, MotionRequest(0.0, 0.0, 1.0, special_action=""), 2.0)
     manager.observe(frame(t + 1.0))  # every frame integrated so far
     totals, pose = manager.totals, manager.odometry
     assert totals.forward == totals.backward == totals.left == 0.0
@@ -346,13 +348,8 @@ def test_the_actions_folder_is_where_the_docs_say():
 def test_a_walk_beyond_the_legs_reach_is_clamped_and_counted_never_nan():
     params = load_walk_params().replace(ff0=0.06, bf0=-0.06, hF=0.13, hB=0.14, max_forward=0.5, pStep=120)
     manager = MotionManager(params=params)
-    manager.sync(0.0, stand_pose())
-    t = 0.0
-    while t < 2.0:
-        manager.observe(frame(t))
-        t += 1 / 30
-        rows = manager.step(MotionRequest(0.5, special_action=""), t).positions
-        assert np.all(np.isfinite(rows))
+    _, rows = walk_for(manager, MotionRequest(0.5, special_action=""), 2.0)
+    assert all(np.all(np.isfinite(r)) for r in rows)
     assert manager.unreachable > 0
 
 
