@@ -269,12 +269,8 @@ class MotionManager:
             self.reach.add(solution)
             if solution.clamped:
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
-                    log.warning(
-                        "paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
-                        name,
-                        solution.error * 1000,
-                        self.unreachable,
-                    )
+                    log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
+                                name, solution.error * 1000, self.unreachable)
         for i in [*_TAIL, _MOUTH]:
             self.robot.joints[i].set(float(self._stand[i]))
 
