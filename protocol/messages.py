@@ -201,6 +201,58 @@ class GameState(Message):
     colour: str = ""  # our field players' colour (protocol.gamecontroller.COLOURS, lower case), "" before a packet
 
 
+@message("match_penalty")
+class MatchPenalty(Message):
+    """A robot off the field (part of MatchState)."""
+
+    colour: str  # "red" or "blue"
+    number: int  # 1..4
+    call: str  # the 2006 penalty, e.g. "ILLEGAL_DEFENDER"
+    secs_left: float  # s of game time until it is put back
+
+
+@message("match_call")
+class MatchCall(Message):
+    """One of the officials' latest calls (part of MatchState): a referee call or a GameController event."""
+
+    time: float  # s, game time
+    source: str  # "referee", "gamecontroller" or "match" (a player restarted)
+    kind: str  # "goal", "penalty", "state", "released", "crash", ...
+    text: str  # what happened and why, for people
+
+
+@message("match_robot")
+class MatchRobot(Message):
+    """One robot as the match's officials know it (part of MatchState): its dock, what its team messages say."""
+
+    colour: str  # "red" or "blue"
+    number: int  # 1..4
+    dock: str  # HOST:PORT of its player's dock ("" before it listens)
+    role: str = ""  # the role its latest team message claims ("" before one)
+    ball_age: float = -1.0  # s since it last saw the ball, from its latest team message (-1: never)
+    messages: int = 0  # team messages heard from it
+    message_rate: float = 0.0  # team messages per second of wall time, latest seconds
+    last_message_age: float = -1.0  # s of wall time since its latest team message (-1: none yet)
+    restarts: int = 0  # times its player exited and was restarted
+
+
+@message("match_state")
+class MatchState(Message):
+    """The match as its officials (the GameController, the referee, the runner) have it, about 2 Hz, for the
+    station's game and team panels. Truth-free: what a GameController operator sees."""
+
+    time: float  # s, game time
+    state: str  # INITIAL, READY, SET, PLAYING, FINISHED
+    first_half: bool
+    secs_remaining: float  # s of the half's clock
+    kicking: str  # colour kicking off ("" once FINISHED)
+    score: tuple[int, int]  # goals of red, of blue
+    messages_left: tuple[int, int]  # team messages red and blue may still send this half
+    penalties: tuple[MatchPenalty, ...] = ()
+    calls: tuple[MatchCall, ...] = ()  # the latest, oldest first
+    robots: tuple[MatchRobot, ...] = ()
+
+
 # --- vision (report Chapter 3) ---------------------------------------------------
 # Image coordinates: u along a row (right), v down the rows; pixel (column c, row r) is at (c, r).
 # Egocentric values are in the robot frame: origin on the ground below the body centre, x forward.

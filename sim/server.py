@@ -24,8 +24,14 @@ most MAX_LINKS links are served at once.
 
 **The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
 WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
-(what a referee and a GameController do) and status. A robot a station holds ignores its player's targets
-(its player still gets its frames and its answers still count) until it is released.
+(what a referee and a GameController do), status, and pause, resume and step (a coach's freeze frame). A robot
+a station holds ignores its player's targets (its player still gets its frames and its answers still count)
+until it is released.
+
+**Pause.** A paused world sends no frames: its players wait in their body's read (their docks and consoles
+still answer), the simulated time stands still, and so do the officials' clocks, which run on the world's
+truth. Commands are still served (a ball placed while paused is where it shows at the next frame). `step`
+advances one camera frame in lockstep, as a running world would, and pauses again.
 
 PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone.
 """
@@ -76,6 +82,8 @@ HOLD_MODES = ("stand", "limp")
 FRAME_PERIOD = 1.0 / CAMERA_FPS  # s, simulated, between camera frames
 WORLD_STREAMS = (WorldTruth.TYPE, WorldStatus.TYPE)
 STEP_SAMPLES = 64  # frames the median step time is taken over
+PAUSED_POLL = 0.02  # s of wall time a paused world sleeps between looks at its stations' commands
+MAX_STEPS = 30  # frames a paused world may be asked to step ahead at once (one second of play)
 MAX_BEHIND = 1.0  # s a paced world may fall behind the wall clock and make up for; beyond, its pace starts anew
 
 
@@ -174,6 +182,8 @@ class WorldServer:
         self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
+        self._paused = False  # a station paused the world (the world's thread alone reads and writes it)
+        self._steps = 0  # frames a station asked for while paused (the world's thread)
         self.commands = CommandTable()
         for name, handler in (
             ("place_ball", self._place_ball),
@@ -181,6 +191,9 @@ class WorldServer:
             ("hold", self._hold),
             ("release", self._release_command),
             ("status", self._status_command),
+            ("pause", self._pause),
+            ("resume", self._resume),
+            ("step", self._step_command),
         ):
             self.commands.add(name, handler)
         self.body_server = TcpServer(
@@ -242,6 +255,12 @@ class WorldServer:
                 self._cond.wait(0.05)
                 self._started = sum(s.claims for s in self.stats.values()) >= self.options.wait_players
             return
+        if self._paused:
+            if self._steps == 0:
+                self._publish_status()
+                time.sleep(PAUSED_POLL)
+                return
+            self._steps -= 1
         started = time.perf_counter()
         self.arena.advance()
         self._frame_now = (self.arena.frame, self.arena.time)
@@ -397,7 +416,10 @@ class WorldServer:
 
     def _serve_commands(self) -> None:
         for station, command in self.station.take_commands():
-            self.station.reply(station, self.commands.execute(command))
+            result = self.commands.execute(command)
+            if command.name not in ("status", "ping"):  # what moved the world or its robots, in the world's log
+                log.info("station command %s %s: %s", command.name, clip(repr(command.args)), result.text)
+            self.station.reply(station, result)
 
     def _robot(self, colour: str, number: int) -> RobotId:
         """The robot `colour` `number` of this world; ValueError naming it if there is none."""
@@ -439,7 +461,28 @@ class WorldServer:
     def _status_command(self) -> tuple[str, Any]:
         """The world's status as text and as a map."""
         status = self.status()
-        return "\n".join(self.summary()), {"frame": status.frame, "time": status.time, "waiting": status.waiting}
+        value = {"frame": status.frame, "time": status.time, "waiting": status.waiting, "paused": self._paused}
+        return "\n".join(self.summary()), value
+
+    def _pause(self) -> tuple[str, Any]:
+        """Stop sending frames (the players wait for the next one) until resume; step advances one."""
+        self._paused, self._steps = True, 0
+        return f"paused at frame {self.arena.frame}", {"paused": True, "frame": self.arena.frame}
+
+    def _resume(self) -> tuple[str, Any]:
+        """Run on from a pause (the pace of a --realtime world starts anew)."""
+        was = self._paused
+        self._paused, self._steps, self._pace_origin = False, 0, None
+        return ("resumed" if was else "was not paused"), {"paused": False, "frame": self.arena.frame}
+
+    def _step_command(self, frames: int = 1) -> tuple[str, Any]:
+        """Advance a paused world by `frames` camera frames (1..MAX_STEPS), in lockstep, then pause again."""
+        if not self._paused:
+            raise ValueError("step: the world is running; pause it first")
+        if not isinstance(frames, int) or not 1 <= frames <= MAX_STEPS:
+            raise ValueError(f"step: frames must be an int in 1..{MAX_STEPS}, not {quote(frames)}")
+        self._steps += frames
+        return f"stepping {frames} frame(s) from frame {self.arena.frame}", {"frame": self.arena.frame}
 
     # --- body links (a thread each) -------------------------------------------------------------------
 

@@ -41,6 +41,7 @@ from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
+from station.match.match_feed import MatchFeed
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
@@ -76,7 +77,7 @@ class MatchConfig:
     realtime: bool = False
     record: Path | None = None  # a directory for the world's, the officials' and every player's logs
     summary: Path | None = None
-    station_port: int | None = None  # a station on this web port, linked to red's player 2
+    station_port: int | None = None  # the match station on this web port (the world, the officials, any player)
     red_team: int = 1
     blue_team: int = 2
     ready_time: float = 45.0  # s, READY at the longest
@@ -195,6 +196,8 @@ class Match:
         self._writer: LogWriter | None = None
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
+        self.feed = MatchFeed()  # the officials' station link: MatchState for the match station
+        self.world_station_port = 0  # the world's station link, once started
 
     # --- the match --------------------------------------------------------------------------------------------
 
@@ -218,6 +221,7 @@ class Match:
     def _start(self, stack: list[Callable[[], None]], progress: Callable[[str], None]) -> None:
         cfg = self.config
         world_port, station_port = free_port(), free_port()
+        self.world_station_port = station_port
         gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
         if cfg.record is not None:
             cfg.record.mkdir(parents=True, exist_ok=True)
@@ -255,6 +259,8 @@ class Match:
         self.gc_link.start()
         stack.append(self.gc_link.stop)
         self.gc_link.set_packet(self.gc.packet())
+        self.feed.start()
+        stack.append(self.feed.stop)
         for colour in COLOURS:
             for number in range(1, cfg.players + 1):
                 self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
@@ -299,9 +305,10 @@ class Match:
         return player.start()
 
     def _start_station(self, web_port: int) -> Callable[[], None]:
-        """A station on `web_port` linked to red's player 2 (issue 16 makes it watch the whole match)."""
-        dock = self._players[("red", min(2, self.config.players))].port
-        argv = [sys.executable, "-m", "station", "--player", f"{LOOPBACK}:{dock}", "--port", str(web_port)]
+        """The match station on `web_port`: the world's station link and the officials' feed (which names the
+        players' docks)."""
+        argv = [sys.executable, "-m", "station", "--world", f"{LOOPBACK}:{self.world_station_port}"]
+        argv += ["--match", f"{LOOPBACK}:{self.feed.port}", "--port", str(web_port)]
         station = subprocess.Popen(argv, start_new_session=True)
 
         def stop() -> None:
@@ -312,6 +319,14 @@ class Match:
                 station.kill()
 
         return stop
+
+    def _publish_feed(self, now: float) -> None:
+        """The match as it stands, to the match station (at most twice a second)."""
+        docks = {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
+        self.feed.publish(now, self.gc, self.result.calls, docks, self._restarts)
+
+    def _restarts(self, colour: str, number: int) -> int:
+        return self.result.crashes.get(f"{colour} {number}", 0)
 
     def _stop_players(self) -> None:
         for player in self._players.values():
@@ -329,6 +344,7 @@ class Match:
                 self.gc.start(truth.time)
             self._frame(truth)
             self._check_processes()
+            self._publish_feed(truth.time)
             if truth.time - last_progress >= 30.0:
                 last_progress = truth.time
                 half = "first" if self.gc.first_half else "second"
@@ -441,6 +457,7 @@ class Match:
                 if before is not None and before != message.role:
                     self._role_changes[colour] += 1
                 self._roles[(colour, message.number)] = message.role
+                self.feed.heard(colour, message)
         if self._last_time is not None:
             self.gc.count_message(colour, self._last_time)
 
