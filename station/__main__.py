@@ -2,6 +2,7 @@
 
 cerberus-station --player 127.0.0.1:54000 [--token T] [--host 127.0.0.1] [--port 8080] [--log-dir logs]
 cerberus-station --replay logs/2026-12-12T10-00-00.mcap     (no player: straight into the replay)
+cerberus-station --world 127.0.0.1:54001 [--match 127.0.0.1:54100]   (a whole match: station/match_station.py)
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 from protocol.log_format import LogError
 from station.address import parse_address
 from station.app import LOOPBACK, StationApp
+from station.match_station import MatchStationApp
 from station.recording import DEFAULT_DIRECTORY
 from station.signals import StopSignals
 
@@ -22,6 +24,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cerberus-station", description="Web station for a Cerberus player.")
     parser.add_argument("--player", metavar="HOST:PORT", help="the player's dock, e.g. 127.0.0.1:54000")
     parser.add_argument("--replay", metavar="FILE", help="open a recorded log at once (without --player: no player)")
+    parser.add_argument(
+        "--world", metavar="HOST:PORT", help="a shared world's station link (cerberus-sim): every robot on the field"
+    )
+    parser.add_argument(
+        "--match",
+        metavar="HOST:PORT",
+        help="with --world: the match officials' feed (cerberus match): the game, the team, each player's dock",
+    )
     parser.add_argument("--log-dir", default=str(DEFAULT_DIRECTORY), help="where recordings go (default ./logs)")
     parser.add_argument("--token", default=None, help="shared token the player asks for (needed beyond loopback)")
     parser.add_argument(
@@ -44,8 +54,12 @@ def main(argv: list[str] | None = None) -> int:
     """Run the station until Ctrl-C or SIGTERM."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.world is not None:
+        return run_match_station(parser, args)
+    if args.match is not None:
+        parser.error("--match goes with --world HOST:PORT")
     if args.player is None and args.replay is None:
-        parser.error("give --player HOST:PORT, or --replay FILE")
+        parser.error("give --player HOST:PORT, --world HOST:PORT, or --replay FILE")
     player_host, player_port = None, 0
     if args.player is not None:
         try:
@@ -71,6 +85,40 @@ def main(argv: list[str] | None = None) -> int:
         try:
             source = f"player {player_host}:{player_port}" if player_host is not None else f"replay {args.replay}"
             print(f"station: {app.url}  ({source}; Ctrl-C stops)", flush=True)
+            while not signals.wait(0.5):
+                pass
+        finally:
+            app.stop()
+    print("station: stopped", flush=True)
+    return 0
+
+
+def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """`--world` (and `--match`): the station of a whole match, until Ctrl-C or SIGTERM."""
+    if args.player is not None or args.replay is not None:
+        parser.error("--world watches a match: --player and --replay go without it")
+    addresses = {}
+    for option in ("world", "match"):
+        value = getattr(args, option)
+        if value is not None:
+            try:
+                addresses[option] = parse_address(value)
+            except ValueError as exc:
+                parser.error(f"--{option}: {exc}")
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    warn_if_exposed(args.host)
+    with StopSignals() as signals:
+        app = MatchStationApp(
+            addresses["world"],
+            addresses.get("match"),
+            token=args.token,
+            host=args.host,
+            port=args.port,
+            log_directory=args.log_dir,
+        ).start()
+        try:
+            officials = args.match or "none"
+            print(f"station: {app.url}  (world {args.world}, officials {officials}; Ctrl-C stops)", flush=True)
             while not signals.wait(0.5):
                 pass
         finally:

@@ -148,4 +148,3 @@ class MatchFeed:
             calls=tuple(latest),
             robots=tuple(robots),
         )
-

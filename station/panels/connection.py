@@ -23,6 +23,10 @@ class ConnectionPanel:
         self._replay_only = replay_only
         self._html = server.gui.add_html(self._render(LinkState(CONNECTING)))
 
+    def retarget(self, target: str) -> None:
+        """Name another player (the match station's robot shown in detail changed); shown with the next state."""
+        self._target = target
+
     def show_state(self, state: LinkState) -> None:
         """Display `state`; safe from any thread (a viser handle update is atomic)."""
         self._html.content = self._render(state)

@@ -79,8 +79,8 @@ class FieldView(Panel):
         # Without the environment map only the default lights' tops are lit: a sky/ground light fills the sides.
         self._scene.add_light_hemisphere(f"{root}/light", intensity=2.0)
         self._build_static()
-        self.robot = self._add_robot(f"{root}/robot", COLOURS["robot"], opacity=None)
-        self.odometry = self._add_robot(f"{root}/odometry", COLOURS["odometry"], opacity=0.35)
+        self.robot = self.add_robot(f"{root}/robot", COLOURS["robot"], opacity=None)
+        self.odometry = self.add_robot(f"{root}/odometry", COLOURS["odometry"], opacity=0.35)
         self.ball = self._scene.add_icosphere(
             f"{root}/ball", radius=F.BALL_RADIUS, color=COLOURS["ball"], position=(0.0, 0.0, F.BALL_RADIUS), **FLAT
         )
@@ -109,11 +109,11 @@ class FieldView(Panel):
             height = truth.robot_height
         if isinstance(truth, GroundTruth) and GroundTruth.TYPE in latest:
             pose = truth.robot
-            self._place(self.robot, (pose.x, pose.y, height, truth.robot_roll, truth.robot_pitch, pose.theta))
-            self._place(self.ball, (*truth.ball, 0.0, 0.0, 0.0))
+            self.place(self.robot, (pose.x, pose.y, height, truth.robot_roll, truth.robot_pitch, pose.theta))
+            self.place(self.ball, (*truth.ball, 0.0, 0.0, 0.0))
         if isinstance(odometry, Odometry) and anchor is not None:
             pose = compose(anchor, odometry.pose)
-            self._place(self.odometry, (pose.x, pose.y, height, 0.0, 0.0, pose.theta))
+            self.place(self.odometry, (pose.x, pose.y, height, 0.0, 0.0, pose.theta))
 
     # --- building ----------------------------------------------------------------
 
@@ -179,7 +179,7 @@ class FieldView(Panel):
                 **FLAT,
             )
 
-    def _add_robot(self, name: str, colour: RGB, opacity: float | None) -> viser.FrameHandle:
+    def add_robot(self, name: str, colour: RGB, opacity: float | None) -> viser.FrameHandle:
         """A frame at the robot's body centre: torso box, and a head sphere so the heading reads at a glance."""
         frame = self._scene.add_frame(name, show_axes=False)
         body = (BODY_LENGTH, BODY_WIDTH, BODY_HEIGHT)
@@ -204,7 +204,7 @@ class FieldView(Panel):
         self._scene.add_line_segments(f"{name}/heading", points=arrow, colors=colour, thickness=0.02)
         return frame
 
-    def _place(self, node: viser.SceneNodeHandle, pose: tuple[float, ...]) -> None:
+    def place(self, node: viser.SceneNodeHandle, pose: tuple[float, ...]) -> None:
         """Move `node` to (x, y, z, roll, pitch, yaw) and show it, unless it is already (nearly) there."""
         last = self._placed.get(node.name)
         if last is not None and node.visible:

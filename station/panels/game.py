@@ -15,7 +15,8 @@ from station.panels.html import BAD, BUSY, GOOD, QUIET, banner, table
 STATE_COLOURS = {"PLAYING": GOOD, "READY": BUSY, "SET": BUSY, "FINISHED": QUIET, "INITIAL": QUIET, "STANDBY": QUIET}
 
 
-def _clock(seconds: int) -> str:
+def clock_text(seconds: int) -> str:
+    """A game clock's seconds as m:ss."""
     sign = "-" if seconds < 0 else ""
     return f"{sign}{abs(seconds) // 60}:{abs(seconds) % 60:02d}"
 
@@ -34,7 +35,7 @@ class GamePanel(HtmlPanel):
         colours = BAD if game.penalty != "NONE" else STATE_COLOURS.get(game.state, QUIET)
         headline = [
             f"score <b>{game.our_score} : {game.their_score}</b> &middot; "
-            f"{'first' if game.first_half else 'second'} half &middot; {_clock(game.secs_remaining)} left",
+            f"{'first' if game.first_half else 'second'} half &middot; {clock_text(game.secs_remaining)} left",
         ]
         if game.penalty != "NONE":
             headline.append(f"penalised: <b>{escape(game.penalty)}</b>, {game.secs_till_unpenalised} s to go")

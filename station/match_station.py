@@ -1,0 +1,265 @@
+"""MatchStationApp: the station watching a whole match, live: the world, the officials, and one robot in detail.
+
+Three kinds of link, each a PlayerLink (they all speak the dock's protocol):
+- the world's station link (`--world`): WorldTruth for the field (10 Hz), WorldStatus for the team table, and
+  the coach's controls (pause, resume, step, place_ball, place_robot), which the world logs;
+- the officials' feed (`--match`, station/match/match_feed.py): MatchState for the game board and the team
+  table, and each player's dock;
+- the robot picked in detail: a link to that player's dock only, feeding every tab of the single-player page
+  (camera, vision, localization, planner, walk, console, crashes). The other players send the station nothing.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from typing import Any
+
+import viser
+
+from protocol.body_link import WorldStatus
+from protocol.messages import CommandResult, MatchState, PlannerState, PlayerStatus, WorldTruth
+from station.address import parse_address
+from station.link import DISCONNECTED, LinkError, LinkState, PlayerLink
+from station.panels.base import Panel
+from station.panels.html import BAD, GOOD, QUIET, banner, note
+from station.panels.match import GameBoard, RobotKey, TeamTable, WorldRobots, field_box, parse_robot_name, robot_name
+from station.recording import DEFAULT_DIRECTORY
+from station.ui import DEFAULT_STREAMS, StationUI
+
+log = logging.getLogger(__name__)
+
+LOOPBACK = "127.0.0.1"
+RENDER_HZ = 10.0  # the panels' render rate (the 3D scene is drawn about 10 times a second anyway)
+WORLD_STREAMS = {WorldTruth.TYPE: 10.0, WorldStatus.TYPE: 2.0}  # Hz
+FEED_STREAMS = {MatchState.TYPE: 10.0}  # Hz (the officials send about 2 a second)
+NOBODY = "none"  # the robot dropdown's option for no robot in detail
+BALL = "ball"  # the place dropdown's option for the ball
+LINKS_ID = "match-links"  # the links' line HTML id (for browser tests)
+COMMAND_TIMEOUT = 3.0  # s a world command may take (a paused world still answers)
+MATCH_PANEL_WIDTH = 560  # px, the left panel: the team table has ten columns
+
+
+class MatchStationApp:
+    """The match station on `host:port` (127.0.0.1 by default; `port=0`: a free one, see `url`)."""
+
+    def __init__(
+        self,
+        world: tuple[str, int],
+        match: tuple[str, int] | None = None,
+        token: str | None = None,
+        host: str = LOOPBACK,
+        port: int = 8080,
+        log_directory: str = str(DEFAULT_DIRECTORY),
+    ) -> None:
+        """`world`: the world's station link; `match`: the officials' feed (None: no game board, no robot in
+        detail, since the feed names the docks)."""
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self._host, self._token, self._log_directory = host, token, log_directory
+        self._lock = threading.Lock()  # guards the player link and the docks
+        self.player: PlayerLink | None = None
+        self.selected: RobotKey | None = None
+        self._docks: dict[RobotKey, str] = {}
+        self.ui = StationUI(self.server, f"{world[0]}:0", command=self.command_player)
+        self.ui.connection.retarget("no robot picked (Match, above)")
+        self.ui.show_state(LinkState(DISCONNECTED, "no robot picked"))
+        self.ui.vision.connect(self._subscribe_player)
+        self.ui.tools.attach(None, log_directory)
+        self.server.gui.main_panel.set_width(MATCH_PANEL_WIDTH)
+        self._states: dict[str, LinkState] = {}
+        with self.server.gui.add_folder("Match", order=-100):
+            self._links_html = self.server.gui.add_html(note("linking to the world and the officials ..."))
+            self.board = GameBoard(self.server)
+            self.team = TeamTable(self.server)
+            self.pick = self.server.gui.add_dropdown(
+                "Robot in detail", [NOBODY], initial_value=NOBODY, hint="the robot every tab shows"
+            )
+            self.pick.on_update(lambda _event: self.select(parse_robot_name(self.pick.value)))
+        with self.server.gui.add_folder("World controls", order=-99):
+            self._add_controls()
+        self.robots = WorldRobots(self.server, self.ui.field)
+        self.panels: tuple[Panel, ...] = (self.board, self.team, self.robots)
+
+        self.world = PlayerLink(world[0], world[1], streams=WORLD_STREAMS, token=token, name="match station")
+        self.world.add_handler(WorldTruth.TYPE, self.robots.handle)
+        self.world.add_handler(WorldStatus.TYPE, self.team.handle)
+        self.world.on_state(lambda state: self._show_link("world", state))
+        self.feed: PlayerLink | None = None
+        if match is not None:
+            self.feed = PlayerLink(match[0], match[1], streams=FEED_STREAMS, token=token, name="match station")
+            for handler in (self.board.handle, self.team.handle, self._learn_docks):
+                self.feed.add_handler(MatchState.TYPE, handler)
+            self.feed.on_state(lambda state: self._show_link("officials", state))
+        self._stop = threading.Event()
+        self._renderer = threading.Thread(target=self._render_loop, name="match-station-render", daemon=True)
+
+    # --- life ---------------------------------------------------------------------------------------
+
+    @property
+    def port(self) -> int:
+        """The web port actually used."""
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        """Where to point a browser."""
+        host = LOOPBACK if self._host in ("0.0.0.0", "") else self._host
+        return f"http://{host}:{self.port}"
+
+    def start(self) -> MatchStationApp:
+        """Start the links and the render loop."""
+        self.world.start()
+        if self.feed is not None:
+            self.feed.start()
+        self._renderer.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop every link, the render loop and the web server; safe to call twice."""
+        self._stop.set()
+        with self._lock:
+            player, self.player = self.player, None
+        for link in (self.world, self.feed, player):
+            if link is not None:
+                link.stop()
+        if self._renderer.is_alive():
+            self._renderer.join(2.0)
+        self.ui.tools.stop()
+        self.server.stop()
+
+    def __enter__(self) -> MatchStationApp:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # --- the robot in detail -----------------------------------------------------------------------------
+
+    def select(self, key: RobotKey | None) -> None:
+        """Show `key` in every tab: link to its player's dock (and drop the old link); None: no robot."""
+        with self._lock:
+            if key == self.selected and (key is None or self.player is not None):
+                return
+            old, self.player, self.selected = self.player, None, key
+            dock = self._docks.get(key) if key is not None else None
+        if old is not None:
+            old.stop()  # before the new one feeds the tabs: nothing of the old robot is shown after
+        self.ui.forget()
+        self.team.select(key)
+        self.robots.select(key)
+        if key is None or not dock:
+            why = "no robot picked" if key is None else f"{robot_name(key)}: its dock is not known yet"
+            self.ui.connection.retarget(why)
+            self.ui.show_state(LinkState(DISCONNECTED, why))
+            return
+        host, port = parse_address(dock)
+        streams = {**DEFAULT_STREAMS, **self.ui.vision.wanted_streams()}
+        link = PlayerLink(host, port, streams=streams, token=self._token, name="match station")
+        for message_type in self.ui.message_types:
+            link.add_handler(message_type, self.ui.handle_live)
+        link.add_handler(PlannerState.TYPE, self.team.handle)
+        link.add_handler(PlayerStatus.TYPE, self.team.handle)
+        self.ui.connection.retarget(f"{robot_name(key)} at {dock}")
+        link.on_state(self.ui.show_state)
+        self.ui.tools.attach(link, self._log_directory)
+        with self._lock:
+            if self.selected != key:  # another pick came meanwhile: it wins
+                return
+            self.player = link
+        link.start()
+
+    def command_player(self, name: str, args: dict[str, Any] | None = None, timeout: float = 2.0) -> CommandResult:
+        """A command to the player shown in detail (LinkError when none is)."""
+        with self._lock:
+            link = self.player
+        if link is None:
+            raise LinkError(f"command {name!r} not sent: no robot picked")
+        return link.command(name, args, timeout)
+
+    def _subscribe_player(self, streams: dict[str, float]) -> None:
+        with self._lock:
+            link = self.player
+        if link is not None:
+            link.subscribe(streams)
+
+    def _learn_docks(self, message: object) -> None:
+        """The docks the officials name; the dropdown's options; a pick waiting for its dock is linked."""
+        assert isinstance(message, MatchState)
+        docks = {(r.colour, r.number): r.dock for r in message.robots}
+        with self._lock:
+            changed = docks != self._docks
+            self._docks = docks
+            selected, linked = self.selected, self.player is not None
+        if not changed:
+            return
+        options = [NOBODY, *(robot_name(k) for k in docks)]
+        if list(self.pick.options) != options:
+            self.pick.options = options
+        self._place_target.options = [BALL, *(robot_name(k) for k in docks)]
+        if selected is not None and (not linked or docks.get(selected) != self._linked_dock()):
+            with self._lock:
+                self.selected = None  # a restarted player has a new dock: link again
+            self.select(selected)
+
+    def _linked_dock(self) -> str:
+        with self._lock:
+            link = self.player
+        return f"{link.host}:{link.port}" if link is not None else ""
+
+    # --- the coach's controls (the world's commands) ---------------------------------------------------------
+
+    def _add_controls(self) -> None:
+        gui = self.server.gui
+        with gui.add_folder("Play", expand_by_default=True):
+            pause = gui.add_button("Pause", hint="freeze the world: the players wait for their next frame")
+            resume = gui.add_button("Resume")
+            step = gui.add_button("Step one frame", hint="advance a paused world by one camera frame")
+        pause.on_click(lambda _e: self.world_command("pause"))
+        resume.on_click(lambda _e: self.world_command("resume"))
+        step.on_click(lambda _e: self.world_command("step", frames=1))
+        half_length, half_width = field_box()
+        with gui.add_folder("Place", expand_by_default=False):
+            self._place_target = gui.add_dropdown("What", [BALL], initial_value=BALL)
+            self._place_x = gui.add_number("x m", 0.0, min=-half_length, max=half_length, step=0.05)
+            self._place_y = gui.add_number("y m", 0.0, min=-half_width, max=half_width, step=0.05)
+            self._place_theta = gui.add_number("theta deg", 0.0, min=-180.0, max=180.0, step=5.0)
+            place = gui.add_button("Place", hint="teleport it there (the world logs the station's command)")
+        place.on_click(lambda _e: self._place())
+        self._command_html = gui.add_html(note("controls: the world's station link"))
+
+    def _place(self) -> None:
+        x, y = float(self._place_x.value), float(self._place_y.value)
+        target = parse_robot_name(self._place_target.value)
+        if target is None:
+            self.world_command("place_ball", x=x, y=y)
+            return
+        theta = math.radians(float(self._place_theta.value))
+        self.world_command("place_robot", colour=target[0], number=target[1], x=x, y=y, theta=theta)
+
+    def world_command(self, name: str, **args: Any) -> CommandResult | None:
+        """Send one of the coach's commands to the world and show its answer (None when it could not be sent)."""
+        try:
+            result = self.world.command(name, args, timeout=COMMAND_TIMEOUT)
+        except LinkError as exc:
+            self._command_html.content = banner(name, [str(exc)], BAD)
+            return None
+        self._command_html.content = banner(name, [result.text], GOOD if result.ok else BAD)
+        return result
+
+    # --- drawing -------------------------------------------------------------------------------------------
+
+    def _show_link(self, what: str, state: LinkState) -> None:
+        self._states[what] = state
+        parts = [f"{name}: {'connected' if s.connected else s.phase}" for name, s in self._states.items()]
+        colours = GOOD if all(s.connected for s in self._states.values()) else QUIET
+        self._links_html.content = banner("links", [" &middot; ".join(parts)], colours, LINKS_ID)
+
+    def _render_loop(self) -> None:
+        while not self._stop.wait(1.0 / RENDER_HZ):
+            self.ui.render()
+            for panel in self.panels:
+                try:
+                    panel.render()
+                except Exception:
+                    log.exception("panel %s failed to render", type(panel).__name__)
