@@ -73,6 +73,12 @@ class MatchFeed:
         """Close every station link; safe to call twice."""
         self.server.stop()
 
+    def __enter__(self) -> MatchFeed:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
     def heard(self, colour: str, message: TeamMessage) -> None:
         """A team message of `colour` that decoded (any thread)."""
         with self._lock:

@@ -1,0 +1,223 @@
+"""The match station's parts: its panels fed with messages directly (a real viser server), the officials' feed
+on a real socket, the world's pause, step and resume on a real world, and the station linked to both."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from protocol.body_link import RobotLink, WorldStatus
+from protocol.messages import (
+    MatchCall,
+    MatchPenalty,
+    MatchRobot,
+    MatchState,
+    PlannerState,
+    PlayerStatus,
+    Pose2D,
+    RobotTruth,
+    WorldTruth,
+)
+from sim.arena import ArenaConfig
+from sim.server import WorldOptions
+from station.link import PlayerLink
+from station.match.game_controller import GameController, GameSettings
+from station.match.match_feed import MatchFeed
+from station.match.rules import Call
+from station.match_station import MatchStationApp
+from station.panels.field import FieldView
+from station.panels.match import GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
+from tests.rigs import viser_server
+from tests.test_world_server import command, truths
+from tests.world_rig import RunningWorld, latest
+
+pytestmark = pytest.mark.timeout(120)
+
+
+def match_state(**changes: object) -> MatchState:
+    values: dict[str, object] = dict(
+        time=42.0,
+        state="PLAYING",
+        first_half=False,
+        secs_remaining=75.2,
+        kicking="blue",
+        score=(2, 1),
+        messages_left=(1100, 990),
+        penalties=(MatchPenalty("blue", 3, "illegal defender", 17.4),),
+        calls=(
+            MatchCall(30.0, "referee", "goal", "ball over the sky-blue goal line <between the posts>"),
+            MatchCall(35.5, "referee", "penalty", "blue 3 in its own penalty area"),
+        ),
+        robots=(
+            MatchRobot(
+                "red",
+                1,
+                "127.0.0.1:1",
+                role="goalie",
+                ball_age=0.2,
+                messages=40,
+                message_rate=1.8,
+                last_message_age=0.3,
+            ),  # fmt: skip
+            MatchRobot("blue", 3, "127.0.0.1:2", role="defender", ball_age=4.0, messages=9, last_message_age=2.0),
+            MatchRobot("blue", 4, "", restarts=1),
+        ),
+    )
+    values.update(changes)
+    return MatchState(**values)  # type: ignore[arg-type]
+
+
+def robot_truth(colour: str, number: int, x: float, y: float) -> RobotTruth:
+    return RobotTruth(colour, number, Pose2D(x, y, 0.5), 0.12, 0.0, 0.2, False)
+
+
+# --- the panels, fed directly ---------------------------------------------------------------------------------
+
+
+def test_the_game_board_shows_score_half_clock_kick_off_penalties_and_calls_with_reasons():
+    with viser_server() as server:
+        board = GameBoard(server)
+        assert "waiting" in board.content
+        board.handle(match_state())
+        board.render()
+        html = board.content
+    assert "PLAYING" in html and "<b>2 : 1</b>" in html
+    assert "second half" in html and "1:16 left" in html and "kick-off <b>blue</b>" in html
+    assert "blue 3" in html and "illegal defender" in html and ">17<" in html
+    assert "&lt;between the posts&gt;" in html, "a reason is shown, escaped"
+    assert html.index("blue 3 in its own") < html.index("sky-blue goal line"), "newest call first"
+
+
+def test_the_team_table_has_a_row_per_robot_and_the_picked_robots_details():
+    with viser_server() as server:
+        team = TeamTable(server)
+        link = RobotLink("red", 1, True, "", 1, 400, 380, 20, 0, 0, 4.0)
+        team.handle(WorldStatus(10.0, 300, 1.0, 5.0, False, (link,)))
+        team.handle(match_state())
+        team.handle(PlannerState(1.0, "PLAYING", "goalie", "goalie", "clear_ball", 1.5, "success"))
+        team.render()
+        unpicked = team.content
+        team.select(("red", 1))
+        team.handle(PlannerState(1.0, "PLAYING", "goalie", "goalie", "clear_ball", 1.5, "success"))
+        team.handle(PlayerStatus(1.0, 30, 30.0, 1.0, 3.25, 2, 0, 1))
+        team.render()
+        picked = team.content
+        team.select(("blue", 3))  # the old robot's details go with it
+        team.render()
+        other = team.content
+    rows = picked.count("<tr>") - 1
+    assert rows == 3, "a row per robot"
+    assert "goalie" in picked and "defender" in picked
+    assert "clear_ball" not in unpicked, "the action of a robot not picked is not known (it sends nothing)"
+    assert "clear_ball" in picked and "3.2" in picked and "0 +2" in picked, "action, Core ms, crashes"
+    assert "20 (5%)" in picked, "link lateness from the world's status"
+    assert ">yes<" in picked and ">no<" in picked, "sees the ball, from its team message's ball age"
+    assert ">1100<" in picked and ">990<" in picked, "the team's message budget left"
+    assert "clear_ball" not in other and "<b>blue 3</b>" in other
+
+
+def test_the_field_draws_every_robot_of_the_world_in_its_colour_and_rings_the_picked_one():
+    with viser_server() as server:
+        field = FieldView(server)
+        robots = WorldRobots(server, field)
+        robots.select(("blue", 2))
+        truth = WorldTruth(
+            1.0, 30, (robot_truth("red", 1, -1.0, 0.0), robot_truth("blue", 2, 1.0, 0.5)), (0.3, -0.2, 0.04), (0, 0, 0)
+        )
+        robots.handle(truth)
+        robots.render()
+        drawn = robots.robots
+        assert set(drawn) == {("red", 1), ("blue", 2)}
+        assert tuple(drawn[("blue", 2)].position[:2]) == pytest.approx((1.0, 0.5))
+        assert tuple(robots.ring.position[:2]) == pytest.approx((1.0, 0.5)) and robots.ring.visible
+        assert tuple(field.ball.position[:2]) == pytest.approx((0.3, -0.2)) and field.ball.visible
+
+
+def test_robot_names_go_both_ways_and_anything_else_is_no_robot():
+    assert parse_robot_name(robot_name(("blue", 4))) == ("blue", 4)
+    for junk in ("none", "green 2", "red two", "", "red 2 3"):
+        assert parse_robot_name(junk) is None
+
+
+# --- the officials' feed on a real socket -----------------------------------------------------------------------
+
+
+def test_the_feed_streams_the_game_controllers_state_the_calls_and_the_docks():
+    gc = GameController(GameSettings(players=2, half=60.0))
+    gc.start(0.0)
+    gc.penalise("blue", 2, Call.ILLEGAL_DEFENDER, 1.0, "in its own penalty area")
+    calls = [{"time": 1.0, "source": "referee", "kind": "penalty", "text": "blue 2 in its own penalty area"}]
+    docks = {("red", 1): "127.0.0.1:5001", ("blue", 2): "127.0.0.1:5002"}
+    with MatchFeed().start() as feed:
+        received: list[MatchState] = []
+        with PlayerLink("127.0.0.1", feed.port, streams={MatchState.TYPE: 10.0}) as link:
+            link.add_handler(MatchState.TYPE, received.append)
+            assert link.wait_connected(10)
+            deadline = time.monotonic() + 10
+            while not received and time.monotonic() < deadline:
+                feed.publish(3.0, gc, calls, docks, lambda colour, number: 0)
+                time.sleep(0.05)
+    assert received, "the feed sent a MatchState"
+    state = received[-1]
+    assert state.state == "READY" and state.kicking == "red" and state.score == (0, 0)
+    assert [(p.colour, p.number, p.call) for p in state.penalties] == [("blue", 2, "illegal defender")]
+    assert state.penalties[0].secs_left == pytest.approx(gc.settings.penalty_time - 2.0)
+    assert state.calls[-1].text == "blue 2 in its own penalty area"
+    assert {(r.colour, r.number): r.dock for r in state.robots} == docks
+
+
+# --- the world's pause, step and resume ---------------------------------------------------------------------------
+
+
+def test_a_paused_world_sends_nothing_steps_one_frame_at_a_time_and_resumes():
+    options = WorldOptions(percepts="model", wait_players=0)
+    with RunningWorld(ArenaConfig(red=1, blue=1, camera=False), options) as world:
+        station = world.station({WorldTruth.TYPE: 1000.0})
+        truths(station, 2)
+        refused = command(station, "step")
+        assert not refused.ok and "pause it first" in refused.text
+        paused = command(station, "pause")
+        assert paused.ok
+        last = latest(station, WorldTruth, 0.5)  # frames in flight when it paused
+        assert latest(station, WorldTruth, 0.5) is None, "a paused world sends no frames"
+        assert command(station, "status").value["paused"] is True
+        assert command(station, "step").ok
+        (stepped,) = truths(station, 1)
+        assert stepped.frame == (last.frame if last is not None else paused.value["frame"] - 1) + 1
+        assert latest(station, WorldTruth, 0.5) is None, "one frame, then paused again"
+        too_many = command(station, "step", frames=1000)
+        assert not too_many.ok and "1..30" in too_many.text
+        assert command(station, "place_ball", x=0.5, y=0.5).ok, "commands are served while paused"
+        assert command(station, "resume").ok
+        assert len(truths(station, 3)) == 3 and world.alive
+        station.close()
+
+
+# --- the station on a real world and a real feed ---------------------------------------------------------------------
+
+
+def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_commands():
+    options = WorldOptions(percepts="model", wait_players=0)
+    gc = GameController(GameSettings(players=1, half=60.0))
+    with RunningWorld(ArenaConfig(red=1, blue=1, camera=False), options) as world, MatchFeed().start() as feed:
+        docks = {("red", 1): "", ("blue", 1): ""}
+        with MatchStationApp(("127.0.0.1", world.server.station_port), ("127.0.0.1", feed.port), port=0) as app:
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and (len(app.robots.robots) < 2 or "READY" not in app.board.content):
+                if gc.state == "INITIAL":
+                    gc.start(0.0)
+                    gc.penalise("blue", 1, Call.PLAYER_PUSHING, 1.0, "pushed red 1")
+                feed.publish(3.0, gc, [], docks, lambda colour, number: 0)
+                time.sleep(0.1)
+            assert set(app.robots.robots) == {("red", 1), ("blue", 1)}
+            assert "<b>0 : 0</b>" in app.board.content and "player pushing" in app.board.content
+            assert list(app.pick.options) == ["none", "red 1", "blue 1"]
+            result = app.world_command("place_ball", x=-1.0, y=0.4)
+            assert result is not None and result.ok
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and abs(app.ui.field.ball.position[0] + 1.0) > 0.05:
+                time.sleep(0.1)
+            assert tuple(app.ui.field.ball.position[:2]) == pytest.approx((-1.0, 0.4), abs=0.05)
+            app.pick.value = "red 1"  # no dock known yet: the tabs say so
+            assert "dock is not known" in app.ui.connection.content
