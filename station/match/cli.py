@@ -35,6 +35,8 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--record", type=Path, metavar="DIR", help="record the world, the officials and every player")
     p.add_argument("--summary", type=Path, metavar="FILE.json", help="write the match summary here")
     p.add_argument("--station-port", type=int, metavar="N", help="a station on this web port")
+    p.add_argument("--red-team", type=int, default=1, help="the red team's GameController number (default 1)")
+    p.add_argument("--blue-team", type=int, default=2, help="the blue team's GameController number (default 2)")
     p.add_argument("--ready-time", type=float, default=45.0, help="s of READY at the longest (default 45)")
     p.add_argument("--verbose", action="store_true", help="pass on every child process's output")
     p.set_defaults(run=run)
@@ -55,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
             summary=args.summary,
             station_port=args.station_port,
             ready_time=args.ready_time,
+            red_team=args.red_team,
+            blue_team=args.blue_team,
             quiet=not args.verbose,
         )
     except ValueError as exc:

@@ -91,6 +91,9 @@ class MatchConfig:
             raise ValueError(f"--players {self.players}: 1..4 a team")
         if self.percepts not in ("camera", "model"):
             raise ValueError(f"--percepts {self.percepts!r}: camera or model")
+        teams = (self.red_team, self.blue_team)
+        if self.red_team == self.blue_team or not all(0 <= n <= 254 for n in teams):
+            raise ValueError(f"--red-team {teams[0]} --blue-team {teams[1]}: two different numbers in 0..254")
 
     def team_number(self, colour: str) -> int:
         return self.red_team if colour == "red" else self.blue_team
