@@ -157,7 +157,8 @@ class TeamTable(HtmlPanel):
                 ]
             )
         header = ["robot", "role", "action", "ball", "msg", "msg/s", "left", "core ms", "crash", "late"]
-        html = f"<div id='{TEAM_ID}' style='white-space:nowrap;overflow-x:auto'>" + table(rows, header=header, align_right_from=4) + "</div>"
+        html = f"<div id='{TEAM_ID}' style='white-space:nowrap;overflow-x:auto'>"
+        html += table(rows, header=header, align_right_from=4) + "</div>"
         if selected is None:
             html += note("pick a robot below to see its camera, vision, planner ...")
         self.show(html)
