@@ -66,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             player_host, player_port = parse_address(args.player)
         except ValueError as exc:
             parser.error(f"--player: {exc}")
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
-    warn_if_exposed(args.host)
+    set_up_logging(args)
     with StopSignals() as signals:
         try:
             app = StationApp(
@@ -82,14 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         except LogError as exc:
             print(f"cerberus-station: --replay: {exc}", file=sys.stderr)
             return 2
-        try:
-            source = f"player {player_host}:{player_port}" if player_host is not None else f"replay {args.replay}"
-            print(f"station: {app.url}  ({source}; Ctrl-C stops)", flush=True)
-            while not signals.wait(0.5):
-                pass
-        finally:
-            app.stop()
-    print("station: stopped", flush=True)
+        source = f"player {player_host}:{player_port}" if player_host is not None else f"replay {args.replay}"
+        serve(app, signals, source)
     return 0
 
 
@@ -105,8 +98,7 @@ def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace)
                 addresses[option] = parse_address(value)
             except ValueError as exc:
                 parser.error(f"--{option}: {exc}")
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
-    warn_if_exposed(args.host)
+    set_up_logging(args)
     with StopSignals() as signals:
         app = MatchStationApp(
             addresses["world"],
@@ -116,15 +108,25 @@ def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace)
             port=args.port,
             log_directory=args.log_dir,
         ).start()
-        try:
-            officials = args.match or "none"
-            print(f"station: {app.url}  (world {args.world}, officials {officials}; Ctrl-C stops)", flush=True)
-            while not signals.wait(0.5):
-                pass
-        finally:
-            app.stop()
-    print("station: stopped", flush=True)
+        serve(app, signals, f"world {args.world}, officials {args.match or 'none'}")
     return 0
+
+
+def serve(app: StationApp | MatchStationApp, signals: StopSignals, source: str) -> None:
+    """Say where the page is, serve it until Ctrl-C or SIGTERM, then stop it."""
+    try:
+        print(f"station: {app.url}  ({source}; Ctrl-C stops)", flush=True)
+        while not signals.wait(0.5):
+            pass
+    finally:
+        app.stop()
+    print("station: stopped", flush=True)
+
+
+def set_up_logging(args: argparse.Namespace) -> None:
+    """The log level the options ask for, and a warning when the page is served beyond this machine."""
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    warn_if_exposed(args.host)
 
 
 if __name__ == "__main__":

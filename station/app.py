@@ -19,7 +19,25 @@ LOOPBACK = "127.0.0.1"
 RENDER_HZ = 10.0  # panels other than the camera; the 3D scene is drawn about 10 times a second anyway
 
 
-class StationApp:
+class ServedPage:
+    """A page served by viser on `_host` (set by the subclass with `server`): where to find it."""
+
+    server: viser.ViserServer
+    _host: str
+
+    @property
+    def port(self) -> int:
+        """The web port actually used (viser moves to the next port if the asked one is busy)."""
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        """Where to point a browser."""
+        host = LOOPBACK if self._host in ("0.0.0.0", "") else self._host
+        return f"http://{host}:{self.port}"
+
+
+class StationApp(ServedPage):
     """Web station for the player at `player_host:player_port`, served on `host:port` (127.0.0.1 by default).
 
     The page has no authentication (viser has none): serve on another address
@@ -63,17 +81,6 @@ class StationApp:
         self._host = host
         self._stop = threading.Event()
         self._renderer = threading.Thread(target=self._render_loop, name="station-render", daemon=True)
-
-    @property
-    def port(self) -> int:
-        """The web port actually used (viser moves to the next port if the asked one is busy)."""
-        return self.server.get_port()
-
-    @property
-    def url(self) -> str:
-        """Where to point a browser."""
-        host = LOOPBACK if self._host in ("0.0.0.0", "") else self._host
-        return f"http://{host}:{self.port}"
 
     def start(self) -> StationApp:
         """Start the link and the render loop (the web server already runs)."""

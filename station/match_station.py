@@ -21,6 +21,7 @@ import viser
 from protocol.body_link import WorldStatus
 from protocol.messages import CommandResult, MatchState, PlannerState, PlayerStatus, WorldTruth
 from station.address import parse_address
+from station.app import LOOPBACK, ServedPage
 from station.link import DISCONNECTED, LinkError, LinkState, PlayerLink
 from station.panels.base import Panel
 from station.panels.html import BAD, GOOD, QUIET, banner, note
@@ -30,7 +31,6 @@ from station.ui import DEFAULT_STREAMS, StationUI
 
 log = logging.getLogger(__name__)
 
-LOOPBACK = "127.0.0.1"
 RENDER_HZ = 10.0  # the panels' render rate (the 3D scene is drawn about 10 times a second anyway)
 WORLD_STREAMS = {WorldTruth.TYPE: 10.0, WorldStatus.TYPE: 2.0}  # Hz
 FEED_STREAMS = {MatchState.TYPE: 10.0}  # Hz (the officials send about 2 a second)
@@ -41,7 +41,7 @@ COMMAND_TIMEOUT = 3.0  # s a world command may take (a paused world still answer
 MATCH_PANEL_WIDTH = 560  # px, the left panel: the team table has ten columns
 
 
-class MatchStationApp:
+class MatchStationApp(ServedPage):
     """The match station on `host:port` (127.0.0.1 by default; `port=0`: a free one, see `url`)."""
 
     def __init__(
@@ -95,17 +95,6 @@ class MatchStationApp:
         self._renderer = threading.Thread(target=self._render_loop, name="match-station-render", daemon=True)
 
     # --- life ---------------------------------------------------------------------------------------
-
-    @property
-    def port(self) -> int:
-        """The web port actually used."""
-        return self.server.get_port()
-
-    @property
-    def url(self) -> str:
-        """Where to point a browser."""
-        host = LOOPBACK if self._host in ("0.0.0.0", "") else self._host
-        return f"http://{host}:{self.port}"
 
     def start(self) -> MatchStationApp:
         """Start the links and the render loop."""

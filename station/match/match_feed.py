@@ -87,22 +87,16 @@ class MatchFeed:
             radio.count += 1
             radio.heard_at.append(time.monotonic())
 
-    def publish(
-        self,
-        now: float,
-        gc: GameController,
-        calls: Sequence[dict[str, object]],
-        docks: dict[tuple[str, int], str],
-        restarts: Callable[[str, int], int],
-    ) -> None:
-        """Send the match as it stands at game time `now`, at most every FEED_INTERVAL s; answer pings."""
+    def publish(self, state: Callable[[], MatchState]) -> None:
+        """Send `state()` (the match as it stands: see `state`), at most every FEED_INTERVAL s and only when a
+        station listens; answer pings."""
         for station, command in self.server.take_commands():
             self.server.reply(station, self.commands.execute(command))
         wall = time.monotonic()
         if wall - self._sent_at < FEED_INTERVAL or not self.server.wants(MatchState.TYPE):
             return
         self._sent_at = wall
-        self.server.publish(self.state(now, gc, calls, docks, restarts))
+        self.server.publish(state())
 
     def state(
         self,

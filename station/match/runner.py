@@ -326,7 +326,7 @@ class Match:
     def _publish_feed(self, now: float) -> None:
         """The match as it stands, to the match station (at most twice a second)."""
         docks = {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
-        self.feed.publish(now, self.gc, self.result.calls, docks, self._restarts)
+        self.feed.publish(lambda: self.feed.state(now, self.gc, self.result.calls, docks, self._restarts))
 
     def _restarts(self, colour: str, number: int) -> int:
         return self.result.crashes.get(f"{colour} {number}", 0)
