@@ -16,7 +16,9 @@ import math
 import threading
 from typing import Any
 
+import numpy as np
 import viser
+import viser.transforms as vtf
 
 from protocol.body_link import WorldStatus
 from protocol.messages import CommandResult, MatchState, PlannerState, PlayerStatus, WorldTruth
@@ -185,7 +187,7 @@ class MatchStationApp(ServedPage):
         options = [NOBODY, *(robot_name(k) for k in docks)]
         if list(self.pick.options) != options:
             self.pick.options = options
-        self._place_target.options = [BALL, *(robot_name(k) for k in docks)]
+        self.place_target.options = [BALL, *(robot_name(k) for k in docks)]
         if selected is not None and (not linked or docks.get(selected) != self._linked_dock()):
             with self._lock:
                 self.selected = None  # a restarted player has a new dock: link again
@@ -209,17 +211,45 @@ class MatchStationApp(ServedPage):
         step.on_click(lambda _e: self.world_command("step", frames=1))
         half_length, half_width = field_box()
         with gui.add_folder("Place", expand_by_default=False):
-            self._place_target = gui.add_dropdown("What", [BALL], initial_value=BALL)
+            self.place_target = gui.add_dropdown("What", [BALL], initial_value=BALL)
             self._place_x = gui.add_number("x m", 0.0, min=-half_length, max=half_length, step=0.05)
             self._place_y = gui.add_number("y m", 0.0, min=-half_width, max=half_width, step=0.05)
             self._place_theta = gui.add_number("theta deg", 0.0, min=-180.0, max=180.0, step=5.0)
             place = gui.add_button("Place", hint="teleport it there (the world logs the station's command)")
+            self.drag = gui.add_checkbox("Drag on the field", False, hint="a handle on it in the 3D view")
         place.on_click(lambda _e: self._place())
+        # A handle on the field: dropped, it places what it holds there (the same command as the button).
+        self.gizmo = self.server.scene.add_transform_controls(
+            "/drag", scale=0.4, active_axes=(True, True, False), disable_sliders=True, visible=False
+        )
+        self.gizmo.on_update(lambda event: self.dropped() if event.phase == "end" else None)
+        self.drag.on_update(lambda _e: self._show_gizmo())
+        self.place_target.on_update(lambda _e: self._show_gizmo())
         self._command_html = gui.add_html(note("controls: the world's station link"))
+
+    def _show_gizmo(self) -> None:
+        """The drag handle on what the Place folder names, where the world has it now (hidden when off)."""
+        where = self.robots.where(parse_robot_name(self.place_target.value)) if self.drag.value else None
+        if where is None:
+            self.gizmo.visible = False
+            return
+        x, y, theta = where
+        self.gizmo.position = (x, y, 0.05)
+        self.gizmo.wxyz = vtf.SO3.from_z_radians(theta).wxyz
+        self.gizmo.visible = True
+
+    def dropped(self) -> None:
+        """The handle was let go: place what it holds there, turned as it is turned."""
+        x, y = float(self.gizmo.position[0]), float(self.gizmo.position[1])
+        half_length, half_width = field_box()
+        self._place_x.value = min(max(x, -half_length), half_length)
+        self._place_y.value = min(max(y, -half_width), half_width)
+        self._place_theta.value = math.degrees(vtf.SO3(np.asarray(self.gizmo.wxyz)).as_rpy_radians().yaw)
+        self._place()
 
     def _place(self) -> None:
         x, y = float(self._place_x.value), float(self._place_y.value)
-        target = parse_robot_name(self._place_target.value)
+        target = parse_robot_name(self.place_target.value)
         if target is None:
             self.world_command("place_ball", x=x, y=y)
             return

@@ -219,5 +219,18 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             while time.monotonic() < deadline and abs(app.ui.field.ball.position[0] + 1.0) > 0.05:
                 time.sleep(0.1)
             assert tuple(app.ui.field.ball.position[:2]) == pytest.approx((-1.0, 0.4), abs=0.05)
+            app.place_target.value = "blue 1"
+            app.drag.value = True  # a handle on blue 1, where the world has it
+            assert app.gizmo.visible and tuple(app.gizmo.position[:2]) == pytest.approx(
+                app.robots.where(("blue", 1))[:2], abs=0.01
+            )
+            app.gizmo.position = (0.5, -0.6, 0.05)
+            app.dropped()  # as a user lets the handle go
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and abs(app.robots.where(("blue", 1))[0] - 0.5) > 0.05:
+                time.sleep(0.1)
+            assert app.robots.where(("blue", 1))[:2] == pytest.approx((0.5, -0.6), abs=0.05)
+            app.drag.value = False
+            assert not app.gizmo.visible
             app.pick.value = "red 1"  # no dock known yet: the tabs say so
             assert "dock is not known" in app.ui.connection.content

@@ -183,7 +183,8 @@ class WorldRobots(Panel):
         self._server, self._field, self._root = server, field, root
         self._robots: dict[RobotKey, viser.FrameHandle] = {}
         self._selected: RobotKey | None = None
-        self._select_lock = threading.Lock()
+        self._last: WorldTruth | None = None
+        self._select_lock = threading.Lock()  # guards _selected and _last (render thread, callbacks)
         angles = np.linspace(0.0, 2 * math.pi, 33)
         ring = [(SELECTED_RING * math.cos(a), SELECTED_RING * math.sin(a), 0.004) for a in angles]
         self.ring = server.scene.add_line_segments(
@@ -206,11 +207,24 @@ class WorldRobots(Panel):
         if key is None:
             self.ring.visible = False
 
+    def where(self, key: RobotKey | None) -> tuple[float, float, float] | None:
+        """(x, y, theta) of robot `key` (None: the ball, theta 0) in the latest truth drawn; None if not known."""
+        with self._select_lock:
+            truth = self._last
+        if truth is None:
+            return None
+        if key is None:
+            return truth.ball[0], truth.ball[1], 0.0
+        for robot in truth.robots:
+            if (robot.colour, robot.number) == key:
+                return robot.pose.x, robot.pose.y, robot.pose.theta
+        return None
+
     def draw(self, latest: dict[str, Message]) -> None:
         truth = latest[WorldTruth.TYPE]
         assert isinstance(truth, WorldTruth)
         with self._select_lock:
-            selected = self._selected
+            selected, self._last = self._selected, truth
         for robot in truth.robots:
             key = (robot.colour, robot.number)
             node = self._robots.get(key)
