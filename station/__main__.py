@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="HOST:PORT",
         help="with --world: the match officials' feed (cerberus match): the game, the team, each player's dock",
     )
+    parser.add_argument(
+        "--replay-match", metavar="DIR", help="replay a match recording (cerberus match --record DIR) as one timeline"
+    )
     parser.add_argument("--log-dir", default=str(DEFAULT_DIRECTORY), help="where recordings go (default ./logs)")
     parser.add_argument("--token", default=None, help="shared token the player asks for (needed beyond loopback)")
     parser.add_argument(
@@ -54,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the station until Ctrl-C or SIGTERM."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.world is not None:
+    if args.world is not None or args.replay_match is not None:
         return run_match_station(parser, args)
     if args.match is not None:
         parser.error("--match goes with --world HOST:PORT")
@@ -89,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
 def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     """`--world` (and `--match`): the station of a whole match, until Ctrl-C or SIGTERM."""
     if args.player is not None or args.replay is not None:
-        parser.error("--world watches a match: --player and --replay go without it")
+        parser.error("--world and --replay-match show a match: --player and --replay go without them")
+    if args.world is not None and args.replay_match is not None:
+        parser.error("--world (live) or --replay-match DIR (recorded), not both")
     addresses = {}
     for option in ("world", "match"):
         value = getattr(args, option)
@@ -100,15 +105,21 @@ def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace)
                 parser.error(f"--{option}: {exc}")
     set_up_logging(args)
     with StopSignals() as signals:
-        app = MatchStationApp(
-            addresses["world"],
-            addresses.get("match"),
-            token=args.token,
-            host=args.host,
-            port=args.port,
-            log_directory=args.log_dir,
-        ).start()
-        serve(app, signals, f"world {args.world}, officials {args.match or 'none'}")
+        try:
+            app = MatchStationApp(
+                addresses.get("world"),
+                addresses.get("match"),
+                token=args.token,
+                host=args.host,
+                port=args.port,
+                log_directory=args.log_dir,
+                replay=args.replay_match,
+            ).start()
+        except LogError as exc:
+            print(f"cerberus-station: --replay-match: {exc}", file=sys.stderr)
+            return 2
+        source = f"world {args.world}, officials {args.match or 'none'}"
+        serve(app, signals, source if args.world is not None else f"match recording {args.replay_match}")
     return 0
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,10 +22,13 @@ import viser
 import viser.transforms as vtf
 
 from protocol.body_link import WorldStatus
+from protocol.log_format import LogError
 from protocol.messages import CommandResult, MatchState, PlannerState, PlayerStatus, WorldTruth
+from protocol.schema import Message
 from station.address import parse_address
 from station.app import LOOPBACK, ServedPage
 from station.link import DISCONNECTED, LinkError, LinkState, PlayerLink
+from station.match_replay import MatchReplay, MatchReplayControls, player_log
 from station.panels.base import Panel
 from station.panels.html import BAD, GOOD, QUIET, banner, note
 from station.panels.match import GameBoard, RobotKey, TeamTable, WorldRobots, field_box, parse_robot_name, robot_name
@@ -48,23 +52,28 @@ class MatchStationApp(ServedPage):
 
     def __init__(
         self,
-        world: tuple[str, int],
+        world: tuple[str, int] | None,
         match: tuple[str, int] | None = None,
         token: str | None = None,
         host: str = LOOPBACK,
         port: int = 8080,
         log_directory: str = str(DEFAULT_DIRECTORY),
+        replay: str | Path | None = None,
     ) -> None:
         """`world`: the world's station link; `match`: the officials' feed (None: no game board, no robot in
-        detail, since the feed names the docks)."""
+        detail, since the feed names the docks). `replay`: a match recording's directory instead of both
+        (LogError if its world log cannot be read)."""
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self._host, self._token, self._log_directory = host, token, log_directory
         self._lock = threading.Lock()  # guards the player link and the docks
         self.player: PlayerLink | None = None
         self.selected: RobotKey | None = None
         self._docks: dict[RobotKey, str] = {}
-        self.ui = StationUI(self.server, f"{world[0]}:0", command=self.command_player)
-        self.ui.connection.retarget("no robot picked (Match, above)")
+        live = world is not None
+        target = f"{world[0]}:0" if world is not None else f"match recording {replay}"
+        self.ui = StationUI(self.server, target, command=self.command_player if live else None)
+        if live:
+            self.ui.connection.retarget("no robot picked (Match, above)")
         self.ui.show_state(LinkState(DISCONNECTED, "no robot picked"))
         self.ui.vision.connect(self._subscribe_player)
         self.ui.tools.attach(None, log_directory)
@@ -78,16 +87,26 @@ class MatchStationApp(ServedPage):
                 "Robot in detail", [NOBODY], initial_value=NOBODY, hint="the robot every tab shows"
             )
             self.pick.on_update(lambda _event: self.select(parse_robot_name(self.pick.value)))
-        with self.server.gui.add_folder("World controls", order=-99):
-            self._add_controls()
         self.robots = WorldRobots(self.server, self.ui.field)
         self.panels: tuple[Panel, ...] = (self.board, self.team, self.robots)
-
+        self.world: PlayerLink | None = None
+        self.feed: PlayerLink | None = None
+        self.match_replay: MatchReplay | None = None
+        if world is None:
+            self._links_html.content = note(f"replaying the match recorded in {replay}")
+            self.match_replay = MatchReplay(str(replay), self._replayed, self._forget_match)
+            with self.server.gui.add_folder("Match replay", order=-99):
+                self.replay_controls = MatchReplayControls(self.server, self.match_replay, self._follow)
+            self.panels += (self.replay_controls,)
+            self._stop = threading.Event()
+            self._renderer = threading.Thread(target=self._render_loop, name="match-station-render", daemon=True)
+            return
+        with self.server.gui.add_folder("World controls", order=-99):
+            self._add_controls()
         self.world = PlayerLink(world[0], world[1], streams=WORLD_STREAMS, token=token, name="match station")
         self.world.add_handler(WorldTruth.TYPE, self.robots.handle)
         self.world.add_handler(WorldStatus.TYPE, self.team.handle)
         self.world.on_state(lambda state: self._show_link("world", state))
-        self.feed: PlayerLink | None = None
         if match is not None:
             self.feed = PlayerLink(match[0], match[1], streams=FEED_STREAMS, token=token, name="match station")
             for handler in (self.board.handle, self.team.handle, self._learn_docks):
@@ -100,9 +119,9 @@ class MatchStationApp(ServedPage):
 
     def start(self) -> MatchStationApp:
         """Start the links and the render loop."""
-        self.world.start()
-        if self.feed is not None:
-            self.feed.start()
+        for link in (self.world, self.feed):
+            if link is not None:
+                link.start()
         self._renderer.start()
         return self
 
@@ -116,6 +135,8 @@ class MatchStationApp(ServedPage):
                 link.stop()
         if self._renderer.is_alive():
             self._renderer.join(2.0)
+        if self.match_replay is not None:
+            self.match_replay.stop()
         self.ui.tools.stop()
         self.server.stop()
 
@@ -139,6 +160,9 @@ class MatchStationApp(ServedPage):
         self.ui.forget()
         self.team.select(key)
         self.robots.select(key)
+        if self.match_replay is not None:
+            self._open_player_log(key)
+            return
         if key is None or not dock:
             why = "no robot picked" if key is None else f"{robot_name(key)}: its dock is not known yet"
             self.ui.connection.retarget(why)
@@ -188,6 +212,8 @@ class MatchStationApp(ServedPage):
         if list(self.pick.options) != options:
             self.pick.options = options
         self.place_target.options = [BALL, *(robot_name(k) for k in docks)]
+        if self.match_replay is not None:
+            return  # a recording's docks are gone: a pick opens the robot's log
         if selected is not None and (not linked or docks.get(selected) != self._linked_dock()):
             with self._lock:
                 self.selected = None  # a restarted player has a new dock: link again
@@ -258,6 +284,8 @@ class MatchStationApp(ServedPage):
 
     def world_command(self, name: str, **args: Any) -> CommandResult | None:
         """Send one of the coach's commands to the world and show its answer (None when it could not be sent)."""
+        if self.world is None:
+            return None  # a replay: no world to command (its page has no controls)
         try:
             result = self.world.command(name, args, timeout=COMMAND_TIMEOUT)
         except LinkError as exc:
@@ -265,6 +293,48 @@ class MatchStationApp(ServedPage):
             return None
         self._command_html.content = banner(name, [result.text], GOOD if result.ok else BAD)
         return result
+
+    # --- a match recording ---------------------------------------------------------------------------------
+
+    def _replayed(self, message: Message) -> None:
+        """A message of the world's log, to the panels that take it."""
+        for panel in (self.board, self.team, self.robots):
+            if message.TYPE in panel.message_types:
+                panel.handle(message)
+        if isinstance(message, MatchState):
+            self._learn_docks(message)
+
+    def _forget_match(self) -> None:
+        for panel in (self.board, self.team, self.robots):
+            panel.forget()
+
+    def _open_player_log(self, key: RobotKey | None) -> None:
+        """Play the picked robot's own log in the tabs, at the match's time; a warning naming a missing one."""
+        if key is None or self.match_replay is None:
+            self.ui.tools.replay.close()
+            return
+        try:
+            self.ui.tools.open(player_log(self.match_replay.directory, *key))
+        except LogError as exc:
+            self.ui.tools.replay.close()
+            self.ui.connection.retarget(str(exc))
+            self.ui.show_state(LinkState(DISCONNECTED, f"{robot_name(key)}: no details"))
+            log.warning("match replay: %s", exc)
+            return
+        self._follow()
+
+    def _follow(self) -> None:
+        """Keep the picked robot's log at the match's time and pace (after a seek, a play or a pause)."""
+        if self.match_replay is None or self.selected is None:
+            return
+        state = self.match_replay.replay.state
+        player = self.ui.tools.replay
+        player.speed = state.speed
+        player.seek_time(state.time)
+        if state.playing:
+            player.play()
+        else:
+            player.pause()
 
     # --- drawing -------------------------------------------------------------------------------------------
 

@@ -156,7 +156,7 @@ def test_the_feed_streams_the_game_controllers_state_the_calls_and_the_docks():
             assert link.wait_connected(10)
             deadline = time.monotonic() + 10
             while not received and time.monotonic() < deadline:
-                feed.publish(lambda: feed.state(3.0, gc, calls, docks, lambda colour, number: 0))
+                feed.publish(feed.state(3.0, gc, calls, docks, lambda colour, number: 0))
                 time.sleep(0.05)
     assert received, "the feed sent a MatchState"
     state = received[-1]
@@ -208,7 +208,7 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
                 if gc.state == "INITIAL":
                     gc.start(0.0)
                     gc.penalise("blue", 1, Call.PLAYER_PUSHING, 1.0, "pushed red 1")
-                feed.publish(lambda: feed.state(3.0, gc, [], docks, lambda colour, number: 0))
+                feed.publish(feed.state(3.0, gc, [], docks, lambda colour, number: 0))
                 time.sleep(0.1)
             assert set(app.robots.robots) == {("red", 1), ("blue", 1)}
             assert "<b>0 : 0</b>" in app.board.content and "player pushing" in app.board.content

@@ -23,7 +23,7 @@ from station.match.game_controller import GameController
 
 log = logging.getLogger("station.match.feed")
 
-FEED_INTERVAL = 0.5  # s of wall time between MatchState messages
+FEED_INTERVAL = 0.5  # s of wall time between MatchState messages (the runner sends and records them)
 LATEST_CALLS = 12  # calls a MatchState lists
 RATE_WINDOW = 5.0  # s of wall time the team-message rate is taken over
 FEED_STREAMS = (MatchState.TYPE,)
@@ -57,7 +57,6 @@ class MatchFeed:
         )
         self._lock = threading.Lock()
         self._radios: dict[tuple[str, int], _Radio] = collections.defaultdict(_Radio)
-        self._sent_at = 0.0  # monotonic s of the last MatchState
 
     @property
     def port(self) -> int:
@@ -87,16 +86,12 @@ class MatchFeed:
             radio.count += 1
             radio.heard_at.append(time.monotonic())
 
-    def publish(self, state: Callable[[], MatchState]) -> None:
-        """Send `state()` (the match as it stands: see `state`), at most every FEED_INTERVAL s and only when a
-        station listens; answer pings."""
+    def publish(self, state: MatchState) -> None:
+        """Send `state` (see `state()`) to the stations listening; answer their pings."""
         for station, command in self.server.take_commands():
             self.server.reply(station, self.commands.execute(command))
-        wall = time.monotonic()
-        if wall - self._sent_at < FEED_INTERVAL or not self.server.wants(MatchState.TYPE):
-            return
-        self._sent_at = wall
-        self.server.publish(state())
+        if self.server.wants(MatchState.TYPE):
+            self.server.publish(state)
 
     def state(
         self,

@@ -41,7 +41,7 @@ from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
-from station.match.match_feed import MatchFeed
+from station.match.match_feed import FEED_INTERVAL, MatchFeed
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
@@ -201,6 +201,7 @@ class Match:
         self.link: PlayerLink | None = None
         self.feed = MatchFeed()  # the officials' station link: MatchState for the match station
         self.world_station_port = 0  # the world's station link, once started
+        self._feed_at = 0.0  # monotonic s of the last MatchState
 
     # --- the match --------------------------------------------------------------------------------------------
 
@@ -324,9 +325,16 @@ class Match:
         return stop
 
     def _publish_feed(self, now: float) -> None:
-        """The match as it stands, to the match station (at most twice a second)."""
+        """The match as it stands, to the match station and into the world's log (every FEED_INTERVAL s)."""
+        wall = time.monotonic()
+        if wall - self._feed_at < FEED_INTERVAL:
+            return
+        self._feed_at = wall
         docks = {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
-        self.feed.publish(lambda: self.feed.state(now, self.gc, self.result.calls, docks, self._restarts))
+        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts)
+        self.feed.publish(state)
+        if self._writer is not None:
+            self._writer.write(state)  # the match replay's game board and team table
 
     def _restarts(self, colour: str, number: int) -> int:
         return self.result.crashes.get(f"{colour} {number}", 0)
