@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
+from html import escape
 from pathlib import Path
 from typing import Any
 
@@ -69,7 +70,7 @@ class MatchStationApp(ServedPage):
         self.player: PlayerLink | None = None
         self.selected: RobotKey | None = None
         self._docks: dict[RobotKey, str] = {}
-        live = world is not None
+        live = self._live = world is not None
         target = f"{world[0]}:0" if world is not None else f"match recording {replay}"
         self.ui = StationUI(self.server, target, command=self.command_player if live else None)
         if live:
@@ -80,7 +81,7 @@ class MatchStationApp(ServedPage):
         self.server.gui.main_panel.set_width(MATCH_PANEL_WIDTH)
         self._states: dict[str, LinkState] = {}
         with self.server.gui.add_folder("Match", order=-100):
-            self._links_html = self.server.gui.add_html(note("linking to the world and the officials ..."))
+            self.status_line = self.server.gui.add_html(note("linking to the world and the officials ..."))
             self.board = GameBoard(self.server)
             self.team = TeamTable(self.server)
             self.pick = self.server.gui.add_dropdown(
@@ -93,8 +94,13 @@ class MatchStationApp(ServedPage):
         self.feed: PlayerLink | None = None
         self.match_replay: MatchReplay | None = None
         if world is None:
-            self._links_html.content = note(f"replaying the match recorded in {replay}")
-            self.match_replay = MatchReplay(str(replay), self._replayed, self._forget_match)
+            self.status_line.content = note(f"replaying the match recorded in {replay}")
+            try:
+                self.match_replay = MatchReplay(str(replay), self._replayed, self._forget_match)
+            except BaseException:
+                self.ui.tools.stop()
+                self.server.stop()
+                raise
             with self.server.gui.add_folder("Match replay", order=-99):
                 self.replay_controls = MatchReplayControls(self.server, self.match_replay, self._follow)
             self.panels += (self.replay_controls,)
@@ -211,9 +217,9 @@ class MatchStationApp(ServedPage):
         options = [NOBODY, *(robot_name(k) for k in docks)]
         if list(self.pick.options) != options:
             self.pick.options = options
-        self.place_target.options = [BALL, *(robot_name(k) for k in docks)]
-        if self.match_replay is not None:
+        if not self._live:
             return  # a recording's docks are gone: a pick opens the robot's log
+        self.place_target.options = [BALL, *(robot_name(k) for k in docks)]
         if selected is not None and (not linked or docks.get(selected) != self._linked_dock()):
             with self._lock:
                 self.selected = None  # a restarted player has a new dock: link again
@@ -310,15 +316,16 @@ class MatchStationApp(ServedPage):
 
     def _open_player_log(self, key: RobotKey | None) -> None:
         """Play the picked robot's own log in the tabs, at the match's time; a warning naming a missing one."""
-        if key is None or self.match_replay is None:
+        assert self.match_replay is not None
+        self.status_line.content = note(f"replaying the match recorded in {self.match_replay.directory}")
+        if key is None:
             self.ui.tools.replay.close()
             return
         try:
             self.ui.tools.open(player_log(self.match_replay.directory, *key))
         except LogError as exc:
             self.ui.tools.replay.close()
-            self.ui.connection.retarget(str(exc))
-            self.ui.show_state(LinkState(DISCONNECTED, f"{robot_name(key)}: no details"))
+            self.status_line.content = banner(f"{robot_name(key)}: no details", [escape(str(exc))], BAD)
             log.warning("match replay: %s", exc)
             return
         self._follow()
@@ -342,7 +349,7 @@ class MatchStationApp(ServedPage):
         self._states[what] = state
         parts = [f"{name}: {'connected' if s.connected else s.phase}" for name, s in self._states.items()]
         colours = GOOD if all(s.connected for s in self._states.values()) else QUIET
-        self._links_html.content = banner("links", [" &middot; ".join(parts)], colours, LINKS_ID)
+        self.status_line.content = banner("links", [" &middot; ".join(parts)], colours, LINKS_ID)
 
     def _render_loop(self) -> None:
         while not self._stop.wait(1.0 / RENDER_HZ):

@@ -4,10 +4,13 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import pytest
 
 from protocol.body_link import RobotLink, WorldStatus
+from protocol.log_format import LogError
+from protocol.log_writer import LogWriter
 from protocol.messages import (
     MatchCall,
     MatchPenalty,
@@ -17,6 +20,7 @@ from protocol.messages import (
     PlayerStatus,
     Pose2D,
     RobotTruth,
+    TextLog,
     WorldTruth,
 )
 from sim.arena import ArenaConfig
@@ -234,3 +238,66 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             assert not app.gizmo.visible
             app.pick.value = "red 1"  # no dock known yet: the tabs say so
             assert "dock is not known" in app.ui.connection.content
+
+
+# --- a match recording -----------------------------------------------------------------------------------------------
+
+
+def record_match(directory: Path) -> None:
+    """A short match recording as `cerberus match --record` writes it: the world's log (truth at 30 Hz, the
+    officials' MatchState at 2 Hz and their lines), red 1's own log; blue 1's log is missing."""
+    with LogWriter(directory / "world.mcap") as world:
+        for frame in range(300):  # 10 s
+            t = frame / 30.0
+            ball = (-1.0 + 0.2 * t, 0.0, 0.042)
+            robots = (robot_truth("red", 1, -0.5, 0.0), robot_truth("blue", 1, 0.1 * t, 1.0))
+            world.write(WorldTruth(t, frame, robots, ball, (0.2, 0.0, 0.0)))
+            if frame % 15 == 0:
+                score = (1, 0) if t >= 4.0 else (0, 0)
+                penalties = (MatchPenalty("blue", 1, "player pushing", 30.0 - (t - 7.0)),) if t >= 7.0 else ()
+                world.write(match_state(time=t, score=score, penalties=penalties, calls=(), robots=(
+                    MatchRobot("red", 1, "127.0.0.1:1"), MatchRobot("blue", 1, "127.0.0.1:2"))))  # fmt: skip
+            if frame == 120:
+                world.write(TextLog(t, "INFO", "match.gamecontroller", "goal: red scores: ball over the line"))
+            if frame == 210:
+                world.write(TextLog(t, "INFO", "match.gamecontroller", "penalty: blue 1: player pushing (pushed)"))
+    (directory / "players" / "red-1").mkdir(parents=True)
+    with LogWriter(directory / "players" / "red-1" / "2026-12-17T10-00-00.mcap") as player:
+        for frame in range(300):
+            player.write(PlannerState(frame / 30.0, "PLAYING", "goalie", "goalie", f"action{frame}", 0.0, ""))
+
+
+def test_a_match_recording_replays_as_one_timeline_with_seeks_to_a_goal_and_a_penalty(tmp_path):
+    record_match(tmp_path)
+    with MatchStationApp(None, port=0, replay=tmp_path) as app:
+        controls = app.replay_controls
+        kinds = [event.kind for event in app.match_replay.events]
+        assert kinds == ["goal", "penalty"]
+        controls.seek_event(0)  # the goal, at 4 s
+        assert app.match_replay.time == pytest.approx(4.0, abs=0.05)
+        app.board.render()
+        assert "<b>1 : 0</b>" in app.board.content
+        app.robots.render()
+        assert app.robots.where(("blue", 1))[0] == pytest.approx(0.4, abs=0.02)
+
+        app.pick.value = "red 1"  # its own log, at the match's time
+        app.ui.planner.render()
+        assert "action120" in app.ui.planner.content
+        controls.seek_event(1)  # the penalty, at 7 s: the robot's log follows
+        app.board.render()
+        assert "player pushing" in app.board.content
+        app.ui.planner.render()
+        assert "action210" in app.ui.planner.content
+        app.match_replay.step(1)
+        assert app.match_replay.time == pytest.approx(211 / 30.0, abs=1e-3)
+
+        app.pick.value = "blue 1"  # no log: a warning naming the file, the rest replays
+        assert "players/blue-1/*.mcap is missing" in app.status_line.content
+        controls.seek_event(0)
+        app.board.render()
+        assert "<b>1 : 0</b>" in app.board.content and "player pushing" not in app.board.content
+
+
+def test_a_missing_world_log_is_refused_naming_it(tmp_path):
+    with pytest.raises(LogError, match="world.mcap"):
+        MatchStationApp(None, port=0, replay=tmp_path)
