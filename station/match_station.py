@@ -31,6 +31,7 @@ from station.app import LOOPBACK, ServedPage
 from station.link import DISCONNECTED, LinkError, LinkState, PlayerLink
 from station.match_replay import MatchReplay, MatchReplayControls, player_log
 from station.panels.base import Panel
+from station.panels.connection import NO_ROBOT
 from station.panels.html import BAD, GOOD, QUIET, banner, note
 from station.panels.match import GameBoard, RobotKey, TeamTable, WorldRobots, field_box, parse_robot_name, robot_name
 from station.recording import DEFAULT_DIRECTORY
@@ -41,6 +42,7 @@ log = logging.getLogger(__name__)
 RENDER_HZ = 10.0  # the panels' render rate (the 3D scene is drawn about 10 times a second anyway)
 WORLD_STREAMS = {WorldTruth.TYPE: 10.0, WorldStatus.TYPE: 2.0}  # Hz
 FEED_STREAMS = {MatchState.TYPE: 10.0}  # Hz (the officials send about 2 a second)
+PICK_ONE = "pick one in Match, above: Robot in detail"
 NOBODY = "none"  # the robot dropdown's option for no robot in detail
 BALL = "ball"  # the place dropdown's option for the ball
 LINKS_ID = "match-links"  # the links' line HTML id (for browser tests)
@@ -74,8 +76,8 @@ class MatchStationApp(ServedPage):
         target = f"{world[0]}:0" if world is not None else f"match recording {replay}"
         self.ui = StationUI(self.server, target, command=self.command_player if live else None)
         if live:
-            self.ui.connection.retarget("no robot picked (Match, above)")
-        self.ui.show_state(LinkState(DISCONNECTED, "no robot picked"))
+            self.ui.connection.retarget(PICK_ONE)
+        self.ui.show_state(LinkState(DISCONNECTED, NO_ROBOT))
         self.ui.vision.connect(self._subscribe_player)
         self.ui.tools.attach(None, log_directory)
         self.server.gui.main_panel.set_width(MATCH_PANEL_WIDTH)
@@ -170,8 +172,8 @@ class MatchStationApp(ServedPage):
             self._open_player_log(key)
             return
         if key is None or not dock:
-            why = "no robot picked" if key is None else f"{robot_name(key)}: its dock is not known yet"
-            self.ui.connection.retarget(why)
+            why = NO_ROBOT if key is None else f"{robot_name(key)}: its dock is not known yet"
+            self.ui.connection.retarget(PICK_ONE if key is None else why)
             self.ui.show_state(LinkState(DISCONNECTED, why))
             return
         host, port = parse_address(dock)

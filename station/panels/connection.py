@@ -11,6 +11,8 @@ from station.panels.html import BAD, BUSY, GOOD, QUIET, banner
 
 #: The id of the banner's element on the page (tests and users find the state by it).
 ELEMENT_ID = "station-connection"
+#: Why a match station links to no player: on purpose, so the banner says it calmly (no "retrying").
+NO_ROBOT = "no robot picked"
 
 
 class ConnectionPanel:
@@ -54,6 +56,8 @@ class ConnectionPanel:
         if state.phase == CONNECTING:
             return banner("\u25cc connecting\u2026", [target], BUSY, ELEMENT_ID)
         reason = state.reason or "unknown reason"
+        if reason == NO_ROBOT:
+            return banner("\u25cb no robot picked", [escape(self._target)], QUIET, ELEMENT_ID)
         lines = [target, escape(reason)]
         if reason != "stopped":
             lines.append("<i>retrying by itself</i>")
