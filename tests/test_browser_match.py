@@ -9,9 +9,11 @@ import time
 
 import pytest
 
+from station.match_station import MatchStationApp
 from station.panels.connection import ELEMENT_ID as CONNECTION_ID
 from station.panels.match import GAME_ID, TEAM_ID
 from tests.rigs import browser_page, needs_chromium
+from tests.test_station_match import record_match
 from tests.world_rig import Daemon
 
 CAMERA_IMG = "img[src^='blob:']"  # viser shows GUI images as blob: URLs
@@ -44,11 +46,21 @@ def page(match):
         yield page
 
 
-def pick(page, name: str) -> None:
-    """Choose `name` in the 'Robot in detail' dropdown, as a user does."""
-    box = page.get_by_text("Robot in detail").locator("xpath=ancestor::*[.//input][1]").locator("input").first
+def pick(page, name: str, dropdown: str = "Robot in detail", exact: bool = True) -> None:
+    """Choose `name` in `dropdown`, as a user does."""
+    box = page.get_by_text(dropdown, exact=True).locator("xpath=ancestor::*[.//input][1]").locator("input").first
     box.click()
-    page.get_by_role("option", name=name, exact=True).click()
+    page.get_by_role("option", name=name, exact=exact).click()
+
+
+def shows(page, selector: str, text: str, within: float) -> bool:
+    """Whether the element `selector` shows `text` within `within` s."""
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        if text in page.locator(selector).first.inner_text():
+            return True
+        time.sleep(0.2)
+    return False
 
 
 def new_images(page, before: set[str], count: int, within: float) -> set[str]:
@@ -95,3 +107,15 @@ def test_a_picked_robot_shows_its_camera_and_picking_another_changes_it(page):
     blue = new_images(page, red, 3, 120.0)
     assert len(blue) >= 3, "the camera now shows blue 1's images"
     assert "<b>blue 1</b>" in page.locator(f"#{TEAM_ID}").inner_html(), "the team table marks the robot picked"
+
+
+def test_a_recorded_match_replays_with_seeks_to_a_goal_and_a_penalty(tmp_path):
+    record_match(tmp_path)
+    with MatchStationApp(None, port=0, replay=tmp_path) as app, browser_page(app.url, height=1000) as page:
+        page.locator(f"#{GAME_ID}").wait_for(timeout=60_000)
+        assert "red 0 : 0 blue" in page.locator(f"#{GAME_ID}-score").inner_text()
+        pick(page, "goal: red scores", dropdown="Event", exact=False)
+        assert shows(page, f"#{GAME_ID}", "red 1 : 0 blue", 30.0), "the goal's moment: the score after it"
+        pick(page, "penalty: blue 1", dropdown="Event", exact=False)
+        assert shows(page, f"#{GAME_ID}", "player pushing", 30.0), "the penalty's moment: blue 1 penalised"
+        assert app.match_replay is not None and app.match_replay.time == pytest.approx(7.0, abs=0.05)

@@ -67,7 +67,7 @@ class GameBoard(HtmlPanel):
             f"{half} half &middot; {clock_text(math.ceil(match.secs_remaining))} left{kick}",
             f"team messages left: red {match.messages_left[0]}, blue {match.messages_left[1]}",
         ]
-        html = banner(match.state, lines, STATE_COLOURS.get(match.state, QUIET), GAME_ID)
+        html = banner(match.state, lines, STATE_COLOURS.get(match.state, QUIET))
         if match.penalties:
             rows = [[robot_name((p.colour, p.number)), escape(p.call), f"{p.secs_left:.0f}"] for p in match.penalties]
             html += table(rows, header=["penalised", "call", "s left"], align_right_from=2)
@@ -76,7 +76,7 @@ class GameBoard(HtmlPanel):
             for c in reversed(match.calls[-CALLS_SHOWN:])
         ]
         html += table(calls, header=["t s", "by", "call"], align_right_from=3) if calls else note("no calls yet")
-        self.show(html)
+        self.show(f"<div id='{GAME_ID}'>{html}</div>")
 
 
 class TeamTable(HtmlPanel):
