@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from collections.abc import Callable
 
 from protocol.log_format import LogError
 from station.address import parse_address
@@ -70,23 +71,20 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             parser.error(f"--player: {exc}")
     set_up_logging(args)
-    with StopSignals() as signals:
-        try:
-            app = StationApp(
-                player_host,
-                player_port,
-                token=args.token,
-                host=args.host,
-                port=args.port,
-                replay=args.replay,
-                log_directory=args.log_dir,
-            ).start()
-        except LogError as exc:
-            print(f"cerberus-station: --replay: {exc}", file=sys.stderr)
-            return 2
-        source = f"player {player_host}:{player_port}" if player_host is not None else f"replay {args.replay}"
-        serve(app, signals, source)
-    return 0
+
+    def page() -> StationApp:
+        return StationApp(
+            player_host,
+            player_port,
+            token=args.token,
+            host=args.host,
+            port=args.port,
+            replay=args.replay,
+            log_directory=args.log_dir,
+        )
+
+    source = f"player {player_host}:{player_port}" if player_host is not None else f"replay {args.replay}"
+    return serve(page, "--replay", source)
 
 
 def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
@@ -104,34 +102,39 @@ def run_match_station(parser: argparse.ArgumentParser, args: argparse.Namespace)
             except ValueError as exc:
                 parser.error(f"--{option}: {exc}")
     set_up_logging(args)
+
+    def page() -> MatchStationApp:
+        return MatchStationApp(
+            addresses.get("world"),
+            addresses.get("match"),
+            token=args.token,
+            host=args.host,
+            port=args.port,
+            log_directory=args.log_dir,
+            replay=args.replay_match,
+        )
+
+    source = f"world {args.world}, officials {args.match or 'none'}"
+    return serve(page, "--replay-match", source if args.world is not None else f"match recording {args.replay_match}")
+
+
+def serve(page: Callable[[], StationApp | MatchStationApp], option: str, source: str) -> int:
+    """Build the page, say where it is, serve it until Ctrl-C or SIGTERM, then stop it; the exit code (2: the
+    log `option` names cannot be read)."""
     with StopSignals() as signals:
         try:
-            app = MatchStationApp(
-                addresses.get("world"),
-                addresses.get("match"),
-                token=args.token,
-                host=args.host,
-                port=args.port,
-                log_directory=args.log_dir,
-                replay=args.replay_match,
-            ).start()
+            app = page().start()
         except LogError as exc:
-            print(f"cerberus-station: --replay-match: {exc}", file=sys.stderr)
+            print(f"cerberus-station: {option}: {exc}", file=sys.stderr)
             return 2
-        source = f"world {args.world}, officials {args.match or 'none'}"
-        serve(app, signals, source if args.world is not None else f"match recording {args.replay_match}")
-    return 0
-
-
-def serve(app: StationApp | MatchStationApp, signals: StopSignals, source: str) -> None:
-    """Say where the page is, serve it until Ctrl-C or SIGTERM, then stop it."""
-    try:
-        print(f"station: {app.url}  ({source}; Ctrl-C stops)", flush=True)
-        while not signals.wait(0.5):
-            pass
-    finally:
-        app.stop()
+        try:
+            print(f"station: {app.url}  ({source}; Ctrl-C stops)", flush=True)
+            while not signals.wait(0.5):
+                pass
+        finally:
+            app.stop()
     print("station: stopped", flush=True)
+    return 0
 
 
 def set_up_logging(args: argparse.Namespace) -> None:
