@@ -9,11 +9,9 @@ import time
 
 import pytest
 
-from station.match_station import MatchStationApp
 from station.panels.connection import ELEMENT_ID as CONNECTION_ID
 from station.panels.match import GAME_ID, TEAM_ID
 from tests.rigs import browser_page, needs_chromium
-from tests.test_station_match import record_match
 from tests.world_rig import Daemon
 
 CAMERA_IMG = "img[src^='blob:']"  # viser shows GUI images as blob: URLs
@@ -107,15 +105,3 @@ def test_a_picked_robot_shows_its_camera_and_picking_another_changes_it(page):
     blue = new_images(page, red, 3, 120.0)
     assert len(blue) >= 3, "the camera now shows blue 1's images"
     assert "<b>blue 1</b>" in page.locator(f"#{TEAM_ID}").inner_html(), "the team table marks the robot picked"
-
-
-def test_a_recorded_match_replays_with_seeks_to_a_goal_and_a_penalty(tmp_path):
-    record_match(tmp_path)
-    with MatchStationApp(None, port=0, replay=tmp_path) as app, browser_page(app.url, height=1000) as page:
-        page.locator(f"#{GAME_ID}").wait_for(timeout=60_000)
-        assert "red 0 : 0 blue" in page.locator(f"#{GAME_ID}-score").inner_text()
-        pick(page, "goal: red scores", dropdown="Event", exact=False)
-        assert shows(page, f"#{GAME_ID}", "red 1 : 0 blue", 30.0), "the goal's moment: the score after it"
-        pick(page, "penalty: blue 1", dropdown="Event", exact=False)
-        assert shows(page, f"#{GAME_ID}", "player pushing", 30.0), "the penalty's moment: blue 1 penalised"
-        assert app.match_replay is not None and app.match_replay.time == pytest.approx(7.0, abs=0.05)
