@@ -36,6 +36,13 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--summary", type=Path, metavar="FILE.json", help="write the match summary here")
     p.add_argument("--station-port", type=int, metavar="N", help="a station on this web port")
     p.add_argument(
+        "--red-team",
+        type=int,
+        default=None,
+        help="the red team's GameController number (default: a free pair for both teams)",
+    )
+    p.add_argument("--blue-team", type=int, default=None, help="the blue team's GameController number")
+    p.add_argument(
         "--ready-time", type=float, default=READY_TIME, help=f"s of READY at the longest (default {READY_TIME:g})"
     )
     p.add_argument("--verbose", action="store_true", help="pass on every child process's output")
@@ -57,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
             summary=args.summary,
             station_port=args.station_port,
             ready_time=args.ready_time,
+            red_team=args.red_team,
+            blue_team=args.blue_team,
             quiet=not args.verbose,
         )
     except ValueError as exc:

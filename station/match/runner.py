@@ -40,6 +40,7 @@ from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
+from station.match.match_feed import FEED_INTERVAL, MatchFeed
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF, READY_TIME
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
@@ -78,7 +79,7 @@ class MatchConfig:
     realtime: bool = False
     record: Path | None = None  # a directory for the world's, the officials' and every player's logs
     summary: Path | None = None
-    station_port: int | None = None  # a station on this web port, linked to red's player 2
+    station_port: int | None = None  # the match station on this web port (the world, the officials, any player)
     red_team: int | None = None  # GameController team numbers; None: a free pair (team ports no other match uses)
     blue_team: int | None = None
     ready_time: float = READY_TIME  # s, READY at the longest
@@ -92,6 +93,11 @@ class MatchConfig:
             raise ValueError(f"--players {self.players}: 1..4 a team")
         if self.percepts not in ("camera", "model"):
             raise ValueError(f"--percepts {self.percepts!r}: camera or model")
+        teams = (self.red_team, self.blue_team)
+        if (self.red_team is None) != (self.blue_team is None):
+            raise ValueError("--red-team and --blue-team: give both, or neither (a free pair)")
+        if self.red_team is not None and (self.red_team == self.blue_team or not all(0 <= n <= 254 for n in teams)):
+            raise ValueError(f"--red-team {teams[0]} --blue-team {teams[1]}: two different numbers in 0..254")
 
 
 def free_team_numbers(first: int = 1) -> tuple[int, int]:
@@ -220,6 +226,9 @@ class Match:
         self._writer: LogWriter | None = None
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
+        self.feed = MatchFeed()  # the officials' station link: MatchState for the match station
+        self.world_station_port = 0  # the world's station link, once started
+        self._feed_at = 0.0  # monotonic s of the last MatchState
 
     # --- the match --------------------------------------------------------------------------------------------
 
@@ -243,6 +252,7 @@ class Match:
     def _start(self, stack: list[Callable[[], None]], progress: Callable[[str], None]) -> None:
         cfg = self.config
         world_port, station_port = free_port(), free_port()
+        self.world_station_port = station_port
         gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
         if cfg.record is not None:
             cfg.record.mkdir(parents=True, exist_ok=True)
@@ -280,6 +290,8 @@ class Match:
         self.gc_link.start()
         stack.append(self.gc_link.stop)
         self.gc_link.set_packet(self.gc.packet())
+        self.feed.start()
+        stack.append(self.feed.stop)
         stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
         for colour in COLOURS:
             for number in range(1, cfg.players + 1):
@@ -324,9 +336,10 @@ class Match:
         return player.start()
 
     def _start_station(self, web_port: int) -> Callable[[], None]:
-        """A station on `web_port` linked to red's player 2 (issue 16 makes it watch the whole match)."""
-        dock = self._players[("red", min(2, self.config.players))].port
-        argv = [sys.executable, "-m", "station", "--player", f"{LOOPBACK}:{dock}", "--port", str(web_port)]
+        """The match station on `web_port`: the world's station link and the officials' feed (which names the
+        players' docks)."""
+        argv = [sys.executable, "-m", "station", "--world", f"{LOOPBACK}:{self.world_station_port}"]
+        argv += ["--match", f"{LOOPBACK}:{self.feed.port}", "--port", str(web_port)]
         station = subprocess.Popen(argv, start_new_session=True)
 
         def stop() -> None:
@@ -337,6 +350,21 @@ class Match:
                 station.kill()
 
         return stop
+
+    def _publish_feed(self, now: float) -> None:
+        """The match as it stands, to the match station and into the world's log (every FEED_INTERVAL s)."""
+        wall = time.monotonic()
+        if wall - self._feed_at < FEED_INTERVAL:
+            return
+        self._feed_at = wall
+        docks = {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
+        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts)
+        self.feed.publish(state)
+        if self._writer is not None:
+            self._writer.write(state)  # the match replay's game board and team table
+
+    def _restarts(self, colour: str, number: int) -> int:
+        return self.result.crashes.get(f"{colour} {number}", 0)
 
     def _stop_players(self) -> None:
         for player in self._players.values():
@@ -357,6 +385,7 @@ class Match:
                 self.gc.start(truth.time)
             self._frame(truth)
             self._check_processes()
+            self._publish_feed(truth.time)
             if truth.time - last_progress >= 30.0:
                 last_progress = truth.time
                 half = "first" if self.gc.first_half else "second"
@@ -495,6 +524,7 @@ class Match:
                 if before is not None and before != message.role:
                     self._role_changes[colour] += 1
                 self._roles[(colour, message.number)] = message.role
+                self.feed.heard(colour, message)
             self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)
 
     def _ball_holder(self, truth: WorldTruth) -> str | None:

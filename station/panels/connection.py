@@ -11,6 +11,8 @@ from station.panels.html import BAD, BUSY, GOOD, QUIET, banner
 
 #: The id of the banner's element on the page (tests and users find the state by it).
 ELEMENT_ID = "station-connection"
+#: Why a match station links to no player: on purpose, so the banner says it calmly (no "retrying").
+NO_ROBOT = "no robot picked"
 
 
 class ConnectionPanel:
@@ -22,6 +24,10 @@ class ConnectionPanel:
         self._target = target
         self._replay_only = replay_only
         self._html = server.gui.add_html(self._render(LinkState(CONNECTING)))
+
+    def retarget(self, target: str) -> None:
+        """Name another player (the match station's robot shown in detail changed); shown with the next state."""
+        self._target = target
 
     def show_state(self, state: LinkState) -> None:
         """Display `state`; safe from any thread (a viser handle update is atomic)."""
@@ -50,6 +56,8 @@ class ConnectionPanel:
         if state.phase == CONNECTING:
             return banner("\u25cc connecting\u2026", [target], BUSY, ELEMENT_ID)
         reason = state.reason or "unknown reason"
+        if reason == NO_ROBOT:
+            return banner("\u25cb no robot picked", [escape(self._target)], QUIET, ELEMENT_ID)
         lines = [target, escape(reason)]
         if reason != "stopped":
             lines.append("<i>retrying by itself</i>")
