@@ -34,7 +34,7 @@ from player.planner.interface import Planner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
-from player.remote_body import BodyStopped, RemoteBody, parse_body_address
+from player.remote_body import BodyStopped, RemoteBody, WorldRestarted, parse_body_address
 from player.services import Services, add_options, check_options
 from player.team import TeamChannel
 from player.vision.colour_table import (
@@ -49,6 +49,7 @@ from protocol.daemon import start_daemon
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
 
 log = logging.getLogger("player")
+EXIT_WORLD_RESTARTED = 3  # exit code: the world (--body) restarted under the player; start the player anew
 #: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
 PLANNERS: dict[str, type[Planner]] = {
     "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
@@ -299,10 +300,16 @@ def main(argv: Sequence[str] | None = None) -> int:
               f" (percepts: {c.percepts})", flush=True)
     services.announce("cerberus-player")
     log.info("%s running (%s)", name, "real time" if args.realtime else "as fast as possible")
+    code = 0
     try:
         core.run(stop.is_set)
     except BodyStopped:  # stopped while waiting for the world
         pass
+    except WorldRestarted as exc:  # simulated time went back: the player's clock-keyed state would be wrong
+        log.error("%s: %s; exiting", name, exc)
+        print(f"cerberus-player: {exc}; exiting (code {EXIT_WORLD_RESTARTED}): start the player anew",
+              file=sys.stderr, flush=True)
+        code = EXIT_WORLD_RESTARTED
     finally:
         logging.getLogger().removeHandler(handler)
         comm.stop()
@@ -310,7 +317,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         dock.stop()
         body.close()
         log.info("%s stopped", name)
-    return 0
+    return code
 
 
 if __name__ == "__main__":

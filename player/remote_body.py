@@ -2,14 +2,21 @@
 
 `read()` waits for the world's next BodyFrame and returns its SensorFrame; `write()` answers it with
 BodyTargets (protocol/body_link.py). The world steps in lockstep with its players, so to the Core this
-is a SimBody in another process. With the world's `--percepts model` each frame also carries the
-sensor model's percepts instead of an image: `percepts` hands them to the Core (the PerceptSource of
-player/body.py, the path `--sim-percepts` takes).
+is a SimBody in another process. One write per frame read: the world sends the next frame once the last
+is answered and keeps only the latest answer of a frame (the Core writes once a frame, all its motion
+frames at once); a second write in the same frame replaces the first. With the world's `--percepts model`
+each frame also carries the sensor model's percepts instead of an image: `percepts` hands them to the Core
+(the PerceptSource of player/body.py, the path `--sim-percepts` takes).
 
-A lost link (the world restarted, the network dropped) is reconnected with backoff, the robot claimed
+A lost link (the network dropped, the world closed it) is reconnected with backoff, the robot claimed
 again; meanwhile `read()` waits, the Core with it, and the world holds the robot (it stands or goes
 limp, as the world's `--on-disconnect` says). `on_reconnect` is called once the robot is the player's
 again (the composition root resyncs the motion engine from the measured joints there).
+
+A world that restarted meanwhile (its Claimed says a frame or a time not after the last frame read) is
+not driven on: simulated time went back, and the player's time-keyed state (packet ageing, the fall
+timer, the recorder's timestamps, the odometry history) assumes it never does. `read()` raises
+WorldRestarted, and the player exits (its supervisor, the match runner, starts it anew).
 """
 
 from __future__ import annotations
@@ -48,6 +55,10 @@ class BodyStopped(ConnectionError):
     """`read()` gave up waiting for the world because the player is stopping (`should_stop`)."""
 
 
+class WorldRestarted(ConnectionError):
+    """The world claimed again is not the one the player drove: its frames and time started anew."""
+
+
 class RemoteBody:
     """A robot of a shared world, driven over the body link; implements player.body.Body structurally."""
 
@@ -68,7 +79,8 @@ class RemoteBody:
         self.host, self.port, self.team, self.number = host, port, team, number
         self.token, self.name, self.should_stop = token, name, should_stop
         self._conn: Connection | None = None
-        self._frame: BodyFrame | None = None  # the last frame read
+        self._frame: BodyFrame | None = None  # the last frame read on this link
+        self._last_seen: tuple[int, float] | None = None  # (frame, simulated s) of the last frame read, any link
         self.claimed: Claimed = self._connect(connect_timeout)
         #: Called after a lost link is claimed again (the robot may have been moved or gone limp meanwhile).
         self.on_reconnect: Callable[[], None] | None = None
@@ -101,6 +113,7 @@ class RemoteBody:
                 continue
             if isinstance(msg, BodyFrame):
                 self._frame = msg
+                self._last_seen = (msg.sensor.frame, msg.sensor.time)
                 return msg.sensor
             if isinstance(msg, Error):
                 self._lose(clip(f"the world closed the link: {msg.code}: {msg.text}"))
@@ -165,6 +178,18 @@ class RemoteBody:
         self._conn = None
         self._frame = None
 
+    def _check_same_world(self, claimed: Claimed) -> None:
+        """WorldRestarted (the link closed) if `claimed` is from a world whose frames or time went back."""
+        if self._last_seen is None:
+            return
+        frame, at = self._last_seen
+        if claimed.frame <= frame or claimed.time < at:
+            self.close()
+            raise WorldRestarted(
+                f"body link {self.host}:{self.port}: world restarted (it is at frame {claimed.frame}, "
+                f"{claimed.time:.2f} s; this player last read frame {frame}, {at:.2f} s): simulated time went back"
+            )
+
     def _reconnect(self) -> None:
         """Claim the robot again, with backoff, until it is ours or the player stops (BodyStopped)."""
         wait = BACKOFF_S[0]
@@ -178,6 +203,7 @@ class RemoteBody:
             except (ProtocolError, ConnectionError, TimeoutError, OSError) as exc:
                 log.debug("body link %s:%d: %s", self.host, self.port, exc)
             else:
+                self._check_same_world(self.claimed)
                 self.reconnects += 1
                 if self.on_reconnect is not None:
                     self.on_reconnect()

@@ -27,11 +27,12 @@ ROLE = "body"  # Hello.role of a body link
 #: bytes: the largest frame either end sends (a BodyFrame: its 99,840-byte image, joints and percepts, with room);
 #: what a player sends is far smaller, and a FrameReader holds at most one frame.
 MAX_FRAME = 256 * 1024
-CLAIM_TIMEOUT = 2.0  # s a new link has for each step of its opening (Hello, Claim) before it is closed
+CLAIM_TIMEOUT = 2.0  # s a new link has for its Claim after the Welcome (and a player for each answer of the opening)
+HELLO_TIMEOUT = 1.0  # s a new link has for its Hello: a peer that has not proved itself holds an opening's place
 PERCEPTS_MODES = ("camera", "model")  # camera: images, the player's vision; model: the sensor model's percepts
 COLOURS = ("red", "blue")
 #: Error codes that refuse a claim (after the handshake's own: version, token, handshake).
-CLAIM_ERRORS = ("claimed", "no_robot", "link_version", "claim", "full")
+CLAIM_ERRORS = ("claimed", "no_robot", "link_version", "claim", "full", "busy")
 #: Error codes that close a link after the claim.
 LINK_ERRORS = ("framing", "malformed", "unexpected", "targets")
 
@@ -86,10 +87,11 @@ class RobotLink(Message):
     claims: int  # claims granted over the world's life
     frames: int  # BodyFrames sent
     answered: int  # frames answered in time (lockstep: before the world moved on)
-    late: int  # frames its player did not answer in time: the robot kept its last targets
-    dropped: int  # frames not sent because its player had not read the one before (--realtime)
+    late: int  # frames sent that its player did not answer in time: the robot kept its last targets
+    dropped: int  # frames not sent because its player had not answered the one before (one frame in flight)
     refused: int  # links closed for what the player sent (malformed, unexpected, bad targets)
     reply_ms: float | None = None  # ms, median from a frame's sending to its answer, latest frames (None: none yet)
+    not_waited: int = 0  # lockstep frames the world did not wait for it: late LATE_RUN frames in a row, still silent
 
 
 @message("world_status")
@@ -103,6 +105,8 @@ class WorldStatus(Message):
     waiting: bool  # the world has not started: fewer players than --wait-players ever claimed
     robots: tuple[RobotLink, ...] = ()
     refused_claims: int = 0  # claims refused (already claimed, no such robot, wrong version, malformed)
+    busy: int = 0  # connections refused at once: too many links, or too many still opening (from one address)
+    openings_lost: int = 0  # connections gone (closed, silent past the deadline) before their claim
 
 
 class ClaimRefused(ProtocolError):

@@ -7,7 +7,10 @@ thread of its own (`serve(sock, "host:port")`), which may start more with `spawn
 `max_connections` a connection is refused with the owner's words (`refusal()`) and a log line.
 The cap counts every connection being served, from accept to the end of `serve`: those still in
 their handshake or token check too (each costs a thread all the same). So an owner gives a peer
-that has not proved itself a short deadline, or tokenless peers could hold every place.
+that has not proved itself a short deadline, or tokenless peers could hold every place; and it may
+cap those apart (`max_unproven`, in all and from one host) until it calls `proven(address)`, so
+that peers which never prove themselves cannot take the places of those that did. Refusals are
+counted (`refused`) and logged the 1st, 2nd, 4th, 8th... time (protocol/throttle.py).
 `close` stops accepting; `join` then waits for every thread.
 The station servers and the body link speak framed msgpack with a handshake, the console lines of text:
 that stays theirs.
@@ -38,6 +41,7 @@ from typing import Any, Generic, Protocol, TypeVar
 from protocol.errors import quote
 from protocol.framing import close_draining
 from protocol.messages import Command, CommandResult
+from protocol.throttle import worth_logging
 
 log = logging.getLogger("protocol.tcp_server")
 
@@ -74,13 +78,18 @@ class TcpServer:
         max_connections: int,
         refusal: Callable[[], bytes],
         backlog: int = 8,
+        max_unproven: int | None = None,
+        max_unproven_per_host: int | None = None,
+        busy: Callable[[], bytes] | None = None,
     ) -> None:
         """`what` names the server in thread names and errors ("dock", "console").
 
         `serve(sock, address)` speaks the owner's protocol on a thread of its own, a connection's whole
         life; at most `max_connections` at once, counted from accept (those not yet through their handshake
         or token check too), and the next ones get `refusal()` (bytes of the owner's protocol saying why)
-        and are closed.
+        and are closed. With `max_unproven`, at most that many connections (and `max_unproven_per_host` from
+        one host) are served before the owner calls `proven(address)`; the next ones get `busy()` (default
+        `refusal()`).
         Beyond loopback a server needs a shared token (DESIGN.md, safety defaults); the owner checks what
         a client sends against it, in its own protocol.
         """
@@ -90,7 +99,9 @@ class TcpServer:
             raise ValueError(f"the {what} needs to take at least one connection, not {max_connections}")
         self.what, self.host, self.backlog = what, host, backlog
         self.max_connections = max_connections
-        self._serve, self._refusal = serve, refusal
+        self._serve, self._refusal, self._busy = serve, refusal, busy or refusal
+        self.max_unproven, self.max_unproven_per_host = max_unproven, max_unproven_per_host
+        self._unproven: dict[str, str] = {}  # address -> host of the connections not yet proven
         self._requested_port = port
         self._socket: socket.socket | None = None
         self._threads: list[threading.Thread] = []
@@ -155,16 +166,38 @@ class TcpServer:
                 return
             address = f"{addr[0]}:{addr[1]}"
             with self._lock:
-                full = self._connections >= self.max_connections
-                if full:
+                refusal = self._refusal_reason(addr[0])
+                if refusal is not None:
                     self.refused += 1
+                    refused = self.refused
                 else:
                     self._connections += 1
-            if full:
-                log.warning("%s refused %s: it takes at most %d at once", self.what, address, self.max_connections)
-                refuse(sock, self._refusal())
+                    self._unproven[address] = addr[0]
+            if refusal is not None:
+                why, words = refusal
+                if worth_logging(refused):
+                    log.warning("%s refused %s: %s (%d refused so far)", self.what, address, why, refused)
+                refuse(sock, words())
             else:
                 self.spawn(self._serve_counted, f"{self.what}-{address}", sock, address)
+
+    def _refusal_reason(self, host: str) -> tuple[str, Callable[[], bytes]] | None:
+        """Why a connection from `host` is refused now, and the words that tell it (None: it is let in); under
+        the lock."""
+        if self._connections >= self.max_connections:
+            return f"it takes at most {self.max_connections} at once", self._refusal
+        if self.max_unproven is not None and len(self._unproven) >= self.max_unproven:
+            return f"{self.max_unproven} connections are still opening", self._busy
+        from_host = sum(1 for h in self._unproven.values() if h == host)
+        if self.max_unproven_per_host is not None and from_host >= self.max_unproven_per_host:
+            return f"{from_host} connections from {host} are still opening", self._busy
+        return None
+
+    def proven(self, address: str) -> None:
+        """The connection from `address` proved itself (the owner's handshake, its claim): no longer capped as
+        unproven."""
+        with self._lock:
+            self._unproven.pop(address, None)
 
     def _serve_counted(self, sock: socket.socket, address: str) -> None:
         try:
@@ -172,6 +205,7 @@ class TcpServer:
         finally:
             with self._lock:
                 self._connections -= 1
+                self._unproven.pop(address, None)
 
 
 def refuse(sock: socket.socket, why: bytes) -> None:

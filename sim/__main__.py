@@ -31,8 +31,17 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         default=None,
         help="station link port (WorldTruth, commands); default: --port + 1 (0: any free port)",
     )
-    p.add_argument("--host", default="127.0.0.1", help="where both links listen (beyond loopback needs --token)")
-    p.add_argument("--token", default=None, help="shared token players and stations must present")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="where both links listen (beyond loopback needs --token and --station-token)",
+    )
+    p.add_argument("--token", default=None, help="shared token players must present on the body link")
+    p.add_argument(
+        "--station-token",
+        default=None,
+        help="shared token stations (the officials) must present on the station link; not --token",
+    )
     p.add_argument("--seed", type=int, default=0, help="the world's seed (every robot's noise, the sensor model)")
     p.add_argument(
         "--realtime", action="store_true", help="pace the world to the wall clock; players that fall behind lose frames"
@@ -72,8 +81,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--wait-players",
         type=int,
-        default=1,
-        help="claims the world waits for before its first frame (default 1; 0: start at once)",
+        default=None,
+        help="claims the world waits for before its first frame (default: every robot placed; 0: start at once)",
     )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     args = p.parse_args(argv)
@@ -84,6 +93,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
             p.error(f"--{name.replace('_', '-')} {getattr(args, name)} is outside 0..65535")
     if not 0 <= args.seed < 2**32:
         p.error(f"--seed {args.seed} is outside 0..2^32-1")
+    robots = args.red + args.blue
+    if args.wait_players is None:  # a match starts with everyone, the same way at the same seed
+        args.wait_players = robots
+    if not 0 <= args.wait_players <= robots:
+        p.error(f"--wait-players {args.wait_players}: 0..{robots} (--red + --blue), or the world never starts")
     return args
 
 
@@ -105,6 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             port=args.port,
             station_port=args.station_port,
             token=args.token,
+            station_token=args.station_token,
             percepts=args.percepts,
             realtime=args.realtime,
             step_timeout=args.step_timeout,

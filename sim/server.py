@@ -6,26 +6,35 @@ numbers to colours (`red_team`, `blue_team`). A robot already claimed, an unknow
 malformed claim is refused with an Error naming why (counted). Each camera frame the world sends every
 claimed robot its BodyFrame and takes its BodyTargets back.
 
-**Lockstep.** A frame advances once every connected player has answered the last one, or `step_timeout` s
-of wall time after it was sent: a late player's robot keeps executing its last targets (the arena holds
-the last row), and the lateness is counted per robot (WorldStatus on the station link, and `summary()` at
-exit). Before the world starts it waits until `wait_players` robots are claimed (so that a match starts
-with everyone, the same way at the same seed); once started it never waits for a player that is not
-connected: with none connected it runs on at real time (nothing to wait for, and no core spent racing
-ahead). `realtime` paces every frame to the wall clock: a player that falls behind loses frames (a link
-holds one unsent frame at most; the older one is dropped, counted).
+**One frame in flight.** A link is sent frame n only if its player answered the last frame it was sent (or
+has just claimed); otherwise frame n is dropped for that robot (counted), so a player that falls behind
+reads the newest frame when it is ready, never a queue of old ones.
+
+**Lockstep.** A frame advances once every connected player has answered the frame it was sent, or
+`step_timeout` s of wall time after the frame was sent: a late player's robot keeps executing its last
+targets (the arena holds the last row), and the lateness is counted per robot (WorldStatus on the station
+link, and `summary()` at exit). A player late LATE_RUN frames in a row is not waited for (counted) until it
+answers its frame, so a silent player slows the world for a few timeouts, not forever. Before the world
+starts it waits until `wait_players` robots are claimed (so that a match starts with everyone, the same way
+at the same seed); once started it never waits for a player that is not connected: with none connected it
+runs on at real time (nothing to wait for, and no core spent racing ahead). `realtime` paces every frame to
+the wall clock and waits for nobody: a player that falls behind loses frames.
 
 **Faults.** A link that closes (the player stopped, crashed or was killed) leaves its robot held, standing
 or limp (`on_disconnect`); the world goes on, and a player claiming it again drives it. A frame above
 the body link's MAX_FRAME, one that does not decode, a message other than BodyTargets, or targets the arena
 refuses (wrong shape, not finite) close that link with an Error naming why (counted per robot as
 `refused`). What a player sends costs the world at most one frame's bytes and one answer per link, and at
-most MAX_LINKS links are served at once.
+most MAX_LINKS links are served at once, of which at most MAX_OPENING (MAX_OPENING_PER_HOST from one host)
+before their claim: peers that never claim cannot take the places of players that do (refused "busy",
+counted). Refusals and failed openings are counted in WorldStatus and logged the 1st, 2nd, 4th... time.
 
 **The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
 WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
 (what a referee and a GameController do) and status. A robot a station holds ignores its player's targets
-(its player still gets its frames and its answers still count) until it is released.
+(its player still gets its frames and its answers still count) until it is released. It has a token of its
+own (`station_token`), needed beyond loopback and never the players' (`token`): a player does not get the
+truth or the referee's powers.
 
 PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone.
 """
@@ -46,6 +55,7 @@ from typing import Any
 from protocol.body_link import (
     BODY_LINK_VERSION,
     CLAIM_TIMEOUT,
+    HELLO_TIMEOUT,
     MAX_FRAME,
     PERCEPTS_MODES,
     ROLE,
@@ -63,13 +73,17 @@ from protocol.messages import Error, Welcome, WorldTruth
 from protocol.robot import CAMERA_FPS
 from protocol.schema import PROTOCOL_VERSION
 from protocol.station_server import StationServer
-from protocol.tcp_server import REFUSAL_LINGER, Outbox, TcpServer
+from protocol.tcp_server import REFUSAL_LINGER, Outbox, TcpServer, is_loopback
+from protocol.throttle import worth_logging
 from sim.arena import Arena, RobotId
 
 log = logging.getLogger("sim.server")
 
 STEP_TIMEOUT = 1.0  # s of wall time the world waits for a player's answer before moving on
 MAX_LINKS = 16  # body links served at once (8 robots, and room for claims refused while they are taken)
+MAX_OPENING = 4  # body links served before their claim (in their handshake): 8 claimed + 4 < MAX_LINKS
+MAX_OPENING_PER_HOST = 2  # of those, from one host
+LATE_RUN = 3  # lockstep frames in a row a player may be late before the world stops waiting for it
 FAREWELL_S = 1.0  # s a closing link has to send its Error, and the player to read it
 STATUS_INTERVAL = 1.0  # s of wall time between WorldStatus messages
 HOLD_MODES = ("stand", "limp")
@@ -86,16 +100,27 @@ class WorldOptions:
     host: str = "127.0.0.1"  # where the body and station links listen (beyond loopback needs a token)
     port: int = 0  # body links (0: a free port)
     station_port: int = 0  # the station link (0: a free port)
-    token: str | None = None  # what players and stations must present
+    token: str | None = None  # what players must present on the body link
+    station_token: str | None = None  # what stations must present on the station link (never `token`)
     percepts: str = "camera"  # PERCEPTS_MODES
     realtime: bool = False  # pace frames to the wall clock
     step_timeout: float = STEP_TIMEOUT  # s of wall time, lockstep
     on_disconnect: str = "stand"  # HOLD_MODES: what a robot does when its player's link closes
     red_team: int = 1  # GameController team number of the red robots
     blue_team: int = 2  # of the blue robots
-    wait_players: int = 1  # claims before the world starts (0: start at once)
+    wait_players: int = 1  # claims before the world starts (0: start at once; at most the robots placed)
 
     def __post_init__(self) -> None:
+        if not is_loopback(self.host) and not (self.token and self.station_token):
+            raise ValueError(
+                f"beyond loopback ({self.host}) the body link needs a token (--token) and the station link "
+                "one of its own (--station-token)"
+            )
+        if self.token and self.station_token == self.token:
+            raise ValueError(
+                "the station token is the players' token: a player could then read the truth and move robots; "
+                "give the station link a token of its own"
+            )
         if self.percepts not in PERCEPTS_MODES:
             raise ValueError(f"percepts: one of {PERCEPTS_MODES}, not {self.percepts!r}")
         if self.on_disconnect not in HOLD_MODES:
@@ -119,7 +144,9 @@ class RobotStats:
     frames: int = 0
     answered: int = 0
     late: int = 0
-    dropped_closed: int = 0  # frames dropped on links that are closed now
+    dropped: int = 0  # frames not sent: its player had not answered the one before
+    not_waited: int = 0  # lockstep frames not waited for (its player late LATE_RUN frames in a row)
+    dropped_closed: int = 0  # frames dropped unsent by the outbox of links that are closed now
     refused: int = 0
     #: ms from a frame's sending to its answer (the link both ways and the player's own time), latest frames
     replies: deque[float] = field(default_factory=lambda: deque(maxlen=STEP_SAMPLES))
@@ -148,7 +175,10 @@ class BodyLink:
     #: What waits to be sent: one frame at most (an older one not yet sent is dropped), and Errors.
     outbox: Outbox[Outgoing] = field(default_factory=lambda: Outbox(1, _outgoing_bytes))
     answer: BodyTargets | None = None  # the latest answer not yet used (guarded by the server's condition)
-    sent: tuple[int, float] = (-1, 0.0)  # the last frame posted and when (perf_counter s; guarded likewise)
+    #: The frame posted and not yet answered, and when (perf_counter s); None: the next frame may go (guarded
+    #: likewise).
+    in_flight: tuple[int, float] | None = None
+    late_run: int = 0  # lockstep frames in a row it was waited for in vain (the world's thread)
     closed: bool = False  # its reader has ended (guarded by the server's condition)
 
 
@@ -159,10 +189,16 @@ class WorldServer:
         """Nothing listens before `start()`; `run()` then steps the world until told to stop."""
         if options.percepts == "camera" and not arena.config.camera:
             raise ValueError("percepts 'camera' needs an arena with cameras (ArenaConfig.camera)")
+        if options.wait_players > len(arena.robots):
+            raise ValueError(
+                f"wait_players: {options.wait_players} claims asked for, but the world has "
+                f"{len(arena.robots)} robots: it would never start"
+            )
         self.arena, self.options = arena, options
         self.colours = {options.red_team: "red", options.blue_team: "blue"}  # team number -> colour
         self.stats = {robot: RobotStats() for robot in arena.robots}
         self.refused_claims = 0
+        self.openings_lost = 0  # connections gone before their claim
         self._cond = threading.Condition()  # guards _links, _released and every link's answer and closed
         self._links: dict[RobotId, BodyLink] = {}
         self._released: list[RobotId] = []  # robots whose link closed, for the world thread to hold
@@ -191,6 +227,9 @@ class WorldServer:
             token=options.token,
             max_connections=MAX_LINKS,
             refusal=self._full,
+            max_unproven=MAX_OPENING,
+            max_unproven_per_host=MAX_OPENING_PER_HOST,
+            busy=self._busy,
         )
         self.station = StationServer(
             owner="world",
@@ -203,7 +242,7 @@ class WorldServer:
             streams=WORLD_STREAMS,
             commands=self.commands.names,
             host=options.host,
-            token=options.token,
+            token=options.station_token,
         )
 
     # --- life -----------------------------------------------------------------------------------
@@ -247,9 +286,9 @@ class WorldServer:
         self._frame_now = (self.arena.frame, self.arena.time)
         if self.station.wants(WorldTruth.TYPE):
             self.station.publish(self.arena.truth())
-        links = self._send_frames()
+        links, sent = self._send_frames()
         work = time.perf_counter() - started
-        self._exchange(links, started)
+        self._exchange(links, sent, started)
         self._step_ms.append((work + self._writes_s) * 1000)
         self._publish_status()
 
@@ -271,7 +310,7 @@ class WorldServer:
         robots = []
         for robot, s in self.stats.items():
             link = claimed.get(robot)
-            dropped = s.dropped_closed + (link.outbox.dropped if link is not None else 0)
+            dropped = s.dropped + s.dropped_closed + (link.outbox.dropped if link is not None else 0)
             held = self._held.get(robot, "" if link is not None else self.options.on_disconnect)
             with self._cond:
                 reply_ms = statistics.median(s.replies) if s.replies else None
@@ -288,30 +327,43 @@ class WorldServer:
                     dropped,
                     s.refused,
                     reply_ms,
+                    s.not_waited,
                 )
             )
         step_ms = statistics.median(self._step_ms) if self._step_ms else 0.0
         frame, now = self._frame_now
-        return WorldStatus(now, frame, self._rtf, step_ms, not self._started, tuple(robots), self.refused_claims)
+        with self._cond:
+            refused, lost = self.refused_claims, self.openings_lost
+        busy = self.body_server.refused
+        return WorldStatus(now, frame, self._rtf, step_ms, not self._started, tuple(robots), refused, busy, lost)
 
     def summary(self) -> list[str]:
         """One line per robot: its claims, frames, answers, lateness, drops and refusals (printed at exit)."""
         return [
             f"{r.colour} {r.number}: {r.claims} claims, {r.frames} frames sent, {r.answered} answered in time, "
-            f"{r.late} late, {r.dropped} dropped, {r.refused} links refused"
+            f"{r.late} late, {r.dropped} dropped, {r.not_waited} not waited for, {r.refused} links refused"
             for r in self.status().robots
-        ] + [f"{self.refused_claims} claims refused"]
+        ] + [
+            f"{self.refused_claims} claims refused, {self.body_server.refused} links refused at once (full, busy), "
+            f"{self.openings_lost} gone before their claim"
+        ]
 
     # --- one frame (the world's thread) ------------------------------------------------------------
 
-    def _send_frames(self) -> list[BodyLink]:
-        """Send each claimed robot its frame; the links sent to."""
+    def _send_frames(self) -> tuple[list[BodyLink], list[BodyLink]]:
+        """Send the frame to each claimed robot whose player answered the last one it was sent (the others' frame
+        is dropped, counted); the links claimed, and those sent to."""
         with self._cond:
             links = [link for link in self._links.values() if not link.closed]
-        model = self.options.percepts == "model"
-        if not model and links:  # every claimed camera at once: shared among the render workers, if any
-            self.arena.render([link.robot for link in links])
+            ready = [link for link in links if link.in_flight is None]
         for link in links:
+            if link.in_flight is not None:
+                self.stats[link.robot].dropped += 1
+        model = self.options.percepts == "model"
+        if not model and ready:  # every camera sent at once: shared among the render workers, if any
+            self.arena.render([link.robot for link in ready])
+        sent = []
+        for link in ready:
             sensor = self.arena.sense(link.robot)
             percepts, lines = self.arena.percepts(link.robot) if model else (None, None)
             try:
@@ -320,40 +372,51 @@ class WorldServer:
                 log.error("%s: cannot send its frame: %s", link.robot, exc)
                 continue
             with self._cond:
-                link.sent = (sensor.frame, time.perf_counter())
+                link.in_flight = (sensor.frame, time.perf_counter())
             link.outbox.post(out)
             self.stats[link.robot].frames += 1
-        return links
+            sent.append(link)
+        return links, sent
 
-    def _exchange(self, links: list[BodyLink], started: float) -> None:
-        """Wait for the answers to the frame just sent (lockstep) or for the frame's wall time (real time, or no
-        player); write what came; count who was late."""
-        frame = self.arena.frame - 1
+    def _exchange(self, links: list[BodyLink], sent: list[BodyLink], started: float) -> None:
+        """Wait for the answers to the frames in flight (lockstep) or for the frame's wall time (real time, or no
+        player); write what came; count who was late (of those sent this frame)."""
         pace = self.options.realtime or not links
         if pace:
             deadline = self._pace_deadline(started)
+            waited = []
         else:  # the timeout runs from the frames' sending (the first frames render slowly: not the players' time)
             self._pace_origin = None
             deadline = time.perf_counter() + self.options.step_timeout
+            waited = [link for link in links if link.late_run < LATE_RUN]
+            for link in links:
+                if link.late_run >= LATE_RUN:
+                    self.stats[link.robot].not_waited += 1
 
         def answered() -> bool:
-            return all(link.closed or (link.answer is not None and link.answer.frame >= frame) for link in links)
+            return all(link.closed or link.in_flight is None for link in waited)
 
         with self._cond:
             self._cond.wait_for(answered, max(0.0, deadline - time.perf_counter()))
-            answers = [(link, link.answer, link.closed) for link in links]
+            answers = [(link, link.answer, link.closed, link.in_flight is None) for link in links]
             for link in links:
                 link.answer = None
         writing = time.perf_counter()
-        for link, answer, closed in answers:
+        sent_now = set(sent)
+        for link, answer, closed, done in answers:
             if closed:
                 continue
+            if done:
+                link.late_run = 0
+            elif link in waited:
+                link.late_run += 1
             stats = self.stats[link.robot]
-            if answer is not None and answer.frame >= frame:
-                stats.answered += 1
-            else:
-                stats.late += 1
-                log.debug("%s late for frame %d", link.robot, frame)
+            if link in sent_now:
+                if done:
+                    stats.answered += 1
+                else:
+                    stats.late += 1
+                    log.debug("%s late for frame %d", link.robot, self.arena.frame - 1)
             if answer is not None and link.robot not in self._held:
                 try:
                     self.arena.write(link.robot, answer.targets)
@@ -444,19 +507,32 @@ class WorldServer:
     # --- body links (a thread each) -------------------------------------------------------------------
 
     def _full(self) -> bytes:
-        text = f"the world serves at most {MAX_LINKS} body links at once; try again later"
-        return Outgoing.of(Error("full", text), time.time(), MAX_FRAME).framed(0, MAX_FRAME)
+        return _refusal("full", f"the world serves at most {MAX_LINKS} body links at once; try again later")
+
+    def _busy(self) -> bytes:
+        return _refusal(
+            "busy",
+            f"the world serves at most {MAX_OPENING} body links before their claim "
+            f"({MAX_OPENING_PER_HOST} from one host); try again later",
+        )
 
     def _serve_link(self, sock: socket.socket, address: str) -> None:
         conn = Connection(sock, MAX_FRAME)
         try:
             link = self._open(conn, address)
         except ProtocolError as exc:  # refused, told why and counted (the handshake's own, or a claim's)
-            log.warning("body link %s refused: %s", address, exc)
+            with self._cond:
+                refused = self.refused_claims
+            if worth_logging(refused):
+                log.warning("body link %s refused: %s (%d claims refused so far)", address, exc, refused)
             conn.close(REFUSAL_LINGER)
             return
         except (ConnectionClosed, TimeoutError, OSError) as exc:
-            log.info("body link %s gone before its claim: %s", address, exc)
+            with self._cond:
+                self.openings_lost += 1
+                lost = self.openings_lost
+            if worth_logging(lost):
+                log.info("body link %s gone before its claim: %s (%d so far)", address, exc, lost)
             conn.close()
             return
         robot = link.robot
@@ -478,7 +554,7 @@ class WorldServer:
     def _open(self, conn: Connection, address: str) -> BodyLink:
         """Handshake and claim: the link of the robot claimed (listed); ProtocolError once refused and told why."""
         try:
-            hello = conn.server_handshake(self.options.token, timeout=CLAIM_TIMEOUT)
+            hello = conn.server_handshake(self.options.token, timeout=HELLO_TIMEOUT)
         except ProtocolError:
             self._count_refusal()
             raise
@@ -528,6 +604,7 @@ class WorldServer:
             link = self._links[robot] = BodyLink(robot, claim.team, conn, address)
             self.stats[robot].claims += 1
             self._cond.notify_all()
+        self.body_server.proven(address)  # claimed: no longer one of the openings
         return link
 
     def _read_loop(self, link: BodyLink) -> None:
@@ -542,10 +619,9 @@ class WorldServer:
             if isinstance(msg, BodyTargets):
                 with self._cond:
                     link.answer = msg  # only the latest is kept: a flood costs no memory
-                    frame, sent_at = link.sent
-                    if msg.frame == frame:
-                        self.stats[link.robot].replies.append((time.perf_counter() - sent_at) * 1000)
-                        link.sent = (-1, 0.0)  # one sample per frame
+                    if link.in_flight is not None and msg.frame == link.in_flight[0]:
+                        self.stats[link.robot].replies.append((time.perf_counter() - link.in_flight[1]) * 1000)
+                        link.in_flight = None  # answered: its next frame may go
                     self._cond.notify_all()
             else:
                 self._close_link(link, "unexpected", f"the body link takes body_targets, not {msg.TYPE}")
@@ -580,3 +656,8 @@ class WorldServer:
             link.outbox.close()
             with self._cond:
                 self.stats[link.robot].dropped_closed += link.outbox.dropped  # the writer is its last user
+
+
+def _refusal(code: str, text: str) -> bytes:
+    """The framed Error that refuses a connection at once (on the accept thread)."""
+    return Outgoing.of(Error(code, text), time.time(), MAX_FRAME).framed(0, MAX_FRAME)

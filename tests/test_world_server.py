@@ -10,15 +10,16 @@ import time
 import numpy as np
 import pytest
 
-from protocol.body_link import BODY_LINK_VERSION, MAX_FRAME, ROLE, BodyTargets, Claim, ClaimRefused
-from protocol.codec import encode
+from protocol.body_link import BODY_LINK_VERSION, MAX_FRAME, ROLE, BodyFrame, BodyTargets, Claim, ClaimRefused
+from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
-from protocol.framing import HEADER, Connection, ConnectionClosed, frame
+from protocol.framing import HEADER, Connection, ConnectionClosed, FrameReader, frame
 from protocol.messages import Command, CommandResult, Error, Hello, JointTargets, Welcome, WorldTruth
 from protocol.robot import NUM_JOINTS
 from protocol.schema import PROTOCOL_VERSION
+from sim.__main__ import parse_args
 from sim.arena import ArenaConfig
-from sim.server import WorldOptions
+from sim.server import LATE_RUN, MAX_OPENING_PER_HOST, WorldOptions
 from tests.hostile import send_junk
 from tests.waiting import wait_for
 from tests.world_rig import STAND, RunningWorld, answer, next_frame
@@ -104,16 +105,32 @@ def test_a_station_on_the_body_link_is_refused(world):
     assert error.code == "handshake" and "'body'" in error.text
 
 
-def test_beyond_loopback_a_token_is_required_and_checked():
-    with pytest.raises(ValueError, match="token"):
-        RunningWorld(ArenaConfig(red=1, blue=0, camera=False), WorldOptions(host="0.0.0.0", percepts="model"))
-    options = WorldOptions(percepts="model", token="s3cret")
+@pytest.mark.parametrize(
+    ("token", "station_token", "names"),
+    [(None, None, "--token"), ("s3cret", None, "--station-token"), ("s3cret", "s3cret", "of its own")],
+    ids=["none", "no-station-token", "the-same-token"],
+)
+def test_beyond_loopback_both_links_need_tokens_of_their_own(token, station_token, names):
+    with pytest.raises(ValueError, match=names):
+        WorldOptions(host="0.0.0.0", percepts="model", token=token, station_token=station_token)
+    WorldOptions(host="0.0.0.0", percepts="model", token="s3cret", station_token="0ther")  # both, apart: good
+
+
+def test_the_body_token_and_the_station_token_each_open_their_own_link_only():
+    options = WorldOptions(percepts="model", token="s3cret", station_token="0ther")
     with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
-        with pytest.raises(ProtocolError, match="token"):
-            world.link(token="guess")
+        for wrong in ("guess", "0ther"):  # the station's token does not claim a robot
+            with pytest.raises(ProtocolError, match="token"):
+                world.link(token=wrong)
         conn, claimed = world.link(token="s3cret")
         assert claimed.colour == "red"
+        with pytest.raises(ProtocolError, match="token"):  # a player's token gets no truth, no referee's commands
+            world.station({WorldTruth.TYPE: 30.0}, token="s3cret")
+        station = world.station({WorldTruth.TYPE: 1000.0}, token="0ther")
+        answer(conn, next_frame(conn))
+        assert truths(station, 1)
         conn.close()
+        station.close()
 
 
 # --- the lockstep ---------------------------------------------------------------------------------------
@@ -147,23 +164,65 @@ def test_every_player_is_waited_for():
         assert stats[1].late == stats[2].late == 0 and stats[1].answered == stats[2].answered == 3
 
 
-def test_a_slow_player_stalls_the_world_only_up_to_the_timeout_and_its_lateness_is_counted():
-    options = WorldOptions(percepts="model", step_timeout=0.25, wait_players=2)
+def test_a_silent_player_stalls_the_world_only_up_to_the_timeout_a_few_times_then_is_not_waited_for():
+    timeout = 0.25  # s
+    options = WorldOptions(percepts="model", step_timeout=timeout, wait_players=2)
     with RunningWorld(ArenaConfig(red=2, blue=0, camera=False), options) as world:
         fast, _ = world.link(number=1)
-        silent, _ = world.link(number=2)  # claims, reads nothing, answers nothing
+        silent, _ = world.link(number=2)  # claims, then neither reads nor answers
         frames, started = [], time.monotonic()
-        while len(frames) < 6:
+        while len(frames) < LATE_RUN + 20:
             f = next_frame(fast, timeout=30)
             frames.append(f.sensor.frame)
             answer(fast, f)
         waited = time.monotonic() - started
-        assert frames == list(range(frames[0], frames[0] + 6))  # the world went on without the silent one
-        assert waited >= 5 * 0.25 * 0.9  # ... but gave it its timeout each frame
+        assert frames == list(range(frames[0], frames[0] + len(frames)))  # the world went on without the silent one
+        assert waited >= LATE_RUN * timeout * 0.9  # ... but gave it its timeout, LATE_RUN frames in a row
         stats = {r.number: r for r in world.server.status().robots}
-        assert stats[2].late >= 5 and stats[2].answered == 0
-        assert stats[1].late == 0
+        assert (stats[2].frames, stats[2].late, stats[2].answered) == (1, 1, 0)  # one frame in flight, never more
+        assert stats[2].dropped >= len(frames) - 2 and stats[2].not_waited >= len(frames) - LATE_RUN - 1
+        assert (stats[1].late, stats[1].dropped, stats[1].not_waited) == (0, 0, 0)
+
+        # It answers its one frame at last: it gets the newest frames, and is waited for again.
+        not_waited = stats[2].not_waited
+        answer(silent, next_frame(silent))
+        got = []
+        for _ in range(3):
+            for conn in (fast, silent):
+                f = next_frame(conn)
+                got.append(f.sensor.frame)
+                answer(conn, f)
+        assert min(got) >= frames[-1]
+        silent_now = robot_link(world, "red", 2)
+        assert silent_now.answered >= 2 and silent_now.not_waited <= not_waited + 2
+        fast.close()
         silent.close()
+
+
+@pytest.mark.parametrize("realtime", [True, False], ids=["realtime", "lockstep-slower-than-the-timeout"])
+def test_a_slow_player_reads_the_newest_frame_never_a_queue_of_old_ones(realtime):
+    """The player takes 0.2 s a frame (six camera frames; in lockstep twice the timeout): no second frame is in
+    flight while it works, and the frame it gets next is the world's newest: its frame numbers jump forward."""
+    work = 0.2  # s
+    options = WorldOptions(percepts="model", realtime=realtime, step_timeout=0.1)
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
+        conn, _ = world.link()
+        f = next_frame(conn)
+        read = [f.sensor.frame]
+        for _ in range(8):
+            with pytest.raises(TimeoutError):
+                conn.receive(work)  # the player works: nothing more is sent meanwhile
+            now = world.arena.frame - 1  # the newest frame the world has made
+            answer(conn, f)
+            f = next_frame(conn)
+            assert f.sensor.frame >= now, (f.sensor.frame, now)  # no older frame waited for it
+            read.append(f.sensor.frame)
+        assert all(b - a >= 2 for a, b in zip(read, read[1:])), read  # frames lost, not queued
+        red = robot_link(world, "red", 1)
+        assert red.frames == len(read) and red.dropped >= len(read) - 1
+        if not realtime:  # every answer came after the timeout: each counted late
+            assert red.late >= len(read) - 1 and red.answered == 0
+        conn.close()
 
 
 def test_a_late_answer_still_drives_its_robot():
@@ -243,14 +302,22 @@ def test_junk_after_a_bad_header_is_not_held(world):
     assert world.alive
 
 
-def test_a_flood_of_answers_keeps_only_the_latest(world):
-    conn, _ = world.link()
-    f = next_frame(conn)
-    for _ in range(2000):
-        answer(conn, f)
-    conn.close()
-    wait_for(lambda: not robot_link(world, "red", 1).claimed, what="the link closed")
-    assert world.alive and robot_link(world, "red", 1).refused == 0
+def test_a_flood_of_answers_keeps_only_the_latest():
+    """2000 answers to one frame: one of them is used (one answer's motion frames queued, not 2000 answers'),
+    counted once; the link and the world serve on."""
+    rows = 40  # motion frames in each flooding answer
+    crouch = JointTargets(np.tile(STAND.positions[0] * 0.5, (rows, 1)))
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), WorldOptions(percepts="model", step_timeout=30)) as w:
+        robot = w.arena.robots[0]
+        conn, _ = w.link()
+        f = next_frame(conn)
+        conn.send_raw(b"".join(frame(encode(BodyTargets(f.sensor.frame, crouch))) for _ in range(2000)))
+        answer(conn, next_frame(conn), STAND)  # after the flood on the wire: the latest answer to that frame
+        next_frame(conn)  # the world waits for this one's answer: the arena's queue holds still
+        assert 0 < w.arena.pending(robot) <= rows  # one flooding answer queued (less what ran), never two
+        red = robot_link(w, "red", 1)
+        assert (red.answered, red.late, red.refused, red.claimed) == (2, 0, 0, True)
+        conn.close()
 
 
 def test_a_robot_whose_player_left_is_held_and_claimed_again(world):
@@ -337,34 +404,120 @@ def test_in_real_time_the_world_keeps_to_the_wall_clock_and_a_player_that_does_n
         conn, _ = world.link()  # claims, then neither reads nor answers
         wait_for(lambda: world.arena.frame > 0, 10, "the first frame")
         wall, simulated = time.monotonic(), world.arena.time
-        wait_for(lambda: robot_link(world, "red", 1).dropped > 0, 60, "frames dropped for a player not reading")
+        wait_for(lambda: robot_link(world, "red", 1).dropped > 3, 60, "frames dropped for a player not reading")
         assert world.arena.time - simulated <= time.monotonic() - wall + 0.1  # never ahead of the wall clock
         red = robot_link(world, "red", 1)
-        assert red.late > 0 and red.answered == 0
+        assert (red.frames, red.late, red.answered) == (1, 1, 0)  # one frame in flight: it has not read it
         conn.close()
 
 
-def truth_run(seed: int, frames: int) -> dict[int, WorldTruth]:
-    """The truth of each frame of a world at `seed` whose robot walks in place to the same targets, by frame."""
+def truth_run(seed: int, frames: int) -> tuple[dict[int, WorldTruth], list[BodyFrame]]:
+    """A world at `seed` with two players, each walking in place to its own targets: the truth of each frame, by
+    frame, and the frames the first player read."""
     squat = JointTargets(np.tile(STAND.positions[0] * 0.7, (4, 1)))
-    with RunningWorld(ArenaConfig(red=1, blue=1, seed=seed, camera=False), WorldOptions(percepts="model")) as world:
+    options = WorldOptions(percepts="model", wait_players=2, step_timeout=30.0)
+    with RunningWorld(ArenaConfig(red=1, blue=1, seed=seed, camera=False), options) as world:
         station = world.station({WorldTruth.TYPE: 1000.0})
         wait_for(lambda: world.server.station.wants(WorldTruth.TYPE), what="the subscription")  # before frame 0
-        conn, _ = world.link()
+        red, _ = world.link(team=1)
+        blue, _ = world.link(team=2)
+        read: list[BodyFrame] = []
         for k in range(frames):
-            answer(conn, next_frame(conn), squat if k % 20 < 10 else STAND)
+            f = next_frame(red)
+            read.append(f)
+            answer(red, f, squat if k % 20 < 10 else STAND)
+            answer(blue, next_frame(blue), STAND if k % 14 < 7 else squat)
         seen: dict[int, WorldTruth] = {}
         while len(seen) < frames - 1:
             truth = station.receive(10).message
             if isinstance(truth, WorldTruth) and truth.frame < frames - 1:
                 seen[truth.frame] = truth
-        conn.close()
+        assert sum(r.late + r.dropped for r in world.server.status().robots) == 0
+        red.close()
+        blue.close()
         station.close()
-    return seen
+    return seen, read
 
 
 def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame():
-    first, second = truth_run(2, 60), truth_run(2, 60)
+    (first, first_read), (second, second_read) = truth_run(2, 60), truth_run(2, 60)
     assert first.keys() == second.keys() and len(first) == 59
     assert all(encode(first[k]) == encode(second[k]) for k in first)  # byte for byte, as a recording has it
     assert first[58].robots[0].height != first[1].robots[0].height  # the robot did move
+    assert first[58].robots[1].height != first[1].robots[1].height  # both did
+    assert [encode(f) for f in first_read] == [encode(f) for f in second_read]  # and so did what it sensed
+
+
+def test_another_seed_gives_other_senses():
+    """The seed enters only where noise does (the accelerometer, the sensor model, images: sim/arena.py), and these
+    players do not act on what they sense, so the truth is the same; what they sense differs."""
+    (first, first_read), (other, other_read) = truth_run(2, 30), truth_run(5, 30)
+    assert all(encode(first[k]) == encode(other[k]) for k in first)  # physics has no noise of its own
+    same = [np.array_equal(a.sensor.accelerometer, b.sensor.accelerometer) for a, b in zip(first_read, other_read)]
+    assert not any(same)
+    assert [f.percepts for f in first_read] != [f.percepts for f in other_read]
+
+
+# --- the world's options ----------------------------------------------------------------------------------
+
+
+def test_by_default_the_world_waits_for_every_robot_placed_and_never_for_more(capsys):
+    assert parse_args(["--red", "3", "--blue", "2"]).wait_players == 5
+    assert parse_args(["--red", "3", "--blue", "2", "--wait-players", "0"]).wait_players == 0
+    with pytest.raises(SystemExit) as refused:
+        parse_args(["--red", "1", "--blue", "0", "--wait-players", "2"])
+    assert refused.value.code == 2 and "--wait-players 2" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="wait_players: 3 .* 2 robots"):
+        RunningWorld(ArenaConfig(red=1, blue=1, camera=False), WorldOptions(percepts="model", wait_players=3))
+
+
+# --- openings: peers that never claim -----------------------------------------------------------------------
+
+
+def idle_from(host: str, port: int) -> socket.socket:
+    """A connection from `host` (a loopback address of its own) that never says a word."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.bind((host, 0))
+    sock.connect(("127.0.0.1", port))
+    return sock
+
+
+def refused_with(sock: socket.socket) -> str:
+    """The code of the Error a connection is refused with at once ("" if it is kept open)."""
+    sock.settimeout(0.5)
+    try:
+        wire = sock.recv(1 << 16)
+    except TimeoutError:
+        return ""
+    (payload,) = FrameReader(MAX_FRAME).feed(wire)
+    error = decode(payload).message
+    assert isinstance(error, Error), error
+    return error.code
+
+
+def test_idle_openings_cannot_take_the_places_of_players_that_claim(world):
+    """An attacker on 127.0.0.2 keeps opening silent connections: only MAX_OPENING_PER_HOST of them are served
+    at a time (each closed after the Hello deadline), the rest refused busy at once, counted; players from
+    elsewhere claim and re-claim their robots meanwhile, and frames flow."""
+    port = world.server.port
+    holder, _ = world.link(number=1)
+    attackers: list[socket.socket] = []
+    for _ in range(3):  # each wave outlives the Hello deadline, and the attacker opens again, as it would
+        wave = [idle_from("127.0.0.2", port) for _ in range(8)]
+        attackers += wave
+        codes = [refused_with(s) for s in wave]
+        assert codes.count("") == MAX_OPENING_PER_HOST and codes.count("busy") == 8 - MAX_OPENING_PER_HOST, codes
+        player, claimed = world.link(number=2)  # from 127.0.0.1: room for it, attack or not
+        assert claimed.number == 2
+        for conn in (holder, player):
+            answer(conn, next_frame(conn))
+        player.close()
+        wait_for(lambda: not robot_link(world, "red", 2).claimed, what="the link closed")
+        wait_for(lambda: world.server.body_server.connections <= 1, 5, "the attacker's openings closed")
+    status = world.server.status()
+    assert status.busy == 3 * (8 - MAX_OPENING_PER_HOST)
+    assert status.openings_lost >= 3 * MAX_OPENING_PER_HOST  # silent past the deadline, counted
+    assert robot_link(world, "red", 1).claimed and world.alive
+    for s in attackers:
+        s.close()
+    holder.close()
