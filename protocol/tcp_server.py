@@ -32,14 +32,16 @@ from __future__ import annotations
 
 import ipaddress
 import logging
+import select
 import socket
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any, Generic, Protocol, TypeVar
 
 from protocol.errors import quote
-from protocol.framing import close_draining
+from protocol.framing import DRAIN_BYTES
 from protocol.messages import Command, CommandResult
 from protocol.throttle import worth_logging
 
@@ -50,6 +52,8 @@ REFUSAL_LINGER = 0.5  # s a refused peer has to read why before its socket close
 INBOX_LENGTH = 256  # commands waiting for the Core, from all peers of one server
 ANSWERS_UNSENT = 256  # answers waiting for a peer before its reader stops reading it
 ANSWER_BYTES = 1 << 20  # bytes of answers waiting for a peer before its reader stops reading it
+MAX_LINGERING = 32  # refused sockets a server drains at once before closing them; beyond, the oldest closes now
+LINGER_POLL = 0.05  # s between two looks at the lingering sockets
 T = TypeVar("T")
 Origin = TypeVar("Origin")
 
@@ -107,6 +111,7 @@ class TcpServer:
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
         self._connections = 0  # being served now, from accept to the end of serve
+        self._lingering = Lingering()
         self.refused = 0  # connections refused for the cap
         self.running = False  # False once close() is called: serving threads end their loops
 
@@ -123,6 +128,7 @@ class TcpServer:
         self._socket = server
         self.running = True
         self.spawn(self._accept_loop, f"{self.what}-accept")
+        self.spawn(self._lingering.run, f"{self.what}-refused", lambda: self.running)
 
     @property
     def port(self) -> int:
@@ -139,6 +145,7 @@ class TcpServer:
     def close(self) -> None:
         """Stop accepting and close the listening socket; safe to call twice."""
         self.running = False
+        self._lingering.wake()
         if self._socket is not None:
             try:
                 self._socket.shutdown(socket.SHUT_RDWR)  # wakes the thread blocked in accept()
@@ -158,7 +165,7 @@ class TcpServer:
             return self._connections
 
     def _accept_loop(self) -> None:
-        # Everything here is bounded in time: a refused peer gets REFUSAL_LINGER s of this thread at most.
+        # Nothing here waits for a peer: a refused one is told why at once and left to Lingering to close.
         while self.running:
             try:
                 sock, addr = self._socket.accept()  # type: ignore[union-attr]
@@ -177,7 +184,7 @@ class TcpServer:
                 why, words = refusal
                 if worth_logging(refused):
                     log.warning("%s refused %s: %s (%d refused so far)", self.what, address, why, refused)
-                refuse(sock, words())
+                self._lingering.refuse(sock, words())
             else:
                 self.spawn(self._serve_counted, f"{self.what}-{address}", sock, address)
 
@@ -208,18 +215,73 @@ class TcpServer:
                 self._unproven.pop(address, None)
 
 
-def refuse(sock: socket.socket, why: bytes) -> None:
-    """Tell a peer why it is refused, and close, within REFUSAL_LINGER s whatever the peer does.
+class Lingering:
+    """Refused sockets waiting to be closed, drained on one thread (`run`), so that a refusal costs the accept
+    thread no wait: each is told why at once, then closed once its peer closes, REFUSAL_LINGER s pass or
+    DRAIN_BYTES came (as `close_draining`); at most MAX_LINGERING at once, the oldest closed first."""
 
-    On the accept thread, so a refused peer costs no thread. What the peer still sends is drained
-    before closing (`close_draining`: a reset could destroy `why` before the peer reads it).
-    """
-    try:
-        sock.settimeout(REFUSAL_LINGER)
-        sock.sendall(why)
-    except OSError:  # the peer is gone, or does not read: it may never learn why
-        pass
-    close_draining(sock, REFUSAL_LINGER)
+    def __init__(self) -> None:
+        self._socks: dict[socket.socket, tuple[float, int]] = {}  # socket -> (deadline, bytes drained), oldest first
+        self._cond = threading.Condition()
+
+    def refuse(self, sock: socket.socket, why: bytes) -> None:
+        """Send `why` (never blocks: a refusal is small, and a peer that does not read loses it) and stop sending;
+        the socket is closed later."""
+        try:
+            sock.setblocking(False)
+            sock.send(why)
+            sock.shutdown(socket.SHUT_WR)
+        except OSError:  # the peer is gone, or its window is full: it may never learn why
+            sock.close()
+            return
+        with self._cond:
+            if len(self._socks) >= MAX_LINGERING:
+                oldest = next(iter(self._socks))
+                del self._socks[oldest]
+                oldest.close()
+            self._socks[sock] = (time.monotonic() + REFUSAL_LINGER, 0)
+            self._cond.notify_all()
+
+    def run(self, running: Callable[[], bool]) -> None:
+        """Drain and close the lingering sockets until `running()` is false (then close what is left)."""
+        while running():
+            with self._cond:
+                self._cond.wait_for(lambda: self._socks or not running(), LINGER_POLL * 10)
+                socks = list(self._socks)
+            if not socks:
+                continue
+            try:
+                readable, _, _ = select.select(socks, [], [], LINGER_POLL)
+            except (OSError, ValueError):  # one was closed meanwhile (pushed out): look again
+                readable = []
+            now = time.monotonic()
+            with self._cond:
+                for sock in socks:
+                    if sock not in self._socks:
+                        continue
+                    deadline, drained = self._socks[sock]
+                    if sock in readable:
+                        try:
+                            data = sock.recv(1 << 16)
+                        except OSError:
+                            data = b""
+                        if not data:
+                            deadline = now  # the peer closed (or is gone): close ours
+                        drained += len(data)
+                    if now >= deadline or drained >= DRAIN_BYTES:
+                        del self._socks[sock]
+                        sock.close()
+                    else:
+                        self._socks[sock] = (deadline, drained)
+        with self._cond:
+            for sock in self._socks:
+                sock.close()
+            self._socks.clear()
+
+    def wake(self) -> None:
+        """Have `run` look at `running()` now."""
+        with self._cond:
+            self._cond.notify_all()
 
 
 class Outbox(Generic[T]):

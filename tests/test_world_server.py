@@ -453,7 +453,7 @@ def test_another_seed_gives_other_senses():
     players do not act on what they sense, so the truth is the same; what they sense differs."""
     (first, first_read), (other, other_read) = truth_run(2, 30), truth_run(5, 30)
     assert all(encode(first[k]) == encode(other[k]) for k in first)  # physics has no noise of its own
-    same = [np.array_equal(a.sensor.accelerometer, b.sensor.accelerometer) for a, b in zip(first_read, other_read)]
+    same = [np.array_equal(a.sensor.accel, b.sensor.accel) for a, b in zip(first_read, other_read)]
     assert not any(same)
     assert [f.percepts for f in first_read] != [f.percepts for f in other_read]
 
@@ -483,11 +483,14 @@ def idle_from(host: str, port: int) -> socket.socket:
 
 
 def refused_with(sock: socket.socket) -> str:
-    """The code of the Error a connection is refused with at once ("" if it is kept open)."""
-    sock.settimeout(0.5)
+    """The code of the Error a connection was refused with at once ("" if it is served: open, or closed silently
+    at the Hello deadline)."""
+    sock.settimeout(0.05)
     try:
         wire = sock.recv(1 << 16)
     except TimeoutError:
+        return ""
+    if not wire:
         return ""
     (payload,) = FrameReader(MAX_FRAME).feed(wire)
     error = decode(payload).message
@@ -505,6 +508,7 @@ def test_idle_openings_cannot_take_the_places_of_players_that_claim(world):
     for _ in range(3):  # each wave outlives the Hello deadline, and the attacker opens again, as it would
         wave = [idle_from("127.0.0.2", port) for _ in range(8)]
         attackers += wave
+        time.sleep(0.3)  # the world has accepted them all (and refused most at once)
         codes = [refused_with(s) for s in wave]
         assert codes.count("") == MAX_OPENING_PER_HOST and codes.count("busy") == 8 - MAX_OPENING_PER_HOST, codes
         player, claimed = world.link(number=2)  # from 127.0.0.1: room for it, attack or not
