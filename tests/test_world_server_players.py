@@ -8,17 +8,17 @@ import math
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from player.__main__ import build_core
+from player.__main__ import EXIT_WORLD_RESTARTED, build_core
 from player.body import Body
 from player.dock import Dock
 from player.outlets import Outlets
 from player.planner.scripted_route import SQUARE, ScriptedRoute
-from player.remote_body import RemoteBody
+from player.remote_body import RemoteBody, WorldRestarted
 from protocol.body_link import WorldStatus
 from protocol.framing import Connection
 from protocol.messages import PLAYER_STREAMS, Environment, JointTargets, Pose2D, SensorFrame, WorldTruth
@@ -27,6 +27,7 @@ from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
 from tests.rigs import Collector
+from tests.waiting import wait_for
 from tests.world_rig import STAND, Daemon, M, RunningWorld, latest, station_link
 
 SEED = 3
@@ -92,6 +93,20 @@ def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: P
 
 
 def test_a_lost_world_link_is_claimed_again_and_the_motion_resynced():
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), WorldOptions(percepts="model")) as world:
+        body = RemoteBody("127.0.0.1", world.server.port, 1, 1)
+        resynced = threading.Event()
+        body.on_reconnect = resynced.set
+        last = body.read()
+        body.write(JointTargets(np.zeros((4, 5), np.float32)))  # the world closes the link for these
+        frame = body.read()  # waits, reconnecting with backoff, until the world sends the robot's next frame
+        assert frame.frame > last.frame and body.reconnects == 1 and resynced.is_set()
+        assert body.model_percepts and body.percepts(frame)[0].frame == frame.frame
+        body.close()
+
+
+def test_a_world_that_restarted_is_not_driven_on():
+    """The new world's time starts at 0 again: the player's time-keyed state would be wrong, so read() says so."""
     config = ArenaConfig(red=1, blue=0, camera=False)
     with RunningWorld(config, WorldOptions(percepts="model")) as first:
         port = first.server.port
@@ -102,22 +117,31 @@ def test_a_lost_world_link_is_claimed_again_and_the_motion_resynced():
             body.read()
             body.write(STAND)
     # The world is gone; a new one comes up on the same port a moment later.
-    second: list[RunningWorld] = []
-
-    def restart() -> None:
-        time.sleep(0.5)
-        second.append(RunningWorld(config, WorldOptions(port=port, percepts="model")).__enter__())
-
-    threading.Thread(target=restart, daemon=True).start()
-    try:
-        frame = body.read()  # waits, reconnecting with backoff, until the new world sends its first frame
-        assert frame.frame == 0  # the new world's
-        assert body.reconnects == 1 and resynced.is_set()
-        assert body.model_percepts and body.percepts(frame)[0].frame == frame.frame
+    with RunningWorld(config, WorldOptions(port=port, percepts="model")):
+        with pytest.raises(WorldRestarted, match="world restarted .* frame 0, 0.00 s; this player last read frame 2"):
+            body.read()
+        assert not resynced.is_set() and body.reconnects == 0
         body.close()
+
+
+def test_a_player_whose_world_restarted_exits_with_its_own_code():
+    config = ArenaConfig(red=1, blue=0, camera=False)
+    player = None
+    try:
+        with RunningWorld(config, WorldOptions(percepts="model")) as first:
+            port = first.server.port
+            player = subprocess.Popen(
+                [sys.executable, *player_argv(port)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+            )
+            wait_for(lambda: first.arena.frame > 10, 180, "the player driving its robot")
+        with RunningWorld(config, WorldOptions(port=port, percepts="model")):
+            _, err = player.communicate(timeout=60)
     finally:
-        for world in second:
-            world.__exit__(None, None, None)
+        if player is not None and player.poll() is None:
+            player.kill()
+            player.wait()
+    assert player.returncode == EXIT_WORLD_RESTARTED, err[-500:]
+    assert "world restarted" in err, err[-500:]
 
 
 # --- real processes -----------------------------------------------------------------------------------
@@ -152,7 +176,20 @@ def player_argv(port: int) -> list[str]:
 @pytest.mark.timeout(400)
 def test_killing_a_player_the_world_goes_on_and_a_restarted_player_claims_its_robot_again():
     sim = Daemon(
-        "-m", "sim", "--port", "0", "--red", "1", "--blue", "1", "--percepts", "model", "--step-timeout", "0.5"
+        "-m",
+        "sim",
+        "--port",
+        "0",
+        "--red",
+        "1",
+        "--blue",
+        "1",
+        "--percepts",
+        "model",
+        "--step-timeout",
+        "0.5",
+        "--wait-players",
+        "1",
     )
     players: list[Daemon] = []
     try:
