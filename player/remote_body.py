@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable
 from urllib.parse import urlsplit
 
-from protocol.body_link import MAX_FRAME, BodyFrame, BodyTargets, Claimed, ClaimRefused, claim_robot
+from protocol.body_link import BUSY_ERRORS, MAX_FRAME, BodyFrame, BodyTargets, Claimed, ClaimRefused, claim_robot
 from protocol.errors import ProtocolError, clip
 from protocol.framing import Connection, ConnectionClosed
 from protocol.messages import Error, JointTargets, LinePercepts, Percepts, SensorFrame
@@ -148,12 +148,16 @@ class RemoteBody:
     # --- the link -----------------------------------------------------------------------------
 
     def _connect(self, timeout: float) -> Claimed:
-        """Connect and claim, retrying an unreachable world with backoff for `timeout` s (refusals raise)."""
+        """Connect and claim, retrying an unreachable or busy world with backoff for `timeout` s (other refusals
+        raise)."""
         deadline = time.monotonic() + timeout
         wait = BACKOFF_S[0]
         while True:
             try:
                 return self._claim()
+            except ClaimRefused as exc:
+                if exc.code not in BUSY_ERRORS or time.monotonic() + wait > deadline or self.should_stop():
+                    raise
             except (ConnectionError, TimeoutError, OSError) as exc:
                 if time.monotonic() + wait > deadline or self.should_stop():
                     raise ConnectionError(f"body link {self.host}:{self.port}: {exc}") from None

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 from protocol.errors import ProtocolError, clip
 from protocol.framing import Connection
-from protocol.messages import Error, JointTargets, LinePercepts, Percepts, SensorFrame, Welcome
-from protocol.schema import Message, message
+from protocol.messages import Error, Hello, JointTargets, LinePercepts, Percepts, SensorFrame, Welcome
+from protocol.schema import PROTOCOL_VERSION, Message, message
 
 #: Bumped whenever a body-link message changes incompatibly; checked at the claim.
 BODY_LINK_VERSION = 1
@@ -33,6 +33,8 @@ PERCEPTS_MODES = ("camera", "model")  # camera: images, the player's vision; mod
 COLOURS = ("red", "blue")
 #: Error codes that refuse a claim (after the handshake's own: version, token, handshake).
 CLAIM_ERRORS = ("claimed", "no_robot", "link_version", "claim", "full", "busy")
+#: Refusals that say "not now" (the world serves too many links, or too many opening): a player tries again.
+BUSY_ERRORS = ("full", "busy")
 #: Error codes that close a link after the claim.
 LINK_ERRORS = ("framing", "malformed", "unexpected", "targets")
 
@@ -120,16 +122,17 @@ class ClaimRefused(ProtocolError):
 def claim_robot(conn: Connection, team: int, number: int, token: str | None = None, name: str = "") -> Claimed:
     """The player's opening of a body link on `conn`: Hello (role "body"), Claim; the world's Claimed.
 
-    ClaimRefused naming why when the world refuses the claim (its Error's code and text), ProtocolError when
-    it refuses the handshake or answers nonsense; ConnectionClosed or TimeoutError when it does not answer.
+    ClaimRefused naming why when the world refuses the link or the claim (its Error's code and text: the
+    handshake's, BUSY_ERRORS, CLAIM_ERRORS), ProtocolError when it answers nonsense; ConnectionClosed or
+    TimeoutError when it does not answer.
     """
-    welcome = conn.client_handshake(ROLE, name, token, timeout=CLAIM_TIMEOUT)
-    if not isinstance(welcome, Welcome):
-        raise ProtocolError(f"body link: expected welcome, got {welcome.TYPE}")
-    conn.send(Claim(BODY_LINK_VERSION, team, number))
-    reply = conn.receive(CLAIM_TIMEOUT).message
-    if isinstance(reply, Error):
-        raise ClaimRefused(reply.code, reply.text)
-    if not isinstance(reply, Claimed):
-        raise ProtocolError(f"body link: expected claimed, got {reply.TYPE}")
-    return reply
+    conn.send(Hello(PROTOCOL_VERSION, ROLE, name, token))
+    for expected in (Welcome, Claimed):
+        reply = conn.receive(CLAIM_TIMEOUT).message
+        if isinstance(reply, Error):
+            raise ClaimRefused(reply.code, reply.text)
+        if not isinstance(reply, expected):
+            raise ProtocolError(f"body link: expected {expected.TYPE}, got {reply.TYPE}")
+        if expected is Welcome:
+            conn.send(Claim(BODY_LINK_VERSION, team, number))
+    return reply  # type: ignore[return-value]

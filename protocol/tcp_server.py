@@ -92,8 +92,8 @@ class TcpServer:
         life; at most `max_connections` at once, counted from accept (those not yet through their handshake
         or token check too), and the next ones get `refusal()` (bytes of the owner's protocol saying why)
         and are closed. With `max_unproven`, at most that many connections (and `max_unproven_per_host` from
-        one host) are served before the owner calls `proven(address)`; the next ones get `busy()` (default
-        `refusal()`).
+        one host other than `host` itself: on loopback every local process shares it) are served before the
+        owner calls `proven(address)`; the next ones get `busy()` (default `refusal()`).
         Beyond loopback a server needs a shared token (DESIGN.md, safety defaults); the owner checks what
         a client sends against it, in its own protocol.
         """
@@ -196,7 +196,8 @@ class TcpServer:
         if self.max_unproven is not None and len(self._unproven) >= self.max_unproven:
             return f"{self.max_unproven} connections are still opening", self._busy
         from_host = sum(1 for h in self._unproven.values() if h == host)
-        if self.max_unproven_per_host is not None and from_host >= self.max_unproven_per_host:
+        per_host = self.max_unproven_per_host if host != self.host else None  # not the machine's own processes
+        if per_host is not None and from_host >= per_host:
             return f"{from_host} connections from {host} are still opening", self._busy
         return None
 

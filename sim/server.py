@@ -25,9 +25,10 @@ or limp (`on_disconnect`); the world goes on, and a player claiming it again dri
 the body link's MAX_FRAME, one that does not decode, a message other than BodyTargets, or targets the arena
 refuses (wrong shape, not finite) close that link with an Error naming why (counted per robot as
 `refused`). What a player sends costs the world at most one frame's bytes and one answer per link, and at
-most MAX_LINKS links are served at once, of which at most MAX_OPENING (MAX_OPENING_PER_HOST from one host)
-before their claim: peers that never claim cannot take the places of players that do (refused "busy",
-counted). Refusals and failed openings are counted in WorldStatus and logged the 1st, 2nd, 4th... time.
+most MAX_LINKS links are served at once, of which at most MAX_OPENING before their claim, MAX_OPENING_PER_HOST
+from one host (but the world's own address, where local players come from): peers that never claim cannot
+take the places of claimed players, nor a remote one those of players elsewhere (refused "busy", counted;
+a player tries again). Refusals and failed openings are counted in WorldStatus and logged the 1st, 2nd, 4th... time.
 
 **The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
 WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
@@ -81,8 +82,8 @@ log = logging.getLogger("sim.server")
 
 STEP_TIMEOUT = 1.0  # s of wall time the world waits for a player's answer before moving on
 MAX_LINKS = 16  # body links served at once (8 robots, and room for claims refused while they are taken)
-MAX_OPENING = 4  # body links served before their claim (in their handshake): 8 claimed + 4 < MAX_LINKS
-MAX_OPENING_PER_HOST = 2  # of those, from one host
+MAX_OPENING = 8  # body links served before their claim (a match's 8 players starting at once): 8 claimed + 8
+MAX_OPENING_PER_HOST = 2  # of those, from one host other than the world's own address (its local players')
 LATE_RUN = 3  # lockstep frames in a row a player may be late before the world stops waiting for it
 FAREWELL_S = 1.0  # s a closing link has to send its Error, and the player to read it
 STATUS_INTERVAL = 1.0  # s of wall time between WorldStatus messages

@@ -46,8 +46,8 @@ class RunningWorld:
 
     def __exit__(self, *exc: object) -> None:
         self.stop.set()
+        self.server.stop()  # first: closing the links ends a lockstep wait for their answers (up to step_timeout)
         self.thread.join(30)
-        self.server.stop()
         self.arena.close()
 
     @property
