@@ -179,7 +179,7 @@ class BodyLink:
     #: The frame posted and not yet answered, and when (perf_counter s); None: the next frame may go (guarded
     #: likewise).
     in_flight: tuple[int, float] | None = None
-    late_run: int = 0  # lockstep frames in a row it was waited for in vain (the world's thread)
+    late_run: int = 0  # lockstep frames in a row it was waited for in vain (guarded likewise)
     closed: bool = False  # its reader has ended (guarded by the server's condition)
 
 
@@ -389,9 +389,10 @@ class WorldServer:
         else:  # the timeout runs from the frames' sending (the first frames render slowly: not the players' time)
             self._pace_origin = None
             deadline = time.perf_counter() + self.options.step_timeout
-            waited = [link for link in links if link.late_run < LATE_RUN]
+            with self._cond:
+                waited = [link for link in links if link.late_run < LATE_RUN]
             for link in links:
-                if link.late_run >= LATE_RUN:
+                if link not in waited:
                     self.stats[link.robot].not_waited += 1
 
         def answered() -> bool:
@@ -402,15 +403,14 @@ class WorldServer:
             answers = [(link, link.answer, link.closed, link.in_flight is None) for link in links]
             for link in links:
                 link.answer = None
+            for link in waited:
+                if link.in_flight is not None:
+                    link.late_run += 1  # waited for in vain (its reader sets it back to 0 at its answer)
         writing = time.perf_counter()
         sent_now = set(sent)
         for link, answer, closed, done in answers:
             if closed:
                 continue
-            if done:
-                link.late_run = 0
-            elif link in waited:
-                link.late_run += 1
             stats = self.stats[link.robot]
             if link in sent_now:
                 if done:
@@ -622,7 +622,7 @@ class WorldServer:
                     link.answer = msg  # only the latest is kept: a flood costs no memory
                     if link.in_flight is not None and msg.frame == link.in_flight[0]:
                         self.stats[link.robot].replies.append((time.perf_counter() - link.in_flight[1]) * 1000)
-                        link.in_flight = None  # answered: its next frame may go
+                        link.in_flight, link.late_run = None, 0  # answered: its next frame may go, and is waited for
                     self._cond.notify_all()
             else:
                 self._close_link(link, "unexpected", f"the body link takes body_targets, not {msg.TYPE}")

@@ -187,11 +187,14 @@ def test_a_silent_player_stalls_the_world_only_up_to_the_timeout_a_few_times_the
         not_waited = stats[2].not_waited
         answer(silent, next_frame(silent))
         got = []
-        for _ in range(3):
+        for k in range(3):
             for conn in (fast, silent):
                 f = next_frame(conn)
                 got.append(f.sensor.frame)
                 answer(conn, f)
+                if k == 2 and conn is fast:
+                    with pytest.raises(TimeoutError):  # the world waits for the other one again
+                        fast.receive(timeout / 2)
         assert min(got) >= frames[-1]
         silent_now = robot_link(world, "red", 2)
         assert silent_now.answered >= 2 and silent_now.not_waited <= not_waited + 2
