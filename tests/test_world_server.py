@@ -183,21 +183,19 @@ def test_a_silent_player_stalls_the_world_only_up_to_the_timeout_a_few_times_the
         assert stats[2].dropped >= len(frames) - 2 and stats[2].not_waited >= len(frames) - LATE_RUN - 1
         assert (stats[1].late, stats[1].dropped, stats[1].not_waited) == (0, 0, 0)
 
-        # It answers its one frame at last: it gets the newest frames, and is waited for again.
-        not_waited = stats[2].not_waited
+        # It answers its one frame at last: it gets the newest frame, and is waited for again.
         answer(silent, next_frame(silent))
-        got = []
-        for k in range(3):
-            for conn in (fast, silent):
-                f = next_frame(conn)
-                got.append(f.sensor.frame)
-                answer(conn, f)
-                if k == 2 and conn is fast:
-                    with pytest.raises(TimeoutError):  # the world waits for the other one again
-                        fast.receive(timeout / 2)
-        assert min(got) >= frames[-1]
-        silent_now = robot_link(world, "red", 2)
-        assert silent_now.answered >= 2 and silent_now.not_waited <= not_waited + 2
+        newest = next_frame(silent)  # read, not answered yet
+        assert newest.sensor.frame >= frames[-1]
+        f = next_frame(fast)
+        answer(fast, f)
+        while f.sensor.frame < newest.sensor.frame:
+            f = next_frame(fast)
+            answer(fast, f)
+        with pytest.raises(TimeoutError):
+            fast.receive(timeout / 2)  # the world waits for the other one's answer again
+        answer(silent, newest)
+        assert next_frame(fast).sensor.frame == newest.sensor.frame + 1
         fast.close()
         silent.close()
 
