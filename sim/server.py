@@ -30,12 +30,13 @@ from one host (but the world's own address, where local players come from): peer
 take the places of claimed players, nor a remote one those of players elsewhere (refused "busy", counted;
 a player tries again). Refusals and failed openings are counted in WorldStatus and logged the 1st, 2nd, 4th... time.
 
+**Tokens.** The station link has a token of its own (`station_token`), needed beyond loopback and never the
+players' (`token`): a player does not get the truth or the referee's powers.
+
 **The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
 WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
 (what a referee and a GameController do) and status. A robot a station holds ignores its player's targets
-(its player still gets its frames and its answers still count) until it is released. It has a token of its
-own (`station_token`), needed beyond loopback and never the players' (`token`): a player does not get the
-truth or the referee's powers.
+(its player still gets its frames and its answers still count) until it is released.
 
 PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone.
 """
