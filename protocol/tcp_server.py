@@ -7,7 +7,10 @@ thread of its own (`serve(sock, "host:port")`), which may start more with `spawn
 `max_connections` a connection is refused with the owner's words (`refusal()`) and a log line.
 The cap counts every connection being served, from accept to the end of `serve`: those still in
 their handshake or token check too (each costs a thread all the same). So an owner gives a peer
-that has not proved itself a short deadline, or tokenless peers could hold every place.
+that has not proved itself a short deadline, or tokenless peers could hold every place; and it may
+cap those apart (`max_unproven`, in all and from one host) until it calls `proven(address)`, so
+that peers which never prove themselves cannot take the places of those that did. Refusals are
+counted (`refused`) and logged the 1st, 2nd, 4th, 8th... time (protocol/throttle.py).
 `close` stops accepting; `join` then waits for every thread.
 The station servers and the body link speak framed msgpack with a handshake, the console lines of text:
 that stays theirs.
@@ -29,15 +32,18 @@ from __future__ import annotations
 
 import ipaddress
 import logging
+import select
 import socket
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any, Generic, Protocol, TypeVar
 
 from protocol.errors import quote
-from protocol.framing import close_draining
+from protocol.framing import DRAIN_BYTES
 from protocol.messages import Command, CommandResult
+from protocol.throttle import worth_logging
 
 log = logging.getLogger("protocol.tcp_server")
 
@@ -46,6 +52,8 @@ REFUSAL_LINGER = 0.5  # s a refused peer has to read why before its socket close
 INBOX_LENGTH = 256  # commands waiting for the Core, from all peers of one server
 ANSWERS_UNSENT = 256  # answers waiting for a peer before its reader stops reading it
 ANSWER_BYTES = 1 << 20  # bytes of answers waiting for a peer before its reader stops reading it
+MAX_LINGERING = 32  # refused sockets a server drains at once before closing them; beyond, the oldest closes now
+LINGER_POLL = 0.05  # s between two looks at the lingering sockets
 T = TypeVar("T")
 Origin = TypeVar("Origin")
 
@@ -74,13 +82,18 @@ class TcpServer:
         max_connections: int,
         refusal: Callable[[], bytes],
         backlog: int = 8,
+        max_unproven: int | None = None,
+        max_unproven_per_host: int | None = None,
+        busy: Callable[[], bytes] | None = None,
     ) -> None:
         """`what` names the server in thread names and errors ("dock", "console").
 
         `serve(sock, address)` speaks the owner's protocol on a thread of its own, a connection's whole
         life; at most `max_connections` at once, counted from accept (those not yet through their handshake
         or token check too), and the next ones get `refusal()` (bytes of the owner's protocol saying why)
-        and are closed.
+        and are closed. With `max_unproven`, at most that many connections (and `max_unproven_per_host` from
+        one host other than `host` itself: on loopback every local process shares it) are served before the
+        owner calls `proven(address)`; the next ones get `busy()` (default `refusal()`).
         Beyond loopback a server needs a shared token (DESIGN.md, safety defaults); the owner checks what
         a client sends against it, in its own protocol.
         """
@@ -90,12 +103,15 @@ class TcpServer:
             raise ValueError(f"the {what} needs to take at least one connection, not {max_connections}")
         self.what, self.host, self.backlog = what, host, backlog
         self.max_connections = max_connections
-        self._serve, self._refusal = serve, refusal
+        self._serve, self._refusal, self._busy = serve, refusal, busy or refusal
+        self.max_unproven, self.max_unproven_per_host = max_unproven, max_unproven_per_host
+        self._unproven: dict[str, str] = {}  # address -> host of the connections not yet proven
         self._requested_port = port
         self._socket: socket.socket | None = None
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
         self._connections = 0  # being served now, from accept to the end of serve
+        self._lingering = Lingering()
         self.refused = 0  # connections refused for the cap
         self.running = False  # False once close() is called: serving threads end their loops
 
@@ -112,6 +128,7 @@ class TcpServer:
         self._socket = server
         self.running = True
         self.spawn(self._accept_loop, f"{self.what}-accept")
+        self.spawn(self._lingering.run, f"{self.what}-refused", lambda: self.running)
 
     @property
     def port(self) -> int:
@@ -128,6 +145,7 @@ class TcpServer:
     def close(self) -> None:
         """Stop accepting and close the listening socket; safe to call twice."""
         self.running = False
+        self._lingering.wake()
         if self._socket is not None:
             try:
                 self._socket.shutdown(socket.SHUT_RDWR)  # wakes the thread blocked in accept()
@@ -147,7 +165,7 @@ class TcpServer:
             return self._connections
 
     def _accept_loop(self) -> None:
-        # Everything here is bounded in time: a refused peer gets REFUSAL_LINGER s of this thread at most.
+        # Nothing here waits for a peer: a refused one is told why at once and left to Lingering to close.
         while self.running:
             try:
                 sock, addr = self._socket.accept()  # type: ignore[union-attr]
@@ -155,16 +173,39 @@ class TcpServer:
                 return
             address = f"{addr[0]}:{addr[1]}"
             with self._lock:
-                full = self._connections >= self.max_connections
-                if full:
+                refusal = self._refusal_reason(addr[0])
+                if refusal is not None:
                     self.refused += 1
+                    refused = self.refused
                 else:
                     self._connections += 1
-            if full:
-                log.warning("%s refused %s: it takes at most %d at once", self.what, address, self.max_connections)
-                refuse(sock, self._refusal())
+                    self._unproven[address] = addr[0]
+            if refusal is not None:
+                why, words = refusal
+                if worth_logging(refused):
+                    log.warning("%s refused %s: %s (%d refused so far)", self.what, address, why, refused)
+                self._lingering.refuse(sock, words())
             else:
                 self.spawn(self._serve_counted, f"{self.what}-{address}", sock, address)
+
+    def _refusal_reason(self, host: str) -> tuple[str, Callable[[], bytes]] | None:
+        """Why a connection from `host` is refused now, and the words that tell it (None: it is let in); under
+        the lock."""
+        if self._connections >= self.max_connections:
+            return f"it takes at most {self.max_connections} at once", self._refusal
+        if self.max_unproven is not None and len(self._unproven) >= self.max_unproven:
+            return f"{self.max_unproven} connections are still opening", self._busy
+        from_host = sum(1 for h in self._unproven.values() if h == host)
+        per_host = self.max_unproven_per_host if host != self.host else None  # not the machine's own processes
+        if per_host is not None and from_host >= per_host:
+            return f"{from_host} connections from {host} are still opening", self._busy
+        return None
+
+    def proven(self, address: str) -> None:
+        """The connection from `address` proved itself (the owner's handshake, its claim): no longer capped as
+        unproven."""
+        with self._lock:
+            self._unproven.pop(address, None)
 
     def _serve_counted(self, sock: socket.socket, address: str) -> None:
         try:
@@ -172,20 +213,76 @@ class TcpServer:
         finally:
             with self._lock:
                 self._connections -= 1
+                self._unproven.pop(address, None)
 
 
-def refuse(sock: socket.socket, why: bytes) -> None:
-    """Tell a peer why it is refused, and close, within REFUSAL_LINGER s whatever the peer does.
+class Lingering:
+    """Refused sockets waiting to be closed, drained on one thread (`run`), so that a refusal costs the accept
+    thread no wait: each is told why at once, then closed once its peer closes, REFUSAL_LINGER s pass or
+    DRAIN_BYTES came (as `close_draining`); at most MAX_LINGERING at once, the oldest closed first."""
 
-    On the accept thread, so a refused peer costs no thread. What the peer still sends is drained
-    before closing (`close_draining`: a reset could destroy `why` before the peer reads it).
-    """
-    try:
-        sock.settimeout(REFUSAL_LINGER)
-        sock.sendall(why)
-    except OSError:  # the peer is gone, or does not read: it may never learn why
-        pass
-    close_draining(sock, REFUSAL_LINGER)
+    def __init__(self) -> None:
+        self._socks: dict[socket.socket, tuple[float, int]] = {}  # socket -> (deadline, bytes drained), oldest first
+        self._cond = threading.Condition()
+
+    def refuse(self, sock: socket.socket, why: bytes) -> None:
+        """Send `why` (never blocks: a refusal is small, and a peer that does not read loses it) and stop sending;
+        the socket is closed later."""
+        try:
+            sock.setblocking(False)
+            sock.send(why)
+            sock.shutdown(socket.SHUT_WR)
+        except OSError:  # the peer is gone, or its window is full: it may never learn why
+            sock.close()
+            return
+        with self._cond:
+            if len(self._socks) >= MAX_LINGERING:
+                oldest = next(iter(self._socks))
+                del self._socks[oldest]
+                oldest.close()
+            self._socks[sock] = (time.monotonic() + REFUSAL_LINGER, 0)
+            self._cond.notify_all()
+
+    def run(self, running: Callable[[], bool]) -> None:
+        """Drain and close the lingering sockets until `running()` is false (then close what is left)."""
+        while running():
+            with self._cond:
+                self._cond.wait_for(lambda: self._socks or not running(), LINGER_POLL * 10)
+                socks = list(self._socks)
+            if not socks:
+                continue
+            try:
+                readable, _, _ = select.select(socks, [], [], LINGER_POLL)
+            except (OSError, ValueError):  # one was closed meanwhile (pushed out): look again
+                readable = []
+            now = time.monotonic()
+            with self._cond:
+                for sock in socks:
+                    if sock not in self._socks:
+                        continue
+                    deadline, drained = self._socks[sock]
+                    if sock in readable:
+                        try:
+                            data = sock.recv(1 << 16)
+                        except OSError:
+                            data = b""
+                        if not data:
+                            deadline = now  # the peer closed (or is gone): close ours
+                        drained += len(data)
+                    if now >= deadline or drained >= DRAIN_BYTES:
+                        del self._socks[sock]
+                        sock.close()
+                    else:
+                        self._socks[sock] = (deadline, drained)
+        with self._cond:
+            for sock in self._socks:
+                sock.close()
+            self._socks.clear()
+
+    def wake(self) -> None:
+        """Have `run` look at `running()` now."""
+        with self._cond:
+            self._cond.notify_all()
 
 
 class Outbox(Generic[T]):
