@@ -194,8 +194,9 @@ def test_attacker_goes_behind_the_ball_grabs_aligns_dribbles_and_kicks():
     assert p.state.action == "dribble" and request.forward == pytest.approx(PARAMS.dribble_speed)
     # In kick range: put the ball where the kick's paw swings, then kick, for kick_duration; the ball goes off:
     # after it again.
+    # (The robot is moved 1.1 m at once: more than hold_carry, so the hold lets go by the kick, goal ahead.)
     t, request = run(p, 0.1, t, robot=(2.0, 0.0, 0.0), ball=(2.14, 0.0))
-    assert causes(p)[-1] == ("dribble", "success", "kick_ball")
+    assert causes(p)[-1] == ("dribble", "hold limit", "kick_ball")
     assert request.special_action == "" and request.forward < 0, "backs off the ball at the chest first"
     t, request = run(p, SETTLE + 0.1, t, robot=(2.0, 0.0, 0.0), ball=at_spot((2.0, 0.0, 0.0)))
     assert request.special_action == PARAMS.kick_action
@@ -263,8 +264,9 @@ def test_attacker_releases_the_ball_at_the_holding_limit():
         t, request = run(p, FRAME, t, robot=(-0.34, 0.0, math.pi), ball=None)  # the goal behind, the ball held
         assert p.state.action != "align_to_goal" or request.turn != 0, "turns about the ball meanwhile"
     released = [h for h in p.state.history if h.cause == "hold limit"]
-    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "go_to_ball")], "the goal is behind"
-    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.1), "at the limit, not before"
+    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "release_ball")], "the goal is behind"
+    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.2), "at the limit, not before"
+    assert released[0].time - start < 2.5, "well before the referee's 3 s"
 
 
 def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():

@@ -8,6 +8,7 @@ so a reused action behaves as if it were new.
 
 from __future__ import annotations
 
+import math
 from enum import Enum
 from typing import ClassVar
 
@@ -67,3 +68,34 @@ class Action:
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         """This frame's operation (the time limit is already checked)."""
         raise NotImplementedError
+
+
+class HoldingAction(Action):
+    """An action with the ball at the chest (align, dribble): it halts with HOLD_LIMIT once the hold has lasted
+    holding_limit s or carried the ball hold_carry m (by the pose estimate), well within the referee's ball-holding
+    call (3 s, 0.5 m). The role tells it when and where the hold began (`hold`, at the grab); untold, its own start."""
+
+    def reset(self) -> None:
+        super().reset()
+        self.held_since: float | None = None  # s
+        self.held_from: tuple[float, float] | None = None  # m, our field position when the hold began
+
+    def hold(self, since: float | None, where: tuple[float, float] | None) -> None:
+        """The hold began at `since` (s) with us at `where` (field frame; None: no pose then)."""
+        self.held_since, self.held_from = since, where
+
+    def step(self, world: WorldModel, skills: BasicSkills) -> Step:
+        if self.started is None and self.held_since is None:
+            self.held_since = world.time
+            self.held_from = None if world.pose is None else (world.pose.x, world.pose.y)
+        if self.held_since is not None and world.time - self.held_since > self.params.holding_limit:
+            return Cause.HOLD_LIMIT
+        pose = world.pose
+        start = self.held_from
+        if (
+            pose is not None
+            and start is not None
+            and math.hypot(pose.x - start[0], pose.y - start[1]) > self.params.hold_carry
+        ):
+            return Cause.HOLD_LIMIT
+        return super().step(world, skills)

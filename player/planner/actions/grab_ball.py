@@ -1,13 +1,15 @@
 """Grab ball (Fig. 5.2): close in slowly, keeping the ball centred, until it is at the chest.
 
 The camera cannot see a ball under the chin, so a ball last seen just in front of the chest that then
-vanishes from view counts as grabbed.
+vanishes from view counts as grabbed. A mate seen at the ball, or (for a field player) the ball in our penalty
+area, fails the grab: the role goes back to the ball, which keeps off it (go_to_ball.py).
 """
 
 from __future__ import annotations
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
+from player.planner.obstacles import mate_at_ball
 from player.planner.world_model import WorldModel
 
 UNDER_CHIN = 0.08  # m: a ball last seen within grab_distance + this, centred, and gone from view is grabbed
@@ -34,5 +36,9 @@ class GrabBall(Action):
         if not ball.fresh and ball.x <= p.grab_distance + UNDER_CHIN and centred:
             return Cause.SUCCESS  # vanished under the chin
         if ball.distance > p.approach_done + STRAYED:
+            return Cause.FAILED
+        if mate_at_ball(ball, skills.obstacles(world), p.mate_ball_radius) is not None or skills.ball_in_own_area(
+            world
+        ):
             return Cause.FAILED
         return skills.grab(ball, skills.track_ball(ball))

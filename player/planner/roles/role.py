@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from player.planner.actions.action import Action, Cause
+from player.planner.actions.action import Action, Cause, HoldingAction
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.world_model import WorldModel
@@ -22,6 +22,7 @@ from protocol.messages import MotionRequest
 #: Makes the action of a name, reset as if new (PlanFactory.action): what a role fetches its actions with.
 ActionMaker = Callable[[str], Action]
 
+GRAB = "grab_ball"  # the action whose success puts the ball at the chest
 MAX_HALTS = 8  # per frame: more means actions that halt at once in a loop; the robot then stands this frame
 
 
@@ -48,6 +49,8 @@ class Role:
         self.action: Action | None = None
         self.last_cause: Cause | None = None
         self.transitions: list[Transition] = []  # since the planner last collected them
+        self.held_since: float | None = None  # s: the ball at the chest since (a grab's success), None: not held
+        self.held_from: tuple[float, float] | None = None  # m, our field position then
         self.reset()
 
     def reset(self) -> None:
@@ -55,6 +58,7 @@ class Role:
         self.action = None
         self.last_cause = None
         self.transitions = []
+        self.held_since, self.held_from = None, None
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         """The name of the action that follows action `halted` having halted with `cause`."""
@@ -87,5 +91,17 @@ class Role:
         assert self.action is not None
         self.transitions.append(Transition(world.time, self.name, self.action.name, cause, following))
         self.last_cause = cause
+        self._hold_clock(world, self.action, cause)
         self.action = self.make_action(following)
+        if isinstance(self.action, HoldingAction):
+            self.action.hold(self.held_since, self.held_from)
+        else:
+            self.held_since, self.held_from = None, None
         self.entered(self.action)
+
+    def _hold_clock(self, world: WorldModel, halted: Action, cause: Cause) -> None:
+        """One hold runs from a grab's success through the holding actions that follow it (align, dribble), so
+        that together they let go within the limit (the referee's clock does not restart between them)."""
+        if halted.name == GRAB and cause is Cause.SUCCESS:
+            self.held_since = world.time
+            self.held_from = None if world.pose is None else (world.pose.x, world.pose.y)
