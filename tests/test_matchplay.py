@@ -85,6 +85,7 @@ def test_a_robot_on_the_path_gives_a_side_step_point_beside_it_on_the_far_side()
     assert steer_around(2.0, 0.0, [seen(-0.5, 0.0)], c, 0.15) == (2.0, 0.0), "behind us"
     assert steer_around(2.0, 0.0, [seen(2.5, 0.0)], c, 0.15) == (2.0, 0.0), "beyond the target"
     assert steer_around(2.0, 0.0, [seen(1.9, 0.0)], c, 0.15) == (2.0, 0.0), "at the target: no way round"
+    assert steer_around(2.0, 0.0, [seen(2.0 - c * 0.8, 0.0)], c, 0.15) != (2.0, 0.0), "near it: still round"
     assert steer_around(0.1, 0.0, [seen(0.05, 0.0)], c, 0.15) == (0.1, 0.0), "the last few cm: straight"
 
 

@@ -8,7 +8,7 @@ point is worked out afresh, so it slides along as the robot passes and vanishes 
 little beyond the robot in the way, so that the walk there runs forward past it, never sideways beside it). Only the
 nearest robot in the way is steered round (a second one is handled when the first is behind).
 
-A target within the clearance of a robot (the ball at an opponent's feet) is walked to straight: there is no way
+A target within half the clearance of a robot (the ball at an opponent's feet) is walked to straight: there is no way
 round to it, and the pushing guard (pushing.py) limits the contact. All in the robot frame (m, x forward, y left).
 """
 
@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from player.planner.world_model import Ball, SeenRobot
 
 AHEAD = 0.5  # clearances: the side-step point lies this far beyond the robot in the way, along the path
+AT_TARGET = 0.5  # clearances: a robot this near the target stands at it (no way round to it)
 
 
 def steer_around(x: float, y: float, robots: Sequence[SeenRobot], clearance: float, near: float) -> tuple[float, float]:
@@ -35,7 +36,7 @@ def steer_around(x: float, y: float, robots: Sequence[SeenRobot], clearance: flo
         across = uy * robot.x - ux * robot.y  # > 0: the robot lies right of the path
         if along <= 0.0 or along >= distance or abs(across) >= clearance:
             continue  # behind us, beyond the target, or wide of the path
-        if math.hypot(x - robot.x, y - robot.y) < clearance:
+        if math.hypot(x - robot.x, y - robot.y) < AT_TARGET * clearance:
             return x, y  # the target is at the robot: no way round to it
         side = 1.0 if across > 0 else -1.0  # pass on the side away from it: left of the path if it lies right
         ahead = AHEAD * clearance  # a little beyond it, so that the way there runs forward, past it

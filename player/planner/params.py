@@ -78,7 +78,7 @@ class PlannerParams:
     supporter_behind: float = number(1.0, 0.0, 3.0, "m")  # behind the ball (towards our goal)
     supporter_side: float = number(0.7, 0.0, 2.0, "m")  # to the side of the ball, towards the field's centre line
     # Match play (issue 15): robots in the way, a mate at the ball, pushing, the illegal-defender area, holding.
-    avoid_clearance: float = number(0.4, 0.1, 2.0, "m")  # a path passing a seen robot's centre nearer: go round
+    avoid_clearance: float = number(0.5, 0.1, 2.0, "m")  # a path passing a seen robot's centre nearer: go round
     avoid_near: float = number(0.15, 0.0, 1.0, "m")  # a walk target nearer than this is walked to straight
     mate_ball_radius: float = number(0.3, 0.0, 2.0, "m")  # a seen mate this near the ball is at the ball
     mate_keep_distance: float = number(0.7, 0.0, 3.0, "m")  # ... and we keep this far from the ball
