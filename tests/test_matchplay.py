@@ -25,6 +25,7 @@ from tests.test_planner import FRAME, PARAMS, Crisp, causes, local
 #: The referee's numbers (station/match/referee.py, rules.py), for judging what the planner did.
 BALL_HOLDING_TIME = 3.0  # s
 PUSHING_TIME = 3.0  # s
+NOSE = 0.16  # m, a robot's nose ahead of its centre (the referee's OUTLINE_X)
 Pose = tuple[float, float, float]
 Robot = tuple[float, float, str]  # field x, y (m) and uniform
 
@@ -241,12 +242,11 @@ def test_a_hold_that_carries_the_ball_too_far_is_let_go():
 @pytest.mark.parametrize("number", [1, 2, 3, 4])
 def test_kick_off_positions_are_legal(number: int, kicking: bool):
     x, y, theta = field.kickoff_position(number, kicking)
-    nose = x + spec.BODY_LENGTH / 2 if hasattr(spec, "BODY_LENGTH") else x + 0.16
-    assert nose < 0.0, "in our own half, nose included"
+    assert x + NOSE < 0.0, "in our own half, nose included"
     assert theta == 0.0, "facing the opponent goal"
     assert abs(y) < field.FIELD_WIDTH / 2 - 0.2
     if not kicking:
-        assert math.hypot(x, y) > field.CENTRE_CIRCLE_RADIUS + 0.16, "outside the centre circle"
+        assert math.hypot(x, y) > field.CENTRE_CIRCLE_RADIUS + NOSE, "outside the centre circle, nose included"
     in_area = x < AREA_FRONT and abs(y) < AREA_HALF_WIDTH
     assert in_area == (number == 1), "the goalie in its area, the field players out of it"
     assert not front_legs_in_own_area((x, y, theta)) or number == 1
