@@ -201,7 +201,7 @@ def grabbed(p: MultiLayerPlanner, robot: Pose) -> float:
     while p.state.action in ("go_to_ball", "grab_ball") and t < 3.0:
         p.step(scene(t, robot, chest))
         t += FRAME
-    assert p.state.action in ("align_to_goal", "dribble"), p.state.action
+    assert p.state.action in ("align_to_goal", "dribble", "kick_ball"), p.state.action
     return t
 
 
@@ -223,6 +223,38 @@ def test_a_dribbled_ball_is_let_go_before_the_holding_call(kick: str):
         assert request.forward < 0, "letting go: steps back off the ball"
 
 
+def test_a_grab_with_the_ball_stuck_at_the_chin_off_centre_lets_go_in_time():
+    p = planner()
+    robot = (-2.0, 0.0, 0.0)
+    t = 0.0
+    for _ in range(6):
+        p.step(scene(t, robot, (robot[0] + 0.3, 0.0)))
+        t += FRAME
+    assert p.state.action == "grab_ball"
+    ball = (robot[0] + 0.15, -0.06)  # at the chin, but wider than grab_width: the grab never succeeds
+    start = t
+    while t < start + 3.0:
+        p.step(scene(t, robot, ball))
+        t += FRAME
+    limit = [h for h in p.state.history if h.cause == "hold limit"]
+    assert [(h.action, h.next_action) for h in limit] == [("grab_ball", "kick_ball")], "goal ahead: kicked away"
+    assert limit[0].time - start <= PARAMS.holding_limit + 0.1 < BALL_HOLDING_TIME - 0.5
+
+
+def test_a_kick_set_up_ends_within_the_hold_s_limit():
+    p = planner()
+    robot = (1.5, 0.0, 0.0)  # in kick range
+    start = grabbed(p, robot)
+    assert p.state.action == "kick_ball"
+    t = start
+    kicked = None
+    while kicked is None and t < start + 4.0:
+        request = p.step(scene(t, robot, (robot[0] + 0.14, 0.0)))  # the set-up never gets the ball to the spot
+        kicked = t if request.special_action == PARAMS.kick_action else None
+        t += FRAME
+    assert kicked is not None and kicked - start <= PARAMS.holding_limit + 0.1
+
+
 def test_a_hold_that_carries_the_ball_too_far_is_let_go():
     p = planner(kick_action="")
     robot = (-2.0, 0.0, 0.0)
@@ -233,6 +265,17 @@ def test_a_hold_that_carries_the_ball_too_far_is_let_go():
         t, x = t + FRAME, x + 0.3 * FRAME  # faster than the walk: the distance limit comes before the time's
     assert [h.next_action for h in p.state.history if h.cause == "hold limit"] == ["release_ball"]
     assert x - robot[0] == pytest.approx(PARAMS.hold_carry, abs=0.03)
+
+
+def test_a_jump_of_the_pose_estimate_is_not_carrying():
+    p = planner(kick_action="")
+    robot = (-2.0, 0.0, 0.0)
+    t = grabbed(p, robot)
+    jumped = (-1.4, 0.3, 0.0)  # localization moves us 0.67 m at once
+    for _ in range(round(1.0 / FRAME)):
+        p.step(scene(t, jumped, (jumped[0] + 0.14, jumped[1])))
+        t += FRAME
+    assert [h for h in p.state.history if h.cause == "hold limit"] == [], "still holding, within the time"
 
 
 # --- ready positions ---------------------------------------------------------------------------------------------

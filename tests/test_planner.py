@@ -194,9 +194,8 @@ def test_attacker_goes_behind_the_ball_grabs_aligns_dribbles_and_kicks():
     assert p.state.action == "dribble" and request.forward == pytest.approx(PARAMS.dribble_speed)
     # In kick range: put the ball where the kick's paw swings, then kick, for kick_duration; the ball goes off:
     # after it again.
-    # (The robot is moved 1.1 m at once: more than hold_carry, so the hold lets go by the kick, goal ahead.)
     t, request = run(p, 0.1, t, robot=(2.0, 0.0, 0.0), ball=(2.14, 0.0))
-    assert causes(p)[-1] == ("dribble", "hold limit", "kick_ball")
+    assert causes(p)[-1] == ("dribble", "success", "kick_ball")
     assert request.special_action == "" and request.forward < 0, "backs off the ball at the chest first"
     t, request = run(p, SETTLE + 0.1, t, robot=(2.0, 0.0, 0.0), ball=at_spot((2.0, 0.0, 0.0)))
     assert request.special_action == PARAMS.kick_action

@@ -7,7 +7,7 @@ area, fails the grab: the role goes back to the ball, which keeps off it (go_to_
 
 from __future__ import annotations
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldingAction, Step, at_chin
 from player.planner.basic_skills import BasicSkills
 from player.planner.obstacles import mate_at_ball
 from player.planner.world_model import WorldModel
@@ -16,10 +16,12 @@ UNDER_CHIN = 0.08  # m: a ball last seen within grab_distance + this, centred, a
 STRAYED = 0.3  # m: the ball this much farther than where the grab may start has rolled away
 
 
-class GrabBall(Action):
-    """Halts with SUCCESS (ball at the chest), BALL_LOST, FAILED (it rolled away) or TIMEOUT."""
+class GrabBall(HoldingAction):
+    """Halts with SUCCESS (ball at the chest), BALL_LOST, FAILED (it rolled away), HOLD_LIMIT (the ball at the
+    chin too long without the grab succeeding) or TIMEOUT."""
 
     name = "grab_ball"
+    holds_from_start = False  # the hold begins when the ball reaches the chin
 
     @property
     def time_limit(self) -> float:
@@ -30,6 +32,8 @@ class GrabBall(Action):
         ball = world.ball
         if ball is None:
             return Cause.BALL_LOST
+        if ball.fresh and at_chin(ball.x, ball.y):
+            self.begin_hold(world)
         centred = abs(ball.y) <= p.grab_width
         if ball.x <= p.grab_distance and centred:
             return Cause.SUCCESS

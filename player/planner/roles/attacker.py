@@ -43,16 +43,16 @@ class Attacker(Role):
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         if cause is Cause.BALL_LOST:
             return SEARCH
+        if cause is Cause.HOLD_LIMIT:  # grab, align or dribble: let go, by a kick if the goal is nearly ahead
+            bearing = world.goal_bearing()
+            aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
+            return KICK if aligned and self.params.kick_action and not self.kick_missed else RELEASE
         if halted == SEARCH:
             return GO if cause is Cause.SUCCESS else SEARCH
         if halted == GO:
             return GRAB if cause is Cause.SUCCESS else SEARCH
         if halted == GRAB:
             return ALIGN if cause is Cause.SUCCESS else GO
-        if cause is Cause.HOLD_LIMIT:  # align or dribble: let go, by a kick if the goal is nearly ahead
-            bearing = world.goal_bearing()
-            aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
-            return KICK if aligned and self.params.kick_action and not self.kick_missed else RELEASE
         if halted == ALIGN:
             return self.shoot_or_dribble(world) if cause is Cause.SUCCESS else GO
         if halted == DRIBBLE:

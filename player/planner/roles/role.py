@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from player.planner.actions.action import Action, Cause, HoldingAction
+from player.planner.actions.action import Action, Cause, Hold, HoldAware
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.world_model import WorldModel
@@ -23,6 +23,7 @@ from protocol.messages import MotionRequest
 ActionMaker = Callable[[str], Action]
 
 GRAB = "grab_ball"  # the action whose success puts the ball at the chest
+HOLDS_ON = (Cause.SUCCESS, Cause.HOLD_LIMIT)  # halts after which the ball is still at the chin (until let go)
 MAX_HALTS = 8  # per frame: more means actions that halt at once in a loop; the robot then stands this frame
 
 
@@ -49,8 +50,7 @@ class Role:
         self.action: Action | None = None
         self.last_cause: Cause | None = None
         self.transitions: list[Transition] = []  # since the planner last collected them
-        self.held_since: float | None = None  # s: the ball at the chest since (a grab's success), None: not held
-        self.held_from: tuple[float, float] | None = None  # m, our field position then
+        self.held: Hold | None = None  # the hold of the ball at the chin under way (from a grab on), None: none
         self.reset()
 
     def reset(self) -> None:
@@ -58,7 +58,7 @@ class Role:
         self.action = None
         self.last_cause = None
         self.transitions = []
-        self.held_since, self.held_from = None, None
+        self.held = None
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         """The name of the action that follows action `halted` having halted with `cause`."""
@@ -93,15 +93,19 @@ class Role:
         self.last_cause = cause
         self._hold_clock(world, self.action, cause)
         self.action = self.make_action(following)
-        if isinstance(self.action, HoldingAction):
-            self.action.hold(self.held_since, self.held_from)
+        if isinstance(self.action, HoldAware):
+            self.action.hold(self.held)
         else:
-            self.held_since, self.held_from = None, None
+            self.held = None
         self.entered(self.action)
 
     def _hold_clock(self, world: WorldModel, halted: Action, cause: Cause) -> None:
-        """One hold runs from a grab's success through the holding actions that follow it (align, dribble), so
-        that together they let go within the limit (the referee's clock does not restart between them)."""
+        """One hold runs from the ball reaching the chin in a grab (or its success) through the actions that follow
+        with the ball there (align, dribble, a kick's set-up), so that together they let go within the limit: the
+        referee's clock does not restart between them. Any other halt ends it."""
+        if not isinstance(halted, HoldAware) or cause not in HOLDS_ON:
+            self.held = None
+            return
         if halted.name == GRAB and cause is Cause.SUCCESS:
-            self.held_since = world.time
-            self.held_from = None if world.pose is None else (world.pose.x, world.pose.y)
+            halted.begin_hold(world)  # the ball is at the chest now, seen at the chin or not
+        self.held = halted.held
