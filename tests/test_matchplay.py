@@ -241,6 +241,19 @@ def test_a_grab_with_the_ball_stuck_at_the_chin_off_centre_lets_go_in_time():
     assert limit[0].time - start <= PARAMS.holding_limit + 0.1 < BALL_HOLDING_TIME - 0.5
 
 
+def test_walking_round_a_ball_stuck_at_the_chin_lets_go_in_time():
+    p = planner()
+    robot = (0.0, 0.0, 2.0)  # facing away from the goal: go_to_ball walks round the ball, which sticks at the chin
+    ball = (0.0 + 0.14 * math.cos(2.0), 0.14 * math.sin(2.0))
+    t = 0.0
+    while t < 3.0:
+        p.step(scene(t, robot, ball))
+        t += FRAME
+    limit = [h for h in p.state.history if h.cause == "hold limit"]
+    assert [h.action for h in limit] == ["go_to_ball"]
+    assert limit[0].time <= PARAMS.holding_limit + 0.1
+
+
 def test_a_kick_set_up_ends_within_the_hold_s_limit():
     p = planner()
     robot = (1.5, 0.0, 0.0)  # in kick range

@@ -113,6 +113,8 @@ class HoldAware(Action):
     under way (`hold`: the role passes it on from action to action, one hold running on) and tells when it has
     lasted or carried the ball too long."""
 
+    ends_hold = False  # True: once it halts, the ball is no longer held (a kick)
+
     def reset(self) -> None:
         super().reset()
         self.held: Hold | None = None

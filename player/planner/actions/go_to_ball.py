@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldingAction, Step, at_chin
 from player.planner.basic_skills import BasicSkills
 from player.planner.obstacles import mate_at_ball
 from player.planner.world_model import Ball, WorldModel
@@ -23,10 +23,12 @@ FACING = 0.5  # rad: heading error to the approach line accepted at the hand-ove
 CENTRED = 0.35  # rad: the ball this close to straight ahead at the hand-over
 
 
-class GoToBall(Action):
-    """Halts with SUCCESS near the ball and behind it, BALL_LOST, or TIMEOUT."""
+class GoToBall(HoldingAction):
+    """Halts with SUCCESS near the ball and behind it, BALL_LOST, HOLD_LIMIT (the ball seen at the chin too long
+    while walking round it), or TIMEOUT."""
 
     name = "go_to_ball"
+    holds_from_start = False  # a hold begins when the ball is seen at the chin, and ends when it is seen away
 
     @property
     def time_limit(self) -> float:
@@ -37,6 +39,10 @@ class GoToBall(Action):
         if ball is None:
             return Cause.BALL_LOST
         p = self.params
+        if ball.fresh:
+            self.hold(self.held if at_chin(ball.x, ball.y) else None)
+            if at_chin(ball.x, ball.y):
+                self.begin_hold(world)
         d = p.approach_distance
         ux, uy = approach_direction(world)  # unit vector from the goal through the ball (robot frame)
         heading = math.atan2(-uy, -ux)  # facing the goal through the ball

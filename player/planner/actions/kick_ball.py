@@ -32,6 +32,7 @@ class KickBall(HoldAware):
     """The kick named in planner.toml (kick_action); halts with SUCCESS or FAILED (missed)."""
 
     name = "kick_ball"
+    ends_hold = True
 
     def reset(self) -> None:
         super().reset()

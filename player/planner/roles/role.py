@@ -102,8 +102,8 @@ class Role:
     def _hold_clock(self, world: WorldModel, halted: Action, cause: Cause) -> None:
         """One hold runs from the ball reaching the chin in a grab (or its success) through the actions that follow
         with the ball there (align, dribble, a kick's set-up), so that together they let go within the limit: the
-        referee's clock does not restart between them. Any other halt ends it."""
-        if not isinstance(halted, HoldAware) or cause not in HOLDS_ON:
+        referee's clock does not restart between them. A kick's halt, or any other, ends it."""
+        if not isinstance(halted, HoldAware) or halted.ends_hold or cause not in HOLDS_ON:
             self.held = None
             return
         if halted.name == GRAB and cause is Cause.SUCCESS:
