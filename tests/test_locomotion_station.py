@@ -49,6 +49,7 @@ def rig():
             panel = app.ui.locomotion
             wait_for(lambda: panel.action_buttons, 30.0, "special-action buttons from the Welcome")
             wait_for(lambda: truth.last is not None, 30.0, "ground truth")
+            wait_for(app.ui.locomotion.params_read.is_set, 30.0, "the player's walk parameters in the panel")
             yield app, watcher, truth
         watcher.stop()
     finally:
@@ -72,7 +73,7 @@ def test_parameter_changes_from_the_panel_reach_the_player(rig, tmp_path):
     panel.gait.value = "pace"
     panel.apply()
     values = watcher.command("get_walk_params").value["values"]
-    assert values["pStep"] == 30 and values["gait"] == "pace"
+    assert values["pStep"] == 30 and values["gait"] == "pace", panel.feedback
     panel.path.value = str(tmp_path / "mine.toml")
     panel.save_to_file()
     assert "save_walk_params: ok" in panel.feedback

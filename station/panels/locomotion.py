@@ -84,6 +84,8 @@ class LocomotionPanel(Panel):
         self.stop.on_click(lambda _event: self.stop_walking())
         self.release.on_click(lambda _event: self._sender.send("release_motion", dict))
 
+        #: Set once the inputs show the player's parameters (read on each connection, on a thread of its own).
+        self.params_read = threading.Event()
         with server.gui.add_folder("Walk parameters", expand_by_default=False):
             start = self._player_params
             self.gait = server.gui.add_dropdown("Gait", CHOICES["gait"], initial_value=start["gait"], disabled=disabled)
@@ -216,6 +218,7 @@ class LocomotionPanel(Panel):
             if isinstance(values.get(key), (int, float)):
                 handle.value = values[key]
         self._draw_locus()
+        self.params_read.set()
 
     def play(self, name: str) -> None:
         """Ask the player to play special action `name`."""
