@@ -1,0 +1,325 @@
+"""The player's messages as Foxglove's well-known messages (protocol.foxglove_conversion's Conversions).
+
+| our message | topic | Foxglove schema |
+| --- | --- | --- |
+| camera_image (and sensor_frame's image) | /camera/image, /camera/calibration | RawImage rgb8 (YUV converted as the station does, player.vision.display), CameraCalibration (the camera model: 208 x 160, 56.9 x 45.2 degrees) |
+| classified_image | /camera/classified | RawImage rgb8 in the monitor colours |
+| regions | /camera/regions | ImageAnnotations: each region's bounding octagon |
+| percepts | /camera/percepts | ImageAnnotations: ball circle, goal, beacon and robot boxes, the horizon |
+| line_percepts | /camera/lines | ImageAnnotations: the lines' image segments |
+| joint_states (and sensor_frame's joints) | /joints, /joints/targets, /tf | JointStates (measured, targets); FrameTransforms robot -> head -> camera (player.vision.camera_geometry) |
+| pose_estimate | /pose, /scene/estimate, /tf, /numbers/localization | PosesInFrame; SceneUpdate of the robot at its estimate; field -> robot; JSON (confidence) |
+| particles | /particles | PosesInFrame (field frame) |
+| odometry | /odometry, /numbers/walk | PosesInFrame (frame "odometry"); JSON walk speed from successive poses |
+| text_log, crash_report | /log | Log |
+| player_status | /numbers/status | JSON (Core time, real-time factor, camera rate, ...) |
+
+Kept as JSON as well, where Foxglove's schemas have no place for them (protocol.foxglove_conversion):
+percepts (distance, bearing, confidence), particles (weights), and whole the message types without a row here
+(game_state, environment, planner_state, walk_trial_result, match messages, ...).
+
+Image coordinates: our (u, v) names a pixel's centre; Foxglove's annotations put (0, 0) at the image's top-left
+corner, so points are shifted by half a pixel (as the station's monitors draw them).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from foxglove.messages import (
+    CameraCalibration,
+    CircleAnnotation,
+    Color,
+    FrameTransform,
+    FrameTransforms,
+    ImageAnnotations,
+    JointState,
+    JointStates,
+    Log,
+    LogLevel,
+    Point2,
+    PointsAnnotation,
+    PointsAnnotationType,
+    PosesInFrame,
+    RawImage,
+    SceneUpdate,
+    Vector3,
+)
+
+from player.vision.camera_geometry import CX, CY, FOCAL, CameraPose
+from player.vision.colours import DISPLAY_RGB, Colour
+from player.vision.display import classified_rgb, yuv_to_rgb
+from player.vision.regions import octagons
+from protocol import field, robot
+from protocol.angles import wrap
+from protocol.foxglove_conversion import Conversion, Converted, Json, finite, json_conversion, number_schema
+from protocol.foxglove_scene import FIELD_FRAME, pose, quaternion_matrix, quaternion_rpy, robot_entity, timestamp
+from protocol.messages import (
+    CameraImage,
+    ClassifiedImage,
+    CrashReport,
+    JointStates as OurJointStates,
+    LinePercepts,
+    Odometry,
+    Particles,
+    Percepts,
+    PlayerStatus,
+    PoseEstimate,
+    Regions,
+    SensorFrame,
+    TextLog,
+)
+
+ROBOT_FRAME, HEAD_FRAME, CAMERA_FRAME, ODOMETRY_FRAME = "robot", "head", "camera", "odometry"
+IMAGE_TOPIC, CALIBRATION_TOPIC, CLASSIFIED_TOPIC = "/camera/image", "/camera/calibration", "/camera/classified"
+REGIONS_TOPIC, PERCEPTS_TOPIC, LINES_TOPIC = "/camera/regions", "/camera/percepts", "/camera/lines"
+JOINTS_TOPIC, TARGETS_TOPIC, TF_TOPIC = "/joints", "/joints/targets", "/tf"
+POSE_TOPIC, ESTIMATE_TOPIC, PARTICLES_TOPIC, ODOMETRY_TOPIC = "/pose", "/scene/estimate", "/particles", "/odometry"
+LOG_TOPIC = "/log"
+STATUS_TOPIC, WALK_TOPIC, LOCALIZATION_TOPIC = "/numbers/status", "/numbers/walk", "/numbers/localization"
+ANNOTATION_LINE = 1.0  # px, thickness of image annotations
+JOINT_NAMES = tuple(j.name for j in robot.JOINTS)
+#: The camera's optical frame (x right, y down, z forward: Foxglove's and ROS's convention) in the head frame.
+OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+CAMERA_OFFSET = (robot.CAMERA_FORWARD, 0.0, robot.HEAD_TO_CAMERA)  # m, the camera from the nod axis, head frame
+
+STATUS_SCHEMA = number_schema("cerberus.status", {
+    "core_ms": "ms, median Core time per frame",
+    "real_time_factor": "simulated s per wall-clock s",
+    "camera_fps": "camera frames processed per wall-clock s",
+    "crashes": "module crash reports so far",
+    "dropped": "monitor messages dropped for slow stations",
+    "stations": "stations connected",
+    "refused": "commands answered busy",
+})
+WALK_SCHEMA = number_schema("cerberus.walk", {
+    "forward": "m/s, robot frame, from successive odometry poses",
+    "left": "m/s",
+    "turn": "rad/s, counter-clockwise",
+})
+LOCALIZATION_SCHEMA = number_schema("cerberus.localization", {
+    "confidence": "0..1, the localizer's (S-Loc's) confidence",
+    "x": "m, field frame (yellow goal at -x)",
+    "y": "m",
+    "theta": "rad",
+})
+LOG_LEVELS = {"DEBUG": LogLevel.Debug, "INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
+
+
+def _rgba(rgb: tuple[int, int, int], a: float = 1.0) -> Color:
+    return Color(r=rgb[0] / 255, g=rgb[1] / 255, b=rgb[2] / 255, a=a)
+
+
+def _point(u: float, v: float) -> Point2:
+    """An image point (u, v: a pixel's centre) in Foxglove's image coordinates (module docstring)."""
+    return Point2(x=float(u) + 0.5, y=float(v) + 0.5)
+
+
+def _rgb_image(ns: int, frame_id: str, rgb: np.ndarray) -> RawImage:
+    h, w = rgb.shape[:2]
+    return RawImage(timestamp=timestamp(ns), frame_id=frame_id, width=w, height=h, encoding="rgb8", step=3 * w,
+                    data=np.ascontiguousarray(rgb).tobytes())
+
+
+def camera_calibration(ns: int, width: int = robot.CAMERA_WIDTH, height: int = robot.CAMERA_HEIGHT) -> CameraCalibration:
+    """The camera model's pinhole (player.vision.camera_geometry) for a width x height image."""
+    fx = FOCAL * height / robot.CAMERA_HEIGHT  # an image of another size: the same field of view
+    cx, cy = (CX, CY) if (width, height) == (robot.CAMERA_WIDTH, robot.CAMERA_HEIGHT) else ((width - 1) / 2, (height - 1) / 2)
+    return CameraCalibration(
+        timestamp=timestamp(ns), frame_id=CAMERA_FRAME, width=width, height=height, distortion_model="", D=[],
+        K=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0], R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        P=[fx, 0.0, cx, 0.0, 0.0, fx, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+    )
+
+
+def camera(image: np.ndarray, ns: int) -> Converted:
+    """A YUV camera image as RGB (as the station shows it) and the camera's calibration."""
+    rgb = yuv_to_rgb(image)
+    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, rgb)), (CALIBRATION_TOPIC, camera_calibration(ns, *rgb.shape[1::-1]))]
+
+
+def classified(msg: ClassifiedImage, ns: int) -> Converted:
+    """The classified image in the monitor colours."""
+    return [(CLASSIFIED_TOPIC, _rgb_image(ns, CAMERA_FRAME, classified_rgb(msg.image)))]
+
+
+def regions(msg: Regions, ns: int) -> Converted:
+    """Each region's bounding octagon, outlined in its colour class's display colour."""
+    stamp = timestamp(ns)
+    shapes = []
+    for colour_value, corners in zip(msg.colour, octagons(msg.box, msg.diagonals)):
+        rgb = DISPLAY_RGB.get(Colour(int(colour_value)), (0, 0, 0)) if colour_value < len(Colour) else (0, 0, 0)
+        shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineLoop,
+                                       points=[_point(u, v) for u, v in corners], outline_color=_rgba(rgb),
+                                       thickness=ANNOTATION_LINE))
+    return [(REGIONS_TOPIC, ImageAnnotations(points=shapes))]
+
+
+#: Outline colours of perceived objects: by name first (goal colours, uniforms), then by kind.
+PERCEPT_RGB = {
+    field.YELLOW: DISPLAY_RGB[Colour.YELLOW], field.SKYBLUE: DISPLAY_RGB[Colour.SKYBLUE],
+    "red": DISPLAY_RGB[Colour.RED], "blue": DISPLAY_RGB[Colour.BLUE],
+    "ball": DISPLAY_RGB[Colour.ORANGE], "goal": (255, 255, 255), "beacon": DISPLAY_RGB[Colour.PINK],
+}
+HORIZON_RGB = (255, 255, 0)
+LINE_RGB = (255, 0, 255)
+
+
+def percepts(msg: Percepts, ns: int) -> Converted:
+    """The ball's fitted circle, a box round each goal, beacon and robot, and the horizon, over the camera."""
+    stamp = timestamp(ns)
+    circles, shapes = [], []
+    for p in msg.objects:
+        u0, v0, u1, v1 = p.image_box
+        rgb = PERCEPT_RGB.get(p.name, PERCEPT_RGB.get(p.kind, (255, 255, 255)))
+        if p.kind == "ball":
+            circles.append(CircleAnnotation(timestamp=stamp, position=_point((u0 + u1) / 2, (v0 + v1) / 2),
+                                            diameter=float(max(u1 - u0, v1 - v0)), thickness=ANNOTATION_LINE * 2,
+                                            outline_color=_rgba(rgb)))
+        else:
+            corners = [_point(u0, v0), _point(u1, v0), _point(u1, v1), _point(u0, v1)]
+            shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineLoop, points=corners,
+                                           outline_color=_rgba(rgb), thickness=ANNOTATION_LINE))
+    h0, h1 = msg.horizon
+    if math.isfinite(h0) and math.isfinite(h1) and (h0, h1) != (0.0, 0.0):
+        shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineStrip,
+                                       points=[_point(0, h0), _point(robot.CAMERA_WIDTH - 1, h1)],
+                                       outline_color=_rgba(HORIZON_RGB), thickness=ANNOTATION_LINE))
+    return [(PERCEPTS_TOPIC, ImageAnnotations(circles=circles, points=shapes))]
+
+
+def lines(msg: LinePercepts, ns: int) -> Converted:
+    """The perceived field lines' segments over the camera."""
+    points = [_point(u, v) for line in msg.lines for u, v in (line.image[:2], line.image[2:])]
+    shapes = [PointsAnnotation(timestamp=timestamp(ns), type=PointsAnnotationType.LineList, points=points,
+                               outline_color=_rgba(LINE_RGB), thickness=ANNOTATION_LINE * 2)] if points else []
+    return [(LINES_TOPIC, ImageAnnotations(points=shapes))]
+
+
+def head_transforms(joints: np.ndarray, ns: int) -> FrameTransforms:
+    """robot -> head -> camera from the measured joint angles (the camera model's chain: the body's height, pitch
+    and roll from the legs, the head's from tilt, pan and nod)."""
+    cam = CameraPose.from_joints(joints)
+    nod_axis = cam.position - cam.rotation @ np.array(CAMERA_OFFSET)
+    stamp = timestamp(ns)
+    x, y, z = (float(v) for v in nod_axis)
+    cx, cy, cz = CAMERA_OFFSET
+    return FrameTransforms(transforms=[
+        FrameTransform(timestamp=stamp, parent_frame_id=ROBOT_FRAME, child_frame_id=HEAD_FRAME,
+                       translation=Vector3(x=x, y=y, z=z), rotation=quaternion_matrix(cam.rotation)),
+        FrameTransform(timestamp=stamp, parent_frame_id=HEAD_FRAME, child_frame_id=CAMERA_FRAME,
+                       translation=Vector3(x=cx, y=cy, z=cz), rotation=quaternion_matrix(OPTICAL)),
+    ])
+
+
+def _joint_states(ns: int, values: np.ndarray) -> JointStates:
+    joints = [JointState(name=name, position=float(v)) for name, v in zip(JOINT_NAMES, values.tolist())]
+    return JointStates(timestamp=timestamp(ns), joints=joints)
+
+
+def joint_states(msg: OurJointStates, ns: int) -> Converted:
+    """Measured and target joint angles, and the head's transforms from the measured ones."""
+    out: Converted = [(JOINTS_TOPIC, _joint_states(ns, msg.positions)), (TARGETS_TOPIC, _joint_states(ns, msg.targets))]
+    if msg.positions.shape == (robot.NUM_JOINTS,):
+        out.append((TF_TOPIC, head_transforms(msg.positions, ns)))
+    return out
+
+
+def sensor_frame(msg: SensorFrame, ns: int) -> Converted:
+    """A Body frame (a station's or a test's recording): its camera image, joints and head transforms."""
+    out: Converted = camera(msg.image, ns) if msg.image is not None else []
+    out.append((JOINTS_TOPIC, _joint_states(ns, msg.joints)))
+    if msg.joints.shape == (robot.NUM_JOINTS,):
+        out.append((TF_TOPIC, head_transforms(msg.joints, ns)))
+    return out
+
+
+def pose_estimate(msg: PoseEstimate, ns: int) -> Converted:
+    """The estimate (our team's frame) in the field frame: a pose, the robot drawn there, field -> robot, and
+    its numbers."""
+    x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
+    stamp = timestamp(ns)
+    estimate = pose(x, y, 0.0, quaternion_rpy(0.0, 0.0, theta))
+    transform = FrameTransform(timestamp=stamp, parent_frame_id=FIELD_FRAME, child_frame_id=ROBOT_FRAME,
+                               translation=Vector3(x=x, y=y, z=0.0), rotation=quaternion_rpy(0.0, 0.0, theta))
+    scene = SceneUpdate(entities=[robot_entity(ns, "robot estimate", x, y, theta, colour_name="estimate")])
+    numbers = {"confidence": msg.confidence, "x": x, "y": y, "theta": theta}
+    return [
+        (POSE_TOPIC, PosesInFrame(timestamp=stamp, frame_id=FIELD_FRAME, poses=[estimate])),
+        (ESTIMATE_TOPIC, scene),
+        (TF_TOPIC, FrameTransforms(transforms=[transform])),
+        (LOCALIZATION_TOPIC, Json({k: finite(v) for k, v in numbers.items()})),
+    ]
+
+
+def particles(msg: Particles, ns: int) -> Converted:
+    """MCL's or SRL's samples as poses in the field frame (their weights: the JSON of the whole message)."""
+    x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
+    poses = [pose(float(a), float(b), 0.0, quaternion_rpy(0.0, 0.0, float(t))) for a, b, t in zip(x, y, theta)]
+    return [(PARTICLES_TOPIC, PosesInFrame(timestamp=timestamp(ns), frame_id=FIELD_FRAME, poses=poses))]
+
+
+class WalkSpeed:
+    """The walk's speed in the robot frame from successive odometry poses (the executed walk)."""
+
+    def __init__(self) -> None:
+        self._last: tuple[float, float, float, float] | None = None  # time (s), x, y, theta
+
+    def __call__(self, msg: Odometry, ns: int) -> Converted:
+        p = msg.pose
+        out: Converted = [(ODOMETRY_TOPIC, PosesInFrame(timestamp=timestamp(ns), frame_id=ODOMETRY_FRAME,
+                                                        poses=[pose(p.x, p.y, 0.0, quaternion_rpy(0.0, 0.0, p.theta))]))]
+        last, self._last = self._last, (msg.time, p.x, p.y, p.theta)
+        if last is not None and msg.time > last[0]:
+            dt = msg.time - last[0]
+            dx, dy = p.x - last[1], p.y - last[2]
+            c, s = math.cos(last[3]), math.sin(last[3])
+            speed = {"forward": (c * dx + s * dy) / dt, "left": (c * dy - s * dx) / dt,
+                     "turn": wrap(p.theta - last[3]) / dt}
+            out.append((WALK_TOPIC, Json({k: finite(v) for k, v in speed.items()})))
+        return out
+
+
+def text_log(msg: TextLog, ns: int) -> Converted:
+    """One line of the player's log."""
+    return [(LOG_TOPIC, Log(timestamp=timestamp(ns), level=LOG_LEVELS.get(msg.level, LogLevel.Unknown),
+                            message=msg.text, name=msg.source))]
+
+
+def crash_report(msg: CrashReport, ns: int) -> Converted:
+    """A module's crash, as an error in the log with its traceback."""
+    text = f"crash in {msg.module} at frame {msg.frame}: {msg.exception}\n{msg.traceback}"
+    return [(LOG_TOPIC, Log(timestamp=timestamp(ns), level=LogLevel.Error, message=text, name=msg.module))]
+
+
+def player_status(msg: PlayerStatus, ns: int) -> Converted:
+    """The player loop's health as numbers to plot."""
+    numbers = {name: float(getattr(msg, name)) for name in STATUS_SCHEMA["properties"]}
+    return [(STATUS_TOPIC, Json({k: finite(v) for k, v in numbers.items()}))]
+
+
+def robot_conversions() -> list[Conversion]:
+    """The player's conversions (a new WalkSpeed each time: one set per exported file or live server)."""
+    return [
+        Conversion(CameraImage.TYPE, {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration},
+                   lambda msg, ns: camera(msg.image, ns)),
+        Conversion(SensorFrame.TYPE, {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration,
+                                      JOINTS_TOPIC: JointStates, TF_TOPIC: FrameTransforms}, sensor_frame),
+        Conversion(ClassifiedImage.TYPE, {CLASSIFIED_TOPIC: RawImage}, classified),
+        Conversion(Regions.TYPE, {REGIONS_TOPIC: ImageAnnotations}, regions),
+        Conversion(Percepts.TYPE, {PERCEPTS_TOPIC: ImageAnnotations}, percepts),
+        json_conversion(Percepts),
+        Conversion(LinePercepts.TYPE, {LINES_TOPIC: ImageAnnotations}, lines),
+        Conversion(OurJointStates.TYPE, {JOINTS_TOPIC: JointStates, TARGETS_TOPIC: JointStates,
+                                         TF_TOPIC: FrameTransforms}, joint_states),
+        Conversion(PoseEstimate.TYPE, {POSE_TOPIC: PosesInFrame, ESTIMATE_TOPIC: SceneUpdate,
+                                       TF_TOPIC: FrameTransforms, LOCALIZATION_TOPIC: LOCALIZATION_SCHEMA},
+                   pose_estimate),
+        Conversion(Particles.TYPE, {PARTICLES_TOPIC: PosesInFrame}, particles),
+        json_conversion(Particles),
+        Conversion(Odometry.TYPE, {ODOMETRY_TOPIC: PosesInFrame, WALK_TOPIC: WALK_SCHEMA}, WalkSpeed()),
+        Conversion(TextLog.TYPE, {LOG_TOPIC: Log}, text_log),
+        Conversion(CrashReport.TYPE, {LOG_TOPIC: Log}, crash_report),
+        Conversion(PlayerStatus.TYPE, {STATUS_TOPIC: STATUS_SCHEMA}, player_status),
+    ]
