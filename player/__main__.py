@@ -235,6 +235,16 @@ def build_core(
     return core
 
 
+def truth_to_foxglove(args: argparse.Namespace) -> list:
+    """The truth's Foxglove conversion (the robot and ball at truth) for the player's Foxglove server, if it runs:
+    like the truth monitor, only the composition root hands the truth on."""
+    if args.foxglove_port < 0:
+        return []
+    from protocol.foxglove_scene import TRUTH_CONVERSIONS  # the SDK is loaded only when asked for
+
+    return [c for c in TRUTH_CONVERSIONS if c.message_type == GroundTruth.TYPE]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     stop = start_daemon(args.log_level)
@@ -274,7 +284,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         remote.on_reconnect = core.resync_motion  # the robot stood or lay limp meanwhile: start from its joints
     services = None
     try:
-        services = Services(args, core, name)  # before the dock: their commands are in its Welcome
+        services = Services(args, core, name, truth_to_foxglove(args))  # before the dock: commands in its Welcome
         dock = Dock(
             name=name, team=args.team, number=args.number, streams=PLAYER_STREAMS,
             commands=core.commands.names, special_actions=core.motion.action_names,

@@ -1,4 +1,4 @@
-"""The services beside the Core, from the command line: log recorder, crash log and console.
+"""The services beside the Core, from the command line: log recorder, crash log, console and Foxglove server.
 
 `cerberus-player` adds their options with `add_options`, builds `Services` before the
 Dock (so their commands are in the dock's Welcome), starts them with the dock and
@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from player.console import Console
 from player.core import Core
@@ -18,6 +20,11 @@ from player.dock import Dock
 from player.outlets import Outlets
 from player.recorder import LogRecorder
 from protocol.messages import PLAYER_STREAMS
+from protocol.tcp_server import is_loopback
+
+if TYPE_CHECKING:
+    from player.foxglove.live_server import FoxgloveServer
+    from protocol.foxglove_conversion import Conversion
 
 log = logging.getLogger("player.services")
 
@@ -45,6 +52,11 @@ def add_options(p: argparse.ArgumentParser) -> None:
         "--console-port", type=int, default=0, help="console TCP port (telnet/nc; default 0: a free port; -1: none)"
     )
     g.add_argument("--console-host", default="127.0.0.1", help="console address (beyond loopback needs --token)")
+    g.add_argument("--foxglove-port", type=int, default=-1, metavar="N",
+                   help="serve the streams live to Foxglove over its WebSocket protocol on port N (0: a free port; "
+                        "default -1: none)")
+    g.add_argument("--foxglove-host", default="127.0.0.1",
+                   help="the Foxglove server's address: loopback only (its protocol cannot carry the token)")
 
 
 def check_options(args: argparse.Namespace, p: argparse.ArgumentParser) -> None:
@@ -60,17 +72,27 @@ def check_options(args: argparse.Namespace, p: argparse.ArgumentParser) -> None:
             p.error("--record-streams needs --record DIR")
     if not -1 <= args.console_port <= 65535:
         p.error(f"--console-port {args.console_port} is outside -1..65535")
+    if not -1 <= args.foxglove_port <= 65535:
+        p.error(f"--foxglove-port {args.foxglove_port} is outside -1..65535")
+    if args.foxglove_port >= 0 and not is_loopback(args.foxglove_host):
+        p.error(f"--foxglove-host {args.foxglove_host}: Foxglove's WebSocket protocol cannot carry the shared token "
+                f"that listening beyond loopback requires; the Foxglove server listens on loopback only")
 
 
 class Services:
-    """The recorder, crash log and console one player runs, as its options ask."""
+    """The recorder, crash log, console and Foxglove server one player runs, as its options ask."""
 
-    def __init__(self, args: argparse.Namespace, core: Core, name: str) -> None:
-        """Opens the log and the crash log and registers the services' commands (LogError, OSError if it cannot)."""
+    def __init__(
+        self, args: argparse.Namespace, core: Core, name: str, foxglove_conversions: Sequence[Conversion] = ()
+    ) -> None:
+        """Opens the log and the crash log and registers the services' commands (LogError, OSError if it cannot).
+        `foxglove_conversions`: what the Foxglove server converts besides the player's own streams (the
+        composition root's truth)."""
         self.core = core
         self.recorder: LogRecorder | None = None
         self.crash_log: CrashLogWriter | None = None
         self.console: Console | None = None
+        self.foxglove: FoxgloveServer | None = None
         self._handlers: list[logging.Handler] = []
         self._closed = False
         if args.record is not None:
@@ -87,6 +109,11 @@ class Services:
             self.console = Console(core.commands, host=args.console_host, port=args.console_port, token=args.token,
                                    name=name)
             self.console.register(core.commands)
+        if args.foxglove_port >= 0:
+            from player.foxglove.live_server import FoxgloveServer  # the SDK is loaded only when asked for
+
+            self.foxglove = FoxgloveServer(args.foxglove_host, args.foxglove_port, name=name,
+                                           conversions=foxglove_conversions)
 
     def _clock(self) -> tuple[float | None, int | None]:
         frame = self.core.frame
@@ -97,7 +124,9 @@ class Services:
         return frame.time if frame is not None else 0.0
 
     def start(self) -> None:
-        """Start listening (the console); OSError if its port is taken."""
+        """Start listening (the console, the Foxglove server); OSError if a port is taken."""
+        if self.foxglove is not None:
+            self.foxglove.start()
         if self.console is not None:
             self.console.start()
             handler = self.console.log_handler(self._sim_time)
@@ -111,6 +140,8 @@ class Services:
             outlets.add_sink(self.recorder)
         if self.crash_log is not None:
             outlets.add_sink(self.crash_log)
+        if self.foxglove is not None:
+            outlets.add_sink(self.foxglove)
         if self.console is not None:
             outlets.add_source(self.console)
         return outlets
@@ -119,6 +150,8 @@ class Services:
         """Print where the console listens and where the logs go (one line each; supervisors read them)."""
         if self.console is not None:
             print(f"{prefix}: console on {self.console.host}:{self.console.port}", flush=True)
+        if self.foxglove is not None:
+            print(f"{prefix}: foxglove on ws://{self.foxglove.host}:{self.foxglove.port}", flush=True)
         if self.recorder is not None:
             print(f"{prefix}: recording to {self.recorder.path}", flush=True)
         if self.crash_log is not None:
@@ -135,6 +168,11 @@ class Services:
         self._handlers.clear()
         if self.console is not None:
             self.console.stop()
+        if self.foxglove is not None:
+            f = self.foxglove
+            f.stop()
+            log.info("Foxglove server: %d messages sent, %d dropped, %d failed, %d bad inputs from clients ignored",
+                     f.sent, f.dropped, f.failed, f.bad_input)
         if self.recorder is not None:
             path = self.recorder.stop()
             r = self.recorder

@@ -25,7 +25,7 @@ from protocol.schema import Message, field_types
 
 JsonSchema = dict[str, Any]
 #: A topic's kind: a Foxglove message class (a channel of that schema) or a JSON schema (a JSON channel).
-Kind = Union[type, JsonSchema]
+Kind = type | JsonSchema
 JSON_PREFIX = "/cerberus/"  # topic of a message kept whole as JSON: JSON_PREFIX + its type
 
 

@@ -118,8 +118,11 @@ def _field_lines() -> LinePrimitive:
             a = 2 * math.pi * k / CIRCLE_POINTS
             points.append(Point3(x=r * math.cos(a), y=r * math.sin(a), z=LINE_HEIGHT))
     return LinePrimitive(
-        type=LinePrimitiveLineType.LineList, pose=pose(0.0, 0.0, 0.0), thickness=field.LINE_WIDTH,
-        points=points, color=colour(field.WHITE),
+        type=LinePrimitiveLineType.LineList,
+        pose=pose(0.0, 0.0, 0.0),
+        thickness=field.LINE_WIDTH,
+        points=points,
+        color=colour(field.WHITE),
     )
 
 
@@ -139,40 +142,72 @@ def _goal(name: str) -> list[CubePrimitive]:
 def _beacon(b: field.Beacon) -> list[CylinderPrimitive]:
     """A beacon's white pole and its three bands, bottom to top."""
     d = 2 * field.BEACON_RADIUS
-    parts = [CylinderPrimitive(pose=pose(b.x, b.y, field.BEACON_BASE_HEIGHT / 2),
-                               size=Vector3(x=d, y=d, z=field.BEACON_BASE_HEIGHT), color=colour(field.WHITE))]
+    parts = [
+        CylinderPrimitive(
+            pose=pose(b.x, b.y, field.BEACON_BASE_HEIGHT / 2),
+            size=Vector3(x=d, y=d, z=field.BEACON_BASE_HEIGHT),
+            color=colour(field.WHITE),
+        )
+    ]
     for i, band in enumerate(b.bands):
         z = field.BEACON_BASE_HEIGHT + (i + 0.5) * field.BEACON_BAND_HEIGHT
-        parts.append(CylinderPrimitive(pose=pose(b.x, b.y, z), size=Vector3(x=d, y=d, z=field.BEACON_BAND_HEIGHT),
-                                       color=colour(band)))
+        parts.append(
+            CylinderPrimitive(
+                pose=pose(b.x, b.y, z), size=Vector3(x=d, y=d, z=field.BEACON_BAND_HEIGHT), color=colour(band)
+            )
+        )
     return parts
 
 
 def field_scene(ns: int = 0) -> SceneUpdate:
     """The field: carpet, lines, goals and beacons (entities that never expire)."""
-    carpet = CubePrimitive(pose=pose(0.0, 0.0, -CARPET_THICKNESS / 2),
-                           size=Vector3(x=field.CARPET_LENGTH, y=field.CARPET_WIDTH, z=CARPET_THICKNESS),
-                           color=colour("carpet"))
+    carpet = CubePrimitive(
+        pose=pose(0.0, 0.0, -CARPET_THICKNESS / 2),
+        size=Vector3(x=field.CARPET_LENGTH, y=field.CARPET_WIDTH, z=CARPET_THICKNESS),
+        color=colour("carpet"),
+    )
     cylinders = [part for b in field.BEACONS for part in _beacon(b)]
     cubes = [carpet] + [wall for name in field.GOALS for wall in _goal(name)]
-    entity = SceneEntity(timestamp=timestamp(ns), frame_id=FIELD_FRAME, id="field", cubes=cubes,
-                         cylinders=cylinders, lines=[_field_lines()])
+    entity = SceneEntity(
+        timestamp=timestamp(ns),
+        frame_id=FIELD_FRAME,
+        id="field",
+        cubes=cubes,
+        cylinders=cylinders,
+        lines=[_field_lines()],
+    )
     return SceneUpdate(entities=[entity])
 
 
 def robot_entity(
-    ns: int, name: str, x: float, y: float, theta: float, *, height: float | None = None, roll: float = 0.0,
-    pitch: float = 0.0, colour_name: str = "robot", alpha: float = 1.0,
+    ns: int,
+    name: str,
+    x: float,
+    y: float,
+    theta: float,
+    *,
+    height: float | None = None,
+    roll: float = 0.0,
+    pitch: float = 0.0,
+    colour_name: str = "robot",
+    alpha: float = 1.0,
 ) -> SceneEntity:
     """A robot's body (a box of protocol.robot's size) and heading arrow at a field-frame pose; `height`: its body
     centre above the carpet (m; None: standing height)."""
     z = robot.STAND_HIND_SHOULDER_HEIGHT if height is None else height
-    body = CubePrimitive(pose=pose(x, y, z, quaternion_rpy(roll, pitch, theta)),
-                         size=Vector3(x=robot.BODY_LENGTH, y=robot.BODY_WIDTH, z=robot.BODY_HEIGHT),
-                         color=colour(colour_name, alpha))
-    arrow = ArrowPrimitive(pose=pose(x, y, z + robot.BODY_HEIGHT, quaternion_rpy(0.0, 0.0, theta)),
-                           shaft_length=ARROW_LENGTH * 0.7, shaft_diameter=0.015, head_length=ARROW_LENGTH * 0.3,
-                           head_diameter=0.04, color=colour(colour_name, alpha))
+    body = CubePrimitive(
+        pose=pose(x, y, z, quaternion_rpy(roll, pitch, theta)),
+        size=Vector3(x=robot.BODY_LENGTH, y=robot.BODY_WIDTH, z=robot.BODY_HEIGHT),
+        color=colour(colour_name, alpha),
+    )
+    arrow = ArrowPrimitive(
+        pose=pose(x, y, z + robot.BODY_HEIGHT, quaternion_rpy(0.0, 0.0, theta)),
+        shaft_length=ARROW_LENGTH * 0.7,
+        shaft_diameter=0.015,
+        head_length=ARROW_LENGTH * 0.3,
+        head_diameter=0.04,
+        color=colour(colour_name, alpha),
+    )
     return SceneEntity(timestamp=timestamp(ns), frame_id=FIELD_FRAME, id=name, cubes=[body], arrows=[arrow])
 
 
@@ -188,8 +223,9 @@ def truth_scene(msg: GroundTruth, ns: int) -> list[tuple[str, SceneUpdate]]:
     """One robot's world as the simulator has it: the robot and the ball at truth."""
     r = msg.robot
     entities = [
-        robot_entity(ns, "robot truth", r.x, r.y, r.theta, height=msg.robot_height, roll=msg.robot_roll,
-                     pitch=msg.robot_pitch),
+        robot_entity(
+            ns, "robot truth", r.x, r.y, r.theta, height=msg.robot_height, roll=msg.robot_roll, pitch=msg.robot_pitch
+        ),
         ball_entity(ns, "ball truth", msg.ball),
     ]
     return [(TRUTH_TOPIC, SceneUpdate(entities=entities))]
@@ -198,8 +234,17 @@ def truth_scene(msg: GroundTruth, ns: int) -> list[tuple[str, SceneUpdate]]:
 def world_scene(msg: WorldTruth, ns: int) -> list[tuple[str, SceneUpdate]]:
     """A match's world as the simulator has it: every robot in its uniform's colour, and the ball."""
     entities = [
-        robot_entity(ns, f"{r.colour} {r.number}", r.pose.x, r.pose.y, r.pose.theta, height=r.height, roll=r.roll,
-                     pitch=r.pitch, colour_name=r.colour if r.colour in COLOURS else "robot")
+        robot_entity(
+            ns,
+            f"{r.colour} {r.number}",
+            r.pose.x,
+            r.pose.y,
+            r.pose.theta,
+            height=r.height,
+            roll=r.roll,
+            pitch=r.pitch,
+            colour_name=r.colour if r.colour in COLOURS else "robot",
+        )
         for r in msg.robots
     ]
     entities.append(ball_entity(ns, "ball truth", msg.ball))

@@ -1,21 +1,24 @@
 """The player's messages as Foxglove's well-known messages (protocol.foxglove_conversion's Conversions).
 
-| our message | topic | Foxglove schema |
-| --- | --- | --- |
-| camera_image (and sensor_frame's image) | /camera/image, /camera/calibration | RawImage rgb8 (YUV converted as the station does, player.vision.display), CameraCalibration (the camera model: 208 x 160, 56.9 x 45.2 degrees) |
-| classified_image | /camera/classified | RawImage rgb8 in the monitor colours |
-| regions | /camera/regions | ImageAnnotations: each region's bounding octagon |
-| percepts | /camera/percepts | ImageAnnotations: ball circle, goal, beacon and robot boxes, the horizon |
-| line_percepts | /camera/lines | ImageAnnotations: the lines' image segments |
-| joint_states (and sensor_frame's joints) | /joints, /joints/targets, /tf | JointStates (measured, targets); FrameTransforms robot -> head -> camera (player.vision.camera_geometry) |
-| pose_estimate | /pose, /scene/estimate, /tf, /numbers/localization | PosesInFrame; SceneUpdate of the robot at its estimate; field -> robot; JSON (confidence) |
-| particles | /particles | PosesInFrame (field frame) |
-| odometry | /odometry, /numbers/walk | PosesInFrame (frame "odometry"); JSON walk speed from successive poses |
-| text_log, crash_report | /log | Log |
-| player_status | /numbers/status | JSON (Core time, real-time factor, camera rate, ...) |
+Our message -> topic: Foxglove schema.
+
+- camera_image (and sensor_frame's image) -> /camera/image: RawImage rgb8 (YUV converted as the station does,
+  player.vision.display); /camera/calibration: CameraCalibration (the camera model: 208 x 160, 56.9 x 45.2 deg)
+- classified_image -> /camera/classified: RawImage rgb8 in the monitor colours
+- regions -> /camera/regions: ImageAnnotations, each region's bounding octagon
+- percepts -> /camera/percepts: ImageAnnotations, ball circle, goal, beacon and robot boxes, the horizon
+- line_percepts -> /camera/lines: ImageAnnotations, the lines' image segments
+- joint_states (and sensor_frame's joints) -> /joints, /joints/targets: JointStates (measured, targets);
+  /tf: FrameTransforms robot -> head -> camera (player.vision.camera_geometry's chain)
+- pose_estimate -> /pose: PosesInFrame; /scene/estimate: SceneUpdate of the robot at its estimate;
+  /tf: field -> robot; /numbers/localization: JSON (confidence, pose)
+- particles -> /particles: PosesInFrame (field frame; at most 200, every k-th); /numbers/particle_weights: JSON
+- odometry -> /odometry: PosesInFrame (frame "odometry"); /numbers/walk: JSON walk speed from successive poses
+- text_log, crash_report -> /log: Log
+- player_status -> /numbers/status: JSON (Core time, real-time factor, camera rate, ...)
 
 Kept as JSON as well, where Foxglove's schemas have no place for them (protocol.foxglove_conversion):
-percepts (distance, bearing, confidence), particles (weights), and whole the message types without a row here
+percepts (distance, bearing, confidence), particle weights, and whole the message types without a row here
 (game_state, environment, planner_state, walk_trial_result, match messages, ...).
 
 Image coordinates: our (u, v) names a pixel's centre; Foxglove's annotations put (0, 0) at the image's top-left
@@ -41,7 +44,9 @@ from foxglove.messages import (
     Point2,
     PointsAnnotation,
     PointsAnnotationType,
+    Pose,
     PosesInFrame,
+    Quaternion,
     RawImage,
     SceneUpdate,
     Vector3,
@@ -59,24 +64,29 @@ from protocol.messages import (
     CameraImage,
     ClassifiedImage,
     CrashReport,
-    JointStates as OurJointStates,
+    Environment,
+    GameState,
     LinePercepts,
     Odometry,
     Particles,
     Percepts,
+    PlannerState,
     PlayerStatus,
     PoseEstimate,
     Regions,
     SensorFrame,
     TextLog,
+    WalkTrialResult,
 )
+from protocol.messages import JointStates as OurJointStates
 
 ROBOT_FRAME, HEAD_FRAME, CAMERA_FRAME, ODOMETRY_FRAME = "robot", "head", "camera", "odometry"
 IMAGE_TOPIC, CALIBRATION_TOPIC, CLASSIFIED_TOPIC = "/camera/image", "/camera/calibration", "/camera/classified"
 REGIONS_TOPIC, PERCEPTS_TOPIC, LINES_TOPIC = "/camera/regions", "/camera/percepts", "/camera/lines"
 JOINTS_TOPIC, TARGETS_TOPIC, TF_TOPIC = "/joints", "/joints/targets", "/tf"
 POSE_TOPIC, ESTIMATE_TOPIC, PARTICLES_TOPIC, ODOMETRY_TOPIC = "/pose", "/scene/estimate", "/particles", "/odometry"
-LOG_TOPIC = "/log"
+LOG_TOPIC, WEIGHTS_TOPIC = "/log", "/numbers/particle_weights"
+MAX_PARTICLES_DRAWN = 200  # particles drawn of a sample set (every k-th)
 STATUS_TOPIC, WALK_TOPIC, LOCALIZATION_TOPIC = "/numbers/status", "/numbers/walk", "/numbers/localization"
 ANNOTATION_LINE = 1.0  # px, thickness of image annotations
 JOINT_NAMES = tuple(j.name for j in robot.JOINTS)
@@ -84,26 +94,47 @@ JOINT_NAMES = tuple(j.name for j in robot.JOINTS)
 OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 CAMERA_OFFSET = (robot.CAMERA_FORWARD, 0.0, robot.HEAD_TO_CAMERA)  # m, the camera from the nod axis, head frame
 
-STATUS_SCHEMA = number_schema("cerberus.status", {
-    "core_ms": "ms, median Core time per frame",
-    "real_time_factor": "simulated s per wall-clock s",
-    "camera_fps": "camera frames processed per wall-clock s",
-    "crashes": "module crash reports so far",
-    "dropped": "monitor messages dropped for slow stations",
-    "stations": "stations connected",
-    "refused": "commands answered busy",
-})
-WALK_SCHEMA = number_schema("cerberus.walk", {
-    "forward": "m/s, robot frame, from successive odometry poses",
-    "left": "m/s",
-    "turn": "rad/s, counter-clockwise",
-})
-LOCALIZATION_SCHEMA = number_schema("cerberus.localization", {
-    "confidence": "0..1, the localizer's (S-Loc's) confidence",
-    "x": "m, field frame (yellow goal at -x)",
-    "y": "m",
-    "theta": "rad",
-})
+STATUS_SCHEMA = number_schema(
+    "cerberus.status",
+    {
+        "core_ms": "ms, median Core time per frame",
+        "real_time_factor": "simulated s per wall-clock s",
+        "camera_fps": "camera frames processed per wall-clock s",
+        "crashes": "module crash reports so far",
+        "dropped": "monitor messages dropped for slow stations",
+        "stations": "stations connected",
+        "refused": "commands answered busy",
+    },
+)
+WALK_SCHEMA = number_schema(
+    "cerberus.walk",
+    {
+        "forward": "m/s, robot frame, from successive odometry poses",
+        "left": "m/s",
+        "turn": "rad/s, counter-clockwise",
+    },
+)
+LOCALIZATION_SCHEMA = number_schema(
+    "cerberus.localization",
+    {
+        "confidence": "0..1, the localizer's (S-Loc's) confidence",
+        "x": "m, field frame (yellow goal at -x)",
+        "y": "m",
+        "theta": "rad",
+    },
+)
+WEIGHTS_SCHEMA = {
+    "title": "cerberus.particle_weights",
+    "type": "object",
+    "properties": {
+        "localizer": {"type": "string"},
+        "weight": {
+            "type": "array",
+            "items": {"type": ["number", "null"]},
+            "description": "the weights of the particles drawn on /particles, in their order",
+        },
+    },
+}
 LOG_LEVELS = {"DEBUG": LogLevel.Debug, "INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
 
 
@@ -118,17 +149,31 @@ def _point(u: float, v: float) -> Point2:
 
 def _rgb_image(ns: int, frame_id: str, rgb: np.ndarray) -> RawImage:
     h, w = rgb.shape[:2]
-    return RawImage(timestamp=timestamp(ns), frame_id=frame_id, width=w, height=h, encoding="rgb8", step=3 * w,
-                    data=np.ascontiguousarray(rgb).tobytes())
+    return RawImage(
+        timestamp=timestamp(ns),
+        frame_id=frame_id,
+        width=w,
+        height=h,
+        encoding="rgb8",
+        step=3 * w,
+        data=np.ascontiguousarray(rgb).tobytes(),
+    )
 
 
-def camera_calibration(ns: int, width: int = robot.CAMERA_WIDTH, height: int = robot.CAMERA_HEIGHT) -> CameraCalibration:
-    """The camera model's pinhole (player.vision.camera_geometry) for a width x height image."""
-    fx = FOCAL * height / robot.CAMERA_HEIGHT  # an image of another size: the same field of view
-    cx, cy = (CX, CY) if (width, height) == (robot.CAMERA_WIDTH, robot.CAMERA_HEIGHT) else ((width - 1) / 2, (height - 1) / 2)
+def camera_calibration(ns: int, width: int, height: int) -> CameraCalibration:
+    """The camera model's pinhole (player.vision.camera_geometry) for a width x height image (another size than
+    the camera's: the same field of view)."""
+    scale = height / robot.CAMERA_HEIGHT
+    fx, cx, cy = FOCAL * scale, (CX + 0.5) * width / robot.CAMERA_WIDTH - 0.5, (CY + 0.5) * scale - 0.5
     return CameraCalibration(
-        timestamp=timestamp(ns), frame_id=CAMERA_FRAME, width=width, height=height, distortion_model="", D=[],
-        K=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0], R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        timestamp=timestamp(ns),
+        frame_id=CAMERA_FRAME,
+        width=width,
+        height=height,
+        distortion_model="",
+        D=[],
+        K=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0],
+        R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
         P=[fx, 0.0, cx, 0.0, 0.0, fx, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
     )
 
@@ -136,7 +181,9 @@ def camera_calibration(ns: int, width: int = robot.CAMERA_WIDTH, height: int = r
 def camera(image: np.ndarray, ns: int) -> Converted:
     """A YUV camera image as RGB (as the station shows it) and the camera's calibration."""
     rgb = yuv_to_rgb(image)
-    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, rgb)), (CALIBRATION_TOPIC, camera_calibration(ns, *rgb.shape[1::-1]))]
+    height, width = rgb.shape[:2]
+    calibration = camera_calibration(ns, width, height)
+    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, rgb)), (CALIBRATION_TOPIC, calibration)]
 
 
 def classified(msg: ClassifiedImage, ns: int) -> Converted:
@@ -150,17 +197,27 @@ def regions(msg: Regions, ns: int) -> Converted:
     shapes = []
     for colour_value, corners in zip(msg.colour, octagons(msg.box, msg.diagonals)):
         rgb = DISPLAY_RGB.get(Colour(int(colour_value)), (0, 0, 0)) if colour_value < len(Colour) else (0, 0, 0)
-        shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineLoop,
-                                       points=[_point(u, v) for u, v in corners], outline_color=_rgba(rgb),
-                                       thickness=ANNOTATION_LINE))
+        shapes.append(
+            PointsAnnotation(
+                timestamp=stamp,
+                type=PointsAnnotationType.LineLoop,
+                points=[_point(u, v) for u, v in corners],
+                outline_color=_rgba(rgb),
+                thickness=ANNOTATION_LINE,
+            )
+        )
     return [(REGIONS_TOPIC, ImageAnnotations(points=shapes))]
 
 
 #: Outline colours of perceived objects: by name first (goal colours, uniforms), then by kind.
 PERCEPT_RGB = {
-    field.YELLOW: DISPLAY_RGB[Colour.YELLOW], field.SKYBLUE: DISPLAY_RGB[Colour.SKYBLUE],
-    "red": DISPLAY_RGB[Colour.RED], "blue": DISPLAY_RGB[Colour.BLUE],
-    "ball": DISPLAY_RGB[Colour.ORANGE], "goal": (255, 255, 255), "beacon": DISPLAY_RGB[Colour.PINK],
+    field.YELLOW: DISPLAY_RGB[Colour.YELLOW],
+    field.SKYBLUE: DISPLAY_RGB[Colour.SKYBLUE],
+    "red": DISPLAY_RGB[Colour.RED],
+    "blue": DISPLAY_RGB[Colour.BLUE],
+    "ball": DISPLAY_RGB[Colour.ORANGE],
+    "goal": (255, 255, 255),
+    "beacon": DISPLAY_RGB[Colour.PINK],
 }
 HORIZON_RGB = (255, 255, 0)
 LINE_RGB = (255, 0, 255)
@@ -174,26 +231,56 @@ def percepts(msg: Percepts, ns: int) -> Converted:
         u0, v0, u1, v1 = p.image_box
         rgb = PERCEPT_RGB.get(p.name, PERCEPT_RGB.get(p.kind, (255, 255, 255)))
         if p.kind == "ball":
-            circles.append(CircleAnnotation(timestamp=stamp, position=_point((u0 + u1) / 2, (v0 + v1) / 2),
-                                            diameter=float(max(u1 - u0, v1 - v0)), thickness=ANNOTATION_LINE * 2,
-                                            outline_color=_rgba(rgb)))
+            circles.append(
+                CircleAnnotation(
+                    timestamp=stamp,
+                    position=_point((u0 + u1) / 2, (v0 + v1) / 2),
+                    diameter=float(max(u1 - u0, v1 - v0)),
+                    thickness=ANNOTATION_LINE * 2,
+                    outline_color=_rgba(rgb),
+                )
+            )
         else:
             corners = [_point(u0, v0), _point(u1, v0), _point(u1, v1), _point(u0, v1)]
-            shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineLoop, points=corners,
-                                           outline_color=_rgba(rgb), thickness=ANNOTATION_LINE))
+            shapes.append(
+                PointsAnnotation(
+                    timestamp=stamp,
+                    type=PointsAnnotationType.LineLoop,
+                    points=corners,
+                    outline_color=_rgba(rgb),
+                    thickness=ANNOTATION_LINE,
+                )
+            )
     h0, h1 = msg.horizon
     if math.isfinite(h0) and math.isfinite(h1) and (h0, h1) != (0.0, 0.0):
-        shapes.append(PointsAnnotation(timestamp=stamp, type=PointsAnnotationType.LineStrip,
-                                       points=[_point(0, h0), _point(robot.CAMERA_WIDTH - 1, h1)],
-                                       outline_color=_rgba(HORIZON_RGB), thickness=ANNOTATION_LINE))
+        shapes.append(
+            PointsAnnotation(
+                timestamp=stamp,
+                type=PointsAnnotationType.LineStrip,
+                points=[_point(0, h0), _point(robot.CAMERA_WIDTH - 1, h1)],
+                outline_color=_rgba(HORIZON_RGB),
+                thickness=ANNOTATION_LINE,
+            )
+        )
     return [(PERCEPTS_TOPIC, ImageAnnotations(circles=circles, points=shapes))]
 
 
 def lines(msg: LinePercepts, ns: int) -> Converted:
     """The perceived field lines' segments over the camera."""
     points = [_point(u, v) for line in msg.lines for u, v in (line.image[:2], line.image[2:])]
-    shapes = [PointsAnnotation(timestamp=timestamp(ns), type=PointsAnnotationType.LineList, points=points,
-                               outline_color=_rgba(LINE_RGB), thickness=ANNOTATION_LINE * 2)] if points else []
+    shapes = (
+        [
+            PointsAnnotation(
+                timestamp=timestamp(ns),
+                type=PointsAnnotationType.LineList,
+                points=points,
+                outline_color=_rgba(LINE_RGB),
+                thickness=ANNOTATION_LINE * 2,
+            )
+        ]
+        if points
+        else []
+    )
     return [(LINES_TOPIC, ImageAnnotations(points=shapes))]
 
 
@@ -205,12 +292,24 @@ def head_transforms(joints: np.ndarray, ns: int) -> FrameTransforms:
     stamp = timestamp(ns)
     x, y, z = (float(v) for v in nod_axis)
     cx, cy, cz = CAMERA_OFFSET
-    return FrameTransforms(transforms=[
-        FrameTransform(timestamp=stamp, parent_frame_id=ROBOT_FRAME, child_frame_id=HEAD_FRAME,
-                       translation=Vector3(x=x, y=y, z=z), rotation=quaternion_matrix(cam.rotation)),
-        FrameTransform(timestamp=stamp, parent_frame_id=HEAD_FRAME, child_frame_id=CAMERA_FRAME,
-                       translation=Vector3(x=cx, y=cy, z=cz), rotation=quaternion_matrix(OPTICAL)),
-    ])
+    return FrameTransforms(
+        transforms=[
+            FrameTransform(
+                timestamp=stamp,
+                parent_frame_id=ROBOT_FRAME,
+                child_frame_id=HEAD_FRAME,
+                translation=Vector3(x=x, y=y, z=z),
+                rotation=quaternion_matrix(cam.rotation),
+            ),
+            FrameTransform(
+                timestamp=stamp,
+                parent_frame_id=HEAD_FRAME,
+                child_frame_id=CAMERA_FRAME,
+                translation=Vector3(x=cx, y=cy, z=cz),
+                rotation=quaternion_matrix(OPTICAL),
+            ),
+        ]
+    )
 
 
 def _joint_states(ns: int, values: np.ndarray) -> JointStates:
@@ -241,8 +340,13 @@ def pose_estimate(msg: PoseEstimate, ns: int) -> Converted:
     x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
     stamp = timestamp(ns)
     estimate = pose(x, y, 0.0, quaternion_rpy(0.0, 0.0, theta))
-    transform = FrameTransform(timestamp=stamp, parent_frame_id=FIELD_FRAME, child_frame_id=ROBOT_FRAME,
-                               translation=Vector3(x=x, y=y, z=0.0), rotation=quaternion_rpy(0.0, 0.0, theta))
+    transform = FrameTransform(
+        timestamp=stamp,
+        parent_frame_id=FIELD_FRAME,
+        child_frame_id=ROBOT_FRAME,
+        translation=Vector3(x=x, y=y, z=0.0),
+        rotation=quaternion_rpy(0.0, 0.0, theta),
+    )
     scene = SceneUpdate(entities=[robot_entity(ns, "robot estimate", x, y, theta, colour_name="estimate")])
     numbers = {"confidence": msg.confidence, "x": x, "y": y, "theta": theta}
     return [
@@ -254,10 +358,26 @@ def pose_estimate(msg: PoseEstimate, ns: int) -> Converted:
 
 
 def particles(msg: Particles, ns: int) -> Converted:
-    """MCL's or SRL's samples as poses in the field frame (their weights: the JSON of the whole message)."""
-    x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
-    poses = [pose(float(a), float(b), 0.0, quaternion_rpy(0.0, 0.0, float(t))) for a, b, t in zip(x, y, theta)]
-    return [(PARTICLES_TOPIC, PosesInFrame(timestamp=timestamp(ns), frame_id=FIELD_FRAME, poses=poses))]
+    """MCL's or SRL's samples as poses in the field frame, at most MAX_PARTICLES_DRAWN of them (every k-th: the
+    sample set's spread, at a cost Foxglove and the exporter can carry at 30 Hz), and their weights as JSON (no
+    place for them in PosesInFrame), in the same order."""
+    step = max(1, -(-len(msg.x) // MAX_PARTICLES_DRAWN))
+    x, y, theta = field.team_frame(msg.x[::step], msg.y[::step], msg.theta[::step], msg.defending)
+    half = np.asarray(theta, np.float64) / 2  # a rotation about z: (0, 0, sin, cos) of half the angle
+    poses = [
+        Pose(position=Vector3(x=a, y=b, z=0.0), orientation=Quaternion(x=0.0, y=0.0, z=s, w=c))
+        for a, b, s, c in zip(
+            np.asarray(x, np.float64).tolist(),
+            np.asarray(y, np.float64).tolist(),
+            np.sin(half).tolist(),
+            np.cos(half).tolist(),
+        )
+    ]
+    weights = Json({"localizer": msg.localizer, "weight": [finite(w) for w in msg.weight[::step].tolist()]})
+    return [
+        (PARTICLES_TOPIC, PosesInFrame(timestamp=timestamp(ns), frame_id=FIELD_FRAME, poses=poses)),
+        (WEIGHTS_TOPIC, weights),
+    ]
 
 
 class WalkSpeed:
@@ -268,23 +388,36 @@ class WalkSpeed:
 
     def __call__(self, msg: Odometry, ns: int) -> Converted:
         p = msg.pose
-        out: Converted = [(ODOMETRY_TOPIC, PosesInFrame(timestamp=timestamp(ns), frame_id=ODOMETRY_FRAME,
-                                                        poses=[pose(p.x, p.y, 0.0, quaternion_rpy(0.0, 0.0, p.theta))]))]
+        here = pose(p.x, p.y, 0.0, quaternion_rpy(0.0, 0.0, p.theta))
+        odometry = PosesInFrame(timestamp=timestamp(ns), frame_id=ODOMETRY_FRAME, poses=[here])
+        out: Converted = [(ODOMETRY_TOPIC, odometry)]
         last, self._last = self._last, (msg.time, p.x, p.y, p.theta)
         if last is not None and msg.time > last[0]:
             dt = msg.time - last[0]
             dx, dy = p.x - last[1], p.y - last[2]
             c, s = math.cos(last[3]), math.sin(last[3])
-            speed = {"forward": (c * dx + s * dy) / dt, "left": (c * dy - s * dx) / dt,
-                     "turn": wrap(p.theta - last[3]) / dt}
+            speed = {
+                "forward": (c * dx + s * dy) / dt,
+                "left": (c * dy - s * dx) / dt,
+                "turn": wrap(p.theta - last[3]) / dt,
+            }
             out.append((WALK_TOPIC, Json({k: finite(v) for k, v in speed.items()})))
         return out
 
 
 def text_log(msg: TextLog, ns: int) -> Converted:
     """One line of the player's log."""
-    return [(LOG_TOPIC, Log(timestamp=timestamp(ns), level=LOG_LEVELS.get(msg.level, LogLevel.Unknown),
-                            message=msg.text, name=msg.source))]
+    return [
+        (
+            LOG_TOPIC,
+            Log(
+                timestamp=timestamp(ns),
+                level=LOG_LEVELS.get(msg.level, LogLevel.Unknown),
+                message=msg.text,
+                name=msg.source,
+            ),
+        )
+    ]
 
 
 def crash_report(msg: CrashReport, ns: int) -> Converted:
@@ -299,25 +432,49 @@ def player_status(msg: PlayerStatus, ns: int) -> Converted:
     return [(STATUS_TOPIC, Json({k: finite(v) for k, v in numbers.items()}))]
 
 
+#: The player's streams kept whole as JSON, Foxglove having no schema for them (a live server declares them).
+JSON_STREAMS = (GameState.TYPE, Environment.TYPE, PlannerState.TYPE, WalkTrialResult.TYPE)
+
+
 def robot_conversions() -> list[Conversion]:
     """The player's conversions (a new WalkSpeed each time: one set per exported file or live server)."""
     return [
-        Conversion(CameraImage.TYPE, {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration},
-                   lambda msg, ns: camera(msg.image, ns)),
-        Conversion(SensorFrame.TYPE, {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration,
-                                      JOINTS_TOPIC: JointStates, TF_TOPIC: FrameTransforms}, sensor_frame),
+        Conversion(
+            CameraImage.TYPE,
+            {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration},
+            lambda msg, ns: camera(msg.image, ns),
+        ),
+        Conversion(
+            SensorFrame.TYPE,
+            {
+                IMAGE_TOPIC: RawImage,
+                CALIBRATION_TOPIC: CameraCalibration,
+                JOINTS_TOPIC: JointStates,
+                TF_TOPIC: FrameTransforms,
+            },
+            sensor_frame,
+        ),
         Conversion(ClassifiedImage.TYPE, {CLASSIFIED_TOPIC: RawImage}, classified),
         Conversion(Regions.TYPE, {REGIONS_TOPIC: ImageAnnotations}, regions),
         Conversion(Percepts.TYPE, {PERCEPTS_TOPIC: ImageAnnotations}, percepts),
         json_conversion(Percepts),
         Conversion(LinePercepts.TYPE, {LINES_TOPIC: ImageAnnotations}, lines),
-        Conversion(OurJointStates.TYPE, {JOINTS_TOPIC: JointStates, TARGETS_TOPIC: JointStates,
-                                         TF_TOPIC: FrameTransforms}, joint_states),
-        Conversion(PoseEstimate.TYPE, {POSE_TOPIC: PosesInFrame, ESTIMATE_TOPIC: SceneUpdate,
-                                       TF_TOPIC: FrameTransforms, LOCALIZATION_TOPIC: LOCALIZATION_SCHEMA},
-                   pose_estimate),
-        Conversion(Particles.TYPE, {PARTICLES_TOPIC: PosesInFrame}, particles),
-        json_conversion(Particles),
+        Conversion(
+            OurJointStates.TYPE,
+            {JOINTS_TOPIC: JointStates, TARGETS_TOPIC: JointStates, TF_TOPIC: FrameTransforms},
+            joint_states,
+        ),
+        Conversion(
+            PoseEstimate.TYPE,
+            {
+                POSE_TOPIC: PosesInFrame,
+                ESTIMATE_TOPIC: SceneUpdate,
+                TF_TOPIC: FrameTransforms,
+                LOCALIZATION_TOPIC: LOCALIZATION_SCHEMA,
+            },
+            pose_estimate,
+        ),
+        Conversion(Particles.TYPE, {PARTICLES_TOPIC: PosesInFrame, WEIGHTS_TOPIC: WEIGHTS_SCHEMA}, particles),
         Conversion(Odometry.TYPE, {ODOMETRY_TOPIC: PosesInFrame, WALK_TOPIC: WALK_SCHEMA}, WalkSpeed()),
         Conversion(TextLog.TYPE, {LOG_TOPIC: Log}, text_log),
         Conversion(CrashReport.TYPE, {LOG_TOPIC: Log}, crash_report),

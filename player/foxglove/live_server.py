@@ -1,0 +1,189 @@
+"""`cerberus-player --foxglove-port N`: the player's streams live over Foxglove's WebSocket protocol.
+
+`FoxgloveServer` is one of the Core's sinks (player.outlets): it advertises every channel of the player's
+conversions (player.foxglove.conversions; the composition root adds the truth's) and says it `wants` a stream
+only while a Foxglove client subscribes to one of that stream's channels, so the Core makes no message for an
+unwatched server, and nothing is converted or encoded. Wanted messages are queued (at most QUEUE_LENGTH; more
+are dropped and counted, as a slow station loses frames) and converted on the server's own thread, so a
+watching client costs the Core's loop one queue put per message.
+
+Safety (DESIGN.md, Safety defaults): it listens on 127.0.0.1 by default. Foxglove's WebSocket protocol has no
+place for the project's shared token (the client sends no credentials, and the SDK's server shows us no
+request), so an address beyond loopback is refused with a ValueError naming why. Bad input from a client
+(junk, unknown channels, messages it may not send) is answered and ignored by the SDK and counted here, in
+`bad_input`, from the SDK's own reports of it; the SDK's per-message complaints stay out of the player's log,
+which gets a line at the 1st, 2nd, 4th, ... one.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections.abc import Iterable
+
+import foxglove
+from foxglove.messages import SceneUpdate
+from foxglove.websocket import ServerListener
+
+from player.foxglove.conversions import JSON_STREAMS, robot_conversions
+from player.foxglove.converter import Converter, FoxgloveChannels
+from protocol.foxglove_conversion import Conversion
+from protocol.foxglove_scene import FIELD_TOPIC, field_scene
+from protocol.log_writer import Stamper
+from protocol.messages import PLAYER_STREAMS
+from protocol.schema import Message
+from protocol.tcp_server import is_loopback
+from protocol.throttle import worth_logging
+
+log = logging.getLogger("player.foxglove")
+
+DEFAULT_PORT = 8765  # Foxglove's own default WebSocket port
+QUEUE_LENGTH = 64  # messages waiting for the server's thread (about two camera frames' monitors)
+FIELD_PERIOD = 1.0  # s of wall time between two drawings of the field while a client watches it
+SDK_CLIENT_LOGGER = "foxglove.websocket.connected_client"  # where the SDK reports a client's bad messages
+_STOP = object()
+
+
+class _BadInputCounter(logging.Handler):
+    """Counts the SDK's reports of a client's bad input (warnings and errors of its client logger)."""
+
+    def __init__(self, server: FoxgloveServer) -> None:
+        super().__init__(logging.WARNING)
+        self.server = server
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.server.count_bad_input(record.getMessage())
+
+
+class _Listener(ServerListener):
+    """The SDK's callbacks: a client's own channels and data are not accepted (no ClientPublish); counted."""
+
+    def __init__(self, server: FoxgloveServer) -> None:
+        self.server = server
+
+    def on_client_advertise(self, client: object, channel: object) -> None:
+        self.server.count_bad_input("a client advertised a channel (this server takes no client data)")
+
+    def on_message_data(self, client: object, client_channel_id: int, data: bytes) -> None:
+        self.server.count_bad_input("a client sent data (this server takes no client data)")
+
+
+class FoxgloveServer:
+    """The player's streams as Foxglove channels over a WebSocket server (a Sink of the Core's outlets)."""
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = DEFAULT_PORT,
+        *,
+        name: str = "cerberus player",
+        conversions: Iterable[Conversion] = (),
+        queue_length: int = QUEUE_LENGTH,
+    ) -> None:
+        """`conversions`: more than the player's own (the composition root's truth); `port` 0: a free one.
+        ValueError if `host` is beyond loopback (the module docstring says why)."""
+        if not is_loopback(host):
+            raise ValueError(
+                f"Foxglove server on {host}: Foxglove's WebSocket protocol cannot carry the shared token that "
+                f"listening beyond loopback requires, so it listens on loopback only (127.0.0.1, ::1)"
+            )
+        self.host, self.port, self.name = host, port, name
+        self.converter = Converter([*robot_conversions(), *conversions], json_types=JSON_STREAMS)
+        self.context = foxglove.Context()
+        self.channels = FoxgloveChannels(self.context, {FIELD_TOPIC: SceneUpdate, **self.converter.topics})
+        self._topics = {stream: self.converter.topics_of(stream) for stream in PLAYER_STREAMS}
+        for conversion in conversions:
+            self._topics[conversion.message_type] = self.converter.topics_of(conversion.message_type)
+        self._queue: queue.Queue[object] = queue.Queue(queue_length)
+        self._lock = threading.Lock()
+        self.bad_input = 0  # a client's messages the SDK refused, and client data offered
+        self.dropped = 0  # messages dropped with the queue full
+        self.failed = 0  # messages that could not be converted (bad data from a module)
+        self.sent = 0  # Foxglove messages logged
+        self._server: foxglove.WebSocketServer | None = None
+        self._thread: threading.Thread | None = None
+        self._counter = _BadInputCounter(self)
+
+    # --- a Sink of the Core's outlets -------------------------------------------------------------
+
+    def wants(self, stream: str) -> bool:
+        """Whether a client subscribes to any channel that `stream`'s messages are converted to."""
+        topics = self._topics.get(stream)
+        return bool(topics) and self._server is not None and self.channels.watched(topics)
+
+    def publish(self, msg: Message) -> None:
+        """Queue `msg` for the server's thread; never blocks: with the queue full it is dropped and counted."""
+        try:
+            self._queue.put_nowait(msg)
+        except queue.Full:
+            with self._lock:
+                self.dropped += 1
+
+    # --- running ---------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Listen (OSError-like RuntimeError from the SDK if the port is taken) and start converting."""
+        sdk_log = logging.getLogger(SDK_CLIENT_LOGGER)
+        sdk_log.addHandler(self._counter)
+        sdk_log.propagate = False  # one line per junk message would flood the player's log: counted instead
+        try:
+            self._server = foxglove.start_server(
+                name=self.name, host=self.host, port=self.port, context=self.context, server_listener=_Listener(self)
+            )
+        except Exception as exc:
+            sdk_log.removeHandler(self._counter)
+            raise OSError(f"Foxglove server on {self.host}:{self.port}: {exc}") from None
+        self.port = self._server.port
+        self._thread = threading.Thread(target=self._run, name="foxglove-server", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the server and its thread; safe to call twice."""
+        server, self._server = self._server, None
+        if server is None:
+            return
+        self._queue.put(_STOP)
+        if self._thread is not None:
+            self._thread.join(5.0)
+        server.stop()
+        logging.getLogger(SDK_CLIENT_LOGGER).removeHandler(self._counter)
+
+    def count_bad_input(self, why: str) -> None:
+        """Count one bad input from a client (ignored); a log line at the 1st, 2nd, 4th, ... one."""
+        with self._lock:
+            self.bad_input += 1
+            count = self.bad_input
+        if worth_logging(count):
+            log.warning("Foxglove server: bad input from a client ignored (%d so far): %s", count, why)
+
+    def _run(self) -> None:
+        stamper = Stamper()  # log times as a recording has them (protocol.log_format)
+        next_field = 0.0
+        ns = 0  # the latest log time given
+        while True:
+            now = time.monotonic()
+            if now >= next_field:  # a client that subscribes later still gets the field within FIELD_PERIOD
+                next_field = now + FIELD_PERIOD
+                if self.channels.watched((FIELD_TOPIC,)):
+                    self.channels.log([(FIELD_TOPIC, field_scene(ns))], ns)
+            try:
+                item = self._queue.get(timeout=FIELD_PERIOD)
+            except queue.Empty:
+                continue
+            if item is _STOP:
+                return
+            assert isinstance(item, Message)
+            ns, _ = stamper.stamp(item)
+            try:
+                converted = self.converter.convert(item, ns)
+                self.channels.log(converted, ns)
+            except Exception:  # bad data from a module must not end the server
+                with self._lock:
+                    self.failed += 1
+                    failed = self.failed
+                if worth_logging(failed):
+                    log.exception("Foxglove server: a %s message cannot be converted (%d so far)", item.TYPE, failed)
+                continue
+            self.sent += len(converted)
