@@ -1,6 +1,7 @@
 """`cerberus log ...`: look at a recorded log from the command line.
 
 cerberus log info FILE [--quick]    channels, message counts, duration, size, damage
+cerberus log export --foxglove IN OUT   IN rewritten with Foxglove's schemas (station/foxglove/export.py)
 """
 
 from __future__ import annotations
@@ -46,11 +47,43 @@ def info(args: argparse.Namespace) -> int:
         return 1 if damaged or any("damaged" in w for w in reader.warnings) else 0
 
 
+def export(args: argparse.Namespace) -> int:
+    """Export a log for Foxglove; exit 1 if the log is damaged or messages were skipped (what could be read is
+    exported), 2 if it is not a log or OUT cannot be written."""
+    from station.foxglove.export import export_foxglove  # the SDK is loaded only for this command
+
+    source, target = args.foxglove
+    try:
+        report = export_foxglove(source, target)
+    except LogError as exc:
+        print(f"cerberus log export: {exc}", file=sys.stderr)
+        return 2
+    speed = f"{report.speed:.1f}x real time" if report.speed is not None else "an empty log"
+    print(
+        f"{report.target}: {report.written} Foxglove messages on {len(report.topics)} topics from {report.read} "
+        f"messages ({report.duration:.2f} s of log) in {report.wall:.2f} s ({speed})"
+    )
+    for warning in report.warnings:
+        print(f"warning: {warning}")
+    for kind, count in sorted(report.skipped.items()):
+        print(f"skipped: {count} {kind} messages that could not be converted")
+    return 1 if report.warnings or report.skipped else 0
+
+
 def add_commands(commands: Any) -> None:
-    """Add `log info` to cerberus's sub-commands (an argparse subparsers object)."""
+    """Add `log info` and `log export` to cerberus's sub-commands (an argparse subparsers object)."""
     p = commands.add_parser("log", help="look at a recorded log (MCAP)")
     sub = p.add_subparsers(dest="log_command", required=True, metavar="COMMAND")
     q = sub.add_parser("info", help="channels, message counts, duration and size of a log")
     q.add_argument("file", metavar="FILE", help="the .mcap log")
     q.add_argument("--quick", action="store_true", help="do not decompress the chunks to check them")
     q.set_defaults(run=info)
+    q = sub.add_parser("export", help="rewrite a log for another viewer (Foxglove)")
+    q.add_argument(
+        "--foxglove",
+        nargs=2,
+        metavar=("IN", "OUT"),
+        required=True,
+        help="write OUT (a new .mcap) with Foxglove's well-known schemas from the log IN",
+    )
+    q.set_defaults(run=export)
