@@ -79,11 +79,6 @@ class FoxgloveChannels:
             if topic not in self._channels:
                 self._channels[topic] = make_channel(topic, kind, self.context)
 
-    def watched(self, topics: Iterable[str]) -> bool:
-        """Whether any of `topics` has a sink that takes it now (a live client subscribed; a file always)."""
-        channels = self._channels
-        return any(channels[t].has_sinks() for t in topics if t in channels)
-
     def log(self, converted: Converted, ns: int) -> None:
         """Log each (topic, payload) at log time `ns` (its topic's channel must have been added)."""
         for topic, payload in converted:

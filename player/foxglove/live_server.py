@@ -25,7 +25,7 @@ from collections.abc import Iterable
 
 import foxglove
 from foxglove.messages import SceneUpdate
-from foxglove.websocket import ServerListener
+from foxglove.websocket import ChannelView, ServerListener
 
 from player.foxglove.conversions import JSON_STREAMS, robot_conversions
 from player.foxglove.converter import Converter, FoxgloveChannels
@@ -58,10 +58,17 @@ class _BadInputCounter(logging.Handler):
 
 
 class _Listener(ServerListener):
-    """The SDK's callbacks: a client's own channels and data are not accepted (no ClientPublish); counted."""
+    """The SDK's callbacks: subscriptions (what is watched); a client's own channels and data are not accepted
+    (no ClientPublish), and counted."""
 
     def __init__(self, server: FoxgloveServer) -> None:
         self.server = server
+
+    def on_subscribe(self, client: object, channel: ChannelView) -> None:
+        self.server.watch(channel.topic, +1)
+
+    def on_unsubscribe(self, client: object, channel: ChannelView) -> None:
+        self.server.watch(channel.topic, -1)
 
     def on_client_advertise(self, client: object, channel: object) -> None:
         self.server.count_bad_input("a client advertised a channel (this server takes no client data)")
@@ -98,6 +105,7 @@ class FoxgloveServer:
             self._topics[conversion.message_type] = self.converter.topics_of(conversion.message_type)
         self._queue: queue.Queue[object] = queue.Queue(queue_length)
         self._lock = threading.Lock()
+        self._watched: dict[str, int] = {}  # topic -> subscriptions to it, from the SDK's callbacks
         self.bad_input = 0  # a client's messages the SDK refused, and client data offered
         self.dropped = 0  # messages dropped with the queue full
         self.failed = 0  # messages that could not be converted (bad data from a module)
@@ -109,9 +117,23 @@ class FoxgloveServer:
     # --- a Sink of the Core's outlets -------------------------------------------------------------
 
     def wants(self, stream: str) -> bool:
-        """Whether a client subscribes to any channel that `stream`'s messages are converted to."""
-        topics = self._topics.get(stream)
-        return bool(topics) and self._server is not None and self.channels.watched(topics)
+        """Whether a client subscribes to any channel that `stream`'s messages are converted to (Python alone:
+        a dict look-up when nothing is watched, the Core asks it for each stream of each frame)."""
+        watched = self._watched
+        if not watched:
+            return False
+        return any(topic in watched for topic in self._topics.get(stream, ()))
+
+    def watch(self, topic: str, change: int) -> None:
+        """Count a client's subscription to `topic` (+1) or its end (-1: unsubscribed, or the client left)."""
+        with self._lock:
+            count = self._watched.get(topic, 0) + change
+            watched = dict(self._watched)  # a new dict: `wants` reads it on the Core's thread without the lock
+            if count > 0:
+                watched[topic] = count
+            else:
+                watched.pop(topic, None)
+            self._watched = watched
 
     def publish(self, msg: Message) -> None:
         """Queue `msg` for the server's thread; never blocks: with the queue full it is dropped and counted."""
@@ -148,6 +170,7 @@ class FoxgloveServer:
         if self._thread is not None:
             self._thread.join(5.0)
         server.stop()
+        self._watched = {}  # a stopped server wants nothing
         logging.getLogger(SDK_CLIENT_LOGGER).removeHandler(self._counter)
 
     def count_bad_input(self, why: str) -> None:
@@ -166,7 +189,7 @@ class FoxgloveServer:
             now = time.monotonic()
             if now >= next_field:  # a client that subscribes later still gets the field within FIELD_PERIOD
                 next_field = now + FIELD_PERIOD
-                if self.channels.watched((FIELD_TOPIC,)):
+                if FIELD_TOPIC in self._watched:
                     self.channels.log([(FIELD_TOPIC, field_scene(ns))], ns)
             try:
                 item = self._queue.get(timeout=FIELD_PERIOD)
