@@ -24,7 +24,8 @@ from protocol import robot
 from protocol.foxglove_scene import FIELD_TOPIC, TRUTH_CONVERSIONS, TRUTH_TOPIC
 from protocol.log_format import NS, LogError
 from protocol.log_reader import LogReader
-from protocol.messages import CameraImage
+from protocol.log_writer import LogWriter
+from protocol.messages import CameraImage, CrashReport, Pose2D, RobotTruth, TextLog, WorldTruth
 from station.cli import main as cerberus
 from station.foxglove.export import export_foxglove
 from station.foxglove.layout import LAYOUT_PATH, layout_json
@@ -208,6 +209,32 @@ def test_the_export_command_never_overwrites_and_names_a_file_that_is_not_a_log(
     junk.write_bytes(b"not a log")
     assert cerberus(["log", "export", "--foxglove", str(junk), str(tmp_path / "o.mcap")]) == 2
     assert "not an MCAP log" in capsys.readouterr().err
+
+
+def test_a_match_world_log_draws_every_robot_and_crashes_reach_the_log(tmp_path):
+    """A world's log (WorldTruth each frame, as `cerberus match --record` writes it) and a crash report."""
+    source = tmp_path / "world.mcap"
+    robots = tuple(
+        RobotTruth(colour, n, Pose2D(0.3 * n * sign, 0.5, 0.0), 0.12, 0.0, 0.25, False)
+        for colour, sign in (("red", -1.0), ("blue", 1.0))
+        for n in (1, 2, 3, 4)
+    )
+    with LogWriter(source) as writer:
+        for k in range(30):
+            writer.write(WorldTruth(k / 30, k, robots, (0.1 * k, 0.0, 0.042), (3.0, 0.0, 0.0)))
+        writer.write(CrashReport(1.0, 30, "vision", "ValueError: bad", "Traceback ..."))
+        writer.write(TextLog(1.0, "WARNING", "player", "a line"))
+    report = export_foxglove(source, tmp_path / "out.mcap")
+    got = read_back(tmp_path / "out.mcap")
+    assert not report.warnings and len(got[TRUTH_TOPIC]) == 30
+    ids = {e.id for e in got[TRUTH_TOPIC][-1][1].entities}
+    assert ids == {f"{c} {n}" for c in ("red", "blue") for n in (1, 2, 3, 4)} | {"ball truth"}
+    ball = next(e for e in got[TRUTH_TOPIC][-1][1].entities if e.id == "ball truth").spheres[0].pose.position
+    assert abs(ball.x - 2.9) < 1e-9
+    logs = [m for _, m in got[LOG_TOPIC]]
+    assert [m.name for m in logs] == ["vision", "player"] and "ValueError: bad" in logs[0].message
+    assert logs[0].level == 4 and logs[1].level == 3  # foxglove.LogLevel ERROR, WARNING
+    assert len(got["/cerberus/world_truth"]) == 30  # what the scene has no place for (fallen, velocity): JSON
 
 
 def _strings(value: object) -> list[str]:
