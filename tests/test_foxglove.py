@@ -17,8 +17,9 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 
 from player.__main__ import parse_args
-from player.foxglove.conversions import IMAGE_TOPIC, LOG_TOPIC, robot_conversions
+from player.foxglove.conversions import IMAGE_TOPIC, LOG_TOPIC, head_transforms, robot_conversions
 from player.foxglove.live_server import FoxgloveServer
+from player.vision.camera_geometry import CameraPose
 from player.vision.display import yuv_to_rgb
 from protocol import robot
 from protocol.foxglove_scene import FIELD_TOPIC, TRUTH_CONVERSIONS, TRUTH_TOPIC
@@ -26,6 +27,7 @@ from protocol.log_format import NS, LogError
 from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
 from protocol.messages import CameraImage, CrashReport, Pose2D, RobotTruth, TextLog, WorldTruth
+from protocol.posture import stand_pose
 from station.cli import main as cerberus
 from station.foxglove.export import export_foxglove
 from station.foxglove.layout import LAYOUT_PATH, layout_json
@@ -235,6 +237,42 @@ def test_a_match_world_log_draws_every_robot_and_crashes_reach_the_log(tmp_path)
     assert [m.name for m in logs] == ["vision", "player"] and "ValueError: bad" in logs[0].message
     assert logs[0].level == 4 and logs[1].level == 3  # foxglove.LogLevel ERROR, WARNING
     assert len(got["/cerberus/world_truth"]) == 30  # what the scene has no place for (fallen, velocity): JSON
+
+
+def _decoded(message: object) -> object:
+    """An SDK message (its fields are not readable in Python) encoded and decoded against its own schema."""
+    schema = type(message).get_schema()
+    return _protobuf_class(schema.name, schema.data).FromString(message.encode())
+
+
+def _matrix(q: object) -> np.ndarray:
+    x, y, z, w = q.x, q.y, q.z, q.w
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def test_the_head_transforms_place_the_camera_where_the_camera_model_has_it():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        joints = stand_pose().astype(np.float64)
+        for name in robot.HEAD_JOINTS:
+            spec = robot.JOINTS[robot.JOINT_INDEX[name]]
+            joints[robot.JOINT_INDEX[name]] = rng.uniform(spec.lower, spec.upper)
+        tf = _decoded(head_transforms(joints, 0)).transforms
+        assert [(t.parent_frame_id, t.child_frame_id) for t in tf] == [("robot", "head"), ("head", "camera")]
+        position, rotation = np.zeros(3), np.eye(3)
+        for t in tf:  # compose robot -> head -> camera
+            position = position + rotation @ np.array([t.translation.x, t.translation.y, t.translation.z])
+            rotation = rotation @ _matrix(t.rotation)
+        cam = CameraPose.from_joints(joints)
+        assert np.allclose(position, cam.position, atol=1e-9)
+        assert np.allclose(rotation[:, 2], cam.rotation[:, 0], atol=1e-9)  # optical z: the camera's forward
+        assert np.allclose(rotation[:, 0], -cam.rotation[:, 1], atol=1e-9)  # optical x: right
 
 
 def _strings(value: object) -> list[str]:
