@@ -19,7 +19,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from player.body import Body, PerceptSource
 from player.communication import Communication
@@ -47,6 +47,9 @@ from player.vision.colour_table import (
 from protocol import field, gamecontroller
 from protocol.daemon import start_daemon
 from protocol.messages import PLAYER_STREAMS, GroundTruth, SensorFrame
+
+if TYPE_CHECKING:
+    from protocol.foxglove_conversion import Conversion
 
 log = logging.getLogger("player")
 EXIT_WORLD_RESTARTED = 3  # exit code: the world (--body) restarted under the player; start the player anew
@@ -235,7 +238,7 @@ def build_core(
     return core
 
 
-def truth_to_foxglove(args: argparse.Namespace) -> list:
+def truth_to_foxglove(args: argparse.Namespace) -> list[Conversion]:
     """The truth's Foxglove conversion (the robot and ball at truth) for the player's Foxglove server, if it runs:
     like the truth monitor, only the composition root hands the truth on."""
     if args.foxglove_port < 0:
