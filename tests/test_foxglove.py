@@ -239,6 +239,18 @@ def test_a_match_world_log_draws_every_robot_and_crashes_reach_the_log(tmp_path)
     assert len(got["/cerberus/world_truth"]) == 30  # what the scene has no place for (fallen, velocity): JSON
 
 
+def test_a_message_that_cannot_be_converted_is_skipped_and_counted(tmp_path, capsys):
+    source = tmp_path / "bad.mcap"
+    with LogWriter(source) as writer:
+        writer.write(CameraImage(0.0, 0, np.zeros((160, 208, 3), np.uint8)))
+        for k in (1, 2):
+            writer.write(CameraImage(k / 30, k, np.zeros((160, 208, 2), np.uint8)))  # two channels: not YUV
+    assert cerberus(["log", "export", "--foxglove", str(source), str(tmp_path / "out.mcap")]) == 1
+    out = capsys.readouterr().out
+    assert "a camera_image message at log time 0.033 s cannot be converted" in out and "skipped: 2 camera_image" in out
+    assert len(read_back(tmp_path / "out.mcap")[IMAGE_TOPIC]) == 1
+
+
 def _decoded(message: object) -> object:
     """An SDK message (its fields are not readable in Python) encoded and decoded against its own schema."""
     schema = type(message).get_schema()

@@ -41,6 +41,7 @@ log = logging.getLogger("player.foxglove")
 
 DEFAULT_PORT = 8765  # Foxglove's own default WebSocket port
 QUEUE_LENGTH = 64  # messages waiting for the server's thread (about two camera frames' monitors)
+CLIENT_BACKLOG = 64  # messages the SDK holds for a slow client, oldest dropped (its default, 1024, is 100 MB of images)
 FIELD_PERIOD = 1.0  # s of wall time between two drawings of the field while a client watches it
 SDK_CLIENT_LOGGER = "foxglove.websocket.connected_client"  # where the SDK reports a client's bad messages
 _STOP = object()
@@ -152,7 +153,12 @@ class FoxgloveServer:
         sdk_log.propagate = False  # one line per junk message would flood the player's log: counted instead
         try:
             self._server = foxglove.start_server(
-                name=self.name, host=self.host, port=self.port, context=self.context, server_listener=_Listener(self)
+                name=self.name,
+                host=self.host,
+                port=self.port,
+                context=self.context,
+                server_listener=_Listener(self),
+                message_backlog_size=CLIENT_BACKLOG,
             )
         except Exception as exc:
             sdk_log.removeHandler(self._counter)
