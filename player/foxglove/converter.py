@@ -42,6 +42,11 @@ class Converter:
         """Every topic the declared conversions write, with its kind."""
         return {t: k for conversions in self._by_type.values() for c in conversions for t, k in c.topics.items()}
 
+    @property
+    def types(self) -> tuple[str, ...]:
+        """The message types with conversions (their own, or JSON) so far."""
+        return tuple(self._by_type)
+
     def topics_of(self, message_type: str) -> tuple[str, ...]:
         """The topics a message of `message_type` is written to (none if the type has no conversion yet)."""
         return tuple(t for c in self._by_type.get(message_type, ()) for t in c.topics)

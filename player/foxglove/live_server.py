@@ -32,7 +32,6 @@ from player.foxglove.converter import Converter, FoxgloveChannels
 from protocol.foxglove_conversion import Conversion
 from protocol.foxglove_scene import FIELD_TOPIC, field_scene
 from protocol.log_writer import Stamper
-from protocol.messages import PLAYER_STREAMS
 from protocol.schema import Message
 from protocol.tcp_server import is_loopback
 from protocol.throttle import worth_logging
@@ -101,9 +100,7 @@ class FoxgloveServer:
         self.converter = Converter([*robot_conversions(), *conversions], json_types=JSON_STREAMS)
         self.context = foxglove.Context()
         self.channels = FoxgloveChannels(self.context, {FIELD_TOPIC: SceneUpdate, **self.converter.topics})
-        self._topics = {stream: self.converter.topics_of(stream) for stream in PLAYER_STREAMS}
-        for conversion in conversions:
-            self._topics[conversion.message_type] = self.converter.topics_of(conversion.message_type)
+        self._topics = {kind: self.converter.topics_of(kind) for kind in self.converter.types}  # stream -> topics
         self._queue: queue.Queue[object] = queue.Queue(queue_length)
         self._lock = threading.Lock()
         self._watched: dict[str, int] = {}  # topic -> subscriptions to it, from the SDK's callbacks
