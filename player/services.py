@@ -52,11 +52,19 @@ def add_options(p: argparse.ArgumentParser) -> None:
         "--console-port", type=int, default=0, help="console TCP port (telnet/nc; default 0: a free port; -1: none)"
     )
     g.add_argument("--console-host", default="127.0.0.1", help="console address (beyond loopback needs --token)")
-    g.add_argument("--foxglove-port", type=int, default=-1, metavar="N",
-                   help="serve the streams live to Foxglove over its WebSocket protocol on port N (0: a free port; "
-                        "default -1: none)")
-    g.add_argument("--foxglove-host", default="127.0.0.1",
-                   help="the Foxglove server's address: loopback only (its protocol cannot carry the token)")
+    g.add_argument(
+        "--foxglove-port",
+        type=int,
+        default=-1,
+        metavar="N",
+        help="serve the streams live to Foxglove over its WebSocket protocol on port N (0: a free port; "
+        "default -1: none)",
+    )
+    g.add_argument(
+        "--foxglove-host",
+        default="127.0.0.1",
+        help="the Foxglove server's address: loopback only (its protocol cannot carry the token)",
+    )
 
 
 def check_options(args: argparse.Namespace, p: argparse.ArgumentParser) -> None:
@@ -75,8 +83,10 @@ def check_options(args: argparse.Namespace, p: argparse.ArgumentParser) -> None:
     if not -1 <= args.foxglove_port <= 65535:
         p.error(f"--foxglove-port {args.foxglove_port} is outside -1..65535")
     if args.foxglove_port >= 0 and not is_loopback(args.foxglove_host):
-        p.error(f"--foxglove-host {args.foxglove_host}: Foxglove's WebSocket protocol cannot carry the shared token "
-                f"that listening beyond loopback requires; the Foxglove server listens on loopback only")
+        p.error(
+            f"--foxglove-host {args.foxglove_host}: Foxglove's WebSocket protocol cannot carry the shared token "
+            f"that listening beyond loopback requires; the Foxglove server listens on loopback only"
+        )
 
 
 class Services:
@@ -112,8 +122,9 @@ class Services:
         if args.foxglove_port >= 0:
             from player.foxglove.live_server import FoxgloveServer  # the SDK is loaded only when asked for
 
-            self.foxglove = FoxgloveServer(args.foxglove_host, args.foxglove_port, name=name,
-                                           conversions=foxglove_conversions)
+            self.foxglove = FoxgloveServer(
+                args.foxglove_host, args.foxglove_port, name=name, conversions=foxglove_conversions
+            )
 
     def _clock(self) -> tuple[float | None, int | None]:
         frame = self.core.frame
@@ -171,8 +182,13 @@ class Services:
         if self.foxglove is not None:
             f = self.foxglove
             f.stop()
-            log.info("Foxglove server: %d messages sent, %d dropped, %d failed, %d bad inputs from clients ignored",
-                     f.sent, f.dropped, f.failed, f.bad_input)
+            log.info(
+                "Foxglove server: %d messages sent, %d dropped, %d failed, %d bad inputs from clients ignored",
+                f.sent,
+                f.dropped,
+                f.failed,
+                f.bad_input,
+            )
         if self.recorder is not None:
             path = self.recorder.stop()
             r = self.recorder
