@@ -251,6 +251,7 @@ class MatchState(Message):
     penalties: tuple[MatchPenalty, ...] = ()
     calls: tuple[MatchCall, ...] = ()  # the latest, oldest first
     robots: tuple[MatchRobot, ...] = ()
+    recording: str = ""  # the directory a match recording is being written into ("": none)
 
 
 # --- vision (report Chapter 3) ---------------------------------------------------
@@ -406,6 +407,8 @@ class PlannerState(Message):
     action_time: float  # s since the current action began
     last_cause: str  # why the last action halted ("" before the first halt)
     history: tuple[PlannerTransition, ...] = ()  # the latest halts, oldest first
+    team_ball: tuple[float, float] | None = None  # m, our team's frame: the mates' ball fused (team_view.py)
+    team_ball_mates: int = 0  # mates whose estimates made the team ball
 
 
 # --- walk training (report Sec. 6.5) ---------------------------------------------------

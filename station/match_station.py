@@ -4,9 +4,14 @@ Three kinds of link, each a PlayerLink (they all speak the dock's protocol):
 - the world's station link (`--world`): WorldTruth for the field (10 Hz), WorldStatus for the team table, and
   the coach's controls (pause, resume, step, place_ball, place_robot), which the world logs;
 - the officials' feed (`--match`, station/match/match_feed.py): MatchState for the game board and the team
-  table, and each player's dock;
+  table, and each player's dock; and the recording's controls (record_start, record_stop: the runner records
+  the match into a directory it names, which the page shows, replayable with --replay-match);
 - the robot picked in detail: a link to that player's dock only, feeding every tab of the single-player page
-  (camera, vision, localization, planner, walk, console, crashes). The other players send the station nothing.
+  (camera, vision, localization, planner, walk, console, crashes) and its ball beliefs on the field (ME's ball,
+  the team ball). The other players send the station nothing.
+
+A robot is picked from the dropdown, by clicking it on the field, or by its button under the team table; the
+dropdown always names the robot shown.
 """
 
 from __future__ import annotations
@@ -33,7 +38,16 @@ from station.match_replay import MatchReplay, MatchReplayControls, player_log
 from station.panels.base import Panel
 from station.panels.connection import NO_ROBOT
 from station.panels.html import BAD, GOOD, QUIET, banner, note
-from station.panels.match import GameBoard, RobotKey, TeamTable, WorldRobots, field_box, parse_robot_name, robot_name
+from station.panels.match import (
+    BallBeliefs,
+    GameBoard,
+    RobotKey,
+    TeamTable,
+    WorldRobots,
+    field_box,
+    parse_robot_name,
+    robot_name,
+)
 from station.recording import DEFAULT_DIRECTORY
 from station.ui import DEFAULT_STREAMS, StationUI
 
@@ -47,6 +61,8 @@ NOBODY = "none"  # the robot dropdown's option for no robot in detail
 BALL = "ball"  # the place dropdown's option for the ball
 LINKS_ID = "match-links"  # the links' line HTML id (for browser tests)
 COMMAND_TIMEOUT = 3.0  # s a world command may take (a paused world still answers)
+RECORD_TIMEOUT = 15.0  # s the officials may take to start or finish a recording (every player's log closed)
+RECORDING_ID = "match-recording"  # the recording line's HTML id (for browser tests)
 MATCH_PANEL_WIDTH = 560  # px, the left panel: the team table has ten columns
 
 
@@ -85,12 +101,14 @@ class MatchStationApp(ServedPage):
         with self.server.gui.add_folder("Match", order=-100):
             self.status_line = self.server.gui.add_html(note("linking to the world and the officials ..."))
             self.board = GameBoard(self.server)
-            self.team = TeamTable(self.server)
+            self.team = TeamTable(self.server, on_pick=self.choose)
             self.pick = self.server.gui.add_dropdown(
                 "Robot in detail", [NOBODY], initial_value=NOBODY, hint="the robot every tab shows"
             )
             self.pick.on_update(lambda _event: self.select(parse_robot_name(self.pick.value)))
-        self.robots = WorldRobots(self.server, self.ui.field)
+            self.beliefs = BallBeliefs(self.server, root="/field/beliefs")
+        self.ui.add_panel(self.beliefs)  # fed by the robot in detail, live or from its log
+        self.robots = WorldRobots(self.server, self.ui.field, on_pick=self.choose)
         self.panels: tuple[Panel, ...] = (self.board, self.team, self.robots)
         self.world: PlayerLink | None = None
         self.feed: PlayerLink | None = None
@@ -116,8 +134,10 @@ class MatchStationApp(ServedPage):
         self.world.add_handler(WorldStatus.TYPE, self.team.handle)
         self.world.on_state(lambda state: self._show_link("world", state))
         if match is not None:
+            with self.server.gui.add_folder("Recording", order=-98):
+                self._add_recording_controls()
             self.feed = PlayerLink(match[0], match[1], streams=FEED_STREAMS, token=token, name="match station")
-            for handler in (self.board.handle, self.team.handle, self._learn_docks):
+            for handler in (self.board.handle, self.team.handle, self._learn_docks, self._show_recording):
                 self.feed.add_handler(MatchState.TYPE, handler)
             self.feed.on_state(lambda state: self._show_link("officials", state))
         self._stop = threading.Event()
@@ -191,6 +211,15 @@ class MatchStationApp(ServedPage):
                 return
             self.player = link
         link.start()
+
+    def choose(self, key: RobotKey) -> None:
+        """Show `key` in detail as picking it in the dropdown does (a click on the field or in the team panel);
+        the dropdown names it."""
+        name = robot_name(key)
+        if name in self.pick.options and self.pick.value != name:
+            self.pick.value = name  # its on_update selects, in this thread
+        else:
+            self.select(key)  # not offered yet (no dock known), or named already
 
     def command_player(self, name: str, args: dict[str, Any] | None = None, timeout: float = 2.0) -> CommandResult:
         """A command to the player shown in detail (LinkError when none is)."""
@@ -301,6 +330,48 @@ class MatchStationApp(ServedPage):
             return None
         self._command_html.content = banner(name, [result.text], GOOD if result.ok else BAD)
         return result
+
+    # --- recording the match (the officials' feed) ----------------------------------------------------------
+
+    def _add_recording_controls(self) -> None:
+        gui = self.server.gui
+        start = gui.add_button("Start recording", hint="the runner records the world, the officials, every player")
+        stop = gui.add_button("Stop recording")
+        self._recording_html = gui.add_html(f"<div id='{RECORDING_ID}'>{note('not recording')}</div>")
+        self._record_answer = gui.add_html(note("recordings go where `cerberus match --record-into` says"))
+        self._recorded = ""  # the directory of the recording last stopped from here
+        start.on_click(lambda _e: self.record(True))
+        stop.on_click(lambda _e: self.record(False))
+
+    def record(self, on: bool) -> CommandResult | None:
+        """Start (`on`) or stop the match's recording on the officials' feed; the answer, which names the
+        directory, is shown (None when it could not be sent)."""
+        if self.feed is None:
+            return None
+        name = "record_start" if on else "record_stop"
+        try:
+            result = self.feed.command(name, {}, timeout=RECORD_TIMEOUT)
+        except LinkError as exc:
+            self._record_answer.content = banner(name, [escape(str(exc))], BAD)
+            return None
+        if result.ok and not on and isinstance(result.value, dict):
+            self._recorded = str(result.value.get("directory", ""))
+        self._record_answer.content = banner(name, [escape(result.text)], GOOD if result.ok else BAD)
+        return result
+
+    def _show_recording(self, message: object) -> None:
+        """Where the officials record now (each MatchState says), or where the last recording went."""
+        assert isinstance(message, MatchState)
+        where = message.recording or self._recorded
+        if where:
+            verb = "recording" if message.recording else "recorded"
+            replay = f"replay: cerberus-station --replay-match {escape(where)}"
+            html = banner(verb, [f"into {escape(where)}", replay], GOOD if message.recording else QUIET)
+        else:
+            html = note("not recording")
+        html = f"<div id='{RECORDING_ID}'>{html}</div>"
+        if html != self._recording_html.content:
+            self._recording_html.content = html
 
     # --- a match recording ---------------------------------------------------------------------------------
 

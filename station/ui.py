@@ -165,6 +165,12 @@ class StationUI:
             for message_type in panel.message_types:
                 self._routes.setdefault(message_type, []).append(panel)
 
+    def add_panel(self, panel: Panel) -> None:
+        """Feed, render and forget `panel` with the page's own (a page built on this one adds its panels)."""
+        self.panels += (panel,)
+        for message_type in panel.message_types:
+            self._routes.setdefault(message_type, []).append(panel)
+
     @property
     def message_types(self) -> tuple[str, ...]:
         """Every message type some panel takes."""

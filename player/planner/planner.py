@@ -23,7 +23,7 @@ from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
 from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
-from player.planner.team_view import Claim, team_ball
+from player.planner.team_view import Claim, TeamBall, team_ball
 from player.planner.world_model import BallMemory, WorldModel
 from protocol.messages import HeadRequest, MotionRequest, PlannerState, PlannerTransition
 
@@ -48,6 +48,7 @@ class MultiLayerPlanner:
         self.role: Role | None = None
         self.history: deque[PlannerTransition] = deque(maxlen=HISTORY)
         self.state: PlannerState | None = None  # for the monitor, after the first step
+        self.team_ball: TeamBall | None = None  # the mates' ball as of the last step
         self._head_override: HeadRequest | None = None
         self._head = HeadRequest(scan=True)  # the head last asked for
         self._penalised = False
@@ -86,7 +87,8 @@ class MultiLayerPlanner:
             self.memory.reset()  # the referee carries the robot off and back: where the ball was means nothing
             self._penalised = penalised
         p = self.params
-        world = WorldModel.build(inputs, self.memory, p.ball_lost_time, team_ball(inputs.mates, p), p.team_ball_near)
+        self.team_ball = team_ball(inputs.mates, p)  # the planner monitor shows it
+        world = WorldModel.build(inputs, self.memory, p.ball_lost_time, self.team_ball, p.team_ball_near)
         name = self.role_for(inputs, world)
         if self.role is None or self.role.name != name:
             self.role = self.make_role(name)
@@ -115,6 +117,8 @@ class MultiLayerPlanner:
             action_time=action.elapsed(inputs.time),
             last_cause=role.last_cause.value if role.last_cause is not None else "",
             history=tuple(self.history),
+            team_ball=(self.team_ball.x, self.team_ball.y) if self.team_ball is not None else None,
+            team_ball_mates=self.team_ball.mates if self.team_ball is not None else 0,
         )
 
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from station.match.rules import HALF, READY_TIME
 from station.match.runner import TEAM_KINDS, Match, MatchConfig
+from station.recording import DEFAULT_DIRECTORY
 
 
 def add_commands(commands: Any) -> None:
@@ -33,6 +34,13 @@ def add_commands(commands: Any) -> None:
     )
     p.add_argument("--realtime", action="store_true", help="pace the world to the wall clock (else lockstep)")
     p.add_argument("--record", type=Path, metavar="DIR", help="record the world, the officials and every player")
+    p.add_argument(
+        "--record-into",
+        type=Path,
+        metavar="DIR",
+        default=DEFAULT_DIRECTORY,
+        help=f"where a recording started from the station goes: a new DIR/match-TIME (default {DEFAULT_DIRECTORY})",
+    )
     p.add_argument("--summary", type=Path, metavar="FILE.json", help="write the match summary here")
     p.add_argument("--station-port", type=int, metavar="N", help="a station on this web port")
     p.add_argument(
@@ -61,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
             percepts=args.percepts,
             realtime=args.realtime,
             record=args.record,
+            record_into=args.record_into,
             summary=args.summary,
             station_port=args.station_port,
             ready_time=args.ready_time,

@@ -3,7 +3,9 @@
 The world knows physics, not rules, so the GameController's state, the referee's calls and what the teams'
 radios say are not the world's to stream: the runner serves them on a StationServer of its own (the dock's
 protocol, so the station's PlayerLink connects to it as to a player's dock). It also names each player's dock,
-so that the station can link to the one robot it shows in detail, and to no other.
+so that the station can link to the one robot it shows in detail, and to no other. The officials take no
+orders about the game from a station; the commands the runner gives the feed (start and stop recording) are
+answered on the runner's thread, in `answer()`.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ import collections
 import logging
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from protocol.command_table import CommandTable
 from protocol.messages import MatchCall, MatchPenalty, MatchRobot, MatchState
@@ -41,8 +44,16 @@ class _Radio:
 class MatchFeed:
     """A StationServer streaming `match_state`; `heard()` from the team ear, `publish()` from the runner's loop."""
 
-    def __init__(self, port: int = 0, host: str = "127.0.0.1") -> None:
-        self.commands = CommandTable()  # ping only: the officials take no orders from a station
+    def __init__(
+        self,
+        port: int = 0,
+        host: str = "127.0.0.1",
+        commands: Mapping[str, Callable[..., tuple[str, Any]]] | None = None,
+    ) -> None:
+        """`commands`: name -> handler (protocol/command_table.py) a station may call, besides ping."""
+        self.commands = CommandTable()
+        for name, handler in (commands or {}).items():
+            self.commands.add(name, handler)
         self.server = StationServer(
             owner="officials",
             what="match feed",
@@ -86,10 +97,14 @@ class MatchFeed:
             radio.count += 1
             radio.heard_at.append(time.monotonic())
 
-    def publish(self, state: MatchState) -> None:
-        """Send `state` (see `state()`) to the stations listening; answer their pings."""
+    def answer(self) -> None:
+        """Run the stations' commands waiting, and answer them (the caller's thread: the runner's loop)."""
         for station, command in self.server.take_commands():
             self.server.reply(station, self.commands.execute(command))
+
+    def publish(self, state: MatchState) -> None:
+        """Send `state` (see `state()`) to the stations listening; answer their commands."""
+        self.answer()
         if self.server.wants(MatchState.TYPE):
             self.server.publish(state)
 
@@ -100,8 +115,10 @@ class MatchFeed:
         calls: Sequence[dict[str, object]],
         docks: dict[tuple[str, int], str],
         restarts: Callable[[str, int], int],
+        recording: str = "",
     ) -> MatchState:
-        """The MatchState of the match now (`calls`: the runner's record, `docks`: each robot's HOST:PORT)."""
+        """The MatchState of the match now (`calls`: the runner's record, `docks`: each robot's HOST:PORT,
+        `recording`: the directory being recorded into, or "")."""
         penalties = []
         for colour, number in docks:
             penalty = gc.penalty(colour, number)
@@ -142,4 +159,5 @@ class MatchFeed:
             penalties=tuple(penalties),
             calls=tuple(latest),
             robots=tuple(robots),
+            recording=recording,
         )

@@ -30,20 +30,22 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from protocol import field as pitch
 from protocol.errors import ProtocolError
 from protocol.gamecontroller import NO_TEAM, TEAM_PORT_BASE
-from protocol.log_writer import LogWriter
-from protocol.messages import TextLog, WorldTruth
+from protocol.messages import MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed
+from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF, READY_TIME
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
+from station.recording import DEFAULT_DIRECTORY
 
 log = logging.getLogger("station.match")
 
@@ -78,6 +80,7 @@ class MatchConfig:
     percepts: str = "camera"  # camera (each player's vision) or model (the sensor model's percepts)
     realtime: bool = False
     record: Path | None = None  # a directory for the world's, the officials' and every player's logs
+    record_into: Path = DEFAULT_DIRECTORY  # where a recording started from the station goes (a new directory)
     summary: Path | None = None
     station_port: int | None = None  # the match station on this web port (the world, the officials, any player)
     red_team: int | None = None  # GameController team numbers; None: a free pair (team ports no other match uses)
@@ -223,10 +226,11 @@ class Match:
         self._moving_since = 0.0  # s, game time a robot last moved in READY
         self._ready_since = 0.0  # s, game time READY began
         self._last_poses: dict[tuple[str, int], tuple[float, float]] = {}
-        self._writer: LogWriter | None = None
+        self.recording: MatchRecording | None = None  # --record's, or the station's (record_start, record_stop)
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
-        self.feed = MatchFeed()  # the officials' station link: MatchState for the match station
+        # The officials' station link: MatchState for the match station, and the station's recording commands.
+        self.feed = MatchFeed(commands={"record_start": self._record_start, "record_stop": self._record_stop})
         self.world_station_port = 0  # the world's station link, once started
         self._feed_at = 0.0  # monotonic s of the last MatchState
 
@@ -255,9 +259,8 @@ class Match:
         self.world_station_port = station_port
         gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
         if cfg.record is not None:
-            cfg.record.mkdir(parents=True, exist_ok=True)
-            self._writer = LogWriter(cfg.record / "world.mcap", metadata={"match": json.dumps(self.result.settings)})
-            stack.append(self._writer.close)
+            self.recording = MatchRecording(cfg.record, self._metadata(), players_record_themselves=True)
+        stack.append(self._close_recording)  # --record's, or one the station started and did not stop
         world_args = [
             "--station-port",
             str(station_port),
@@ -329,7 +332,7 @@ class Match:
             *TEAM_KINDS[getattr(cfg, colour)],
         ]
         if cfg.record is not None:
-            directory = cfg.record / "players" / f"{colour}-{number}"
+            directory = player_directory(cfg.record, colour, number)
             directory.mkdir(parents=True, exist_ok=True)
             extra += ["--record", str(directory)]
         player = PlayerProcess(0, body=body, extra=extra, realtime=False, quiet=cfg.quiet, name=f"{colour}-{number}")
@@ -357,11 +360,53 @@ class Match:
         if wall - self._feed_at < FEED_INTERVAL:
             return
         self._feed_at = wall
-        docks = {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
-        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts)
+        docks = self._docks()
+        recording = self.recording
+        if recording is not None:
+            recording.follow(docks)  # a player restarted has a new dock
+        where = str(recording.directory) if recording is not None else ""
+        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts, where)
         self.feed.publish(state)
-        if self._writer is not None:
-            self._writer.write(state)  # the match replay's game board and team table
+        self._write(state)  # the match replay's game board and team table
+
+    def _docks(self) -> dict[tuple[str, int], str]:
+        return {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
+
+    # --- recording ----------------------------------------------------------------------------------------------
+
+    def _metadata(self) -> dict[str, str]:
+        return {"match": json.dumps(self.result.settings)}
+
+    def _write(self, message: TextLog | WorldTruth | MatchState) -> None:
+        if self.recording is not None:
+            self.recording.write(message)
+
+    def _record_start(self) -> tuple[str, Any]:
+        """The station's record_start: a new recording under `record_into`, from now on (the feed's command)."""
+        if self.recording is not None:
+            return f"already recording into {self.recording.describe()}", {"directory": str(self.recording.directory)}
+        directory = new_recording_directory(self.config.record_into)
+        self.recording = MatchRecording(directory, self._metadata(), players_record_themselves=False)
+        self.recording.follow(self._docks())
+        self._record("match", "recording", f"started into {directory}", self.result.game_time, None, None, {})
+        return f"recording into {self.recording.describe()}", {"directory": str(directory)}
+
+    def _record_stop(self) -> tuple[str, Any]:
+        """The station's record_stop: finish the recording it started (ValueError naming why not)."""
+        recording = self.recording
+        if recording is None:
+            raise ValueError("not recording (record_start first)")
+        if recording.by_players:
+            raise ValueError(f"the recording into {recording.directory} was asked by --record: it runs to the end")
+        self._record("match", "recording", f"stopped into {recording.directory}", self.result.game_time, None, None, {})
+        self.recording = None
+        recording.close()
+        return f"recorded {recording.describe()}", {"directory": str(recording.directory)}
+
+    def _close_recording(self) -> None:
+        recording, self.recording = self.recording, None
+        if recording is not None:
+            recording.close()
 
     def _restarts(self, colour: str, number: int) -> int:
         return self.result.crashes.get(f"{colour} {number}", 0)
@@ -376,6 +421,7 @@ class Match:
         while self.gc.state != "FINISHED":
             truth = self._next_truth(timeout=1.0)
             if truth is None:
+                self.feed.answer()  # a paused world: the station's commands are still answered
                 self._check_processes()
                 if time.monotonic() - heard_world > WORLD_SILENCE:
                     raise RuntimeError(f"match: no world frame for {WORLD_SILENCE:g} s: the world is stuck")
@@ -411,8 +457,7 @@ class Match:
             if holder is not None:
                 self._possession[holder] += truth.time - self._last_time
         self._last_time = truth.time
-        if self._writer is not None:
-            self._writer.write(truth)
+        self._write(truth)
         self.result.game_time = truth.time
 
     # --- carrying out ------------------------------------------------------------------------------------------
@@ -571,8 +616,7 @@ class Match:
             entry["evidence"] = {k: v for k, v in evidence.items()}
         self.result.calls.append(entry)
         log.info("match %7.2f s: %s %s: %s", t, source, kind, text)
-        if self._writer is not None:
-            self._writer.write(TextLog(t, "INFO", f"match.{source}", f"{kind}: {text}"))
+        self._write(TextLog(t, "INFO", f"match.{source}", f"{kind}: {text}"))
 
     def _finish(self) -> None:
         self.result.score = {c: self.gc.score(c) for c in COLOURS}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from html import escape
 
 import numpy as np
@@ -17,7 +18,7 @@ import viser
 
 from protocol import field as F
 from protocol.body_link import WorldStatus
-from protocol.messages import MatchState, PlannerState, PlayerStatus, WorldTruth
+from protocol.messages import Environment, MatchState, PlannerState, PlayerStatus, PoseEstimate, WorldTruth
 from protocol.schema import Message
 from station.panels.base import HtmlPanel, Panel
 from station.panels.field import FieldView
@@ -28,11 +29,19 @@ RGB = tuple[int, int, int]
 TEAM_COLOURS: dict[str, RGB] = {"red": (215, 45, 45), "blue": (45, 85, 215)}
 SELECTED_COLOUR: RGB = (255, 235, 60)
 SELECTED_RING = 0.22  # m, radius of the ring under the robot shown in detail
+RING_Z = 0.005  # m, rings sit just above the lines
 SEES_BALL = 1.0  # s: a robot whose team message says it saw the ball this recently "sees" it
 GAME_ID = "match-game"  # the game board's HTML id (for browser tests)
 TEAM_ID = "match-team"  # the team table's
 CALLS_SHOWN = 8  # referee calls and GameController events listed, newest first
+ME_BALL_COLOUR: RGB = (255, 110, 0)  # the Localization view's ME ball (orange)
+TEAM_BALL_COLOUR: RGB = (230, 40, 200)  # magenta: no robot, ball or line on the field has it
+BELIEF_RING = 0.07  # m, radius of the rings drawn round the believed balls (the ball's radius is 0.042)
+BELIEFS_ID = "match-beliefs"  # the ball beliefs' line HTML id (for browser tests)
+NO_BELIEFS = "ball beliefs: orange ring ME's ball, magenta ring the team ball (of the robot in detail)"
+SHOW_LABEL = "Show"  # the team panel's buttons, a robot each
 RobotKey = tuple[str, int]
+PickFn = Callable[[RobotKey], None]  # a robot clicked (on the field or in the team panel)
 
 
 def robot_name(key: RobotKey) -> str:
@@ -86,8 +95,15 @@ class TeamTable(HtmlPanel):
 
     message_types = (MatchState.TYPE, WorldStatus.TYPE, PlannerState.TYPE, PlayerStatus.TYPE)
 
-    def __init__(self, server: viser.ViserServer) -> None:
+    def __init__(self, server: viser.ViserServer, on_pick: PickFn | None = None) -> None:
+        """`on_pick`: called with the robot whose button (under the table, one a row) is clicked."""
         super().__init__(server, "no robots yet (waiting for the match's officials)")
+        # viser has no clickable table rows: a button a row, in the rows' order, under the table.
+        self.buttons = server.gui.add_button_group(
+            SHOW_LABEL, ["none"], visible=False, hint="show this robot in detail (as the dropdown below does)"
+        )
+        self._on_pick = on_pick
+        self.buttons.on_click(lambda _event: self._clicked())
         self.selected: RobotKey | None = None
         self._match: MatchState | None = None
         self._world: WorldStatus | None = None
@@ -109,6 +125,18 @@ class TeamTable(HtmlPanel):
         with self._lock:
             self._match = self._world = self._planner = self._status = None
 
+    def _clicked(self) -> None:
+        key = parse_robot_name(str(self.buttons.value))
+        if key is not None and self._on_pick is not None:
+            self._on_pick(key)
+
+    def _show_buttons(self, match: MatchState) -> None:
+        """A button a robot, in the table's order (sent only when the robots change)."""
+        names = tuple(robot_name((r.colour, r.number)) for r in match.robots)
+        if names and tuple(self.buttons.options) != names:
+            self.buttons.options = names
+        self.buttons.visible = bool(names)
+
     def draw(self, latest: dict[str, Message]) -> None:
         with self._lock:
             for kind in (MatchState, WorldStatus, PlannerState, PlayerStatus):
@@ -124,6 +152,7 @@ class TeamTable(HtmlPanel):
             )
         if match is None:
             return
+        self._show_buttons(match)
         links = {(r.colour, r.number): r for r in world.robots} if world is not None else {}
         budget = dict(zip(("red", "blue"), match.messages_left))
         rows = []
@@ -160,7 +189,7 @@ class TeamTable(HtmlPanel):
         html = f"<div id='{TEAM_ID}' style='white-space:nowrap;overflow-x:auto'>"
         html += table(rows, header=header, align_right_from=4) + "</div>"
         if selected is None:
-            html += note("pick a robot below to see its camera, vision, planner ...")
+            html += note("click a robot (here, on the field or below) to see its camera, vision, planner ...")
         self.show(html)
 
 
@@ -178,22 +207,17 @@ class WorldRobots(Panel):
 
     message_types = (WorldTruth.TYPE,)
 
-    def __init__(self, server: viser.ViserServer, field: FieldView, root: str = "/field/world") -> None:
+    def __init__(
+        self, server: viser.ViserServer, field: FieldView, root: str = "/field/world", on_pick: PickFn | None = None
+    ) -> None:
+        """`on_pick`: called with the robot clicked on the field."""
         super().__init__()
-        self._server, self._field, self._root = server, field, root
+        self._server, self._field, self._root, self._on_pick = server, field, root, on_pick
         self._robots: dict[RobotKey, viser.FrameHandle] = {}
         self._selected: RobotKey | None = None
         self._last: WorldTruth | None = None
         self._select_lock = threading.Lock()  # guards _selected and _last (render thread, callbacks)
-        angles = np.linspace(0.0, 2 * math.pi, 33)
-        ring = [(SELECTED_RING * math.cos(a), SELECTED_RING * math.sin(a), 0.004) for a in angles]
-        self.ring = server.scene.add_line_segments(
-            f"{root}/selected",
-            points=np.array(list(zip(ring[:-1], ring[1:])), np.float32),
-            colors=SELECTED_COLOUR,
-            thickness=0.02,
-            visible=False,
-        )
+        self.ring = add_ring(server, f"{root}/selected", SELECTED_RING, SELECTED_COLOUR, 0.02)
 
     @property
     def robots(self) -> dict[RobotKey, viser.FrameHandle]:
@@ -232,11 +256,94 @@ class WorldRobots(Panel):
                 colour = TEAM_COLOURS.get(robot.colour, (90, 90, 100))
                 name = f"{self._root}/{robot.colour}_{robot.number}"
                 node = self._robots[key] = self._field.add_robot(name, colour, None)
+                if self._on_pick is not None:  # a click on its body or head (children of the frame) picks it
+                    node.on_click(lambda _event, key=key, pick=self._on_pick: pick(key))
             pose = robot.pose
             self._field.place(node, (pose.x, pose.y, robot.height, robot.roll, robot.pitch, pose.theta))
             if key == selected:
                 self._field.place(self.ring, (pose.x, pose.y, 0.0, 0.0, 0.0, 0.0))
         self._field.place(self._field.ball, (*truth.ball, 0.0, 0.0, 0.0))
+
+
+class BallBeliefs(Panel):
+    """The robot in detail's two beliefs about the ball, on the field: My Environment's ball (an orange ring,
+    placed from its pose estimate) and the team ball its planner fused from its mates' messages (a magenta
+    ring); and a line saying where each is. Both are in the player's team frame, turned onto the field by the
+    estimate's `defending` (protocol.field.team_frame)."""
+
+    message_types = (PoseEstimate.TYPE, Environment.TYPE, PlannerState.TYPE)
+
+    def __init__(self, server: viser.ViserServer, root: str = "/field/beliefs") -> None:
+        super().__init__()
+        self._line = server.gui.add_html(note(NO_BELIEFS))
+        self._estimate: PoseEstimate | None = None
+        self._said: dict[str, str] = {}  # what the line says of each belief (each from its own message)
+        self.me_ball = add_ring(server, f"{root}/me_ball", BELIEF_RING, ME_BALL_COLOUR, 0.025)
+        self.team_ball = add_ring(server, f"{root}/team_ball", BELIEF_RING, TEAM_BALL_COLOUR, 0.025)
+
+    @property
+    def text(self) -> str:
+        """The beliefs' line as shown."""
+        return self._line.content
+
+    def forget(self) -> None:
+        super().forget()
+        with self._lock:
+            self._estimate = None
+            self._said = {}
+        self.me_ball.visible = self.team_ball.visible = False
+        self._line.content = note(NO_BELIEFS)
+
+    def draw(self, latest: dict[str, Message]) -> None:
+        with self._lock:
+            estimate = latest.get(PoseEstimate.TYPE)
+            if isinstance(estimate, PoseEstimate) and estimate.defending in F.GOALS:
+                self._estimate = estimate
+            estimate = self._estimate
+        if estimate is None:
+            return  # no frame to draw the beliefs in yet
+        x, y, theta = F.team_frame(estimate.x, estimate.y, estimate.theta, estimate.defending)
+        said = self._said
+        environment = latest.get(Environment.TYPE)
+        if isinstance(environment, Environment):
+            ball = next((o for o in environment.objects if o.kind == "ball"), None)
+            if ball is None:
+                self.me_ball.visible = False
+                said["me"] = "no ME ball"
+            else:
+                bearing = theta + ball.bearing
+                place = (x + ball.distance * math.cos(bearing), y + ball.distance * math.sin(bearing))
+                self._put(self.me_ball, place)
+                said["me"] = f"ME ball ({place[0]:+.2f}, {place[1]:+.2f}) m, {ball.age:.1f} s old"
+        planner = latest.get(PlannerState.TYPE)
+        if isinstance(planner, PlannerState):
+            if planner.team_ball is None:
+                self.team_ball.visible = False
+                said["team"] = "no team ball (no mate has seen it lately)"
+            else:
+                tx, ty, _ = F.team_frame(planner.team_ball[0], planner.team_ball[1], 0.0, estimate.defending)
+                self._put(self.team_ball, (tx, ty))
+                said["team"] = f"team ball ({tx:+.2f}, {ty:+.2f}) m from {planner.team_ball_mates} mate(s)"
+        if said:
+            line = " &middot; ".join(said[k] for k in ("me", "team") if k in said)
+            html = f"<span id='{BELIEFS_ID}'>{note(line)}</span>"
+            if html != self._line.content:
+                self._line.content = html
+
+    @staticmethod
+    def _put(ring: viser.LineSegmentsHandle, place: tuple[float, float]) -> None:
+        ring.position = (place[0], place[1], 0.0)
+        ring.visible = True
+
+
+def add_ring(
+    server: viser.ViserServer, name: str, radius: float, colour: RGB, thickness: float
+) -> viser.LineSegmentsHandle:
+    """A ring of `radius` m on the carpet (hidden until placed), its centre at the node's position."""
+    angles = np.linspace(0.0, 2 * math.pi, 33)
+    ring = [(radius * math.cos(a), radius * math.sin(a), RING_Z) for a in angles]
+    points = np.array(list(zip(ring[:-1], ring[1:])), np.float32)
+    return server.scene.add_line_segments(name, points=points, colors=colour, thickness=thickness, visible=False)
 
 
 def field_box() -> tuple[float, float]:
