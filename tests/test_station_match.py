@@ -3,15 +3,23 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from player.planner.inputs import PlannerInputs
+from player.planner.planner import MultiLayerPlanner
+from player.planner.team_view import MateState
 from protocol.body_link import RobotLink, WorldStatus
 from protocol.log_format import LogError
+from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
 from protocol.messages import (
+    Environment,
+    EnvironmentObject,
+    GameState,
     MatchCall,
     MatchPenalty,
     MatchRobot,
@@ -19,20 +27,25 @@ from protocol.messages import (
     PlannerState,
     PlayerStatus,
     Pose2D,
+    PoseEstimate,
     RobotTruth,
     TextLog,
     WorldTruth,
 )
+from protocol.teammessage import TeamMessage
 from sim.arena import ArenaConfig
 from sim.server import WorldOptions
 from station.link import PlayerLink
 from station.match.game_controller import GameController, GameSettings
 from station.match.match_feed import MatchFeed
+from station.match.match_recording import MatchRecording, new_recording_directory
 from station.match.rules import Call
+from station.match_replay import player_log
 from station.match_station import MatchStationApp
 from station.panels.field import FieldView
-from station.panels.match import GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
-from tests.rigs import viser_server
+from station.panels.match import BallBeliefs, GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
+from station.player_process import PlayerProcess
+from tests.rigs import private_gc, viser_server
 from tests.test_world_server import command, truths
 from tests.world_rig import RunningWorld, latest
 
@@ -138,6 +151,49 @@ def test_the_field_draws_every_robot_of_the_world_in_its_colour_and_rings_the_pi
         assert tuple(field.ball.position[:2]) == pytest.approx((0.3, -0.2)) and field.ball.visible
 
 
+def test_a_robots_button_under_the_team_table_picks_it():
+    picked: list[tuple[str, int]] = []
+    with viser_server() as server:
+        team = TeamTable(server, on_pick=picked.append)
+        assert not team.buttons.visible, "no robots, no buttons"
+        team.handle(match_state())
+        team.render()
+        assert tuple(team.buttons.options) == ("red 1", "blue 3", "blue 4") and team.buttons.visible
+        team.buttons.value = "blue 3"  # as a click does (viser runs the callbacks in this thread)
+        team.buttons.value = "blue 4"
+    assert picked == [("blue", 3), ("blue", 4)]
+
+
+def test_the_ball_beliefs_are_drawn_on_the_field_in_the_players_frame():
+    """A robot of the team defending the sky-blue goal: its frame is the field turned half a turn."""
+    with viser_server() as server:
+        beliefs = BallBeliefs(server, root="/beliefs")
+        beliefs.handle(PoseEstimate(1.0, 1.0, 0.5, 0.0, 0.9, "sloc", defending="skyblue"))  # at (-1, -0.5), facing -x
+        ball = EnvironmentObject("ball", "ball", 0.5, 0.0, 0.9, 10, 0.2)  # 0.5 m straight ahead
+        beliefs.handle(Environment(1.0, 30, (ball,)))
+        beliefs.handle(PlannerState(1.0, "PLAYING", "attacker", "attacker", "go_to_ball", 0.5, "", (), (2.0, -1.0), 2))
+        beliefs.render()
+        assert beliefs.me_ball.visible and tuple(beliefs.me_ball.position[:2]) == pytest.approx((-1.5, -0.5))
+        assert beliefs.team_ball.visible and tuple(beliefs.team_ball.position[:2]) == pytest.approx((-2.0, 1.0))
+        assert "team ball (-2.00, +1.00) m from 2 mate(s)" in beliefs.text and "ME ball (-1.50, -0.50)" in beliefs.text
+        beliefs.handle(PlannerState(2.0, "PLAYING", "attacker", "attacker", "search", 0.5, ""))
+        beliefs.render()
+        assert not beliefs.team_ball.visible and "no team ball" in beliefs.text and "ME ball" in beliefs.text
+        beliefs.forget()  # another robot picked
+        assert not beliefs.me_ball.visible and "ME ball (" not in beliefs.text
+
+
+def test_the_planner_monitor_carries_the_team_ball():
+    planner = MultiLayerPlanner()
+    pose = PoseEstimate(1.0, -1.0, 0.0, 0.0, 0.9, "sloc")
+    told = TeamMessage(7, 3, confidence=0.9, ball_x=1.0, ball_y=0.5, ball_age=0.1, ball_confidence=0.9)
+    planner.step(PlannerInputs(1.0, GameState("PLAYING"), pose=pose, number=2, mates=(MateState(told, 0.2),)))
+    assert planner.state is not None and planner.state.team_ball == pytest.approx((1.0, 0.5))
+    assert planner.state.team_ball_mates == 1
+    planner.step(PlannerInputs(1.1, GameState("PLAYING"), pose=pose, number=2))
+    assert planner.state.team_ball is None and planner.state.team_ball_mates == 0, "no mate heard: none"
+
+
 def test_robot_names_go_both_ways_and_anything_else_is_no_robot():
     assert parse_robot_name(robot_name(("blue", 4))) == ("blue", 4)
     for junk in ("none", "green 2", "red two", "", "red 2 3"):
@@ -169,6 +225,61 @@ def test_the_feed_streams_the_game_controllers_state_the_calls_and_the_docks():
     assert state.penalties[0].secs_left == pytest.approx(gc.settings.penalty_time - 2.0)
     assert state.calls[-1].text == "blue 2 in its own penalty area"
     assert {(r.colour, r.number): r.dock for r in state.robots} == docks
+
+
+def test_the_feed_runs_the_commands_it_is_given_on_the_callers_thread_and_refuses_with_a_reason():
+    asked: list[str] = []
+
+    def start() -> tuple[str, object]:
+        asked.append("start")
+        return "recording into x", {"directory": "x"}
+
+    def stop() -> tuple[str, object]:
+        raise ValueError("not recording (record_start first)")
+
+    with MatchFeed(commands={"record_start": start, "record_stop": stop}).start() as feed:
+        with PlayerLink("127.0.0.1", feed.port, streams={}) as link:
+            assert link.wait_connected(10)
+            assert {"record_start", "record_stop"} <= set(link.welcome.commands)
+            answers: list[object] = []
+            for name in ("record_start", "record_stop"):
+                asking = threading.Thread(target=lambda name=name: answers.append(link.command(name, {}, 5.0)))
+                asking.start()
+                while asking.is_alive():
+                    feed.answer()  # the runner's loop
+                    time.sleep(0.02)
+    assert asked == ["start"]
+    assert answers[0].ok and answers[0].value == {"directory": "x"}
+    assert not answers[1].ok and "not recording (record_start first)" in answers[1].text
+
+
+def test_a_recording_started_part_way_records_the_world_and_each_player_through_its_dock(tmp_path):
+    """A real player (its own world, no camera) recorded through its dock, and the world's messages written:
+    the directory replays (world.mcap opens, the player's log is found and holds its planner's states)."""
+    player = PlayerProcess(0, seed=3, extra=[*private_gc(), "--no-camera"], quiet=True).start()
+    try:
+        port = player.wait_listening(90.0)
+        directory = new_recording_directory(tmp_path)
+        assert directory.name.startswith("match-") and new_recording_directory(tmp_path) != directory
+        recording = MatchRecording(directory, {"match": "{}"}, players_record_themselves=False)
+        recording.follow({("red", 2): "", ("blue", 1): ""})  # not listening yet: nothing linked
+        recording.follow({("red", 2): f"127.0.0.1:{port}"})
+        for frame in range(60):
+            recording.write(
+                WorldTruth(frame / 30.0, frame, (robot_truth("red", 2, 0.0, 0.0),), (0, 0, 0.04), (0, 0, 0))
+            )
+        recording.write(match_state(robots=(MatchRobot("red", 2, f"127.0.0.1:{port}"),)))
+        time.sleep(3.0)
+        assert recording.close() == directory and not recording.recording
+        recording.close()  # twice is safe
+    finally:
+        player.stop()
+    with LogReader(directory / "world.mcap") as world:
+        assert world.positions(WorldTruth.TYPE).size == 60 and world.positions(MatchState.TYPE).size == 1
+    with LogReader(player_log(directory, "red", 2)) as log:
+        assert log.positions(PlannerState.TYPE).size >= 5, "the player's planner states, through its dock"
+    with MatchStationApp(None, port=0, replay=directory) as app:
+        assert app.match_replay is not None
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------
@@ -217,6 +328,8 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             assert set(app.robots.robots) == {("red", 1), ("blue", 1)}
             assert "<b>0 : 0</b>" in app.board.content and "player pushing" in app.board.content
             assert list(app.pick.options) == ["none", "red 1", "blue 1"]
+            app.team.buttons.value = "blue 1"  # its button under the team table, as a click: the dropdown follows
+            assert app.pick.value == "blue 1" and app.selected == ("blue", 1) and app.team.selected == ("blue", 1)
             result = app.world_command("place_ball", x=-1.0, y=0.4)
             assert result is not None and result.ok
             deadline = time.monotonic() + 10
