@@ -4,10 +4,14 @@ station)."""
 
 from __future__ import annotations
 
+import io
 import signal
 import time
 
+import cv2
+import numpy as np
 import pytest
+from PIL import Image
 
 from station.panels.connection import ELEMENT_ID as CONNECTION_ID
 from station.panels.match import GAME_ID, TEAM_ID
@@ -73,6 +77,47 @@ def new_images(page, before: set[str], count: int, within: float) -> set[str]:
                 seen.add(src)
         time.sleep(0.1)
     return seen
+
+
+def view_canvas(page):
+    """The 3D view's canvas (the largest on the page: plots draw on canvases too)."""
+    canvases = page.locator("canvas")
+    areas = []
+    for k in range(canvases.count()):
+        box = canvases.nth(k).bounding_box()
+        areas.append((box["width"] * box["height"] if box else 0.0, k))
+    return canvases.nth(max(areas)[1])
+
+
+def click_colour(page, colour: tuple[int, int, int], within: float = 30.0) -> bool:
+    """Click the middle of the largest patch of `colour` drawn in the 3D view (as a user clicks a robot of that
+    team colour), waiting up to `within` s for it; whether one was found. A patch under an overlay (viser's
+    logo has a blue of its own) is not the view's."""
+    canvas = view_canvas(page)
+    target = np.asarray(colour, np.float32) / np.linalg.norm(colour)
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        box = canvas.bounding_box()
+        shot = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB"), np.float32)
+        norm = np.linalg.norm(shot, axis=2)
+        mask = ((shot @ target) / np.maximum(norm, 1.0) > 0.985) & (norm > 60.0)  # the hue, whatever the shading
+        # The body, not the thin heading arrow: pixels whose 4 neighbours are alike too.
+        core = np.zeros_like(mask)
+        core[1:-1, 1:-1] = mask[1:-1, 1:-1] & mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(core.astype(np.uint8))
+        scale = box["width"] / shot.shape[1]  # screenshot pixels to CSS pixels
+        for label in sorted(range(1, count), key=lambda k: -stats[k, cv2.CC_STAT_AREA]):
+            rows, cols = np.nonzero(labels == label)
+            nearest = np.argmin((rows - np.median(rows)) ** 2 + (cols - np.median(cols)) ** 2)
+            x, y = cols[nearest] * scale, rows[nearest] * scale
+            on_view = page.evaluate(
+                "([x, y]) => document.elementFromPoint(x, y)?.tagName === 'CANVAS'", [box["x"] + x, box["y"] + y]
+            )
+            if on_view:
+                canvas.click(position={"x": x, "y": y})
+                return True
+        time.sleep(0.5)
+    return False
 
 
 def test_the_page_shows_the_score_and_both_robots_with_their_roles(page):

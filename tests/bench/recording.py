@@ -31,6 +31,18 @@
    loop at 10 Hz, for a while: achieved speed = log seconds shown per wall second.
    Baseline: the reader alone decoding every message in order (the most any replay
    could do). Goal: 10x sustained (achieved / requested >= 0.97).
+5. Seek in a match recording (issue 16). A recording laid out as `cerberus match --record DIR`
+   writes it, as long as the seek's log (10 minutes; 2 under --quick): DIR/world.mcap is synthetic,
+   written with the real log writer (the world's truth of 8 robots and the ball at 30 Hz, the
+   officials' MatchState at 2 Hz, a goal and a penalty line each minute), and DIR/players/<c>-<n>/
+   holds 8 player logs, each a hard link to that 10-minute log made from the real player's recording
+   (10 GB of distinct logs would take this machine minutes to write; a seek reads one robot's log, so
+   the only thing the links share that real logs would not is the page cache when the robot picked
+   changes). Seek time = the match station (MatchStationApp, replaying, a robot picked) moved to a
+   random time as its time slider does, until the world's panels and the picked robot's tabs have been
+   handed that moment; and seeks to the events listed (goals, penalties). Median (min, max) and p95 of
+   60 seeks (20 under --quick). Also: opening the recording, and picking another robot (its log opened
+   and brought to the match's time). Goal: p95 at most 200 ms on the 10-minute match; --quick skips it.
 
 Every goal but the seek's is judged under --quick too (the same measurement, shorter).
 
@@ -41,6 +53,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
+import os
 import random
 import socket
 import statistics
@@ -58,26 +72,43 @@ from protocol.codec import decode
 from protocol.log_format import NS
 from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
-from protocol.messages import PlayerStatus
+from protocol.messages import MatchRobot, MatchState, PlayerStatus, Pose2D, RobotTruth, TextLog, WorldTruth
 from station.link import PlayerLink
+from station.match_replay import SLIDER_SLACK
+from station.match_station import MatchStationApp
 from station.player_process import PlayerProcess, free_port
 from station.ui import StationUI
 
 GOAL_FPS = 29.0  # Hz, the recording run's camera rate: 30 Hz, allowing for the odd late frame (as dock_latency)
 GOAL_FPS_RATIO = 0.96  # camera rate recording / not recording: 29 Hz of 30
 GOAL_SEEK_MS = 100.0  # ms, p95
+GOAL_MATCH_SEEK_MS = 200.0  # ms, p95: a match recording (issue 16)
 GOAL_SPEED = 10.0  # x real time, the replay speed asked for
 GOAL_SPEED_RATIO = 0.97  # achieved / asked
 NOT_QUICK_SEEK = "--quick seeks a 2-minute log, the goal is for 10 minutes"
 GOALS = [
     Goal("camera_fps_recording", ">=", GOAL_FPS, "30 Hz camera while recording, Hz"),
-    Goal("camera_fps_ratio_recording_vs_baseline", ">=", GOAL_FPS_RATIO,
-         "recording costs no camera frames: its rate over the rate without recording"),
+    Goal(
+        "camera_fps_ratio_recording_vs_baseline",
+        ">=",
+        GOAL_FPS_RATIO,
+        "recording costs no camera frames: its rate over the rate without recording",
+    ),
     Goal("log_frames_dropped", "==", 0, "no dropped log frames"),
     Goal("seek_by_time_p95", "<=", GOAL_SEEK_MS, "seek by time, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
     Goal("seek_by_frame_p95", "<=", GOAL_SEEK_MS, "seek by frame, ms", quick=False, why_not_quick=NOT_QUICK_SEEK),
     Goal("replay_ratio_10x_vs_requested", ">=", GOAL_SPEED_RATIO, "replay at 10x sustained"),
+    Goal(
+        "match_seek_p95",
+        "<=",
+        GOAL_MATCH_SEEK_MS,
+        "seek in a 10-minute match with 8 player logs, ms",
+        quick=False,
+        why_not_quick="--quick seeks a 2-minute match, the goal is for 10 minutes",
+    ),
 ]
+ROBOTS = [(colour, number) for colour in ("red", "blue") for number in range(1, 5)]  # 8 players
+MATCH_EVENT_EVERY = 60.0  # s of game time between the synthetic goals (a penalty half way between)
 PER_FRAME = ("camera_image", "joint_states", "odometry", "ground_truth", "game_state")
 
 
@@ -217,6 +248,76 @@ def measure_replay(path: Path, seconds: float) -> dict[str, float]:
     return {"speed": speed, "images_per_s": images, "decode_only_speed": float(decode_speed)}
 
 
+def make_match_recording(player_log: Path, directory: Path) -> float:
+    """A match recording in `directory` over `player_log`'s span: a synthetic world log and 8 player logs (hard
+    links to `player_log`); seconds it took."""
+    started = time.perf_counter()
+    with LogReader(player_log) as reader:
+        start, end = reader.start, reader.end
+    robots = [MatchRobot(colour, number, f"127.0.0.1:{54000 + k}") for k, (colour, number) in enumerate(ROBOTS)]
+    directory.mkdir(parents=True, exist_ok=True)
+    with LogWriter(directory / "world.mcap", metadata={"match": "{}"}) as world:
+        frames = int((end - start) * 30)
+        for frame in range(frames + 1):
+            t = start + frame / 30.0
+            truths = tuple(
+                RobotTruth(c, n, Pose2D(math.sin(t / 7 + k), math.cos(t / 5 + k), t % 6.28), 0.12, 0.0, 0.2, False)
+                for k, (c, n) in enumerate(ROBOTS)
+            )
+            world.write(WorldTruth(t, frame, truths, (math.sin(t / 3), math.cos(t / 4), 0.042), (0.1, 0.0, 0.0)))
+            if frame % 15 == 0:  # the officials: 2 Hz
+                goals = int((t - start) // MATCH_EVENT_EVERY)
+                world.write(MatchState(t, "PLAYING", True, 600.0 - (t - start), "red", (goals, 0), (1000, 1000),
+                                       robots=tuple(robots)))  # fmt: skip
+            if frame and frame % int(MATCH_EVENT_EVERY * 30) == 0:
+                world.write(TextLog(t, "INFO", "match.gamecontroller", "goal: red scores: ball over the line"))
+            if frame % int(MATCH_EVENT_EVERY * 30) == int(MATCH_EVENT_EVERY * 15):
+                world.write(TextLog(t, "INFO", "match.gamecontroller", "penalty: blue 2: player pushing (pushed)"))
+    for colour, number in ROBOTS:
+        folder = directory / "players" / f"{colour}-{number}"
+        folder.mkdir(parents=True)
+        os.link(player_log, folder / player_log.name)
+    return time.perf_counter() - started
+
+
+def measure_match_seeks(directory: Path, count: int) -> dict[str, list[float]]:
+    """Ms per seek of the match station replaying `directory` (a robot picked): `slider`, `event`; and `open`,
+    `pick` (another robot's log opened at the match's time)."""
+    began = time.perf_counter()
+    app = MatchStationApp(None, port=0, replay=directory)
+    times: dict[str, list[float]] = {"open": [(time.perf_counter() - began) * 1000], "slider": [], "event": [],
+                                     "pick": []}  # fmt: skip
+    try:
+        assert app.match_replay is not None
+        match, controls, player = app.match_replay, app.replay_controls, app.ui.tools.replay
+        rng = random.Random(2)
+        state = match.replay.state
+        for colour, number in ROBOTS[: max(3, count // 10)]:
+            began = time.perf_counter()
+            app.pick.value = f"{colour} {number}"  # its log opened and brought to the match's time
+            times["pick"].append((time.perf_counter() - began) * 1000)
+            assert player.reader is not None and abs(player.state.time - match.time) < 0.1, (colour, number)
+        for _ in range(count):
+            t = rng.uniform(state.start, state.end)
+            if abs(t - match.time) <= SLIDER_SLACK:
+                continue  # the slider's own update, not a seek
+            began = time.perf_counter()
+            controls.time.value = t  # as the slider does: the world's log and the picked robot's, to t
+            times["slider"].append((time.perf_counter() - began) * 1000)
+            assert abs(match.time - t) < 0.1 and abs(player.state.time - t) < 0.1, (t, match.time, player.state.time)
+        for _ in range(min(count, len(match.events))):
+            index = rng.randrange(len(match.events))
+            if match.events[index].label == controls.events.value:
+                continue  # picking the event shown is no seek
+            began = time.perf_counter()
+            controls.seek_event(index)
+            times["event"].append((time.perf_counter() - began) * 1000)
+            assert abs(match.time - match.events[index].time) < 0.1
+    finally:
+        app.stop()
+    return times
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a short run (under a minute or so)")
@@ -228,8 +329,10 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="bench-recording-") as tmp:
         folder = Path(tmp)
-        print(f"recording: {rounds} rounds of a realtime player for {seconds:g} s with --record and {seconds:g} s "
-              "without, in turn ...")
+        print(
+            f"recording: {rounds} rounds of a realtime player for {seconds:g} s with --record and {seconds:g} s "
+            "without, in turn ..."
+        )
         rec_status, base_status, logs = [], [], []
         for r in range(rounds):
             for record in (True, False) if r % 2 == 0 else (False, True):  # in turn: a trend in the load cancels
@@ -250,8 +353,12 @@ def main(argv: list[str] | None = None) -> int:
             recording, baseline = steady(rec_status, field), steady(base_status, field)
             results |= spread(f"{field}_recording", recording, unit)
             results |= spread(f"{field}_baseline_no_recording", baseline, unit)
-            put(results, f"{field}_ratio_recording_vs_baseline", ratio(statistics.median(recording),
-                statistics.median(baseline)), "x")
+            put(
+                results,
+                f"{field}_ratio_recording_vs_baseline",
+                ratio(statistics.median(recording), statistics.median(baseline)),
+                "x",
+            )
         put(results, "log_frames_run", ran, "frames")
         put(results, "log_frames_dropped", missing, "messages")
         put(results, "log_streams", len(counts), "streams")
@@ -271,8 +378,12 @@ def main(argv: list[str] | None = None) -> int:
             results |= spread(f"seek_{way}", seeks[way], "ms")
             put(results, f"seek_{way}_p95", percentile(seeks[way], 0.95), "ms")
         results |= spread("seek_baseline_mcap_read_to_time", seeks["naive"], "ms")
-        put(results, "seek_ratio_baseline_vs_ours", ratio(statistics.median(seeks["naive"]),
-            statistics.median(seeks["by_time"])), "x")
+        put(
+            results,
+            "seek_ratio_baseline_vs_ours",
+            ratio(statistics.median(seeks["naive"]), statistics.median(seeks["by_time"])),
+            "x",
+        )
 
         print("replay: 10x into the monitors ...")
         replay = measure_replay(long_log, 8.0 if args.quick else 30.0)
@@ -280,6 +391,18 @@ def main(argv: list[str] | None = None) -> int:
         put(results, "replay_10x_camera_images_shown", replay["images_per_s"], "Hz")
         put(results, "replay_baseline_decode_only_speed", replay["decode_only_speed"], "x")
         put(results, "replay_ratio_10x_vs_requested", replay["speed"] / GOAL_SPEED, "x")
+
+        print(f"match seek: a {minutes:g}-minute match recording, 8 player logs ...")
+        match_dir = folder / "match"
+        put(results, "match_recording_write_s", make_match_recording(long_log, match_dir), "s")
+        put(results, "match_world_log_size", (match_dir / "world.mcap").stat().st_size / 1e6, "MB")
+        match_seeks = measure_match_seeks(match_dir, 20 if args.quick else 60)
+        put(results, "match_open", match_seeks["open"][0], "ms")
+        for way in ("slider", "event", "pick"):
+            results |= spread(f"match_seek_{way}", match_seeks[way], "ms")
+        seeks_all = match_seeks["slider"] + match_seeks["event"]
+        put(results, "match_seek_p95", percentile(seeks_all, 0.95), "ms")
+        put(results, "match_seek_max", max(seeks_all), "ms")
 
     show(f"recording ({'quick' if args.quick else 'full'} run)", results)
     return finish("recording", results, GOALS, quick=args.quick)
