@@ -335,8 +335,10 @@ class MatchStationApp(ServedPage):
 
     def _add_recording_controls(self) -> None:
         gui = self.server.gui
-        start = gui.add_button("Start recording", hint="the runner records the world, the officials, every player")
-        stop = gui.add_button("Stop recording")
+        start = gui.add_button(
+            "Start match recording", hint="the runner records the world, the officials and every player"
+        )
+        stop = gui.add_button("Stop match recording")
         self._recording_html = gui.add_html(f"<div id='{RECORDING_ID}'>{note('not recording')}</div>")
         self._record_answer = gui.add_html(note("recordings go where `cerberus match --record-into` says"))
         self._recorded = ""  # the directory of the recording last stopped from here

@@ -1,6 +1,7 @@
 """The match station in a real browser (Playwright driving the system Chromium), on a live 1-vs-1 match of real
 processes: `cerberus match --station-port 0` (the world, two players on their cameras, the officials, the
-station)."""
+station). A robot is picked from the dropdown, by a click on it in the 3D view and by its button under the team
+table, and its camera is shown; the match is recorded from the page, and the recording replays."""
 
 from __future__ import annotations
 
@@ -13,23 +14,35 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from protocol.log_reader import LogReader
+from protocol.messages import MatchState, PlannerState, WorldTruth
+from station.match_replay import player_log
+from station.match_station import RECORDING_ID, MatchStationApp
 from station.panels.connection import ELEMENT_ID as CONNECTION_ID
-from station.panels.match import GAME_ID, TEAM_ID
+from station.panels.match import GAME_ID, TEAM_COLOURS, TEAM_ID
 from tests.rigs import browser_page, needs_chromium
 from tests.world_rig import Daemon
 
 CAMERA_IMG = "img[src^='blob:']"  # viser shows GUI images as blob: URLs
+WIDE = 2000  # px, a page wide enough for the 3D view to hold the whole field beside the two panels
+BANNER = f"document.getElementById('{CONNECTION_ID}').innerText"
 
 pytestmark = [pytest.mark.timeout(420), needs_chromium]
 
 
 @pytest.fixture(scope="module")
-def match():
+def record_into(tmp_path_factory):
+    """Where the match's recordings started from the page go."""
+    return tmp_path_factory.mktemp("recordings")
+
+
+@pytest.fixture(scope="module")
+def match(record_into):
     # Cameras on (each player's vision), so that a robot in detail has an image; team numbers of no other test.
     daemon = Daemon(
         "-m", "station.cli", "match", "--players", "1", "--red", "cerberus", "--blue", "cerberus",
         "--percepts", "camera", "--half", "120", "--ready-time", "5", "--station-port", "0",
-        "--red-team", "71", "--blue-team", "72",
+        "--red-team", "71", "--blue-team", "72", "--record-into", str(record_into),
     )  # fmt: skip
     try:
         url = daemon.wait_line(r"station: (http://\S+)", timeout=180).group(1)
@@ -89,18 +102,33 @@ def view_canvas(page):
     return canvases.nth(max(areas)[1])
 
 
+def colour_mask(shot: np.ndarray, colour: tuple[int, int, int]) -> np.ndarray:
+    """Pixels of `shot` (H x W x 3) of `colour`'s hue, whatever the shading."""
+    target = np.asarray(colour, np.float32) / np.linalg.norm(colour)
+    norm = np.linalg.norm(shot, axis=2)
+    return ((shot @ target) / np.maximum(norm, 1.0) > 0.985) & (norm > 60.0)
+
+
+def view_shot(page) -> tuple[np.ndarray, dict[str, float]]:
+    """A screenshot of the 3D view (H x W x 3, float) and where the view is on the page."""
+    canvas = view_canvas(page)
+    box = canvas.bounding_box()
+    return np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB"), np.float32), box
+
+
+def colour_pixels(page, colour: tuple[int, int, int]) -> int:
+    """How many pixels of the 3D view are of `colour`'s hue."""
+    return int(colour_mask(view_shot(page)[0], colour).sum())
+
+
 def click_colour(page, colour: tuple[int, int, int], within: float = 30.0) -> bool:
     """Click the middle of the largest patch of `colour` drawn in the 3D view (as a user clicks a robot of that
     team colour), waiting up to `within` s for it; whether one was found. A patch under an overlay (viser's
     logo has a blue of its own) is not the view's."""
-    canvas = view_canvas(page)
-    target = np.asarray(colour, np.float32) / np.linalg.norm(colour)
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
-        box = canvas.bounding_box()
-        shot = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB"), np.float32)
-        norm = np.linalg.norm(shot, axis=2)
-        mask = ((shot @ target) / np.maximum(norm, 1.0) > 0.985) & (norm > 60.0)  # the hue, whatever the shading
+        shot, box = view_shot(page)
+        mask = colour_mask(shot, colour)
         # The body, not the thin heading arrow: pixels whose 4 neighbours are alike too.
         core = np.zeros_like(mask)
         core[1:-1, 1:-1] = mask[1:-1, 1:-1] & mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
@@ -114,10 +142,21 @@ def click_colour(page, colour: tuple[int, int, int], within: float = 30.0) -> bo
                 "([x, y]) => document.elementFromPoint(x, y)?.tagName === 'CANVAS'", [box["x"] + x, box["y"] + y]
             )
             if on_view:
-                canvas.click(position={"x": x, "y": y})
+                view_canvas(page).click(position={"x": x, "y": y})
                 return True
         time.sleep(0.5)
     return False
+
+
+def wait_linked(page, robot: str) -> None:
+    """Wait until the tabs show `robot`, linked."""
+    page.wait_for_function(f"{BANNER}.includes('\u25cf connected') && {BANNER}.includes('{robot}')", timeout=60_000)
+
+
+def picked(page) -> str:
+    """The robot the dropdown names."""
+    box = page.get_by_text("Robot in detail", exact=True).locator("xpath=ancestor::*[.//input][1]").locator("input")
+    return box.first.input_value()
 
 
 def test_the_page_shows_the_score_and_both_robots_with_their_roles(page):
@@ -138,15 +177,61 @@ def test_the_page_shows_the_score_and_both_robots_with_their_roles(page):
 def test_a_picked_robot_shows_its_camera_and_picking_another_changes_it(page):
     page.locator(f"#{TEAM_ID}").wait_for(timeout=60_000)
     pick(page, "red 1")
-    banner = f"document.getElementById('{CONNECTION_ID}').innerText"
-    page.wait_for_function(f"{banner}.includes('\u25cf connected') && {banner}.includes('red 1')", timeout=60_000)
+    wait_linked(page, "red 1")
     assert "player 71-1" in page.locator(f"#{CONNECTION_ID}").inner_text()
     red = new_images(page, set(), 3, 120.0)
     assert len(red) >= 3, "red 1's camera streams"
 
     pick(page, "blue 1")
-    page.wait_for_function(f"{banner}.includes('\u25cf connected') && {banner}.includes('blue 1')", timeout=60_000)
+    wait_linked(page, "blue 1")
     assert "player 72-1" in page.locator(f"#{CONNECTION_ID}").inner_text()
     blue = new_images(page, red, 3, 120.0)
     assert len(blue) >= 3, "the camera now shows blue 1's images"
     assert "<b>blue 1</b>" in page.locator(f"#{TEAM_ID}").inner_html(), "the team table marks the robot picked"
+
+
+def test_a_robot_clicked_on_the_field_is_picked_and_the_camera_shows_it(page):
+    page.locator(f"#{TEAM_ID}").wait_for(timeout=60_000)
+    pick(page, "blue 1")
+    wait_linked(page, "blue 1")
+    blue = new_images(page, set(), 2, 120.0)
+    page.set_viewport_size({"width": WIDE, "height": 1000})  # the whole field in the 3D view
+    try:
+        for _ in range(3):  # the robot walks: a click may land where it was
+            assert click_colour(page, TEAM_COLOURS["red"]), "red 1 is drawn in the 3D view"
+            if shows(page, f"#{CONNECTION_ID}", "red 1", 10.0):
+                break
+        wait_linked(page, "red 1")
+        assert picked(page) == "red 1", "the dropdown follows the click"
+        assert len(new_images(page, blue, 3, 120.0)) >= 3, "the camera now shows red 1's images"
+    finally:
+        page.set_viewport_size({"width": 1400, "height": 1000})
+
+
+def test_a_robots_button_under_the_team_table_picks_it(page):
+    page.locator(f"#{TEAM_ID}").wait_for(timeout=60_000)
+    pick(page, "red 1")
+    wait_linked(page, "red 1")
+    page.get_by_role("button", name="blue 1", exact=True).click()
+    wait_linked(page, "blue 1")
+    assert picked(page) == "blue 1", "the dropdown follows the button"
+    assert "<b>blue 1</b>" in page.locator(f"#{TEAM_ID}").inner_html()
+
+
+def test_the_match_recorded_from_the_page_replays(page, record_into):
+    page.locator(f"#{TEAM_ID}").wait_for(timeout=60_000)
+    page.get_by_role("button", name="Start match recording", exact=True).click()
+    assert shows(page, f"#{RECORDING_ID}", f"into {record_into}/match-", 30.0), "the page says where it records"
+    page.wait_for_timeout(8000)
+    page.get_by_role("button", name="Stop match recording", exact=True).click()
+    assert shows(page, f"#{RECORDING_ID}", "recorded", 60.0)
+    (directory,) = record_into.iterdir()
+    assert f"--replay-match {directory}" in page.locator(f"#{RECORDING_ID}").inner_text()
+    with LogReader(directory / "world.mcap") as world:
+        assert world.positions(WorldTruth.TYPE).size > 30 and world.positions(MatchState.TYPE).size > 3
+    for robot in (("red", 1), ("blue", 1)):
+        with LogReader(player_log(directory, *robot)) as log:
+            assert log.positions(PlannerState.TYPE).size > 3, f"{robot}'s log holds its planner's states"
+    with MatchStationApp(None, port=0, replay=directory) as app:  # it replays
+        app.pick.value = "red 1"
+        assert app.ui.tools.replay.reader is not None, "red 1's log opens at the match's time"

@@ -1,15 +1,18 @@
 """A recorded match in a real browser (Playwright driving the system Chromium): the match station's replay of a
-recording written as `cerberus match --record` writes it, with seeks to a goal and to a penalty."""
+recording written as `cerberus match --record` writes it, with seeks to a goal and to a penalty, and the team ball
+of the robot picked drawn on the field."""
 
 from __future__ import annotations
+
+import time
 
 import pytest
 
 from station.match_station import MatchStationApp
-from station.panels.match import GAME_ID
+from station.panels.match import BELIEFS_ID, GAME_ID, TEAM_BALL_COLOUR
 from tests.rigs import browser_page, needs_chromium
-from tests.test_browser_match import pick, shows
-from tests.test_station_match import record_match
+from tests.test_browser_match import colour_pixels, pick, shows
+from tests.test_station_match import TEAM_BALL_RECORDED, record_match
 
 pytestmark = [pytest.mark.timeout(180), needs_chromium]
 
@@ -24,3 +27,19 @@ def test_a_recorded_match_replays_with_seeks_to_a_goal_and_a_penalty(tmp_path):
         pick(page, "penalty: blue 1", dropdown="Event", exact=False)
         assert shows(page, f"#{GAME_ID}", "player pushing", 30.0), "the penalty's moment: blue 1 penalised"
         assert app.match_replay is not None and app.match_replay.time == pytest.approx(7.0, abs=0.05)
+
+
+def test_the_picked_robots_team_ball_is_drawn_on_the_field(tmp_path):
+    record_match(tmp_path)
+    with MatchStationApp(None, port=0, replay=tmp_path) as app, browser_page(app.url, height=1000) as page:
+        page.set_viewport_size({"width": 2000, "height": 1000})  # the whole field in the 3D view
+        page.locator(f"#{GAME_ID}").wait_for(timeout=60_000)
+        page.wait_for_timeout(3000)  # the field drawn
+        before = colour_pixels(page, TEAM_BALL_COLOUR)
+        page.get_by_role("button", name="red 1", exact=True).click()  # its button under the team table
+        x, y = TEAM_BALL_RECORDED
+        assert shows(page, f"#{BELIEFS_ID}", f"team ball ({x:+.2f}, {y:+.2f}) m from 1 mate(s)", 30.0)
+        deadline = time.monotonic() + 30.0
+        while colour_pixels(page, TEAM_BALL_COLOUR) < before + 20 and time.monotonic() < deadline:
+            page.wait_for_timeout(500)
+        assert colour_pixels(page, TEAM_BALL_COLOUR) >= before + 20, "a magenta ring is drawn in the 3D view"

@@ -356,9 +356,13 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
 # --- a match recording -----------------------------------------------------------------------------------------------
 
 
+TEAM_BALL_RECORDED = (1.0, 1.0)  # m, where red 1's mates see the ball in the recorded match (its frame is the field's)
+
+
 def record_match(directory: Path) -> None:
     """A short match recording as `cerberus match --record` writes it: the world's log (truth at 30 Hz, the
-    officials' MatchState at 2 Hz and their lines), red 1's own log; blue 1's log is missing."""
+    officials' MatchState at 2 Hz and their lines), red 1's own log (its estimate and its planner's states, with
+    the team ball); blue 1's log is missing."""
     with LogWriter(directory / "world.mcap") as world:
         for frame in range(300):  # 10 s
             t = frame / 30.0
@@ -377,7 +381,11 @@ def record_match(directory: Path) -> None:
     (directory / "players" / "red-1").mkdir(parents=True)
     with LogWriter(directory / "players" / "red-1" / "2026-12-17T10-00-00.mcap") as player:
         for frame in range(300):
-            player.write(PlannerState(frame / 30.0, "PLAYING", "goalie", "goalie", f"action{frame}", 0.0, ""))
+            t = frame / 30.0
+            player.write(PoseEstimate(t, -0.5, 0.0, 0.0, 0.9, "sloc"))
+            player.write(
+                PlannerState(t, "PLAYING", "goalie", "goalie", f"action{frame}", 0.0, "", (), TEAM_BALL_RECORDED, 1)
+            )
 
 
 def test_a_match_recording_replays_as_one_timeline_with_seeks_to_a_goal_and_a_penalty(tmp_path):
@@ -396,6 +404,9 @@ def test_a_match_recording_replays_as_one_timeline_with_seeks_to_a_goal_and_a_pe
         app.pick.value = "red 1"  # its own log, at the match's time
         app.ui.planner.render()
         assert "action120" in app.ui.planner.content
+        app.beliefs.render()
+        assert app.beliefs.team_ball.visible, "the picked robot's team ball, from its log"
+        assert tuple(app.beliefs.team_ball.position[:2]) == pytest.approx(TEAM_BALL_RECORDED)
         controls.seek_event(1)  # the penalty, at 7 s: the robot's log follows
         app.board.render()
         assert "player pushing" in app.board.content
