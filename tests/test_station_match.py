@@ -175,12 +175,13 @@ def test_the_ball_beliefs_are_drawn_on_the_field_in_the_players_frame():
         beliefs.render()
         assert beliefs.me_ball.visible and tuple(beliefs.me_ball.position[:2]) == pytest.approx((-1.5, -0.5))
         assert beliefs.team_ball.visible and tuple(beliefs.team_ball.position[:2]) == pytest.approx((-2.0, 1.0))
-        assert "team ball (-2.00, +1.00) m from 2 mate(s)" in beliefs.text and "ME ball (-1.50, -0.50)" in beliefs.text
+        line = beliefs.content
+        assert "team ball (-2.00, +1.00) m from 2 mate(s)" in line and "ME ball (-1.50, -0.50)" in line
         beliefs.handle(PlannerState(2.0, "PLAYING", "attacker", "attacker", "search", 0.5, ""))
         beliefs.render()
-        assert not beliefs.team_ball.visible and "no team ball" in beliefs.text and "ME ball" in beliefs.text
+        assert not beliefs.team_ball.visible and "no team ball" in beliefs.content and "ME ball" in beliefs.content
         beliefs.forget()  # another robot picked
-        assert not beliefs.me_ball.visible and "ME ball (" not in beliefs.text
+        assert not beliefs.me_ball.visible and "ME ball (" not in beliefs.content
 
 
 def test_the_planner_monitor_carries_the_team_ball():

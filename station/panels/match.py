@@ -265,7 +265,7 @@ class WorldRobots(Panel):
         self._field.place(self._field.ball, (*truth.ball, 0.0, 0.0, 0.0))
 
 
-class BallBeliefs(Panel):
+class BallBeliefs(HtmlPanel):
     """The robot in detail's two beliefs about the ball, on the field: My Environment's ball (an orange ring,
     placed from its pose estimate) and the team ball its planner fused from its mates' messages (a magenta
     ring); and a line saying where each is. Both are in the player's team frame, turned onto the field by the
@@ -274,17 +274,11 @@ class BallBeliefs(Panel):
     message_types = (PoseEstimate.TYPE, Environment.TYPE, PlannerState.TYPE)
 
     def __init__(self, server: viser.ViserServer, root: str = "/field/beliefs") -> None:
-        super().__init__()
-        self._line = server.gui.add_html(note(NO_BELIEFS))
+        super().__init__(server, NO_BELIEFS)
         self._estimate: PoseEstimate | None = None
         self._said: dict[str, str] = {}  # what the line says of each belief (each from its own message)
         self.me_ball = add_ring(server, f"{root}/me_ball", BELIEF_RING, ME_BALL_COLOUR, 0.025)
         self.team_ball = add_ring(server, f"{root}/team_ball", BELIEF_RING, TEAM_BALL_COLOUR, 0.025)
-
-    @property
-    def text(self) -> str:
-        """The beliefs' line as shown."""
-        return self._line.content
 
     def forget(self) -> None:
         super().forget()
@@ -292,7 +286,7 @@ class BallBeliefs(Panel):
             self._estimate = None
             self._said = {}
         self.me_ball.visible = self.team_ball.visible = False
-        self._line.content = note(NO_BELIEFS)
+        self.show(note(NO_BELIEFS))
 
     def draw(self, latest: dict[str, Message]) -> None:
         with self._lock:
@@ -326,9 +320,7 @@ class BallBeliefs(Panel):
                 said["team"] = f"team ball ({tx:+.2f}, {ty:+.2f}) m from {planner.team_ball_mates} mate(s)"
         if said:
             line = " &middot; ".join(said[k] for k in ("me", "team") if k in said)
-            html = f"<span id='{BELIEFS_ID}'>{note(line)}</span>"
-            if html != self._line.content:
-                self._line.content = html
+            self.show(f"<span id='{BELIEFS_ID}'>{note(line)}</span>")
 
     @staticmethod
     def _put(ring: viser.LineSegmentsHandle, place: tuple[float, float]) -> None:
