@@ -17,6 +17,8 @@ from protocol.log_format import LogError
 from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
 from protocol.messages import (
+    Command,
+    CommandResult,
     Environment,
     EnvironmentObject,
     GameState,
@@ -40,6 +42,7 @@ from station.match.game_controller import GameController, GameSettings
 from station.match.match_feed import MatchFeed
 from station.match.match_recording import MatchRecording, new_recording_directory
 from station.match.rules import Call
+from station.match.runner import Match, MatchConfig
 from station.match_replay import player_log
 from station.match_station import MatchStationApp
 from station.panels.field import FieldView
@@ -281,6 +284,33 @@ def test_a_recording_started_part_way_records_the_world_and_each_player_through_
         assert log.positions(PlannerState.TYPE).size >= 5, "the player's planner states, through its dock"
     with MatchStationApp(None, port=0, replay=directory) as app:
         assert app.match_replay is not None
+
+
+def test_the_runner_records_from_the_stations_command_into_a_new_directory_and_keeps_a_record_recording(tmp_path):
+    """The runner's record_start and record_stop, as the officials' feed runs them (no match played: no players,
+    so the world's log alone; a whole match is recorded from the page in test_browser_match.py)."""
+    match = Match(MatchConfig(players=1, record_into=tmp_path / "logs"))
+
+    def run(name: str) -> CommandResult:
+        return match.feed.commands.execute(Command(1, name))
+
+    assert "not recording" in run("record_stop").text
+    started = run("record_start")
+    assert started.ok and "recording into" in started.text and "--replay-match" in started.text
+    directory = Path(started.value["directory"])
+    assert directory.parent == tmp_path / "logs" and directory.name.startswith("match-")
+    again = run("record_start")
+    assert again.ok and "already recording" in again.text and again.value["directory"] == str(directory)
+    stopped = run("record_stop")
+    assert stopped.ok and stopped.value["directory"] == str(directory) and match.recording is None
+    with LogReader(directory / "world.mcap") as world:
+        lines = [world.get(int(i)).message.text for i in world.positions(TextLog.TYPE)]
+    assert lines == [f"recording: started into {directory}", f"recording: stopped into {directory}"]
+
+    match.recording = MatchRecording(tmp_path / "whole", {}, players_record_themselves=True)  # --record DIR
+    refused = run("record_stop")
+    assert not refused.ok and "asked by --record: it runs to the end" in refused.text and match.recording
+    match.recording.close()
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------
