@@ -3,15 +3,25 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from player.planner.inputs import PlannerInputs
+from player.planner.planner import MultiLayerPlanner
+from player.planner.team_view import MateState
 from protocol.body_link import RobotLink, WorldStatus
 from protocol.log_format import LogError
+from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
 from protocol.messages import (
+    Command,
+    CommandResult,
+    Environment,
+    EnvironmentObject,
+    GameState,
     MatchCall,
     MatchPenalty,
     MatchRobot,
@@ -19,20 +29,26 @@ from protocol.messages import (
     PlannerState,
     PlayerStatus,
     Pose2D,
+    PoseEstimate,
     RobotTruth,
     TextLog,
     WorldTruth,
 )
+from protocol.teammessage import TeamMessage
 from sim.arena import ArenaConfig
 from sim.server import WorldOptions
 from station.link import PlayerLink
 from station.match.game_controller import GameController, GameSettings
 from station.match.match_feed import MatchFeed
+from station.match.match_recording import MatchRecording, new_recording_directory
 from station.match.rules import Call
+from station.match.runner import Match, MatchConfig
+from station.match_replay import player_log
 from station.match_station import MatchStationApp
 from station.panels.field import FieldView
-from station.panels.match import GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
-from tests.rigs import viser_server
+from station.panels.match import BallBeliefs, GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
+from station.player_process import PlayerProcess
+from tests.rigs import private_gc, viser_server
 from tests.test_world_server import command, truths
 from tests.world_rig import RunningWorld, latest
 
@@ -138,6 +154,50 @@ def test_the_field_draws_every_robot_of_the_world_in_its_colour_and_rings_the_pi
         assert tuple(field.ball.position[:2]) == pytest.approx((0.3, -0.2)) and field.ball.visible
 
 
+def test_a_robots_button_under_the_team_table_picks_it():
+    picked: list[tuple[str, int]] = []
+    with viser_server() as server:
+        team = TeamTable(server, on_pick=picked.append)
+        assert not team.buttons.visible, "no robots, no buttons"
+        team.handle(match_state())
+        team.render()
+        assert tuple(team.buttons.options) == ("red 1", "blue 3", "blue 4") and team.buttons.visible
+        team.buttons.value = "blue 3"  # as a click does (viser runs the callbacks in this thread)
+        team.buttons.value = "blue 4"
+    assert picked == [("blue", 3), ("blue", 4)]
+
+
+def test_the_ball_beliefs_are_drawn_on_the_field_in_the_players_frame():
+    """A robot of the team defending the sky-blue goal: its frame is the field turned half a turn."""
+    with viser_server() as server:
+        beliefs = BallBeliefs(server, root="/beliefs")
+        beliefs.handle(PoseEstimate(1.0, 1.0, 0.5, 0.0, 0.9, "sloc", defending="skyblue"))  # at (-1, -0.5), facing -x
+        ball = EnvironmentObject("ball", "ball", 0.5, 0.0, 0.9, 10, 0.2)  # 0.5 m straight ahead
+        beliefs.handle(Environment(1.0, 30, (ball,)))
+        beliefs.handle(PlannerState(1.0, "PLAYING", "attacker", "attacker", "go_to_ball", 0.5, "", (), (2.0, -1.0), 2))
+        beliefs.render()
+        assert beliefs.me_ball.visible and tuple(beliefs.me_ball.position[:2]) == pytest.approx((-1.5, -0.5))
+        assert beliefs.team_ball.visible and tuple(beliefs.team_ball.position[:2]) == pytest.approx((-2.0, 1.0))
+        line = beliefs.content
+        assert "team ball (-2.00, +1.00) m from 2 mate(s)" in line and "ME ball (-1.50, -0.50)" in line
+        beliefs.handle(PlannerState(2.0, "PLAYING", "attacker", "attacker", "search", 0.5, ""))
+        beliefs.render()
+        assert not beliefs.team_ball.visible and "no team ball" in beliefs.content and "ME ball" in beliefs.content
+        beliefs.forget()  # another robot picked
+        assert not beliefs.me_ball.visible and "ME ball (" not in beliefs.content
+
+
+def test_the_planner_monitor_carries_the_team_ball():
+    planner = MultiLayerPlanner()
+    pose = PoseEstimate(1.0, -1.0, 0.0, 0.0, 0.9, "sloc")
+    told = TeamMessage(7, 3, confidence=0.9, ball_x=1.0, ball_y=0.5, ball_age=0.1, ball_confidence=0.9)
+    planner.step(PlannerInputs(1.0, GameState("PLAYING"), pose=pose, number=2, mates=(MateState(told, 0.2),)))
+    assert planner.state is not None and planner.state.team_ball == pytest.approx((1.0, 0.5))
+    assert planner.state.team_ball_mates == 1
+    planner.step(PlannerInputs(1.1, GameState("PLAYING"), pose=pose, number=2))
+    assert planner.state.team_ball is None and planner.state.team_ball_mates == 0, "no mate heard: none"
+
+
 def test_robot_names_go_both_ways_and_anything_else_is_no_robot():
     assert parse_robot_name(robot_name(("blue", 4))) == ("blue", 4)
     for junk in ("none", "green 2", "red two", "", "red 2 3"):
@@ -169,6 +229,88 @@ def test_the_feed_streams_the_game_controllers_state_the_calls_and_the_docks():
     assert state.penalties[0].secs_left == pytest.approx(gc.settings.penalty_time - 2.0)
     assert state.calls[-1].text == "blue 2 in its own penalty area"
     assert {(r.colour, r.number): r.dock for r in state.robots} == docks
+
+
+def test_the_feed_runs_the_commands_it_is_given_on_the_callers_thread_and_refuses_with_a_reason():
+    asked: list[str] = []
+
+    def start() -> tuple[str, object]:
+        asked.append("start")
+        return "recording into x", {"directory": "x"}
+
+    def stop() -> tuple[str, object]:
+        raise ValueError("not recording (record_start first)")
+
+    with MatchFeed(commands={"record_start": start, "record_stop": stop}).start() as feed:
+        with PlayerLink("127.0.0.1", feed.port, streams={}) as link:
+            assert link.wait_connected(10)
+            assert {"record_start", "record_stop"} <= set(link.welcome.commands)
+            answers: list[object] = []
+            for name in ("record_start", "record_stop"):
+                asking = threading.Thread(target=lambda name=name: answers.append(link.command(name, {}, 5.0)))
+                asking.start()
+                while asking.is_alive():
+                    feed.answer()  # the runner's loop
+                    time.sleep(0.02)
+    assert asked == ["start"]
+    assert answers[0].ok and answers[0].value == {"directory": "x"}
+    assert not answers[1].ok and "not recording (record_start first)" in answers[1].text
+
+
+def test_a_recording_started_part_way_records_the_world_and_each_player_through_its_dock(tmp_path):
+    """A real player (its own world, no camera) recorded through its dock, and the world's messages written:
+    the directory replays (world.mcap opens, the player's log is found and holds its planner's states)."""
+    player = PlayerProcess(0, seed=3, extra=[*private_gc(), "--no-camera"], quiet=True).start()
+    try:
+        port = player.wait_listening(90.0)
+        directory = new_recording_directory(tmp_path)
+        assert directory.name.startswith("match-") and new_recording_directory(tmp_path) != directory
+        recording = MatchRecording(directory, {"match": "{}"}, players_record_themselves=False)
+        recording.follow({("red", 2): "", ("blue", 1): ""})  # not listening yet: nothing linked
+        recording.follow({("red", 2): f"127.0.0.1:{port}"})
+        for frame in range(60):
+            recording.write(
+                WorldTruth(frame / 30.0, frame, (robot_truth("red", 2, 0.0, 0.0),), (0, 0, 0.04), (0, 0, 0))
+            )
+        recording.write(match_state(robots=(MatchRobot("red", 2, f"127.0.0.1:{port}"),)))
+        time.sleep(3.0)
+        assert recording.close() == directory and not recording.recording
+        recording.close()  # twice is safe
+    finally:
+        player.stop()
+    with LogReader(directory / "world.mcap") as world:
+        assert world.positions(WorldTruth.TYPE).size == 60 and world.positions(MatchState.TYPE).size == 1
+    with LogReader(player_log(directory, "red", 2)) as log:
+        assert log.positions(PlannerState.TYPE).size >= 5, "the player's planner states, through its dock"
+    with MatchStationApp(None, port=0, replay=directory) as app:
+        assert app.match_replay is not None
+
+
+def test_the_runner_records_from_the_stations_command_into_a_new_directory_and_keeps_a_record_recording(tmp_path):
+    """The runner's record_start and record_stop, as the officials' feed runs them (no match played: no players,
+    so the world's log alone; a whole match is recorded from the page in test_browser_match.py)."""
+    match = Match(MatchConfig(players=1, record_into=tmp_path / "logs"))
+
+    def run(name: str) -> CommandResult:
+        return match.feed.commands.execute(Command(1, name))
+
+    assert "not recording" in run("record_stop").text
+    started = run("record_start")
+    assert started.ok and "recording into" in started.text and "--replay-match" in started.text
+    directory = Path(started.value["directory"])
+    assert directory.parent == tmp_path / "logs" and directory.name.startswith("match-")
+    again = run("record_start")
+    assert again.ok and "already recording" in again.text and again.value["directory"] == str(directory)
+    stopped = run("record_stop")
+    assert stopped.ok and stopped.value["directory"] == str(directory) and match.recording is None
+    with LogReader(directory / "world.mcap") as world:
+        lines = [world.get(int(i)).message.text for i in world.positions(TextLog.TYPE)]
+    assert lines == [f"recording: started into {directory}", f"recording: stopped into {directory}"]
+
+    match.recording = MatchRecording(tmp_path / "whole", {}, players_record_themselves=True)  # --record DIR
+    refused = run("record_stop")
+    assert not refused.ok and "asked by --record: it runs to the end" in refused.text and match.recording
+    match.recording.close()
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------
@@ -217,6 +359,8 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             assert set(app.robots.robots) == {("red", 1), ("blue", 1)}
             assert "<b>0 : 0</b>" in app.board.content and "player pushing" in app.board.content
             assert list(app.pick.options) == ["none", "red 1", "blue 1"]
+            app.team.buttons.value = "blue 1"  # its button under the team table, as a click: the dropdown follows
+            assert app.pick.value == "blue 1" and app.selected == ("blue", 1) and app.team.selected == ("blue", 1)
             result = app.world_command("place_ball", x=-1.0, y=0.4)
             assert result is not None and result.ok
             deadline = time.monotonic() + 10
@@ -243,9 +387,13 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
 # --- a match recording -----------------------------------------------------------------------------------------------
 
 
+TEAM_BALL_RECORDED = (1.0, 1.0)  # m, where red 1's mates see the ball in the recorded match (its frame is the field's)
+
+
 def record_match(directory: Path) -> None:
     """A short match recording as `cerberus match --record` writes it: the world's log (truth at 30 Hz, the
-    officials' MatchState at 2 Hz and their lines), red 1's own log; blue 1's log is missing."""
+    officials' MatchState at 2 Hz and their lines), red 1's own log (its estimate and its planner's states, with
+    the team ball); blue 1's log is missing."""
     with LogWriter(directory / "world.mcap") as world:
         for frame in range(300):  # 10 s
             t = frame / 30.0
@@ -264,7 +412,11 @@ def record_match(directory: Path) -> None:
     (directory / "players" / "red-1").mkdir(parents=True)
     with LogWriter(directory / "players" / "red-1" / "2026-12-17T10-00-00.mcap") as player:
         for frame in range(300):
-            player.write(PlannerState(frame / 30.0, "PLAYING", "goalie", "goalie", f"action{frame}", 0.0, ""))
+            t = frame / 30.0
+            player.write(PoseEstimate(t, -0.5, 0.0, 0.0, 0.9, "sloc"))
+            player.write(
+                PlannerState(t, "PLAYING", "goalie", "goalie", f"action{frame}", 0.0, "", (), TEAM_BALL_RECORDED, 1)
+            )
 
 
 def test_a_match_recording_replays_as_one_timeline_with_seeks_to_a_goal_and_a_penalty(tmp_path):
@@ -283,6 +435,9 @@ def test_a_match_recording_replays_as_one_timeline_with_seeks_to_a_goal_and_a_pe
         app.pick.value = "red 1"  # its own log, at the match's time
         app.ui.planner.render()
         assert "action120" in app.ui.planner.content
+        app.beliefs.render()
+        assert app.beliefs.team_ball.visible, "the picked robot's team ball, from its log"
+        assert tuple(app.beliefs.team_ball.position[:2]) == pytest.approx(TEAM_BALL_RECORDED)
         controls.seek_event(1)  # the penalty, at 7 s: the robot's log follows
         app.board.render()
         assert "player pushing" in app.board.content
