@@ -162,7 +162,7 @@ class Services:
         if self.console is not None:
             print(f"{prefix}: console on {self.console.host}:{self.console.port}", flush=True)
         if self.foxglove is not None:
-            print(f"{prefix}: foxglove on ws://{self.foxglove.host}:{self.foxglove.port}", flush=True)
+            print(f"{prefix}: foxglove on {self.foxglove.url}", flush=True)
         if self.recorder is not None:
             print(f"{prefix}: recording to {self.recorder.path}", flush=True)
         if self.crash_log is not None:

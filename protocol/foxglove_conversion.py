@@ -50,11 +50,14 @@ class Conversion:
 
 
 def number_schema(title: str, fields: Mapping[str, str]) -> JsonSchema:
-    """A JSON schema of an object of numbers (each may be null: NaN and infinity are not JSON), with descriptions."""
+    """A JSON schema of an object of exactly these numbers (each may be null: NaN and infinity are not JSON), with
+    descriptions: every field required and no other allowed, so a renamed or missing field fails validation."""
     return {
         "title": title,
         "type": "object",
         "properties": {name: {"type": ["number", "null"], "description": text} for name, text in fields.items()},
+        "required": list(fields),
+        "additionalProperties": False,
     }
 
 

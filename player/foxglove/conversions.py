@@ -11,9 +11,11 @@ Our message -> topic: Foxglove schema.
 - joint_states (and sensor_frame's joints) -> /joints, /joints/targets: JointStates (measured, targets);
   /tf: FrameTransforms robot -> head -> camera (player.vision.camera_geometry's chain)
 - pose_estimate -> /pose: PosesInFrame; /scene/estimate: SceneUpdate of the robot at its estimate;
-  /tf: field -> robot; /numbers/localization: JSON (confidence, pose)
+  /tf: field -> robot, field -> odometry; /numbers/localization: JSON (confidence, pose)
 - particles -> /particles: PosesInFrame (field frame; at most 200, every k-th); /numbers/particle_weights: JSON
-- odometry -> /odometry: PosesInFrame (frame "odometry"); /numbers/walk: JSON walk speed from successive poses
+- odometry -> /odometry: PosesInFrame (frame "odometry", which pose_estimate's field -> odometry on /tf places
+  so that the latest odometry pose is at the estimate, as ROS's map -> odom); /numbers/walk: JSON walk speed from
+  successive poses
 - text_log, crash_report -> /log: Log
 - player_status -> /numbers/status: JSON (Core time, real-time factor, camera rate, ...)
 
@@ -49,6 +51,7 @@ from foxglove.messages import (
     Quaternion,
     RawImage,
     SceneUpdate,
+    Timestamp,
     Vector3,
 )
 
@@ -72,6 +75,7 @@ from protocol.messages import (
     Percepts,
     PlannerState,
     PlayerStatus,
+    Pose2D,
     PoseEstimate,
     Regions,
     SensorFrame,
@@ -134,8 +138,18 @@ WEIGHTS_SCHEMA = {
             "description": "the weights of the particles drawn on /particles, in their order",
         },
     },
+    "required": ["localizer", "weight"],
+    "additionalProperties": False,
 }
-LOG_LEVELS = {"DEBUG": LogLevel.Debug, "INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
+#: Python's logging levels (TextLog.level) as Foxglove's.
+LOG_LEVELS = {
+    "DEBUG": LogLevel.Debug,
+    "INFO": LogLevel.Info,
+    "WARNING": LogLevel.Warning,
+    "ERROR": LogLevel.Error,
+    "CRITICAL": LogLevel.Fatal,
+}
+ODOMETRY_LINK_AGE = 0.1  # s, the most an odometry pose may be older than an estimate to place the odometry frame
 
 
 def _rgba(rgb: tuple[int, int, int], a: float = 1.0) -> Color:
@@ -162,9 +176,9 @@ def _rgb_image(ns: int, frame_id: str, rgb: np.ndarray) -> RawImage:
 
 def camera_calibration(ns: int, width: int, height: int) -> CameraCalibration:
     """The camera model's pinhole (player.vision.camera_geometry) for a width x height image (another size than
-    the camera's: the same field of view)."""
-    scale = height / robot.CAMERA_HEIGHT
-    fx, cx, cy = FOCAL * scale, (CX + 0.5) * width / robot.CAMERA_WIDTH - 0.5, (CY + 0.5) * scale - 0.5
+    the camera's: the same field of view, so x scales with the width and y with the height)."""
+    sx, sy = width / robot.CAMERA_WIDTH, height / robot.CAMERA_HEIGHT
+    fx, fy, cx, cy = FOCAL * sx, FOCAL * sy, (CX + 0.5) * sx - 0.5, (CY + 0.5) * sy - 0.5
     return CameraCalibration(
         timestamp=timestamp(ns),
         frame_id=CAMERA_FRAME,
@@ -172,18 +186,22 @@ def camera_calibration(ns: int, width: int, height: int) -> CameraCalibration:
         height=height,
         distortion_model="",
         D=[],
-        K=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0],
+        K=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
         R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        P=[fx, 0.0, cx, 0.0, 0.0, fx, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        P=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
     )
 
 
-def camera(image: np.ndarray, ns: int) -> Converted:
-    """A YUV camera image as RGB (as the station shows it) and the camera's calibration."""
-    rgb = yuv_to_rgb(image)
-    height, width = rgb.shape[:2]
-    calibration = camera_calibration(ns, width, height)
-    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, rgb)), (CALIBRATION_TOPIC, calibration)]
+def camera_image(image: np.ndarray, ns: int) -> Converted:
+    """A YUV camera image as RGB (as the station shows it)."""
+    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, yuv_to_rgb(image)))]
+
+
+def calibration(image: np.ndarray, ns: int) -> Converted:
+    """The camera's calibration for an image of this one's size (its own conversion: a client watching the
+    calibration alone costs no image conversion)."""
+    height, width = image.shape[:2]
+    return [(CALIBRATION_TOPIC, camera_calibration(ns, width, height))]
 
 
 def classified(msg: ClassifiedImage, ns: int) -> Converted:
@@ -325,36 +343,32 @@ def joint_states(msg: OurJointStates, ns: int) -> Converted:
     return out
 
 
-def sensor_frame(msg: SensorFrame, ns: int) -> Converted:
-    """A Body frame (a station's or a test's recording): its camera image, joints and head transforms."""
-    out: Converted = camera(msg.image, ns) if msg.image is not None else []
-    out.append((JOINTS_TOPIC, _joint_states(ns, msg.joints)))
+def sensor_joints(msg: SensorFrame, ns: int) -> Converted:
+    """A Body frame's (a station's or a test's recording) joints and head transforms."""
+    out: Converted = [(JOINTS_TOPIC, _joint_states(ns, msg.joints))]
     if msg.joints.shape == (robot.NUM_JOINTS,):
         out.append((TF_TOPIC, head_transforms(msg.joints, ns)))
     return out
 
 
-def pose_estimate(msg: PoseEstimate, ns: int) -> Converted:
-    """The estimate (our team's frame) in the field frame: a pose, the robot drawn there, field -> robot, and
-    its numbers."""
-    x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
-    stamp = timestamp(ns)
-    estimate = pose(x, y, 0.0, quaternion_rpy(0.0, 0.0, theta))
-    transform = FrameTransform(
+def _field_transform(stamp: Timestamp, child: str, x: float, y: float, theta: float) -> FrameTransform:
+    """field -> `child`: a pose on the carpet (m, rad), in the field frame."""
+    return FrameTransform(
         timestamp=stamp,
         parent_frame_id=FIELD_FRAME,
-        child_frame_id=ROBOT_FRAME,
+        child_frame_id=child,
         translation=Vector3(x=x, y=y, z=0.0),
         rotation=quaternion_rpy(0.0, 0.0, theta),
     )
-    scene = SceneUpdate(entities=[robot_entity(ns, "robot estimate", x, y, theta, colour_name="estimate")])
-    numbers = {"confidence": msg.confidence, "x": x, "y": y, "theta": theta}
-    return [
-        (POSE_TOPIC, PosesInFrame(timestamp=stamp, frame_id=FIELD_FRAME, poses=[estimate])),
-        (ESTIMATE_TOPIC, scene),
-        (TF_TOPIC, FrameTransforms(transforms=[transform])),
-        (LOCALIZATION_TOPIC, Json({k: finite(v) for k, v in numbers.items()})),
-    ]
+
+
+def odometry_origin(estimate: tuple[float, float, float], odometry: Pose2D) -> tuple[float, float, float]:
+    """Where the odometry frame's origin is in the field (x, y, theta) if the robot, at `odometry` in that frame,
+    is at `estimate` in the field: estimate o odometry^-1 (ROS's map -> odom)."""
+    x, y, theta = estimate
+    turn = theta - odometry.theta
+    c, s = math.cos(turn), math.sin(turn)
+    return x - (c * odometry.x - s * odometry.y), y - (s * odometry.x + c * odometry.y), turn
 
 
 def particles(msg: Particles, ns: int) -> Converted:
@@ -380,13 +394,36 @@ def particles(msg: Particles, ns: int) -> Converted:
     ]
 
 
-class WalkSpeed:
-    """The walk's speed in the robot frame from successive odometry poses (the executed walk)."""
+class Localization:
+    """The estimate and the odometry, which need each other: the estimate places the odometry frame in the field
+    (field -> odometry on /tf, from the latest odometry pose), and successive odometry poses give the walk's
+    speed in the robot frame (the executed walk). One per exported file or live server."""
 
     def __init__(self) -> None:
-        self._last: tuple[float, float, float, float] | None = None  # time (s), x, y, theta
+        self._last: tuple[float, float, float, float] | None = None  # the latest odometry: time (s), x, y, theta
 
-    def __call__(self, msg: Odometry, ns: int) -> Converted:
+    def estimate(self, msg: PoseEstimate, ns: int) -> Converted:
+        """The estimate (our team's frame) in the field frame: a pose, the robot drawn there, field -> robot (and
+        field -> odometry once an odometry pose of at most ODOMETRY_LINK_AGE before it is known), its numbers."""
+        x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
+        stamp = timestamp(ns)
+        estimate = pose(x, y, 0.0, quaternion_rpy(0.0, 0.0, theta))
+        transforms = [_field_transform(stamp, ROBOT_FRAME, x, y, theta)]
+        last = self._last
+        if last is not None and abs(msg.time - last[0]) <= ODOMETRY_LINK_AGE:
+            origin = odometry_origin((x, y, theta), Pose2D(last[1], last[2], last[3]))
+            transforms.append(_field_transform(stamp, ODOMETRY_FRAME, *origin))
+        scene = SceneUpdate(entities=[robot_entity(ns, "robot estimate", x, y, theta, colour_name="estimate")])
+        numbers = {"confidence": msg.confidence, "x": x, "y": y, "theta": theta}
+        return [
+            (POSE_TOPIC, PosesInFrame(timestamp=stamp, frame_id=FIELD_FRAME, poses=[estimate])),
+            (ESTIMATE_TOPIC, scene),
+            (TF_TOPIC, FrameTransforms(transforms=transforms)),
+            (LOCALIZATION_TOPIC, Json({k: finite(v) for k, v in numbers.items()})),
+        ]
+
+    def odometry(self, msg: Odometry, ns: int) -> Converted:
+        """The odometry pose in its frame, and the walk's speed since the previous one."""
         p = msg.pose
         here = pose(p.x, p.y, 0.0, quaternion_rpy(0.0, 0.0, p.theta))
         odometry = PosesInFrame(timestamp=timestamp(ns), frame_id=ODOMETRY_FRAME, poses=[here])
@@ -437,23 +474,25 @@ JSON_STREAMS = (GameState.TYPE, Environment.TYPE, PlannerState.TYPE, WalkTrialRe
 
 
 def robot_conversions() -> list[Conversion]:
-    """The player's conversions (a new WalkSpeed each time: one set per exported file or live server)."""
+    """The player's conversions (a new Localization each time: one set per exported file or live server). The
+    image and its calibration are separate conversions, so that a live server converts only what is watched."""
+    localization = Localization()
     return [
+        Conversion(CameraImage.TYPE, {IMAGE_TOPIC: RawImage}, lambda msg, ns: camera_image(msg.image, ns)),
         Conversion(
-            CameraImage.TYPE,
-            {IMAGE_TOPIC: RawImage, CALIBRATION_TOPIC: CameraCalibration},
-            lambda msg, ns: camera(msg.image, ns),
+            CameraImage.TYPE, {CALIBRATION_TOPIC: CameraCalibration}, lambda msg, ns: calibration(msg.image, ns)
         ),
         Conversion(
             SensorFrame.TYPE,
-            {
-                IMAGE_TOPIC: RawImage,
-                CALIBRATION_TOPIC: CameraCalibration,
-                JOINTS_TOPIC: JointStates,
-                TF_TOPIC: FrameTransforms,
-            },
-            sensor_frame,
+            {IMAGE_TOPIC: RawImage},
+            lambda msg, ns: camera_image(msg.image, ns) if msg.image is not None else [],
         ),
+        Conversion(
+            SensorFrame.TYPE,
+            {CALIBRATION_TOPIC: CameraCalibration},
+            lambda msg, ns: calibration(msg.image, ns) if msg.image is not None else [],
+        ),
+        Conversion(SensorFrame.TYPE, {JOINTS_TOPIC: JointStates, TF_TOPIC: FrameTransforms}, sensor_joints),
         Conversion(ClassifiedImage.TYPE, {CLASSIFIED_TOPIC: RawImage}, classified),
         Conversion(Regions.TYPE, {REGIONS_TOPIC: ImageAnnotations}, regions),
         Conversion(Percepts.TYPE, {PERCEPTS_TOPIC: ImageAnnotations}, percepts),
@@ -472,10 +511,10 @@ def robot_conversions() -> list[Conversion]:
                 TF_TOPIC: FrameTransforms,
                 LOCALIZATION_TOPIC: LOCALIZATION_SCHEMA,
             },
-            pose_estimate,
+            localization.estimate,
         ),
         Conversion(Particles.TYPE, {PARTICLES_TOPIC: PosesInFrame, WEIGHTS_TOPIC: WEIGHTS_SCHEMA}, particles),
-        Conversion(Odometry.TYPE, {ODOMETRY_TOPIC: PosesInFrame, WALK_TOPIC: WALK_SCHEMA}, WalkSpeed()),
+        Conversion(Odometry.TYPE, {ODOMETRY_TOPIC: PosesInFrame, WALK_TOPIC: WALK_SCHEMA}, localization.odometry),
         Conversion(TextLog.TYPE, {LOG_TOPIC: Log}, text_log),
         Conversion(CrashReport.TYPE, {LOG_TOPIC: Log}, crash_report),
         Conversion(PlayerStatus.TYPE, {STATUS_TOPIC: STATUS_SCHEMA}, player_status),

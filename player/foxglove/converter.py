@@ -9,7 +9,7 @@ Foxglove context (an MCAP file's or a live server's), made from the topic's kind
 from __future__ import annotations
 
 import collections
-from collections.abc import Iterable, Mapping
+from collections.abc import Container, Iterable, Mapping
 from typing import Any
 
 import foxglove
@@ -55,11 +55,14 @@ class Converter:
         """The conversions of `message_type` (its JSON conversion if it has none)."""
         return self._for_type(message_type)
 
-    def convert(self, msg: Message, ns: int) -> Converted:
-        """(topic, payload) pairs of `msg` at log time `ns`; raises what a conversion raises on bad data."""
+    def convert(self, msg: Message, ns: int, watched: Container[str] | None = None) -> Converted:
+        """(topic, payload) pairs of `msg` at log time `ns`; raises what a conversion raises on bad data.
+        `watched`: only the conversions writing to at least one of these topics run (a live server's
+        subscriptions); None: every one (an export)."""
         out: Converted = []
         for conversion in self._for_type(msg.TYPE):
-            out += conversion.convert(msg, ns)
+            if watched is None or any(topic in watched for topic in conversion.topics):
+                out += conversion.convert(msg, ns)
         return out
 
 

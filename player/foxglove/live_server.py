@@ -43,18 +43,28 @@ QUEUE_LENGTH = 64  # messages waiting for the server's thread (about two camera 
 CLIENT_BACKLOG = 64  # messages the SDK holds for a slow client, oldest dropped (its default, 1024, is 100 MB of images)
 FIELD_PERIOD = 1.0  # s of wall time between two drawings of the field while a client watches it
 SDK_CLIENT_LOGGER = "foxglove.websocket.connected_client"  # where the SDK reports a client's bad messages
+#: The SDK's reports (on SDK_CLIENT_LOGGER, warning or worse) of a client's bad input: junk, a message of an unknown
+#: op or binary opcode ("Invalid message from ..."), a subscription to a channel that does not exist, data on a
+#: channel it did not advertise. Its other reports (a client gone without closing, on a child logger) are not.
+BAD_INPUT_REPORTS = ("Invalid message from", "attempted to subscribe to unknown channel", "for unknown channel")
+STOP_WAIT = 5.0  # s, the most stop() waits for the server's thread to finish the message it converts
 _STOP = object()
 
 
-class _BadInputCounter(logging.Handler):
-    """Counts the SDK's reports of a client's bad input (warnings and errors of its client logger)."""
+class _BadInputFilter(logging.Filter):
+    """On the SDK's client logger: counts its reports of a client's bad input and keeps them out of the player's
+    log (a line per junk message would flood it); its other records pass on as usual."""
 
     def __init__(self, server: FoxgloveServer) -> None:
-        super().__init__(logging.WARNING)
+        super().__init__()
         self.server = server
 
-    def emit(self, record: logging.LogRecord) -> None:
-        self.server.count_bad_input(record.getMessage())
+    def filter(self, record: logging.LogRecord) -> bool:
+        text = record.getMessage()
+        if record.levelno >= logging.WARNING and any(report in text for report in BAD_INPUT_REPORTS):
+            self.server.count_bad_input(text)
+            return False
+        return True
 
 
 class _Listener(ServerListener):
@@ -110,7 +120,14 @@ class FoxgloveServer:
         self.sent = 0  # Foxglove messages logged
         self._server: foxglove.WebSocketServer | None = None
         self._thread: threading.Thread | None = None
-        self._counter = _BadInputCounter(self)
+        self._stopping = threading.Event()
+        self._filter = _BadInputFilter(self)
+
+    @property
+    def url(self) -> str:
+        """The server's WebSocket address (an IPv6 host in brackets)."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}"
 
     # --- a Sink of the Core's outlets -------------------------------------------------------------
 
@@ -144,10 +161,9 @@ class FoxgloveServer:
     # --- running ---------------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Listen (OSError-like RuntimeError from the SDK if the port is taken) and start converting."""
+        """Listen (OSError if the port is taken) and start converting."""
         sdk_log = logging.getLogger(SDK_CLIENT_LOGGER)
-        sdk_log.addHandler(self._counter)
-        sdk_log.propagate = False  # one line per junk message would flood the player's log: counted instead
+        sdk_log.addFilter(self._filter)
         try:
             self._server = foxglove.start_server(
                 name=self.name,
@@ -158,23 +174,30 @@ class FoxgloveServer:
                 message_backlog_size=CLIENT_BACKLOG,
             )
         except Exception as exc:
-            sdk_log.removeHandler(self._counter)
+            sdk_log.removeFilter(self._filter)
             raise OSError(f"Foxglove server on {self.host}:{self.port}: {exc}") from None
         self.port = self._server.port
         self._thread = threading.Thread(target=self._run, name="foxglove-server", daemon=True)
         self._thread.start()
 
     def stop(self) -> None:
-        """Stop the server and its thread; safe to call twice."""
+        """Stop the server and its thread; safe to call twice. Never blocks for long: the thread is told by an
+        event (and woken by a stop mark if the queue has room), and waited for at most STOP_WAIT."""
         server, self._server = self._server, None
         if server is None:
             return
-        self._queue.put(_STOP)
+        self._stopping.set()
+        try:
+            self._queue.put_nowait(_STOP)
+        except queue.Full:  # the thread takes a message at once and then sees the event
+            pass
         if self._thread is not None:
-            self._thread.join(5.0)
+            self._thread.join(STOP_WAIT)
+            if self._thread.is_alive():
+                log.warning("Foxglove server: its thread did not stop within %.0f s (a conversion hangs)", STOP_WAIT)
         server.stop()
         self._watched = {}  # a stopped server wants nothing
-        logging.getLogger(SDK_CLIENT_LOGGER).removeHandler(self._counter)
+        logging.getLogger(SDK_CLIENT_LOGGER).removeFilter(self._filter)
 
     def count_bad_input(self, why: str) -> None:
         """Count one bad input from a client (ignored); a log line at the 1st, 2nd, 4th, ... one."""
@@ -188,28 +211,35 @@ class FoxgloveServer:
         stamper = Stamper()  # log times as a recording has them (protocol.log_format)
         next_field = 0.0
         ns = 0  # the latest log time given
-        while True:
-            now = time.monotonic()
-            if now >= next_field:  # a client that subscribes later still gets the field within FIELD_PERIOD
-                next_field = now + FIELD_PERIOD
-                if FIELD_TOPIC in self._watched:
-                    self.channels.log([(FIELD_TOPIC, field_scene(ns))], ns)
-            try:
-                item = self._queue.get(timeout=FIELD_PERIOD)
-            except queue.Empty:
-                continue
-            if item is _STOP:
-                return
-            assert isinstance(item, Message)
-            ns, _ = stamper.stamp(item)
-            try:
-                converted = self.converter.convert(item, ns)
+        while not self._stopping.is_set():
+            item: object = None  # None while drawing the field
+            try:  # all of it: nothing a module or the SDK raises may end the server
+                now = time.monotonic()
+                if now >= next_field:  # a client that subscribes later still gets the field within FIELD_PERIOD
+                    next_field = now + FIELD_PERIOD
+                    if FIELD_TOPIC in self._watched:
+                        self.channels.log([(FIELD_TOPIC, field_scene(ns))], ns)
+                try:
+                    item = self._queue.get(timeout=FIELD_PERIOD)
+                except queue.Empty:
+                    continue
+                if item is _STOP:
+                    return
+                if not isinstance(item, Message):
+                    raise TypeError(f"not a message: a {type(item).__name__}")
+                ns, _ = stamper.stamp(item)
+                converted = self.converter.convert(item, ns, self._watched)  # only what a client watches
                 self.channels.log(converted, ns)
-            except Exception:  # bad data from a module must not end the server
-                with self._lock:
-                    self.failed += 1
-                    failed = self.failed
-                if worth_logging(failed):
-                    log.exception("Foxglove server: a %s message cannot be converted (%d so far)", item.TYPE, failed)
-                continue
-            self.sent += len(converted)
+                self.sent += len(converted)
+            except Exception:
+                self._count_failure(item)
+
+    def _count_failure(self, item: object) -> None:
+        """Count one message that could not be converted or sent (None: the field); a log line at the 1st, 2nd,
+        4th, ... one."""
+        with self._lock:
+            self.failed += 1
+            failed = self.failed
+        what = "the field" if item is None else f"a {getattr(item, 'TYPE', type(item).__name__)} message"
+        if worth_logging(failed):
+            log.exception("Foxglove server: %s cannot be converted (%d so far)", what, failed)
