@@ -7,26 +7,57 @@ from __future__ import annotations
 import asyncio
 import base64
 import json
+import logging
+import math
+import threading
 from pathlib import Path
 
 import jsonschema
 import numpy as np
 import pytest
 import websockets
+from foxglove.messages import Log, LogLevel
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 
 from player.__main__ import parse_args
-from player.foxglove.conversions import IMAGE_TOPIC, LOG_TOPIC, head_transforms, robot_conversions
-from player.foxglove.live_server import FoxgloveServer
-from player.vision.camera_geometry import CameraPose
+from player.foxglove.conversions import (
+    CALIBRATION_TOPIC,
+    IMAGE_TOPIC,
+    JOINT_NAMES,
+    LOG_LEVELS,
+    LOG_TOPIC,
+    MAX_PARTICLES_DRAWN,
+    STATUS_SCHEMA,
+    camera_calibration,
+    head_transforms,
+    robot_conversions,
+    text_log,
+)
+from player.foxglove.converter import Converter
+from player.foxglove.live_server import SDK_CLIENT_LOGGER, STOP_WAIT, FoxgloveServer
+from player.vision.camera_geometry import FOCAL, CameraPose
 from player.vision.display import yuv_to_rgb
-from protocol import robot
+from protocol import field, robot
+from protocol.angles import wrap
+from protocol.foxglove_conversion import Conversion, Json
 from protocol.foxglove_scene import FIELD_TOPIC, TRUTH_CONVERSIONS, TRUTH_TOPIC
 from protocol.log_format import NS, LogError
 from protocol.log_reader import LogReader
 from protocol.log_writer import LogWriter
-from protocol.messages import CameraImage, CrashReport, Pose2D, RobotTruth, TextLog, WorldTruth
+from protocol.messages import (
+    CameraImage,
+    CrashReport,
+    Odometry,
+    Particles,
+    Percept,
+    Percepts,
+    Pose2D,
+    PoseEstimate,
+    RobotTruth,
+    TextLog,
+    WorldTruth,
+)
 from protocol.posture import stand_pose
 from station.cli import main as cerberus
 from station.foxglove.export import export_foxglove
@@ -102,12 +133,16 @@ def _protobuf_class(name: str, data: bytes) -> type:
     """The message class of a protobuf schema (a FileDescriptorSet, as MCAP's protobuf profile has it)."""
     files = descriptor_pb2.FileDescriptorSet.FromString(data).file
     pool = descriptor_pool.DescriptorPool()
-    pending = list(files)
+    pending, added = list(files), set()
     while pending:  # dependencies first, in whatever order the set lists them
-        for f in list(pending):
-            if all(dep in {g.name for g in files if g not in pending} for dep in f.dependency):
-                pool.Add(f)
-                pending.remove(f)
+        ready = [f for f in pending if all(dep in added for dep in f.dependency)]
+        if not ready:
+            missing = {dep for f in pending for dep in f.dependency} - added - {f.name for f in pending}
+            raise AssertionError(f"schema {name}: {[f.name for f in pending]} depend on what the set lacks: {missing}")
+        for f in ready:
+            pool.Add(f)
+            added.add(f.name)
+            pending.remove(f)
     return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))
 
 
@@ -132,7 +167,7 @@ def read_back(path: Path) -> dict[str, list[tuple[int, object]]]:
                 decoder.validate(value)
             else:
                 value = decoder.FromString(message.data)
-                assert value.SerializeToString() == message.data or len(value.ListFields()) > 0
+                assert value.SerializeToString() == message.data, f"{channel.topic}: not all of it decoded"
             out.setdefault(channel.topic, []).append((message.log_time, value))
     return out
 
@@ -148,8 +183,9 @@ def test_the_export_reads_back_with_the_mcap_reader_and_every_channel_decodes(ex
     fx, cx = calibration.K[0], calibration.K[2]
     fov_h = 2 * np.arctan((robot.CAMERA_WIDTH / 2) / fx)
     assert abs(np.degrees(fov_h) - 56.9) < 1.5 and abs(cx - (robot.CAMERA_WIDTH - 1) / 2) < 1e-9
-    frames = {t.child_frame_id for _, m in got["/tf"] for t in m.transforms}
-    assert frames == {"robot", "head", "camera"}
+    links = {(t.parent_frame_id, t.child_frame_id) for _, m in got["/tf"] for t in m.transforms}
+    assert links == {("field", "robot"), ("robot", "head"), ("head", "camera"), ("field", "odometry")}
+    assert {m.frame_id for _, m in got["/odometry"]} == {"odometry"}  # a frame /tf links to the field
     assert len(got["/particles"][-1][1].poses) > 10
     assert any(e.id == "robot truth" for _, m in got[TRUTH_TOPIC] for e in m.entities)
     assert all(0.0 <= v["confidence"] <= 1.0 for _, v in got["/numbers/localization"])
@@ -165,6 +201,157 @@ def test_the_image_is_the_recording_camera_frame_pixel_for_pixel(recording, expo
         assert ns == recorded_ns and image.timestamp.seconds * NS + image.timestamp.nanos == ns
         assert (image.width, image.height, image.encoding, image.step) == (208, 160, "rgb8", 208 * 3)
         assert image.data == yuv_to_rgb(msg.image).tobytes()
+
+
+def _yaw(q: object) -> float:
+    """The rotation about z of a quaternion (rad)."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def test_the_joints_poses_particles_numbers_and_log_are_what_the_recording_holds(recording, exported):
+    path, _ = exported
+    got = read_back(path)
+    recorded: dict[str, list] = {}
+    logged = []  # what /log holds: text lines and crash reports, in their order
+    with LogReader(recording) as reader:
+        for item in reader:
+            recorded.setdefault(item.message.TYPE, []).append(item.message)
+            if isinstance(item.message, TextLog):
+                logged.append((item.message.source, item.message.text, LOG_LEVELS.get(item.message.level, 0)))
+            elif isinstance(item.message, CrashReport):
+                logged.append((item.message.module, f"crash in {item.message.module}", LogLevel.Error))
+    joints = recorded["joint_states"]
+    assert len(got["/joints"]) == len(got["/joints/targets"]) == len(joints) >= 40
+    for (_, measured), (_, targets), msg in zip(got["/joints"], got["/joints/targets"], joints):
+        assert [j.name for j in measured.joints] == list(JOINT_NAMES)
+        assert [j.position for j in measured.joints] == msg.positions.tolist()
+        assert [j.position for j in targets.joints] == msg.targets.tolist()
+    estimates = recorded["pose_estimate"]
+    assert len(got["/pose"]) == len(got["/numbers/localization"]) == len(estimates) >= 10
+    for (_, poses), (_, numbers), msg in zip(got["/pose"], got["/numbers/localization"], estimates):
+        x, y, theta = field.team_frame(msg.x, msg.y, msg.theta, msg.defending)
+        position = poses.poses[0].position
+        assert (position.x, position.y) == pytest.approx((x, y), abs=1e-12)
+        assert abs(wrap(_yaw(poses.poses[0].orientation) - theta)) < 1e-9
+        assert numbers == pytest.approx({"confidence": msg.confidence, "x": x, "y": y, "theta": theta}, abs=1e-12)
+    particles = recorded["particles"]
+    assert len(got["/particles"]) == len(got["/numbers/particle_weights"]) == len(particles) >= 1
+    for (_, poses), (_, weights), msg in zip(got["/particles"], got["/numbers/particle_weights"], particles):
+        step = -(-len(msg.x) // MAX_PARTICLES_DRAWN)
+        x, y, _ = field.team_frame(msg.x[::step], msg.y[::step], msg.theta[::step], msg.defending)
+        drawn = [(p.position.x, p.position.y) for p in poses.poses]
+        assert drawn == pytest.approx(list(zip(x.tolist(), y.tolist())), abs=1e-6)
+        assert weights == {"localizer": msg.localizer, "weight": pytest.approx(msg.weight[::step].tolist())}
+    statuses = recorded["player_status"]
+    assert len(got["/numbers/status"]) == len(statuses) >= 1
+    for (_, numbers), msg in zip(got["/numbers/status"], statuses):
+        assert numbers == {name: float(getattr(msg, name)) for name in STATUS_SCHEMA["properties"]}
+    assert len(logged) >= 1
+    assert [(m.name, m.message, m.level) for _, m in got["/log"]] == [
+        (name, m.message if text.startswith("crash in") and m.message.startswith(text) else text, level)
+        for (_, m), (name, text, level) in zip(got["/log"], logged)
+    ]
+
+
+def _converted(*messages: object) -> dict[str, object]:
+    """The last message's Foxglove messages by topic, decoded against their schemas (JSON as its values), after
+    one Converter converted every message in turn."""
+    converter = Converter(robot_conversions())
+    for msg in messages:
+        pairs = converter.convert(msg, 0)
+    return {topic: payload.value if isinstance(payload, Json) else _decoded(payload) for topic, payload in pairs}
+
+
+def test_the_estimate_of_the_sky_blue_defending_team_is_turned_half_a_turn_onto_the_field():
+    for defending, sign in ((field.YELLOW, 1.0), (field.SKYBLUE, -1.0)):
+        got = _converted(PoseEstimate(1.0, 1.0, 0.5, 0.25, 0.8, "mcl", defending))
+        theta = 0.25 + (math.pi if sign < 0 else 0.0)
+        position = got["/pose"].poses[0].position
+        assert (position.x, position.y) == pytest.approx((sign * 1.0, sign * 0.5), abs=1e-12)
+        assert abs(wrap(_yaw(got["/pose"].poses[0].orientation) - theta)) < 1e-12
+        (robot_link,) = got["/tf"].transforms  # no odometry yet: no field -> odometry
+        assert (robot_link.translation.x, robot_link.translation.y) == pytest.approx((sign, sign * 0.5), abs=1e-12)
+        assert abs(wrap(_yaw(robot_link.rotation) - theta)) < 1e-12
+        body = got["/scene/estimate"].entities[0].cubes[0].pose
+        assert (body.position.x, body.position.y) == pytest.approx((sign, sign * 0.5), abs=1e-12)
+        assert got["/numbers/localization"] == pytest.approx(
+            {"confidence": 0.8, "x": sign, "y": sign * 0.5, "theta": theta}
+        )
+
+
+def test_particles_of_the_sky_blue_defending_team_are_turned_and_their_weights_keep_their_order():
+    n, step = 900, 5  # every 5th drawn: ceil(900 / MAX_PARTICLES_DRAWN)
+    x = np.linspace(-2.0, 2.0, n, dtype=np.float32)
+    y = np.linspace(1.0, -1.0, n, dtype=np.float32)
+    theta = np.linspace(-3.0, 3.0, n, dtype=np.float32)
+    weight = (np.arange(n, dtype=np.float32) + 1) / np.float32(n * (n + 1) / 2)  # all different, increasing
+    got = _converted(Particles(1.0, "mcl", x, y, theta, weight, field.SKYBLUE))
+    poses, weights = got["/particles"].poses, got["/numbers/particle_weights"]
+    assert len(poses) == len(weights["weight"]) == n // step <= MAX_PARTICLES_DRAWN
+    for k, (p, w) in enumerate(zip(poses, weights["weight"])):
+        i = k * step  # the k-th drawn is the sample set's i-th, weight and all
+        assert (p.position.x, p.position.y) == pytest.approx((-float(x[i]), -float(y[i])), abs=1e-6)
+        assert abs(wrap(_yaw(p.orientation) - (float(theta[i]) + math.pi))) < 1e-6
+        assert w == pytest.approx(float(weight[i]), rel=1e-6)
+    assert weights["localizer"] == "mcl"
+
+
+def test_image_annotations_put_a_pixel_centre_half_a_pixel_from_the_corner():
+    ball = Percept(kind="ball", name="ball", distance=1.0, bearing=0.0, confidence=1.0, image_box=(10, 20, 30, 40))
+    goal = Percept(kind="goal", name=field.YELLOW, distance=2.0, bearing=0.0, confidence=1.0, image_box=(1, 2, 3, 4))
+    got = _converted(Percepts(0.0, 0, (ball, goal), horizon=(50.0, 60.0)))["/camera/percepts"]
+    (circle,) = got.circles
+    assert (circle.position.x, circle.position.y, circle.diameter) == (20.5, 30.5, 20.0)
+    box, horizon = got.points
+    assert [(q.x, q.y) for q in box.points] == [(1.5, 2.5), (3.5, 2.5), (3.5, 4.5), (1.5, 4.5)]
+    assert [(q.x, q.y) for q in horizon.points] == [(0.5, 50.5), (robot.CAMERA_WIDTH - 0.5, 60.5)]
+
+
+def test_the_odometry_frame_is_placed_so_that_the_latest_odometry_pose_is_at_the_estimate():
+    odometry = Odometry(1.0, Pose2D(0.3, 0.1, 0.5))
+    got = _converted(odometry, PoseEstimate(1.0, 1.0, -0.5, 1.2, 0.9, "sloc", field.SKYBLUE))
+    links = {(t.parent_frame_id, t.child_frame_id): t for t in got["/tf"].transforms}
+    link = links[("field", "odometry")]
+    origin = np.array([link.translation.x, link.translation.y, 0.0])
+    placed = origin + _matrix(link.rotation) @ np.array([0.3, 0.1, 0.0])  # the odometry pose, in the field
+    assert placed[:2] == pytest.approx([-1.0, 0.5], abs=1e-12)  # the sky-blue team's estimate, half a turn
+    assert abs(wrap(_yaw(link.rotation) + 0.5 - (1.2 + math.pi))) < 1e-12
+    stale = _converted(odometry, PoseEstimate(5.0, 1.0, -0.5, 1.2, 0.9, "sloc"))
+    assert [t.child_frame_id for t in stale["/tf"].transforms] == ["robot"]  # 4 s old odometry places nothing
+
+
+def test_a_critical_log_line_is_fatal_in_foxglove():
+    assert _decoded(text_log(TextLog(0.0, "CRITICAL", "player", "down"), 0)[0][1]).level == LogLevel.Fatal
+
+
+def test_the_calibration_of_another_image_size_scales_x_by_width_and_y_by_height():
+    own = _decoded(camera_calibration(0, robot.CAMERA_WIDTH, robot.CAMERA_HEIGHT))
+    assert own.K[0] == own.K[4] == pytest.approx(FOCAL)
+    wide = _decoded(camera_calibration(0, 2 * robot.CAMERA_WIDTH, robot.CAMERA_HEIGHT))
+    assert (wide.K[0], wide.K[4], wide.P[0], wide.P[5]) == pytest.approx((2 * FOCAL, FOCAL, 2 * FOCAL, FOCAL))
+    assert (wide.K[2], wide.K[5]) == pytest.approx((2 * own.K[2] + 0.5, own.K[5]))  # centres of the same point
+
+
+def _example(schema: dict) -> object:
+    """A value of a JSON schema's type (the number schemas' fields: numbers, strings, arrays of numbers)."""
+    kind = schema.get("type")
+    kind = kind[0] if isinstance(kind, list) else kind
+    if kind == "object":
+        return {name: _example(field_schema) for name, field_schema in schema["properties"].items()}
+    return {"string": "mcl", "array": [0.5]}.get(kind, 1.0)
+
+
+def test_the_number_schemas_take_exactly_their_fields():
+    schemas = {t: k for c in robot_conversions() for t, k in c.topics.items() if t.startswith("/numbers/")}
+    assert set(schemas) == {"/numbers/status", "/numbers/walk", "/numbers/localization", "/numbers/particle_weights"}
+    for topic, schema in schemas.items():
+        validator = jsonschema.Draft202012Validator(schema)
+        whole = _example(schema)
+        validator.validate(whole)
+        first = next(iter(whole))
+        missing = {k: v for k, v in whole.items() if k != first}
+        assert not validator.is_valid(missing), f"{topic}: {first} missing is accepted"
+        assert not validator.is_valid({**whole, "renamed": 1.0}), f"{topic}: a field not in the schema is accepted"
 
 
 def _camera_count(path: Path) -> int:
@@ -251,6 +438,35 @@ def test_a_message_that_cannot_be_converted_is_skipped_and_counted(tmp_path, cap
     assert len(read_back(tmp_path / "out.mcap")[IMAGE_TOPIC]) == 1
 
 
+def test_a_message_the_sdk_cannot_encode_is_skipped_and_counted_and_the_export_goes_on(tmp_path):
+    source = tmp_path / "lines.mcap"
+    with LogWriter(source) as writer:
+        for k in range(3):
+            writer.write(TextLog(k / 30, "INFO", "player", f"line {k}"))
+    unencodable = Conversion(
+        TextLog.TYPE, {"/test/json": {"type": "object"}}, lambda msg, ns: [("/test/json", Json({"x": object()}))]
+    )
+    report = export_foxglove(source, tmp_path / "out.mcap", conversions=[unencodable])
+    assert report.skipped == {"text_log": 3} and "TypeError" in report.warnings[0]
+    assert [m.message for _, m in read_back(tmp_path / "out.mcap")[LOG_TOPIC]] == ["line 0", "line 1", "line 2"]
+
+
+def test_an_export_that_fails_part_way_removes_its_half_written_file_and_says_so(tmp_path):
+    source = tmp_path / "lines.mcap"
+    with LogWriter(source) as writer:
+        for k in range(2500):
+            writer.write(TextLog(k / 30, "INFO", "player", f"line {k}"))
+    target = tmp_path / "out.mcap"
+
+    def progress(done: int, total: int) -> None:
+        if done >= 2000:
+            raise OSError("No space left on device")
+
+    with pytest.raises(LogError, match=f"the half-written {target} is removed") as caught:
+        export_foxglove(source, target, progress=progress)
+    assert "No space left on device" in str(caught.value) and not target.exists()
+
+
 def _decoded(message: object) -> object:
     """An SDK message (its fields are not readable in Python) encoded and decoded against its own schema."""
     schema = type(message).get_schema()
@@ -296,11 +512,18 @@ def _strings(value: object) -> list[str]:
     return [value] if isinstance(value, str) else []
 
 
-def test_the_shipped_layout_is_the_built_one_and_names_only_topics_we_write():
+def test_the_shipped_layout_is_the_built_one_and_names_only_topics_and_fields_we_write():
     assert LAYOUT_PATH.read_text("utf-8") == layout_json(), "run python -m station.foxglove.layout"
-    ours = {t for conv in [*robot_conversions(), *TRUTH_CONVERSIONS] for t in conv.topics} | {FIELD_TOPIC}
-    named = {s.split(".")[0] for s in _strings(json.loads(layout_json())) if s.startswith("/")}  # plots: topic.field
+    kinds = {t: k for conv in [*robot_conversions(), *TRUTH_CONVERSIONS] for t, k in conv.topics.items()}
+    ours = set(kinds) | {FIELD_TOPIC}
+    strings = [s for s in _strings(json.loads(layout_json())) if s.startswith("/")]
+    named = {s.split(".")[0] for s in strings}  # plots: topic.field
     assert {IMAGE_TOPIC, LOG_TOPIC, FIELD_TOPIC, "/numbers/status"} <= named <= ours, named - ours
+    plotted = [s.split(".", 1) for s in strings if "." in s]
+    assert len(plotted) >= 6
+    for topic, name in plotted:  # a plot of a field its topic does not have draws nothing, silently
+        kind = kinds[topic]
+        assert isinstance(kind, dict) and name in kind["properties"], f"{topic}.{name}: no such field"
 
 
 # --- live -------------------------------------------------------------------------------------------------------
@@ -352,16 +575,124 @@ def test_the_live_server_wants_a_stream_only_while_a_client_subscribes_and_count
         wait_for(lambda: not server.wants(CameraImage.TYPE), 10.0, what="the client gone")
         wait_for(lambda: server.bad_input >= 3, 10.0, what="3 bad inputs counted")
         assert server.bad_input == 3 and server.failed == 0
+
+        async def reset() -> None:  # a client gone without closing: the SDK says so, and it is no bad input
+            ws, _ = await _connect(server.port)
+            ws.transport.abort()
+
+        with _captured("foxglove") as records:
+            asyncio.run(reset())
+            wait_for(lambda: any("reset" in r.getMessage() for r in records), 10.0, what="the SDK's report of it")
+        assert server.bad_input == 3  # and the report reached the root logger (the player's log)
+    finally:
+        server.stop()
+    assert logging.getLogger(SDK_CLIENT_LOGGER).propagate and not logging.getLogger(SDK_CLIENT_LOGGER).filters
+
+
+class _Records(logging.Handler):
+    def __init__(self, prefix: str) -> None:
+        super().__init__(logging.WARNING)
+        self.prefix, self.records = prefix, []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.name.startswith(self.prefix):
+            self.records.append(record)
+
+
+class _captured:
+    """The root logger's records (warnings and worse) of loggers named `prefix`..., while in the block."""
+
+    def __init__(self, prefix: str) -> None:
+        self.handler = _Records(prefix)
+
+    def __enter__(self) -> list[logging.LogRecord]:
+        logging.getLogger().addHandler(self.handler)
+        return self.handler.records
+
+    def __exit__(self, *exc: object) -> None:
+        logging.getLogger().removeHandler(self.handler)
+
+
+def test_the_live_server_refuses_an_address_beyond_loopback_and_names_its_url():
+    with pytest.raises(ValueError, match="cannot carry the shared token"):
+        FoxgloveServer("0.0.0.0", 0)
+    assert FoxgloveServer("::1", 8765).url == "ws://[::1]:8765"
+    assert FoxgloveServer(port=8765).url == "ws://127.0.0.1:8765"
+    with pytest.raises(SystemExit):
+        parse_args(["--sim", "--foxglove-port", "0", "--foxglove-host", "0.0.0.0"])
+    assert parse_args(["--sim", "--foxglove-port", "0"]).foxglove_host == "127.0.0.1"
+
+
+async def _next_data(ws: websockets.ClientConnection) -> tuple[int, bytes]:
+    """The next messageData: (subscription id, payload)."""
+    while not isinstance(data := await asyncio.wait_for(ws.recv(), 10.0), bytes) or data[0] != 1:
+        pass
+    return int.from_bytes(data[1:5], "little"), data[13:]
+
+
+def test_a_client_watching_the_calibration_alone_costs_no_image_conversion():
+    server = FoxgloveServer(port=0)
+    server.start()
+    try:
+
+        async def session() -> object:
+            ws, channels = await _connect(server.port)
+            async with ws:
+                await _subscribe(ws, channels, {1: CALIBRATION_TOPIC})
+                await asyncio.to_thread(wait_for, lambda: server.wants(CameraImage.TYPE), 10.0, what="subscribed")
+                server.publish(CameraImage(1.0, 30, np.full((160, 208, 3), 128, np.uint8)))
+                sid, data = await _next_data(ws)
+                assert sid == 1
+                return _decoder(channels[CALIBRATION_TOPIC]).FromString(data)
+
+        calibration = asyncio.run(session())
+        assert (calibration.width, calibration.height) == (robot.CAMERA_WIDTH, robot.CAMERA_HEIGHT)
+        wait_for(lambda: server.sent >= 1, 10.0, what="a message sent")
+        assert server.sent == 1 and server.failed == 0  # the calibration, and no image converted beside it
     finally:
         server.stop()
 
 
-def test_the_live_server_refuses_an_address_beyond_loopback():
-    with pytest.raises(ValueError, match="cannot carry the shared token"):
-        FoxgloveServer("0.0.0.0", 0)
-    with pytest.raises(SystemExit):
-        parse_args(["--sim", "--foxglove-port", "0", "--foxglove-host", "0.0.0.0"])
-    assert parse_args(["--sim", "--foxglove-port", "0"]).foxglove_host == "127.0.0.1"
+def test_the_live_server_survives_what_it_cannot_convert_and_stop_returns_with_a_conversion_hung():
+    release = threading.Event()
+
+    def troublesome(msg: TextLog, ns: int) -> list:
+        if msg.text == "bad":
+            raise ValueError("bad on purpose")
+        if msg.text == "hang":
+            release.wait(60.0)
+        return []
+
+    server = FoxgloveServer(
+        port=0, conversions=[Conversion(TextLog.TYPE, {LOG_TOPIC: Log}, troublesome)], queue_length=4
+    )
+    server.start()
+    stopper = threading.Thread(target=server.stop)
+    try:
+
+        async def session() -> str:
+            ws, channels = await _connect(server.port)
+            async with ws:
+                await _subscribe(ws, channels, {1: LOG_TOPIC})
+                await asyncio.to_thread(wait_for, lambda: server.wants(TextLog.TYPE), 10.0, what="subscribed")
+                server.publish(TextLog(1.0, "INFO", "test", "bad"))
+                server.publish(object())  # not a message at all (a bug of the caller's)
+                await asyncio.to_thread(wait_for, lambda: server.failed == 2, 10.0, what="2 failures counted")
+                server.publish(TextLog(2.0, "INFO", "test", "good"))
+                _, data = await _next_data(ws)
+                return _decoder(channels[LOG_TOPIC]).FromString(data).message
+
+        assert asyncio.run(session()) == "good"  # the thread lives on
+        for k in range(10):  # one hangs in its conversion; the queue fills behind it
+            server.publish(TextLog(3.0 + k, "INFO", "test", "hang"))
+        assert server.dropped > 0
+        stopper.start()
+        stopper.join(STOP_WAIT + 10.0)
+        assert not stopper.is_alive(), "stop() blocked"
+    finally:
+        release.set()
+        if not stopper.is_alive():
+            server.stop()
 
 
 def test_a_client_subscribes_to_a_real_player_camera_and_receives_an_image():
