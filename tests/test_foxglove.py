@@ -240,7 +240,7 @@ def test_the_joints_poses_particles_numbers_and_log_are_what_the_recording_holds
         step = -(-len(msg.x) // MAX_PARTICLES_DRAWN)
         x, y, _ = field.team_frame(msg.x[::step], msg.y[::step], msg.theta[::step], msg.defending)
         drawn = [(p.position.x, p.position.y) for p in poses.poses]
-        assert drawn == pytest.approx(list(zip(x.tolist(), y.tolist())), abs=1e-6)
+        assert np.array(drawn).shape == (len(x), 2) and np.allclose(drawn, np.column_stack([x, y]), rtol=0, atol=1e-6)
         assert weights == {"localizer": msg.localizer, "weight": pytest.approx(msg.weight[::step].tolist())}
     statuses = recorded["player_status"]
     assert len(got["/numbers/status"]) == len(statuses) >= 1

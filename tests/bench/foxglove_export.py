@@ -16,9 +16,17 @@
    the same loop, alternated in rounds). Figure: the server's added cost per frame, us; goal: at most 30 us
    (1 % of the player's median Core time, 3.18 ms in RESULTS.md): an unwatched server costs the player nothing
    it could measure, and no message is made or converted for it (checked: the server logs none).
-3. Live, watched. A WebSocket client subscribes to every channel, and each frame's messages of the recording are
-   published through the outlets: the Core thread's cost per frame (the question plus one queue put a
-   message), and the server thread's conversion per frame as the export measures it (CPU per camera frame).
+3. Live, watched. The server's thread converts in the player's process, holding the GIL while it does, so what
+   a watching client costs is not the Core thread's CPU time (one queue put a message) but the whole frame's
+   wall time. A real player (`python -m player --sim --foxglove-port N`, MCL, playing, as fast as it can) is
+   watched by a WebSocket client (this process) in alternating phases, the same run: subscribed to
+   /numbers/status only, then to every channel (and reading all it is sent), ROUNDS_WATCHED times each. The
+   player's own status (on /numbers/status, once a wall second) gives the figures, its first WATCH_SETTLE s
+   of each phase left out (its Core-time median spans 64 frames): whole-frame wall time (1 / camera frames per
+   wall second: physics, rendering, the Core, the server's thread between), the Core's median time per frame
+   (wall clock: every stage, the outlets too), their medians per phase kind, and the ratios watched /
+   unwatched. The machine's load average is stated beside them (others' load moves wall times; the ratio of
+   phases alternated in one run is what to read).
 
 Results: tests/bench/results/foxglove_export.json.
 """
@@ -29,32 +37,36 @@ import argparse
 import asyncio
 import json
 import os
+import statistics
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import websockets
-from harness import Goal, finish, put, ratio, show  # first: puts the repository on sys.path
+from harness import Goal, finish, put, ratio, show, spread  # first: puts the repository on sys.path
 from recording import make_long_log
 
 from player.dock import Dock
+from player.foxglove.conversions import STATUS_TOPIC
 from player.foxglove.live_server import FoxgloveServer
 from player.monitors import MONITOR_STREAMS
 from player.outlets import Outlets
 from protocol.log_reader import LogReader
 from protocol.messages import PLAYER_STREAMS, CameraImage, PlayerStatus
 from station.foxglove.export import export_foxglove
-from station.player_process import PlayerProcess
+from station.player_process import PlayerProcess, free_port
 from tests.rigs import private_gc
-from tests.waiting import wait_for
 
 LOG_MINUTES = 1.0  # min, the exported log's length (the issue's)
 GOAL_SPEED = 5.0  # x real time
 GOAL_UNWATCHED_US = 30.0  # us per frame
 QUESTIONS = 20_000  # per-frame questions timed per round
 ROUNDS = 5
+ROUNDS_WATCHED = 5  # phases of each kind (watched, unwatched), alternated; 3 under --quick
+WATCH_PHASE = 14.0  # s of wall time per phase; 9 under --quick
+WATCH_SETTLE = 4.0  # s at the start of a phase whose status is left out (the Core-time median's 64 frames)
+SUBPROTOCOL = "foxglove.sdk.v1"
 GOALS = [
     Goal("export_speed_cpu", ">=", GOAL_SPEED, "a 1-minute log exports at 5x real time or faster (CPU time), x"),
     Goal(
@@ -133,60 +145,75 @@ def measure_unwatched(figures: dict) -> None:
         dock.stop()
 
 
-def measure_watched(source: Path, figures: dict) -> None:
-    """A client subscribed to everything; the recording's frames published through the outlets."""
-    dock = Dock(name="bench", team=1, number=2, streams=PLAYER_STREAMS, commands=(), port=0)
-    dock.start()
-    server = FoxgloveServer(port=0, queue_length=100_000)  # the bench measures the work, not the dropping
-    server.start()
-    with LogReader(source) as reader:
-        frames: list[list] = []
-        for item in reader:
-            if item.message.TYPE == CameraImage.TYPE or not frames:
-                frames.append([])
-            frames[-1].append(item.message)
-    stop = threading.Event()
-    subscribed = threading.Event()
-    received = [0]
+async def _watch_phases(port: int, rounds: int, phase: float) -> tuple[dict[bool, list[dict]], int]:
+    """The player's status messages per phase kind (True: every channel watched), and the messages received."""
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], max_size=2**24) as ws:
+        channels: dict[str, dict] = {}
+        while not channels:
+            reply = json.loads(await ws.recv())
+            channels = {c["topic"]: c for c in reply["channels"]} if reply["op"] == "advertise" else {}
+        others = [c["id"] for topic, c in channels.items() if topic != STATUS_TOPIC]
+        await ws.send(
+            json.dumps({"op": "subscribe", "subscriptions": [{"id": 0, "channelId": channels[STATUS_TOPIC]["id"]}]})
+        )
+        statuses: dict[bool, list[dict]] = {False: [], True: []}
+        received = 0
+        loop = asyncio.get_running_loop()
+        for _ in range(rounds):
+            for watched in (False, True):
+                if watched:
+                    subs = [{"id": k + 1, "channelId": cid} for k, cid in enumerate(others)]
+                    await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                else:
+                    await ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": list(range(1, len(others) + 1))}))
+                switched = loop.time()
+                while (left := switched + phase - loop.time()) > 0:
+                    try:
+                        data = await asyncio.wait_for(ws.recv(), left)
+                    except asyncio.TimeoutError:
+                        break
+                    if not isinstance(data, bytes) or data[0] != 1:
+                        continue
+                    received += 1
+                    if int.from_bytes(data[1:5], "little") == 0 and loop.time() - switched >= WATCH_SETTLE:
+                        statuses[watched].append(json.loads(data[13:]))
+        return statuses, received
 
-    async def client() -> None:
-        async with websockets.connect(
-            f"ws://127.0.0.1:{server.port}", subprotocols=["foxglove.sdk.v1"], max_size=2**24
-        ) as ws:
-            channels = []
-            while not channels:
-                reply = json.loads(await ws.recv())
-                channels = reply["channels"] if reply["op"] == "advertise" else []
-            subs = [{"id": i, "channelId": c["id"]} for i, c in enumerate(channels)]
-            await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
-            subscribed.set()
-            while not stop.is_set():
-                try:
-                    data = await asyncio.wait_for(ws.recv(), 0.5)
-                except asyncio.TimeoutError:
-                    continue
-                received[0] += isinstance(data, bytes)
 
-    thread = threading.Thread(target=lambda: asyncio.run(client()), daemon=True)
-    thread.start()
+def measure_watched(figures: dict, quick: bool) -> None:
+    """A real player watched by a client in alternating phases: whole frames and the Core's time, by wall clock."""
+    port = free_port()
+    extra = [*private_gc(), "--foxglove-port", str(port), "--localizer", "mcl", "--state", "PLAYING"]
+    player = PlayerProcess(0, seed=11, extra=extra, realtime=False, quiet=True).start()
     try:
-        subscribed.wait(30.0)
-        outlets = Outlets(dock, sinks=[server])
-        wait_for(lambda: server.wants(CameraImage.TYPE), 30.0, what="the client's subscriptions")
-        started = time.thread_time()
-        for messages in frames:
-            outlets.wanted(FRAME_STREAMS)
-            outlets.publish_all(messages)
-        core = time.thread_time() - started
-        wait_for(lambda: server._queue.empty(), 120.0, what="the server's queue emptied")
-        put(figures, "live_watched_core_thread_per_frame", 1e6 * core / len(frames), "us per frame (Core thread)")
-        put(figures, "live_watched_messages_sent", server.sent, "Foxglove messages")
-        put(figures, "live_watched_failed", server.failed, "messages")
+        player.wait_listening(180.0)
+        load_before = os.getloadavg()[0]
+        rounds, phase = (3, 9.0) if quick else (ROUNDS_WATCHED, WATCH_PHASE)
+        statuses, received = asyncio.run(_watch_phases(port, rounds, phase))
+        load_after = os.getloadavg()[0]
     finally:
-        stop.set()
-        thread.join(5.0)
-        server.stop()
-        dock.stop()
+        player.stop(30.0)
+    for watched, name in ((False, "unwatched"), (True, "watched")):
+        if not statuses[watched]:
+            raise SystemExit(f"foxglove bench: no player status while {name}")
+    frame_ms = {w: [1e3 / s["camera_fps"] for s in statuses[w] if s["camera_fps"]] for w in statuses}
+    core_ms = {w: [s["core_ms"] for s in statuses[w]] for w in statuses}
+    for watched, name in ((False, "unwatched"), (True, "watched")):
+        figures.update(
+            spread(f"live_{name}_frame_ms", frame_ms[watched], "ms per camera frame, wall clock (whole frame)")
+        )
+        figures.update(spread(f"live_{name}_core_ms", core_ms[watched], "ms per frame, wall clock (the Core's median)"))
+    median = statistics.median
+    put(
+        figures,
+        "live_watched_frame_ratio",
+        ratio(median(frame_ms[True]), median(frame_ms[False])),
+        "watched / unwatched",
+    )
+    put(figures, "live_watched_core_ratio", ratio(median(core_ms[True]), median(core_ms[False])), "watched / unwatched")
+    put(figures, "live_watched_messages_received", received, "messages (the client's, all phases)")
+    put(figures, "live_watched_load_before", load_before, "1-min load average, runnable tasks (2 cores)")
+    put(figures, "live_watched_load_after", load_after, "1-min load average, runnable tasks (2 cores)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -201,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
         make_long_log(short, long, LOG_MINUTES)
         measure_export(long, folder, figures)
         measure_unwatched(figures)
-        measure_watched(short, figures)
+        measure_watched(figures, args.quick)
     show("foxglove export and live server", figures)
     return finish("foxglove_export", figures, GOALS, quick=args.quick)
 
