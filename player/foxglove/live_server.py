@@ -4,8 +4,12 @@
 conversions (player.foxglove.conversions; the composition root adds the truth's) and says it `wants` a stream
 only while a Foxglove client subscribes to one of that stream's channels, so the Core makes no message for an
 unwatched server, and nothing is converted or encoded. Wanted messages are queued (at most QUEUE_LENGTH; more
-are dropped and counted, as a slow station loses frames) and converted on the server's own thread, so a
-watching client costs the Core's loop one queue put per message.
+are dropped and counted, as a slow station loses frames) and converted on the server's own thread, only the
+conversions writing to a watched topic. The Core's loop pays one queue put per message, but that thread is in
+the player's process and holds the GIL while it converts, so a client watching every channel does slow the
+player: in tests/bench/foxglove_export.py (a real player, wall clock, watched and unwatched phases of one run,
+load average about 7 on 2 cores) the whole frame took 1.3x as long (22 -> 29 ms) and the Core's median time
+2.4x (2.5 -> 6.2 ms).
 
 Safety (DESIGN.md, Safety defaults): it listens on 127.0.0.1 by default. Foxglove's WebSocket protocol has no
 place for the project's shared token (the client sends no credentials, and the SDK's server shows us no
