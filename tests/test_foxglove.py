@@ -16,7 +16,7 @@ import jsonschema
 import numpy as np
 import pytest
 import websockets
-from foxglove.messages import Log, LogLevel
+from foxglove.messages import Log, LogLevel, RawImage
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 
@@ -144,6 +144,16 @@ def _protobuf_class(name: str, data: bytes) -> type:
             added.add(f.name)
             pending.remove(f)
     return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))
+
+
+def test_a_schema_missing_a_dependency_is_named_not_looped_on():
+    schema = RawImage.get_schema()
+    files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    kept = [f for f in files.file if f.dependency]  # RawImage's own file, without the Timestamp it imports
+    assert kept and len(kept) < len(files.file)
+    cut = descriptor_pb2.FileDescriptorSet(file=kept).SerializeToString()
+    with pytest.raises(AssertionError, match="depend on what the set lacks"):
+        _protobuf_class(schema.name, cut)
 
 
 def read_back(path: Path) -> dict[str, list[tuple[int, object]]]:
@@ -630,16 +640,22 @@ async def _next_data(ws: websockets.ClientConnection) -> tuple[int, bytes]:
     return int.from_bytes(data[1:5], "little"), data[13:]
 
 
+async def _watch(server: FoxgloveServer, topic: str, stream: str) -> tuple[websockets.ClientConnection, dict]:
+    """A client of `server` subscribed to `topic` (subscription 1), once the server wants `stream`."""
+    ws, channels = await _connect(server.port)
+    await _subscribe(ws, channels, {1: topic})
+    await asyncio.to_thread(wait_for, lambda: server.wants(stream), 10.0, what=f"{topic} subscribed")
+    return ws, channels
+
+
 def test_a_client_watching_the_calibration_alone_costs_no_image_conversion():
     server = FoxgloveServer(port=0)
     server.start()
     try:
 
         async def session() -> object:
-            ws, channels = await _connect(server.port)
+            ws, channels = await _watch(server, CALIBRATION_TOPIC, CameraImage.TYPE)
             async with ws:
-                await _subscribe(ws, channels, {1: CALIBRATION_TOPIC})
-                await asyncio.to_thread(wait_for, lambda: server.wants(CameraImage.TYPE), 10.0, what="subscribed")
                 server.publish(CameraImage(1.0, 30, np.full((160, 208, 3), 128, np.uint8)))
                 sid, data = await _next_data(ws)
                 assert sid == 1
@@ -671,10 +687,8 @@ def test_the_live_server_survives_what_it_cannot_convert_and_stop_returns_with_a
     try:
 
         async def session() -> str:
-            ws, channels = await _connect(server.port)
+            ws, channels = await _watch(server, LOG_TOPIC, TextLog.TYPE)
             async with ws:
-                await _subscribe(ws, channels, {1: LOG_TOPIC})
-                await asyncio.to_thread(wait_for, lambda: server.wants(TextLog.TYPE), 10.0, what="subscribed")
                 server.publish(TextLog(1.0, "INFO", "test", "bad"))
                 server.publish(object())  # not a message at all (a bug of the caller's)
                 await asyncio.to_thread(wait_for, lambda: server.failed == 2, 10.0, what="2 failures counted")
