@@ -84,6 +84,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         default=None,
         help="claims the world waits for before its first frame (default: every robot placed; 0: start at once)",
     )
+    p.add_argument(
+        "--exact-lockstep",
+        action="store_true",
+        help="write the players' answers before the next frame (they start at the frame answered), not pipelined "
+        "(the next frame made while they think, their targets starting a frame later)",
+    )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     args = p.parse_args(argv)
     if args.station_port is None:
@@ -127,6 +133,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             red_team=args.red_team,
             blue_team=args.blue_team,
             wait_players=args.wait_players,
+            pipeline=not args.exact_lockstep,
         )
     except ValueError as exc:  # ArenaConfigError, a bad option: each names what
         print(f"cerberus-sim: {exc}", file=sys.stderr)

@@ -10,6 +10,13 @@ claimed robot its BodyFrame and takes its BodyTargets back.
 has just claimed); otherwise frame n is dropped for that robot (counted), so a player that falls behind
 reads the newest frame when it is ready, never a queue of old ones.
 
+**Pipelined lockstep** (`pipeline`, the default). The world makes frame n+1 (physics, the cameras, sensing,
+encoding) while its players think about frame n, then waits for their answers to n and sends n+1: the targets
+answering frame n start at frame n+1 (a frame, 33 ms, later than in the exact lockstep; a robot's own latency),
+and the world's work and its players' overlap. It stays lockstep: the same seed and the same players give the
+same world, byte for byte. Without `pipeline` (exact lockstep) the answers to frame n are written before the
+world advances: they start at frame n, and the world and its players take turns.
+
 **Lockstep.** A frame advances once every connected player has answered the frame it was sent, or
 `step_timeout` s of wall time after the frame was sent: a late player's robot keeps executing its last
 targets (the arena holds the last row), and the lateness is counted per robot (WorldStatus on the station
@@ -49,6 +56,7 @@ PyBullet is used by one thread only: the world's (`run`). The links' threads tou
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import socket
@@ -119,6 +127,7 @@ class WorldOptions:
     red_team: int = 1  # GameController team number of the red robots
     blue_team: int = 2  # of the blue robots
     wait_players: int = 1  # claims before the world starts (0: start at once; at most the robots placed)
+    pipeline: bool = True  # the next frame made while the players think (their targets start a frame later)
 
     def __post_init__(self) -> None:
         if not is_loopback(self.host) and not (self.token and self.station_token):
@@ -174,6 +183,19 @@ def _outgoing_bytes(out: Outgoing) -> int:
     return len(out.body)
 
 
+@dataclass(frozen=True)
+class _Exchange:
+    """A frame sent and the answers to come: who was claimed then, who was sent it, who is waited for, until when
+    (perf_counter s), and whether the world keeps the wall clock's pace instead of waiting."""
+
+    frame: int
+    links: list[BodyLink]
+    sent: list[BodyLink]
+    waited: list[BodyLink]
+    deadline: float
+    paced: bool
+
+
 @dataclass(eq=False)
 class BodyLink:
     """One player's link to its robot, from the claim to the close."""
@@ -216,7 +238,9 @@ class WorldServer:
         self._started = options.wait_players == 0
         self._frame_now = (arena.frame, arena.time)  # what a Claimed tells (next frame, time), set by the world
         self._step_ms: deque[float] = deque(maxlen=STEP_SAMPLES)
-        self._writes_s = 0.0  # s, the last frame's writes (part of the world's own work)
+        self._waited_s = 0.0  # s of wall time spent waiting for answers or the wall clock, over the world's life
+        self._exchange: _Exchange | None = None  # the frame sent last and its answers to come (the world's thread)
+        self._sent_frame = -1  # the last frame sent (the world's thread)
         self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
@@ -287,7 +311,12 @@ class WorldServer:
             self.step()
 
     def step(self) -> None:
-        """One turn of the world: the stations' commands, then (once started) one camera frame with its exchange."""
+        """One turn of the world: the stations' commands, then (once started) one camera frame with its exchange.
+
+        Exact lockstep: the world advances, sends the frame and takes its answers. Pipelined: the world advances
+        and prepares the frame (physics, cameras, sensing, encoding) while its players think about the last one,
+        then takes their answers and sends it."""
+        turn, waited = time.perf_counter(), self._waited_s
         self._serve_commands()
         self._hold_released()
         if not self._started:
@@ -302,15 +331,19 @@ class WorldServer:
                 time.sleep(PAUSED_POLL)
                 return
             self._steps -= 1
-        started = time.perf_counter()
         self.arena.advance()
-        self._frame_now = (self.arena.frame, self.arena.time)
+        self._frame_now = (self.arena.frame - 1, self.arena.time)  # reached and not yet sent: a claim now gets it
         if self.station.wants(WorldTruth.TYPE):
             self.station.publish(self.arena.truth())
-        links, sent = self._send_frames()
-        work = time.perf_counter() - started
-        self._exchange(links, sent, started)
-        self._step_ms.append((work + self._writes_s) * 1000)
+        frames = self._prepare(self._expected())
+        pipeline = self.options.pipeline
+        if pipeline:
+            self._collect()
+        self._send(frames)
+        self._frame_now = (self.arena.frame, self.arena.time)
+        if not pipeline:
+            self._collect()
+        self._step_ms.append((time.perf_counter() - turn - (self._waited_s - waited)) * 1000)
         self._publish_status()
 
     def stop(self) -> None:
@@ -371,83 +404,109 @@ class WorldServer:
 
     # --- one frame (the world's thread) ------------------------------------------------------------
 
-    def _send_frames(self) -> tuple[list[BodyLink], list[BodyLink]]:
-        """Send the frame to each claimed robot whose player answered the last one it was sent (the others' frame
-        is dropped, counted); the links claimed, and those sent to."""
+    def _expected(self) -> list[BodyLink]:
+        """The links the next frame is likely to go to, for it to be prepared: those with no frame in flight
+        (answered, or just claimed), and when pipelined (the answers still to come) those sent the last frame."""
+        pipeline, last = self.options.pipeline, self._sent_frame
+        with self._cond:
+            return [
+                link
+                for link in self._links.values()
+                if not link.closed and (link.in_flight is None or (pipeline and link.in_flight[0] == last))
+            ]
+
+    def _prepare(self, links: list[BodyLink]) -> dict[BodyLink, tuple[int, Outgoing]]:
+        """The frame just reached for each of `links`, sensed and encoded (cameras drawn together, shared among
+        the render workers if any): link -> (frame, message). Only what is sent is seen by a player; a robot
+        sensed and not sent (its player late) has drawn its noise for a frame that is dropped."""
+        model = self.options.percepts == "model"
+        if not model and links:
+            self.arena.render([link.robot for link in links])
+        frames = {}
+        for link in links:
+            sensor = self.arena.sense(link.robot)
+            percepts, lines = self.arena.percepts(link.robot) if model else (None, None)
+            try:
+                frames[link] = (sensor.frame, Outgoing.of(BodyFrame(sensor, percepts, lines), 0.0, MAX_FRAME))
+            except ProtocolError as exc:  # a bug of ours, not the player's: say so and go on
+                log.error("%s: cannot send its frame: %s", link.robot, exc)
+        return frames
+
+    def _send(self, frames: dict[BodyLink, tuple[int, Outgoing]]) -> None:
+        """Send the frame just reached to each claimed robot whose player answered the last one it was sent (the
+        others' frame is dropped, counted), from `frames` or prepared now; then start its exchange: lockstep, the
+        answers awaited until `step_timeout` from now; paced, until the next frame is due."""
         with self._cond:
             links = [link for link in self._links.values() if not link.closed]
             ready = [link for link in links if link.in_flight is None]
         for link in links:
             if link.in_flight is not None:
                 self.stats[link.robot].dropped += 1
-        model = self.options.percepts == "model"
-        if not model and ready:  # every camera sent at once: shared among the render workers, if any
-            self.arena.render([link.robot for link in ready])
+        frames |= self._prepare([link for link in ready if link not in frames])  # answered late, or claimed since
         sent = []
         for link in ready:
-            sensor = self.arena.sense(link.robot)
-            percepts, lines = self.arena.percepts(link.robot) if model else (None, None)
-            try:
-                out = Outgoing.of(BodyFrame(sensor, percepts, lines), time.time(), MAX_FRAME)
-            except ProtocolError as exc:  # a bug of ours, not the player's: say so and go on
-                log.error("%s: cannot send its frame: %s", link.robot, exc)
+            if link not in frames:
                 continue
+            frame, out = frames[link]
             with self._cond:
-                link.in_flight = (sensor.frame, time.perf_counter())
-            link.outbox.post(out)
+                link.in_flight = (frame, time.perf_counter())
+            link.outbox.post(dataclasses.replace(out, t=time.time()))  # the envelope's t: when it goes
             self.stats[link.robot].frames += 1
             sent.append(link)
-        return links, sent
+        self._sent_frame = self.arena.frame - 1
+        now = time.perf_counter()
+        if self.options.realtime or not links:  # nobody to wait for: the wall clock's pace
+            self._exchange = _Exchange(self._sent_frame, links, sent, [], self._pace_deadline(now), True)
+            return
+        self._pace_origin = None
+        with self._cond:
+            waited = [link for link in links if link.late_run < LATE_RUN]
+        for link in links:
+            if link not in waited:
+                self.stats[link.robot].not_waited += 1
+        self._exchange = _Exchange(self._sent_frame, links, sent, waited, now + self.options.step_timeout, False)
 
-    def _exchange(self, links: list[BodyLink], sent: list[BodyLink], started: float) -> None:
-        """Wait for the answers to the frames in flight (lockstep) or for the frame's wall time (real time, or no
-        player); write what came; count who was late (of those sent this frame)."""
-        pace = self.options.realtime or not links
-        if pace:
-            deadline = self._pace_deadline(started)
-            waited = []
-        else:  # the timeout runs from the frames' sending (the first frames render slowly: not the players' time)
-            self._pace_origin = None
-            deadline = time.perf_counter() + self.options.step_timeout
-            with self._cond:
-                waited = [link for link in links if link.late_run < LATE_RUN]
-            for link in links:
-                if link not in waited:
-                    self.stats[link.robot].not_waited += 1
+    def _collect(self) -> None:
+        """The exchange of the frame sent last: wait for its answers (lockstep, until its deadline) or for the next
+        frame's wall time (paced); write what came; count who was late (of those sent the frame)."""
+        exchange, self._exchange = self._exchange, None
+        if exchange is None:
+            return
+        waiting = time.perf_counter()
+        if exchange.paced:
+            rest = exchange.deadline - waiting
+            if rest > 0:
+                time.sleep(rest)
+        waited = exchange.waited
 
         def answered() -> bool:
             return all(link.closed or link.in_flight is None for link in waited)
 
         with self._cond:
-            self._cond.wait_for(answered, max(0.0, deadline - time.perf_counter()))
-            answers = [(link, link.answer, link.closed, link.in_flight is None) for link in links]
-            for link in links:
+            self._cond.wait_for(answered, max(0.0, exchange.deadline - time.perf_counter()))
+            answers = [(link, link.answer, link.closed, link.in_flight is None) for link in exchange.links]
+            for link in exchange.links:
                 link.answer = None
             for link in waited:
                 if link.in_flight is not None:
                     link.late_run += 1  # waited for in vain (its reader sets it back to 0 at its answer)
-        writing = time.perf_counter()
-        sent_now = set(sent)
+        self._waited_s += time.perf_counter() - waiting
+        sent = set(exchange.sent)
         for link, answer, closed, done in answers:
             if closed:
                 continue
             stats = self.stats[link.robot]
-            if link in sent_now:
+            if link in sent:
                 if done:
                     stats.answered += 1
                 else:
                     stats.late += 1
-                    log.debug("%s late for frame %d", link.robot, self.arena.frame - 1)
+                    log.debug("%s late for frame %d", link.robot, exchange.frame)
             if answer is not None and link.robot not in self._held:
                 try:
                     self.arena.write(link.robot, answer.targets)
                 except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
                     self.body_server.spawn(self._close_link, f"body-close-{link.address}", link, "targets", str(exc))
-        self._writes_s = time.perf_counter() - writing
-        if pace:
-            rest = deadline - time.perf_counter()
-            if rest > 0:
-                time.sleep(rest)
 
     def _pace_deadline(self, now: float) -> float:
         """When the next frame is due by the wall clock (perf_counter s): the world's time kept to the wall's since

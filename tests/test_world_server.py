@@ -146,9 +146,10 @@ def test_the_world_waits_for_its_first_player():
         conn.close()
 
 
-def test_every_player_is_waited_for():
-    """A frame advances only once both players answered the last one (the step timeout far away)."""
-    options = WorldOptions(percepts="model", step_timeout=30.0, wait_players=2)
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_every_player_is_waited_for(pipeline: bool):
+    """A frame is sent only once both players answered the last one (the step timeout far away)."""
+    options = WorldOptions(percepts="model", step_timeout=30.0, wait_players=2, pipeline=pipeline)
     with RunningWorld(ArenaConfig(red=2, blue=0, camera=False), options) as world:
         fast, _ = world.link(number=1)
         slow, _ = world.link(number=2)
@@ -412,11 +413,11 @@ def test_in_real_time_the_world_keeps_to_the_wall_clock_and_a_player_that_does_n
         conn.close()
 
 
-def truth_run(seed: int, frames: int) -> tuple[dict[int, WorldTruth], list[BodyFrame]]:
+def truth_run(seed: int, frames: int, pipeline: bool = True) -> tuple[dict[int, WorldTruth], list[BodyFrame]]:
     """A world at `seed` with two players, each walking in place to its own targets: the truth of each frame, by
     frame, and the frames the first player read."""
     squat = JointTargets(np.tile(STAND.positions[0] * 0.7, (4, 1)))
-    options = WorldOptions(percepts="model", wait_players=2, step_timeout=30.0)
+    options = WorldOptions(percepts="model", wait_players=2, step_timeout=30.0, pipeline=pipeline)
     with RunningWorld(ArenaConfig(red=1, blue=1, seed=seed, camera=False), options) as world:
         station = world.station({WorldTruth.TYPE: 1000.0})
         wait_for(lambda: world.server.station.wants(WorldTruth.TYPE), what="the subscription")  # before frame 0
@@ -440,8 +441,9 @@ def truth_run(seed: int, frames: int) -> tuple[dict[int, WorldTruth], list[BodyF
     return seen, read
 
 
-def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame():
-    (first, first_read), (second, second_read) = truth_run(2, 60), truth_run(2, 60)
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame(pipeline: bool):
+    (first, first_read), (second, second_read) = truth_run(2, 60, pipeline), truth_run(2, 60, pipeline)
     assert first.keys() == second.keys() and len(first) == 59
     assert all(encode(first[k]) == encode(second[k]) for k in first)  # byte for byte, as a recording has it
     assert first[58].robots[0].height != first[1].robots[0].height  # the robot did move

@@ -41,17 +41,27 @@ HEADING_TOLERANCE = 0.3
 
 
 class ArenaBody:
-    """The world's robot driven in process (the reference the body link must not change): a Body on an Arena."""
+    """The world's robot driven in process (the reference the body link must not change): a Body on an Arena.
 
-    def __init__(self, arena: Arena) -> None:
-        self.arena, self.robot = arena, arena.robots[0]
+    `pipeline`: as a pipelined world serves it, the targets answering a frame are written after the next advance
+    (they start a frame later); else (exact lockstep) at once."""
+
+    def __init__(self, arena: Arena, pipeline: bool) -> None:
+        self.arena, self.robot, self.pipeline = arena, arena.robots[0], pipeline
+        self._answer: JointTargets | None = None
 
     def read(self) -> SensorFrame:
         self.arena.advance()
+        if self._answer is not None:
+            self.arena.write(self.robot, self._answer)
+            self._answer = None
         return self.arena.sense(self.robot)
 
     def write(self, targets: JointTargets) -> None:
-        self.arena.write(self.robot, targets)
+        if self.pipeline:
+            self._answer = targets
+        else:
+            self.arena.write(self.robot, targets)
 
     def close(self) -> None:
         pass
@@ -69,7 +79,8 @@ def near(a: Pose2D, b: Pose2D, position: float, heading: float) -> bool:
     return math.hypot(a.x - b.x, a.y - b.y) < position and abs(math.remainder(a.theta - b.theta, math.tau)) < heading
 
 
-def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: Path):
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: Path, pipeline: bool):
     with SimBody(SimConfig(seed=SEED, camera=False, start_pose=START)) as sim_body:
         walk_square(sim_body)
         local = sim_body.ground_truth().robot
@@ -77,9 +88,11 @@ def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: P
     placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n[ball]\nx = 0.0\ny = 0.0\n")
     config = ArenaConfig(red=1, blue=0, seed=SEED, camera=False, placement=placement)
     with Arena(config) as arena:
-        walk_square(ArenaBody(arena))
+        walk_square(ArenaBody(arena, pipeline))
+        if pipeline:
+            arena.advance()  # a pipelined world makes the next frame before it waits for the last answer
         in_process = arena.truth()
-    with RunningWorld(config, WorldOptions(percepts="model", step_timeout=30.0)) as world:
+    with RunningWorld(config, WorldOptions(percepts="model", step_timeout=30.0, pipeline=pipeline)) as world:
         body = RemoteBody("127.0.0.1", world.server.port, 1, 1)
         walk_square(body)  # the world then waits for the answer to the frame after the lap
         world.stop.set()
