@@ -20,10 +20,18 @@ Rows (issue 14):
   model frames.
 - `restart_*`: a `cerberus-player --body` killed (SIGKILL) mid-run: the world's frames during the gap (it
   never stops), and the time until a restarted player has claimed the robot again, from its start.
-- `eight_cameras_*` (projection, not run: eight player processes do not fit this shared machine): physics
-  of eight robots per frame and the render of one camera, measured in process; the CPU budget per
-  simulated second and the real-time factor they give on 2 and on 16 cores (rendering spread over
-  worker processes, players on cores of their own, the world's physics serial).
+- `eight_cameras_*` (projection): physics of eight robots per frame and the render of one camera, measured
+  in process; the CPU budget per simulated second and the real-time factor they give on 2 and on 16 cores
+  (rendering spread over worker processes, players on cores of their own, the world's physics serial).
+- `eight_run_*` (long: eight player processes; not in the default rows): eight robots with cameras, eight
+  `cerberus-player --body` (full vision, the soccer planner, PLAYING), lockstep, the world a `cerberus-sim`
+  process; CPU s per simulated s of the world and of each player, and the real-time factors they give.
+
+The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so its work
+and its players' overlap: a real-time factor per CPU second is what an idle machine of this one's cores gives,
+`rtf_per_cpu` (the slower of the world and the slowest player sets the pace, and all the work shares the cores).
+`--exact-lockstep` runs the worlds in the exact lockstep instead (the world and its players take turns), to
+compare.
 Results: tests/bench/results/world.json.
 """
 
@@ -54,7 +62,10 @@ from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
-ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras")
+ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras", "eight_run")
+DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked for
+CORES = len(os.sched_getaffinity(0))  # cores this process may run on: what the real-time factors per CPU s assume
+EXACT: list[str] = []  # cerberus-sim's options for the lockstep asked (main: --exact-lockstep)
 PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 #: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'):
@@ -85,6 +96,15 @@ GOALS = [
 ]
 
 
+def rtf_per_cpu(world: float, players: float, slowest: float) -> float:
+    """The real-time factor an idle machine of CORES cores gives, from CPU s per simulated s of the world, of all
+    its players and of the slowest player (or of one process of light players): pipelined, the world's work and
+    its players' overlap and the slower of the two sets the pace; in the exact lockstep they take turns. Either
+    way all the work shares the cores."""
+    turn = world + slowest if EXACT else max(world, slowest)
+    return min(1 / turn, CORES / (world + players))
+
+
 def cpu_of(pid: int) -> float:
     """CPU s (user + system) a process has used so far (Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -93,7 +113,8 @@ def cpu_of(pid: int) -> float:
 
 def sim_process(*options: str) -> tuple[Daemon, int, int]:
     """A cerberus-sim process on free ports: it, its body link port and its station link port."""
-    world = Daemon("-m", "sim", "--port", "0", "--seed", str(SEED), "--log-level", "WARNING", *options)
+    exact = EXACT if "--exact-lockstep" not in options else []
+    world = Daemon("-m", "sim", "--port", "0", "--seed", str(SEED), "--log-level", "WARNING", *exact, *options)
     port = int(world.wait_line(r"world on [\d.]+:(\d+)").group(1))
     station = int(world.wait_line(r"station link on [\d.]+:(\d+)").group(1))
     return world, port, station
@@ -117,7 +138,7 @@ def run_core(body, frames: int, world_pid: int | None = None) -> tuple[float, fl
 
 
 def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str, object]]:
-    sim_wall, sim_cpu, link_wall, link_cpu, player_ms, gaps = [], [], [], [], [], []
+    sim_wall, sim_cpu, link_wall, link_cpu, link_cost, player_ms, gaps = [], [], [], [], [], [], []
     for _ in range(repeats):
         with SimBody(SimConfig(seed=SEED, start_pose=START)) as body:
             simulated, wall, cpu, _ = run_core(body, frames)
@@ -138,7 +159,8 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
         finally:
             world.stop()
         link_wall.append(simulated / wall)
-        link_cpu.append(simulated / (cpu + world_cpu))
+        link_cpu.append(rtf_per_cpu(world_cpu / simulated, cpu / simulated, cpu / simulated))
+        link_cost.append(simulated / (cpu + world_cpu))  # all the CPU it takes, overlapped or not
         player_ms.append(cpu / frames * 1e3)
         if truth is not None:
             pose = truth.robots[0].pose
@@ -147,6 +169,8 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
     out |= spread("one_rtf_sim_cpu", sim_cpu, "x") | spread("one_rtf_link_cpu", link_cpu, "x")
     put(out, "one_ratio_link_over_sim", statistics.median(link_wall) / statistics.median(sim_wall), "ratio")
     put(out, "one_ratio_link_over_sim_cpu", statistics.median(link_cpu) / statistics.median(sim_cpu), "ratio")
+    # What the link costs: simulated s per CPU s of the world and the player together, against --sim's.
+    put(out, "one_cost_ratio_link_over_sim", statistics.median(link_cost) / statistics.median(sim_cpu), "ratio")
     out |= spread("one_player_cpu_ms", player_ms, "CPU ms per frame")
     put(out, "one_pose_gap", statistics.median(gaps) if gaps else None, "m")
     put(out, "one_frames", frames, "frames")
@@ -180,7 +204,7 @@ def player_process(port: int, team: int, number: int, *options: str) -> Daemon:
 def two_players(window: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     config = ArenaConfig(red=2, blue=0, seed=SEED)  # the goalie and the attacker of one team
-    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2)) as world:
+    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2, pipeline=not EXACT)) as world:
         players = [player_process(world.server.port, 1, number, "--state", "PLAYING") for number in (1, 2)]
         try:
             for p in players:
@@ -197,10 +221,10 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
                 p.stop()
     simulated = frames / 30
     world_cpu = (cpu[2] - cpu0[2]) / simulated
-    players_cpu = sum(cpu[i] - cpu0[i] for i in range(2)) / simulated
+    each = [(cpu[i] - cpu0[i]) / simulated for i in range(2)]
+    players_cpu = sum(each)
     put(out, "two_rtf", simulated / wall, "x")
-    # The world's stages run one after the other, the two players side by side (a core each on 2 cores).
-    put(out, "two_rtf_cpu", 1 / (world_cpu + players_cpu / 2), "x (per CPU s: the world's, and a player's)")
+    put(out, "two_rtf_cpu", rtf_per_cpu(world_cpu, players_cpu, max(each)), f"x (per CPU s, on {CORES} cores)")
     put(out, "two_cpu_per_sim_s_world", world_cpu, "CPU s")
     put(out, "two_cpu_per_sim_s_players", players_cpu, "CPU s")
     put(out, "two_late", sum(r.late for r in status.robots), "frames")
@@ -269,7 +293,7 @@ def eight_model(window: float) -> dict[str, dict[str, object]]:
     rtf, status, cpu, players = light_world(robots, window, "--percepts", "model")
     out: dict[str, dict[str, object]] = {}
     put(out, "eight_model_rtf", rtf, "x")
-    put(out, "eight_model_rtf_cpu", 1 / (cpu + players), "x (per CPU s of the world and the light players)")
+    put(out, "eight_model_rtf_cpu", rtf_per_cpu(cpu, players, players), f"x (per CPU s, on {CORES} cores)")
     put(out, "eight_model_world_cpu_per_sim_s", cpu, "CPU s")
     put(out, "eight_model_players_cpu_per_sim_s", players, "CPU s")
     put(out, "eight_model_world_step_ms", status.step_ms, "ms")
@@ -280,7 +304,10 @@ def eight_model(window: float) -> dict[str, dict[str, object]]:
 def link_overhead(window: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     for mode in ("camera", "model"):
-        _, status, _, _ = light_world([(1, 1)], window, "--red", "1", "--blue", "0", "--percepts", mode)
+        # In the exact lockstep: pipelined, the world makes its next frame meanwhile, and the answer waits for
+        # the link's reader to get a turn of the interpreter (what is measured is then the world's work, not the link).
+        options = ("--red", "1", "--blue", "0", "--percepts", mode, "--exact-lockstep")
+        _, status, _, _ = light_world([(1, 1)], window, *options)
         put(out, f"link_reply_{mode}_ms", status.robots[0].reply_ms, "ms")
     return out
 
@@ -352,8 +379,11 @@ def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[st
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a short run (a few minutes)")
-    parser.add_argument("--rows", default=",".join(ROWS), help=f"the rows to run, of {','.join(ROWS)}")
+    parser.add_argument("--rows", default=",".join(DEFAULT_ROWS), help=f"the rows to run, of {','.join(ROWS)}")
+    parser.add_argument("--exact-lockstep", action="store_true", help="the worlds in the exact lockstep (to compare)")
     args = parser.parse_args(argv)
+    if args.exact_lockstep:
+        EXACT.append("--exact-lockstep")
     quick, rows = args.quick, args.rows.split(",")
     unknown = sorted(set(rows) - set(ROWS))
     if unknown:
