@@ -15,9 +15,9 @@ Rows (issue 14):
   processes, lockstep; the world in this process. Real-time factor over a window after both claimed.
 - `eight_model_*`: eight robots with `--percepts model` (no images), eight light players (threads here that
   answer each frame with the stand pose at once), the world a `cerberus-sim` process.
-- `link_*`: the body link's overhead per frame: the world's time from sending a frame to the answer back,
-  with a light player that answers at once (its own time, decoding aside, is nil), for camera frames and
-  model frames.
+- `link_*`: the body link's overhead per frame (in the exact lockstep, the world idle meanwhile): the world's
+  time from sending a frame to the answer back, with a light player that answers at once (its own time,
+  decoding aside, is nil), for camera frames and model frames.
 - `restart_*`: a `cerberus-player --body` killed (SIGKILL) mid-run: the world's frames during the gap (it
   never stops), and the time until a restarted player has claimed the robot again, from its start.
 - `eight_cameras_*` (projection): physics of eight robots per frame and the render of one camera, measured
@@ -253,9 +253,32 @@ def light_player(port: int, team: int, number: int, stop: threading.Event) -> No
         conn.close()
 
 
+def watch_window(watch: Connection, window: float, pids: list[int]) -> tuple[float, float, list[float], WorldStatus]:
+    """Over `window` s of wall time from the next WorldTruth on `watch`: the simulated s and the wall s that passed,
+    the CPU s each process of `pids` took meanwhile (0: this one), and the world's last WorldStatus."""
+
+    def cpu() -> list[float]:
+        return [cpu_of(pid) if pid else time.process_time() for pid in pids]
+
+    first = None
+    while first is None:
+        first = latest(watch, WorldTruth, 1.0)
+    cpu0, wall0 = cpu(), time.perf_counter()
+    last, status = first, None
+    while time.perf_counter() < wall0 + window or status is None:
+        msg = watch.receive(30.0).message
+        if isinstance(msg, WorldTruth):
+            last = msg
+        elif isinstance(msg, WorldStatus):
+            status = msg
+    wall, used = time.perf_counter() - wall0, [b - a for a, b in zip(cpu0, cpu())]
+    return last.time - first.time, wall, used, status
+
+
 def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> tuple[float, WorldStatus, float, float]:
     """A cerberus-sim process with light players on `robots` (team, number): its real-time factor over `window`
-    s of wall time, its last WorldStatus, and the CPU s per simulated s of the world and of the light players."""
+    s of wall time, its last WorldStatus, and the CPU s per simulated s of the world and of the light players
+    (this process: the station's reading too)."""
     world, port, station_port = sim_process("--wait-players", str(len(robots)), *options)
     stop = threading.Event()
     threads = [threading.Thread(target=light_player, args=(port, t, n, stop), daemon=True) for t, n in robots]
@@ -263,28 +286,13 @@ def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> 
         watch = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
         for t in threads:
             t.start()
-        first = None
-        while first is None:
-            first = latest(watch, WorldTruth, 1.0)
-        cpu0, wall0, players0 = cpu_of(world.process.pid), time.perf_counter(), time.process_time()
-        last, status = first, None
-        deadline = wall0 + window
-        while time.perf_counter() < deadline:
-            msg = watch.receive(5.0).message
-            if isinstance(msg, WorldTruth):
-                last = msg
-            elif isinstance(msg, WorldStatus):
-                status = msg
-        wall, cpu = time.perf_counter() - wall0, cpu_of(world.process.pid) - cpu0
-        players = time.process_time() - players0  # this process: the light players (and the station reading)
+        simulated, wall, (cpu, players), status = watch_window(watch, window, [world.process.pid, 0])
         watch.close()
     finally:
         stop.set()
         for t in threads:
             t.join(5)
         world.stop()
-    simulated = last.time - first.time
-    assert status is not None, "no world_status"
     return simulated / wall, status, cpu / simulated, players / simulated
 
 
@@ -370,9 +378,51 @@ def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[st
     total = (physics_ms + 8 * render_ms + 8 * player_ms) * per_s
     put(out, "eight_cameras_rtf_2_cores", 2 / total, "x (projected: all work spread evenly on 2 cores)")
     # 16 cores: physics serial on the world's core, eight cameras on eight render workers, eight players on
-    # their own cores; the stages of a frame follow each other (lockstep).
-    frame_ms = physics_ms + render_ms + player_ms
-    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render + one player)")
+    # their own cores; pipelined, the players' turn overlaps the world's (physics, then one camera's render).
+    frame_ms = max(physics_ms + render_ms, player_ms) if not EXACT else physics_ms + render_ms + player_ms
+    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render, or a player)")
+    return out
+
+
+def eight_players(window: float, projection: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
+    """Eight robots with cameras, eight full players (processes): CPU s per simulated s of the world and of each
+    player, the real-time factors they give, and (with the projection row's physics and render figures) where the
+    world's time goes and what 16 cores would give."""
+    world, port, station_port = sim_process("--percepts", "camera", "--step-timeout", "30")
+    players: list[Daemon] = []
+    try:
+        watch = station_link(station_port, {WorldTruth.TYPE: 30.0, WorldStatus.TYPE: 10.0})
+        players = [player_process(port, team, n, "--state", "PLAYING") for team in (1, 2) for n in range(1, 5)]
+        for p in players:
+            p.wait_line("drives", timeout=600)
+        latest(watch, WorldTruth, 5.0)  # past the first frames (kernels load)
+        pids = [world.process.pid, *(p.process.pid for p in players)]
+        simulated, wall, used, status = watch_window(watch, window, pids)
+        watch.close()
+    finally:
+        for p in players:
+            p.stop()
+        world.stop()
+    world_cpu, each = used[0] / simulated, [u / simulated for u in used[1:]]
+    out: dict[str, dict[str, object]] = {}
+    put(out, "eight_run_rtf", simulated / wall, "x (wall clock, this loaded machine)")
+    put(out, "eight_run_rtf_cpu", rtf_per_cpu(world_cpu, sum(each), max(each)), f"x (per CPU s, on {CORES} cores)")
+    put(out, "eight_run_simulated", simulated, "s")
+    put(out, "eight_run_world_cpu_per_sim_s", world_cpu, "CPU s")
+    put(out, "eight_run_players_cpu_per_sim_s", sum(each), "CPU s (all eight)")
+    put(out, "eight_run_player_ms", statistics.median(each) / 30 * 1e3, "CPU ms per frame (median player)")
+    put(out, "eight_run_late", sum(r.late for r in status.robots), "frames")
+    put(out, "eight_run_dropped", sum(r.dropped for r in status.robots), "frames")
+    physics, render = (projection.get(f"eight_cameras_{k}_ms", {}).get("value") for k in ("physics", "render"))
+    if isinstance(physics, float) and isinstance(render, float):
+        per_s = 30 / 1000  # CPU s per simulated s, per ms of a frame's work
+        # The world's own work besides physics and rendering: sensing (image noise), encoding, the links' threads.
+        rest_ms = world_cpu / per_s - physics - 8 * render
+        put(out, "eight_run_world_rest_ms", rest_ms, "CPU ms per frame (sensing, encoding, links)")
+        # 16 cores, pipelined: the eight cameras on eight render workers (one camera's time), the physics and the
+        # rest serial in the world, each player on a core of its own, overlapping the world's turn.
+        turn = max(physics + render + rest_ms, statistics.median(each) / per_s)
+        put(out, "eight_run_rtf_16_cores", (1000 / 30) / turn, "x (projected from this run)")
     return out
 
 
@@ -402,6 +452,7 @@ def main(argv: list[str] | None = None) -> int:
                 5 if quick else 30,
                 results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
             ),
+            "eight_run": lambda: eight_players(10.0 if quick else 30.0, results),
         }
         for row in ROWS:
             if row in rows:
