@@ -263,6 +263,7 @@ class Arena(LockstepWorld):
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self._pool: RenderPool | None = None
         self._asked: dict[RobotId, int] = {}  # the last frame each robot was sensed (or rendered by name) at
+        self._dressed = False  # every uniform is on its robot as the robots are now (for a picture)
         #: Why the render pool failed (it was closed and the cameras are drawn in process since); None: it did not.
         self.render_failure: str | None = None
         try:
@@ -301,6 +302,7 @@ class Arena(LockstepWorld):
         """Run the physics to the next camera frame (k/30 s); every robot executes its own queue, held ones hold."""
         self._check_open()
         self.clock.advance()
+        self._dressed = False
 
     # --- one robot --------------------------------------------------------------------------------------------
 
@@ -319,9 +321,11 @@ class Arena(LockstepWorld):
         robot alone, so a robot nobody senses draws nothing, and pooled and in-process runs sense the same."""
         driver = self._driver(robot)
         frame = self._reached()
-        if self._pool is not None and driver.needs_view(frame):
-            watched = [rid for rid in self.robots if self._asked.get(rid) == frame - 1]
-            self._draw([*watched, robot], frame)
+        if driver.needs_view(frame):
+            self._dress()
+            if self._pool is not None:
+                watched = [rid for rid in self.robots if self._asked.get(rid) == frame - 1]
+                self._draw([*watched, robot], frame)
         self._asked[robot] = frame
         return driver.sense(self.clock.step, frame)
 
@@ -337,6 +341,8 @@ class Arena(LockstepWorld):
         """Draw the clean views of `robots`' cameras not yet drawn for `frame` and store them on their drivers:
         with the pool if there is one (in process if it fails: the world does not die of a worker)."""
         todo = [d for d in dict.fromkeys(self._driver(rid) for rid in robots) if d.needs_view(frame)]
+        if todo:
+            self._dress()
         views = None
         if self._pool is not None and len(todo) > 1:
             state = world_state(self.world, [d.robot for d in self._drivers.values()])
@@ -350,6 +356,14 @@ class Arena(LockstepWorld):
             views = [driver.clean_view() for driver in todo]
         for driver, view in zip(todo, views):
             driver.store_view(frame, view)
+
+    def _dress(self) -> None:
+        """Put every robot's uniform on it as it stands now, once between a change and a picture (a uniform is a
+        body of its own, out of the physics: sim/robot.py)."""
+        if not self._dressed:
+            for driver in self._drivers.values():
+                driver.robot.dress()
+            self._dressed = True
 
     def _drop_pool(self, error: RenderPoolError) -> None:
         """Close a failed pool: from now on every camera is drawn in this process (byte for byte the same)."""
@@ -400,6 +414,7 @@ class Arena(LockstepWorld):
         """The world was changed between frames: every view and SensorFrame of this frame is stale."""
         for driver in self._drivers.values():
             driver.invalidate()
+        self._dressed = False
 
     def hold(self, robot: RobotId, mode: str) -> None:
         """What `robot` does without a player: "stand" holds the stand pose (queue dropped), "limp" unpowers its

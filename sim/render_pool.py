@@ -76,6 +76,7 @@ def mirror(world: World, robots: Sequence[Robot], state: np.ndarray) -> None:
         client.resetBasePositionAndOrientation(robot.body, row[0:3], row[3:7])
         for jid, angle in zip(robot.joint_ids, row[7:]):
             client.resetJointState(robot.body, jid, float(angle))
+        robot.dress()
         offset += ROBOT_STATE
 
 

@@ -7,8 +7,9 @@ Joint axes follow the sign conventions at the top of protocol/robot.py. With all
 legs hang straight down, the neck points up, the head looks forward and the tail points backwards.
 Only the torso, the head and the paws collide (boxes and spheres); self-collision is off, and robots in one
 world collide with each other (PyBullet's default between bodies). A robot in a team wears its uniform: thin
-coloured patches on the torso's top and sides (UNIFORM_PATCHES), each a link of its own, fixed to the torso and
-visual only, so that the camera's segmentation tells them apart from the shell.
+coloured patches on the torso's top and sides (UNIFORM_PATCHES), a body of their own, massless and visual only,
+that `dress()` puts on the torso before a picture is taken: the segmentation tells them apart from the shell, and
+the robot's dynamics are the plain robot's (fixed links would cost every physics step: about 9 % at 8 robots).
 """
 
 from __future__ import annotations
@@ -60,7 +61,6 @@ UNIFORMS: dict[str, tuple[float, float, float, float]] = {
     "red": (0.80, 0.03, 0.06, 1.0),
     "blue": (0.08, 0.14, 0.72, 1.0),
 }
-UNIFORM_PATCH_MASS = 0.002  # kg, each patch (taken from the torso's mass)
 UNIFORM_THICKNESS = 0.004  # m
 
 
@@ -277,44 +277,47 @@ def _uniform_patches() -> tuple[tuple[str, Shape], ...]:
     )
 
 
-#: Names of the uniform's links (each fixed to the torso), in the order they are built.
+#: Names of the uniform's patches, in the order they are built.
 UNIFORM_PATCHES: tuple[str, ...] = tuple(name for name, _ in _uniform_patches())
 
 
-def torso(uniform: bool = False) -> LinkSpec:
-    """The base link: the torso box, centred on the body centre (lighter by the patches with a uniform)."""
+def torso() -> LinkSpec:
+    """The base link: the torso box, centred on the body centre."""
     box = Shape("box", (spec.BODY_LENGTH, spec.BODY_WIDTH, spec.BODY_HEIGHT))
-    mass = spec.MASS_BODY - (len(UNIFORM_PATCHES) * UNIFORM_PATCH_MASS if uniform else 0.0)
-    return LinkSpec("torso", mass, (box,), (box,))
+    return LinkSpec("torso", spec.MASS_BODY, (box,), (box,))
 
 
-def _uniform_urdf(colour: tuple[float, float, float, float]) -> str:
-    """The uniform's patches as visual-only links, each on a fixed joint to the torso."""
-    parts = []
-    for name, shape in _uniform_patches():
-        # The link's frame is the torso's: the patch's offset lives in its shape, like every other link's.
-        link = LinkSpec(name, UNIFORM_PATCH_MASS, (shape,), colour=colour, material="uniform")
-        parts.append(
-            f'<joint name="{name}" type="fixed"><parent link="torso"/><child link="{name}"/>'
-            f'<origin xyz="0 0 0" rpy="0 0 0"/></joint>{link.urdf()}'
-        )
-    return "".join(parts)
+def _document(name: str, links: str) -> str:
+    """A URDF document of `links`, one element a line (PyBullet's parser refuses it all on one line)."""
+    return f'<?xml version="1.0"?><robot name="{name}">{links}</robot>'.replace("><", ">\n<")
 
 
-def urdf(uniform: str | None = None) -> str:
-    """The robot as a URDF document, one element a line (PyBullet's parser refuses it all on one line).
-
-    `uniform`: a key of UNIFORMS ("red", "blue") dresses the robot in that colour; None: no uniform."""
-    patches = "" if uniform is None else _uniform_urdf(UNIFORMS[uniform])
-    links = "".join(j.urdf() for j in joint_links())
-    doc = f'<?xml version="1.0"?><robot name="ers7">{torso(uniform is not None).urdf()}{links}{patches}</robot>'
-    return doc.replace("><", ">\n<")
+def urdf() -> str:
+    """The robot as a URDF document."""
+    return _document("ers7", torso().urdf() + "".join(j.urdf() for j in joint_links()))
 
 
-def total_mass(uniform: bool = False) -> float:
-    """kg, the sum of all link masses (protocol.robot.MASS_TOTAL, with or without a uniform)."""
-    patches = len(UNIFORM_PATCHES) * UNIFORM_PATCH_MASS if uniform else 0.0
-    return torso(uniform).mass + patches + sum(j.child.mass for j in joint_links())
+def uniform_urdf(uniform: str) -> str:
+    """A uniform (a key of UNIFORMS) as a URDF document: one massless link in the torso's frame, its patches visual
+    shapes, nothing that collides."""
+    shapes = tuple(shape for _, shape in _uniform_patches())
+    return _document("uniform", LinkSpec("uniform", 0.0, shapes, colour=UNIFORMS[uniform], material="uniform").urdf())
+
+
+def total_mass() -> float:
+    """kg, the sum of all link masses (protocol.robot.MASS_TOTAL; a uniform weighs nothing)."""
+    return torso().mass + sum(j.child.mass for j in joint_links())
+
+
+def _load(client: BulletClient, document: str, **options: object) -> int:
+    """The body of a URDF `document`, loaded from a temporary file."""
+    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="ers7-")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(document)
+        return client.loadURDF(path, **options)
+    finally:
+        os.unlink(path)
 
 
 # --- the robot in a PyBullet client -----------------------------------------------------
@@ -323,7 +326,7 @@ def total_mass(uniform: bool = False) -> float:
 class Robot:
     """One ERS-7-like robot in a PyBullet client, position-controlled joint by joint.
 
-    `uniform` (a key of UNIFORMS, or None for none) dresses it; `uniform_links` are then its patches' link indices.
+    `uniform` (a key of UNIFORMS, or None for none) dresses it: `uniform_body` is then the uniform's body.
     """
 
     def __init__(self, client: BulletClient, physics_hz: int, uniform: str | None = None) -> None:
@@ -331,18 +334,14 @@ class Robot:
             raise ValueError(f"Robot: uniform must be one of {sorted(UNIFORMS)} or None, got {uniform!r}")
         self.client = client
         self.uniform = uniform
-        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="ers7-")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(urdf(uniform))
-            self.body: int = client.loadURDF(path, flags=client.URDF_USE_INERTIA_FROM_FILE)
-        finally:
-            os.unlink(path)
+        self.body: int = _load(client, urdf(), flags=client.URDF_USE_INERTIA_FROM_FILE)
+        self.uniform_body: int | None = (
+            None if uniform is None else _load(client, uniform_urdf(uniform), useFixedBase=1)
+        )
         names = {client.getJointInfo(self.body, i)[1].decode(): i for i in range(client.getNumJoints(self.body))}
         #: PyBullet joint index of each joint, in protocol.robot.JOINTS order.
         self.joint_ids: tuple[int, ...] = tuple(names[n] for n in spec.JOINT_NAMES)
         self.head_link: int = names["head_nod"]  # a link's index is its parent joint's
-        self.uniform_links: tuple[int, ...] = tuple(names[n] for n in UNIFORM_PATCHES) if uniform else ()
         links = joint_links()
         self._torques = tuple(j.torque for j in links)
         self._speeds = tuple(j.max_speed for j in spec.JOINTS)
@@ -390,6 +389,12 @@ class Robot:
                 maxVelocity=speed,
             )
 
+    def dress(self) -> None:
+        """Put the uniform on the torso where it is now (before a picture; nothing without a uniform)."""
+        if self.uniform_body is not None:
+            pos, quat = self._base_pose(self.body)
+            self.client.resetBasePositionAndOrientation(self.uniform_body, pos, quat)
+
     def relax(self) -> None:
         """Unpower every joint: each then resists only with LIMP_FRICTION (a later command() powers it again)."""
         self._commanded = None
@@ -421,11 +426,11 @@ class Robot:
 
 
 def add_robot(world: World, physics_hz: int, uniform: str | None = None) -> Robot:
-    """A robot (in `uniform`, or none) added to `world`'s client, labelled: ROBOT, its patches their colour's."""
+    """A robot (in `uniform`, or none) added to `world`'s client, labelled: ROBOT, its uniform its colour's."""
     robot = Robot(world.client, physics_hz, uniform)
     world.labels.add(robot.body, Label.ROBOT)
-    for link in robot.uniform_links:
-        world.labels.add(robot.body, UNIFORM_LABELS[uniform], link)  # type: ignore[index]  # links: a uniform
+    if robot.uniform_body is not None:
+        world.labels.add(robot.uniform_body, UNIFORM_LABELS[uniform])  # type: ignore[index]  # a uniform: a colour
     return robot
 
 
