@@ -109,6 +109,10 @@ class WorldStatus(Message):
     refused_claims: int = 0  # claims refused (already claimed, no such robot, wrong version, malformed)
     busy: int = 0  # connections refused at once: too many links, or too many still opening (from one address)
     openings_lost: int = 0  # connections gone (closed, silent past the deadline) before their claim
+    #: ms per frame since the last status (sim/stage_times.py): the world thread's CPU in each stage of a frame
+    #: (commands, physics, truth, cameras, sensing, encoding, answers, sending), "waiting" (wall: for answers or
+    #: the wall clock) and "other_threads" (CPU: the links' readers and writers, the station link)
+    stage_ms: dict[str, float] | None = None
 
 
 class ClaimRefused(ProtocolError):

@@ -92,6 +92,7 @@ from protocol.station_server import StationServer
 from protocol.tcp_server import REFUSAL_LINGER, Outbox, TcpServer, is_loopback
 from protocol.throttle import worth_logging
 from sim.arena import Arena, RobotId
+from sim.stage_times import StageTimes
 
 log = logging.getLogger("sim.server")
 
@@ -241,6 +242,8 @@ class WorldServer:
         self._waited_s = 0.0  # s of wall time spent waiting for answers or the wall clock, over the world's life
         self._exchange: _Exchange | None = None  # the frame sent last and its answers to come (the world's thread)
         self._sent_frame = -1  # the last frame sent (the world's thread)
+        self._stages = StageTimes()  # where the world thread's frames go (the world's thread)
+        self._stage_ms: dict[str, float] = {}  # what _stages said at the last status
         self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
@@ -317,6 +320,7 @@ class WorldServer:
         and prepares the frame (physics, cameras, sensing, encoding) while its players think about the last one,
         then takes their answers and sends it."""
         turn, waited = time.perf_counter(), self._waited_s
+        self._stages.skip()
         self._serve_commands()
         self._hold_released()
         if not self._started:
@@ -331,10 +335,14 @@ class WorldServer:
                 time.sleep(PAUSED_POLL)
                 return
             self._steps -= 1
+        stages = self._stages
+        stages.lap("commands")
         self.arena.advance()
+        stages.lap("physics")
         self._frame_now = (self.arena.frame - 1, self.arena.time)  # reached and not yet sent: a claim now gets it
         if self.station.wants(WorldTruth.TYPE):
             self.station.publish(self.arena.truth())
+        stages.lap("truth")
         frames = self._prepare(self._expected())
         pipeline = self.options.pipeline
         if pipeline:
@@ -343,6 +351,7 @@ class WorldServer:
         self._frame_now = (self.arena.frame, self.arena.time)
         if not pipeline:
             self._collect()
+        stages.frame()
         self._step_ms.append((time.perf_counter() - turn - (self._waited_s - waited)) * 1000)
         self._publish_status()
 
@@ -389,7 +398,9 @@ class WorldServer:
         with self._cond:
             refused, lost = self.refused_claims, self.openings_lost
         busy = self.body_server.refused
-        return WorldStatus(now, frame, self._rtf, step_ms, not self._started, tuple(robots), refused, busy, lost)
+        return WorldStatus(
+            now, frame, self._rtf, step_ms, not self._started, tuple(robots), refused, busy, lost, self._stage_ms
+        )
 
     def summary(self) -> list[str]:
         """One line per robot: its claims, frames, answers, lateness, drops and refusals (printed at exit)."""
@@ -419,17 +430,20 @@ class WorldServer:
         """The frame just reached for each of `links`, sensed and encoded (cameras drawn together, shared among
         the render workers if any): link -> (frame, message). Only what is sent is seen by a player; a robot
         sensed and not sent (its player late) has drawn its noise for a frame that is dropped."""
-        model = self.options.percepts == "model"
+        model, stages = self.options.percepts == "model", self._stages
         if not model and links:
             self.arena.render([link.robot for link in links])
+            stages.lap("cameras")
         frames = {}
         for link in links:
             sensor = self.arena.sense(link.robot)
             percepts, lines = self.arena.percepts(link.robot) if model else (None, None)
+            stages.lap("sensing")
             try:
                 frames[link] = (sensor.frame, Outgoing.of(BodyFrame(sensor, percepts, lines), 0.0, MAX_FRAME))
             except ProtocolError as exc:  # a bug of ours, not the player's: say so and go on
                 log.error("%s: cannot send its frame: %s", link.robot, exc)
+            stages.lap("encoding")
         return frames
 
     def _send(self, frames: dict[BodyLink, tuple[int, Outgoing]]) -> None:
@@ -453,6 +467,7 @@ class WorldServer:
             link.outbox.post(dataclasses.replace(out, t=time.time()))  # the envelope's t: when it goes
             self.stats[link.robot].frames += 1
             sent.append(link)
+        self._stages.lap("sending")
         self._sent_frame = self.arena.frame - 1
         now = time.perf_counter()
         if self.options.realtime or not links:  # nobody to wait for: the wall clock's pace
@@ -490,7 +505,9 @@ class WorldServer:
             for link in waited:
                 if link.in_flight is not None:
                     link.late_run += 1  # waited for in vain (its reader sets it back to 0 at its answer)
-        self._waited_s += time.perf_counter() - waiting
+        waited = time.perf_counter() - waiting
+        self._waited_s += waited
+        self._stages.waited(waited)
         sent = set(exchange.sent)
         for link, answer, closed, done in answers:
             if closed:
@@ -507,6 +524,7 @@ class WorldServer:
                     self.arena.write(link.robot, answer.targets)
                 except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
                     self.body_server.spawn(self._close_link, f"body-close-{link.address}", link, "targets", str(exc))
+        self._stages.lap("answers")
 
     def _pace_deadline(self, now: float) -> float:
         """When the next frame is due by the wall clock (perf_counter s): the world's time kept to the wall's since
@@ -533,6 +551,7 @@ class WorldServer:
             return
         self._rtf = (self.arena.time - sim) / (now - wall)
         self._status_at = (now, self.arena.time)
+        self._stage_ms = self._stages.take()
         if self.station.wants(WorldStatus.TYPE):
             self.station.publish(self.status())
 

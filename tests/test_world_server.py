@@ -461,6 +461,25 @@ def test_another_seed_gives_other_senses():
     assert [f.percepts for f in first_read] != [f.percepts for f in other_read]
 
 
+def test_the_status_says_where_a_frame_goes():
+    """WorldStatus.stage_ms: the world thread's CPU per frame in each stage, the wall time it waited and the other
+    threads' CPU; a player that takes 50 ms a frame is waited for, the world's own work shows in its stages."""
+    think = 0.05  # s the player takes per frame
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=True), WorldOptions(percepts="camera")) as world:
+        conn, _ = world.link()
+        started = time.monotonic()
+        while time.monotonic() - started < 2.5:  # two statuses at least (one a second)
+            f = next_frame(conn)
+            time.sleep(think)
+            answer(conn, f)
+        stages = world.server.status().stage_ms
+        conn.close()
+    assert stages is not None and {"physics", "cameras", "sensing", "encoding", "sending", "answers"} <= set(stages)
+    assert all(ms >= 0 for ms in stages.values()), stages
+    assert stages["cameras"] > 0 and stages["physics"] > 0  # drawing and stepping take CPU
+    assert stages["waiting"] > 0, stages  # the world waited for its slow player
+
+
 # --- the world's options ----------------------------------------------------------------------------------
 
 

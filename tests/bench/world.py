@@ -58,6 +58,7 @@ from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
+from sim.stage_times import OTHER_THREADS, WAITING
 from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
@@ -229,6 +230,7 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
     put(out, "two_cpu_per_sim_s_players", players_cpu, "CPU s")
     put(out, "two_late", sum(r.late for r in status.robots), "frames")
     put(out, "two_world_step_ms", status.step_ms, "ms")
+    put_stages(out, "two", status)
     return out
 
 
@@ -253,9 +255,12 @@ def light_player(port: int, team: int, number: int, stop: threading.Event) -> No
         conn.close()
 
 
-def watch_window(watch: Connection, window: float, pids: list[int]) -> tuple[float, float, list[float], WorldStatus]:
-    """Over `window` s of wall time from the next WorldTruth on `watch`: the simulated s and the wall s that passed,
-    the CPU s each process of `pids` took meanwhile (0: this one), and the world's last WorldStatus."""
+def watch_window(
+    watch: Connection, window: float, pids: list[int], simulated: float = 0.0
+) -> tuple[float, float, list[float], WorldStatus]:
+    """Over `window` s of wall time (and at least `simulated` s of the world's) from the next WorldTruth on
+    `watch`: the simulated s and the wall s that passed, the CPU s each process of `pids` took meanwhile (0: this
+    one), and the world's last WorldStatus."""
 
     def cpu() -> list[float]:
         return [cpu_of(pid) if pid else time.process_time() for pid in pids]
@@ -265,7 +270,7 @@ def watch_window(watch: Connection, window: float, pids: list[int]) -> tuple[flo
         first = latest(watch, WorldTruth, 1.0)
     cpu0, wall0 = cpu(), time.perf_counter()
     last, status = first, None
-    while time.perf_counter() < wall0 + window or status is None:
+    while time.perf_counter() < wall0 + window or last.time - first.time < simulated or status is None:
         msg = watch.receive(30.0).message
         if isinstance(msg, WorldTruth):
             last = msg
@@ -306,6 +311,7 @@ def eight_model(window: float) -> dict[str, dict[str, object]]:
     put(out, "eight_model_players_cpu_per_sim_s", players, "CPU s")
     put(out, "eight_model_world_step_ms", status.step_ms, "ms")
     put(out, "eight_model_late", sum(r.late for r in status.robots), "frames")
+    put_stages(out, "eight_model", status)
     return out
 
 
@@ -384,10 +390,17 @@ def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[st
     return out
 
 
-def eight_players(window: float, projection: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
+def put_stages(out: dict[str, dict[str, object]], row: str, status: WorldStatus) -> None:
+    """The world's stages of a frame (WorldStatus.stage_ms, sim/stage_times.py) as figures of `row`."""
+    for stage, ms in sorted((status.stage_ms or {}).items()):
+        unit = "wall ms per frame" if stage == WAITING else "CPU ms per frame"
+        put(out, f"{row}_stage_{stage}_ms", ms, unit)
+
+
+def eight_players(window: float, simulated: float) -> dict[str, dict[str, object]]:
     """Eight robots with cameras, eight full players (processes): CPU s per simulated s of the world and of each
-    player, the real-time factors they give, and (with the projection row's physics and render figures) where the
-    world's time goes and what 16 cores would give."""
+    player, the real-time factors they give, where the world's time goes (its stages) and what 16 cores would give;
+    over `window` s of wall time and at least `simulated` s of the world's."""
     world, port, station_port = sim_process("--percepts", "camera", "--step-timeout", "30")
     players: list[Daemon] = []
     try:
@@ -397,7 +410,7 @@ def eight_players(window: float, projection: dict[str, dict[str, object]]) -> di
             p.wait_line("drives", timeout=600)
         latest(watch, WorldTruth, 5.0)  # past the first frames (kernels load)
         pids = [world.process.pid, *(p.process.pid for p in players)]
-        simulated, wall, used, status = watch_window(watch, window, pids)
+        simulated, wall, used, status = watch_window(watch, window, pids, simulated)
         watch.close()
     finally:
         for p in players:
@@ -413,16 +426,14 @@ def eight_players(window: float, projection: dict[str, dict[str, object]]) -> di
     put(out, "eight_run_player_ms", statistics.median(each) / 30 * 1e3, "CPU ms per frame (median player)")
     put(out, "eight_run_late", sum(r.late for r in status.robots), "frames")
     put(out, "eight_run_dropped", sum(r.dropped for r in status.robots), "frames")
-    physics, render = (projection.get(f"eight_cameras_{k}_ms", {}).get("value") for k in ("physics", "render"))
-    if isinstance(physics, float) and isinstance(render, float):
-        per_s = 30 / 1000  # CPU s per simulated s, per ms of a frame's work
-        # The world's own work besides physics and rendering: sensing (image noise), encoding, the links' threads.
-        rest_ms = world_cpu / per_s - physics - 8 * render
-        put(out, "eight_run_world_rest_ms", rest_ms, "CPU ms per frame (sensing, encoding, links)")
-        # 16 cores, pipelined: the eight cameras on eight render workers (one camera's time), the physics and the
-        # rest serial in the world, each player on a core of its own, overlapping the world's turn.
-        turn = max(physics + render + rest_ms, statistics.median(each) / per_s)
-        put(out, "eight_run_rtf_16_cores", (1000 / 30) / turn, "x (projected from this run)")
+    put_stages(out, "eight_run", status)
+    stages = status.stage_ms or {}
+    if "physics" in stages:
+        # 16 cores, pipelined: the eight cameras on eight render workers (one camera's time), the rest of the
+        # world's work serial in its thread, each player on a core of its own, overlapping the world's turn.
+        world_ms = sum(ms for stage, ms in stages.items() if stage not in (WAITING, OTHER_THREADS))
+        turn = max(world_ms - stages.get("cameras", 0.0) * 7 / 8, statistics.median(each) * 1000 / 30)
+        put(out, "eight_run_rtf_16_cores", (1000 / 30) / turn, "x (projected from this run's stages)")
     return out
 
 
@@ -452,7 +463,7 @@ def main(argv: list[str] | None = None) -> int:
                 5 if quick else 30,
                 results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
             ),
-            "eight_run": lambda: eight_players(10.0 if quick else 30.0, results),
+            "eight_run": lambda: eight_players(10.0 if quick else 30.0, 3.0 if quick else 10.0),
         }
         for row in ROWS:
             if row in rows:
