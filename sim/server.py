@@ -14,8 +14,10 @@ reads the newest frame when it is ready, never a queue of old ones.
 encoding) while its players think about frame n, then waits for their answers to n and sends n+1: the targets
 answering frame n start at frame n+1 (a frame, 33 ms, later than in the exact lockstep; a robot's own latency),
 and the world's work and its players' overlap. It stays lockstep: the same seed and the same players give the
-same world, byte for byte. Without `pipeline` (exact lockstep) the answers to frame n are written before the
-world advances: they start at frame n, and the world and its players take turns.
+same world, byte for byte. A robot a station places meanwhile does not execute its player's answer to the frame
+before the move (a placement drops a robot's targets, as in the exact lockstep). Without `pipeline` (exact
+lockstep) the answers to frame n are written before the world advances: they start at frame n, and the world and
+its players take turns.
 
 **Lockstep.** A frame advances once every connected player has answered the frame it was sent, or
 `step_timeout` s of wall time after the frame was sent: a late player's robot keeps executing its last
@@ -244,6 +246,9 @@ class WorldServer:
         self._sent_frame = -1  # the last frame sent (the world's thread)
         self._stages = StageTimes()  # where the world thread's frames go (the world's thread)
         self._stage_ms: dict[str, float] = {}  # what _stages said at the last status
+        #: Robots placed since the last frame was sent: an answer to that frame (pipelined: taken after the
+        #: placement) is from before the move, and not used (the world's thread).
+        self._placed: set[RobotId] = set()
         self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
@@ -468,6 +473,7 @@ class WorldServer:
             self.stats[link.robot].frames += 1
             sent.append(link)
         self._stages.lap("sending")
+        self._placed.clear()
         self._sent_frame = self.arena.frame - 1
         now = time.perf_counter()
         if self.options.realtime or not links:  # nobody to wait for: the wall clock's pace
@@ -519,7 +525,7 @@ class WorldServer:
                 else:
                     stats.late += 1
                     log.debug("%s late for frame %d", link.robot, exchange.frame)
-            if answer is not None and link.robot not in self._held:
+            if answer is not None and link.robot not in self._held and link.robot not in self._placed:
                 try:
                     self.arena.write(link.robot, answer.targets)
                 except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
@@ -583,6 +589,7 @@ class WorldServer:
         """Teleport a robot, standing (or lying over by `roll`), to (x, y, theta), field frame."""
         robot = self._robot(colour, number)
         self.arena.place_robot(robot, x, y, theta, roll)
+        self._placed.add(robot)
         return f"{robot} at ({x:.2f}, {y:.2f}, {theta:.2f})", None
 
     def _hold(self, colour: str, number: int, mode: str = "stand") -> tuple[str, Any]:

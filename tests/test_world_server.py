@@ -383,6 +383,27 @@ def test_the_station_link_streams_truth_and_obeys_its_commands():
         station.close()
 
 
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_a_placed_robot_does_not_execute_an_answer_to_a_frame_from_before_the_move(pipeline: bool):
+    """Pipelined, the answer to the frame sent before a placement is taken after it: it is not used (the robot
+    stands where it was put). In the exact lockstep that frame's answer was written before the placement (which
+    drops it) and the next answer, to a frame after the move, drives the robot."""
+    options = WorldOptions(percepts="model", step_timeout=30.0, pipeline=pipeline)
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
+        station = world.station({})
+        conn, _ = world.link()
+        first = next_frame(conn)
+        station.send(Command(1, "place_robot", {"colour": "red", "number": 1, "x": 0.5, "y": 0.5}))
+        time.sleep(0.3)  # the command waits at the station link while the world waits for the answer
+        answer(conn, first)
+        crouch = JointTargets(np.tile(STAND.positions[0] * 0.5, (40, 1)))
+        answer(conn, next_frame(conn), crouch)  # pipelined: to the frame made before the placement was served
+        next_frame(conn)  # the world now waits for this one's answer: its queue stands still
+        assert world.arena.pending(world.arena.robots[0]) == (0 if pipeline else 36)
+        conn.close()
+        station.close()
+
+
 def test_a_held_robot_ignores_its_player_until_released(world):
     station = world.station({})
     conn, _ = world.link()
