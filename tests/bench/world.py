@@ -1,20 +1,23 @@
 """The shared world (cerberus-sim) and its body links: what a player over the link costs, how fast worlds of
 2 and 8 robots run, the link's own overhead, and a player killed and restarted.
 
-    python tests/bench/world.py [--quick] [--rows one,link,eight_model,restart,two,eight_cameras]
+    python tests/bench/world.py [--quick] [--exact-lockstep] [--rows one,link,eight_model,restart,two,eight_cameras]
+    python tests/bench/world.py --quick --rows eight_run     # eight player processes: long
 
 Rows (issue 14):
 - `one_*`: one robot, its camera and a full player's Core (vision, localization, planner: the soccer
   planner's attacker), over the body link (the world a `cerberus-sim` process, the Core here, on a
   RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
   per wall second and per CPU second (of every process involved: the world's too); the goal is on the
-  CPU ratio (the machine is shared: wall time moves with the others' load). `one_pose_gap` is how far the
-  two runs end apart (the world's robot wears uniforms and draws its own noise: tests/test_world_server_players
-  shows the link itself changes nothing against the Arena in process).
+  CPU ratio (the machine is shared: wall time moves with the others' load); `one_cost_ratio_link_over_sim`
+  is the CPU both take in all, overlapped or not. `one_pose_gap` is how far the two runs end apart (the
+  world's robot draws its own noise, and pipelined its targets start a frame later:
+  tests/test_world_server_players shows the link itself changes nothing against the Arena in process).
 - `two_*`: two robots with cameras (red 1 and 2: the goalie and the attacker), two `cerberus-player --body`
   processes, lockstep; the world in this process. Real-time factor over a window after both claimed.
 - `eight_model_*`: eight robots with `--percepts model` (no images), eight light players (threads here that
-  answer each frame with the stand pose at once), the world a `cerberus-sim` process.
+  answer each frame with the stand pose at once), the world a `cerberus-sim` process. `*_stage_*`: where the
+  world's frame goes (WorldStatus.stage_ms, sim/stage_times.py), in this row, `two` and `eight_run`.
 - `link_*`: the body link's overhead per frame (in the exact lockstep, the world idle meanwhile): the world's
   time from sending a frame to the answer back, with a light player that answers at once (its own time,
   decoding aside, is nil), for camera frames and model frames.
@@ -68,6 +71,7 @@ DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked
 CORES = len(os.sched_getaffinity(0))  # cores this process may run on: what the real-time factors per CPU s assume
 EXACT: list[str] = []  # cerberus-sim's options for the lockstep asked (main: --exact-lockstep)
 PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
+WARM_FRAMES = 30  # frames every player of eight_run answers before it is timed
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 #: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'):
 #: the lockstep runs the world's work and its players' one after the other (players side by side, a core each),
@@ -408,7 +412,10 @@ def eight_players(window: float, simulated: float) -> dict[str, dict[str, object
         players = [player_process(port, team, n, "--state", "PLAYING") for team in (1, 2) for n in range(1, 5)]
         for p in players:
             p.wait_line("drives", timeout=600)
-        latest(watch, WorldTruth, 5.0)  # past the first frames (kernels load)
+        warmed = None  # past every player's first frames (its kernels load, its planner starts): not timed
+        while warmed is None or min(r.answered for r in warmed.robots) < WARM_FRAMES:
+            msg = watch.receive(60.0).message
+            warmed = msg if isinstance(msg, WorldStatus) else warmed
         pids = [world.process.pid, *(p.process.pid for p in players)]
         simulated, wall, used, status = watch_window(watch, window, pids, simulated)
         watch.close()
@@ -424,6 +431,7 @@ def eight_players(window: float, simulated: float) -> dict[str, dict[str, object
     put(out, "eight_run_world_cpu_per_sim_s", world_cpu, "CPU s")
     put(out, "eight_run_players_cpu_per_sim_s", sum(each), "CPU s (all eight)")
     put(out, "eight_run_player_ms", statistics.median(each) / 30 * 1e3, "CPU ms per frame (median player)")
+    put(out, "eight_run_player_ms_max", max(each) / 30 * 1e3, "CPU ms per frame (the slowest player)")
     put(out, "eight_run_late", sum(r.late for r in status.robots), "frames")
     put(out, "eight_run_dropped", sum(r.dropped for r in status.robots), "frames")
     put_stages(out, "eight_run", status)
