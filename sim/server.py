@@ -511,9 +511,9 @@ class WorldServer:
             for link in waited:
                 if link.in_flight is not None:
                     link.late_run += 1  # waited for in vain (its reader sets it back to 0 at its answer)
-        waited = time.perf_counter() - waiting
-        self._waited_s += waited
-        self._stages.waited(waited)
+        idle = time.perf_counter() - waiting
+        self._waited_s += idle
+        self._stages.waited(idle)
         sent = set(exchange.sent)
         for link, answer, closed, done in answers:
             if closed:
