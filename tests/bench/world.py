@@ -28,7 +28,8 @@ Rows (issue 14):
   (rendering spread over worker processes, players on cores of their own, the world's physics serial).
 - `eight_run_*` (long: eight player processes; not in the default rows): eight robots with cameras, eight
   `cerberus-player --body` (full vision, the soccer planner, PLAYING), lockstep, the world a `cerberus-sim`
-  process; CPU s per simulated s of the world and of each player, and the real-time factors they give.
+  process with a render worker per core but its own; CPU s per simulated s of the world, its workers and each
+  player, and the real-time factors they give here and on 16 cores.
 
 The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so its work
 and its players' overlap: a real-time factor per CPU second is what an idle machine of this one's cores gives,
@@ -401,11 +402,18 @@ def put_stages(out: dict[str, dict[str, object]], row: str, status: WorldStatus)
         put(out, f"{row}_stage_{stage}_ms", ms, unit)
 
 
-def eight_players(window: float, simulated: float) -> dict[str, dict[str, object]]:
-    """Eight robots with cameras, eight full players (processes): CPU s per simulated s of the world and of each
-    player, the real-time factors they give, where the world's time goes (its stages) and what 16 cores would give;
-    over `window` s of wall time and at least `simulated` s of the world's."""
-    world, port, station_port = sim_process("--percepts", "camera", "--step-timeout", "30")
+def children(pid: int) -> list[int]:
+    """The process ids of `pid`'s children (Linux /proc)."""
+    return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+
+
+def eight_players(window: float, simulated: float, workers: int) -> dict[str, dict[str, object]]:
+    """Eight robots with cameras, eight full players (processes), the world with `workers` render workers: CPU s per
+    simulated s of the world, its workers and each player, the real-time factor they give, where the world's time
+    goes (its stages) and what 16 cores would give; over `window` s of wall time and at least `simulated` s of the
+    world's."""
+    options = ("--percepts", "camera", "--step-timeout", "30", "--render-workers", str(workers))
+    world, port, station_port = sim_process(*options)
     players: list[Daemon] = []
     try:
         watch = station_link(station_port, {WorldTruth.TYPE: 30.0, WorldStatus.TYPE: 10.0})
@@ -416,32 +424,49 @@ def eight_players(window: float, simulated: float) -> dict[str, dict[str, object
         while warmed is None or min(r.answered for r in warmed.robots) < WARM_FRAMES:
             msg = watch.receive(60.0).message
             warmed = msg if isinstance(msg, WorldStatus) else warmed
-        pids = [world.process.pid, *(p.process.pid for p in players)]
+        pool = children(world.process.pid)  # the render workers
+        pids = [world.process.pid, *pool, *(p.process.pid for p in players)]
         simulated, wall, used, status = watch_window(watch, window, pids, simulated)
         watch.close()
     finally:
         for p in players:
             p.stop()
         world.stop()
-    world_cpu, each = used[0] / simulated, [u / simulated for u in used[1:]]
+    per_s = [u / simulated for u in used]  # CPU s per simulated s
+    world_cpu, pool_cpu, each = per_s[0], per_s[1 : 1 + len(pool)], per_s[1 + len(pool) :]
+    ms = 1000 / 30  # ms of a frame per CPU s per simulated s
     out: dict[str, dict[str, object]] = {}
     put(out, "eight_run_rtf", simulated / wall, "x (wall clock, this loaded machine)")
-    put(out, "eight_run_rtf_cpu", rtf_per_cpu(world_cpu, sum(each), max(each)), f"x (per CPU s, on {CORES} cores)")
+    put(out, "eight_run_render_workers", len(pool), "processes")
     put(out, "eight_run_simulated", simulated, "s")
     put(out, "eight_run_world_cpu_per_sim_s", world_cpu, "CPU s")
+    put(out, "eight_run_render_workers_cpu_per_sim_s", sum(pool_cpu), "CPU s")
     put(out, "eight_run_players_cpu_per_sim_s", sum(each), "CPU s (all eight)")
-    put(out, "eight_run_player_ms", statistics.median(each) / 30 * 1e3, "CPU ms per frame (median player)")
-    put(out, "eight_run_player_ms_max", max(each) / 30 * 1e3, "CPU ms per frame (the slowest player)")
+    put(out, "eight_run_player_ms", statistics.median(each) * ms, "CPU ms per frame (median player)")
+    put(out, "eight_run_player_ms_max", max(each) * ms, "CPU ms per frame (the slowest player)")
     put(out, "eight_run_late", sum(r.late for r in status.robots), "frames")
     put(out, "eight_run_dropped", sum(r.dropped for r in status.robots), "frames")
     put_stages(out, "eight_run", status)
     stages = status.stage_ms or {}
     if "physics" in stages:
-        # 16 cores, pipelined: the eight cameras on eight render workers (one camera's time), the rest of the
-        # world's work serial in its thread, each player on a core of its own, overlapping the world's turn.
-        world_ms = sum(ms for stage, ms in stages.items() if stage not in (WAITING, OTHER_THREADS))
-        turn = max(world_ms - stages.get("cameras", 0.0) * 7 / 8, statistics.median(each) * 1000 / 30)
-        put(out, "eight_run_rtf_16_cores", (1000 / 30) / turn, "x (projected from this run's stages)")
+        # Pipelined, a frame takes the world's turn (its stages; the cameras its share, drawn side by side with the
+        # workers' shares) or the slowest player's, whichever is longer; and all the work shares the cores.
+        own = sum(t for stage, t in stages.items() if stage not in (WAITING, OTHER_THREADS, "cameras"))
+        local = stages.get("cameras", 0.0)
+        turn = own + max([local, *(c * ms for c in pool_cpu)])
+        total = world_cpu + sum(pool_cpu) + sum(each)
+        put(out, "eight_run_world_turn_ms", turn, "CPU ms per frame (the world's own work, its cameras in parallel)")
+        put(
+            out,
+            "eight_run_rtf_cpu",
+            min(ms / max(turn, max(each) * ms), CORES / total),
+            f"x (per CPU s, {CORES} cores)",
+        )
+        # 16 cores: every camera on a worker of its own (one camera's time), the rest of the world's work serial in
+        # its thread, each player on a core of its own.
+        cameras = local + sum(pool_cpu) * ms
+        turn16 = max(own + cameras / 8, max(each) * ms)
+        put(out, "eight_run_rtf_16_cores", ms / turn16, "x (projected from this run: 8 render workers)")
     return out
 
 
@@ -471,7 +496,7 @@ def main(argv: list[str] | None = None) -> int:
                 5 if quick else 30,
                 results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
             ),
-            "eight_run": lambda: eight_players(10.0 if quick else 30.0, 3.0 if quick else 10.0),
+            "eight_run": lambda: eight_players(10.0 if quick else 30.0, 3.0 if quick else 10.0, CORES - 1),
         }
         for row in ROWS:
             if row in rows:
