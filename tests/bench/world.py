@@ -402,9 +402,11 @@ def put_stages(out: dict[str, dict[str, object]], row: str, status: WorldStatus)
         put(out, f"{row}_stage_{stage}_ms", ms, unit)
 
 
-def children(pid: int) -> list[int]:
-    """The process ids of `pid`'s children (Linux /proc)."""
-    return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+def render_workers(pid: int) -> list[int]:
+    """The process ids of the render workers of the world `pid` (Linux /proc: its children that multiprocessing
+    spawned, not its resource tracker)."""
+    kids = [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    return [kid for kid in kids if b"spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes()]
 
 
 def eight_players(window: float, simulated: float, workers: int) -> dict[str, dict[str, object]]:
@@ -424,7 +426,7 @@ def eight_players(window: float, simulated: float, workers: int) -> dict[str, di
         while warmed is None or min(r.answered for r in warmed.robots) < WARM_FRAMES:
             msg = watch.receive(60.0).message
             warmed = msg if isinstance(msg, WorldStatus) else warmed
-        pool = children(world.process.pid)  # the render workers
+        pool = render_workers(world.process.pid)
         pids = [world.process.pid, *pool, *(p.process.pid for p in players)]
         simulated, wall, used, status = watch_window(watch, window, pids, simulated)
         watch.close()
