@@ -72,7 +72,7 @@ DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked
 CORES = len(os.sched_getaffinity(0))  # cores this process may run on: what the real-time factors per CPU s assume
 EXACT: list[str] = []  # cerberus-sim's options for the lockstep asked (main: --exact-lockstep)
 PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
-WARM_FRAMES = 30  # frames every player of eight_run answers before it is timed
+WARM_FRAMES = 30  # frames every player of `two` and `eight_run` answers before it is timed
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 #: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'):
 #: the lockstep runs the world's work and its players' one after the other (players side by side, a core each),
@@ -215,7 +215,12 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
         try:
             for p in players:
                 p.wait_line("drives", timeout=180)
-            time.sleep(2.0)  # both past their first frames
+            # Both past their first frames (kernels load; a player late past the step timeout has its frames
+            # dropped, and a world that draws no camera for it runs fast): not timed.
+            deadline = time.monotonic() + 180
+            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES < deadline - time.monotonic():
+                time.sleep(0.2)
+            before = world.server.status()
             frame0, wall0 = world.arena.frame, time.perf_counter()
             cpu0 = [cpu_of(p.process.pid) for p in players] + [time.process_time()]
             time.sleep(window)
@@ -233,7 +238,8 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
     put(out, "two_rtf_cpu", rtf_per_cpu(world_cpu, players_cpu, max(each)), f"x (per CPU s, on {CORES} cores)")
     put(out, "two_cpu_per_sim_s_world", world_cpu, "CPU s")
     put(out, "two_cpu_per_sim_s_players", players_cpu, "CPU s")
-    put(out, "two_late", sum(r.late for r in status.robots), "frames")
+    put(out, "two_late", sum(r.late for r in status.robots) - sum(r.late for r in before.robots), "frames")
+    put(out, "two_dropped", sum(r.dropped for r in status.robots) - sum(r.dropped for r in before.robots), "frames")
     put(out, "two_world_step_ms", status.step_ms, "ms")
     put_stages(out, "two", status)
     return out
