@@ -218,7 +218,7 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
             # Both past their first frames (kernels load; a player late past the step timeout has its frames
             # dropped, and a world that draws no camera for it runs fast): not timed.
             deadline = time.monotonic() + 180
-            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES < deadline - time.monotonic():
+            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES and time.monotonic() < deadline:
                 time.sleep(0.2)
             before = world.server.status()
             frame0, wall0 = world.arena.frame, time.perf_counter()
