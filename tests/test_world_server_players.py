@@ -33,9 +33,10 @@ from tests.world_rig import STAND, Daemon, M, RunningWorld, latest, station_link
 SEED = 3
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's default start pose
 SQUARE_FRAMES = round(sum(leg.duration for leg in SQUARE) * 30)  # camera frames of one lap of the square
-#: How far a lap over the world's robot may end from one over SimBody: the world's robot wears uniform patches
-#: and draws its own accelerometer noise, and the walk is open loop, so the lap's end drifts with any
-#: difference (measured: 9 cm and 0.14 rad after the 29 s lap, at seed 3; m, rad).
+#: How far a lap over the world's robot may end from one over SimBody: the world's robot draws its own
+#: accelerometer noise (and, pipelined, its targets start a frame later), and the walk is open loop, so the lap's
+#: end drifts with any difference (measured with the uniforms' mass on the torso, before they were a body of
+#: their own: 9 cm and 0.14 rad after the 29 s lap, at seed 3; m, rad).
 POSITION_TOLERANCE = 0.2
 HEADING_TOLERANCE = 0.3
 
