@@ -146,9 +146,10 @@ def test_the_world_waits_for_its_first_player():
         conn.close()
 
 
-def test_every_player_is_waited_for():
-    """A frame advances only once both players answered the last one (the step timeout far away)."""
-    options = WorldOptions(percepts="model", step_timeout=30.0, wait_players=2)
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_every_player_is_waited_for(pipeline: bool):
+    """A frame is sent only once both players answered the last one (the step timeout far away)."""
+    options = WorldOptions(percepts="model", step_timeout=30.0, wait_players=2, pipeline=pipeline)
     with RunningWorld(ArenaConfig(red=2, blue=0, camera=False), options) as world:
         fast, _ = world.link(number=1)
         slow, _ = world.link(number=2)
@@ -382,6 +383,27 @@ def test_the_station_link_streams_truth_and_obeys_its_commands():
         station.close()
 
 
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_a_placed_robot_does_not_execute_an_answer_to_a_frame_from_before_the_move(pipeline: bool):
+    """Pipelined, the answer to the frame sent before a placement is taken after it: it is not used (the robot
+    stands where it was put). In the exact lockstep that frame's answer was written before the placement (which
+    drops it) and the next answer, to a frame after the move, drives the robot."""
+    options = WorldOptions(percepts="model", step_timeout=30.0, pipeline=pipeline)
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
+        station = world.station({})
+        conn, _ = world.link()
+        first = next_frame(conn)
+        station.send(Command(1, "place_robot", {"colour": "red", "number": 1, "x": 0.5, "y": 0.5}))
+        time.sleep(0.3)  # the command waits at the station link while the world waits for the answer
+        answer(conn, first)
+        crouch = JointTargets(np.tile(STAND.positions[0] * 0.5, (40, 1)))
+        answer(conn, next_frame(conn), crouch)  # pipelined: to the frame made before the placement was served
+        next_frame(conn)  # the world now waits for this one's answer: its queue stands still
+        assert world.arena.pending(world.arena.robots[0]) == (0 if pipeline else 36)
+        conn.close()
+        station.close()
+
+
 def test_a_held_robot_ignores_its_player_until_released(world):
     station = world.station({})
     conn, _ = world.link()
@@ -412,11 +434,11 @@ def test_in_real_time_the_world_keeps_to_the_wall_clock_and_a_player_that_does_n
         conn.close()
 
 
-def truth_run(seed: int, frames: int) -> tuple[dict[int, WorldTruth], list[BodyFrame]]:
+def truth_run(seed: int, frames: int, pipeline: bool = True) -> tuple[dict[int, WorldTruth], list[BodyFrame]]:
     """A world at `seed` with two players, each walking in place to its own targets: the truth of each frame, by
     frame, and the frames the first player read."""
     squat = JointTargets(np.tile(STAND.positions[0] * 0.7, (4, 1)))
-    options = WorldOptions(percepts="model", wait_players=2, step_timeout=30.0)
+    options = WorldOptions(percepts="model", wait_players=2, step_timeout=30.0, pipeline=pipeline)
     with RunningWorld(ArenaConfig(red=1, blue=1, seed=seed, camera=False), options) as world:
         station = world.station({WorldTruth.TYPE: 1000.0})
         wait_for(lambda: world.server.station.wants(WorldTruth.TYPE), what="the subscription")  # before frame 0
@@ -440,8 +462,9 @@ def truth_run(seed: int, frames: int) -> tuple[dict[int, WorldTruth], list[BodyF
     return seen, read
 
 
-def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame():
-    (first, first_read), (second, second_read) = truth_run(2, 60), truth_run(2, 60)
+@pytest.mark.parametrize("pipeline", [True, False], ids=["pipelined", "exact"])
+def test_the_same_seed_and_players_give_the_same_truth_frame_by_frame(pipeline: bool):
+    (first, first_read), (second, second_read) = truth_run(2, 60, pipeline), truth_run(2, 60, pipeline)
     assert first.keys() == second.keys() and len(first) == 59
     assert all(encode(first[k]) == encode(second[k]) for k in first)  # byte for byte, as a recording has it
     assert first[58].robots[0].height != first[1].robots[0].height  # the robot did move
@@ -457,6 +480,25 @@ def test_another_seed_gives_other_senses():
     same = [np.array_equal(a.sensor.accel, b.sensor.accel) for a, b in zip(first_read, other_read)]
     assert not any(same)
     assert [f.percepts for f in first_read] != [f.percepts for f in other_read]
+
+
+def test_the_status_says_where_a_frame_goes():
+    """WorldStatus.stage_ms: the world thread's CPU per frame in each stage, the wall time it waited and the other
+    threads' CPU; a player that takes 50 ms a frame is waited for, the world's own work shows in its stages."""
+    think = 0.05  # s the player takes per frame
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=True), WorldOptions(percepts="camera")) as world:
+        conn, _ = world.link()
+        started = time.monotonic()
+        while time.monotonic() - started < 2.5:  # two statuses at least (one a second)
+            f = next_frame(conn)
+            time.sleep(think)
+            answer(conn, f)
+        stages = world.server.status().stage_ms
+        conn.close()
+    assert stages is not None and {"physics", "cameras", "sensing", "encoding", "sending", "answers"} <= set(stages)
+    assert all(ms >= 0 for ms in stages.values()), stages
+    assert stages["cameras"] > 0 and stages["physics"] > 0  # drawing and stepping take CPU
+    assert stages["waiting"] > 0, stages  # the world waited for its slow player
 
 
 # --- the world's options ----------------------------------------------------------------------------------

@@ -1,29 +1,41 @@
 """The shared world (cerberus-sim) and its body links: what a player over the link costs, how fast worlds of
 2 and 8 robots run, the link's own overhead, and a player killed and restarted.
 
-    python tests/bench/world.py [--quick] [--rows one,link,eight_model,restart,two,eight_cameras]
+    python tests/bench/world.py [--quick] [--exact-lockstep] [--rows one,link,eight_model,restart,two,eight_cameras]
+    python tests/bench/world.py --quick --rows eight_run     # eight player processes: long
 
 Rows (issue 14):
 - `one_*`: one robot, its camera and a full player's Core (vision, localization, planner: the soccer
   planner's attacker), over the body link (the world a `cerberus-sim` process, the Core here, on a
   RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
   per wall second and per CPU second (of every process involved: the world's too); the goal is on the
-  CPU ratio (the machine is shared: wall time moves with the others' load). `one_pose_gap` is how far the
-  two runs end apart (the world's robot wears uniforms and draws its own noise: tests/test_world_server_players
-  shows the link itself changes nothing against the Arena in process).
+  CPU ratio (the machine is shared: wall time moves with the others' load); `one_cost_ratio_link_over_sim`
+  is the CPU both take in all, overlapped or not. `one_pose_gap` is how far the two runs end apart (the
+  world's robot draws its own noise, and pipelined its targets start a frame later:
+  tests/test_world_server_players shows the link itself changes nothing against the Arena in process).
 - `two_*`: two robots with cameras (red 1 and 2: the goalie and the attacker), two `cerberus-player --body`
   processes, lockstep; the world in this process. Real-time factor over a window after both claimed.
 - `eight_model_*`: eight robots with `--percepts model` (no images), eight light players (threads here that
-  answer each frame with the stand pose at once), the world a `cerberus-sim` process.
-- `link_*`: the body link's overhead per frame: the world's time from sending a frame to the answer back,
-  with a light player that answers at once (its own time, decoding aside, is nil), for camera frames and
-  model frames.
+  answer each frame with the stand pose at once), the world a `cerberus-sim` process. `*_stage_*`: where the
+  world's frame goes (WorldStatus.stage_ms, sim/stage_times.py), in this row, `two` and `eight_run`.
+- `link_*`: the body link's overhead per frame (in the exact lockstep, the world idle meanwhile): the world's
+  time from sending a frame to the answer back, with a light player that answers at once (its own time,
+  decoding aside, is nil), for camera frames and model frames.
 - `restart_*`: a `cerberus-player --body` killed (SIGKILL) mid-run: the world's frames during the gap (it
   never stops), and the time until a restarted player has claimed the robot again, from its start.
-- `eight_cameras_*` (projection, not run: eight player processes do not fit this shared machine): physics
-  of eight robots per frame and the render of one camera, measured in process; the CPU budget per
-  simulated second and the real-time factor they give on 2 and on 16 cores (rendering spread over
-  worker processes, players on cores of their own, the world's physics serial).
+- `eight_cameras_*` (projection): physics of eight robots per frame and the render of one camera, measured
+  in process; the CPU budget per simulated second and the real-time factor they give on 2 and on 16 cores
+  (rendering spread over worker processes, players on cores of their own, the world's physics serial).
+- `eight_run_*` (long: eight player processes; not in the default rows): eight robots with cameras, eight
+  `cerberus-player --body` (full vision, the soccer planner, PLAYING), lockstep, the world a `cerberus-sim`
+  process with a render worker per core but its own; CPU s per simulated s of the world, its workers and each
+  player, and the real-time factors they give here and on 16 cores.
+
+The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so its work
+and its players' overlap: a real-time factor per CPU second is what an idle machine of this one's cores gives,
+`rtf_per_cpu` (the slower of the world and the slowest player sets the pace, and all the work shares the cores).
+`--exact-lockstep` runs the worlds in the exact lockstep instead (the world and its players take turns), to
+compare.
 Results: tests/bench/results/world.json.
 """
 
@@ -50,12 +62,17 @@ from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
 from sim.server import WorldOptions
+from sim.stage_times import OTHER_THREADS, WAITING
 from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
-ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras")
+ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras", "eight_run")
+DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked for
+CORES = len(os.sched_getaffinity(0))  # cores this process may run on: what the real-time factors per CPU s assume
+EXACT: list[str] = []  # cerberus-sim's options for the lockstep asked (main: --exact-lockstep)
 PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
+WARM_FRAMES = 30  # frames every player of `two` and `eight_run` answers before it is timed
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 #: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'):
 #: the lockstep runs the world's work and its players' one after the other (players side by side, a core each),
@@ -85,6 +102,15 @@ GOALS = [
 ]
 
 
+def rtf_per_cpu(world: float, players: float, slowest: float) -> float:
+    """The real-time factor an idle machine of CORES cores gives, from CPU s per simulated s of the world, of all
+    its players and of the slowest player (or of one process of light players): pipelined, the world's work and
+    its players' overlap and the slower of the two sets the pace; in the exact lockstep they take turns. Either
+    way all the work shares the cores."""
+    turn = world + slowest if EXACT else max(world, slowest)
+    return min(1 / turn, CORES / (world + players))
+
+
 def cpu_of(pid: int) -> float:
     """CPU s (user + system) a process has used so far (Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -93,7 +119,8 @@ def cpu_of(pid: int) -> float:
 
 def sim_process(*options: str) -> tuple[Daemon, int, int]:
     """A cerberus-sim process on free ports: it, its body link port and its station link port."""
-    world = Daemon("-m", "sim", "--port", "0", "--seed", str(SEED), "--log-level", "WARNING", *options)
+    exact = EXACT if "--exact-lockstep" not in options else []
+    world = Daemon("-m", "sim", "--port", "0", "--seed", str(SEED), "--log-level", "WARNING", *exact, *options)
     port = int(world.wait_line(r"world on [\d.]+:(\d+)").group(1))
     station = int(world.wait_line(r"station link on [\d.]+:(\d+)").group(1))
     return world, port, station
@@ -117,7 +144,7 @@ def run_core(body, frames: int, world_pid: int | None = None) -> tuple[float, fl
 
 
 def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str, object]]:
-    sim_wall, sim_cpu, link_wall, link_cpu, player_ms, gaps = [], [], [], [], [], []
+    sim_wall, sim_cpu, link_wall, link_cpu, link_cost, player_ms, gaps = [], [], [], [], [], [], []
     for _ in range(repeats):
         with SimBody(SimConfig(seed=SEED, start_pose=START)) as body:
             simulated, wall, cpu, _ = run_core(body, frames)
@@ -138,7 +165,8 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
         finally:
             world.stop()
         link_wall.append(simulated / wall)
-        link_cpu.append(simulated / (cpu + world_cpu))
+        link_cpu.append(rtf_per_cpu(world_cpu / simulated, cpu / simulated, cpu / simulated))
+        link_cost.append(simulated / (cpu + world_cpu))  # all the CPU it takes, overlapped or not
         player_ms.append(cpu / frames * 1e3)
         if truth is not None:
             pose = truth.robots[0].pose
@@ -147,6 +175,8 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
     out |= spread("one_rtf_sim_cpu", sim_cpu, "x") | spread("one_rtf_link_cpu", link_cpu, "x")
     put(out, "one_ratio_link_over_sim", statistics.median(link_wall) / statistics.median(sim_wall), "ratio")
     put(out, "one_ratio_link_over_sim_cpu", statistics.median(link_cpu) / statistics.median(sim_cpu), "ratio")
+    # What the link costs: simulated s per CPU s of the world and the player together, against --sim's.
+    put(out, "one_cost_ratio_link_over_sim", statistics.median(link_cost) / statistics.median(sim_cpu), "ratio")
     out |= spread("one_player_cpu_ms", player_ms, "CPU ms per frame")
     put(out, "one_pose_gap", statistics.median(gaps) if gaps else None, "m")
     put(out, "one_frames", frames, "frames")
@@ -180,12 +210,17 @@ def player_process(port: int, team: int, number: int, *options: str) -> Daemon:
 def two_players(window: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     config = ArenaConfig(red=2, blue=0, seed=SEED)  # the goalie and the attacker of one team
-    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2)) as world:
+    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2, pipeline=not EXACT)) as world:
         players = [player_process(world.server.port, 1, number, "--state", "PLAYING") for number in (1, 2)]
         try:
             for p in players:
                 p.wait_line("drives", timeout=180)
-            time.sleep(2.0)  # both past their first frames
+            # Both past their first frames (kernels load; a player late past the step timeout has its frames
+            # dropped, and a world that draws no camera for it runs fast): not timed.
+            deadline = time.monotonic() + 180
+            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES and time.monotonic() < deadline:
+                time.sleep(0.2)
+            before = world.server.status()
             frame0, wall0 = world.arena.frame, time.perf_counter()
             cpu0 = [cpu_of(p.process.pid) for p in players] + [time.process_time()]
             time.sleep(window)
@@ -197,14 +232,16 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
                 p.stop()
     simulated = frames / 30
     world_cpu = (cpu[2] - cpu0[2]) / simulated
-    players_cpu = sum(cpu[i] - cpu0[i] for i in range(2)) / simulated
+    each = [(cpu[i] - cpu0[i]) / simulated for i in range(2)]
+    players_cpu = sum(each)
     put(out, "two_rtf", simulated / wall, "x")
-    # The world's stages run one after the other, the two players side by side (a core each on 2 cores).
-    put(out, "two_rtf_cpu", 1 / (world_cpu + players_cpu / 2), "x (per CPU s: the world's, and a player's)")
+    put(out, "two_rtf_cpu", rtf_per_cpu(world_cpu, players_cpu, max(each)), f"x (per CPU s, on {CORES} cores)")
     put(out, "two_cpu_per_sim_s_world", world_cpu, "CPU s")
     put(out, "two_cpu_per_sim_s_players", players_cpu, "CPU s")
-    put(out, "two_late", sum(r.late for r in status.robots), "frames")
+    put(out, "two_late", sum(r.late for r in status.robots) - sum(r.late for r in before.robots), "frames")
+    put(out, "two_dropped", sum(r.dropped for r in status.robots) - sum(r.dropped for r in before.robots), "frames")
     put(out, "two_world_step_ms", status.step_ms, "ms")
+    put_stages(out, "two", status)
     return out
 
 
@@ -229,9 +266,35 @@ def light_player(port: int, team: int, number: int, stop: threading.Event) -> No
         conn.close()
 
 
+def watch_window(
+    watch: Connection, window: float, pids: list[int], simulated: float = 0.0
+) -> tuple[float, float, list[float], WorldStatus]:
+    """Over `window` s of wall time (and at least `simulated` s of the world's) from the next WorldTruth on
+    `watch`: the simulated s and the wall s that passed, the CPU s each process of `pids` took meanwhile (0: this
+    one), and the world's last WorldStatus."""
+
+    def cpu() -> list[float]:
+        return [cpu_of(pid) if pid else time.process_time() for pid in pids]
+
+    first = None
+    while first is None:
+        first = latest(watch, WorldTruth, 1.0)
+    cpu0, wall0 = cpu(), time.perf_counter()
+    last, status = first, None
+    while time.perf_counter() < wall0 + window or last.time - first.time < simulated or status is None:
+        msg = watch.receive(30.0).message
+        if isinstance(msg, WorldTruth):
+            last = msg
+        elif isinstance(msg, WorldStatus):
+            status = msg
+    wall, used = time.perf_counter() - wall0, [b - a for a, b in zip(cpu0, cpu())]
+    return last.time - first.time, wall, used, status
+
+
 def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> tuple[float, WorldStatus, float, float]:
     """A cerberus-sim process with light players on `robots` (team, number): its real-time factor over `window`
-    s of wall time, its last WorldStatus, and the CPU s per simulated s of the world and of the light players."""
+    s of wall time, its last WorldStatus, and the CPU s per simulated s of the world and of the light players
+    (this process: the station's reading too)."""
     world, port, station_port = sim_process("--wait-players", str(len(robots)), *options)
     stop = threading.Event()
     threads = [threading.Thread(target=light_player, args=(port, t, n, stop), daemon=True) for t, n in robots]
@@ -239,28 +302,13 @@ def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> 
         watch = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
         for t in threads:
             t.start()
-        first = None
-        while first is None:
-            first = latest(watch, WorldTruth, 1.0)
-        cpu0, wall0, players0 = cpu_of(world.process.pid), time.perf_counter(), time.process_time()
-        last, status = first, None
-        deadline = wall0 + window
-        while time.perf_counter() < deadline:
-            msg = watch.receive(5.0).message
-            if isinstance(msg, WorldTruth):
-                last = msg
-            elif isinstance(msg, WorldStatus):
-                status = msg
-        wall, cpu = time.perf_counter() - wall0, cpu_of(world.process.pid) - cpu0
-        players = time.process_time() - players0  # this process: the light players (and the station reading)
+        simulated, wall, (cpu, players), status = watch_window(watch, window, [world.process.pid, 0])
         watch.close()
     finally:
         stop.set()
         for t in threads:
             t.join(5)
         world.stop()
-    simulated = last.time - first.time
-    assert status is not None, "no world_status"
     return simulated / wall, status, cpu / simulated, players / simulated
 
 
@@ -269,18 +317,22 @@ def eight_model(window: float) -> dict[str, dict[str, object]]:
     rtf, status, cpu, players = light_world(robots, window, "--percepts", "model")
     out: dict[str, dict[str, object]] = {}
     put(out, "eight_model_rtf", rtf, "x")
-    put(out, "eight_model_rtf_cpu", 1 / (cpu + players), "x (per CPU s of the world and the light players)")
+    put(out, "eight_model_rtf_cpu", rtf_per_cpu(cpu, players, players), f"x (per CPU s, on {CORES} cores)")
     put(out, "eight_model_world_cpu_per_sim_s", cpu, "CPU s")
     put(out, "eight_model_players_cpu_per_sim_s", players, "CPU s")
     put(out, "eight_model_world_step_ms", status.step_ms, "ms")
     put(out, "eight_model_late", sum(r.late for r in status.robots), "frames")
+    put_stages(out, "eight_model", status)
     return out
 
 
 def link_overhead(window: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     for mode in ("camera", "model"):
-        _, status, _, _ = light_world([(1, 1)], window, "--red", "1", "--blue", "0", "--percepts", mode)
+        # In the exact lockstep: pipelined, the world makes its next frame meanwhile, and the answer waits for
+        # the link's reader to get a turn of the interpreter (what is measured is then the world's work, not the link).
+        options = ("--red", "1", "--blue", "0", "--percepts", mode, "--exact-lockstep")
+        _, status, _, _ = light_world([(1, 1)], window, *options)
         put(out, f"link_reply_{mode}_ms", status.robots[0].reply_ms, "ms")
     return out
 
@@ -343,17 +395,97 @@ def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[st
     total = (physics_ms + 8 * render_ms + 8 * player_ms) * per_s
     put(out, "eight_cameras_rtf_2_cores", 2 / total, "x (projected: all work spread evenly on 2 cores)")
     # 16 cores: physics serial on the world's core, eight cameras on eight render workers, eight players on
-    # their own cores; the stages of a frame follow each other (lockstep).
-    frame_ms = physics_ms + render_ms + player_ms
-    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render + one player)")
+    # their own cores; pipelined, the players' turn overlaps the world's (physics, then one camera's render).
+    frame_ms = max(physics_ms + render_ms, player_ms) if not EXACT else physics_ms + render_ms + player_ms
+    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render, or a player)")
+    return out
+
+
+def put_stages(out: dict[str, dict[str, object]], row: str, status: WorldStatus) -> None:
+    """The world's stages of a frame (WorldStatus.stage_ms, sim/stage_times.py) as figures of `row`."""
+    for stage, ms in sorted((status.stage_ms or {}).items()):
+        unit = "wall ms per frame" if stage == WAITING else "CPU ms per frame"
+        put(out, f"{row}_stage_{stage}_ms", ms, unit)
+
+
+def render_workers(pid: int) -> list[int]:
+    """The process ids of the render workers of the world `pid` (Linux /proc: its children that multiprocessing
+    spawned, not its resource tracker)."""
+    kids = [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    return [kid for kid in kids if b"spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes()]
+
+
+def eight_players(window: float, simulated: float, workers: int) -> dict[str, dict[str, object]]:
+    """Eight robots with cameras, eight full players (processes), the world with `workers` render workers: CPU s per
+    simulated s of the world, its workers and each player, the real-time factor they give, where the world's time
+    goes (its stages) and what 16 cores would give; over `window` s of wall time and at least `simulated` s of the
+    world's."""
+    options = ("--percepts", "camera", "--step-timeout", "30", "--render-workers", str(workers))
+    world, port, station_port = sim_process(*options)
+    players: list[Daemon] = []
+    try:
+        watch = station_link(station_port, {WorldTruth.TYPE: 30.0, WorldStatus.TYPE: 10.0})
+        players = [player_process(port, team, n, "--state", "PLAYING") for team in (1, 2) for n in range(1, 5)]
+        for p in players:
+            p.wait_line("drives", timeout=600)
+        warmed = None  # past every player's first frames (its kernels load, its planner starts): not timed
+        while warmed is None or min(r.answered for r in warmed.robots) < WARM_FRAMES:
+            msg = watch.receive(60.0).message
+            warmed = msg if isinstance(msg, WorldStatus) else warmed
+        pool = render_workers(world.process.pid)
+        pids = [world.process.pid, *pool, *(p.process.pid for p in players)]
+        simulated, wall, used, status = watch_window(watch, window, pids, simulated)
+        watch.close()
+    finally:
+        for p in players:
+            p.stop()
+        world.stop()
+    per_s = [u / simulated for u in used]  # CPU s per simulated s
+    world_cpu, pool_cpu, each = per_s[0], per_s[1 : 1 + len(pool)], per_s[1 + len(pool) :]
+    ms = 1000 / 30  # ms of a frame per CPU s per simulated s
+    out: dict[str, dict[str, object]] = {}
+    put(out, "eight_run_rtf", simulated / wall, "x (wall clock, this loaded machine)")
+    put(out, "eight_run_render_workers", len(pool), "processes")
+    put(out, "eight_run_simulated", simulated, "s")
+    put(out, "eight_run_world_cpu_per_sim_s", world_cpu, "CPU s")
+    put(out, "eight_run_render_workers_cpu_per_sim_s", sum(pool_cpu), "CPU s")
+    put(out, "eight_run_players_cpu_per_sim_s", sum(each), "CPU s (all eight)")
+    put(out, "eight_run_player_ms", statistics.median(each) * ms, "CPU ms per frame (median player)")
+    put(out, "eight_run_player_ms_max", max(each) * ms, "CPU ms per frame (the slowest player)")
+    put(out, "eight_run_late", sum(r.late for r in status.robots), "frames")
+    put(out, "eight_run_dropped", sum(r.dropped for r in status.robots), "frames")
+    put_stages(out, "eight_run", status)
+    stages = status.stage_ms or {}
+    if "physics" in stages:
+        # Pipelined, a frame takes the world's turn (its stages; the cameras its share, drawn side by side with the
+        # workers' shares) or the slowest player's, whichever is longer; and all the work shares the cores.
+        own = sum(t for stage, t in stages.items() if stage not in (WAITING, OTHER_THREADS, "cameras"))
+        local = stages.get("cameras", 0.0)
+        turn = own + max([local, *(c * ms for c in pool_cpu)])
+        total = world_cpu + sum(pool_cpu) + sum(each)
+        put(out, "eight_run_world_turn_ms", turn, "CPU ms per frame (the world's own work, its cameras in parallel)")
+        put(
+            out,
+            "eight_run_rtf_cpu",
+            min(ms / max(turn, max(each) * ms), CORES / total),
+            f"x (per CPU s, {CORES} cores)",
+        )
+        # 16 cores: every camera on a worker of its own (one camera's time), the rest of the world's work serial in
+        # its thread, each player on a core of its own.
+        cameras = local + sum(pool_cpu) * ms
+        turn16 = max(own + cameras / 8, max(each) * ms)
+        put(out, "eight_run_rtf_16_cores", ms / turn16, "x (projected from this run: 8 render workers)")
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a short run (a few minutes)")
-    parser.add_argument("--rows", default=",".join(ROWS), help=f"the rows to run, of {','.join(ROWS)}")
+    parser.add_argument("--rows", default=",".join(DEFAULT_ROWS), help=f"the rows to run, of {','.join(ROWS)}")
+    parser.add_argument("--exact-lockstep", action="store_true", help="the worlds in the exact lockstep (to compare)")
     args = parser.parse_args(argv)
+    if args.exact_lockstep:
+        EXACT.append("--exact-lockstep")
     quick, rows = args.quick, args.rows.split(",")
     unknown = sorted(set(rows) - set(ROWS))
     if unknown:
@@ -372,6 +504,7 @@ def main(argv: list[str] | None = None) -> int:
                 5 if quick else 30,
                 results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
             ),
+            "eight_run": lambda: eight_players(10.0 if quick else 30.0, 3.0 if quick else 10.0, CORES - 1),
         }
         for row in ROWS:
             if row in rows:
