@@ -27,7 +27,7 @@ Converter = Callable[[Any], Any]
 MAX_PLAIN_DEPTH = 32  # as protocol.schema's check of an Any field: deeper is refused
 _PLAIN = frozenset([bool, int, float, str, bytes])  # exact types: the common case, one set look-up
 
-_CONVERTERS: dict[type, tuple[tuple[str, Converter], ...]] = {}
+_BODIES: dict[type, Callable[[Any], dict[str, Any]]] = {}  # message class -> its body builder
 
 
 class Unfit(Exception):
@@ -36,18 +36,31 @@ class Unfit(Exception):
 
 def checked_plain(msg: Message) -> dict[str, Any]:
     """`to_plain(msg)`, checked as `from_plain` would check it; Unfit if it may not pass that check."""
-    converters = _CONVERTERS.get(type(msg))
-    if converters is None:
-        converters = _CONVERTERS[type(msg)] = _message_converters(type(msg))
-    return {name: convert(getattr(msg, name)) for name, convert in converters}
+    build = _BODIES.get(type(msg))
+    if build is None:
+        build = _body_builder(type(msg))
+    return build(msg)
 
 
-def _message_converters(cls: type[Message]) -> tuple[tuple[str, Converter], ...]:
+def _body_builder(cls: type[Message]) -> Callable[[Any], dict[str, Any]]:
+    """The function that builds and checks a `cls` message's body: one function per class, written out field
+    by field (a loop over the fields with a converter call each took about twice as long, and the send path
+    builds a dozen bodies a camera frame). A field's value of one of its converter's exact types (`_EXACT`) is
+    taken as it is, inline; any other value goes to the field's converter."""
     types_ = field_types(cls)
-    return tuple(
-        (f.name, _converter(types_[f.name], f.metadata))
-        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
-    )
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    scope: dict[str, Any] = {}
+    lines = [f"def build(msg):  # {cls.__name__}"]
+    for i, name in enumerate(names):
+        convert = _converter(types_[name], dataclasses.fields(cls)[i].metadata)  # type: ignore[arg-type]
+        scope[f"convert{i}"], scope[f"exact{i}"] = convert, _EXACT.get(convert, frozenset())
+        lines.append(f"    v{i} = msg.{name}")
+        lines.append(f"    if type(v{i}) not in exact{i}: v{i} = convert{i}(v{i})")
+    lines.append("    return {" + ", ".join(f"{name!r}: v{i}" for i, name in enumerate(names)) + "}")
+    exec("\n".join(lines), scope)  # noqa: S102 - our own source, from the dataclass's field names
+    build: Callable[[Any], dict[str, Any]] = scope["build"]
+    _BODIES[cls] = build  # before its nested classes' builders need it: a class may hold its own kind
+    return build
 
 
 def _converter(tp: Any, meta: Any = None) -> Converter:
@@ -76,6 +89,10 @@ def _unsupported(value: Any) -> Any:
     raise Unfit
 
 
+#: A converter's exact types: values of these types it returns as they are (a body builder takes them inline).
+_EXACT: dict[Converter, frozenset[type]] = {}
+
+
 def _scalar(exact: frozenset[type], accepts: Callable[[Any], bool]) -> Converter:
     """A converter for a scalar field: values of the `exact` types pass at once (the common case), others
     (numpy scalars, subclasses) as to_plain makes them and if `accepts` them."""
@@ -89,6 +106,7 @@ def _scalar(exact: frozenset[type], accepts: Callable[[Any], bool]) -> Converter
             raise Unfit
         return value
 
+    _EXACT[convert] = exact
     return convert
 
 
@@ -134,6 +152,8 @@ def _union(options: list[Converter], optional: bool) -> Converter:
                 continue
         raise Unfit
 
+    if len(options) == 1 and options[0] in _EXACT:  # e.g. `float | None`: None or the scalar's exact types pass
+        _EXACT[convert] = _EXACT[options[0]] | ({type(None)} if optional else set())
     return convert
 
 
@@ -163,18 +183,26 @@ def _message(cls: type[Message]) -> Converter:
 
 
 def _sequence(item: Converter) -> Converter:
+    exact = _EXACT.get(item)
+
     def convert(value: Any) -> Any:
         if not isinstance(value, (tuple, list)):
             raise Unfit
+        if exact is not None:  # items of a scalar type: those of its exact types pass as they are
+            return [v if type(v) in exact else item(v) for v in value]
         return [item(v) for v in value]
 
     return convert
 
 
 def _fixed_tuple(items: list[Converter]) -> Converter:
+    exact = _EXACT.get(items[0]) if items and all(item is items[0] for item in items) else None
+
     def convert(value: Any) -> Any:
         if not isinstance(value, (tuple, list)) or len(value) != len(items):
             raise Unfit
+        if exact is not None:  # e.g. tuple[float, float]: items of the scalar's exact types pass as they are
+            return [v if type(v) in exact else items[0](v) for v in value]
         return [item(v) for item, v in zip(items, value)]
 
     return convert

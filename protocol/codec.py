@@ -19,7 +19,7 @@ import numpy as np
 
 from protocol.checked_plain import Unfit, checked_plain
 from protocol.errors import ProtocolError, quote
-from protocol.schema import Message, from_plain, message_class, to_plain
+from protocol.schema import Message, field_types, from_plain, message_class, to_plain
 
 ARRAY_EXT = 1
 #: dtypes an array may have on the wire (little-endian or byte-order free).
@@ -40,6 +40,17 @@ class Envelope:
     @property
     def type(self) -> str:
         return self.message.TYPE
+
+
+_WITH_ARRAYS: dict[type, bool] = {}  # message class -> whether it has an array field
+
+
+def _has_arrays(cls: type) -> bool:
+    """Whether message class `cls` has an array field (found once per class)."""
+    found = _WITH_ARRAYS.get(cls)
+    if found is None:
+        found = _WITH_ARRAYS[cls] = any(t is np.ndarray for t in field_types(cls).values())
+    return found
 
 
 def _default(obj: Any) -> Any:
@@ -86,6 +97,46 @@ def _pack(body: Any) -> bytes:
     if packer is None:
         packer = _packers.packer = msgpack.Packer(default=_default, use_bin_type=True)
     return packer.pack(body)  # type: ignore[no-any-return]
+
+
+def _pack_arrays(body: dict[str, Any]) -> bytes:
+    """`_pack(body)` for a map with arrays among its values (an image, a Regions' columns): the same bytes, with
+    each array's data copied once, into the result, not first into an extension's bytes, then into the packer's
+    buffer and then out of it (a camera image is 100 kB, copied every frame a station watches)."""
+    packer = getattr(_packers, "streaming", None)
+    if packer is None:  # this one keeps what it packed until asked for it (autoreset off)
+        packer = _packers.streaming = msgpack.Packer(default=_default, use_bin_type=True, autoreset=False)
+    parts: list[Any] = []
+    try:
+        packer.pack_map_header(len(body))
+        for key, value in body.items():
+            packer.pack(key)
+            if type(value) is np.ndarray and value.flags.c_contiguous and value.dtype.byteorder != ">":
+                head = _array_head(value.dtype, value.shape)
+                parts += (packer.bytes(), _ext_head(len(head) + value.nbytes), head, value.data)
+                packer.reset()
+            else:
+                packer.pack(value)
+        parts.append(packer.bytes())
+    finally:
+        packer.reset()
+    return b"".join(parts)
+
+
+_FIXEXT = {1: b"\xd4", 2: b"\xd5", 4: b"\xd6", 8: b"\xd7", 16: b"\xd8"}  # size -> msgpack's fixext head
+_ARRAY_CODE = ARRAY_EXT.to_bytes(1, "big")
+
+
+def _ext_head(size: int) -> bytes:
+    """The msgpack head of an array extension of `size` bytes, as msgpack packs an ExtType (fixext for 1, 2, 4,
+    8 and 16 bytes, else ext 8, 16 or 32), with its type code."""
+    if size in _FIXEXT:
+        return _FIXEXT[size] + _ARRAY_CODE
+    if size < 1 << 8:
+        return b"\xc7" + size.to_bytes(1, "big") + _ARRAY_CODE
+    if size < 1 << 16:
+        return b"\xc8" + size.to_bytes(2, "big") + _ARRAY_CODE
+    return b"\xc9" + size.to_bytes(4, "big") + _ARRAY_CODE
 
 
 def _ext_hook(code: int, data: bytes) -> Any:
@@ -137,7 +188,7 @@ def encode_body(msg: Message) -> bytes:
         body = to_plain(msg)
         from_plain(type(msg), body, msg.TYPE)
     try:
-        return _pack(body)
+        return _pack_arrays(body) if _has_arrays(type(msg)) else _pack(body)
     except ProtocolError:
         raise
     except Exception as exc:

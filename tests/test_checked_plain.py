@@ -15,6 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import protocol.messages as pm
+from protocol import codec
 from protocol.checked_plain import Unfit, checked_plain
 from protocol.codec import encode_body
 from protocol.errors import ProtocolError
@@ -114,3 +115,19 @@ def test_no_message_has_a_field_the_receiver_cannot_pass_by_keyword() -> None:
 
     fixed = [f"{cls.__name__}.{f.name}" for cls in registry().values() for f in dataclasses.fields(cls) if not f.init]
     assert not fixed, fixed
+
+
+@SETTINGS
+@given(msg=any_message)
+def test_a_body_with_arrays_packs_to_the_bytes_one_packing_gives(msg: Message) -> None:
+    """codec's array path (each array's data copied once) against one msgpack packing of the whole body."""
+    body = to_plain(msg)
+    assert codec._pack_arrays(body) == codec._pack(body)
+
+
+@pytest.mark.parametrize("size", [*range(20), 240, 250, 256, 300, 65530, 65536, 100_000])
+def test_an_array_of_any_size_and_layout_packs_as_msgpack_packs_its_extension(size: int) -> None:
+    data = np.arange(size, dtype=np.uint8)
+    for value in (data, data[::2], data.astype(">u2"), data.reshape(1, -1).T, np.asarray(size, "<f8")):
+        body = {"time": 1.5, "image": value, "frame": 3}
+        assert codec._pack_arrays(body) == codec._pack(body), (value.dtype, value.shape)

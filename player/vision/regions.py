@@ -242,9 +242,9 @@ def regions_from_rows(rows: np.ndarray) -> Regions:
         frame=-1,
         colour=rows[:, COLOUR].astype(np.uint8),
         area=area.astype(np.int32),
-        box=rows[:, [U0, V0, U1, V1]].astype(np.int16),
+        box=rows[:, [U0, V0, U1, V1]].astype(np.int16, order="C"),  # C order: sent as it lies
         centroid=centroid.reshape(-1, 2),
-        diagonals=rows[:, [S0, S1, D0, D1]].astype(np.int16),
+        diagonals=rows[:, [S0, S1, D0, D1]].astype(np.int16, order="C"),
     )
 
 
