@@ -43,7 +43,7 @@ from player.localization.switch import LocalizerSwitch
 from player.monitors import FrameMonitors, publish_monitors
 from player.motion.commands import MotionCommands
 from player.motion.manager import MotionManager
-from player.outlets import Sink
+from player.outlets import FrameBatch, Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.interface import Planner, check_planner
 from player.planner.stand_and_scan import StandAndScan
@@ -80,10 +80,11 @@ DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker
 STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
 #: The stages of a frame, in order, as crash reports and the `fault` command name them.
 STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
-          "mates", "planner", "motion", "write", "report", "tell", "publish")
+          "mates", "planner", "motion", "write", "report", "tell", "publish", "send")
 
 
-#: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet.
+#: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet (the
+#: frame's batch: what it publishes goes out with the Core's messages, in the `send` stage).
 FrameHook = Callable[[SensorFrame, Sink], None]
 
 
@@ -185,10 +186,12 @@ class Core:
         run("write", self.body.write, targets)
         run("report", self._report, environment)
         run("tell", self._tell, frame, game, pose, environment)
-        run("publish", self._publish, frame, game, vision, environment)
-        if self.dock is not None:
+        if self.dock is not None:  # this frame's messages to the stations and sinks, sent together
+            batch = FrameBatch(self.dock)
+            run("publish", self._publish, frame, game, vision, environment, batch)
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
-                run(name, hook, frame, self.dock)
+                run(name, hook, frame, batch)
+            run("send", batch.send)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)  # every stage, the outlets too
         self._pace(frame.time)
         return frame
@@ -402,15 +405,18 @@ class Core:
             self.team.tell(frame.time, game, TeamNews(pose, environment, self.motion.fallen, claim))
 
     def _publish(
-        self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None
+        self,
+        frame: SensorFrame,
+        game: GameState,
+        vision: VisionResult | None,
+        environment: Environment | None,
+        batch: FrameBatch,
     ) -> None:
-        """This frame's monitor messages (player/monitors.py), and PlayerStatus once a second."""
-        if self.dock is None:
-            return
+        """This frame's monitor messages (player/monitors.py), and PlayerStatus once a second, into `batch`."""
         publish_monitors(
-            self.dock, FrameMonitors(frame, game, vision, environment, self.motion, self.localization, self.planner)
+            batch, FrameMonitors(frame, game, vision, environment, self.motion, self.localization, self.planner)
         )
-        self._publish_status(frame, self.dock)
+        self._publish_status(frame, batch)
 
     def _publish_status(self, frame: SensorFrame, outlet: Sink) -> None:
         """PlayerStatus, at most once every STATUS_INTERVAL of wall time, with the rates over that interval."""

@@ -1,7 +1,7 @@
 """Outlets: the Dock as the Core sees it, plus the player's other outlets (log recorder, crash log, console).
 
-The Core publishes with `dock.wants(stream)` / `dock.publish(msg)`, a frame's monitors with
-`dock.wanted(streams)` / `dock.publish_all(messages)` (one look and one hand-over a frame), and
+The Core publishes with `dock.wants(stream)` / `dock.publish(msg)`, a frame's messages through a FrameBatch
+(`wanted(streams)`, then one `publish_all(messages)` for the monitors and the hooks' messages together), and
 takes commands with `dock.take_commands()` / `dock.reply(...)`. Outlets offers that
 same interface and fans it out: a message goes to the dock and to every sink that
 wants its stream (a LogRecorder recording every stream, the crash log taking crash
@@ -43,6 +43,45 @@ class FrameOutlet(Sink, Protocol):
     def publish_all(self, messages: Sequence[Message]) -> None:
         """`publish` each message, in order."""
         ...
+
+
+class FrameBatch:
+    """One frame's messages to an outlet, sent together: the Core's monitors, its PlayerStatus and the hooks'
+    messages (the truth monitor's) go in one `publish_all`, so the dock's bookkeeping and each station's
+    writer wake-up are paid once a frame, not once per publisher. What is wanted is asked of the outlet once
+    per stream a frame. Collected messages go out in `send`; none is lost to a publisher that fails later."""
+
+    def __init__(self, outlet: FrameOutlet) -> None:
+        self.outlet = outlet
+        self.messages: list[Message] = []
+        self._wanted: dict[str, bool] = {}  # stream -> whether the outlet wanted it when first asked this frame
+
+    def wanted(self, streams: Iterable[str]) -> frozenset[str]:
+        """Those of `streams` the outlet wants (asked once a frame for each stream)."""
+        streams = tuple(streams)
+        unasked = [s for s in streams if s not in self._wanted]
+        if unasked:
+            found = self.outlet.wanted(unasked)
+            self._wanted.update((s, s in found) for s in unasked)
+        return frozenset(s for s in streams if self._wanted[s])
+
+    def wants(self, stream: str) -> bool:
+        """Whether the outlet wants `stream` this frame."""
+        return stream in self.wanted((stream,))
+
+    def publish(self, msg: Message) -> None:
+        """Keep `msg` for `send`."""
+        self.messages.append(msg)
+
+    def publish_all(self, messages: Sequence[Message]) -> None:
+        """Keep `messages`, in order, for `send`."""
+        self.messages.extend(messages)
+
+    def send(self) -> None:
+        """Hand what was kept to the outlet, in one go."""
+        messages, self.messages = self.messages, []
+        if messages:
+            self.outlet.publish_all(messages)
 
 
 class CommandSource(Protocol):

@@ -110,11 +110,15 @@ class Outgoing:
 
     def framed(self, seq: int, max_frame: int = DEFAULT_MAX_FRAME) -> bytes:
         """The frame of this message as sequence number `seq`."""
+        return b"".join(self.frame_parts(seq, max_frame))
+
+    def frame_parts(self, seq: int, max_frame: int = DEFAULT_MAX_FRAME) -> tuple[bytes, bytes, bytes]:
+        """`framed` in its three pieces (length, envelope head, body), to be joined with others' in one copy."""
         head = envelope_head(self.type, seq, self.t)
         size = len(head) + len(self.body)
         if size > max_frame:
             raise ProtocolError(f"frame of {size} bytes exceeds the maximum of {max_frame}")
-        return HEADER.pack(size) + head + self.body
+        return HEADER.pack(size), head, self.body
 
 
 @cache
@@ -181,7 +185,9 @@ class Connection:
     def send_all(self, messages: Sequence[Outgoing]) -> None:
         """Send messages in order, each stamped with this link's next seq (thread-safe)."""
         with self._send_lock:  # one lock for seq and socket: seqs go on the wire in order, none twice
-            data = b"".join(m.framed(self._seq + i, self.max_frame) for i, m in enumerate(messages))
+            # One copy of every body, into the data sent (a camera image is 100 kB).
+            seq, most = self._seq, self.max_frame
+            data = b"".join(part for i, m in enumerate(messages) for part in m.frame_parts(seq + i, most))
             self._seq += len(messages)
             self.sock.sendall(data)
 

@@ -38,7 +38,18 @@ class OdometryTerms:
     turn_left: float = 0.0  # rad m/s, executed turn weighted by the executed |sideways speed|
 
     def __add__(self, other: OdometryTerms) -> OdometryTerms:
-        return OdometryTerms(*(a + b for a, b in zip(self.values(), other.values())))
+        # Written out: the manager adds a frame's terms every 8 ms, and a loop over values() took twice as long.
+        return OdometryTerms(
+            self.forward + other.forward,
+            self.backward + other.backward,
+            self.forward_speed + other.forward_speed,
+            self.backward_speed + other.backward_speed,
+            self.left + other.left,
+            self.turn + other.turn,
+            self.stepping + other.stepping,
+            self.turn_forward + other.turn_forward,
+            self.turn_left + other.turn_left,
+        )
 
     def __sub__(self, other: OdometryTerms) -> OdometryTerms:
         return OdometryTerms(*(a - b for a, b in zip(self.values(), other.values())))

@@ -61,26 +61,53 @@ class LineConfig:
         check(self)
 
 
-@numba.njit(cache=True, nogil=True)
-def edge_points(yuv: np.ndarray, classified: np.ndarray, threshold: int, out: np.ndarray) -> int:  # pragma: no cover
+ONES = np.uint64(0x0101010101010101)  # one in every byte of a 64-bit word
+LOW_BYTE = np.uint64(0xFF)
+
+
+def edge_points(yuv: np.ndarray, classified: np.ndarray, threshold: int, out: np.ndarray) -> int:
     """White-next-to-green 2 x 2 blocks with a strong Roberts cross on Y: rows (u, v, gradient angle) in `out`.
 
     Returns the number of points written. The gradient angle is in [0, pi) (the normal's direction).
     """
+    if classified.flags.c_contiguous and classified.shape[1] % 8 == 0:  # (the camera's 208 columns are)
+        return _edge_points(yuv, classified, classified.view(np.uint64), threshold, out)
+    return _edge_points(yuv, classified, np.zeros((0, 0), np.uint64), threshold, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _edge_points(
+    yuv: np.ndarray, classified: np.ndarray, words: np.ndarray, threshold: int, out: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """`edge_points`, with `words` the classified image as 64-bit words of 8 pixels (or empty: pixel by pixel).
+
+    Where 8 pixels of a row and the 8 below them are all one colour, the blocks starting at the first 7 of
+    them are skipped at once (the common case: most of an image is carpet); the 8th block reaches into the
+    next word and is looked at as usual. The points come out as the pixel by pixel scan gives them.
+    """
     height, width = classified.shape
+    by_words = words.shape[0] == height
     n = 0
     for v in range(height - 1):
-        for u in range(width - 1):
-            a, b = classified[v, u], classified[v, u + 1]
-            c, d = classified[v + 1, u], classified[v + 1, u + 1]
+        u = 0
+        while u < width - 1:
+            if by_words and (u & 7) == 0:
+                word = words[v, u >> 3]
+                if word == words[v + 1, u >> 3] and word == ONES * (word & LOW_BYTE):
+                    u += 7
+                    continue
+            x = u  # the block's left column
+            u += 1
+            a, b = classified[v, x], classified[v, x + 1]
+            c, d = classified[v + 1, x], classified[v + 1, x + 1]
             if a == b and b == c and c == d:
                 continue  # the common case: one colour
             white = a == WHITE or b == WHITE or c == WHITE or d == WHITE
             green = a == GREEN or b == GREEN or c == GREEN or d == GREEN
             if not (white and green):
                 continue
-            g1 = np.int32(yuv[v, u, 0]) - np.int32(yuv[v + 1, u + 1, 0])  # Roberts cross, the two diagonals
-            g2 = np.int32(yuv[v, u + 1, 0]) - np.int32(yuv[v + 1, u, 0])
+            g1 = np.int32(yuv[v, x, 0]) - np.int32(yuv[v + 1, x + 1, 0])  # Roberts cross, the two diagonals
+            g2 = np.int32(yuv[v, x + 1, 0]) - np.int32(yuv[v + 1, x, 0])
             if abs(g1) + abs(g2) < threshold or n >= out.shape[0]:
                 continue
             du = 0.5 * (g2 - g1)  # dY/du
@@ -90,7 +117,7 @@ def edge_points(yuv: np.ndarray, classified: np.ndarray, threshold: int, out: np
                 angle += math.pi
             if angle >= math.pi:
                 angle -= math.pi
-            out[n, 0] = u + 0.5
+            out[n, 0] = x + 0.5
             out[n, 1] = v + 0.5
             out[n, 2] = angle
             n += 1
@@ -355,29 +382,37 @@ class LineDetector:
 
     def detect(self, yuv: np.ndarray, classified: np.ndarray, pose: CameraPose) -> tuple[LinePercept, ...]:
         """All steps: the field lines seen, on the ground in the robot frame, without duplicates."""
+        lines = self.image_lines(yuv, classified)
+        if not lines:
+            return ()
+        # Every line's probe points on the ground in one call (a call per line cost more than its work).
+        probes = np.array([point for line in lines for point in _probes(line)], dtype=np.float64)
+        ground = pose.ground_points(probes, 0.0, self.config.max_distance).tolist()
         percepts = []
-        for line in self.image_lines(yuv, classified):
-            percept = self.to_ground(line, pose)
+        for i, line in enumerate(lines):
+            percept = self.to_ground(line, pose, ground[4 * i : 4 * i + 4])
             if percept is not None:
                 percepts.append(percept)
         return remove_duplicates(percepts, self.config)
 
-    def to_ground(self, line: ImageLine, pose: CameraPose) -> LinePercept | None:
-        """Steps 7-8: the image segment on the ground (robot frame), or None if it is not a field line there."""
+    def to_ground(
+        self, line: ImageLine, pose: CameraPose, ground: list[list[float]] | None = None
+    ) -> LinePercept | None:
+        """Steps 7-8: the image segment on the ground (robot frame), or None if it is not a field line there.
+
+        `ground`: the line's `_probes` on the ground (rows x, y; NaN: none), if already projected."""
         cfg = self.config
-        (au, av), (bu, bv) = line.start, line.end
-        length_px = max(1e-9, math.hypot(bu - au, bv - av))
-        across_u, across_v = -((bv - av) / length_px), (bu - au) / length_px  # unit normal to the segment
-        mid_u, mid_v = (au + bu) / 2, (av + bv) / 2
-        beside = [[mid_u - across_u, mid_v - across_v], [mid_u + across_u, mid_v + across_v]]
-        ground = pose.ground_points(np.array([line.start, line.end, *beside]), 0.0, cfg.max_distance)
+        if ground is None:
+            ground = pose.ground_points(np.array(_probes(line)), 0.0, cfg.max_distance).tolist()
         a, b = line.start, line.end
-        if np.isnan(ground[:2]).any():  # an end beyond max_distance or the horizon: keep the part within
+        (x0, y0), (x1, y1) = ground[0], ground[1]
+        if math.isnan(x0) or math.isnan(y0) or math.isnan(x1) or math.isnan(y1):
+            # an end beyond max_distance or the horizon: keep the part within
             a, b = _clip_to_ground(np.array(a), np.array(b), pose, cfg.max_distance)
             if a is None or b is None:
                 return None
-            ground[:2] = pose.ground_points(np.stack([a, b]), 0.0, cfg.max_distance)
-        (x0, y0), (x1, y1), (xl, yl), (xr, yr) = ground.tolist()
+            (x0, y0), (x1, y1) = pose.ground_points(np.stack([a, b]), 0.0, cfg.max_distance).tolist()
+        (xl, yl), (xr, yr) = ground[2], ground[3]
         if not math.isnan(xl) and not math.isnan(xr):
             # The apparent width of a field line (LINE_WIDTH) across the segment's middle, in px. The
             # ground distance across the image normal overstates the distance across an obliquely seen
@@ -397,9 +432,25 @@ class LineDetector:
             normal_x, normal_y, distance = -normal_x, -normal_y, -distance
         confidence = min(1.0, line.points / (4.0 * cfg.min_votes)) * min(1.0, length / 0.3)
         return LinePercept(
-            x0=x0, y0=y0, x1=x1, y1=y1, distance=distance, angle=math.atan2(normal_y, normal_x),
-            image=(float(a[0]), float(a[1]), float(b[0]), float(b[1])), votes=line.votes, confidence=float(confidence),
+            x0=x0,
+            y0=y0,
+            x1=x1,
+            y1=y1,
+            distance=distance,
+            angle=math.atan2(normal_y, normal_x),
+            image=(float(a[0]), float(a[1]), float(b[0]), float(b[1])),
+            votes=line.votes,
+            confidence=float(confidence),
         )
+
+
+def _probes(line: ImageLine) -> list[tuple[float, float]]:
+    """The image points of a line put on the ground: its ends, and a pixel either side of its middle."""
+    (au, av), (bu, bv) = line.start, line.end
+    length_px = max(1e-9, math.hypot(bu - au, bv - av))
+    across_u, across_v = -((bv - av) / length_px), (bu - au) / length_px  # unit normal to the segment
+    mid_u, mid_v = (au + bu) / 2, (av + bv) / 2
+    return [line.start, line.end, (mid_u - across_u, mid_v - across_v), (mid_u + across_u, mid_v + across_v)]
 
 
 def _clip_to_ground(

@@ -8,16 +8,16 @@ images, the simulated referee on (it puts the ball back after a goal or an out),
 - "alone": a Dock attached, no station connected (the player as it runs by itself);
 - "station": a real Dock on 127.0.0.1 and a real TCP client, in a process of its own, subscribed to
   every monitor stream (PLAYER_STREAMS) at a rate no stream reaches, reading everything it is sent.
-The Core time of a frame is the time of every stage the Core runs in it (its `_run` is timed stage by stage,
-from the commands to the outlets and the truth hook), not the body's read, which is the simulator stepping and
-rendering. Wall clock (the goals, as PlayerStatus's core_ms), and beside it the Core thread's CPU time (_cpu_:
-what a loaded machine's other processes leave out of it). Stages are grouped into modules: vision (vision,
-perceive), ME (environment), localization, planner, motion (observe, motion, write), outlets (report, publish,
-the truth hook) and other (commands, game, change_ends). Figures per setup: the median and 99th percentile of
-the Core time (ms), each module's median ms a frame and share of the mean Core time, the out-of-reach share of
-the walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls). Each module's median CPU ms a
-frame is printed beside its wall time (_cpu_ms_median), and at the end the judged wall figures beside the CPU
-ones, with the machine's load: on a loaded machine wall time is inflated, judge progress by the CPU time.
+The Core time of a frame is the time of every stage the Core runs in it (its `_run` is timed stage by stage, from
+the commands to the outlets and the truth hook), not the body's read, which is the simulator stepping and
+rendering. Wall clock (the goals, as PlayerStatus's core_ms), and beside it the Core thread's CPU time (_cpu_: what
+a loaded machine's other processes leave out of it). Stages are grouped into modules: vision (vision, perceive), ME
+(environment), localization, planner, motion (observe, motion, write), outlets (report, tell, publish, the truth
+hook, send) and other (commands, game, change_ends, mates). Figures per setup: the median and 99th percentile of
+the Core time (ms), each module's median ms a frame and share of the mean Core time, the out-of-reach share of the
+walk's inverse-kinematics calls (PlayerStatus's ik_out_of_reach / ik_calls). Each module's median CPU ms a frame is
+printed beside its wall time (_cpu_ms_median), and at the end the judged wall figures beside the CPU ones, with the
+machine's load: on a loaded machine wall time is inflated, judge progress by the CPU time.
 
 Inverse kinematics, in the same run: the nearest reachable point for out-of-reach targets, the shipped
 one (kinematics.inverse: shell clamp, then the compiled search) against the Python lstsq descent it
@@ -74,8 +74,8 @@ MODULES: dict[str, tuple[str, ...]] = {
     "localization": ("localization",),
     "planner": ("planner",),
     "motion": ("observe", "motion", "write"),
-    "outlets": ("report", "publish", "truth"),
-    "other": ("commands", "game", "change_ends"),
+    "outlets": ("report", "tell", "publish", "truth", "send"),
+    "other": ("commands", "game", "change_ends", "mates"),
 }
 CPU = "cpu:"  # a frame's key for a stage's CPU time: CPU + stage
 WARM_UP = 1.0  # s of play before timing: numba kernels loaded, the station's subscription in place
