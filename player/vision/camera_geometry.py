@@ -75,43 +75,52 @@ _NECK = np.array(
 )  # m
 
 
-@numba.njit(cache=True, nogil=True)
-def _ry(a: float) -> np.ndarray:  # pragma: no cover - compiled
+# The chain's rotations are 3 x 3 tuples of row tuples (values on the stack, not arrays: a camera pose took
+# some forty small array allocations, each paid with cold caches once a frame); products as np.dot would sum.
+Matrix = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _ry(a: float) -> Matrix:  # pragma: no cover - compiled
     c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return ((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c))
 
 
-@numba.njit(cache=True, nogil=True)
-def _rx(a: float) -> np.ndarray:  # pragma: no cover - compiled
+@numba.njit(cache=True, nogil=True, inline="always")
+def _rx(a: float) -> Matrix:  # pragma: no cover - compiled
     c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
 
 
-@numba.njit(cache=True, nogil=True)
-def _rz(a: float) -> np.ndarray:  # pragma: no cover - compiled
+@numba.njit(cache=True, nogil=True, inline="always")
+def _rz(a: float) -> Matrix:  # pragma: no cover - compiled
     c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
 
 
-@numba.njit(cache=True, nogil=True)
-def _mm(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row(a: Matrix, i: int, b: Matrix) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """Row i of the product a b."""
+    return (
+        a[i][0] * b[0][0] + a[i][1] * b[1][0] + a[i][2] * b[2][0],
+        a[i][0] * b[0][1] + a[i][1] * b[1][1] + a[i][2] * b[2][1],
+        a[i][0] * b[0][2] + a[i][1] * b[1][2] + a[i][2] * b[2][2],
+    )
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mm(a: Matrix, b: Matrix) -> Matrix:  # pragma: no cover - compiled
     """3 x 3 matrix product (numba's @ needs SciPy's BLAS, which we do not depend on)."""
-    out = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
-    return out
+    return (_row(a, 0, b), _row(a, 1, b), _row(a, 2, b))
 
 
-@numba.njit(cache=True, nogil=True)
-def _mv(a: np.ndarray, x: float, y: float, z: float) -> np.ndarray:  # pragma: no cover - compiled
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mv(a: Matrix, x: float, y: float, z: float) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """3 x 3 matrix times the vector (x, y, z)."""
-    return np.array(
-        [
-            a[0, 0] * x + a[0, 1] * y + a[0, 2] * z,
-            a[1, 0] * x + a[1, 1] * y + a[1, 2] * z,
-            a[2, 0] * x + a[2, 1] * y + a[2, 2] * z,
-        ]
+    return (
+        a[0][0] * x + a[0][1] * y + a[0][2] * z,
+        a[1][0] * x + a[1][1] * y + a[1][2] * z,
+        a[2][0] * x + a[2][1] * y + a[2][2] * z,
     )
 
 
@@ -178,9 +187,11 @@ def _chain(
     body = _mm(_ry(pitch), _rx(roll))
     tilt, pan, nod = joints[head[0]], joints[head[1]], joints[head[2]]
     r_tilt = _ry(-tilt)
-    pivot = np.array([consts[0], consts[1], consts[2]]) + _mv(r_tilt, 0.0, 0.0, consts[3])
+    lift = _mv(r_tilt, 0.0, 0.0, consts[3])
+    pivot = (consts[0] + lift[0], consts[1] + lift[1], consts[2] + lift[2])
     r_head = _mm(_mm(r_tilt, _rz(pan)), _ry(-nod))
-    cam = pivot + _mv(r_head, consts[4], 0.0, consts[5])
+    reach = _mv(r_head, consts[4], 0.0, consts[5])
+    cam = (pivot[0] + reach[0], pivot[1] + reach[1], pivot[2] + reach[2])
     out = np.empty(15)
     out[0], out[1], out[2] = height, pitch, roll
     pos = _mv(body, cam[0], cam[1], cam[2])
@@ -188,7 +199,7 @@ def _chain(
     out[3], out[4], out[5] = pos[0], pos[1], pos[2] + height
     for i in range(3):
         for j in range(3):
-            out[6 + 3 * i + j] = rot[i, j]
+            out[6 + 3 * i + j] = rot[i][j]
     return out
 
 

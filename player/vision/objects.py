@@ -28,9 +28,9 @@ import numpy as np
 
 from player.config_file import check, integer, number
 from player.vision.ball import ORANGE, Circle, ball_circle
-from player.vision.camera_geometry import FOCAL, CameraPose
+from player.vision.camera_geometry import FOCAL, CameraPose, _turn
 from player.vision.colours import Colour
-from player.vision.regions import octagons
+from player.vision.regions import _octagons
 from protocol import field as pitch
 from protocol.messages import Percept, Regions
 
@@ -72,8 +72,20 @@ def level_regions(regions: Regions, pose: CameraPose) -> Levelled:
     if n == 0:
         empty = np.zeros((0, 2))
         return Levelled(np.zeros((0, 8, 2)), empty, empty)
-    corners = pose.level(octagons(regions.box, regions.diagonals).reshape(-1, 2)).reshape(n, 8, 2)
-    return Levelled(corners, *_extents(corners))
+    return Levelled(*_level(regions.box, regions.diagonals, -pose.image_roll))
+
+
+@numba.njit(cache=True, nogil=True)
+def _level(
+    box: np.ndarray, diagonals: np.ndarray, angle: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The regions' octagons turned by `angle` about the image centre (CameraPose.level's turn), and their
+    extents: one compiled call for what took three (a frame's calls are paid with cold caches)."""
+    n = box.shape[0]
+    corners = _octagons(box.astype(np.float64), diagonals.astype(np.float64)).reshape(n * 8, 2)
+    corners = _turn(corners, angle).reshape(n, 8, 2)
+    low, high = _extents(corners)
+    return corners, low, high
 
 
 @numba.njit(cache=True, nogil=True)

@@ -234,18 +234,32 @@ def _grow(
 
 def regions_from_rows(rows: np.ndarray) -> Regions:
     """The Regions message (time 0, frame -1) of raw region rows (AREA ... COLOUR columns)."""
-    area = rows[:, AREA]
-    safe = np.maximum(area, 1)
-    centroid = np.stack([rows[:, SUM_U] / safe, rows[:, SUM_V] / safe], axis=1).astype(np.float32)
-    return Regions(
-        time=0.0,
-        frame=-1,
-        colour=rows[:, COLOUR].astype(np.uint8),
-        area=area.astype(np.int32),
-        box=rows[:, [U0, V0, U1, V1]].astype(np.int16, order="C"),  # C order: sent as it lies
-        centroid=centroid.reshape(-1, 2),
-        diagonals=rows[:, [S0, S1, D0, D1]].astype(np.int16, order="C"),
-    )
+    colour, area, box, centroid, diagonals = _columns(rows)
+    return Regions(time=0.0, frame=-1, colour=colour, area=area, box=box, centroid=centroid, diagonals=diagonals)
+
+
+@numba.njit(cache=True, nogil=True)
+def _columns(
+    rows: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Regions' colour, area, box, centroid and diagonals columns of raw region rows, in one pass (a dozen
+    numpy calls on a few rows cost more than their work, with the caches cold)."""
+    n = rows.shape[0]
+    colour, area = np.empty(n, np.uint8), np.empty(n, np.int32)
+    box, diagonals = np.empty((n, 4), np.int16), np.empty((n, 4), np.int16)
+    centroid = np.empty((n, 2), np.float32)
+    for i in range(n):
+        safe = max(rows[i, AREA], 1)
+        colour[i], area[i] = rows[i, COLOUR], rows[i, AREA]
+        box[i, 0], box[i, 1], box[i, 2], box[i, 3] = rows[i, U0], rows[i, V0], rows[i, U1], rows[i, V1]
+        centroid[i, 0], centroid[i, 1] = rows[i, SUM_U] / safe, rows[i, SUM_V] / safe
+        diagonals[i, 0], diagonals[i, 1], diagonals[i, 2], diagonals[i, 3] = (
+            rows[i, S0],
+            rows[i, S1],
+            rows[i, D0],
+            rows[i, D1],
+        )
+    return colour, area, box, centroid, diagonals
 
 
 def min_area_table(min_area: int | dict[Colour, int]) -> np.ndarray:
