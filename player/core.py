@@ -79,8 +79,24 @@ DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker
 #: What a failing planner is replaced by: stand still, the head looking ahead (as a penalised robot does).
 STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
 #: The stages of a frame, in order, as crash reports and the `fault` command name them.
-STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
-          "mates", "planner", "motion", "write", "report", "tell", "publish", "send")
+STAGES = (
+    "observe",
+    "commands",
+    "game",
+    "change_ends",
+    "vision",
+    "perceive",
+    "environment",
+    "localization",
+    "mates",
+    "planner",
+    "motion",
+    "write",
+    "report",
+    "tell",
+    "publish",
+    "send",
+)
 
 
 #: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet (the
@@ -366,8 +382,18 @@ class Core:
         and who it is."""
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
         told = self.team.own(frame.time) if self.team is not None else None  # as the mates hold it
-        inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending,
-                               mates=mates, told=told, fallen=self.motion.fallen)
+        inputs = PlannerInputs(
+            frame.time,
+            game,
+            environment,
+            pose,
+            number,
+            game.team,
+            self.landmarks.defending,
+            mates=mates,
+            told=told,
+            fallen=self.motion.fallen,
+        )
         return self._planner.step(inputs)
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
@@ -393,8 +419,9 @@ class Core:
         if self.communication is not None:
             fallen = self.motion.fallen
             r = localization_report(self.localization.estimate, environment)
-            self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
-                                          ball_x=r.ball_x, ball_y=r.ball_y)
+            self.communication.set_report(
+                fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age, ball_x=r.ball_x, ball_y=r.ball_y
+            )
 
     def _tell(
         self, frame: SensorFrame, game: GameState, pose: PoseEstimate | None, environment: Environment | None

@@ -55,8 +55,12 @@ def goal_coloured(colour: np.ndarray) -> np.ndarray:
 def _box(boxes: list[list[int]], ids: tuple[int, ...]) -> tuple[float, float, float, float]:
     """The box (u0, v0, u1, v1) around the boxes (regions' box rows, as lists) of regions `ids`."""
     b = [boxes[i] for i in ids]
-    return (float(min(r[0] for r in b)), float(min(r[1] for r in b)), float(max(r[2] for r in b)),
-            float(max(r[3] for r in b)))
+    return (
+        float(min(r[0] for r in b)),
+        float(min(r[1] for r in b)),
+        float(max(r[2] for r in b)),
+        float(max(r[3] for r in b)),
+    )
 
 
 def _cut(box: list[int], shape: tuple[int, int]) -> tuple[bool, bool]:
@@ -122,8 +126,12 @@ def beacon_candidates(
                 continue
             # Phase 2: alignment, equal widths and heights, and the width expected at that distance.
             factors = {
-                "aligned": max(0.0, 1.0 - abs((low[p][0] + high[p][0]) / 2 - (low[c][0] + high[c][0]) / 2)
-                               / max(1.0, min(width_p, width_c))),
+                "aligned": max(
+                    0.0,
+                    1.0
+                    - abs((low[p][0] + high[p][0]) / 2 - (low[c][0] + high[c][0]) / 2)
+                    / max(1.0, min(width_p, width_c)),
+                ),
                 "widths": min(width_p, width_c) / max(width_p, width_c, 1e-9),
                 "gap": max(0.0, 1.0 - abs(gap) / max(2.0, 0.5 * max(h_up, h_low))),
             }
@@ -134,8 +142,15 @@ def beacon_candidates(
                 factors["size"] = size_factor(max(width_p, width_c) + 1.0, expected_width, config.size_tolerance)
             point = pose.position[:2] + distance * np.array([math.cos(bearing), math.sin(bearing)])  # from the camera
             out.append(
-                LandmarkCandidate("beacon", beacon.name, (upper, lower), point, math.prod(factors.values()),
-                                  _box(boxes, (upper, lower)), factors)
+                LandmarkCandidate(
+                    "beacon",
+                    beacon.name,
+                    (upper, lower),
+                    point,
+                    math.prod(factors.values()),
+                    _box(boxes, (upper, lower)),
+                    factors,
+                )
             )
     return out
 
@@ -164,22 +179,24 @@ def goal_candidates(
         # Phase 1: the lower edge is on the field, and its ends project onto the ground.
         if not on_field(bottom, mid_u, region, config.goal_field_margin):
             continue
-        corners = levelled.corners[i]
-        left, right = corners[np.argmin(corners[:, 0] - corners[:, 1])], corners[np.argmax(corners.sum(axis=1))]
+        # Python numbers from here (a few values each: numpy calls on them cost more than their work).
+        corners = levelled.corners[i].tolist()
+        left = min(corners, key=lambda c: c[0] - c[1])  # the first of equals, as numpy's argmin
+        right = max(corners, key=lambda c: c[0] + c[1])
         # The lower left and right ends and the middle column's foot (the pixels' lower edges), its top.
         points = pose.unlevel(
             np.array([[left[0], left[1] + 0.5], [right[0], right[1] + 0.5], [mid_u, bottom + 0.5], [mid_u, top - 0.5]])
         )
-        feet = pose.ground_points(points[:3], 0.0, config.max_distance)
-        if np.isnan(feet[:2]).any():
+        (x0, y0), (x1, y1), (foot_x, foot_y) = pose.ground_points(points[:3], 0.0, config.max_distance).tolist()
+        if math.isnan(x0) or math.isnan(y0) or math.isnan(x1) or math.isnan(y1):
             continue
-        ground = (feet[0] + feet[1]) / 2  # between the lower left and lower right ends: about the goal's middle
+        ground = np.array([(x0 + x1) / 2, (y0 + y1) / 2])  # between the lower ends: about the goal's middle
         # Phase 2: the height expected at that distance (unless cut), the fill of the octagon, the aspect.
         factors: dict[str, float] = {}
-        if not cut_v and not np.isnan(feet[2, 0]):
+        if not cut_v and not math.isnan(foot_x):
             # The height seen in the middle column against the distance of its foot, both from the camera.
             seen, _ = _vertical_distance(pose, points[[3, 2]], GOAL_TOP)
-            far = math.hypot(feet[2, 0] - pose.position[0], feet[2, 1] - pose.position[1])
+            far = math.hypot(foot_x - pose.position[0], foot_y - pose.position[1])
             factors["size"] = size_factor(seen, far, config.size_tolerance)
         width = high[i][0] - low[i][0] + 1.0
         height = bottom - top + 1.0

@@ -112,12 +112,25 @@ class FieldRegion:
 
 def field_region(regions: Regions, levelled: Levelled, config: ObjectConfig) -> FieldRegion | None:
     """Merge the green regions of at least field_min_area into one field region."""
-    green = (regions.colour == GREEN) & (regions.area >= config.field_min_area)
-    if not green.any():
-        return None
-    return FieldRegion(
-        float(levelled.low[green, 1].min()), float(levelled.low[green, 0].min()), float(levelled.high[green, 0].max())
-    )
+    top, left, right = _green_extent(regions.colour, regions.area, levelled.low, levelled.high, config.field_min_area)
+    return None if math.isnan(top) else FieldRegion(top, left, right)
+
+
+@numba.njit(cache=True, nogil=True)
+def _green_extent(
+    colour: np.ndarray, area: np.ndarray, low: np.ndarray, high: np.ndarray, min_area: int
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """The levelled top, left and right of the green regions of at least `min_area` px together (NaN: none);
+    one compiled loop for what took eight numpy calls."""
+    top, left, right = math.nan, math.nan, math.nan
+    for i in range(colour.shape[0]):
+        if colour[i] != GREEN or area[i] < min_area:
+            continue
+        if math.isnan(top):
+            top, left, right = low[i, 1], low[i, 0], high[i, 0]
+        else:
+            top, left, right = min(top, low[i, 1]), min(left, low[i, 0]), max(right, high[i, 0])
+    return top, left, right
 
 
 def on_field(bottom: float, u: float, region: FieldRegion | None, margin: float) -> bool:
