@@ -53,6 +53,7 @@ from player.vision.colour_table import ColourTable, load_colour_table
 from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
 from protocol.messages import (
+    PLAYER_STREAMS,
     Command,
     CommandResult,
     CrashReport,
@@ -203,7 +204,7 @@ class Core:
         run("report", self._report, environment)
         run("tell", self._tell, frame, game, pose, environment)
         if self.dock is not None:  # this frame's messages to the stations and sinks, sent together
-            batch = FrameBatch(self.dock)
+            batch = FrameBatch(self.dock, ahead=PLAYER_STREAMS)  # (the hooks' streams are among them)
             run("publish", self._publish, frame, game, vision, environment, batch)
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
                 run(name, hook, frame, batch)

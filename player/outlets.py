@@ -51,15 +51,18 @@ class FrameBatch:
     writer wake-up are paid once a frame, not once per publisher. What is wanted is asked of the outlet once
     per stream a frame. Collected messages go out in `send`; none is lost to a publisher that fails later."""
 
-    def __init__(self, outlet: FrameOutlet) -> None:
+    def __init__(self, outlet: FrameOutlet, ahead: Iterable[str] = ()) -> None:
+        """`ahead`: streams asked about with the first look, whoever publishes them (one look for the frame)."""
         self.outlet = outlet
         self.messages: list[Message] = []
         self._wanted: dict[str, bool] = {}  # stream -> whether the outlet wanted it when first asked this frame
+        self._ahead = tuple(ahead)
 
     def wanted(self, streams: Iterable[str]) -> frozenset[str]:
         """Those of `streams` the outlet wants (asked once a frame for each stream)."""
         streams = tuple(streams)
-        unasked = [s for s in streams if s not in self._wanted]
+        unasked = [s for s in (*streams, *self._ahead) if s not in self._wanted]
+        self._ahead = ()
         if unasked:
             found = self.outlet.wanted(unasked)
             self._wanted.update((s, s in found) for s in unasked)
