@@ -4,6 +4,7 @@ attacker can do to it (over-long frames, a flood of commands, too many stations)
 from __future__ import annotations
 
 import logging
+import os
 import socket
 import threading
 import time
@@ -503,3 +504,20 @@ def test_the_framing_error_reaches_a_station_whose_window_is_full(dock):
     assert [m.TYPE for m in messages] == ["camera_image", "error"], "the Error after the image, then the end"
     assert messages[-1].code == "framing"
     conn.close()
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_BATCH"), reason="Linux scheduling policies")
+def test_a_stations_writer_is_scheduled_as_a_batch_thread_and_the_cores_loop_is_not(dock):
+    """Woken by the Core's post, a writer waits for a free core instead of preempting the Core's frame (on a
+    loaded machine that preemption cost the station-subscribed frame about 4 ms, tests/bench/player_frame.py)."""
+
+    def writers() -> list[threading.Thread]:
+        return [t for t in threading.enumerate() if t.name.startswith("dock-writer")]
+
+    conn, _ = connect(dock)
+    try:
+        wait_for(writers, what="the station's writer thread")
+        wait_for(lambda: os.sched_getscheduler(writers()[0].native_id) == os.SCHED_BATCH, what="batch scheduling")
+        assert os.sched_getscheduler(threading.get_native_id()) != os.SCHED_BATCH  # this thread: the Core's
+    finally:
+        conn.close()
