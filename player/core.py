@@ -43,7 +43,7 @@ from player.localization.switch import LocalizerSwitch
 from player.monitors import FrameMonitors, publish_monitors
 from player.motion.commands import MotionCommands
 from player.motion.manager import MotionManager
-from player.outlets import Sink
+from player.outlets import FrameBatch, Sink
 from player.planner.inputs import PlannerInputs
 from player.planner.interface import Planner, check_planner
 from player.planner.stand_and_scan import StandAndScan
@@ -53,6 +53,7 @@ from player.vision.colour_table import ColourTable, load_colour_table
 from player.vision.vision import Vision, VisionResult
 from protocol import field, robot
 from protocol.messages import (
+    PLAYER_STREAMS,
     Command,
     CommandResult,
     CrashReport,
@@ -79,11 +80,28 @@ DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker
 #: What a failing planner is replaced by: stand still, the head looking ahead (as a penalised robot does).
 STAND_STILL = MotionRequest(head=HeadRequest(), special_action="stand")
 #: The stages of a frame, in order, as crash reports and the `fault` command name them.
-STAGES = ("observe", "commands", "game", "change_ends", "vision", "perceive", "environment", "localization",
-          "mates", "planner", "motion", "write", "report", "tell", "publish")
+STAGES = (
+    "observe",
+    "commands",
+    "game",
+    "change_ends",
+    "vision",
+    "perceive",
+    "environment",
+    "localization",
+    "mates",
+    "planner",
+    "motion",
+    "write",
+    "report",
+    "tell",
+    "publish",
+    "send",
+)
 
 
-#: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet.
+#: A per-frame hook (`Core.add_hook`): called after the Core's own messages with the frame and the outlet (the
+#: frame's batch: what it publishes goes out with the Core's messages, in the `send` stage).
 FrameHook = Callable[[SensorFrame, Sink], None]
 
 
@@ -185,10 +203,12 @@ class Core:
         run("write", self.body.write, targets)
         run("report", self._report, environment)
         run("tell", self._tell, frame, game, pose, environment)
-        run("publish", self._publish, frame, game, vision, environment)
-        if self.dock is not None:
+        if self.dock is not None:  # this frame's messages to the stations and sinks, sent together
+            batch = FrameBatch(self.dock, ahead=PLAYER_STREAMS)  # (the hooks' streams are among them)
+            run("publish", self._publish, frame, game, vision, environment, batch)
             for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
-                run(name, hook, frame, self.dock)
+                run(name, hook, frame, batch)
+            run("send", batch.send)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)  # every stage, the outlets too
         self._pace(frame.time)
         return frame
@@ -363,8 +383,18 @@ class Core:
         and who it is."""
         number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
         told = self.team.own(frame.time) if self.team is not None else None  # as the mates hold it
-        inputs = PlannerInputs(frame.time, game, environment, pose, number, game.team, self.landmarks.defending,
-                               mates=mates, told=told, fallen=self.motion.fallen)
+        inputs = PlannerInputs(
+            frame.time,
+            game,
+            environment,
+            pose,
+            number,
+            game.team,
+            self.landmarks.defending,
+            mates=mates,
+            told=told,
+            fallen=self.motion.fallen,
+        )
         return self._planner.step(inputs)
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
@@ -390,8 +420,9 @@ class Core:
         if self.communication is not None:
             fallen = self.motion.fallen
             r = localization_report(self.localization.estimate, environment)
-            self.communication.set_report(fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age,
-                                          ball_x=r.ball_x, ball_y=r.ball_y)
+            self.communication.set_report(
+                fallen=fallen, x=r.x, y=r.y, theta=r.theta, ball_age=r.ball_age, ball_x=r.ball_x, ball_y=r.ball_y
+            )
 
     def _tell(
         self, frame: SensorFrame, game: GameState, pose: PoseEstimate | None, environment: Environment | None
@@ -402,15 +433,18 @@ class Core:
             self.team.tell(frame.time, game, TeamNews(pose, environment, self.motion.fallen, claim))
 
     def _publish(
-        self, frame: SensorFrame, game: GameState, vision: VisionResult | None, environment: Environment | None
+        self,
+        frame: SensorFrame,
+        game: GameState,
+        vision: VisionResult | None,
+        environment: Environment | None,
+        batch: FrameBatch,
     ) -> None:
-        """This frame's monitor messages (player/monitors.py), and PlayerStatus once a second."""
-        if self.dock is None:
-            return
+        """This frame's monitor messages (player/monitors.py), and PlayerStatus once a second, into `batch`."""
         publish_monitors(
-            self.dock, FrameMonitors(frame, game, vision, environment, self.motion, self.localization, self.planner)
+            batch, FrameMonitors(frame, game, vision, environment, self.motion, self.localization, self.planner)
         )
-        self._publish_status(frame, self.dock)
+        self._publish_status(frame, batch)
 
     def _publish_status(self, frame: SensorFrame, outlet: Sink) -> None:
         """PlayerStatus, at most once every STATUS_INTERVAL of wall time, with the rates over that interval."""

@@ -28,9 +28,9 @@ import numpy as np
 
 from player.config_file import check, integer, number
 from player.vision.ball import ORANGE, Circle, ball_circle
-from player.vision.camera_geometry import FOCAL, CameraPose
+from player.vision.camera_geometry import FOCAL, CameraPose, _turn
 from player.vision.colours import Colour
-from player.vision.regions import octagons
+from player.vision.regions import _octagons
 from protocol import field as pitch
 from protocol.messages import Percept, Regions
 
@@ -72,8 +72,20 @@ def level_regions(regions: Regions, pose: CameraPose) -> Levelled:
     if n == 0:
         empty = np.zeros((0, 2))
         return Levelled(np.zeros((0, 8, 2)), empty, empty)
-    corners = pose.level(octagons(regions.box, regions.diagonals).reshape(-1, 2)).reshape(n, 8, 2)
-    return Levelled(corners, *_extents(corners))
+    return Levelled(*_level(regions.box, regions.diagonals, -pose.image_roll))
+
+
+@numba.njit(cache=True, nogil=True)
+def _level(
+    box: np.ndarray, diagonals: np.ndarray, angle: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The regions' octagons turned by `angle` about the image centre (CameraPose.level's turn), and their
+    extents: one compiled call for what took three (a frame's calls are paid with cold caches)."""
+    n = box.shape[0]
+    corners = _octagons(box.astype(np.float64), diagonals.astype(np.float64)).reshape(n * 8, 2)
+    corners = _turn(corners, angle).reshape(n, 8, 2)
+    low, high = _extents(corners)
+    return corners, low, high
 
 
 @numba.njit(cache=True, nogil=True)
@@ -100,12 +112,25 @@ class FieldRegion:
 
 def field_region(regions: Regions, levelled: Levelled, config: ObjectConfig) -> FieldRegion | None:
     """Merge the green regions of at least field_min_area into one field region."""
-    green = (regions.colour == GREEN) & (regions.area >= config.field_min_area)
-    if not green.any():
-        return None
-    return FieldRegion(
-        float(levelled.low[green, 1].min()), float(levelled.low[green, 0].min()), float(levelled.high[green, 0].max())
-    )
+    top, left, right = _green_extent(regions.colour, regions.area, levelled.low, levelled.high, config.field_min_area)
+    return None if math.isnan(top) else FieldRegion(top, left, right)
+
+
+@numba.njit(cache=True, nogil=True)
+def _green_extent(
+    colour: np.ndarray, area: np.ndarray, low: np.ndarray, high: np.ndarray, min_area: int
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """The levelled top, left and right of the green regions of at least `min_area` px together (NaN: none);
+    one compiled loop for what took eight numpy calls."""
+    top, left, right = math.nan, math.nan, math.nan
+    for i in range(colour.shape[0]):
+        if colour[i] != GREEN or area[i] < min_area:
+            continue
+        if math.isnan(top):
+            top, left, right = low[i, 1], low[i, 0], high[i, 0]
+        else:
+            top, left, right = min(top, low[i, 1]), min(left, low[i, 0]), max(right, high[i, 0])
+    return top, left, right
 
 
 def on_field(bottom: float, u: float, region: FieldRegion | None, margin: float) -> bool:
