@@ -252,6 +252,8 @@ class MatchState(Message):
     calls: tuple[MatchCall, ...] = ()  # the latest, oldest first
     robots: tuple[MatchRobot, ...] = ()
     recording: str = ""  # the directory a match recording is being written into ("": none)
+    recording_finishing: bool = False  # stopped, its logs still being closed (`recording` names it till done)
+    recording_dropped: int = 0  # player messages the recording could not keep up with (dropped, counted)
 
 
 # --- vision (report Chapter 3) ---------------------------------------------------

@@ -85,6 +85,9 @@ class MatchStationApp(ServedPage):
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self._host, self._token, self._log_directory = host, token, log_directory
         self._lock = threading.Lock()  # guards the player link and the docks
+        # One pick at a time, start to end (two quick clicks, the dropdown and a restarted player's new dock):
+        # the link shown, the tabs, the ring and the team table then all name the same robot.
+        self._pick_lock = threading.Lock()
         self.player: PlayerLink | None = None
         self.selected: RobotKey | None = None
         self._docks: dict[RobotKey, str] = {}
@@ -105,7 +108,8 @@ class MatchStationApp(ServedPage):
             self.pick = self.server.gui.add_dropdown(
                 "Robot in detail", [NOBODY], initial_value=NOBODY, hint="the robot every tab shows"
             )
-            self.pick.on_update(lambda _event: self.select(parse_robot_name(self.pick.value)))
+            self._naming = False  # the dropdown is being set to the robot shown: not a pick
+            self.pick.on_update(lambda _event: None if self._naming else self.select(parse_robot_name(self.pick.value)))
             self.beliefs = BallBeliefs(self.server, root="/field/beliefs")
         self.ui.add_panel(self.beliefs)  # fed by the robot in detail, live or from its log
         self.robots = WorldRobots(self.server, self.ui.field, on_pick=self.choose)
@@ -176,10 +180,17 @@ class MatchStationApp(ServedPage):
 
     # --- the robot in detail -----------------------------------------------------------------------------
 
-    def select(self, key: RobotKey | None) -> None:
-        """Show `key` in every tab: link to its player's dock (and drop the old link); None: no robot."""
+    def select(self, key: RobotKey | None, relink: bool = False) -> None:
+        """Show `key` in every tab: link to its player's dock (and drop the old link); None: no robot.
+        `relink`: link to `key`'s dock again (it moved) if it is still the robot shown."""
+        with self._pick_lock:
+            self._select(key, relink)
+
+    def _select(self, key: RobotKey | None, relink: bool) -> None:
         with self._lock:
-            if key == self.selected and (key is None or self.player is not None):
+            if relink and key != self.selected:
+                return  # another robot was picked meanwhile
+            if not relink and key == self.selected and (key is None or self.player is not None):
                 return
             old, self.player, self.selected = self.player, None, key
             dock = self._docks.get(key) if key is not None else None
@@ -207,8 +218,6 @@ class MatchStationApp(ServedPage):
         link.on_state(self.ui.show_state)
         self.ui.tools.attach(link, self._log_directory)
         with self._lock:
-            if self.selected != key:  # another pick came meanwhile: it wins
-                return
             self.player = link
         link.start()
 
@@ -247,14 +256,25 @@ class MatchStationApp(ServedPage):
             return
         options = [NOBODY, *(robot_name(k) for k in docks)]
         if list(self.pick.options) != options:
-            self.pick.options = options
+            self.pick.options = options  # viser may reset the value to the first option: name the robot shown
+        self._name_shown()
         if not self._live:
             return  # a recording's docks are gone: a pick opens the robot's log
         self.place_target.options = [BALL, *(robot_name(k) for k in docks)]
         if selected is not None and (not linked or docks.get(selected) != self._linked_dock()):
-            with self._lock:
-                self.selected = None  # a restarted player has a new dock: link again
-            self.select(selected)
+            self.select(selected, relink=True)  # a restarted player has a new dock: link again
+
+    def _name_shown(self) -> None:
+        """The dropdown names the robot shown (`none` if it is not offered), without picking anything."""
+        with self._lock:
+            selected = self.selected
+        name = robot_name(selected) if selected is not None else NOBODY
+        if name in self.pick.options and self.pick.value != name:
+            self._naming = True  # viser runs on_update at once, in this thread
+            try:
+                self.pick.value = name
+            finally:
+                self._naming = False
 
     def _linked_dock(self) -> str:
         with self._lock:
@@ -367,8 +387,13 @@ class MatchStationApp(ServedPage):
         where = message.recording or self._recorded
         if where:
             verb = "recording" if message.recording else "recorded"
-            replay = f"replay: cerberus-station --replay-match {escape(where)}"
-            html = banner(verb, [f"into {escape(where)}", replay], GOOD if message.recording else QUIET)
+            if message.recording_finishing:
+                verb = "finishing (every player's log being closed)"
+            lines = [f"into {escape(where)}", f"replay: cerberus-station --replay-match {escape(where)}"]
+            if message.recording_dropped:
+                lines.append(f"{message.recording_dropped} player messages dropped (the disk fell behind)")
+            live = message.recording and not message.recording_finishing
+            html = banner(verb, lines, GOOD if live else QUIET)
         else:
             html = note("not recording")
         html = f"<div id='{RECORDING_ID}'>{html}</div>"

@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
-from player.recorder import LogRecorder
+from player.recorder import QUEUE_BYTES, LogRecorder
 from protocol.codec import Envelope
 from protocol.messages import Command, CommandResult, Error, Hello, Subscribe, Welcome
 
@@ -22,8 +22,10 @@ SESSION_TYPES = frozenset(cls.TYPE for cls in (Hello, Welcome, Error, Subscribe,
 class StationRecorder:
     """Start and stop recordings into `directory` (created when the first one starts)."""
 
-    def __init__(self, directory: str | Path = DEFAULT_DIRECTORY) -> None:
+    def __init__(self, directory: str | Path = DEFAULT_DIRECTORY, queue_bytes: int = QUEUE_BYTES) -> None:
+        """`queue_bytes`: what each recording may hold waiting for the disk (more is dropped and counted)."""
         self.directory = Path(directory)
+        self._queue_bytes = queue_bytes
         self._lock = threading.Lock()
         self._recorder: LogRecorder | None = None
         self.last: LogRecorder | None = None  # the recording in progress, or the one that ended last
@@ -38,7 +40,9 @@ class StationRecorder:
         the current path."""
         with self._lock:
             if self._recorder is None:
-                self._recorder = self.last = LogRecorder(self.directory, metadata={"recorded_by": "station"})
+                self._recorder = self.last = LogRecorder(
+                    self.directory, queue_bytes=self._queue_bytes, metadata={"recorded_by": "station"}
+                )
             return self._recorder.path
 
     def stop(self) -> Path | None:

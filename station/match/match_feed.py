@@ -32,6 +32,15 @@ RATE_WINDOW = 5.0  # s of wall time the team-message rate is taken over
 FEED_STREAMS = (MatchState.TYPE,)
 
 
+@dataclass(frozen=True)
+class RecordingStatus:
+    """The match recording as a MatchState tells it: where, whether it is being finished, what it dropped."""
+
+    directory: str = ""  # "": not recording
+    finishing: bool = False  # stopped, its logs still being closed
+    dropped: int = 0  # player messages it could not keep up with
+
+
 @dataclass
 class _Radio:
     """What one robot's team messages said (the TeamEar's thread writes, the runner's reads: under the lock)."""
@@ -115,10 +124,10 @@ class MatchFeed:
         calls: Sequence[dict[str, object]],
         docks: dict[tuple[str, int], str],
         restarts: Callable[[str, int], int],
-        recording: str = "",
+        recording: RecordingStatus = RecordingStatus(),
     ) -> MatchState:
         """The MatchState of the match now (`calls`: the runner's record, `docks`: each robot's HOST:PORT,
-        `recording`: the directory being recorded into, or "")."""
+        `recording`: the match recording's)."""
         penalties = []
         for colour, number in docks:
             penalty = gc.penalty(colour, number)
@@ -159,5 +168,7 @@ class MatchFeed:
             penalties=tuple(penalties),
             calls=tuple(latest),
             robots=tuple(robots),
-            recording=recording,
+            recording=recording.directory,
+            recording_finishing=recording.finishing,
+            recording_dropped=recording.dropped,
         )

@@ -7,7 +7,10 @@ recording began:
 - part way, from the station (`record_start` on the officials' feed): the player cannot be told to record, so a
   link to its dock takes its monitor streams at the station's rates (RECORDED_STREAMS) and records them
   (station/recording.py's StationRecorder). A dock sheds what a link cannot take, so such a log may miss
-  frames under load; the player never waits for it. A restarted player (a new dock) is linked again.
+  frames under load; the player never waits for it. A restarted player (a new dock) is linked again. Eight
+  docks send raw camera frames at 30 Hz into the runner's process, so each player's recorder queues at most
+  PLAYER_QUEUE_BYTES (a player recording itself keeps the recorder's default): what a slow disk cannot take
+  is dropped and counted (`dropped`, shown on the match station's page).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ log = logging.getLogger("station.match.recording")
 WORLD_LOG = "world.mcap"  # the name station/match_replay.py opens
 RECORDED_STREAMS = DEFAULT_STREAMS  # Hz: a player's streams at the rates its tabs show them
 LINK_NAME = "match recorder"  # how the docks' logs name the recorder's links
+PLAYER_QUEUE_BYTES = 16 * 1024 * 1024  # bytes a player's recorder may queue (~5 s of its camera): 8 x 16 MB at most
 RobotKey = tuple[str, int]
 
 
@@ -38,7 +42,9 @@ def player_directory(directory: Path, colour: str, number: int) -> Path:
 
 
 def new_recording_directory(root: Path, when: datetime | None = None) -> Path:
-    """A new directory under `root` named by the time (`match-2026-12-17T23-40-00`, a suffix if taken)."""
+    """A new directory under `root` named by the time (`match-2026-12-17T23-40-00`, a suffix if taken), as an
+    absolute path (the page shows it, and the runner may have been started anywhere)."""
+    root = root.resolve()
     stem = "match-" + log_file_name(when).removesuffix(".mcap")
     for n in range(1000):
         path = root / (stem if n == 0 else f"{stem}-{n}")
@@ -56,7 +62,7 @@ class MatchRecording:
     def __init__(self, directory: Path, metadata: dict[str, str], players_record_themselves: bool) -> None:
         """Opens DIR/world.mcap (LogError, OSError if it cannot). `players_record_themselves`: the players were
         started with --record (else each is linked to by `follow`)."""
-        self.directory = directory
+        self.directory = directory.resolve()
         self.by_players = players_record_themselves
         directory.mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()  # guards the writer and the links: the runner's loop and its commands
@@ -92,12 +98,26 @@ class MatchRecording:
                     link.stop()
                 recorder = self._recorders.get(key)
                 if recorder is None:
-                    recorder = self._recorders[key] = StationRecorder(player_directory(self.directory, *key))
+                    recorder = StationRecorder(player_directory(self.directory, *key), queue_bytes=PLAYER_QUEUE_BYTES)
+                    self._recorders[key] = recorder
                     recorder.start()
                 host, port = parse_address(dock)
                 link = self._links[key] = PlayerLink(host, port, streams=RECORDED_STREAMS, name=LINK_NAME)
                 link.add_envelope_handler(recorder.on_envelope)
                 link.start()
+
+    @property
+    def dropped(self) -> int:
+        """Player messages the recorders could not queue (the disk fell behind), over every player."""
+        with self._lock:
+            recorders = list(self._recorders.values())
+        return sum(r.last.dropped for r in recorders if r.last is not None)
+
+    def linked_dock(self, key: RobotKey) -> str:
+        """HOST:PORT of the dock robot `key` is recorded through ("" when none)."""
+        with self._lock:
+            link = self._links.get(key)
+        return f"{link.host}:{link.port}" if link is not None else ""
 
     def close(self) -> Path:
         """Finish every log (their footers written); the directory. Safe to call twice."""

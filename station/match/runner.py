@@ -40,7 +40,7 @@ from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
-from station.match.match_feed import FEED_INTERVAL, MatchFeed
+from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF, READY_TIME
@@ -64,7 +64,9 @@ READY_MIN = 5.0  # s of READY before the referee may call everyone in place
 PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
 TRUTH_RATE = 1000.0  # Hz asked of the world's truth stream: every frame
 TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped and counted
-WORLD_SILENCE = 60.0  # s of wall time without a world frame: the world is stuck, the match ends with an error
+WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the world is stuck, the match ends
+STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
+FINISH_TIMEOUT = 120.0  # s the match's end waits for a recording stopped from the station to be finished
 MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
 
 
@@ -227,6 +229,10 @@ class Match:
         self._ready_since = 0.0  # s, game time READY began
         self._last_poses: dict[tuple[str, int], tuple[float, float]] = {}
         self.recording: MatchRecording | None = None  # --record's, or the station's (record_start, record_stop)
+        # Recordings the station stopped, being closed on threads of their own (8 links and 8 recorders take
+        # a while: the officials' loop must not miss the world's frames meanwhile).
+        self._finishing: list[tuple[MatchRecording, threading.Thread]] = []
+        self.world_silence = WORLD_SILENCE  # s (tests shorten it)
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
         # The officials' station link: MatchState for the match station, and the station's recording commands.
@@ -286,6 +292,19 @@ class Match:
         stack.append(self.world.stop)
         self.world.wait_listening(60.0)
         progress(f"match: world on {LOOPBACK}:{self.world.port}; {2 * cfg.players} players starting")
+        self._start_officials(stack, gc_port, return_port)
+        stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
+        for colour in COLOURS:
+            for number in range(1, cfg.players + 1):
+                self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
+        for player in self._players.values():
+            player.wait_listening(PLAYER_START_TIMEOUT)
+        self._watch_world(stack, station_port)
+        if cfg.station_port is not None:
+            stack.append(self._start_station(cfg.station_port))
+
+    def _start_officials(self, stack: list[Callable[[], None]], gc_port: int, return_port: int) -> None:
+        """The team ear, the GameController's UDP link and the officials' feed (each stop pushed on `stack`)."""
         ear = TeamEar({c: TEAM_PORT_BASE + self.settings.team_number(c) for c in COLOURS}, self._heard_message)
         ear.start()
         stack.append(ear.stop)
@@ -295,20 +314,15 @@ class Match:
         self.gc_link.set_packet(self.gc.packet())
         self.feed.start()
         stack.append(self.feed.stop)
-        stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
-        for colour in COLOURS:
-            for number in range(1, cfg.players + 1):
-                self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
-        for player in self._players.values():
-            player.wait_listening(PLAYER_START_TIMEOUT)
+
+    def _watch_world(self, stack: list[Callable[[], None]], station_port: int) -> None:
+        """The officials' link to the world's station port: its truth, every frame, queued for `_play`."""
         self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
         self.link.add_handler(WorldTruth.TYPE, self._queue_truth)
         self.link.start()
         stack.append(self.link.stop)
         if not self.link.wait_connected(30.0):
             raise RuntimeError(f"match: the world's station link at {LOOPBACK}:{station_port} did not answer")
-        if cfg.station_port is not None:
-            stack.append(self._start_station(cfg.station_port))
 
     def _player(self, colour: str, number: int, world_port: int, gc_port: int, return_port: int) -> PlayerProcess:
         cfg = self.config
@@ -364,10 +378,19 @@ class Match:
         recording = self.recording
         if recording is not None:
             recording.follow(docks)  # a player restarted has a new dock
-        where = str(recording.directory) if recording is not None else ""
-        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts, where)
+        state = self.feed.state(now, self.gc, self.result.calls, docks, self._restarts, self._recording_status())
         self.feed.publish(state)
         self._write(state)  # the match replay's game board and team table
+
+    def _recording_status(self) -> RecordingStatus:
+        """The recording in progress, else the one the station stopped that is still being finished."""
+        if self.recording is not None:
+            return RecordingStatus(str(self.recording.directory), False, self.recording.dropped)
+        self._finishing = [(r, closer) for r, closer in self._finishing if closer.is_alive()]
+        if self._finishing:
+            recording = self._finishing[0][0]
+            return RecordingStatus(str(recording.directory), True, recording.dropped)
+        return RecordingStatus()
 
     def _docks(self) -> dict[tuple[str, int], str]:
         return {key: f"{LOOPBACK}:{p.port}" if p.port else "" for key, p in self._players.items()}
@@ -400,13 +423,30 @@ class Match:
             raise ValueError(f"the recording into {recording.directory} was asked by --record: it runs to the end")
         self._record("match", "recording", f"stopped into {recording.directory}", self.result.game_time, None, None, {})
         self.recording = None
-        recording.close()
-        return f"recorded {recording.describe()}", {"directory": str(recording.directory)}
+        # Closing every player's link and log takes a while: on a thread of its own, so that the officials
+        # judge every frame meanwhile; the feed says "finishing" till it is done.
+        closer = threading.Thread(target=self._finish_recording, args=(recording,), name="match-recording-close")
+        closer.start()
+        self._finishing.append((recording, closer))
+        return f"finishing {recording.describe()}", {"directory": str(recording.directory)}
+
+    @staticmethod
+    def _finish_recording(recording: MatchRecording) -> None:
+        try:
+            recording.close()
+        except Exception:  # noqa: BLE001  (a thread of its own: said in the log, the match goes on)
+            log.exception("match: the recording into %s could not be finished", recording.directory)
 
     def _close_recording(self) -> None:
+        """At the match's end: the recording in progress closed, and those being finished waited for."""
         recording, self.recording = self.recording, None
         if recording is not None:
             recording.close()
+        for stopped, closer in self._finishing:
+            closer.join(FINISH_TIMEOUT)
+            if closer.is_alive():
+                log.warning("match: the recording into %s is still being finished", stopped.directory)
+        self._finishing = []
 
     def _restarts(self, colour: str, number: int) -> int:
         return self.result.crashes.get(f"{colour} {number}", 0)
@@ -419,12 +459,14 @@ class Match:
         last_progress = 0.0
         heard_world = time.monotonic()
         while self.gc.state != "FINISHED":
-            truth = self._next_truth(timeout=1.0)
-            if truth is None:
-                self.feed.answer()  # a paused world: the station's commands are still answered
+            truth = self._next_truth(timeout=FEED_INTERVAL)
+            if truth is None:  # a paused world (a freeze frame): the station is still answered and fed
+                self.feed.answer()
+                self._publish_feed(self.result.game_time)
                 self._check_processes()
-                if time.monotonic() - heard_world > WORLD_SILENCE:
-                    raise RuntimeError(f"match: no world frame for {WORLD_SILENCE:g} s: the world is stuck")
+                if time.monotonic() - heard_world > self.world_silence:
+                    self._check_paused()
+                    heard_world = time.monotonic()  # paused: asked again after another silence
                 continue
             heard_world = time.monotonic()
             if self.gc.state == "INITIAL":
@@ -577,6 +619,18 @@ class Match:
         ball = (truth.ball[0], truth.ball[1])
         teams = {r.colour for r in truth.robots if touches(r.pose, ball)}
         return teams.pop() if len(teams) == 1 else None
+
+    def _check_paused(self) -> None:
+        """No world frame for `world_silence` s: fine if a station paused the world (it says so in `status`);
+        else RuntimeError: the world is stuck."""
+        assert self.link is not None
+        stuck = f"match: no world frame for {self.world_silence:g} s"
+        try:
+            result = self.link.command("status", {}, timeout=STATUS_TIMEOUT)
+        except Exception as exc:  # noqa: BLE001  (any link fault: the world cannot say it is paused)
+            raise RuntimeError(f"{stuck} and no answer to status ({exc}): the world is stuck") from exc
+        if not (result.ok and isinstance(result.value, dict) and result.value.get("paused") is True):
+            raise RuntimeError(f"{stuck} and not paused ({result.text}): the world is stuck")
 
     def _check_processes(self) -> None:
         """A player that exited is restarted (a robot rebooted in a game) and counted; the world must live."""

@@ -31,6 +31,7 @@ from protocol.angles import wrap
 from protocol.messages import Environment, GroundTruth, Particles, Pose2D, PoseEstimate
 from protocol.schema import Message
 from station.panels.base import Panel
+from station.panels.field_marks import object_on_field, ring_segments
 from station.panels.html import note
 from station.panels.sender import CommandFn, CommandSender
 
@@ -40,7 +41,6 @@ LANDMARK = ESTIMATE  # ME's landmarks are part of the belief: the estimate's col
 BALL = (255, 110, 0)
 PARTICLE = (150, 60, 200)
 RING_SURE, RING_UNSURE = 0.08, 0.6  # m, ring radius at confidence 1 and 0
-RING_SEGMENTS = 48
 Z = 0.012  # m, just above the lines
 MAX_PARTICLES = 1000
 
@@ -81,7 +81,7 @@ class LocalizationView(Panel):
         )
         scene.add_line_segments(f"{root}/estimate/heading", points=arrow, colors=ESTIMATE, thickness=0.03)
         self.ring = scene.add_line_segments(
-            f"{root}/estimate/ring", points=_ring(RING_UNSURE), colors=ESTIMATE, thickness=0.02
+            f"{root}/estimate/ring", points=ring_segments(RING_UNSURE, Z), colors=ESTIMATE, thickness=0.02
         )
         self.objects = scene.add_point_cloud(
             f"{root}/objects",
@@ -148,7 +148,7 @@ class LocalizationView(Panel):
         radius = RING_SURE + (RING_UNSURE - RING_SURE) * (1.0 - min(1.0, max(0.0, e.confidence)))
         if abs(radius - self._ring_radius) > 0.01:
             self._ring_radius = radius
-            self.ring.points = _ring(radius)
+            self.ring.points = ring_segments(radius, Z)
         label = LABELS.get(e.localizer, e.localizer)
         parts = [
             f"{label}: x {e.x:+.2f} m, y {e.y:+.2f} m, \u03b8 {math.degrees(e.theta):+.0f}\u00b0",
@@ -174,11 +174,9 @@ class LocalizationView(Panel):
         if not env.objects:
             self.objects.visible = False
             return
-        c, s = math.cos(e.theta), math.sin(e.theta)
         points, colours = [], []
         for o in env.objects:
-            bx, by = o.distance * math.cos(o.bearing), o.distance * math.sin(o.bearing)
-            points.append((e.x + c * bx - s * by, e.y + s * bx + c * by, Z))
+            points.append((*object_on_field(e.x, e.y, e.theta, o.distance, o.bearing), Z))
             colours.append(BALL if o.kind == "ball" else LANDMARK)
         self.objects.points = np.array(points, np.float32)
         self.objects.colors = np.array(colours, np.uint8)
@@ -193,9 +191,3 @@ class LocalizationView(Panel):
         points = np.stack([x, y, np.full(n, Z, np.float32)], axis=1).astype(np.float32)
         self.particles.points = points
         self.particles.visible = True
-
-
-def _ring(radius: float) -> np.ndarray:
-    a = np.linspace(0.0, 2 * math.pi, RING_SEGMENTS + 1)
-    ring = np.stack([radius * np.cos(a), radius * np.sin(a), np.full_like(a, Z)], axis=1)
-    return np.stack([ring[:-1], ring[1:]], axis=1).astype(np.float32)

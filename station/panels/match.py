@@ -8,12 +8,13 @@ and PlayerStatus: the others send the station nothing).
 
 from __future__ import annotations
 
+import asyncio
+import logging
 import math
 import threading
 from collections.abc import Callable
 from html import escape
 
-import numpy as np
 import viser
 
 from protocol import field as F
@@ -22,8 +23,11 @@ from protocol.messages import Environment, MatchState, PlannerState, PlayerStatu
 from protocol.schema import Message
 from station.panels.base import HtmlPanel, Panel
 from station.panels.field import FieldView
+from station.panels.field_marks import object_on_field, ring_segments
 from station.panels.game import STATE_COLOURS, clock_text
 from station.panels.html import QUIET, banner, note, table
+
+log = logging.getLogger(__name__)
 
 RGB = tuple[int, int, int]
 TEAM_COLOURS: dict[str, RGB] = {"red": (215, 45, 45), "blue": (45, 85, 215)}
@@ -103,7 +107,7 @@ class TeamTable(HtmlPanel):
             SHOW_LABEL, ["none"], visible=False, hint="show this robot in detail (as the dropdown below does)"
         )
         self._on_pick = on_pick
-        self.buttons.on_click(lambda _event: self._clicked())
+        self.buttons.on_click(self._clicked)
         self.selected: RobotKey | None = None
         self._match: MatchState | None = None
         self._world: WorldStatus | None = None
@@ -125,10 +129,15 @@ class TeamTable(HtmlPanel):
         with self._lock:
             self._match = self._world = self._planner = self._status = None
 
-    def _clicked(self) -> None:
-        key = parse_robot_name(str(self.buttons.value))
+    async def _clicked(self, event: viser.GuiEvent[viser.GuiButtonGroupHandle]) -> None:
+        """A button clicked. The group's value is shared by every browser: it is read here, on viser's event
+        loop right after this click set it (a coroutine runs before the next message is handled), so that two
+        browsers clicking at once each pick their own robot. The pick itself (it stops and starts links) runs
+        on a worker thread, not on the event loop."""
+        key = parse_robot_name(str(event.target.value))
         if key is not None and self._on_pick is not None:
-            self._on_pick(key)
+            future = asyncio.get_running_loop().run_in_executor(None, self._on_pick, key)
+            future.add_done_callback(_log_failure)
 
     def _show_buttons(self, match: MatchState) -> None:
         """A button a robot, in the table's order (sent only when the robots change)."""
@@ -191,6 +200,11 @@ class TeamTable(HtmlPanel):
         if selected is None:
             html += note("click a robot (here, on the field or below) to see its camera, vision, planner ...")
         self.show(html)
+
+
+def _log_failure(future: asyncio.Future[None]) -> None:
+    if not future.cancelled() and future.exception() is not None:
+        log.error("picking a robot failed", exc_info=future.exception())
 
 
 _SLOTS = {
@@ -277,64 +291,72 @@ class BallBeliefs(HtmlPanel):
         super().__init__(server, NO_BELIEFS)
         self._estimate: PoseEstimate | None = None
         self._said: dict[str, str] = {}  # what the line says of each belief (each from its own message)
+        # Bumped by forget() (another robot picked): a draw begun before it shows nothing of the old robot.
+        self._generation = 0
         self.me_ball = add_ring(server, f"{root}/me_ball", BELIEF_RING, ME_BALL_COLOUR, 0.025)
         self.team_ball = add_ring(server, f"{root}/team_ball", BELIEF_RING, TEAM_BALL_COLOUR, 0.025)
 
     def forget(self) -> None:
         super().forget()
         with self._lock:
+            self._generation += 1
             self._estimate = None
             self._said = {}
-        self.me_ball.visible = self.team_ball.visible = False
-        self.show(note(NO_BELIEFS))
+            self.me_ball.visible = self.team_ball.visible = False
+            self.show(note(NO_BELIEFS))
 
     def draw(self, latest: dict[str, Message]) -> None:
         with self._lock:
             estimate = latest.get(PoseEstimate.TYPE)
             if isinstance(estimate, PoseEstimate) and estimate.defending in F.GOALS:
                 self._estimate = estimate
-            estimate = self._estimate
+            estimate, generation = self._estimate, self._generation
         if estimate is None:
             return  # no frame to draw the beliefs in yet
         x, y, theta = F.team_frame(estimate.x, estimate.y, estimate.theta, estimate.defending)
-        said = self._said
+        said: dict[str, str] = {}
+        places: dict[str, tuple[float, float] | None] = {}  # "me", "team": where the ring goes (None: hidden)
         environment = latest.get(Environment.TYPE)
         if isinstance(environment, Environment):
             ball = next((o for o in environment.objects if o.kind == "ball"), None)
             if ball is None:
-                self.me_ball.visible = False
-                said["me"] = "no ME ball"
+                places["me"], said["me"] = None, "no ME ball"
             else:
-                bearing = theta + ball.bearing
-                place = (x + ball.distance * math.cos(bearing), y + ball.distance * math.sin(bearing))
-                self._put(self.me_ball, place)
+                place = places["me"] = object_on_field(x, y, theta, ball.distance, ball.bearing)
                 said["me"] = f"ME ball ({place[0]:+.2f}, {place[1]:+.2f}) m, {ball.age:.1f} s old"
         planner = latest.get(PlannerState.TYPE)
         if isinstance(planner, PlannerState):
             if planner.team_ball is None:
-                self.team_ball.visible = False
-                said["team"] = "no team ball (no mate has seen it lately)"
+                places["team"], said["team"] = None, "no team ball (no mate has seen it lately)"
             else:
                 tx, ty, _ = F.team_frame(planner.team_ball[0], planner.team_ball[1], 0.0, estimate.defending)
-                self._put(self.team_ball, (tx, ty))
+                places["team"] = (tx, ty)
                 said["team"] = f"team ball ({tx:+.2f}, {ty:+.2f}) m from {planner.team_ball_mates} mate(s)"
-        if said:
-            line = " &middot; ".join(said[k] for k in ("me", "team") if k in said)
-            self.show(f"<span id='{BELIEFS_ID}'>{note(line)}</span>")
+        with self._lock:
+            if generation != self._generation:
+                return  # forgotten meanwhile: these beliefs are the old robot's
+            for kind, place in places.items():
+                _put(self.me_ball if kind == "me" else self.team_ball, place)
+            self._said.update(said)
+            if self._said:
+                line = " &middot; ".join(self._said[k] for k in ("me", "team") if k in self._said)
+                self.show(f"<span id='{BELIEFS_ID}'>{note(line)}</span>")
 
-    @staticmethod
-    def _put(ring: viser.LineSegmentsHandle, place: tuple[float, float]) -> None:
-        ring.position = (place[0], place[1], 0.0)
-        ring.visible = True
+
+def _put(ring: viser.LineSegmentsHandle, place: tuple[float, float] | None) -> None:
+    """The ring at `place` on the carpet, or hidden (None)."""
+    if place is None:
+        ring.visible = False
+        return
+    ring.position = (place[0], place[1], 0.0)
+    ring.visible = True
 
 
 def add_ring(
     server: viser.ViserServer, name: str, radius: float, colour: RGB, thickness: float
 ) -> viser.LineSegmentsHandle:
     """A ring of `radius` m on the carpet (hidden until placed), its centre at the node's position."""
-    angles = np.linspace(0.0, 2 * math.pi, 33)
-    ring = [(radius * math.cos(a), radius * math.sin(a), RING_Z) for a in angles]
-    points = np.array(list(zip(ring[:-1], ring[1:])), np.float32)
+    points = ring_segments(radius, RING_Z)
     return server.scene.add_line_segments(name, points=points, colors=colour, thickness=thickness, visible=False)
 
 
