@@ -3,8 +3,10 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 
 from __future__ import annotations
 
+import socket
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -47,12 +49,22 @@ from station.match_replay import player_log
 from station.match_station import MatchStationApp
 from station.panels.field import FieldView
 from station.panels.match import BallBeliefs, GameBoard, TeamTable, WorldRobots, parse_robot_name, robot_name
-from station.player_process import PlayerProcess
+from station.player_process import PlayerProcess, free_port
 from tests.rigs import private_gc, viser_server
 from tests.test_world_server import command, truths
 from tests.world_rig import RunningWorld, latest
 
 pytestmark = pytest.mark.timeout(120)
+
+
+def wait_until(condition: Callable[[], object], within: float) -> bool:
+    """Whether `condition()` came true within `within` s (looked at every 50 ms)."""
+    deadline = time.monotonic() + within
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
 
 
 def match_state(**changes: object) -> MatchState:
@@ -162,9 +174,10 @@ def test_a_robots_button_under_the_team_table_picks_it():
         team.handle(match_state())
         team.render()
         assert tuple(team.buttons.options) == ("red 1", "blue 3", "blue 4") and team.buttons.visible
-        team.buttons.value = "blue 3"  # as a click does (viser runs the callbacks in this thread)
+        team.buttons.value = "blue 3"  # as a click does: the callback reads it on viser's event loop
+        assert wait_until(lambda: picked == [("blue", 3)], 5.0)
         team.buttons.value = "blue 4"
-    assert picked == [("blue", 3), ("blue", 4)]
+        assert wait_until(lambda: picked == [("blue", 3), ("blue", 4)], 5.0)
 
 
 def test_the_ball_beliefs_are_drawn_on_the_field_in_the_players_frame():
@@ -233,9 +246,11 @@ def test_the_feed_streams_the_game_controllers_state_the_calls_and_the_docks():
 
 def test_the_feed_runs_the_commands_it_is_given_on_the_callers_thread_and_refuses_with_a_reason():
     asked: list[str] = []
+    threads: list[int] = []
 
     def start() -> tuple[str, object]:
         asked.append("start")
+        threads.append(threading.get_ident())
         return "recording into x", {"directory": "x"}
 
     def stop() -> tuple[str, object]:
@@ -253,6 +268,7 @@ def test_the_feed_runs_the_commands_it_is_given_on_the_callers_thread_and_refuse
                     feed.answer()  # the runner's loop
                     time.sleep(0.02)
     assert asked == ["start"]
+    assert threads == [threading.get_ident()], "run by answer(), on the thread that called it"
     assert answers[0].ok and answers[0].value == {"directory": "x"}
     assert not answers[1].ok and "not recording (record_start first)" in answers[1].text
 
@@ -298,11 +314,13 @@ def test_the_runner_records_from_the_stations_command_into_a_new_directory_and_k
     started = run("record_start")
     assert started.ok and "recording into" in started.text and "--replay-match" in started.text
     directory = Path(started.value["directory"])
-    assert directory.parent == tmp_path / "logs" and directory.name.startswith("match-")
+    assert directory.parent == (tmp_path / "logs").resolve() and directory.name.startswith("match-")
     again = run("record_start")
     assert again.ok and "already recording" in again.text and again.value["directory"] == str(directory)
     stopped = run("record_stop")
     assert stopped.ok and stopped.value["directory"] == str(directory) and match.recording is None
+    assert "finishing" in stopped.text, "answered at once: the logs are closed on a thread of their own"
+    match._close_recording()  # the match's end waits for it
     with LogReader(directory / "world.mcap") as world:
         lines = [world.get(int(i)).message.text for i in world.positions(TextLog.TYPE)]
     assert lines == [f"recording: started into {directory}", f"recording: stopped into {directory}"]
@@ -311,6 +329,95 @@ def test_the_runner_records_from_the_stations_command_into_a_new_directory_and_k
     refused = run("record_stop")
     assert not refused.ok and "asked by --record: it runs to the end" in refused.text and match.recording
     match.recording.close()
+
+
+def test_a_recording_directory_is_absolute_wherever_the_runner_was_started(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    match = Match(MatchConfig(players=1, record_into=Path("logs")))  # relative, as --record-into logs
+    started = match.feed.commands.execute(Command(1, "record_start"))
+    directory = Path(started.value["directory"])
+    assert directory.is_absolute() and directory.parent == tmp_path.resolve() / "logs"
+    assert str(directory) in started.text, "the page is told the absolute path"
+    match._close_recording()
+
+
+@pytest.mark.timeout(300)
+def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missing_a_frame(tmp_path):
+    """The runner's loop on a real world (1 v 1, model percepts, paced to the wall clock) and a real player (its
+    own world, no camera) that a station-started recording follows through its dock:
+    - paused for three times the world's silence, the match goes on (the world says `paused`), and a recording
+      started meanwhile is in the MatchState the station receives;
+    - the player exits, the runner restarts it on a new dock, and the recording links to that one;
+    - record_stop answers at once ("finishing"), the officials drop no world frame while the logs are closed,
+      and the player's log holds its planner's states;
+    - the world gone, the loop ends: the world is stuck."""
+    player = PlayerProcess(0, seed=3, extra=[*private_gc(), "--no-camera"], quiet=True).start()
+    match = Match(MatchConfig(players=1, record_into=tmp_path))
+    match.world_silence = 1.0  # s
+    stack: list[Callable[[], None]] = []
+    errors: list[BaseException] = []
+    states: list[MatchState] = []
+    key = ("red", 1)
+
+    def play() -> None:
+        try:
+            match._play(lambda _text: None)
+        except BaseException as exc:  # noqa: BLE001  (the test reads it)
+            errors.append(exc)
+
+    loop = threading.Thread(target=play, name="officials")
+    try:
+        first_dock = f"127.0.0.1:{player.wait_listening(90.0)}"
+        options = WorldOptions(percepts="model", wait_players=0, realtime=True)
+        with RunningWorld(ArenaConfig(red=1, blue=1, camera=False), options) as world:
+            udp = socket.SOCK_DGRAM
+            match._start_officials(stack, free_port(kind=udp), free_port(kind=udp))
+            match._watch_world(stack, world.server.station_port)
+            match._players[key] = player
+            loop.start()
+            with PlayerLink("127.0.0.1", match.feed.port, streams={MatchState.TYPE: 10.0}) as station:
+                station.add_handler(MatchState.TYPE, states.append)
+                assert station.wait_connected(10)
+                assert wait_until(lambda: states, 20.0), "the officials feed the station"
+                coach = world.station({})
+                assert command(coach, "pause").ok
+                time.sleep(3 * match.world_silence)
+                assert loop.is_alive() and not errors, f"a paused world is not stuck: {errors}"
+                started = station.command("record_start", {}, 5.0)  # answered while paused
+                assert started.ok, started.text
+                directory = started.value["directory"]
+                assert wait_until(lambda: states[-1].recording == directory, 5.0), "fed while paused"
+                time.sleep(2 * match.world_silence)
+                assert loop.is_alive() and not errors, f"a paused world is still not stuck: {errors}"
+                assert command(coach, "resume").ok
+
+                recording = match.recording
+                assert recording is not None and wait_until(lambda: recording.linked_dock(key) == first_dock, 10.0)
+                player.stop()  # the runner restarts it, on a new dock
+                assert wait_until(lambda: match.result.crashes.get("red 1") == 1, 10.0)
+                new_dock = lambda: f"127.0.0.1:{player.port}"  # noqa: E731
+                assert wait_until(lambda: recording.linked_dock(key) == new_dock() != first_dock, 90.0)
+
+                time.sleep(2.0)  # the restarted player recorded a while
+                dropped = match.result.dropped_frames
+                stopped = station.command("record_stop", {}, 5.0)
+                assert stopped.ok and "finishing" in stopped.text, stopped.text
+                assert wait_until(lambda: not recording.recording and states[-1].recording == "", 30.0)
+                assert match.result.dropped_frames == dropped, "no world frame missed while the logs were closed"
+                coach.close()
+            assert loop.is_alive() and not errors
+        loop.join(30.0)  # the world gone: no frame, no answer to status
+        assert not loop.is_alive() and errors and "the world is stuck" in str(errors[0])
+    finally:
+        match.gc.state = "FINISHED"  # ends the loop if an assertion left it running
+        if loop.ident is not None:
+            loop.join(10.0)
+        for stop in reversed(stack):
+            stop()
+        match._close_recording()
+        player.stop()
+    with LogReader(player_log(Path(directory), "red", 1)) as log:
+        assert log.positions(PlannerState.TYPE).size >= 5, "the player's states, through both docks"
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------
@@ -360,6 +467,7 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             assert "<b>0 : 0</b>" in app.board.content and "player pushing" in app.board.content
             assert list(app.pick.options) == ["none", "red 1", "blue 1"]
             app.team.buttons.value = "blue 1"  # its button under the team table, as a click: the dropdown follows
+            assert wait_until(lambda: app.selected == ("blue", 1), 5.0)
             assert app.pick.value == "blue 1" and app.selected == ("blue", 1) and app.team.selected == ("blue", 1)
             result = app.world_command("place_ball", x=-1.0, y=0.4)
             assert result is not None and result.ok
@@ -382,6 +490,44 @@ def test_the_match_station_shows_the_world_and_the_game_and_sends_the_coachs_com
             assert not app.gizmo.visible
             app.pick.value = "red 1"  # no dock known yet: the tabs say so
             assert "dock is not known" in app.ui.connection.content
+
+
+def unanswered_station() -> MatchStationApp:
+    """A live match station whose world and officials do not answer (its links keep trying): its own parts."""
+    return MatchStationApp(("127.0.0.1", free_port()), ("127.0.0.1", free_port()), port=0)
+
+
+def test_quick_picks_one_after_another_leave_the_link_the_tabs_the_ring_and_the_table_on_one_robot():
+    with unanswered_station() as app:
+        app._learn_docks(match_state())  # red 1 at :1, blue 3 at :2 (nothing listens: the links keep trying)
+        for _ in range(10):
+            picks = [threading.Thread(target=app.select, args=(k,)) for k in (("red", 1), ("blue", 3))]
+            for pick in picks:
+                pick.start()
+            for pick in picks:
+                pick.join(10.0)
+            shown = app.selected
+            assert shown is not None and app.player is not None and app.player.running, "linked, and started"
+            assert f"{app.player.host}:{app.player.port}" == app._docks[shown]
+            assert app.team.selected == shown and app.robots._selected == shown
+
+
+def test_the_dropdown_names_the_robot_shown_when_its_options_are_learnt():
+    with unanswered_station() as app:
+        app.select(("red", 1))  # picked (by a click on the field) before the officials named its dock
+        assert app.pick.value == "none"
+        app._learn_docks(match_state())
+        assert app.pick.value == "red 1" and app.selected == ("red", 1)
+
+
+def test_the_recording_line_says_finishing_and_what_was_dropped():
+    with unanswered_station() as app:
+        app._show_recording(match_state(recording="/logs/match-1", recording_dropped=7))
+        live = app._recording_html.content
+        app._show_recording(match_state(recording="/logs/match-1", recording_finishing=True, recording_dropped=7))
+        finishing = app._recording_html.content
+    assert "recording" in live and "/logs/match-1" in live and "7 player messages dropped" in live
+    assert "finishing" in finishing and "/logs/match-1" in finishing
 
 
 # --- a match recording -----------------------------------------------------------------------------------------------
