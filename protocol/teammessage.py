@@ -1,9 +1,11 @@
 """Robot-to-robot team messages: at most 128 bytes, UDP broadcast to port 10000 + team.
 
 Our format: the 4-byte header "CBtm", then a msgpack list of the fields in their order (floats as float32).
-The first eleven fields are the original message's; the auction's fields came later. Fields after the
-eleventh that hold their defaults are left off the end of the list, and a list of 11 up to all the fields
-decodes, the missing ones taking their defaults (an original message still decodes).
+The first eleven fields are the original message's; the auction's fields came later, then the pass intent
+(issue 17: whom the ball is about to be passed to and where it should arrive, so that the mate walks to meet
+it). Fields after the eleventh that hold their defaults are left off the end of the list, and a list of 11 up
+to all the fields decodes, the missing ones taking their defaults (an original message still decodes). At its
+worst (every field at its longest) a message is 88 bytes (tests/test_team_message.py).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ HEADER = b"CBtm"
 MAX_SIZE = 128  # bytes, league limit
 NO_BID = -1.0  # m: the cost fields of a player that makes no bid
 NEVER_SEEN = -1.0  # s: the ball age of a ball never seen
+NO_PASS = 0  # pass_to of a player passing to nobody (player numbers start at 1)
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,9 @@ class TeamMessage:
     defend_cost: float = NO_BID  # m, ... for defender
     support_cost: float = NO_BID  # m, ... for supporter
     penalised: bool = False  # off the field: no bid, no ball
+    pass_to: int = NO_PASS  # the mate's player number a pass of ours is on its way to (NO_PASS: none)
+    pass_x: float = 0.0  # m, field frame: where the pass should arrive (with pass_to)
+    pass_y: float = 0.0  # m
 
 
 _TYPES: dict[str, type] = {
@@ -59,6 +65,9 @@ _TYPES: dict[str, type] = {
     "defend_cost": float,
     "support_cost": float,
     "penalised": bool,
+    "pass_to": int,
+    "pass_x": float,
+    "pass_y": float,
 }
 OLD_FIELDS = 11  # the original message's fields, always sent
 _DEFAULTS = astuple(TeamMessage(0, 0))

@@ -6,6 +6,7 @@ cerberus log info FILE    a recorded log's channels, message counts, duration an
 cerberus train [INIT] [--out DIR] [--backend pool|serial|ray|robot]    train the walk (report Sec. 6.5)
 cerberus fis FILE.fis X1 X2 ...    evaluate a fuzzy inference system once: name=value per output
 cerberus match [--red cerberus|baseline|fixed] [--blue ...] [--players 4] [--half 600] [--seed N]    a whole match
+cerberus kick-model [--kick NAME] [--runs 6]    measure kicks in the simulator, write their kick models
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ SUBCOMMANDS: dict[str, str] = {
     "train": "station.training.cli",
     "fis": "player.planner.fis.command",
     "match": "station.match.cli",
+    "kick-model": "station.kick_model_tool",
 }
 
 

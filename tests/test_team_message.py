@@ -34,12 +34,16 @@ def test_the_message_at_its_worst_fits_128_bytes() -> None:
         defend_cost=LONG_FLOAT,
         support_cost=LONG_FLOAT,
         penalised=True,
+        pass_to=20,
+        pass_x=LONG_FLOAT,
+        pass_y=LONG_FLOAT,
     )
     data = pack_team_message(worst)
-    assert len(msgpack.unpackb(data[4:])) == 16, "all sixteen fields travel"
+    assert len(msgpack.unpackb(data[4:])) == 19, "all nineteen fields travel (the pass intent too)"
     assert len(data) <= MAX_SIZE, f"{len(data)} bytes"
-    assert len(data) <= 100, f"{len(data)} bytes: room left for a few more fields"
-    assert unpack_team_message(data).role == worst.role
+    assert len(data) <= 112, f"{len(data)} bytes: room left for a few more fields"
+    got = unpack_team_message(data)
+    assert (got.role, got.pass_to) == (worst.role, worst.pass_to)
 
 
 def test_an_original_message_decodes_and_defaults_at_the_end_stay_home() -> None:
