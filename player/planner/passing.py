@@ -1,0 +1,127 @@
+"""The pass choice (issue 17): to which mate, and where, a kick of ours should send the ball.
+
+From the mates' team messages (player/planner/team_view.py's MateState: their pose estimates) and the kick model
+(player/planner/kick_model.py: the kick sends the ball `travel` m in `direction`), the passer weighs each mate:
+aimed straight at the mate, the ball rolls through the mate's place if the mate is nearer than the kick's travel,
+else stops short of it; the mate must walk to the point of the ball's path nearest to it, and get there before
+the ball has stopped rolling (player/planner/intercept.py's roll). A mate is left out when it is fallen,
+penalised, lost (pose confidence below MIN_CONFIDENCE), its message is stale, it looks away from the ball (its
+heading more than LOOKING_AWAY from the bearing of the ball: it would not see the pass coming), when an
+opponent My Environment remembers lies within LANE_CLEARANCE of the ball's path, or when the caller's own rule
+(`allowed`, e.g. the challenge's band) says no. Of the rest, the one with the shortest walk is chosen. All of it
+is the robot's own belief and its mates' words; no ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from player.planner.intercept import launch_speed, roll_time, rolled
+from player.planner.kick_model import KickModel
+from player.planner.team_view import MateState
+from player.planner.world_model import WorldModel
+from protocol.angles import wrap
+
+LOOKING_AWAY = 1.4  # rad: a mate whose heading is farther than this from the bearing of the ball looks away
+LANE_CLEARANCE = 0.35  # m: an opponent nearer than this to the ball's path blocks the pass
+MIN_CONFIDENCE = 0.3  # [0, 1]: a mate less sure of its pose than this is not passed to
+MATE_AGE = 2.0  # s: a mate's message older than this is too old to pass on
+MATE_SPEED = 0.15  # m/s: the walk a mate is counted on to make towards the ball (its average with turning)
+MIN_PASS = 0.6  # m: a mate nearer the ball than this is not passed to (it may as well take the ball)
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class PassChoice:
+    """A pass: to which mate, the point it should meet the ball (m, field frame), the heading to kick in (rad,
+    field frame: the robot faces this, the kick's own direction added, to send the ball at the mate), and the
+    mate's walk to the point (m) and the ball's time to get there (s)."""
+
+    mate: int
+    target: Point
+    heading: float
+    walk: float
+    time: float
+
+
+def segment_distance(p: Point, a: Point, b: Point) -> float:
+    """m from point `p` to the segment a-b."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = dx * dx + dy * dy
+    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n))
+    return math.hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy)
+
+
+def looks_away(mate: MateState, ball: Point) -> bool:
+    """Whether the mate's heading points more than LOOKING_AWAY away from the ball (it would not see it come)."""
+    m = mate.message
+    return abs(wrap(math.atan2(ball[1] - m.y, ball[0] - m.x) - m.theta)) > LOOKING_AWAY
+
+
+def opponents(world: WorldModel) -> list[Point]:
+    """The opponents My Environment remembers, field frame (none without a pose)."""
+    out = []
+    for robot in world.robots:
+        if not robot.mate:
+            at = world.to_field(robot.x, robot.y)
+            if at is not None:
+                out.append(at)
+    return out
+
+
+def pass_to(
+    world: WorldModel, mate: MateState, model: KickModel, allowed: Callable[[MateState, Point], bool] | None = None
+) -> PassChoice | str:
+    """The pass to `mate` from the ball where we see it, or why there is none (a short reason)."""
+    ball = world.ball.field_position if world.ball is not None else None
+    if ball is None:
+        return "no ball on the field (no pose)"
+    m = mate.message
+    if m.fallen or m.penalised:
+        return "fallen or penalised"
+    if mate.age > MATE_AGE or m.confidence < MIN_CONFIDENCE:
+        return "stale or lost"
+    if looks_away(mate, ball):
+        return "looking away"
+    distance = math.hypot(m.x - ball[0], m.y - ball[1])
+    if distance < MIN_PASS:
+        return "too near"
+    bearing = math.atan2(m.y - ball[1], m.x - ball[0])
+    meet = min(distance, model.travel)
+    target = (ball[0] + meet * math.cos(bearing), ball[1] + meet * math.sin(bearing))
+    walk = distance - meet
+    speed = launch_speed(model.travel)
+    rolling = roll_time(speed)
+    if walk > MATE_SPEED * rolling + model.miss_radius(1.0):
+        return "out of reach"
+    end = (ball[0] + model.travel * math.cos(bearing), ball[1] + model.travel * math.sin(bearing))
+    for opponent in opponents(world):
+        if segment_distance(opponent, ball, end) < LANE_CLEARANCE:
+            return "opponent near the line"
+    if allowed is not None and not allowed(mate, target):
+        return "not allowed"
+    arrival = _time_to(meet, speed, rolling)
+    return PassChoice(m.number, target, wrap(bearing - model.direction), walk, arrival)
+
+
+def choose_pass(
+    world: WorldModel,
+    mates: tuple[MateState, ...],
+    model: KickModel,
+    allowed: Callable[[MateState, Point], bool] | None = None,
+) -> PassChoice | None:
+    """The best pass (the mate with the shortest walk to the ball's path), or None when no mate can take one."""
+    choices = [c for c in (pass_to(world, mate, model, allowed) for mate in mates) if isinstance(c, PassChoice)]
+    return min(choices, key=lambda c: c.walk) if choices else None
+
+
+def _time_to(distance: float, speed: float, rolling: float) -> float:
+    """s a ball rolled at `speed` takes to cover `distance` m (at most `rolling`, when it stops)."""
+    low, high = 0.0, rolling
+    for _ in range(30):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if rolled(speed, mid) < distance else (low, mid)
+    return high

@@ -1,0 +1,70 @@
+"""The pass choice (player/planner/passing.py) on staged positions: a pass goes to the mate who can meet the ball,
+never through an opponent, never to a mate looking away, lost, fallen or out of reach."""
+
+from __future__ import annotations
+
+import math
+
+from player.planner.kick_model import KickModel, load_kick_model
+from player.planner.passing import choose_pass, pass_to
+from player.planner.team_view import MateState
+from player.planner.world_model import Ball, SeenRobot, WorldModel
+from protocol.messages import GameState, PoseEstimate
+from protocol.teammessage import TeamMessage
+
+MODEL = KickModel(direction=-0.05, travel=2.0, direction_spread=0.04, travel_spread=0.1, runs=5)
+
+
+def staged(robot: tuple[float, float, float], ball: tuple[float, float], opponents=()) -> WorldModel:
+    """Our view with the pose estimate `robot` (field frame), the ball seen at `ball` (field frame) and opponents
+    seen at the field points `opponents`."""
+    x, y, th = robot
+    pose = PoseEstimate(0.0, x, y, th, 0.9, "sloc")
+    base = WorldModel(0.0, GameState("PLAYING"), 2, 5, pose, None, None, None, None)
+    rx, ry = base.to_robot(*ball) or (0.0, 0.0)
+    seen = Ball(rx, ry, (0.0, 0.0), 0.0, ball)
+    robots = []
+    for o in opponents:
+        ox, oy = base.to_robot(*o) or (0.0, 0.0)
+        robots.append(SeenRobot(ox, oy, "blue", False, 0.0, 0.9))
+    return WorldModel(0.0, GameState("PLAYING"), 2, 5, pose, seen, seen, None, None, tuple(robots))
+
+
+def mate(number: int, x: float, y: float, theta: float, **kw) -> MateState:
+    return MateState(TeamMessage(5, number, x, y, theta, kw.pop("confidence", 0.8), **kw), 0.2)
+
+
+def test_a_pass_goes_to_the_mate_who_faces_the_ball_within_the_kicks_reach() -> None:
+    world = staged((-1.0, 0.0, 0.0), (-0.85, 0.0))
+    near = mate(3, 0.9, 0.4, math.pi)  # 1.8 m away, facing the ball: the ball rolls through its place
+    far = mate(4, 1.2, -1.5, 2.5)  # farther than the kick sends it, and a long walk
+    choice = choose_pass(world, (far, near), MODEL)
+    assert choice is not None and choice.mate == 3
+    assert math.dist(choice.target, (0.9, 0.4)) < 1e-9 and choice.walk == 0.0
+    bearing = math.atan2(0.4, 0.9 + 0.85)
+    assert math.isclose(choice.heading, bearing + 0.05), "aimed off by the kick's own direction"
+    assert 0 < choice.time < 10
+
+
+def test_no_pass_through_an_opponent_but_past_one_off_the_line() -> None:
+    mates = (mate(3, 0.9, 0.0, math.pi),)
+    assert choose_pass(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), opponents=[(0.0, 0.1)]), mates, MODEL) is None
+    assert pass_to(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), [(0.0, 0.1)]), mates[0], MODEL) == "opponent near the line"
+    assert choose_pass(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), opponents=[(0.0, 0.8)]), mates, MODEL) is not None
+
+
+def test_no_pass_to_a_mate_looking_away_lost_fallen_or_out_of_reach() -> None:
+    world = staged((-1.0, 0.0, 0.0), (-0.85, 0.0))
+    assert pass_to(world, mate(3, 0.9, 0.0, 0.0), MODEL) == "looking away"  # facing the far goal, the ball behind
+    assert pass_to(world, mate(3, 0.9, 0.0, math.pi, confidence=0.1), MODEL) == "stale or lost"
+    assert pass_to(world, mate(3, 0.9, 0.0, math.pi, fallen=True), MODEL) == "fallen or penalised"
+    assert pass_to(world, mate(3, 2.6, 0.0, math.pi), MODEL) == "out of reach"  # 3.45 m: the ball stops 2 m out
+    assert pass_to(world, mate(3, 0.9, 0.0, math.pi), MODEL, allowed=lambda m, p: False) == "not allowed"
+    assert choose_pass(world, (), MODEL) is None
+
+
+def test_the_shipped_forward_kick_passes_across_the_challenge_band() -> None:
+    """With the measured model: a robot 0.9 m behind the band passes to a mate 0.9 m beyond it."""
+    world = staged((-0.95, 0.3, -0.2), (-0.8, 0.27))
+    choice = choose_pass(world, (mate(2, 0.9, -0.2, math.pi),), load_kick_model("kick_forward"))
+    assert choice is not None and choice.target[0] > 0.5
