@@ -31,6 +31,7 @@ from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
 from player.planner.ball_chaser import BallChaser
 from player.planner.interface import Planner
+from player.planner.passing_planner import PassingPlanner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
 from player.planner.stand_and_scan import StandAndScan
@@ -53,6 +54,7 @@ EXIT_WORLD_RESTARTED = 3  # exit code: the world (--body) restarted under the pl
 #: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
 PLANNERS: dict[str, type[Planner]] = {
     "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
+    "passing": PassingPlanner,  # the passing challenge's (issue 17)
 }
 
 
@@ -98,7 +100,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--planner", default="soccer", choices=PLANNERS,
                    help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
                         "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
-                        "(and scan); route")
+                        "(and scan); route; passing: the passing challenge's passer role for every robot")
     p.add_argument("--team-comm", default="on", choices=("on", "off"),
                    help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
     p.add_argument("--team-port", type=int, default=None,
@@ -188,7 +190,7 @@ class CoreOptions:
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> CoreOptions:
         """The options `cerberus-player`'s command line gave (team messages: the soccer planner's only)."""
-        team_comm = args.team_comm == "on" and args.planner == "soccer"
+        team_comm = args.team_comm == "on" and args.planner in ("soccer", "passing")
         return cls(args.realtime, args.defend, args.seed, args.localizer, args.sim_percepts, team_comm)
 
 

@@ -90,6 +90,9 @@ def compose(team: int, number: int, game: GameState, news: TeamNews) -> TeamMess
         defend_cost=claim.defend,
         support_cost=claim.support,
         penalised=game.penalty != "NONE",
+        pass_to=claim.pass_to,
+        pass_x=claim.pass_x,
+        pass_y=claim.pass_y,
     )
     if ball is None or not pose.confidence > 0:
         return message
@@ -322,6 +325,8 @@ class TeamChannel:
             return "fallen"
         if message.penalised != told.penalised:
             return "penalised"
+        if message.pass_to != told.pass_to:
+            return "pass"
         if self._ball_lost and 0 <= message.ball_age <= BALL_SEEN:
             return "ball"
         if math.hypot(message.x - told.x, message.y - told.y) > self.params.send_moved:

@@ -18,12 +18,15 @@ from player.planner.actions.go_to_ball import GoToBall
 from player.planner.actions.grab_ball import GrabBall
 from player.planner.actions.kick_ball import KickBall
 from player.planner.actions.positioning import DefendPosition, GoToKickoff, GuardGoal, SupportPosition
+from player.planner.actions.receive_pass import ReceivePass
 from player.planner.actions.search_ball import SearchBall
 from player.planner.actions.stand import Stand
+from player.planner.actions.wait_for_pass import WaitForPass
 from player.planner.actions.watch_ball import WatchBall
 from player.planner.params import PlannerParams
 from player.planner.roles.attacker import Attacker
 from player.planner.roles.game_states import Ready, Set, Standing
+from player.planner.roles.passer import Passer
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.roles.table_role import DEFENDER, GOALIE, SUPPORTER, TableRole
 
@@ -32,6 +35,7 @@ ACTIONS: dict[str, type[Action]] = {
     for a in (
         Stand, WatchBall, GoToKickoff, SearchBall, GoToBall, GrabBall, AlignToGoal, Dribble, KickBall,
         GuardGoal, DefendPosition, SupportPosition,
+        ReceivePass, WaitForPass,  # the passing challenge's (issue 17)
     )
 }
 #: A role's maker: given the action maker (the factory's `action`) and the parameters, the role.
@@ -40,6 +44,7 @@ ROLES: dict[str, RoleMaker] = {
     Attacker.name: Attacker,
     **{table.name: partial(TableRole, table) for table in (GOALIE, DEFENDER, SUPPORTER)},
     **{r.name: r for r in (Standing, Ready, Set)},
+    Passer.name: Passer,  # the passing challenge's (issue 17)
 }
 T = TypeVar("T")
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from player.planner.params import PlannerParams
-from protocol.teammessage import NO_BID, TeamMessage
+from protocol.teammessage import NO_BID, NO_PASS, TeamMessage
 
 
 @dataclass(frozen=True)
@@ -66,12 +66,16 @@ def team_ball(mates: tuple[MateState, ...], params: PlannerParams) -> TeamBall |
 
 @dataclass(frozen=True)
 class Claim:
-    """What a planner tells its mates of its part in the auction: the role it claims, and its bids (m)."""
+    """What a planner tells its mates of its part in the auction: the role it claims, and its bids (m); and a pass
+    under way (issue 17): to whom, and where it should arrive (m, field frame)."""
 
     role: str
     attack: float = NO_BID
     defend: float = NO_BID
     support: float = NO_BID
+    pass_to: int = NO_PASS
+    pass_x: float = 0.0
+    pass_y: float = 0.0
 
 
 @runtime_checkable
