@@ -58,6 +58,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="start positions (TOML, see sim/arena.py); default: the rules' kick-off set-up",
     )
     p.add_argument(
+        "--new-goal",
+        default="",
+        choices=("", "yellow", "skyblue"),
+        metavar="COLOUR",
+        help="build the goal of this colour as the new-goal challenge's frame (sim/world.py)",
+    )
+    p.add_argument(
         "--percepts",
         default="camera",
         choices=PERCEPTS_MODES,
@@ -113,6 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             camera=camera,
             placement=args.placement,
             render_workers=args.render_workers if camera else 0,
+            new_goal=args.new_goal,
         )
         options = WorldOptions(
             host=args.host,

@@ -127,6 +127,7 @@ class ArenaConfig:
     noise_sigma: float = 2.0  # image levels, per-pixel sensor noise
     accel_noise: float = 0.05  # m/s^2, accelerometer noise
     render_workers: int = 0  # processes rendering cameras besides this one (sim/render_pool.py); 0: all here
+    new_goal: str = ""  # the goal of this colour is the new-goal challenge's frame (sim/world.py); "": none
 
     def __post_init__(self) -> None:
         for name, most in (("red", TEAM_SIZE), ("blue", TEAM_SIZE), ("render_workers", MAX_RENDER_WORKERS)):
@@ -135,6 +136,12 @@ class ArenaConfig:
                 raise ArenaConfigError(name, f"must be an int in 0..{most}, got {value!r}")
         if self.kick_off not in COLOURS:
             raise ArenaConfigError("kick_off", f"must be one of {COLOURS}, got {self.kick_off!r}")
+        if self.new_goal not in ("", *field.GOAL_CENTRES):
+            raise ArenaConfigError(
+                "new_goal", f"must be '' or one of {tuple(field.GOAL_CENTRES)}, got {self.new_goal!r}"
+            )
+        if self.new_goal and self.render_workers:  # the workers build the normal goals (sim/render_pool.py)
+            raise ArenaConfigError("new_goal", "needs render_workers 0 (the render pool draws the normal goals)")
         if self.placement is not None and not isinstance(self.placement, Path):
             raise ArenaConfigError("placement", f"must be a pathlib.Path or None, got {self.placement!r}")
         try:
@@ -266,7 +273,7 @@ class Arena(LockstepWorld):
         #: Why the render pool failed (it was closed and the cameras are drawn in process since); None: it did not.
         self.render_failure: str | None = None
         try:
-            self.world = build_world(self.client)
+            self.world = build_world(self.client, cfg.new_goal)
             self._drivers: dict[RobotId, RobotDriver] = {}
             self._models: dict[RobotId, SimulatedPercepts] = {}
             for rid in self.robots:

@@ -1,5 +1,9 @@
 """The robot's world in PyBullet: carpet, white lines, the two goals, the four beacons and the ball.
 
+For the new-goal challenge (issue 17, report Sec. 7.2.3) one goal may be the new goal instead: a frame with an
+empty middle, two posts and a crossbar in the goal's colour standing on the goal line, with no back and no side
+walls, so that a ball kicked between the posts rolls through (`build_world(new_goal=COLOUR)`).
+
 Every dimension comes from protocol.field. The carpet and the lines are visual-only meshes tiled
 into small cells (TinyRenderer's cost grows with the screen area of each triangle, and large
 triangles crossing the camera plane are the worst); the physics ground is an infinite plane.
@@ -144,6 +148,21 @@ def goal_boxes(colour: str) -> tuple[Box, ...]:
     return (back, *sides, bar)
 
 
+NEW_GOAL_POST = 0.05  # m, side of the new goal's square posts and of its crossbar
+
+
+def frame_boxes(colour: str) -> tuple[Box, ...]:
+    """The new goal of `colour`: two posts and a crossbar on its goal line, the mouth as wide and high as a goal's
+    (its inner edges where the normal goal's walls are), nothing behind."""
+    gx, gy = field.GOAL_CENTRES[colour]
+    sign = math.copysign(1.0, gx)
+    w, h, p = field.GOAL_WIDTH / 2, field.GOAL_HEIGHT, NEW_GOAL_POST
+    x = gx + sign * p / 2  # behind the line, as the normal goal's walls are
+    posts = tuple(Box((x, gy + s * (w + p / 2), (h + p) / 2), (p / 2, p / 2, (h + p) / 2)) for s in (-1, 1))
+    bar = Box((x, gy, h + p / 2), (p / 2, w, p / 2))
+    return (*posts, bar)
+
+
 @dataclass
 class World:
     """The bodies of the field in one PyBullet client, and the label of each."""
@@ -214,8 +233,9 @@ def _ball(client: BulletClient) -> int:
     return ball
 
 
-def build_world(client: BulletClient) -> World:
-    """Create the field's bodies in `client` (physics configured separately) and label them."""
+def build_world(client: BulletClient, new_goal: str = "") -> World:
+    """Create the field's bodies in `client` (physics configured separately) and label them; `new_goal`: the
+    colour of the goal built as the new goal's frame (frame_boxes), "" for none."""
     # The ground: an infinite collision plane shown as the carpet mesh (a body without a visual
     # shape would be drawn with its collision shape, here a checkered plane).
     plane = client.createCollisionShape(client.GEOM_PLANE)
@@ -227,7 +247,10 @@ def build_world(client: BulletClient) -> World:
         baseCollisionShapeIndex=-1,
         baseVisualShapeIndex=_visual_mesh(client, line_quads(), LINE_LIFT, "line"),
     )
-    goals = {colour: _static_boxes(client, goal_boxes(colour), colour) for colour in field.GOAL_CENTRES}
+    goals = {
+        colour: _static_boxes(client, frame_boxes(colour) if colour == new_goal else goal_boxes(colour), colour)
+        for colour in field.GOAL_CENTRES
+    }
     beacons: dict[str, tuple[int, ...]] = {}
     for beacon in field.BEACONS:
         # The pole below the bands is white, like the bottom band (and labelled so).

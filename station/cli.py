@@ -7,6 +7,7 @@ cerberus train [INIT] [--out DIR] [--backend pool|serial|ray|robot]    train the
 cerberus fis FILE.fis X1 X2 ...    evaluate a fuzzy inference system once: name=value per output
 cerberus match [--red cerberus|baseline|fixed] [--blue ...] [--players 4] [--half 600] [--seed N]    a whole match
 cerberus kick-model [--kick NAME] [--runs 6]    measure kicks in the simulator, write their kick models
+cerberus challenge passing|new-goal [--seed N] [--summary FILE]    a technical challenge with real players
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ SUBCOMMANDS: dict[str, str] = {
     "fis": "player.planner.fis.command",
     "match": "station.match.cli",
     "kick-model": "station.kick_model_tool",
+    "challenge": "station.match.challenge_cli",
 }
 
 
