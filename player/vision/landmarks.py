@@ -11,6 +11,16 @@ Goals: the remaining yellow and sky-blue regions. A goal's reference point is th
 the ground points of the lower left and lower right ends of its (levelled) region: its posts when
 seen from the front, a post and a back corner when seen from the side, so within about half the
 goal's depth (0.15 m) of the goal-line centre its field position names.
+
+The new goal (the new-goal challenge, issue 17; sim/world.py's frame): the same colours, but a frame with an
+empty middle, two thin posts and a crossbar, no back wall and no side walls. Seen whole, its region is the frame's
+outline (an upside-down U): the same bounding octagon, lower ends and height as a goal's mouth, so it is found,
+placed and measured as a goal is, only its fill is lower (about 0.25 of its box against 0.35 and more for a
+goal), which lowers its probability (the report's new-goal perceptor weighed the same ratio). Seen in part, a
+post alone is a tall thin region whose lower ends are one post's, not the goal's middle: such a region (narrower
+than POST_ASPECT of its height, not cut by the image's side) is not taken for a goal, nor one a lower end of which
+is up in the air (END_RISE: a post with the crossbar running off the image's edge); a normal goal's region is
+never that narrow (its back wall or the bar spans it), and its lower ends stand on the ground.
 """
 
 from __future__ import annotations
@@ -32,6 +42,12 @@ GOAL_COLOURS: dict[int, str] = {YELLOW: pitch.YELLOW, SKYBLUE: pitch.SKYBLUE}
 BEACON_BY_BANDS: dict[tuple[str, str], pitch.Beacon] = {(b.bands[1], b.bands[2]): b for b in pitch.BEACONS}
 COLOUR_NAMES: dict[int, str] = {**GOAL_COLOURS, PINK: pitch.PINK}
 GOAL_TOP = pitch.GOAL_HEIGHT + pitch.GOAL_WALL  # m, top of the bar over the mouth
+#: width / height: a goal-coloured region narrower than this is a post alone (the new goal's: 0.05 m by 0.35 m, and
+#: up to about 0.4 cut by the image's top); a goal's region is never as narrow (0.84 m by 0.32 m, 1 from the side)
+POST_ASPECT = 0.5
+#: of the region's height: a lower end this far above its lowest row is in the air (the new goal's crossbar cut by
+#: the image's edge, one post seen); a goal's lower ends stand on the ground (the farther one higher, but less)
+END_RISE = 0.6
 
 
 @dataclass(frozen=True)
@@ -183,6 +199,9 @@ def goal_candidates(
             factors["size"] = size_factor(seen, far, config.size_tolerance)
         width = high[i][0] - low[i][0] + 1.0
         height = bottom - top + 1.0
+        post = width < POST_ASPECT * height and not cut_u  # a sliver at the image's side edge: as before
+        if post or max(bottom - left[1], bottom - right[1]) > END_RISE * height:
+            continue  # a post alone, or a post and the bar's end in the air: its feet are not the goal's middle
         u0, v0, u1, v1 = boxes[i]
         box_area = float((u1 - u0 + 1) * (v1 - v0 + 1))
         factors["fill"] = min(1.0, float(regions.area[i]) / box_area / 0.35)

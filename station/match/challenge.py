@@ -177,9 +177,8 @@ class Challenge:
         heard = time.monotonic()
         shown = 0.0
         while True:
-            try:
-                truth = self._truths.get(timeout=1.0)
-            except queue.Empty:
+            truth = self._next_truth()
+            if truth is None:
                 if time.monotonic() - heard > WORLD_SILENCE:
                     raise RuntimeError(f"challenge: no world frame for {WORLD_SILENCE:g} s: the world is stuck")
                 for player in self._players:
@@ -199,6 +198,13 @@ class Challenge:
             if truth.time - shown >= 30.0:
                 shown = truth.time
                 progress(f"challenge {self.config.kind}: {truth.time:5.1f} s, {self.referee.summary().get('line')}")
+
+    def _next_truth(self) -> WorldTruth | None:
+        """The next world frame, or None after a second without one."""
+        try:
+            return self._truths.get(timeout=1.0)
+        except queue.Empty:
+            return None
 
     def _queue_truth(self, message: object) -> None:
         assert isinstance(message, WorldTruth)

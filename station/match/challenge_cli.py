@@ -4,18 +4,21 @@ in the shared world with real players (station/match/challenge.py)."""
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import math
+import random
 import sys
+from pathlib import Path
 from typing import Any
 
 from player.planner.challenge_band import home
+from protocol import field
 from station.match.challenge import Challenge, ChallengeConfig, Setup
+from station.match.new_goal_referee import NewGoalReferee
 from station.match.passing_referee import PassingReferee
 
 PASSING_TIME = 120.0  # s: the passing challenge's 2 minutes
-BALL_AHEAD = 0.25  # m: the ball starts this far in front of player 1
+BALL_AHEAD = 0.45  # m: the ball starts this far in front of player 1 (in its camera's view)
 
 
 def passing_setup() -> Setup:
@@ -36,7 +39,34 @@ def passing_setup() -> Setup:
     )
 
 
-SETUPS = {"passing": passing_setup}
+NEW_GOAL_TIME = 180.0  # s: the new-goal challenge's 3 minutes
+NEW_GOAL = field.SKYBLUE  # the goal red attacks (red defends the yellow one) is the new goal
+ATTACKER = 2  # red 2: the multi-layer planner's attacker by number
+NEW_GOAL_START = (0.3, 0.0, 0.0)  # m, m, rad: the attacker's start, world frame
+NEW_GOAL_BALL = (0.8, 0.3)  # m: the ball's start, and where it is put back after a goal or an out
+#: m, world frame: where the static robots stand (in the attacked half, about the goal); their headings are drawn
+STATIC_ROBOTS = ((1.7, 0.45), (1.5, -0.55), (2.25, -0.35))
+
+
+def new_goal_setup(seed: int) -> Setup:
+    """The attacker in the middle, the ball ahead, three static blue robots at headings drawn from `seed`."""
+    rng = random.Random(seed)
+    robots = [("red", ATTACKER, *NEW_GOAL_START)]
+    for number, (x, y) in enumerate(STATIC_ROBOTS, start=1):
+        robots.append(("blue", number, x, y, rng.uniform(-math.pi, math.pi)))
+    goal_x = field.GOAL_CENTRES[NEW_GOAL][0]
+    return Setup(
+        robots=tuple(robots),
+        ball=NEW_GOAL_BALL,
+        players=(ATTACKER,),
+        player_options=(),
+        world_options=("--new-goal", NEW_GOAL),
+        duration=NEW_GOAL_TIME,
+        referee=lambda: NewGoalReferee(("red", ATTACKER), NEW_GOAL_BALL, goal_x),
+    )
+
+
+SETUPS = {"passing": lambda seed: passing_setup(), "new-goal": new_goal_setup}
 
 
 def add_commands(commands: Any) -> None:
@@ -46,27 +76,21 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="the world's and the players' seed")
     p.add_argument("--time", type=float, default=None, help="s of simulated time (default: the challenge's own)")
     p.add_argument("--percepts", default="camera", choices=("camera", "model"), help="camera (default) or model")
-    p.add_argument("--summary", type=argparse.FileType("w"), default=None, metavar="FILE", help="JSON summary")
+    p.add_argument("--summary", type=Path, default=None, metavar="FILE", help="write the JSON summary here")
     p.add_argument("--verbose", action="store_true", help="pass on every child process's output")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     logging.getLogger("station.match").setLevel(logging.INFO)
-    summary = args.summary
-    config = ChallengeConfig(args.kind, args.seed, args.time, args.percepts, None, quiet=not args.verbose)
+    config = ChallengeConfig(args.kind, args.seed, args.time, args.percepts, args.summary, quiet=not args.verbose)
     try:
-        result = Challenge(config, SETUPS[args.kind]()).run()
+        result = Challenge(config, SETUPS[args.kind](args.seed)).run()
     except KeyboardInterrupt:
         print("cerberus challenge: stopped (every process it started is stopped)", file=sys.stderr)
         return 130
     except RuntimeError as exc:
         print(f"cerberus challenge: {exc}", file=sys.stderr)
         return 1
-    if summary is not None:
-        from dataclasses import asdict
-
-        json.dump(asdict(result), summary, indent=2, default=str)
-        summary.close()
     print(f"challenge {args.kind}: {result.referee.get('line')} in {result.duration:.0f} s", flush=True)
     return 0

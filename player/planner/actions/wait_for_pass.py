@@ -1,7 +1,9 @@
 """Wait for a pass (issue 17): hold the player's spot on its side of the challenge's band, facing the ball.
 
-Facing the ball matters: a passer does not pass to a mate that looks away (player/planner/passing.py). Halts with
-BALL_NEAR when the ball lies on this player's side and it is the one to take it (the role's `mine`).
+Facing the ball matters: a passer does not pass to a mate that looks away (player/planner/passing.py). Near its
+spot (within HOME_SLACK by the pose estimate, which wanders by a few decimetres near the middle of the field) the
+robot only turns to the ball; farther, it walks back. Halts with BALL_NEAR when the ball lies on this player's
+side and it is the one to take it (the role's `mine`), BALL_LOST when the ball is not known (the role searches).
 """
 
 from __future__ import annotations
@@ -9,13 +11,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from player.planner.actions.positioning import FieldPose, KeepPosition
+from player.planner.actions.action import Action, Cause, Step
+from player.planner.basic_skills import BasicSkills
 from player.planner.challenge_band import home
 from player.planner.world_model import WorldModel
 
+HOME_SLACK = 0.35  # m: this near its spot the robot does not walk
+FACING = 0.3  # rad: the ball this near straight ahead is faced
 
-class WaitForPass(KeepPosition):
-    """At the player's home spot (player/planner/challenge_band.py), turned to the ball (or the band's middle)."""
+
+class WaitForPass(Action):
+    """At the player's home spot (player/planner/challenge_band.py), turned to the ball."""
 
     name = "wait_for_pass"
 
@@ -23,11 +29,17 @@ class WaitForPass(KeepPosition):
         super().reset()
         self.mine: Callable[[WorldModel], bool] = lambda world: False  # set by the role
 
-    def target(self, world: WorldModel) -> FieldPose | None:
+    def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
+        ball = world.ball
+        if ball is None:
+            return Cause.BALL_LOST
+        if self.mine(world):
+            return Cause.BALL_NEAR
+        head = skills.track_ball(ball)
         x, y = home(world.number)
-        ball = world.ball.field_position if world.ball is not None else None
-        bx, by = ball if ball is not None else (0.0, 0.0)
-        return x, y, math.atan2(by - y, bx - x)
-
-    def ball_near(self, world: WorldModel) -> bool:
-        return self.mine(world)
+        pose = world.pose
+        if pose is not None and math.hypot(x - pose.x, y - pose.y) > HOME_SLACK:
+            return skills.walk_to_field(world, x, y, pose.theta + ball.bearing, head)
+        if abs(ball.bearing) > FACING:
+            return skills.turn_to(ball.bearing, head)
+        return skills.stand(head)

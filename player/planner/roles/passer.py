@@ -1,13 +1,14 @@
 """The passer (issue 17): the passing challenge's role, for every robot of the team.
 
 A robot plays on its side of the middle band (player/planner/challenge_band.py). It waits at its spot facing the
-ball (wait_for_pass) until the ball lies on its side and it is the nearest of its side's robots to it (by the
-mates' messages); then it goes to the ball (go_to_ball), grabs it, turns with it towards the pass (align_to_goal,
-the pass's aim standing in for the goal) and kicks (kick_ball). The pass is chosen by player/planner/passing.py
-(a mate beyond the band that can meet the ball, facing it); with none to be had it aims at the home spot of a
-robot across the band. From the turn on, the role tells the mate (`intent`: its team message's pass_to, pass_x,
-pass_y) until PASS_TOLD s after the kick. A robot told that a pass is coming to it receives it (receive_pass:
-walk to meet the ball, face it, stop it), then takes it on: grab, turn, pass back across.
+ball (wait_for_pass; with the ball lost it searches it, search_ball) until the ball lies on its side and it is the
+nearest of its side's robots to it (by the mates' messages); then it goes to the ball (go_to_ball), grabs it,
+turns with it towards the pass (align_to_goal, the pass's aim standing in for the goal) and kicks (kick_ball).
+The pass is chosen by player/planner/passing.py (a mate beyond the band that can meet the ball, facing it); with
+none to be had it aims at the home spot of a robot across the band. From the turn on, the role tells the mate
+(`intent`: its team message's pass_to, pass_x, pass_y) until PASS_TOLD s after the kick. A robot told that a
+pass is coming to it receives it (receive_pass: walk to meet the ball, face it, stop it), then takes it on:
+grab, turn, pass back across.
 """
 
 from __future__ import annotations
@@ -28,14 +29,9 @@ from player.planner.world_model import WorldModel
 from protocol.messages import MotionRequest
 from protocol.teammessage import NO_PASS
 
-WAIT, RECEIVE, GO, GRAB, ALIGN, KICK = (
-    "wait_for_pass",
-    "receive_pass",
-    "go_to_ball",
-    "grab_ball",
-    "align_to_goal",
-    "kick_ball",
-)
+WAIT, SEARCH, RECEIVE, GO, GRAB, ALIGN, KICK = (
+    "wait_for_pass", "search_ball", "receive_pass", "go_to_ball", "grab_ball", "align_to_goal", "kick_ball",
+)  # fmt: skip
 PASS_TOLD = 4.0  # s after the kick the intent is still told (the mate is on its way to the ball)
 PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
 AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
@@ -105,7 +101,7 @@ class Passer(Role):
     def step(self, world: WorldModel, skills: BasicSkills) -> MotionRequest:
         """As Role.step, with the pass's aim standing in for the goal we attack."""
         self.number = world.number
-        if self.action is None or self.action.name in (WAIT, RECEIVE, GO, GRAB):
+        if self.action is None or self.action.name in (WAIT, SEARCH, RECEIVE, GO, GRAB):
             self.choice = self.plan(world)
         aim = self.aim(world)
         return super().step(dataclasses.replace(world, target_goal=aim) if aim is not None else world, skills)
@@ -135,7 +131,7 @@ class Passer(Role):
 
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         told = self.told_me(world)
-        if current == WAIT:
+        if current in (WAIT, SEARCH):
             if told is not None:
                 return RECEIVE
             return None  # wait_for_pass halts by itself when the ball is ours
@@ -150,7 +146,9 @@ class Passer(Role):
             self.kicked_at = world.time
             self.passes += 1
             return WAIT
-        if cause in (Cause.BALL_LOST, Cause.TIMEOUT, Cause.INTERRUPTED) and halted in (WAIT, RECEIVE, GO):
+        if cause is Cause.BALL_LOST:
+            return SEARCH
+        if halted == SEARCH or (cause in (Cause.TIMEOUT, Cause.INTERRUPTED) and halted in (WAIT, RECEIVE, GO)):
             return GO if self.mine(world) else WAIT
         if halted in (WAIT, RECEIVE):
             return GO
