@@ -36,6 +36,7 @@ PASS_TOLD = 4.0  # s after the kick the intent is still told (the mate is on its
 PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
 AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
 BEYOND = 0.15  # m past the band's edge a pass must arrive
+SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
 
 
 class Passer(Role):
@@ -118,10 +119,20 @@ class Passer(Role):
         return PassChoice(across, target, heading, math.dist(ball, target), 0.0)
 
     def aim(self, world: WorldModel) -> tuple[float, float] | None:
-        """The point (robot frame) to turn and kick towards: AIM m from the ball along the pass's heading."""
+        """The point (robot frame) to turn and kick towards: AIM m from the ball along the pass's heading. Where a
+        mate in our uniform is seen within SEEN_MATE of the pass's target (by our pose estimate), the heading is
+        taken towards the one seen instead: the turn is then as good as the robot's eyes, not its pose estimate's
+        heading (which may be off by 0.3 rad or more near the middle of the field)."""
         choice, ball = self.choice, world.ball
         if choice is None or ball is None or ball.field_position is None:
             return None
+        target = world.to_robot(*choice.target)
+        assert target is not None  # a ball with a field position means a pose
+        seen = [r for r in world.robots if r.mate and math.dist((r.x, r.y), target) < SEEN_MATE]
+        if seen:
+            mate = min(seen, key=lambda r: math.dist((r.x, r.y), target))
+            heading = math.atan2(mate.y - ball.y, mate.x - ball.x) - self.model.direction
+            return ball.x + AIM * math.cos(heading), ball.y + AIM * math.sin(heading)
         bx, by = ball.field_position
         return world.to_robot(bx + AIM * math.cos(choice.heading), by + AIM * math.sin(choice.heading))
 

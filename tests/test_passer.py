@@ -1,0 +1,61 @@
+"""The passing challenge's role (player/planner/roles/passer.py) and its word to the mates, on staged positions:
+whose ball it is, a pass only across the band, the pass intent in the team message (a change of it is news)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from player.planner.passing_planner import PassingPlanner
+from player.planner.roles.passer import Passer
+from player.planner.team_view import Claim, MateState
+from player.team import TeamNews, compose
+from protocol.messages import GameState, PoseEstimate
+from protocol.teammessage import TeamMessage
+from tests.test_pass_choice import staged as staged_for_2
+
+
+def staged(robot, ball):  # noqa: ANN001, ANN201  (as test_pass_choice's, for player 1: the -x side)
+    return dataclasses.replace(staged_for_2(robot, ball), number=1)
+
+
+def mate(number: int, x: float, y: float, theta: float) -> MateState:
+    return MateState(TeamMessage(5, number, x, y, theta, 0.8), 0.2)
+
+
+def passer() -> Passer:
+    role = PassingPlanner().make_role(Passer.name)
+    assert isinstance(role, Passer)
+    return role
+
+
+def test_the_ball_on_our_side_is_ours_only_if_no_mate_of_our_side_is_nearer() -> None:
+    role = passer()
+    world = staged((-0.85, 0.55, 0.0), (-0.45, 0.55))
+    role.number = 1
+    assert role.mine(world)
+    role.mates = (mate(3, -0.5, 0.5, 0.0),)  # player 3 plays our side too, and stands nearer
+    assert not role.mine(world)
+    role.mates = (mate(2, -0.5, 0.5, 0.0),)  # player 2 plays the other side: not its ball
+    assert role.mine(world)
+    assert not role.mine(staged((-0.85, 0.55, 0.0), (0.6, 0.0))), "the ball across the band is theirs"
+
+
+def test_a_pass_goes_across_the_band_to_a_mate_there() -> None:
+    role = passer()
+    role.number = 1
+    world = staged((-0.85, 0.55, 0.0), (-0.7, 0.55))
+    role.mates = (mate(3, -0.85, -0.55, 1.2), mate(2, 0.85, 0.0, math.pi))
+    choice = role.plan(world)
+    assert choice is not None and choice.mate == 2 and choice.target[0] > 0.3
+    role.mates = (mate(3, -0.85, -0.55, 1.2),)  # nobody across: aimed at player 2's spot all the same
+    fallback = role.plan(world)
+    assert fallback is not None and fallback.mate == 2
+
+
+def test_the_pass_intent_travels_in_the_team_message() -> None:
+    pose = PoseEstimate(0.0, -0.8, 0.5, 0.0, 0.9, "sloc")
+    news = TeamNews(pose, None, False, Claim("passer", pass_to=2, pass_x=0.9, pass_y=-0.1))
+    message = compose(5, 1, GameState("PLAYING"), news)
+    assert (message.pass_to, message.pass_x, message.pass_y) == (2, 0.9, -0.1)
+    assert compose(5, 1, GameState("PLAYING"), TeamNews(pose, None, False, Claim("passer"))).pass_to == 0
