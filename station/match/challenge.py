@@ -17,9 +17,9 @@ the referees are the challenges' own.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
-import logging
 import queue
 import socket
 import tempfile
@@ -37,7 +37,6 @@ from station.match.gc_link import LOOPBACK_BROADCAST
 from station.match.runner import PLAYER_START_TIMEOUT, TRUTH_RATE, WORLD_SILENCE, TeamEar, free_team_numbers
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
-log = logging.getLogger("station.match.challenge")
 TRUTH_QUEUE = 64  # world frames waiting for the referee at most (the oldest is dropped and counted)
 TRACK_EVERY = 2.0  # s of simulated time between the summary's snapshots of the world
 
@@ -114,24 +113,19 @@ class Challenge:
     def run(self, progress: Callable[[str], None] = print) -> ChallengeResult:
         """Run the challenge; every process started is stopped at the end, on an error and on Ctrl-C."""
         started = time.monotonic()
-        stack: list[Callable[[], None]] = []
         try:
-            with tempfile.TemporaryDirectory(prefix="cerberus-challenge-") as folder:
+            # Every process is stopped in the reverse order of its start, each even if another's stop fails.
+            with contextlib.ExitStack() as stack, tempfile.TemporaryDirectory(prefix="cerberus-challenge-") as folder:
                 self._start(Path(folder), stack, progress)
                 self._judge(progress)
         finally:
-            for stop in reversed(stack):
-                try:
-                    stop()
-                except Exception as exc:  # noqa: BLE001  (stopping the rest matters more)
-                    log.warning("challenge: stopping: %s", exc)
             self.result.wall_time = time.monotonic() - started
             self.result.referee = self.referee.summary()
             if self.config.summary is not None:
                 self.config.summary.write_text(json.dumps(dataclasses.asdict(self.result), indent=2, default=str))
         return self.result
 
-    def _start(self, folder: Path, stack: list[Callable[[], None]], progress: Callable[[str], None]) -> None:
+    def _start(self, folder: Path, stack: contextlib.ExitStack, progress: Callable[[str], None]) -> None:
         cfg, setup = self.config, self.setup
         placement = folder / "placement.toml"
         placement.write_text(placement_toml(setup.robots, setup.ball), encoding="utf-8")
@@ -146,12 +140,12 @@ class Challenge:
         ]  # fmt: skip
         world = WorldProcess(world_port, extra=world_args, quiet=cfg.quiet)
         world.start()
-        stack.append(world.stop)
+        stack.callback(world.stop)
         world.wait_listening(60.0)
         progress(f"challenge {cfg.kind}: world on {LOOPBACK}:{world.port}; {len(setup.players)} players starting")
         ear = TeamEar({"red": TEAM_PORT_BASE + team}, self._heard)
         ear.start()
-        stack.append(ear.stop)
+        stack.callback(ear.stop)
         players = []
         for number in setup.players:
             gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
@@ -162,14 +156,14 @@ class Challenge:
             ]  # fmt: skip
             player = PlayerProcess(0, body=body, extra=extra, realtime=False, quiet=cfg.quiet, name=f"red-{number}")
             players.append(player.start())
-            stack.append(player.stop)
+            stack.callback(player.stop)
         for player in players:
             player.wait_listening(PLAYER_START_TIMEOUT)
         self._players = players
         self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
         self.link.add_handler(WorldTruth.TYPE, self._queue_truth)
         self.link.start()
-        stack.append(self.link.stop)
+        stack.callback(self.link.stop)
         if not self.link.wait_connected(30.0):
             raise RuntimeError(f"challenge: the world's station link at {LOOPBACK}:{station_port} did not answer")
 
