@@ -31,13 +31,15 @@ def passer() -> Passer:
 
 def test_the_ball_on_our_side_is_ours_only_if_no_mate_of_our_side_is_nearer() -> None:
     role = passer()
-    world = staged((-0.85, 0.55, 0.0), (-0.45, 0.55))
+    world = staged((-0.85, 0.55, 0.0), (-0.2, 0.55))
     role.number = 1
     assert role.mine(world)
-    role.mates = (mate(3, -0.5, 0.5, 0.0),)  # player 3 plays our side too, and stands nearer
+    role.mates = (mate(3, -0.3, 0.5, 0.0),)  # player 3 plays our side too, and stands nearer
     assert not role.mine(world)
-    role.mates = (mate(2, -0.5, 0.5, 0.0),)  # player 2 plays the other side: not its ball
+    role.mates = (mate(2, -0.3, 0.5, 0.0),)  # player 2 plays the other side: not its ball
     assert role.mine(world)
+    role.mates = (mate(3, -0.4, 0.5, 0.0),)
+    assert role.mine(staged((-0.85, 0.55, 0.0), (-0.45, 0.55))), "a ball we see at our feet is ours"
     assert not role.mine(staged((-0.85, 0.55, 0.0), (0.6, 0.0))), "the ball across the band is theirs"
 
 

@@ -43,6 +43,9 @@ NEW_GOAL_TIME = 180.0  # s: the new-goal challenge's 3 minutes
 NEW_GOAL = field.SKYBLUE  # the goal red attacks (red defends the yellow one) is the new goal
 ATTACKER = 2  # red 2: the multi-layer planner's attacker by number
 NEW_GOAL_START = (0.3, 0.0, 0.0)  # m, m, rad: the attacker's start, world frame
+#: m, m, rad: red 1, without a player, stands out of play on the carpet's border (an arena's red robots are 1..n,
+#: and the attacker must be number 2 to play the attacker's role)
+PARKED = (-2.5, -1.9, math.pi / 2)
 NEW_GOAL_BALL = (0.8, 0.3)  # m: the ball's start, and where it is put back after a goal or an out
 #: m, world frame: where the static robots stand (in the attacked half, about the goal); their headings are drawn
 STATIC_ROBOTS = ((1.7, 0.45), (1.5, -0.55), (2.25, -0.35))
@@ -51,7 +54,7 @@ STATIC_ROBOTS = ((1.7, 0.45), (1.5, -0.55), (2.25, -0.35))
 def new_goal_setup(seed: int) -> Setup:
     """The attacker in the middle, the ball ahead, three static blue robots at headings drawn from `seed`."""
     rng = random.Random(seed)
-    robots = [("red", ATTACKER, *NEW_GOAL_START)]
+    robots = [("red", 1, *PARKED), ("red", ATTACKER, *NEW_GOAL_START)]
     for number, (x, y) in enumerate(STATIC_ROBOTS, start=1):
         robots.append(("blue", number, x, y, rng.uniform(-math.pi, math.pi)))
     goal_x = field.GOAL_CENTRES[NEW_GOAL][0]

@@ -3,7 +3,8 @@
 Facing the ball matters: a passer does not pass to a mate that looks away (player/planner/passing.py). Near its
 spot (within HOME_SLACK by the pose estimate, which wanders by a few decimetres near the middle of the field) the
 robot only turns to the ball; farther, it walks back. Halts with BALL_NEAR when the ball lies on this player's
-side and it is the one to take it (the role's `mine`), BALL_LOST when the ball is not known (the role searches).
+side and it is the one to take it (the role's `mine`), BALL_LOST when the ball is not known, or our own sighting
+of it is older than LOOK_AGAIN (the role searches).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from player.planner.world_model import WorldModel
 
 HOME_SLACK = 0.35  # m: this near its spot the robot does not walk
 FACING = 0.3  # rad: the ball this near straight ahead is faced
+LOOK_AGAIN = 3.0  # s: our own ball unseen this long is searched again (it may lie behind us, unseen)
 
 
 class WaitForPass(Action):
@@ -31,7 +33,7 @@ class WaitForPass(Action):
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         ball = world.ball
-        if ball is None:
+        if ball is None or (not ball.shared and ball.age > LOOK_AGAIN):
             return Cause.BALL_LOST
         if self.mine(world):
             return Cause.BALL_NEAR

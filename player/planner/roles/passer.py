@@ -37,6 +37,7 @@ PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
 AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
 BEYOND = 0.15  # m past the band's edge a pass must arrive
 SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
+TAKE_NEAR = 0.6  # m: a ball we see this near, on our side, is ours whatever the mates' poses say
 
 
 class Passer(Role):
@@ -78,13 +79,17 @@ class Passer(Role):
     # --- whose ball --------------------------------------------------------------------------------------
 
     def mine(self, world: WorldModel) -> bool:
-        """The ball lies on our side (or in the band on our side of the middle) and no mate of our side is nearer."""
+        """The ball lies on our side (or in the band on our side of the middle) and no mate of our side is nearer, or
+        we see it within TAKE_NEAR."""
         ball = world.ball.field_position if world.ball is not None else None
         if ball is None or world.pose is None:
             return False
         ours = side(world.number)
         if side_of(ball[0]) not in (ours, 0.0) or (side_of(ball[0]) == 0.0 and ball[0] * ours < 0):
             return False
+        assert world.ball is not None
+        if world.ball.fresh and world.ball.distance < TAKE_NEAR:
+            return True  # at our feet, by our own eyes: the mates' poses must not leave it lying between us
         me = math.dist((world.pose.x, world.pose.y), ball)
         for mate in self.mates:
             m = mate.message
