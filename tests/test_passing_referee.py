@@ -74,3 +74,12 @@ def test_a_ball_that_crosses_and_rolls_back_to_the_kicker_is_a_failed_pass() -> 
     stage.roll(chin(1), (0.4, 0.3))
     stage.roll((0.4, 0.3), chin(1))
     assert stage.referee.tally.failed == {"own touch": 1} and stage.referee.tally.tried == 1
+
+
+def test_a_ball_left_lying_is_put_back_before_a_player_and_a_pass_on_its_way_fails() -> None:
+    stage = Stage()
+    stage.roll(chin(1), (0.5, 0.9))  # across the band, between the robots: nobody takes it
+    for _ in range(int(21.0 / FRAME)):
+        stage.frame((0.5, 0.9))
+    assert stage.calls == [(0.55, 0.0)], "in front of player 2's spot, the side it lay on"
+    assert stage.referee.tally.failed == {"left lying": 1}

@@ -3,8 +3,9 @@
 The attacked goal is the new goal (sim/world.py's frame: two posts and a crossbar on the goal line, nothing
 behind). A goal is the ball crossing the goal line between the posts (|y| below half the goal's width, less the
 ball's radius); the ball is then put back at the start spot. A ball out elsewhere is put back there too (not a
-goal). A collision is the attacker coming within COLLISION of a static robot's body centre; one is counted when
-it begins, and it ends when they are RELEASED apart again. The referee judges from the truth only.
+goal), and so is a ball left lying (station/match/still_ball.py). A collision is the attacker coming within
+COLLISION of a static robot's body centre; one is counted when it begins, and it ends when they are RELEASED
+apart again. The referee judges from the truth only.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass, field
 
 from protocol import field as pitch
 from protocol.messages import WorldTruth
+from station.match.still_ball import StillBall
 
 COLLISION = 0.24  # m between body centres: the torsos (0.3 m long, 0.18 m wide) touch, about
 RELEASED = 0.32  # m: a collision is over when they are this far apart again
@@ -27,6 +29,7 @@ class NewGoalTally:
     goals: list[float] = field(default_factory=list)
     collisions: list[tuple[float, str]] = field(default_factory=list)
     outs: int = 0
+    left_lying: int = 0  # balls put back after lying still (station/match/still_ball.py)
 
 
 class NewGoalReferee:
@@ -36,6 +39,7 @@ class NewGoalReferee:
         self.attacker, self.restart, self.goal_x = attacker, restart, goal_x
         self.tally = NewGoalTally()
         self._touching: set[str] = set()  # static robots the attacker is in contact with
+        self._still = StillBall()
         self._before = 0.0  # m, the ball's distance along x towards the goal line at the frame before (signed)
 
     def judge(self, truth: WorldTruth) -> tuple[float, float] | None:
@@ -50,6 +54,9 @@ class NewGoalReferee:
             return self.restart
         if abs(x) > pitch.FIELD_LENGTH / 2 + OUT_MARGIN or abs(y) > pitch.FIELD_WIDTH / 2 + OUT_MARGIN:
             self.tally.outs += 1
+            return self.restart
+        if self._still.left_lying(truth.time, (x, y)):
+            self.tally.left_lying += 1
             return self.restart
         return None
 
@@ -77,5 +84,6 @@ class NewGoalReferee:
             "collisions": len(t.collisions),
             "each_collision": [{"time": round(c[0], 2), "robot": c[1]} for c in t.collisions],
             "balls_out": t.outs,
+            "balls_left_lying": t.left_lying,
             "line": f"{len(t.goals)} goals, {len(t.collisions)} collisions",
         }

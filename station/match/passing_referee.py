@@ -6,7 +6,8 @@ second, third successive pass. A pass is counted when the ball, last touched by 
 band, crosses the band to the other side and is next touched by a mate (another robot of the same team). A
 crossing is a pass tried; it fails when the ball is next touched by the kicker itself or an opponent, or leaves
 the field, and a failure ends the run of successive passes (the next pass scores 1 again). A ball out of the
-field is put back in front of the robot at home on the side it went out (the call says where). The referee
+field is put back in front of the robot at home on the side it went out (the call says where), and so is a ball
+left lying (station/match/still_ball.py; a tried pass then fails too). The referee
 judges from the truth only (touches: station/match/referee.py's outline); it never moves a robot.
 """
 
@@ -19,6 +20,7 @@ from player.planner.challenge_band import home, side, side_of
 from protocol import field as pitch
 from protocol.messages import WorldTruth
 from station.match.referee import touches
+from station.match.still_ball import StillBall
 
 RESTART_AHEAD = 0.3  # m: a ball out is put back this far in front of a home spot (towards the band)
 OUT_MARGIN = 0.05  # m beyond the side or end line: the ball is out
@@ -62,6 +64,7 @@ class PassingReferee:
         self._from_side = 0.0  # the side of the band the ball was on at that touch
         self._crossed = False  # since that touch, the ball crossed to the other side
         self._run = 0  # successive passes so far
+        self._still = StillBall()
 
     def summary(self) -> dict[str, object]:
         """The passes so far, for the challenge's summary."""
@@ -71,10 +74,9 @@ class PassingReferee:
         """Judge one frame; where the ball must be put back (m, world frame) if it went out, else None."""
         ball = (truth.ball[0], truth.ball[1])
         if abs(ball[0]) > pitch.FIELD_LENGTH / 2 + OUT_MARGIN or abs(ball[1]) > pitch.FIELD_WIDTH / 2 + OUT_MARGIN:
-            self._fail("out")
-            self._touch = None
-            hx, hy = home(1 if ball[0] < 0 else 2)
-            return hx - side(1 if ball[0] < 0 else 2) * RESTART_AHEAD, hy
+            return self._put_back("out", ball)
+        if self._still.left_lying(truth.time, ball):
+            return self._put_back("left lying", ball)
         where = side_of(ball[0])
         if self._touch is not None and where != 0.0 and where == -self._from_side:
             if not self._crossed:
@@ -97,6 +99,14 @@ class PassingReferee:
         self._touch, self._crossed = toucher, False
         self._from_side = where or (1.0 if robot.pose.x > 0 else -1.0)
         return None
+
+    def _put_back(self, why: str, ball: tuple[float, float]) -> tuple[float, float]:
+        """A tried pass on its way fails (`why`); where the ball goes back: before the home of its side's player."""
+        self._fail(why)
+        self._touch = None
+        number = 1 if ball[0] < 0 else 2
+        hx, hy = home(number)
+        return hx - side(number) * RESTART_AHEAD, hy
 
     def _fail(self, why: str) -> None:
         if self._crossed:
