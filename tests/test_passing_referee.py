@@ -49,7 +49,9 @@ def test_successive_passes_across_the_band_score_one_two_three() -> None:
     stage.roll(chin(3), chin(2))
     tally = stage.referee.tally
     assert [(p.kicker, p.receiver, p.points) for p in tally.passes] == [
-        ("red 1", "red 2", 1), ("red 2", "red 3", 2), ("red 3", "red 2", 3),
+        ("red 1", "red 2", 1),
+        ("red 2", "red 3", 2),
+        ("red 3", "red 2", 3),
     ]
     assert tally.points == 6 and tally.tried == 3 and tally.completion == 1.0 and tally.longest_run == 3
     assert all(0 < p.time < stage.time for p in tally.passes)
