@@ -85,3 +85,10 @@ def test_a_ball_left_lying_is_put_back_before_a_player_and_a_pass_on_its_way_fai
         stage.frame((0.5, 0.9))
     assert stage.calls == [(0.55, 0.0)], "in front of player 2's spot, the side it lay on"
     assert stage.referee.tally.failed == {"left lying": 1}
+
+
+def test_a_ball_that_comes_back_across_the_band_to_the_kickers_side_is_no_pass_to_a_mate_there() -> None:
+    stage = Stage()
+    stage.roll(chin(1), (0.4, 0.0))
+    stage.roll((0.4, 0.0), chin(3))  # back across, to player 3 on the kicker's side
+    assert not stage.referee.tally.passes and stage.referee.tally.failed == {"came back": 1}

@@ -4,11 +4,12 @@ RULES-2006.md gives the nearest formal rule (SPL 2009): successive passes across
 lines tangent to the centre circle (player/planner/challenge_band.py), points 1, 2, 3, ... for the first,
 second, third successive pass. A pass is counted when the ball, last touched by one robot on one side of the
 band, crosses the band to the other side and is next touched by a mate (another robot of the same team). A
-crossing is a pass tried; it fails when the ball is next touched by the kicker itself or an opponent, or leaves
-the field, and a failure ends the run of successive passes (the next pass scores 1 again). A ball out of the
-field is put back in front of the robot at home on the side it went out (the call says where), and so is a ball
-left lying (station/match/still_ball.py; a tried pass then fails too). The referee
-judges from the truth only (touches: station/match/referee.py's outline); it never moves a robot.
+crossing is a pass tried; it fails when the ball is next touched by the kicker itself or an opponent, or on the
+kicker's side of the band again (it came back), or leaves the field, and a failure ends the run of successive
+passes (the next pass scores 1 again). A ball out of the field is put back in front of the robot at home on the
+side it went out (the call says where), and so is a ball left lying (station/match/still_ball.py; a tried pass
+then fails too). The referee judges from the truth only (touches: station/match/referee.py's outline); it never
+moves a robot.
 """
 
 from __future__ import annotations
@@ -89,12 +90,16 @@ class PassingReferee:
         if self._crossed:
             kicker = self._touch
             assert kicker is not None
-            if toucher[0] == kicker[0] and toucher[1] != kicker[1]:
+            if toucher == kicker:
+                self._fail("own touch")
+            elif where == self._from_side:
+                self._fail("came back")  # across and back again: a touch on the kicker's side is no pass
+            elif toucher[0] == kicker[0]:
                 self._run += 1
                 self.tally.longest_run = max(self.tally.longest_run, self._run)
                 self.tally.passes.append(Pass(truth.time, _name(kicker), _name(toucher), self._run))
             else:
-                self._fail("own touch" if toucher == kicker else "opponent")
+                self._fail("opponent")
         # The side the pass starts from: the ball's, or in the band the toucher's (its body's side of the middle).
         self._touch, self._crossed = toucher, False
         self._from_side = where or (1.0 if robot.pose.x > 0 else -1.0)
