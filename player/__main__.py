@@ -31,6 +31,7 @@ from player.motion.beacon_trials import BeaconWalkTrials
 from player.outlets import Sink
 from player.planner.ball_chaser import BallChaser
 from player.planner.interface import Planner
+from player.planner.new_goal_planner import NewGoalPlanner
 from player.planner.passing_planner import PassingPlanner
 from player.planner.planner import MultiLayerPlanner
 from player.planner.scripted_route import ScriptedRoute
@@ -54,7 +55,7 @@ EXIT_WORLD_RESTARTED = 3  # exit code: the world (--body) restarted under the pl
 #: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
 PLANNERS: dict[str, type[Planner]] = {
     "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
-    "passing": PassingPlanner,  # the passing challenge's (issue 17)
+    "passing": PassingPlanner, "new-goal": NewGoalPlanner,  # the challenges' (issue 17)
 }
 
 
@@ -100,7 +101,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--planner", default="soccer", choices=PLANNERS,
                    help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
                         "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
-                        "(and scan); route; passing: the passing challenge's passer role for every robot")
+                        "(and scan); route; passing: the passing challenge's passer role for every robot; "
+                        "new-goal: the new-goal challenge's attacker")
     p.add_argument("--team-comm", default="on", choices=("on", "off"),
                    help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
     p.add_argument("--team-port", type=int, default=None,

@@ -62,7 +62,7 @@ def new_goal_setup(seed: int) -> Setup:
         robots=tuple(robots),
         ball=NEW_GOAL_BALL,
         players=(ATTACKER,),
-        player_options=(),
+        player_options=("--planner", "new-goal"),
         world_options=("--new-goal", NEW_GOAL),
         duration=NEW_GOAL_TIME,
         referee=lambda: NewGoalReferee(("red", ATTACKER), NEW_GOAL_BALL, goal_x),
