@@ -97,3 +97,15 @@ def test_the_referee_counts_goals_through_the_frame_and_collisions_once_each() -
     summary = referee.summary()
     assert summary["goals"] == 1 and summary["goal_times"] == [1.1] and summary["balls_out"] == 1
     assert summary["collisions"] == 2, "one contact held over three frames, then a second one"
+
+
+def test_the_new_goal_planner_plays_the_attacker_with_a_finer_aim_whatever_its_number() -> None:
+    from player.planner.inputs import PlannerInputs
+    from player.planner.new_goal_planner import NEW_GOAL_ALIGN, NewGoalPlanner
+    from protocol.messages import GameState, PoseEstimate
+
+    planner = NewGoalPlanner()
+    pose = PoseEstimate(0.0, 0.3, 0.0, 0.0, 0.9, "sloc")
+    planner.step(PlannerInputs(1.0, GameState("PLAYING"), None, pose, number=3))
+    assert planner.role is not None and planner.role.name == "attacker"
+    assert planner.params.align_tolerance == NEW_GOAL_ALIGN < 0.15
