@@ -8,10 +8,12 @@ import math
 
 import pytest
 
+from player.planner.inputs import PlannerInputs
+from player.planner.new_goal_planner import NEW_GOAL_ALIGN, NewGoalPlanner
 from player.vision.colour_table import load_colour_table
 from player.vision.vision import Vision
 from protocol import field
-from protocol.messages import Percept, Pose2D, RobotTruth, WorldTruth
+from protocol.messages import GameState, Percept, Pose2D, PoseEstimate, RobotTruth, WorldTruth
 from sim.arena import Arena, ArenaConfig, ArenaConfigError, RobotId
 from station.match.new_goal_referee import NewGoalReferee
 
@@ -100,10 +102,6 @@ def test_the_referee_counts_goals_through_the_frame_and_collisions_once_each() -
 
 
 def test_the_new_goal_planner_plays_the_attacker_with_a_finer_aim_whatever_its_number() -> None:
-    from player.planner.inputs import PlannerInputs
-    from player.planner.new_goal_planner import NEW_GOAL_ALIGN, NewGoalPlanner
-    from protocol.messages import GameState, PoseEstimate
-
     planner = NewGoalPlanner()
     pose = PoseEstimate(0.0, 0.3, 0.0, 0.0, 0.9, "sloc")
     planner.step(PlannerInputs(1.0, GameState("PLAYING"), None, pose, number=3))
