@@ -35,6 +35,7 @@ from player.planner.params import PlannerParams
 from player.planner.team_view import Claim, MateState
 from protocol import field
 from protocol.errors import ProtocolError
+from protocol.gamecontroller import MAX_PLAYERS
 from protocol.messages import Environment, GameState, PoseEstimate
 from protocol.teammessage import NEVER_SEEN, TeamMessage, pack_team_message, unpack_team_message
 
@@ -48,6 +49,7 @@ PARTS = {
     "pose": ("x", "y", "theta", "confidence"),
     "ball": ("ball_x", "ball_y", "ball_age", "ball_confidence"),
     "bids": ("attack_cost", "defend_cost", "support_cost"),
+    "pass": ("pass_to", "pass_x", "pass_y"),  # issue 17's pass intent
 }
 UNSET = TeamMessage(0, 0)  # every field at its default: a part unknown
 KEEPALIVE = 0.5  # of mate_stale: silence after which a heartbeat takes the last token (the mates keep us)
@@ -108,10 +110,11 @@ def compose(team: int, number: int, game: GameState, news: TeamNews) -> TeamMess
 
 
 def faults(message: TeamMessage, params: PlannerParams) -> dict[str, str]:
-    """The parts of `message` (pose, ball, bids) that no mate may believe, each with why: not_finite (a number that
-    is not finite), out_of_range (a confidence outside [0, 1], a ball age below -1, a pose or ball more than
-    mate_field_margin off the carpet, a bid above mate_cost_limit). A junk part must not take the team ball or
-    the auction over; an empty dict: all is believable."""
+    """The parts of `message` (pose, ball, bids, pass) that no mate may believe, each with why: not_finite (a
+    number that is not finite), out_of_range (a confidence outside [0, 1], a ball age below -1, a pose or ball more
+    than mate_field_margin off the carpet, a bid above mate_cost_limit, a pass to a number beyond MAX_PLAYERS or to
+    a point off the carpet). A junk part must not take the team ball, the auction or a receiver's walk over; an
+    empty dict: all is believable."""
     m, p = message, params
     half_x, half_y = field.CARPET_LENGTH / 2 + p.mate_field_margin, field.CARPET_WIDTH / 2 + p.mate_field_margin
     in_range = {
@@ -121,6 +124,7 @@ def faults(message: TeamMessage, params: PlannerParams) -> dict[str, str]:
         and m.ball_age >= NEVER_SEEN
         and 0.0 <= m.ball_confidence <= 1.0,
         "bids": max(m.attack_cost, m.defend_cost, m.support_cost) <= p.mate_cost_limit,
+        "pass": 0 <= m.pass_to <= MAX_PLAYERS and abs(m.pass_x) <= half_x and abs(m.pass_y) <= half_y,
     }
     found = {}
     for part, names in PARTS.items():

@@ -6,10 +6,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from player.planner.params import PlannerParams
 from player.planner.passing_planner import PassingPlanner
 from player.planner.roles.passer import Passer
 from player.planner.team_view import Claim, MateState
-from player.team import TeamNews, compose
+from player.team import TeamNews, clean, compose, faults
 from protocol.messages import GameState, PoseEstimate
 from protocol.teammessage import TeamMessage
 from tests.test_pass_choice import staged as staged_for_2
@@ -61,3 +62,13 @@ def test_the_pass_intent_travels_in_the_team_message() -> None:
     message = compose(5, 1, GameState("PLAYING"), news)
     assert (message.pass_to, message.pass_x, message.pass_y) == (2, 0.9, -0.1)
     assert compose(5, 1, GameState("PLAYING"), TeamNews(pose, None, False, Claim("passer"))).pass_to == 0
+
+
+def test_a_pass_intent_no_mate_may_believe_is_refused_as_a_part() -> None:
+    """A NaN or off-carpet pass point, or a pass to player 99, would send the receiver walking nowhere."""
+    params = PlannerParams.load()
+    assert faults(TeamMessage(5, 1, pass_to=2, pass_x=0.9, pass_y=0.1), params) == {}
+    assert faults(TeamMessage(5, 1, pass_to=2, pass_x=math.nan), params) == {"pass": "not_finite"}
+    assert faults(TeamMessage(5, 1, pass_to=99, pass_x=0.9), params) == {"pass": "out_of_range"}
+    cleaned, parts = clean(TeamMessage(5, 1, pass_to=2, pass_x=40.0), params)
+    assert parts == ("pass",) and cleaned.pass_to == 0, "sent as no pass"
