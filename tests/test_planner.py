@@ -265,8 +265,9 @@ def test_attacker_releases_the_ball_at_the_holding_limit():
         t, request = run(p, FRAME, t, robot=(-0.34, 0.0, math.pi), ball=None)  # the goal behind, the ball held
         assert p.state.action != "align_to_goal" or request.turn != 0, "turns about the ball meanwhile"
     released = [h for h in p.state.history if h.cause == "hold limit"]
-    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "go_to_ball")], "the goal is behind"
-    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.1), "at the limit, not before"
+    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "release_ball")], "the goal is behind"
+    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.2), "at the limit, not before"
+    assert released[0].time - start < 2.5, "well before the referee's 3 s"
 
 
 def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():

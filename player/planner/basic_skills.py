@@ -10,13 +10,15 @@ except where a kick's paw swings through, which its action file says (the `ball`
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from player.motion.special_actions import DEFAULT_DIR, load_actions
 from player.planner.head_tracking import HeadTracker
+from player.planner.obstacles import steer_around
 from player.planner.params import PlannerParams
-from player.planner.world_model import Ball, WorldModel
+from player.planner.penalty_area import in_own_area, keep_out
+from player.planner.world_model import Ball, SeenRobot, WorldModel
 from protocol import field
 from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
@@ -84,13 +86,19 @@ class BasicSkills:
         p = self.params
         return MotionRequest(clamp(forward, p.max_forward), clamp(left, p.max_left), clamp(turn, p.max_turn), head)
 
-    def walk_to(self, x: float, y: float, theta: float | None, head: HeadRequest) -> MotionRequest:
+    def walk_to(
+        self, x: float, y: float, theta: float | None, head: HeadRequest, avoid: Sequence[SeenRobot] = ()
+    ) -> MotionRequest:
         """Walk towards the robot-frame point (x, y), ending facing `theta` (rad, robot frame; None: the point).
 
         Far away it faces where it goes (turning first if that is beyond the walk cone); within NEAR it
-        sidesteps the rest while turning to `theta`.
+        sidesteps the rest while turning to `theta`. A robot of `avoid` (nearest first) in the way is walked
+        round by a side-step point beside it (obstacles.py), facing the way meanwhile.
         """
         p = self.params
+        wx, wy = steer_around(x, y, avoid, p.avoid_clearance, p.avoid_near)
+        if (wx, wy) != (x, y):
+            x, y, theta = wx, wy, None
         distance = math.hypot(x, y)
         direction = math.atan2(y, x)
         if theta is None or distance > NEAR:
@@ -105,11 +113,42 @@ class BasicSkills:
         return self.walk(speed * math.cos(direction), speed * math.sin(direction), turn, head)
 
     def walk_to_field(self, world: WorldModel, x: float, y: float, theta: float, head: HeadRequest) -> MotionRequest:
-        """Walk to the field pose (x, y, theta) using the pose estimate; stand if there is none."""
+        """Walk to the field pose (x, y, theta) using the pose estimate, round the robots seen and, for a field
+        player, kept out of our penalty area (`legal_point`); stand if there is no pose."""
+        x, y = self.legal_point(world, x, y)
         here = world.to_robot(x, y)
         if here is None or world.pose is None:
             return self.stand(head)
-        return self.walk_to(here[0], here[1], wrap(theta - world.pose.theta), head)
+        return self.walk_to(here[0], here[1], wrap(theta - world.pose.theta), head, self.obstacles(world))
+
+    def field_player(self, world: WorldModel) -> bool:
+        """Whether we play in the field (not the goalie, who may stand in its penalty area)."""
+        return self.params.role_for(world.number) != "goalie"
+
+    def obstacles(self, world: WorldModel) -> tuple[SeenRobot, ...]:
+        """The robots a field player's walks go round (the goalie's behaviour is its role's own: none)."""
+        return world.robots if self.field_player(world) else ()
+
+    def legal_point(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
+        """The field point (x, y), kept penalty_area_margin outside our penalty area for a field player (the
+        illegal-defender rule, penalty_area.py)."""
+        return keep_out(x, y, self.params.penalty_area_margin) if self.field_player(world) else (x, y)
+
+    def ball_in_own_area(self, world: WorldModel) -> bool:
+        """Whether a field player's ball lies in our penalty area grown by the margin: it is the goalie's to play."""
+        ball = world.ball
+        if ball is None or ball.field_position is None or not self.field_player(world):
+            return False
+        return in_own_area(*ball.field_position, self.params.penalty_area_margin)
+
+    def legal_target(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
+        """The robot-frame point (x, y) as `legal_point` keeps it (unchanged without a pose)."""
+        there = world.to_field(x, y)
+        if there is None:
+            return x, y
+        here = world.to_robot(*self.legal_point(world, *there))
+        assert here is not None
+        return here
 
     def turn_to(self, bearing: float, head: HeadRequest) -> MotionRequest:
         """Turn on the spot towards `bearing` (rad, robot frame)."""

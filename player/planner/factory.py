@@ -18,6 +18,7 @@ from player.planner.actions.go_to_ball import GoToBall
 from player.planner.actions.grab_ball import GrabBall
 from player.planner.actions.kick_ball import KickBall
 from player.planner.actions.positioning import DefendPosition, GoToKickoff, GuardGoal, SupportPosition
+from player.planner.actions.release_ball import ReleaseBall
 from player.planner.actions.search_ball import SearchBall
 from player.planner.actions.stand import Stand
 from player.planner.actions.watch_ball import WatchBall
@@ -30,8 +31,19 @@ from player.planner.roles.table_role import DEFENDER, GOALIE, SUPPORTER, TableRo
 ACTIONS: dict[str, type[Action]] = {
     a.name: a
     for a in (
-        Stand, WatchBall, GoToKickoff, SearchBall, GoToBall, GrabBall, AlignToGoal, Dribble, KickBall,
-        GuardGoal, DefendPosition, SupportPosition,
+        Stand,
+        WatchBall,
+        GoToKickoff,
+        SearchBall,
+        GoToBall,
+        GrabBall,
+        AlignToGoal,
+        Dribble,
+        KickBall,
+        GuardGoal,
+        DefendPosition,
+        SupportPosition,
+        ReleaseBall,
     )
 }
 #: A role's maker: given the action maker (the factory's `action`) and the parameters, the role.

@@ -53,7 +53,7 @@ class PlannerParams:
     grab_speed: float = number(0.15, 0.01, 0.5, "m/s")
     grab_time_limit: float = number(6.0, 0.5, 60.0, "s")
     # Align to goal: turn about the held ball (walk sideways while turning), within the holding limit.
-    holding_limit: float = number(3.0, 0.1, 30.0, "s")  # the league's ball-holding rule: at most 3 s
+    holding_limit: float = number(2.0, 0.1, 30.0, "s")  # let go this long after the grab (the rule: 3 s)
     orbit_radius: float = number(0.15, 0.05, 0.5, "m")  # the circle the body centre walks about the ball
     orbit_turn: float = number(0.9, 0.05, 4.0, "rad/s")
     align_tolerance: float = number(0.15, 0.01, math.pi, "rad")  # aligned when the goal is this close ahead
@@ -78,6 +78,22 @@ class PlannerParams:
     defender_clear_distance: float = number(0.6, 0.0, 3.0, "m")  # the ball this near (in our half): clear it
     supporter_behind: float = number(1.0, 0.0, 3.0, "m")  # behind the ball (towards our goal)
     supporter_side: float = number(0.7, 0.0, 2.0, "m")  # to the side of the ball, towards the field's centre line
+    # Match play (issue 15): robots in the way, a mate at the ball, pushing, the illegal-defender area, holding.
+    avoid_clearance: float = number(0.5, 0.1, 2.0, "m")  # a path passing a seen robot's centre nearer: go round
+    avoid_near: float = number(0.15, 0.0, 1.0, "m")  # a walk target nearer than this is walked to straight
+    mate_ball_radius: float = number(0.3, 0.0, 2.0, "m")  # a seen mate this near the ball is at the ball
+    mate_keep_distance: float = number(0.7, 0.0, 3.0, "m")  # ... and we keep this far from the ball
+    push_distance: float = number(0.25, 0.0, 1.0, "m")  # the referee's PUSH_DISTANCE: in contact, centre to centre
+    push_cone: float = number(math.radians(45.0), 0.0, math.pi, "rad")  # the referee's PUSH_CONE: ahead of us
+    push_margin: float = number(0.05, 0.0, 0.5, "m")  # added to push_distance for our estimate's error
+    push_back_off_after: float = number(2.0, 0.0, 3.0, "s")  # in contact this long: back off (the rule: 3 s)
+    back_off_time: float = number(1.0, 0.1, 5.0, "s")
+    back_off_speed: float = number(0.15, 0.0, 0.5, "m/s")
+    back_off_turn: float = number(1.0, 0.0, 4.0, "rad/s")  # turning away from the robot pushed
+    penalty_area_margin: float = number(0.15, 0.0, 1.0, "m")  # a field player's targets stay this far outside
+    hold_carry: float = number(0.35, 0.0, 0.5, "m")  # let go after carrying the ball this far (the rule: 0.5 m)
+    release_speed: float = number(0.12, 0.01, 0.5, "m/s")  # letting go: walk back at this speed ...
+    release_time: float = number(0.8, 0.1, 5.0, "s")  # ... for this long
     # Roles by auction (Cerberus 2005's market-driven auction, Kose et al. 2003; player/planner/roles/auction.py).
     auction_ball_weight: float = number(1.0, 0.0, 10.0, "1")  # attack cost per metre from the robot to the ball
     auction_goal_weight: float = number(0.5, 0.0, 10.0, "1")  # ... per metre from the ball to the opponent goal

@@ -5,7 +5,9 @@ estimates and its mates' words (the team ball), picks the role for the game stat
 stand; READY: walk to the kick-off position; SET: stand and watch the ball; PLAYING: the role the auction
 gives, roles/auction.py, or with no mate heard the role of our player number; penalised: stand until
 unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
-responsibility). Roles and actions come from the factory, made once and reset on reuse.
+responsibility). Roles and actions come from the factory, made once and reset on reuse. In PLAYING a field
+player's request passes the pushing guard last (pushing.py): in contact with an opponent ahead for a while,
+it backs off.
 
 A station may take the head over (`head = HeadRequest(...)`, the set_head command); a request with
 `scan=True` (head_scan on) gives the head back to the planner, whose trackers scan when the ball is lost.
@@ -21,6 +23,7 @@ from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
+from player.planner.pushing import PushGuard
 from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
 from player.planner.team_view import Claim, team_ball
@@ -43,6 +46,7 @@ class MultiLayerPlanner:
         self.factory = PlanFactory(self.params)
         self.memory = BallMemory()
         self.auction = Auction(self.params)
+        self.push_guard = PushGuard(self.params)
         #: What we would tell our mates of our part in the auction, after the last frame (team_view.py's Claims).
         self.claim: Claim | None = None
         self.role: Role | None = None
@@ -92,6 +96,10 @@ class MultiLayerPlanner:
             self.role = self.make_role(name)
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
+        if inputs.game.state == "PLAYING" and not penalised and name != "goalie":
+            request = self.push_guard.step(inputs.time, world.robots, request)
+        else:
+            self.push_guard.reset()
         if self._head_override is not None:
             request = dataclasses.replace(request, head=self._head_override)
         self._head = request.head

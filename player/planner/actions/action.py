@@ -8,6 +8,8 @@ so a reused action behaves as if it were new.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from enum import Enum
 from typing import ClassVar
 
@@ -67,3 +69,84 @@ class Action:
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         """This frame's operation (the time limit is already checked)."""
         raise NotImplementedError
+
+
+#: Where the referee takes a held ball to sit: its centre within HOLD_RADIUS of the chin point, CHIN_X ahead of the
+#: body centre (station/match/referee.py), widened by HOLD_MARGIN for the error of our estimate. m, robot frame.
+CHIN_X = 0.14
+HOLD_RADIUS = 0.05
+HOLD_MARGIN = 0.03
+
+
+def at_chin(x: float, y: float) -> bool:
+    """Whether a ball estimated at robot-frame (x, y) m lies where the referee calls it held."""
+    return math.hypot(x - CHIN_X, y) <= HOLD_RADIUS + HOLD_MARGIN
+
+
+@dataclass
+class Hold:
+    """One hold of the ball at the chin: since when, and how far it has carried the ball (m, summed from the pose
+    estimate frame by frame; a jump of the estimate larger than MAX_STEP in a frame is localization's, not a walk's,
+    and does not count)."""
+
+    since: float  # s
+    carried: float = 0.0  # m
+    last: tuple[float, float] | None = None  # m, our field position at the last frame counted
+
+    def update(self, world: WorldModel) -> None:
+        """Count the walk since the last frame."""
+        pose = world.pose
+        if pose is None:
+            return
+        here = (pose.x, pose.y)
+        if self.last is not None:
+            step = math.dist(here, self.last)
+            self.carried += step if step <= MAX_STEP else 0.0
+        self.last = here
+
+
+MAX_STEP = 0.05  # m in one camera frame: more than 4 times the walk's fastest (0.3 m/s over 1/30 s)
+
+
+class HoldAware(Action):
+    """An action that may have the ball at the chin (grab, align, dribble, the kick's set-up): it shares the Hold
+    under way (`hold`: the role passes it on from action to action, one hold running on) and tells when it has
+    lasted or carried the ball too long."""
+
+    ends_hold = False  # True: once it halts, the ball is no longer held (a kick)
+
+    def reset(self) -> None:
+        super().reset()
+        self.held: Hold | None = None
+
+    def hold(self, held: Hold | None) -> None:
+        """The hold under way (None: none)."""
+        self.held = held
+
+    def begin_hold(self, world: WorldModel) -> None:
+        """The hold begins now, unless it already has."""
+        if self.held is None:
+            self.held = Hold(world.time)
+
+    def held_too_long(self, world: WorldModel) -> bool:
+        """Whether the hold has lasted holding_limit s or carried the ball hold_carry m: time to let go."""
+        held = self.held
+        if held is None:
+            return False
+        held.update(world)
+        return world.time - held.since > self.params.holding_limit or held.carried > self.params.hold_carry
+
+
+class HoldingAction(HoldAware):
+    """An action with the ball at the chest (align, dribble; the grab once the ball reaches the chin): it halts with
+    HOLD_LIMIT once the hold is held_too_long, well within the referee's ball-holding call (3 s, 0.5 m). Align and
+    dribble hold from their start unless the role tells them the hold began before (at the grab)."""
+
+    holds_from_start = True  # the hold begins when the action does (the grab: when the ball reaches the chin)
+
+    def step(self, world: WorldModel, skills: BasicSkills) -> Step:
+        if self.started is None and self.holds_from_start:
+            self.begin_hold(world)
+        if self.held_too_long(world):
+            return Cause.HOLD_LIMIT
+        return super().step(world, skills)

@@ -1,7 +1,8 @@
 """Dribble (our addition to Fig. 5.2): walk the ball at the chest towards the goal until it is in kick range.
 
-Steering is gentle (dribble_turn), or the ball rolls off the chest. Dribbling is not holding: the
-ball is pushed, not clamped, so the 3 s holding limit does not apply. The head looks at the goal,
+Steering is gentle (dribble_turn), or the ball rolls off the chest. The referee takes a ball under the
+chin for held, pushed or not, so the holding limit applies (HoldingAction: time since the grab, and the
+distance carried). The head looks at the goal,
 so My Environment keeps seeing it (and localization the landmarks near it). With no kick configured
 (or `stop_distance` set to 0 by the role) the robot dribbles into the goal.
 """
@@ -10,15 +11,16 @@ from __future__ import annotations
 
 import math
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldingAction, Step
 from player.planner.basic_skills import BasicSkills, clamp
 from player.planner.world_model import WorldModel
 
 OFF_CENTRE = 0.09  # m: a ball seen this far to the side of the chest is no longer dribbled
 
 
-class Dribble(Action):
-    """Halts with SUCCESS (goal in kick range), FAILED (ball off the chest, or no goal known), or TIMEOUT."""
+class Dribble(HoldingAction):
+    """Halts with SUCCESS (goal in kick range), FAILED (ball off the chest, or no goal known), HOLD_LIMIT or
+    TIMEOUT."""
 
     name = "dribble"
 

@@ -2,26 +2,33 @@
 
 From there the grab takes the ball at the chest already facing (roughly) the goal, so aligning with
 the ball held is short. A robot on the goal's side of the ball walks round it, on its own side, first.
+Robots seen in the way are walked round (basic skills' walk_to). A mate seen at the ball plays it: we keep
+mate_keep_distance from the ball, facing it, instead of charging the mate. A field player's ball in our
+penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab.
 """
 
 from __future__ import annotations
 
 import math
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldingAction, Step, at_chin
 from player.planner.basic_skills import BasicSkills
-from player.planner.world_model import WorldModel
+from player.planner.obstacles import mate_at_ball
+from player.planner.world_model import Ball, WorldModel
 from protocol.angles import wrap
+from protocol.messages import HeadRequest, MotionRequest
 
 AROUND = 0.2  # m: the way round the ball passes this much wider than the approach distance
 FACING = 0.5  # rad: heading error to the approach line accepted at the hand-over
 CENTRED = 0.35  # rad: the ball this close to straight ahead at the hand-over
 
 
-class GoToBall(Action):
-    """Halts with SUCCESS near the ball and behind it, BALL_LOST, or TIMEOUT."""
+class GoToBall(HoldingAction):
+    """Halts with SUCCESS near the ball and behind it, BALL_LOST, HOLD_LIMIT (the ball seen at the chin too long
+    while walking round it), or TIMEOUT."""
 
     name = "go_to_ball"
+    holds_from_start = False  # a hold begins when the ball is seen at the chin, and ends when it is seen away
 
     @property
     def time_limit(self) -> float:
@@ -31,11 +38,19 @@ class GoToBall(Action):
         ball = world.ball
         if ball is None:
             return Cause.BALL_LOST
-        d = self.params.approach_distance
+        p = self.params
+        if ball.fresh:
+            self.hold(self.held if at_chin(ball.x, ball.y) else None)
+            if at_chin(ball.x, ball.y):
+                self.begin_hold(world)
+        d = p.approach_distance
         ux, uy = approach_direction(world)  # unit vector from the goal through the ball (robot frame)
         heading = math.atan2(-uy, -ux)  # facing the goal through the ball
         head = skills.track_ball(ball)
-        if ball.distance < self.params.approach_done and abs(ball.bearing) < CENTRED and abs(heading) < FACING:
+        if mate_at_ball(ball, skills.obstacles(world), p.mate_ball_radius) is not None:
+            return keep_off(world, skills, ball, head)
+        ready = ball.distance < p.approach_done and abs(ball.bearing) < CENTRED and abs(heading) < FACING
+        if ready and not skills.ball_in_own_area(world):
             return Cause.SUCCESS
         behind = -(ball.x * ux + ball.y * uy)  # how far the robot (the origin) is behind the ball along u
         if behind < 0.5 * d:  # level with the ball or on the goal's side of it: go round
@@ -43,8 +58,17 @@ class GoToBall(Action):
             side = 1.0 if -(ball.x * px + ball.y * py) >= 0 else -1.0
             wx = ball.x + 0.5 * d * ux + side * (d + AROUND) * px
             wy = ball.y + 0.5 * d * uy + side * (d + AROUND) * py
-            return skills.walk_to(wx, wy, None, head)
-        return skills.walk_to(ball.x + d * ux, ball.y + d * uy, wrap(heading), head)
+            return skills.walk_to(*skills.legal_target(world, wx, wy), None, head, skills.obstacles(world))
+        tx, ty = skills.legal_target(world, ball.x + d * ux, ball.y + d * uy)
+        return skills.walk_to(tx, ty, wrap(heading), head, skills.obstacles(world))
+
+
+def keep_off(world: WorldModel, skills: BasicSkills, ball: Ball, head: HeadRequest) -> MotionRequest:
+    """Stand off a ball a mate plays: walk to the point mate_keep_distance from it on our side, facing it."""
+    keep = skills.params.mate_keep_distance
+    share = 1.0 - keep / max(ball.distance, 1e-6)
+    tx, ty = skills.legal_target(world, ball.x * share, ball.y * share)
+    return skills.walk_to(tx, ty, ball.bearing, head, skills.obstacles(world))
 
 
 def approach_direction(world: WorldModel) -> tuple[float, float]:

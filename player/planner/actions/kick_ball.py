@@ -8,14 +8,15 @@ kick_setup_tolerance forward and sideways, and stand still for SETTLE while it s
 tolerances (a noisy estimate does not restart the wait). The kick starts from a stopped walk: started
 mid-step it would begin from wherever the paws happen to be, and the body lurches by a few centimetres
 as the kick's first keyframe sets the legs. A set-up longer than kick_setup_time kicks from wherever
-the ball is. Then the kick special action for kick_duration; then a short step back with the head down
+the ball is, and so does one that would keep the ball at the chin past the hold's limit (HoldAware: the hold
+that began at the grab). Then the kick special action for kick_duration; then a short step back with the head down
 for at most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED);
 seen farther, or not at all, the kick is done.
 """
 
 from __future__ import annotations
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldAware, Step
 from player.planner.basic_skills import BasicSkills
 from player.planner.world_model import WorldModel
 
@@ -27,10 +28,11 @@ SETTLE = 0.25  # s of standing still with the ball at the spot before the kick (
 HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this many tolerances (noise: no dithering)
 
 
-class KickBall(Action):
+class KickBall(HoldAware):
     """The kick named in planner.toml (kick_action); halts with SUCCESS or FAILED (missed)."""
 
     name = "kick_ball"
+    ends_hold = True
 
     def reset(self) -> None:
         super().reset()
@@ -60,8 +62,8 @@ class KickBall(Action):
         """The walk that puts the ball at the kick's spot, or None once it lies there (or time is up): kick."""
         p = self.params
         spot = skills.kick_spot(p.kick_action)
-        if spot is None or self.elapsed(world.time) >= p.kick_setup_time:
-            return None
+        if spot is None or self.elapsed(world.time) >= p.kick_setup_time or self.held_too_long(world):
+            return None  # kick from where the ball is (a set-up must not outlast the ball-holding limit either)
         ball = world.ball if world.ball is not None and world.ball.fresh else None
         near = p.kick_setup_tolerance * (HYSTERESIS if self.settling is not None else 1.0)
         if ball is None or abs(ball.x - spot[0]) > near or abs(ball.y - spot[1]) > near:

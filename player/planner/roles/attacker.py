@@ -1,7 +1,8 @@
 """The attacker (report Fig. 5.2): search ball -> go to ball -> grab -> align to goal -> kick.
 
-A ball lost on the way starts a new search. Aligning is bounded by the ball-holding limit (3 s):
-past it the ball is released and kicked if the goal is nearly ahead, else approached afresh. Our
+A ball lost on the way starts a new search. A hold (align, then dribble) is bounded by the holding limit
+(within the league's 3 s, counted from the grab): past it the ball is kicked if the goal is nearly ahead,
+else let go (release_ball: a step back) and approached afresh. Our
 addition: a goal farther than kick_range is dribbled towards first (a kick's direction is good to a
 few degrees, so a far goal is easily missed), and once a kick has missed (the ball still at the
 robot's feet) the attacker dribbles all the way in.
@@ -14,8 +15,14 @@ from player.planner.actions.dribble import Dribble
 from player.planner.roles.role import Role
 from player.planner.world_model import WorldModel
 
-SEARCH, GO, GRAB, ALIGN, DRIBBLE, KICK = (
-    "search_ball", "go_to_ball", "grab_ball", "align_to_goal", "dribble", "kick_ball",
+SEARCH, GO, GRAB, ALIGN, DRIBBLE, KICK, RELEASE = (
+    "search_ball",
+    "go_to_ball",
+    "grab_ball",
+    "align_to_goal",
+    "dribble",
+    "kick_ball",
+    "release_ball",
 )
 
 
@@ -36,6 +43,10 @@ class Attacker(Role):
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         if cause is Cause.BALL_LOST:
             return SEARCH
+        if cause is Cause.HOLD_LIMIT:  # grab, align or dribble: let go, by a kick if the goal is nearly ahead
+            bearing = world.goal_bearing()
+            aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
+            return KICK if aligned and self.params.kick_action and not self.kick_missed else RELEASE
         if halted == SEARCH:
             return GO if cause is Cause.SUCCESS else SEARCH
         if halted == GO:
@@ -43,15 +54,11 @@ class Attacker(Role):
         if halted == GRAB:
             return ALIGN if cause is Cause.SUCCESS else GO
         if halted == ALIGN:
-            if cause is Cause.SUCCESS:
-                return self.shoot_or_dribble(world)
-            if cause is Cause.HOLD_LIMIT:
-                bearing = world.goal_bearing()
-                aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
-                return self.shoot_or_dribble(world) if aligned else GO
-            return GO
+            return self.shoot_or_dribble(world) if cause is Cause.SUCCESS else GO
         if halted == DRIBBLE:
             return KICK if cause is Cause.SUCCESS else GO
+        if halted == RELEASE:
+            return GO
         if cause is Cause.FAILED:  # the kick missed: the ball is still here
             self.kick_missed = True
             return GO

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from player.planner.actions.action import Action, Cause
+from player.planner.actions.action import Action, Cause, Hold, HoldAware
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.world_model import WorldModel
@@ -22,6 +22,8 @@ from protocol.messages import MotionRequest
 #: Makes the action of a name, reset as if new (PlanFactory.action): what a role fetches its actions with.
 ActionMaker = Callable[[str], Action]
 
+GRAB = "grab_ball"  # the action whose success puts the ball at the chest
+HOLDS_ON = (Cause.SUCCESS, Cause.HOLD_LIMIT)  # halts after which the ball is still at the chin (until let go)
 MAX_HALTS = 8  # per frame: more means actions that halt at once in a loop; the robot then stands this frame
 
 
@@ -48,6 +50,7 @@ class Role:
         self.action: Action | None = None
         self.last_cause: Cause | None = None
         self.transitions: list[Transition] = []  # since the planner last collected them
+        self.held: Hold | None = None  # the hold of the ball at the chin under way (from a grab on), None: none
         self.reset()
 
     def reset(self) -> None:
@@ -55,6 +58,7 @@ class Role:
         self.action = None
         self.last_cause = None
         self.transitions = []
+        self.held = None
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         """The name of the action that follows action `halted` having halted with `cause`."""
@@ -87,5 +91,21 @@ class Role:
         assert self.action is not None
         self.transitions.append(Transition(world.time, self.name, self.action.name, cause, following))
         self.last_cause = cause
+        self._hold_clock(world, self.action, cause)
         self.action = self.make_action(following)
+        if isinstance(self.action, HoldAware):
+            self.action.hold(self.held)
+        else:
+            self.held = None
         self.entered(self.action)
+
+    def _hold_clock(self, world: WorldModel, halted: Action, cause: Cause) -> None:
+        """One hold runs from the ball reaching the chin in a grab (or its success) through the actions that follow
+        with the ball there (align, dribble, a kick's set-up), so that together they let go within the limit: the
+        referee's clock does not restart between them. A kick's halt, or any other, ends it."""
+        if not isinstance(halted, HoldAware) or halted.ends_hold or cause not in HOLDS_ON:
+            self.held = None
+            return
+        if halted.name == GRAB and cause is Cause.SUCCESS:
+            halted.begin_hold(world)  # the ball is at the chest now, seen at the chin or not
+        self.held = halted.held

@@ -1,0 +1,67 @@
+"""Avoid pushing for more than 3 s (issue 15): back off from an opponent we have been in contact with for a while.
+
+The referee calls pushing when an opponent stays within PUSH_DISTANCE of a robot, within PUSH_CONE of its heading,
+for more than PUSHING_TIME (3 s; station/match/referee.py, rules.py); planner.toml holds copies of those numbers
+(push_distance, push_cone), with push_margin added for the error of our estimate of the other robot. We judge it
+from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (2 s), and
+the guard takes the walk over for back_off_time s, walking back and turning away from it; then the role's own
+request again. A kick under way (a special action) is not broken off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from player.planner.params import PlannerParams
+from player.planner.world_model import SeenRobot
+from protocol.messages import MotionRequest
+
+WALKING = ("", "stand")  # special actions the guard may take over (the walk, standing); a kick is left alone
+
+
+class PushGuard:
+    """Watches for contact with an opponent ahead; `step` passes the role's request on, or backs off instead."""
+
+    def __init__(self, params: PlannerParams) -> None:
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget any contact and any back-off under way."""
+        self.contact_since: float | None = None  # s: in contact since
+        self.backing_until: float | None = None  # s: backing off until
+        self.turn = 0.0  # rad/s of the back-off under way
+        self.back_offs = 0  # backed off so far (for tests and the curious)
+
+    def contact(self, robots: Sequence[SeenRobot]) -> SeenRobot | None:
+        """The nearest opponent in contact ahead of us (within push_distance + push_margin, inside push_cone)."""
+        p = self.params
+        reach = p.push_distance + p.push_margin
+        for robot in robots:
+            if not robot.mate and robot.distance <= reach and abs(math.atan2(robot.y, robot.x)) <= p.push_cone:
+                return robot
+        return None
+
+    def step(self, time: float, robots: Sequence[SeenRobot], request: MotionRequest) -> MotionRequest:
+        """`request`, or the back-off walk (the request's head kept) when contact has lasted long enough."""
+        p = self.params
+        if self.backing_until is not None and time < self.backing_until:
+            return self._back_off(request)
+        self.backing_until = None
+        pushed = self.contact(robots)
+        if pushed is None:
+            self.contact_since = None
+            return request
+        if self.contact_since is None:
+            self.contact_since = time
+        if time - self.contact_since < p.push_back_off_after or request.special_action not in WALKING:
+            return request
+        self.contact_since = None
+        self.backing_until = time + p.back_off_time
+        self.turn = -math.copysign(p.back_off_turn, pushed.y)  # away from it: it lies left, turn right
+        self.back_offs += 1
+        return self._back_off(request)
+
+    def _back_off(self, request: MotionRequest) -> MotionRequest:
+        return MotionRequest(-self.params.back_off_speed, 0.0, self.turn, request.head)

@@ -1,0 +1,82 @@
+"""Match play in the shared world: a full player's Core (camera, vision, My Environment, S-Loc, the multi-layer
+planner) drives a robot of a real Arena to the ball while another robot stands in its way; it goes round, reaching
+the ball without touching the other: their true outlines (the referee's, nose to rump and paw to paw) never meet,
+the one in the way is never moved, and it is never in front of the walker within the referee's contact distance."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from player.__main__ import build_core
+from player.planner.planner import MultiLayerPlanner
+from protocol.messages import Pose2D, WorldTruth
+from sim.arena import Arena, ArenaConfig
+from tests.test_world_server_players import ArenaBody
+
+SEED = 5
+WALKER = (-1.6, 0.0, 0.0)  # m, m, rad: red 1, driven by the Core (it plays player 2, the attacker, unconnected)
+STANDER = (-0.55, 0.03, math.pi)  # blue 1, standing on the way, facing the walker
+BALL = (0.2, 0.12)  # m, beyond it
+REACHED = 0.3  # m, the walker's centre this near the ball's: reached
+CONTACT = 0.25  # m, centre to centre: the referee's PUSH_DISTANCE (station/match/referee.py) ...
+CONE = math.radians(45.0)  # rad: ... within its PUSH_CONE ahead
+OUTLINE_X = (-0.10, 0.16)  # m, a robot's outline from rump to nose (the referee's OUTLINE_X) ...
+OUTLINE_Y = 0.08  # m, ... and half its width, paws included
+GAP = 0.02  # m the outlines must stay apart
+TIME_LIMIT = 30.0  # s of simulated time
+
+
+def test_a_player_walks_round_a_robot_in_its_way_to_the_ball(tmp_path: Path):
+    placement = tmp_path / "in_the_way.toml"
+    rows = [f"[red.1]\nx = {WALKER[0]}\ny = {WALKER[1]}\ntheta = {WALKER[2]}"]
+    rows += [f"[blue.1]\nx = {STANDER[0]}\ny = {STANDER[1]}\ntheta = {STANDER[2]}"]
+    rows += [f"[ball]\nx = {BALL[0]}\ny = {BALL[1]}"]
+    placement.write_text("\n".join(rows) + "\n")
+    with Arena(ArenaConfig(red=1, blue=1, seed=SEED, camera=True, placement=placement)) as arena:
+        core = build_core(ArenaBody(arena), planner=MultiLayerPlanner())
+        touched, pushing, nearest, truth = [], [], math.inf, arena.truth()
+        while truth.time < TIME_LIMIT and distance_to_ball(truth) > REACHED:
+            core.step()
+            truth = arena.truth()
+            walker, stander = (r.pose for r in truth.robots)
+            nearest = min(nearest, math.hypot(walker.x - stander.x, walker.y - stander.y))
+            if outlines_meet(walker, stander):
+                touched.append(round(truth.time, 2))
+            if ahead_in_contact(walker, stander):
+                pushing.append(round(truth.time, 2))
+        stander = truth.robots[1].pose
+    assert distance_to_ball(truth) <= REACHED, f"did not reach the ball in {TIME_LIMIT:g} s: {truth.robots[0].pose}"
+    assert not touched, f"touched the robot in the way at {touched[:5]} s (centres {nearest:.2f} m apart at least)"
+    assert not pushing, f"had it ahead in contact at {pushing[:5]} s"
+    assert math.hypot(stander.x - STANDER[0], stander.y - STANDER[1]) < 0.03, "the robot in the way was moved"
+
+
+def distance_to_ball(truth: WorldTruth) -> float:
+    walker = truth.robots[0].pose
+    return math.hypot(truth.ball[0] - walker.x, truth.ball[1] - walker.y)
+
+
+def corners(pose: Pose2D) -> list[tuple[float, float]]:
+    """The corners of a robot's outline, grown by half of GAP, field frame."""
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    grow = GAP / 2
+    xs, ys = (OUTLINE_X[0] - grow, OUTLINE_X[1] + grow), (-OUTLINE_Y - grow, OUTLINE_Y + grow)
+    return [(pose.x + c * x - s * y, pose.y + s * x + c * y) for x in xs for y in ys]
+
+
+def outlines_meet(a: Pose2D, b: Pose2D) -> bool:
+    """Whether two robots' outlines (rectangles) overlap: no axis of either separates them."""
+    ca, cb = corners(a), corners(b)
+    for theta in (a.theta, a.theta + math.pi / 2, b.theta, b.theta + math.pi / 2):
+        ux, uy = math.cos(theta), math.sin(theta)
+        pa, pb = [x * ux + y * uy for x, y in ca], [x * ux + y * uy for x, y in cb]
+        if max(pa) < min(pb) or max(pb) < min(pa):
+            return False
+    return True
+
+
+def ahead_in_contact(a: Pose2D, b: Pose2D) -> bool:
+    """Whether `b` is in contact ahead of `a` as the referee's pushing call judges it."""
+    dx, dy = b.x - a.x, b.y - a.y
+    return math.hypot(dx, dy) <= CONTACT and abs(math.remainder(math.atan2(dy, dx) - a.theta, math.tau)) <= CONE
