@@ -12,6 +12,7 @@ import math
 
 import pytest
 
+from player.planner.basic_skills import kick_spots
 from player.planner.inputs import PlannerInputs
 from player.planner.obstacles import AHEAD, steer_around
 from player.planner.penalty_area import AREA_FRONT, AREA_HALF_WIDTH
@@ -237,7 +238,7 @@ def test_a_grab_with_the_ball_stuck_at_the_chin_off_centre_lets_go_in_time():
         p.step(scene(t, robot, ball))
         t += FRAME
     limit = [h for h in p.state.history if h.cause == "hold limit"]
-    assert [(h.action, h.next_action) for h in limit] == [("grab_ball", "kick_ball")], "goal ahead: kicked away"
+    assert (limit[0].action, limit[0].next_action) == ("grab_ball", "kick_ball"), "goal ahead: kicked away"
     assert limit[0].time - start <= PARAMS.holding_limit + 0.1 < BALL_HOLDING_TIME - 0.5
 
 
@@ -254,18 +255,38 @@ def test_walking_round_a_ball_stuck_at_the_chin_lets_go_in_time():
     assert limit[0].time <= PARAMS.holding_limit + 0.1
 
 
-def test_a_kick_set_up_ends_within_the_hold_s_limit():
+def test_a_kick_set_up_lets_go_of_a_held_ball_first_and_never_kicks_it_from_the_chin():
+    # A kick from the chin swings the paw past the ball between the front legs: the robot steps onto it and tips
+    # over backwards (the --sim-percepts demo did, at a dribble's hold limit). The set-up walks back first.
     p = planner()
     robot = (1.5, 0.0, 0.0)  # in kick range
     start = grabbed(p, robot)
     assert p.state.action == "kick_ball"
-    t = start
-    kicked = None
-    while kicked is None and t < start + 4.0:
-        request = p.step(scene(t, robot, (robot[0] + 0.14, 0.0)))  # the set-up never gets the ball to the spot
+    t, requests = start, []
+    while p.state.action == "kick_ball" and t < start + 4.0:
+        requests.append(p.step(scene(t, robot, (robot[0] + 0.14, 0.0))))  # the ball never leaves the chin
+        t += FRAME
+    assert all(r.special_action != PARAMS.kick_action for r in requests), "kicked the ball from the chin"
+    assert all(r.forward < 0 and r.left == 0 for r in requests[:-1]), "the set-up walks straight back first"
+    limit = [h for h in p.state.history if h.cause == "hold limit"]
+    assert [(h.action, h.next_action) for h in limit] == [("kick_ball", "release_ball")], "then lets go outright"
+    assert limit[0].time - start <= PARAMS.holding_limit + PARAMS.release_time + 0.1 < BALL_HOLDING_TIME
+
+
+def test_a_kick_set_up_goes_on_once_the_ball_is_off_the_chin():
+    p = planner()
+    robot = (1.5, 0.0, 0.0)
+    start = grabbed(p, robot)
+    sx, sy = kick_spots()[PARAMS.kick_action]
+    t, kicked = start, None
+    while kicked is None and t < start + 6.0:
+        # At the chin for the hold's limit (the walk back takes a while), then at the spot, as the set-up puts it.
+        ball = (robot[0] + 0.14, 0.0) if t - start < PARAMS.holding_limit else (robot[0] + sx, robot[1] + sy)
+        request = p.step(scene(t, robot, ball))
         kicked = t if request.special_action == PARAMS.kick_action else None
         t += FRAME
-    assert kicked is not None and kicked - start <= PARAMS.holding_limit + 0.1
+    assert [h for h in p.state.history if h.cause == "hold limit"] == [], "the hold ended when the ball left the chin"
+    assert kicked is not None, p.state
 
 
 def test_a_hold_that_carries_the_ball_too_far_is_let_go():

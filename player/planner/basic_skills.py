@@ -220,6 +220,10 @@ class BasicSkills:
         left = clamp(p.kick_setup_gain * (ball.y - sy), p.kick_setup_speed) if ball.x >= sx - PAW_CLEARANCE else 0.0
         return self.walk(forward, left, 0.0, self.look_down(ball.bearing))
 
+    def let_go(self) -> MotionRequest:
+        """Walk straight back off a ball at the chin (release_speed), the head down to where it comes into view."""
+        return self.walk(-self.params.release_speed, 0.0, 0.0, self.look_down(0.0))
+
     def kick(self, name: str) -> MotionRequest:
         """Play the kick special action `name` (the motion engine starts it when the request changes to it)."""
         return MotionRequest(head=LOOK_STRAIGHT, special_action=name)

@@ -128,6 +128,23 @@ class HoldAware(Action):
         if self.held is None:
             self.held = Hold(world.time)
 
+    def follow_chin(self, world: WorldModel) -> None:
+        """Judge the hold by where the ball is seen now, as the referee does: at the chin a hold begins (unless one
+        runs), seen away from it the hold is over. An unseen ball changes nothing."""
+        ball = world.ball
+        if ball is None or not ball.fresh:
+            return
+        if at_chin(ball.x, ball.y):
+            self.begin_hold(world)
+        else:
+            self.held = None
+
+    def let_go_overdue(self, world: WorldModel) -> bool:
+        """Whether the hold has outlasted holding_limit by release_time (a let-go's own time) with the ball not yet
+        seen off the chin: the last moment to give up, before the referee's call."""
+        held = self.held
+        return held is not None and world.time - held.since > self.params.holding_limit + self.params.release_time
+
     def held_too_long(self, world: WorldModel) -> bool:
         """Whether the hold has lasted holding_limit s or carried the ball hold_carry m: time to let go."""
         held = self.held

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from player.planner.actions.action import Cause, HoldingAction, Step, at_chin
+from player.planner.actions.action import Cause, HoldingAction, Step
 from player.planner.basic_skills import BasicSkills
 from player.planner.obstacles import mate_at_ball
 from player.planner.world_model import Ball, WorldModel
@@ -39,10 +39,7 @@ class GoToBall(HoldingAction):
         if ball is None:
             return Cause.BALL_LOST
         p = self.params
-        if ball.fresh:
-            self.hold(self.held if at_chin(ball.x, ball.y) else None)
-            if at_chin(ball.x, ball.y):
-                self.begin_hold(world)
+        self.follow_chin(world)
         d = p.approach_distance
         ux, uy = approach_direction(world)  # unit vector from the goal through the ball (robot frame)
         heading = math.atan2(-uy, -ux)  # facing the goal through the ball

@@ -8,10 +8,19 @@ kick_setup_tolerance forward and sideways, and stand still for SETTLE while it s
 tolerances (a noisy estimate does not restart the wait). The kick starts from a stopped walk: started
 mid-step it would begin from wherever the paws happen to be, and the body lurches by a few centimetres
 as the kick's first keyframe sets the legs. A set-up longer than kick_setup_time kicks from wherever
-the ball is, and so does one that would keep the ball at the chin past the hold's limit (HoldAware: the hold
-that began at the grab). Then the kick special action for kick_duration; then a short step back with the head down
-for at most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED);
-seen farther, or not at all, the kick is done.
+the ball is.
+
+The set-up is also how a hold ends (HoldAware: the hold that began at the grab; a dribble or an align
+at the hold's limit hands over to the kick): while the hold runs it walks straight back (Basic Skills'
+let_go), and once the ball is seen off the chin the hold is over (follow_chin), however long the rest
+of the set-up takes. A kick is never played from the chin to shorten a hold: the paw swings past a
+ball between the front legs, the robot steps onto it and tips over backwards (the --sim-percepts demo
+did). A set-up that has not seen the ball leave the chin by the let-go's deadline (let_go_overdue)
+halts with HOLD_LIMIT, and the role lets go.
+
+Then the kick special action for kick_duration; then a short step back with the head down for at
+most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED); seen
+farther, or not at all, the kick is done.
 """
 
 from __future__ import annotations
@@ -29,7 +38,8 @@ HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this m
 
 
 class KickBall(HoldAware):
-    """The kick named in planner.toml (kick_action); halts with SUCCESS or FAILED (missed)."""
+    """The kick named in planner.toml (kick_action); halts with SUCCESS, FAILED (missed) or HOLD_LIMIT (the set-up
+    could not get the ball off the chin in time)."""
 
     name = "kick_ball"
     ends_hold = True
@@ -62,8 +72,13 @@ class KickBall(HoldAware):
         """The walk that puts the ball at the kick's spot, or None once it lies there (or time is up): kick."""
         p = self.params
         spot = skills.kick_spot(p.kick_action)
-        if spot is None or self.elapsed(world.time) >= p.kick_setup_time or self.held_too_long(world):
-            return None  # kick from where the ball is (a set-up must not outlast the ball-holding limit either)
+        if spot is None or self.elapsed(world.time) >= p.kick_setup_time:
+            return None  # kick from where the ball is
+        self.follow_chin(world)
+        if self.let_go_overdue(world):
+            return Cause.HOLD_LIMIT
+        if self.held is not None:
+            return skills.let_go()  # first off the chin, then to the spot
         ball = world.ball if world.ball is not None and world.ball.fresh else None
         near = p.kick_setup_tolerance * (HYSTERESIS if self.settling is not None else 1.0)
         if ball is None or abs(ball.x - spot[0]) > near or abs(ball.y - spot[1]) > near:

@@ -21,4 +21,4 @@ class ReleaseBall(Action):
         p = self.params
         if self.elapsed(world.time) >= p.release_time:
             return Cause.SUCCESS
-        return skills.walk(-p.release_speed, 0.0, 0.0, skills.look_down(0.0))
+        return skills.let_go()

@@ -1,8 +1,9 @@
 """The attacker (report Fig. 5.2): search ball -> go to ball -> grab -> align to goal -> kick.
 
 A ball lost on the way starts a new search. A hold (align, then dribble) is bounded by the holding limit
-(within the league's 3 s, counted from the grab): past it the ball is kicked if the goal is nearly ahead,
-else let go (release_ball: a step back) and approached afresh. Our
+(within the league's 3 s, counted from the grab): past it the ball is kicked if the goal is nearly ahead (the
+kick's set-up backs off the ball first, which ends the hold), else let go (release_ball: a step back) and
+approached afresh. Our
 addition: a goal farther than kick_range is dribbled towards first (a kick's direction is good to a
 few degrees, so a far goal is easily missed), and once a kick has missed (the ball still at the
 robot's feet) the attacker dribbles all the way in.
@@ -46,7 +47,8 @@ class Attacker(Role):
         if cause is Cause.HOLD_LIMIT:  # grab, align or dribble: let go, by a kick if the goal is nearly ahead
             bearing = world.goal_bearing()
             aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
-            return KICK if aligned and self.params.kick_action and not self.kick_missed else RELEASE
+            kick = aligned and self.params.kick_action and not self.kick_missed and halted != KICK
+            return KICK if kick else RELEASE  # a kick's set-up past the let-go's deadline: let go outright
         if halted == SEARCH:
             return GO if cause is Cause.SUCCESS else SEARCH
         if halted == GO:
