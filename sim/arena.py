@@ -59,7 +59,7 @@ from sim.camera import Camera
 from sim.config import SimConfig, SimConfigError
 from sim.falls import down
 from sim.lockstep import LockstepWorld
-from sim.percept_model import SimulatedPercepts
+from sim.percept_model import OtherRobot, SimulatedPercepts
 from sim.render_pool import RenderPool, RenderPoolError, camera_pose, world_state
 from sim.robot import add_robot
 from sim.robot_driver import RobotDriver
@@ -366,13 +366,18 @@ class Arena(LockstepWorld):
 
     def percepts(self, robot: RobotId) -> tuple[Percepts, LinePercepts]:
         """The sensor model's percepts (sim.percept_model) for `robot` at the frame just reached: from its true
-        pose and head pan, with its own stream of noise."""
+        pose and head pan, the ball and the other robots, with its own stream of noise."""
         driver = self._driver(robot)
         frame = self._reached()
         pose, _, _, _ = self._pose(driver)
         pan = float(driver.robot.joint_angles()[_PAN])
         (x, y, _), _ = self.world.ball_state()
-        return self._models[robot].sense(self.time, frame, pose, pan, (x, y))
+        others = []
+        for rid, other in self._drivers.items():
+            if rid != robot:
+                at, _, _, _ = self._pose(other)
+                others.append(OtherRobot(rid.colour, at.x, at.y))
+        return self._models[robot].sense(self.time, frame, pose, pan, (x, y), others)
 
     def place_robot(self, robot: RobotId, x: float, y: float, theta: float, roll: float = 0.0) -> None:
         """Teleport `robot` to (x, y, theta), field frame (on the carpet), standing (or limp, if held limp); drops

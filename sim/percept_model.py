@@ -8,9 +8,13 @@ with probability `detection`, at its true distance and bearing plus noise: a dis
 relative to the distance and growing with it (vision judges distance from apparent size, and a
 pixel's error matters more the smaller the object: 2.5 % at 1 m, 7.5 % at 3 m), and an absolute
 bearing error (head angles and body sway); now and then (`false_rate`) a percept carries the wrong
-landmark's name, as a misread beacon would. Field lines are clipped to
+landmark's name, as a misread beacon would. Other robots (a many-robot world's: their uniform and true
+position, given by the caller) are seen by the same rules, within `robot_max_distance`, as vision's robot percepts
+(player.vision.robots: kind "robot", named by the uniform, "red" or "blue", distance and bearing to the robot's
+centre), nearest first after the other objects; their uniform is never misread. Field lines are clipped to
 the ground the camera sees (a trapezoid in front of the head, from `line_near` to `line_far`),
-their ends blurred with noise. Occlusion, the image and the camera's tilt are not modelled.
+their ends blurred with noise. Occlusion (a robot hiding the ball or another robot), the image and the camera's
+tilt are not modelled.
 Everything is seeded: the same seed and the same poses give the same percepts (the sensor model's own
 stream of the seed, protocol.random_streams: not the one MCL draws from the same seed; in a many-robot world,
 sim.arena, each robot has a stream of its own). The model's input is a robot's true pose and head pan, wherever
@@ -20,6 +24,7 @@ they come from: SimBody's ground truth (StandIn) or a many-robot world's truth (
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -41,6 +46,7 @@ class PerceptModelConfig:
     min_distance: float = 0.15  # m
     max_distance: float = 4.5  # m, landmarks farther are not seen
     ball_max_distance: float = 3.0  # m
+    robot_max_distance: float = 3.0  # m, farther robots are not seen (vision finds few beyond: tests/bench/robots.py)
     detection: float = 0.9  # probability that a landmark in view is seen in a frame
     distance_noise: float = 0.025  # relative standard deviation of a distance 1 m away; grows with the distance
     bearing_noise: float = math.radians(2.0)  # rad, standard deviation of a bearing
@@ -59,6 +65,16 @@ LANDMARKS: tuple[tuple[str, str, float, float], ...] = tuple(
     + [("goal", name, x, y) for name, (x, y) in field.GOAL_CENTRES.items()]
 )
 SEGMENTS = np.array([(s.x0, s.y0, s.x1, s.y1) for s in field.line_segments()])
+ROBOT = "robot"  # Percept.kind of a robot (as player.vision.robots names it)
+
+
+@dataclass(frozen=True)
+class OtherRobot:
+    """Another robot of the world, as the sensor model needs it: its uniform and its true position."""
+
+    uniform: str  # "red" or "blue"
+    x: float  # m, field frame
+    y: float  # m
 
 
 class SimulatedPercepts:
@@ -71,39 +87,63 @@ class SimulatedPercepts:
         self.rng = random_streams.stream(seed, key) if robot is None else random_streams.robot_stream(seed, key, robot)
 
     def sense(
-        self, time: float, frame: int, robot: Pose2D, pan: float, ball: tuple[float, float] | None = None
+        self,
+        time: float,
+        frame: int,
+        robot: Pose2D,
+        pan: float,
+        ball: tuple[float, float] | None = None,
+        others: Sequence[OtherRobot] = (),
     ) -> tuple[Percepts, LinePercepts]:
-        """What the robot at `robot` (field frame) with the head panned `pan` (rad, CCW) sees."""
+        """What the robot at `robot` (field frame) with the head panned `pan` (rad, CCW) sees; `others`: the other
+        robots of its world (not itself)."""
         cfg, rng = self.config, self.rng
-        half = cfg.field_of_view / 2
         objects: list[Percept] = []
         targets = list(LANDMARKS)
         if ball is not None:
             targets.append(("ball", "ball", ball[0], ball[1]))
         for kind, name, x, y in targets:
-            dx, dy = x - robot.x, y - robot.y
-            d = math.hypot(dx, dy)
-            bearing = wrap(math.atan2(dy, dx) - robot.theta)
             far = cfg.ball_max_distance if kind == "ball" else cfg.max_distance
-            if not cfg.min_distance <= d <= far or abs(wrap(bearing - pan)) > half:
-                continue
-            if rng.random() > cfg.detection:
+            seen = self._detected(robot, pan, x, y, far)
+            if seen is None:
                 continue
             if kind != "ball" and rng.random() < cfg.false_rate:
                 kind, name = LANDMARKS[rng.integers(len(LANDMARKS))][:2]  # a misread: any landmark's name
-            relative = cfg.distance_noise * d  # distance from apparent size: a pixel's error weighs more far away
-            seen_d = max(0.01, d * (1.0 + relative * rng.standard_normal()))
-            seen_b = wrap(bearing + cfg.bearing_noise * rng.standard_normal())
             position = None if kind == "ball" else next((px, py) for _, n, px, py in LANDMARKS if n == name)
-            objects.append(Percept(kind, name, seen_d, seen_b, cfg.confidence, position))
+            objects.append(Percept(kind, name, *self._noisy(*seen), cfg.confidence, position))
+        robots = []
+        for other in others:
+            seen = self._detected(robot, pan, other.x, other.y, cfg.robot_max_distance)
+            if seen is not None:
+                robots.append(Percept(ROBOT, other.uniform, *self._noisy(*seen), cfg.confidence))
+        objects.extend(sorted(robots, key=lambda p: p.distance))  # nearest first, as vision gives them
         lines = self._lines(robot, pan) if cfg.lines else ()
         return Percepts(time, frame, tuple(objects)), LinePercepts(time, frame, lines)
 
+    def _detected(self, robot: Pose2D, pan: float, x: float, y: float, far: float) -> tuple[float, float] | None:
+        """The true distance (m) and bearing (rad) of the field point (x, y) from the robot at `robot`, head panned
+        `pan`, if it is seen this frame; None when it lies out of view (beyond the field of view, nearer than
+        min_distance, farther than `far` m) or is missed (1 - detection)."""
+        cfg = self.config
+        dx, dy = x - robot.x, y - robot.y
+        d = math.hypot(dx, dy)
+        bearing = wrap(math.atan2(dy, dx) - robot.theta)
+        if not cfg.min_distance <= d <= far or abs(wrap(bearing - pan)) > cfg.field_of_view / 2:
+            return None
+        return None if self.rng.random() > cfg.detection else (d, bearing)
+
+    def _noisy(self, d: float, bearing: float) -> tuple[float, float]:
+        """A true distance (m) and bearing (rad) as seen: with the distance's relative and the bearing's noise."""
+        cfg, rng = self.config, self.rng
+        relative = cfg.distance_noise * d  # distance from apparent size: a pixel's error weighs more far away
+        seen_d = max(0.01, d * (1.0 + relative * rng.standard_normal()))
+        return seen_d, wrap(bearing + cfg.bearing_noise * rng.standard_normal())
+
     def sense_frame(
-        self, frame: SensorFrame, robot: Pose2D, ball: tuple[float, float] | None
+        self, frame: SensorFrame, robot: Pose2D, ball: tuple[float, float] | None, others: Sequence[OtherRobot] = ()
     ) -> tuple[Percepts, LinePercepts]:
         """`sense` with the time, frame number and measured head pan of a SensorFrame."""
-        return self.sense(frame.time, frame.frame, robot, float(frame.joints[_PAN]), ball)
+        return self.sense(frame.time, frame.frame, robot, float(frame.joints[_PAN]), ball, others)
 
     def _lines(self, robot: Pose2D, pan: float) -> tuple[LinePercept, ...]:
         cfg, rng = self.config, self.rng

@@ -1,12 +1,16 @@
 """Match play in the shared world: a full player's Core (camera, vision, My Environment, S-Loc, the multi-layer
 planner) drives a robot of a real Arena to the ball while another robot stands in its way; it goes round, reaching
 the ball without touching the other: their true outlines (the referee's, nose to rump and paw to paw) never meet,
-the one in the way is never moved, and it is never in front of the walker within the referee's contact distance."""
+the one in the way is never moved, and it is never in front of the walker within the referee's contact distance.
+Once with the camera and vision, once with the sensor model's percepts (`--percepts model`: sim.percept_model sees
+the other robot too)."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+
+import pytest
 
 from player.__main__ import build_core
 from player.planner.planner import MultiLayerPlanner
@@ -27,14 +31,17 @@ GAP = 0.02  # m the outlines must stay apart
 TIME_LIMIT = 30.0  # s of simulated time
 
 
-def test_a_player_walks_round_a_robot_in_its_way_to_the_ball(tmp_path: Path):
+@pytest.mark.parametrize("percepts", ["camera", "model"])
+def test_a_player_walks_round_a_robot_in_its_way_to_the_ball(tmp_path: Path, percepts: str):
     placement = tmp_path / "in_the_way.toml"
     rows = [f"[red.1]\nx = {WALKER[0]}\ny = {WALKER[1]}\ntheta = {WALKER[2]}"]
     rows += [f"[blue.1]\nx = {STANDER[0]}\ny = {STANDER[1]}\ntheta = {STANDER[2]}"]
     rows += [f"[ball]\nx = {BALL[0]}\ny = {BALL[1]}"]
     placement.write_text("\n".join(rows) + "\n")
-    with Arena(ArenaConfig(red=1, blue=1, seed=SEED, camera=True, placement=placement)) as arena:
-        core = build_core(ArenaBody(arena), planner=MultiLayerPlanner())
+    camera = percepts == "camera"
+    with Arena(ArenaConfig(red=1, blue=1, seed=SEED, camera=camera, placement=placement)) as arena:
+        model = None if camera else lambda frame: arena.percepts(arena.robots[0])
+        core = build_core(ArenaBody(arena), planner=MultiLayerPlanner(), percepts=model)
         touched, pushing, nearest, truth = [], [], math.inf, arena.truth()
         while truth.time < TIME_LIMIT and distance_to_ball(truth) > REACHED:
             core.step()
