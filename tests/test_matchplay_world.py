@@ -3,7 +3,8 @@ planner) drives a robot of a real Arena to the ball while another robot stands i
 the ball without touching the other: their true outlines (the referee's, nose to rump and paw to paw) never meet,
 the one in the way is never moved, and it is never in front of the walker within the referee's contact distance.
 Once with the camera and vision, once with the sensor model's percepts (`--percepts model`: sim.percept_model sees
-the other robot too)."""
+the other robot too). And the demo's attacker alone (sensor model percepts) scores, letting go of the ball before
+the referee's holding call (judged on the truth as station/match/referee.py does) and never falling."""
 
 from __future__ import annotations
 
@@ -14,8 +15,14 @@ import pytest
 
 from player.__main__ import build_core
 from player.planner.planner import MultiLayerPlanner
-from protocol.messages import Pose2D, WorldTruth
+from protocol.messages import GroundTruth, Pose2D, WorldTruth
 from sim.arena import Arena, ArenaConfig
+from sim.config import SimConfig
+from sim.falls import fallen
+from sim.percept_model import StandIn
+from station.match.referee import HOLD_RADIUS, chin
+from station.match.rules import BALL_HOLDING_TIME, HOLDING_DISTANCE
+from station.planner_trial import PlannerTrial, in_goal
 from tests.test_world_server_players import ArenaBody
 
 SEED = 5
@@ -29,6 +36,7 @@ OUTLINE_X = (-0.10, 0.16)  # m, a robot's outline from rump to nose (the referee
 OUTLINE_Y = 0.08  # m, ... and half its width, paws included
 GAP = 0.02  # m the outlines must stay apart
 TIME_LIMIT = 30.0  # s of simulated time
+DEMO_TIME = 40.0  # s of simulated time for the demo's attacker to score (it takes about 22)
 
 
 @pytest.mark.parametrize("percepts", ["camera", "model"])
@@ -87,3 +95,35 @@ def ahead_in_contact(a: Pose2D, b: Pose2D) -> bool:
     """Whether `b` is in contact ahead of `a` as the referee's pushing call judges it."""
     dx, dy = b.x - a.x, b.y - a.y
     return math.hypot(dx, dy) <= CONTACT and abs(math.remainder(math.atan2(dy, dx) - a.theta, math.tau)) <= CONE
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_demo_attacker_scores_letting_go_of_the_ball_in_time_and_never_falls(seed: int):
+    # The demo's start (cerberus-player --sim --sim-percepts: robot at (-1, 0) facing the ball on the centre spot).
+    # The hold's limit ends each dribble; the kick's set-up lets go first. It once kicked from the chin instead, the
+    # robot stepped onto the ball and lay on its back, searching, for the rest of the run.
+    config = SimConfig()
+    holds: list[tuple[float, float]] = []  # the truth's holds under the chin: (s, m carried)
+    since: list[tuple[float, tuple[float, float]]] = []  # the hold under way: since when, from where
+    fell: list[float] = []
+
+    def judge(truth: GroundTruth) -> bool:
+        cx, cy = chin(truth.robot)
+        ball = truth.ball[:2]
+        if math.hypot(ball[0] - cx, ball[1] - cy) <= HOLD_RADIUS:
+            if not since:
+                since.append((truth.time, ball))
+            holds.append((truth.time - since[0][0], math.dist(ball, since[0][1])))
+        else:
+            since.clear()
+        if fallen(truth):
+            fell.append(truth.time)
+        return in_goal(truth)
+
+    with PlannerTrial(config.start_pose, config.ball, seed=seed, camera=False) as trial:
+        trial.core.percept_stand_in = StandIn(trial.body)
+        scored = trial.run(DEMO_TIME, judge)
+    assert not fell, f"fell at {fell[0]:.1f} s"
+    assert scored is not None, f"no goal in {DEMO_TIME:g} s"
+    longest, farthest = max(h for h, _ in holds), max(c for _, c in holds)
+    assert longest < BALL_HOLDING_TIME - 0.3 and farthest < HOLDING_DISTANCE, (longest, farthest)
