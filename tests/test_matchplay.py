@@ -182,6 +182,15 @@ def test_a_field_player_chasing_a_ball_in_its_penalty_area_stops_outside(number:
         assert poses[-1][0] < AREA_FRONT + PARAMS.penalty_area_margin + 0.2, "the attacker waits at its edge"
 
 
+def test_a_ball_beside_our_penalty_area_is_gone_round_on_the_side_away_from_it():
+    # On the goal's side of the ball, between it and the area: our side's way round lies in the area, the other not.
+    ball = (-2.13, 0.94)  # beside the area (|y| > its half width), level with it
+    p = planner()
+    poses = walk(p, (-1.7, 0.6, math.pi), ball, 15.0)
+    assert not any(front_legs_in_own_area(pose) for pose in poses)
+    assert "grab_ball" in [h.next_action for h in p.state.history], "never got behind the ball to take it"
+
+
 def test_the_goalie_still_goes_to_a_ball_in_its_area():
     ball = (-2.3, 0.1)
     poses = walk(planner(), (-2.55, 0.0, 0.0), ball, 4.0, number=1)

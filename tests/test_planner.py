@@ -222,8 +222,9 @@ def test_after_a_missed_kick_the_attacker_dribbles_into_the_goal():
 
 
 def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
-    """The ball at the chest lies between the paws: back off until it is in view, step sideways once it lies
-    ahead of the paws, stand still a moment with it at the kick's spot, then kick (the shipped forward kick)."""
+    """The ball at the chest lies between the paws: back off until it is in view and off the chin (the hold is
+    over), step sideways once it lies ahead of the paws, stand still a moment with it at the kick's spot, then kick
+    (the shipped forward kick)."""
     p = planner()
     robot = (2.06, 0.0, 0.0)
     t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
@@ -236,7 +237,9 @@ def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
     assert request.head.tilt == FEET_TILT, "the head down, where the ball will come into view"
     t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx - 0.04, 0.0))  # in view, still beside the paws
     assert request.forward < 0 and request.left == 0, "no sidestep yet: the paw would sweep the ball along"
-    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx, 0.0))  # ahead of the paws, to the paw's left
+    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx, 0.0))  # ahead of the paws, still under the chin
+    assert request.forward < 0 and request.left == 0, "the hold goes on: straight back off the chin first"
+    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx + 0.06, 0.0))  # off the chin, to the paw's left
     assert request.left > 0 and abs(request.turn) < 1e-9, "steps left, not turning"
     t, request = run(p, 0.1, t, robot=robot, ball=at_spot(robot))
     assert request.special_action == "" and (request.forward, request.left) == (0.0, 0.0), "stands still first"

@@ -141,6 +141,12 @@ class BasicSkills:
             return False
         return in_own_area(*ball.field_position, self.params.penalty_area_margin)
 
+    def target_in_own_area(self, world: WorldModel, x: float, y: float) -> bool:
+        """Whether a field player's robot-frame point (x, y) lies in our penalty area grown by the margin (where
+        `legal_target` would not let it walk); False without a pose."""
+        there = world.to_field(x, y)
+        return there is not None and self.field_player(world) and in_own_area(*there, self.params.penalty_area_margin)
+
     def legal_target(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
         """The robot-frame point (x, y) as `legal_point` keeps it (unchanged without a pose)."""
         there = world.to_field(x, y)

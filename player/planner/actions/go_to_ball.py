@@ -4,7 +4,8 @@ From there the grab takes the ball at the chest already facing (roughly) the goa
 the ball held is short. A robot on the goal's side of the ball walks round it, on its own side, first.
 Robots seen in the way are walked round (basic skills' walk_to). A mate seen at the ball plays it: we keep
 mate_keep_distance from the ball, facing it, instead of charging the mate. A field player's ball in our
-penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab.
+penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab; a way
+round the ball that would pass through that area goes round the other side.
 """
 
 from __future__ import annotations
@@ -51,13 +52,24 @@ class GoToBall(HoldingAction):
             return Cause.SUCCESS
         behind = -(ball.x * ux + ball.y * uy)  # how far the robot (the origin) is behind the ball along u
         if behind < 0.5 * d:  # level with the ball or on the goal's side of it: go round
-            px, py = -uy, ux
-            side = 1.0 if -(ball.x * px + ball.y * py) >= 0 else -1.0
-            wx = ball.x + 0.5 * d * ux + side * (d + AROUND) * px
-            wy = ball.y + 0.5 * d * uy + side * (d + AROUND) * py
+            side = 1.0 if ball.x * uy - ball.y * ux >= 0 else -1.0  # the side of the line we are on
+            wx, wy = way_round(ball, (ux, uy), d, side)
+            other = way_round(ball, (ux, uy), d, -side)
+            if skills.target_in_own_area(world, wx, wy) and not skills.target_in_own_area(world, *other):
+                wx, wy = other  # our side passes through our penalty area: round the other side
             return skills.walk_to(*skills.legal_target(world, wx, wy), None, head, skills.obstacles(world))
         tx, ty = skills.legal_target(world, ball.x + d * ux, ball.y + d * uy)
         return skills.walk_to(tx, ty, wrap(heading), head, skills.obstacles(world))
+
+
+def way_round(ball: Ball, u: tuple[float, float], d: float, side: float) -> tuple[float, float]:
+    """The point a robot on the goal's side of the ball walks to first (robot frame): d + AROUND m off the line from
+    the goal through the ball (unit vector `u`) on `side` (1: left of that line, -1: right), level with the approach
+    point d behind the ball, so that the walk there crosses the hand-over to the approach (0.5 d behind) on its way
+    instead of creeping up to it."""
+    ux, uy = u
+    reach = d + AROUND
+    return ball.x + d * ux - side * reach * uy, ball.y + d * uy + side * reach * ux
 
 
 def keep_off(world: WorldModel, skills: BasicSkills, ball: Ball, head: HeadRequest) -> MotionRequest:
