@@ -191,6 +191,15 @@ def test_a_ball_beside_our_penalty_area_is_gone_round_on_the_side_away_from_it()
     assert "grab_ball" in [h.next_action for h in p.state.history], "never got behind the ball to take it"
 
 
+def test_a_ball_just_outside_our_penalty_area_is_taken_from_the_side():
+    # From behind (the goal we attack through the ball) the approach point lies in the area: it is turned aside.
+    ball = (AREA_FRONT, AREA_HALF_WIDTH + 0.04)  # level with the area's front line, just beside it
+    p = planner()
+    poses = walk(p, (-1.0, -0.5, 2.25), ball, 12.0)
+    assert not any(front_legs_in_own_area(pose) for pose in poses)
+    assert "grab_ball" in [h.next_action for h in p.state.history], "never took the ball"
+
+
 def test_the_goalie_still_goes_to_a_ball_in_its_area():
     ball = (-2.3, 0.1)
     poses = walk(planner(), (-2.55, 0.0, 0.0), ball, 4.0, number=1)

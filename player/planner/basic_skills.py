@@ -135,11 +135,12 @@ class BasicSkills:
         return keep_out(x, y, self.params.penalty_area_margin) if self.field_player(world) else (x, y)
 
     def ball_in_own_area(self, world: WorldModel) -> bool:
-        """Whether a field player's ball lies in our penalty area grown by the margin: it is the goalie's to play."""
+        """Whether a field player's ball lies in our penalty area: it is the goalie's to play. (A ball just outside
+        is ours, taken from a side away from the area: go_to_ball's legal approach.)"""
         ball = world.ball
         if ball is None or ball.field_position is None or not self.field_player(world):
             return False
-        return in_own_area(*ball.field_position, self.params.penalty_area_margin)
+        return in_own_area(*ball.field_position, 0.0)
 
     def target_in_own_area(self, world: WorldModel, x: float, y: float) -> bool:
         """Whether a field player's robot-frame point (x, y) lies in our penalty area grown by the margin (where

@@ -4,8 +4,8 @@ From there the grab takes the ball at the chest already facing (roughly) the goa
 the ball held is short. A robot on the goal's side of the ball walks round it, on its own side, first.
 Robots seen in the way are walked round (basic skills' walk_to). A mate seen at the ball plays it: we keep
 mate_keep_distance from the ball, facing it, instead of charging the mate. A field player's ball in our
-penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab; a way
-round the ball that would pass through that area goes round the other side.
+penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab. A ball just
+outside it is approached from a side away from it (the approach point, and a way round the ball, never in it).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from protocol.messages import HeadRequest, MotionRequest
 AROUND = 0.2  # m: the way round the ball passes this much wider than the approach distance
 FACING = 0.5  # rad: heading error to the approach line accepted at the hand-over
 CENTRED = 0.35  # rad: the ball this close to straight ahead at the hand-over
+TURN_STEP = math.radians(15.0)  # rad: the steps in which an approach through our penalty area is turned from it
 
 
 class GoToBall(HoldingAction):
@@ -42,7 +43,7 @@ class GoToBall(HoldingAction):
         p = self.params
         self.follow_chin(world)
         d = p.approach_distance
-        ux, uy = approach_direction(world)  # unit vector from the goal through the ball (robot frame)
+        ux, uy = legal_approach(world, skills, approach_direction(world))  # from the goal through the ball, mostly
         heading = math.atan2(-uy, -ux)  # facing the goal through the ball
         head = skills.track_ball(ball)
         if mate_at_ball(ball, skills.obstacles(world), p.mate_ball_radius) is not None:
@@ -78,6 +79,24 @@ def keep_off(world: WorldModel, skills: BasicSkills, ball: Ball, head: HeadReque
     share = 1.0 - keep / max(ball.distance, 1e-6)
     tx, ty = skills.legal_target(world, ball.x * share, ball.y * share)
     return skills.walk_to(tx, ty, ball.bearing, head, skills.obstacles(world))
+
+
+def legal_approach(world: WorldModel, skills: BasicSkills, u: tuple[float, float]) -> tuple[float, float]:
+    """`u` (robot frame), or if our penalty area (grown by its margin) keeps the approach point (approach_distance
+    behind the ball along it) from lying behind the ball (by half that distance, where the way round hands over), the
+    direction nearest `u`, in steps of TURN_STEP either way, whose kept-out point does: a ball beside the area is
+    taken from the side (its align then turns to the goal). `u` if there is none."""
+    ball = world.ball
+    assert ball is not None
+    d = skills.params.approach_distance
+    for k in range(round(math.pi / TURN_STEP) + 1):
+        for sign in (1.0, -1.0) if k else (1.0,):
+            a = sign * k * TURN_STEP
+            vx, vy = u[0] * math.cos(a) - u[1] * math.sin(a), u[0] * math.sin(a) + u[1] * math.cos(a)
+            tx, ty = skills.legal_target(world, ball.x + d * vx, ball.y + d * vy)
+            if (tx - ball.x) * vx + (ty - ball.y) * vy >= 0.5 * d:
+                return vx, vy
+    return u
 
 
 def approach_direction(world: WorldModel) -> tuple[float, float]:
