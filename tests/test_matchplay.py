@@ -172,9 +172,11 @@ def front_legs_in_own_area(pose: Pose) -> bool:
     return all(lx <= AREA_FRONT and abs(ly) <= AREA_HALF_WIDTH for lx, ly in legs)
 
 
-@pytest.mark.parametrize("number", [2, 3])
-def test_a_field_player_chasing_a_ball_in_its_penalty_area_stops_outside(number: int):
-    ball = (-2.4, 0.2)  # in our penalty area
+@pytest.mark.parametrize(
+    "number, ball",
+    [(2, (-2.4, 0.2)), (3, (-2.4, 0.2)), (2, (AREA_FRONT + 0.05, 0.2))],  # in our area, or just before its front
+)
+def test_a_field_player_chasing_a_ball_in_its_penalty_area_stops_outside(number: int, ball: tuple[float, float]):
     poses = walk(planner(), (-1.0, 0.3, math.pi), ball, 12.0, number=number)
     assert not any(front_legs_in_own_area(pose) for pose in poses)
     assert min(x for x, _, _ in poses) > AREA_FRONT, "never even reached the area's line"

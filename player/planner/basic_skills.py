@@ -135,12 +135,14 @@ class BasicSkills:
         return keep_out(x, y, self.params.penalty_area_margin) if self.field_player(world) else (x, y)
 
     def ball_in_own_area(self, world: WorldModel) -> bool:
-        """Whether a field player's ball lies in our penalty area: it is the goalie's to play. (A ball just outside
-        is ours, taken from a side away from the area: go_to_ball's legal approach.)"""
+        """Whether a field player's ball is the goalie's to play: in our penalty area, or in front of it nearer its
+        front line than penalty_area_margin, where a robot behind the ball facing the goal (as align leaves it)
+        would stand in the area. A ball beside the area is ours, taken from a side away from it (go_to_ball)."""
         ball = world.ball
         if ball is None or ball.field_position is None or not self.field_player(world):
             return False
-        return in_own_area(*ball.field_position, 0.0)
+        x, y = ball.field_position
+        return in_own_area(x - self.params.penalty_area_margin, y, 0.0)
 
     def target_in_own_area(self, world: WorldModel, x: float, y: float) -> bool:
         """Whether a field player's robot-frame point (x, y) lies in our penalty area grown by the margin (where
