@@ -139,7 +139,7 @@ def test_a_robot_too_near_a_mate_s_ball_backs_off_to_the_distance():
 # --- pushing -----------------------------------------------------------------------------------------------------
 
 
-def test_in_contact_with_an_opponent_ahead_we_back_off_after_about_2_s():
+def test_in_contact_with_an_opponent_ahead_we_back_off_well_before_the_pushing_call():
     p = planner()
     robot, ball, other = (0.0, 0.0, 0.0), (0.6, 0.05), (0.22, 0.05, "blue")  # it stands between us and the ball
     requests = [p.step(scene(i * FRAME, robot, ball, (other,))) for i in range(round(3.5 / FRAME))]

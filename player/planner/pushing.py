@@ -3,7 +3,7 @@
 The referee calls pushing when an opponent stays within PUSH_DISTANCE of a robot, within PUSH_CONE of its heading,
 for more than PUSHING_TIME (3 s; station/match/referee.py, rules.py); planner.toml holds copies of those numbers
 (push_distance, push_cone), with push_margin added for the error of our estimate of the other robot. We judge it
-from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (2 s), and
+from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (1.5 s), and
 the guard takes the walk over for back_off_time s, walking back and turning away from it; then the role's own
 request again. A kick under way (a special action) is not broken off.
 """
