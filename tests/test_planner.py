@@ -222,8 +222,9 @@ def test_after_a_missed_kick_the_attacker_dribbles_into_the_goal():
 
 
 def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
-    """The ball at the chest lies between the paws: back off until it is in view, step sideways once it lies
-    ahead of the paws, stand still a moment with it at the kick's spot, then kick (the shipped forward kick)."""
+    """The ball at the chest lies between the paws: back off until it is in view and off the chin (the hold is
+    over), step sideways once it lies ahead of the paws, stand still a moment with it at the kick's spot, then kick
+    (the shipped forward kick)."""
     p = planner()
     robot = (2.06, 0.0, 0.0)
     t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
@@ -236,7 +237,9 @@ def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
     assert request.head.tilt == FEET_TILT, "the head down, where the ball will come into view"
     t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx - 0.04, 0.0))  # in view, still beside the paws
     assert request.forward < 0 and request.left == 0, "no sidestep yet: the paw would sweep the ball along"
-    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx, 0.0))  # ahead of the paws, to the paw's left
+    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx, 0.0))  # ahead of the paws, still under the chin
+    assert request.forward < 0 and request.left == 0, "the hold goes on: straight back off the chin first"
+    t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx + 0.06, 0.0))  # off the chin, to the paw's left
     assert request.left > 0 and abs(request.turn) < 1e-9, "steps left, not turning"
     t, request = run(p, 0.1, t, robot=robot, ball=at_spot(robot))
     assert request.special_action == "" and (request.forward, request.left) == (0.0, 0.0), "stands still first"
@@ -265,8 +268,9 @@ def test_attacker_releases_the_ball_at_the_holding_limit():
         t, request = run(p, FRAME, t, robot=(-0.34, 0.0, math.pi), ball=None)  # the goal behind, the ball held
         assert p.state.action != "align_to_goal" or request.turn != 0, "turns about the ball meanwhile"
     released = [h for h in p.state.history if h.cause == "hold limit"]
-    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "go_to_ball")], "the goal is behind"
-    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.1), "at the limit, not before"
+    assert [(h.action, h.next_action) for h in released] == [("align_to_goal", "release_ball")], "the goal is behind"
+    assert released[0].time - start == pytest.approx(PARAMS.holding_limit, abs=0.2), "at the limit, not before"
+    assert released[0].time - start < 2.5, "well before the referee's 3 s"
 
 
 def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():

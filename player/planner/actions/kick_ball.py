@@ -8,14 +8,24 @@ kick_setup_tolerance forward and sideways, and stand still for SETTLE while it s
 tolerances (a noisy estimate does not restart the wait). The kick starts from a stopped walk: started
 mid-step it would begin from wherever the paws happen to be, and the body lurches by a few centimetres
 as the kick's first keyframe sets the legs. A set-up longer than kick_setup_time kicks from wherever
-the ball is. Then the kick special action for kick_duration; then a short step back with the head down
-for at most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED);
-seen farther, or not at all, the kick is done.
+the ball is.
+
+The set-up is also how a hold ends (HoldAware: the hold that began at the grab; a dribble or an align
+at the hold's limit hands over to the kick): while the hold runs it walks straight back (Basic Skills'
+let_go), and once the ball is seen off the chin the hold is over (follow_chin), however long the rest
+of the set-up takes. A kick is never played from the chin to shorten a hold: the paw swings past a
+ball between the front legs, the robot steps onto it and tips over backwards (the --sim-percepts demo
+did). A set-up that has not seen the ball leave the chin by the let-go's deadline (let_go_overdue)
+halts with HOLD_LIMIT, and the role lets go.
+
+Then the kick special action for kick_duration; then a short step back with the head down for at
+most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED); seen
+farther, or not at all, the kick is done.
 """
 
 from __future__ import annotations
 
-from player.planner.actions.action import Action, Cause, Step
+from player.planner.actions.action import Cause, HoldAware, Step
 from player.planner.basic_skills import BasicSkills
 from player.planner.world_model import WorldModel
 
@@ -27,10 +37,12 @@ SETTLE = 0.25  # s of standing still with the ball at the spot before the kick (
 HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this many tolerances (noise: no dithering)
 
 
-class KickBall(Action):
-    """The kick named in planner.toml (kick_action); halts with SUCCESS or FAILED (missed)."""
+class KickBall(HoldAware):
+    """The kick named in planner.toml (kick_action); halts with SUCCESS, FAILED (missed) or HOLD_LIMIT (the set-up
+    could not get the ball off the chin in time)."""
 
     name = "kick_ball"
+    ends_hold = True
 
     def reset(self) -> None:
         super().reset()
@@ -61,7 +73,12 @@ class KickBall(Action):
         p = self.params
         spot = skills.kick_spot(p.kick_action)
         if spot is None or self.elapsed(world.time) >= p.kick_setup_time:
-            return None
+            return None  # kick from where the ball is
+        self.follow_chin(world)
+        if self.let_go_overdue(world):
+            return Cause.HOLD_LIMIT
+        if self.held is not None:
+            return skills.let_go()  # first off the chin, then to the spot
         ball = world.ball if world.ball is not None and world.ball.fresh else None
         near = p.kick_setup_tolerance * (HYSTERESIS if self.settling is not None else 1.0)
         if ball is None or abs(ball.x - spot[0]) > near or abs(ball.y - spot[1]) > near:
