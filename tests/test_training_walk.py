@@ -10,6 +10,7 @@ few tenths of a metre) so that each takes a few seconds, a TCP proxy in between 
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
 import socket
 import threading
@@ -158,6 +159,27 @@ def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
     assert walk.max_forward == options.forward
     lines = (tmp_path / "out" / "output.txt").read_text().splitlines()
     assert [ln.split()[0] for ln in lines if not ln.startswith("#")] == ["0", "1"]
+
+
+def test_genes_option_trains_only_the_named_genes_and_keeps_the_rest_of_the_walk(tmp_path: Path) -> None:
+    init = tmp_path / "tiny.init"
+    text = (Path(__file__).resolve().parent.parent / "station" / "training" / "walk_init_shipped.txt").read_text()
+    text = text.replace("mu:            4", "mu: 1").replace("lambda:        16", "lambda: 2")
+    text = text.replace("rho:           2", "rho: 1").replace("generations:   12", "generations: 1")
+    init.write_text(text)
+    options = TrainingOptions(
+        init_file=init, folder=tmp_path / "out", backend="serial", motion_time=0.5, tries=1, genes=("bf0", "fLocH")
+    )
+    with TrainingSession(options) as session:
+        config = session.trainer.es.config
+        assert session.names == config.names == ("fLocH", "bf0")  # the init file's order
+        assert config.n_params == 2 and config.tau_o == pytest.approx(0.5)  # 1 / sqrt(2 n)
+        assert session.run().state == "done"
+    trained = load_walk_params(tmp_path / "out" / "walk.toml").values()
+    kept = {k: v for k, v in BASE.values().items() if k not in ("fLocH", "fLocDH", "bf0", "max_forward")}
+    assert {k: trained[k] for k in kept} == kept  # fLocDH may be lowered to fit under fLocH (walk_genes.decode)
+    with pytest.raises(ValueError, match="hips: not genes of the init file; its genes: pStep fLocH"):
+        TrainingSession(dataclasses.replace(options, genes=("fLocH", "hips")))
 
 
 # --- robot in the loop ---------------------------------------------------------------------------

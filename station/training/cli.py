@@ -1,6 +1,6 @@
 """`cerberus train`: the walk training, headless, with a progress bar on stderr.
 
-    cerberus train [INIT] [--out DIR] [--seed N] [--backend pool|serial|ray|robot] [--workers N]
+    cerberus train [INIT] [--genes NAME,NAME] [--out DIR] [--seed N] [--backend pool|serial|ray|robot] [--workers N]
                    [--ray-address ADDR] [--motion-time S] [--tries N] [--forward M/S]
                    [--fall-penalty M] [--drift-penalty M] [--player HOST:PORT] [--token T]
 
@@ -76,6 +76,7 @@ def train(args: argparse.Namespace) -> int:
             fall_penalty=args.fall_penalty,
             drift_penalty=args.drift_penalty,
             course=course,
+            genes=tuple(name for name in (args.genes or "").split(",") if name),
         )
     except ValueError as exc:
         print(f"cerberus train: {exc}", file=sys.stderr)
@@ -133,6 +134,12 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--backend", default="pool", choices=BACKENDS, help="where trials run (default: a process pool)")
     p.add_argument("--workers", type=int, default=None, help="pool or local Ray processes (default: one per CPU)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address ('auto', 'ray://host:port'); default local")
+    p.add_argument(
+        "--genes",
+        default=None,
+        metavar="NAME,NAME",
+        help="train only these of the init file's genes; the others stay as in the walk file (default: all)",
+    )
     p.add_argument("--walk", default=None, help="walk.toml the genes are decoded onto (default: the player's)")
     p.add_argument("--motion-time", type=float, default=6.0, help="MOTIONTIME: s walked per try (simulator)")
     p.add_argument("--tries", type=int, default=3, help="NUMOFTRY: tries per individual (simulator)")

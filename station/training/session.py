@@ -19,7 +19,7 @@ from station.training.init_file import load_init_file
 from station.training.robot_fitness import Course, RobotFitness
 from station.training.sim_fitness import DEFAULT_FORWARD, SimWalkFitness
 from station.training.trainer import Fitness, SimFitness, Trainer, TrainingStatus
-from station.training.walk_genes import base_params, check_bounds, gene_names, save_best
+from station.training.walk_genes import base_params, check_bounds, gene_names, only_genes, save_best
 
 BACKENDS = ("serial", "pool", "ray", "robot")
 DEFAULT_INIT = Path(__file__).resolve().parent / "walk_init.txt"
@@ -43,6 +43,7 @@ class TrainingOptions:
     fall_penalty: float = 1.0  # m
     drift_penalty: float = 0.0  # m per m
     course: Course = Course()
+    genes: tuple[str, ...] = ()  # train only these of the init file's genes (empty: all of them)
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -61,6 +62,8 @@ class TrainingSession:
         """Raises InitFileError, ValueError (bad options or bounds) or CheckpointError before anything starts."""
         self.options = options
         config = load_init_file(options.init_file)
+        if options.genes:
+            config = only_genes(config, options.genes)
         check_bounds(config)
         self.names = gene_names(config)
         self.base: WalkParams = base_params(options.walk_file)

@@ -9,6 +9,8 @@ repaired by lowering the centre. So every individual the ES can make is a valid 
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -41,6 +43,37 @@ def gene_names(config: ESConfig) -> tuple[str, ...]:
     if unknown:
         raise ValueError(f"not walk parameters: {', '.join(unknown)}; numeric walk parameters: {', '.join(NUMERIC)}")
     return names
+
+
+def only_genes(config: ESConfig, keep: Sequence[str]) -> ESConfig:
+    """`config` narrowed to the genes named in `keep` (in the init file's order): the others are not trained and
+    stay as in the walk.toml the genes are decoded onto. The learning rates follow the report's rules for the
+    new number of genes (tau_i = 1 / sqrt(2 sqrt(n)), tau_o = 1 / sqrt(2 n)). ValueError names a gene the init
+    file does not have."""
+    names = gene_names(config)
+    missing = [name for name in keep if name not in names]
+    if missing or not keep:
+        raise ValueError(
+            f"--genes: {', '.join(missing) or 'none given'}: not genes of the init file; its genes: {' '.join(names)}"
+        )
+    index = [i for i, name in enumerate(names) if name in keep]
+    n = len(index)
+
+    def pick(values: tuple[float, ...]) -> tuple[float, ...]:
+        return tuple(values[i] for i in index)
+
+    return dataclasses.replace(
+        config,
+        n_params=n,
+        names=tuple(names[i] for i in index),
+        base=pick(config.base),
+        upper=pick(config.upper),
+        lower=pick(config.lower),
+        sigma_min=pick(config.sigma_min),
+        sigma_max=pick(config.sigma_max),
+        tau_i=1 / math.sqrt(2 * math.sqrt(n)),
+        tau_o=1 / math.sqrt(2 * n),
+    )
 
 
 def check_bounds(config: ESConfig) -> None:
