@@ -268,16 +268,17 @@ def test_the_default_walk_file_loads_and_saves_back_the_same(tmp_path):
         (("hF = ", "hFF = "), "hFF", "unknown parameter"),
         (("fLocH = ", "#fLocH = "), "fLocH", "missing"),
         (("bs0 = ", 'bs0 = "wide" #'), "bs0", "must be a number"),
-        (("fLocDH = ", "fLocDH = 0.035 #"), "fLocDH", "0.9 x fLocH"),
+        ((("fLocH = ", "fLocH = 0.02 #"), ("fLocDH = ", "fLocDH = 0.019 #")), "fLocDH", "0.9 x fLocH"),
         (("ff0 = ", "ff0 = = "), "(syntax)", ""),
     ],
 )
 def test_a_broken_walk_file_names_the_file_and_key(tmp_path, change, key, words):
     text = DEFAULT_PATH.read_text()
-    old, new = change
-    assert old in text
+    for old, new in change if isinstance(change[0], tuple) else (change,):  # one (old, new) or several
+        assert old in text
+        text = text.replace(old, new, 1)
     path = tmp_path / "walk.toml"
-    path.write_text(text.replace(old, new, 1))
+    path.write_text(text)
     with pytest.raises(WalkConfigError) as err:
         load_walk_params(path)
     assert str(path) in str(err.value) and key in str(err.value) and words in str(err.value)
