@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import math
+import re
 import socket
 import threading
 import time
@@ -139,13 +140,19 @@ def test_pool_and_ray_backends_give_the_serial_fitness() -> None:
         ray.shutdown()
 
 
-def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
-    init = tmp_path / "tiny.init"
-    text = (Path(__file__).resolve().parent.parent / "station" / "training" / "walk_init.txt").read_text()
+def tiny_init(tmp_path: Path, name: str, generations: int) -> Path:
+    """The ES init file station/training/NAME with mu 1, lambda 2, rho 1 and `generations`, written in tmp_path."""
+    text = (Path(__file__).resolve().parent.parent / "station" / "training" / name).read_text()
     text = text.replace("mu:            4", "mu: 1").replace("lambda:        16", "lambda: 2")
-    text = text.replace("rho:           2", "rho: 1").replace("generations:   15", "generations: 2")
-    init.write_text(text)
+    text = re.sub(r"generations: +\d+", f"generations: {generations}", text.replace("rho:           2", "rho: 1"))
     assert parse_init_file(text).lam == 2
+    init = tmp_path / "tiny.init"
+    init.write_text(text)
+    return init
+
+
+def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
+    init = tiny_init(tmp_path, "walk_init.txt", generations=2)
     options = TrainingOptions(init_file=init, folder=tmp_path / "out", backend="serial", motion_time=0.5, tries=1)
     with TrainingSession(options) as session:
         session.trainer.es.config  # noqa: B018
@@ -162,11 +169,7 @@ def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
 
 
 def test_genes_option_trains_only_the_named_genes_and_keeps_the_rest_of_the_walk(tmp_path: Path) -> None:
-    init = tmp_path / "tiny.init"
-    text = (Path(__file__).resolve().parent.parent / "station" / "training" / "walk_init_shipped.txt").read_text()
-    text = text.replace("mu:            4", "mu: 1").replace("lambda:        16", "lambda: 2")
-    text = text.replace("rho:           2", "rho: 1").replace("generations:   12", "generations: 1")
-    init.write_text(text)
+    init = tiny_init(tmp_path, "walk_init_shipped.txt", generations=1)
     options = TrainingOptions(
         init_file=init, folder=tmp_path / "out", backend="serial", motion_time=0.5, tries=1, genes=("bf0", "fLocH")
     )
