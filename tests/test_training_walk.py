@@ -10,7 +10,9 @@ few tenths of a metre) so that each takes a few seconds, a TCP proxy in between 
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
+import re
 import socket
 import threading
 import time
@@ -138,13 +140,19 @@ def test_pool_and_ray_backends_give_the_serial_fitness() -> None:
         ray.shutdown()
 
 
-def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
-    init = tmp_path / "tiny.init"
-    text = (Path(__file__).resolve().parent.parent / "station" / "training" / "walk_init.txt").read_text()
+def tiny_init(tmp_path: Path, name: str, generations: int) -> Path:
+    """The ES init file station/training/NAME with mu 1, lambda 2, rho 1 and `generations`, written in tmp_path."""
+    text = (Path(__file__).resolve().parent.parent / "station" / "training" / name).read_text()
     text = text.replace("mu:            4", "mu: 1").replace("lambda:        16", "lambda: 2")
-    text = text.replace("rho:           2", "rho: 1").replace("generations:   15", "generations: 2")
-    init.write_text(text)
+    text = re.sub(r"generations: +\d+", f"generations: {generations}", text.replace("rho:           2", "rho: 1"))
     assert parse_init_file(text).lam == 2
+    init = tmp_path / "tiny.init"
+    init.write_text(text)
+    return init
+
+
+def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
+    init = tiny_init(tmp_path, "walk_init.txt", generations=2)
     options = TrainingOptions(init_file=init, folder=tmp_path / "out", backend="serial", motion_time=0.5, tries=1)
     with TrainingSession(options) as session:
         session.trainer.es.config  # noqa: B018
@@ -158,6 +166,23 @@ def test_headless_session_trains_and_resumes(tmp_path: Path) -> None:
     assert walk.max_forward == options.forward
     lines = (tmp_path / "out" / "output.txt").read_text().splitlines()
     assert [ln.split()[0] for ln in lines if not ln.startswith("#")] == ["0", "1"]
+
+
+def test_genes_option_trains_only_the_named_genes_and_keeps_the_rest_of_the_walk(tmp_path: Path) -> None:
+    init = tiny_init(tmp_path, "walk_init_shipped.txt", generations=1)
+    options = TrainingOptions(
+        init_file=init, folder=tmp_path / "out", backend="serial", motion_time=0.5, tries=1, genes=("bf0", "fLocH")
+    )
+    with TrainingSession(options) as session:
+        config = session.trainer.es.config
+        assert session.names == config.names == ("fLocH", "bf0")  # the init file's order
+        assert config.n_params == 2 and config.tau_o == pytest.approx(0.5)  # 1 / sqrt(2 n)
+        assert session.run().state == "done"
+    trained = load_walk_params(tmp_path / "out" / "walk.toml").values()
+    kept = {k: v for k, v in BASE.values().items() if k not in ("fLocH", "fLocDH", "bf0", "max_forward")}
+    assert {k: trained[k] for k in kept} == kept  # fLocDH may be lowered to fit under fLocH (walk_genes.decode)
+    with pytest.raises(ValueError, match="hips: not genes of the init file; its genes: pStep fLocH"):
+        TrainingSession(dataclasses.replace(options, genes=("fLocH", "hips")))
 
 
 # --- robot in the loop ---------------------------------------------------------------------------
