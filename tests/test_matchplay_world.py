@@ -49,7 +49,7 @@ def test_a_player_walks_round_a_robot_in_its_way_to_the_ball(tmp_path: Path, per
     camera = percepts == "camera"
     with Arena(ArenaConfig(red=1, blue=1, seed=SEED, camera=camera, placement=placement)) as arena:
         model = None if camera else lambda frame: arena.percepts(arena.robots[0])
-        core = build_core(ArenaBody(arena), planner=MultiLayerPlanner(), percepts=model)
+        core = build_core(ArenaBody(arena, pipeline=True), planner=MultiLayerPlanner(), percepts=model)
         touched, pushing, nearest, truth = [], [], math.inf, arena.truth()
         while truth.time < TIME_LIMIT and distance_to_ball(truth) > REACHED:
             core.step()
