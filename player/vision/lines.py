@@ -70,7 +70,8 @@ def edge_points(yuv: np.ndarray, classified: np.ndarray, threshold: int, out: np
 
     Returns the number of points written. The gradient angle is in [0, pi) (the normal's direction).
     """
-    if classified.flags.c_contiguous and classified.shape[1] % 8 == 0:  # (the camera's 208 columns are)
+    # 8 one-byte pixels a word (the camera's 208 columns are); a wider type (int64: one pixel a word) goes by pixel
+    if classified.itemsize == 1 and classified.flags.c_contiguous and classified.shape[1] % 8 == 0:
         return _edge_points(yuv, classified, classified.view(np.uint64), threshold, out)
     return _edge_points(yuv, classified, np.zeros((0, 0), np.uint64), threshold, out)
 
