@@ -17,6 +17,7 @@ from typing import Any
 from protocol.errors import ProtocolError
 from protocol.log_writer import CHUNK_BYTES, CHUNK_SECONDS, LogWriter, create_log_file
 from protocol.schema import Message
+from protocol.tcp_server import schedule_as_batch
 
 log = logging.getLogger("player.recorder")
 
@@ -109,6 +110,7 @@ class LogRecorder:
         return self.path
 
     def _run(self) -> None:
+        schedule_as_batch()  # woken about 13 times a frame while a match records: it must not preempt the Core
         writer = self._writer
         idle = writer.chunk_seconds / 4
         try:

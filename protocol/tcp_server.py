@@ -501,7 +501,7 @@ class CommandServer(TcpServer, Generic[P]):
                 self._dropped_closed += peer.outbox.dropped
 
     def _write_loop(self, peer: P) -> None:
-        _batch_scheduling()
+        schedule_as_batch()
         try:
             peer.outbox.run(peer.write)
         except Exception:  # a bug, not the peer: say so; the peer is dropped all the same
@@ -510,14 +510,16 @@ class CommandServer(TcpServer, Generic[P]):
             self.drop(peer)  # the send failed, or the peer was dropped already (then this does nothing)
 
 
-def _batch_scheduling() -> None:
-    """Schedule the calling thread (a peer's writer) as a batch thread, where the system allows: woken by its
-    owner's post, it then waits for a free core instead of preempting the owner's loop (the Core's frame) on
-    this one. The owner's loop holds the GIL anyway, so preempting it only delays both."""
+def schedule_as_batch() -> bool:
+    """Schedule the calling thread (a peer's writer, the log recorder's) as a batch thread, where the system
+    allows; whether it is now. Woken by its owner's post, it then waits for a free core instead of preempting
+    the owner's loop (the Core's frame) on this one. The owner's loop holds the GIL anyway, so preempting it
+    only delays both."""
     try:
         os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # 0: this thread (Linux)
     except (AttributeError, OSError):  # not Linux, or not allowed: the default scheduling
-        pass
+        return False
+    return True
 
 
 class TcpCommandSource(Generic[P]):

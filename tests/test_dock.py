@@ -36,6 +36,7 @@ from protocol.tcp_server import CommandInbox, Outbox
 from tests.hostile import MB, send_junk, trickle
 from tests.rigs import refereed_player
 from tests.running_core import RunningCore
+from tests.scheduling import policies, require_batch_scheduling
 from tests.waiting import wait_for
 
 JUNK_MB = 64  # what a hostile station sends after an over-long header
@@ -506,18 +507,13 @@ def test_the_framing_error_reaches_a_station_whose_window_is_full(dock):
     conn.close()
 
 
-@pytest.mark.skipif(not hasattr(os, "SCHED_BATCH"), reason="Linux scheduling policies")
 def test_a_stations_writer_is_scheduled_as_a_batch_thread_and_the_cores_loop_is_not(dock):
     """Woken by the Core's post, a writer waits for a free core instead of preempting the Core's frame (on a
     loaded machine that preemption cost the station-subscribed frame about 4 ms, tests/bench/player_frame.py)."""
-
-    def writers() -> list[threading.Thread]:
-        return [t for t in threading.enumerate() if t.name.startswith("dock-writer")]
-
+    require_batch_scheduling()
     conn, _ = connect(dock)
     try:
-        wait_for(writers, what="the station's writer thread")
-        wait_for(lambda: os.sched_getscheduler(writers()[0].native_id) == os.SCHED_BATCH, what="batch scheduling")
+        wait_for(lambda: os.SCHED_BATCH in policies("dock-writer"), what="the station's writer, batch scheduled")
         assert os.sched_getscheduler(threading.get_native_id()) != os.SCHED_BATCH  # this thread: the Core's
     finally:
         conn.close()

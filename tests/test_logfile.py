@@ -29,6 +29,8 @@ from protocol.messages import (
     TextLog,
 )
 from protocol.robot import CAMERA_HEIGHT, CAMERA_WIDTH, NUM_JOINTS
+from tests.scheduling import policies, require_batch_scheduling
+from tests.waiting import wait_for
 
 FPS = 30
 
@@ -165,6 +167,17 @@ def test_the_recorder_queues_in_order_counts_and_finishes_the_file(tmp_path):
         assert reader.complete and [m.message.pose.x for m in reader if isinstance(m.message, Odometry)] == list(
             range(500)
         )
+
+
+def test_the_recorders_writer_is_scheduled_as_a_batch_thread(tmp_path):
+    """Woken about 13 times a frame while a match records, the writer waits for a free core instead of
+    preempting the Core's frame, as the dock's writers do."""
+    require_batch_scheduling()
+    rec = LogRecorder(tmp_path)
+    try:
+        wait_for(lambda: os.SCHED_BATCH in policies("log-writer-"), what="the recorder's writer, batch scheduled")
+    finally:
+        rec.stop()
 
 
 def test_a_full_queue_drops_and_counts_instead_of_blocking(tmp_path):
