@@ -303,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
     core.dock = services.attach(dock)  # the dock, plus the recorder, crash log and console
-    handler = text_log_handler(core.dock, lambda: core.frame.time if core.frame else 0.0)
+    handler = text_log_handler(core, lambda: core.frame.time if core.frame else 0.0)  # in the frame's batch
     logging.getLogger().addHandler(handler)
     # One line a supervisor (the demo, tests) can wait for: where the dock listens.
     print(f"cerberus-player: {name} dock on {args.host}:{dock.port}", flush=True)

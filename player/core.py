@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import statistics
+import threading
 import time as wallclock
 import traceback
 from collections import deque
@@ -69,7 +70,7 @@ from protocol.messages import (
     SensorFrame,
 )
 from protocol.posture import stand_pose
-from protocol.schema import to_plain
+from protocol.schema import Message, to_plain
 
 log = logging.getLogger("player.core")
 T = TypeVar("T")
@@ -176,6 +177,8 @@ class Core:
         self._sync_motion = True  # start the motion engine from the measured joints (first frame, after a fault)
         self._hooks: dict[str, FrameHook] = {}
         self._faults: set[str] = set()
+        self._batch: FrameBatch | None = None  # this frame's, from the publish stage to send
+        self._batch_thread = 0  # the thread stepping the frame (threading.get_ident): the one that fills the batch
         self._core_ms: deque[float] = deque(maxlen=64)
         self._pace_origin: tuple[float, float] | None = None  # (wall, sim) at the first frame
         self._status_at = (wallclock.monotonic(), 0.0, 0)  # (wall, sim time, frame)
@@ -205,9 +208,13 @@ class Core:
         run("tell", self._tell, frame, game, pose, environment)
         if self.dock is not None:  # this frame's messages to the stations and sinks, sent together
             batch = FrameBatch(self.dock, ahead=PLAYER_STREAMS)  # (the hooks' streams are among them)
-            run("publish", self._publish, frame, game, vision, environment, batch)
-            for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
-                run(name, hook, frame, batch)
+            self._batch, self._batch_thread = batch, threading.get_ident()  # a crash now goes out in it, in order
+            try:
+                run("publish", self._publish, frame, game, vision, environment, batch)
+                for name, hook in self._hooks.items():  # the composition root's own outlets (the truth monitor)
+                    run(name, hook, frame, batch)
+            finally:
+                self._batch = None  # a fault in send itself is reported at once: the batch may be what failed
             run("send", batch.send)
         self._core_ms.append((wallclock.perf_counter() - started) * 1000)  # every stage, the outlets too
         self._pace(frame.time)
@@ -297,11 +304,24 @@ class Core:
             log.error("module %s raised %s at frame %d; using its fallback", stage, report.exception, report.frame)
             if self.dock:
                 try:
-                    self.dock.publish(report)
+                    self.publish(report)
                 except Exception:  # the outlet itself may be what failed: the log line above still tells
                     log.exception("the crash report of %s could not be published", stage)
             return self._fallbacks[stage]() if stage in self._fallbacks else None  # type: ignore[no-any-return]
         return out
+
+    def wants(self, stream: str) -> bool:
+        """Whether the Core's outlet would take a message of `stream` now (none without one)."""
+        return self.dock is not None and self.dock.wants(stream)
+
+    def publish(self, msg: Message) -> None:
+        """Send `msg` (a crash report, a log line: player/log_forwarder.py) on the Core's outlet: from the
+        Core's thread between the publish stage and send, in this frame's batch, after what the frame published
+        so far (a station sees the frame's monitors, then its crash); else at once. Nothing without an outlet."""
+        if self._batch is not None and threading.get_ident() == self._batch_thread:
+            self._batch.publish(msg)
+        elif self.dock is not None:
+            self.dock.publish(msg)
 
     def inject_fault(self, stage: str) -> None:
         """Make `stage` (one of STAGES, or a hook's name) raise on its next call (tests, the station's crash viewer)."""

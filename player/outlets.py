@@ -61,7 +61,7 @@ class FrameBatch:
     def wanted(self, streams: Iterable[str]) -> frozenset[str]:
         """Those of `streams` the outlet wants (asked once a frame for each stream)."""
         streams = tuple(streams)
-        unasked = [s for s in (*streams, *self._ahead) if s not in self._wanted]
+        unasked = [s for s in dict.fromkeys((*streams, *self._ahead)) if s not in self._wanted]  # each once
         self._ahead = ()
         if unasked:
             found = self.outlet.wanted(unasked)
