@@ -338,6 +338,13 @@ class Robot:
         self.uniform_body: int | None = (
             None if uniform is None else _load(client, uniform_urdf(uniform), useFixedBase=1)
         )
+        # A base's pose in PyBullet is its inertial frame's, which URDF puts on the link's first visual shape (the
+        # uniform's top patch, above the torso's centre): dress() composes it onto the torso's frame.
+        self._uniform_inertial: tuple[tuple[float, ...], tuple[float, ...]] = (
+            ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+            if self.uniform_body is None
+            else tuple(client.getDynamicsInfo(self.uniform_body, -1)[3:5])  # type: ignore[assignment]
+        )
         names = {client.getJointInfo(self.body, i)[1].decode(): i for i in range(client.getNumJoints(self.body))}
         #: PyBullet joint index of each joint, in protocol.robot.JOINTS order.
         self.joint_ids: tuple[int, ...] = tuple(names[n] for n in spec.JOINT_NAMES)
@@ -392,7 +399,8 @@ class Robot:
     def dress(self) -> None:
         """Put the uniform on the torso where it is now (before a picture; nothing without a uniform)."""
         if self.uniform_body is not None:
-            pos, quat = self._base_pose(self.body)
+            pos, quat = self._base_pose(self.body)  # the torso's inertial frame is its link frame
+            pos, quat = self.client.multiplyTransforms(pos, quat, *self._uniform_inertial)
             self.client.resetBasePositionAndOrientation(self.uniform_body, pos, quat)
 
     def relax(self) -> None:

@@ -17,7 +17,8 @@ from protocol.messages import HeadRequest, JointTargets, MotionRequest, WorldTru
 from protocol.posture import stand_body_pose, stand_pose
 from sim.arena import Arena, ArenaConfig, ArenaConfigError, PlacementError, RobotId
 from sim.labels import Label
-from sim.robot_driver import MAX_QUEUED
+from sim.render_pool import build_mirror
+from sim.robot_driver import MAX_QUEUED, stand_row
 from station.player_controllers import STAND, MotionController
 
 RED1, RED2, BLUE1, BLUE2 = RobotId("red", 1), RobotId("red", 2), RobotId("blue", 1), RobotId("blue", 2)
@@ -187,6 +188,44 @@ def test_a_robot_in_front_of_a_camera_shows_its_uniform(colour: str, label: Labe
     else:
         assert u > 155 and v < 128, (y, u, v)
     assert y < np.median(image[..., 0][ball]) - 25, "the uniform is darker than the ball"
+
+
+def test_a_uniform_sits_on_its_torso_however_the_robot_stands() -> None:
+    """The uniform's link frame is the torso's (a base's PyBullet pose is its inertial frame's, which the uniform
+    has on its top patch, 42 mm above the torso's centre: copying poses alone put the uniform that much too low)."""
+    world, (robot,) = build_mirror(["red"], 250)
+    client, uniform = world.client, robot.uniform_body
+    assert uniform is not None
+    try:
+        robot.reset(0.3, -0.2, 0.7, stand_row(), roll=0.4)
+        robot.dress()
+        inertial_pos, inertial_quat = client.getDynamicsInfo(uniform, -1)[3:5]
+        pos, quat = client.multiplyTransforms(
+            *client.getBasePositionAndOrientation(uniform), *client.invertTransform(inertial_pos, inertial_quat)
+        )
+        torso_pos, torso_quat = client.getBasePositionAndOrientation(robot.body)
+    finally:
+        client.disconnect()
+    assert np.allclose(pos, torso_pos, atol=1e-6), (pos, torso_pos)
+    assert np.allclose(np.abs(np.dot(quat, torso_quat)), 1.0, atol=1e-9), (quat, torso_quat)
+
+
+def test_a_robot_side_on_shows_its_whole_uniform_where_it_stood_before_the_uniform_became_a_body() -> None:
+    """The staged scene's picture as before the uniform was its own body (issue 14's merge): 4164 uniform pixels,
+    rows 34-114 (42 mm too low it showed 1675, rows 94-142)."""
+    with Arena(ArenaConfig(red=1, blue=1, seed=1)) as arena:
+        arena.place_ball(-2.0, 1.5)
+        arena.place_robot(BLUE1, 0.0, 0.0, 0.0)
+        arena.place_robot(RED1, 0.45, 0.0, math.pi / 2)
+        for _ in range(8):
+            arena.advance()
+        arena.sense(BLUE1)
+        labels = arena.labels(BLUE1)
+    assert labels is not None
+    patch = labels == Label.ROBOT_RED
+    rows = np.nonzero(patch.any(axis=1))[0]
+    assert abs(int(patch.sum()) - 4164) < 0.05 * 4164, patch.sum()
+    assert abs(rows.min() - 34) <= 3 and abs(rows.max() - 114) <= 3, (rows.min(), rows.max())
 
 
 # --- time, determinism, holds ------------------------------------------------------------------------------
