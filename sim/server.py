@@ -167,6 +167,7 @@ class RobotStats:
     answered: int = 0
     late: int = 0
     dropped: int = 0  # frames not sent: its player had not answered the one before
+    prepared_unsent: int = 0  # of those, frames prepared ahead all the same (pipelined): a render for nothing
     not_waited: int = 0  # lockstep frames not waited for (its player late LATE_RUN frames in a row)
     dropped_closed: int = 0  # frames dropped unsent by the outbox of links that are closed now
     refused: int = 0
@@ -214,6 +215,9 @@ class BodyLink:
     #: likewise).
     in_flight: tuple[int, float] | None = None
     late_run: int = 0  # lockstep frames in a row it was waited for in vain (guarded likewise)
+    #: Its player had not answered the last frame it was sent when that frame's exchange ended (the world's
+    #: thread): its next frame is not prepared ahead, as it would likely be dropped.
+    was_late: bool = False
     closed: bool = False  # its reader has ended (guarded by the server's condition)
 
 
@@ -246,9 +250,10 @@ class WorldServer:
         self._sent_frame = -1  # the last frame sent (the world's thread)
         self._stages = StageTimes()  # where the world thread's frames go (the world's thread)
         self._stage_ms: dict[str, float] = {}  # what _stages said at the last status
-        #: Robots placed since the last frame was sent: an answer to that frame (pipelined: taken after the
-        #: placement) is from before the move, and not used (the world's thread).
-        self._placed: set[RobotId] = set()
+        #: Each robot placed, and the first frame that shows it where it was put: an answer to an earlier frame
+        #: (pipelined, or late: taken after the placement) is from before the move, and not used (the world's
+        #: thread; one entry per robot at most).
+        self._placed: dict[RobotId, int] = {}
         self._pace_origin: tuple[float, float] | None = None  # (perf_counter s, simulated s) when pacing began
         self._status_at = (time.monotonic(), arena.time)
         self._rtf = 0.0
@@ -422,13 +427,20 @@ class WorldServer:
 
     def _expected(self) -> list[BodyLink]:
         """The links the next frame is likely to go to, for it to be prepared: those with no frame in flight
-        (answered, or just claimed), and when pipelined (the answers still to come) those sent the last frame."""
+        (answered, or just claimed), and when pipelined (the answers still to come) those sent the last frame,
+        but for those late on the frame before it (each dropped frame would cost a render; should such a player
+        answer in time after all, its frame is prepared when sent).
+
+        Each robot's noise streams are its own and drawn only when it is sensed: a robot not prepared ahead
+        changes no other robot's noise. In lockstep every player answers in time, nobody is late, and the same
+        seed gives the same draws; only a late player (the wall clock's doing) changes its own robot's."""
         pipeline, last = self.options.pipeline, self._sent_frame
         with self._cond:
             return [
                 link
                 for link in self._links.values()
-                if not link.closed and (link.in_flight is None or (pipeline and link.in_flight[0] == last))
+                if not link.closed
+                and (link.in_flight is None or (pipeline and link.in_flight[0] == last and not link.was_late))
             ]
 
     def _prepare(self, links: list[BodyLink]) -> dict[BodyLink, tuple[int, Outgoing]]:
@@ -472,8 +484,9 @@ class WorldServer:
             link.outbox.post(dataclasses.replace(out, t=time.time()))  # the envelope's t: when it goes
             self.stats[link.robot].frames += 1
             sent.append(link)
+        for link in frames.keys() - set(sent):
+            self.stats[link.robot].prepared_unsent += 1
         self._stages.lap("sending")
-        self._placed.clear()
         self._sent_frame = self.arena.frame - 1
         now = time.perf_counter()
         if self.options.realtime or not links:  # nobody to wait for: the wall clock's pace
@@ -520,16 +533,19 @@ class WorldServer:
                 continue
             stats = self.stats[link.robot]
             if link in sent:
+                link.was_late = not done
                 if done:
                     stats.answered += 1
                 else:
                     stats.late += 1
                     log.debug("%s late for frame %d", link.robot, exchange.frame)
-            if answer is not None and link.robot not in self._held and link.robot not in self._placed:
-                try:
-                    self.arena.write(link.robot, answer.targets)
-                except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
-                    self.body_server.spawn(self._close_link, f"body-close-{link.address}", link, "targets", str(exc))
+            if answer is None or link.robot in self._held or answer.frame < self._placed.get(link.robot, 0):
+                continue
+            try:
+                self.arena.write(link.robot, answer.targets)
+            except ValueError as exc:  # a wrong shape, a target that is not finite: close it on another thread
+                self._unlist(link)  # first, here: the next frame must not go out on it
+                self.body_server.spawn(self._close_link, f"body-close-{link.address}", link, "targets", str(exc))
         self._stages.lap("answers")
 
     def _pace_deadline(self, now: float) -> float:
@@ -589,7 +605,7 @@ class WorldServer:
         """Teleport a robot, standing (or lying over by `roll`), to (x, y, theta), field frame."""
         robot = self._robot(colour, number)
         self.arena.place_robot(robot, x, y, theta, roll)
-        self._placed.add(robot)
+        self._placed[robot] = self.arena.frame  # the next frame reached is the first to show it there
         return f"{robot} at ({x:.2f}, {y:.2f}, {theta:.2f})", None
 
     def _hold(self, colour: str, number: int, mode: str = "stand") -> tuple[str, Any]:

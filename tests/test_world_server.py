@@ -278,6 +278,19 @@ def test_bad_input_closes_that_link_with_an_error_and_the_world_serves_on(world,
     other.close()
 
 
+def test_after_targets_it_refuses_the_link_gets_no_further_frame_only_the_error(world):
+    """The link is unlisted on the world's thread before the farewell: the next frame does not go out on it."""
+    conn, _ = world.link(number=1)
+    for _ in range(5):  # the race, if any, has a few chances
+        answer(conn, next_frame(conn))
+    bad = next_frame(conn)
+    answer(conn, bad, NOT_FINITE)
+    while not isinstance(msg := conn.receive(10.0).message, Error):
+        assert not (isinstance(msg, BodyFrame) and msg.sensor.frame > bad.sensor.frame), "a frame after the refusal"
+    assert msg.code == "targets"
+    conn.close()
+
+
 def test_random_openings_never_crash_the_world(world):
     rng = np.random.default_rng(14)
     for _ in range(30):
@@ -402,6 +415,39 @@ def test_a_placed_robot_does_not_execute_an_answer_to_a_frame_from_before_the_mo
         assert world.arena.pending(world.arena.robots[0]) == (0 if pipeline else 36)
         conn.close()
         station.close()
+
+
+def test_a_late_answer_to_a_frame_from_before_a_placement_is_not_used():
+    """An answer that comes frames after the placement, to a frame sent before it, is from before the move."""
+    options = WorldOptions(percepts="model", step_timeout=0.05)
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
+        station = world.station({})
+        conn, _ = world.link()
+        before = next_frame(conn)
+        assert command(station, "place_robot", colour="red", number=1, x=0.5, y=0.5).ok
+        time.sleep(0.3)  # a few frames go by, each waiting for the answer in vain
+        crouch = JointTargets(np.tile(STAND.positions[0] * 0.5, (40, 1)))
+        answer(conn, before, crouch)
+        next_frame(conn)  # sent after the world took the late answer (pipelined: in the same turn)
+        assert world.arena.pending(world.arena.robots[0]) == 0
+        conn.close()
+        station.close()
+
+
+def test_a_player_late_on_its_last_frame_has_no_frame_prepared_ahead_for_nothing():
+    """Pipelined, a link late on the frame before is not prepared ahead: each frame dropped while its player
+    thinks costs no render (counted: prepared_unsent)."""
+    options = WorldOptions(percepts="model", step_timeout=0.05)
+    with RunningWorld(ArenaConfig(red=1, blue=0, camera=False), options) as world:
+        conn, _ = world.link()
+        for _ in range(6):
+            f = next_frame(conn)
+            time.sleep(0.12)  # late: the world has moved on
+            answer(conn, f)
+        stats = world.server.stats[world.arena.robots[0]]
+        assert stats.dropped >= 5, stats
+        assert stats.prepared_unsent <= 1, stats  # the first late frame only
+        conn.close()
 
 
 def test_a_held_robot_ignores_its_player_until_released(world):
