@@ -8,9 +8,10 @@ Rows (issue 14):
 - `one_*`: one robot, its camera and a full player's Core (vision, localization, planner: the soccer
   planner's attacker), over the body link (the world a `cerberus-sim` process, the Core here, on a
   RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
-  per wall second and per CPU second (of every process involved: the world's too); the goal is on the
-  CPU ratio (the machine is shared: wall time moves with the others' load); `one_cost_ratio_link_over_sim`
-  is the CPU both take in all, overlapped or not. `one_pose_gap` is how far the two runs end apart (the
+  per wall second and per CPU second (of every process involved: the world's too). The goal is on
+  `one_cost_ratio_link_over_sim`: simulated s per CPU s the world and the player take in all, against --sim's
+  (the machine is shared: wall time moves with the others' load); `one_ratio_link_over_sim_cpu` (the overlap
+  model's best case, rtf_per_cpu) is shown beside it. `one_pose_gap` is how far the two runs end apart (the
   world's robot draws its own noise, and pipelined its targets start a frame later:
   tests/test_world_server_players shows the link itself changes nothing against the Arena in process).
 - `two_*`: two robots with cameras (red 1 and 2: the goalie and the attacker), two `cerberus-player --body`
@@ -23,19 +24,25 @@ Rows (issue 14):
   decoding aside, is nil), for camera frames and model frames.
 - `restart_*`: a `cerberus-player --body` killed (SIGKILL) mid-run: the world's frames during the gap (it
   never stops), and the time until a restarted player has claimed the robot again, from its start.
-- `eight_cameras_*` (projection): physics of eight robots per frame and the render of one camera, measured
-  in process; the CPU budget per simulated second and the real-time factor they give on 2 and on 16 cores
-  (rendering spread over worker processes, players on cores of their own, the world's physics serial).
+- `eight_cameras_*` (projection): physics of eight robots per frame, the render of one camera, sensing and
+  encoding eight frames, and a render worker's fixed cost per frame (mirroring every robot, the request and
+  the reply through a pipe), measured in process; the CPU budget per simulated second and the real-time factor
+  they give on 2 and on 16 cores (a camera per render worker, each paying its fixed cost in full; players on
+  cores of their own; the world's physics, sensing, encoding and sending serial; bounded by 16 / total CPU).
 - `eight_run_*` (long: eight player processes; not in the default rows): eight robots with cameras, eight
   `cerberus-player --body` (full vision, the soccer planner, PLAYING), lockstep, the world a `cerberus-sim`
   process with a render worker per core but its own; CPU s per simulated s of the world, its workers and each
   player, and the real-time factors they give here and on 16 cores.
 
-The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so its work
-and its players' overlap: a real-time factor per CPU second is what an idle machine of this one's cores gives,
-`rtf_per_cpu` (the slower of the world and the slowest player sets the pace, and all the work shares the cores).
-`--exact-lockstep` runs the worlds in the exact lockstep instead (the world and its players take turns), to
-compare.
+The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so part of
+its work and its players' overlap. A frame then takes max(W_prepare, P + L) + W_serial (`frame_ms`): W_prepare
+the world's stages that make the next frame (commands, physics, truth, cameras, sensing, encoding), P the slowest
+player's CPU ms per frame, L the link's round trip (the `link` row's link_reply), W_serial the stages between
+the answers and the next preparation (answers, sending); all the work shares the cores. `*_rtf_cpu` is the
+real-time factor that gives on an idle machine of this one's cores, from the world's WorldStatus.stage_ms;
+`*_rtf_cpu_overlap` (`rtf_per_cpu`: the slower of the whole world and the slowest player) is the best case,
+shown beside it, with the wall-clock figures. `--exact-lockstep` runs the worlds in the exact lockstep instead
+(the world and its players take turns: W_prepare + P + L + W_serial), to compare.
 Results: tests/bench/results/world.json.
 """
 
@@ -43,6 +50,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import os
 import statistics
 import sys
@@ -51,39 +59,45 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 from harness import Goal, finish, put, show, spread  # first: puts the repository on sys.path
 
 from player.__main__ import build_core
 from player.remote_body import RemoteBody
-from protocol.body_link import BodyFrame, BodyTargets, WorldStatus, claim_robot
-from protocol.framing import Connection, ConnectionClosed
+from protocol.body_link import MAX_FRAME, BodyFrame, BodyTargets, WorldStatus, claim_robot
+from protocol.framing import Connection, ConnectionClosed, Outgoing
 from protocol.messages import WorldTruth
 from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
+from sim.render_pool import CAMERA_POSE, SEQUENCE_BYTES, VIEW_BYTES, build_mirror, mirror, world_state
 from sim.server import WorldOptions
 from sim.stage_times import OTHER_THREADS, WAITING
 from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
-ROWS = ("one", "link", "eight_model", "restart", "two", "eight_cameras", "eight_run")
+ROWS = ("link", "one", "eight_model", "restart", "two", "eight_cameras", "eight_run")
 DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked for
 CORES = len(os.sched_getaffinity(0))  # cores this process may run on: what the real-time factors per CPU s assume
 EXACT: list[str] = []  # cerberus-sim's options for the lockstep asked (main: --exact-lockstep)
+FRAME_MS = 1000.0 / 30  # ms of a camera frame, simulated
 PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), when the `one` row is not run
 WARM_FRAMES = 30  # frames every player of `two` and `eight_run` answers before it is timed
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
-#: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'):
-#: the lockstep runs the world's work and its players' one after the other (players side by side, a core each),
-#: so that is what an idle machine gives, whatever the others' load here does to the wall-clock figures
-#: (shown beside them).
+#: Stages of the world's frame (sim/stage_times.py) that make the next frame, pipelined while the players think
+#: about the last one; and those between the answers and the next preparation (the world's alone).
+PREPARE_STAGES = ("commands", "physics", "truth", "cameras", "sensing", "encoding")
+SERIAL_STAGES = ("answers", "sending")
+#: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'),
+#: with the frame model above (`frame_ms`): what an idle machine gives, whatever the others' load here does to the
+#: wall-clock figures (shown beside them).
 GOALS = [
     Goal(
-        "one_ratio_link_over_sim_cpu",
+        "one_cost_ratio_link_over_sim",
         ">=",
         0.8,
-        "one robot over the body link: at least 0.8x of --sim's real-time factor (per CPU second)",
+        "one robot over the body link: at least 0.8x of --sim's simulated s per CPU s (all the CPU both take)",
     ),
     Goal(
         "two_rtf_cpu",
@@ -109,6 +123,24 @@ def rtf_per_cpu(world: float, players: float, slowest: float) -> float:
     way all the work shares the cores."""
     turn = world + slowest if EXACT else max(world, slowest)
     return min(1 / turn, CORES / (world + players))
+
+
+def frame_ms(prepare: float, player: float, link: float, serial: float) -> float:
+    """ms of a frame, pipelined: the world prepares the next frame (`prepare` ms) while the slowest player thinks
+    (`player` ms) and the link carries the frame and the answer (`link` ms), then takes the answers and sends
+    (`serial` ms). In the exact lockstep they take turns."""
+    if EXACT:
+        return prepare + player + link + serial
+    return max(prepare, player + link) + serial
+
+
+def staged_rtf(stages: dict[str, float], player: float, link: float, cpu_per_sim_s: float, cores: int = CORES) -> float:
+    """The real-time factor on an idle machine of `cores` cores, from the world's `stages` (CPU ms per frame, as
+    WorldStatus.stage_ms), the slowest player's and the link's ms per frame and all the CPU s per simulated s the
+    run takes."""
+    prepare = sum(stages.get(stage, 0.0) for stage in PREPARE_STAGES)
+    serial = sum(stages.get(stage, 0.0) for stage in SERIAL_STAGES)
+    return min(FRAME_MS / frame_ms(prepare, player, link, serial), cores / cpu_per_sim_s)
 
 
 def cpu_of(pid: int) -> float:
@@ -207,7 +239,7 @@ def player_process(port: int, team: int, number: int, *options: str) -> Daemon:
     )
 
 
-def two_players(window: float) -> dict[str, dict[str, object]]:
+def two_players(window: float, link_ms: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     config = ArenaConfig(red=2, blue=0, seed=SEED)  # the goalie and the attacker of one team
     with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2, pipeline=not EXACT)) as world:
@@ -235,7 +267,9 @@ def two_players(window: float) -> dict[str, dict[str, object]]:
     each = [(cpu[i] - cpu0[i]) / simulated for i in range(2)]
     players_cpu = sum(each)
     put(out, "two_rtf", simulated / wall, "x")
-    put(out, "two_rtf_cpu", rtf_per_cpu(world_cpu, players_cpu, max(each)), f"x (per CPU s, on {CORES} cores)")
+    stages, cores = status.stage_ms or {}, f"on {CORES} cores"
+    put(out, "two_rtf_cpu", staged_rtf(stages, max(each) * FRAME_MS, link_ms, world_cpu + players_cpu), f"x ({cores})")
+    put(out, "two_rtf_cpu_overlap", rtf_per_cpu(world_cpu, players_cpu, max(each)), f"x (best case, {cores})")
     put(out, "two_cpu_per_sim_s_world", world_cpu, "CPU s")
     put(out, "two_cpu_per_sim_s_players", players_cpu, "CPU s")
     put(out, "two_late", sum(r.late for r in status.robots) - sum(r.late for r in before.robots), "frames")
@@ -312,12 +346,15 @@ def light_world(robots: list[tuple[int, int]], window: float, *options: str) -> 
     return simulated / wall, status, cpu / simulated, players / simulated
 
 
-def eight_model(window: float) -> dict[str, dict[str, object]]:
+def eight_model(window: float, link_ms: float) -> dict[str, dict[str, object]]:
     robots = [(team, n) for team in (1, 2) for n in range(1, 5)]
     rtf, status, cpu, players = light_world(robots, window, "--percepts", "model")
     out: dict[str, dict[str, object]] = {}
     put(out, "eight_model_rtf", rtf, "x")
-    put(out, "eight_model_rtf_cpu", rtf_per_cpu(cpu, players, players), f"x (per CPU s, on {CORES} cores)")
+    # The light players are threads of one process: the slowest "player" is all of them.
+    stages, cores = status.stage_ms or {}, f"on {CORES} cores"
+    put(out, "eight_model_rtf_cpu", staged_rtf(stages, players * FRAME_MS, link_ms, cpu + players), f"x ({cores})")
+    put(out, "eight_model_rtf_cpu_overlap", rtf_per_cpu(cpu, players, players), f"x (best case, {cores})")
     put(out, "eight_model_world_cpu_per_sim_s", cpu, "CPU s")
     put(out, "eight_model_players_cpu_per_sim_s", players, "CPU s")
     put(out, "eight_model_world_step_ms", status.step_ms, "ms")
@@ -368,36 +405,91 @@ def restart(repeats: int) -> dict[str, dict[str, object]]:
 # --- eight robots with cameras: where the time would go ------------------------------------------------------
 
 
-def eight_cameras_projection(frames: int, player_ms: float) -> dict[str, dict[str, object]]:
-    """Physics of eight robots and one camera's render, CPU ms per frame in process; the budget they give."""
+def worker_fixed_ms(frames: int, uniforms: list[str]) -> float:
+    """CPU ms a render worker pays per frame whatever it draws: the request and a reply (one view) through a pipe
+    (both ends, this process), and mirroring every robot's pose into its world (sim/render_pool.py)."""
+    world, robots = build_mirror(uniforms, 250)
+    ours, theirs = multiprocessing.Pipe()
+    try:
+        state = world_state(world, robots)
+        request = np.concatenate([[0.0], state, np.zeros(CAMERA_POSE)]).tobytes()
+        reply = bytes(SEQUENCE_BYTES + VIEW_BYTES)
+        costs = []
+        for _ in range(frames):
+            t = time.process_time()
+            echo = threading.Thread(target=lambda: (theirs.recv_bytes(), theirs.send_bytes(reply)))
+            echo.start()
+            ours.send_bytes(request)
+            ours.recv_bytes()
+            echo.join()
+            mirror(world, robots, np.frombuffer(request, dtype=np.float64)[1 : 1 + state.size])
+            costs.append(time.process_time() - t)
+    finally:
+        ours.close()
+        theirs.close()
+        world.client.disconnect()
+    return statistics.median(costs) * 1e3
+
+
+def eight_cameras_projection(frames: int, player_ms: float, link_ms: float) -> dict[str, dict[str, object]]:
+    """Physics of eight robots, one camera's render, sensing, encoding, framing and answering eight frames, CPU ms
+    per frame in process, and a render worker's fixed cost; the budget they give on 2 and 16 cores."""
     with Arena(ArenaConfig(seed=SEED)) as arena:
         arena.advance()
         for robot in arena.robots:
             arena.sense(robot)  # first renders: textures load
-        physics, render = [], []
+        laps: dict[str, list[float]] = {
+            k: [] for k in ("physics", "render", "sensing", "encoding", "sending", "answers")
+        }
+
+        def lap(stage: str, since: float) -> float:
+            now = time.process_time()
+            laps[stage].append(now - since)
+            return now
+
         for _ in range(frames):
             t = time.process_time()
             arena.advance()
-            physics.append(time.process_time() - t)
-            t = time.process_time()
+            t = lap("physics", t)
+            arena.render()
+            t = lap("render", t)
+            sensors = [arena.sense(robot) for robot in arena.robots]
+            t = lap("sensing", t)
+            outgoing = [Outgoing.of(BodyFrame(sensor, None, None), 0.0, MAX_FRAME) for sensor in sensors]
+            t = lap("encoding", t)
+            for out in outgoing:
+                out.framed(0, MAX_FRAME)  # what each link's writer does with it, in the world's process
+            t = lap("sending", t)
             for robot in arena.robots:
-                arena.sense(robot)
-            render.append((time.process_time() - t) / len(arena.robots))
-    physics_ms, render_ms = statistics.median(physics) * 1e3, statistics.median(render) * 1e3
+                arena.write(robot, STAND)
+            lap("answers", t)
+        uniforms = [robot.colour for robot in arena.robots]
+    ms = {stage: statistics.median(v) * 1e3 for stage, v in laps.items()}
+    render_ms = ms["render"] / len(uniforms)
+    fixed_ms = worker_fixed_ms(frames, uniforms)
+    world_ms = ms["physics"] + ms["sensing"] + ms["encoding"] + ms["sending"] + ms["answers"]
     out: dict[str, dict[str, object]] = {}
-    put(out, "eight_cameras_physics_ms", physics_ms, "CPU ms per frame")
+    put(out, "eight_cameras_physics_ms", ms["physics"], "CPU ms per frame")
     put(out, "eight_cameras_render_ms", render_ms, "CPU ms per camera")
+    for stage in ("sensing", "encoding", "sending", "answers"):
+        put(out, f"eight_cameras_{stage}_ms", ms[stage], "CPU ms per frame (eight robots, the world's thread)")
+    put(out, "eight_cameras_worker_fixed_ms", fixed_ms, "CPU ms per frame and render worker (mirror, pipe)")
+    put(out, "eight_cameras_worker_ms", fixed_ms + render_ms, "CPU ms per frame (a worker drawing one camera)")
     put(out, "eight_cameras_player_ms", player_ms, "CPU ms per frame (one player, measured in one_*)")
     per_s = 30 / 1000  # s of CPU per simulated s, per ms of a frame's work
-    put(out, "eight_cameras_budget_physics", physics_ms * per_s, "CPU s per sim s")
+    put(out, "eight_cameras_budget_physics", ms["physics"] * per_s, "CPU s per sim s")
     put(out, "eight_cameras_budget_render", 8 * render_ms * per_s, "CPU s per sim s")
+    put(out, "eight_cameras_budget_world_rest", (world_ms - ms["physics"]) * per_s, "CPU s per sim s")
     put(out, "eight_cameras_budget_players", 8 * player_ms * per_s, "CPU s per sim s")
-    total = (physics_ms + 8 * render_ms + 8 * player_ms) * per_s
-    put(out, "eight_cameras_rtf_2_cores", 2 / total, "x (projected: all work spread evenly on 2 cores)")
-    # 16 cores: physics serial on the world's core, eight cameras on eight render workers, eight players on
-    # their own cores; pipelined, the players' turn overlaps the world's (physics, then one camera's render).
-    frame_ms = max(physics_ms + render_ms, player_ms) if not EXACT else physics_ms + render_ms + player_ms
-    put(out, "eight_cameras_rtf_16_cores", (1000 / 30) / frame_ms, "x (projected: physics + one render, or a player)")
+    total = (world_ms + 8 * render_ms + 8 * player_ms) * per_s
+    put(out, "eight_cameras_rtf_2_cores", 2 / total, "x (projected: all work in process, spread evenly on 2 cores)")
+    # 16 cores: physics, sensing, encoding, sending and answers serial in the world's process; eight render
+    # workers, a camera each, each paying its fixed cost in full; eight players on cores of their own.
+    stages = {"physics": ms["physics"], "cameras": fixed_ms + render_ms, "sensing": ms["sensing"]}
+    stages |= {"encoding": ms["encoding"], "sending": ms["sending"], "answers": ms["answers"]}
+    total16 = (world_ms + 8 * (fixed_ms + render_ms) + 8 * player_ms) * per_s
+    rtf16 = staged_rtf(stages, player_ms, link_ms, total16, 16)
+    put(out, "eight_cameras_rtf_16_cores", rtf16, "x (projected: frame model, 8 workers, 16 / total CPU bound)")
     return out
 
 
@@ -415,11 +507,14 @@ def render_workers(pid: int) -> list[int]:
     return [kid for kid in kids if b"spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes()]
 
 
-def eight_players(window: float, simulated: float, workers: int) -> dict[str, dict[str, object]]:
+def eight_players(
+    window: float, simulated: float, workers: int, link_ms: float, worker_ms: float | None
+) -> dict[str, dict[str, object]]:
     """Eight robots with cameras, eight full players (processes), the world with `workers` render workers: CPU s per
     simulated s of the world, its workers and each player, the real-time factor they give, where the world's time
-    goes (its stages) and what 16 cores would give; over `window` s of wall time and at least `simulated` s of the
-    world's."""
+    goes (its stages) and what 16 cores would give (a render worker a camera, each `worker_ms` per frame: its fixed
+    cost and one camera, from the eight_cameras row; None: this run's workers' ms per camera); over `window` s of
+    wall time and at least `simulated` s of the world's."""
     options = ("--percepts", "camera", "--step-timeout", "30", "--render-workers", str(workers))
     world, port, station_port = sim_process(*options)
     players: list[Daemon] = []
@@ -457,24 +552,34 @@ def eight_players(window: float, simulated: float, workers: int) -> dict[str, di
     put_stages(out, "eight_run", status)
     stages = status.stage_ms or {}
     if "physics" in stages:
-        # Pipelined, a frame takes the world's turn (its stages; the cameras its share, drawn side by side with the
-        # workers' shares) or the slowest player's, whichever is longer; and all the work shares the cores.
-        own = sum(t for stage, t in stages.items() if stage not in (WAITING, OTHER_THREADS, "cameras"))
+        # The cameras take the longer of the world's share and each worker's (drawn side by side).
         local = stages.get("cameras", 0.0)
-        turn = own + max([local, *(c * ms for c in pool_cpu)])
+        cameras = max([local, *(c * ms for c in pool_cpu)])
+        slowest = max(each) * ms
         total = world_cpu + sum(pool_cpu) + sum(each)
-        put(out, "eight_run_world_turn_ms", turn, "CPU ms per frame (the world's own work, its cameras in parallel)")
+        own = sum(t for stage, t in stages.items() if stage not in (WAITING, OTHER_THREADS, "cameras"))
+        put(
+            out,
+            "eight_run_world_turn_ms",
+            own + cameras,
+            "CPU ms per frame (the world's own work, its cameras in parallel)",
+        )
         put(
             out,
             "eight_run_rtf_cpu",
-            min(ms / max(turn, max(each) * ms), CORES / total),
-            f"x (per CPU s, {CORES} cores)",
+            staged_rtf(stages | {"cameras": cameras}, slowest, link_ms, total),
+            f"x ({CORES} cores)",
         )
-        # 16 cores: every camera on a worker of its own (one camera's time), the rest of the world's work serial in
-        # its thread, each player on a core of its own.
-        cameras = local + sum(pool_cpu) * ms
-        turn16 = max(own + cameras / 8, max(each) * ms)
-        put(out, "eight_run_rtf_16_cores", ms / turn16, "x (projected from this run: 8 render workers)")
+        best = min(ms / max(own + cameras, slowest), CORES / total)
+        put(out, "eight_run_rtf_cpu_overlap", best, f"x (best case, {CORES} cores)")
+        # 16 cores: every camera on a worker of its own, each paying its fixed cost in full; the world's own share
+        # moves to the workers, the rest of its work stays serial in its process; bounded by 16 / all the CPU.
+        rendered = len(pool) * math.ceil(8 / (len(pool) + 1)) or 8  # cameras this run's workers drew a frame, at most
+        drawn = sum(pool_cpu) * ms / rendered if pool else local / 8
+        one = worker_ms if worker_ms is not None else drawn
+        total16 = world_cpu - local / ms + 8 * one / ms + sum(each)
+        rtf16 = staged_rtf(stages | {"cameras": one}, slowest, link_ms, total16, 16)
+        put(out, "eight_run_rtf_16_cores", rtf16, "x (projected: 8 render workers, each its fixed cost in full)")
     return out
 
 
@@ -494,17 +599,29 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         placement = Path(tmp) / "one.toml"
         placement.write_text(f"[red.1]\nx = {START[0]}\ny = {START[1]}\ntheta = {START[2]}\n")
+
+        def link(mode: str) -> float:
+            """The link row's round trip for `mode` frames (ms); 0 if that row was not run."""
+            return results.get(f"link_reply_{mode}_ms", {}).get("value") or 0.0  # type: ignore
+
         runs = {
             "one": lambda: one_robot(150 if quick else 600, 2 if quick else 3, placement),
             "link": lambda: link_overhead(5.0 if quick else 15.0),
-            "eight_model": lambda: eight_model(8.0 if quick else 30.0),
+            "eight_model": lambda: eight_model(8.0 if quick else 30.0, link("model")),
             "restart": lambda: restart(1 if quick else 3),
-            "two": lambda: two_players(8.0 if quick else 30.0),
+            "two": lambda: two_players(8.0 if quick else 30.0, link("camera")),
             "eight_cameras": lambda: eight_cameras_projection(
                 5 if quick else 30,
                 results.get("one_player_cpu_ms", {}).get("value", PLAYER_MS),  # type: ignore
+                link("camera"),
             ),
-            "eight_run": lambda: eight_players(10.0 if quick else 30.0, 3.0 if quick else 10.0, CORES - 1),
+            "eight_run": lambda: eight_players(
+                10.0 if quick else 30.0,
+                3.0 if quick else 10.0,
+                CORES - 1,
+                link("camera"),
+                results.get("eight_cameras_worker_ms", {}).get("value"),  # type: ignore
+            ),
         }
         for row in ROWS:
             if row in rows:
