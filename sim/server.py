@@ -14,8 +14,10 @@ reads the newest frame when it is ready, never a queue of old ones.
 encoding) while its players think about frame n, then waits for their answers to n and sends n+1: the targets
 answering frame n start at frame n+1 (a frame, 33 ms, later than in the exact lockstep; a robot's own latency),
 and the world's work and its players' overlap. It stays lockstep: the same seed and the same players give the
-same world, byte for byte. A robot a station places meanwhile does not execute its player's answer to the frame
-before the move (a placement drops a robot's targets, as in the exact lockstep). Without `pipeline` (exact
+same world, byte for byte. A robot a station places does not execute its player's answers to frames from before
+the move, however late they come (a placement drops a robot's targets, as in the exact lockstep). A link whose
+player was late on its last frame gets no frame prepared ahead (it would likely be dropped, a render for nothing):
+its next frame is prepared when it is sent. Without `pipeline` (exact
 lockstep) the answers to frame n are written before the world advances: they start at frame n, and the world and
 its players take turns.
 
