@@ -36,9 +36,10 @@ Rows (issue 14):
 
 The world is pipelined (sim/server.py: frame n+1 is made while the players think about frame n), so part of
 its work and its players' overlap. A frame then takes max(W_prepare, P + L) + W_serial (`frame_ms`): W_prepare
-the world's stages that make the next frame (commands, physics, truth, cameras, sensing, encoding), P the slowest
-player's CPU ms per frame, L the link's round trip (the `link` row's link_reply), W_serial the stages between
-the answers and the next preparation (answers, sending); all the work shares the cores. `*_rtf_cpu` is the
+the world's stages that make the next frame (commands, physics, truth, cameras, sensing, encoding, and its other
+threads' CPU: the links' readers and writers share its interpreter), P the slowest player's CPU ms per frame, L
+the link's round trip (the `link` row's link_reply), W_serial the stages between the answers and the next
+preparation (answers, sending); all the work shares the cores. `*_rtf_cpu` is the
 real-time factor that gives on an idle machine of this one's cores, from the world's WorldStatus.stage_ms;
 `*_rtf_cpu_overlap` (`rtf_per_cpu`: the slower of the whole world and the slowest player) is the best case,
 shown beside it, with the wall-clock figures. `--exact-lockstep` runs the worlds in the exact lockstep instead
@@ -86,8 +87,9 @@ PLAYER_MS = 3.0  # CPU ms a full player takes per frame (the issue's figure), wh
 WARM_FRAMES = 30  # frames every player of `two` and `eight_run` answers before it is timed
 CLOCK_TICK = 1.0 / os.sysconf("SC_CLK_TCK")  # s per tick of /proc's CPU times
 #: Stages of the world's frame (sim/stage_times.py) that make the next frame, pipelined while the players think
-#: about the last one; and those between the answers and the next preparation (the world's alone).
-PREPARE_STAGES = ("commands", "physics", "truth", "cameras", "sensing", "encoding")
+#: about the last one (with the world's other threads: the links' readers and writers share its interpreter and
+#: run meanwhile); and those between the answers and the next preparation (the world's alone).
+PREPARE_STAGES = ("commands", "physics", "truth", "cameras", "sensing", "encoding", OTHER_THREADS)
 SERIAL_STAGES = ("answers", "sending")
 #: The real-time goals are judged per CPU second of the processes of ours involved (the world's, the players'),
 #: with the frame model above (`frame_ms`): what an idle machine gives, whatever the others' load here does to the
