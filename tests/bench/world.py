@@ -10,9 +10,10 @@ Rows (issue 14):
   RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
   per wall second and per CPU second (of every process involved: the world's too). The goal is on
   `one_cost_ratio_link_over_sim`: simulated s per CPU s the world and the player take in all, against --sim's
-  (the machine is shared: wall time moves with the others' load); `one_ratio_link_over_sim_cpu` (the overlap
-  model's best case, rtf_per_cpu) is shown beside it. `one_pose_gap` is how far the two runs end apart (the
-  world's robot draws its own noise, and pipelined its targets start a frame later:
+  (the machine is shared: wall time moves with the others' load); `one_ratio_link_over_sim_cpu` (the frame
+  model below) and `one_ratio_link_over_sim_cpu_overlap` (its best case) are shown beside it. `one_pose_gap`
+  is how far the two runs end apart (the world's robot draws its own noise, and pipelined its targets start a
+  frame later:
   tests/test_world_server_players shows the link itself changes nothing against the Arena in process).
 - `two_*`: two robots with cameras (red 1 and 2: the goalie and the attacker), two `cerberus-player --body`
   processes, lockstep; the world in this process. Real-time factor over a window after both claimed.
@@ -177,8 +178,22 @@ def run_core(body, frames: int, world_pid: int | None = None) -> tuple[float, fl
     return core.frame.time - first, time.perf_counter() - wall, time.process_time() - cpu, world
 
 
-def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str, object]]:
+def truth_and_status(watch: Connection, within: float) -> tuple[WorldTruth | None, WorldStatus | None]:
+    """The last WorldTruth and the last WorldStatus received on `watch` within `within` s (None: none came)."""
+    truth, status, deadline = None, None, time.monotonic() + within
+    while (remaining := deadline - time.monotonic()) > 0:
+        try:
+            msg = watch.receive(remaining).message
+        except TimeoutError:
+            break
+        truth = msg if isinstance(msg, WorldTruth) else truth
+        status = msg if isinstance(msg, WorldStatus) else status
+    return truth, status
+
+
+def one_robot(frames: int, repeats: int, placement: Path, link_ms: float) -> dict[str, dict[str, object]]:
     sim_wall, sim_cpu, link_wall, link_cpu, link_cost, player_ms, gaps = [], [], [], [], [], [], []
+    link_overlap: list[float] = []
     for _ in range(repeats):
         with SimBody(SimConfig(seed=SEED, start_pose=START)) as body:
             simulated, wall, cpu, _ = run_core(body, frames)
@@ -190,16 +205,18 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
             "--red", "1", "--blue", "0", "--placement", str(placement), "--step-timeout", "30"
         )
         try:
-            watch = station_link(station_port, {WorldTruth.TYPE: 1000.0})
+            watch = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
             body = RemoteBody("127.0.0.1", port, 1, 1)
             simulated, wall, cpu, world_cpu = run_core(body, frames, world.process.pid)
-            truth = latest(watch, WorldTruth, 0.5)
+            truth, status = truth_and_status(watch, 0.5)
             body.close()
             watch.close()
         finally:
             world.stop()
         link_wall.append(simulated / wall)
-        link_cpu.append(rtf_per_cpu(world_cpu / simulated, cpu / simulated, cpu / simulated))
+        stages = (status.stage_ms if status is not None else None) or {}
+        link_cpu.append(staged_rtf(stages, cpu / frames * 1e3, link_ms, (world_cpu + cpu) / simulated))
+        link_overlap.append(rtf_per_cpu(world_cpu / simulated, cpu / simulated, cpu / simulated))
         link_cost.append(simulated / (cpu + world_cpu))  # all the CPU it takes, overlapped or not
         player_ms.append(cpu / frames * 1e3)
         if truth is not None:
@@ -208,7 +225,10 @@ def one_robot(frames: int, repeats: int, placement: Path) -> dict[str, dict[str,
     out = spread("one_rtf_sim", sim_wall, "x") | spread("one_rtf_link", link_wall, "x")
     out |= spread("one_rtf_sim_cpu", sim_cpu, "x") | spread("one_rtf_link_cpu", link_cpu, "x")
     put(out, "one_ratio_link_over_sim", statistics.median(link_wall) / statistics.median(sim_wall), "ratio")
+    out |= spread("one_rtf_link_cpu_overlap", link_overlap, "x (best case)")
     put(out, "one_ratio_link_over_sim_cpu", statistics.median(link_cpu) / statistics.median(sim_cpu), "ratio")
+    ratio = statistics.median(link_overlap) / statistics.median(sim_cpu)
+    put(out, "one_ratio_link_over_sim_cpu_overlap", ratio, "ratio (best case)")
     # What the link costs: simulated s per CPU s of the world and the player together, against --sim's.
     put(out, "one_cost_ratio_link_over_sim", statistics.median(link_cost) / statistics.median(sim_cpu), "ratio")
     out |= spread("one_player_cpu_ms", player_ms, "CPU ms per frame")
@@ -607,7 +627,7 @@ def main(argv: list[str] | None = None) -> int:
             return results.get(f"link_reply_{mode}_ms", {}).get("value") or 0.0  # type: ignore
 
         runs = {
-            "one": lambda: one_robot(150 if quick else 600, 2 if quick else 3, placement),
+            "one": lambda: one_robot(150 if quick else 600, 2 if quick else 3, placement, link("camera")),
             "link": lambda: link_overhead(5.0 if quick else 15.0),
             "eight_model": lambda: eight_model(8.0 if quick else 30.0, link("model")),
             "restart": lambda: restart(1 if quick else 3),
