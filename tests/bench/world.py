@@ -146,6 +146,14 @@ def staged_rtf(stages: dict[str, float], player: float, link: float, cpu_per_sim
     return min(FRAME_MS / frame_ms(prepare, player, link, serial), cores / cpu_per_sim_s)
 
 
+def scaled(stages: dict[str, float], world_ms: float) -> dict[str, float]:
+    """`stages` (WorldStatus.stage_ms) with their CPU ms scaled to add up to `world_ms` per frame (the waiting
+    dropped)."""
+    cpu = {stage: ms for stage, ms in stages.items() if stage != WAITING}
+    total = sum(cpu.values())
+    return {stage: ms * world_ms / total for stage, ms in cpu.items()} if total > 0 else {}
+
+
 def cpu_of(pid: int) -> float:
     """CPU s (user + system) a process has used so far (Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -214,7 +222,10 @@ def one_robot(frames: int, repeats: int, placement: Path, link_ms: float) -> dic
         finally:
             world.stop()
         link_wall.append(simulated / wall)
+        # The last WorldStatus's stages cover its last second of wall time, which a quick run's first frames (the
+        # first renders) may weigh on: their shares are kept, scaled to the world's CPU over the timed frames.
         stages = (status.stage_ms if status is not None else None) or {}
+        stages = scaled(stages, world_cpu / frames * 1e3)
         link_cpu.append(staged_rtf(stages, cpu / frames * 1e3, link_ms, (world_cpu + cpu) / simulated))
         link_overlap.append(rtf_per_cpu(world_cpu / simulated, cpu / simulated, cpu / simulated))
         link_cost.append(simulated / (cpu + world_cpu))  # all the CPU it takes, overlapped or not
