@@ -1,5 +1,5 @@
-"""The match station in a real browser (Playwright driving the system Chromium), on a live 1-vs-1 match of real
-processes: `cerberus match --station-port 0` (the world, two players on their cameras, the officials, the
+"""The match station in a real browser (Playwright driving the system Chromium), on a live 2-vs-2 match of real
+processes: `cerberus match --station-port 0` (the world, four players on their cameras, the officials, the
 station). A robot is picked from the dropdown, by a click on it in the 3D view and by its button under the team
 table, and its camera is shown; the match is recorded from the page, and the recording replays."""
 
@@ -40,7 +40,7 @@ def record_into(tmp_path_factory):
 def match(record_into):
     # Cameras on (each player's vision), so that a robot in detail has an image; team numbers of no other test.
     daemon = Daemon(
-        "-m", "station.cli", "match", "--players", "1", "--red", "cerberus", "--blue", "cerberus",
+        "-m", "station.cli", "match", "--players", "2", "--red", "cerberus", "--blue", "cerberus",
         "--percepts", "camera", "--half", "120", "--ready-time", "5", "--station-port", "0",
         "--red-team", "71", "--blue-team", "72", "--record-into", str(record_into),
     )  # fmt: skip
@@ -159,19 +159,22 @@ def picked(page) -> str:
     return box.first.input_value()
 
 
-def test_the_page_shows_the_score_and_both_robots_with_their_roles(page):
+ROBOTS = ("red 1", "red 2", "blue 1", "blue 2")
+
+
+def test_the_page_shows_the_score_and_the_four_robots_with_their_roles(page):
     page.locator(f"#{GAME_ID}").wait_for(timeout=60_000)
     assert "red 0 : 0 blue" in page.locator(f"#{GAME_ID}-score").inner_text()
     # Roles come from the robots' team messages: once their players run (kernels compiled, the game READY).
     page.wait_for_function(
         f"(() => {{ const t = document.getElementById('{TEAM_ID}'); return t && "
-        "['red 1', 'blue 1'].every(r => t.innerText.split('\\n').some(l => l.includes(r) && "
+        f"{list(ROBOTS)}.every(r => t.innerText.split('\\n').some(l => l.includes(r) && "
         "/goalie|attacker|defender|supporter/.test(l))); })()",
         timeout=240_000,
     )
     lines = page.locator(f"#{TEAM_ID}").inner_text().splitlines()
-    rows = [line for line in lines if "red 1" in line or "blue 1" in line]
-    assert len(rows) == 2
+    rows = [line for line in lines if any(robot in line for robot in ROBOTS)]
+    assert len(rows) == 4
 
 
 def test_a_picked_robot_shows_its_camera_and_picking_another_changes_it(page):
@@ -198,12 +201,13 @@ def test_a_robot_clicked_on_the_field_is_picked_and_the_camera_shows_it(page):
     page.set_viewport_size({"width": WIDE, "height": 1000})  # the whole field in the 3D view
     try:
         for _ in range(3):  # the robot walks: a click may land where it was
-            assert click_colour(page, TEAM_COLOURS["red"]), "red 1 is drawn in the 3D view"
-            if shows(page, f"#{CONNECTION_ID}", "red 1", 10.0):
+            assert click_colour(page, TEAM_COLOURS["red"]), "the red robots are drawn in the 3D view"
+            if shows(page, f"#{CONNECTION_ID}", "red ", 10.0):
                 break
-        wait_linked(page, "red 1")
-        assert picked(page) == "red 1", "the dropdown follows the click"
-        assert len(new_images(page, blue, 3, 120.0)) >= 3, "the camera now shows red 1's images"
+        robot = picked(page)
+        assert robot in ("red 1", "red 2"), "the click picks a red robot, and the dropdown follows it"
+        wait_linked(page, robot)
+        assert len(new_images(page, blue, 3, 120.0)) >= 3, f"the camera now shows {robot}'s images"
     finally:
         page.set_viewport_size({"width": 1400, "height": 1000})
 
@@ -229,7 +233,7 @@ def test_the_match_recorded_from_the_page_replays(page, record_into):
     assert f"--replay-match {directory}" in page.locator(f"#{RECORDING_ID}").inner_text()
     with LogReader(directory / "world.mcap") as world:
         assert world.positions(WorldTruth.TYPE).size > 30 and world.positions(MatchState.TYPE).size > 3
-    for robot in (("red", 1), ("blue", 1)):
+    for robot in (("red", 1), ("red", 2), ("blue", 1), ("blue", 2)):
         with LogReader(player_log(directory, *robot)) as log:
             assert log.positions(PlannerState.TYPE).size > 3, f"{robot}'s log holds its planner's states"
     with MatchStationApp(None, port=0, replay=directory) as app:  # it replays
