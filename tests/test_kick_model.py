@@ -45,3 +45,12 @@ def test_a_broken_kick_model_is_refused_naming_file_and_key(tmp_path: Path) -> N
         load_kick_model("kick_forward", tmp_path)
     with pytest.raises(ConfigError, match="kick_left.kick.toml"):
         load_kick_model("kick_left", tmp_path)  # missing
+
+
+def test_the_model_tells_kicks_that_stay_in_play_from_kicks_out() -> None:
+    model = load_kick_model("kick_forward")
+    assert model.stays_in_play((0.0, 0.0), 0.0), "up the middle"
+    assert model.stays_in_play((1.8, 0.1), 0.0), "into the goal"
+    assert not model.stays_in_play((0.0, 1.5), 0.6), "over the side line"
+    assert not model.stays_in_play((1.5, 1.2), -0.2), "over the goal line beside the goal"
+    assert not model.stays_in_play((-1.0, 0.0), math.pi), "over our own goal line"

@@ -282,6 +282,19 @@ def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():
     assert ("align_to_goal", "hold limit", "kick_ball") in causes(p)
 
 
+def test_attacker_lets_go_at_the_holding_limit_rather_than_kick_the_ball_out():
+    # Far out near the left side line, the grab facing the goal; the align turns the wrong way and at the limit
+    # faces 0.57 rad left of it (within kick_anyway): the kick model sends the ball over the side line (the
+    # bench's out-of-play failure), so the ball is let go instead.
+    p = planner(align_tolerance=0.01)
+    t, _ = run(p, 0.1, 0.0, robot=(-1.3, 1.5, -0.2), ball=(-1.0, 1.5))
+    t, _ = run(p, 0.1, t, robot=(-1.14, 1.5, -0.2), ball=(-1.0, 1.5))
+    assert p.state.action == "align_to_goal"
+    t, _ = run(p, PARAMS.holding_limit + 0.2, t, robot=(-1.14, 1.5, 0.2), ball=None)
+    released = [(h.action, h.next_action) for h in p.state.history if h.cause == "hold limit"]
+    assert released == [("align_to_goal", "release_ball")]
+
+
 def test_attacker_goes_after_a_ball_that_rolls_off_the_chest():
     p = planner()
     t, _ = run(p, 0.1, 0.0, robot=(-1.5, 0.0, 0.0), ball=(-1.2, 0.0))

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from player.config_file import check, integer, load, number
 from player.motion.special_actions import DEFAULT_DIR
+from protocol import field
 
 SUFFIX = ".kick.toml"
 TABLE = "kick"
@@ -42,6 +43,23 @@ class KickModel:
     def miss_radius(self, sigmas: float = 2.0) -> float:
         """m: how far from `landing` the ball may stop, `sigmas` standard deviations of both spreads combined."""
         return sigmas * math.hypot(self.travel_spread, self.travel * self.direction_spread)
+
+    def stays_in_play(self, ball: tuple[float, float], heading: float, sigmas: float = 1.0) -> bool:
+        """Whether a kick of the ball at `ball` by a robot facing `heading` (our field frame, +x the goal we attack)
+        leaves it in the field or sends it into that goal, `sigmas` miss radii clear of the lines: not out over
+        a side line, nor over a goal line beside a goal, nor towards our own goal line."""
+        margin = self.miss_radius(sigmas)
+        half_x, half_y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
+        x, y = self.landing(ball, heading)
+        if abs(y) > half_y - margin or x < -half_x + margin:
+            return False
+        if x <= half_x - margin:
+            return True
+        if x - ball[0] <= 0.0:
+            return False  # lands past the goal line going away from it: the ball began there
+        # Past the opponent goal line: in play only through the goal mouth (the straight path's crossing point).
+        crossing = y + (half_x - x) * (y - ball[1]) / (x - ball[0])
+        return abs(crossing) < field.GOAL_WIDTH / 2 - margin / 2
 
 
 def model_path(kick: str, folder: str | Path = DEFAULT_DIR) -> Path:

@@ -6,14 +6,20 @@ kick's set-up backs off the ball first, which ends the hold), else let go (relea
 approached afresh. Our
 addition: a goal farther than kick_range is dribbled towards first (a kick's direction is good to a
 few degrees, so a far goal is easily missed), and once a kick has missed (the ball still at the
-robot's feet) the attacker dribbles all the way in.
+robot's feet) the attacker dribbles all the way in. No kick is played that the kick model
+(player/planner/kick_model.py) sends out of play, from the pose estimate: over a side line, over the goal
+line beside the goal (a kick at the hold limit from near a side line, up to kick_anyway off the goal, did),
+or back towards our own goal line; the ball is dribbled or let go instead.
 """
 
 from __future__ import annotations
 
 from player.planner.actions.action import Action, Cause
+from player.planner.actions.align_to_goal import AT_CHEST
 from player.planner.actions.dribble import Dribble
-from player.planner.roles.role import Role
+from player.planner.kick_model import KickModel, load_kick_model
+from player.planner.params import PlannerParams
+from player.planner.roles.role import ActionMaker, Role
 from player.planner.world_model import WorldModel
 
 SEARCH, GO, GRAB, ALIGN, DRIBBLE, KICK, RELEASE = (
@@ -33,6 +39,10 @@ class Attacker(Role):
     name = "attacker"
     initial = SEARCH
 
+    def __init__(self, make_action: ActionMaker, params: PlannerParams) -> None:
+        self.model: KickModel = load_kick_model(params.kick_action or "kick_forward")
+        super().__init__(make_action, params)
+
     def reset(self) -> None:
         super().reset()
         self.kick_missed = False  # memory: a kick left the ball where it was
@@ -47,7 +57,7 @@ class Attacker(Role):
         if cause is Cause.HOLD_LIMIT:  # grab, align or dribble: let go, by a kick if the goal is nearly ahead
             bearing = world.goal_bearing()
             aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
-            kick = aligned and self.params.kick_action and not self.kick_missed and halted != KICK
+            kick = aligned and self.can_kick(world) and halted != KICK
             return KICK if kick else RELEASE  # a kick's set-up past the let-go's deadline: let go outright
         if halted == SEARCH:
             return GO if cause is Cause.SUCCESS else SEARCH
@@ -71,4 +81,12 @@ class Attacker(Role):
         p = self.params
         goal = world.target_goal
         near = goal is not None and (goal[0] ** 2 + goal[1] ** 2) ** 0.5 <= p.kick_range
-        return KICK if p.kick_action and near and not self.kick_missed else DRIBBLE
+        return KICK if near and self.can_kick(world) else DRIBBLE
+
+    def can_kick(self, world: WorldModel) -> bool:
+        """A kick is configured, none has missed, and the kick model keeps the ball at the chest in play (or sends
+        it into the goal) from where the pose estimate puts us; with no pose, the goal's bearing decides alone."""
+        if not self.params.kick_action or self.kick_missed:
+            return False
+        pose, ball = world.pose, world.to_field(AT_CHEST.x, AT_CHEST.y)
+        return pose is None or ball is None or self.model.stays_in_play(ball, pose.theta)
