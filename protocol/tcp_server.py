@@ -295,6 +295,11 @@ class Outbox(Generic[T]):
     that does not read its answers stops being read (TCP then holds it up, not our memory) once
     `answers` of them, or `answer_bytes` bytes (by `size(item)`), wait. Answers the writer has taken
     and not sent yet are not counted: at most twice the bound is held.
+
+    A writer may run as a batch thread (`run(send, batch=True)`): woken by a post, it then does not preempt the
+    poster's loop (the Core's frame). But a peer waits for its answers, and a batch thread woken on a loaded
+    machine waited ~170 ms for a core, each reply with it: so while an answer waits the writer runs with the
+    default scheduling, and goes back to batch once no answer waits.
     """
 
     def __init__(
@@ -305,6 +310,7 @@ class Outbox(Generic[T]):
         self._posts = 0  # posts among _items
         self._answer_bytes = 0  # size of the answers among _items
         self._in_flight = 0  # items the writer took and has not sent yet
+        self._batch_writer: int | None = None  # native id of the writer while it runs as a batch thread
         self.wake = threading.Condition()
         self.alive = True
         self.dropped = 0  # posts dropped because the peer was slow
@@ -332,6 +338,9 @@ class Outbox(Generic[T]):
                 return
             self._items.extend((item, True) for item in items)
             self._answer_bytes += sum(self.size(item) for item in items)
+            if self._batch_writer is not None:  # promptly, before it wakes: see the class doc
+                schedule_as_batch(False, self._batch_writer)
+                self._batch_writer = None
             self.wake.notify_all()
 
     def wait_for_room(self) -> bool:
@@ -357,14 +366,26 @@ class Outbox(Generic[T]):
             self.wake.notify_all()
         return was_alive
 
-    def run(self, send: Callable[[list[T]], None]) -> None:
-        """The writer: `send` what waits, in batches, until closed and empty.
+    def run(self, send: Callable[[list[T]], None], batch: bool = False) -> None:
+        """The writer: `send` what waits, in batches, until closed and empty; with `batch`, a batch thread while
+        no answer waits (see the class doc).
 
         Returns if `send` raises OSError (the peer is gone); any other exception goes to the caller, who
         must drop the peer all the same (try/finally): a writer that is gone sends nothing more.
         """
+        try:
+            self._write(send, batch)
+        finally:
+            with self.wake:  # its thread id may be another thread's once it ends
+                self._batch_writer = None
+
+    def _write(self, send: Callable[[list[T]], None], batch: bool) -> None:
         while True:
             with self.wake:
+                no_answer = self._posts == len(self._items)
+                if batch and self._batch_writer is None and no_answer:
+                    batch = schedule_as_batch()  # False where refused: then never again
+                    self._batch_writer = threading.get_native_id() if batch else None
                 self.wake.wait_for(lambda: self._items or not self.alive)
                 if not self._items:
                     return
@@ -501,22 +522,21 @@ class CommandServer(TcpServer, Generic[P]):
                 self._dropped_closed += peer.outbox.dropped
 
     def _write_loop(self, peer: P) -> None:
-        schedule_as_batch()
         try:
-            peer.outbox.run(peer.write)
+            peer.outbox.run(peer.write, batch=True)
         except Exception:  # a bug, not the peer: say so; the peer is dropped all the same
             log.exception("%s %s: its writer failed; dropping it", self.peer_kind, peer.address)
         finally:
             self.drop(peer)  # the send failed, or the peer was dropped already (then this does nothing)
 
 
-def schedule_as_batch() -> bool:
-    """Schedule the calling thread (a peer's writer, the log recorder's) as a batch thread, where the system
-    allows; whether it is now. Woken by its owner's post, it then waits for a free core instead of preempting
-    the owner's loop (the Core's frame) on this one. The owner's loop holds the GIL anyway, so preempting it
-    only delays both."""
+def schedule_as_batch(batch: bool = True, thread: int = 0) -> bool:
+    """Schedule a thread (`thread`: its native id; 0, the calling one: a peer's writer, the log recorder's) as a
+    batch thread, or with `batch` False back to the default, where the system allows; whether it is now. Woken
+    by its owner's post, a batch thread waits for a free core instead of preempting the owner's loop (the Core's
+    frame) on this one. The owner's loop holds the GIL anyway, so preempting it only delays both."""
     try:
-        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # 0: this thread (Linux)
+        os.sched_setscheduler(thread, os.SCHED_BATCH if batch else os.SCHED_OTHER, os.sched_param(0))  # Linux
     except (AttributeError, OSError):  # not Linux, or not allowed: the default scheduling
         return False
     return True

@@ -517,3 +517,33 @@ def test_a_stations_writer_is_scheduled_as_a_batch_thread_and_the_cores_loop_is_
         assert os.sched_getscheduler(threading.get_native_id()) != os.SCHED_BATCH  # this thread: the Core's
     finally:
         conn.close()
+
+
+def test_a_batch_writer_runs_with_the_default_scheduling_while_an_answer_waits():
+    """A peer waits for its answers: a batch writer woken on a loaded machine took ~170 ms to send each (a robot
+    trial's status polls missed its counted run, tests/test_training_walk.py), so an answer makes the writer a
+    default thread at once, until it is sent; monitor data alone leaves it batch."""
+    require_batch_scheduling()
+    box: Outbox[str] = Outbox(8, len)
+    sending, gate = threading.Event(), threading.Event()
+    sent: list[list[str]] = []
+
+    def send(batch: list[str]) -> None:
+        sending.set()
+        assert gate.wait(10.0)
+        sent.append(batch)
+
+    writer = threading.Thread(target=box.run, args=(send, True), name="test-writer", daemon=True)
+    writer.start()
+    wait_for(lambda: policies("test-writer") == [os.SCHED_BATCH], what="the idle writer, batch scheduled")
+    box.post("monitor")
+    assert sending.wait(10.0)  # the writer is sending the post, held there
+    assert policies("test-writer") == [os.SCHED_BATCH]
+    box.answer("reply")
+    assert policies("test-writer") == [os.SCHED_OTHER], "an answer waits: the default scheduling, at once"
+    gate.set()
+    wait_for(lambda: sent == [["monitor"], ["reply"]], what="the post, then the answer sent")
+    wait_for(lambda: policies("test-writer") == [os.SCHED_BATCH], what="batch again once no answer waits")
+    box.close()
+    writer.join(2.0)
+    assert not writer.is_alive()
