@@ -48,6 +48,9 @@ BASE_GENES = [float(BASE.values()[n]) for n in WALK_GENES]
 SHORT = TrialSettings(motion_time=1.0, tries=3, settle_time=0.1)
 #: A course of 0.3 m counted, near the simulated player's start pose (-1, 0, 0).
 COURSE = Course(start=[-0.85, 0.0], end=[-0.55, 0.0], arrive_radius=0.08, timeout=30.0)
+#: A counted run long enough (1.2 m, about 5 s of robot time) for another station's trial to land inside it: the
+#: short COURSE's run lasts about 0.15 s of wall time here, less than a second station takes to connect.
+LONG_COURSE = Course(start=[-0.85, 0.0], end=[0.35, 0.0], arrive_radius=0.08, timeout=30.0)
 #: The report's course, from one beacon to the other (2.7 m between the two trial points), and where the robot
 #: starts: 0.4 m from the first, facing it, so that the approach is short.
 BEACONS = Course(start="yellow-left", end="skyblue-left", arrive_radius=0.15, timeout=40.0)
@@ -325,13 +328,13 @@ def test_robot_trial_retried_after_the_player_restarts(robot) -> None:  # type: 
 def test_foreign_result_is_refused_and_the_trial_tried_again(robot) -> None:  # type: ignore[no-untyped-def]
     """The report's failure: a second parameter set reaches the robot mid-trial. Its result must not be ours."""
     holder, _, link, _ = robot
-    fitness = RobotFitness(link, WALK_GENES, BASE, COURSE, run_id="mine", poll=0.1)
+    fitness = RobotFitness(link, WALK_GENES, BASE, LONG_COURSE, run_id="mine", poll=0.1)
     thread, out = run_in_thread(fitness, individual(BASE_GENES))
     wait_state(link, "mine-g0-i0-a1", ("run",))
     other = Connection.connect("127.0.0.1", holder["player"].port)  # another station, straight to the dock
     other.client_handshake("station", "intruder", None)
     other.send(Subscribe({}))
-    other.send(Command(1, "walk_trial", {"trial_id": "theirs", "params": {"pStep": 30}, **COURSE.args()}))
+    other.send(Command(1, "walk_trial", {"trial_id": "theirs", "params": {"pStep": 30}, **LONG_COURSE.args()}))
     reply = other.receive(timeout=10.0).message
     while not isinstance(reply, CommandResult):
         reply = other.receive(timeout=10.0).message
