@@ -132,8 +132,13 @@ def test_a_world_that_restarted_is_not_driven_on():
             body.write(STAND)
     # The world is gone; a new one comes up on the same port a moment later.
     with RunningWorld(config, WorldOptions(port=port, percepts="model")):
-        with pytest.raises(WorldRestarted, match="world restarted .* frame 0, 0.00 s; this player last read frame 2"):
-            body.read()
+        # A pipelined world sends frame 3 once frame 2 is answered: it may have reached the socket before the
+        # first world closed, and is read first (an old world's frame, not the new one's).
+        with pytest.raises(
+            WorldRestarted, match=r"world restarted .* frame 0, 0.00 s; this player last read frame [23]"
+        ):
+            for _ in range(2):
+                assert body.read().frame == 3, "only the first world's frame sent ahead comes before the raise"
         assert not resynced.is_set() and body.reconnects == 0
         body.close()
 
