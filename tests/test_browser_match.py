@@ -219,7 +219,8 @@ def test_a_robots_button_under_the_team_table_picks_it(page):
     page.get_by_role("button", name="blue 1", exact=True).click()
     wait_linked(page, "blue 1")
     assert picked(page) == "blue 1", "the dropdown follows the button"
-    assert "<b>blue 1</b>" in page.locator(f"#{TEAM_ID}").inner_html()
+    # The table is redrawn with the next MatchState (twice a second), not at the click.
+    page.wait_for_function(f"document.getElementById('{TEAM_ID}').innerHTML.includes('<b>blue 1</b>')", timeout=30_000)
 
 
 def test_the_match_recorded_from_the_page_replays(page, record_into):
