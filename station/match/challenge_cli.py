@@ -4,10 +4,8 @@ in the shared world with real players (station/match/challenge.py)."""
 from __future__ import annotations
 
 import argparse
-import logging
 import math
 import random
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +14,7 @@ from protocol import field
 from station.match.challenge import Challenge, ChallengeConfig, Setup
 from station.match.new_goal_referee import NewGoalReferee
 from station.match.passing_referee import PassingReferee
+from station.match.run_command import run_command
 
 PASSING_TIME = 120.0  # s: the passing challenge's 2 minutes
 BALL_AHEAD = 0.45  # m: the ball starts this far in front of player 1 (in its camera's view)
@@ -85,15 +84,10 @@ def add_commands(commands: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    logging.getLogger("station.match").setLevel(logging.INFO)
     config = ChallengeConfig(args.kind, args.seed, args.time, args.percepts, args.summary, quiet=not args.verbose)
-    try:
+
+    def play() -> str:
         result = Challenge(config, SETUPS[args.kind](args.seed)).run()
-    except KeyboardInterrupt:
-        print("cerberus challenge: stopped (every process it started is stopped)", file=sys.stderr)
-        return 130
-    except RuntimeError as exc:
-        print(f"cerberus challenge: {exc}", file=sys.stderr)
-        return 1
-    print(f"challenge {args.kind}: {result.referee.get('line')} in {result.duration:.0f} s", flush=True)
-    return 0
+        return f"challenge {args.kind}: {result.referee.get('line')} in {result.duration:.0f} s"
+
+    return run_command("challenge", play)

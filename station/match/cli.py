@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from pathlib import Path
 from typing import Any
 
 from station.match.rules import HALF, READY_TIME
+from station.match.run_command import run_command
 from station.match.runner import TEAM_KINDS, Match, MatchConfig
 from station.recording import DEFAULT_DIRECTORY
 
@@ -58,7 +58,6 @@ def add_commands(commands: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    logging.getLogger("station.match").setLevel(logging.INFO)
     try:
         config = MatchConfig(
             red=args.red,
@@ -80,13 +79,4 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"cerberus match: {exc}", file=sys.stderr)
         return 2
-    try:
-        result = Match(config).run()
-    except KeyboardInterrupt:
-        print("cerberus match: stopped (every process it started is stopped)", file=sys.stderr)
-        return 130
-    except RuntimeError as exc:
-        print(f"cerberus match: {exc}", file=sys.stderr)
-        return 1
-    print(result.line(), flush=True)
-    return 0
+    return run_command("match", lambda: Match(config).run().line())
