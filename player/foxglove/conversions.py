@@ -30,6 +30,7 @@ corner, so points are shifted by half a pixel (as the station's monitors draw th
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from foxglove.messages import (
@@ -161,13 +162,15 @@ def _point(u: float, v: float) -> Point2:
     return Point2(x=float(u) + 0.5, y=float(v) + 0.5)
 
 
-def _rgb_image(ns: int, frame_id: str, rgb: np.ndarray) -> RawImage:
+def _camera_header(ns: int, width: int, height: int) -> dict[str, Any]:
+    """The fields a camera image and its calibration share: Foxglove pairs them by frame and size."""
+    return {"timestamp": timestamp(ns), "frame_id": CAMERA_FRAME, "width": width, "height": height}
+
+
+def _rgb_image(ns: int, rgb: np.ndarray) -> RawImage:
     h, w = rgb.shape[:2]
     return RawImage(
-        timestamp=timestamp(ns),
-        frame_id=frame_id,
-        width=w,
-        height=h,
+        **_camera_header(ns, w, h),
         encoding="rgb8",
         step=3 * w,
         data=np.ascontiguousarray(rgb).tobytes(),
@@ -180,10 +183,7 @@ def camera_calibration(ns: int, width: int, height: int) -> CameraCalibration:
     sx, sy = width / robot.CAMERA_WIDTH, height / robot.CAMERA_HEIGHT
     fx, fy, cx, cy = FOCAL * sx, FOCAL * sy, (CX + 0.5) * sx - 0.5, (CY + 0.5) * sy - 0.5
     return CameraCalibration(
-        timestamp=timestamp(ns),
-        frame_id=CAMERA_FRAME,
-        width=width,
-        height=height,
+        **_camera_header(ns, width, height),
         distortion_model="",
         D=[],
         K=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
@@ -194,7 +194,7 @@ def camera_calibration(ns: int, width: int, height: int) -> CameraCalibration:
 
 def camera_image(image: np.ndarray, ns: int) -> Converted:
     """A YUV camera image as RGB (as the station shows it)."""
-    return [(IMAGE_TOPIC, _rgb_image(ns, CAMERA_FRAME, yuv_to_rgb(image)))]
+    return [(IMAGE_TOPIC, _rgb_image(ns, yuv_to_rgb(image)))]
 
 
 def calibration(image: np.ndarray, ns: int) -> Converted:
@@ -206,7 +206,7 @@ def calibration(image: np.ndarray, ns: int) -> Converted:
 
 def classified(msg: ClassifiedImage, ns: int) -> Converted:
     """The classified image in the monitor colours."""
-    return [(CLASSIFIED_TOPIC, _rgb_image(ns, CAMERA_FRAME, classified_rgb(msg.image)))]
+    return [(CLASSIFIED_TOPIC, _rgb_image(ns, classified_rgb(msg.image)))]
 
 
 def regions(msg: Regions, ns: int) -> Converted:
