@@ -2,12 +2,12 @@
 
     cerberus kick-model [--kick NAME ...] [--runs 6] [--camera] [--workers 2] [--seed 0] [--dry-run]
 
-Each run is a KickTrial (station/kick_trial.py): the robot somewhere in our half, roughly facing the far goal, the
-ball at its chest (up to BALL_JITTER off the middle), a second of dribbling, then the planner's kick action with
-that kick; the truth judges where the ball stopped. The model (player/planner/kick_model.py) takes the circular
-mean of the directions, the median travel and both standard deviations, and goes to NAME.kick.toml beside the
-action file (`--dry-run`: printed only). A run in which the robot fell or the ball hardly moved still counts:
-the planner must know how often a kick fails.
+Each run is a KickTrial (station/kick_trial.py) from one of its kick_starts: the robot somewhere in our half,
+roughly facing the far goal, the ball at its chest (up to BALL_JITTER off the middle), a second of dribbling, then
+the planner's kick action with that kick; the truth judges where the ball stopped. The model
+(player/planner/kick_model.py) takes the circular mean of the directions, the median travel and both standard
+deviations, and goes to NAME.kick.toml beside the action file (`--dry-run`: printed only). A run in which the robot
+fell or the ball hardly moved still counts: the planner must know how often a kick fails.
 """
 
 from __future__ import annotations
@@ -23,38 +23,32 @@ import numpy as np
 
 from player.planner.kick_model import KickModel, write_kick_model
 from player.planner.params import PlannerParams
-from station.kick_trial import KickOutcome, KickTrial
+from station.kick_trial import KickOutcome, KickStart, KickTrial, kick_starts
 
 KICKS = ("kick_forward", "head_kick", "kick_left", "kick_right")
-BALL_JITTER = 0.01  # m, the held ball's offset from the middle of the chest, either way (uniform)
 
 
 @dataclasses.dataclass(frozen=True)
 class KickRun:
-    """One measured kick: which, from where (field frame, m, m, rad), the ball's offset (m), seed and percepts."""
+    """One measured kick: which, from where, and with the camera's percepts or the sensor model's."""
 
     kick: str
-    robot: tuple[float, float, float]
-    ball_offset: tuple[float, float]
-    seed: int
+    start: KickStart
     camera: bool
 
 
 def kick_runs(kick: str, count: int, seed: int, camera: bool) -> list[KickRun]:
     """`count` starts in our half for `kick`, drawn from `seed`."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for i in range(count):
-        robot = (rng.uniform(-2.0, -0.5), rng.uniform(-0.8, 0.8), rng.uniform(-0.5, 0.5))
-        offset = (rng.uniform(-BALL_JITTER, BALL_JITTER) / 2, rng.uniform(-BALL_JITTER, BALL_JITTER))
-        out.append(KickRun(kick, tuple(map(float, robot)), tuple(map(float, offset)), seed * 1000 + i, camera))
-    return out
+    return [KickRun(kick, start, camera) for start in kick_starts(np.random.default_rng(seed), count, seed)]
 
 
 def measure(run: KickRun) -> KickOutcome:
     """One KickTrial with the planner's kick action set to `run.kick`."""
     params = dataclasses.replace(PlannerParams.load(), kick_action=run.kick)
-    with KickTrial(run.robot, ball_offset=run.ball_offset, seed=run.seed, camera=run.camera, params=params) as trial:
+    start = run.start
+    with KickTrial(
+        start.robot, ball_offset=start.ball_offset, seed=start.seed, camera=run.camera, params=params
+    ) as trial:
         return trial.run()
 
 

@@ -15,6 +15,8 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
+import numpy as np
+
 from player.motion.special_actions import SpecialAction
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import KickBall
@@ -36,6 +38,28 @@ AT_CHEST = 0.13  # m ahead of the body centre: where a held ball lies (its centr
 DRIBBLE_TIME = 1.0  # s of walking the ball forward before the kick action starts
 AT_REST = 0.02  # m/s: the ball slower than this has stopped rolling
 ROLL_TIME = 8.0  # s after the kick action starts: the ball is judged then at the latest
+BALL_JITTER = 0.01  # m, the held ball's offset from the middle of the chest, either way (uniform)
+
+
+@dataclasses.dataclass(frozen=True)
+class KickStart:
+    """Where a measured kick starts: the robot (field frame, m, m, rad), the ball's offset from the middle of its
+    chest (m, robot frame) and the world's seed."""
+
+    robot: tuple[float, float, float]
+    ball_offset: tuple[float, float]
+    seed: int
+
+
+def kick_starts(rng: np.random.Generator, count: int, seed: int) -> list[KickStart]:
+    """`count` starts drawn from `rng`: the robot in our half, roughly facing the far goal, the ball up to
+    BALL_JITTER off the middle of its chest; start i's world has the seed `seed` * 1000 + i."""
+    out = []
+    for i in range(count):
+        robot = (rng.uniform(-2.0, -0.5), rng.uniform(-0.8, 0.8), rng.uniform(-0.5, 0.5))
+        offset = (rng.uniform(-BALL_JITTER, BALL_JITTER) / 2, rng.uniform(-BALL_JITTER, BALL_JITTER))
+        out.append(KickStart(tuple(map(float, robot)), tuple(map(float, offset)), seed * 1000 + i))
+    return out
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,12 +2,12 @@
 
     python tests/bench/kicks.py [--quick] [--runs 8] [--only KICK] [--camera] [--workers 2] [--seed 0]
 
-A run is a KickTrial (station/kick_trial.py): the robot somewhere in our half, roughly facing the far
-goal, the ball against its chest (shifted up to BALL_JITTER either way), as the planner leaves it after
-grab, align to goal or dribble; one second of dribbling (the walk running, the ball pressed on), then the
-planner's kick action (player/planner/actions/kick_ball.py) runs alone until it halts, and the ball rolls
-out. The whole player runs; its percepts come from the simulator's sensor model (camera off), or with
---camera from the camera image and vision, as in a game. The truth judges.
+A run is a KickTrial (station/kick_trial.py) from one of its kick_starts: the robot somewhere in our half, roughly
+facing the far goal, the ball against its chest (shifted up to BALL_JITTER either way), as the planner leaves it
+after grab, align to goal or dribble; one second of dribbling (the walk running, the ball pressed on), then the
+planner's kick action (player/planner/actions/kick_ball.py) runs alone until it halts, and the ball rolls out. The
+whole player runs; its percepts come from the simulator's sensor model (camera off), or with --camera from the
+camera image and vision, as in a game. The truth judges.
 
 Rows, per kick, in the same run:
 - shipped: the keyframes in player/config/actions/ and the set-up their `ball` line asks for (the kick
@@ -39,25 +39,22 @@ from harness import Goal, finish, ratio, spread  # first: puts the repository on
 
 from player.motion.special_actions import load_action
 from player.planner.params import PlannerParams
-from station.kick_trial import KickTrial
+from station.kick_trial import KickStart, KickTrial, kick_starts
 
 BASELINE_DIR = Path(__file__).resolve().parent / "baseline_actions"
 #: The kicks and the direction each is meant to send the ball (deg, CCW from the robot's forward).
 KICKS = {"kick_forward": 0.0, "head_kick": 90.0, "kick_left": 90.0, "kick_right": -90.0}
 GOAL_TRAVEL = 1.0  # m, the forward kick's median
 GOALS = [Goal("kick_forward_travel_median", ">=", GOAL_TRAVEL, "the forward kick's median ball travel, m")]
-BALL_JITTER = 0.01  # m, the held ball's offset from the middle of the chest, either way (uniform)
 
 
 @dataclasses.dataclass(frozen=True)
 class Run:
-    """One kick: which, shipped or baseline, from where (field frame, m, rad), the ball's offset, the seed."""
+    """One kick: which, shipped or baseline, from where (station.kick_trial.KickStart), with which percepts."""
 
     kick: str
     baseline: bool
-    robot: tuple[float, float, float]
-    ball_offset: tuple[float, float]
-    seed: int
+    start: KickStart
     camera: bool
 
 
@@ -65,16 +62,13 @@ def runs(kicks: list[str], count: int, seed: int, camera: bool) -> list[Run]:
     """`count` starts per kick, each tried shipped and baseline (the same starts for both), from `seed`."""
     import numpy as np
 
-    rng = np.random.default_rng(seed)
-    out = []
-    for kick in kicks:
-        for i in range(count):
-            robot = (rng.uniform(-2.0, -0.5), rng.uniform(-0.8, 0.8), rng.uniform(-0.5, 0.5))
-            offset = (rng.uniform(-BALL_JITTER, BALL_JITTER) / 2, rng.uniform(-BALL_JITTER, BALL_JITTER))
-            for baseline in (False, True):
-                out.append(Run(kick, baseline, tuple(map(float, robot)), tuple(map(float, offset)), seed * 1000 + i,
-                               camera))
-    return out
+    rng = np.random.default_rng(seed)  # one stream for all kicks: each kick gets starts of its own
+    return [
+        Run(kick, baseline, start, camera)
+        for kick in kicks
+        for start in kick_starts(rng, count, seed)
+        for baseline in (False, True)
+    ]
 
 
 def kick(run: Run) -> dict[str, object]:
@@ -87,13 +81,18 @@ def kick(run: Run) -> dict[str, object]:
         if old.exists():
             actions[run.kick] = load_action(old)
     wall = time.perf_counter()
-    with KickTrial(run.robot, ball_offset=run.ball_offset, seed=run.seed, camera=run.camera, params=params,
-                   actions=actions) as trial:
+    start = run.start
+    with KickTrial(
+        start.robot, ball_offset=start.ball_offset, seed=start.seed, camera=run.camera, params=params, actions=actions
+    ) as trial:
         outcome = trial.run()
     error = math.degrees(math.remainder(outcome.direction - math.radians(KICKS[run.kick]), math.tau))
     return {
-        "travel": outcome.travel, "error": abs(error) if outcome.travel > 0.01 else 180.0,
-        "setup": outcome.setup_time, "upright": outcome.upright, "wall": time.perf_counter() - wall,
+        "travel": outcome.travel,
+        "error": abs(error) if outcome.travel > 0.01 else 180.0,
+        "setup": outcome.setup_time,
+        "upright": outcome.upright,
+        "wall": time.perf_counter() - wall,
     }
 
 
@@ -113,12 +112,17 @@ def main(argv: list[str] | None = None) -> int:
         outcomes = pool.map(kick, jobs, chunksize=1)
     wall = time.perf_counter() - wall
 
-    print(f"{'kick':>12} {'row':>8} {'robot (x, y, theta)':>22} {'travel m':>8} {'error deg':>9} {'set-up s':>8} "
-          f"{'upright':>7}")
+    print(
+        f"{'kick':>12} {'row':>8} {'robot (x, y, theta)':>22} {'travel m':>8} {'error deg':>9} {'set-up s':>8} "
+        f"{'upright':>7}"
+    )
     for job, o in zip(jobs, outcomes):
-        robot = f"({job.robot[0]:5.2f}, {job.robot[1]:5.2f}, {job.robot[2]:5.2f})"
-        print(f"{job.kick:>12} {'baseline' if job.baseline else 'shipped':>8} {robot:>22} {o['travel']:8.2f} "
-              f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7}")
+        x, y, theta = job.start.robot
+        robot = f"({x:5.2f}, {y:5.2f}, {theta:5.2f})"
+        print(
+            f"{job.kick:>12} {'baseline' if job.baseline else 'shipped':>8} {robot:>22} {o['travel']:8.2f} "
+            f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7}"
+        )
 
     figures: dict[str, dict[str, object]] = {
         "runs_per_row": {"value": count, "unit": "runs"},
@@ -139,8 +143,10 @@ def main(argv: list[str] | None = None) -> int:
             figures[f"{prefix}_direction_error_median"] = {"value": error, "unit": "deg"}
             figures[f"{prefix}_setup_time_median"] = {"value": setup, "unit": "s"}
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
-            print(f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
-                  f"{falls} of {len(rows)} fell")
+            print(
+                f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
+                f"{falls} of {len(rows)} fell"
+            )
         travel_ratio = ratio(travels[name], travels[f"{name}_baseline"])
         figures[f"{name}_travel_ratio_vs_baseline"] = {"value": travel_ratio, "unit": "x"}
     print(f"wall time {wall:.0f} s with {args.workers} workers")
