@@ -34,7 +34,8 @@ from protocol.messages import WorldTruth
 from protocol.teammessage import NO_PASS, TeamMessage
 from station.link import PlayerLink
 from station.match.gc_link import LOOPBACK_BROADCAST
-from station.match.runner import PLAYER_START_TIMEOUT, TRUTH_RATE, WORLD_SILENCE, TeamEar, free_team_numbers
+from station.match.runner import PLAYER_START_TIMEOUT, WORLD_SILENCE, TeamEar, free_team_numbers
+from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
 TRUTH_QUEUE = 64  # world frames waiting for the referee at most (the oldest is dropped and counted)
@@ -160,12 +161,8 @@ class Challenge:
         for player in players:
             player.wait_listening(PLAYER_START_TIMEOUT)
         self._players = players
-        self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
-        self.link.add_handler(WorldTruth.TYPE, self._queue_truth)
-        self.link.start()
+        self.link = world_truth_link(station_port, self._queue_truth, "challenge")
         stack.callback(self.link.stop)
-        if not self.link.wait_connected(30.0):
-            raise RuntimeError(f"challenge: the world's station link at {LOOPBACK}:{station_port} did not answer")
 
     def _judge(self, progress: Callable[[str], None]) -> None:
         heard = time.monotonic()

@@ -44,6 +44,7 @@ from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
 from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
 from station.match.rules import HALF, READY_TIME
+from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 from station.recording import DEFAULT_DIRECTORY
 
@@ -62,7 +63,6 @@ SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME ar
 SETTLE_TIME = 1.5  # s
 READY_MIN = 5.0  # s of READY before the referee may call everyone in place
 PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
-TRUTH_RATE = 1000.0  # Hz asked of the world's truth stream: every frame
 TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped and counted
 WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the world is stuck, the match ends
 STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
@@ -317,12 +317,8 @@ class Match:
 
     def _watch_world(self, stack: list[Callable[[], None]], station_port: int) -> None:
         """The officials' link to the world's station port: its truth, every frame, queued for `_play`."""
-        self.link = PlayerLink(LOOPBACK, station_port, streams={WorldTruth.TYPE: TRUTH_RATE})
-        self.link.add_handler(WorldTruth.TYPE, self._queue_truth)
-        self.link.start()
+        self.link = world_truth_link(station_port, self._queue_truth, "match")
         stack.append(self.link.stop)
-        if not self.link.wait_connected(30.0):
-            raise RuntimeError(f"match: the world's station link at {LOOPBACK}:{station_port} did not answer")
 
     def _player(self, colour: str, number: int, world_port: int, gc_port: int, return_port: int) -> PlayerProcess:
         cfg = self.config
