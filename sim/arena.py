@@ -56,7 +56,7 @@ from protocol import field, random_streams
 from protocol import robot as spec
 from protocol.messages import JointTargets, LinePercepts, Percepts, Pose2D, RobotTruth, SensorFrame, WorldTruth
 from sim.camera import Camera
-from sim.config import SimConfig, SimConfigError
+from sim.config import ConfigFieldError, SimConfig, SimConfigError
 from sim.falls import down
 from sim.lockstep import LockstepWorld
 from sim.percept_model import OtherRobot, SimulatedPercepts
@@ -102,12 +102,10 @@ class RobotId:
         return f"{self.colour} {self.number}"
 
 
-class ArenaConfigError(ValueError):
+class ArenaConfigError(ConfigFieldError):
     """An ArenaConfig field is out of range; `field` names it."""
 
-    def __init__(self, name: str, text: str) -> None:
-        super().__init__(f"ArenaConfig.{name}: {text}")
-        self.field = name
+    settings = "ArenaConfig"
 
 
 @dataclass(frozen=True)
@@ -147,7 +145,7 @@ class ArenaConfig:
         try:
             self.sim_config()
         except SimConfigError as error:  # the same checks as SimConfig's, named as ours
-            raise ArenaConfigError(error.field, str(error).split(": ", 1)[1]) from None
+            raise ArenaConfigError(error.field, error.text) from None
 
     def sim_config(self) -> SimConfig:
         """The physics and camera settings as a SimConfig (validated by it)."""

@@ -10,12 +10,21 @@ from protocol import field
 from protocol.robot import MOTION_FRAME
 
 
-class SimConfigError(ValueError):
-    """A SimConfig field is out of range; `field` names it."""
+class ConfigFieldError(ValueError):
+    """A field of a settings dataclass is out of range; the message is `SETTINGS.field: text`, `field` names it."""
+
+    settings = "settings"  # the dataclass's name (each subclass its own)
 
     def __init__(self, name: str, text: str) -> None:
-        super().__init__(f"SimConfig.{name}: {text}")
+        super().__init__(f"{self.settings}.{name}: {text}")
         self.field = name
+        self.text = text
+
+
+class SimConfigError(ConfigFieldError):
+    """A SimConfig field is out of range; `field` names it."""
+
+    settings = "SimConfig"
 
 
 @dataclass(frozen=True)
