@@ -18,6 +18,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+from player.config_file import ConfigError
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
 
@@ -84,13 +85,8 @@ NUMERIC: dict[str, ParameterSpec] = {**REPORT_PARAMETERS, **OTHER_PARAMETERS}
 CHOICES: dict[str, tuple[str, ...]] = {"gait": tuple(GAITS), "locus": LOCI}
 
 
-class WalkConfigError(ValueError):
+class WalkConfigError(ConfigError):
     """A walk parameter is missing, unknown or out of range; the message names the file and key."""
-
-    def __init__(self, source: str, key: str, text: str) -> None:
-        super().__init__(f"{source}: {key}: {text}")
-        self.source = source
-        self.key = key
 
 
 @dataclass(frozen=True)
