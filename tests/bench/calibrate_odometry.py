@@ -1,15 +1,15 @@
 """Calibrate the walk's odometry against the simulator: the odometry_* factors of walk.toml.
 
-    python tests/bench/calibrate_odometry.py [--quick] [--seconds 120] [--write]
+    python tests/bench/calibrate_odometry.py [--quick] [--seconds 120] [--write] [--walk FILE]
 
-Walks the default parameters (player/config/walk.toml) through random requests held 2 s each and fits,
-by least squares, the true motion to the executed walk's odometry terms (MotionManager.totals, before
-calibration; player/motion/odometry.py), summed over 0.1 s steps in the robot frame:
+Walks the default parameters (player/config/walk.toml, or --walk FILE, a candidate walk) through random
+requests held 2 s each and fits, by least squares, the true motion to the executed walk's odometry terms
+(MotionManager.totals, before calibration; player/motion/odometry.py), summed over 0.1 s steps in the robot frame:
 forward = k_f * executed forward + k_fv * forward x speed + k_b * executed backward + k_bv * backward x |speed|
   + creep * time stepping,
 left = k_l * executed left,
 turn = k_t * executed turn + k_tf * turn x |forward speed| + k_tl * turn x |left speed| + k_lt * executed left.
-`--write` stores the factors in walk.toml.
+`--write` stores the factors in that walk file.
 
 Figures: the odometry error per metre walked (the summed |modelled - true| (forward, left) displacement
 over the 0.1 s steps, over the metres truly walked) with walk.toml's factors and with the fitted ones,
@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 from harness import Goal, finish, ratio, show  # first: puts the repository on sys.path
@@ -58,11 +59,14 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds of random walking")
     parser.add_argument("--quick", action="store_true", help="20 simulated seconds (make bench runs every script so)")
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--write", action="store_true", help=f"store the factors in {DEFAULT_PATH}")
+    parser.add_argument(
+        "--walk", type=Path, default=DEFAULT_PATH, help="the walk.toml to calibrate (default: the player's)"
+    )
+    parser.add_argument("--write", action="store_true", help="store the factors in the walk file")
     args = parser.parse_args()
     if args.quick:
         args.seconds = min(args.seconds, 20.0)
-    params = load_walk_params()
+    params = load_walk_params(args.walk)
     rng = np.random.default_rng(args.seed)
     rows: list[OdometryTerms] = []  # per step: the executed walk's odometry terms
     truths = []  # per step: true (forward, left, turn)
@@ -120,8 +124,8 @@ def main() -> int:
     figures |= {f"fitted_{k}": {"value": float(v), "unit": "factor"} for k, v in factors.items()}
     show(f"calibrate_odometry ({'quick, ' if args.quick else ''}{args.seconds:g} s of random walking)", figures)
     if args.write:
-        save_walk_params(params.replace(**factors), DEFAULT_PATH)
-        print(f"written to {DEFAULT_PATH}")
+        save_walk_params(params.replace(**factors), args.walk)
+        print(f"written to {args.walk}")
     return finish("calibrate_odometry", figures, GOALS, quick=args.quick)
 
 

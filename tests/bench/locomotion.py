@@ -1,8 +1,8 @@
 """Locomotion benchmark: every gait x locus with the default walk parameters, in the simulator.
 
-    python tests/bench/locomotion.py [--quick] [--jobs 2] [--default-only]
+    python tests/bench/locomotion.py [--quick] [--jobs 2] [--default-only] [--walk FILE]
 
-Per gait x locus (the other parameters as in player/config/walk.toml):
+Per gait x locus (the other parameters as in player/config/walk.toml, or --walk FILE, a candidate walk):
 - forward, sideways and turn: the mean speed over the last part of a walk at the engine's maximum request;
 - drift: while walking forward, sideways deviation (m) and heading change (rad) per metre walked;
 - random walk: 60 s (quick: 15 s) of random requests, each held 2 s, from a fresh simulator: falls (the
@@ -29,13 +29,14 @@ import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 from harness import Goal, finish, spread  # first: puts the repository on sys.path
 
 from player.motion.gaits import GAITS
 from player.motion.loci import LOCI
-from player.motion.walk_params import WalkParams, load_walk_params
+from player.motion.walk_params import DEFAULT_PATH, WalkParams, load_walk_params
 from protocol.angles import wrap
 from station.motion_run import Displacement, MotionRun, displacement
 
@@ -63,9 +64,9 @@ def pose(trial: MotionRun) -> tuple[float, float, float]:
     return t.x, t.y, t.theta
 
 
-def measure(gait: str, locus: str, quick: bool, seed: int = 1) -> dict[str, float]:
-    """The speeds and drift of one gait x locus, and its random walk at `seed`."""
-    params = load_walk_params().replace(gait=gait, locus=locus)
+def measure(gait: str, locus: str, quick: bool, seed: int = 1, walk: Path = DEFAULT_PATH) -> dict[str, float]:
+    """The speeds and drift of one gait x locus (the other parameters from `walk`), and its random walk at `seed`."""
+    params = load_walk_params(walk).replace(gait=gait, locus=locus)
     ramp, hold = (1.0, 3.0) if quick else (1.5, 6.0)
     out: dict[str, float] = {}
     started = time.perf_counter()
@@ -139,15 +140,15 @@ def _inside(p: tuple[float, float, float]) -> tuple[float, float, float]:
     return max(-2.3, min(2.3, p[0])), max(-1.6, min(1.6, p[1])), p[2]
 
 
-def _job(args: tuple[str, str, bool]) -> tuple[str, str, dict[str, float]]:
-    gait, locus, quick = args
-    return gait, locus, measure(gait, locus, quick, seed=ODOMETRY_SEEDS[0])
+def _job(args: tuple[str, str, bool, Path]) -> tuple[str, str, dict[str, float]]:
+    gait, locus, quick, walk = args
+    return gait, locus, measure(gait, locus, quick, seed=ODOMETRY_SEEDS[0], walk=walk)
 
 
-def _random_job(args: tuple[bool, int]) -> tuple[int, dict[str, float]]:
-    quick, seed = args
+def _random_job(args: tuple[bool, int, Path]) -> tuple[int, dict[str, float]]:
+    quick, seed, walk = args
     gait, locus = DEFAULT
-    return seed, random_walk(load_walk_params().replace(gait=gait, locus=locus), quick, seed)
+    return seed, random_walk(load_walk_params(walk).replace(gait=gait, locus=locus), quick, seed)
 
 
 def main() -> int:
@@ -159,6 +160,9 @@ def main() -> int:
     parser.add_argument(
         "--default-only", action="store_true", help="the default trot + hermite alone (checking a new walk.toml)"
     )
+    parser.add_argument(
+        "--walk", type=Path, default=DEFAULT_PATH, help="the walk.toml to judge (default: the player's)"
+    )
     args = parser.parse_args()
     if args.default_only:
         combos = [DEFAULT]
@@ -169,8 +173,8 @@ def main() -> int:
     started = time.perf_counter()
     more_seeds = () if args.quick else ODOMETRY_SEEDS[1:]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        seeded = pool.map(_random_job, [(args.quick, seed) for seed in more_seeds])
-        results = {(g, lc): r for g, lc, r in pool.map(_job, [(g, lc, args.quick) for g, lc in combos])}
+        seeded = pool.map(_random_job, [(args.quick, seed, args.walk) for seed in more_seeds])
+        results = {(g, lc): r for g, lc, r in pool.map(_job, [(g, lc, args.quick, args.walk) for g, lc in combos])}
         walks = {ODOMETRY_SEEDS[0]: results[DEFAULT]} | dict(seeded)
     print(
         f"{'gait':6s} {'locus':13s} {'fwd m/s':>8s} {'side m/s':>8s} {'turn r/s':>8s} {'drift m/m':>9s} "
@@ -223,7 +227,7 @@ def main() -> int:
             each = ", ".join(f"{x:.2f}" for x in ratios)
             print(f"  vs {other:13s}: median {med:.2f} over {len(ratios)} gaits ({each})")
             figures[f"hermite_vs_{other}_forward_ratio_median"] = {"value": med, "unit": "ratio"}
-    print(f"wall time {time.perf_counter() - started:.0f} s")
+    print(f"walk {args.walk}; wall time {time.perf_counter() - started:.0f} s")
     return finish("locomotion", figures, GOALS, quick=args.quick)
 
 
