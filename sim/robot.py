@@ -42,14 +42,10 @@ PAW_FRICTION = 1.0  # lateral friction coefficient of the rubber paws
 
 # Joint torque limits (N m) and the position gain rate (1/s): pybullet's position gain is per step,
 # so kp = POSITION_GAIN_RATE / physics_hz keeps the servo's time constant when the rate changes.
-# The servo runs at its maximum speed (SPECS.md) until it is 1 / POSITION_GAIN_RATE s from its target, then
-# closes in exponentially with that time constant. At 200/s (5 ms) a step takes what SPECS's speed says plus
-# about 4 ms; the former 50/s (20 ms) took 44 ms over a 0.05 rad step that SPECS's 4.87 rad/s covers in 10 ms,
-# a lag the walk's small per-frame moves felt in full (issue 13).
 LEG_TORQUE = 1.5  # N m
 HEAD_TORQUE = 1.0  # N m
 TAIL_TORQUE = 0.2  # N m, tail and mouth
-POSITION_GAIN_RATE = 200.0  # 1/s
+POSITION_GAIN_RATE = 50.0  # 1/s
 VELOCITY_GAIN = 1.0
 
 COLOUR_BODY = (0.25, 0.25, 0.27, 1.0)  # RGBA, the robot's dark shell

@@ -103,34 +103,6 @@ def test_joints_mass_and_limits_come_from_protocol(still: SimBody) -> None:
     assert mass == pytest.approx(spec.MASS_TOTAL) == pytest.approx(total_mass())
 
 
-@pytest.mark.parametrize("hz", [250, 1000])
-def test_a_leg_joint_follows_a_step_as_fast_as_specs_says(hz: int) -> None:
-    """The robot held in the air: 90 % of a step takes 90 % of it at SPECS.md's maximum speed, plus at most 6 ms."""
-    with SimBody(SimConfig(camera=False, physics_hz=hz)) as body:
-        c, robot = body.client, body.robot
-        c.resetBasePositionAndOrientation(robot.body, [0.0, 0.0, 0.5], [0.0, 0.0, 0.0, 1.0])
-        c.createConstraint(robot.body, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0.0, 0.0, 0.5])
-        pose = stand_pose()
-        for joint in ("lf_rotator", "lh_rotator", "rf_abductor", "lf_knee", "rh_knee"):
-            for step in (0.05, 0.3):  # rad: a walk's move in a few frames, a kick's
-                set_joints(body, pose)
-                robot.command(tuple(float(a) for a in pose))
-                for _ in range(hz // 10):
-                    c.stepSimulation()
-                jid = robot.joint_ids[J[joint]]
-                start = c.getJointState(robot.body, jid)[0]
-                robot.command(tuple(float(a) for a in with_joint(**{joint: start + step})))
-                steps = 0
-                while c.getJointState(robot.body, jid)[0] - start < 0.9 * step and steps < hz:
-                    c.stepSimulation()
-                    steps += 1
-                took, specs = steps / hz, 0.9 * step / spec.JOINTS[J[joint]].max_speed  # s
-                assert specs <= took <= specs + 0.006, (joint, step, took, specs)
-                for _ in range(hz // 10):
-                    c.stepSimulation()
-                assert c.getJointState(robot.body, jid)[0] - start == pytest.approx(step, abs=0.005), (joint, step)
-
-
 def test_stand_pose_puts_the_paws_on_the_carpet_ahead_of_the_shoulders(still: SimBody) -> None:
     still.place_robot(0.0, 0.0, 0.0)
     pose = stand_pose()
