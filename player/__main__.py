@@ -108,6 +108,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         "new-goal: the new-goal challenge's attacker")
     p.add_argument("--team-comm", default="on", choices=("on", "off"),
                    help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
+    p.add_argument("--passing", default=None, choices=("on", "off"),
+                   help="passing in games of the soccer planner (default: planner.toml's passing; off: the attacker "
+                        "never passes, the match's cerberus-nopass team)")
     p.add_argument("--team-port", type=int, default=None,
                    help="UDP port of the team messages (default 10000 + team; another keeps a test's or a "
                         "match's team apart from any other on the machine)")
@@ -264,6 +267,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         planner = PLANNERS[args.planner]()
+        if args.passing is not None and isinstance(planner, MultiLayerPlanner):
+            planner.passing.enabled = args.passing == "on"
     except ValueError as exc:  # a broken planner.toml or head-tracking .fis: ConfigError, FisError name file and key
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2

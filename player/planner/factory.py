@@ -28,6 +28,7 @@ from player.planner.params import PlannerParams
 from player.planner.roles.attacker import Attacker
 from player.planner.roles.game_states import Ready, Set, Standing
 from player.planner.roles.passer import Passer
+from player.planner.roles.passing_attacker import PassingAttacker
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.roles.table_role import DEFENDER, GOALIE, SUPPORTER, TableRole
 
@@ -54,7 +55,7 @@ ACTIONS: dict[str, type[Action]] = {
 #: A role's maker: given the action maker (the factory's `action`) and the parameters, the role.
 RoleMaker = Callable[[ActionMaker, PlannerParams], Role]
 ROLES: dict[str, RoleMaker] = {
-    Attacker.name: Attacker,
+    Attacker.name: PassingAttacker,  # the attacker, passing in games when planner.toml's passing is on (issue 17)
     **{table.name: partial(TableRole, table) for table in (GOALIE, DEFENDER, SUPPORTER)},
     **{r.name: r for r in (Standing, Ready, Set)},
     Passer.name: Passer,  # the passing challenge's (issue 17)

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from player.config_file import CONFIG_DIR, check, choice, integer, load, number
+from player.config_file import CONFIG_DIR, check, choice, flag, integer, load, number
 
 CONFIG_PATH = CONFIG_DIR / "planner.toml"
 ROLES: tuple[str, ...] = ("goalie", "attacker", "defender", "supporter")
@@ -94,6 +94,8 @@ class PlannerParams:
     hold_carry: float = number(0.35, 0.0, 0.5, "m")  # let go after carrying the ball this far (the rule: 0.5 m)
     release_speed: float = number(0.12, 0.01, 0.5, "m/s")  # letting go: walk back at this speed ...
     release_time: float = number(0.8, 0.1, 5.0, "s")  # ... for this long
+    # Passing in games (issue 17; player/planner/pass_play.py): off, the attacker never passes.
+    passing: bool = flag(True)
     # Roles by auction (Cerberus 2005's market-driven auction, Kose et al. 2003; player/planner/roles/auction.py).
     auction_ball_weight: float = number(1.0, 0.0, 10.0, "1")  # attack cost per metre from the robot to the ball
     auction_goal_weight: float = number(0.5, 0.0, 10.0, "1")  # ... per metre from the ball to the opponent goal

@@ -30,6 +30,9 @@ MIN_CONFIDENCE = 0.3  # [0, 1]: a mate less sure of its pose than this is not pa
 MATE_AGE = 2.0  # s: a mate's message older than this is too old to pass on
 MATE_SPEED = 0.15  # m/s: the walk a mate is counted on to make towards the ball (its average with turning)
 MIN_PASS = 0.6  # m: a mate nearer the ball than this is not passed to (it may as well take the ball)
+PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
+AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
+SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
 
 Point = tuple[float, float]
 
@@ -125,3 +128,30 @@ def _time_to(distance: float, speed: float, rolling: float) -> float:
         mid = 0.5 * (low + high)
         low, high = (mid, high) if rolled(speed, mid) < distance else (low, mid)
     return high
+
+
+def telling(mates: tuple[MateState, ...], number: int) -> MateState | None:
+    """The mate whose message says a pass is coming to player `number`, if one does (within PASS_HEARD)."""
+    for mate in mates:
+        if mate.message.pass_to == number and mate.number != number and mate.age <= PASS_HEARD:
+            return mate
+    return None
+
+
+def aim_point(world: WorldModel, choice: PassChoice, model: KickModel) -> Point | None:
+    """The point (robot frame) to turn and kick towards for `choice`: AIM m from the ball along the pass's heading.
+    Where a mate in our uniform is seen within SEEN_MATE of the pass's target (by our pose estimate), the heading is
+    taken towards the one seen instead: the turn is then as good as the robot's eyes, not its pose estimate's
+    heading (which may be off by 0.3 rad or more near the middle of the field). None without a ball on the field."""
+    ball = world.ball
+    if ball is None or ball.field_position is None:
+        return None
+    target = world.to_robot(*choice.target)
+    assert target is not None  # a ball with a field position means a pose
+    seen = [r for r in world.robots if r.mate and math.dist((r.x, r.y), target) < SEEN_MATE]
+    if seen:
+        mate = min(seen, key=lambda r: math.dist((r.x, r.y), target))
+        heading = math.atan2(mate.y - ball.y, mate.x - ball.x) - model.direction
+        return ball.x + AIM * math.cos(heading), ball.y + AIM * math.sin(heading)
+    bx, by = ball.field_position
+    return world.to_robot(bx + AIM * math.cos(choice.heading), by + AIM * math.sin(choice.heading))

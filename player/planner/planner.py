@@ -3,8 +3,8 @@
 Each camera frame the planner builds its view of the moment (WorldModel) from the robot's own
 estimates and its mates' words (the team ball), picks the role for the game state (INITIAL, FINISHED:
 stand; READY: walk to the kick-off position; SET: stand and watch the ball; PLAYING: the role the auction
-gives, roles/auction.py, or with no mate heard the role of our player number; penalised: stand until
-unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
+gives, roles/auction.py, or with no mate heard the role of our player number, bent by a pass under way,
+pass_play.py; penalised: stand until unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
 responsibility). Roles and actions come from the factory, made once and reset on reuse. In PLAYING a field
 player's request passes the pushing guard last (pushing.py): in contact with an opponent ahead for a while,
 it backs off.
@@ -23,6 +23,7 @@ from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
+from player.planner.pass_play import PassPlay
 from player.planner.pushing import PushGuard
 from player.planner.roles.auction import Auction
 from player.planner.roles.role import Role, Transition
@@ -47,6 +48,7 @@ class MultiLayerPlanner:
         self.memory = BallMemory()
         self.auction = Auction(self.params)
         self.push_guard = PushGuard(self.params)
+        self.passing = PassPlay(self.params)  # passes in games (issue 17): it bends the auction's role and claim
         #: What we would tell our mates of our part in the auction, after the last frame (team_view.py's Claims).
         self.claim: Claim | None = None
         self.role: Role | None = None
@@ -77,7 +79,9 @@ class MultiLayerPlanner:
 
     def playing_role(self, inputs: PlannerInputs, world: WorldModel) -> str:
         """The role in PLAYING: the auction's (with no mate heard, ours by number); sets our claim."""
-        role, self.claim = self.auction.decide(inputs, world)
+        role, claim = self.auction.decide(inputs, world)
+        role = self.passing.role(role)
+        self.claim = self.passing.claim(claim, role)
         return role
 
     def make_role(self, name: str) -> Role:
@@ -93,9 +97,11 @@ class MultiLayerPlanner:
         p = self.params
         self.team_ball = team_ball(inputs.mates, p)  # the planner monitor shows it
         world = WorldModel.build(inputs, self.memory, p.ball_lost_time, self.team_ball, p.team_ball_near)
+        self.passing.update(inputs)
         name = self.role_for(inputs, world)
         if self.role is None or self.role.name != name:
             self.role = self.make_role(name)
+        self.passing.attach(self.role)
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
         if inputs.game.state == "PLAYING" and not penalised and name != "goalie":

@@ -51,7 +51,8 @@ log = logging.getLogger("station.match")
 
 #: How each kind of team plays: the player daemon's options (issue 15).
 TEAM_KINDS: dict[str, tuple[str, ...]] = {
-    "cerberus": (),  # our planner, roles by auction, team messages
+    "cerberus": (),  # our planner, roles by auction, team messages, passing (issue 17)
+    "cerberus-nopass": ("--passing", "off"),  # our planner with passing off (the bench's passing ablation)
     "fixed": ("--team-comm", "off"),  # our planner, roles by number, no team messages (the ablation)
     "baseline": ("--planner", "chaser", "--team-comm", "off"),  # four ball chasers, no roles, no messages
 }

@@ -22,7 +22,7 @@ from player.planner.actions.wait_for_pass import WaitForPass
 from player.planner.basic_skills import BasicSkills
 from player.planner.challenge_band import BAND, home, side, side_of
 from player.planner.kick_model import KickModel, load_kick_model
-from player.planner.passing import PassChoice, choose_pass
+from player.planner.passing import PassChoice, aim_point, choose_pass, telling
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.team_view import MateState
 from player.planner.world_model import WorldModel
@@ -33,10 +33,7 @@ WAIT, SEARCH, RECEIVE, GO, GRAB, ALIGN, KICK = (
     "wait_for_pass", "search_ball", "receive_pass", "go_to_ball", "grab_ball", "align_to_goal", "kick_ball",
 )  # fmt: skip
 PASS_TOLD = 4.0  # s after the kick the intent is still told (the mate is on its way to the ball)
-PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
-AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
 BEYOND = 0.15  # m past the band's edge a pass must arrive
-SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
 TAKE_NEAR = 0.6  # m: a ball we see this near, on our side, is ours whatever the mates' poses say
 
 
@@ -70,11 +67,8 @@ class Passer(Role):
         return choice.mate, choice.target[0], choice.target[1]
 
     def told_me(self, world: WorldModel) -> MateState | None:
-        """The mate whose message says a pass is coming to us, if one does (the latest)."""
-        for mate in self.mates:
-            if mate.message.pass_to == world.number and mate.age <= PASS_HEARD:
-                return mate
-        return None
+        """The mate whose message says a pass is coming to us, if one does."""
+        return telling(self.mates, world.number)
 
     # --- whose ball --------------------------------------------------------------------------------------
 
@@ -124,22 +118,8 @@ class Passer(Role):
         return PassChoice(across, target, heading, math.dist(ball, target), 0.0)
 
     def aim(self, world: WorldModel) -> tuple[float, float] | None:
-        """The point (robot frame) to turn and kick towards: AIM m from the ball along the pass's heading. Where a
-        mate in our uniform is seen within SEEN_MATE of the pass's target (by our pose estimate), the heading is
-        taken towards the one seen instead: the turn is then as good as the robot's eyes, not its pose estimate's
-        heading (which may be off by 0.3 rad or more near the middle of the field)."""
-        choice, ball = self.choice, world.ball
-        if choice is None or ball is None or ball.field_position is None:
-            return None
-        target = world.to_robot(*choice.target)
-        assert target is not None  # a ball with a field position means a pose
-        seen = [r for r in world.robots if r.mate and math.dist((r.x, r.y), target) < SEEN_MATE]
-        if seen:
-            mate = min(seen, key=lambda r: math.dist((r.x, r.y), target))
-            heading = math.atan2(mate.y - ball.y, mate.x - ball.x) - self.model.direction
-            return ball.x + AIM * math.cos(heading), ball.y + AIM * math.sin(heading)
-        bx, by = ball.field_position
-        return world.to_robot(bx + AIM * math.cos(choice.heading), by + AIM * math.sin(choice.heading))
+        """The point (robot frame) to turn and kick towards (passing.py's aim_point for the pass under way)."""
+        return aim_point(world, self.choice, self.model) if self.choice is not None else None
 
     def entered(self, action: Action) -> None:
         if isinstance(action, WaitForPass):

@@ -1,0 +1,106 @@
+"""Pass or keep the ball (issue 17, passing in games): the cost the attacker weighs a pass against its own play by.
+
+The cost of an option is the expected time (s) for the ball to reach a scoring position (within the planner's
+kick_range of the goal we attack, where the attacker kicks at goal), plus the chance of losing the ball on the
+way times LOSS_TIME (what a lost ball costs us: winning it back and coming again):
+
+- keep it (dribble, then kick at goal): the dribble from the ball to the scoring position at DRIBBLE_SPEED, lost
+  with the chance BLOCKED_LOSS when an opponent My Environment remembers stands on the ball's line to the goal
+  within BLOCK_RANGE of the ball (within passing.py's LANE_CLEARANCE of it), else OPEN_LOSS;
+- pass (passing.py's pass_to, for each mate it allows: facing the ball, within reach, no opponent on the pass's
+  line, not the goalie): the ball's roll to the mate's meeting point, RECEIVE_TIME for the mate to stop it, grab
+  it and turn, then the mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received,
+  else with the mate's own chance of losing it on its line to the goal (as for keeping it, from the target).
+
+A pass is chosen when its cost is lower than keeping the ball; of several, the cheapest. With the defaults, a free
+line to the goal keeps the ball (a pass costs about 10 s of expected loss alone), and an opponent on the line
+within 1.5 m makes a pass to a free mate beside or ahead of the ball the better option. The figures are judged,
+not measured: LOSS_TIME and the chances are the weights, DRIBBLE_SPEED is what the walk makes with the ball at
+the chest (planner.toml's dribble_speed note). All of it is the robot's own belief and its mates' words.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from player.planner.kick_model import KickModel
+from player.planner.passing import LANE_CLEARANCE, PassChoice, Point, opponents, pass_to, segment_distance
+from player.planner.team_view import MateState
+from player.planner.world_model import OPPONENT_GOAL, WorldModel
+
+GOALIE_NUMBER = 1  # the goalie keeps its goal: never passed to in a game
+DRIBBLE_SPEED = 0.22  # m/s: what the walk makes with the ball at the chest
+BLOCK_RANGE = 1.5  # m: an opponent on the line to the goal within this of the ball is in the way
+LOSS_TIME = 30.0  # s: what losing the ball costs (winning it back and coming again)
+OPEN_LOSS = 0.1  # chance of losing the ball on a free line to the goal
+BLOCKED_LOSS = 0.6  # chance of losing it with an opponent in the way
+PASS_LOSS = 0.25  # chance that a pass is not received (a game's opponents move, the kick spreads)
+RECEIVE_TIME = 4.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
+
+
+@dataclass(frozen=True)
+class PassDecision:
+    """The costs weighed (s): keeping the ball, and the best pass (None: no mate can take one), and its cost."""
+
+    keep: float
+    best: PassChoice | None
+    pass_cost: float  # math.inf without a pass
+
+    @property
+    def passes(self) -> bool:
+        """Whether the pass beats keeping the ball."""
+        return self.best is not None and self.pass_cost < self.keep
+
+
+def blocked(at: Point, others: list[Point]) -> bool:
+    """Whether an opponent stands on the line from `at` to the goal we attack, within BLOCK_RANGE of `at`."""
+    gx, gy = OPPONENT_GOAL
+    length = math.hypot(gx - at[0], gy - at[1])
+    if length == 0.0:
+        return False
+    reach = min(BLOCK_RANGE, length) / length
+    end = (at[0] + reach * (gx - at[0]), at[1] + reach * (gy - at[1]))
+    return any(segment_distance(o, at, end) < LANE_CLEARANCE for o in others)
+
+
+def dribble_time(at: Point, kick_range: float) -> float:
+    """s: the dribble from `at` to within kick_range of the goal we attack."""
+    return max(0.0, math.hypot(OPPONENT_GOAL[0] - at[0], OPPONENT_GOAL[1] - at[1]) - kick_range) / DRIBBLE_SPEED
+
+
+def loss_chance(at: Point, others: list[Point]) -> float:
+    """The chance of losing the ball on the way to the goal from `at`: BLOCKED_LOSS with an opponent in the way."""
+    return BLOCKED_LOSS if blocked(at, others) else OPEN_LOSS
+
+
+def keep_cost(at: Point, others: list[Point], kick_range: float) -> float:
+    """s: keeping the ball at `at`: the dribble, plus the expected loss on the way."""
+    return dribble_time(at, kick_range) + loss_chance(at, others) * LOSS_TIME
+
+
+def pass_cost(choice: PassChoice, others: list[Point], kick_range: float) -> float:
+    """s: the pass's roll, the receive, then the mate's dribble from the target; lost if not received, or after."""
+    loss = PASS_LOSS + (1.0 - PASS_LOSS) * loss_chance(choice.target, others)
+    return choice.time + RECEIVE_TIME + dribble_time(choice.target, kick_range) + loss * LOSS_TIME
+
+
+def decide_pass(
+    world: WorldModel, mates: tuple[MateState, ...], model: KickModel, kick_range: float
+) -> PassDecision | None:
+    """Pass or keep the ball, from where we see it (None: no ball on the field, so nothing to weigh)."""
+    ball = world.ball.field_position if world.ball is not None else None
+    if ball is None:
+        return None
+    others = opponents(world)
+    keep = keep_cost(ball, others, kick_range)
+    best, best_cost = None, math.inf
+    for mate in mates:
+        if mate.number == GOALIE_NUMBER or mate.number == world.number:
+            continue
+        choice = pass_to(world, mate, model)
+        if isinstance(choice, PassChoice):
+            cost = pass_cost(choice, others, kick_range)
+            if cost < best_cost:
+                best, best_cost = choice, cost
+    return PassDecision(keep, best, best_cost)

@@ -1,0 +1,108 @@
+"""The attacker with passing in games (issue 17): roles/attacker.py's attacker, which also passes and receives.
+
+- Pass: with the ball at the chest (the grab's success) the attacker weighs a pass against keeping the ball
+  (pass_decision.py). Passing, it turns with the ball towards the pass instead of the goal (align_to_goal, the
+  pass's aim point, passing.py's aim_point, standing in for the goal) and kicks as soon as it is aligned (the
+  holding limit's rules as the attacker's); the planner's PassPlay tells the mate. A pass that cannot be kicked
+  (the ball lost, let go, a kick that misses) is abandoned and the attacker plays on as before.
+- Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
+  receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
+
+Everything else is the attacker's. Without a PassPlay, or with passing off, it is the attacker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from player.planner.actions.action import Cause
+from player.planner.actions.receive_pass import ReceivePass
+from player.planner.basic_skills import BasicSkills
+from player.planner.params import PlannerParams
+from player.planner.pass_decision import decide_pass
+from player.planner.pass_play import PassPlay
+from player.planner.passing import aim_point
+from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
+from player.planner.roles.role import ActionMaker
+from player.planner.world_model import WorldModel
+from protocol.messages import MotionRequest
+
+RECEIVE = ReceivePass.name
+LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
+
+
+class PassingAttacker(Attacker):
+    """The attacker; `play` (the planner's PassPlay) is handed over by the planner each frame."""
+
+    def __init__(self, make_action: ActionMaker, params: PlannerParams) -> None:
+        self.play: PassPlay | None = None
+        super().__init__(make_action, params)
+
+    def reset(self) -> None:
+        super().reset()
+        self.received = False  # the pass told to us was received (not to be received again)
+        self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
+
+    def _passing(self) -> PassPlay | None:
+        return self.play if self.play is not None and self.play.enabled else None
+
+    def step(self, world: WorldModel, skills: BasicSkills) -> MotionRequest:
+        self._world = world
+        play = self._passing()
+        choice = play.preparing if play is not None else None
+        if choice is not None and self.action is not None and self.action.name in (ALIGN, KICK):
+            aim = aim_point(world, choice, self.model)
+            if aim is not None:
+                world = dataclasses.replace(world, target_goal=aim)
+        return super().step(world, skills)
+
+    def interrupt(self, current: str, world: WorldModel) -> str | None:
+        play = self._passing()
+        heard = play.heard if play is not None else None
+        if heard is None:
+            self.received = False  # the pass is over: the next one told is received again
+        if heard is None or self.received:
+            return super().interrupt(current, world)
+        if current == RECEIVE and isinstance(self.action, ReceivePass):
+            self.action.told = (heard.message.pass_x, heard.message.pass_y)
+            return None
+        return RECEIVE if current in LOOSE else None
+
+    def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
+        play = self._passing()
+        if play is None:
+            return super().next_action(halted, cause, world)
+        if halted == RECEIVE:
+            if cause is Cause.SUCCESS:
+                self.received = True
+                play.took()
+                return GRAB
+            return SEARCH if cause is Cause.BALL_LOST else GO
+        if play.preparing is not None:
+            return self._passing_on(play, halted, cause, world)
+        following = super().next_action(halted, cause, world)
+        real = self._world if self._world is not None else world
+        if halted == GRAB and cause is Cause.SUCCESS and self.params.kick_action:
+            decision = decide_pass(real, play.mates, self.model, self.params.kick_range)
+            if decision is not None and decision.passes:
+                assert decision.best is not None
+                play.decided(decision.best)
+        return following
+
+    def _passing_on(self, play: PassPlay, halted: str, cause: Cause, world: WorldModel) -> str:
+        """The next action of a pass under way (`world`'s goal is the pass's aim)."""
+        if halted == ALIGN and cause is Cause.SUCCESS:
+            if self.can_kick(world):
+                return KICK
+            play.abandon()
+            real = self._world if self._world is not None else world
+            return self.shoot_or_dribble(real)
+        following = super().next_action(halted, cause, world)
+        if halted == KICK:
+            if cause is Cause.SUCCESS:
+                play.kicked()
+            else:
+                play.abandon()
+        elif following not in (ALIGN, KICK):
+            play.abandon()
+        return following

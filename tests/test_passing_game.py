@@ -1,0 +1,112 @@
+"""Passing in games (issue 17) on staged positions: the attacker passes when an opponent stands between it and the
+goal and a mate is free (player/planner/pass_decision.py), keeps the ball on a clear line or with a mate looking
+away; and in a squad of real planners talking over UDP (tests/team_squad.py), the pass told bends the auction:
+the passer keeps the attacker's role until its kick and yields after it, the mate told becomes the attacker and
+receives, and with passing off nothing of it happens."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from player.planner.kick_model import load_kick_model
+from player.planner.pass_decision import decide_pass
+from player.planner.pass_play import PassPlay
+from player.planner.passing import PassChoice
+from player.planner.roles.passing_attacker import PassingAttacker
+from player.planner.team_view import Claim
+from tests.team_squad import PARAMS, Squad
+from tests.test_pass_choice import mate, staged
+
+MODEL = load_kick_model("kick_forward")
+KICK_RANGE = PARAMS.kick_range
+ROBOT = (0.0, 0.0, 0.0)  # m, m, rad: the attacker at the centre, facing the goal we attack (+x)
+BALL = (0.15, 0.0)  # m: at its chest
+IN_THE_WAY = (0.9, 0.05)  # m: an opponent on the line to the goal, 0.75 m beyond the ball
+FREE_MATE = (0.9, 1.1, -2.2)  # m, m, rad: a mate ahead to the left, clear of the opponent, facing the ball
+
+
+def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pass() -> None:
+    world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
+    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE)
+    assert decision is not None and decision.passes, decision
+    assert decision.best is not None and decision.best.mate == 3
+    assert decision.pass_cost < decision.keep
+
+
+def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
+    world = staged(ROBOT, BALL)
+    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE)
+    assert decision is not None and decision.best is not None, "the mate could take a pass ..."
+    assert not decision.passes, f"... but a free line is better: {decision}"
+    off_the_line = staged(ROBOT, BALL, opponents=[(0.9, -0.9)])
+    assert not decide_pass(off_the_line, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE).passes  # type: ignore[union-attr]
+
+
+def test_no_pass_to_a_mate_looking_away_nor_to_the_goalie() -> None:
+    world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
+    away = (FREE_MATE[0], FREE_MATE[1], 0.0)  # facing the goal, the ball behind it
+    decision = decide_pass(world, (mate(3, *away),), MODEL, KICK_RANGE)
+    assert decision is not None and decision.best is None and not decision.passes
+    goalie = decide_pass(world, (mate(1, *FREE_MATE),), MODEL, KICK_RANGE)
+    assert goalie is not None and not goalie.passes
+
+
+def test_no_pass_through_the_opponent_in_the_way() -> None:
+    """The mate straight behind the opponent: the pass would go through it."""
+    world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
+    decision = decide_pass(world, (mate(3, 1.7, 0.0, math.pi),), MODEL, KICK_RANGE)
+    assert decision is not None and not decision.passes
+
+
+def test_the_pass_play_bends_the_role_and_the_claim_and_passing_off_leaves_them_alone() -> None:
+    play = PassPlay(PARAMS)
+    claim = Claim("defender", 3.0, 1.0, 2.0)
+    assert play.role("defender") == "defender" and play.claim(claim, "defender") == claim
+    play.decided(PassChoice(3, (1.0, 1.0), 0.5, 0.0, 1.5))
+    assert play.role("defender") == "attacker", "a pass being made keeps the attacker's role"
+    told = play.claim(claim, "attacker")
+    assert (told.role, told.pass_to, told.pass_x, told.pass_y, told.attack) == ("attacker", 3, 1.0, 1.0, 3.0)
+    play.kicked()
+    assert play.role("attacker") == "supporter", "the passer does not chase its own pass"
+    assert play.claim(claim, "supporter").attack > claim.attack + 5, "it yields the attack"
+    off = PassPlay(dataclasses.replace(PARAMS, passing=False))
+    off.decided(PassChoice(3, (1.0, 1.0), 0.5, 0.0, 1.5))
+    assert off.role("supporter") == "supporter" and off.claim(claim, "supporter") == claim
+
+
+PASSER = (0.0, 0.0, 0.0)  # squad poses, field frame
+RECEIVER = (0.9, 1.1, -2.2)
+
+
+def test_in_a_squad_the_mate_told_a_pass_becomes_the_attacker_and_receives_and_the_passer_yields() -> None:
+    """Player 2 holds the ball and decides to pass to player 3 (a supporter or defender by the auction): 3 hears it,
+    plays the attacker and receives; after 2's kick, 2 no longer attacks and the auction gives 3 the attacker."""
+    with Squad({2: PASSER, 3: RECEIVER}, BALL) as squad:
+        squad.run(1.0)
+        passer, receiver = squad.players[2].planner, squad.players[3].planner
+        assert squad.players[2].role == "attacker" and squad.players[3].role != "attacker"
+        passer.passing.decided(PassChoice(3, (0.9, 1.1), 0.9, 0.0, 1.5))  # as the attacker would at the grab
+        roles = squad.run(1.0)
+        assert roles[-1] == {2: "attacker", 3: "attacker"}, "the receiver plays the attacker while the pass is made"
+        assert receiver.role is not None and receiver.role.action is not None
+        assert receiver.role.action.name == "receive_pass"
+        assert isinstance(receiver.role, PassingAttacker)
+        passer.passing.kicked()
+        squad.players[2].ball = squad.players[3].ball = (0.5, 0.6)  # the ball on its way
+        roles = squad.run(2.0)
+        assert roles[-1][2] != "attacker" and roles[-1][3] == "attacker", roles[-1]
+        assert all(r[3] == "attacker" for r in roles), "the receiver is never out-bid meanwhile"
+        roles = squad.run(4.0)  # the pass told out (PASS_TOLD): the auction alone, and the ball is 3's
+        assert roles[-1] == {2: "supporter", 3: "attacker"} or roles[-1][3] == "attacker", roles[-1]
+
+
+def test_in_a_squad_with_passing_off_a_pass_told_changes_nothing() -> None:
+    params = dataclasses.replace(PARAMS, passing=False)
+    with Squad({2: PASSER, 3: RECEIVER}, BALL, params) as squad:
+        squad.run(1.0)
+        before = {n: p.role for n, p in squad.players.items()}
+        squad.players[2].planner.passing.decided(PassChoice(3, (0.9, 1.1), 0.9, 0.0, 1.5))
+        roles = squad.run(1.0)
+        assert roles[-1] == before
+        assert squad.players[2].planner.claim is not None and squad.players[2].planner.claim.pass_to == 0
