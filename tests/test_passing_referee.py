@@ -4,6 +4,7 @@ frame, as the world's station link sends it, with the ball rolled between robots
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from protocol.messages import Pose2D, RobotTruth, WorldTruth
 from station.match.passing_referee import PassingReferee
@@ -13,10 +14,12 @@ FRAME = 1 / 30  # s
 
 
 class Stage:
-    """Feeds the referee the frames of a ball rolled in straight lines; robots stand where they are put."""
+    """Feeds the referee the frames of a ball rolled in straight lines; robots stand where they are put. `judge`:
+    another referee's (the match's pass count, test_passing_match_count.py), instead of the challenge's."""
 
-    def __init__(self) -> None:
+    def __init__(self, judge: Callable[[WorldTruth], tuple[float, float] | None] | None = None) -> None:
         self.referee = PassingReferee()
+        self.judge = judge if judge is not None else self.referee.judge
         self.time = 0.0
         self.robots = dict(ROBOTS)
         self.calls: list[tuple[float, float]] = []
@@ -31,7 +34,7 @@ class Stage:
         robots = tuple(
             RobotTruth(c, n, Pose2D(x, y, th), 0.1, 0.0, 0.0, False) for (c, n), (x, y, th) in self.robots.items()
         )
-        call = self.referee.judge(WorldTruth(self.time, int(self.time * 30), robots, (*ball, 0.04), (0.0, 0.0, 0.0)))
+        call = self.judge(WorldTruth(self.time, int(self.time * 30), robots, (*ball, 0.04), (0.0, 0.0, 0.0)))
         if call is not None:
             self.calls.append(call)
         self.time += FRAME

@@ -8,8 +8,8 @@ crossing is a pass tried; it fails when the ball is next touched by the kicker i
 kicker's side of the band again (it came back), or leaves the field, and a failure ends the run of successive
 passes (the next pass scores 1 again). A ball out of the field is put back in front of the robot at home on the
 side it went out (the call says where), and so is a ball left lying (station/match/still_ball.py; a tried pass
-then fails too). The referee judges from the truth only (touches: station/match/referee.py's outline); it never
-moves a robot.
+then fails too). The referee judges from the truth only (touches: station/match/ball_touches.py's chain, on station/match/referee.py's
+outline); it never moves a robot.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from player.planner.challenge_band import home, side, side_of
 from protocol import field as pitch
 from protocol.messages import WorldTruth
-from station.match.referee import touches
+from station.match.ball_touches import Point, Touch, TouchChain
 from station.match.still_ball import StillBall
 
 RESTART_AHEAD = 0.3  # m: a ball out is put back this far in front of a home spot (towards the band)
@@ -61,9 +61,7 @@ class PassingReferee:
 
     def __init__(self) -> None:
         self.tally = PassingTally()
-        self._touch: tuple[str, int] | None = None  # the robot that touched the ball last
-        self._from_side = 0.0  # the side of the band the ball was on at that touch
-        self._crossed = False  # since that touch, the ball crossed to the other side
+        self._chain = TouchChain(crossed)  # the last touch, and whether the ball crossed the band since
         self._run = 0  # successive passes so far
         self._still = StillBall()
 
@@ -78,46 +76,50 @@ class PassingReferee:
             return self._put_back("out", ball)
         if self._still.left_lying(truth.time, ball):
             return self._put_back("left lying", ball)
-        where = side_of(ball[0])
-        if self._touch is not None and where != 0.0 and where == -self._from_side:
-            if not self._crossed:
-                self.tally.tried += 1
-            self._crossed = True
-        robot = next((r for r in truth.robots if touches(r.pose, ball)), None)
-        if robot is None:
+        step = self._chain.step(truth)
+        if step.left is not None:
+            self.tally.tried += 1
+        if step.handover is None:
             return None
-        toucher = (robot.colour, robot.number)
-        if self._crossed:
-            kicker = self._touch
-            assert kicker is not None
-            if toucher == kicker:
-                self._fail("own touch")
-            elif where == self._from_side:
-                self._fail("came back")  # across and back again: a touch on the kicker's side is no pass
-            elif toucher[0] == kicker[0]:
-                self._run += 1
-                self.tally.longest_run = max(self.tally.longest_run, self._run)
-                self.tally.passes.append(Pass(truth.time, _name(kicker), _name(toucher), self._run))
-            else:
-                self._fail("opponent")
-        # The side the pass starts from: the ball's, or in the band the toucher's (its body's side of the middle).
-        self._touch, self._crossed = toucher, False
-        self._from_side = where or (1.0 if robot.pose.x > 0 else -1.0)
+        start, end = step.handover
+        kicker, toucher = start.robot, end.robot
+        if toucher == kicker:
+            self._fail("own touch")
+        elif side_of(ball[0]) == from_side(start):
+            self._fail("came back")  # across and back again: a touch on the kicker's side is no pass
+        elif toucher[0] == kicker[0]:
+            self._run += 1
+            self.tally.longest_run = max(self.tally.longest_run, self._run)
+            self.tally.passes.append(Pass(truth.time, _name(kicker), _name(toucher), self._run))
+        else:
+            self._fail("opponent")
         return None
 
     def _put_back(self, why: str, ball: tuple[float, float]) -> tuple[float, float]:
         """A tried pass on its way fails (`why`); where the ball goes back: before the home of its side's player."""
-        self._fail(why)
-        self._touch = None
+        if self._chain.away:
+            self._fail(why)
+        self._chain.drop()
         number = 1 if ball[0] < 0 else 2
         hx, hy = home(number)
         return hx - side(number) * RESTART_AHEAD, hy
 
     def _fail(self, why: str) -> None:
-        if self._crossed:
-            self.tally.failed[why] = self.tally.failed.get(why, 0) + 1
-            self._run = 0
-        self._crossed = False
+        """A tried pass failed (`why`): counted, and the run of successive passes ends."""
+        self.tally.failed[why] = self.tally.failed.get(why, 0) + 1
+        self._run = 0
+
+
+def from_side(touch: Touch) -> float:
+    """The side of the band a pass starts from: the ball's, or in the band the toucher's (its body's side of the
+    middle)."""
+    return side_of(touch.ball[0]) or (1.0 if touch.body[0] > 0 else -1.0)
+
+
+def crossed(touch: Touch, ball: Point) -> bool:
+    """Whether the ball lies across the band from where `touch` started it."""
+    where = side_of(ball[0])
+    return where != 0.0 and where == -from_side(touch)
 
 
 def _name(robot: tuple[str, int]) -> str:

@@ -11,7 +11,8 @@ A penalised robot is taken off the field (held standing on the carpet's border b
 penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md).
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
 goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
-ball possession by team, the seed and the settings.
+ball possession by team, the passes each team tried and completed (game_passes.py: from the truth and the
+pass intents heard), the seed and the settings.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from protocol.messages import MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
 from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
+from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
@@ -136,6 +138,7 @@ class MatchResult:
     crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
     role_changes: dict[str, int] = field(default_factory=dict)  # by team: roles claimed in team messages changed
     undecoded_messages: dict[str, int] = field(default_factory=dict)  # by team: team messages not ours
+    passes: dict[str, dict[str, object]] = field(default_factory=dict)  # by team: tried, completed (game_passes.py)
     dropped_frames: int = 0  # world frames the officials did not judge (they fell behind)
     seed: int = 0
     settings: dict[str, object] = field(default_factory=dict)
@@ -224,6 +227,7 @@ class Match:
         self._role_changes: collections.Counter[str] = collections.Counter()
         self._undecoded: collections.Counter[str] = collections.Counter()
         self._possession: collections.Counter[str] = collections.Counter()
+        self.passes = GamePasses()  # the passes tried and completed, by team
         self._last_time: float | None = None
         self._events_handled = 0  # GameController events carried out
         self._moving_since = 0.0  # s, game time a robot last moved in READY
@@ -495,6 +499,10 @@ class Match:
             self._on_event(event, truth)
         self._events_handled = len(self.gc.events)
         self.gc_link.set_packet(self.gc.packet())
+        if self.gc.state == "PLAYING":
+            self.passes.judge(truth)
+        else:
+            self.passes.drop("play stopped")
         if self.gc.state == "PLAYING" and self._last_time is not None:
             holder = self._ball_holder(truth)
             if holder is not None:
@@ -507,6 +515,8 @@ class Match:
 
     def _on_call(self, call: RefereeCall, truth: WorldTruth) -> None:
         self._record("referee", call.kind, call.reason, call.time, call.colour, call.number, call.evidence)
+        if call.kind == "goal" or call.ball is not None:
+            self.passes.drop(call.kind)  # the ball is put back: no pass on its way arrives
         changed = tell_game(self.gc, call)
         if call.kind == "goal" and changed:
             scorer = call.evidence.get("last_touch")
@@ -612,6 +622,7 @@ class Match:
                 if before is not None and before != message.role:
                     self._role_changes[colour] += 1
                 self._roles[(colour, message.number)] = message.role
+                self.passes.heard(colour, message, self.result.game_time)
                 self.feed.heard(colour, message)
             self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)
 
@@ -680,6 +691,7 @@ class Match:
             self.result.largest_message = dict(self._largest)
             self.result.role_changes = {c: self._role_changes[c] for c in COLOURS}
             self.result.undecoded_messages = {c: self._undecoded[c] for c in COLOURS}
+        self.result.passes = self.passes.summary()
         played = sum(self._possession.values())
         self.result.possession = {c: (self._possession[c] / played if played else 0.0) for c in COLOURS}
         if self.result.dropped_frames:
