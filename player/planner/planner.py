@@ -3,11 +3,11 @@
 Each camera frame the planner builds its view of the moment (WorldModel) from the robot's own
 estimates and its mates' words (the team ball), picks the role for the game state (INITIAL, FINISHED:
 stand; READY: walk to the kick-off position; SET: stand and watch the ball; PLAYING: the role the auction
-gives, roles/auction.py, or with no mate heard the role of our player number, bent by a pass under way,
-pass_play.py; penalised: stand until unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
+gives, roles/auction.py, or with no mate heard the role of our player number; penalised: stand until
+unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
 responsibility). Roles and actions come from the factory, made once and reset on reuse. In PLAYING a field
 player's request passes the pushing guard last (pushing.py): in contact with an opponent ahead for a while,
-it backs off.
+it backs off. A pass under way (issue 17) bends the PLAYING role and the claim (pass_play.py).
 
 A station may take the head over (`head = HeadRequest(...)`, the set_head command); a request with
 `scan=True` (head_scan on) gives the head back to the planner, whose trackers scan when the ball is lost.

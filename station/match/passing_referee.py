@@ -8,8 +8,8 @@ crossing is a pass tried; it fails when the ball is next touched by the kicker i
 kicker's side of the band again (it came back), or leaves the field, and a failure ends the run of successive
 passes (the next pass scores 1 again). A ball out of the field is put back in front of the robot at home on the
 side it went out (the call says where), and so is a ball left lying (station/match/still_ball.py; a tried pass
-then fails too). The referee judges from the truth only (touches: station/match/ball_touches.py's chain, on station/match/referee.py's
-outline); it never moves a robot.
+then fails too). The referee judges from the truth only (touches: station/match/ball_touches.py's chain, on
+station/match/referee.py's outline); it never moves a robot.
 """
 
 from __future__ import annotations
