@@ -1,17 +1,21 @@
-"""Whole matches: our team against the baseline and against the fixed-role ablation (issue 15).
+"""Whole matches: our team against the baseline, the fixed-role ablation and the passing ablation (issues 15, 17).
 
     python tests/bench/match.py [--quick] [--matches N] [--half S] [--players N] [--percepts camera|model]
-                                [--backend pool|serial|ray] [--workers N] [--seed 0]
+                                [--backend pool|serial|ray] [--workers N] [--seed 0] [--rows baseline,fixed,nopass]
 
 Each match is `cerberus match` (station/match/runner.py) with real processes: the world (cerberus-sim), one
-player daemon per robot and the officials. Pairings, each over the same seeds:
-- cerberus (our planner, roles by auction, team messages) against baseline (four ball chasers, shipped in the
-  project: player/planner/ball_chaser.py);
-- cerberus against fixed (our planner, roles by number, no team messages: the ablation of team play).
+player daemon per robot and the officials. Pairings (rows), each over the same seeds:
+- baseline: cerberus (our planner, roles by auction, team messages, passing) against baseline (four ball chasers,
+  shipped in the project: player/planner/ball_chaser.py);
+- fixed: cerberus against fixed (our planner, roles by number, no team messages: the ablation of team play);
+- nopass (issue 17; not in the default rows, it adds a third to the full run's hour: ask for it with
+  `--rows baseline,fixed,nopass`): cerberus against cerberus-nopass (our planner with passing off).
 Figures per pairing, from the match summaries: matches won, drawn and lost by cerberus; the mean goal difference
 scaled to 10 minutes of play, with a 95 % confidence interval (normal approximation: mean +- 1.96 s / sqrt(n));
 penalties per team per 10 minutes by call; team messages (the most a team sent in a half against the budget, and
-the largest in bytes); role changes per minute (flapping shows here); crashes.
+the largest in bytes); role changes per minute (flapping shows here); crashes; passes tried and completed per
+match by each side (station/match/game_passes.py; `passes_completed_per_match_vs_baseline` is issue 17's figure,
+reported without a goal).
 
 Goals (issue 15): against baseline, at least 80 % of matches won and a mean goal difference of at least +2 per
 10 minutes; against fixed, a mean goal difference above 0 (its interval printed beside it); never over the
@@ -41,7 +45,13 @@ from station.match.rules import message_budget
 from station.match.runner import Match, MatchConfig
 from station.training.evaluators import make_evaluator
 
-PAIRINGS = (("cerberus", "baseline"), ("cerberus", "fixed"))
+#: row -> (red, blue): the pairings, named by the team cerberus meets
+PAIRINGS = {
+    "baseline": ("cerberus", "baseline"),
+    "fixed": ("cerberus", "fixed"),
+    "nopass": ("cerberus", "cerberus-nopass"),
+}
+DEFAULT_ROWS = ("baseline", "fixed")
 TEN_MINUTES = 600.0  # s
 GOALS = [
     Goal(
@@ -117,6 +127,7 @@ def play(spec: tuple) -> dict:
         "over_budget": sum(1 for c in result.calls if c["kind"] == "budget"),
         "role_changes": result.role_changes,
         "crashes": sum(result.crashes.values()),
+        "passes": result.passes,
         "game_time": result.game_time,
         "wall": time.monotonic() - started,
     }
@@ -146,14 +157,20 @@ def main() -> int:
     )
     p.add_argument("--workers", type=int, default=1, help="matches at once with --backend pool or ray")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rows", default=",".join(DEFAULT_ROWS), help=f"the pairings to play, of {','.join(PAIRINGS)}")
     args = p.parse_args()
+    rows = args.rows.split(",")
+    unknown = sorted(set(rows) - set(PAIRINGS))
+    if unknown:
+        p.error(f"--rows: unknown row(s) {', '.join(unknown)}; rows: {', '.join(PAIRINGS)}")
+    pairings = [(row, PAIRINGS[row]) for row in PAIRINGS if row in rows]
     matches = args.matches or (1 if args.quick else 3)
     half = args.half or (20.0 if args.quick else 120.0)
     players = args.players or (1 if args.quick else 4)
     percepts = args.percepts or ("model" if args.quick else "camera")
     specs = [
         (red, blue, args.seed + k, half, players, percepts, 100 + 2 * (i * matches + k))  # own team ports each
-        for i, (red, blue) in enumerate(PAIRINGS)
+        for i, (_, (red, blue)) in enumerate(pairings)
         for k in range(matches)
     ]
     print(f"match bench: {len(specs)} matches, {players} a team, 2 x {half:g} s, percepts {percepts}", flush=True)
@@ -178,11 +195,10 @@ def main() -> int:
     over = largest = 0
     per_10 = TEN_MINUTES / (2 * half)
     penalties: dict[str, dict[str, float]] = {}
-    for red_kind, blue_kind in PAIRINGS:
+    for name, (red_kind, blue_kind) in pairings:
         games = [r for r in results if (r["red"], r["blue"]) == (red_kind, blue_kind)]
         diffs = [(g["score"]["red"] - g["score"]["blue"]) * per_10 for g in games]
         mean, low, high = interval(diffs)
-        name = blue_kind
         put(figures, f"{name}_won_share", 100.0 * sum(d > 0 for d in diffs) / len(diffs), "%")
         put(figures, f"{name}_drawn_share", 100.0 * sum(d == 0 for d in diffs) / len(diffs), "%")
         put(figures, f"{name}_goal_difference_per_10min", mean, "goals")
@@ -190,7 +206,7 @@ def main() -> int:
         put(figures, f"{name}_goal_difference_ci_high", high, "goals (95 %)")
         minutes = sum(g["game_time"] for g in games) / 60.0
         for colour, kind in (("red", red_kind), ("blue", blue_kind)):
-            rates = penalties.setdefault(kind if colour == "blue" else f"cerberus_vs_{blue_kind}", {})
+            rates = penalties.setdefault(kind if colour == "blue" else f"cerberus_vs_{name}", {})
             for g in games:
                 for call, count in g["penalties"].get(colour, {}).items():
                     rates[call] = rates.get(call, 0.0) + count * per_10 / len(games)
@@ -201,26 +217,34 @@ def main() -> int:
                 role_changes / minutes if minutes else None,
                 "changes/min",
             )
+            for count in ("tried", "completed"):
+                passes = sum(int(g["passes"].get(colour, {}).get(count, 0)) for g in games)
+                put(figures, f"{name}_{colour}_passes_{count}_per_match", passes / len(games), "passes (mean)")
         over += sum(g["over_budget"] for g in games)
         largest = max([largest, *(max(g["largest"].values()) for g in games)])
         put(figures, f"{name}_crashes", sum(g["crashes"] for g in games), "player restarts")
     for who, rates in penalties.items():
         for call, rate in rates.items():
             put(figures, f"penalties_{who}_{call.replace(' ', '_')}", rate, "per team per 10 min")
-    ours = penalties.get("cerberus_vs_baseline", {})
-    theirs = penalties.get("baseline", {})
-    for call, figure in (
-        ("illegal defender", "fewer_illegal_defender_than_baseline"),
-        ("ball holding", "fewer_ball_holding_than_baseline"),
-    ):
-        mine, base = ours.get(call, 0.0), theirs.get(call, 0.0)
-        put(figures, figure, 1 if (mine < base or mine == 0) else 0, "1: yes")
+    if "baseline" in rows:  # issue 17's figure, and the penalties against baseline's
+        completed = figures["baseline_red_passes_completed_per_match"]["value"]
+        put(figures, "passes_completed_per_match_vs_baseline", completed, "passes (mean)")  # type: ignore[arg-type]
+        ours = penalties.get("cerberus_vs_baseline", {})
+        theirs = penalties.get("baseline", {})
+        for call, figure in (
+            ("illegal defender", "fewer_illegal_defender_than_baseline"),
+            ("ball holding", "fewer_ball_holding_than_baseline"),
+        ):
+            mine, base = ours.get(call, 0.0), theirs.get(call, 0.0)
+            put(figures, figure, 1 if (mine < base or mine == 0) else 0, "1: yes")
     put(figures, "messages_over_budget", over, "matches' budget calls")
     put(figures, "message_budget_per_half", budget, "messages a team")
     put(figures, "largest_message_bytes", largest, "bytes")
     put(figures, "wall_per_match", statistics.median(r["wall"] for r in results), "s (median)")
     show("match", figures)
-    return finish("match", figures, GOALS, quick=args.quick)
+    skipped = [row for row in PAIRINGS if row not in rows]  # a pairing not played judges no goal
+    goals = [g for g in GOALS if g.figure in figures or not skipped]
+    return finish("match", figures, goals, quick=args.quick)
 
 
 if __name__ == "__main__":
