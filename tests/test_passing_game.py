@@ -19,7 +19,6 @@ from tests.team_squad import PARAMS, Squad
 from tests.test_pass_choice import mate, staged
 
 MODEL = load_kick_model("kick_forward")
-KICK_RANGE = PARAMS.kick_range
 ROBOT = (0.0, 0.0, 0.0)  # m, m, rad: the attacker at the centre, facing the goal we attack (+x)
 BALL = (0.15, 0.0)  # m: at its chest
 IN_THE_WAY = (0.9, 0.05)  # m: an opponent on the line to the goal, 0.75 m beyond the ball
@@ -28,7 +27,7 @@ FREE_MATE = (0.9, 1.1, -2.2)  # m, m, rad: a mate ahead to the left, clear of th
 
 def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pass() -> None:
     world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
-    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE)
+    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.passes, decision
     assert decision.best is not None and decision.best.mate == 3
     assert decision.pass_cost < decision.keep
@@ -36,27 +35,30 @@ def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pa
 
 def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
     world = staged(ROBOT, BALL)
-    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE)
+    decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.best is not None, "the mate could take a pass ..."
     assert not decision.passes, f"... but a free line is better: {decision}"
     off_the_line = staged(ROBOT, BALL, opponents=[(0.9, -0.9)])
-    assert not decide_pass(off_the_line, (mate(3, *FREE_MATE),), MODEL, KICK_RANGE).passes  # type: ignore[union-attr]
+    assert not decide_pass(off_the_line, (mate(3, *FREE_MATE),), MODEL, PARAMS).passes  # type: ignore[union-attr]
 
 
 def test_no_pass_to_a_mate_looking_away_nor_to_the_goalie() -> None:
     world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
     away = (FREE_MATE[0], FREE_MATE[1], 0.0)  # facing the goal, the ball behind it
-    decision = decide_pass(world, (mate(3, *away),), MODEL, KICK_RANGE)
+    decision = decide_pass(world, (mate(3, *away),), MODEL, PARAMS)
     assert decision is not None and decision.best is None and not decision.passes
-    goalie = decide_pass(world, (mate(1, *FREE_MATE),), MODEL, KICK_RANGE)
+    goalie = decide_pass(world, (mate(1, *FREE_MATE),), MODEL, PARAMS)
     assert goalie is not None and not goalie.passes
 
 
-def test_no_pass_through_the_opponent_in_the_way() -> None:
-    """The mate straight behind the opponent: the pass would go through it."""
+def test_no_pass_through_the_opponent_in_the_way_nor_one_behind_the_robot() -> None:
+    """The mate straight behind the opponent: the pass would go through it. The mate behind the robot: a turn with
+    the ball of more than the hold allows (holding_limit x orbit_turn)."""
     world = staged(ROBOT, BALL, opponents=[IN_THE_WAY])
-    decision = decide_pass(world, (mate(3, 1.7, 0.0, math.pi),), MODEL, KICK_RANGE)
+    decision = decide_pass(world, (mate(3, 1.7, 0.0, math.pi),), MODEL, PARAMS)
     assert decision is not None and not decision.passes
+    behind = decide_pass(world, (mate(3, -0.9, 0.7, -0.6),), MODEL, PARAMS)
+    assert behind is not None and behind.best is None
 
 
 def test_the_pass_play_bends_the_role_and_the_claim_and_passing_off_leaves_them_alone() -> None:

@@ -8,9 +8,15 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
   with the chance BLOCKED_LOSS when an opponent My Environment remembers stands on the ball's line to the goal
   within BLOCK_RANGE of the ball (within passing.py's LANE_CLEARANCE of it), else OPEN_LOSS;
 - pass (passing.py's pass_to, for each mate it allows: facing the ball, within reach, no opponent on the pass's
-  line, not the goalie): the ball's roll to the mate's meeting point, RECEIVE_TIME for the mate to stop it, grab
-  it and turn, then the mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received,
-  else with the mate's own chance of losing it on its line to the goal (as for keeping it, from the target).
+  line, not the goalie; and only a pass the robot can turn to with the ball at the chest within the holding
+  limit, leaving the kick's set-up release_time to back off the ball before the hold's end: (holding_limit -
+  release_time) x orbit_turn + align_tolerance from its heading, about 70 degrees; the forward kick is the only
+  one that carries a pass, and going round the ball to line up a pass behind the robot takes 10 s and more, and
+  a wider turn in a staged game ran the kick's set-up past the hold, which let the ball go): the turn (at
+  orbit_turn), the
+  ball's roll to the mate's meeting point, RECEIVE_TIME for the mate to stop it, grab it and turn, then the
+  mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received, else with the mate's
+  own chance of losing it on its line to the goal (as for keeping it, from the target).
 
 A pass is chosen when its cost is lower than keeping the ball; of several, the cheapest. With the defaults, a free
 line to the goal keeps the ball (a pass costs about 10 s of expected loss alone), and an opponent on the line
@@ -25,18 +31,20 @@ import math
 from dataclasses import dataclass
 
 from player.planner.kick_model import KickModel
+from player.planner.params import PlannerParams
 from player.planner.passing import LANE_CLEARANCE, PassChoice, Point, opponents, pass_to, segment_distance
 from player.planner.team_view import MateState
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
+from protocol.angles import wrap
 
 GOALIE_NUMBER = 1  # the goalie keeps its goal: never passed to in a game
 DRIBBLE_SPEED = 0.22  # m/s: what the walk makes with the ball at the chest
 BLOCK_RANGE = 1.5  # m: an opponent on the line to the goal within this of the ball is in the way
 LOSS_TIME = 30.0  # s: what losing the ball costs (winning it back and coming again)
 OPEN_LOSS = 0.1  # chance of losing the ball on a free line to the goal
-BLOCKED_LOSS = 0.6  # chance of losing it with an opponent in the way
-PASS_LOSS = 0.25  # chance that a pass is not received (a game's opponents move, the kick spreads)
-RECEIVE_TIME = 4.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
+BLOCKED_LOSS = 0.7  # chance of losing it with an opponent in the way
+PASS_LOSS = 0.2  # chance that a pass is not received (a game's opponents move, the kick spreads)
+RECEIVE_TIME = 3.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
 
 
 @dataclass(frozen=True)
@@ -79,28 +87,39 @@ def keep_cost(at: Point, others: list[Point], kick_range: float) -> float:
     return dribble_time(at, kick_range) + loss_chance(at, others) * LOSS_TIME
 
 
-def pass_cost(choice: PassChoice, others: list[Point], kick_range: float) -> float:
-    """s: the pass's roll, the receive, then the mate's dribble from the target; lost if not received, or after."""
+def pass_cost(choice: PassChoice, turn: float, others: list[Point], params: PlannerParams) -> float:
+    """s: the turn of `turn` rad with the ball, the pass's roll, the receive, then the mate's dribble from the
+    target; lost if not received, or after."""
     loss = PASS_LOSS + (1.0 - PASS_LOSS) * loss_chance(choice.target, others)
-    return choice.time + RECEIVE_TIME + dribble_time(choice.target, kick_range) + loss * LOSS_TIME
+    roll = turn / params.orbit_turn + choice.time + RECEIVE_TIME
+    return roll + dribble_time(choice.target, params.kick_range) + loss * LOSS_TIME
+
+
+def turn_reach(params: PlannerParams) -> float:
+    """rad: the widest turn with the ball at the chest that leaves the kick's set-up its back-off within the hold."""
+    return max(0.0, params.holding_limit - params.release_time) * params.orbit_turn + params.align_tolerance
 
 
 def decide_pass(
-    world: WorldModel, mates: tuple[MateState, ...], model: KickModel, kick_range: float
+    world: WorldModel, mates: tuple[MateState, ...], model: KickModel, params: PlannerParams
 ) -> PassDecision | None:
-    """Pass or keep the ball, from where we see it (None: no ball on the field, so nothing to weigh)."""
+    """Pass or keep the ball, from where we see it (None: no ball on the field or no pose, so nothing to weigh)."""
     ball = world.ball.field_position if world.ball is not None else None
-    if ball is None:
+    if ball is None or world.pose is None:
         return None
     others = opponents(world)
-    keep = keep_cost(ball, others, kick_range)
+    keep = keep_cost(ball, others, params.kick_range)
+    reach = turn_reach(params)
     best, best_cost = None, math.inf
     for mate in mates:
         if mate.number == GOALIE_NUMBER or mate.number == world.number:
             continue
         choice = pass_to(world, mate, model)
-        if isinstance(choice, PassChoice):
-            cost = pass_cost(choice, others, kick_range)
+        if not isinstance(choice, PassChoice):
+            continue
+        turn = abs(wrap(choice.heading - world.pose.theta))
+        if turn <= reach:
+            cost = pass_cost(choice, turn, others, params)
             if cost < best_cost:
                 best, best_cost = choice, cost
     return PassDecision(keep, best, best_cost)

@@ -1,12 +1,13 @@
 """Passing in games (issue 17): the team's side of a pass in the multi-layer planner (`--planner soccer`).
 
 One PassPlay per planner keeps what outlives a role: the pass we are making, the pass a mate tells us of, and the
-ball we have just received. The attacker (roles/passing_attacker.py) weighs a pass at the grab (pass_decision.py)
-and tells PassPlay; PassPlay then bends the auction's outcome for us and our mates, through our role and our claim
-(the bids the mates hear), so that the auction stays consistent while the ball travels:
+ball we have just received. The attacker (roles/passing_attacker.py) weighs a pass as it goes to the ball and at
+the grab (pass_decision.py) and tells PassPlay; PassPlay then bends the auction's outcome for us and our mates,
+through our role and our claim (the bids the mates hear), so that the auction stays consistent while the ball
+travels:
 
-- making a pass (from the grab to the kick): we keep the attacker's role whatever the auction says, and tell the
-  pass (our team message's pass_to, pass_x, pass_y: passing.py's target);
+- making a pass (from the decision to the kick, at most PREPARE_TIME s): we keep the attacker's role whatever the
+  auction says, and tell the pass (our team message's pass_to, pass_x, pass_y: passing.py's target);
 - after the kick, for PASS_TOLD s: we still tell it, bid YIELD m more for the attack (the mates stop counting us
   as the attacker), and play the supporter where the auction still gives us the attacker (we do not chase our own
   pass);
@@ -33,7 +34,7 @@ from player.planner.team_view import Claim, MateState
 from protocol.teammessage import NO_PASS
 
 PASS_TOLD = 4.0  # s after the kick the pass is still told (the mate is on its way to the ball)
-PREPARE_TIME = 8.0  # s from the decision to the kick at most (a hold is 2 s, a kick's set-up 3 s): else abandoned
+PREPARE_TIME = 15.0  # s from the decision (approaching the ball) to the kick at most: else abandoned
 TAKE_ON = 4.0  # s after receiving the ball we keep the attacker's role and bid
 YIELD = 10.0  # m added to the passer's attack bid after its kick
 
@@ -88,7 +89,7 @@ class PassPlay:
     # --- told by the attacker ------------------------------------------------------------------------------------
 
     def decided(self, choice: PassChoice) -> None:
-        """The attacker chose to pass (at the grab)."""
+        """The attacker chose to pass."""
         self.ours = OurPass(choice, self.now)
 
     def kicked(self) -> None:

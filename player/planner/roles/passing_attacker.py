@@ -1,10 +1,13 @@
 """The attacker with passing in games (issue 17): roles/attacker.py's attacker, which also passes and receives.
 
 - Pass: with the ball at the chest (the grab's success) the attacker weighs a pass against keeping the ball
-  (pass_decision.py). Passing, it turns with the ball towards the pass instead of the goal (align_to_goal, the
-  pass's aim point, passing.py's aim_point, standing in for the goal) and kicks as soon as it is aligned (the
-  holding limit's rules as the attacker's); the planner's PassPlay tells the mate. A pass that cannot be kicked
-  (the ball lost, let go, a kick that misses) is abandoned and the attacker plays on as before.
+  (pass_decision.py: only passes it can turn to with the ball within the holding limit). Passing, it turns with
+  the ball towards the pass instead of the goal (align_to_goal, the pass's aim point, passing.py's aim_point,
+  standing in for the goal) and kicks as soon as it is aligned (the holding limit's rules as the attacker's); the
+  planner's PassPlay tells the mate. A pass that cannot be kicked (the ball lost, let go, a kick that misses) is
+  abandoned and the attacker plays on as before. (Weighing it earlier, going to the ball, and lining the approach
+  up behind the ball for the pass sent the approach round the ball for 10 s in a staged game, and lost it: the
+  grab's moment is the one where the pass is quick.)
 - Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
   receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
 
@@ -14,6 +17,7 @@ Everything else is the attacker's. Without a PassPlay, or with passing off, it i
 from __future__ import annotations
 
 import dataclasses
+import logging
 
 from player.planner.actions.action import Cause
 from player.planner.actions.receive_pass import ReceivePass
@@ -21,14 +25,16 @@ from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.pass_decision import decide_pass
 from player.planner.pass_play import PassPlay
-from player.planner.passing import aim_point
+from player.planner.passing import aim_point, opponents, pass_to
 from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
 from player.planner.roles.role import ActionMaker
 from player.planner.world_model import WorldModel
 from protocol.messages import MotionRequest
 
+log = logging.getLogger("player.planner.passing")
 RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
+PASSING = (ALIGN, KICK)  # the actions of a pass under way (its aim standing in for the goal)
 
 
 class PassingAttacker(Attacker):
@@ -50,11 +56,25 @@ class PassingAttacker(Attacker):
         self._world = world
         play = self._passing()
         choice = play.preparing if play is not None else None
-        if choice is not None and self.action is not None and self.action.name in (ALIGN, KICK):
+        if choice is not None and self.action is not None and self.action.name in PASSING:
             aim = aim_point(world, choice, self.model)
             if aim is not None:
                 world = dataclasses.replace(world, target_goal=aim)
         return super().step(world, skills)
+
+    def _weigh(self, play: PassPlay, world: WorldModel) -> None:
+        """Weigh a pass from here, with the ball at the chest; a pass that wins is told to the PassPlay."""
+        if not self.params.kick_action:
+            return
+        decision = decide_pass(world, play.mates, self.model, self.params)
+        if log.isEnabledFor(logging.DEBUG):  # why each mate could not take a pass, where we are, what is in the way
+            why = {m.number: pass_to(world, m, self.model) for m in play.mates}
+            log.debug("pass weighed at %.2f s: %s; mates %s; pose %s; opponents %s", world.time, decision, why,
+                      world.pose, opponents(world))  # fmt: skip
+        if decision is not None and decision.best is not None and decision.passes:
+            log.info("pass to %d decided at %.2f s (%.1f s against %.1f s keeping it)", decision.best.mate,
+                     world.time, decision.pass_cost, decision.keep)  # fmt: skip
+            play.decided(decision.best)
 
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         play = self._passing()
@@ -81,12 +101,9 @@ class PassingAttacker(Attacker):
         if play.preparing is not None:
             return self._passing_on(play, halted, cause, world)
         following = super().next_action(halted, cause, world)
-        real = self._world if self._world is not None else world
-        if halted == GRAB and cause is Cause.SUCCESS and self.params.kick_action:
-            decision = decide_pass(real, play.mates, self.model, self.params.kick_range)
-            if decision is not None and decision.passes:
-                assert decision.best is not None
-                play.decided(decision.best)
+        if halted == GRAB and cause is Cause.SUCCESS:
+            real = self._world if self._world is not None else world
+            self._weigh(play, real)
         return following
 
     def _passing_on(self, play: PassPlay, halted: str, cause: Cause, world: WorldModel) -> str:
@@ -94,15 +111,13 @@ class PassingAttacker(Attacker):
         if halted == ALIGN and cause is Cause.SUCCESS:
             if self.can_kick(world):
                 return KICK
+            following = self.shoot_or_dribble(self._world if self._world is not None else world)
+        else:
+            following = super().next_action(halted, cause, world)
+        if halted == KICK and cause is Cause.SUCCESS:
+            play.kicked()
+            log.info("pass kicked at %.2f s", world.time)
+        elif halted == KICK or following not in PASSING:
             play.abandon()
-            real = self._world if self._world is not None else world
-            return self.shoot_or_dribble(real)
-        following = super().next_action(halted, cause, world)
-        if halted == KICK:
-            if cause is Cause.SUCCESS:
-                play.kicked()
-            else:
-                play.abandon()
-        elif following not in (ALIGN, KICK):
-            play.abandon()
+            log.info("pass abandoned at %.2f s: %s halted (%s), then %s", world.time, halted, cause.value, following)
         return following
