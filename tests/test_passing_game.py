@@ -21,8 +21,10 @@ from tests.test_pass_choice import mate, staged
 MODEL = load_kick_model("kick_forward")
 ROBOT = (0.0, 0.0, 0.0)  # m, m, rad: the attacker at the centre, facing the goal we attack (+x)
 BALL = (0.15, 0.0)  # m: at its chest
-IN_THE_WAY = (0.9, 0.05)  # m: an opponent on the line to the goal, 0.75 m beyond the ball
-FREE_MATE = (0.9, 1.1, -2.2)  # m, m, rad: a mate ahead to the left, clear of the opponent, facing the ball
+IN_THE_WAY = (0.9, 0.0)  # m: an opponent on the line to the goal, 0.75 m beyond the ball
+#: m, m, rad: a mate 1.3 m ahead to the left (33 degrees: within the turn the hold allows), clear of the opponent,
+#: facing the ball
+FREE_MATE = (1.24, 0.71, math.atan2(-0.71, 0.15 - 1.24))
 
 
 def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pass() -> None:
@@ -85,11 +87,11 @@ def test_in_a_squad_the_mate_told_a_pass_becomes_the_attacker_and_receives_and_t
     """Player 2 holds the ball and decides to pass to player 3 (a supporter or defender by the auction): 3 hears it,
     plays the attacker and receives; after 2's kick, 2 no longer attacks and the auction gives 3 the attacker."""
     with Squad({2: PASSER, 3: RECEIVER}, BALL) as squad:
-        squad.run(1.0)
+        squad.run(0.5)
         passer, receiver = squad.players[2].planner, squad.players[3].planner
         assert squad.players[2].role == "attacker" and squad.players[3].role != "attacker"
         passer.passing.decided(PassChoice(3, (0.9, 1.1), 0.9, 0.0, 1.5))  # as the attacker would at the grab
-        roles = squad.run(1.0)
+        roles = squad.run(0.7)
         assert roles[-1] == {2: "attacker", 3: "attacker"}, "the receiver plays the attacker while the pass is made"
         assert receiver.role is not None and receiver.role.action is not None
         assert receiver.role.action.name == "receive_pass"
@@ -99,16 +101,16 @@ def test_in_a_squad_the_mate_told_a_pass_becomes_the_attacker_and_receives_and_t
         roles = squad.run(2.0)
         assert roles[-1][2] != "attacker" and roles[-1][3] == "attacker", roles[-1]
         assert all(r[3] == "attacker" for r in roles), "the receiver is never out-bid meanwhile"
-        roles = squad.run(4.0)  # the pass told out (PASS_TOLD): the auction alone, and the ball is 3's
-        assert roles[-1] == {2: "supporter", 3: "attacker"} or roles[-1][3] == "attacker", roles[-1]
+        roles = squad.run(2.5)  # the pass told out (PASS_TOLD): the auction alone, and the ball is 3's
+        assert roles[-1][3] == "attacker" and roles[-1][2] != "attacker", roles[-1]
 
 
 def test_in_a_squad_with_passing_off_a_pass_told_changes_nothing() -> None:
     params = dataclasses.replace(PARAMS, passing=False)
     with Squad({2: PASSER, 3: RECEIVER}, BALL, params) as squad:
-        squad.run(1.0)
+        squad.run(0.5)
         before = {n: p.role for n, p in squad.players.items()}
         squad.players[2].planner.passing.decided(PassChoice(3, (0.9, 1.1), 0.9, 0.0, 1.5))
-        roles = squad.run(1.0)
+        roles = squad.run(0.7)
         assert roles[-1] == before
         assert squad.players[2].planner.claim is not None and squad.players[2].planner.claim.pass_to == 0

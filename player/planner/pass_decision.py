@@ -9,11 +9,11 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
   within BLOCK_RANGE of the ball (within passing.py's LANE_CLEARANCE of it), else OPEN_LOSS;
 - pass (passing.py's pass_to, for each mate it allows: facing the ball, within reach, no opponent on the pass's
   line, not the goalie; and only a pass the robot can turn to with the ball at the chest within the holding
-  limit, leaving the kick's set-up release_time to back off the ball before the hold's end: (holding_limit -
-  release_time) x orbit_turn + align_tolerance from its heading, about 70 degrees; the forward kick is the only
-  one that carries a pass, and going round the ball to line up a pass behind the robot takes 10 s and more, and
-  a wider turn in a staged game ran the kick's set-up past the hold, which let the ball go): the turn (at
-  orbit_turn), the
+  limit, leaving the kick's set-up release_time to back off the ball before the hold's end: half of
+  (holding_limit - release_time) x orbit_turn, plus align_tolerance, from its heading, about 40 degrees (the hold
+  begins at the chin, before the grab's success, and the turn overshoots; in a staged game a turn of 0.6 rad ran
+  the kick's set-up past the hold, which let the ball go, and going round the ball to line up a pass behind the
+  robot took 10 s; the forward kick is the only one that carries a pass): the turn (at orbit_turn), the
   ball's roll to the mate's meeting point, RECEIVE_TIME for the mate to stop it, grab it and turn, then the
   mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received, else with the mate's
   own chance of losing it on its line to the goal (as for keeping it, from the target).
@@ -97,7 +97,7 @@ def pass_cost(choice: PassChoice, turn: float, others: list[Point], params: Plan
 
 def turn_reach(params: PlannerParams) -> float:
     """rad: the widest turn with the ball at the chest that leaves the kick's set-up its back-off within the hold."""
-    return max(0.0, params.holding_limit - params.release_time) * params.orbit_turn + params.align_tolerance
+    return 0.5 * max(0.0, params.holding_limit - params.release_time) * params.orbit_turn + params.align_tolerance
 
 
 def decide_pass(

@@ -25,7 +25,7 @@ from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.pass_decision import decide_pass
 from player.planner.pass_play import PassPlay
-from player.planner.passing import aim_point, opponents, pass_to
+from player.planner.passing import PassChoice, aim_point, opponents, pass_to
 from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
 from player.planner.roles.role import ActionMaker
 from player.planner.world_model import WorldModel
@@ -34,7 +34,7 @@ from protocol.messages import MotionRequest
 log = logging.getLogger("player.planner.passing")
 RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
-PASSING = (ALIGN, KICK)  # the actions of a pass under way (its aim standing in for the goal)
+PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
 
 
 class PassingAttacker(Attacker):
@@ -47,6 +47,7 @@ class PassingAttacker(Attacker):
     def reset(self) -> None:
         super().reset()
         self.received = False  # the pass told to us was received (not to be received again)
+        self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
         self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def _passing(self) -> PassPlay | None:
@@ -55,26 +56,37 @@ class PassingAttacker(Attacker):
     def step(self, world: WorldModel, skills: BasicSkills) -> MotionRequest:
         self._world = world
         play = self._passing()
+        name = self.action.name if self.action is not None else ""
         choice = play.preparing if play is not None else None
-        if choice is not None and self.action is not None and self.action.name in PASSING:
+        self._offered = None
+        if play is not None and choice is None and name == GRAB:
+            # Weighed before the grab's frame runs: should the grab succeed now, the align that follows in the same
+            # frame turns to this pass already (it would otherwise find itself aligned to the goal, and kick there).
+            choice = self._offered = self._weigh(play, world)
+        if choice is not None and name in PASSING:
             aim = aim_point(world, choice, self.model)
             if aim is not None:
                 world = dataclasses.replace(world, target_goal=aim)
         return super().step(world, skills)
 
-    def _weigh(self, play: PassPlay, world: WorldModel) -> None:
-        """Weigh a pass from here, with the ball at the chest; a pass that wins is told to the PassPlay."""
+    def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
+        """The pass that beats keeping the ball from here (None: none does)."""
         if not self.params.kick_action:
-            return
+            return None
         decision = decide_pass(world, play.mates, self.model, self.params)
-        if log.isEnabledFor(logging.DEBUG):  # why each mate could not take a pass, where we are, what is in the way
-            why = {m.number: pass_to(world, m, self.model) for m in play.mates}
-            log.debug("pass weighed at %.2f s: %s; mates %s; pose %s; opponents %s", world.time, decision, why,
-                      world.pose, opponents(world))  # fmt: skip
-        if decision is not None and decision.best is not None and decision.passes:
-            log.info("pass to %d decided at %.2f s (%.1f s against %.1f s keeping it)", decision.best.mate,
-                     world.time, decision.pass_cost, decision.keep)  # fmt: skip
-            play.decided(decision.best)
+        if decision is None or not decision.passes:
+            if log.isEnabledFor(logging.DEBUG):  # why each mate could not take a pass, what is in the way
+                why = {m.number: (pass_to(world, m, self.model), round(m.age, 2)) for m in play.mates}
+                log.debug("no pass at %.2f s: %s; mates %s; pose %s; opponents %s", world.time, decision, why,
+                          world.pose, opponents(world))  # fmt: skip
+            return None
+        return decision.best
+
+    def _decide(self, play: PassPlay, choice: PassChoice, world: WorldModel) -> None:
+        """The grab succeeded with a pass on offer: it is made (told to the PassPlay)."""
+        log.info("pass to %d decided at %.2f s (%s)", choice.mate, world.time, decide_pass(world, play.mates,
+                 self.model, self.params))  # fmt: skip
+        play.decided(choice)
 
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         play = self._passing()
@@ -101,9 +113,8 @@ class PassingAttacker(Attacker):
         if play.preparing is not None:
             return self._passing_on(play, halted, cause, world)
         following = super().next_action(halted, cause, world)
-        if halted == GRAB and cause is Cause.SUCCESS:
-            real = self._world if self._world is not None else world
-            self._weigh(play, real)
+        if halted == GRAB and cause is Cause.SUCCESS and self._offered is not None:
+            self._decide(play, self._offered, self._world if self._world is not None else world)
         return following
 
     def _passing_on(self, play: PassPlay, halted: str, cause: Cause, world: WorldModel) -> str:
@@ -117,7 +128,7 @@ class PassingAttacker(Attacker):
         if halted == KICK and cause is Cause.SUCCESS:
             play.kicked()
             log.info("pass kicked at %.2f s", world.time)
-        elif halted == KICK or following not in PASSING:
+        elif halted == KICK or following not in (ALIGN, KICK):
             play.abandon()
             log.info("pass abandoned at %.2f s: %s halted (%s), then %s", world.time, halted, cause.value, following)
         return following
