@@ -1,12 +1,15 @@
-"""Passing in a game, in the shared world with real player processes (issue 17): red field players of the
-soccer planner (`--planner soccer`, the default: roles by auction, team messages, passing on) in PLAYING, two
-red field players, an opponent standing between the ball and the goal, the mate free ahead and to the side,
-facing the ball (a turn of about 35 degrees for the attacker that grabs the ball facing the goal, within what the
-hold allows). The roles' own places are all behind the ball, so the mate is held there by the world (its player
-runs, and believes it stands) until the ball moves; localization, which starts knowing nothing, settles while
-both are held for the first SETTLE s (it settled wrongly near the corners, where this was first staged). The attacker passes (it tells the pass in its team message), the mate receives the ball and takes it
-on: it touches it and moves it on 0.3 m or more. Judged on the world's truth by the match's pass count (station/match/game_passes.py), with the
-sensor model's percepts (`--percepts model`) to keep it short."""
+"""Passing in a game, in the shared world with real player processes (issue 17): two red field players of the
+soccer planner (`--planner soccer`, the default: roles by auction, team messages, passing on) in PLAYING, an
+opponent standing between the ball and the goal, the mate free ahead and to the side, facing the ball (a turn of
+about 35 degrees for the attacker that grabs the ball facing the goal, within what the hold allows). The attacker
+passes (it tells the pass in its team message), the mate receives the ball and takes it on: it touches it and
+moves it on 0.3 m or more. Judged on the world's truth by the match's pass count (station/match/game_passes.py),
+with the sensor model's percepts (`--percepts model`) to keep it short.
+
+The roles' own places are all behind the ball, so the mate is held where it stands by the world (its player runs,
+and believes it stands) until the ball moves; localization, which starts knowing nothing, settles while both are
+held for the first SETTLE s (it settled wrongly, mirrored, near the corners and deep in our half, where this was
+first staged)."""
 
 from __future__ import annotations
 

@@ -27,7 +27,8 @@ from protocol.angles import wrap
 LOOKING_AWAY = 1.4  # rad: a mate whose heading is farther than this from the bearing of the ball looks away
 LANE_CLEARANCE = 0.35  # m: an opponent nearer than this to the ball's path blocks the pass
 MIN_CONFIDENCE = 0.3  # [0, 1]: a mate less sure of its pose than this is not passed to
-MATE_AGE = 6.0  # s: a mate's message older than this is too old to pass on (a still mate sends every 3 s or so, planner.toml send_heartbeat, later when the budget is short; one that moved 0.3 m sends at once)
+MATE_AGE = 6.0  # s: a mate's message older than this is too old to pass on (a still mate sends every 3 s or so,
+# planner.toml's send_heartbeat, later when the budget is short; one that moved 0.3 m sends at once)
 MATE_SPEED = 0.15  # m/s: the walk a mate is counted on to make towards the ball (its average with turning)
 MIN_PASS = 0.6  # m: a mate nearer the ball than this is not passed to (it may as well take the ball)
 PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
