@@ -15,7 +15,9 @@ scaled to 10 minutes of play, with a 95 % confidence interval (normal approximat
 penalties per team per 10 minutes by call; team messages (the most a team sent in a half against the budget, and
 the largest in bytes); role changes per minute (flapping shows here); crashes; passes tried and completed per
 match by each side (station/match/game_passes.py; `passes_completed_per_match_vs_baseline` is issue 17's figure,
-reported without a goal).
+reported without a goal; a pass needs two field players a team besides the goalie, so --quick's one robot a team
+never passes: `--players 3 --half 60 --percepts model --rows baseline,nopass --matches 1` is a short look, about
+11 minutes).
 
 Goals (issue 15): against baseline, at least 80 % of matches won and a mean goal difference of at least +2 per
 10 minutes; against fixed, a mean goal difference above 0 (its interval printed beside it); never over the
