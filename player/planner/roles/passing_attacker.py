@@ -1,0 +1,134 @@
+"""The attacker with passing in games (issue 17): roles/attacker.py's attacker, which also passes and receives.
+
+- Pass: with the ball at the chest (the grab's success) the attacker weighs a pass against keeping the ball
+  (pass_decision.py: only passes it can turn to with the ball within the holding limit). Passing, it turns with
+  the ball towards the pass instead of the goal (align_to_goal, the pass's aim point, passing.py's aim_point,
+  standing in for the goal) and kicks as soon as it is aligned (the holding limit's rules as the attacker's); the
+  planner's PassPlay tells the mate. A pass that cannot be kicked (the ball lost, let go, a kick that misses) is
+  abandoned and the attacker plays on as before. (Weighing it earlier, going to the ball, and lining the approach
+  up behind the ball for the pass sent the approach round the ball for 10 s in a staged game, and lost it: the
+  grab's moment is the one where the pass is quick.)
+- Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
+  receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
+
+Everything else is the attacker's. Without a PassPlay, or with passing off, it is the attacker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+from player.planner.actions.action import Cause
+from player.planner.actions.receive_pass import ReceivePass
+from player.planner.basic_skills import BasicSkills
+from player.planner.params import PlannerParams
+from player.planner.pass_decision import decide_pass
+from player.planner.pass_play import PassPlay
+from player.planner.passing import PassChoice, aim_point, opponents, pass_to
+from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
+from player.planner.roles.role import ActionMaker
+from player.planner.world_model import WorldModel
+from protocol.messages import MotionRequest
+
+log = logging.getLogger("player.planner.passing")
+RECEIVE = ReceivePass.name
+LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
+PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
+
+
+class PassingAttacker(Attacker):
+    """The attacker; `play` (the planner's PassPlay) is handed over by the planner each frame."""
+
+    def __init__(self, make_action: ActionMaker, params: PlannerParams) -> None:
+        self.play: PassPlay | None = None
+        super().__init__(make_action, params)
+
+    def reset(self) -> None:
+        super().reset()
+        self.received = False  # the pass told to us was received (not to be received again)
+        self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
+        self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
+
+    def _passing(self) -> PassPlay | None:
+        return self.play if self.play is not None and self.play.enabled else None
+
+    def step(self, world: WorldModel, skills: BasicSkills) -> MotionRequest:
+        self._world = world
+        play = self._passing()
+        name = self.action.name if self.action is not None else ""
+        choice = play.preparing if play is not None else None
+        self._offered = None
+        if play is not None and choice is None and name == GRAB:
+            # Weighed before the grab's frame runs: should the grab succeed now, the align that follows in the same
+            # frame turns to this pass already (it would otherwise find itself aligned to the goal, and kick there).
+            choice = self._offered = self._weigh(play, world)
+        if choice is not None and name in PASSING:
+            aim = aim_point(world, choice, self.model)
+            if aim is not None:
+                world = dataclasses.replace(world, target_goal=aim)
+        return super().step(world, skills)
+
+    def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
+        """The pass that beats keeping the ball from here (None: none does)."""
+        if not self.params.kick_action:
+            return None
+        decision = decide_pass(world, play.mates, self.model, self.params)
+        if decision is None or not decision.passes:
+            if log.isEnabledFor(logging.DEBUG):  # why each mate could not take a pass, what is in the way
+                why = {m.number: (pass_to(world, m, self.model), round(m.age, 2)) for m in play.mates}
+                log.debug("no pass at %.2f s: %s; mates %s; pose %s; opponents %s", world.time, decision, why,
+                          world.pose, opponents(world))  # fmt: skip
+            return None
+        return decision.best
+
+    def _decide(self, play: PassPlay, choice: PassChoice, world: WorldModel) -> None:
+        """The grab succeeded with a pass on offer: it is made (told to the PassPlay)."""
+        log.info("pass to %d decided at %.2f s (%s)", choice.mate, world.time, decide_pass(world, play.mates,
+                 self.model, self.params))  # fmt: skip
+        play.decided(choice)
+
+    def interrupt(self, current: str, world: WorldModel) -> str | None:
+        play = self._passing()
+        heard = play.heard if play is not None else None
+        if heard is None:
+            self.received = False  # the pass is over: the next one told is received again
+        if heard is None or self.received:
+            return super().interrupt(current, world)
+        if current == RECEIVE and isinstance(self.action, ReceivePass):
+            self.action.told = (heard.message.pass_x, heard.message.pass_y)
+            return None
+        return RECEIVE if current in LOOSE else None
+
+    def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
+        play = self._passing()
+        if play is None:
+            return super().next_action(halted, cause, world)
+        if halted == RECEIVE:
+            if cause is Cause.SUCCESS:
+                self.received = True
+                play.took()
+                return GRAB
+            return SEARCH if cause is Cause.BALL_LOST else GO
+        if play.preparing is not None:
+            return self._passing_on(play, halted, cause, world)
+        following = super().next_action(halted, cause, world)
+        if halted == GRAB and cause is Cause.SUCCESS and self._offered is not None:
+            self._decide(play, self._offered, self._world if self._world is not None else world)
+        return following
+
+    def _passing_on(self, play: PassPlay, halted: str, cause: Cause, world: WorldModel) -> str:
+        """The next action of a pass under way (`world`'s goal is the pass's aim)."""
+        if halted == ALIGN and cause is Cause.SUCCESS:
+            if self.can_kick(world):
+                return KICK
+            following = self.shoot_or_dribble(self._world if self._world is not None else world)
+        else:
+            following = super().next_action(halted, cause, world)
+        if halted == KICK and cause is Cause.SUCCESS:
+            play.kicked()
+            log.info("pass kicked at %.2f s", world.time)
+        elif halted == KICK or following not in (ALIGN, KICK):
+            play.abandon()
+            log.info("pass abandoned at %.2f s: %s halted (%s), then %s", world.time, halted, cause.value, following)
+        return following
