@@ -294,12 +294,12 @@ class Arena(LockstepWorld):
             raise
 
     def _build_robot(self, rid: RobotId) -> RobotDriver:
-        cfg, labels = self.config, self.world.labels
+        cfg = self.config
         robot = add_robot(self.world, cfg.physics_hz, rid.colour)
         camera = None
         if cfg.camera:
             rng = random_streams.robot_stream(cfg.seed, random_streams.CAMERA, rid.index)
-            camera = Camera(self.client, labels, cfg.distortion, cfg.noise_sigma, rng)
+            camera = Camera(self.world, cfg.distortion, cfg.noise_sigma, rng)
         accel_rng = random_streams.robot_stream(cfg.seed, random_streams.ACCELEROMETER, rid.index)
         return RobotDriver(robot, camera, accel_rng, cfg.accel_noise, cfg.physics_hz)
 

@@ -43,7 +43,7 @@ class SimBody(LockstepWorld):
         self.world = build_world(self.client)
         self.robot = add_robot(self.world, cfg.physics_hz)
         self.camera = (
-            Camera(self.client, self.world.labels, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
+            Camera(self.world, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
         )
         self._driver = RobotDriver(self.robot, self.camera, rng_accel, cfg.accel_noise, cfg.physics_hz)
         self.start_clock((self._driver,))

@@ -98,7 +98,7 @@ def _worker(conn: Connection, uniforms: tuple[str | None, ...], physics_hz: int)
     """A worker's life (in its own process): build the mirror world, then render what each request asks."""
     try:
         world, robots = build_mirror(uniforms, physics_hz)
-        camera = Camera(world.client, world.labels, 0.0, 0.0, np.random.default_rng(0))
+        camera = Camera(world, 0.0, 0.0, np.random.default_rng(0))
         conn.send_bytes(b"ready")
     except Exception:
         conn.send_bytes(traceback.format_exc().encode())

@@ -4,9 +4,12 @@ For the new-goal challenge (issue 17, report Sec. 7.2.3) one goal may be the new
 empty middle, two posts and a crossbar in the goal's colour standing on the goal line, with no back and no side
 walls, so that a ball kicked between the posts rolls through (`build_world(new_goal=COLOUR)`).
 
-Every dimension comes from protocol.field. The carpet and the lines are visual-only meshes tiled
-into small cells (TinyRenderer's cost grows with the screen area of each triangle, and large
-triangles crossing the camera plane are the worst); the physics ground is an infinite plane.
+Every dimension comes from protocol.field. The physics ground is an infinite plane. The carpet is not drawn by
+TinyRenderer: a flat rectangle of one colour, it is what a camera's ray meets when it meets nothing else above the
+floor, and sim/camera.py fills those pixels in itself (`World.floor`), for a fraction of the cost of rasterising
+it (about 5 of a camera's 10 CPU ms at 8 robots; more when the camera looks down). The ground's visual shape is
+transparent, which TinyRenderer skips. The lines are visual-only meshes tiled into small cells (TinyRenderer's
+cost grows with the screen area of each triangle, and large triangles crossing the camera plane are the worst).
 """
 
 from __future__ import annotations
@@ -34,7 +37,6 @@ COLOURS: dict[str, tuple[float, float, float, float]] = {
     field.WHITE: (0.97, 0.97, 0.97, 1.0),
 }
 
-TILE = 0.5  # m, side of a carpet mesh cell
 LINE_TILE = 0.25  # m, longest piece of a line quad
 LINE_LIFT = 0.002  # m, lines float this far above the carpet (visual only)
 CIRCLE_SEGMENTS = 32  # pieces of the centre circle
@@ -73,26 +75,31 @@ def _quads_mesh(quads: list[np.ndarray], z: float) -> tuple[list[list[float]], l
     return vertices, indices
 
 
-def _visual_mesh(client: BulletClient, quads: list[np.ndarray], z: float, colour: str) -> int:
-    """A visual shape of horizontal quads facing up."""
+def flat_visual(
+    client: BulletClient, quads: list[np.ndarray], z: float, rgba: tuple[float, float, float, float]
+) -> int:
+    """A visual shape of horizontal quads facing up, of colour `rgba`."""
     vertices, indices = _quads_mesh(quads, z)
     normals = [[0.0, 0.0, 1.0]] * len(vertices)
     return client.createVisualShape(
-        client.GEOM_MESH, vertices=vertices, indices=indices, normals=normals, rgbaColor=COLOURS[colour]
+        client.GEOM_MESH, vertices=vertices, indices=indices, normals=normals, rgbaColor=rgba
     )
 
 
-def carpet_quads() -> list[np.ndarray]:
-    """The carpet, CARPET_LENGTH x CARPET_WIDTH, as cells of at most TILE x TILE."""
-    nx = math.ceil(field.CARPET_LENGTH / TILE)
-    ny = math.ceil(field.CARPET_WIDTH / TILE)
-    xs = np.linspace(-field.CARPET_LENGTH / 2, field.CARPET_LENGTH / 2, nx + 1)
-    ys = np.linspace(-field.CARPET_WIDTH / 2, field.CARPET_WIDTH / 2, ny + 1)
-    return [
-        np.array([[xs[i], ys[j]], [xs[i + 1], ys[j]], [xs[i + 1], ys[j + 1]], [xs[i], ys[j + 1]]])
-        for j in range(ny)
-        for i in range(nx)
-    ]
+def carpet_quad() -> np.ndarray:
+    """The carpet's outline, CARPET_LENGTH x CARPET_WIDTH, as one quad (4 x 2 corners, counter-clockwise)."""
+    x, y = field.CARPET_LENGTH / 2, field.CARPET_WIDTH / 2
+    return np.array([[-x, -y], [x, -y], [x, y], [-x, y]])
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The carpet as a camera draws it (sim/camera.py): a rectangle at z = 0 centred on the origin, one colour."""
+
+    body: int  # the ground's body id (labelled FIELD)
+    half_length: float  # m, along x
+    half_width: float  # m, along y
+    rgba: tuple[float, float, float, float]  # its colour, lit as TinyRenderer lights a surface facing up
 
 
 def _strip(x0: float, y0: float, x1: float, y1: float, width: float, extend: float) -> list[np.ndarray]:
@@ -175,6 +182,11 @@ class World:
     ball: int
     labels: LabelMap = dataclass_field(default_factory=LabelMap)
 
+    @property
+    def floor(self) -> Floor:
+        """The carpet, which the cameras draw themselves (the module docstring)."""
+        return Floor(self.ground, field.CARPET_LENGTH / 2, field.CARPET_WIDTH / 2, COLOURS["carpet"])
+
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Put the ball on the carpet at (x, y), rolling without slip at (vx, vy) m/s."""
         r = field.BALL_RADIUS
@@ -236,16 +248,17 @@ def _ball(client: BulletClient) -> int:
 def build_world(client: BulletClient, new_goal: str = "") -> World:
     """Create the field's bodies in `client` (physics configured separately) and label them; `new_goal`: the
     colour of the goal built as the new goal's frame (frame_boxes), "" for none."""
-    # The ground: an infinite collision plane shown as the carpet mesh (a body without a visual
-    # shape would be drawn with its collision shape, here a checkered plane).
+    # The ground: an infinite collision plane with the carpet as a transparent visual shape, which TinyRenderer
+    # skips (the cameras draw the carpet: World.floor); without a visual shape it would be drawn with its collision
+    # shape, a checkered plane.
     plane = client.createCollisionShape(client.GEOM_PLANE)
-    carpet = _visual_mesh(client, carpet_quads(), 0.0, "carpet")
+    carpet = flat_visual(client, [carpet_quad()], 0.0, (*COLOURS["carpet"][:3], 0.0))
     ground = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=plane, baseVisualShapeIndex=carpet)
     client.changeDynamics(ground, -1, lateralFriction=CARPET_FRICTION, restitution=0.0)
     lines = client.createMultiBody(
         baseMass=0.0,
         baseCollisionShapeIndex=-1,
-        baseVisualShapeIndex=_visual_mesh(client, line_quads(), LINE_LIFT, "line"),
+        baseVisualShapeIndex=flat_visual(client, line_quads(), LINE_LIFT, COLOURS["line"]),
     )
     goals = {
         colour: _static_boxes(client, frame_boxes(colour) if colour == new_goal else goal_boxes(colour), colour)

@@ -163,7 +163,7 @@ def test_a_dead_worker_is_survived_the_cameras_drawn_in_process_from_then_on(cap
 
 def mirror_inputs(world: World, robots: list[Robot]) -> tuple[np.ndarray, list[np.ndarray], Camera]:
     """A world's state, its robots' camera poses and a clean camera of its own: what RenderPool.render takes."""
-    camera = Camera(world.client, world.labels, 0.0, 0.0, np.random.default_rng(0))
+    camera = Camera(world, 0.0, 0.0, np.random.default_rng(0))
     return world_state(world, robots), [camera_pose(r) for r in robots], camera
 
 
@@ -177,7 +177,7 @@ def test_a_failing_worker_or_local_share_breaks_the_pool_and_no_stale_view_is_ha
     world, robots = build_mirror(UNIFORMS, 250)
     state, poses, local = mirror_inputs(world, robots)
     dead_world, _ = build_mirror(UNIFORMS, 250)
-    dead_local = Camera(dead_world.client, dead_world.labels, 0.0, 0.0, np.random.default_rng(0))
+    dead_local = Camera(dead_world, 0.0, 0.0, np.random.default_rng(0))
     dead_world.client.disconnect()  # drawing with it fails (pybullet.error), a real failure of this process
     try:
         with RenderPool(UNIFORMS, 250, 1) as pool:
