@@ -116,7 +116,20 @@ GOALS = [
     ),
     Goal("link_reply_camera_ms", "<", 1.0, "the body link's overhead per camera frame: median under 1 ms"),
     Goal("restart_claim_s", "<", 5.0, "a restarted player claims its robot again within 5 s of its start"),
+    # Judged on the wall clock, as the issue asks: honest on an idle machine only (the others' load slows it).
+    Goal(
+        "eight_run_rtf",
+        ">=",
+        0.4,
+        "eight robots with cameras, eight players (full vision and planner), lockstep: at least 0.4x real time "
+        "(wall clock, an idle machine)",
+    ),
 ]
+
+
+def goals_of(rows: list[str]) -> list[Goal]:
+    """The goals of the rows run (a goal's figure starts with its row's name); those of the others are skipped."""
+    return [goal for goal in GOALS if any(goal.figure.startswith(f"{row}_") for row in rows)]
 
 
 def rtf_per_cpu(world: float, players: float, slowest: float) -> float:
@@ -275,7 +288,10 @@ def player_process(port: int, team: int, number: int, *options: str) -> Daemon:
 def two_players(window: float, link_ms: float) -> dict[str, dict[str, object]]:
     out: dict[str, dict[str, object]] = {}
     config = ArenaConfig(red=2, blue=0, seed=SEED)  # the goalie and the attacker of one team
-    with RunningWorld(config, WorldOptions(percepts="camera", wait_players=2, pipeline=not EXACT)) as world:
+    # A long step timeout, as eight_run's: on a loaded machine a player late past the default second would have its
+    # frames dropped, and a world that draws no camera for it measures nothing of what a frame costs.
+    options = WorldOptions(percepts="camera", wait_players=2, pipeline=not EXACT, step_timeout=30.0)
+    with RunningWorld(config, options) as world:
         players = [player_process(world.server.port, 1, number, "--state", "PLAYING") for number in (1, 2)]
         try:
             for p in players:
@@ -662,7 +678,11 @@ def main(argv: list[str] | None = None) -> int:
                 show(row, part)  # as it comes: a later row that fails loses nothing printed
                 results |= part
     show(f"world ({'quick' if quick else 'full'})", results)
-    return finish("world", results, GOALS, quick=quick)
+    judged = goals_of(rows)
+    for goal in GOALS:
+        if goal not in judged:
+            print(f"  skipped (row not run) {goal.label()}")
+    return finish("world", results, judged, quick=quick)
 
 
 if __name__ == "__main__":
