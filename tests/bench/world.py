@@ -298,8 +298,10 @@ def two_players(window: float, link_ms: float) -> dict[str, dict[str, object]]:
                 p.wait_line("drives", timeout=180)
             # Both past their first frames (kernels load; a player late past the step timeout has its frames
             # dropped, and a world that draws no camera for it runs fast): not timed.
-            deadline = time.monotonic() + 180
-            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES and time.monotonic() < deadline:
+            deadline = time.monotonic() + 600  # a loaded machine and a cold numba cache: minutes
+            while min(r.answered for r in world.server.status().robots) < WARM_FRAMES:
+                if time.monotonic() > deadline:  # timing players that do not answer measures nothing
+                    raise RuntimeError(f"two: the players did not answer {WARM_FRAMES} frames within 600 s")
                 time.sleep(0.2)
             before = world.server.status()
             frame0, wall0 = world.arena.frame, time.perf_counter()
