@@ -42,9 +42,7 @@ class SimBody(LockstepWorld):
         super().__init__(cfg.physics_hz, cfg.solver_iterations)
         self.world = build_world(self.client)
         self.robot = add_robot(self.world, cfg.physics_hz)
-        self.camera = (
-            Camera(self.world, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
-        )
+        self.camera = Camera(self.world, cfg.distortion, cfg.noise_sigma, rng_camera) if cfg.camera else None
         self._driver = RobotDriver(self.robot, self.camera, rng_accel, cfg.accel_noise, cfg.physics_hz)
         self.start_clock((self._driver,))
         #: Watches the ball once per camera frame, before the robot senses it; None: nobody does.
