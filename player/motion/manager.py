@@ -6,9 +6,15 @@ integrates the executed walk into the odometry. Its caller, the Core, asks once 
 the rows up to the next camera frame (`step`), after telling it what the body sensed (`observe`).
 
 Special actions start when the requested name changes to a non-empty one (a planner that keeps
-asking for "stand" stands once and then holds it), or at once on `play` (a station's command). A
-finished action holds its last keyframe until something else is asked. A fall, seen by the
-accelerometer, interrupts everything for the get-up action of the side the robot lies on.
+asking for "stand" stands once and then holds it), or on `play` (a station's command). Two hand-overs
+are guarded, since either left the robot off balance and the next walk flipped it over backwards
+(tests/test_falls_kick.py): an action asked while walking starts once the walk has stopped (a kick
+started from a moving walk threw the body back onto its haunches), and an action under way runs to its
+end before the walk or another action takes over (a kick cut at its swing handed the walk a body
+pitched back on three legs), except the stand (INTERRUPTIBLE), which any walk starts from. A finished
+action holds its last keyframe until something else is asked. A fall, seen by the accelerometer,
+interrupts everything for the get-up action of the way the robot lies: on its left or right side, or on
+its back (get_up_back rolls it onto a side, whose get-up follows).
 
 The station can take the walk and the special actions over from the planner (`drive`, `play`) and
 give them back (`release`); the head stays with the planner (set_head, head_scan drive it there).
@@ -48,6 +54,8 @@ FALLEN_ACCEL_Z = 4.0  # m/s^2: more than about 65 deg from upright
 FALL_TIME = 0.3  # s
 GET_UP_LEFT = "get_up_left"  # the robot lies on its left side
 GET_UP_RIGHT = "get_up_right"
+GET_UP_BACK = "get_up_back"  # on its back: the accelerometer's up component reads more than its sideways one
+INTERRUPTIBLE = ("stand",)  # actions the walk may cut short: standing is where every walk starts from
 UNREACHABLE_LOG_BASE = 10  # out-of-reach paw targets are logged at the 1st, 10th, 100th, ... (a trot has some)
 
 
@@ -87,7 +95,8 @@ class MotionManager:
         self._remote_play: str | None = None  # an action the station asked to play (started at the next frame)
         self._low_since: float | None = None  # s, since when the accelerometer says lying
         self._accel_up = 9.81  # m/s^2, the last reading's up component
-        self._lying_left = True
+        self._accel_left = 0.0  # m/s^2, the last reading's sideways component (+y, left)
+        self._waiting: SpecialAction | None = None  # an action asked while walking: it starts once the walk stops
         self._pose = (0.0, 0.0, 0.0)  # odometry at the next frame: m, m, rad
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=64)
         self._observed_time = 0.0
@@ -133,7 +142,7 @@ class MotionManager:
         accel = np.asarray(frame.accel, dtype=np.float64)
         if accel.shape == (3,) and np.all(np.isfinite(accel)):
             self._accel_up = float(accel[2])
-            self._lying_left = float(accel[1]) < 0.0  # gravity's reaction points up: out of the right side
+            self._accel_left = float(accel[1])
         if self._accel_up < FALLEN_ACCEL_Z:
             if self._low_since is None:
                 self._low_since = frame.time
@@ -201,6 +210,13 @@ class MotionManager:
 
     # --- one frame ------------------------------------------------------------------------
 
+    @property
+    def lying(self) -> str:
+        """How the accelerometer says the body lies: "back", "left" or "right" (a side), whether fallen or not."""
+        if self._accel_up < -abs(self._accel_left):
+            return "back"
+        return "left" if self._accel_left < 0.0 else "right"  # gravity's reaction points up: out of the right side
+
     def _frame(self, request: MotionRequest) -> np.ndarray:
         wanted = self._remote if self._remote is not None else request
         self._choose_action(wanted)
@@ -208,6 +224,8 @@ class MotionManager:
             self._act()
             self.executed = WalkVelocity()
             self.stepping = 0.0
+        elif self._waiting is not None:
+            self._walk(WalkVelocity())  # stopping for the waiting action
         else:
             self._walk(WalkVelocity(wanted.forward, wanted.left, wanted.turn))
         self._point_head(request.head)
@@ -217,36 +235,52 @@ class MotionManager:
     def _choose_action(self, wanted: MotionRequest) -> None:
         playing = self.playing
         if self.fallen and not (playing is not None and playing.fall):
-            name = GET_UP_LEFT if self._lying_left else GET_UP_RIGHT
+            lying = self.lying
+            name = {"back": GET_UP_BACK, "left": GET_UP_LEFT, "right": GET_UP_RIGHT}[lying]
             if name in self.actions:
-                log.info("fallen on the %s side: %s", "left" if self._lying_left else "right", name)
+                log.info("fallen, lying on the %s: %s", lying if lying == "back" else f"{lying} side", name)
+                self._waiting = None
                 self._start(self.actions[name], fall=True)
                 self._low_since = None  # judge again after getting up
                 self.fallen = False
             return
+        if playing is not None and self.time - playing.start < playing.action.duration:
+            if playing.fall or playing.action.name not in INTERRUPTIBLE:
+                if wanted.special_action != self._requested_action:
+                    self._requested_action = _CHANGED  # asked meanwhile: started (or walked) at the end
+                return  # runs to its end whatever is asked
         if playing is not None and playing.fall:
-            if self.time - playing.start < playing.action.duration:
-                return  # a get-up runs to its end whatever is asked
             self.playing = None
             self._requested_action = ""  # after a get-up, start what is asked afresh
         if self._remote_play is not None:
             name, self._remote_play = self._remote_play, None
-            self._start(self.actions[name])
+            self._begin(self.actions[name])
             self._requested_action = name
             return
         name = wanted.special_action
         if name != self._requested_action:
             self._requested_action = name
+            self._waiting = None
             if name:
                 if name in self.actions:
-                    self._start(self.actions[name])
+                    self._begin(self.actions[name])
                 else:
                     log.warning("no special action named %r; ignored", name)
-            else:
+            elif self.playing is not None:
                 self.playing = None  # back to walking (the action's end pose blends into the walk)
                 self.walk.reset()
         elif not name:
             self.playing = None
+        if self._waiting is not None and self.walk.standing:
+            self._start(self._waiting)
+            self._waiting = None
+
+    def _begin(self, action: SpecialAction) -> None:
+        """Start `action` now from another action's pose or a stopped walk; else once the walk has stopped."""
+        if self.playing is not None or self.walk.standing:
+            self._start(action)
+        else:
+            self._waiting = action
 
     def _start(self, action: SpecialAction, fall: bool = False) -> None:
         self.playing = Playing(action, self.time, self.robot.current.astype(np.float64), fall)
@@ -270,8 +304,12 @@ class MotionManager:
             self.reach.add(solution)
             if solution.clamped:
                 if _is_power(self.unreachable, UNREACHABLE_LOG_BASE):
-                    log.warning("paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
-                                name, solution.error * 1000, self.unreachable)
+                    log.warning(
+                        "paw target of %s out of reach by %.1f mm (%d so far): moved to the nearest point",
+                        name,
+                        solution.error * 1000,
+                        self.unreachable,
+                    )
         for i, angle in self._resting:
             self.robot.joints[i].set(angle)
 
@@ -300,6 +338,9 @@ class MotionManager:
         th = wrap(th + dth)
         self._pose = (x, y, th)
         self._history.append((self.time + robot.MOTION_FRAME, self._pose))
+
+
+_CHANGED = "\n"  # no action's name: the request changed while an action ran to its end
 
 
 def _is_power(n: int, base: int) -> bool:
