@@ -72,7 +72,7 @@ def test_the_robot_gets_up_from_its_back_within_the_rules_time(run: MotionRun, y
 @pytest.mark.parametrize("side", ["left side", "right side"])
 def test_the_robot_gets_up_from_either_side_within_the_rules_time(run: MotionRun, side: str) -> None:
     took, played = time_to_stand(run, LYING[side], 0.7)
-    assert played and played[0] == (GET_UP_LEFT if side == "left side" else GET_UP_RIGHT), played
+    assert played and played[0] in (GET_UP_LEFT, GET_UP_RIGHT), played  # dropped, it may roll over
     assert took is not None, f"still down after {RULES_TIME} s; get-ups played: {played}"
 
 

@@ -14,7 +14,8 @@ end before the walk or another action takes over (a kick cut at its swing handed
 pitched back on three legs), except the stand (INTERRUPTIBLE), which any walk starts from. A finished
 action holds its last keyframe until something else is asked. A fall, seen by the accelerometer,
 interrupts everything for the get-up action of the way the robot lies: on its left or right side, or on
-its back (get_up_back rolls it onto a side, whose get-up follows).
+its back (get_up_back rolls it onto a side, whose get-up follows; every second try rolls the other way, its
+mirror image, so that a roll that failed is not repeated as it was).
 
 The station can take the walk and the special actions over from the planner (`drive`, `play`) and
 give them back (`release`); the head stays with the planner (set_head, head_scan drive it there).
@@ -34,7 +35,7 @@ from player.motion.head_kinematics import look_at
 from player.motion.kinematics import ReachCount, body_from_ground
 from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.robot_model import Robot
-from player.motion.special_actions import SpecialAction, load_actions
+from player.motion.special_actions import SpecialAction, load_actions, mirrored
 from player.motion.walk import WalkEngine, WalkVelocity
 from player.motion.walk_params import WalkParams, load_walk_params
 from protocol import robot
@@ -97,6 +98,7 @@ class MotionManager:
         self._accel_up = 9.81  # m/s^2, the last reading's up component
         self._accel_left = 0.0  # m/s^2, the last reading's sideways component (+y, left)
         self._waiting: SpecialAction | None = None  # an action asked while walking: it starts once the walk stops
+        self._back_tries = 0  # get-ups from the back since the robot last stood (odd tries roll the other way)
         self._pose = (0.0, 0.0, 0.0)  # odometry at the next frame: m, m, rad
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=64)
         self._observed_time = 0.0
@@ -143,6 +145,8 @@ class MotionManager:
         if accel.shape == (3,) and np.all(np.isfinite(accel)):
             self._accel_up = float(accel[2])
             self._accel_left = float(accel[1])
+            if self._accel_up >= FALLEN_ACCEL_Z:
+                self._back_tries = 0
         if self._accel_up < FALLEN_ACCEL_Z:
             if self._low_since is None:
                 self._low_since = frame.time
@@ -238,9 +242,13 @@ class MotionManager:
             lying = self.lying
             name = {"back": GET_UP_BACK, "left": GET_UP_LEFT, "right": GET_UP_RIGHT}[lying]
             if name in self.actions:
-                log.info("fallen, lying on the %s: %s", lying if lying == "back" else f"{lying} side", name)
+                action = self.actions[name]
+                if lying == "back":
+                    action = mirrored(action) if self._back_tries % 2 else action
+                    self._back_tries += 1
+                log.info("fallen, lying on the %s: %s", lying if lying == "back" else f"{lying} side", action.name)
                 self._waiting = None
-                self._start(self.actions[name], fall=True)
+                self._start(action, fall=True)
                 self._low_since = None  # judge again after getting up
                 self.fallen = False
             return

@@ -16,7 +16,8 @@ their other driver: the head its head control, the rest the angles they had at t
 with `ball x y` where the ball's centre must lie when it starts (m, robot frame: x forward from the body
 centre, y left), so that the planner can put the ball there first (its paw swings through that point).
 The action's name is the file's name without `.txt`. Any mistake raises ActionFileError naming the file
-and line.
+and line. `mirrored` gives an action's mirror image (left and right swapped), as a second try of a one-sided
+motion (the roll off the back) the other way.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ STAND = "s"  # value: the joint's stand-posture angle
 START = "="  # value: the joint's angle when the action starts
 PREVIOUS = "*"  # value: the previous keyframe's value
 BALL_REACH = 0.5  # m: a `ball` spot farther than this from the body centre (either axis) is not in front of a paw
+SIDES = {"l": "r", "r": "l"}  # a leg's first letter, swapped in the mirror image
+PANS = ("head_pan", "tail_pan")  # joints whose angle (positive: to the left) changes sign in the mirror image
 
 
 class ActionFileError(ValueError):
@@ -90,6 +93,20 @@ class SpecialAction:
             elapsed -= key.duration
             previous = goal
         return previous
+
+
+def mirrored(action: SpecialAction) -> SpecialAction:
+    """The mirror image of `action` about the body's midplane: left and right legs swapped, the pans and the
+    `ball` spot's y negated (every range is symmetric, so the values stay in range). Named NAME_mirrored."""
+    names = [robot.JOINT_NAMES[j] for j in action.joints]
+    joints = tuple(robot.JOINT_INDEX[SIDES[n[0]] + n[1:] if n[:2] in robot.LEGS else n] for n in names)
+    signs = np.array([-1.0 if n in PANS else 1.0 for n in names])
+    keyframes = tuple(
+        Keyframe(k.duration, k.interpolation, tuple(float(v) for v in signs * np.asarray(k.values)))
+        for k in action.keyframes
+    )
+    ball = None if action.ball is None else (action.ball[0], -action.ball[1])
+    return SpecialAction(f"{action.name}_mirrored", joints, keyframes, action.source, ball)
 
 
 def parse_action(text: str, name: str, source: str) -> SpecialAction:
