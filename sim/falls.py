@@ -4,7 +4,8 @@ A robot is down when its body's up axis leans more than FALL_TILT from the verti
 roll and the pitch apart: a robot lying over a diagonal leans more than either says), or when its body centre
 is lower than FALL_HEIGHT (the legs no longer carry it: belly on the carpet, legs folded or splayed, though
 level). Measured on the simulated robot (tests/test_falls.py): standing, the default trot forwards, sideways and
-turning, and the kicks lean at most 0.72 rad (kick_forward) with the body centre no lower than 0.086 m; the
+turning, and the kicks lean at most 0.86 rad (kick_forward, from a stopped walk) with the body centre no lower
+than 0.086 m; the
 lowest body the walk parameters allow (hF 0.07 m, hB 0.08 m) walks with its centre down to about 0.073 m, which
 is why FALL_HEIGHT sits below it. A robot lying on its side leans 1.8 rad at 0.066 m, on its back 2.7 rad at
 0.079 m, on its belly 0 rad at 0.040 m; an absurd walk sinks it, level, to about 0.051 m.

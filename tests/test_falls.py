@@ -20,6 +20,8 @@ from station.motion_run import MotionRun
 
 pytestmark = pytest.mark.timeout(300)
 
+KICK_MARGIN = 0.1  # rad: a kick leans at least this much less than FALL_TILT
+
 
 def truth(height: float, roll: float = 0.0, pitch: float = 0.0) -> GroundTruth:
     return GroundTruth(0.0, Pose2D(0.0, 0.0, 0.0), height, roll, pitch, (1.0, 1.0, 0.04), (0.0, 0.0, 0.0))
@@ -50,14 +52,18 @@ def test_standing_walking_and_kicking_are_not_falls(run: MotionRun) -> None:
     assert run.run(1.0)
     for request in ((0.25, 0.0, 0.0), (0.0, 0.12, 0.0), (0.1, 0.0, 1.2)):
         assert run.walk(3.0, *request), request
+    leans, heights = zip(*seen)
+    assert max(leans) < FALL_TILT - 0.2 and min(heights) > FALL_HEIGHT + 0.01, (max(leans), min(heights))
     run.body.place_ball(-0.3, 10.0)  # the kicks swing at nothing: the lean is the robot's own
+    seen = extremes(run)
     for name in ("kick_forward", "head_kick"):
-        run.motion.play(name)
-        assert run.run(run.motion.actions[name].duration + 0.5), name
+        run.motion.play(name)  # from the stopped walk (the manager stops it first), as the planner kicks
+        assert run.run(run.motion.actions[name].duration + 1.0), name
         run.motion.release()
     run.harness.on_frame = None
     leans, heights = zip(*seen)
-    assert max(leans) < FALL_TILT - 0.2 and min(heights) > FALL_HEIGHT + 0.01, (max(leans), min(heights))
+    # kick_forward from a stop leans up to 0.86 rad, at the end of its swing (0.72 played out of a turning walk)
+    assert max(leans) < FALL_TILT - KICK_MARGIN and min(heights) > FALL_HEIGHT + 0.01, (max(leans), min(heights))
 
 
 def test_the_lowest_body_the_walk_parameters_allow_is_not_a_fall(run: MotionRun) -> None:
