@@ -5,10 +5,9 @@ roll and the pitch apart: a robot lying over a diagonal leans more than either s
 is lower than FALL_HEIGHT (the legs no longer carry it: belly on the carpet, legs folded or splayed, though
 level). Measured on the simulated robot (tests/test_falls.py): standing, the default trot forwards, sideways and
 turning, and the kicks lean at most 0.86 rad (kick_forward, from a stopped walk) with the body centre no lower
-than 0.086 m; the
-lowest body the walk parameters allow (hF 0.07 m, hB 0.08 m) walks with its centre down to about 0.073 m, which
-is why FALL_HEIGHT sits below it. A robot lying on its side leans 1.8 rad at 0.066 m, on its back 2.7 rad at
-0.079 m, on its belly 0 rad at 0.040 m; an absurd walk sinks it, level, to about 0.051 m.
+than 0.086 m; the lowest body the walk parameters allow (hF 0.07 m, hB 0.08 m) walks with its centre down to
+about 0.073 m, which is why FALL_HEIGHT sits below it. A robot lying on its side leans 1.8 rad at 0.066 m, on its
+back 2.7 rad at 0.079 m, on its belly 0 rad at 0.040 m; an absurd walk sinks it, level, to about 0.051 m.
 
 The two definitions this one replaces differed: the locomotion trials' per-axis lean with a 0.07 m floor, and the
 training supervisor's combined lean with a 0.05 m floor. Training now counts a level robot between 0.05 and
