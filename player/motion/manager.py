@@ -11,7 +11,7 @@ are guarded, since either left the robot off balance and the next walk flipped i
 (tests/test_falls_kick.py): an action asked while walking starts once the walk has stopped (a kick
 started from a moving walk threw the body back onto its haunches), and an action under way runs to its
 end before the walk or another action takes over (a kick cut at its swing handed the walk a body
-pitched back on three legs), except the stand (INTERRUPTIBLE), which any walk starts from. A finished
+pitched back on three legs); the stand (ANYTIME) starts from a moving walk and may be cut by it. A finished
 action holds its last keyframe until something else is asked. A fall, seen by the accelerometer,
 interrupts everything for the get-up action of the way the robot lies: on its left or right side, or on
 its back (get_up_back rolls it onto a side, whose get-up follows; every second try rolls the other way, its
@@ -56,7 +56,7 @@ FALL_TIME = 0.3  # s
 GET_UP_LEFT = "get_up_left"  # the robot lies on its left side
 GET_UP_RIGHT = "get_up_right"
 GET_UP_BACK = "get_up_back"  # on its back: the accelerometer's up component reads more than its sideways one
-INTERRUPTIBLE = ("stand",)  # actions the walk may cut short: standing is where every walk starts from
+ANYTIME = ("stand",)  # actions that start from a moving walk and that it may cut: where every walk starts and stops
 UNREACHABLE_LOG_BASE = 10  # out-of-reach paw targets are logged at the 1st, 10th, 100th, ... (a trot has some)
 
 
@@ -253,7 +253,7 @@ class MotionManager:
                 self.fallen = False
             return
         if playing is not None and self.time - playing.start < playing.action.duration:
-            if playing.fall or playing.action.name not in INTERRUPTIBLE:
+            if playing.fall or playing.action.name not in ANYTIME:
                 if wanted.special_action != self._requested_action:
                     self._requested_action = _CHANGED  # asked meanwhile: started (or walked) at the end
                 return  # runs to its end whatever is asked
@@ -284,8 +284,8 @@ class MotionManager:
             self._waiting = None
 
     def _begin(self, action: SpecialAction) -> None:
-        """Start `action` now from another action's pose or a stopped walk; else once the walk has stopped."""
-        if self.playing is not None or self.walk.standing:
+        """Start `action` now from another action's pose, a stopped walk or if ANYTIME; else once the walk stops."""
+        if self.playing is not None or self.walk.standing or action.name in ANYTIME:
             self._start(action)
         else:
             self._waiting = action
