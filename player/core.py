@@ -75,6 +75,10 @@ from protocol.schema import Message, to_plain
 log = logging.getLogger("player.core")
 T = TypeVar("T")
 CAMERA_PERIOD = 1.0 / robot.CAMERA_FPS  # s
+# s: a frame this far ahead of the motion engine's clock (frames the world ran on without us, e.g. a player slow to
+# start) restarts the engine from the measured joints; catching up would send seconds of targets in one answer, more
+# than the body link's frame or the body's queue takes, and the frame would go unanswered
+MOTION_GAP = 0.5
 STATUS_INTERVAL = 1.0  # s of wall time between PlayerStatus messages
 DEFAULT_GAME = GameState(state="PLAYING")  # without a Communication object (tests, offline runs)
 DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker, by planner.toml)
@@ -419,7 +423,7 @@ class Core:
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
         """The motion engine's targets up to the next camera frame (from the measured joints when resynced)."""
-        if self._sync_motion:
+        if self._sync_motion or frame.time - self.motion.time > MOTION_GAP:
             self.motion.sync(frame.time, frame.joints)
             self._sync_motion = False
         return self.motion.step(request, frame.time + CAMERA_PERIOD)

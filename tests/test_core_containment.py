@@ -219,6 +219,23 @@ def test_a_failing_motion_engine_holds_the_standing_posture(rig: Rig) -> None:
     assert body.ground_truth().robot_height > 0.08
 
 
+def test_frames_the_body_ran_on_without_the_core_restart_the_motion_engine_rather_than_flood_it(rig: Rig) -> None:
+    """A shared world not waiting for a slow player (one starting under load) runs on without it; the player's next
+    answer must be a frame's targets, not seconds of them (in a match, 42 s of them exceeded the body link's frame
+    size, the answer was never sent and the robot stood for the rest of the match)."""
+    core, body = rig.core, rig.body
+    for _ in range(5):
+        core.step()
+    for _ in range(60):  # 2 s of camera frames the body runs without the Core
+        body.read()
+    core.step()
+    assert len(rig.written[-1].positions) <= 5  # one camera frame's worth (4 or 5 motion frames of 8 ms)
+    assert core.crashes == 0
+    for _ in range(10):
+        core.step()
+    assert body.pending <= 5 and body.ground_truth().robot_height > 0.08
+
+
 def test_a_reply_that_raises_is_reported_and_the_frames_other_commands_are_answered(rig: Rig) -> None:
     def cyclic() -> tuple[str, object]:
         value: list[object] = []
