@@ -76,7 +76,7 @@ def test_the_ball_rolling_to_another_player_hands_the_attack_over_for_everyone_a
     with Squad(POSES, BALL) as squad:
         squad.run(1.0)
         for p in squad.players.values():
-            p.ball = (-0.9, 1.0)  # near player 4 now (and player 2)
+            p.ball = (-0.7, 0.9)  # near player 4 now (player 2 farther, behind it)
         frames = squad.run(8.0)  # the bids go out as the budget allows: a message each 4.5 s or so, saved up
         assert frames[-1][4] == ATTACKER, frames[-1]
         assert all(sorted(f.values()) == sorted(frames[0].values()) for f in frames), "one of each role at all times"

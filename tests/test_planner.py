@@ -414,6 +414,8 @@ def test_supporter_follows_behind_the_ball_and_searches_a_lost_one():
     assert p.state.role == "supporter" and p.state.action == "support_position"
     assert request.forward > 0, "moves up behind the ball"
     t, _ = run(p, PARAMS.ball_lost_time + 0.2, t, robot=robot, ball=None, number=4)
+    assert p.state.action == "support_position", "lost a moment ago: its place behind the last sighting still"
+    t, _ = run(p, PARAMS.team_ball_age - PARAMS.ball_lost_time, t, robot=robot, ball=None, number=4)
     assert ("support_position", "ball lost", "search_ball") in causes(p)
 
 

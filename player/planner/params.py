@@ -97,6 +97,7 @@ class PlannerParams:
     # Roles by auction (Cerberus 2005's market-driven auction, Kose et al. 2003; player/planner/roles/auction.py).
     auction_ball_weight: float = number(1.0, 0.0, 10.0, "1")  # attack cost per metre from the robot to the ball
     auction_goal_weight: float = number(0.5, 0.0, 10.0, "1")  # ... per metre from the ball to the opponent goal
+    auction_ahead: float = number(1.0, 0.0, 10.0, "1")  # ... per metre it stands on the goal's side of the ball
     auction_fallen: float = number(2.0, 0.0, 20.0, "m")  # added to the attack cost of a fallen robot
     auction_no_ball: float = number(10.0, 0.0, 100.0, "m")  # the attack cost of a robot that knows of no ball
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder

@@ -13,7 +13,9 @@ from collections.abc import Sequence
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
-from player.planner.world_model import OWN_GOAL, WorldModel
+from player.planner.params import PlannerParams
+from player.planner.penalty_area import in_own_area
+from player.planner.world_model import OWN_GOAL, Ball, WorldModel
 from protocol import field
 from protocol.angles import wrap
 from protocol.messages import HeadRequest
@@ -47,6 +49,10 @@ class KeepPosition(Action):
         """Whether the ball has come where the role plays it (the action then halts with BALL_NEAR)."""
         return False
 
+    def place_ball(self, world: WorldModel) -> Ball | None:
+        """The ball the place is worked out from (None: not known; with needs_ball, the action halts)."""
+        return world.ball
+
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         """Where to look: the ball, with glances at the landmarks."""
         return skills.watch(world.ball)
@@ -54,7 +60,7 @@ class KeepPosition(Action):
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         if self.ball_near(world):
             return Cause.BALL_NEAR
-        if self.needs_ball and world.ball is None:
+        if self.needs_ball and self.place_ball(world) is None:
             return Cause.BALL_LOST
         head = self.head(world, skills)
         target = self.target(world)
@@ -142,8 +148,19 @@ class GuardGoal(KeepPosition):
         ball = world.ball
         if ball is None or ball.field_position is None or self.passes is not None:
             return False  # a shot on its way is blocked, not run at
-        bx, by = ball.field_position
-        return math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) <= self.params.goalie_clear_distance
+        return goalies_ball(ball.field_position, self.params)
+
+
+def goalies_ball(ball: tuple[float, float], params: PlannerParams, slack: float = 0.0) -> bool:
+    """Whether the ball (our field frame, m) is the goalie's to clear: within goalie_clear_distance + `slack` of our
+    goal's centre, or in our penalty area grown by a field player's keep-out margin, its approach distance and
+    `slack`. There a field player cannot get behind the ball (its walk targets stay outside the area grown by the
+    margin: penalty_area.py), and in a match a ball lay 10 s at (-1.81, 0.51), 1.03 m from the goal, beyond the
+    goalie's reach, while two mates walked round it, until an opponent scored with it."""
+    bx, by = ball
+    if math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) <= params.goalie_clear_distance + slack:
+        return True
+    return in_own_area(bx, by, params.penalty_area_margin + params.approach_distance + slack)
 
 
 def line_at_zero(points: Sequence[tuple[float, float]]) -> float | None:
@@ -187,9 +204,20 @@ class SupportPosition(KeepPosition):
     name = "support_position"
     needs_ball = True
 
+    def place_ball(self, world: WorldModel) -> Ball | None:
+        """The ball we see or remember, else the last sighting (ours, or the mates' team ball) if it is at most
+        team_ball_age old: a supporter that loses a ball at its own feet (under its chin in a scrum, where the mates'
+        ball is left to its own eyes) walks to its place behind it instead of searching on top of it (in a match one
+        turned there for 17 s while the attacker kept off the mate at the ball)."""
+        last = world.last_ball
+        if world.ball is not None or last is None:
+            return world.ball
+        return last if last.age <= self.params.team_ball_age else None
+
     def target(self, world: WorldModel) -> FieldPose | None:
         p = self.params
-        ball = world.ball.field_position if world.ball is not None else None
+        seen = self.place_ball(world)
+        ball = seen.field_position if seen is not None else None
         if ball is None:
             return -p.supporter_behind, 0.0, 0.0
         bx, by = ball

@@ -2,8 +2,11 @@
 
 Every field player bids for each role (its costs, in metres, each weighted, planner.toml's auction_*):
 
-- attacker: its distance to the ball plus the ball's distance to the opponent goal (plus auction_fallen if it
-  lies; auction_no_ball if it knows of no ball);
+- attacker: its distance to the ball plus the ball's distance to the opponent goal, plus how far it stands on the
+  goal's side of the ball (auction_ahead: it must walk round the ball to play it towards the goal), plus
+  auction_fallen if it lies; auction_no_ball if it knows of no ball. A player that has lost sight of the ball bids
+  on its mates' ball (the team ball) even where its planner leaves that ball to its own eyes: a ball hidden for a
+  moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
 - defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets).
 
 The cheapest attack bid attacks; of the others the one that gains most by defending rather than supporting
@@ -31,7 +34,7 @@ import numpy as np
 from player.planner.actions.positioning import DefendPosition, KeepPosition, SupportPosition
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
-from player.planner.team_view import Claim
+from player.planner.team_view import Claim, team_ball
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
 from protocol.teammessage import TeamMessage
 
@@ -82,6 +85,15 @@ def _as_sent(*costs: float) -> tuple[float, ...]:
     return tuple(float(c) for c in np.array(costs, dtype=np.float32))
 
 
+def _ahead_of(ball: tuple[float, float], robot: tuple[float, float], to_goal: float) -> float:
+    """How far (m) the robot stands on the opponent goal's side of the ball, along the line from the ball to that
+    goal's centre (0: level with the ball or behind it); `to_goal` is the ball's distance to that centre."""
+    if to_goal < 1e-6:
+        return 0.0
+    ux, uy = (OPPONENT_GOAL[0] - ball[0]) / to_goal, (OPPONENT_GOAL[1] - ball[1]) / to_goal
+    return max(0.0, (robot[0] - ball[0]) * ux + (robot[1] - ball[1]) * uy)
+
+
 class Auction:
     """Our bids each frame, and the role the team's bids give us."""
 
@@ -102,9 +114,14 @@ class Auction:
             places.append(p.auction_no_ball if target is None else math.hypot(target[0] - pose.x, target[1] - pose.y))
         ball = world.ball.field_position if world.ball is not None else None
         if ball is None:
+            shared = team_ball(inputs.mates, p)
+            ball = (shared.x, shared.y) if shared is not None else None
+        if ball is None:
             return replace(unknown, defend=_as_sent(places[0])[0], support=_as_sent(places[1])[0])
+        to_goal = math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
         attack = p.auction_ball_weight * math.hypot(ball[0] - pose.x, ball[1] - pose.y)
-        attack += p.auction_goal_weight * math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
+        attack += p.auction_goal_weight * to_goal
+        attack += p.auction_ahead * _ahead_of(ball, (pose.x, pose.y), to_goal)
         attack += p.auction_fallen if inputs.fallen else 0.0
         return Bid(inputs.number, *_as_sent(attack, *places), holds)
 

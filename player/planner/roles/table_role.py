@@ -13,18 +13,18 @@ not list leads home. Where they differ is data:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from player.planner.actions.action import Cause
+from player.planner.actions.positioning import goalies_ball
 from player.planner.params import PlannerParams
 from player.planner.roles.role import ActionMaker, Role
-from player.planner.world_model import OWN_GOAL, WorldModel
+from player.planner.world_model import WorldModel
 
 GO, GRAB, KICK, SEARCH = "go_to_ball", "grab_ball", "kick_ball", "search_ball"
 CHASE = (GO, GRAB)  # the actions after the ball, which a role stops when it leaves the ball to the others
-GOALIE_LEAVE = 1.5  # the ball this many clear distances from our goal is left to the others
+GOALIE_LEAVE = 0.45  # m: the ball this much beyond the goalie's zone (goalies_ball) is left to the others
 DEFENDER_LEAVE = 2.0  # the ball this many clear distances away, or in the opponent half, is left to the others
 
 
@@ -82,12 +82,11 @@ def clears_the_ball(home: str) -> dict[str, Next]:
 
 
 def goalie_leaves(world: WorldModel, params: PlannerParams) -> bool:
-    """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE clear distances from our goal."""
+    """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE beyond the zone it clears."""
     ball = world.ball
     if ball is None or ball.field_position is None:
         return True
-    bx, by = ball.field_position
-    return math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) > GOALIE_LEAVE * params.goalie_clear_distance
+    return not goalies_ball(ball.field_position, params, GOALIE_LEAVE)
 
 
 def defender_leaves(world: WorldModel, params: PlannerParams) -> bool:
