@@ -1,0 +1,68 @@
+"""Team play against the ball chasers (issue 15), on staged positions: the causes found in 4-a-side matches against
+the baseline, each fixed in the team's roles and checked here on the real planners (a squad's over real UDP where
+the auction decides).
+
+- a ball lying just outside our penalty area, where no field player can get behind it, is the goalie's to clear;
+- the attack goes to the player behind the ball, not to one as near that must walk round it first;
+- a player that loses sight of a ball at its own feet (an opponent in the way) keeps the attack: it bids on its
+  mates' ball;
+- a supporter that loses a ball at its feet walks to its place behind it instead of searching on top of it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from player.planner.actions.positioning import goalies_ball
+from player.planner.penalty_area import AREA_FRONT, in_own_area
+from player.planner.roles.auction import ATTACKER
+from protocol import field
+from tests.team_squad import Squad
+from tests.test_planner import PARAMS, causes, planner, run
+
+GOALIE_HOME = (-field.FIELD_LENGTH / 2 + 0.2, 0.0, 0.0)  # m, m, rad: our field frame
+#: Where a ball lay 10 s in a match (seed 1, 60 s halves), 1.03 m from our goal's centre, until an opponent scored.
+BY_THE_AREA = (-1.81, 0.51)
+
+
+def test_a_ball_by_our_penalty_area_that_no_field_player_can_get_behind_is_the_goalie_s() -> None:
+    bx, by = BY_THE_AREA
+    assert math.hypot(bx + field.FIELD_LENGTH / 2, by) > PARAMS.goalie_clear_distance, "beyond the old reach"
+    approach = (bx - PARAMS.approach_distance, by)  # a field player's approach point, behind it towards our goal
+    assert in_own_area(*approach, PARAMS.penalty_area_margin), "a field player's walk may not go there"
+    assert goalies_ball(BY_THE_AREA, PARAMS)
+    assert not goalies_ball((AREA_FRONT + 0.8, 0.3), PARAMS), "farther up the field: the field players'"
+    p = planner()
+    t, _ = run(p, 0.2, 0.0, robot=GOALIE_HOME, ball=BY_THE_AREA, number=1)
+    assert causes(p)[-1] == ("guard_goal", "ball near", "go_to_ball")
+    t, _ = run(p, 0.2, t, robot=GOALIE_HOME, ball=(AREA_FRONT + 1.0, 0.3), number=1)  # gone up the field
+    assert causes(p)[-1] == ("go_to_ball", "interrupted", "guard_goal")
+
+
+def test_the_attack_goes_to_the_player_behind_the_ball_not_one_as_near_on_the_goal_s_side_of_it() -> None:
+    ball = (0.0, 0.0)
+    poses = {1: (-2.4, 0.0, 0.0), 2: (0.45, 0.1, math.pi), 3: (-0.5, -0.1, 0.0), 4: (-1.5, 1.0, 0.0)}
+    with Squad(poses, ball) as squad:
+        roles = squad.run(2.0)[-1]
+    assert roles[3] == ATTACKER, roles  # 2 is nearer (0.46 m against 0.51 m) but must walk round the ball
+
+
+def test_a_player_that_loses_sight_of_the_ball_at_its_feet_keeps_the_attack() -> None:
+    ball = (0.3, 0.2)
+    poses = {1: (-2.4, 0.0, 0.0), 2: (0.15, 0.2, 0.0), 3: (-0.7, -0.3, 0.0), 4: (-0.6, 0.9, 0.0)}
+    with Squad(poses, ball) as squad:
+        assert squad.run(1.5)[-1][2] == ATTACKER
+        squad.players[2].ball = None  # hidden behind an opponent's legs; its mates still see it
+        frames = squad.run(PARAMS.ball_lost_time + 3.0)
+    assert all(f[2] == ATTACKER for f in frames), [f for f in frames if f[2] != ATTACKER][:1]
+
+
+def test_a_supporter_that_loses_the_ball_at_its_feet_walks_to_its_place_instead_of_searching_on_it() -> None:
+    p = planner()
+    robot = (-0.7, 0.25, 0.0)
+    t, _ = run(p, 0.5, 0.0, robot=robot, ball=(-0.55, 0.25), number=4)  # at its feet
+    assert p.state is not None and p.state.role == "supporter"
+    t, request = run(p, PARAMS.ball_lost_time + 0.5, t, robot=robot, ball=None, number=4)  # under its chin now
+    assert p.state.action == "support_position", causes(p)
+    assert "search_ball" not in [c[2] for c in causes(p)]
+    assert request.forward < 0 or abs(request.turn) > 0, "on its way back to its place, 1 m behind the ball"
