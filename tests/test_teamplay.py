@@ -6,7 +6,8 @@ the auction decides).
 - the attack goes to the player behind the ball, not to one as near that must walk round it first;
 - a player that loses sight of a ball at its own feet (an opponent in the way) keeps the attack: it bids on its
   mates' ball;
-- a supporter that loses a ball at its feet walks to its place behind it instead of searching on top of it.
+- a supporter that loses a ball at its feet walks to its place behind it instead of searching on top of it;
+- a field player whose field mates are all penalised attacks, whatever its number.
 """
 
 from __future__ import annotations
@@ -14,10 +15,16 @@ from __future__ import annotations
 import math
 
 from player.planner.actions.positioning import goalies_ball
+from player.planner.inputs import PlannerInputs
 from player.planner.penalty_area import AREA_FRONT, in_own_area
-from player.planner.roles.auction import ATTACKER
+from player.planner.planner import MultiLayerPlanner
+from player.planner.roles.auction import ATTACKER, DEFENDER
+from player.planner.team_view import MateState
+from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
-from tests.team_squad import Squad
+from protocol.messages import GameState, PoseEstimate
+from protocol.teammessage import TeamMessage
+from tests.team_squad import TEAM, Squad, sees
 from tests.test_planner import PARAMS, causes, planner, run
 
 GOALIE_HOME = (-field.FIELD_LENGTH / 2 + 0.2, 0.0, 0.0)  # m, m, rad: our field frame
@@ -66,3 +73,27 @@ def test_a_supporter_that_loses_the_ball_at_its_feet_walks_to_its_place_instead_
     assert p.state.action == "support_position", causes(p)
     assert "search_ball" not in [c[2] for c in causes(p)]
     assert request.forward < 0 or abs(request.turn) > 0, "on its way back to its place, 1 m behind the ball"
+
+
+def test_a_field_player_whose_field_mates_are_all_penalised_attacks_whatever_its_number() -> None:
+    """In a match player 3 defended by its number for 18 s while 2 and 4 were out, and nobody attacked."""
+    pose, ball = (-1.2, 0.5, 0.0), (0.3, 0.0)
+    game = GameState("PLAYING", team=TEAM, secs_remaining=600)
+    goalie = TeamMessage(TEAM, 1, -2.5, 0.0, role="goalie")
+    out = [TeamMessage(TEAM, n, role="attacker" if n == 2 else "supporter", penalised=True) for n in (2, 4)]
+
+    def role(messages: list[TeamMessage]) -> str:
+        inputs = PlannerInputs(
+            1.0,
+            game,
+            sees(1.0, pose, ball),
+            PoseEstimate(1.0, *pose, 0.9, "sloc"),
+            3,
+            TEAM,
+            mates=tuple(MateState(m, 0.1) for m in messages),
+        )
+        return MultiLayerPlanner(PARAMS).role_for(inputs, WorldModel.build(inputs, BallMemory(), 2.0))
+
+    assert role([]) == DEFENDER, "no mate heard: its role by number"
+    assert role([goalie, *out]) == ATTACKER
+    assert role(out) == ATTACKER

@@ -20,7 +20,9 @@ before the change of ends or the kick-off, penalised, or not sent yet), so all a
 player the mates do not count is left out of the assignment too and plays what the others leave (`left_over`)
 until its next message goes. Its bid of now gives the role it would claim (`Claim`); when that differs from what
 it told, it has news to send, and the change happens for everyone with that message. With no mate heard the
-roles fall back to planner.toml's, by number.
+roles fall back to planner.toml's, by number; mates heard that make no bid (penalised, the goalie) leave the roles
+to those who bid: a field player whose field mates are all penalised attacks (in a match, player 3 defended by its
+number for 18 s while 2 and 4 were out, and nobody attacked).
 """
 
 from __future__ import annotations
@@ -132,8 +134,9 @@ class Auction:
         now = self.bid(inputs, world, told.role if told is not None else "")
         if inputs.number == GOALIE_NUMBER:
             return GOALIE, Claim(GOALIE)
-        mates = [b for b in (Bid.of(m.message) for m in inputs.mates if m.number != inputs.number) if b is not None]
-        if not mates:
+        heard = [m for m in inputs.mates if m.number != inputs.number]
+        mates = [b for b in (Bid.of(m.message) for m in heard) if b is not None]
+        if not heard:  # no team messages (none heard, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
         margin = self.params.auction_margin
         claim = Claim(assign([now, *mates], margin)[inputs.number], now.attack, now.defend, now.support)
