@@ -25,7 +25,7 @@ from protocol import field
 from protocol.messages import GameState, PoseEstimate
 from protocol.teammessage import TeamMessage
 from tests.team_squad import TEAM, Squad, sees
-from tests.test_planner import PARAMS, causes, planner, run
+from tests.test_planner import PARAMS, causes, planner, run, scene
 
 GOALIE_HOME = (-field.FIELD_LENGTH / 2 + 0.2, 0.0, 0.0)  # m, m, rad: our field frame
 #: Where a ball lay 10 s in a match (seed 1, 60 s halves), 1.03 m from our goal's centre, until an opponent scored.
@@ -97,3 +97,14 @@ def test_a_field_player_whose_field_mates_are_all_penalised_attacks_whatever_its
     assert role([]) == DEFENDER, "no mate heard: its role by number"
     assert role([goalie, *out]) == ATTACKER
     assert role(out) == ATTACKER
+
+
+def test_the_supporter_s_place_is_never_deeper_than_our_penalty_area_s_front() -> None:
+    """A ball by our goal line put the supporter's place beside the area near the goal line, which it reached across
+    the area's corner (an illegal-defender call in a match, seed 2)."""
+    p = planner()
+    robot = (-2.16, -1.2, 1.7)
+    for t in (0.0, 1.0):
+        run(p, 0.2, t, robot=robot, ball=(-1.76, -0.6), number=4)
+        place = p.role.action.target(WorldModel.build(scene(t, robot, (-1.76, -0.6), number=4), BallMemory(), 2.0))  # type: ignore[union-attr]
+        assert place is not None and place[0] >= AREA_FRONT + PARAMS.penalty_area_margin, place

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
-from player.planner.penalty_area import in_own_area
+from player.planner.penalty_area import AREA_FRONT, in_own_area
 from player.planner.world_model import OWN_GOAL, Ball, WorldModel
 from protocol import field
 from protocol.angles import wrap
@@ -22,7 +22,7 @@ from protocol.messages import HeadRequest
 
 #: Field pose: x, y (m), theta (rad), our field frame.
 FieldPose = tuple[float, float, float]
-HALF_LENGTH, HALF_WIDTH = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2  # m
+HALF_WIDTH = field.FIELD_WIDTH / 2  # m
 # m/s: a ball rolling towards the goalie faster than this is a shot to block (My Environment's velocity of a ball
 # lying still reads up to about 0.5 m/s while the robot turns; a shot at 1.2 m/s still comes in at about 1 m/s)
 SHOT_SPEED = 0.4
@@ -221,7 +221,9 @@ class SupportPosition(KeepPosition):
         if ball is None:
             return -p.supporter_behind, 0.0, 0.0
         bx, by = ball
-        x = max(-HALF_LENGTH + 0.5, bx - p.supporter_behind)
+        # never deeper than our penalty area's front (grown by the keep-out margin): a place beside the area, near
+        # the goal line, was reached across the area's corner (an illegal-defender call in a match)
+        x = max(AREA_FRONT + p.penalty_area_margin, bx - p.supporter_behind)
         y = by - math.copysign(p.supporter_side, by) if abs(by) > p.supporter_side else by + p.supporter_side
         y = max(-HALF_WIDTH, min(HALF_WIDTH, y))
         return x, y, math.atan2(by - y, bx - x)
