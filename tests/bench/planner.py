@@ -50,6 +50,7 @@ from harness import Goal, finish, results_path  # before anything of ours: puts 
 
 from player.planner.params import PlannerParams
 from protocol import field
+from protocol.messages import GroundTruth
 from station.baseline_goalie import SimpleGoalie
 from station.planner_trial import PlannerTrial, in_goal, out_of_play
 
@@ -141,12 +142,42 @@ def shots(count: int, seed: int) -> list[Shot]:
     return out
 
 
+@dataclasses.dataclass
+class Segment:
+    """One stretch of a start under one action (the truth at its beginning, for judging a miss)."""
+
+    action: str
+    begun: float  # s simulated
+    robot: tuple[float, float, float]  # m, m, rad: the truth
+    ball: tuple[float, float]  # m: the truth
+    pose_error: float | None  # rad: the pose estimate's heading error (None: no estimate)
+    ended: float = 0.0  # s simulated
+
+
+def heading_error(trial: PlannerTrial, truth_theta: float) -> float | None:
+    """rad: the localization's heading against the truth's (for judging a kick's aim only)."""
+    estimate = trial.core.localization.estimate
+    if estimate is None:
+        return None
+    return math.remainder(estimate.theta - truth_theta, 2 * math.pi)
+
+
 def run_start(start: Start) -> dict[str, object]:
-    """One attacker start in its own simulator: the time it scored, or why not."""
+    """One attacker start in its own simulator: the time it scored, or why not, and its actions' segments."""
     params = dataclasses.replace(PlannerParams.load(), head_tracker=start.tracker)
     wall = time.perf_counter()
+    segments: list[Segment] = []
     with PlannerTrial(start.robot, start.ball, seed=start.seed, number=2, params=params) as trial:
-        ended = trial.run(ATTACK_TIME, lambda t: in_goal(t) or in_goal(t, -1.0) or out_of_play(t))
+
+        def until(t: GroundTruth) -> bool:
+            action = trial.state.action if trial.state else ""
+            if not segments or segments[-1].action != action:
+                robot = (t.robot.x, t.robot.y, t.robot.theta)
+                segments.append(Segment(action, t.time, robot, t.ball[:2], heading_error(trial, t.robot.theta)))
+            segments[-1].ended = t.time
+            return in_goal(t) or in_goal(t, -1.0) or out_of_play(t)
+
+        ended = trial.run(ATTACK_TIME, until)
         truth = trial.truth()
         outcome = "scored" if in_goal(truth) else "own goal" if in_goal(truth, -1.0) else "out" if ended else "time"
         state = trial.state
@@ -158,6 +189,7 @@ def run_start(start: Start) -> dict[str, object]:
             "action": state.action if state else "",
             "ball": truth.ball[:2],
             "wall": time.perf_counter() - wall,
+            "segments": [dataclasses.asdict(g) for g in segments],
         }
 
 
@@ -195,6 +227,38 @@ def paired(results: list[dict[str, object]], ours: str, theirs: str) -> tuple[in
         return only_ours, only_theirs, None
     tail = sum(math.comb(n, k) for k in range(min(only_ours, only_theirs) + 1)) / 2**n
     return only_ours, only_theirs, min(1.0, 2 * tail)
+
+
+def action_seconds(rows: list[dict[str, object]]) -> dict[str, float]:
+    """s simulated spent in each action, summed over `rows` (starts)."""
+    spent: dict[str, float] = {}
+    for r in rows:
+        for g in r["segments"]:  # type: ignore[attr-defined]
+            spent[g["action"]] = spent.get(g["action"], 0.0) + g["ended"] - g["begun"]
+    return spent
+
+
+def print_segments(attack: list[dict[str, object]]) -> None:
+    """Where the attacker's time went (mean s a start per action, each tracker), and every miss's actions in turn:
+    when each began, the truth there (robot, ball) and the pose estimate's heading error."""
+    for tracker in ("fis", "crisp"):
+        rows = [r for r in attack if r["tracker"] == tracker]
+        if rows:
+            spent = sorted(action_seconds(rows).items(), key=lambda kv: -kv[1])
+            shares = ", ".join(f"{a} {t / len(rows):.1f} s" for a, t in spent)
+            print(f"  time per start by action ({tracker}): {shares}")
+    for r in attack:
+        if r["outcome"] == "scored":
+            continue
+        print(f"  miss: start {r['index']} ({r['tracker']}), {r['outcome']}, ball ended at {r['ball']}")
+        for g in r["segments"]:  # type: ignore[attr-defined]
+            x, y, theta = g["robot"]
+            bx, by = g["ball"]
+            err = "-" if g["pose_error"] is None else f"{math.degrees(g['pose_error']):+.0f} deg"
+            print(
+                f"    {g['begun']:5.1f}-{g['ended']:5.1f} s {g['action']:<14} robot ({x:5.2f}, {y:5.2f}, "
+                f"{math.degrees(theta):+4.0f} deg) ball ({bx:5.2f}, {by:5.2f}) heading error {err}"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -289,6 +353,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  crisp head tracker (baseline)    {pct(base):>5} ({sec(base_med)})")
     outcomes = {o: sum(r["outcome"] == o for r in attack if r["tracker"] == "fis") for o in ("time", "out", "own goal")}
     print(f"  failures (fuzzy): {outcomes}")
+    if attack:
+        print_segments(attack)
     if goalie:
         print(f"\n{'shot':>4} {'ball':>14} {'speed':>5} {'aim y':>6}  " + "  ".join(f"{k:>22}" for k in args.keepers))
         outcome = {(r["keeper"], r["index"]): r for r in goalie}
