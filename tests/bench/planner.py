@@ -20,8 +20,9 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
   the simple goalie (station.baseline_goalie: it holds the point of its line between the ball and the
   goal centre, from ME's ball and its own pose estimate like our goalie, through the same motion
   engine; no shot prediction, no clearing), and a statue (game state SET: it stands in the middle of
-  the goal watching the ball, never moves). Goal: our goalie saves at least as many shots as the
-  simple goalie (percentage points ahead >= 0); the statue is printed beside them.
+  the goal watching the ball, never moves). Goals: our goalie saves at least 70% of the shots (issue
+  15), and at least as many as the simple goalie (percentage points ahead >= 0); the statue is printed
+  beside them.
   Paired: every keeper faces the same shots (ball, velocity and the world's seed), so the shots one
   saved and the other conceded are counted both ways beside the rates, with the two-sided sign test's
   p-value on them (how likely so uneven a split is if neither keeper is better: one shot is 1/30 of a
@@ -58,6 +59,7 @@ ATTACK_TIME = 60.0  # s per start
 SHOT_TIME = 8.0  # s after the shot
 SETTLE = 5.0  # s the goalie plays before the shot (it localizes and takes its place)
 GOAL_RATE = 80.0  # %: starts scored within ATTACK_TIME
+SAVE_RATE = 70.0  # %: shots our goalie saves (issue 15: at least 70 % of 20 shots)
 QUICK_RUNS = 2  # starts per head tracker and shots per keeper under --quick
 HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2  # m
 KEEPERS = {  # who faces the shots: name -> what it is
@@ -72,6 +74,14 @@ GOALS = (
         ">=",
         GOAL_RATE,
         f"the attacker scores within {ATTACK_TIME:.0f} s, % of starts",
+        quick=False,
+        why_not_quick=FEW,
+    ),
+    Goal(
+        "goalie_save_rate",
+        ">=",
+        SAVE_RATE,
+        "our goalie saves the shots, % (issue 15)",
         quick=False,
         why_not_quick=FEW,
     ),
