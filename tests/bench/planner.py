@@ -290,7 +290,11 @@ def main(argv: list[str] | None = None) -> int:
     jobs_a, jobs_g = ([] if args.only == "goalie" else jobs_a), ([] if args.only == "attacker" else jobs_g)
     wall = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        attack = pool.map(run_start, jobs_a, chunksize=1)
+        attack = []
+        for r in pool.imap(run_start, jobs_a, chunksize=1):  # in order; each printed as it comes (a long run)
+            attack.append(r)
+            t = "-" if r["time"] is None else f"{r['time']:.1f} s"
+            print(f"start {r['index']} ({r['tracker']}): {r['outcome']} {t}", flush=True)
         goalie = pool.map(run_shot, jobs_g, chunksize=1)
     wall = time.perf_counter() - wall
 
