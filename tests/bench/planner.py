@@ -285,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     n_starts, n_shots = (QUICK_RUNS, QUICK_RUNS) if args.quick else (args.starts, args.shots)
     starts = attacker_starts(n_starts, args.seed)
-    jobs_a = starts + [dataclasses.replace(s, tracker="crisp") for s in starts]
+    jobs_a = [job for s in starts for job in (s, dataclasses.replace(s, tracker="crisp"))]  # paired, in turn
     jobs_g = [dataclasses.replace(s, keeper=k) for k in args.keepers for s in shots(n_shots, args.seed)]
     jobs_a, jobs_g = ([] if args.only == "goalie" else jobs_a), ([] if args.only == "attacker" else jobs_g)
     wall = time.perf_counter()
