@@ -9,7 +9,9 @@ the simulator's truth only judges. Each start is its own process (a pool of `--w
 - Attacker: robot and ball at random places on the field (the robot anywhere, any heading; the ball
   at least 0.5 m from it and from the goal lines), PLAYING, player 2. A start succeeds if the ball is
   wholly inside the goal we attack within 60 s; it ends early if the ball leaves the field elsewhere.
-  Figures: success rate, median time to score (over the successes), and where the failures stood.
+  Figures: success rate, median time to score (over the successes), and where the failures stood; printed
+  beside them, the time a start spends in each action, and each miss's actions in turn (when each began, the
+  truth there, and the pose estimate's heading error), to tell why it missed.
   Goal: at least 80% of the starts within 60 s.
   Baseline (the same starts, in the same run, --quick included): the attacker with the crisp head
   tracker instead of the fuzzy one (planner.toml's head_tracker), i.e. what Sec. 5.2's FIS changes.
