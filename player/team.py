@@ -32,12 +32,13 @@ from dataclasses import dataclass
 
 from player.communication import Communication
 from player.planner.params import PlannerParams
+from player.planner.pass_play import INTENT_LIMIT
 from player.planner.team_view import Claim, MateState
 from protocol import field
 from protocol.errors import ProtocolError
 from protocol.gamecontroller import MAX_PLAYERS
 from protocol.messages import Environment, GameState, PoseEstimate
-from protocol.teammessage import NEVER_SEEN, TeamMessage, pack_team_message, unpack_team_message
+from protocol.teammessage import NEVER_SEEN, NO_PASS, TeamMessage, pack_team_message, unpack_team_message
 
 log = logging.getLogger("player.team")
 
@@ -217,10 +218,12 @@ class TeamChannel:
         self.told: TeamMessage | None = None  # our last message sent, as the mates decoded it
         self.told_at: float | None = None  # s, when
         self.sent: Counter[str] = Counter()  # messages sent, by the news that sent them
-        self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite, out_of_range), ours
-        # not sent (why)
+        self.refused: Counter[str] = Counter()  # mates' messages left out (stale, not_finite, out_of_range), their
+        # pass intents told too long (pass_overlong), ours not sent (why)
         self.cleaned: Counter[str] = Counter()  # parts of our own messages sent as unknown (pose, ball, bids)
         self._counted: dict[int, float] = {}  # player number -> receive time of its message counted in `refused`
+        #: player number -> its pass intent (pass_to, pass_x, pass_y) and when we first heard it (s): one a number
+        self._intents: dict[int, tuple[tuple[int, float, float], float]] = {}
         self._ball_lost = True  # our ball was lost since our last message
         self._defending: str | None = None  # the goal we defended at the last `mates`
         self._state: str | None = None  # the game state at the last `mates`
@@ -249,11 +252,32 @@ class TeamChannel:
             age = now - received
             problem = self._problem(message, received, now)
             if problem is None:
-                out.append(MateState(message, max(0.0, age)))
+                out.append(MateState(self._held_intent(message, received), max(0.0, age)))
             elif self._counted.get(number) != received:  # at most one entry a player number: bounded
                 self._counted[number] = received
                 self._refuse(problem, f"player {number}'s team message left out ({problem}, {age:.1f} s old)")
         return tuple(out)
+
+    def _held_intent(self, message: TeamMessage, received: float) -> TeamMessage:
+        """`message`, its pass intent left out (counted once in `refused` as pass_overlong) once it has been told
+        for more than pass_play.py's INTENT_LIMIT since we first heard it: no pass takes that long, and a forged or
+        stuck intent would keep the mate it names receiving."""
+        if message.pass_to == NO_PASS:
+            self._intents.pop(message.number, None)
+            return message
+        intent = (message.pass_to, message.pass_x, message.pass_y)
+        held, first = self._intents.get(message.number, (None, received))
+        if held != intent:
+            self._intents[message.number] = (intent, received)
+            return message
+        if received - first <= INTENT_LIMIT:
+            return message
+        if first != -math.inf:  # counted once an intent: its first hearing is then marked as counted
+            self._intents[message.number] = (intent, -math.inf)
+            self._refuse(
+                "pass_overlong", f"player {message.number}'s pass intent to {message.pass_to} told too long: left out"
+            )
+        return dataclasses.replace(message, pass_to=NO_PASS, pass_x=0.0, pass_y=0.0)
 
     def own(self, now: float) -> MateState | None:
         """Our last message as the mates hold it now, with its age: None if they hold none (none sent yet, or it is

@@ -14,7 +14,7 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
   begins at the chin, before the grab's success, and the turn overshoots; in a staged game a turn of 0.6 rad ran
   the kick's set-up past the hold, which let the ball go, and going round the ball to line up a pass behind the
   robot took 10 s; the forward kick is the only one that carries a pass): the turn (at orbit_turn), the
-  ball's roll to the mate's meeting point, RECEIVE_TIME for the mate to stop it, grab it and turn, then the
+  ball's roll to the mate's meeting point, TAKE_TIME for the mate to stop it, grab it and turn, then the
   mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received, else with the mate's
   own chance of losing it on its line to the goal (as for keeping it, from the target).
 
@@ -33,18 +33,18 @@ from dataclasses import dataclass
 from player.planner.kick_model import KickModel
 from player.planner.params import PlannerParams
 from player.planner.passing import LANE_CLEARANCE, PassChoice, Point, opponents, pass_to, segment_distance
+from player.planner.roles.auction import GOALIE_NUMBER  # the goalie keeps its goal: never passed to
 from player.planner.team_view import MateState
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
 from protocol.angles import wrap
 
-GOALIE_NUMBER = 1  # the goalie keeps its goal: never passed to in a game
 DRIBBLE_SPEED = 0.22  # m/s: what the walk makes with the ball at the chest
 BLOCK_RANGE = 1.5  # m: an opponent on the line to the goal within this of the ball is in the way
 LOSS_TIME = 30.0  # s: what losing the ball costs (winning it back and coming again)
 OPEN_LOSS = 0.1  # chance of losing the ball on a free line to the goal
 BLOCKED_LOSS = 0.7  # chance of losing it with an opponent in the way
 PASS_LOSS = 0.2  # chance that a pass is not received (a game's opponents move, the kick spreads)
-RECEIVE_TIME = 3.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
+TAKE_TIME = 3.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def pass_cost(choice: PassChoice, turn: float, others: list[Point], params: Plan
     """s: the turn of `turn` rad with the ball, the pass's roll, the receive, then the mate's dribble from the
     target; lost if not received, or after."""
     loss = PASS_LOSS + (1.0 - PASS_LOSS) * loss_chance(choice.target, others)
-    roll = turn / params.orbit_turn + choice.time + RECEIVE_TIME
+    roll = turn / params.orbit_turn + choice.time + TAKE_TIME
     return roll + dribble_time(choice.target, params.kick_range) + loss * LOSS_TIME
 
 

@@ -11,12 +11,13 @@ travels:
 - after the kick, for PASS_TOLD s: we still tell it, bid YIELD m more for the attack (the mates stop counting us
   as the attacker), and play the supporter where the auction still gives us the attacker (we do not chase our own
   pass);
-- told a pass (a mate's message names us, passing.py's telling): we play the attacker, whatever role we had (the
+- told a pass (a mate's message names us, passing.py's telling; also just after our own pass's kick: a quick
+  return pass): we play the attacker, whatever role we had (the
   attacker receives first: receive_pass, then takes the ball on), claim it and bid 0 for the attack (the
   cheapest bid: the mates hand us the role with our next message, and the passer has yielded);
 - after the ball is received, for TAKE_ON s: we keep the attacker's role and bid, while the bids catch up.
 
-The goalie (player 1) never passes nor receives. planner.toml's `passing = false` (`cerberus-player --passing off`,
+The goalie (GOALIE_NUMBER) never passes nor receives. planner.toml's `passing = false` (`cerberus-player --passing off`,
 the match's `cerberus-nopass` team) turns all of it off: roles and claims are the auction's.
 """
 
@@ -28,13 +29,15 @@ from typing import Protocol, runtime_checkable
 
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
-from player.planner.passing import PassChoice, telling
-from player.planner.roles.auction import ATTACKER, GOALIE, SUPPORTER
+from player.planner.passing import PASS_HEARD, PASS_TOLD, PassChoice, telling
+from player.planner.roles.auction import ATTACKER, GOALIE, GOALIE_NUMBER, SUPPORTER
 from player.planner.team_view import Claim, MateState
 from protocol.teammessage import NO_PASS
 
-PASS_TOLD = 4.0  # s after the kick the pass is still told (the mate is on its way to the ball)
 PREPARE_TIME = 15.0  # s from the decision (approaching the ball) to the kick at most: else abandoned
+#: s: a mate's pass intent told longer than this since first heard is no pass (its making, its telling after the
+#: kick, and its hearing at most): a forged or stuck intent that would keep us receiving (player/team.py refuses it)
+INTENT_LIMIT = PREPARE_TIME + PASS_TOLD + PASS_HEARD
 TAKE_ON = 4.0  # s after receiving the ball we keep the attacker's role and bid
 YIELD = 10.0  # m added to the passer's attack bid after its kick
 
@@ -76,8 +79,18 @@ class PassPlay:
             over = ours.kicked_at is not None and self.now - ours.kicked_at > PASS_TOLD
             if over or (ours.kicked_at is None and self.now - ours.since > PREPARE_TIME):
                 self.ours = None
-        told = telling(inputs.mates, inputs.number) if self.enabled and inputs.number != 1 else None
-        self.heard = told if self.ours is None else None  # making a pass ourselves, we are not the receiver
+        told = telling(inputs.mates, inputs.number) if self.enabled and inputs.number != GOALIE_NUMBER else None
+        if told is not None and self.ours is not None and self.ours.kicked_at is not None:
+            self.ours = None  # our pass is kicked and a mate passes to us: the quick return pass is ours to take
+        self.heard = told if self.preparing is None else None  # making a pass ourselves, we are not the receiver
+
+    def stop(self, claim: Claim | None) -> Claim | None:
+        """Play stopped for us (penalised, or out of PLAYING): the pass we make or are told is over, and `claim` (the
+        one our heartbeats keep telling) says no pass any more."""
+        self.ours, self.heard = None, None
+        if claim is None or claim.pass_to == NO_PASS:
+            return claim
+        return dataclasses.replace(claim, pass_to=NO_PASS, pass_x=0.0, pass_y=0.0)
 
     def attach(self, role: object) -> None:
         """Hand ourselves to a role that passes; any other role abandons a pass not yet kicked."""

@@ -32,6 +32,7 @@ MATE_AGE = 6.0  # s: a mate's message older than this is too old to pass on (a s
 MATE_SPEED = 0.15  # m/s: the walk a mate is counted on to make towards the ball (its average with turning)
 MIN_PASS = 0.6  # m: a mate nearer the ball than this is not passed to (it may as well take the ball)
 PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
+PASS_TOLD = 4.0  # s after the kick the pass is still told (the mate is on its way to the ball)
 AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
 SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
 
@@ -132,9 +133,11 @@ def _time_to(distance: float, speed: float, rolling: float) -> float:
 
 
 def telling(mates: tuple[MateState, ...], number: int) -> MateState | None:
-    """The mate whose message says a pass is coming to player `number`, if one does (within PASS_HEARD)."""
+    """The mate whose message says a pass is coming to player `number`, if one does (within PASS_HEARD; a penalised
+    mate's word is not believed: it is off the field, and its claim may outlive its pass)."""
     for mate in mates:
-        if mate.message.pass_to == number and mate.number != number and mate.age <= PASS_HEARD:
+        m = mate.message
+        if m.pass_to == number and mate.number != number and not m.penalised and mate.age <= PASS_HEARD:
             return mate
     return None
 

@@ -71,10 +71,11 @@ class MultiLayerPlanner:
     def role_for(self, inputs: PlannerInputs, world: WorldModel) -> str:
         """The role to play now: by the game state, and in PLAYING `playing_role`'s."""
         game = inputs.game
+        if game.state == "PLAYING" and game.penalty == "NONE":
+            return self.playing_role(inputs, world)
+        self.claim = self.passing.stop(self.claim)  # no pass is told from off the field, nor out of play
         if game.penalty != "NONE":
             return "standing"
-        if game.state == "PLAYING":
-            return self.playing_role(inputs, world)
         return STATE_ROLES.get(game.state, "standing")
 
     def playing_role(self, inputs: PlannerInputs, world: WorldModel) -> str:

@@ -35,7 +35,7 @@ from typing import Any
 
 from protocol import field as pitch
 from protocol.errors import ProtocolError
-from protocol.gamecontroller import NO_TEAM, TEAM_PORT_BASE
+from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
 from protocol.messages import MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
@@ -138,7 +138,9 @@ class MatchResult:
     crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
     role_changes: dict[str, int] = field(default_factory=dict)  # by team: roles claimed in team messages changed
     undecoded_messages: dict[str, int] = field(default_factory=dict)  # by team: team messages not ours
-    passes: dict[str, dict[str, object]] = field(default_factory=dict)  # by team: tried, completed (game_passes.py)
+    passes: dict[str, dict[str, object]] = field(
+        default_factory=dict
+    )  # by team: announced, announced_completed, ... (game_passes.py)
     dropped_frames: int = 0  # world frames the officials did not judge (they fell behind)
     seed: int = 0
     settings: dict[str, object] = field(default_factory=dict)
@@ -614,10 +616,11 @@ class Match:
             if message is None:
                 self._undecoded[colour] += 1
             else:
-                before = self._roles.get((colour, message.number))
-                if before is not None and before != message.role:
-                    self._role_changes[colour] += 1
-                self._roles[(colour, message.number)] = message.role
+                if 1 <= message.number <= MAX_PLAYERS:  # a bad number must not grow the map (game_passes counts it)
+                    before = self._roles.get((colour, message.number))
+                    if before is not None and before != message.role:
+                        self._role_changes[colour] += 1
+                    self._roles[(colour, message.number)] = message.role
                 self.passes.heard(colour, message, self.result.game_time)
                 self.feed.heard(colour, message)
             self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)

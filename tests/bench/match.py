@@ -13,9 +13,10 @@ player daemon per robot and the officials. Pairings (rows), each over the same s
 Figures per pairing, from the match summaries: matches won, drawn and lost by cerberus; the mean goal difference
 scaled to 10 minutes of play, with a 95 % confidence interval (normal approximation: mean +- 1.96 s / sqrt(n));
 penalties per team per 10 minutes by call; team messages (the most a team sent in a half against the budget, and
-the largest in bytes); role changes per minute (flapping shows here); crashes; passes tried and completed per
-match by each side (station/match/game_passes.py; `passes_completed_per_match_vs_baseline` is issue 17's figure,
-reported without a goal; a pass needs two field players a team besides the goalie, so --quick's one robot a team
+the largest in bytes); role changes per minute (flapping shows here); crashes; passes announced (tried) and
+announced_completed per match by each side, and apart the unannounced touches that reached a mate
+(station/match/game_passes.py; `passes_announced_completed_per_match_vs_baseline` is issue 17's figure, reported
+without a goal; a pass needs two field players a team besides the goalie, so --quick's one robot a team
 never passes: `--players 3 --half 60 --percepts model --rows baseline,nopass --matches 1` is a short look, about
 11 minutes).
 
@@ -219,7 +220,7 @@ def main() -> int:
                 role_changes / minutes if minutes else None,
                 "changes/min",
             )
-            for count in ("tried", "completed"):
+            for count in ("announced", "announced_completed", "unannounced_completed"):
                 passes = sum(int(g["passes"].get(colour, {}).get(count, 0)) for g in games)
                 put(figures, f"{name}_{colour}_passes_{count}_per_match", passes / len(games), "passes (mean)")
         over += sum(g["over_budget"] for g in games)
@@ -229,8 +230,8 @@ def main() -> int:
         for call, rate in rates.items():
             put(figures, f"penalties_{who}_{call.replace(' ', '_')}", rate, "per team per 10 min")
     if "baseline" in rows:  # issue 17's figure, and the penalties against baseline's
-        completed = figures["baseline_red_passes_completed_per_match"]["value"]
-        put(figures, "passes_completed_per_match_vs_baseline", completed, "passes (mean)")  # type: ignore[arg-type]
+        completed = figures["baseline_red_passes_announced_completed_per_match"]["value"]
+        put(figures, "passes_announced_completed_per_match_vs_baseline", completed, "passes (mean)")  # type: ignore[arg-type]
         ours = penalties.get("cerberus_vs_baseline", {})
         theirs = penalties.get("baseline", {})
         for call, figure in (

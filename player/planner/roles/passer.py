@@ -22,7 +22,7 @@ from player.planner.actions.wait_for_pass import WaitForPass
 from player.planner.basic_skills import BasicSkills
 from player.planner.challenge_band import BAND, home, side, side_of
 from player.planner.kick_model import KickModel, load_kick_model
-from player.planner.passing import PassChoice, aim_point, choose_pass, telling
+from player.planner.passing import PASS_TOLD, PassChoice, aim_point, choose_pass, telling
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.team_view import MateState
 from player.planner.world_model import WorldModel
@@ -32,7 +32,6 @@ from protocol.teammessage import NO_PASS
 WAIT, SEARCH, RECEIVE, GO, GRAB, ALIGN, KICK = (
     "wait_for_pass", "search_ball", "receive_pass", "go_to_ball", "grab_ball", "align_to_goal", "kick_ball",
 )  # fmt: skip
-PASS_TOLD = 4.0  # s after the kick the intent is still told (the mate is on its way to the ball)
 BEYOND = 0.15  # m past the band's edge a pass must arrive
 TAKE_NEAR = 0.6  # m: a ball we see this near, on our side, is ours whatever the mates' poses say
 

@@ -28,6 +28,7 @@ from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice, aim_point, opponents, pass_to
 from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
 from player.planner.roles.role import ActionMaker
+from player.planner.team_view import MateState
 from player.planner.world_model import WorldModel
 from protocol.messages import MotionRequest
 
@@ -46,7 +47,9 @@ class PassingAttacker(Attacker):
 
     def reset(self) -> None:
         super().reset()
-        self.received = False  # the pass told to us was received (not to be received again)
+        #: The intent (the mate telling it, the point told) our last receive was for: done with, by success or not,
+        #: until the intent changes (a pass that never comes, or a forged intent, must not hold us forever).
+        self.done: tuple[int, float, float] | None = None
         self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
         self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
@@ -91,9 +94,9 @@ class PassingAttacker(Attacker):
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         play = self._passing()
         heard = play.heard if play is not None else None
-        if heard is None:
-            self.received = False  # the pass is over: the next one told is received again
-        if heard is None or self.received:
+        if heard is None or _intent(heard) != self.done:
+            self.done = None  # the pass is over or another is told: the next one told is received again
+        if heard is None or self.done is not None:
             return super().interrupt(current, world)
         if current == RECEIVE and isinstance(self.action, ReceivePass):
             self.action.told = (heard.message.pass_x, heard.message.pass_y)
@@ -105,8 +108,8 @@ class PassingAttacker(Attacker):
         if play is None:
             return super().next_action(halted, cause, world)
         if halted == RECEIVE:
+            self.done = _intent(play.heard) if play.heard is not None else None
             if cause is Cause.SUCCESS:
-                self.received = True
                 play.took()
                 return GRAB
             return SEARCH if cause is Cause.BALL_LOST else GO
@@ -132,3 +135,8 @@ class PassingAttacker(Attacker):
             play.abandon()
             log.info("pass abandoned at %.2f s: %s halted (%s), then %s", world.time, halted, cause.value, following)
         return following
+
+
+def _intent(mate: MateState) -> tuple[int, float, float]:
+    """A mate's pass intent as a key: who tells it, and the point told."""
+    return mate.number, mate.message.pass_x, mate.message.pass_y
