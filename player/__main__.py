@@ -255,6 +255,14 @@ def truth_to_foxglove(args: argparse.Namespace) -> list[Conversion]:
     return [c for c in TRUTH_CONVERSIONS if c.message_type == GroundTruth.TYPE]
 
 
+def make_planner(args: argparse.Namespace) -> Planner:
+    """The planner `--planner` names, `--passing` overriding planner.toml's passing (the soccer planner's only)."""
+    planner = PLANNERS[args.planner]()
+    if args.passing is not None and isinstance(planner, MultiLayerPlanner):
+        planner.passing.enabled = args.passing == "on"
+    return planner
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     stop = start_daemon(args.log_level)
@@ -266,9 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
     try:
-        planner = PLANNERS[args.planner]()
-        if args.passing is not None and isinstance(planner, MultiLayerPlanner):
-            planner.passing.enabled = args.passing == "on"
+        planner = make_planner(args)
     except ValueError as exc:  # a broken planner.toml or head-tracking .fis: ConfigError, FisError name file and key
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2

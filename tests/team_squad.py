@@ -59,6 +59,7 @@ class Player:
     ball: Point | None  # where it sees the ball (None: it does not)
     silent: bool = False  # stopped: neither hears nor tells
     mute: bool = False  # hears but its messages are lost (its radio's sending side failed)
+    penalty: str = "NONE"  # its penalty as the GameController tells it (the squad's game otherwise)
     request: MotionRequest | None = None  # its planner's last
 
     @property
@@ -108,13 +109,14 @@ class Squad:
         for p in talking:
             env = sees(self.now, p.pose, p.ball)
             pose = PoseEstimate(self.now, *p.pose, 0.9, "sloc")
+            game = dataclasses.replace(self.game, penalty=p.penalty)
             inputs = PlannerInputs(
-                self.now, self.game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.own(self.now)
+                self.now, game, env, pose, p.number, TEAM, mates=mates[p.number], told=p.channel.own(self.now)
             )
             p.request = p.planner.step(inputs)
             if p.mute:
                 continue
-            if p.channel.tell(self.now, self.game, TeamNews(pose, env, False, p.planner.claim)) is not None:
+            if p.channel.tell(self.now, game, TeamNews(pose, env, False, p.planner.claim)) is not None:
                 for n in expected:
                     expected[n] += n != p.number
         for n, count in expected.items():

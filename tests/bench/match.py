@@ -231,7 +231,8 @@ def main() -> int:
             put(figures, f"penalties_{who}_{call.replace(' ', '_')}", rate, "per team per 10 min")
     if "baseline" in rows:  # issue 17's figure, and the penalties against baseline's
         completed = figures["baseline_red_passes_announced_completed_per_match"]["value"]
-        put(figures, "passes_announced_completed_per_match_vs_baseline", completed, "passes (mean)")  # type: ignore[arg-type]
+        figure = "passes_announced_completed_per_match_vs_baseline"
+        put(figures, figure, completed, "passes (mean)")  # type: ignore[arg-type]
         ours = penalties.get("cerberus_vs_baseline", {})
         theirs = penalties.get("baseline", {})
         for call, figure in (
