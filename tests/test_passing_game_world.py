@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from protocol.messages import WorldTruth
+from protocol.teammessage import TeamMessage
 from station.match.ball_touches import Touch
 from station.match.challenge import Challenge, ChallengeConfig, Setup
 from station.match.game_passes import GamePasses
@@ -40,7 +41,15 @@ TAKEN_ON = 0.3  # m the receiver moves the ball on
 
 
 class HeldChallenge(Challenge):
-    """The challenge runner, with the players' robots held standing once the world runs (released by the referee)."""
+    """The challenge runner, with the players' robots held standing once the world runs (released by the referee),
+    and the team messages it hears handed on (`hear`: to the pass count, which judges announced passes by them)."""
+
+    hear: Callable[[str, TeamMessage], None] = staticmethod(lambda colour, message: None)
+
+    def _heard(self, colour: str, size: int, message: TeamMessage | None) -> None:
+        super()._heard(colour, size, message)
+        if message is not None:
+            self.hear(colour, message)
 
     def _start(self, folder: Path, stack, progress) -> None:  # noqa: ANN001  (as Challenge._start)
         super()._start(folder, stack, progress)
@@ -63,18 +72,24 @@ class PassWatch:
         self.count = GamePasses()
         self.receiver: Touch | None = None  # the receiving touch of the first pass completed
         self.moved_on = 0.0  # m the receiver moved the ball from where it received it, at most
+        self.now = 0.0  # s, the time of the last frame judged (a message heard is counted at it)
+
+    def heard(self, colour: str, message: TeamMessage) -> None:
+        """A team message heard (the challenge's ear thread): to the pass count."""
+        self.count.heard(colour, message, self.now)
 
     def judge(self, truth: WorldTruth) -> None:
+        self.now = truth.time
         ball = (truth.ball[0], truth.ball[1])
         for number, due in ((ATTACKER[1], truth.time >= SETTLE), (RECEIVER[1], math.dist(ball, BALL) >= MOVED)):
             if number in self.held and due:
                 self.held.discard(number)
                 self.release(number)
         red = self.count.teams["red"]
-        before = red.completed
+        before = red.announced_completed
         self.count.judge(truth)
         chain = self.count._chain  # noqa: SLF001  (the touch that completed the pass is the chain's last)
-        if self.receiver is None and red.completed > before and chain.last is not None:
+        if self.receiver is None and red.announced_completed > before and chain.last is not None:
             self.receiver = chain.last
         if self.receiver is not None:
             robot = next(r for r in truth.robots if (r.colour, r.number) == self.receiver.robot)
@@ -83,7 +98,7 @@ class PassWatch:
                 self.moved_on = max(self.moved_on, math.dist(ball, self.receiver.ball))
 
     def summary(self) -> dict[str, object]:
-        return {"passes": self.count.summary(), "line": f"{self.count.teams['red'].completed} completed"}
+        return {"passes": self.count.summary(), "line": f"{self.count.teams['red'].announced_completed} completed"}
 
 
 def test_an_attacker_blocked_by_an_opponent_passes_and_the_mate_takes_the_ball_on() -> None:
@@ -99,9 +114,10 @@ def test_an_attacker_blocked_by_an_opponent_passes_and_the_mate_takes_the_ball_o
     )
     challenge = HeldChallenge(ChallengeConfig("passing-game", seed=2, percepts="model"), setup)
     watch.release = challenge.release
+    challenge.hear = watch.heard
     result = challenge.run(progress=lambda _: None)
     red = watch.count.teams["red"]
     assert result.intents >= 1, f"no pass intent told in {result.duration:.0f} s ({red})"
-    assert red.completed >= 1, f"no pass reached a mate: {red}; {result.track[-1]}"
+    assert red.announced_completed >= 1, f"no announced pass reached a mate: {red}; {result.track[-1]}"
     assert watch.receiver is not None and watch.receiver.robot == ("red", 3)
     assert watch.moved_on >= TAKEN_ON, f"the receiver moved the ball on {watch.moved_on:.2f} m only"
