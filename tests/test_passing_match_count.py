@@ -10,7 +10,7 @@ import math
 from protocol.gamecontroller import MAX_PLAYERS
 from protocol.teammessage import TeamMessage
 from station.match.game_passes import GamePasses
-from station.match.runner import MatchResult
+from station.match.runner import Match, MatchConfig, MatchResult
 from tests.test_passing_referee import FRAME, Stage, chin
 
 
@@ -111,3 +111,16 @@ def test_the_match_summary_holds_the_passes_by_team() -> None:
     written = dataclasses.asdict(result)["passes"]
     assert written["red"]["announced"] == 1 and written["red"]["completion"] == 1.0
     assert written["blue"] == {**written["blue"], "announced": 0, "announced_completed": 0, "completion": 0.0}
+
+
+def test_the_officials_ear_keeps_no_more_than_the_players_under_a_flood_of_numbers() -> None:
+    """The runner's ear (Match._heard_message, as the TeamEar calls it): messages from 1000 made-up player numbers
+    are counted (messages, the pass count's refusals) but kept by no map keyed by number (roles, the feed's
+    radios)."""
+    match = Match(MatchConfig())
+    for number in (3, *range(1000, 2000)):
+        match._heard_message("red", 60, TeamMessage(5, number, role="attacker"))  # noqa: SLF001  (the ear's call)
+    assert match._messages["red"] == 1001  # noqa: SLF001
+    assert match.passes.teams["red"].refused == {"bad_number": 1000}
+    assert list(match._roles) == [("red", 3)]  # noqa: SLF001
+    assert list(match.feed._radios) == [("red", 3)]  # noqa: SLF001

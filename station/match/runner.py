@@ -616,13 +616,13 @@ class Match:
             if message is None:
                 self._undecoded[colour] += 1
             else:
-                if 1 <= message.number <= MAX_PLAYERS:  # a bad number must not grow the map (game_passes counts it)
+                self.passes.heard(colour, message, self.result.game_time)  # a bad number is refused there, counted
+                if 1 <= message.number <= MAX_PLAYERS:  # keyed by number: a bad one must not grow the maps
                     before = self._roles.get((colour, message.number))
                     if before is not None and before != message.role:
                         self._role_changes[colour] += 1
                     self._roles[(colour, message.number)] = message.role
-                self.passes.heard(colour, message, self.result.game_time)
-                self.feed.heard(colour, message)
+                    self.feed.heard(colour, message)
             self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)
 
     def _ball_holder(self, truth: WorldTruth) -> str | None:
