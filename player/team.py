@@ -222,8 +222,9 @@ class TeamChannel:
         # pass intents told too long (pass_overlong), ours not sent (why)
         self.cleaned: Counter[str] = Counter()  # parts of our own messages sent as unknown (pose, ball, bids)
         self._counted: dict[int, float] = {}  # player number -> receive time of its message counted in `refused`
-        #: player number -> its pass intent (pass_to, pass_x, pass_y) and when we first heard it (s): one a number
-        self._intents: dict[int, tuple[tuple[int, float, float], float]] = {}
+        #: player number -> its pass intent (pass_to, pass_x, pass_y), when we first heard it (s), and whether it was
+        #: counted in `refused` (pass_overlong); one entry a player number, as `_counted`
+        self._intents: dict[int, tuple[tuple[int, float, float], float, bool]] = {}
         self._ball_lost = True  # our ball was lost since our last message
         self._defending: str | None = None  # the goal we defended at the last `mates`
         self._state: str | None = None  # the game state at the last `mates`
@@ -266,14 +267,15 @@ class TeamChannel:
             self._intents.pop(message.number, None)
             return message
         intent = (message.pass_to, message.pass_x, message.pass_y)
-        held, first = self._intents.get(message.number, (None, received))
-        if held != intent:
-            self._intents[message.number] = (intent, received)
+        held = self._intents.get(message.number)
+        if held is None or held[0] != intent:
+            self._intents[message.number] = (intent, received, False)
             return message
+        _, first, counted = held
         if received - first <= INTENT_LIMIT:
             return message
-        if first != -math.inf:  # counted once an intent: its first hearing is then marked as counted
-            self._intents[message.number] = (intent, -math.inf)
+        if not counted:
+            self._intents[message.number] = (intent, first, True)
             self._refuse(
                 "pass_overlong", f"player {message.number}'s pass intent to {message.pass_to} told too long: left out"
             )

@@ -11,14 +11,15 @@ travels:
 - after the kick, for PASS_TOLD s: we still tell it, bid YIELD m more for the attack (the mates stop counting us
   as the attacker), and play the supporter where the auction still gives us the attacker (we do not chase our own
   pass);
-- told a pass (a mate's message names us, passing.py's telling; also just after our own pass's kick: a quick
-  return pass): we play the attacker, whatever role we had (the
-  attacker receives first: receive_pass, then takes the ball on), claim it and bid 0 for the attack (the
-  cheapest bid: the mates hand us the role with our next message, and the passer has yielded);
-- after the ball is received, for TAKE_ON s: we keep the attacker's role and bid, while the bids catch up.
+- told a pass (a mate's message names us, passing.py's telling; also right after our own pass's kick: a quick
+  return pass ends our telling): we play the attacker, whatever role we had (the attacker receives first:
+  receive_pass, then takes the ball on), claim it and bid 0 for the attack (the cheapest bid: the mates hand us
+  the role with our next message, and the passer has yielded);
+- after the ball is received, for TAKE_ON s: we keep the attacker's role and bid, while the bids catch up;
+- penalised, or out of PLAYING (`stop`): no pass is made, told or heard.
 
-The goalie (GOALIE_NUMBER) never passes nor receives. planner.toml's `passing = false` (`cerberus-player --passing off`,
-the match's `cerberus-nopass` team) turns all of it off: roles and claims are the auction's.
+The goalie (GOALIE_NUMBER) never passes nor receives. planner.toml's `passing = false` (`cerberus-player
+--passing off`, the match's `cerberus-nopass` team) turns all of it off: roles and claims are the auction's.
 """
 
 from __future__ import annotations
