@@ -96,6 +96,8 @@ class PassingAttacker(Attacker):
         heard = play.heard if play is not None else None
         if heard is None or _intent(heard) != self.done:
             self.done = None  # the pass is over or another is told: the next one told is received again
+        if heard is None and current == RECEIVE:
+            return GO  # the pass told is no longer told (its passer penalised, or it ended): play the ball as it lies
         if heard is None or self.done is not None:
             return super().interrupt(current, world)
         if current == RECEIVE and isinstance(self.action, ReceivePass):
