@@ -52,6 +52,7 @@ from protocol.messages import (
     Particles,
     Percept,
     Percepts,
+    PlayerStatus,
     Pose2D,
     PoseEstimate,
     RobotTruth,
@@ -108,17 +109,19 @@ def recording(tmp_path_factory) -> Path:
         player.wait_listening(120.0)
         wait_for(lambda: sum(1 for _ in folder.glob("*.mcap")) == 1, 10.0, what="the log file")
         path = next(folder.glob("*.mcap"))
-        wait_for(lambda: _frames(path) >= 40, 120.0, what="40 camera frames in the log")
+        # PlayerStatus goes out once a second of wall time, and an unloaded machine records 40 frames in less
+        wait_for(lambda: _count(path, CameraImage) >= 40 and _count(path, PlayerStatus) >= 2, 120.0,
+                 what="40 camera frames and 2 PlayerStatus in the log")  # fmt: skip
     finally:
         player.stop(30.0)
     return path
 
 
-def _frames(path: Path) -> int:
-    """Camera frames in a log (one still being written, too: 0 before its first bytes)."""
+def _count(path: Path, kind: type) -> int:
+    """Messages of one kind in a log (one still being written, too: 0 before its first bytes)."""
     try:
         with LogReader(path) as reader:
-            return len(reader.positions(CameraImage.TYPE))
+            return len(reader.positions(kind.TYPE))
     except LogError:
         return 0
 
@@ -379,7 +382,7 @@ def test_a_log_cut_off_by_a_kill_exports_up_to_its_last_whole_chunk(recording, t
         readable = len(reader.positions(CameraImage.TYPE))
     report = export_foxglove(cut, tmp_path / "out.mcap")
     assert any("partial record" in w and str(cut) in w for w in report.warnings), report.warnings
-    assert 0 < _camera_count(tmp_path / "out.mcap") == readable < _frames(recording)
+    assert 0 < _camera_count(tmp_path / "out.mcap") == readable < _count(recording, CameraImage)
 
 
 def test_a_damaged_chunk_is_skipped_with_a_warning_naming_it(recording, tmp_path):
@@ -395,7 +398,7 @@ def test_a_damaged_chunk_is_skipped_with_a_warning_naming_it(recording, tmp_path
     assert code == 1  # exported, with damage to report
     report = export_foxglove(damaged, tmp_path / "again.mcap")
     assert any(f"chunk at byte offset {offsets[bad]}" in w and "damaged" in w for w in report.warnings), report.warnings
-    assert 0 < _camera_count(tmp_path / "again.mcap") < _frames(recording)
+    assert 0 < _camera_count(tmp_path / "again.mcap") < _count(recording, CameraImage)
 
 
 def test_the_export_command_never_overwrites_and_names_a_file_that_is_not_a_log(recording, tmp_path, capsys):
