@@ -414,6 +414,7 @@ class Core:
             mates=mates,
             told=told,
             fallen=self.motion.fallen,
+            motion_action=self.motion.action,
         )
         return self._planner.step(inputs)
 

@@ -42,8 +42,7 @@ class MotionController:
 
     def start(self, frame: SensorFrame) -> None:
         """Start afresh from the measured joints: the walk standing on its neutral points, no action under way."""
-        self.motion.walk.reset()
-        self.motion.playing = None
+        self.motion.reset()
         self.motion.sync(frame.time, frame.joints)
 
     def step(self, frame: SensorFrame) -> JointTargets:

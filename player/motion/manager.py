@@ -68,6 +68,7 @@ class Playing:
     start: float  # s
     angles: np.ndarray  # rad, every joint's target when it started
     fall: bool = False  # started by the fall detector
+    moving: bool = False  # begun from a moving walk (only an ANYTIME action is)
 
 
 class MotionManager:
@@ -89,16 +90,11 @@ class MotionManager:
         self._resting = [(i, float(self._stand[i])) for i in [*_TAIL, _MOUTH]]  # (joint, rad) held while walking
         self.robot = Robot(initial if initial is not None else self._stand)
         self.time = 0.0  # s, time of the next motion frame
-        self.playing: Playing | None = None
-        self.fallen = False  # lying down, as the accelerometer says
-        self._requested_action = ""  # the special action last asked for (to start one on a change)
         self._remote: MotionRequest | None = None  # the station's walk / action, overriding the planner's
         self._remote_play: str | None = None  # an action the station asked to play (started at the next frame)
-        self._low_since: float | None = None  # s, since when the accelerometer says lying
         self._accel_up = 9.81  # m/s^2, the last reading's up component
         self._accel_left = 0.0  # m/s^2, the last reading's sideways component (+y, left)
-        self._waiting: SpecialAction | None = None  # an action asked while walking: it starts once the walk stops
-        self._back_tries = 0  # get-ups from the back since the robot last stood (odd tries roll the other way)
+        self.reset()
         self._pose = (0.0, 0.0, 0.0)  # odometry at the next frame: m, m, rad
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=64)
         self._observed_time = 0.0
@@ -110,12 +106,33 @@ class MotionManager:
         #: The walk's inverse-kinematics calls, and those out of the legs' reach (moved to the nearest reachable point).
         self.reach = ReachCount()
 
+    def reset(self) -> None:
+        """Forget what was under way: the walk standing on its neutral points, no action playing, waiting or asked,
+        no fall seen (a test's robot placed afresh)."""
+        self.walk.reset()
+        self.playing: Playing | None = None
+        self.fallen = False  # lying down, as the accelerometer says
+        self._requested_action = ""  # the special action last asked for (to start one on a change)
+        self._waiting: SpecialAction | None = None  # an action asked while walking: it starts once the walk stops
+        self._low_since: float | None = None  # s, since when the accelerometer says lying
+        self._up_since: float | None = None  # s, since when the accelerometer says not lying
+        self._back_tries = 0  # get-ups from the back since the robot last stood (odd tries roll the other way)
+
     # --- the Core's interface --------------------------------------------------------
 
     @property
     def current(self) -> np.ndarray:
         """The last row of targets sent (rad, JOINTS order)."""
         return self.robot.current
+
+    @property
+    def action(self) -> str:
+        """The special action under way ("" if none, or if only its last keyframe is held): what a planner times
+        its kick by, as an action asked while walking starts once the walk has stopped."""
+        playing = self.playing
+        if playing is None or self.time - playing.start >= playing.action.duration:
+            return ""
+        return playing.action.name
 
     @property
     def action_names(self) -> tuple[str, ...]:
@@ -145,13 +162,16 @@ class MotionManager:
         if accel.shape == (3,) and np.all(np.isfinite(accel)):
             self._accel_up = float(accel[2])
             self._accel_left = float(accel[1])
-            if self._accel_up >= FALLEN_ACCEL_Z:
-                self._back_tries = 0
         if self._accel_up < FALLEN_ACCEL_Z:
             if self._low_since is None:
                 self._low_since = frame.time
+            self._up_since = None
         else:
             self._low_since = None
+            if self._up_since is None:
+                self._up_since = frame.time
+            if frame.time - self._up_since >= FALL_TIME:
+                self._back_tries = 0  # stood: a reading passing upright as the body rolls over is no stand
         self.fallen = self._low_since is not None and frame.time - self._low_since >= FALL_TIME
 
     @property
@@ -241,6 +261,9 @@ class MotionManager:
         if self.fallen and not (playing is not None and playing.fall):
             lying = self.lying
             name = {"back": GET_UP_BACK, "left": GET_UP_LEFT, "right": GET_UP_RIGHT}[lying]
+            if name not in self.actions and lying == "back":  # an action set without it: a side's get-up may roll
+                lying = "left" if self._accel_left < 0.0 else "right"  # the body over, as a fall onto it does
+                name = {"left": GET_UP_LEFT, "right": GET_UP_RIGHT}[lying]
             if name in self.actions:
                 action = self.actions[name]
                 if lying == "back":
@@ -260,6 +283,7 @@ class MotionManager:
         if playing is not None and playing.fall:
             self.playing = None
             self._requested_action = ""  # after a get-up, start what is asked afresh
+            self.walk.reset()  # from the get-up's stand, not the walk the fall cut
         if self._remote_play is not None:
             name, self._remote_play = self._remote_play, None
             self._begin(self.actions[name])
@@ -284,14 +308,19 @@ class MotionManager:
             self._waiting = None
 
     def _begin(self, action: SpecialAction) -> None:
-        """Start `action` now from another action's pose, a stopped walk or if ANYTIME; else once the walk stops."""
+        """Start `action` now from another action's pose, a stopped walk or if ANYTIME; else once the walk stops (an
+        ANYTIME action begun from a moving walk and not yet finished counts as that walk: it is cut for the stop)."""
+        playing = self.playing
+        if playing is not None and playing.moving and self.time - playing.start < playing.action.duration:
+            self.playing = None
         if self.playing is not None or self.walk.standing or action.name in ANYTIME:
             self._start(action)
         else:
             self._waiting = action
 
     def _start(self, action: SpecialAction, fall: bool = False) -> None:
-        self.playing = Playing(action, self.time, self.robot.current.astype(np.float64), fall)
+        moving = not fall and self.playing is None and not self.walk.standing
+        self.playing = Playing(action, self.time, self.robot.current.astype(np.float64), fall, moving)
 
     def _act(self) -> None:
         assert self.playing is not None

@@ -29,3 +29,4 @@ class PlannerInputs:
     #: sent yet, stale, or from before the change of ends or the kick-off (player/team.py's TeamChannel.own)
     told: MateState | None = None
     fallen: bool = False  # whether we lie on the ground (the motion engine's accelerometer)
+    motion_action: str = ""  # the special action the motion engine plays now ("" if none: MotionManager.action)

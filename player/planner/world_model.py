@@ -112,6 +112,7 @@ class WorldModel:
     target_goal: tuple[float, float] | None  # m, robot frame: the goal we attack (centre of its mouth)
     own_goal: tuple[float, float] | None  # m, robot frame
     robots: tuple[SeenRobot, ...] = ()  # obstacles: mates and opponents remembered, nearest first
+    motion_action: str = ""  # the special action the motion engine plays now (PlannerInputs.motion_action)
 
     @property
     def kicking(self) -> bool:
@@ -180,6 +181,7 @@ class WorldModel:
             _goal(base, objects, field.other_goal(inputs.defending), OPPONENT_GOAL),
             _goal(base, objects, inputs.defending, OWN_GOAL),
             seen_robots(objects, colour),
+            inputs.motion_action,
         )
 
 

@@ -34,6 +34,7 @@ BACK_SPEED = 0.08  # m/s
 LOOK_AT = 0.3  # m ahead: where the head looks meanwhile
 MISSED = 0.4  # m: the ball seen nearer than this after the kick did not go anywhere
 SETTLE = 0.25  # s of standing still with the ball at the spot before the kick (a stopping walk brings its paws home)
+START_WAIT = 1.0  # s the motion may take to start the kick asked (it waits for the walk to stop: ~0.5 s)
 HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this many tolerances (noise: no dithering)
 
 
@@ -46,20 +47,25 @@ class KickBall(HoldAware):
 
     def reset(self) -> None:
         super().reset()
-        self.kicked: float | None = None  # s, when the kick's special action began (None: setting up)
+        self.asked: float | None = None  # s, when the kick was first asked (None: setting up)
+        self.kicked: float | None = None  # s, when the motion began the kick (it waits for the walk to stop)
         self.settling: float | None = None  # s, since when the ball has lain at the spot (None: it does not)
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         p = self.params
         if not p.kick_action:
             return Cause.SUCCESS
-        if self.kicked is None:
+        if self.asked is None:
             setup = self.set_up(world, skills)
             if setup is not None:
                 return setup
-            self.kicked = world.time
+            self.asked = world.time
+        if self.kicked is None:
+            if world.motion_action != p.kick_action and world.time - self.asked < START_WAIT:
+                return skills.kick(p.kick_action)  # not started yet: kick_duration counts from its start
+            self.kicked = world.time if world.motion_action == p.kick_action else self.asked  # else never started
         elapsed = world.time - self.kicked
-        if elapsed < p.kick_duration:
+        if elapsed < p.kick_duration or world.motion_action == p.kick_action:  # asked on while it plays
             return skills.kick(p.kick_action)
         ball = world.ball
         if ball is not None and ball.seen_now:
