@@ -11,11 +11,15 @@ are guarded, since either left the robot off balance and the next walk flipped i
 (tests/test_falls_kick.py): an action asked while walking starts once the walk has stopped (a kick
 started from a moving walk threw the body back onto its haunches), and an action under way runs to its
 end before the walk or another action takes over (a kick cut at its swing handed the walk a body
-pitched back on three legs); the stand (ANYTIME) starts from a moving walk and may be cut by it. A finished
-action holds its last keyframe until something else is asked. A fall, seen by the accelerometer,
+pitched back on three legs); the stand (ANYTIME) starts from a moving walk and may be cut by it, and until it
+ends it counts as that walk (an action asked meanwhile waits for the walk to stop). A finished
+action holds its last keyframe until something else is asked; `action` names the one under way, which is
+what the planner times its kick by. A fall, seen by the accelerometer,
 interrupts everything for the get-up action of the way the robot lies: on its left or right side, or on
 its back (get_up_back rolls it onto a side, whose get-up follows; every second try rolls the other way, its
-mirror image, so that a roll that failed is not repeated as it was).
+mirror image, so that a roll that failed is not repeated as it was, until the robot has stood for FALL_TIME;
+an action set without get_up_back gets the side's get-up the sideways reading leans to). The walk starts from
+rest after a get-up.
 
 The station can take the walk and the special actions over from the planner (`drive`, `play`) and
 give them back (`release`); the head stays with the planner (set_head, head_scan drive it there).
