@@ -18,7 +18,7 @@ from player.planner.actions.positioning import goalies_ball
 from player.planner.inputs import PlannerInputs
 from player.planner.penalty_area import AREA_FRONT, in_own_area
 from player.planner.planner import MultiLayerPlanner
-from player.planner.roles.auction import ATTACKER, DEFENDER
+from player.planner.roles.auction import ATTACKER, DEFENDER, SUPPORTER
 from player.planner.team_view import MateState
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
@@ -75,28 +75,52 @@ def test_a_supporter_that_loses_the_ball_at_its_feet_walks_to_its_place_instead_
     assert request.forward < 0 or abs(request.turn) > 0, "on its way back to its place, 1 m behind the ball"
 
 
+POSE, BALL = (-1.2, 0.5, 0.0), (0.3, 0.0)  # m, m, rad and m: player 3 ahead of its mates, the ball ahead of it
+GOALIE = TeamMessage(TEAM, 1, -2.5, 0.0, role="goalie")
+
+
+def role(messages: list[TeamMessage], number: int = 3, told: TeamMessage | None = None) -> str:
+    """The role player `number` at POSE, seeing BALL, plays hearing `messages`, its own last one held as `told`."""
+    game = GameState("PLAYING", team=TEAM, secs_remaining=600)
+    inputs = PlannerInputs(
+        1.0,
+        game,
+        sees(1.0, POSE, BALL),
+        PoseEstimate(1.0, *POSE, 0.9, "sloc"),
+        number,
+        TEAM,
+        mates=tuple(MateState(m, 0.1) for m in messages),
+        told=MateState(told, 0.1) if told is not None else None,
+    )
+    return MultiLayerPlanner(PARAMS).role_for(inputs, WorldModel.build(inputs, BallMemory(), 2.0))
+
+
 def test_a_field_player_whose_field_mates_are_all_penalised_attacks_whatever_its_number() -> None:
     """In a match player 3 defended by its number for 18 s while 2 and 4 were out, and nobody attacked."""
-    pose, ball = (-1.2, 0.5, 0.0), (0.3, 0.0)
-    game = GameState("PLAYING", team=TEAM, secs_remaining=600)
-    goalie = TeamMessage(TEAM, 1, -2.5, 0.0, role="goalie")
     out = [TeamMessage(TEAM, n, role="attacker" if n == 2 else "supporter", penalised=True) for n in (2, 4)]
-
-    def role(messages: list[TeamMessage]) -> str:
-        inputs = PlannerInputs(
-            1.0,
-            game,
-            sees(1.0, pose, ball),
-            PoseEstimate(1.0, *pose, 0.9, "sloc"),
-            3,
-            TEAM,
-            mates=tuple(MateState(m, 0.1) for m in messages),
-        )
-        return MultiLayerPlanner(PARAMS).role_for(inputs, WorldModel.build(inputs, BallMemory(), 2.0))
-
     assert role([]) == DEFENDER, "no mate heard: its role by number"
-    assert role([goalie, *out]) == ATTACKER
+    assert role([GOALIE]) == DEFENDER, "the goalie alone heard (it never bids): its role by number"
+    assert role([GOALIE, *out]) == ATTACKER
     assert role(out) == ATTACKER
+
+
+def test_field_players_hearing_only_the_goalie_play_by_number_not_all_attacking() -> None:
+    """After a kick-off the field mates' messages may wait on the budget: each of 2, 3, 4 hearing only the goalie
+    ran the auction alone and attacked."""
+    assert [role([GOALIE], n) for n in (2, 3, 4)] == [ATTACKER, DEFENDER, SUPPORTER]
+
+
+def bidding(number: int, attack: float, holds: str = "") -> TeamMessage:
+    """A message of player `number` bidding `attack` (m) for the attack, 5 m for the rest, claiming `holds`."""
+    return TeamMessage(TEAM, number, attack_cost=attack, defend_cost=5.0, support_cost=5.0, role=holds)
+
+
+def test_a_player_counted_by_its_mates_plays_the_role_its_told_bid_gives_not_its_bid_of_now() -> None:
+    """Player 3 sees the ball 1.5 m ahead (a bid of about 2.3 m now); what decides is its bid as its mates hold it."""
+    mates = [GOALIE, bidding(2, 2.0, ATTACKER), bidding(4, 6.0, SUPPORTER)]
+    assert role(mates, told=bidding(3, 0.5, DEFENDER)) == ATTACKER, "its told bid is the cheapest"
+    assert role(mates, told=bidding(3, 4.0, ATTACKER)) == DEFENDER, "its told bid loses by more than the margin"
+    assert role(mates) == SUPPORTER, "uncounted: what the mates leave (2 attacks, 4 defends)"
 
 
 def test_the_supporter_s_place_is_never_deeper_than_our_penalty_area_s_front() -> None:

@@ -20,9 +20,10 @@ before the change of ends or the kick-off, penalised, or not sent yet), so all a
 player the mates do not count is left out of the assignment too and plays what the others leave (`left_over`)
 until its next message goes. Its bid of now gives the role it would claim (`Claim`); when that differs from what
 it told, it has news to send, and the change happens for everyone with that message. With no mate heard the
-roles fall back to planner.toml's, by number; mates heard that make no bid (penalised, the goalie) leave the roles
-to those who bid: a field player whose field mates are all penalised attacks (in a match, player 3 defended by its
-number for 18 s while 2 and 4 were out, and nobody attacked).
+roles fall back to planner.toml's, by number; so they do with only the goalie heard (it never bids: a field player
+hearing only it would attack alone, and so would each of its mates). Field mates heard that make no bid
+(penalised) leave the roles to those who bid: a field player whose field mates are all penalised attacks (in a
+match, player 3 defended by its number for 18 s while 2 and 4 were out, and nobody attacked).
 """
 
 from __future__ import annotations
@@ -134,9 +135,11 @@ class Auction:
         now = self.bid(inputs, world, told.role if told is not None else "")
         if inputs.number == GOALIE_NUMBER:
             return GOALIE, Claim(GOALIE)
-        heard = [m for m in inputs.mates if m.number != inputs.number]
+        # The goalie never bids, so hearing only it says nothing of our field mates (their messages may wait on the
+        # budget after a kick-off, or be lost): each would attack alone. Penalised field mates do count as heard.
+        heard = [m for m in inputs.mates if m.number not in (inputs.number, GOALIE_NUMBER)]
         mates = [b for b in (Bid.of(m.message) for m in heard) if b is not None]
-        if not heard:  # no team messages (none heard, or the fixed team): roles by number
+        if not heard:  # no field mate heard (none, only the goalie, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
         margin = self.params.auction_margin
         claim = Claim(assign([now, *mates], margin)[inputs.number], now.attack, now.defend, now.support)
