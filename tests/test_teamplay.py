@@ -4,8 +4,8 @@ the auction decides).
 
 - a ball lying just outside our penalty area, where no field player can get behind it, is the goalie's to clear;
 - the attack goes to the player behind the ball, not to one as near that must walk round it first;
-- a player that loses sight of a ball at its own feet (an opponent in the way) keeps the attack: it bids on its
-  mates' ball;
+- a player that loses sight of a ball at its own feet (an opponent in the way) keeps the attack a moment: it bids
+  on its mates' ball; then a mate that sees the ball attacks and walks to it;
 - a supporter that loses a ball at its feet walks to its place behind it instead of searching on top of it;
 - a field player whose field mates are all penalised attacks, whatever its number.
 """
@@ -18,13 +18,13 @@ from player.planner.actions.positioning import goalies_ball
 from player.planner.inputs import PlannerInputs
 from player.planner.penalty_area import AREA_FRONT, in_own_area
 from player.planner.planner import MultiLayerPlanner
-from player.planner.roles.auction import ATTACKER, DEFENDER, SUPPORTER
+from player.planner.roles.auction import ATTACKER, DEFENDER, SUPPORTER, TEAM_BALL_GRACE
 from player.planner.team_view import MateState
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
 from protocol.messages import GameState, PoseEstimate
 from protocol.teammessage import TeamMessage
-from tests.team_squad import TEAM, Squad, sees
+from tests.team_squad import FRAME, TEAM, Squad, sees
 from tests.test_planner import PARAMS, causes, planner, run, scene
 
 GOALIE_HOME = (-field.FIELD_LENGTH / 2 + 0.2, 0.0, 0.0)  # m, m, rad: our field frame
@@ -54,14 +54,25 @@ def test_the_attack_goes_to_the_player_behind_the_ball_not_one_as_near_on_the_go
     assert roles[3] == ATTACKER, roles  # 2 is nearer (0.46 m against 0.51 m) but must walk round the ball
 
 
-def test_a_player_that_loses_sight_of_the_ball_at_its_feet_keeps_the_attack() -> None:
+def test_a_player_that_loses_sight_of_the_ball_at_its_feet_keeps_the_attack_a_moment_then_a_mate_plays_it() -> None:
+    """It bids on its mates' ball for TEAM_BALL_GRACE s; then a mate that sees the ball attacks and walks to it (the
+    blind one, kept attacker on the mates' ball, searched on top of it for good and nobody played the ball)."""
     ball = (0.3, 0.2)
     poses = {1: (-2.4, 0.0, 0.0), 2: (0.15, 0.2, 0.0), 3: (-0.7, -0.3, 0.0), 4: (-0.6, 0.9, 0.0)}
     with Squad(poses, ball) as squad:
         assert squad.run(1.5)[-1][2] == ATTACKER
         squad.players[2].ball = None  # hidden behind an opponent's legs; its mates still see it
-        frames = squad.run(PARAMS.ball_lost_time + 3.0)
-    assert all(f[2] == ATTACKER for f in frames), [f for f in frames if f[2] != ATTACKER][:1]
+        frames = squad.run(PARAMS.ball_lost_time + TEAM_BALL_GRACE - 0.1)
+        assert all(f[2] == ATTACKER for f in frames), [f for f in frames if f[2] != ATTACKER][:1]
+        for _ in range(round(2.0 / FRAME)):  # s: the handover waits for the blind one's next message
+            roles = squad.step()
+            attacker = squad.players[next(n for n, r in roles.items() if r == ATTACKER)]
+            if attacker.number != 2:
+                break
+        assert sorted(roles.values()) == ["attacker", "defender", "goalie", "supporter"], roles
+        assert attacker.number != 2, f"still the blind one's after {PARAMS.ball_lost_time + TEAM_BALL_GRACE + 2.0} s"
+        assert attacker.planner.state is not None
+        assert attacker.planner.state.action == "go_to_ball", causes(attacker.planner)
 
 
 def test_a_supporter_that_loses_the_ball_at_its_feet_walks_to_its_place_instead_of_searching_on_it() -> None:

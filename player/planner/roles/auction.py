@@ -5,8 +5,10 @@ Every field player bids for each role (its costs, in metres, each weighted, plan
 - attacker: its distance to the ball plus the ball's distance to the opponent goal, plus how far it stands on the
   goal's side of the ball (auction_ahead: it must walk round the ball to play it towards the goal), plus
   auction_fallen if it lies; auction_no_ball if it knows of no ball. A player that has lost sight of the ball bids
-  on its mates' ball (the team ball) even where its planner leaves that ball to its own eyes: a ball hidden for a
-  moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
+  on its mates' ball (the team ball) for TEAM_BALL_GRACE s even where its planner leaves that ball to its own
+  eyes: a ball hidden for a moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
+  after that it bids no ball (its planner searches and never walks to a ball that near: with the attack kept, nobody
+  played the ball);
 - defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets).
 
 The cheapest attack bid attacks; of the others the one that gains most by defending rather than supporting
@@ -43,6 +45,9 @@ from protocol.teammessage import TeamMessage
 
 GOALIE_NUMBER = 1
 GOALIE, ATTACKER, DEFENDER, SUPPORTER = "goalie", "attacker", "defender", "supporter"
+#: s after our own ball is lost that we still bid on the mates' ball: long enough for a ball hidden a moment, short
+#: enough that a player whose planner leaves a ball that near to its eyes (and so searches) hands the attack on.
+TEAM_BALL_GRACE = 1.5
 
 
 @dataclass(frozen=True)
@@ -116,7 +121,8 @@ class Auction:
             target = action.target(world)
             places.append(p.auction_no_ball if target is None else math.hypot(target[0] - pose.x, target[1] - pose.y))
         ball = world.ball.field_position if world.ball is not None else None
-        if ball is None:
+        last = world.last_ball
+        if ball is None and last is not None and not last.shared and last.age <= p.ball_lost_time + TEAM_BALL_GRACE:
             shared = team_ball(inputs.mates, p)
             ball = (shared.x, shared.y) if shared is not None else None
         if ball is None:
