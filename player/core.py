@@ -79,6 +79,9 @@ CAMERA_PERIOD = 1.0 / robot.CAMERA_FPS  # s
 # start) restarts the engine from the measured joints; catching up would send seconds of targets in one answer, more
 # than the body link's frame or the body's queue takes, and the frame would go unanswered
 MOTION_GAP = 0.5
+# s: a frame this far ahead of the motion engine's clock (a stall shorter than MOTION_GAP) moves the clock on to the
+# frame, keeping the joints: targets for time already past would queue behind the body's and delay every move after
+MOTION_LAG = 1.5 * CAMERA_PERIOD
 STATUS_INTERVAL = 1.0  # s of wall time between PlayerStatus messages
 DEFAULT_GAME = GameState(state="PLAYING")  # without a Communication object (tests, offline runs)
 DEFAULT_NUMBER = 2  # player number without a Communication object (the attacker, by planner.toml)
@@ -423,9 +426,13 @@ class Core:
 
     def _move(self, frame: SensorFrame, request: MotionRequest) -> JointTargets:
         """The motion engine's targets up to the next camera frame (from the measured joints when resynced)."""
-        if self._sync_motion or frame.time - self.motion.time > MOTION_GAP:
+        gap = frame.time - self.motion.time
+        if self._sync_motion or gap > MOTION_GAP:
             self.motion.sync(frame.time, frame.joints)
             self._sync_motion = False
+        elif gap > MOTION_LAG:
+            log.info("motion engine %.3f s behind the frame (a stall): its clock moves on to the frame", gap)
+            self.motion.sync(frame.time)
         return self.motion.step(request, frame.time + CAMERA_PERIOD)
 
     def _perceive(self, frame: SensorFrame, vision: VisionResult | None) -> tuple[Percepts, LinePercepts | None]:

@@ -18,8 +18,9 @@ import pytest
 from running_core import RunningCore, collect
 
 from player.__main__ import CoreOptions, build_core
-from player.core import STAGES, STAND_STILL, Core
+from player.core import CAMERA_PERIOD, MOTION_GAP, STAGES, STAND_STILL, Core
 from player.dock import Dock
+from player.motion.manager import MotionManager
 from player.outlets import Outlets
 from player.planner.inputs import PlannerInputs
 from protocol.framing import Connection
@@ -234,6 +235,44 @@ def test_frames_the_body_ran_on_without_the_core_restart_the_motion_engine_rathe
     for _ in range(10):
         core.step()
     assert body.pending <= 5 and body.ground_truth().robot_height > 0.08
+
+
+def test_a_stall_shorter_than_the_motion_gap_leaves_no_motion_delay(rig: Rig) -> None:
+    """After a stall below MOTION_GAP the engine's clock moves on to the frame: no targets for time already past
+    queue behind the body's (after one of 0.47 s, 62 rows were still queued 90 frames later, against 5)."""
+    core, body = rig.core, rig.body
+    for _ in range(5):
+        core.step()
+    stall = 14  # camera frames (0.47 s) the body runs without the Core
+    assert stall * CAMERA_PERIOD < MOTION_GAP, "below the gap that restarts the engine from the joints"
+    for _ in range(stall):
+        body.read()
+    core.step()
+    assert len(rig.written[-1].positions) <= 5  # one camera frame's worth, not the stall's
+    for _ in range(90):
+        core.step()
+    assert body.pending <= 5
+    assert core.crashes == 0 and body.ground_truth().robot_height > 0.08
+
+
+@pytest.mark.parametrize("joints", [False, True], ids=["clock only", "from the joints"])
+def test_a_special_action_under_way_keeps_its_keyframe_timing_across_a_sync(joints: bool) -> None:
+    """The Core moves the engine's clock on after a stall (from the measured joints after a long one): the action
+    (and the head scan) go on where they were, not skipped forward by the gap (a jump of 0.08-0.10 rad in a frame)."""
+    kick = MotionRequest(head=HeadRequest(scan=True), special_action="kick_forward")
+    steady, stalled = MotionManager(), MotionManager()
+    for manager in (steady, stalled):
+        manager.sync(0.0, stand_pose())
+        manager.step(kick, 0.3)  # s into the kick
+    gap = 0.1  # s
+    if joints:
+        stalled.sync(stalled.time + gap, stalled.current.copy())
+    else:
+        stalled.sync(stalled.time + gap)
+    assert stalled.playing is not None and stalled.playing.action.name == "kick_forward"
+    after = steady.step(kick, 0.5).positions
+    assert np.abs(stalled.step(kick, 0.5 + gap).positions - after).max() < 1e-6
+    assert np.abs(after[0] - after[-1]).max() > 0.01, "the kick moves meanwhile (so the test can fail)"
 
 
 def test_a_reply_that_raises_is_reported_and_the_frames_other_commands_are_answered(rig: Rig) -> None:

@@ -26,7 +26,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -102,6 +102,7 @@ class MotionManager:
         self._pose = (0.0, 0.0, 0.0)  # odometry at the next frame: m, m, rad
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=64)
         self._observed_time = 0.0
+        self._scan_shift = 0.0  # s the clock moved on at syncs: the head scan's phase goes on where it was
         self.executed = WalkVelocity()  # the walk executed in the last frame
         self.stepping = 0.0  # the walk's lift in the last frame (0..1; 0 while a special action plays)
         #: The executed walk's odometry terms summed since start, before calibration: what
@@ -132,11 +133,17 @@ class MotionManager:
         """The walk parameters in use."""
         return self.walk.params
 
-    def sync(self, time: float, measured: np.ndarray) -> None:
-        """Start from the measured joints at `time` (s): used once, at the first frame."""
+    def sync(self, time: float, measured: np.ndarray | None = None) -> None:
+        """Move the clock to `time` (s), a special action under way and the head scan shifted with it (they go on
+        where they were, not skipped forward by the gap); with `measured`, start from those joints too (the first
+        frame, after a fault or a long gap)."""
+        if self.playing is not None:
+            self.playing = replace(self.playing, start=self.playing.start + time - self.time)
+        self._scan_shift += time - self.time
         self.time = time
-        self.robot.reset(measured)
-        self._history.clear()
+        if measured is not None:
+            self.robot.reset(measured)
+            self._history.clear()
 
     def observe(self, frame: SensorFrame) -> None:
         """What the body sensed at this camera frame: the accelerometer (falls) and the time (odometry)."""
@@ -330,7 +337,7 @@ class MotionManager:
             aim = look_at(body_from_ground(walk.pitch, (x, y, z - walk.height)))
             self.robot.head.point(aim.tilt, aim.pan, aim.nod)
         else:
-            self.robot.head.point(*self.head.angles(head, self.time))
+            self.robot.head.point(*self.head.angles(head, self.time - self._scan_shift))
 
     def _integrate_odometry(self) -> None:
         """Odometry from the executed walk through the calibration of walk.toml (odometry.py), then erratum 5's
