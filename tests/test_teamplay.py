@@ -3,6 +3,7 @@ the baseline, each fixed in the team's roles and checked here on the real planne
 the auction decides).
 
 - a ball lying just outside our penalty area, where no field player can get behind it, is the goalie's to clear;
+  one beside the area, where they can, is theirs;
 - the attack goes to the player behind the ball, not to one as near that must walk round it first;
 - a player that loses sight of a ball at its own feet (an opponent in the way) keeps the attack a moment: it bids
   on its mates' ball; then a mate that sees the ball attacks and walks to it;
@@ -44,6 +45,20 @@ def test_a_ball_by_our_penalty_area_that_no_field_player_can_get_behind_is_the_g
     assert causes(p)[-1] == ("guard_goal", "ball near", "go_to_ball")
     t, _ = run(p, 0.2, t, robot=GOALIE_HOME, ball=(AREA_FRONT + 1.0, 0.3), number=1)  # gone up the field
     assert causes(p)[-1] == ("go_to_ball", "interrupted", "guard_goal")
+
+
+def test_a_ball_beside_our_penalty_area_is_the_field_players_not_the_goalie_s() -> None:
+    """Beside the area a field player's approach point (level with the ball) lies outside it: the goalie stays (its
+    zone grown sideways by the approach distance too sent it out to 2.2 m from its goal)."""
+    beside = (AREA_FRONT - 0.15, 1.0)  # m: 1.11 m from our goal's centre, 0.35 m beside the area
+    assert math.hypot(beside[0] + field.FIELD_LENGTH / 2, beside[1]) > PARAMS.goalie_clear_distance
+    approach = (beside[0] - PARAMS.approach_distance, beside[1])
+    assert not in_own_area(*approach, PARAMS.penalty_area_margin), "a field player can get behind it"
+    assert not goalies_ball(beside, PARAMS) and not goalies_ball((beside[0], -beside[1]), PARAMS)
+    p = planner()
+    run(p, 1.0, 0.0, robot=GOALIE_HOME, ball=beside, number=1)
+    assert p.state is not None and p.state.action == "guard_goal", causes(p)
+    assert "go_to_ball" not in [c[2] for c in causes(p)], causes(p)
 
 
 def test_the_attack_goes_to_the_player_behind_the_ball_not_one_as_near_on_the_goal_s_side_of_it() -> None:

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
-from player.planner.penalty_area import AREA_FRONT, in_own_area
+from player.planner.penalty_area import AREA_FRONT, AREA_HALF_WIDTH
 from player.planner.world_model import OWN_GOAL, Ball, WorldModel
 from protocol import field
 from protocol.angles import wrap
@@ -151,16 +151,22 @@ class GuardGoal(KeepPosition):
         return goalies_ball(ball.field_position, self.params)
 
 
-def goalies_ball(ball: tuple[float, float], params: PlannerParams, slack: float = 0.0) -> bool:
+def goalies_ball(ball: tuple[float, float], params: PlannerParams, slack: float = 0.0, side_slack: float = 0.0) -> bool:
     """Whether the ball (our field frame, m) is the goalie's to clear: within goalie_clear_distance + `slack` of our
-    goal's centre, or in our penalty area grown by a field player's keep-out margin, its approach distance and
-    `slack`. There a field player cannot get behind the ball (its walk targets stay outside the area grown by the
-    margin: penalty_area.py), and in a match a ball lay 10 s at (-1.81, 0.51), 1.03 m from the goal, beyond the
-    goalie's reach, while two mates walked round it, until an opponent scored with it."""
+    goal's centre, or in our penalty area grown by a field player's keep-out margin, and towards the field by its
+    approach distance and `slack` too, sideways by `side_slack` only. In front of the area a field player cannot
+    get behind the ball (its walk targets stay outside the area grown by the margin: penalty_area.py; it approaches
+    from our goal's side), and in a match a ball lay 10 s at (-1.81, 0.51), 1.03 m from the goal, beyond the
+    goalie's reach, while two mates walked round it, until an opponent scored with it. Beside the area it can (the
+    approach point lies level with the ball): a zone grown sideways by the approach distance too sent the goalie
+    out to 2.2 m from its goal."""
     bx, by = ball
     if math.hypot(bx - OWN_GOAL[0], by - OWN_GOAL[1]) <= params.goalie_clear_distance + slack:
         return True
-    return in_own_area(bx, by, params.penalty_area_margin + params.approach_distance + slack)
+    margin = params.penalty_area_margin
+    return (
+        bx < AREA_FRONT + margin + params.approach_distance + slack and abs(by) < AREA_HALF_WIDTH + margin + side_slack
+    )
 
 
 def line_at_zero(points: Sequence[tuple[float, float]]) -> float | None:

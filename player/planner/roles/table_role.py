@@ -25,6 +25,7 @@ from player.planner.world_model import WorldModel
 GO, GRAB, KICK, SEARCH = "go_to_ball", "grab_ball", "kick_ball", "search_ball"
 CHASE = (GO, GRAB)  # the actions after the ball, which a role stops when it leaves the ball to the others
 GOALIE_LEAVE = 0.45  # m: the ball this much beyond the goalie's zone (goalies_ball) is left to the others
+GOALIE_LEAVE_SIDE = 0.15  # m: sideways, where that zone is narrower: beyond the area's side is the field players'
 DEFENDER_LEAVE = 2.0  # the ball this many clear distances away, or in the opponent half, is left to the others
 
 
@@ -82,11 +83,12 @@ def clears_the_ball(home: str) -> dict[str, Next]:
 
 
 def goalie_leaves(world: WorldModel, params: PlannerParams) -> bool:
-    """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE beyond the zone it clears."""
+    """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE beyond the zone it clears
+    (GOALIE_LEAVE_SIDE beside it)."""
     ball = world.ball
     if ball is None or ball.field_position is None:
         return True
-    return not goalies_ball(ball.field_position, params, GOALIE_LEAVE)
+    return not goalies_ball(ball.field_position, params, GOALIE_LEAVE, GOALIE_LEAVE_SIDE)
 
 
 def defender_leaves(world: WorldModel, params: PlannerParams) -> bool:
