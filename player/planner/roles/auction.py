@@ -5,8 +5,10 @@ Every field player bids for each role (its costs, in metres, each weighted, plan
 - attacker: its distance to the ball plus the ball's distance to the opponent goal, plus how far it stands on the
   goal's side of the ball (auction_ahead: it must walk round the ball to play it towards the goal), plus
   auction_fallen if it lies; auction_no_ball if it knows of no ball. A player that has lost sight of the ball bids
-  on its mates' ball (the team ball) even where its planner leaves that ball to its own eyes: a ball hidden for a
-  moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
+  on its mates' ball (the team ball) for TEAM_BALL_GRACE s even where its planner leaves that ball to its own
+  eyes: a ball hidden for a moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
+  after that it bids no ball (its planner searches and never walks to a ball that near: with the attack kept, nobody
+  played the ball);
 - defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets).
 
 The cheapest attack bid attacks; of the others the one that gains most by defending rather than supporting
@@ -20,9 +22,10 @@ before the change of ends or the kick-off, penalised, or not sent yet), so all a
 player the mates do not count is left out of the assignment too and plays what the others leave (`left_over`)
 until its next message goes. Its bid of now gives the role it would claim (`Claim`); when that differs from what
 it told, it has news to send, and the change happens for everyone with that message. With no mate heard the
-roles fall back to planner.toml's, by number; mates heard that make no bid (penalised, the goalie) leave the roles
-to those who bid: a field player whose field mates are all penalised attacks (in a match, player 3 defended by its
-number for 18 s while 2 and 4 were out, and nobody attacked).
+roles fall back to planner.toml's, by number; so they do with only the goalie heard (it never bids: a field player
+hearing only it would attack alone, and so would each of its mates). Field mates heard that make no bid
+(penalised) leave the roles to those who bid: a field player whose field mates are all penalised attacks (in a
+match, player 3 defended by its number for 18 s while 2 and 4 were out, and nobody attacked).
 """
 
 from __future__ import annotations
@@ -42,6 +45,9 @@ from protocol.teammessage import TeamMessage
 
 GOALIE_NUMBER = 1
 GOALIE, ATTACKER, DEFENDER, SUPPORTER = "goalie", "attacker", "defender", "supporter"
+#: s after our own ball is lost that we still bid on the mates' ball: long enough for a ball hidden a moment, short
+#: enough that a player whose planner leaves a ball that near to its eyes (and so searches) hands the attack on.
+TEAM_BALL_GRACE = 1.5
 
 
 @dataclass(frozen=True)
@@ -115,7 +121,8 @@ class Auction:
             target = action.target(world)
             places.append(p.auction_no_ball if target is None else math.hypot(target[0] - pose.x, target[1] - pose.y))
         ball = world.ball.field_position if world.ball is not None else None
-        if ball is None:
+        last = world.last_ball
+        if ball is None and last is not None and not last.shared and last.age <= p.ball_lost_time + TEAM_BALL_GRACE:
             shared = team_ball(inputs.mates, p)
             ball = (shared.x, shared.y) if shared is not None else None
         if ball is None:
@@ -134,9 +141,11 @@ class Auction:
         now = self.bid(inputs, world, told.role if told is not None else "")
         if inputs.number == GOALIE_NUMBER:
             return GOALIE, Claim(GOALIE)
-        heard = [m for m in inputs.mates if m.number != inputs.number]
+        # The goalie never bids, so hearing only it says nothing of our field mates (their messages may wait on the
+        # budget after a kick-off, or be lost): each would attack alone. Penalised field mates do count as heard.
+        heard = [m for m in inputs.mates if m.number not in (inputs.number, GOALIE_NUMBER)]
         mates = [b for b in (Bid.of(m.message) for m in heard) if b is not None]
-        if not heard:  # no team messages (none heard, or the fixed team): roles by number
+        if not heard:  # no field mate heard (none, only the goalie, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
         margin = self.params.auction_margin
         claim = Claim(assign([now, *mates], margin)[inputs.number], now.attack, now.defend, now.support)
