@@ -274,11 +274,13 @@ def test_attacker_releases_the_ball_at_the_holding_limit():
 
 
 def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():
+    # Facing 0.15 rad right of the goal (within kick_anyway): the forward kick pulls about 0.13 rad left
+    # (kick_forward.kick.toml), so it goes in.
     p = planner(align_tolerance=0.01)
-    t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.3), ball=(2.2, 0.0))
-    t, _ = run(p, 0.1, t, robot=(2.06, 0.0, 0.3), ball=(2.2, 0.0))
+    t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, -0.15), ball=(2.2, 0.0))
+    t, _ = run(p, 0.1, t, robot=(2.06, 0.0, -0.15), ball=(2.2, 0.0))
     assert p.state.action == "align_to_goal"
-    t, _ = run(p, PARAMS.holding_limit + 0.2, t, robot=(2.06, 0.0, 0.3), ball=None)
+    t, _ = run(p, PARAMS.holding_limit + 0.2, t, robot=(2.06, 0.0, -0.15), ball=None)
     assert ("align_to_goal", "hold limit", "kick_ball") in causes(p)
 
 
