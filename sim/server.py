@@ -60,7 +60,6 @@ PyBullet is used by one thread only: the world's (`run`). The links' threads tou
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import socket
@@ -114,6 +113,10 @@ STEP_SAMPLES = 64  # frames the median step time is taken over
 PAUSED_POLL = 0.02  # s of wall time a paused world sleeps between looks at its stations' commands
 MAX_STEPS = 30  # frames a paused world may be asked to step ahead at once (one second of play)
 MAX_BEHIND = 1.0  # s a paced world may fall behind the wall clock and make up for; beyond, its pace starts anew
+#: s of wall time the world waits, after posting a frame, for the links' writers to put it on the wire: idle, it
+#: leaves them the interpreter, instead of their contending for it with its next frame's physics (CPU for both,
+#: and the frame late by a switch interval); a slow peer costs the world this much at most per frame.
+HANDOFF_S = 0.002
 
 
 @dataclass(frozen=True)
@@ -483,11 +486,12 @@ class WorldServer:
             frame, out = frames[link]
             with self._cond:
                 link.in_flight = (frame, time.perf_counter())
-            link.outbox.post(dataclasses.replace(out, t=time.time()))  # the envelope's t: when it goes
+            link.outbox.post(Outgoing(out.type, time.time(), out.body))  # the envelope's t: when it goes
             self.stats[link.robot].frames += 1
             sent.append(link)
         for link in frames.keys() - set(sent):
             self.stats[link.robot].prepared_unsent += 1
+        self._hand_off(sent)
         self._stages.lap("sending")
         self._sent_frame = self.arena.frame - 1
         now = time.perf_counter()
@@ -501,6 +505,16 @@ class WorldServer:
             if link not in waited:
                 self.stats[link.robot].not_waited += 1
         self._exchange = _Exchange(self._sent_frame, links, sent, waited, now + self.options.step_timeout, False)
+
+    def _hand_off(self, sent: list[BodyLink]) -> None:
+        """Wait (HANDOFF_S at most, in all) for the writers of `sent` to have sent their frame; counted as waiting."""
+        start = time.perf_counter()
+        deadline = start + HANDOFF_S
+        for link in sent:
+            link.outbox.flush(max(0.0, deadline - time.perf_counter()))
+        idle = time.perf_counter() - start
+        self._waited_s += idle
+        self._stages.waited(idle)
 
     def _collect(self) -> None:
         """The exchange of the frame sent last: wait for its answers (lockstep, until its deadline) or for the next

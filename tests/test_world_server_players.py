@@ -8,6 +8,7 @@ import math
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -95,7 +96,11 @@ def test_a_player_over_remote_body_walks_the_square_as_over_sim_body(tmp_path: P
         in_process = arena.truth()
     with RunningWorld(config, WorldOptions(percepts="model", step_timeout=30.0, pipeline=pipeline)) as world:
         body = RemoteBody("127.0.0.1", world.server.port, 1, 1)
-        walk_square(body)  # the world then waits for the answer to the frame after the lap
+        last = walk_square(body)  # the world then waits for the answer to the frame after the lap
+        if pipeline:  # having made the next frame first: stopped sooner, it would be a frame behind in_process
+            deadline = time.monotonic() + 30.0
+            while world.server.status().time <= last.time and time.monotonic() < deadline:
+                time.sleep(0.001)
         world.stop.set()
         body.close()
         world.thread.join(30)
