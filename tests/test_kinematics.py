@@ -10,8 +10,17 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from player.motion.head_kinematics import aim_error, camera_pose, look_at
-from player.motion.kinematics import ReachCount, _analytic, forward, inverse, leg_geometry, reach_shell
+from player.motion.kinematics import (
+    ReachCount,
+    _analytic,
+    forward,
+    inverse,
+    leg_geometry,
+    posture_from_legs,
+    reach_shell,
+)
 from protocol import robot
+from protocol.posture import stand_body_pose, stand_pose
 from sim.body import SimBody
 from sim.camera import Camera
 from sim.config import SimConfig
@@ -194,3 +203,10 @@ def test_head_kinematics_is_the_simulated_head(sim):
         assert np.allclose(rotation.T @ (eye - position), mine_eye, atol=1e-6)
         assert np.allclose(rotation.T @ cam_rotation[:, 0], mine_axis, atol=1e-6)
     sim.place_robot(-1.0, 0.0, 0.0)
+
+
+def test_the_posture_from_the_legs_is_the_stand_s_body_pose() -> None:
+    """A special action's body (what look_at aims from while one plays): the stand's joints give SPECS.md's
+    standing body, pitched more than the walk's stance (look_at from the walk's pitch was 8 deg off)."""
+    height, pitch = stand_body_pose()
+    assert posture_from_legs(stand_pose()) == pytest.approx((pitch, height), abs=1e-6)

@@ -470,3 +470,20 @@ def _clip(v: float, lo: float, hi: float) -> float:
 
 
 _clip_compiled = numba.njit(cache=True, inline="always")(_clip)  # for the kernels
+
+
+def posture_from_legs(angles: np.ndarray) -> tuple[float, float]:
+    """(pitch rad, positive nose down; height m of the body centre) of a body standing on its four paws at these
+    joint angles (protocol.robot.JOINTS order), the paws on level ground: a special action's pose, whose body the
+    walk's own pitch and height do not describe."""
+    front: list[tuple[float, float]] = []
+    hind: list[tuple[float, float]] = []
+    for leg in robot.LEGS:
+        g = leg_geometry(leg)
+        r, b, k = (float(angles[robot.leg_joint(leg, j)]) for j in robot.LEG_JOINTS)
+        px, _, pz = forward(g, (r, b, k))
+        (front if leg.endswith("f") else hind).append((g.shoulder[0] + px, g.shoulder[2] + pz))
+    (xf, zf), (xh, zh) = (tuple(np.mean(paws, axis=0)) for paws in (front, hind))
+    pitch = math.atan2(zf - zh, xf - xh)  # both pairs of paws at one ground height
+    s, c = math.sin(pitch), math.cos(pitch)
+    return pitch, robot.PAW_RADIUS - (-s * xf + c * zf)  # ground_from_body's z of the front paws: PAW_RADIUS up

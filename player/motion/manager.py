@@ -36,7 +36,7 @@ import numpy as np
 
 from player.motion.head import HeadScan
 from player.motion.head_kinematics import look_at
-from player.motion.kinematics import ReachCount, body_from_ground
+from player.motion.kinematics import ReachCount, body_from_ground, posture_from_legs
 from player.motion.odometry import OdometryTerms, calibrated, frame_terms
 from player.motion.robot_model import Robot
 from player.motion.special_actions import SpecialAction, load_actions, mirrored
@@ -365,9 +365,11 @@ class MotionManager:
         if self.playing is not None and any(self.playing.action.drives(i) for i in _HEAD):
             return
         if head.look_at is not None and not head.scan:
+            # the body as the walk stands it, or as a special action's legs do (the stand's pose is pitched more)
             walk = self.walk
+            pitch, height = (walk.pitch, walk.height) if self.playing is None else posture_from_legs(self.current)
             x, y, z = head.look_at
-            aim = look_at(body_from_ground(walk.pitch, (x, y, z - walk.height)))
+            aim = look_at(body_from_ground(pitch, (x, y, z - height)))
             self.robot.head.point(aim.tilt, aim.pan, aim.nod)
         else:
             self.robot.head.point(*self.head.angles(head, self.time - self._scan_shift))
