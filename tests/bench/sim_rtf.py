@@ -3,7 +3,7 @@
     python tests/bench/sim_rtf.py [--quick] [--rates 250,500,1000] [--pin]
 
 The robot stands on the field with position-controlled joints, driven the way a player drives it:
-each camera frame, write() the stand posture for the next 5 motion frames, then read(). One
+each camera frame, write() the stand posture for the frames it runs (4 or 5 rows: 25 in 6 frames), then read(). One
 single-threaded process (PyBullet DIRECT and the numba kernel use one thread); the median over
 repeats is reported, per wall-clock second (`rtf_*`) and per CPU second of this process
 (`rtf_*_cpu`, which other load on the machine does not change). `--pin` pins the process to one
@@ -66,7 +66,9 @@ class Repeats:
 
 def rtf_simbody(config: SimConfig, sim_seconds: float, repeats: int) -> Repeats:
     """Real-time factors (wall, CPU) and CPU ms per camera frame of a standing SimBody, per repeat."""
-    targets = JointTargets(positions=np.tile(stand_pose(), (5, 1)))
+    # A camera frame (1/30 s) runs 25/6 motion frames (8 ms): 4 rows five times, then 5, so the queue neither
+    # grows (the driver refuses more than 10 s of rows) nor runs dry.
+    rows = [JointTargets(positions=np.tile(stand_pose(), (n, 1))) for n in (4, 4, 4, 4, 4, 5)]
     out = Repeats()
     for _ in range(repeats):
         with SimBody(config) as body:
@@ -74,7 +76,7 @@ def rtf_simbody(config: SimConfig, sim_seconds: float, repeats: int) -> Repeats:
             start_sim, clock = body.time, Clock()
             frames = 0
             while body.time - start_sim < sim_seconds:
-                body.write(targets)
+                body.write(rows[frames % len(rows)])
                 body.read()
                 frames += 1
             wall, cpu = clock.elapsed()
