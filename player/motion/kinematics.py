@@ -483,7 +483,7 @@ def posture_from_legs(angles: np.ndarray) -> tuple[float, float]:
         r, b, k = (float(angles[robot.leg_joint(leg, j)]) for j in robot.LEG_JOINTS)
         px, _, pz = forward(g, (r, b, k))
         (front if leg.endswith("f") else hind).append((g.shoulder[0] + px, g.shoulder[2] + pz))
-    (xf, zf), (xh, zh) = (tuple(np.mean(paws, axis=0)) for paws in (front, hind))
+    (xf, zf), (xh, zh) = ((sum(x for x, _ in paws) / 2, sum(z for _, z in paws) / 2) for paws in (front, hind))
     pitch = math.atan2(zf - zh, xf - xh)  # both pairs of paws at one ground height
     s, c = math.sin(pitch), math.cos(pitch)
     return pitch, robot.PAW_RADIUS - (-s * xf + c * zf)  # ground_from_body's z of the front paws: PAW_RADIUS up
