@@ -3,12 +3,14 @@ never through an opponent, never to a mate looking away, lost, fallen or out of 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from player.planner.kick_model import KickModel, load_kick_model
-from player.planner.passing import choose_pass, pass_to
+from player.planner.passing import PassChoice, choose_pass, pass_to
 from player.planner.team_view import MateState
 from player.planner.world_model import Ball, SeenRobot, WorldModel
+from protocol.angles import wrap
 from protocol.messages import GameState, PoseEstimate
 from protocol.teammessage import TeamMessage
 
@@ -68,3 +70,32 @@ def test_the_shipped_forward_kick_passes_across_the_challenge_band() -> None:
     world = staged((-0.95, 0.3, -0.2), (-0.8, 0.27))
     choice = choose_pass(world, (mate(2, 0.9, -0.2, math.pi),), load_kick_model("kick_forward"))
     assert choice is not None and choice.target[0] > 0.5
+
+
+def test_a_mate_seen_is_passed_to_where_it_is_seen_whatever_our_heading_error() -> None:
+    """The staged game's case: we stand behind the ball facing the goal, an opponent 0.8 m beyond the ball, the
+    mate ahead to the left (its line from the ball clears the opponent by 0.46 m). Our pose estimate's heading is
+    0.2 rad off: by the mate's word alone the opponent seems 0.3 m off the line. Seen, the pass is laid to the mate
+    as the eyes see it, relative to the ball and the opponent seen the same way."""
+    truth, believed = (0.25, 0.0, 0.0), (0.36, -0.01, 0.2)
+    ball, opponent, mate_at = (0.45, 0.0), (1.25, 0.0), (1.6, 0.8)
+
+    def robot_frame(p: tuple[float, float]) -> tuple[float, float]:  # as the robot at `truth` sees the point
+        x, y, th = truth
+        dx, dy = p[0] - x, p[1] - y
+        return dx * math.cos(th) + dy * math.sin(th), -dx * math.sin(th) + dy * math.cos(th)
+
+    pose = PoseEstimate(0.0, *believed, 0.9, "sloc")
+    base = WorldModel(0.0, GameState("PLAYING"), 2, 5, pose, None, None, None, None)
+    bx, by = robot_frame(ball)
+    seen_ball = Ball(bx, by, (0.0, 0.0), 0.0, base.to_field(bx, by))
+    opponent_seen = SeenRobot(*robot_frame(opponent), "blue", False, 0.0, 0.9)
+    mate_seen = SeenRobot(*robot_frame(mate_at), "red", True, 0.0, 0.9)
+    told = mate(3, *mate_at, math.atan2(ball[1] - mate_at[1], ball[0] - mate_at[0]))
+    blind = WorldModel(0.0, GameState("PLAYING"), 2, 5, pose, seen_ball, seen_ball, None, None, (opponent_seen,))
+    assert pass_to(blind, told, MODEL) == "opponent near the line"  # the mate's word against our skewed view
+    seeing = dataclasses.replace(blind, robots=(opponent_seen, mate_seen))
+    choice = pass_to(seeing, told, MODEL)
+    assert isinstance(choice, PassChoice), choice
+    turn = wrap(choice.heading + MODEL.direction - believed[2])  # the turn the robot makes, in its own frame
+    assert math.isclose(turn, math.atan2(mate_at[1] - ball[1], mate_at[0] - ball[0]) - truth[2], abs_tol=0.03)

@@ -33,7 +33,10 @@ ATTACKER = ("red", 2, -0.1, 0.0, 0.0)  # behind the ball, facing the goal, neare
 #: ahead and to the left of the ball, facing it (35 degrees off the line to the goal), held there until the ball moves
 RECEIVER = ("red", 3, 1.6, 0.8, math.atan2(-0.8, 0.45 - 1.6))
 PARKED = ("red", 1, -0.5, -1.9, math.pi / 2)  # red 1 has no player: out of play on the carpet's border
-IN_THE_WAY = ("blue", 1, 1.25, 0.0, math.pi)  # no player: it stands between the ball and the goal, facing it
+#: no player: it stands between the ball and the goal (0.12 m off the line to the goal's centre), facing the ball,
+#: 0.55 m off the pass's line: the kick's spread (10 degrees median, up to 27 from an unfinished set-up, in this
+#: staging's runs) sent a pass 0.46 m clear of it into its flank
+IN_THE_WAY = ("blue", 1, 1.25, -0.12, math.pi)
 MOVED = 0.5  # m: the ball this far from its start has been kicked (or pushed): the receiver is let go
 SETTLE = 8.0  # s both red robots are held standing at first (the world's hold): localization settles meanwhile
 TIME = 45.0  # s of simulated time

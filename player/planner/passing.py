@@ -10,6 +10,11 @@ heading more than LOOKING_AWAY from the bearing of the ball: it would not see th
 opponent My Environment remembers lies within LANE_CLEARANCE of the ball's path, or when the caller's own rule
 (`allowed`, e.g. the challenge's band) says no. Of the rest, the one with the shortest walk is chosen. All of it
 is the robot's own belief and its mates' words; no ground truth.
+
+Where we see a mate in our uniform within SEEN_MATE of where its message puts it, the pass is laid to where we
+see it (by our own pose estimate, like the ball and the opponents): the pass's line, its clearance from the
+opponents and the turn to it are then relative to what the robot's eyes see, whatever its heading error (0.2 rad
+of it put an opponent 0.46 m off the line on it, by the mate's own word, in a staged game).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ MIN_PASS = 0.6  # m: a mate nearer the ball than this is not passed to (it may a
 PASS_HEARD = 6.0  # s: a mate's pass intent older than this is over
 PASS_TOLD = 4.0  # s after the kick the pass is still told (the mate is on its way to the ball)
 AIM = 2.0  # m: the aim point stands this far from the ball along the kick's heading
-SEEN_MATE = 0.8  # m: a mate seen this near the pass's target (robot frame) is the one passed to
+SEEN_MATE = 0.8  # m: a mate seen this near where it says it stands, or near the pass's target, is the one passed to
 
 Point = tuple[float, float]
 
@@ -77,6 +82,14 @@ def opponents(world: WorldModel) -> list[Point]:
     return out
 
 
+def seen_mate(world: WorldModel, near: Point) -> Point | None:
+    """Where (field frame, by our pose estimate) we see the mate in our uniform nearest `near`, if one is within
+    SEEN_MATE of it."""
+    seen = [p for r in world.robots if r.mate and (p := world.to_field(r.x, r.y)) is not None]
+    closest = min(seen, key=lambda p: math.dist(p, near), default=None)
+    return closest if closest is not None and math.dist(closest, near) < SEEN_MATE else None
+
+
 def pass_to(
     world: WorldModel, mate: MateState, model: KickModel, allowed: Callable[[MateState, Point], bool] | None = None
 ) -> PassChoice | str:
@@ -91,10 +104,11 @@ def pass_to(
         return "stale or lost"
     if looks_away(mate, ball):
         return "looking away"
-    distance = math.hypot(m.x - ball[0], m.y - ball[1])
+    at = seen_mate(world, (m.x, m.y)) or (m.x, m.y)  # where we see it, else where it says it stands
+    distance = math.hypot(at[0] - ball[0], at[1] - ball[1])
     if distance < MIN_PASS:
         return "too near"
-    bearing = math.atan2(m.y - ball[1], m.x - ball[0])
+    bearing = math.atan2(at[1] - ball[1], at[0] - ball[0])
     meet = min(distance, model.travel)
     target = (ball[0] + meet * math.cos(bearing), ball[1] + meet * math.sin(bearing))
     walk = distance - meet

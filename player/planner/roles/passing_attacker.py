@@ -122,10 +122,17 @@ class PassingAttacker(Attacker):
             self._decide(play, self._offered, self._world if self._world is not None else world)
         return following
 
+    def can_pass(self) -> bool:
+        """A kick is configured and none has missed. Unlike a kick at goal, where the kick model lands the ball does
+        not decide: the mate on its line stops it (the pass's cost weighed the chance it does not), and that landing
+        hangs on our pose estimate's heading, while the turn to the pass followed the mate seen (aim_point): 0.2 rad
+        of heading error put a pass to a mate 1.2 m ahead past the goal line beside the goal, and it was dropped."""
+        return self.params.kick_action and not self.kick_missed
+
     def _passing_on(self, play: PassPlay, halted: str, cause: Cause, world: WorldModel) -> str:
         """The next action of a pass under way (`world`'s goal is the pass's aim)."""
         if halted == ALIGN and cause is Cause.SUCCESS:
-            if self.can_kick(world):
+            if self.can_pass():
                 return KICK
             following = self.shoot_or_dribble(self._world if self._world is not None else world)
         else:
