@@ -11,8 +11,9 @@ The game (RULES-2006.md): INITIAL, then READY (the players walk to their kick-of
 PLAYING scores and gives the other team the kick-off in a new READY. The half's clock runs in PLAYING only.
 When it runs out, the first half ends and the second starts with a READY, the ends changed (the packets'
 firstHalf tells the players) and the kick-off to the team that did not kick off first; after the second
-half the game is FINISHED. A penalised robot is out for `penalty_time` s of game time, in any state; its
-release is an event, so that the match runner puts it back.
+half the game is FINISHED. A penalised robot is out for `penalty_time` s of game time, in any state, or till
+half time (the officials place every robot for the second half); its release is an event, so that the match
+runner puts it back.
 """
 
 from __future__ import annotations
@@ -275,6 +276,9 @@ class GameController:
             return
         self.first_half = False
         self.remaining = self.settings.half
+        for colour in COLOURS:  # the officials carry every robot to its new half: no penalty outlasts half time
+            for number in sorted(self._teams[colour].penalties):
+                self._release(colour, number, now, "half time")
         for team in self._teams.values():  # a budget for each half (rules.message_budget); goals lost stay lost
             team.messages, team.over_budget = 0, False
         self.kicking = other(self.settings.first_kick_off)

@@ -8,7 +8,9 @@ calls are carried out (a goal or a penalty told to the GameController, the ball 
 world); a player that crashes is restarted and counted, as a robot is rebooted in a game.
 
 A penalised robot is taken off the field (held standing on the carpet's border beside its own half) for the
-penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md).
+penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md). At half time
+the teams change ends and the officials carry every robot to its kick-off place in its new half; at SET a robot
+not in a legal kick-off position is placed at its kick-off place (station/match/placement.py has the places).
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
 goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
 ball possession by team, the passes each team tried and completed (game_passes.py: from the truth and the
@@ -33,7 +35,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from protocol import field as pitch
 from protocol.errors import ProtocolError
 from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
 from protocol.messages import MatchState, TextLog, WorldTruth
@@ -44,7 +45,8 @@ from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
-from station.match.referee import MatchReferee, RefereeCall, own_goal_sign, tell_game, touches
+from station.match.placement import Place, illegal_at_kick_off, kickoff_place, parking_place, return_place
+from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.rules import HALF, READY_TIME
 from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
@@ -59,9 +61,6 @@ TEAM_KINDS: dict[str, tuple[str, ...]] = {
     "fixed": ("--team-comm", "off"),  # our planner, roles by number, no team messages (the ablation)
     "baseline": ("--planner", "chaser", "--team-comm", "off"),  # four ball chasers, no roles, no messages
 }
-SIDELINE_OFF = pitch.FIELD_WIDTH / 2 + 0.12  # m, |y| where a penalised robot waits: the carpet's border
-PARKING_X = (0.25, 0.3)  # m, |x| of player 1's parking place in its own half, and the step between numbers
-RETURN_INSET = 0.15  # m, a returning robot is put this far inside the side line, at the halfway line
 SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME are in place
 SETTLE_TIME = 1.5  # s
 READY_MIN = 5.0  # s of READY before the referee may call everyone in place
@@ -532,23 +531,50 @@ class Match:
         self._record("gamecontroller", event.kind, event.text, event.time, event.colour, event.number, {})
         if event.kind == "released" and event.colour is not None and event.number is not None:
             self._put_back(event.colour, event.number, truth)
+        elif event.kind == "half" and event.text.startswith("half time"):
+            self._change_ends(truth)
+        elif event.kind == "state" and event.text.startswith("SET"):
+            self._place_illegal(truth)
         elif event.kind == "state" and event.text.startswith("READY"):  # a half begins, or after a goal
             self._command("place_ball", x=0.0, y=0.0)
             self._moving_since = self._ready_since = event.time
 
     def _take_off(self, colour: str, number: int) -> None:
-        side = 1.0 if colour == "red" else -1.0  # each team waits on a side line of its own, between the beacons
-        x = own_goal_sign(colour, self.gc.first_half) * (PARKING_X[0] + PARKING_X[1] * (number - 1))
-        self._command("place_robot", colour=colour, number=number, x=x, y=side * SIDELINE_OFF, theta=0.0)
+        self._place(colour, number, parking_place(colour, number, self.gc.first_half))
         self._command("hold", colour=colour, number=number, mode="stand")
 
     def _put_back(self, colour: str, number: int, truth: WorldTruth) -> None:
-        ball_y = truth.ball[1]
-        y = -math.copysign(pitch.FIELD_WIDTH / 2 - RETURN_INSET, ball_y if ball_y != 0 else 1.0)
-        x = own_goal_sign(colour, self.gc.first_half) * 0.2
-        theta = -math.copysign(math.pi / 2, y)  # facing into the field
-        self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
+        self._place(colour, number, return_place(colour, self.gc.first_half, truth.ball[1]))
         self._command("release", colour=colour, number=number)
+
+    def _change_ends(self, truth: WorldTruth) -> None:
+        """Half time: the teams change ends, and the officials carry every robot still in the match to its
+        kick-off place in its new half (a penalty is over at half time: the GameController released it). First
+        all off the field beside their new halves, then each to its place: none is set down where another
+        still stands."""
+        robots = [(r.colour, r.number) for r in truth.robots if self._restarts(r.colour, r.number) < MAX_RESTARTS]
+        for colour, number in robots:
+            self._place(colour, number, parking_place(colour, number, self.gc.first_half))
+        for colour, number in robots:
+            self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
+
+    def _place_illegal(self, truth: WorldTruth) -> None:
+        """SET: a robot in play that is not in a legal kick-off position is placed at its kick-off place by
+        the referee (RULES-2006.md: robots not in place when READY ends are placed by hand)."""
+        for robot in truth.robots:
+            colour, number = robot.colour, robot.number
+            if self.gc.penalty(colour, number) is not None or self._restarts(colour, number) >= MAX_RESTARTS:
+                continue  # off the field: not in play
+            why = illegal_at_kick_off(robot.pose, colour, self.gc.first_half, self.gc.kicking)
+            if why is not None:
+                text = f"{colour} {number} {why}: placed at its kick-off place"
+                self._record("referee", "placed", text, truth.time, colour, number, {})
+                self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
+
+    def _place(self, colour: str, number: int, place: Place) -> bool:
+        """Put robot `colour` `number` at `place` (world frame), standing: the world's place_robot."""
+        x, y, theta = place
+        return self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
 
     def _check_in_place(self, truth: WorldTruth) -> None:
         """READY ends early once every robot has stood still for SETTLE_TIME (all walked to their places)."""
