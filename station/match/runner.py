@@ -490,11 +490,10 @@ class Match:
             self.gc.count_message(colour, truth.time)
         for call in self.referee.judge(truth, self.gc):
             self._on_call(call, truth)
-        if self.gc.state == "READY":
+        self._carry_out_events(truth)
+        if self.gc.state == "READY":  # after the events: a READY begun this frame has its own clocks
             self._check_in_place(truth)
-        for event in self.gc.events[self._events_handled :]:  # the clocks' and the calls' alike
-            self._on_event(event, truth)
-        self._events_handled = len(self.gc.events)
+            self._carry_out_events(truth)  # its SET
         self.gc_link.set_packet(self.gc.packet())
         if self.gc.state == "PLAYING":
             self.passes.judge(truth)
@@ -527,6 +526,12 @@ class Match:
         elif call.ball is not None:  # ball out, a kick-off goal refused, the game stuck
             self._command("place_ball", x=call.ball[0], y=call.ball[1])
 
+    def _carry_out_events(self, truth: WorldTruth) -> None:
+        """The GameController's events not carried out yet (the clocks' and the calls' alike)."""
+        for event in self.gc.events[self._events_handled :]:
+            self._on_event(event, truth)
+        self._events_handled = len(self.gc.events)
+
     def _on_event(self, event: GameEvent, truth: WorldTruth) -> None:
         self._record("gamecontroller", event.kind, event.text, event.time, event.colour, event.number, {})
         if event.kind == "released" and event.colour is not None and event.number is not None:
@@ -538,6 +543,7 @@ class Match:
         elif event.kind == "state" and event.text.startswith("READY"):  # a half begins, or after a goal
             self._command("place_ball", x=0.0, y=0.0)
             self._moving_since = self._ready_since = event.time
+            self._last_poses.clear()  # where the robots stood in an earlier READY says nothing of their speed now
 
     def _take_off(self, colour: str, number: int) -> None:
         self._place(colour, number, parking_place(colour, number, self.gc.first_half))
@@ -549,18 +555,13 @@ class Match:
 
     def _change_ends(self, truth: WorldTruth) -> None:
         """Half time: the teams change ends, and the officials carry every robot still in the match to its
-        kick-off place in its new half (a penalty is over at half time: the GameController released it). First
-        all off the field beside their new halves, then each to its place: none is set down where another
-        still stands."""
-        robots = [(r.colour, r.number) for r in truth.robots if self._restarts(r.colour, r.number) < MAX_RESTARTS]
-        for colour, number in robots:
-            self._place(colour, number, parking_place(colour, number, self.gc.first_half))
-        for colour, number in robots:
-            self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
+        kick-off place in its new half (a penalty is over at half time: the GameController released it)."""
+        self._carry([(r.colour, r.number) for r in truth.robots if self._restarts(r.colour, r.number) < MAX_RESTARTS])
 
     def _place_illegal(self, truth: WorldTruth) -> None:
         """SET: a robot in play that is not in a legal kick-off position is placed at its kick-off place by
         the referee (RULES-2006.md: robots not in place when READY ends are placed by hand)."""
+        illegal: list[tuple[str, int]] = []
         for robot in truth.robots:
             colour, number = robot.colour, robot.number
             if self.gc.penalty(colour, number) is not None or self._restarts(colour, number) >= MAX_RESTARTS:
@@ -569,7 +570,16 @@ class Match:
             if why is not None:
                 text = f"{colour} {number} {why}: placed at its kick-off place"
                 self._record("referee", "placed", text, truth.time, colour, number, {})
-                self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
+                illegal.append((colour, number))
+        self._carry(illegal)
+
+    def _carry(self, robots: list[tuple[str, int]]) -> None:
+        """Carry `robots` to their kick-off places in the halves their teams defend now: first all off the field
+        beside their halves, then each to its place (none is set down where another of them still stands)."""
+        for colour, number in robots:
+            self._place(colour, number, parking_place(colour, number, self.gc.first_half))
+        for colour, number in robots:
+            self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
 
     def _place(self, colour: str, number: int, place: Place) -> bool:
         """Put robot `colour` `number` at `place` (world frame), standing: the world's place_robot."""
