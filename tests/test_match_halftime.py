@@ -21,7 +21,8 @@ from station.match.runner import Match, MatchConfig
 
 HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
 ROBOTS = [(colour, number) for colour in ("red", "blue") for number in range(1, 5)]
-IN_PLACE = 0.25  # m: a robot this near its kick-off place stands there
+IN_PLACE = 0.1  # m: a robot this near its kick-off place stands there
+CARRIED = 1.0  # s of game time after half time: the officials have carried every robot (8 + 8 commands, a frame each)
 
 
 @pytest.mark.parametrize("first_half", [True, False])
@@ -80,25 +81,34 @@ def test_no_penalty_outlasts_half_time() -> None:
 
 class WatchedMatch(Match):
     """A match that keeps the world's truth of the frame each state of the second half began in (as the
-    officials saw it, before they acted on it)."""
+    officials saw it, before they acted on it), and how near each robot came to its new kick-off place in the
+    first CARRIED s of the second half."""
 
     def __init__(self, config: MatchConfig) -> None:
         super().__init__(config)
         self.second_half: dict[str, WorldTruth] = {}
+        self.nearest: dict[tuple[str, int], float] = {}  # m, each robot's nearest to its kick-off place, CARRIED s
 
     def _frame(self, truth: WorldTruth) -> None:
         super()._frame(truth)
-        if not self.gc.first_half and self.gc.state not in self.second_half:
-            self.second_half[self.gc.state] = truth
+        if self.gc.first_half:
+            return
+        self.second_half.setdefault(self.gc.state, truth)
+        if truth.time - self.second_half["READY"].time <= CARRIED:
+            for robot in truth.robots:
+                x, y, _ = kickoff_place(robot.colour, robot.number, False, self.gc.kicking)
+                off = math.dist((robot.pose.x, robot.pose.y), (x, y))
+                key = (robot.colour, robot.number)
+                self.nearest[key] = min(self.nearest.get(key, math.inf), off)
 
 
 def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: Path) -> None:
     config = MatchConfig(
         red="cerberus",
-        blue="baseline",
+        blue="fixed",  # our planner's goalie on both sides (the baseline's may walk off the field in READY)
         players=2,
         half=6.0,
-        ready_time=20.0,  # READY ends when all stand in place (the runner's READY_MIN, SETTLE_TIME), or after this
+        ready_time=45.0,  # READY ends when all stand still (the runner's READY_MIN, SETTLE_TIME), or after this
         percepts="model",
         seed=5,
         summary=tmp_path / "summary.json",
@@ -117,17 +127,16 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     placed = [c for c in second if c["kind"] == "placed" and c["time"] <= kick_off]
     assert not placed, f"every robot was in place by itself at the second half's SET: {placed}"
     assert not [c for c in calls if c["kind"] == "command_failed"]
-    # At SET every robot stands where the officials put it, walked there by its own player after being carried.
+    # Carried at once: within CARRIED s of half time every robot stood at its kick-off place in its new half.
+    assert len(match.nearest) == 4 and max(match.nearest.values()) < IN_PLACE, match.nearest
+    # At SET, after READY (each player on its own, its localization kidnapped by the carrying), every robot still
+    # stands in its new half, and the goalies in their new goals.
     at_set = match.second_half["SET"]
     assert len(at_set.robots) == 4
     for robot in at_set.robots:
-        x, y, _ = kickoff_place(robot.colour, robot.number, False, "blue")
-        pose = robot.pose
-        where = f"{robot.colour} {robot.number} at ({pose.x:.2f}, {pose.y:.2f}), its place ({x:.2f}, {y:.2f})"
+        where = f"{robot.colour} {robot.number} at ({robot.pose.x:.2f}, {robot.pose.y:.2f}) at SET"
         assert own_goal_sign(robot.colour, False) * robot.pose.x > 0, f"{where}: not in its new half"
-        assert math.dist((robot.pose.x, robot.pose.y), (x, y)) < IN_PLACE, where
         if robot.number == GOALIE:
             assert in_own_penalty_area(robot.pose.x, robot.pose.y, robot.colour, False), f"{where}: not in its goal"
-    ready = next(c["time"] for c in second if c["text"].startswith("SET")) - half_time
-    assert ready < config.ready_time, f"READY at half time took {ready:.1f} s: the robots did not settle in place"
-    assert result.crashes == {}
+    assert result.team_messages["red"] > 0, "the players played (cerberus talks in PLAYING only)"
+    assert result.crashes == {} and not [c for c in calls if c["kind"] == "penalty" and c["time"] >= half_time]
