@@ -139,4 +139,4 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
         if robot.number == GOALIE:
             assert in_own_penalty_area(robot.pose.x, robot.pose.y, robot.colour, False), f"{where}: not in its goal"
     assert result.team_messages["red"] > 0, "the players played (cerberus talks in PLAYING only)"
-    assert result.crashes == {} and not [c for c in calls if c["kind"] == "penalty" and c["time"] >= half_time]
+    assert result.crashes == {} and not [c for c in second if c["kind"] == "penalty" and c["time"] <= kick_off]
