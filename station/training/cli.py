@@ -2,7 +2,8 @@
 
     cerberus train [INIT] [--genes NAME,NAME] [--out DIR] [--seed N] [--backend pool|serial|ray|robot] [--workers N]
                    [--ray-address ADDR] [--motion-time S] [--tries N] [--forward M/S]
-                   [--fall-penalty M] [--drift-penalty M] [--player HOST:PORT] [--token T]
+                   [--fall-penalty M] [--drift-penalty M] [--odometry-penalty M] [--odometry-goal E]
+                   [--odometry-time S] [--player HOST:PORT] [--token T]
 
 Run again with the same --out and --seed to resume from the checkpoint. Ctrl-C stops after the
 trial under way (the checkpoint keeps it). The outputs: DIR/output.txt, history.csv,
@@ -20,6 +21,7 @@ from station.address import parse_address
 from station.link import PlayerLink
 from station.signals import StopSignals
 from station.training.init_file import InitFileError
+from station.training.odometry_trial import DEFAULT_GOAL, DEFAULT_SECONDS, OdometryCheck
 from station.training.robot_fitness import Course
 from station.training.session import BACKENDS, DEFAULT_INIT, TrainingOptions, TrainingSession
 from station.training.trainer import DONE, CheckpointError, TrainingStatus
@@ -62,6 +64,9 @@ def train(args: argparse.Namespace) -> int:
     """Run (or resume) a training; 0 when done, 1 when stopped or failed, 2 for bad options."""
     course = Course(start=args.start, end=args.end, arrive_radius=args.arrive_radius, timeout=args.course_timeout)
     try:
+        odometry = None
+        if args.odometry_penalty > 0:
+            odometry = OdometryCheck(seconds=args.odometry_time, goal=args.odometry_goal, penalty=args.odometry_penalty)
         options = TrainingOptions(
             init_file=args.init,
             folder=args.out,
@@ -77,6 +82,7 @@ def train(args: argparse.Namespace) -> int:
             drift_penalty=args.drift_penalty,
             course=course,
             genes=tuple(name for name in (args.genes or "").split(",") if name),
+            odometry=odometry,
         )
     except ValueError as exc:
         print(f"cerberus train: {exc}", file=sys.stderr)
@@ -146,6 +152,15 @@ def add_commands(commands: Any) -> None:
     p.add_argument("--forward", type=float, default=0.45, help="m/s, the simulator trial's walk request")
     p.add_argument("--fall-penalty", type=float, default=1.0, help="m subtracted from a try that falls")
     p.add_argument("--drift-penalty", type=float, default=0.0, help="m subtracted per m of sideways drift")
+    p.add_argument(
+        "--odometry-penalty",
+        type=float,
+        default=0.0,
+        help="simulator: m subtracted per m/m of odometry error (after the candidate's own calibration) past "
+        "--odometry-goal, from a random walk after the tries (default 0: the odometry is not judged)",
+    )
+    p.add_argument("--odometry-goal", type=float, default=DEFAULT_GOAL, help="m/m, odometry error not penalised")
+    p.add_argument("--odometry-time", type=float, default=DEFAULT_SECONDS, help="s of random requests per candidate")
     p.add_argument("--player", default=None, metavar="HOST:PORT", help="the player's dock (robot backend)")
     p.add_argument("--token", default=None, help="the player's token (beyond loopback)")
     p.add_argument("--start", default="yellow-left", help="robot backend: first beacon")

@@ -16,6 +16,7 @@ from sim.training_supervisor import TrialSettings
 from station.link import PlayerLink
 from station.training.evaluators import Evaluator, make_evaluator
 from station.training.init_file import load_init_file
+from station.training.odometry_trial import OdometryCheck, OdometryWalkFitness
 from station.training.robot_fitness import Course, RobotFitness
 from station.training.sim_fitness import DEFAULT_FORWARD, SimWalkFitness
 from station.training.trainer import Fitness, SimFitness, Trainer, TrainingStatus
@@ -44,6 +45,7 @@ class TrainingOptions:
     drift_penalty: float = 0.0  # m per m
     course: Course = Course()
     genes: tuple[str, ...] = ()  # train only these of the init file's genes (empty: all of them)
+    odometry: OdometryCheck | None = None  # simulator: judge each candidate's odometry too (None: distance alone)
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -83,7 +85,10 @@ class TrainingSession:
             fitness = RobotFitness(link, self.names, self.base, options.course, tries=options.robot_tries)
         else:
             self.evaluator = make_evaluator(options.backend, options.workers, options.ray_address)
-            fitness = SimFitness(self.sim_trial, self.evaluator)
+            trial: SimWalkFitness | OdometryWalkFitness = self.sim_trial
+            if options.odometry is not None:
+                trial = OdometryWalkFitness.create(self.sim_trial, options.odometry)
+            fitness = SimFitness(trial, self.evaluator)
         self.trainer = Trainer(config, fitness, options.folder, options.seed, self._save_walk, on_status)
 
     def _save_walk(self, genes: Sequence[float], path: Path) -> Path:

@@ -4,16 +4,14 @@
 
 Walks the default parameters (player/config/walk.toml, or --walk FILE, a candidate walk) through random
 requests held 2 s each and fits, by least squares, the true motion to the executed walk's odometry terms
-(MotionManager.totals, before calibration; player/motion/odometry.py), summed over 0.1 s steps in the robot frame:
-forward = k_f * executed forward + k_fv * forward x speed + k_b * executed backward + k_bv * backward x |speed|
-  + creep * time stepping,
-left = k_l * executed left,
-turn = k_t * executed turn + k_tf * turn x |forward speed| + k_tl * turn x |left speed| + k_lt * executed left.
+(MotionManager.totals, before calibration; player/motion/odometry.py), summed over 0.1 s steps in the robot
+frame: station/training/odometry_fit.py, which the walk training's odometry check shares.
 `--write` stores the factors in that walk file.
 
 Figures: the odometry error per metre walked (the summed |modelled - true| (forward, left) displacement
 over the 0.1 s steps, over the metres truly walked) with walk.toml's factors and with the fitted ones,
-and their ratio; beside them (not judged) the turn error per radian truly turned, likewise. Baseline, in
+and their ratio; the same per 2 s request, as tests/bench/locomotion.py counts its odometry error (in-sample:
+a fresh random walk errs more); beside them (not judged) the turn error per radian truly turned, likewise. Baseline, in
 the same run: the fit. Goal: walk.toml is calibrated, its factors no worse than a fresh fit by more than
 10 % (error_ratio_walk_toml_vs_fitted <= 1.1); a regression (the walk changed, the factors not re-fitted)
 turns it red. --quick judges it too: 20 s is 200 steps for 10 factors, and a fit to fewer steps fits them
@@ -24,30 +22,16 @@ Results: tests/bench/results/calibrate_odometry.json (name -> {value, unit}).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 from harness import Goal, finish, ratio, show  # first: puts the repository on sys.path
 
-from player.motion.odometry import OdometryTerms, calibrated
-from player.motion.walk_params import DEFAULT_PATH, NUMERIC, load_walk_params, save_walk_params
-from station.motion_run import MotionRun, displacement
+from player.motion.odometry import calibrated
+from player.motion.walk_params import DEFAULT_PATH, load_walk_params, save_walk_params
+from station.training.odometry_fit import STEP, fit_factors, random_walk, segment_error
 
-SEGMENT = 2.0  # s, one random request
-STEP = 0.1  # s, the truth is summed in the robot frame over steps this short
-#: What each true component is fitted to: the odometry terms (OdometryTerms fields) and the walk.toml factor
-#: each one's weight is stored in, in the same order (player/motion/odometry.py's calibrated() uses them so).
-FORWARD_TERMS, FORWARD_FACTORS = (
-    ("forward", "forward_speed", "backward", "backward_speed", "stepping"),
-    ("odometry_forward", "odometry_forward_speed", "odometry_backward", "odometry_backward_speed", "odometry_creep"),
-)
-LEFT_TERMS, LEFT_FACTORS = ("left",), ("odometry_left",)
-TURN_TERMS, TURN_FACTORS = (
-    ("turn", "turn_forward", "turn_left", "left"),
-    ("odometry_turn", "odometry_turn_forward", "odometry_turn_left", "odometry_left_turn"),
-)
 GOAL_RATIO = 1.1  # walk.toml's error over the fitted factors' error, at most
 GOALS = [
     Goal("error_ratio_walk_toml_vs_fitted", "<=", GOAL_RATIO, "walk.toml's odometry factors as good as a fresh fit"),
@@ -67,35 +51,9 @@ def main() -> int:
     if args.quick:
         args.seconds = min(args.seconds, 20.0)
     params = load_walk_params(args.walk)
-    rng = np.random.default_rng(args.seed)
-    rows: list[OdometryTerms] = []  # per step: the executed walk's odometry terms
-    truths = []  # per step: true (forward, left, turn)
-    with MotionRun(params, seed=args.seed) as trial:
-        t = 0.0
-        while t < args.seconds:
-            request = [float(rng.uniform(-1, 1) * m) for m in (params.max_forward, params.max_left, params.max_turn)]
-            for _ in range(round(SEGMENT / STEP)):
-                g, before = trial.truth().robot, trial.motion.totals
-                upright = trial.walk(STEP, *request)
-                g1, after = trial.truth().robot, trial.motion.totals
-                if not upright:
-                    trial.place(0.0, 0.0, 0.0)
-                    break
-                d = displacement(g.x, g.y, g.theta, g1.x, g1.y, g1.theta)
-                rows.append(after - before)
-                truths.append((d.forward, d.left, d.turn))
-            g1 = trial.truth().robot
-            if abs(g1.x) > 2.3 or abs(g1.y) > 1.6:
-                trial.place(0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
-            t += SEGMENT
-    x = {name: np.array([getattr(r, name) for r in rows]) for name in OdometryTerms.__slots__}
-    y = np.array(truths)
-    factors = dict(zip(FORWARD_FACTORS, _fit([x[n] for n in FORWARD_TERMS], y[:, 0])))
-    factors |= dict(zip(LEFT_FACTORS, _fit([x[n] for n in LEFT_TERMS], y[:, 1])))
-    factors |= dict(zip(TURN_FACTORS, _fit([x[n] for n in TURN_TERMS], y[:, 2])))
-    for key, spec in NUMERIC.items():
-        if key in factors:
-            factors[key] = round(float(np.clip(factors[key], spec.lower, spec.upper)), 3)
+    walk = random_walk(params, args.seconds, args.seed)
+    rows, y = walk.rows, walk.truths
+    factors = fit_factors(rows, y)
 
     def modelled(f: dict[str, float]) -> np.ndarray:
         with_factors = params.replace(**f)
@@ -117,6 +75,8 @@ def main() -> int:
         "error_per_metre_walk_toml": {"value": error(now), "unit": "m/m"},
         "error_per_metre_fitted": {"value": error(factors), "unit": "m/m"},
         "error_ratio_walk_toml_vs_fitted": {"value": ratio(error(now), error(factors)), "unit": "ratio"},
+        "segment_error_per_metre_walk_toml": {"value": segment_error(walk, params.replace(**now))[0], "unit": "m/m"},
+        "segment_error_per_metre_fitted": {"value": segment_error(walk, params.replace(**factors))[0], "unit": "m/m"},
         "turn_error_per_radian_walk_toml": {"value": turn_error(now), "unit": "rad/rad"},
         "turn_error_per_radian_fitted": {"value": turn_error(factors), "unit": "rad/rad"},
     }
@@ -127,11 +87,6 @@ def main() -> int:
         save_walk_params(params.replace(**factors), args.walk)
         print(f"written to {args.walk}")
     return finish("calibrate_odometry", figures, GOALS, quick=args.quick)
-
-
-def _fit(columns: list[np.ndarray], truth: np.ndarray) -> list[float]:
-    """Least-squares weights of `columns` (one per term) that best give `truth`."""
-    return [float(w) for w in np.linalg.lstsq(np.stack(columns, 1), truth, rcond=None)[0]]
 
 
 if __name__ == "__main__":
