@@ -73,6 +73,8 @@ def test_odometry_check_settings_out_of_range_are_named() -> None:
         OdometryCheck(goal=float("nan"))
     with pytest.raises(OdometryCheckError, match="OdometryCheck.penalty"):
         OdometryCheck(penalty=-1.0)
+    with pytest.raises(OdometryCheckError, match=r"OdometryCheck.walks: must be a whole number in 1..10, got 1.5"):
+        OdometryCheck(walks=1.5)  # type: ignore[arg-type]
 
 
 def test_the_fitness_loses_the_penalty_for_odometry_error_past_the_goal() -> None:
@@ -90,6 +92,9 @@ def test_the_fitness_loses_the_penalty_for_odometry_error_past_the_goal() -> Non
     assert again.odometry_error == result.odometry_error  # the same seed: the same random walk
     assert again.fitness == result.walk.fitness  # within the goal: no penalty
     assert again.to_plain()["odometry_error"] == result.odometry_error
+    two = OdometryWalkFitness.create(walk, OdometryCheck(seconds=6.0, goal=0.0, penalty=10.0, walks=2))(BASE_GENES)
+    assert two.metres > 1.5 * result.metres  # a second walk, at the next seed
+    assert two.odometry_error != result.odometry_error
 
 
 def test_a_training_session_with_the_odometry_check_trains_on_it(tmp_path: Path) -> None:

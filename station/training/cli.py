@@ -3,7 +3,7 @@
     cerberus train [INIT] [--genes NAME,NAME] [--out DIR] [--seed N] [--backend pool|serial|ray|robot] [--workers N]
                    [--ray-address ADDR] [--motion-time S] [--tries N] [--forward M/S]
                    [--fall-penalty M] [--drift-penalty M] [--odometry-penalty M] [--odometry-goal E]
-                   [--odometry-time S] [--player HOST:PORT] [--token T]
+                   [--odometry-time S] [--odometry-walks N] [--player HOST:PORT] [--token T]
 
 Run again with the same --out and --seed to resume from the checkpoint. Ctrl-C stops after the
 trial under way (the checkpoint keeps it). The outputs: DIR/output.txt, history.csv,
@@ -66,7 +66,12 @@ def train(args: argparse.Namespace) -> int:
     try:
         odometry = None
         if args.odometry_penalty > 0:
-            odometry = OdometryCheck(seconds=args.odometry_time, goal=args.odometry_goal, penalty=args.odometry_penalty)
+            odometry = OdometryCheck(
+                seconds=args.odometry_time,
+                goal=args.odometry_goal,
+                penalty=args.odometry_penalty,
+                walks=args.odometry_walks,
+            )
         options = TrainingOptions(
             init_file=args.init,
             folder=args.out,
@@ -160,7 +165,8 @@ def add_commands(commands: Any) -> None:
         "--odometry-goal, from a random walk after the tries (default 0: the odometry is not judged)",
     )
     p.add_argument("--odometry-goal", type=float, default=DEFAULT_GOAL, help="m/m, odometry error not penalised")
-    p.add_argument("--odometry-time", type=float, default=DEFAULT_SECONDS, help="s of random requests per candidate")
+    p.add_argument("--odometry-time", type=float, default=DEFAULT_SECONDS, help="s of each random walk")
+    p.add_argument("--odometry-walks", type=int, default=1, help="random walks per candidate (seeds seed, seed+1, ...)")
     p.add_argument("--player", default=None, metavar="HOST:PORT", help="the player's dock (robot backend)")
     p.add_argument("--token", default=None, help="the player's token (beyond loopback)")
     p.add_argument("--start", default="yellow-left", help="robot backend: first beacon")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from sim.training_supervisor import TrialResult
-from station.training.odometry_fit import fit_factors, random_walk, segment_error
+from station.training.odometry_fit import RandomWalk, fit_factors, random_walk, segment_error
 from station.training.sim_fitness import SimWalkFitness
 
 DEFAULT_SECONDS = 24.0  # s of random requests per candidate (12 requests of 2 s)
@@ -33,17 +33,23 @@ class OdometryCheckError(ValueError):
 
 @dataclass(frozen=True)
 class OdometryCheck:
-    """How a candidate's odometry is judged: `seconds` of random walking, `penalty` m per m/m past `goal`."""
+    """How a candidate's odometry is judged: `walks` random walks of `seconds`, `penalty` m per m/m past `goal`.
+
+    The walks run at the trial's seed, seed + 1, ...: one walk at one seed is overfitted (walk_issue13_odometry.md).
+    """
 
     seconds: float = DEFAULT_SECONDS
     goal: float = DEFAULT_GOAL
     penalty: float = DEFAULT_PENALTY
+    walks: int = 1
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("seconds", 2.0, 600.0), ("goal", 0.0, 1.0), ("penalty", 0.0, 1000.0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise OdometryCheckError(f"OdometryCheck.{name}: must be a number in {lo:g}..{hi:g}, got {value!r}")
+        if isinstance(self.walks, bool) or not isinstance(self.walks, int) or not 1 <= self.walks <= 10:
+            raise OdometryCheckError(f"OdometryCheck.walks: must be a whole number in 1..10, got {self.walks!r}")
 
 
 @dataclass(frozen=True)
@@ -84,7 +90,8 @@ class OdometryWalkFitness:
         settings = self.walk.trial_settings
         trial = self.walk(genes)
         params = self.walk.params(genes)
-        walked = random_walk(params, check.seconds, settings.seed)
+        each = [random_walk(params, check.seconds, settings.seed + k) for k in range(check.walks)]
+        walked = RandomWalk(tuple(s for w in each for s in w.segments), sum(w.falls for w in each))
         factors = fit_factors(walked.rows, walked.truths) if walked.rows else {}
         error, metres = segment_error(walked, params.replace(**factors))
         if error != error:  # NaN: not one whole segment walked (it fell in each): the worst error counted
