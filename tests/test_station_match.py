@@ -67,6 +67,11 @@ def wait_until(condition: Callable[[], object], within: float) -> bool:
     return True
 
 
+def planner_states(recording: MatchRecording, key: tuple[str, int]) -> int:
+    """How many of robot `key`'s planner states `recording` has written into its log so far."""
+    return recording.written(key).get(PlannerState.TYPE, 0)
+
+
 def match_state(**changes: object) -> MatchState:
     values: dict[str, object] = dict(
         time=42.0,
@@ -289,7 +294,7 @@ def test_a_recording_started_part_way_records_the_world_and_each_player_through_
                 WorldTruth(frame / 30.0, frame, (robot_truth("red", 2, 0.0, 0.0),), (0, 0, 0.04), (0, 0, 0))
             )
         recording.write(match_state(robots=(MatchRobot("red", 2, f"127.0.0.1:{port}"),)))
-        time.sleep(3.0)
+        assert wait_until(lambda: planner_states(recording, ("red", 2)) >= 5, 60.0), "recorded through its dock"
         assert recording.close() == directory and not recording.recording
         recording.close()  # twice is safe
     finally:
@@ -394,11 +399,12 @@ def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missin
                 recording = match.recording
                 assert recording is not None and wait_until(lambda: recording.linked_dock(key) == first_dock, 10.0)
                 player.stop()  # the runner restarts it, on a new dock
-                assert wait_until(lambda: match.result.crashes.get("red 1") == 1, 10.0)
+                assert wait_until(lambda: match.result.crashes.get("red 1") == 1, 10.0), f"counted: {errors}"
                 new_dock = lambda: f"127.0.0.1:{player.port}"  # noqa: E731
                 assert wait_until(lambda: recording.linked_dock(key) == new_dock() != first_dock, 90.0)
 
-                time.sleep(2.0)  # the restarted player recorded a while
+                before = planner_states(recording, key)
+                assert wait_until(lambda: planner_states(recording, key) >= before + 5, 60.0), "the restarted one's"
                 dropped = match.result.dropped_frames
                 stopped = station.command("record_stop", {}, 5.0)
                 assert stopped.ok and "finishing" in stopped.text, stopped.text
@@ -418,6 +424,30 @@ def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missin
         player.stop()
     with LogReader(player_log(Path(directory), "red", 1)) as log:
         assert log.positions(PlannerState.TYPE).size >= 5, "the player's states, through both docks"
+
+
+def test_a_world_resumed_since_the_last_look_has_a_silence_to_send_a_frame_before_it_is_stuck():
+    """The officials look at a silent world's status once a silence: a world paused at the last look and running
+    now was resumed since, maybe a moment ago (a freeze frame's end, CI's flake): looked at again after another
+    silence; running at two looks with no frame between, it is stuck."""
+    options = WorldOptions(percepts="model", wait_players=0)
+    with RunningWorld(ArenaConfig(red=1, blue=1, camera=False), options) as world:
+        match = Match(MatchConfig(players=1))
+        stack: list[Callable[[], None]] = []
+        coach = world.station({})
+        try:
+            match._watch_world(stack, world.server.station_port)
+            assert command(coach, "pause").ok
+            assert match._check_paused(was_paused=False), "paused: not stuck"
+            assert match._check_paused(was_paused=True), "still paused"
+            assert command(coach, "resume").ok
+            assert not match._check_paused(was_paused=True), "resumed since the last look: not stuck yet"
+            with pytest.raises(RuntimeError, match=r"(?s)and not paused \(.*\): the world is stuck"):
+                match._check_paused(was_paused=False)
+        finally:
+            coach.close()
+            for stop in reversed(stack):
+                stop()
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------

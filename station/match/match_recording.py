@@ -113,6 +113,13 @@ class MatchRecording:
             recorders = list(self._recorders.values())
         return sum(r.last.dropped for r in recorders if r.last is not None)
 
+    def written(self, key: RobotKey) -> dict[str, int]:
+        """Messages of robot `key`'s log written so far, per message type (empty before it is first linked)."""
+        with self._lock:
+            recorder = self._recorders.get(key)
+        last = recorder.last if recorder is not None else None
+        return last.counts if last is not None else {}
+
     def linked_dock(self, key: RobotKey) -> str:
         """HOST:PORT of the dock robot `key` is recorded through ("" when none)."""
         with self._lock:

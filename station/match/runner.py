@@ -461,6 +461,7 @@ class Match:
     def _play(self, progress: Callable[[str], None]) -> None:
         last_progress = 0.0
         heard_world = time.monotonic()
+        paused = False  # the world said so at the last look (a silence ago), and sent no frame since
         while self.gc.state != "FINISHED":
             truth = self._next_truth(timeout=FEED_INTERVAL)
             if truth is None:  # a paused world (a freeze frame): the station is still answered and fed
@@ -468,10 +469,11 @@ class Match:
                 self._publish_feed(self.result.game_time)
                 self._check_processes()
                 if time.monotonic() - heard_world > self.world_silence:
-                    self._check_paused()
-                    heard_world = time.monotonic()  # paused: asked again after another silence
+                    paused = self._check_paused(was_paused=paused)
+                    heard_world = time.monotonic()  # asked again after another silence
                 continue
             heard_world = time.monotonic()
+            paused = False
             if self.gc.state == "INITIAL":
                 self.gc.start(truth.time)
             self._frame(truth)
@@ -631,17 +633,20 @@ class Match:
         teams = {r.colour for r in truth.robots if touches(r.pose, ball)}
         return teams.pop() if len(teams) == 1 else None
 
-    def _check_paused(self) -> None:
-        """No world frame for `world_silence` s: fine if a station paused the world (it says so in `status`);
-        else RuntimeError: the world is stuck."""
+    def _check_paused(self, was_paused: bool) -> bool:
+        """No world frame for `world_silence` s: whether a station paused the world (it says so in `status`).
+        Not paused: RuntimeError, the world is stuck; unless it was paused at the last look (`was_paused`): then
+        it was resumed since, maybe a moment ago, and has had less than a silence to send its next frame."""
         assert self.link is not None
         stuck = f"match: no world frame for {self.world_silence:g} s"
         try:
             result = self.link.command("status", {}, timeout=STATUS_TIMEOUT)
         except Exception as exc:  # noqa: BLE001  (any link fault: the world cannot say it is paused)
             raise RuntimeError(f"{stuck} and no answer to status ({exc}): the world is stuck") from exc
-        if not (result.ok and isinstance(result.value, dict) and result.value.get("paused") is True):
+        paused = result.ok and isinstance(result.value, dict) and result.value.get("paused") is True
+        if not paused and not was_paused:
             raise RuntimeError(f"{stuck} and not paused ({result.text}): the world is stuck")
+        return paused
 
     def _check_processes(self) -> None:
         """A player that exited is restarted (a robot rebooted in a game) and counted; the world must live."""
