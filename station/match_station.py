@@ -362,6 +362,7 @@ class MatchStationApp(ServedPage):
         self._recording_html = gui.add_html(f"<div id='{RECORDING_ID}'>{note('not recording')}</div>")
         self._record_answer = gui.add_html(note("recordings go where `cerberus match --record-into` says"))
         self._recorded = ""  # the directory of the recording last stopped from here
+        self._recording_since = ("", 0.0)  # the recording in progress, and the game time (s) this page first saw it
         start.on_click(lambda _e: self.record(True))
         stop.on_click(lambda _e: self.record(False))
 
@@ -382,14 +383,19 @@ class MatchStationApp(ServedPage):
         return result
 
     def _show_recording(self, message: object) -> None:
-        """Where the officials record now (each MatchState says), or where the last recording went."""
+        """Where the officials record now (each MatchState says), how much play it holds (counted from the first
+        MatchState naming it that this page received), or where the last recording went."""
         assert isinstance(message, MatchState)
+        if message.recording and message.recording != self._recording_since[0]:
+            self._recording_since = (message.recording, message.time)
         where = message.recording or self._recorded
         if where:
             verb = "recording" if message.recording else "recorded"
             if message.recording_finishing:
                 verb = "finishing (every player's log being closed)"
             lines = [f"into {escape(where)}", f"replay: cerberus-station --replay-match {escape(where)}"]
+            if message.recording:
+                lines.append(f"{message.time - self._recording_since[1]:.0f} s of play recorded")
             if message.recording_dropped:
                 lines.append(f"{message.recording_dropped} player messages dropped (the disk fell behind)")
             live = message.recording and not message.recording_finishing

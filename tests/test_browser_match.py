@@ -26,6 +26,7 @@ from tests.world_rig import Daemon
 CAMERA_IMG = "img[src^='blob:']"  # viser shows GUI images as blob: URLs
 WIDE = 2000  # px, a page wide enough for the 3D view to hold the whole field beside the two panels
 BANNER = f"document.getElementById('{CONNECTION_ID}').innerText"
+RECORDED_PLAY = 5  # s of play recorded from the page: 150 world frames (the states come at wall-clock rates)
 
 pytestmark = [pytest.mark.timeout(420), needs_chromium]
 
@@ -227,7 +228,9 @@ def test_the_match_recorded_from_the_page_replays(page, record_into):
     page.locator(f"#{TEAM_ID}").wait_for(timeout=60_000)
     page.get_by_role("button", name="Start match recording", exact=True).click()
     assert shows(page, f"#{RECORDING_ID}", f"into {record_into}/match-", 30.0), "the page says where it records"
-    page.wait_for_timeout(8000)
+    # Played, not a wall-clock wait: a loaded machine plays slower than real time (the counts below are of play).
+    played = f"document.getElementById('{RECORDING_ID}').innerText.match(/(\\d+) s of play recorded/)"
+    page.wait_for_function(f"({played} || [0, 0])[1] >= {RECORDED_PLAY}", timeout=180_000)
     page.get_by_role("button", name="Stop match recording", exact=True).click()
     assert shows(page, f"#{RECORDING_ID}", "recorded", 60.0)
     (directory,) = record_into.iterdir()

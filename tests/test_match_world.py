@@ -160,8 +160,9 @@ def test_ctrl_c_stops_every_process_the_match_started(tmp_path: Path) -> None:
         for line in match.stdout:
             if "players starting" in line:
                 break
-        time.sleep(3.0)  # the players are starting
-        started = children(match.pid)
+        deadline = time.monotonic() + 60.0  # the players are starting
+        while len(started := children(match.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.2)
         assert len(started) >= 3, f"the world and two players: {started}"
         match.send_signal(signal.SIGINT)
         match.wait(30.0)
