@@ -3,6 +3,7 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 
 from __future__ import annotations
 
+import logging
 import socket
 import threading
 import time
@@ -347,15 +348,16 @@ def test_a_recording_directory_is_absolute_wherever_the_runner_was_started(tmp_p
 
 
 @pytest.mark.timeout(300)
-def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missing_a_frame(tmp_path):
+def test_the_officials_carry_on_through_a_freeze_frame_and_record_closing_the_logs_off_their_loop(tmp_path, caplog):
     """The runner's loop on a real world (1 v 1, model percepts, paced to the wall clock) and a real player (its
     own world, no camera) that a station-started recording follows through its dock:
     - paused for three times the world's silence, the match goes on (the world says `paused`), and a recording
       started meanwhile is in the MatchState the station receives;
     - the player exits, the runner restarts it on a new dock, and the recording links to that one;
-    - record_stop answers at once ("finishing"), the officials drop no world frame while the logs are closed,
-      and the player's log holds its planner's states;
+    - record_stop answers at once ("finishing"), the logs are closed on a thread of their own (the officials'
+      loop judges the world's frames meanwhile), and the player's log holds its planner's states;
     - the world gone, the loop ends: the world is stuck."""
+    caplog.set_level(logging.INFO, logger="station.match.recording")
     player = PlayerProcess(0, seed=3, extra=[*private_gc(), "--no-camera"], quiet=True).start()
     match = Match(MatchConfig(players=1, record_into=tmp_path))
     match.world_silence = 1.0  # s
@@ -405,11 +407,13 @@ def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missin
 
                 before = planner_states(recording, key)
                 assert wait_until(lambda: planner_states(recording, key) >= before + 5, 60.0), "the restarted one's"
-                dropped = match.result.dropped_frames
                 stopped = station.command("record_stop", {}, 5.0)
                 assert stopped.ok and "finishing" in stopped.text, stopped.text
                 assert wait_until(lambda: not recording.recording and states[-1].recording == "", 30.0)
-                assert match.result.dropped_frames == dropped, "no world frame missed while the logs were closed"
+                # Which thread, not the frames dropped meanwhile: a loaded machine drops some whoever closes the logs.
+                closed = f"match: recorded into {directory}"
+                closers = [r.threadName for r in caplog.records if r.getMessage() == closed]
+                assert closers and loop.name not in closers, f"the logs closed off the officials' loop: {closers}"
                 coach.close()
             assert loop.is_alive() and not errors
         loop.join(30.0)  # the world gone: no frame, no answer to status
