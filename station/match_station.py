@@ -395,7 +395,7 @@ class MatchStationApp(ServedPage):
                 verb = "finishing (every player's log being closed)"
             lines = [f"into {escape(where)}", f"replay: cerberus-station --replay-match {escape(where)}"]
             if message.recording:
-                lines.append(f"{message.time - self._recording_since[1]:.0f} s of play recorded")
+                lines.append(f"{message.time - self._recording_since[1]:.0f} s of play so far")
             if message.recording_dropped:
                 lines.append(f"{message.recording_dropped} player messages dropped (the disk fell behind)")
             live = message.recording and not message.recording_finishing

@@ -229,7 +229,7 @@ def test_the_match_recorded_from_the_page_replays(page, record_into):
     page.get_by_role("button", name="Start match recording", exact=True).click()
     assert shows(page, f"#{RECORDING_ID}", f"into {record_into}/match-", 30.0), "the page says where it records"
     # Played, not a wall-clock wait: a loaded machine plays slower than real time (the counts below are of play).
-    played = f"document.getElementById('{RECORDING_ID}').innerText.match(/(\\d+) s of play recorded/)"
+    played = f"document.getElementById('{RECORDING_ID}').innerText.match(/(\\d+) s of play so far/)"
     page.wait_for_function(f"({played} || [0, 0])[1] >= {RECORDED_PLAY}", timeout=180_000)
     page.get_by_role("button", name="Stop match recording", exact=True).click()
     assert shows(page, f"#{RECORDING_ID}", "recorded", 60.0)

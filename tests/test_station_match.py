@@ -557,13 +557,13 @@ def test_the_dropdown_names_the_robot_shown_when_its_options_are_learnt():
 def test_the_recording_line_says_how_much_play_it_holds_finishing_and_what_was_dropped():
     with unanswered_station() as app:
         app._show_recording(match_state(time=30.0, recording="/logs/match-1"))
-        assert "0 s of play recorded" in app._recording_html.content
+        assert "0 s of play so far" in app._recording_html.content
         app._show_recording(match_state(time=42.4, recording="/logs/match-1", recording_dropped=7))
         live = app._recording_html.content
         app._show_recording(match_state(recording="/logs/match-1", recording_finishing=True, recording_dropped=7))
         finishing = app._recording_html.content
     assert "recording" in live and "/logs/match-1" in live and "7 player messages dropped" in live
-    assert "12 s of play recorded" in live, "the game time since the page saw the recording begin"
+    assert "12 s of play so far" in live, "the game time since the page saw the recording begin"
     assert "finishing" in finishing and "/logs/match-1" in finishing
 
 
