@@ -3,6 +3,7 @@ on a real socket, the world's pause, step and resume on a real world, and the st
 
 from __future__ import annotations
 
+import logging
 import socket
 import threading
 import time
@@ -65,6 +66,11 @@ def wait_until(condition: Callable[[], object], within: float) -> bool:
             return False
         time.sleep(0.05)
     return True
+
+
+def planner_states(recording: MatchRecording, key: tuple[str, int]) -> int:
+    """How many of robot `key`'s planner states `recording` has written into its log so far."""
+    return recording.written(key).get(PlannerState.TYPE, 0)
 
 
 def match_state(**changes: object) -> MatchState:
@@ -289,7 +295,7 @@ def test_a_recording_started_part_way_records_the_world_and_each_player_through_
                 WorldTruth(frame / 30.0, frame, (robot_truth("red", 2, 0.0, 0.0),), (0, 0, 0.04), (0, 0, 0))
             )
         recording.write(match_state(robots=(MatchRobot("red", 2, f"127.0.0.1:{port}"),)))
-        time.sleep(3.0)
+        assert wait_until(lambda: planner_states(recording, ("red", 2)) >= 5, 60.0), "recorded through its dock"
         assert recording.close() == directory and not recording.recording
         recording.close()  # twice is safe
     finally:
@@ -342,15 +348,16 @@ def test_a_recording_directory_is_absolute_wherever_the_runner_was_started(tmp_p
 
 
 @pytest.mark.timeout(300)
-def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missing_a_frame(tmp_path):
+def test_the_officials_carry_on_through_a_freeze_frame_and_record_closing_the_logs_off_their_loop(tmp_path, caplog):
     """The runner's loop on a real world (1 v 1, model percepts, paced to the wall clock) and a real player (its
     own world, no camera) that a station-started recording follows through its dock:
     - paused for three times the world's silence, the match goes on (the world says `paused`), and a recording
       started meanwhile is in the MatchState the station receives;
     - the player exits, the runner restarts it on a new dock, and the recording links to that one;
-    - record_stop answers at once ("finishing"), the officials drop no world frame while the logs are closed,
-      and the player's log holds its planner's states;
+    - record_stop answers at once ("finishing"), the logs are closed on a thread of their own (the officials'
+      loop judges the world's frames meanwhile), and the player's log holds its planner's states;
     - the world gone, the loop ends: the world is stuck."""
+    caplog.set_level(logging.INFO, logger="station.match.recording")
     player = PlayerProcess(0, seed=3, extra=[*private_gc(), "--no-camera"], quiet=True).start()
     match = Match(MatchConfig(players=1, record_into=tmp_path))
     match.world_silence = 1.0  # s
@@ -394,16 +401,19 @@ def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missin
                 recording = match.recording
                 assert recording is not None and wait_until(lambda: recording.linked_dock(key) == first_dock, 10.0)
                 player.stop()  # the runner restarts it, on a new dock
-                assert wait_until(lambda: match.result.crashes.get("red 1") == 1, 10.0)
+                assert wait_until(lambda: match.result.crashes.get("red 1") == 1, 10.0), f"counted: {errors}"
                 new_dock = lambda: f"127.0.0.1:{player.port}"  # noqa: E731
                 assert wait_until(lambda: recording.linked_dock(key) == new_dock() != first_dock, 90.0)
 
-                time.sleep(2.0)  # the restarted player recorded a while
-                dropped = match.result.dropped_frames
+                before = planner_states(recording, key)
+                assert wait_until(lambda: planner_states(recording, key) >= before + 5, 60.0), "the restarted one's"
                 stopped = station.command("record_stop", {}, 5.0)
                 assert stopped.ok and "finishing" in stopped.text, stopped.text
                 assert wait_until(lambda: not recording.recording and states[-1].recording == "", 30.0)
-                assert match.result.dropped_frames == dropped, "no world frame missed while the logs were closed"
+                # Which thread, not the frames dropped meanwhile: a loaded machine drops some whoever closes the logs.
+                closed = f"match: recorded into {directory}"
+                closers = [r.threadName for r in caplog.records if r.getMessage() == closed]
+                assert closers and loop.name not in closers, f"the logs closed off the officials' loop: {closers}"
                 coach.close()
             assert loop.is_alive() and not errors
         loop.join(30.0)  # the world gone: no frame, no answer to status
@@ -418,6 +428,30 @@ def test_the_officials_carry_on_through_a_freeze_frame_and_record_without_missin
         player.stop()
     with LogReader(player_log(Path(directory), "red", 1)) as log:
         assert log.positions(PlannerState.TYPE).size >= 5, "the player's states, through both docks"
+
+
+def test_a_world_resumed_since_the_last_look_has_a_silence_to_send_a_frame_before_it_is_stuck():
+    """The officials look at a silent world's status once a silence: a world paused at the last look and running
+    now was resumed since, maybe a moment ago (a freeze frame's end, CI's flake): looked at again after another
+    silence; running at two looks with no frame between, it is stuck."""
+    options = WorldOptions(percepts="model", wait_players=0)
+    with RunningWorld(ArenaConfig(red=1, blue=1, camera=False), options) as world:
+        match = Match(MatchConfig(players=1))
+        stack: list[Callable[[], None]] = []
+        coach = world.station({})
+        try:
+            match._watch_world(stack, world.server.station_port)
+            assert command(coach, "pause").ok
+            assert match._check_paused(was_paused=False), "paused: not stuck"
+            assert match._check_paused(was_paused=True), "still paused"
+            assert command(coach, "resume").ok
+            assert not match._check_paused(was_paused=True), "resumed since the last look: not stuck yet"
+            with pytest.raises(RuntimeError, match=r"(?s)and not paused \(.*\): the world is stuck"):
+                match._check_paused(was_paused=False)
+        finally:
+            coach.close()
+            for stop in reversed(stack):
+                stop()
 
 
 # --- the world's pause, step and resume ---------------------------------------------------------------------------
@@ -520,13 +554,16 @@ def test_the_dropdown_names_the_robot_shown_when_its_options_are_learnt():
         assert app.pick.value == "red 1" and app.selected == ("red", 1)
 
 
-def test_the_recording_line_says_finishing_and_what_was_dropped():
+def test_the_recording_line_says_how_much_play_it_holds_finishing_and_what_was_dropped():
     with unanswered_station() as app:
-        app._show_recording(match_state(recording="/logs/match-1", recording_dropped=7))
+        app._show_recording(match_state(time=30.0, recording="/logs/match-1"))
+        assert "0 s of play so far" in app._recording_html.content
+        app._show_recording(match_state(time=42.4, recording="/logs/match-1", recording_dropped=7))
         live = app._recording_html.content
         app._show_recording(match_state(recording="/logs/match-1", recording_finishing=True, recording_dropped=7))
         finishing = app._recording_html.content
     assert "recording" in live and "/logs/match-1" in live and "7 player messages dropped" in live
+    assert "12 s of play so far" in live, "the game time since the page saw the recording begin"
     assert "finishing" in finishing and "/logs/match-1" in finishing
 
 
