@@ -76,8 +76,12 @@ class PlannerParams:
     # Defender and supporter positions.
     defender_line: float = number(-1.3, -2.7, 2.7, "m")  # field x the defender never passes towards the goal
     defender_clear_distance: float = number(0.6, 0.0, 3.0, "m")  # the ball this near (in our half): clear it
-    supporter_behind: float = number(1.0, 0.0, 3.0, "m")  # behind the ball (towards our goal)
-    supporter_side: float = number(0.7, 0.0, 2.0, "m")  # to the side of the ball, towards the field's centre line
+    # The supporter's passing lane ahead of the ball, off the kick's line from the ball towards the opponent goal.
+    supporter_distance: float = number(1.5, 0.6, 3.0, "m")  # from the ball
+    supporter_angle: float = number(0.55, 0.0, 1.5, "rad")  # off the kick's line, to one side
+    supporter_scrum_radius: float = number(0.5, 0.0, 2.0, "m")  # an opponent and our attacker this near: a scrum
+    supporter_scrum_distance: float = number(0.7, 0.3, 3.0, "m")  # in a scrum: this near the ball ...
+    supporter_scrum_angle: float = number(0.6, 0.0, 1.5, "rad")  # ... this far off the kick's line
     # Match play (issue 15): robots in the way, a mate at the ball, pushing, the illegal-defender area, holding.
     avoid_clearance: float = number(0.5, 0.1, 2.0, "m")  # a path passing a seen robot's centre nearer: go round
     avoid_near: float = number(0.15, 0.0, 1.0, "m")  # a walk target nearer than this is walked to straight

@@ -1,8 +1,9 @@
 """Positioning actions: walk to a field pose worked out afresh each frame and hold it, watching the ball.
 
-READY's kick-off position, the goalie's place between ball and goal, the defender's and the
-supporter's places. They need the pose estimate (without one the robot stands and looks). They never
-finish on their own, except when the ball comes into the zone where the role plays it (BALL_NEAR).
+READY's kick-off position, the goalie's place between ball and goal, the defender's place and the supporter's
+(a passing lane ahead of the ball, or close in on a scrum). They need the pose estimate (without one the robot
+stands and looks). They never finish on their own, except when the ball comes into the zone where the role plays
+it (BALL_NEAR).
 """
 
 from __future__ import annotations
@@ -13,16 +14,21 @@ from collections.abc import Sequence
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
+from player.planner.kick_model import load_kick_model
+from player.planner.obstacles import mate_at_ball, steer_around
 from player.planner.params import PlannerParams
+from player.planner.passing import LANE_CLEARANCE, opponents, segment_distance
 from player.planner.penalty_area import AREA_FRONT, AREA_HALF_WIDTH
-from player.planner.world_model import OWN_GOAL, Ball, WorldModel
+from player.planner.world_model import OPPONENT_GOAL, OWN_GOAL, Ball, SeenRobot, WorldModel
 from protocol import field
 from protocol.angles import wrap
 from protocol.messages import HeadRequest
 
 #: Field pose: x, y (m), theta (rad), our field frame.
 FieldPose = tuple[float, float, float]
+Point = tuple[float, float]  # m, our field frame
 HALF_WIDTH = field.FIELD_WIDTH / 2  # m
+HALF_LENGTH = field.FIELD_LENGTH / 2  # m
 # m/s: a ball rolling towards the goalie faster than this is a shot to block (My Environment's velocity of a ball
 # lying still reads up to about 0.5 m/s while the robot turns; a shot at 1.2 m/s still comes in at about 1 m/s)
 SHOT_SPEED = 0.4
@@ -30,6 +36,14 @@ SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its sid
 SHOT_TRACK = 8  # frames (about 0.27 s at 30 Hz): the ball's latest places a shot's line is fitted to
 SHOT_SPAN = 0.1  # m: the places must span this much towards the goalie to fit a line
 WATCH_CLOSELY = 1.0  # m: the goalie never looks away from a ball this near
+# The supporter's place (SupportPosition).
+LEFT, RIGHT = 1.0, -1.0  # the sides of the kick's line, looking from the ball towards the goal
+NO_BALL_PLACE = (-1.0, 0.0, 0.0)  # m, m, rad: with no ball known, a metre behind the centre spot, facing the goal
+SIDE_MARGIN = 0.3  # m: the place stays this far inside the field lines (the robot's half length and the pose's error)
+SIDE_RANGE = 2.0  # m: opponents this near the ball count for the lane's side
+SIDE_HOLD = 3.0  # s: a side kept this long after a change (going over crosses the attacker's line)
+SCRUM_HOLD = 1.0  # s: a scrum seen this recently still is one (My Environment loses robots hidden a moment)
+BALL_CLEARANCE = 0.4  # m: the walk to the place passes the ball at least this far (not through the attacker's play)
 
 
 class KeepPosition(Action):
@@ -75,7 +89,11 @@ class KeepPosition(Action):
         self.arrived = distance <= slack * p.arrive_distance and turned <= slack * p.arrive_angle
         if self.arrived:
             return skills.stand(head)
-        return skills.walk_to_field(world, x, y, theta, head)
+        return skills.walk_to_field(world, *self.way(world, (x, y)), theta, head)
+
+    def way(self, world: WorldModel, place: Point) -> Point:
+        """The field point to walk to now on the way to `place` (the place itself unless a subclass goes round)."""
+        return place
 
 
 class GoToKickoff(KeepPosition):
@@ -205,16 +223,44 @@ class DefendPosition(KeepPosition):
 
 
 class SupportPosition(KeepPosition):
-    """Supporter: behind the ball (towards our goal) and to the side of it nearer the field's long axis."""
+    """Supporter (issues 15, 17): in a passing lane ahead of the ball, or close in on a scrum to take a loose ball.
+
+    The lane: supporter_distance from the ball, supporter_angle to one side of the line the attacker's kick would
+    send the ball along (from the ball towards the opponent goal's centre, turned by the kick model's direction):
+    the attacker, facing the goal at the grab, then turns as far to either side to pass (pass_decision.py weighs a
+    pass only within turn_reach, about 40 degrees, of its heading), and a lane wide of the goal line clears an
+    opponent standing in front of the ball (the one that makes a pass worth it). The side: the one with fewer
+    opponents seen (on its pass line, then within SIDE_RANGE of the ball), the other when its place would leave the
+    field, kept SIDE_HOLD s after a change (going over means crossing the attacker's line). In a scrum (an opponent
+    and a mate nearer the ball than us, both within supporter_scrum_radius of it, seen in the last SCRUM_HOLD s) it
+    closes in to supporter_scrum_distance, supporter_scrum_angle off the kick's line on its side, where a ball
+    squeezed out towards the goal comes: it never stands on the attacker's line nor at the ball, and the auction
+    hands it the attack when the ball comes to it. A scrum place an opponent stands on (within push reach:
+    pushing.py) is left for the lane's. The way there goes round the ball (`way`). All of it from the robot's own
+    belief: its pose, its ball (or the mates'), the robots My Environment remembers. Never deeper than our penalty
+    area's front, always SIDE_MARGIN inside the field lines; facing the ball. No offside in 2006 (RULES-2006.md):
+    standing ahead of the ball is legal.
+    """
 
     name = "support_position"
     needs_ball = True
 
+    def __init__(self, params: PlannerParams) -> None:
+        self.kick = load_kick_model(params.kick_action or "kick_forward")
+        super().__init__(params)
+
+    def reset(self) -> None:
+        super().reset()
+        self.side = 0.0  # +1: left of the kick's line (looking from the ball towards the goal), -1 right, 0: none yet
+        self.side_since = -math.inf  # s: when the side was last changed
+        self.scrum_seen = -math.inf  # s: when a scrum was last seen
+        self.scrum = False  # this frame's place is the scrum's
+
     def place_ball(self, world: WorldModel) -> Ball | None:
         """The ball we see or remember, else the last sighting (ours, or the mates' team ball) if it is at most
         team_ball_age old: a supporter that loses a ball at its own feet (under its chin in a scrum, where the mates'
-        ball is left to its own eyes) walks to its place behind it instead of searching on top of it (in a match one
-        turned there for 17 s while the attacker kept off the mate at the ball)."""
+        ball is left to its own eyes) walks to its place instead of searching on top of it (in a match one turned
+        there for 17 s while the attacker kept off the mate at the ball)."""
         last = world.last_ball
         if world.ball is not None or last is None:
             return world.ball
@@ -224,12 +270,81 @@ class SupportPosition(KeepPosition):
         p = self.params
         seen = self.place_ball(world)
         ball = seen.field_position if seen is not None else None
-        if ball is None:
-            return -p.supporter_behind, 0.0, 0.0
-        bx, by = ball
-        # never deeper than our penalty area's front (grown by the keep-out margin): a place beside the area, near
-        # the goal line, was reached across the area's corner (an illegal-defender call in a match)
-        x = max(AREA_FRONT + p.penalty_area_margin, bx - p.supporter_behind)
-        y = by - math.copysign(p.supporter_side, by) if abs(by) > p.supporter_side else by + p.supporter_side
-        y = max(-HALF_WIDTH, min(HALF_WIDTH, y))
-        return x, y, math.atan2(by - y, bx - x)
+        if seen is None or ball is None:
+            self.scrum = False
+            return NO_BALL_PLACE
+        line = math.atan2(OPPONENT_GOAL[1] - ball[1], OPPONENT_GOAL[0] - ball[0]) + self.kick.direction
+        others = opponents(world)
+        side = self.choose_side(world.time, ball, line, others)
+        if in_scrum(seen, world.robots, p.supporter_scrum_radius):
+            self.scrum_seen = world.time
+        lane = self.inside(lane_point(ball, line, side, p.supporter_distance, p.supporter_angle))
+        x, y = lane
+        self.scrum = world.time - self.scrum_seen <= SCRUM_HOLD
+        if self.scrum:
+            close = self.inside(lane_point(ball, line, side, p.supporter_scrum_distance, p.supporter_scrum_angle))
+            reach = p.push_distance + p.push_margin  # an opponent standing there would be pushed
+            self.scrum = all(math.dist(close, o) > reach for o in others)
+            x, y = close if self.scrum else lane
+        return x, y, math.atan2(ball[1] - y, ball[0] - x)
+
+    def way(self, world: WorldModel, place: Point) -> Point:
+        """Round the ball, BALL_CLEARANCE wide, when the straight way to the place passes nearer (from behind the ball
+        to a place ahead of it, it would cross the attacker's play and kick the ball), by obstacles.py's side-step
+        point, the ball standing in for a robot in the way."""
+        ball = world.ball
+        here = world.to_robot(*place)
+        if ball is None or here is None:
+            return place
+        stand_in = SeenRobot(ball.x, ball.y, "", False, ball.age, 1.0)
+        step = steer_around(*here, (stand_in,), BALL_CLEARANCE, self.params.avoid_near)
+        return place if step == here else (world.to_field(*step) or place)
+
+    def inside(self, point: Point) -> Point:
+        """`point` kept SIDE_MARGIN inside the field lines and never deeper than our penalty area's front grown by
+        the keep-out margin (a place near the goal line beside the area was reached across the area's corner: an
+        illegal-defender call in a match)."""
+        x = max(AREA_FRONT + self.params.penalty_area_margin, min(HALF_LENGTH - SIDE_MARGIN, point[0]))
+        return x, max(-HALF_WIDTH + SIDE_MARGIN, min(HALF_WIDTH - SIDE_MARGIN, point[1]))
+
+    def choose_side(self, now: float, ball: Point, line: float, others: list[Point]) -> float:
+        """The lane's side this frame: kept SIDE_HOLD s after a change; then the side whose lane place lies in the
+        field, of those the one whose pass line fewer opponents block (within passing.py's LANE_CLEARANCE of the
+        kick's travel towards the place: the pass decision's own test), then the one with fewer opponents within
+        SIDE_RANGE of the ball, on a tie the one we hold (at first the one nearer the field's long axis: more room).
+        An opponent in front of the ball blocks the right lane sooner: the kick pulls left, so that lane lies nearer
+        the goal's line."""
+        if self.side != 0.0 and now - self.side_since < SIDE_HOLD:
+            return self.side
+        p = self.params
+
+        def rank(side: float) -> tuple[bool, int, int, bool, float]:
+            place = lane_point(ball, line, side, p.supporter_distance, p.supporter_angle)
+            end = lane_point(ball, line, side, self.kick.travel, p.supporter_angle)
+            blocking = sum(1 for o in others if segment_distance(o, ball, end) < LANE_CLEARANCE)
+            count = sum(1 for o in others if math.dist(o, ball) <= SIDE_RANGE and side_of(ball, line, o) == side)
+            return self.inside(place) != place, blocking, count, side != self.side, abs(place[1])
+
+        side = min((LEFT, RIGHT), key=rank)
+        if side != self.side:
+            self.side, self.side_since = side, now
+        return side
+
+
+def lane_point(ball: Point, line: float, side: float, distance: float, angle: float) -> Point:
+    """The field point `distance` m from `ball`, `angle` rad to `side` (LEFT or RIGHT) of the direction `line`."""
+    bearing = line + side * angle
+    return ball[0] + distance * math.cos(bearing), ball[1] + distance * math.sin(bearing)
+
+
+def side_of(ball: Point, line: float, point: Point) -> float:
+    """LEFT or RIGHT: the side of the line from `ball` in direction `line` (rad) that `point` lies on."""
+    across = math.cos(line) * (point[1] - ball[1]) - math.sin(line) * (point[0] - ball[0])
+    return LEFT if across > 0.0 else RIGHT
+
+
+def in_scrum(ball: Ball, robots: Sequence[SeenRobot], radius: float) -> bool:
+    """Whether `ball` (robot frame) is in a scrum: an opponent and a mate nearer to it than we are (our attacker at
+    it) both within `radius` m of it, of the robots My Environment remembers."""
+    opponent = any(not r.mate and math.hypot(r.x - ball.x, r.y - ball.y) <= radius for r in robots)
+    return opponent and mate_at_ball(ball, robots, radius) is not None

@@ -8,7 +8,8 @@ not list leads home. Where they differ is data:
   comes near (go to it, grab, kick), and leave one that is far from our goal to the others;
 - the defender: hold a place between the ball and our goal; clear a ball that comes near in our half, and
   leave one that has gone up the field or away to the others;
-- the supporter: follow the play behind the ball and to its side, ready to take over; search a lost ball.
+- the supporter: follow the play in a passing lane ahead of the ball and to its side, closing in on a scrum
+  to take a loose ball (SupportPosition), ready to take over; search a lost ball.
 """
 
 from __future__ import annotations
