@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 from player.planner.actions.positioning import (
     BALL_CLEARANCE,
@@ -34,11 +35,15 @@ Point = tuple[float, float]
 
 
 def view(
-    ball: Point, opponents: list[Point] = (), mates: list[Point] = (), time: float = 0.0, robot=SUPPORTER
+    ball: Point,
+    opponents: Sequence[Point] = (),
+    mates: Sequence[Point] = (),
+    time: float = 0.0,
+    robot: tuple[float, float, float] = SUPPORTER,
 ) -> WorldModel:
     """The supporter's view at `time` s: its pose `robot`, the ball seen at `ball` and robots seen at the field
     points `opponents` and `mates` (ours, in our uniform)."""
-    world = staged(robot, ball, opponents)
+    world = staged(robot, ball, list(opponents))
     ours = []
     for m in mates:
         x, y = world.to_robot(*m) or (0.0, 0.0)
