@@ -238,9 +238,11 @@ def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
     t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx - 0.04, 0.0))  # in view, still beside the paws
     assert request.forward < 0 and request.left == 0, "no sidestep yet: the paw would sweep the ball along"
     t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx, 0.0))  # ahead of the paws, still under the chin
-    assert request.forward < 0 and request.left == 0, "the hold goes on: straight back off the chin first"
+    assert request.forward < 0 and request.left > 0, "the hold goes on: back off the chin, and sideways already"
+    assert request.turn == 0, "no turn with the ball at the chin"
     t, request = run(p, 0.1, t, robot=robot, ball=(2.06 + sx + 0.06, 0.0))  # off the chin, to the paw's left
-    assert request.left > 0 and abs(request.turn) < 1e-9, "steps left, not turning"
+    assert request.left > 0 and abs(request.turn) < 1e-9, "steps left, not turning: the goal is ahead"
+    assert request.forward == 0, "sideways first: closing in diagonally would walk the ball back across the chin"
     t, request = run(p, 0.1, t, robot=robot, ball=at_spot(robot))
     assert request.special_action == "" and (request.forward, request.left) == (0.0, 0.0), "stands still first"
     t, request = run(p, SETTLE, t, robot=robot, ball=at_spot(robot))
@@ -248,14 +250,17 @@ def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
     assert [c for c in causes(p) if c[0] == "kick_ball"] == [], "kicking: the action goes on"
 
 
-def test_a_kick_set_up_that_takes_too_long_kicks_where_the_ball_is():
+def test_a_kick_set_up_that_takes_too_long_does_not_kick_blind():
+    """Time up with the ball still under the chin: no kick (the paw would swing past it and the robot step onto
+    it), the hold ends by a let-go."""
     p = planner(kick_setup_time=1.0)
     t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
     t, _ = run(p, 0.1, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
     t, request = run(p, 0.8, t, robot=(2.06, 0.0, 0.0), ball=None)
     assert request.special_action == ""
     t, request = run(p, 0.3, t, robot=(2.06, 0.0, 0.0), ball=None)
-    assert request.special_action == PARAMS.kick_action
+    assert request.special_action == ""
+    assert ("kick_ball", "hold limit", "release_ball") in causes(p)
 
 
 def test_attacker_releases_the_ball_at_the_holding_limit():

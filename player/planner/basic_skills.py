@@ -37,6 +37,9 @@ FEET_NOD = -0.26  # rad
 #: A ball nearer than its kick spot by more than this lies beside the paws, not ahead of them: walking sideways
 #: then would sweep it along with the paw, so the set-up backs off first.
 PAW_CLEARANCE = 0.02  # m
+#: Ahead of the paws, a ball off the spot's line by more than this is walked sideways only, not closed in on: the
+#: spot lies beside the chin, and a diagonal walk took the ball back across it (which began the hold again).
+SIDEWAYS_FIRST = 0.03  # m
 
 
 def kick_spots(folder: str | Path = DEFAULT_DIR) -> dict[str, tuple[float, float]]:
@@ -213,21 +216,35 @@ class BasicSkills:
         """Where kick `name` wants the ball (m, robot frame), or None if it takes the ball where it lies."""
         return self.spots.get(name)
 
-    def place_ball(self, ball: Ball | None, spot: tuple[float, float]) -> MotionRequest:
-        """Walk (without turning) so that `ball` comes to lie at `spot` (m, robot frame), watching it.
+    def place_ball(
+        self, ball: Ball | None, spot: tuple[float, float], aim: float | None = None, back_off: bool = False
+    ) -> MotionRequest:
+        """Walk so that `ball` comes to lie at `spot` (m, robot frame), watching it, turning towards `aim`.
 
         No ball in view (None): a held ball lies under the chin, out of the camera's view and between the
         paws, so back off, looking between straight ahead (where it comes into view) and the spot. A ball
         nearer than the spot by more than PAW_CLEARANCE lies beside the paws: back off before stepping
-        sideways, or the paw sweeps it along.
+        sideways, or the paw sweeps it along. Ahead of the paws it steps sideways first, and closes in only
+        once the ball is within SIDEWAYS_FIRST of the spot's line: closing in diagonally walked the ball back
+        across the chin. `aim` (rad, robot frame: the bearing the robot should face, None: keep the heading) is
+        turned to at up to kick_setup_turn while the ball lies ahead of the paws; `back_off` (the ball still
+        held) walks back at release_speed meanwhile, off the chin.
         """
         p = self.params
         sx, sy = spot
         if ball is None:
             return self.walk(-p.kick_setup_speed, 0.0, 0.0, self.look_down(math.atan2(sy / 2, sx)))
-        forward = clamp(p.kick_setup_gain * (ball.x - sx), p.kick_setup_speed)
-        left = clamp(p.kick_setup_gain * (ball.y - sy), p.kick_setup_speed) if ball.x >= sx - PAW_CLEARANCE else 0.0
-        return self.walk(forward, left, 0.0, self.look_down(ball.bearing))
+        ex, ey = ball.x - sx, ball.y - sy
+        if ex < -PAW_CLEARANCE:  # beside the paws: straight back, no sidestep, no turn (either sweeps it along)
+            return self.walk(clamp(p.kick_setup_gain * ex, p.kick_setup_speed), 0.0, 0.0, self.look_down(ball.bearing))
+        forward = clamp(p.kick_setup_gain * ex, p.kick_setup_speed)
+        if back_off:
+            forward = -p.release_speed
+        elif ex > 0 and abs(ey) > SIDEWAYS_FIRST:
+            forward = 0.0
+        left = clamp(p.kick_setup_gain * ey, p.kick_setup_speed)
+        turn = clamp(p.turn_gain * aim, p.kick_setup_turn) if aim is not None else 0.0
+        return self.walk(forward, left, turn, self.look_down(ball.bearing))
 
     def let_go(self) -> MotionRequest:
         """Walk straight back off a ball at the chin (release_speed), the head down to where it comes into view."""

@@ -26,8 +26,8 @@ farther, or not at all, the kick is done.
 from __future__ import annotations
 
 from player.planner.actions.action import Cause, HoldAware, Step
-from player.planner.basic_skills import BasicSkills
-from player.planner.world_model import WorldModel
+from player.planner.basic_skills import PAW_CLEARANCE, BasicSkills
+from player.planner.world_model import Ball, WorldModel
 
 LOOK_TIME = 1.0  # s of stepping back to look after the kick
 BACK_SPEED = 0.08  # m/s
@@ -50,6 +50,9 @@ class KickBall(HoldAware):
         self.asked: float | None = None  # s, when the kick was first asked (None: setting up)
         self.kicked: float | None = None  # s, when the motion began the kick (it waits for the walk to stop)
         self.settling: float | None = None  # s, since when the ball has lain at the spot (None: it does not)
+        #: The ball has been seen off the chin in this set-up: the hold is over, and a sighting near the chin later
+        #: (the estimate's margin reaches over the path to the spot) does not begin it again and back off anew
+        self.released = False
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         p = self.params
@@ -75,23 +78,44 @@ class KickBall(HoldAware):
         return skills.walk(-BACK_SPEED, 0.0, 0.0, skills.look(LOOK_AT, 0.0))
 
     def set_up(self, world: WorldModel, skills: BasicSkills) -> Step | None:
-        """The walk that puts the ball at the kick's spot, or None once it lies there (or time is up): kick."""
+        """The walk that puts the ball at the kick's spot facing the aim, or None once it lies there (or time is up
+        with it near the spot): kick. Time up with it elsewhere, or unseen: TIMEOUT (HOLD_LIMIT if still held)."""
         p = self.params
         spot = skills.kick_spot(p.kick_action)
-        if spot is None or self.elapsed(world.time) >= p.kick_setup_time:
+        if spot is None:
             return None  # kick from where the ball is
-        self.follow_chin(world)
+        if not self.released:
+            self.follow_chin(world)
+        ball = world.ball if world.ball is not None and world.ball.fresh else None
+        self.released = self.released or (self.held is None and ball is not None)
         if self.let_go_overdue(world):
             return Cause.HOLD_LIMIT
-        if self.held is not None:
-            return skills.let_go()  # first off the chin, then to the spot
-        ball = world.ball if world.ball is not None and world.ball.fresh else None
         near = p.kick_setup_tolerance * (HYSTERESIS if self.settling is not None else 1.0)
-        if ball is None or abs(ball.x - spot[0]) > near or abs(ball.y - spot[1]) > near:
+        at_spot = ball is not None and abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near
+        if self.elapsed(world.time) >= p.kick_setup_time:
+            return self.time_up(ball, spot)
+        if self.held is not None and (ball is None or ball.x < spot[0] - PAW_CLEARANCE):
+            return skills.let_go()  # first off the chin, then to the spot
+        aim = None if ball is None or self.held is not None else world.goal_bearing()  # what the align turned to
+        aimed = aim is not None and abs(aim) <= p.kick_setup_aim * (HYSTERESIS if self.settling is not None else 1.0)
+        if not (at_spot and aimed):
             self.settling = None
-            return skills.place_ball(ball, spot)
+            return skills.place_ball(ball, spot, aim, back_off=self.held is not None)
+        assert ball is not None
         if self.settling is None:
             self.settling = world.time
         if world.time - self.settling >= SETTLE:
             return None
         return skills.walk(0.0, 0.0, 0.0, skills.look_down(ball.bearing))
+
+    def time_up(self, ball: Ball | None, spot: tuple[float, float]) -> Cause | None:
+        """The set-up's time is up: kick (None) a ball within HYSTERESIS tolerances of the spot (the kick was tuned
+        with the ball up to 12 mm off it), else give up rather than kick blind: a ball still held with HOLD_LIMIT
+        (the role lets go), any other with TIMEOUT (the role goes to the ball afresh). A kick from wherever the ball
+        lay sent a pass 27 deg off, with the ball 15 cm right of the body's axis."""
+        if self.held is not None:
+            return Cause.HOLD_LIMIT
+        near = self.params.kick_setup_tolerance * HYSTERESIS
+        if ball is not None and abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near:
+            return None
+        return Cause.TIMEOUT
