@@ -16,7 +16,9 @@ Rows, per kick, in the same run:
   keyframes changed since, else the shipped ones) played at once from the chest (kick_setup_time 0).
 Figures per row: median ball travel (m, from where the ball lay when the kick action began to where it
 stopped, or where it was ROLL_TIME later), median direction error (deg, |direction - intended|, the
-direction in the robot's frame when the kick action began), median set-up time (s) and the runs in which
+direction in the robot's frame when the kick action began), median aim error (deg, the forward kick: |direction -
+the goal centre's direction from the ball|, in the field: the set-up turns to the goal, which a start may face
+up to 0.6 rad off, and the kick's own pull, 7.5 deg, counts here), median set-up time (s) and the runs in which
 the robot fell. Goal: the forward kick's median travel >= 1 m (simulated, so the machine does not move it).
 The wall seconds a run takes are recorded as their median with the spread.
 
@@ -39,6 +41,7 @@ from harness import Goal, finish, ratio, spread  # first: puts the repository on
 
 from player.motion.special_actions import load_action
 from player.planner.params import PlannerParams
+from protocol import field
 from station.kick_trial import KickStart, KickTrial, kick_starts
 
 BASELINE_DIR = Path(__file__).resolve().parent / "baseline_actions"
@@ -87,9 +90,14 @@ def kick(run: Run) -> dict[str, object]:
     ) as trial:
         outcome = trial.run()
     error = math.degrees(math.remainder(outcome.direction - math.radians(KICKS[run.kick]), math.tau))
+    bx, by, heading = trial._start  # type: ignore[misc]  # where the ball lay, the robot's heading: kick began
+    aim = math.atan2(-by, field.FIELD_LENGTH / 2 - bx)  # the goal centre, from the ball
+    aim_error = math.degrees(math.remainder(heading + outcome.direction - aim, math.tau))
+    moved = outcome.travel > 0.01
     return {
         "travel": outcome.travel,
-        "error": abs(error) if outcome.travel > 0.01 else 180.0,
+        "error": abs(error) if moved else 180.0,
+        "aim_error": abs(aim_error) if moved else 180.0,
         "setup": outcome.setup_time,
         "upright": outcome.upright,
         "wall": time.perf_counter() - wall,
@@ -114,14 +122,14 @@ def main(argv: list[str] | None = None) -> int:
 
     print(
         f"{'kick':>12} {'row':>8} {'robot (x, y, theta)':>22} {'travel m':>8} {'error deg':>9} {'set-up s':>8} "
-        f"{'upright':>7}"
+        f"{'upright':>7} {'aim deg':>7}"
     )
     for job, o in zip(jobs, outcomes):
         x, y, theta = job.start.robot
         robot = f"({x:5.2f}, {y:5.2f}, {theta:5.2f})"
         print(
             f"{job.kick:>12} {'baseline' if job.baseline else 'shipped':>8} {robot:>22} {o['travel']:8.2f} "
-            f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7}"
+            f"{o['error']:9.1f} {o['setup']:8.2f} {o['upright']!s:>7} {o['aim_error']:7.1f}"
         )
 
     figures: dict[str, dict[str, object]] = {
@@ -141,11 +149,15 @@ def main(argv: list[str] | None = None) -> int:
             travels[prefix] = travel
             figures[f"{prefix}_travel_median"] = {"value": travel, "unit": "m"}
             figures[f"{prefix}_direction_error_median"] = {"value": error, "unit": "deg"}
+            if name == "kick_forward":
+                aim = statistics.median(float(o["aim_error"]) for o in rows)
+                figures[f"{prefix}_aim_error_median"] = {"value": aim, "unit": "deg"}
+                figures |= spread(f"{prefix}_direction_error", [float(o["error"]) for o in rows], "deg")
             figures[f"{prefix}_setup_time_median"] = {"value": setup, "unit": "s"}
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
             print(
                 f"{prefix:>22}: travel {travel:5.2f} m, direction error {error:5.1f} deg, set-up {setup:4.2f} s, "
-                f"{falls} of {len(rows)} fell"
+                f"{falls} of {len(rows)} fell" + (f", aim error {aim:5.1f} deg" if name == "kick_forward" else "")
             )
         travel_ratio = ratio(travels[name], travels[f"{name}_baseline"])
         figures[f"{name}_travel_ratio_vs_baseline"] = {"value": travel_ratio, "unit": "x"}

@@ -1,0 +1,97 @@
+"""The kick's set-up (player/planner/actions/kick_ball.py, BasicSkills.place_ball) driven with synthetic world
+models: it holds the aim while it walks the ball to the kick's spot, does not start the hold over once the ball is
+off the chin, and when its time is up does not kick a ball that lies far off the spot. No simulator here (the
+simulated kick is tests/test_kick_sim.py; the set-up's accuracy is tests/bench/kicks.py's)."""
+
+from __future__ import annotations
+
+import math
+
+from player.planner.actions.action import Cause
+from player.planner.actions.kick_ball import SETTLE, KickBall
+from player.planner.basic_skills import BasicSkills, kick_spots
+from player.planner.params import PlannerParams
+from player.planner.world_model import Ball, WorldModel
+from protocol.messages import GameState, MotionRequest
+
+PARAMS = PlannerParams()
+SPOT = kick_spots()[PARAMS.kick_action]  # m, robot frame
+FRAME = 1.0 / 30.0  # s
+
+
+def world(time: float, ball: tuple[float, float] | None, goal_bearing: float = 0.0) -> WorldModel:
+    """A frame with the ball seen at robot-frame `ball` (None: not seen) and the goal 1.5 m away at `goal_bearing`."""
+    seen = None if ball is None else Ball(ball[0], ball[1], (0.0, 0.0), 0.0)
+    goal = (1.5 * math.cos(goal_bearing), 1.5 * math.sin(goal_bearing))
+    return WorldModel(time, GameState("PLAYING"), 2, 1, None, seen, seen, goal, None)
+
+
+def steps(kick: KickBall, skills: BasicSkills, start: float, seconds: float, **frame: object) -> tuple[float, object]:
+    """Step `kick` for `seconds` with the same frame; the time after and the last step."""
+    t, step = start, None
+    while t < start + seconds - 1e-9:
+        step = kick.step(world(t, **frame), skills)  # type: ignore[arg-type]
+        if isinstance(step, Cause):
+            return t, step
+        t += FRAME
+    return t, step
+
+
+def fresh() -> tuple[KickBall, BasicSkills]:
+    return KickBall(PARAMS), BasicSkills(PARAMS)
+
+
+def test_the_set_up_turns_to_the_aim_within_its_limit_and_kicks_only_once_aimed():
+    kick, skills = fresh()
+    t, step = steps(kick, skills, 0.0, 0.5, ball=SPOT, goal_bearing=0.3)  # at the spot, the goal 0.3 rad left
+    assert isinstance(step, MotionRequest) and step.special_action == "", "no kick: not aimed"
+    assert step.turn == PARAMS.kick_setup_turn, "turns left towards the aim, at the set-up's limit"
+    t, step = steps(kick, skills, t, 0.1, ball=SPOT, goal_bearing=-0.03)  # aimed now (within kick_setup_aim)
+    assert isinstance(step, MotionRequest) and (step.forward, step.left, step.turn) == (0.0, 0.0, 0.0), "stands"
+    t, step = steps(kick, skills, t, SETTLE + 0.1, ball=SPOT, goal_bearing=-0.03)
+    assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action
+
+
+def test_no_turn_while_the_ball_lies_beside_the_paws_or_unseen():
+    kick, skills = fresh()
+    _, step = steps(kick, skills, 0.0, 0.2, ball=None, goal_bearing=0.3)
+    assert isinstance(step, MotionRequest) and step.forward < 0 and step.turn == 0.0, "backs off, not turning"
+    beside = (SPOT[0] - 0.04, SPOT[1])
+    _, step = steps(kick, skills, 0.2, 0.1, ball=beside, goal_bearing=0.3)
+    assert isinstance(step, MotionRequest) and step.forward < 0 and step.turn == 0.0 and step.left == 0.0
+
+
+def test_off_the_chin_the_hold_is_over_for_the_whole_set_up():
+    """The spot lies beside the chin: a sighting within the chin's margin on the way there (the estimate's error,
+    HOLD_MARGIN) does not begin the hold again, nor send the robot straight back off the ball anew."""
+    kick, skills = fresh()
+    t, _ = steps(kick, skills, 0.0, 0.3, ball=(0.14, 0.0))  # at the chin: the hold begins
+    assert kick.held is not None
+    t, _ = steps(kick, skills, t, 0.1, ball=(0.24, 0.0))  # seen off the chin: over
+    assert kick.held is None
+    _, step = steps(kick, skills, t, 0.1, ball=(0.172, -0.071))  # within the chin's margin, on the spot's line
+    assert kick.held is None, "no new hold"
+    assert isinstance(step, MotionRequest) and step.forward > 0, "closes in on the spot, not backing off again"
+
+
+def test_sideways_first_then_in():
+    _, skills = fresh()
+    request = skills.place_ball(Ball(SPOT[0] + 0.06, SPOT[1] + 0.1, (0.0, 0.0), 0.0), SPOT, 0.0)
+    assert request.forward == 0.0 and request.left > 0, "off the spot's line: sideways only"
+    request = skills.place_ball(Ball(SPOT[0] + 0.06, SPOT[1] + 0.01, (0.0, 0.0), 0.0), SPOT, 0.0)
+    assert request.forward > 0, "on its line: closes in"
+
+
+def test_time_up_kicks_a_ball_near_the_spot():
+    kick, skills = fresh()
+    near = (SPOT[0] + 1.5 * PARAMS.kick_setup_tolerance, SPOT[1])  # outside the tolerance, within twice it
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=0.3)
+    assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action
+
+
+def test_time_up_with_the_ball_far_off_the_spot_gives_up_rather_than_kick():
+    kick, skills = fresh()
+    far = (SPOT[0] + 0.05, SPOT[1] + 0.05)
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=far)
+    assert step is Cause.TIMEOUT, f"no blind kick ({step})"
+    assert kick.asked is None, "the kick was never asked"
