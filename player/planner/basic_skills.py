@@ -227,8 +227,9 @@ class BasicSkills:
         sideways, or the paw sweeps it along. Ahead of the paws it steps sideways first, and closes in only
         once the ball is within SIDEWAYS_FIRST of the spot's line: closing in diagonally walked the ball back
         across the chin. `aim` (rad, robot frame: the bearing the robot should face, None: keep the heading) is
-        turned to at up to kick_setup_turn while the ball lies ahead of the paws; `back_off` (the ball still
-        held) walks back at release_speed meanwhile, off the chin.
+        turned to at up to kick_setup_turn while the ball lies ahead of the paws, walking with the ball's swing
+        about the body centre; `back_off` (the ball still held) walks back at release_speed meanwhile, off the
+        chin.
         """
         p = self.params
         sx, sy = spot
@@ -244,6 +245,11 @@ class BasicSkills:
             forward = 0.0
         left = clamp(p.kick_setup_gain * ey, p.kick_setup_speed)
         turn = clamp(p.turn_gain * aim, p.kick_setup_turn) if aim is not None else 0.0
+        # The turn swings the ball about the body centre (robot frame: turn * (y, -x) m/s): walk with it, as an
+        # orbit does, so that it stays where the walk above puts it. Uncompensated, a turn left with the ball at the
+        # right paw drew it 3 cm/s nearer, and the back-off could not take it to the spot in time.
+        forward += turn * ball.y
+        left -= turn * ball.x
         return self.walk(forward, left, turn, self.look_down(ball.bearing))
 
     def let_go(self) -> MotionRequest:
