@@ -95,3 +95,10 @@ def test_time_up_with_the_ball_far_off_the_spot_gives_up_rather_than_kick():
     t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=far)
     assert step is Cause.TIMEOUT, f"no blind kick ({step})"
     assert kick.asked is None, "the kick was never asked"
+
+
+def test_no_set_up_time_kicks_at_once():
+    params = PlannerParams(kick_setup_time=0.0)
+    kick, skills = KickBall(params), BasicSkills(params)
+    _, step = steps(kick, skills, 0.0, FRAME, ball=None)
+    assert isinstance(step, MotionRequest) and step.special_action == params.kick_action, "kicked from the chest"

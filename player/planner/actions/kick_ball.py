@@ -3,20 +3,26 @@
 After a grab, an align or a dribble the ball lies at the chest, centred between the front paws, where
 no kick reaches it: a paw swings in its leg's plane, 7.6 cm to the side (and in the simulator only the
 paws of a leg collide). So a kick whose action file names a `ball` spot is set up first (Basic Skills,
-place_ball): back off until the camera sees the ball, then walk until it lies at the spot, within
-kick_setup_tolerance forward and sideways, and stand still for SETTLE while it stays within HYSTERESIS
-tolerances (a noisy estimate does not restart the wait). The kick starts from a stopped walk: started
-mid-step it would begin from wherever the paws happen to be, and the body lurches by a few centimetres
-as the kick's first keyframe sets the legs. A set-up longer than kick_setup_time kicks from wherever
-the ball is.
+place_ball): back off until the camera sees the ball ahead of the paws, then walk sideways and in until it
+lies at the spot, within kick_setup_tolerance forward and sideways, turning meanwhile to hold the aim (the
+target goal's bearing, which a pass's aim point stands in for: the walk turns by itself as it steps sideways
+and back, and a pass's set-up drifted 0.13 rad off the heading its align reached) until it lies within
+kick_setup_aim, and stand still for SETTLE while both stay within HYSTERESIS tolerances (a noisy estimate does
+not restart the wait). The kick starts from a stopped walk: started mid-step it would begin from wherever the
+paws happen to be, and the body lurches by a few centimetres as the kick's first keyframe sets the legs. When
+kick_setup_time runs out, a ball within HYSTERESIS tolerances of the spot is kicked (the kick was tuned with the
+ball up to 12 mm off it); any other is not (a kick from wherever the ball lay sent a pass 27 deg off): the set-up
+halts with TIMEOUT and the role goes to the ball afresh (HOLD_LIMIT if the ball is still held: it lets go).
 
 The set-up is also how a hold ends (HoldAware: the hold that began at the grab; a dribble or an align
 at the hold's limit hands over to the kick): while the hold runs it walks straight back (Basic Skills'
-let_go), and once the ball is seen off the chin the hold is over (follow_chin), however long the rest
-of the set-up takes. A kick is never played from the chin to shorten a hold: the paw swings past a
-ball between the front legs, the robot steps onto it and tips over backwards (the --sim-percepts demo
-did). A set-up that has not seen the ball leave the chin by the let-go's deadline (let_go_overdue)
-halts with HOLD_LIMIT, and the role lets go.
+let_go; once the ball is seen ahead of the paws, sideways too), and once the ball is seen off the chin the
+hold is over (follow_chin), however long the rest of the set-up takes (a later sighting near the chin does
+not begin a hold again: the estimate's margin reaches over the way to the spot, and each new let-go backed
+the robot off anew until the set-up ran out of time). A kick is never played from the chin to shorten a
+hold: the paw swings past a ball between the front legs, the robot steps onto it and tips over backwards
+(the --sim-percepts demo did). A set-up that has not seen the ball leave the chin by the let-go's deadline
+(let_go_overdue) halts with HOLD_LIMIT, and the role lets go.
 
 Then the kick special action for kick_duration; then a short step back with the head down for at
 most LOOK_TIME. A ball seen still within MISSED of the robot means the kick missed (FAILED); seen
@@ -82,7 +88,7 @@ class KickBall(HoldAware):
         with it near the spot): kick. Time up with it elsewhere, or unseen: TIMEOUT (HOLD_LIMIT if still held)."""
         p = self.params
         spot = skills.kick_spot(p.kick_action)
-        if spot is None:
+        if spot is None or p.kick_setup_time == 0:
             return None  # kick from where the ball is
         if not self.released:
             self.follow_chin(world)
@@ -90,18 +96,21 @@ class KickBall(HoldAware):
         self.released = self.released or (self.held is None and ball is not None)
         if self.let_go_overdue(world):
             return Cause.HOLD_LIMIT
-        near = p.kick_setup_tolerance * (HYSTERESIS if self.settling is not None else 1.0)
-        at_spot = ball is not None and abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near
         if self.elapsed(world.time) >= p.kick_setup_time:
             return self.time_up(ball, spot)
         if self.held is not None and (ball is None or ball.x < spot[0] - PAW_CLEARANCE):
             return skills.let_go()  # first off the chin, then to the spot
-        aim = None if ball is None or self.held is not None else world.goal_bearing()  # what the align turned to
-        aimed = aim is not None and abs(aim) <= p.kick_setup_aim * (HYSTERESIS if self.settling is not None else 1.0)
-        if not (at_spot and aimed):
+        widen = HYSTERESIS if self.settling is not None else 1.0
+        aim = world.goal_bearing()  # what the align turned to (None: no target known, the heading stays)
+        aimed = aim is None or abs(aim) <= p.kick_setup_aim * widen
+        if (
+            ball is None
+            or self.held is not None
+            or not (near_spot(ball, spot, p.kick_setup_tolerance * widen) and aimed)
+        ):
             self.settling = None
-            return skills.place_ball(ball, spot, aim, back_off=self.held is not None)
-        assert ball is not None
+            turning = ball is not None and self.held is None  # no turn with the ball at the chin: it sweeps it along
+            return skills.place_ball(ball, spot, aim if turning else None, back_off=self.held is not None)
         if self.settling is None:
             self.settling = world.time
         if world.time - self.settling >= SETTLE:
@@ -115,7 +124,11 @@ class KickBall(HoldAware):
         lay sent a pass 27 deg off, with the ball 15 cm right of the body's axis."""
         if self.held is not None:
             return Cause.HOLD_LIMIT
-        near = self.params.kick_setup_tolerance * HYSTERESIS
-        if ball is not None and abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near:
+        if ball is not None and near_spot(ball, spot, self.params.kick_setup_tolerance * HYSTERESIS):
             return None
         return Cause.TIMEOUT
+
+
+def near_spot(ball: Ball, spot: tuple[float, float], near: float) -> bool:
+    """Whether `ball` lies within `near` m of `spot` (robot frame), forward and sideways."""
+    return abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near
