@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
             if name == "kick_forward":
                 aim = statistics.median(float(o["aim_error"]) for o in rows)
                 figures[f"{prefix}_aim_error_median"] = {"value": aim, "unit": "deg"}
-                figures |= spread(f"{prefix}_direction_error", [float(o["error"]) for o in rows], "deg")
+                for figure, key in (("direction_error", "error"), ("aim_error", "aim_error")):  # median and range
+                    figures |= spread(f"{prefix}_{figure}", [float(o[key]) for o in rows], "deg")
             figures[f"{prefix}_setup_time_median"] = {"value": setup, "unit": "s"}
             figures[f"{prefix}_falls"] = {"value": falls, "unit": "runs"}
             print(
