@@ -33,6 +33,7 @@ from station.match import rules
 from station.match.rules import Call
 
 COLOURS = ("red", "blue")
+HALF_TIME = "half time"  # the reason of every release at half time (its event's text ends "(half time)")
 #: The v18 colour codes of the uniforms (protocol.gamecontroller.COLOURS: 0 blue, 1 red).
 COLOUR_CODES = {"red": 1, "blue": 0}
 GOALIE = 1  # the goalie's player number
@@ -278,7 +279,7 @@ class GameController:
         self.remaining = self.settings.half
         for colour in COLOURS:  # the officials carry every robot to its new half: no penalty outlasts half time
             for number in sorted(self._teams[colour].penalties):
-                self._release(colour, number, now, "half time")
+                self._release(colour, number, now, HALF_TIME)
         for team in self._teams.values():  # a budget for each half (rules.message_budget); goals lost stay lost
             team.messages, team.over_budget = 0, False
         self.kicking = other(self.settings.first_kick_off)

@@ -8,9 +8,14 @@ calls are carried out (a goal or a penalty told to the GameController, the ball 
 world); a player that crashes is restarted and counted, as a robot is rebooted in a game.
 
 A penalised robot is taken off the field (held standing on the carpet's border beside its own half) for the
-penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md). At half time
-the teams change ends and the officials carry every robot to its kick-off place in its new half; at SET a robot
-not in a legal kick-off position is placed at its kick-off place (station/match/placement.py has the places).
+penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md); a robot out
+for good (MAX_RESTARTS) is carried off to the same border and held limp. At half time the penalties end, the
+teams change ends and the officials carry every robot in play to its kick-off place in its new half (a robot
+penalised in the half-time frame itself stays off). At SET a robot not in a legal kick-off position is placed
+by hand at its team's defending kick-off place, outside the centre circle: a later rule (the SPL's manual
+placement) that the 2006 text lacks, played by its spirit (a robot placed by hand gets no better spot than it
+earned). No robot is set down within 0.3 m of another: a taken spot gives way to one nearer its own goal, said
+in the call (station/match/placement.py has the places).
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
 goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
 ball possession by team, the passes each team tried and completed (game_passes.py: from the truth and the
@@ -40,12 +45,20 @@ from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
 from protocol.messages import MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
-from station.match.game_controller import COLOURS, GameController, GameEvent, GameSettings
+from station.match.game_controller import COLOURS, HALF_TIME, GameController, GameEvent, GameSettings
 from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
-from station.match.placement import Place, illegal_at_kick_off, kickoff_place, parking_place, return_place
+from station.match.placement import (
+    Place,
+    clear_place,
+    hand_placement,
+    illegal_at_kick_off,
+    kickoff_place,
+    parking_place,
+    return_place,
+)
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.rules import HALF, READY_TIME
 from station.match.world_truth_link import world_truth_link
@@ -70,6 +83,7 @@ WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the
 STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
 FINISH_TIMEOUT = 120.0  # s the match's end waits for a recording stopped from the station to be finished
 MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
+DONE, REFUSED, LINK_FAULT = "done", "refused", "link fault"  # a world command's outcome (_command)
 
 
 @dataclass(frozen=True)
@@ -141,6 +155,7 @@ class MatchResult:
         default_factory=dict
     )  # by team: announced, announced_completed, ... (game_passes.py)
     dropped_frames: int = 0  # world frames the officials did not judge (they fell behind)
+    carries_stopped: int = 0  # carries (half time, SET) stopped at a link fault, the rest of the robots left
     seed: int = 0
     settings: dict[str, object] = field(default_factory=dict)
     game_time: float = 0.0  # s
@@ -234,6 +249,10 @@ class Match:
         self._moving_since = 0.0  # s, game time a robot last moved in READY
         self._ready_since = 0.0  # s, game time READY began
         self._last_poses: dict[tuple[str, int], tuple[float, float]] = {}
+        # Where each robot stands now (m): this frame's truth, updated by each placement the officials made since
+        # (no robot is set down on another); and the robots placed or released this frame (their truth is stale).
+        self._poses: dict[tuple[str, int], tuple[float, float]] = {}
+        self._moved: set[tuple[str, int]] = set()
         self.recording: MatchRecording | None = None  # --record's, or the station's (record_start, record_stop)
         # Recordings the station stopped, being closed on threads of their own (8 links and 8 recorders take
         # a while: the officials' loop must not miss the world's frames meanwhile).
@@ -485,6 +504,8 @@ class Match:
 
     def _frame(self, truth: WorldTruth) -> None:
         """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
+        self._poses = {(r.colour, r.number): (r.pose.x, r.pose.y) for r in truth.robots}
+        self._moved = set()
         self.gc.update(truth.time)
         with self._message_lock:
             heard, self._heard = self._heard, collections.deque()
@@ -537,7 +558,12 @@ class Match:
     def _on_event(self, event: GameEvent, truth: WorldTruth) -> None:
         self._record("gamecontroller", event.kind, event.text, event.time, event.colour, event.number, {})
         if event.kind == "released" and event.colour is not None and event.number is not None:
-            self._put_back(event.colour, event.number, truth)
+            if self.gc.penalty(event.colour, event.number) is not None:
+                pass  # penalised again in this frame (the referee judged before these events): it stays off
+            elif event.text.endswith(f"({HALF_TIME})"):  # the half-time carry that follows places it
+                self._command("release", colour=event.colour, number=event.number)
+            else:
+                self._put_back(event.colour, event.number, truth)
         elif event.kind == "half" and event.text.startswith("half time"):
             self._change_ends(truth)
         elif event.kind == "state" and event.text.startswith("SET"):
@@ -547,46 +573,111 @@ class Match:
             self._moving_since = self._ready_since = event.time
             self._last_poses.clear()  # where the robots stood in an earlier READY says nothing of their speed now
 
-    def _take_off(self, colour: str, number: int) -> None:
+    def _in_play(self, colour: str, number: int) -> bool:
+        """Whether robot `colour` `number` is in play: not penalised, and its player not out for good."""
+        return self.gc.penalty(colour, number) is None and self._restarts(colour, number) < MAX_RESTARTS
+
+    def _take_off(self, colour: str, number: int, mode: str = "stand") -> None:
+        """Carry a robot off the field to its parking place and hold it there (`mode`: stand, or limp)."""
         self._place(colour, number, parking_place(colour, number, self.gc.first_half))
-        self._command("hold", colour=colour, number=number, mode="stand")
+        self._command("hold", colour=colour, number=number, mode=mode)
 
     def _put_back(self, colour: str, number: int, truth: WorldTruth) -> None:
-        self._place(colour, number, return_place(colour, self.gc.first_half, truth.ball[1]))
+        spot = return_place(colour, self.gc.first_half, truth.ball[1])
+        free = clear_place(spot, colour, self.gc.first_half, self._others(colour, number))
+        self._place(colour, number, spot if free is None else free)  # none free: the rules' spot, as before
         self._command("release", colour=colour, number=number)
 
     def _change_ends(self, truth: WorldTruth) -> None:
-        """Half time: the teams change ends, and the officials carry every robot still in the match to its
-        kick-off place in its new half (a penalty is over at half time: the GameController released it)."""
-        self._carry([(r.colour, r.number) for r in truth.robots if self._restarts(r.colour, r.number) < MAX_RESTARTS])
+        """Half time: the teams change ends, and the officials carry every robot in play to its kick-off place in
+        its new half. A penalty is over at half time (the GameController released it, and the runner sent the
+        release): that robot is carried too; one penalised in the half-time frame itself (the referee judged
+        it before this carry) serves its penalty in the second half, off the field. A carry not plain (a
+        fallback spot, a refusal) is a `carried` call."""
+        robots = [(r.colour, r.number) for r in truth.robots if self._in_play(r.colour, r.number)]
+        outcomes = self._carry(robots, lambda c, n: kickoff_place(c, n, self.gc.first_half, self.gc.kicking), truth)
+        for (colour, number), (plain, text) in outcomes.items():
+            if not plain:
+                self._record("referee", "carried", f"{colour} {number} {text}", truth.time, colour, number, {})
 
     def _place_illegal(self, truth: WorldTruth) -> None:
-        """SET: a robot in play that is not in a legal kick-off position is placed at its kick-off place by
-        the referee (RULES-2006.md: robots not in place when READY ends are placed by hand)."""
-        illegal: list[tuple[str, int]] = []
+        """SET: a robot in play that is not in a legal kick-off position is placed by hand at its team's defending
+        kick-off place (placement.hand_placement: a later rule, the SPL's manual placement, which the 2006 text
+        lacks), a `placed` call saying where it went. A robot placed or released this frame is not judged: this
+        frame's truth shows it where it was."""
+        illegal: dict[tuple[str, int], str] = {}
         for robot in truth.robots:
-            colour, number = robot.colour, robot.number
-            if self.gc.penalty(colour, number) is not None or self._restarts(colour, number) >= MAX_RESTARTS:
-                continue  # off the field: not in play
-            why = illegal_at_kick_off(robot.pose, colour, self.gc.first_half, self.gc.kicking)
+            key = (robot.colour, robot.number)
+            if not self._in_play(*key) or key in self._moved:
+                continue
+            why = illegal_at_kick_off(robot.pose, robot.colour, self.gc.first_half, self.gc.kicking)
             if why is not None:
-                text = f"{colour} {number} {why}: placed at its kick-off place"
-                self._record("referee", "placed", text, truth.time, colour, number, {})
-                illegal.append((colour, number))
-        self._carry(illegal)
+                illegal[key] = why
+        outcomes = self._carry(list(illegal), lambda c, n: hand_placement(c, n, self.gc.first_half), truth)
+        for (colour, number), why in illegal.items():
+            text = outcomes.get((colour, number), (False, "not placed: the carry stopped"))[1]
+            self._record("referee", "placed", f"{colour} {number} {why}: {text}", truth.time, colour, number, {})
 
-    def _carry(self, robots: list[tuple[str, int]]) -> None:
-        """Carry `robots` to their kick-off places in the halves their teams defend now: first all off the field
-        beside their halves, then each to its place (none is set down where another of them still stands)."""
+    def _carry(
+        self, robots: list[tuple[str, int]], spot: Callable[[str, int], Place], truth: WorldTruth
+    ) -> dict[tuple[str, int], tuple[bool, str]]:
+        """Carry `robots` to their `spot`s: first all off the field beside their halves, then each to its spot, or
+        to a fallback if another robot stands within placement.CLEARANCE of it. Each robot's outcome: (plain:
+        set down at its spot, what happened). A robot whose parking failed is not carried on (it may still
+        stand anywhere); the carry stops at the first link fault (each costs up to 2 x 5 s: the officials'
+        thread must not stall), a `carry_stopped` call, counted."""
+        outcomes: dict[tuple[str, int], tuple[bool, str]] = {}
+        parked: list[tuple[str, int]] = []
         for colour, number in robots:
-            self._place(colour, number, parking_place(colour, number, self.gc.first_half))
-        for colour, number in robots:
-            self._place(colour, number, kickoff_place(colour, number, self.gc.first_half, self.gc.kicking))
+            outcome = self._place(colour, number, parking_place(colour, number, self.gc.first_half))
+            if outcome == LINK_FAULT:
+                return self._stop_carry(outcomes, colour, number, truth)
+            if outcome == DONE:
+                parked.append((colour, number))
+            else:
+                outcomes[(colour, number)] = (False, "not placed: the world refused to carry it off first")
+        for colour, number in parked:
+            target = spot(colour, number)
+            free = clear_place(target, colour, self.gc.first_half, self._others(colour, number))
+            if free is None:
+                outcomes[(colour, number)] = (False, f"not placed: no free spot near {_where(target)}, left off")
+                continue
+            outcome = self._place(colour, number, free)
+            if outcome == LINK_FAULT:
+                return self._stop_carry(outcomes, colour, number, truth)
+            if outcome != DONE:
+                outcomes[(colour, number)] = (False, f"not placed at {_where(free)}: the world refused, left off")
+            elif free == target:
+                outcomes[(colour, number)] = (True, f"placed at {_where(target)}")
+            else:
+                text = f"placed at {_where(free)}: its spot {_where(target)} was taken"
+                outcomes[(colour, number)] = (False, text)
+        return outcomes
 
-    def _place(self, colour: str, number: int, place: Place) -> bool:
-        """Put robot `colour` `number` at `place` (world frame), standing: the world's place_robot."""
+    def _stop_carry(
+        self, outcomes: dict[tuple[str, int], tuple[bool, str]], colour: str, number: int, truth: WorldTruth
+    ) -> dict[tuple[str, int], tuple[bool, str]]:
+        """A link fault while carrying `colour` `number`: the carry stops there (counted, a call, logged)."""
+        self.result.carries_stopped += 1
+        text = f"carrying {colour} {number}: a link fault; the carry stops, the robots not carried yet stay"
+        log.warning("match: %s", text)
+        self._record("match", "carry_stopped", text, truth.time, colour, number, {})
+        outcomes[(colour, number)] = (False, "not placed: a link fault stopped the carry")
+        return outcomes
+
+    def _others(self, colour: str, number: int) -> list[tuple[float, float]]:
+        """Where every robot but `colour` `number` stands now (m): this frame's truth and the placements since."""
+        return [pose for key, pose in self._poses.items() if key != (colour, number)]
+
+    def _place(self, colour: str, number: int, place: Place) -> str:
+        """Put robot `colour` `number` at `place` (world frame), standing: the world's place_robot; its outcome
+        (DONE, REFUSED, LINK_FAULT). Done, the robot stands there now, and was moved this frame."""
         x, y, theta = place
-        return self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
+        outcome = self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
+        if outcome == DONE:
+            self._poses[(colour, number)] = (x, y)
+            self._moved.add((colour, number))
+        return outcome
 
     def _check_in_place(self, truth: WorldTruth) -> None:
         """READY ends early once every robot has stood still for SETTLE_TIME (all walked to their places)."""
@@ -605,10 +696,11 @@ class Match:
         if truth.time - self._moving_since >= SETTLE_TIME and truth.time - self._ready_since >= READY_MIN:
             self.gc.all_in_place(truth.time)
 
-    def _command(self, name: str, **args: object) -> bool:
-        """Send a command to the world; tried twice, and a failure is a call in the summary (the match goes on)."""
+    def _command(self, name: str, **args: object) -> str:
+        """Send a command to the world; tried twice, and a failure is a call in the summary (the match goes on).
+        The outcome: DONE, REFUSED (the world's answer) or LINK_FAULT (no answer, twice)."""
         assert self.link is not None
-        why = ""
+        why, outcome = "", LINK_FAULT
         for _ in range(2):
             try:
                 result = self.link.command(name, dict(args), timeout=5.0)
@@ -616,8 +708,8 @@ class Match:
                 why = f"failed: {exc}"
                 continue
             if result.ok:
-                return True
-            why = f"refused: {result.text}"
+                return DONE
+            why, outcome = f"refused: {result.text}", REFUSED
             break  # a refusal is the world's answer: asking again gives the same
         colour, number = args.get("colour"), args.get("number")
         self._record(
@@ -629,7 +721,7 @@ class Match:
             number if isinstance(number, int) else None,
             {},
         )
-        return False
+        return outcome
 
     # --- watching ------------------------------------------------------------------------------------------
 
@@ -698,7 +790,7 @@ class Match:
             if self.result.crashes[name] == MAX_RESTARTS:
                 text = f"player {name} exited {MAX_RESTARTS} times (code {player.returncode}); its robot stays out"
                 self._record("match", "crash", text, self.result.game_time, key[0], key[1], {})
-                self._command("hold", colour=key[0], number=key[1], mode="limp")
+                self._take_off(key[0], key[1], mode="limp")  # carried off the field, not left limp where it fell
                 continue
             log.warning("match: player %s exited with code %s; restarting it", name, player.returncode)
             self._record(
@@ -738,3 +830,8 @@ class Match:
             log.warning("match: the officials missed %d world frames (they fell behind)", self.result.dropped_frames)
         if self.config.summary is not None:
             self.config.summary.write_text(json.dumps(dataclasses.asdict(self.result), indent=2, default=str))
+
+
+def _where(place: Place) -> str:
+    """A place as the calls say it: '(x, y)' in m, world frame."""
+    return f"({place[0]:.2f}, {place[1]:.2f})"
