@@ -14,15 +14,26 @@ import pytest
 from protocol import field
 from protocol.messages import Pose2D, WorldTruth
 from station.match.game_controller import GOALIE, GameController, GameSettings
-from station.match.placement import illegal_at_kick_off, kickoff_place, parking_place, return_place
-from station.match.referee import in_own_penalty_area, own_goal_sign
+from station.match.placement import (
+    CLEARANCE,
+    clear_place,
+    hand_placement,
+    illegal_at_kick_off,
+    kickoff_place,
+    parking_place,
+    return_place,
+)
+from station.match.referee import RefereeCall, in_own_penalty_area, own_goal_sign
 from station.match.rules import Call
 from station.match.runner import Match, MatchConfig
 
 HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
 ROBOTS = [(colour, number) for colour in ("red", "blue") for number in range(1, 5)]
 IN_PLACE = 0.1  # m: a robot this near its kick-off place stands there
-CARRIED = 1.0  # s of game time after half time: the officials have carried every robot (8 + 8 commands, a frame each)
+CARRIED = 1.0  # s of game time after half time: the officials have carried every robot (2 commands a robot)
+STAGED_OFF_SIDE = ("red", 2)  # held in the opponents' half through the first READY: placed by hand at SET
+PENALISED_BEFORE = ("blue", 2)  # penalised 1 s before half time: released at half time, carried
+PENALISED_AT = ("red", 1)  # penalised in the half-time frame itself: stays off through the second half
 
 
 @pytest.mark.parametrize("first_half", [True, False])
@@ -58,12 +69,53 @@ def test_half_time_turns_every_team_s_places_to_the_other_end() -> None:
 
 
 def test_illegal_kick_off_positions_are_named() -> None:
+    # First half: red defends the yellow goal at -x, blue the sky-blue one at +x; red kicks off.
+    assert "opponents' half" in illegal_at_kick_off(Pose2D(0.5, 0.0, 0.0), "red", True, "red")
+    assert "off the field" in illegal_at_kick_off(Pose2D(-0.5, -HALF_Y - 0.1, 0.0), "blue", True, "red")
+    assert "centre circle" in illegal_at_kick_off(Pose2D(0.1, 0.0, 0.0), "blue", True, "red")
+    assert illegal_at_kick_off(Pose2D(-0.1, 0.0, 0.0), "red", True, "red") is None  # the kicker may
     # Second half: red defends the sky-blue goal at +x, blue the yellow one at -x; blue kicks off.
     assert "opponents' half" in illegal_at_kick_off(Pose2D(-0.5, 0.0, 0.0), "red", False, "blue")
     assert "off the field" in illegal_at_kick_off(Pose2D(0.5, HALF_Y + 0.1, 0.0), "red", False, "blue")
     assert "centre circle" in illegal_at_kick_off(Pose2D(0.1, 0.0, 0.0), "red", False, "blue")
     assert illegal_at_kick_off(Pose2D(-0.1, 0.0, 0.0), "blue", False, "blue") is None  # the kicker may
     assert illegal_at_kick_off(Pose2D(0.5, 0.0, 0.0), "red", False, "blue") is None
+
+
+def test_a_robot_placed_by_hand_goes_to_its_defending_place_outside_the_centre_circle() -> None:
+    for first_half in (True, False):
+        for colour, number in ROBOTS:
+            x, y, theta = hand_placement(colour, number, first_half)
+            assert (x, y, theta) == kickoff_place(colour, number, first_half, "blue" if colour == "red" else "red")
+            assert math.hypot(x, y) > field.CENTRE_CIRCLE_RADIUS + 0.5, f"{colour} {number}: not behind the ball"
+            assert illegal_at_kick_off(Pose2D(x, y, theta), colour, first_half, colour) is None
+
+
+def test_a_taken_spot_gives_way_to_a_free_one_nearer_the_own_goal() -> None:
+    spot = kickoff_place("red", 3, True, "red")  # red defends -x in the first half
+    assert clear_place(spot, "red", True, [(spot[0] + 0.35, spot[1])]) == spot
+    x, y, theta = clear_place(spot, "red", True, [(spot[0] + 0.1, spot[1] - 0.05)])
+    assert x == pytest.approx(spot[0] - CLEARANCE) and y == spot[1] and theta == spot[2]
+    # The goalie's spot, taken, with no room behind it: beside it, still on the field.
+    goalie = kickoff_place("blue", 1, True, "red")
+    x, y, _ = clear_place(goalie, "blue", True, [goalie[:2]])
+    assert abs(x) < HALF_X and abs(y) < HALF_Y and math.dist((x, y), goalie[:2]) >= CLEARANCE
+    everywhere = [(a / 10, b / 10) for a in range(-30, 31) for b in range(-20, 21)]
+    assert clear_place(spot, "red", True, everywhere) is None
+
+
+@pytest.mark.parametrize("colour", ["green", "Red", ""])
+def test_a_colour_not_red_or_blue_is_named(colour: str) -> None:
+    for place in (
+        lambda: parking_place(colour, 1, True),
+        lambda: return_place(colour, True, 0.0),
+        lambda: kickoff_place(colour, 1, True, "red"),
+        lambda: kickoff_place("red", 1, True, colour),
+        lambda: hand_placement(colour, 1, True),
+        lambda: illegal_at_kick_off(Pose2D(0.0, 0.0, 0.0), colour, True, "red"),
+    ):
+        with pytest.raises(ValueError, match=f"colour {colour!r}"):
+            place()
 
 
 def test_no_penalty_outlasts_half_time() -> None:
@@ -82,24 +134,55 @@ def test_no_penalty_outlasts_half_time() -> None:
 class WatchedMatch(Match):
     """A match that keeps the world's truth of the frame each state of the second half began in (as the
     officials saw it, before they acted on it), and how near each robot came to its new kick-off place in the
-    first CARRIED s of the second half."""
+    first CARRIED s of the second half. Staged, as the officials would: STAGED_OFF_SIDE is put into the
+    opponents' half at the first READY and held there (the world's place_robot and hold), till PLAYING; the
+    referee penalises PENALISED_BEFORE 1 s of play before half time and PENALISED_AT in the half-time frame."""
 
     def __init__(self, config: MatchConfig) -> None:
         super().__init__(config)
         self.second_half: dict[str, WorldTruth] = {}
         self.nearest: dict[tuple[str, int], float] = {}  # m, each robot's nearest to its kick-off place, CARRIED s
+        self.last_set: WorldTruth | None = None  # the first half's last frame in SET (after the placements)
+        self._staged: set[str] = set()
+        judge = self.referee.judge
+        self.referee.judge = lambda truth, gc: [*judge(truth, gc), *self._staged_penalties(truth)]  # type: ignore
+
+    def _staged_penalties(self, truth: WorldTruth) -> list[RefereeCall]:
+        before = self.gc.first_half and self.gc.state == "PLAYING" and self.gc.remaining <= 1.0
+        for (colour, number), when in ((PENALISED_BEFORE, before), (PENALISED_AT, not self.gc.first_half)):
+            if when and colour + str(number) not in self._staged:
+                self._staged.add(colour + str(number))
+                return [RefereeCall(truth.time, "penalty", "staged", colour, number, Call.BALL_HOLDING)]
+        return []
 
     def _frame(self, truth: WorldTruth) -> None:
+        colour, number = STAGED_OFF_SIDE
+        if self.gc.first_half and self.gc.state == "READY" and "off side" not in self._staged:
+            self._staged.add("off side")
+            self._command("place_robot", colour=colour, number=number, x=0.8, y=0.4, theta=math.pi)
+            self._command("hold", colour=colour, number=number, mode="stand")
         super()._frame(truth)
+        if self.gc.first_half and self.gc.state == "SET":
+            self.last_set = truth
+        if self.gc.first_half and self.gc.state == "PLAYING" and "released" not in self._staged:
+            self._staged.add("released")
+            self._command("release", colour=colour, number=number)
         if self.gc.first_half:
             return
         self.second_half.setdefault(self.gc.state, truth)
+        if "READY" not in self.second_half:
+            raise AssertionError(f"the second half began in {self.gc.state}, not READY")
         if truth.time - self.second_half["READY"].time <= CARRIED:
             for robot in truth.robots:
                 x, y, _ = kickoff_place(robot.colour, robot.number, False, self.gc.kicking)
                 off = math.dist((robot.pose.x, robot.pose.y), (x, y))
                 key = (robot.colour, robot.number)
                 self.nearest[key] = min(self.nearest.get(key, math.inf), off)
+
+
+def _pose(truth: WorldTruth, robot: tuple[str, int]) -> tuple[float, float]:
+    (pose,) = [(r.pose.x, r.pose.y) for r in truth.robots if (r.colour, r.number) == robot]
+    return pose
 
 
 def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: Path) -> None:
@@ -119,22 +202,38 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     result = match.run(progress=lambda _line: None)
     calls = json.loads((tmp_path / "summary.json").read_text())["calls"]
     half_time = next(c["time"] for c in calls if c["kind"] == "half")
+    # The first SET: the robot held in the opponents' half was placed by hand at its defending kick-off place.
+    placed = [c for c in calls if c["kind"] == "placed" and c["time"] < half_time]
+    off_side = " ".join(map(str, STAGED_OFF_SIDE))
+    assert [c["robot"] for c in placed] == [off_side], placed
+    assert "opponents' half" in placed[0]["text"] and "placed at" in placed[0]["text"], placed[0]
+    assert match.last_set is not None
+    spot = hand_placement(*STAGED_OFF_SIDE, True)
+    assert math.dist(_pose(match.last_set, STAGED_OFF_SIDE), spot[:2]) < IN_PLACE, "at its spot through SET"
     second = [c for c in calls if c["time"] >= half_time]
     states = [c["text"] for c in second if c["kind"] == "state"]
     assert states[0].startswith("READY: second half, blue kicks off"), states
     assert states[2] == "PLAYING: kick-off for blue", "the team that did not kick off first kicks off the second half"
-    assert not [c for c in calls if c["kind"] == "command_failed"]
-    # The start of the second half: within CARRIED s of half time every robot stood at its kick-off place in its
-    # new half (the goalies' places are in their goals: the tests above).
-    assert len(match.nearest) == 4 and max(match.nearest.values()) < IN_PLACE, match.nearest
-    # At SET, after READY (each player on its own), every robot is still in its new half. Not asserted: that the
-    # goalies are still in their goals. Carried, a player's localization is kidnapped (its estimate turned with
-    # the frame at the change of ends, player/core.py, as if it had stayed put), and a goalie may wander in READY
-    # till it recovers: in one of four runs the red goalie walked into its goal, fell and was taken out.
+    assert not [c for c in calls if c["kind"] in ("command_failed", "carry_stopped")]
+    # The penalty just before half time ended there (the GameController's release), and the robot was carried.
+    before = " ".join(map(str, PENALISED_BEFORE))
+    assert f"{before} back in play (half time)" in [c["text"] for c in second if c["kind"] == "released"]
+    # The start of the second half: within CARRIED s of half time every robot in play stood at its kick-off place
+    # in its new half (the goalies' places are in their goals: the tests above).
+    carried = {key: off for key, off in match.nearest.items() if key != PENALISED_AT}
+    assert len(carried) == 3 and max(carried.values()) < IN_PLACE, match.nearest
+    # At SET, after READY (each player on its own), every robot in play is still in its new half. Not asserted:
+    # that the goalies are still in their goals. Carried, a player's localization is kidnapped (its estimate
+    # turned with the frame at the change of ends, player/core.py, as if it had stayed put), and a goalie may
+    # wander in READY till it recovers: in one of four runs the red goalie walked into its goal, fell and was
+    # taken out.
     at_set = match.second_half["SET"]
     assert len(at_set.robots) == 4
     for robot in at_set.robots:
         where = f"{robot.colour} {robot.number} at ({robot.pose.x:.2f}, {robot.pose.y:.2f}) at SET"
         assert own_goal_sign(robot.colour, False) * robot.pose.x > 0, f"{where}: not in its new half"
+    # The robot penalised in the half-time frame was not carried on: it waits at its parking place, penalised.
+    parked = parking_place(*PENALISED_AT, False)
+    assert math.dist(_pose(at_set, PENALISED_AT), parked[:2]) < IN_PLACE, "penalised: off the field"
     assert result.team_messages["red"] > 0, "the players played (cerberus talks in PLAYING only)"
-    assert result.crashes == {}
+    assert result.crashes == {} and result.carries_stopped == 0

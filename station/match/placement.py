@@ -77,6 +77,7 @@ def hand_placement(colour: str, number: int, first_half: bool) -> Place:
     """Where the referee places robot `colour` `number` by hand at SET (a later rule, not in the 2006 text: see
     the module's docstring): its team's defending kick-off place, outside the centre circle in its own half,
     whichever team kicks off."""
+    _check_colour(colour)
     return kickoff_place(colour, number, first_half, kicking=COLOURS[1 - COLOURS.index(colour)])
 
 
