@@ -26,6 +26,7 @@ from station.match.placement import (
 from station.match.referee import RefereeCall, in_own_penalty_area, own_goal_sign
 from station.match.rules import Call
 from station.match.runner import Match, MatchConfig
+from station.player_process import WorldProcess, free_port
 
 HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
 ROBOTS = [(colour, number) for colour in ("red", "blue") for number in range(1, 5)]
@@ -129,6 +130,39 @@ def test_no_penalty_outlasts_half_time() -> None:
     assert not gc.first_half and gc.penalty("red", 2) is None
     kinds = [(e.kind, e.colour, e.number) for e in gc.events if e.time == 12.0]
     assert kinds.index(("released", "red", 2)) < kinds.index(("half", None, None)), "released as the half ends"
+
+
+def test_a_carry_keeps_clear_of_robots_skips_a_refused_one_and_stops_at_a_link_fault() -> None:
+    station_port = free_port()
+    extra = ["--station-port", str(station_port), "--red", "1", "--blue", "1", "--wait-players", "0"]
+    world = WorldProcess(free_port(), extra=[*extra, "--percepts", "model", "--seed", "3"], quiet=True)
+    match = Match(MatchConfig(players=1, red_team=65, blue_team=66))
+    stack: list = []
+    world.start()
+    try:
+        world.wait_listening(60.0)
+        match._watch_world(stack, station_port)
+        truth = match._next_truth(timeout=30.0)
+        assert truth is not None, "no truth from the world"
+        match._see(truth)
+        one_spot = (-1.0, 0.5, 0.0)  # both asked to the same spot: the second is set down beside it
+        outcomes = match._carry([("red", 1), ("red", 3), ("blue", 1)], lambda _c, _n: one_spot, truth)
+        assert outcomes[("red", 1)] == (True, "placed at (-1.00, 0.50)")
+        assert outcomes[("red", 3)] == (False, "not placed: the world refused to carry it off first")
+        plain, text = outcomes[("blue", 1)]
+        assert not plain and text.endswith("its spot (-1.00, 0.50) was taken"), text
+        assert match._poses[("blue", 1)][0] > -1.0, "shifted towards blue's own goal (+x in the first half)"
+        world.stop()
+        failed_before = len([c for c in match.result.calls if c["kind"] == "command_failed"])
+        outcomes = match._carry([("red", 1), ("blue", 1)], lambda c, n: kickoff_place(c, n, True, "red"), truth)
+        assert outcomes == {("red", 1): (False, "not placed: a link fault stopped the carry")}
+        failed = [c for c in match.result.calls if c["kind"] == "command_failed"][failed_before:]
+        assert len(failed) == 1 and match.result.carries_stopped == 1, "the first fault stopped the carry"
+        assert [c["robot"] for c in match.result.calls if c["kind"] == "carry_stopped"] == ["red 1"]
+    finally:
+        for stop in reversed(stack):
+            stop()
+        world.stop()
 
 
 class WatchedMatch(Match):

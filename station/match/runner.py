@@ -504,8 +504,7 @@ class Match:
 
     def _frame(self, truth: WorldTruth) -> None:
         """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
-        self._poses = {(r.colour, r.number): (r.pose.x, r.pose.y) for r in truth.robots}
-        self._moved = set()
+        self._see(truth)
         self.gc.update(truth.time)
         with self._message_lock:
             heard, self._heard = self._heard, collections.deque()
@@ -531,6 +530,11 @@ class Match:
         self.result.game_time = truth.time
 
     # --- carrying out ------------------------------------------------------------------------------------------
+
+    def _see(self, truth: WorldTruth) -> None:
+        """A new frame: every robot stands where its truth says, and none was moved in it yet."""
+        self._poses = {(r.colour, r.number): (r.pose.x, r.pose.y) for r in truth.robots}
+        self._moved = set()
 
     def _on_call(self, call: RefereeCall, truth: WorldTruth) -> None:
         self._record("referee", call.kind, call.reason, call.time, call.colour, call.number, call.evidence)
