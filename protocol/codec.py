@@ -19,6 +19,7 @@ import numpy as np
 
 from protocol.checked_plain import Unfit, checked_plain
 from protocol.errors import ProtocolError, quote
+from protocol.plain_decoder import message_from_plain
 from protocol.schema import Message, field_types, from_plain, message_class, to_plain
 
 ARRAY_EXT = 1
@@ -139,9 +140,55 @@ def _ext_head(size: int) -> bytes:
     return b"\xc9" + size.to_bytes(4, "big") + _ARRAY_CODE
 
 
+#: The msgpack str of each dtype allowed on the wire -> that dtype (an array extension's head starts with it).
+_WIRE_DTYPES = {msgpack.packb(name): np.dtype(name) for name in ARRAY_DTYPES}
+_SHAPE_INT = {0xCC: 1, 0xCD: 2, 0xCE: 4}  # msgpack's uint 8, 16 and 32 heads -> their bytes (a dimension's size)
+_BIN_SIZE = {0xC4: 1, 0xC5: 2, 0xC6: 4}  # msgpack's bin 8, 16 and 32 heads -> the bytes of their length
+
+
+def _array_at(data: bytes) -> np.ndarray | None:
+    """The array of an extension's payload as the sender packs it (`_array_head`, then the data), read without
+    unpacking it (which copies the data out once more): None if it is in any other form or does not add up
+    (`_ext_hook`'s full reading then decides, with its error naming the fault)."""
+    if len(data) < 3 or data[0] != 0x93 or not 0xA0 <= data[1] <= 0xBF:  # [fixstr dtype, shape, bin data]
+        return None
+    at = 2 + (data[1] & 0x1F)
+    dtype = _WIRE_DTYPES.get(data[1:at])
+    if dtype is None or at >= len(data) or not 0x90 <= data[at] <= 0x90 + MAX_ARRAY_DIMS:
+        return None
+    shape, at = [], at + 1
+    for _ in range(data[at - 1] & 0x0F):
+        if at >= len(data):
+            return None
+        head = data[at]
+        if head < 0x80:  # a positive fixint
+            shape.append(head)
+            at += 1
+            continue
+        size = _SHAPE_INT.get(head)
+        if size is None:
+            return None
+        shape.append(int.from_bytes(data[at + 1 : at + 1 + size], "big"))
+        at += 1 + size
+    size = _BIN_SIZE.get(data[at]) if at < len(data) else None
+    if size is None:
+        return None
+    length = int.from_bytes(data[at + 1 : at + 1 + size], "big")
+    at += 1 + size
+    if at + length != len(data) or length != dtype.itemsize * math.prod(shape):
+        return None
+    try:
+        return np.frombuffer(data, dtype, length // dtype.itemsize, at).reshape(shape).copy()
+    except ValueError:  # e.g. an empty array with a dimension beyond numpy's limit
+        return None
+
+
 def _ext_hook(code: int, data: bytes) -> Any:
     if code != ARRAY_EXT:
         raise ProtocolError(f"unknown msgpack extension type {code}")
+    array = _array_at(data)
+    if array is not None:
+        return array
     try:
         dtype, shape, raw = msgpack.unpackb(data, raw=False)
     except Exception as exc:
@@ -235,4 +282,4 @@ def decode(data: bytes) -> Envelope:
     if not isinstance(t, (int, float)) or isinstance(t, bool):
         raise ProtocolError(f"{quote(name)}: t is not a number")
     cls = message_class(name)
-    return Envelope(seq, float(t), from_plain(cls, raw["body"], name))
+    return Envelope(seq, float(t), message_from_plain(cls, raw["body"], name))

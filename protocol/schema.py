@@ -142,7 +142,7 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
                 values[f.name] = f.default_factory()
                 continue
             raise ProtocolError(f"{where}: missing field {f.name!r}")
-        values[f.name] = _convert(types_[f.name], body[f.name], f"{where}.{f.name}", f.metadata)
+        values[f.name] = convert_field(types_[f.name], body[f.name], f"{where}.{f.name}", f.metadata)
     try:
         return cls(**values)
     except ProtocolError:
@@ -151,7 +151,9 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
         raise ProtocolError(f"{where}: {exc}") from None
 
 
-def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
+def convert_field(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
+    """The plain `value` of a field of type `tp` as the field holds it (array fields: dtype and ndim from `meta`);
+    ProtocolError naming `where` if it does not fit."""
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if tp is Any:
@@ -164,7 +166,7 @@ def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
         errors = []
         for option in options:
             try:
-                return _convert(option, value, where, meta)
+                return convert_field(option, value, where, meta)
             except ProtocolError as exc:
                 errors.append(str(exc))
         raise ProtocolError(errors[0] if len(errors) == 1 else f"{where}: no type of {tp} fits: {errors}")
@@ -196,16 +198,16 @@ def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ProtocolError(f"{where}: expected a list, got {type(value).__name__}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+            return tuple(convert_field(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ProtocolError(f"{where}: expected {len(args)} items, got {len(value)}")
-        return tuple(_convert(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(convert_field(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
     if origin is dict:
         if not isinstance(value, dict):
             raise ProtocolError(f"{where}: expected a map, got {type(value).__name__}")
         key_type, value_type = args
         return {
-            _convert(key_type, k, f"{where} key"): _convert(value_type, v, f"{where}[{quote(k)}]")
+            convert_field(key_type, k, f"{where} key"): convert_field(value_type, v, f"{where}[{quote(k)}]")
             for k, v in value.items()
         }
     raise ProtocolError(f"{where}: field type {tp!r} is not supported by the codec")

@@ -1,0 +1,197 @@
+"""A message built from its plain body in one pass: the receive path's fast check.
+
+`from_plain` (protocol/schema.py) walks a message's field types anew for every message received, asking
+`typing.get_origin` of each field each time: decoding a camera frame spent most of its time there. Here each
+message class gets, once, a decoder written out field by field, each field with a converter made once from its
+field type. The converters are stricter than `from_plain` (every field present, exact types, arrays of their
+very dtype): a body they cannot vouch for raises Misfit, and `message_from_plain` hands it to `from_plain`,
+which builds it or refuses it with its own error naming what and where. So a body the decoders accept gives the
+message `from_plain` gives, and one they refuse gets `from_plain`'s answer, error or message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numpy as np
+
+from protocol.errors import ProtocolError
+from protocol.schema import Message, convert_field, field_types, from_plain
+
+M = TypeVar("M", bound=Message)
+Converter = Callable[[Any], Any]
+
+_DECODERS: dict[type, Callable[[Any], Any]] = {}  # message class -> its decoder
+
+
+class Misfit(Exception):
+    """A body or value the fast decoders cannot vouch for (`from_plain` decides)."""
+
+
+def message_from_plain(cls: type[M], body: Any, where: str) -> M:
+    """`from_plain(cls, body, where)`: the message, or ProtocolError naming what is wrong and where."""
+    decoder = _DECODERS.get(cls) or _decoder(cls)
+    try:
+        return decoder(body)  # type: ignore[no-any-return]
+    except Misfit:
+        return from_plain(cls, body, where)
+
+
+def _decoder(cls: type[Message]) -> Callable[[Any], Any]:
+    """The function that builds a `cls` message from its body, written out field by field (a loop over the fields
+    with a converter call each costs about twice as much). A field's value of its converter's exact type
+    (`_EXACT`) is taken as it is, inline; any other value goes to the field's converter."""
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+    types_ = field_types(cls)
+    scope: dict[str, Any] = {"Misfit": Misfit, "cls": cls, "names": frozenset(f.name for f in fields)}
+    lines = [
+        f"def decode(body):  # {cls.__name__}",
+        "    if type(body) is not dict or body.keys() != names: raise Misfit",
+    ]
+    for i, f in enumerate(fields):
+        convert = _converter(types_[f.name], f.metadata)
+        scope[f"convert{i}"], scope[f"exact{i}"] = convert, _EXACT.get(convert)
+        lines.append(f"    v{i} = body[{f.name!r}]")
+        check = f"type(v{i}) is not exact{i}" if scope[f"exact{i}"] is not None else "True"
+        lines.append(f"    if {check}: v{i} = convert{i}(v{i})")
+    lines += [
+        "    try:",
+        "        return cls(" + ", ".join(f"{f.name}=v{i}" for i, f in enumerate(fields)) + ")",
+        "    except Exception:",  # a __post_init__ check: from_plain words its error
+        "        raise Misfit from None",
+    ]
+    exec("\n".join(lines), scope)  # noqa: S102 - our own source, from the dataclass's field names
+    decode: Callable[[Any], Any] = scope["decode"]
+    _DECODERS[cls] = decode
+    return decode
+
+
+#: A converter's exact type: a value of that very type it returns as it is (a decoder takes it inline).
+_EXACT: dict[Converter, type] = {}
+
+
+def _converter(tp: Any, meta: Any = None) -> Converter:
+    """The converter for field type `tp` (array fields: dtype and ndim from `meta`)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in args if a is not type(None)]
+        if len(options) == 1 and type(None) in args:
+            return _optional(_converter(options[0], meta))
+        return _checked(tp, meta)  # several types: from_plain's order of trying them decides
+    if tp in _SCALARS:
+        return _SCALARS[tp]
+    if tp is np.ndarray:
+        return _array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
+    if isinstance(tp, type) and issubclass(tp, Message):
+        return _message(tp)
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        return _sequence(_converter(args[0]))
+    if origin is tuple:
+        return _fixed_tuple([_converter(a) for a in args])
+    if origin is dict:
+        return _mapping(_converter(args[0]), _converter(args[1]))
+    return _checked(tp, meta)  # Any, or what the codec does not support: from_plain's own conversion
+
+
+def _checked(tp: Any, meta: Any) -> Converter:
+    """from_plain's conversion of a value of field type `tp`, its refusal a Misfit (from_plain words it)."""
+
+    def convert(value: Any) -> Any:
+        try:
+            return convert_field(tp, value, "", meta)
+        except ProtocolError:
+            raise Misfit from None
+
+    return convert
+
+
+def _scalar(exact: type, convert: Converter) -> Converter:
+    _EXACT[convert] = exact
+    return convert
+
+
+def _exactly(tp: type) -> Converter:
+    """A converter that takes values of type `tp` alone (a bool is not an int here, nor a str subclass a str)."""
+
+    def convert(value: Any) -> Any:
+        if type(value) is not tp:
+            raise Misfit
+        return value
+
+    return _scalar(tp, convert)
+
+
+def _float(value: Any) -> float:
+    if type(value) is float:
+        return value  # type: ignore[no-any-return]
+    if type(value) is int:  # msgpack gives an int for a float that is whole when a sender packed an int
+        return float(value)
+    raise Misfit
+
+
+_SCALARS: dict[type, Converter] = {tp: _exactly(tp) for tp in (bool, int, str, bytes)}
+_SCALARS[float] = _scalar(float, _float)
+
+
+def _optional(option: Converter) -> Converter:
+    def convert(value: Any) -> Any:
+        return None if value is None else option(value)
+
+    return convert
+
+
+def _array(dtype: str | None, ndim: int | None) -> Converter:
+    expected = np.dtype(dtype) if dtype is not None else None
+
+    def convert(value: Any) -> Any:
+        if type(value) is not np.ndarray:
+            raise Misfit
+        if expected is not None and value.dtype != expected:  # another byte order: from_plain decides
+            raise Misfit
+        if ndim is not None and value.ndim != ndim:
+            raise Misfit
+        return value
+
+    return convert
+
+
+def _message(cls: type[Message]) -> Converter:
+    def convert(value: Any) -> Any:  # looked up when called: a class may hold its own kind
+        return (_DECODERS.get(cls) or _decoder(cls))(value)
+
+    return convert
+
+
+def _sequence(item: Converter) -> Converter:
+    exact = _EXACT.get(item)
+
+    def convert(value: Any) -> Any:
+        if type(value) is not list:
+            raise Misfit
+        if exact is not None:  # items of a scalar type: those of its exact type pass as they are
+            return tuple(v if type(v) is exact else item(v) for v in value)
+        return tuple(map(item, value))
+
+    return convert
+
+
+def _fixed_tuple(items: list[Converter]) -> Converter:
+    def convert(value: Any) -> Any:
+        if type(value) is not list or len(value) != len(items):
+            raise Misfit
+        return tuple(item(v) for item, v in zip(items, value))
+
+    return convert
+
+
+def _mapping(key: Converter, item: Converter) -> Converter:
+    def convert(value: Any) -> Any:
+        if type(value) is not dict:
+            raise Misfit
+        return {key(k): item(v) for k, v in value.items()}
+
+    return convert
