@@ -10,7 +10,11 @@ Rows (issue 14):
   RemoteBody) against `--sim` in process (SimBody), the same seed, interleaved repeats. Real-time factors
   per wall second and per CPU second (of every process involved: the world's too). The goal is on
   `one_cost_ratio_link_over_sim`: simulated s per CPU s the world and the player take in all, against --sim's
-  (the machine is shared: wall time moves with the others' load); `one_ratio_link_over_sim_cpu` (the frame
+  (the machine is shared: wall time moves with the others' load). The link run does not subscribe to the world's
+  truth but for its last TRUTH_FRAMES frames (to compare the poses): a station watching costs the world the
+  truth's encoding and a writer's thread every frame (about 0.5 ms of CPU), which is no cost of the link, and
+  --sim in process publishes no truth; so both runs pay for the robot, its camera, the Core and (the link) the
+  link alone; `one_ratio_link_over_sim_cpu` (the frame
   model below) and `one_ratio_link_over_sim_cpu_overlap` (its best case) are shown beside it. `one_pose_gap`
   is how far the two runs end apart (the world's robot draws its own noise, and pipelined its targets start a
   frame later:
@@ -51,6 +55,7 @@ Results: tests/bench/results/world.json.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import multiprocessing
 import os
@@ -59,6 +64,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +74,7 @@ from player.__main__ import build_core
 from player.remote_body import RemoteBody
 from protocol.body_link import MAX_FRAME, BodyFrame, BodyTargets, WorldStatus, claim_robot
 from protocol.framing import Connection, ConnectionClosed, Outgoing
-from protocol.messages import WorldTruth
+from protocol.messages import Subscribe, WorldTruth
 from sim.arena import Arena, ArenaConfig
 from sim.body import SimBody
 from sim.config import SimConfig
@@ -78,6 +84,10 @@ from sim.stage_times import OTHER_THREADS, WAITING
 from tests.world_rig import STAND, Daemon, RunningWorld, latest, station_link
 
 SEED = 5
+#: The `one` row's link run subscribes to the world's truth (its robot's pose at the end) for its last frames only:
+#: a station watching (encoding the truth and sending it every frame, about 0.5 ms of the world's CPU a frame) is
+#: no cost of the link, and --sim in process publishes none.
+TRUTH_FRAMES = 3
 START = (-1.0, 0.0, 0.0)  # m, m, rad: SimBody's start pose, given to the world's robot too
 ROWS = ("link", "one", "eight_model", "restart", "two", "eight_cameras", "eight_run")
 DEFAULT_ROWS = ROWS[:-1]  # eight_run (eight player processes) is run when asked for
@@ -185,15 +195,20 @@ def sim_process(*options: str) -> tuple[Daemon, int, int]:
 # --- one robot: over the link against --sim ------------------------------------------------------------
 
 
-def run_core(body, frames: int, world_pid: int | None = None) -> tuple[float, float, float, float]:
+def run_core(
+    body, frames: int, world_pid: int | None = None, before_last: Callable[[], None] = lambda: None
+) -> tuple[float, float, float, float]:
     """A full player's Core on `body` for `frames` camera frames: (simulated s, wall s, CPU s of this process,
-    CPU s of the world's process `world_pid` meanwhile, 0 without one)."""
+    CPU s of the world's process `world_pid` meanwhile, 0 without one). `before_last` is called before the last
+    TRUTH_FRAMES frames."""
     core = build_core(body)
     core.step()  # the first frame: kernels load, nothing to time
     first = core.frame.time
     world = 0.0 if world_pid is None else cpu_of(world_pid)
     wall, cpu = time.perf_counter(), time.process_time()
-    for _ in range(frames):
+    for i in range(frames):
+        if i == frames - TRUTH_FRAMES:
+            before_last()
         core.step()
     world = 0.0 if world_pid is None else cpu_of(world_pid) - world
     return core.frame.time - first, time.perf_counter() - wall, time.process_time() - cpu, world
@@ -226,9 +241,11 @@ def one_robot(frames: int, repeats: int, placement: Path, link_ms: float) -> dic
             "--red", "1", "--blue", "0", "--placement", str(placement), "--step-timeout", "30"
         )
         try:
-            watch = station_link(station_port, {WorldTruth.TYPE: 1000.0, WorldStatus.TYPE: 10.0})
+            # The truth only for the last frames (for the pose gap): --sim publishes none (see the docstring).
+            watch = station_link(station_port, {WorldStatus.TYPE: 10.0})
             body = RemoteBody("127.0.0.1", port, 1, 1)
-            simulated, wall, cpu, world_cpu = run_core(body, frames, world.process.pid)
+            subscribe = functools.partial(watch.send, Subscribe({WorldTruth.TYPE: 1000.0}))
+            simulated, wall, cpu, world_cpu = run_core(body, frames, world.process.pid, subscribe)
             truth, status = truth_and_status(watch, 0.5)
             body.close()
             watch.close()
