@@ -15,6 +15,7 @@ a plain ProtocolError, answered and skipped.
 from __future__ import annotations
 
 import hmac
+import os
 import socket
 import struct
 import threading
@@ -32,6 +33,7 @@ from protocol.schema import PROTOCOL_VERSION, Message
 HEADER = struct.Struct(">I")
 DEFAULT_MAX_FRAME = 16 * 1024 * 1024  # bytes
 MAX_SEQ = 2**64 - 1  # the largest seq msgpack carries: it has the longest encoding
+RECV_BYTES = 1 << 16  # bytes a read asks for at least
 DRAIN_BYTES = 1 << 20  # what a closing end reads of a peer's last bytes at most; a peer sending more is reset
 
 
@@ -79,9 +81,19 @@ class FrameReader:
             end = HEADER.size + length
             if len(self._buffer) < end:
                 break
-            out.append(bytes(self._buffer[HEADER.size : end]))
+            with memoryview(self._buffer) as view:  # one copy of the payload (a slice would copy it twice)
+                out.append(view[HEADER.size : end].tobytes())
             del self._buffer[:end]
         return out
+
+    @property
+    def missing(self) -> int:
+        """Bytes still to come before the frame being received is complete (at least 1; its header's, if that is
+        not in yet)."""
+        if len(self._buffer) < HEADER.size:
+            return HEADER.size - len(self._buffer)
+        (length,) = HEADER.unpack_from(self._buffer)
+        return max(1, HEADER.size + min(length, self.max_frame) - len(self._buffer))
 
     @property
     def pending(self) -> int:
@@ -152,6 +164,24 @@ def close_draining(sock: socket.socket, linger: float) -> None:
         sock.close()
 
 
+IOV_MAX = min(os.sysconf("SC_IOV_MAX"), 1024) if hasattr(os, "sysconf") else 16  # buffers one sendmsg takes
+
+
+def send_parts(sock: socket.socket, parts: Sequence[bytes]) -> None:
+    """`sock.sendall(b"".join(parts))` without the join: the kernel gathers the parts (no copy of a camera image's
+    100 kB into one buffer first); what a send leaves unsent is sent next, as sendall does."""
+    views = [memoryview(part) for part in parts if part]
+    while views:
+        sent = sock.sendmsg(views[:IOV_MAX])
+        while sent:  # drop what went: whole parts, then the front of the one it stopped in
+            size = views[0].nbytes
+            if sent < size:
+                views[0] = views[0][sent:]
+                break
+            sent -= size
+            del views[0]
+
+
 class ConnectionClosed(ConnectionError):
     """The peer closed the connection (cleanly or not)."""
 
@@ -185,11 +215,10 @@ class Connection:
     def send_all(self, messages: Sequence[Outgoing]) -> None:
         """Send messages in order, each stamped with this link's next seq (thread-safe)."""
         with self._send_lock:  # one lock for seq and socket: seqs go on the wire in order, none twice
-            # One copy of every body, into the data sent (a camera image is 100 kB).
             seq, most = self._seq, self.max_frame
-            data = b"".join(part for i, m in enumerate(messages) for part in m.frame_parts(seq + i, most))
+            parts = [part for i, m in enumerate(messages) for part in m.frame_parts(seq + i, most)]
             self._seq += len(messages)
-            self.sock.sendall(data)
+            send_parts(self.sock, parts)
 
     def send_raw(self, data: bytes) -> None:
         """Send bytes as they are (thread-safe): frames that carry their own seq, or a test's garbage."""
@@ -212,8 +241,8 @@ class Connection:
             if remaining is not None and remaining <= 0:
                 raise TimeoutError("no message within the timeout")
             self.sock.settimeout(remaining)
-            try:
-                data = self.sock.recv(1 << 16)
+            try:  # the rest of a large frame in one read (a camera image is 100 kB), not in 64 kB pieces
+                data = self.sock.recv(max(RECV_BYTES, self._reader.missing))
             except TimeoutError:
                 raise TimeoutError("no message within the timeout") from None
             except OSError as exc:
