@@ -172,17 +172,14 @@ def send_parts(sock: socket.socket, parts: Sequence[bytes]) -> None:
     100 kB into one buffer first); what a send leaves unsent is sent next, as sendall does."""
     views = [memoryview(part) for part in parts if part]
     while views:
-        views = _unsent_after(views, sock.sendmsg(views[:IOV_MAX]))
-
-
-def _unsent_after(views: list[memoryview], sent: int) -> list[memoryview]:
-    """What is left of `views` once their first `sent` bytes went: whole parts dropped, the front of the one the
-    send stopped in cut off."""
-    for i, view in enumerate(views):
-        if sent < view.nbytes:
-            return [view[sent:], *views[i + 1 :]]
-        sent -= view.nbytes
-    return []
+        sent = sock.sendmsg(views[:IOV_MAX])
+        while sent:  # drop what went: whole parts, then the front of the one it stopped in
+            size = views[0].nbytes
+            if sent < size:
+                views[0] = views[0][sent:]
+                break
+            sent -= size
+            del views[0]
 
 
 class ConnectionClosed(ConnectionError):
@@ -199,7 +196,6 @@ class Connection:
         self._pending: deque[bytes] = deque()  # frames received, not yet decoded
         self._send_lock = threading.Lock()  # guards the socket's sending side and _seq
         self._seq = 0  # of the next message this end sends: per link, in the order they go on the wire
-        self._unsent: list[memoryview] = []  # what `try_send_all` left of its frames: the next send sends it first
         try:
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         except OSError:
@@ -219,48 +215,15 @@ class Connection:
     def send_all(self, messages: Sequence[Outgoing]) -> None:
         """Send messages in order, each stamped with this link's next seq (thread-safe)."""
         with self._send_lock:  # one lock for seq and socket: seqs go on the wire in order, none twice
-            parts, self._unsent = [*self._unsent, *self._stamped(messages)], []
+            seq, most = self._seq, self.max_frame
+            parts = [part for i, m in enumerate(messages) for part in m.frame_parts(seq + i, most)]
+            self._seq += len(messages)
             send_parts(self.sock, parts)
-
-    def try_send_all(self, messages: Sequence[Outgoing]) -> bool:
-        """`send_all` if it can start at once, without blocking: False (nothing sent, nothing stamped: queue them
-        for a writer) if another thread is sending, a rest waits or the socket takes nothing now. True once they
-        went, maybe all but a rest the socket had no room for (`unsent`): the next `send_all` sends it first
-        (`send_all([])`, from a writer thread, to finish it)."""
-        if not self._send_lock.acquire(blocking=False):
-            return False
-        try:
-            if self._unsent or self.sock.gettimeout() is not None:  # a timeout would make the send wait for room
-                return False
-            views = [memoryview(part) for part in self._stamped(messages, stamp=False) if part]
-            try:
-                sent = self.sock.sendmsg(views[:IOV_MAX], [], socket.MSG_DONTWAIT)
-            except BlockingIOError:
-                return False
-            self._seq += len(messages)
-            self._unsent = _unsent_after(views, sent)
-            return True
-        finally:
-            self._send_lock.release()
-
-    @property
-    def unsent(self) -> int:
-        """Bytes of frames `try_send_all` left for the next send."""
-        return sum(view.nbytes for view in self._unsent)
-
-    def _stamped(self, messages: Sequence[Outgoing], stamp: bool = True) -> list[bytes]:
-        """The frame parts of `messages`, stamped with this link's next seqs (taken, with `stamp`)."""
-        seq, most = self._seq, self.max_frame
-        parts = [part for i, m in enumerate(messages) for part in m.frame_parts(seq + i, most)]
-        if stamp:
-            self._seq += len(messages)
-        return parts
 
     def send_raw(self, data: bytes) -> None:
         """Send bytes as they are (thread-safe): frames that carry their own seq, or a test's garbage."""
         with self._send_lock:
-            parts, self._unsent = [*self._unsent, data], []
-            send_parts(self.sock, parts)
+            self.sock.sendall(data)
 
     def receive(self, timeout: float | None = None) -> Envelope:
         """The next message within `timeout` s (None: however long it takes); raises ConnectionClosed,

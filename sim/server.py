@@ -55,9 +55,7 @@ still answer), the simulated time stands still, and so do the officials' clocks,
 truth. Commands are still served (a ball placed while paused is where it shows at the next frame). `step`
 advances one camera frame in lockstep, as a running world would, and pauses again.
 
-PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone. A frame goes
-on the wire from the world's thread when its link's socket takes it at once (no writer's thread to wake, nor to
-wait for), else from the link's writer thread, which also sends what the socket had no room for.
+PyBullet is used by one thread only: the world's (`run`). The links' threads touch the links alone.
 """
 
 from __future__ import annotations
@@ -117,8 +115,7 @@ MAX_STEPS = 30  # frames a paused world may be asked to step ahead at once (one 
 MAX_BEHIND = 1.0  # s a paced world may fall behind the wall clock and make up for; beyond, its pace starts anew
 #: s of wall time the world waits, after posting a frame, for the links' writers to put it on the wire: idle, it
 #: leaves them the interpreter, instead of their contending for it with its next frame's physics (CPU for both,
-#: and the frame late by a switch interval); a slow peer costs the world this much at most per frame. A frame the
-#: socket takes at once is sent by the world's thread itself (`_put`): no writer to wait for.
+#: and the frame late by a switch interval); a slow peer costs the world this much at most per frame.
 HANDOFF_S = 0.002
 
 
@@ -191,10 +188,6 @@ class _Refusal(Exception):
         self.code, self.text = code, text
 
 
-#: What a link's writer is posted to send the rest of a frame the world's thread began sending (it sends nothing).
-RESUME = Outgoing("", 0.0, b"")
-
-
 def _outgoing_bytes(out: Outgoing) -> int:
     return len(out.body)
 
@@ -231,8 +224,6 @@ class BodyLink:
     #: thread): its next frame is not prepared ahead, as it would likely be dropped.
     was_late: bool = False
     closed: bool = False  # its reader has ended (guarded by the server's condition)
-    #: Claimed is sent and its writer runs: the world's thread may put its frames on the wire itself (`_put`).
-    direct: bool = False
 
 
 class WorldServer:
@@ -495,8 +486,8 @@ class WorldServer:
             frame, out = frames[link]
             with self._cond:
                 link.in_flight = (frame, time.perf_counter())
-            self.stats[link.robot].frames += 1  # first: its player may read it (and the status) before _put returns
-            self._put(link, Outgoing(out.type, time.time(), out.body))  # the envelope's t: when it goes
+            link.outbox.post(Outgoing(out.type, time.time(), out.body))  # the envelope's t: when it goes
+            self.stats[link.robot].frames += 1
             sent.append(link)
         for link in frames.keys() - set(sent):
             self.stats[link.robot].prepared_unsent += 1
@@ -514,20 +505,6 @@ class WorldServer:
             if link not in waited:
                 self.stats[link.robot].not_waited += 1
         self._exchange = _Exchange(self._sent_frame, links, sent, waited, now + self.options.step_timeout, False)
-
-    def _put(self, link: BodyLink, out: Outgoing) -> None:
-        """Send `out` on `link` from the world's thread if its socket takes it at once (the common case: the player
-        reads it as soon as it comes), else post it to the link's writer. Sent here, a frame costs no wake-up of
-        the writer's thread and no wait for it to get the interpreter (PyBullet holds it); what the socket had no
-        room for, the writer sends (RESUME), never the world's thread, which a slow peer must not hold up."""
-        try:
-            if link.direct and link.conn.try_send_all([out]):
-                if link.conn.unsent:
-                    link.outbox.answer(RESUME)
-                return
-        except OSError:  # the peer is gone: its reader closes the link
-            return
-        link.outbox.post(out)
 
     def _hand_off(self, sent: list[BodyLink]) -> None:
         """Wait (HANDOFF_S at most, in all) for the writers of `sent` to have sent their frame; counted as waiting."""
@@ -727,7 +704,6 @@ class WorldServer:
             conn.send(claimed)  # before the writer starts: the player hears Claimed before any frame
             log.info("body link %s claimed %s (team %d)", address, robot, link.team)
             self.body_server.spawn(self._write_loop, f"body-writer-{address}", link)
-            link.direct = True
             self._read_loop(link)
         except OSError:  # gone before it heard Claimed
             pass
@@ -837,7 +813,7 @@ class WorldServer:
 
     def _write_loop(self, link: BodyLink) -> None:
         try:
-            link.outbox.run(lambda batch: link.conn.send_all([out for out in batch if out is not RESUME]))
+            link.outbox.run(link.conn.send_all)
         finally:
             link.outbox.close()
             with self._cond:

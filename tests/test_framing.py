@@ -70,39 +70,3 @@ def test_a_camera_frame_crosses_a_connection_whole() -> None:
         receiver.close()
     assert [e.seq for e in got] == [0, 1, 2] and [e.message for e in got] == frames
     assert RECV_BYTES < image.nbytes  # the frame is larger than a read's least, as the test means
-
-
-def test_a_send_tried_without_blocking_leaves_its_rest_to_the_next_send() -> None:
-    ours, theirs = socket.socketpair()
-    ours.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 4096)
-    sender, receiver = Connection(ours, 1 << 20), Connection(theirs, 1 << 20)
-    image = np.arange(160 * 208 * 3, dtype=np.uint8).reshape(160, 208, 3)
-    frame = SensorFrame(1.0, 1, image, np.zeros(18, np.float32), np.zeros(3, np.float32))
-    try:
-        assert sender.try_send_all([Outgoing.of(frame, 1.0, 1 << 20)])  # went at once, in part: no blocking
-        assert 0 < sender.unsent < image.nbytes
-        assert not sender.try_send_all([Outgoing.of(frame, 2.0, 1 << 20)])  # a rest waits: not now, not stamped
-        finishing = threading.Thread(target=sender.send_all, args=([Outgoing.of(frame, 3.0, 1 << 20)],))
-        finishing.start()  # the rest first, then the next frame
-        got = [receiver.receive(30.0) for _ in range(2)]
-        finishing.join(30)
-    finally:
-        sender.close()
-        receiver.close()
-    assert [(e.seq, e.t) for e in got] == [(0, 1.0), (1, 3.0)] and all(e.message == frame for e in got)
-    assert sender.unsent == 0
-
-
-def test_a_send_tried_while_another_thread_sends_is_left_to_the_caller() -> None:
-    ours, theirs = socket.socketpair()
-    sender = Connection(ours, 1 << 20)
-    frame = SensorFrame(1.0, 1, None, np.zeros(18, np.float32), np.zeros(3, np.float32))
-    try:
-        with sender._send_lock:  # another thread's send under way
-            assert not sender.try_send_all([Outgoing.of(frame, 1.0, 1 << 20)])
-        assert sender.try_send_all([Outgoing.of(frame, 2.0, 1 << 20)]) and sender.unsent == 0
-        envelope = Connection(theirs, 1 << 20).receive(5.0)
-    finally:
-        sender.close()
-        theirs.close()
-    assert (envelope.seq, envelope.t) == (0, 2.0)
