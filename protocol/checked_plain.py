@@ -14,14 +14,12 @@ receiver's `cls(**values)` takes what the sender's constructor took: no message 
 from __future__ import annotations
 
 import dataclasses
-import types
-import typing
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from protocol.schema import Message, field_types
+from protocol.schema import ConverterKinds, Message, build_converter, field_types
 
 Converter = Callable[[Any], Any]
 MAX_PLAIN_DEPTH = 32  # as protocol.schema's check of an Any field: deeper is refused
@@ -65,24 +63,7 @@ def _body_builder(cls: type[Message]) -> Callable[[Any], dict[str, Any]]:
 
 def _converter(tp: Any, meta: Any = None) -> Converter:
     """The converter for field type `tp` (array fields: dtype and ndim from `meta`)."""
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if tp is Any:
-        return _any
-    if origin in (typing.Union, types.UnionType):
-        return _union([_converter(a, meta) for a in args if a is not type(None)], type(None) in args)
-    if tp in _SCALARS:
-        return _SCALARS[tp]
-    if tp is np.ndarray:
-        return _array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
-    if isinstance(tp, type) and issubclass(tp, Message):
-        return _message(tp)
-    if origin is tuple:
-        if len(args) == 2 and args[1] is Ellipsis:
-            return _sequence(_converter(args[0]))
-        return _fixed_tuple([_converter(a) for a in args])
-    if origin is dict:
-        return _mapping(_converter(args[0]), _converter(args[1]))
-    return _unsupported
+    return build_converter(tp, meta, _KINDS)
 
 
 def _unsupported(value: Any) -> Any:
@@ -217,3 +198,9 @@ def _mapping(key: Converter, item: Converter) -> Converter:
         return {k: item(v) for k, v in value.items()}
 
     return convert
+
+
+_KINDS = ConverterKinds(
+    _any, lambda options, optional, tp, meta: _union(options, optional), _SCALARS, _array, _message, _sequence,
+    _fixed_tuple, _mapping, lambda tp, meta: _unsupported,
+)  # fmt: skip

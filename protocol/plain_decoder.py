@@ -12,18 +12,15 @@ message `from_plain` gives, and one they refuse gets `from_plain`'s answer, erro
 from __future__ import annotations
 
 import dataclasses
-import types
-import typing
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
 
 from protocol.errors import ProtocolError
-from protocol.schema import Message, convert_field, field_types, from_plain
+from protocol.schema import Converter, ConverterKinds, Message, build_converter, convert_field, field_types, from_plain
 
 M = TypeVar("M", bound=Message)
-Converter = Callable[[Any], Any]
 
 _DECODERS: dict[type, Callable[[Any], Any]] = {}  # message class -> its decoder
 
@@ -76,25 +73,13 @@ _EXACT: dict[Converter, type] = {}
 
 def _converter(tp: Any, meta: Any = None) -> Converter:
     """The converter for field type `tp` (array fields: dtype and ndim from `meta`)."""
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in args if a is not type(None)]
-        if len(options) == 1 and type(None) in args:
-            return _optional(_converter(options[0], meta))
-        return _checked(tp, meta)  # several types: from_plain's order of trying them decides
-    if tp in _SCALARS:
-        return _SCALARS[tp]
-    if tp is np.ndarray:
-        return _array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
-    if isinstance(tp, type) and issubclass(tp, Message):
-        return _message(tp)
-    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
-        return _sequence(_converter(args[0]))
-    if origin is tuple:
-        return _fixed_tuple([_converter(a) for a in args])
-    if origin is dict:
-        return _mapping(_converter(args[0]), _converter(args[1]))
-    return _checked(tp, meta)  # Any, or what the codec does not support: from_plain's own conversion
+    return build_converter(tp, meta, _KINDS)
+
+
+def _union(options: list[Converter], optional: bool, tp: Any, meta: Any) -> Converter:
+    if len(options) == 1 and optional:
+        return _optional(options[0])
+    return _checked(tp, meta)  # several types: from_plain's order of trying them decides
 
 
 def _checked(tp: Any, meta: Any) -> Converter:
@@ -147,14 +132,12 @@ def _optional(option: Converter) -> Converter:
 def _array(dtype: str | None, ndim: int | None) -> Converter:
     expected = np.dtype(dtype) if dtype is not None else None
 
-    def convert(value: Any) -> Any:
-        if type(value) is not np.ndarray:
-            raise Misfit
-        if expected is not None and value.dtype != expected:  # another byte order: from_plain decides
-            raise Misfit
-        if ndim is not None and value.ndim != ndim:
-            raise Misfit
-        return value
+    def convert(value: Any) -> Any:  # an array of another byte order or a subclass: from_plain decides
+        if type(value) is np.ndarray and (
+            (expected is None or value.dtype == expected) and (ndim is None or value.ndim == ndim)
+        ):
+            return value
+        raise Misfit
 
     return convert
 
@@ -195,3 +178,9 @@ def _mapping(key: Converter, item: Converter) -> Converter:
         return {key(k): item(v) for k, v in value.items()}
 
     return convert
+
+
+# Any: from_plain's check of a plain value; a type the codec does not support: from_plain's refusal.
+_KINDS = ConverterKinds(
+    _checked(Any, None), _union, _SCALARS, _array, _message, _sequence, _fixed_tuple, _mapping, _checked
+)

@@ -108,6 +108,50 @@ def field_types(cls: type) -> dict[str, Any]:
     return found
 
 
+# --- converters by kind of field type (the one-pass encoder's and decoder's) -------
+
+Converter = typing.Callable[[Any], Any]
+
+
+@dataclasses.dataclass(frozen=True)
+class ConverterKinds:
+    """The makers of one set of field converters (protocol/checked_plain.py's, protocol/plain_decoder.py's), one
+    per kind of field type: `build_converter` tells the kind and hands the maker its parts."""
+
+    any: Converter  # an Any field
+    union: typing.Callable[[list[Converter], bool, Any, Any], Converter]  # options, None fits, the type, meta
+    scalars: dict[type, Converter]  # bool, int, float, str, bytes
+    array: typing.Callable[[str | None, int | None], Converter]  # dtype, ndim
+    message: typing.Callable[[type], Converter]  # a message class
+    sequence: typing.Callable[[Converter], Converter]  # tuple[T, ...]: T's
+    fixed_tuple: typing.Callable[[list[Converter]], Converter]  # tuple[T1, T2]: each's
+    mapping: typing.Callable[[Converter, Converter], Converter]  # dict[K, V]: K's and V's
+    unsupported: typing.Callable[[Any, Any], Converter]  # the type, meta
+
+
+def build_converter(tp: Any, meta: Any, kinds: ConverterKinds) -> Converter:
+    """The converter `kinds` makes for field type `tp` (array fields: dtype and ndim from `meta`)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if tp is Any:
+        return kinds.any
+    if origin in (typing.Union, types.UnionType):
+        options = [build_converter(a, meta, kinds) for a in args if a is not type(None)]
+        return kinds.union(options, type(None) in args, tp, meta)
+    if tp in kinds.scalars:
+        return kinds.scalars[tp]
+    if tp is np.ndarray:
+        return kinds.array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
+    if isinstance(tp, type) and issubclass(tp, Message):
+        return kinds.message(tp)
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        return kinds.sequence(build_converter(args[0], None, kinds))
+    if origin is tuple:
+        return kinds.fixed_tuple([build_converter(a, None, kinds) for a in args])
+    if origin is dict:
+        return kinds.mapping(build_converter(args[0], None, kinds), build_converter(args[1], None, kinds))
+    return kinds.unsupported(tp, meta)
+
+
 # --- conversion between message objects and plain (msgpack-able) values ---------
 
 

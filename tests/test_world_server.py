@@ -406,6 +406,8 @@ def test_a_placed_robot_does_not_execute_an_answer_to_a_frame_from_before_the_mo
         station = world.station({})
         conn, _ = world.link()
         first = next_frame(conn)
+        if pipeline:  # the next frame made before the command comes (the world then waits for the answer)
+            wait_for(lambda: world.arena.frame > first.sensor.frame + 1, 10, "the next frame made")
         station.send(Command(1, "place_robot", {"colour": "red", "number": 1, "x": 0.5, "y": 0.5}))
         time.sleep(0.3)  # the command waits at the station link while the world waits for the answer
         answer(conn, first)
