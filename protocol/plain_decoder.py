@@ -39,9 +39,9 @@ def message_from_plain(cls: type[M], body: Any, where: str) -> M:
 
 
 def _decoder(cls: type[Message]) -> Callable[[Any], Any]:
-    """The function that builds a `cls` message from its body, written out field by field (a loop over the fields
-    with a converter call each costs about twice as much). A field's value of its converter's exact type
-    (`_EXACT`) is taken as it is, inline; any other value goes to the field's converter."""
+    """The function that builds a `cls` message from its body, written out field by field, as checked_plain's body
+    builders are (no loop over the fields). A field's value of its converter's exact type (`_EXACT`) is taken as it
+    is, inline; any other value goes to the field's converter. Built twice at worst by two threads at once."""
     fields = dataclasses.fields(cls)  # type: ignore[arg-type]
     types_ = field_types(cls)
     scope: dict[str, Any] = {"Misfit": Misfit, "cls": cls, "names": frozenset(f.name for f in fields)}
