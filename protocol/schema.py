@@ -108,6 +108,50 @@ def field_types(cls: type) -> dict[str, Any]:
     return found
 
 
+# --- converters by kind of field type (the one-pass encoder's and decoder's) -------
+
+Converter = typing.Callable[[Any], Any]
+
+
+@dataclasses.dataclass(frozen=True)
+class ConverterKinds:
+    """The makers of one set of field converters (protocol/checked_plain.py's, protocol/plain_decoder.py's), one
+    per kind of field type: `build_converter` tells the kind and hands the maker its parts."""
+
+    any: Converter  # an Any field
+    union: typing.Callable[[list[Converter], bool, Any, Any], Converter]  # options, None fits, the type, meta
+    scalars: dict[type, Converter]  # bool, int, float, str, bytes
+    array: typing.Callable[[str | None, int | None], Converter]  # dtype, ndim
+    message: typing.Callable[[type], Converter]  # a message class
+    sequence: typing.Callable[[Converter], Converter]  # tuple[T, ...]: T's
+    fixed_tuple: typing.Callable[[list[Converter]], Converter]  # tuple[T1, T2]: each's
+    mapping: typing.Callable[[Converter, Converter], Converter]  # dict[K, V]: K's and V's
+    unsupported: typing.Callable[[Any, Any], Converter]  # the type, meta
+
+
+def build_converter(tp: Any, meta: Any, kinds: ConverterKinds) -> Converter:
+    """The converter `kinds` makes for field type `tp` (array fields: dtype and ndim from `meta`)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if tp is Any:
+        return kinds.any
+    if origin in (typing.Union, types.UnionType):
+        options = [build_converter(a, meta, kinds) for a in args if a is not type(None)]
+        return kinds.union(options, type(None) in args, tp, meta)
+    if tp in kinds.scalars:
+        return kinds.scalars[tp]
+    if tp is np.ndarray:
+        return kinds.array(meta.get("dtype") if meta else None, meta.get("ndim") if meta else None)
+    if isinstance(tp, type) and issubclass(tp, Message):
+        return kinds.message(tp)
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        return kinds.sequence(build_converter(args[0], None, kinds))
+    if origin is tuple:
+        return kinds.fixed_tuple([build_converter(a, None, kinds) for a in args])
+    if origin is dict:
+        return kinds.mapping(build_converter(args[0], None, kinds), build_converter(args[1], None, kinds))
+    return kinds.unsupported(tp, meta)
+
+
 # --- conversion between message objects and plain (msgpack-able) values ---------
 
 
@@ -142,7 +186,7 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
                 values[f.name] = f.default_factory()
                 continue
             raise ProtocolError(f"{where}: missing field {f.name!r}")
-        values[f.name] = _convert(types_[f.name], body[f.name], f"{where}.{f.name}", f.metadata)
+        values[f.name] = convert_field(types_[f.name], body[f.name], f"{where}.{f.name}", f.metadata)
     try:
         return cls(**values)
     except ProtocolError:
@@ -151,7 +195,9 @@ def from_plain(cls: type[M], body: Any, where: str) -> M:
         raise ProtocolError(f"{where}: {exc}") from None
 
 
-def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
+def convert_field(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
+    """The plain `value` of a field of type `tp` as the field holds it (array fields: dtype and ndim from `meta`);
+    ProtocolError naming `where` if it does not fit."""
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if tp is Any:
@@ -164,7 +210,7 @@ def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
         errors = []
         for option in options:
             try:
-                return _convert(option, value, where, meta)
+                return convert_field(option, value, where, meta)
             except ProtocolError as exc:
                 errors.append(str(exc))
         raise ProtocolError(errors[0] if len(errors) == 1 else f"{where}: no type of {tp} fits: {errors}")
@@ -196,16 +242,16 @@ def _convert(tp: Any, value: Any, where: str, meta: Any = None) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ProtocolError(f"{where}: expected a list, got {type(value).__name__}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+            return tuple(convert_field(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ProtocolError(f"{where}: expected {len(args)} items, got {len(value)}")
-        return tuple(_convert(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(convert_field(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
     if origin is dict:
         if not isinstance(value, dict):
             raise ProtocolError(f"{where}: expected a map, got {type(value).__name__}")
         key_type, value_type = args
         return {
-            _convert(key_type, k, f"{where} key"): _convert(value_type, v, f"{where}[{quote(k)}]")
+            convert_field(key_type, k, f"{where} key"): convert_field(value_type, v, f"{where}[{quote(k)}]")
             for k, v in value.items()
         }
     raise ProtocolError(f"{where}: field type {tp!r} is not supported by the codec")
