@@ -38,6 +38,7 @@ from player.commands import CommandTable
 from player.communication import Communication
 from player.dock import Dock
 from player.localization.landmarks import LandmarkMap
+from player.localization.localizer import Placement
 from player.localization.my_environment import MyEnvironment
 from player.localization.report import localization_report
 from player.localization.switch import LocalizerSwitch
@@ -181,6 +182,8 @@ class Core:
             "planner": lambda: STAND_STILL,
             "motion": self._hold_stand,
         }
+        #: The goal defended and kick-off place seeded in this INITIAL (None outside it): _change_ends seeds once.
+        self._placed: tuple[str, tuple[float, float, float]] | None = None
         self._sync_motion = True  # start the motion engine from the measured joints (first frame, after a fault)
         self._hooks: dict[str, FrameHook] = {}
         self._faults: set[str] = set()
@@ -380,14 +383,26 @@ class Core:
 
     def _change_ends(self, game: GameState) -> None:
         """Defend this half's goal (our colour's, else --defend's; player/team.py): at a change of ends ME, the
-        localizer and the planner take that team's map."""
+        localizer and the planner take that team's map. Then, if the officials have just put the robot at its
+        kick-off place (rules, not ground truth: before a match, in INITIAL, and at half time, at the change of
+        ends), the localizer takes that place as a hypothesis beside its estimate (the robot may not be there)."""
         defending = defended_goal(game, self.defend)
-        if defending == self.landmarks.defending:
-            return
-        log.info("defending the %s goal: our field frame turns half a turn", defending)
-        self.landmarks = LandmarkMap(defending)
-        self.me.use_map(self.landmarks)
-        self.localization.use_map(self.landmarks)
+        changed = defending != self.landmarks.defending
+        if changed:
+            log.info("defending the %s goal: our field frame turns half a turn", defending)
+            self.landmarks = LandmarkMap(defending)
+            self.me.use_map(self.landmarks)
+            self.localization.use_map(self.landmarks)
+        number = self.communication.number if self.communication is not None else DEFAULT_NUMBER
+        place = field.kickoff_position(number, kicking=game.kicking_team == game.team)
+        # In INITIAL once per place and frame (the first packet may name our colour, so the frame, and the kick-off
+        # team, so number 2's place); at the change of ends only at half time (not when a first packet outside
+        # INITIAL names our colour: nobody carried the robot then).
+        placed = (defending, place)
+        if (game.state == "INITIAL" and placed != self._placed) or (changed and not game.first_half):
+            log.info("put at the kick-off place (%.2f, %.2f, %.2f): seeding the localizer there", *place)
+            self.localization.seed(Placement(*place))
+        self._placed = placed if game.state == "INITIAL" else None
 
     def _game_state(self) -> GameState:
         """The game as the Communication object heard it (PLAYING without one)."""

@@ -8,12 +8,27 @@ cumulative odometry. So the Core, a replay and a benchmark call every localizer 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from player.localization.landmarks import LandmarkMap
 from player.localization.observations import ObservationBuilder
 from protocol import field
 from protocol.messages import Environment, LinePercepts, Particles, Percepts, Pose2D, PoseEstimate
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the rules say the robot was just put by hand (its kick-off place, in our team's frame: before a match
+    and at half time) and how far to trust it: it may not be there (nobody carried it), so a localizer holds it
+    beside its own estimate and lets the observations decide (`Localizer.seed`)."""
+
+    x: float  # m
+    y: float  # m
+    theta: float  # rad
+    share: float = 0.5  # 1: the part of a particle set drawn around the place; S-Loc's confidence in it
+    spread: float = 0.3  # m: those particles' standard deviation in x and in y
+    heading_spread: float = 0.3  # rad: their heading's
 
 
 class Localizer(Protocol):
@@ -33,6 +48,11 @@ class Localizer(Protocol):
 
     def use_map(self, landmarks: LandmarkMap) -> None:
         """Localize on `landmarks` from now on, keeping the estimate (turned, if the teams changed ends)."""
+        ...
+
+    def seed(self, place: Placement) -> None:
+        """The robot may have been put at `place` (our frame): hold that beside the estimate, for the next
+        updates' observations to choose between (the returned estimates show it from the next update on)."""
         ...
 
     def particles(self, time: float) -> Particles | None:

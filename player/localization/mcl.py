@@ -23,7 +23,7 @@ import numpy as np
 
 from player.config_file import CONFIG_DIR, check, from_table, integer, number, read_toml
 from player.localization.landmarks import DEFAULT_MAP, LandmarkMap, pose_on
-from player.localization.localizer import OnLandmarkMap, frame_time
+from player.localization.localizer import OnLandmarkMap, Placement, frame_time
 from player.localization.observation_model import ObservationParams, likelihoods
 from player.localization.odometry import Motion, OdometryTracker
 from protocol import field, random_streams
@@ -112,6 +112,21 @@ class MonteCarloLocalization(OnLandmarkMap):
         self._odometry = OdometryTracker()
         self.time: float | None = None
         self.estimate = self._estimate(0.0)
+
+    def seed(self, place: Placement) -> None:
+        """`place.share` of the particles drawn anew around `place`, the rest kept as they are: if the robot is not
+        there, the observations weigh the drawn ones down. Resampled first, so that every particle weighs the same
+        and the share is one of the belief, not just of the count."""
+        n = self.x.shape[0]
+        k = int(round(place.share * n))
+        if k < 1:
+            return
+        self._resample()
+        rng, which = self.rng, self.rng.choice(n, k, replace=False)
+        self.x[which] = np.clip(place.x + rng.normal(0.0, place.spread, k), -HALF_LENGTH, HALF_LENGTH)
+        self.y[which] = np.clip(place.y + rng.normal(0.0, place.spread, k), -HALF_WIDTH, HALF_WIDTH)
+        self.theta[which] = place.theta + rng.normal(0.0, place.heading_spread, k)
+        self.estimate = self._estimate(self.estimate.time)
 
     def update(
         self, environment: Environment | None, percepts: Percepts | None, lines: LinePercepts | None, odometry: Pose2D

@@ -29,7 +29,7 @@ Input from My Environment (the estimates of its windows) or straight from vision
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import IntEnum
 from pathlib import Path
 
@@ -40,7 +40,7 @@ from player.compiled_angles import wrap
 from player.config_file import CONFIG_DIR, ConfigError, check, choice, flag, load, number, numbers
 from player.localization.landmarks import DEFAULT_MAP, LandmarkMap, pose_on
 from player.localization.lines import line_correction, match_line
-from player.localization.localizer import OnLandmarkMap, frame_time
+from player.localization.localizer import OnLandmarkMap, Placement, frame_time
 from player.localization.odometry import OdometryTracker, move_pose
 from protocol import field
 from protocol.messages import Environment, LinePercepts, Particles, Percepts, Pose2D, PoseEstimate
@@ -283,6 +283,26 @@ class SLoc(OnLandmarkMap):
             self.x, self.y, self.theta, self.confidence = pose.x, pose.y, pose.theta, pose.confidence
         self.time: float | None = None
         self._odometry = OdometryTracker()
+        #: The estimate a seed displaced (`seed`), until a frame with landmarks in view chooses between the two.
+        self._alternative: PoseEstimate | None = None
+
+    def seed(self, place: Placement) -> None:
+        """S-Loc holds one estimate, so it takes `place` (its confidence `place.share`) and keeps the one it had as
+        the alternative, until the first frame with landmarks in view: then the one that explains them better (by
+        f_wpu2) goes on. Not on lines alone: the field's lines look the same from both ends, and the carried
+        robot's place and the one it had are often mirror images (a goalie's, from goal to goal)."""
+        self._alternative = PoseEstimate(
+            self.time or 0.0, self.x, self.y, self.theta, self.confidence, self.name, self.landmarks.defending
+        )
+        self.x, self.y, self.theta, self.confidence = place.x, place.y, place.theta, place.share
+
+    def _choose(self, lm: np.ndarray, ln: np.ndarray) -> None:
+        """Of the estimate and the alternative a seed left, go on with the one that better explains what is seen."""
+        other = pose_on(self._alternative, self.landmarks)
+        self._alternative = None
+        mine = f_wpu2(self.x, self.y, self.theta, lm, ln, self._segments, self._prm)
+        if f_wpu2(other.x, other.y, other.theta, lm, ln, self._segments, self._prm) > mine:
+            self.x, self.y, self.theta, self.confidence = other.x, other.y, other.theta, other.confidence
 
     def update(
         self, environment: Environment | None, percepts: Percepts | None, lines: LinePercepts | None, odometry: Pose2D
@@ -290,12 +310,18 @@ class SLoc(OnLandmarkMap):
         """Odometry update, then perception update (see the module docstring)."""
         m = self._odometry.motion(odometry)
         self.x, self.y, self.theta = move_pose(self.x, self.y, self.theta, m)  # Eqs. 4.39-4.41 (erratum 5)
+        if self._alternative is not None:  # the robot may be there instead: it moves alike
+            a = self._alternative
+            x, y, th = move_pose(a.x, a.y, a.theta, m)
+            self._alternative = replace(a, x=x, y=y, theta=th)
         if self._params.input == "me":
             lm = self._builder.from_environment(environment)
         else:
             lm = self._builder.from_percepts(percepts)
         ln = self._builder.lines(lines)
         now = frame_time(environment, percepts, self.time)
+        if self._alternative is not None and lm.shape[0]:
+            self._choose(lm, ln)
         if lm.shape[0] or ln.shape[0]:
             x, y, th, c = perception_update(
                 self.x, self.y, self.theta, self.confidence, lm, ln, self._segments, self._prm, self._history

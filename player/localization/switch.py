@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 
 from player.commands import CommandTable
 from player.localization.landmarks import DEFAULT_MAP, LandmarkMap, pose_on
-from player.localization.localizer import Localizer
+from player.localization.localizer import Localizer, Placement
 from player.localization.mcl import MonteCarloLocalization, load_mcl_params
 from player.localization.sloc import SLoc, SLocParams
 from player.localization.srl import SensorResettingLocalization, load_srl_params
@@ -80,6 +80,12 @@ class LocalizerSwitch:
             localizer.use_map(landmarks)
         if self.estimate is not None:  # what a switch of localizer would start from, until the next update
             self.estimate = pose_on(self.estimate, landmarks)
+
+    def seed(self, place: Placement) -> None:
+        """The robot may have been put at `place` (its kick-off place): the localizer in use holds it beside its
+        estimate (Localizer.seed; the others start from the estimate when selected). `estimate` shows it from the
+        next update on."""
+        self.active.seed(place)
 
     def select(self, name: str) -> Localizer:
         """Use localizer `name` from now on, starting from the current estimate (ValueError for an unknown name)."""
