@@ -401,6 +401,7 @@ class Core:
         placed = (defending, place)
         if (game.state == "INITIAL" and placed != self._placed) or (changed and not game.first_half):
             log.info("put at the kick-off place (%.2f, %.2f, %.2f): seeding the localizer there", *place)
+            self.me.reset()  # what ME remembers (landmarks, ball) may have been seen from elsewhere, before a carry
             self.localization.seed(Placement(*place))
         self._placed = placed if game.state == "INITIAL" else None
 

@@ -288,8 +288,8 @@ class SLoc(OnLandmarkMap):
 
     def seed(self, place: Placement) -> None:
         """S-Loc holds one estimate, so it takes `place` (its confidence `place.share`) and keeps the one it had as
-        the alternative, until the first frame with landmarks in view: then the one that explains them better (by
-        f_wpu2) goes on. Not on lines alone: the field's lines look the same from both ends, and the carried
+        the alternative, until the first frame with landmarks in view: then the one that better explains them (by
+        f_wpu2; vision's percepts of that frame, whatever the input) goes on. Not on lines alone: the field's lines look the same from both ends, and the carried
         robot's place and the one it had are often mirror images (a goalie's, from goal to goal)."""
         self._alternative = PoseEstimate(
             self.time or 0.0, self.x, self.y, self.theta, self.confidence, self.name, self.landmarks.defending
@@ -320,8 +320,10 @@ class SLoc(OnLandmarkMap):
             lm = self._builder.from_percepts(percepts)
         ln = self._builder.lines(lines)
         now = frame_time(environment, percepts, self.time)
-        if self._alternative is not None and lm.shape[0]:
-            self._choose(lm, ln)
+        if self._alternative is not None:  # on this frame's percepts: ME's windows remember what was seen before
+            seen = lm if self._params.input == "raw" else self._builder.from_percepts(percepts)  # a carry, elsewhere
+            if seen.shape[0]:
+                self._choose(seen, ln)
         if lm.shape[0] or ln.shape[0]:
             x, y, th, c = perception_update(
                 self.x, self.y, self.theta, self.confidence, lm, ln, self._segments, self._prm, self._history
