@@ -92,8 +92,9 @@ def test_a_particle_filter_draws_half_its_particles_around_the_place_and_keeps_t
     near = np.hypot(p.x - GOALIE.x, p.y - GOALIE.y) < 1.0
     stayed = np.hypot(p.x - STAYED.x, p.y - STAYED.y) < 1.0
     assert near.mean() == pytest.approx(0.5, abs=0.02) and stayed.mean() == pytest.approx(0.5, abs=0.02)
-    assert np.hypot(p.x[near] - GOALIE.x, p.y[near] - GOALIE.y).mean() == pytest.approx(0.3 * math.sqrt(math.pi / 2),
-                                                                                        rel=0.15)
+    assert np.hypot(p.x[near] - GOALIE.x, p.y[near] - GOALIE.y).mean() == pytest.approx(
+        0.3 * math.sqrt(math.pi / 2), rel=0.15
+    )
     assert p.weight.sum() == pytest.approx(1.0, abs=1e-4)
 
 
@@ -122,8 +123,13 @@ class RefereedCore:
     """Red's goalie (team 5, number 1) on a SimBody at `start` (world frame), its Core hearing our packets."""
 
     def __init__(self, start: Pose2D, localizer: str) -> None:
-        self.comm = Communication(5, 1, gc_port=0, gc_return_port=free_port(kind=socket.SOCK_DGRAM),
-                                  team_port=free_port(kind=socket.SOCK_DGRAM))
+        self.comm = Communication(
+            5,
+            1,
+            gc_port=0,
+            gc_return_port=free_port(kind=socket.SOCK_DGRAM),
+            team_port=free_port(kind=socket.SOCK_DGRAM),
+        )
         self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.body = SimBody(SimConfig(seed=8, camera=False, start_pose=(start.x, start.y, start.theta)))
         self.core = Core(self.body, communication=self.comm, planner=Recording())
@@ -142,8 +148,13 @@ class RefereedCore:
     def hear(self, state: int, first_half: bool) -> None:
         """The GameController's packet, heard before the next frame."""
         self.udp.sendto(control(state, first_half), ("127.0.0.1", self.comm.gc_port))
-        wait_for(lambda: self.comm.game_state().first_half == first_half
-                 and self.comm.game_state().state == gc.STATES[state], 5.0, "the packet heard")
+        wait_for(
+            lambda: (
+                self.comm.game_state().first_half == first_half and self.comm.game_state().state == gc.STATES[state]
+            ),
+            5.0,
+            "the packet heard",
+        )
 
     def run(self, seconds: float) -> tuple[PoseEstimate, Pose2D]:
         """Step for `seconds`; the estimate and the truth in the frame of the goal defended now."""
@@ -166,8 +177,9 @@ def test_a_goalie_in_its_goal_at_initial_knows_where_it_is_within_a_few_frames(l
 
 @pytest.mark.parametrize("localizer", ["sloc", "mcl"])
 def test_a_goalie_carried_to_its_new_goal_at_half_time_knows_where_it_is(localizer: str):
-    """Localized in the yellow goal in the first half (seeded at INITIAL), carried to the sky-blue goal (its kick-off place in the
-    second half) as the second half's READY begins: a second later its estimate is there, in the new frame."""
+    """Localized in the yellow goal in the first half (seeded at INITIAL), carried to the sky-blue goal (its
+    kick-off place in the second half) as the second half's READY begins: a second later its estimate is there, in
+    the new frame."""
     with RefereedCore(GOALIE, localizer) as rc:
         rc.hear(0, first_half=True)  # INITIAL: the goalie is put in its goal (and localizes there)
         rc.run(0.5)

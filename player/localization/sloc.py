@@ -289,8 +289,9 @@ class SLoc(OnLandmarkMap):
     def seed(self, place: Placement) -> None:
         """S-Loc holds one estimate, so it takes `place` (its confidence `place.share`) and keeps the one it had as
         the alternative, until the first frame with landmarks in view: then the one that better explains them (by
-        f_wpu2; vision's percepts of that frame, whatever the input) goes on. Not on lines alone: the field's lines look the same from both ends, and the carried
-        robot's place and the one it had are often mirror images (a goalie's, from goal to goal)."""
+        f_wpu2; vision's percepts of that frame, whatever the input) goes on. Not on lines alone: the field's lines
+        look the same from both ends, and the carried robot's place and the one it had are often mirror images (a
+        goalie's, from goal to goal)."""
         self._alternative = PoseEstimate(
             self.time or 0.0, self.x, self.y, self.theta, self.confidence, self.name, self.landmarks.defending
         )
