@@ -10,7 +10,9 @@ mean position and circular mean heading; its confidence falls with the set's spr
 
 Plain MCL, as the report says, does not recover from a kidnap: once every particle is in the wrong
 place, none is left near the right one (`random_fraction` > 0 would scatter a few anew each frame;
-0 by default). SRL (srl.py) adds the sensor resetting that does recover.
+0 by default). SRL (srl.py) adds the sensor resetting that does recover. What a kidnap by the rules does
+not need: before a match and at half time, when the officials carry the robot to its kick-off place, `seed`
+draws half the particles around that place and keeps the rest.
 """
 
 from __future__ import annotations

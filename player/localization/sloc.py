@@ -24,6 +24,8 @@ With `pair_samples` (our option, off by default), every pair of landmarks seen a
 sample: where their distance circles cross, of the two crossings the one that better explains the
 bearings. The new position is kept on the carpet (our guard: a lone far landmark can pull it off).
 Input from My Environment (the estimates of its windows) or straight from vision, by option.
+Seeded at a kick-off place (`seed`: the officials put the robot there before a match and at half time),
+S-Loc takes it and keeps its own estimate as the alternative until landmarks in view choose (our extension).
 """
 
 from __future__ import annotations
