@@ -237,7 +237,7 @@ def referee(player: RefereedPlayer, packet: bytes, until, timeout: float = 30.0)
 
 @pytest.fixture
 def daemon():
-    with refereed_player("--sim-percepts") as player:
+    with refereed_player("--sim-percepts", "--planner", "stand") as player:  # it stays where it was put
         yield player
 
 
@@ -245,8 +245,9 @@ def test_the_return_packet_carries_the_estimated_pose_and_the_ball(daemon):
     packet = referee(daemon, control(first_half=True, colour=1),  # red: the yellow goal, as --defend's default
                      lambda p: p.ball_age >= 0 and abs(p.x + 1.0) < 0.2 and abs(p.y) < 0.2 and abs(p.theta) < 0.2)
     # The simulator's robot starts at (-1, 0) facing +x, the ball at the centre spot: 1 m ahead. (Not at its
-    # kick-off place, (-1.2, 0.8), where the player seeds its estimate in INITIAL: it converges from there, the
-    # heading last, so the packet awaited is one with all three.)
+    # kick-off place, (-1.2, 0.8), where the player seeds its estimate in INITIAL: it converges from there in about
+    # 2 s, the heading last, so the packet awaited is one with all three, and the robot stands: the soccer planner
+    # would walk it away from (-1, 0) meanwhile.)
     assert daemon.process.returncode is None
     assert packet.x == pytest.approx(-1.0, abs=0.2) and packet.y == pytest.approx(0.0, abs=0.2)
     assert abs(packet.theta) < 0.2
