@@ -256,16 +256,17 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     # in its new half (the goalies' places are in their goals: the tests above).
     carried = {key: off for key, off in match.nearest.items() if key != PENALISED_AT}
     assert len(carried) == 3 and max(carried.values()) < IN_PLACE, match.nearest
-    # At SET, after READY (each player on its own), every robot in play is still in its new half. Not asserted:
-    # that the goalies are still in their goals. Carried, a player's localization is kidnapped (its estimate
-    # turned with the frame at the change of ends, player/core.py, as if it had stayed put), and a goalie may
-    # wander in READY till it recovers: in one of four runs the red goalie walked into its goal, fell and was
-    # taken out.
+    # At SET, after READY (each player on its own), every robot in play is still in its new half, and the goalie
+    # in play (blue's; red's is penalised) in its goal: carried, a player seeds its localization at its kick-off
+    # place (player/core.py), so it knows where it was put (before that, its estimate turned as if it had stayed
+    # put, and a goalie wandered in READY: in one of four runs red's walked into its goal, fell, was taken out).
     at_set = match.second_half["SET"]
     assert len(at_set.robots) == 4
     for robot in at_set.robots:
         where = f"{robot.colour} {robot.number} at ({robot.pose.x:.2f}, {robot.pose.y:.2f}) at SET"
         assert own_goal_sign(robot.colour, False) * robot.pose.x > 0, f"{where}: not in its new half"
+        if (robot.colour, robot.number) == ("blue", GOALIE):
+            assert in_own_penalty_area(robot.pose.x, robot.pose.y, "blue", False), f"{where}: not in its goal"
     # The robot penalised in the half-time frame was not carried on: it waits at its parking place, penalised.
     parked = parking_place(*PENALISED_AT, False)
     assert math.dist(_pose(at_set, PENALISED_AT), parked[:2]) < IN_PLACE, "penalised: off the field"
