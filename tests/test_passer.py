@@ -6,13 +6,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from player.planner.actions.action import Cause
 from player.planner.params import PlannerParams
 from player.planner.passing_planner import PassingPlanner
-from player.planner.roles.passer import Passer
+from player.planner.roles.passer import GO, KICK, RELEASE, WAIT, Passer
 from player.planner.team_view import Claim, MateState
 from player.team import TeamNews, clean, compose, faults
 from protocol.messages import GameState, PoseEstimate
-from protocol.teammessage import TeamMessage
+from protocol.teammessage import NO_PASS, TeamMessage
 from tests.test_pass_choice import staged as staged_for_2
 
 
@@ -72,3 +73,22 @@ def test_a_pass_intent_no_mate_may_believe_is_refused_as_a_part() -> None:
     assert faults(TeamMessage(5, 1, pass_to=99, pass_x=0.9), params) == {"pass": "out_of_range"}
     cleaned, parts = clean(TeamMessage(5, 1, pass_to=2, pass_x=40.0), params)
     assert parts == ("pass",) and cleaned.pass_to == 0, "sent as no pass"
+
+
+def test_only_a_kick_played_counts_as_a_pass() -> None:
+    """A kick's set-up that ran out of time (TIMEOUT) played no kick: the passer goes to the ball afresh and tells
+    no pass; one that could not get the ball off the chin (HOLD_LIMIT) lets go first. A kick played (SUCCESS, or
+    FAILED: it missed) is a pass, told for PASS_TOLD."""
+    role = passer()
+    role.number = 1
+    world = staged((-0.85, 0.55, 0.0), (-0.7, 0.55))
+    role.mates = (mate(2, 0.85, 0.0, math.pi),)
+    role.choice = role.plan(world)
+    assert role.choice is not None
+    assert role.next_action(KICK, Cause.TIMEOUT, world) == GO
+    assert role.next_action(KICK, Cause.HOLD_LIMIT, world) == RELEASE
+    assert role.next_action(RELEASE, Cause.SUCCESS, world) == GO
+    assert role.passes == 0 and role.intent(world.time) == (NO_PASS, 0.0, 0.0), "no pass told without a kick"
+    assert role.next_action(KICK, Cause.SUCCESS, world) == WAIT
+    assert role.passes == 1 and role.intent(world.time)[0] == 2
+    assert role.next_action(KICK, Cause.FAILED, world) == WAIT and role.passes == 2

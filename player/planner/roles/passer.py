@@ -8,7 +8,9 @@ The pass is chosen by player/planner/passing.py (a mate beyond the band that can
 none to be had it aims at the home spot of a robot across the band. From the turn on, the role tells the mate
 (`intent`: its team message's pass_to, pass_x, pass_y) until PASS_TOLD s after the kick. A robot told that a
 pass is coming to it receives it (receive_pass: walk to meet the ball, face it, stop it), then takes it on:
-grab, turn, pass back across.
+grab, turn, pass back across. Only a kick played (its SUCCESS, or FAILED: it missed) counts as a pass; a set-up that
+ran out of time (TIMEOUT) goes to the ball afresh, one that could not get the ball off the chin (HOLD_LIMIT) lets
+go first (release_ball), and neither tells the mate a pass.
 """
 
 from __future__ import annotations
@@ -29,9 +31,11 @@ from player.planner.world_model import WorldModel
 from protocol.messages import MotionRequest
 from protocol.teammessage import NO_PASS
 
-WAIT, SEARCH, RECEIVE, GO, GRAB, ALIGN, KICK = (
+WAIT, SEARCH, RECEIVE, GO, GRAB, ALIGN, KICK, RELEASE = (
     "wait_for_pass", "search_ball", "receive_pass", "go_to_ball", "grab_ball", "align_to_goal", "kick_ball",
+    "release_ball",
 )  # fmt: skip
+KICKED = (Cause.SUCCESS, Cause.FAILED)  # a kick's halts after which a kick was played (FAILED: it missed)
 BEYOND = 0.15  # m past the band's edge a pass must arrive
 TAKE_NEAR = 0.6  # m: a ball we see this near, on our side, is ours whatever the mates' poses say
 
@@ -137,10 +141,14 @@ class Passer(Role):
         return None
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
-        if halted == KICK:
+        if halted == KICK and cause in KICKED:
             self.kicked_at = world.time
             self.passes += 1
             return WAIT
+        if halted == KICK and cause is Cause.HOLD_LIMIT:
+            return RELEASE  # the set-up could not get the ball off the chin: let go, as the attacker does
+        if halted in (KICK, RELEASE):
+            return GO if self.mine(world) else WAIT  # no kick played (the set-up's TIMEOUT), or let go: afresh
         if cause is Cause.BALL_LOST:
             return SEARCH
         if halted == SEARCH or (cause in (Cause.TIMEOUT, Cause.INTERRUPTED) and halted in (WAIT, RECEIVE, GO)):
