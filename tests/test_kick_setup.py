@@ -82,11 +82,34 @@ def test_sideways_first_then_in():
     assert request.forward > 0, "on its line: closes in"
 
 
-def test_time_up_kicks_a_ball_near_the_spot():
+def test_time_up_kicks_a_ball_near_the_spot_nearly_aimed():
     kick, skills = fresh()
     near = (SPOT[0] + 1.5 * PARAMS.kick_setup_tolerance, SPOT[1])  # outside the tolerance, within twice it
-    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=0.3)
+    nearly = 1.5 * PARAMS.kick_setup_aim  # rad: likewise
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=nearly)
     assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action
+
+
+def test_time_up_with_the_aim_far_off_gives_up_rather_than_kick():
+    kick, skills = fresh()
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=SPOT, goal_bearing=0.3)
+    assert step is Cause.TIMEOUT, f"the ball at the spot, the goal 0.3 rad off: no kick ({step})"
+    assert kick.asked is None, "the kick was never asked"
+
+
+def test_a_kick_not_aimed_neither_turns_nor_waits_for_the_aim():
+    """A clear (the role makes the kick not aimed): the ball at the spot, the goal 0.5 rad off, it stands still for
+    SETTLE and kicks, well within the set-up's time."""
+    kick, skills = fresh()
+    kick.aimed = False
+    t, step, turns = 0.0, None, []
+    while t < SETTLE + 0.5 and not (isinstance(step, MotionRequest) and step.special_action):
+        step = kick.step(world(t, SPOT, goal_bearing=0.5), skills)
+        assert isinstance(step, MotionRequest), step
+        turns.append(step.turn)
+        t += FRAME
+    assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action, "kicked"
+    assert t < SETTLE + 0.2 and max(map(abs, turns)) == 0.0, "no turn, no wait for the aim"
 
 
 def test_time_up_with_the_ball_far_off_the_spot_gives_up_rather_than_kick():

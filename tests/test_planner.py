@@ -16,6 +16,7 @@ from player.config_file import ConfigError
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import SETTLE
 from player.planner.actions.positioning import GuardGoal, line_at_zero
+from player.planner.ball_chaser import BallChaser, Chaser
 from player.planner.basic_skills import FEET_TILT, kick_spots
 from player.planner.factory import ACTIONS, ROLES, PlanFactory
 from player.planner.inputs import PlannerInputs
@@ -412,6 +413,26 @@ def test_defender_holds_its_line_and_clears_a_near_ball_in_our_half():
     assert causes(p)[-1] == ("defend_position", "ball near", "go_to_ball")
     t, _ = run(p, 0.2, t, robot=(-1.3, 0.0, 0.0), ball=(0.6, 0.1), number=3)  # gone up-field: back to the line
     assert causes(p)[-1] == ("go_to_ball", "interrupted", "defend_position")
+
+
+def test_the_clears_and_the_baseline_kick_as_the_ball_lies_and_a_clear_that_timed_out_goes_to_the_ball():
+    """The goalie's and defender's clears and the baseline's chaser make their kick not aimed (no turn to the
+    opponent goal in front of ours); the attacker's and the passer's are aimed. A clear's set-up that ran out of time
+    (no kick played) goes to the ball afresh, one still holding the ball lets go."""
+    factory = PlanFactory(PARAMS)
+    world = WorldModel.build(scene(0.0, (-1.3, 0.0, 0.0), (-0.9, 0.1)), BallMemory(), PARAMS.ball_lost_time)
+    for name, aimed in (("goalie", False), ("defender", False), ("attacker", True), ("passer", True)):
+        role = factory.role(name)
+        kick = factory.action("kick_ball")
+        role.entered(kick)
+        assert kick.aimed is aimed, name
+        if not aimed:
+            assert role.next_action("kick_ball", Cause.TIMEOUT, world) == "go_to_ball", name
+            assert role.next_action("kick_ball", Cause.HOLD_LIMIT, world) == "release_ball", name
+    chaser = BallChaser(PARAMS, tracker=Crisp()).make_role(Chaser.name)
+    kick = factory.action("kick_ball")
+    chaser.entered(kick)
+    assert kick.aimed is False, "the baseline as before the set-up held an aim"
 
 
 def test_supporter_follows_behind_the_ball_and_searches_a_lost_one():

@@ -2,7 +2,8 @@
 
 In PLAYING it searches the ball, walks to it (to a point behind it, on the line from the goal through it, as
 the attacker does), takes it at the chest and kicks it straight ahead, towards the goal it faces, without
-aligning or dribbling; then after the ball again. It plays the other game states as the multi-layer planner
+aligning or dribbling, and without turning to the goal in the kick's set-up (KickBall.aimed False, as
+before the set-up held an aim); then after the ball again. It plays the other game states as the multi-layer planner
 does (READY: to the kick-off position, SET: watch, INITIAL, FINISHED and penalised: stand) with the same
 actions, basic skills and motion engine: it is the MultiLayerPlanner with one role in PLAYING, whatever its
 number and whatever its mates do.
@@ -10,7 +11,8 @@ number and whatever its mates do.
 
 from __future__ import annotations
 
-from player.planner.actions.action import Cause
+from player.planner.actions.action import Action, Cause
+from player.planner.actions.kick_ball import KickBall
 from player.planner.head_tracking import HeadTracker
 from player.planner.inputs import PlannerInputs
 from player.planner.params import PlannerParams
@@ -25,6 +27,11 @@ class Chaser(Attacker):
     again (a ball lost on the way: search)."""
 
     name = "chaser"
+
+    def entered(self, action: Action) -> None:
+        super().entered(action)
+        if isinstance(action, KickBall):
+            action.aimed = False  # as before the kick's set-up held an aim: the baseline kicks as it faces
 
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         if halted == GRAB and cause is Cause.SUCCESS:

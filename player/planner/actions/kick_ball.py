@@ -10,9 +10,14 @@ and back, and a pass's set-up drifted 0.13 rad off the heading its align reached
 kick_setup_aim, and stand still for SETTLE while both stay within HYSTERESIS tolerances (a noisy estimate does
 not restart the wait). The kick starts from a stopped walk: started mid-step it would begin from wherever the
 paws happen to be, and the body lurches by a few centimetres as the kick's first keyframe sets the legs. When
-kick_setup_time runs out, a ball within HYSTERESIS tolerances of the spot is kicked (the kick was tuned with the
-ball up to 12 mm off it); any other is not (a kick from wherever the ball lay sent a pass 27 deg off): the set-up
-halts with TIMEOUT and the role goes to the ball afresh (HOLD_LIMIT if the ball is still held: it lets go).
+kick_setup_time runs out, a ball within HYSTERESIS tolerances of the spot, with the aim within HYSTERESIS times
+kick_setup_aim, is kicked (the kick was tuned with the ball up to 12 mm off it); any other is not (a kick from
+wherever the ball lay sent a pass 27 deg off): the set-up halts with TIMEOUT and the role goes to the ball afresh
+(HOLD_LIMIT if the ball is still held: it lets go).
+
+A kick the role makes `aimed` False (the goalie's and defender's clears, the baseline's chaser) holds no aim: it
+neither turns nor waits for one, and kicks as soon as the ball lies at the spot (a clear in front of our goal must
+not wait up to kick_setup_time to turn to the opponent goal).
 
 The set-up is also how a hold ends (HoldAware: the hold that began at the grab; a dribble or an align
 at the hold's limit hands over to the kick): while the hold runs it walks straight back (Basic Skills'
@@ -45,14 +50,17 @@ HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this m
 
 
 class KickBall(HoldAware):
-    """The kick named in planner.toml (kick_action); halts with SUCCESS, FAILED (missed) or HOLD_LIMIT (the set-up
-    could not get the ball off the chin in time)."""
+    """The kick named in planner.toml (kick_action); halts with SUCCESS, FAILED (missed), TIMEOUT (the set-up ran out
+    of time with the ball off the spot or the aim off: no kick played) or HOLD_LIMIT (the set-up could not get the
+    ball off the chin in time). `aimed` (set by the role when it makes the action; True after a reset): hold the
+    aim, the target goal's bearing, during the set-up; False: kick as soon as the ball lies at the spot."""
 
     name = "kick_ball"
     ends_hold = True
 
     def reset(self) -> None:
         super().reset()
+        self.aimed = True  # the role's to say (Role.entered): False for a kick that need not face the goal
         self.asked: float | None = None  # s, when the kick was first asked (None: setting up)
         self.kicked: float | None = None  # s, when the motion began the kick (it waits for the walk to stop)
         self.settling: float | None = None  # s, since when the ball has lain at the spot (None: it does not)
@@ -96,13 +104,13 @@ class KickBall(HoldAware):
         self.released = self.released or (self.held is None and ball is not None)
         if self.let_go_overdue(world):
             return Cause.HOLD_LIMIT
+        aim = world.goal_bearing() if self.aimed else None  # what the align turned to (None: the heading stays)
         if self.elapsed(world.time) >= p.kick_setup_time:
-            return self.time_up(ball, spot)
+            return self.time_up(ball, spot, aim)
         if self.held is not None and (ball is None or ball.x < spot[0] - PAW_CLEARANCE):
             return skills.let_go()  # first off the chin, then to the spot
         widen = HYSTERESIS if self.settling is not None else 1.0
-        aim = world.goal_bearing()  # what the align turned to (None: no target known, the heading stays)
-        aimed = aim is None or abs(aim) <= p.kick_setup_aim * widen
+        aimed = aim_within(aim, p.kick_setup_aim * widen)
         if (
             ball is None
             or self.held is not None
@@ -117,18 +125,24 @@ class KickBall(HoldAware):
             return None
         return skills.walk(0.0, 0.0, 0.0, skills.look_down(ball.bearing))
 
-    def time_up(self, ball: Ball | None, spot: tuple[float, float]) -> Cause | None:
+    def time_up(self, ball: Ball | None, spot: tuple[float, float], aim: float | None) -> Cause | None:
         """The set-up's time is up: kick (None) a ball within HYSTERESIS tolerances of the spot (the kick was tuned
-        with the ball up to 12 mm off it), else give up rather than kick blind: a ball still held with HOLD_LIMIT
-        (the role lets go), any other with TIMEOUT (the role goes to the ball afresh). A kick from wherever the ball
-        lay sent a pass 27 deg off, with the ball 15 cm right of the body's axis."""
+        with the ball up to 12 mm off it) with the aim (rad, None: none held) within HYSTERESIS kick_setup_aims, else
+        give up rather than kick blind: a ball still held with HOLD_LIMIT (the role lets go), any other with TIMEOUT
+        (the role goes to the ball afresh). A kick from wherever the ball lay sent a pass 27 deg off, with the ball
+        15 cm right of the body's axis."""
         if self.held is not None:
             return Cause.HOLD_LIMIT
-        if ball is not None and near_spot(ball, spot, self.params.kick_setup_tolerance * HYSTERESIS):
-            return None
-        return Cause.TIMEOUT
+        p = self.params
+        at_spot = ball is not None and near_spot(ball, spot, p.kick_setup_tolerance * HYSTERESIS)
+        return None if at_spot and aim_within(aim, p.kick_setup_aim * HYSTERESIS) else Cause.TIMEOUT
 
 
 def near_spot(ball: Ball, spot: tuple[float, float], near: float) -> bool:
     """Whether `ball` lies within `near` m of `spot` (robot frame), forward and sideways."""
     return abs(ball.x - spot[0]) <= near and abs(ball.y - spot[1]) <= near
+
+
+def aim_within(aim: float | None, limit: float) -> bool:
+    """Whether the aim (rad, robot frame; None: none held) lies within `limit` rad of straight ahead."""
+    return aim is None or abs(aim) <= limit

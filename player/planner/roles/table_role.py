@@ -17,13 +17,14 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from player.planner.actions.action import Cause
+from player.planner.actions.action import Action, Cause
+from player.planner.actions.kick_ball import KickBall
 from player.planner.actions.positioning import goalies_ball
 from player.planner.params import PlannerParams
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.world_model import WorldModel
 
-GO, GRAB, KICK, SEARCH = "go_to_ball", "grab_ball", "kick_ball", "search_ball"
+GO, GRAB, KICK, RELEASE, SEARCH = "go_to_ball", "grab_ball", "kick_ball", "release_ball", "search_ball"
 CHASE = (GO, GRAB)  # the actions after the ball, which a role stops when it leaves the ball to the others
 GOALIE_LEAVE = 0.45  # m: the ball this much beyond the goalie's zone (goalies_ball) is left to the others
 GOALIE_LEAVE_SIDE = 0.15  # m: sideways, where that zone is narrower: beyond the area's side is the field players'
@@ -49,6 +50,8 @@ class RoleTable:
     #: Whether the ball, while the role goes to it or grabs it (CHASE), is the others' now: the role goes home.
     #: None: it never leaves a ball.
     leaves_ball: Callable[[WorldModel, PlannerParams], bool] | None = None
+    #: Whether its kicks hold the aim at the opponent goal in their set-up (KickBall.aimed); a clear does not
+    aims_kicks: bool = True
 
 
 class TableRole(Role):
@@ -66,6 +69,10 @@ class TableRole(Role):
             return self.table.home
         return step.by_cause.get(cause, step.otherwise)
 
+    def entered(self, action: Action) -> None:
+        if isinstance(action, KickBall):
+            action.aimed = self.table.aims_kicks
+
     def interrupt(self, current: str, world: WorldModel) -> str | None:
         leaves = self.table.leaves_ball
         if leaves is None or current not in CHASE:
@@ -75,11 +82,14 @@ class TableRole(Role):
 
 def clears_the_ball(home: str) -> dict[str, Next]:
     """Home until the ball comes near, then go to it, grab it and kick it away at once (no aligning in front of
-    our goal); home again after the kick or any failure."""
+    our goal, and a kick not aimed: the table's aims_kicks False); home again after the kick or any failure. A
+    kick's set-up that ran out of time (TIMEOUT: no kick played) goes to the ball afresh; one that could not get
+    the ball off the chin (HOLD_LIMIT) lets go (release_ball) before it goes home."""
     return {
         home: Next(home, {Cause.BALL_NEAR: GO}),
         GO: Next(home, {Cause.SUCCESS: GRAB}),
         GRAB: Next(home, {Cause.SUCCESS: KICK}),
+        KICK: Next(home, {Cause.TIMEOUT: GO, Cause.HOLD_LIMIT: RELEASE}),
     }
 
 
@@ -101,8 +111,10 @@ def defender_leaves(world: WorldModel, params: PlannerParams) -> bool:
     return upfield or ball.distance > DEFENDER_LEAVE * params.defender_clear_distance
 
 
-GOALIE = RoleTable("goalie", "guard_goal", clears_the_ball("guard_goal"), goalie_leaves)
-DEFENDER = RoleTable("defender", "defend_position", clears_the_ball("defend_position"), defender_leaves)
+GOALIE = RoleTable("goalie", "guard_goal", clears_the_ball("guard_goal"), goalie_leaves, aims_kicks=False)
+DEFENDER = RoleTable(
+    "defender", "defend_position", clears_the_ball("defend_position"), defender_leaves, aims_kicks=False
+)
 SUPPORTER = RoleTable(
     "supporter",
     "support_position",
