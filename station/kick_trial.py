@@ -64,15 +64,19 @@ def kick_starts(rng: np.random.Generator, count: int, seed: int) -> list[KickSta
 
 @dataclasses.dataclass(frozen=True)
 class KickOutcome:
-    """One kick: the ball's travel (m) and its direction (rad, robot frame at the kick action's start: 0 ahead,
+    """One kick: the ball's travel (m) and its direction (rad, robot frame when the kick itself began: 0 ahead,
     CCW), the set-up's duration (s, from the action's start to the special action's), whether the robot stayed
-    on its legs, and the cause the action halted with."""
+    on its legs, the cause the action halted with, and `start`: the ball's field position and the robot's heading
+    (m, m, rad, the truth) when the kick itself began (the set-up's end when no kick was played). Measured from the
+    set-up's start instead, the direction would include the set-up's turn to the aim (up to 0.5 rad), and a kick
+    model fitted from it (station/kick_model_tool.py) would be off by it."""
 
     travel: float
     direction: float
     setup_time: float
     upright: bool
     cause: str
+    start: tuple[float, float, float]
 
 
 class _KickOnly:
@@ -145,7 +149,10 @@ class KickTrial(BodyOwner):
         self._start: tuple[float, float, float] | None = None  # (ball x, y, robot heading) when the kick began
 
     def _note_start(self, frame: SensorFrame, truth: GroundTruth) -> None:
-        if self._start is None and self.planner.started is not None:
+        """Note the truth when the kick itself begins (the motion reports it playing, or the kick action gave up on
+        it: KickBall.kicked), or when the action halts without a kick (the set-up's TIMEOUT or HOLD_LIMIT)."""
+        planner = self.planner
+        if self._start is None and (planner.action.kicked is not None or planner.cause is not None):
             self._start = (truth.ball[0], truth.ball[1], truth.robot.theta)
 
     def _over(self, truth: GroundTruth) -> bool:
@@ -169,4 +176,4 @@ class KickTrial(BodyOwner):
         setup = (kicked if kicked is not None else truth.time) - planner.started
         cause = planner.cause.value if planner.cause is not None else ""
         direction = wrap(math.atan2(dy, dx) - start[2])
-        return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause)
+        return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause, start)

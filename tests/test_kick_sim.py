@@ -12,6 +12,7 @@ import math
 import pytest
 
 from player.planner.params import PlannerParams
+from protocol import field
 from station.kick_trial import KickTrial
 
 pytestmark = pytest.mark.timeout(300)
@@ -28,3 +29,10 @@ def test_the_forward_kick_from_the_chest_shoots_the_ball_forward():
     assert outcome.cause == "success", "the kick action sees the ball gone"
     assert forward > 0.8, f"the ball went {forward:.2f} m forward ({math.degrees(outcome.direction):.0f} deg)"
     assert abs(outcome.direction) < math.radians(20), f"{math.degrees(outcome.direction):.0f} deg off straight"
+    # The direction counts from the kick's own start, after the set-up's turn to the goal (the robot began 0.3 rad
+    # off it): the heading then is the turned one, not the set-up's first (one run: 0.13 rad off the goal).
+    bx, by, heading = outcome.start
+    goal = math.atan2(-by, field.FIELD_LENGTH / 2 - bx)  # rad: the goal centre's direction from the ball
+    assert abs(math.remainder(heading - goal, math.tau)) < 0.2, (
+        f"heading {heading:.2f} rad at the kick, goal {goal:.2f}"
+    )

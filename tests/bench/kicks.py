@@ -14,12 +14,12 @@ Rows, per kick, in the same run:
   action walks the ball there first);
 - baseline: the kick as it was before the set-up (tests/bench/baseline_actions/NAME.txt where the
   keyframes changed since, else the shipped ones) played at once from the chest (kick_setup_time 0).
-Figures per row: median ball travel (m, from where the ball lay when the kick action began to where it
-stopped, or where it was ROLL_TIME later), median direction error (deg, |direction - intended|, the
-direction in the robot's frame when the kick action began), median aim error (deg, the forward kick: |direction -
-the goal centre's direction from the ball|, in the field: the set-up turns to the goal, which a start may face
-up to 0.6 rad off, and the kick's own pull, 7.5 deg, counts here), median set-up time (s) and the runs in which
-the robot fell. Goal: the forward kick's median travel >= 1 m (simulated, so the machine does not move it).
+Figures per row: median ball travel (m, from where the ball lay when the kick itself began, after the set-up,
+to where it stopped, or where it was ROLL_TIME later), median direction error (deg, |direction - intended|, the
+direction in the robot's frame when the kick itself began: the set-up's turn is not the kick's), median aim error
+(deg, the forward kick: |direction - the goal centre's direction from the ball|, in the field: the set-up turns to
+the goal, which a start may face up to 0.6 rad off, and the kick's own pull, 7.5 deg, counts here), median set-up
+time (s) and the runs in which the robot fell. Goal: the forward kick's median travel >= 1 m (simulated, so the machine does not move it).
 The wall seconds a run takes are recorded as their median with the spread.
 
 --quick: the forward kick only, 3 runs a row (about 10 s; the first 3 of the full run's starts), which
@@ -90,7 +90,7 @@ def kick(run: Run) -> dict[str, object]:
     ) as trial:
         outcome = trial.run()
     error = math.degrees(math.remainder(outcome.direction - math.radians(KICKS[run.kick]), math.tau))
-    bx, by, heading = trial._start  # type: ignore[misc]  # where the ball lay, the robot's heading: kick began
+    bx, by, heading = outcome.start  # where the ball lay, the robot's heading: when the kick itself began
     aim = math.atan2(-by, field.FIELD_LENGTH / 2 - bx)  # the goal centre, from the ball
     aim_error = math.degrees(math.remainder(heading + outcome.direction - aim, math.tau))
     moved = outcome.travel > 0.01
