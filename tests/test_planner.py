@@ -222,6 +222,19 @@ def test_after_a_missed_kick_the_attacker_dribbles_into_the_goal():
     assert p.state.action == "dribble", "even within kick range"
 
 
+def test_after_a_kick_set_up_that_timed_out_the_attacker_dribbles_into_the_goal():
+    """A set-up that never gets the ball to the spot (here it stays 0.3 m ahead) halts with TIMEOUT, no kick played;
+    the next attempt dribbles rather than set up again (go, grab, align, kick, time-up could loop for ever)."""
+    p = planner(kick_setup_time=1.0)
+    t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
+    t, _ = run(p, 0.1, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    assert p.state.action == "kick_ball"
+    t, request = run(p, 1.2, t, robot=(2.06, 0.0, 0.0), ball=(2.36, 0.1))  # seen off the chin, never at the spot
+    assert request.special_action == "" and ("kick_ball", "timeout", "go_to_ball") in causes(p)
+    t, request = run(p, 0.3, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # at the chest again
+    assert p.state.action == "dribble" and request.forward > 0, "no second set-up: dribbles on"
+
+
 def test_the_kick_walks_the_held_ball_to_where_the_paw_swings_then_kicks():
     """The ball at the chest lies between the paws: back off until it is in view and off the chin (the hold is
     over), step sideways once it lies ahead of the paws, stand still a moment with it at the kick's spot, then kick

@@ -6,7 +6,8 @@ kick's set-up backs off the ball first, which ends the hold), else let go (relea
 approached afresh. Our
 addition: a goal farther than kick_range is dribbled towards first (a kick's direction is good to a
 few degrees, so a far goal is easily missed), and once a kick has missed (the ball still at the
-robot's feet) the attacker dribbles all the way in. No kick is played that the kick model
+robot's feet), or a kick's set-up ran out of time without kicking (TIMEOUT), the attacker dribbles all the way
+in. No kick is played that the kick model
 (player/planner/kick_model.py) sends out of play, from the pose estimate: over a side line, over the goal
 line beside the goal (a kick at the hold limit from near a side line, up to kick_anyway off the goal, did),
 or back towards our own goal line; the ball is dribbled or let go instead.
@@ -45,7 +46,7 @@ class Attacker(Role):
 
     def reset(self) -> None:
         super().reset()
-        self.kick_missed = False  # memory: a kick left the ball where it was
+        self.kick_missed = False  # memory: a kick left the ball where it was, or its set-up timed out
 
     def entered(self, action: Action) -> None:
         if isinstance(action, Dribble) and self.kick_missed:
@@ -71,9 +72,9 @@ class Attacker(Role):
             return KICK if cause is Cause.SUCCESS else GO
         if halted == RELEASE:
             return GO
-        if cause is Cause.FAILED:  # the kick missed: the ball is still here
-            self.kick_missed = True
-            return GO
+        if cause in (Cause.FAILED, Cause.TIMEOUT):  # the kick missed (the ball is still here), or its set-up never
+            self.kick_missed = True  # put the ball at the spot facing the goal: either way, dribble from now on
+            return GO  # (a set-up that does not converge would otherwise loop go, grab, align, kick, time-up)
         return GO  # after the kick: after the ball
 
     def shoot_or_dribble(self, world: WorldModel) -> str:
