@@ -61,6 +61,21 @@ def test_no_turn_while_the_ball_lies_beside_the_paws_or_unseen():
     assert isinstance(step, MotionRequest) and step.forward < 0 and step.turn == 0.0 and step.left == 0.0
 
 
+def test_a_turn_with_the_ball_at_the_spot_walks_with_the_ball_s_swing():
+    """The ball at the spot (x, y) = (0.17, -0.10) m, the aim 0.3 rad left: the robot turns left at w > 0. A ball
+    lying still on the field appears, in the turning robot's frame, to move at -w z x (x, y) = (w y, -w x) m/s; the
+    walk (forward, left) moves it by -(forward, left). To keep it at the spot the two cancel: forward = w y and
+    left = -w x, so with the spot right of the axis (y < 0) and ahead (x > 0) both are negative: the robot backs
+    and steps right as it turns left, orbiting the ball."""
+    _, skills = fresh()
+    ball = Ball(SPOT[0], SPOT[1], (0.0, 0.0), 0.0)
+    request = skills.place_ball(ball, SPOT, 0.3)
+    w = request.turn
+    assert w > 0, "turns left, towards the aim"
+    assert request.forward < 0 and request.left < 0, f"forward {request.forward:.3f}, left {request.left:.3f}"
+    assert math.isclose(request.forward, w * SPOT[1]) and math.isclose(request.left, -w * SPOT[0])
+
+
 def test_off_the_chin_the_hold_is_over_for_the_whole_set_up():
     """The spot lies beside the chin: a sighting within the chin's margin on the way there (the estimate's error,
     HOLD_MARGIN) does not begin the hold again, nor send the robot straight back off the ball anew."""
