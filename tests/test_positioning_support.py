@@ -124,9 +124,11 @@ def test_the_lane_is_on_the_side_with_fewer_opponents_and_the_side_is_kept_a_whi
 
 
 def test_near_a_side_line_the_lane_is_on_the_field_side_and_inside_the_field() -> None:
+    """Two opponents on the field side of the ball (in the field), none on the line's side: the lane is on the field
+    side all the same, the in-field rule beating the opponent count."""
     for ball, side in [((0.0, 1.5), RIGHT), ((0.5, -1.6), LEFT)]:
         action = SupportPosition(PARAMS)
-        many = [(ball[0] + 0.7, ball[1] - side * 0.6), (ball[0] + 1.2, ball[1] - side * 0.3)]  # crowd the field side
+        many = [(ball[0] + 0.7, ball[1] + side * 0.6), (ball[0] + 1.2, ball[1] + side * 0.3)]  # crowd the field side
         x, y, _ = place(action, view(ball, many))
         assert action.side == side, (ball, x, y)
         assert abs(y) <= HALF_WIDTH - SIDE_MARGIN + 1e-9
