@@ -19,7 +19,8 @@ to where it stopped, or where it was ROLL_TIME later), median direction error (d
 direction in the robot's frame when the kick itself began: the set-up's turn is not the kick's), median aim error
 (deg, the forward kick: |direction - the goal centre's direction from the ball|, in the field: the set-up turns to
 the goal, which a start may face up to 0.6 rad off, and the kick's own pull, 7.5 deg, counts here), median set-up
-time (s) and the runs in which the robot fell. Goal: the forward kick's median travel >= 1 m (simulated, so the machine does not move it).
+time (s) and the runs in which the robot fell. Goals (simulated, so the machine does not move them): the forward
+kick's median travel >= 1 m, and its median aim error <= GOAL_AIM (6 deg: why, at GOAL_AIM).
 The wall seconds a run takes are recorded as their median with the spread.
 
 --quick: the forward kick only, 3 runs a row (about 10 s; the first 3 of the full run's starts), which
@@ -48,7 +49,15 @@ BASELINE_DIR = Path(__file__).resolve().parent / "baseline_actions"
 #: The kicks and the direction each is meant to send the ball (deg, CCW from the robot's forward).
 KICKS = {"kick_forward": 0.0, "head_kick": 90.0, "kick_left": 90.0, "kick_right": -90.0}
 GOAL_TRAVEL = 1.0  # m, the forward kick's median
-GOALS = [Goal("kick_forward_travel_median", ">=", GOAL_TRAVEL, "the forward kick's median ball travel, m")]
+#: deg, the forward kick's median aim error: the set-up's own aim tolerance (kick_setup_aim, 0.08 rad = 4.6 deg) and
+#: 1.4 deg for the heading estimate's error. From kick_range (1.5 m) 6 deg puts the ball 0.16 m off the goal centre,
+#: 0.2 m inside the post for the ball's centre (the mouth's half, 0.40 m, less the ball's radius): more than the
+#: kick's own one-sigma scatter there (direction_spread 0.1155 rad: 0.17 m), so a median kick stays in the goal.
+GOAL_AIM = 6.0
+GOALS = [
+    Goal("kick_forward_travel_median", ">=", GOAL_TRAVEL, "the forward kick's median ball travel, m"),
+    Goal("kick_forward_aim_error_median", "<=", GOAL_AIM, "the forward kick's median aim error at the goal, deg"),
+]
 
 
 @dataclasses.dataclass(frozen=True)
