@@ -12,8 +12,9 @@ not restart the wait). The kick starts from a stopped walk: started mid-step it 
 paws happen to be, and the body lurches by a few centimetres as the kick's first keyframe sets the legs. When
 kick_setup_time runs out, a ball within HYSTERESIS tolerances of the spot, with the aim within HYSTERESIS times
 kick_setup_aim, is kicked (the kick was tuned with the ball up to 12 mm off it); any other is not (a kick from
-wherever the ball lay sent a pass 27 deg off): the set-up halts with TIMEOUT and the role goes to the ball afresh
-(HOLD_LIMIT if the ball is still held: it lets go).
+wherever the ball lay sent a pass 27 deg off): the set-up halts with TIMEOUT, no kick played, and the role goes to
+the ball afresh (the attacker then dribbles in, the passer tells no pass; HOLD_LIMIT if the ball is still held: the
+role lets go first).
 
 A kick the role makes `aimed` False (the goalie's and defender's clears, the baseline's chaser) holds no aim: it
 neither turns nor waits for one, and kicks as soon as the ball lies at the spot (a clear in front of our goal must
