@@ -61,6 +61,21 @@ def test_no_turn_while_the_ball_lies_beside_the_paws_or_unseen():
     assert isinstance(step, MotionRequest) and step.forward < 0 and step.turn == 0.0 and step.left == 0.0
 
 
+def test_a_turn_with_the_ball_at_the_spot_walks_with_the_ball_s_swing():
+    """The ball at the spot (x, y) = (0.17, -0.10) m, the aim 0.3 rad left: the robot turns left at w > 0. A ball
+    lying still on the field appears, in the turning robot's frame, to move at -w z x (x, y) = (w y, -w x) m/s; the
+    walk (forward, left) moves it by -(forward, left). To keep it at the spot the two cancel: forward = w y and
+    left = -w x, so with the spot right of the axis (y < 0) and ahead (x > 0) both are negative: the robot backs
+    and steps right as it turns left, orbiting the ball."""
+    _, skills = fresh()
+    ball = Ball(SPOT[0], SPOT[1], (0.0, 0.0), 0.0)
+    request = skills.place_ball(ball, SPOT, 0.3)
+    w = request.turn
+    assert w > 0, "turns left, towards the aim"
+    assert request.forward < 0 and request.left < 0, f"forward {request.forward:.3f}, left {request.left:.3f}"
+    assert math.isclose(request.forward, w * SPOT[1]) and math.isclose(request.left, -w * SPOT[0])
+
+
 def test_off_the_chin_the_hold_is_over_for_the_whole_set_up():
     """The spot lies beside the chin: a sighting within the chin's margin on the way there (the estimate's error,
     HOLD_MARGIN) does not begin the hold again, nor send the robot straight back off the ball anew."""
@@ -82,11 +97,34 @@ def test_sideways_first_then_in():
     assert request.forward > 0, "on its line: closes in"
 
 
-def test_time_up_kicks_a_ball_near_the_spot():
+def test_time_up_kicks_a_ball_near_the_spot_nearly_aimed():
     kick, skills = fresh()
     near = (SPOT[0] + 1.5 * PARAMS.kick_setup_tolerance, SPOT[1])  # outside the tolerance, within twice it
-    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=0.3)
+    nearly = 1.5 * PARAMS.kick_setup_aim  # rad: likewise
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=nearly)
     assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action
+
+
+def test_time_up_with_the_aim_far_off_gives_up_rather_than_kick():
+    kick, skills = fresh()
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=SPOT, goal_bearing=0.3)
+    assert step is Cause.TIMEOUT, f"the ball at the spot, the goal 0.3 rad off: no kick ({step})"
+    assert kick.asked is None, "the kick was never asked"
+
+
+def test_a_kick_not_aimed_neither_turns_nor_waits_for_the_aim():
+    """A clear (the role makes the kick not aimed): the ball at the spot, the goal 0.5 rad off, it stands still for
+    SETTLE and kicks, well within the set-up's time."""
+    kick, skills = fresh()
+    kick.aimed = False
+    t, step, turns = 0.0, None, []
+    while t < SETTLE + 0.5 and not (isinstance(step, MotionRequest) and step.special_action):
+        step = kick.step(world(t, SPOT, goal_bearing=0.5), skills)
+        assert isinstance(step, MotionRequest), step
+        turns.append(step.turn)
+        t += FRAME
+    assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action, "kicked"
+    assert t < SETTLE + 0.2 and max(map(abs, turns)) == 0.0, "no turn, no wait for the aim"
 
 
 def test_time_up_with_the_ball_far_off_the_spot_gives_up_rather_than_kick():
