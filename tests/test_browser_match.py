@@ -122,10 +122,12 @@ def colour_pixels(page, colour: tuple[int, int, int]) -> int:
     return int(colour_mask(view_shot(page)[0], colour).sum())
 
 
-def click_colour(page, colour: tuple[int, int, int], within: float = 30.0) -> bool:
+def click_colour(page, colour: tuple[int, int, int], within: float = 30.0, skip: int = 0) -> bool:
     """Click the middle of the largest patch of `colour` drawn in the 3D view (as a user clicks a robot of that
     team colour), waiting up to `within` s for it; whether one was found. A patch under an overlay (viser's
-    logo has a blue of its own) is not the view's."""
+    logo has a blue of its own) is not the view's. `skip`: pass over that many of the largest patches first, as
+    a user tries another robot (one behind a goal's frame takes no click: the frame is hit first), wrapping
+    round when there are fewer."""
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
         shot, box = view_shot(page)
@@ -135,7 +137,11 @@ def click_colour(page, colour: tuple[int, int, int], within: float = 30.0) -> bo
         core[1:-1, 1:-1] = mask[1:-1, 1:-1] & mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
         count, labels, stats, _ = cv2.connectedComponentsWithStats(core.astype(np.uint8))
         scale = box["width"] / shot.shape[1]  # screenshot pixels to CSS pixels
-        for label in sorted(range(1, count), key=lambda k: -stats[k, cv2.CC_STAT_AREA]):
+        patches = sorted(range(1, count), key=lambda k: -stats[k, cv2.CC_STAT_AREA])
+        if patches:
+            first = skip % len(patches)
+            patches = patches[first:] + patches[:first]
+        for label in patches:
             rows, cols = np.nonzero(labels == label)
             nearest = np.argmin((rows - np.median(rows)) ** 2 + (cols - np.median(cols)) ** 2)
             x, y = cols[nearest] * scale, rows[nearest] * scale
@@ -201,8 +207,8 @@ def test_a_robot_clicked_on_the_field_is_picked_and_the_camera_shows_it(page):
     blue = new_images(page, set(), 2, 120.0)
     page.set_viewport_size({"width": WIDE, "height": 1000})  # the whole field in the 3D view
     try:
-        for _ in range(3):  # the robot walks: a click may land where it was
-            assert click_colour(page, TEAM_COLOURS["red"]), "the red robots are drawn in the 3D view"
+        for attempt in range(4):  # the robot walks (a click may land where it was), or stands behind a goal's frame
+            assert click_colour(page, TEAM_COLOURS["red"], skip=attempt), "the red robots are drawn in the 3D view"
             if shows(page, f"#{CONNECTION_ID}", "red ", 10.0):
                 break
         robot = picked(page)
