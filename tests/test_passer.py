@@ -9,7 +9,7 @@ import math
 from player.planner.actions.action import Cause
 from player.planner.params import PlannerParams
 from player.planner.passing_planner import PassingPlanner
-from player.planner.roles.passer import GO, KICK, RELEASE, WAIT, Passer
+from player.planner.roles.passer import ALIGN, GO, KICK, RELEASE, WAIT, Passer
 from player.planner.team_view import Claim, MateState
 from player.team import TeamNews, clean, compose, faults
 from protocol.messages import GameState, PoseEstimate
@@ -92,3 +92,16 @@ def test_only_a_kick_played_counts_as_a_pass() -> None:
     assert role.next_action(KICK, Cause.SUCCESS, world) == WAIT
     assert role.passes == 1 and role.intent(world.time)[0] == 2
     assert role.next_action(KICK, Cause.FAILED, world) == WAIT and role.passes == 2
+
+
+def test_an_align_at_the_hold_limit_kicks_if_nearly_aimed_else_lets_go() -> None:
+    """At the holding limit the ball is at the chin: nearly aimed (within kick_anyway) the passer kicks; else it
+    lets go (release_ball) before going to the ball afresh, or the hold would run on into a ball-holding call."""
+    role = passer()
+    role.number = 1
+    world = staged((-0.85, 0.55, 0.0), (-0.7, 0.55))
+    facing = dataclasses.replace(world, target_goal=(2.0, 0.1))  # robot frame: the aim nearly ahead
+    away = dataclasses.replace(world, target_goal=(0.5, 1.5))  # 1.25 rad to the left
+    assert role.next_action(ALIGN, Cause.HOLD_LIMIT, facing) == KICK
+    assert role.next_action(ALIGN, Cause.HOLD_LIMIT, away) == RELEASE
+    assert role.next_action(ALIGN, Cause.FAILED, away) == GO

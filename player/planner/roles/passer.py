@@ -162,5 +162,7 @@ class Passer(Role):
         if halted == ALIGN:
             bearing = world.goal_bearing()
             aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
-            return KICK if cause is Cause.SUCCESS or (cause is Cause.HOLD_LIMIT and aligned) else GO
+            if cause is Cause.SUCCESS or (cause is Cause.HOLD_LIMIT and aligned):
+                return KICK
+            return RELEASE if cause is Cause.HOLD_LIMIT else GO  # at the hold's limit with the ball at the chin: let go
         return WAIT
