@@ -242,6 +242,13 @@ def _entry(where: str, entry: object, required: tuple[str, ...], optional: tuple
     return tuple(values)
 
 
+def check_pose(x: object, y: object, theta: object, roll: object = 0.0) -> None:
+    """A ValueError naming the value unless (x, y) is on the carpet (m) and theta, roll are angles (rad): what
+    Arena.place_robot takes (a batch checks every placement with it before it places any)."""
+    for key, value in (("x", x), ("y", y), ("theta", theta), ("roll", roll)):
+        _check_position(key, value)
+
+
 def _check_position(key: str, value: object) -> None:
     """A ValueError naming `key` unless `value` is a finite number on the carpet (x, y) or an angle (theta)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -403,8 +410,7 @@ class Arena(LockstepWorld):
         its queue. A `roll` (rad) lays it over (as SimBody.place_robot). Seen at once: in truth(), and by every
         robot sensed after it, in this frame too (the frame's views drawn before are dropped)."""
         driver = self._driver(robot)
-        for key, value in (("x", x), ("y", y), ("theta", theta), ("roll", roll)):
-            _check_position(key, value)
+        check_pose(x, y, theta, roll)
         driver.place(float(x), float(y), float(theta), float(roll))
         self._invalidate()
 

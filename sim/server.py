@@ -45,10 +45,10 @@ a player tries again). Refusals and failed openings are counted in WorldStatus a
 players' (`token`): a player does not get the truth or the referee's powers.
 
 **The station link** (the dock's protocol, protocol/station_server.py): WorldTruth every frame and
-WorldStatus about once a second, by subscription; the commands place_ball, place_robot, hold and release
-(what a referee and a GameController do), status, and pause, resume and step (a coach's freeze frame). A robot
-a station holds ignores its player's targets (its player still gets its frames and its answers still count)
-until it is released.
+WorldStatus about once a second, by subscription; the commands place_ball, place_robot, place_robots (several
+robots and the ball in one frame: `_place_robots`), hold and release (what a referee and a GameController do),
+status, and pause, resume and step (a coach's freeze frame). A robot a station holds ignores its player's
+targets (its player still gets its frames and its answers still count) until it is released.
 
 **Pause.** A paused world sends no frames: its players wait in their body's read (their docks and consoles
 still answer), the simulated time stands still, and so do the officials' clocks, which run on the world's
@@ -94,7 +94,7 @@ from protocol.schema import PROTOCOL_VERSION
 from protocol.station_server import StationServer
 from protocol.tcp_server import REFUSAL_LINGER, Outbox, TcpServer, is_loopback
 from protocol.throttle import worth_logging
-from sim.arena import Arena, RobotId
+from sim.arena import Arena, RobotId, check_pose
 from sim.stage_times import StageTimes
 
 log = logging.getLogger("sim.server")
@@ -107,6 +107,7 @@ LATE_RUN = 3  # lockstep frames in a row a player may be late before the world s
 FAREWELL_S = 1.0  # s a closing link has to send its Error, and the player to read it
 STATUS_INTERVAL = 1.0  # s of wall time between WorldStatus messages
 HOLD_MODES = ("stand", "limp")
+PLACEMENT_KEYS = ("colour", "number", "x", "y", "theta", "roll")  # of a place_robots entry: the first 4 required
 FRAME_PERIOD = 1.0 / CAMERA_FPS  # s, simulated, between camera frames
 WORLD_STREAMS = (WorldTruth.TYPE, WorldStatus.TYPE)
 STEP_SAMPLES = 64  # frames the median step time is taken over
@@ -268,6 +269,7 @@ class WorldServer:
         for name, handler in (
             ("place_ball", self._place_ball),
             ("place_robot", self._place_robot),
+            ("place_robots", self._place_robots),
             ("hold", self._hold),
             ("release", self._release_command),
             ("status", self._status_command),
@@ -624,6 +626,67 @@ class WorldServer:
         self._placed[robot] = self.arena.frame  # the next frame reached is the first to show it there
         return f"{robot} at ({x:.2f}, {y:.2f}, {theta:.2f})", None
 
+    def _place_robots(self, robots: object, ball: object = None) -> tuple[str, Any]:
+        """Teleport several robots (and the ball, if given) in one world frame, between the same two physics steps:
+        one command for what a referee does at once (a half time's carry, SET's placements). `robots`: a list of
+        maps {colour, number, x, y, theta (0), roll (0)}, field frame; `ball`: {x, y} or None (it stands still).
+        Every entry is checked before any is placed; one that is wrong (no such robot, a number off the carpet, a
+        robot already in the batch) is refused naming the robot and why, and the others are placed. The value:
+        {"placed": [index, ...], "refused": [[index, why], ...], "ball": "placed", a why, or None}. `robots` not a
+        list, or longer than the world has robots, is refused whole: nothing is placed."""
+        if not isinstance(robots, list):
+            raise ValueError(f"robots must be a list of placements, got {quote(robots)}")
+        if len(robots) > len(self.arena.robots):
+            raise ValueError(f"robots: {len(robots)} placements, and this world has {len(self.arena.robots)} robots")
+        checked: dict[RobotId, tuple[int, tuple[float, float, float, float]]] = {}
+        refused: list[list[Any]] = []
+        for index, entry in enumerate(robots):
+            try:
+                robot, pose = self._checked_placement(entry)
+                if robot in checked:
+                    raise ValueError(f"{robot}: placed twice in one batch (robots[{checked[robot][0]}] and [{index}])")
+            except ValueError as error:
+                refused.append([index, clip(str(error))])
+                continue
+            checked[robot] = (index, pose)
+        ball_outcome: str | None = None
+        ball_at: tuple[float, float] | None = None
+        if ball is not None:
+            try:
+                ball_at = _checked_ball(ball)
+                ball_outcome = "placed"
+            except ValueError as error:
+                ball_outcome = clip(f"ball: {error}")
+        for robot, (_, (x, y, theta, roll)) in checked.items():
+            self.arena.place_robot(robot, x, y, theta, roll)
+            self._placed[robot] = self.arena.frame  # the next frame reached is the first to show it there
+        if ball_at is not None:
+            self.arena.place_ball(*ball_at)
+        text = f"{len(checked)} of {len(robots)} robots placed"
+        text += "".join(f"; robots[{index}] refused: {why}" for index, why in refused)
+        text += "" if ball is None else f"; ball {ball_outcome}"
+        placed = sorted(index for index, _ in checked.values())
+        return text, {"placed": placed, "refused": refused, "ball": ball_outcome}
+
+    def _checked_placement(self, entry: object) -> tuple[RobotId, tuple[float, float, float, float]]:
+        """One placement of a batch: its robot and (x, y, theta, roll), checked; ValueError naming it and why."""
+        if not isinstance(entry, dict):
+            raise ValueError(f"a placement must be a map {{colour, number, x, y, theta}}, got {quote(entry)}")
+        name = f"{quote(entry.get('colour'))} {quote(entry.get('number'))}"
+        unknown = sorted(map(str, set(entry) - set(PLACEMENT_KEYS)))
+        if unknown:
+            raise ValueError(f"{name}: unknown key {quote(unknown[0])} (known: {', '.join(PLACEMENT_KEYS)})")
+        missing = [key for key in PLACEMENT_KEYS[:4] if key not in entry]
+        if missing:
+            raise ValueError(f"{name}: {missing[0]} is missing")
+        robot = self._robot(entry["colour"], entry["number"])
+        pose = (entry["x"], entry["y"], entry.get("theta", 0.0), entry.get("roll", 0.0))
+        try:
+            check_pose(*pose)
+        except ValueError as error:
+            raise ValueError(f"{robot}: {error}") from None
+        return robot, (float(pose[0]), float(pose[1]), float(pose[2]), float(pose[3]))
+
     def _hold(self, colour: str, number: int, mode: str = "stand") -> tuple[str, Any]:
         """Take a robot from its player: it stands or goes limp, its player's targets unused, until released."""
         robot = self._robot(colour, number)
@@ -818,6 +881,14 @@ class WorldServer:
             link.outbox.close()
             with self._cond:
                 self.stats[link.robot].dropped_closed += link.outbox.dropped  # the writer is its last user
+
+
+def _checked_ball(ball: object) -> tuple[float, float]:
+    """A place_robots' ball {x, y} (m, on the carpet), checked; ValueError naming what is wrong."""
+    if not isinstance(ball, dict) or set(ball) != {"x", "y"}:
+        raise ValueError(f"must be a map {{x, y}}, got {quote(ball)}")
+    check_pose(ball["x"], ball["y"], 0.0)
+    return float(ball["x"]), float(ball["y"])
 
 
 def _refusal(code: str, text: str) -> bytes:
