@@ -108,6 +108,7 @@ FAREWELL_S = 1.0  # s a closing link has to send its Error, and the player to re
 STATUS_INTERVAL = 1.0  # s of wall time between WorldStatus messages
 HOLD_MODES = ("stand", "limp")
 PLACEMENT_KEYS = ("colour", "number", "x", "y", "theta", "roll")  # of a place_robots entry: the first 4 required
+MAX_PLACEMENTS = 16  # in one place_robots: twice the robots a match has (a batch's cost is bounded)
 FRAME_PERIOD = 1.0 / CAMERA_FPS  # s, simulated, between camera frames
 WORLD_STREAMS = (WorldTruth.TYPE, WorldStatus.TYPE)
 STEP_SAMPLES = 64  # frames the median step time is taken over
@@ -633,11 +634,11 @@ class WorldServer:
         Every entry is checked before any is placed; one that is wrong (no such robot, a number off the carpet, a
         robot already in the batch) is refused naming the robot and why, and the others are placed. The value:
         {"placed": [index, ...], "refused": [[index, why], ...], "ball": "placed", a why, or None}. `robots` not a
-        list, or longer than the world has robots, is refused whole: nothing is placed."""
+        list, or longer than MAX_PLACEMENTS, is refused whole: nothing is placed."""
         if not isinstance(robots, list):
             raise ValueError(f"robots must be a list of placements, got {quote(robots)}")
-        if len(robots) > len(self.arena.robots):
-            raise ValueError(f"robots: {len(robots)} placements, and this world has {len(self.arena.robots)} robots")
+        if len(robots) > MAX_PLACEMENTS:
+            raise ValueError(f"robots: {len(robots)} placements, more than the {MAX_PLACEMENTS} one batch may hold")
         checked: dict[RobotId, tuple[int, tuple[float, float, float, float]]] = {}
         refused: list[list[Any]] = []
         for index, entry in enumerate(robots):

@@ -16,7 +16,7 @@ from protocol.gamecontroller import (
     unpack_control,
 )
 from station.match import rules
-from station.match.game_controller import GameController, GameSettings
+from station.match.game_controller import EventKind, GameController, GameSettings
 from station.match.gc_link import GameControllerLink
 from station.match.rules import Call
 
@@ -57,7 +57,7 @@ def test_a_game_runs_ready_set_playing_two_halves_and_finishes() -> None:
     assert gc.state == "FINISHED"
     assert gc.packet().kicking_team == NO_TEAM
     kinds = [e.kind for e in gc.events]
-    assert kinds.count("half") == 2
+    assert (kinds.count(EventKind.HALF_TIME), kinds.count(EventKind.FULL_TIME)) == (1, 1)
 
 
 def test_the_referee_ends_ready_when_every_robot_is_in_place() -> None:

@@ -13,17 +13,9 @@ import pytest
 
 from protocol import field
 from protocol.messages import Pose2D, WorldTruth
-from station.match.game_controller import GOALIE, GameController, GameSettings
-from station.match.placement import (
-    CLEARANCE,
-    clear_place,
-    hand_placement,
-    illegal_at_kick_off,
-    kickoff_place,
-    parking_place,
-    return_place,
-)
-from station.match.referee import RefereeCall, in_own_penalty_area, own_goal_sign
+from station.match.game_controller import GOALIE, STATE_KINDS, GameController, GameSettings
+from station.match.placement import CLEARANCE, clear_place, hand_placement, kickoff_place, parking_place, return_place
+from station.match.referee import RefereeCall, illegal_at_kick_off, in_own_penalty_area, own_goal_sign
 from station.match.rules import Call
 from station.match.runner import Match, MatchConfig
 from station.player_process import WorldProcess, free_port
@@ -31,7 +23,7 @@ from station.player_process import WorldProcess, free_port
 HALF_X, HALF_Y = field.FIELD_LENGTH / 2, field.FIELD_WIDTH / 2
 ROBOTS = [(colour, number) for colour in ("red", "blue") for number in range(1, 5)]
 IN_PLACE = 0.1  # m: a robot this near its kick-off place stands there
-CARRIED = 1.0  # s of game time after half time: the officials have carried every robot (2 commands a robot)
+CARRIED = 1.0  # s of game time after half time: the officials have carried every robot (one command)
 STAGED_OFF_SIDE = ("red", 2)  # held in the opponents' half through the first READY: placed by hand at SET
 PENALISED_BEFORE = ("blue", 2)  # penalised 1 s before half time: released at half time, carried
 PENALISED_AT = ("red", 1)  # penalised in the half-time frame itself: stays off through the second half
@@ -129,10 +121,10 @@ def test_no_penalty_outlasts_half_time() -> None:
     gc.update(12.0)  # half time, 26 s of the penalty left
     assert not gc.first_half and gc.penalty("red", 2) is None
     kinds = [(e.kind, e.colour, e.number) for e in gc.events if e.time == 12.0]
-    assert kinds.index(("released", "red", 2)) < kinds.index(("half", None, None)), "released as the half ends"
+    assert kinds.index(("released_at_half_time", "red", 2)) < kinds.index(("half_time", None, None)), "as it ends"
 
 
-def test_a_carry_keeps_clear_of_robots_skips_a_refused_one_and_stops_at_a_link_fault() -> None:
+def test_a_carry_is_one_world_frame_keeps_clear_of_robots_skips_a_refused_one_and_stops_at_a_link_fault() -> None:
     station_port = free_port()
     extra = ["--station-port", str(station_port), "--red", "1", "--blue", "1", "--wait-players", "0"]
     world = WorldProcess(free_port(), extra=[*extra, "--percepts", "model", "--seed", "3"], quiet=True)
@@ -145,20 +137,35 @@ def test_a_carry_keeps_clear_of_robots_skips_a_refused_one_and_stops_at_a_link_f
         truth = match._next_truth(timeout=30.0)
         assert truth is not None, "no truth from the world"
         match._see(truth)
-        one_spot = (-1.0, 0.5, 0.0)  # both asked to the same spot: the second is set down beside it
-        outcomes = match._carry([("red", 1), ("red", 3), ("blue", 1)], lambda _c, _n: one_spot, truth)
+        one_spot = (-1.0, 0.5, 0.0)  # all asked to the same spot: the second is set down beside it
+        robots = [("red", 1), ("red", 3), ("blue", 1)]
+        outcomes = match._carry(robots, lambda _c, _n: one_spot, truth, ball=(0.5, 0.5))
         assert outcomes[("red", 1)] == (True, "placed at (-1.00, 0.50)")
-        assert outcomes[("red", 3)] == (False, "not placed: the world refused to carry it off first")
+        plain, text = outcomes[("red", 3)]  # there is no red 3: refused alone, the others placed
+        assert not plain and "no robot 'red' 3 in this world" in text and text.endswith("left where it stood"), text
         plain, text = outcomes[("blue", 1)]
-        assert not plain and text.endswith("its spot (-1.00, 0.50) was taken"), text
+        assert not plain and text.endswith("was taken"), text
         assert match._poses[("blue", 1)][0] > -1.0, "shifted towards blue's own goal (+x in the first half)"
+        assert match._moved == {("red", 1), ("blue", 1)} and match._ball_at == (0.5, 0.5)
+        # Every robot and the ball stand where they were put in the first frame that comes after the command.
+        after = match._next_truth(timeout=10.0)
+        while after is not None and after.frame <= truth.frame:
+            after = match._next_truth(timeout=10.0)
+        while match._truths:  # the newest frame: after the command's answer
+            after = match._next_truth(timeout=0.0)
+        assert after is not None
+        for robot in after.robots:
+            assert math.dist((robot.pose.x, robot.pose.y), match._poses[(robot.colour, robot.number)]) < 0.03
+        assert math.dist(after.ball[:2], (0.5, 0.5)) < 0.05
+        assert not [c for c in match.result.calls if c["kind"] == "command_failed"], "a refusal in a batch is no fault"
         world.stop()
-        failed_before = len([c for c in match.result.calls if c["kind"] == "command_failed"])
         outcomes = match._carry([("red", 1), ("blue", 1)], lambda c, n: kickoff_place(c, n, True, "red"), truth)
-        assert outcomes == {("red", 1): (False, "not placed: a link fault stopped the carry")}
-        failed = [c for c in match.result.calls if c["kind"] == "command_failed"][failed_before:]
-        assert len(failed) == 1 and match.result.carries_stopped == 1, "the first fault stopped the carry"
-        assert [c["robot"] for c in match.result.calls if c["kind"] == "carry_stopped"] == ["red 1"]
+        assert outcomes == {key: (False, "not placed: a link fault stopped the carry") for key in outcomes}
+        assert set(outcomes) == {("red", 1), ("blue", 1)}
+        failed = [c for c in match.result.calls if c["kind"] == "command_failed"]
+        assert len(failed) == 1 and match.result.carries_stopped == 1, "one command, one fault"
+        stopped = [c["text"] for c in match.result.calls if c["kind"] == "carry_stopped"]
+        assert stopped == ["carrying red 1, blue 1: a link fault; the carry stops, the robots stay where they stood"]
     finally:
         for stop in reversed(stack):
             stop()
@@ -177,6 +184,8 @@ class WatchedMatch(Match):
         self.second_half: dict[str, WorldTruth] = {}
         self.nearest: dict[tuple[str, int], float] = {}  # m, each robot's nearest to its kick-off place, CARRIED s
         self.last_set: WorldTruth | None = None  # the first half's last frame in SET (after the placements)
+        self.commands: list[tuple[float, str]] = []  # (s of game time of the frame, name) of every world command
+        self._frame_time = 0.0
         self._staged: set[str] = set()
         judge = self.referee.judge
         self.referee.judge = lambda truth, gc: [*judge(truth, gc), *self._staged_penalties(truth)]  # type: ignore
@@ -189,7 +198,12 @@ class WatchedMatch(Match):
                 return [RefereeCall(truth.time, "penalty", "staged", colour, number, Call.BALL_HOLDING)]
         return []
 
+    def _ask(self, name: str, **args: object):
+        self.commands.append((self._frame_time, name))
+        return super()._ask(name, **args)
+
     def _frame(self, truth: WorldTruth) -> None:
+        self._frame_time = truth.time
         colour, number = STAGED_OFF_SIDE
         if self.gc.first_half and self.gc.state == "READY" and "off side" not in self._staged:
             self._staged.add("off side")
@@ -235,7 +249,7 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     match = WatchedMatch(config)
     result = match.run(progress=lambda _line: None)
     calls = json.loads((tmp_path / "summary.json").read_text())["calls"]
-    half_time = next(c["time"] for c in calls if c["kind"] == "half")
+    half_time = next(c["time"] for c in calls if c["kind"] == "half_time")
     # The first SET: the robot held in the opponents' half was placed by hand at its defending kick-off place.
     placed = [c for c in calls if c["kind"] == "placed" and c["time"] < half_time]
     off_side = " ".join(map(str, STAGED_OFF_SIDE))
@@ -245,13 +259,18 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     spot = hand_placement(*STAGED_OFF_SIDE, True)
     assert math.dist(_pose(match.last_set, STAGED_OFF_SIDE), spot[:2]) < IN_PLACE, "at its spot through SET"
     second = [c for c in calls if c["time"] >= half_time]
-    states = [c["text"] for c in second if c["kind"] == "state"]
+    states = [c["text"] for c in second if c["kind"] in STATE_KINDS.values()]
     assert states[0].startswith("READY: second half, blue kicks off"), states
     assert states[2] == "PLAYING: kick-off for blue", "the team that did not kick off first kicks off the second half"
     assert not [c for c in calls if c["kind"] in ("command_failed", "carry_stopped")]
+    # The half-time frame's world commands: PENALISED_AT taken off (placed, held), PENALISED_BEFORE released, and
+    # the carry of every robot in play and the ball in one command (it was 2 a robot, and the ball's).
+    at_half_time = [name for t, name in match.commands if t == half_time]
+    assert at_half_time == ["place_robot", "hold", "release", "place_robots"], at_half_time
     # The penalty just before half time ended there (the GameController's release), and the robot was carried.
     before = " ".join(map(str, PENALISED_BEFORE))
-    assert f"{before} back in play (half time)" in [c["text"] for c in second if c["kind"] == "released"]
+    released = [c["text"] for c in second if c["kind"] == "released_at_half_time"]
+    assert f"{before} back in play (half time)" in released, released
     # The start of the second half: within CARRIED s of half time every robot in play stood at its kick-off place
     # in its new half (the goalies' places are in their goals: the tests above).
     carried = {key: off for key, off in match.nearest.items() if key != PENALISED_AT}

@@ -160,3 +160,40 @@ def test_outside_playing_only_the_robots_are_judged() -> None:
     assert run(referee, gc, frames) == []  # a ball in a goal in READY is no goal
     calls = run(referee, gc, [truth(2.0, [robot("red", 2, 0.0, field.CARPET_WIDTH)])])
     assert [c.call for c in calls] == [Call.LEAVING_THE_FIELD]
+
+
+def test_at_set_the_referee_calls_each_robot_not_legally_placed_and_no_other() -> None:
+    gc = GameController(GameSettings(ready_time=1.0))
+    gc.start(0.0)
+    gc.update(1.0)
+    assert gc.state == "SET" and gc.kicking == "red" and gc.first_half  # red defends -x, blue +x
+    gc.penalise("blue", 4, Call.PLAYER_PUSHING, 1.0, "staged")
+    robots = [
+        robot("red", 1, -2.5, 0.0),  # legal: in its goal
+        robot("red", 2, -0.1, 0.0),  # legal: the kicker, in the centre circle
+        robot("red", 3, 0.5, 0.4),  # in the opponents' half
+        robot("red", 4, 0.6, 0.0),  # there too, but placed this frame: skipped
+        robot("blue", 1, 0.1, 0.05),  # in the centre circle, and red kicks off
+        robot("blue", 2, 1.0, field.FIELD_WIDTH / 2 + 0.2),  # off the field
+        robot("blue", 3, 1.0, -0.5),  # legal
+        robot("blue", 4, -1.0, 0.0),  # penalised: not judged
+    ]
+    calls = MatchReferee().judge_kick_off(truth(5.0, robots), gc, skip={("red", 4)})
+    assert [(c.kind, c.colour, c.number) for c in calls] == [
+        ("placed", "red", 3),
+        ("placed", "blue", 1),
+        ("placed", "blue", 2),
+    ]
+    reasons = [c.reason for c in calls]
+    assert reasons[0].startswith("in the opponents' half") and "centre circle" in reasons[1], reasons
+    assert reasons[2].startswith("off the field"), reasons
+    assert calls[0].evidence == {"robot": (0.5, 0.4, 0.0)} and calls[0].time == 5.0
+    # After half time (red defends +x, blue -x) with blue kicking off: red's two in red's old half are called, blue
+    # 1 in the centre circle on its own side is not.
+    second = GameController(GameSettings(ready_time=1.0, first_kick_off="blue"))
+    second.start(0.0)
+    second.first_half = False
+    second.update(1.0)
+    robots = [robot("red", 1, -2.5, 0.0), robot("red", 2, -0.1, 0.0), robot("blue", 1, -0.1, 0.05)]
+    calls = MatchReferee().judge_kick_off(truth(5.0, robots), second)
+    assert [(c.colour, c.number) for c in calls] == [("red", 1), ("red", 2)]

@@ -17,7 +17,7 @@ import pytest
 
 from protocol import field
 from sim.arena import Arena, ArenaConfig, RobotId
-from station.match.game_controller import GameController, GameSettings
+from station.match.game_controller import STATE_KINDS, GameController, GameSettings
 from station.match.referee import MatchReferee, RefereeCall, tell_game
 from station.match.rules import FALLEN_TIME, Call
 from station.match.runner import Match, MatchConfig
@@ -131,8 +131,9 @@ def test_a_whole_match_plays_both_halves_and_a_crashed_player_is_restarted(tmp_p
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["score"] == result.score and summary["seed"] == 2
     kinds = [(c["source"], c["kind"]) for c in summary["calls"]]
-    assert kinds.count(("gamecontroller", "half")) == 2 and ("match", "crash") in kinds
-    states = [c["text"].split(":")[0] for c in summary["calls"] if c["kind"] == "state"]
+    assert kinds.count(("gamecontroller", "half_time")) == kinds.count(("gamecontroller", "full_time")) == 1
+    assert ("match", "crash") in kinds
+    states = [c["text"].split(":")[0] for c in summary["calls"] if c["kind"] in STATE_KINDS.values()]
     assert states[:4] == ["READY", "SET", "PLAYING", "READY"] and states[-1] == "FINISHED"
     assert result.team_messages["blue"] == 0, "the baseline team sends no team messages"
     assert result.team_messages["red"] > 0 and 0 < result.largest_message["red"] <= 128, "cerberus talks"

@@ -89,10 +89,10 @@ def test_a_robot_twice_in_a_batch_and_a_wrong_ball_are_refused_the_rest_placed(w
     ("robots", "names"),
     [
         ({"colour": "red", "number": 1, "x": 0.0, "y": 0.0}, "robots must be a list"),
-        ([{"colour": "red", "number": 1, "x": 0.0, "y": 0.0}] * 5, "5 placements, and this world has 4 robots"),
+        ([{"colour": "red", "number": 1, "x": 0.0, "y": 0.0}] * 17, "17 placements, more than the 16 one batch"),
     ],
 )
-def test_a_batch_that_is_not_a_list_of_at_most_the_world_s_robots_is_refused_whole(world, robots, names):
+def test_a_batch_that_is_not_a_list_of_at_most_max_placements_is_refused_whole(world, robots, names):
     station = world.station({WorldTruth.TYPE: 1000.0})
     before = where(next_truth(station))
     result = command(station, "place_robots", robots=robots)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from protocol.gamecontroller import (
     MAX_PLAYERS,
@@ -33,10 +34,16 @@ from station.match import rules
 from station.match.rules import Call
 
 COLOURS = ("red", "blue")
-HALF_TIME = "half time"  # the reason of every release at half time (its event's text ends "(half time)")
+HALF_TIME = "half time"  # the reason of every release at half time, in its event's text
 #: The v18 colour codes of the uniforms (protocol.gamecontroller.COLOURS: 0 blue, 1 red).
 COLOUR_CODES = {"red": 1, "blue": 0}
 GOALIE = 1  # the goalie's player number
+
+
+def check_colour(colour: str, where: str) -> None:
+    """ValueError naming `where` unless `colour` is one of COLOURS."""
+    if colour not in COLOURS:
+        raise ValueError(f"{where}: colour {colour!r} is not one of {', '.join(COLOURS)}")
 
 
 def other(colour: str) -> str:
@@ -76,12 +83,39 @@ class GameSettings:
         return self.red_team if colour == "red" else self.blue_team
 
 
+class EventKind(StrEnum):
+    """What a GameEvent is: the match runner acts on its kind, people read its text (the summary's and the log's
+    `kind` is the value)."""
+
+    READY = "ready"  # the game entered READY: a half begins, or after a goal
+    SET = "set"
+    PLAYING = "playing"
+    FINISHED = "finished"
+    GOAL = "goal"
+    GOAL_REFUSED = "goal_refused"
+    PENALTY = "penalty"
+    RELEASED = "released"  # a penalty served, or ended by hand: the robot is put back
+    RELEASED_AT_HALF_TIME = "released_at_half_time"  # a penalty ended by half time: the half-time carry places it
+    HALF_TIME = "half_time"  # the first half is over, the teams change ends
+    FULL_TIME = "full_time"  # the second half is over
+    BUDGET = "budget"  # a team sent more team messages than its budget
+
+
+#: The kind of the event of entering each state.
+STATE_KINDS = {
+    "READY": EventKind.READY,
+    "SET": EventKind.SET,
+    "PLAYING": EventKind.PLAYING,
+    "FINISHED": EventKind.FINISHED,
+}
+
+
 @dataclass(frozen=True)
 class GameEvent:
     """Something the GameController did, for the match log and the station's list of calls."""
 
     time: float  # s, game time
-    kind: str  # "state", "goal", "goal_refused", "penalty", "released", "half", "budget"
+    kind: EventKind
     text: str  # what happened and why, for people
     colour: str | None = None  # the team concerned, if one
     number: int | None = None  # the robot concerned, if one
@@ -163,17 +197,18 @@ class GameController:
     def goal(self, colour: str, now: float, reason: str) -> bool:
         """`colour` scored (the referee's call, with why). Counted in PLAYING only; then READY, the other team
         kicks off. A team over its message budget scores nothing (RULES-2006.md). True if the goal counts."""
-        self._check_colour(colour)
+        check_colour(colour, "the GameController")
         self.update(now)
         if self.state != "PLAYING":
-            self._event(now, "goal_refused", f"{colour}: no goal in {self.state} ({reason})", colour)
+            self._event(now, EventKind.GOAL_REFUSED, f"{colour}: no goal in {self.state} ({reason})", colour)
             return False
         team = self._teams[colour]
         if team.over_budget:
-            self._event(now, "goal_refused", f"{colour}: over its message budget, the goal does not count", colour)
+            text = f"{colour}: over its message budget, the goal does not count"
+            self._event(now, EventKind.GOAL_REFUSED, text, colour)
         else:
             team.score += 1
-            self._event(now, "goal", f"{colour} scores ({reason}): {self.score_text()}", colour)
+            self._event(now, EventKind.GOAL, f"{colour} scores ({reason}): {self.score_text()}", colour)
         self.kicking = other(colour)
         self._enter("READY", now, f"after the goal, {self.kicking} kicks off")
         return not team.over_budget
@@ -186,7 +221,7 @@ class GameController:
         if number in team.penalties:
             raise ValueError(f"{colour} {number} is already penalised ({team.penalties[number].call.value})")
         team.penalties[number] = Penalty(call, now + self.settings.penalty_time)
-        self._event(now, "penalty", f"{colour} {number}: {call.value} ({reason})", colour, number)
+        self._event(now, EventKind.PENALTY, f"{colour} {number}: {call.value} ({reason})", colour, number)
 
     def release(self, colour: str, number: int, now: float, reason: str) -> None:
         """Put a penalised robot back in play (its time served, or by hand); ValueError if it is not out."""
@@ -198,7 +233,7 @@ class GameController:
 
     def count_message(self, colour: str, now: float) -> None:
         """One team message of `colour` was sent; past the half's budget the team's goals are lost (RULES-2006.md)."""
-        self._check_colour(colour)
+        check_colour(colour, "the GameController")
         self.update(now)
         team = self._teams[colour]
         team.messages += 1
@@ -206,7 +241,7 @@ class GameController:
             team.over_budget, lost = True, team.score
             team.score = 0
             text = f"{colour} sent more than its {self.budget} team messages: its {lost} goal(s) are lost"
-            self._event(now, "budget", text, colour)
+            self._event(now, EventKind.BUDGET, text, colour)
 
     # --- what it tells ----------------------------------------------------------------------------------------
 
@@ -268,11 +303,12 @@ class GameController:
 
     def _release(self, colour: str, number: int, now: float, reason: str) -> None:
         del self._teams[colour].penalties[number]
-        self._event(now, "released", f"{colour} {number} back in play ({reason})", colour, number)
+        kind = EventKind.RELEASED_AT_HALF_TIME if reason == HALF_TIME else EventKind.RELEASED
+        self._event(now, kind, f"{colour} {number} back in play ({reason})", colour, number)
 
     def _end_half(self, now: float) -> None:
         if not self.first_half:
-            self._event(now, "half", f"the second half is over: {self.score_text()}")
+            self._event(now, EventKind.FULL_TIME, f"the second half is over: {self.score_text()}")
             self._enter("FINISHED", now, "the game is over")
             return
         self.first_half = False
@@ -283,21 +319,19 @@ class GameController:
         for team in self._teams.values():  # a budget for each half (rules.message_budget); goals lost stay lost
             team.messages, team.over_budget = 0, False
         self.kicking = other(self.settings.first_kick_off)
-        self._event(now, "half", f"half time, {self.score_text()}; the teams change ends")
+        self._event(now, EventKind.HALF_TIME, f"half time, {self.score_text()}; the teams change ends")
         self._enter("READY", now, f"second half, {self.kicking} kicks off")
 
     def _enter(self, state: str, now: float, reason: str) -> None:
         self.state, self._state_since = state, now
-        self._event(now, "state", f"{state}: {reason}")
+        self._event(now, STATE_KINDS[state], f"{state}: {reason}")
 
-    def _event(self, now: float, kind: str, text: str, colour: str | None = None, number: int | None = None) -> None:
+    def _event(
+        self, now: float, kind: EventKind, text: str, colour: str | None = None, number: int | None = None
+    ) -> None:
         self.events.append(GameEvent(now, kind, text, colour, number))
 
-    def _check_colour(self, colour: str) -> None:
-        if colour not in COLOURS:
-            raise ValueError(f"colour {colour!r}: one of {', '.join(COLOURS)}")
-
     def _check_robot(self, colour: str, number: int) -> None:
-        self._check_colour(colour)
+        check_colour(colour, "the GameController")
         if not 1 <= number <= self.settings.players:
             raise ValueError(f"{colour} {number}: player numbers are 1..{self.settings.players}")

@@ -7,7 +7,8 @@
   (`return_place`; RULES-2006.md).
 - At half time, when the teams change ends and are carried to their new halves: the kick-off set-up
   (protocol.field.kickoff_position) in the half the team defends now (`kickoff_place`).
-- At SET, a robot not in a legal position (`illegal_at_kick_off`), placed by the referee (`hand_placement`).
+- At SET, a robot not in a legal position (the referee's judgement: referee.illegal_at_kick_off), placed by
+  hand (`hand_placement`).
   This is a later rule, not in the 2006 text (RULES-2006.md has no placement at SET): the SPL's manual
   placement. By that rule's spirit a robot placed by hand gets no better spot than it earned: every robot placed
   by hand, of either team, goes to its team's defending kick-off place (kickoff_position(number, kicking=False):
@@ -26,8 +27,7 @@ import math
 from collections.abc import Iterable
 
 from protocol import field as pitch
-from protocol.messages import Pose2D
-from station.match.game_controller import COLOURS
+from station.match.game_controller import COLOURS, check_colour
 from station.match.referee import defended_goal, own_goal_sign
 
 SIDELINE_OFF = pitch.FIELD_WIDTH / 2 + 0.12  # m, |y| where a robot off the field waits: the carpet's border
@@ -41,15 +41,10 @@ FALLBACK_STEPS = 8  # shifts of CLEARANCE towards the own goal tried, each also 
 Place = tuple[float, float, float]  # x, y, theta: m, m, rad, world frame
 
 
-def _check_colour(colour: str) -> None:
-    if colour not in COLOURS:
-        raise ValueError(f"placement: colour {colour!r} is not one of {', '.join(COLOURS)}")
-
-
 def parking_place(colour: str, number: int, first_half: bool) -> Place:
     """Where robot `colour` `number` waits off the field: on the carpet's border beside its own half (each team
     on a side line of its own, red at +y, blue at -y, between the beacons), facing +x."""
-    _check_colour(colour)
+    check_colour(colour, "placement")
     side = 1.0 if colour == "red" else -1.0
     x = own_goal_sign(colour, first_half) * (PARKING_X[0] + PARKING_X[1] * (number - 1))
     return (x, side * SIDELINE_OFF, 0.0)
@@ -58,7 +53,7 @@ def parking_place(colour: str, number: int, first_half: bool) -> Place:
 def return_place(colour: str, first_half: bool, ball_y: float) -> Place:
     """Where a robot whose penalty is served comes back: at the halfway line in its own half, just inside the
     side line away from the ball (the +y one, if the ball is on the centre line), facing into the field."""
-    _check_colour(colour)
+    check_colour(colour, "placement")
     y = -math.copysign(pitch.FIELD_WIDTH / 2 - RETURN_INSET, ball_y if ball_y != 0 else 1.0)
     return (own_goal_sign(colour, first_half) * RETURN_X, y, -math.copysign(math.pi / 2, y))
 
@@ -66,8 +61,8 @@ def return_place(colour: str, first_half: bool, ball_y: float) -> Place:
 def kickoff_place(colour: str, number: int, first_half: bool, kicking: str) -> Place:
     """Robot `colour` `number`'s kick-off place in the half its team defends now (`first_half`), `kicking`
     the colour that kicks off: the place its own READY walks it to (protocol.field.kickoff_position)."""
-    _check_colour(colour)
-    _check_colour(kicking)
+    check_colour(colour, "placement")
+    check_colour(kicking, "placement")
     x, y, theta = pitch.kickoff_position(number, kicking=colour == kicking)
     x, y, theta = pitch.team_frame(x, y, theta, defended_goal(colour, first_half))
     return (x, y, math.atan2(math.sin(theta), math.cos(theta)))
@@ -77,7 +72,7 @@ def hand_placement(colour: str, number: int, first_half: bool) -> Place:
     """Where the referee places robot `colour` `number` by hand at SET (a later rule, not in the 2006 text: see
     the module's docstring): its team's defending kick-off place, outside the centre circle in its own half,
     whichever team kicks off."""
-    _check_colour(colour)
+    check_colour(colour, "placement")
     return kickoff_place(colour, number, first_half, kicking=COLOURS[1 - COLOURS.index(colour)])
 
 
@@ -85,7 +80,7 @@ def clear_place(place: Place, colour: str, first_half: bool, others: Iterable[tu
     """`place` if no robot at `others` (x, y: m) stands within CLEARANCE of it; else the first free spot shifted
     from it towards `colour`'s own goal in CLEARANCE steps (straight on, then a CLEARANCE to either side), kept
     FIELD_INSET inside the field; None if none of those is free."""
-    _check_colour(colour)
+    check_colour(colour, "placement")
     taken = list(others)
     x, y, theta = place
     sign = own_goal_sign(colour, first_half)
@@ -97,18 +92,4 @@ def clear_place(place: Place, colour: str, first_half: bool, others: Iterable[tu
     for spot in candidates:
         if all(math.dist(spot, other) >= CLEARANCE for other in taken):
             return (spot[0], spot[1], theta)
-    return None
-
-
-def illegal_at_kick_off(pose: Pose2D, colour: str, first_half: bool, kicking: str) -> str | None:
-    """Why a robot at `pose` may not stand there for a kick-off (None if it may): its centre must be on the
-    field in its own half, and a robot of the team not kicking off outside the centre circle."""
-    _check_colour(colour)
-    _check_colour(kicking)
-    if abs(pose.x) > pitch.FIELD_LENGTH / 2 or abs(pose.y) > pitch.FIELD_WIDTH / 2:
-        return f"off the field at ({pose.x:.2f}, {pose.y:.2f})"
-    if own_goal_sign(colour, first_half) * pose.x < 0.0:
-        return f"in the opponents' half at ({pose.x:.2f}, {pose.y:.2f})"
-    if colour != kicking and math.hypot(pose.x, pose.y) < pitch.CENTRE_CIRCLE_RADIUS:
-        return f"in the centre circle at ({pose.x:.2f}, {pose.y:.2f}), the other team kicks off"
     return None

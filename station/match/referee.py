@@ -22,11 +22,16 @@ What is judged (RULES-2006.md; the geometry of goals and throw-ins is sim/refere
 - a fallen robot not up within FALLEN_TIME s: taken out, as a request for pick-up;
 - game stuck: no robot touches the ball for GAME_STUCK_TIME s: the ball goes back to the centre spot.
 READY judges the robots only (falls, leaving the field); SET and PLAYING's calls need PLAYING.
+
+At SET, `judge_kick_off` calls each robot not in a legal kick-off position (`illegal_at_kick_off`: on the
+field in its own half, and outside the centre circle if the other team kicks off), a "placed" call: the runner
+places it by hand (a later rule, the SPL's manual placement: station/match/placement.py's hand_placement).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 from protocol import field as pitch
@@ -35,7 +40,7 @@ from protocol.angles import wrap
 from protocol.messages import Pose2D, RobotTruth, WorldTruth
 from sim.referee import THROW_IN_INSET, goal_at, is_out, throw_in_point
 from station.match import rules
-from station.match.game_controller import COLOURS, GOALIE, GameController
+from station.match.game_controller import COLOURS, GOALIE, GameController, check_colour
 from station.match.rules import Call
 
 OUT_DELAY = 1.0  # s, the ball out this long is thrown in (a moment's excursion plays on)
@@ -54,7 +59,7 @@ class RefereeCall:
     """One decision: what, why, and the truth that caused it; the match runner carries it out."""
 
     time: float  # s, game time
-    kind: str  # "goal", "kick_off_goal", "ball_out", "game_stuck", "penalty"
+    kind: str  # "goal", "kick_off_goal", "ball_out", "game_stuck", "penalty", "placed" (by hand, at SET)
     reason: str  # for people and the log
     colour: str | None = None  # the scoring team (goal) or the penalised robot's team
     number: int | None = None  # the penalised robot
@@ -147,6 +152,23 @@ class MatchReferee:
             if (robot.colour, robot.number) not in penalised:
                 calls += self._play_calls(robot, robots, ball, now, game.first_half)
         return calls + self._ball_calls(ball, now, game)
+
+    def judge_kick_off(
+        self, truth: WorldTruth, game: GameController, skip: Collection[tuple[str, int]] = ()
+    ) -> list[RefereeCall]:
+        """At SET: a "placed" call for each robot in `truth` not in a legal kick-off position (its reason says
+        why), for the runner to place by hand. A penalised robot is not judged, nor one in `skip` (the runner's:
+        out for good, or placed this frame, where this frame's truth does not show it)."""
+        calls: list[RefereeCall] = []
+        for robot in truth.robots:
+            key = (robot.colour, robot.number)
+            if game.penalty(*key) is not None or key in skip:
+                continue
+            why = illegal_at_kick_off(robot.pose, robot.colour, game.first_half, game.kicking)
+            if why is not None:
+                where = {"robot": (round(robot.pose.x, 3), round(robot.pose.y, 3), round(robot.pose.theta, 3))}
+                calls.append(RefereeCall(truth.time, "placed", why, robot.colour, robot.number, evidence=where))
+        return calls
 
     # --- the robots ---------------------------------------------------------------------------------------
 
@@ -266,6 +288,20 @@ class MatchReferee:
 
     def _reset_ball(self, now: float) -> None:
         self._out_since, self._last_touch, self._last_touch_time = None, None, now
+
+
+def illegal_at_kick_off(pose: Pose2D, colour: str, first_half: bool, kicking: str) -> str | None:
+    """Why a robot at `pose` may not stand there for a kick-off (None if it may): its centre must be on the
+    field in its own half, and a robot of the team not kicking off outside the centre circle."""
+    check_colour(colour, "referee")
+    check_colour(kicking, "referee")
+    if abs(pose.x) > pitch.FIELD_LENGTH / 2 or abs(pose.y) > pitch.FIELD_WIDTH / 2:
+        return f"off the field at ({pose.x:.2f}, {pose.y:.2f})"
+    if own_goal_sign(colour, first_half) * pose.x < 0.0:
+        return f"in the opponents' half at ({pose.x:.2f}, {pose.y:.2f})"
+    if colour != kicking and math.hypot(pose.x, pose.y) < pitch.CENTRE_CIRCLE_RADIUS:
+        return f"in the centre circle at ({pose.x:.2f}, {pose.y:.2f}), the other team kicks off"
+    return None
 
 
 def _pushes(pose: Pose2D, other_pose: Pose2D) -> bool:

@@ -11,11 +11,12 @@ A penalised robot is taken off the field (held standing on the carpet's border b
 penalty's time, then put back at the halfway line on the side away from the ball (RULES-2006.md); a robot out
 for good (MAX_RESTARTS) is carried off to the same border and held limp. At half time the penalties end, the
 teams change ends and the officials carry every robot in play to its kick-off place in its new half (a robot
-penalised in the half-time frame itself stays off). At SET a robot not in a legal kick-off position is placed
-by hand at its team's defending kick-off place, outside the centre circle: a later rule (the SPL's manual
-placement) that the 2006 text lacks, played by its spirit (a robot placed by hand gets no better spot than it
-earned). No robot is set down within 0.3 m of another: a taken spot gives way to one nearer its own goal, said
-in the call (station/match/placement.py has the places).
+penalised in the half-time frame itself stays off). At SET a robot the referee finds not in a legal kick-off
+position is placed by hand at its team's defending kick-off place, outside the centre circle: a later rule (the
+SPL's manual placement) that the 2006 text lacks, played by its spirit (a robot placed by hand gets no better
+spot than it earned). No robot is set down within 0.3 m of another: a taken spot gives way to one nearer its own
+goal, said in the call (station/match/placement.py has the places). Such a carry is one world command, all its
+robots placed in one world frame (robot_placements.py): the officials' thread waits a world frame per command.
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
 goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
 ball possession by team, the passes each team tried and completed (game_passes.py: from the truth and the
@@ -42,24 +43,17 @@ from typing import Any
 
 from protocol.errors import ProtocolError
 from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
-from protocol.messages import MatchState, TextLog, WorldTruth
+from protocol.messages import CommandResult, MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
-from station.match.game_controller import COLOURS, HALF_TIME, GameController, GameEvent, GameSettings
+from station.match.game_controller import COLOURS, EventKind, GameController, GameEvent, GameSettings
 from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
-from station.match.placement import (
-    Place,
-    clear_place,
-    hand_placement,
-    illegal_at_kick_off,
-    kickoff_place,
-    parking_place,
-    return_place,
-)
+from station.match.placement import Place, clear_place, hand_placement, kickoff_place, parking_place, return_place
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
+from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from station.match.rules import HALF, READY_TIME
 from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
@@ -253,6 +247,7 @@ class Match:
         # (no robot is set down on another); and the robots placed or released this frame (their truth is stale).
         self._poses: dict[tuple[str, int], tuple[float, float]] = {}
         self._moved: set[tuple[str, int]] = set()
+        self._ball_at: tuple[float, float] | None = None  # m, where the officials put the ball this frame, if they did
         self.recording: MatchRecording | None = None  # --record's, or the station's (record_start, record_stop)
         # Recordings the station stopped, being closed on threads of their own (8 links and 8 recorders take
         # a while: the officials' loop must not miss the world's frames meanwhile).
@@ -535,6 +530,7 @@ class Match:
         """A new frame: every robot stands where its truth says, and none was moved in it yet."""
         self._poses = {(r.colour, r.number): (r.pose.x, r.pose.y) for r in truth.robots}
         self._moved = set()
+        self._ball_at = None
 
     def _on_call(self, call: RefereeCall, truth: WorldTruth) -> None:
         self._record("referee", call.kind, call.reason, call.time, call.colour, call.number, call.evidence)
@@ -561,19 +557,21 @@ class Match:
 
     def _on_event(self, event: GameEvent, truth: WorldTruth) -> None:
         self._record("gamecontroller", event.kind, event.text, event.time, event.colour, event.number, {})
-        if event.kind == "released" and event.colour is not None and event.number is not None:
+        if event.kind in (EventKind.RELEASED, EventKind.RELEASED_AT_HALF_TIME):
+            assert event.colour is not None and event.number is not None
             if self.gc.penalty(event.colour, event.number) is not None:
                 pass  # penalised again in this frame (the referee judged before these events): it stays off
-            elif event.text.endswith(f"({HALF_TIME})"):  # the half-time carry that follows places it
+            elif event.kind == EventKind.RELEASED_AT_HALF_TIME:  # the half-time carry that follows places it
                 self._command("release", colour=event.colour, number=event.number)
             else:
                 self._put_back(event.colour, event.number, truth)
-        elif event.kind == "half" and event.text.startswith("half time"):
+        elif event.kind == EventKind.HALF_TIME:
             self._change_ends(truth)
-        elif event.kind == "state" and event.text.startswith("SET"):
+        elif event.kind == EventKind.SET:
             self._place_illegal(truth)
-        elif event.kind == "state" and event.text.startswith("READY"):  # a half begins, or after a goal
-            self._command("place_ball", x=0.0, y=0.0)
+        elif event.kind == EventKind.READY:  # a half begins, or after a goal
+            if self._ball_at != (0.0, 0.0):  # not there yet (the half-time carry puts it there)
+                self._command("place_ball", x=0.0, y=0.0)
             self._moving_since = self._ready_since = event.time
             self._last_poses.clear()  # where the robots stood in an earlier READY says nothing of their speed now
 
@@ -594,80 +592,82 @@ class Match:
 
     def _change_ends(self, truth: WorldTruth) -> None:
         """Half time: the teams change ends, and the officials carry every robot in play to its kick-off place in
-        its new half. A penalty is over at half time (the GameController released it, and the runner sent the
-        release): that robot is carried too; one penalised in the half-time frame itself (the referee judged
-        it before this carry) serves its penalty in the second half, off the field. A carry not plain (a
-        fallback spot, a refusal) is a `carried` call."""
+        its new half, and the ball to the centre spot, in one world frame. A penalty is over at half time (the
+        GameController released it, and the runner sent the release): that robot is carried too; one penalised
+        in the half-time frame itself (the referee judged it before this carry) serves its penalty in the second
+        half, off the field. A carry not plain (a fallback spot, a refusal) is a `carried` call."""
         robots = [(r.colour, r.number) for r in truth.robots if self._in_play(r.colour, r.number)]
-        outcomes = self._carry(robots, lambda c, n: kickoff_place(c, n, self.gc.first_half, self.gc.kicking), truth)
+        outcomes = self._carry(
+            robots, lambda c, n: kickoff_place(c, n, self.gc.first_half, self.gc.kicking), truth, ball=(0.0, 0.0)
+        )
         for (colour, number), (plain, text) in outcomes.items():
             if not plain:
                 self._record("referee", "carried", f"{colour} {number} {text}", truth.time, colour, number, {})
 
     def _place_illegal(self, truth: WorldTruth) -> None:
-        """SET: a robot in play that is not in a legal kick-off position is placed by hand at its team's defending
-        kick-off place (placement.hand_placement: a later rule, the SPL's manual placement, which the 2006 text
-        lacks), a `placed` call saying where it went. A robot placed or released this frame is not judged: this
-        frame's truth shows it where it was."""
-        illegal: dict[tuple[str, int], str] = {}
-        for robot in truth.robots:
-            key = (robot.colour, robot.number)
-            if not self._in_play(*key) or key in self._moved:
-                continue
-            why = illegal_at_kick_off(robot.pose, robot.colour, self.gc.first_half, self.gc.kicking)
-            if why is not None:
-                illegal[key] = why
-        outcomes = self._carry(list(illegal), lambda c, n: hand_placement(c, n, self.gc.first_half), truth)
-        for (colour, number), why in illegal.items():
+        """SET: each robot the referee calls not legally placed (MatchReferee.judge_kick_off) is placed by hand at
+        its team's defending kick-off place (placement.hand_placement: a later rule, the SPL's manual placement,
+        which the 2006 text lacks), its `placed` call saying why and where it went. A robot out for good is not
+        judged, nor one placed or released this frame: this frame's truth shows it where it was."""
+        out = {key for key in self._poses if self._restarts(*key) >= MAX_RESTARTS}
+        calls = self.referee.judge_kick_off(truth, self.gc, skip=self._moved | out)
+        robots = [(call.colour, call.number) for call in calls if call.colour is not None and call.number is not None]
+        outcomes = self._carry(robots, lambda c, n: hand_placement(c, n, self.gc.first_half), truth)
+        for call, (colour, number) in zip(calls, robots):
             text = outcomes.get((colour, number), (False, "not placed: the carry stopped"))[1]
-            self._record("referee", "placed", f"{colour} {number} {why}: {text}", truth.time, colour, number, {})
+            reason = f"{colour} {number} {call.reason}: {text}"
+            self._record("referee", call.kind, reason, call.time, colour, number, call.evidence)
 
     def _carry(
-        self, robots: list[tuple[str, int]], spot: Callable[[str, int], Place], truth: WorldTruth
+        self,
+        robots: list[tuple[str, int]],
+        spot: Callable[[str, int], Place],
+        truth: WorldTruth,
+        ball: tuple[float, float] | None = None,
     ) -> dict[tuple[str, int], tuple[bool, str]]:
-        """Carry `robots` to their `spot`s: first all off the field beside their halves, then each to its spot, or
-        to a fallback if another robot stands within placement.CLEARANCE of it. Each robot's outcome: (plain:
-        set down at its spot, what happened). A robot whose parking failed is not carried on (it may still
-        stand anywhere); the carry stops at the first link fault (each costs up to 2 x 5 s: the officials'
-        thread must not stall), a `carry_stopped` call, counted."""
+        """Carry `robots` to their `spot`s, and the ball to `ball` if given, in one world frame (the world's
+        place_robots). A robot goes to its spot, or to a fallback if another robot stands, or is set down, within
+        placement.CLEARANCE of it (the robots carried are lifted together: where they stood is free); with no
+        free spot near, it is parked off the field. Each robot's outcome: (plain: set down at its spot, what
+        happened). A placement the world refuses leaves that robot where it stood (the others are placed); a link
+        fault stops the carry (each costs up to 2 x 5 s: the officials' thread must not stall), a
+        `carry_stopped` call, counted."""
+        carried = set(robots)
+        taken = [pose for key, pose in self._poses.items() if key not in carried]
+        placements: list[RobotPlacement] = []
         outcomes: dict[tuple[str, int], tuple[bool, str]] = {}
-        parked: list[tuple[str, int]] = []
         for colour, number in robots:
-            outcome = self._place(colour, number, parking_place(colour, number, self.gc.first_half))
-            if outcome == LINK_FAULT:
-                return self._stop_carry(outcomes, colour, number, truth)
-            if outcome == DONE:
-                parked.append((colour, number))
-            else:
-                outcomes[(colour, number)] = (False, "not placed: the world refused to carry it off first")
-        for colour, number in parked:
             target = spot(colour, number)
-            free = clear_place(target, colour, self.gc.first_half, self._others(colour, number))
+            free = clear_place(target, colour, self.gc.first_half, taken)
             if free is None:
-                outcomes[(colour, number)] = (False, f"not placed: no free spot near {_where(target)}, left off")
-                continue
-            outcome = self._place(colour, number, free)
-            if outcome == LINK_FAULT:
-                return self._stop_carry(outcomes, colour, number, truth)
-            if outcome != DONE:
-                outcomes[(colour, number)] = (False, f"not placed at {_where(free)}: the world refused, left off")
+                free = parking_place(colour, number, self.gc.first_half)
+                outcomes[(colour, number)] = (False, f"not placed: no free spot near {_where(target)}, parked")
             elif free == target:
                 outcomes[(colour, number)] = (True, f"placed at {_where(target)}")
             else:
-                text = f"placed at {_where(free)}: its spot {_where(target)} was taken"
-                outcomes[(colour, number)] = (False, text)
+                outcomes[(colour, number)] = (False, f"placed at {_where(free)}: its spot {_where(target)} was taken")
+            taken.append((free[0], free[1]))
+            placements.append(RobotPlacement(colour, number, free))
+        if not placements and ball is None:
+            return outcomes
+        outcome, refused = self._place_robots(placements, ball)
+        if outcome == LINK_FAULT:
+            return self._stop_carry(robots, truth)
+        for placement in placements:
+            key = (placement.colour, placement.number)
+            if outcome == REFUSED or key in refused:
+                why = refused.get(key, "the world refused the carry")
+                outcomes[key] = (False, f"not placed at {_where(placement.place)}: {why}; left where it stood")
         return outcomes
 
-    def _stop_carry(
-        self, outcomes: dict[tuple[str, int], tuple[bool, str]], colour: str, number: int, truth: WorldTruth
-    ) -> dict[tuple[str, int], tuple[bool, str]]:
-        """A link fault while carrying `colour` `number`: the carry stops there (counted, a call, logged)."""
+    def _stop_carry(self, robots: list[tuple[str, int]], truth: WorldTruth) -> dict[tuple[str, int], tuple[bool, str]]:
+        """A link fault while carrying `robots`: the carry stops, none of them carried (counted, a call, logged)."""
         self.result.carries_stopped += 1
-        text = f"carrying {colour} {number}: a link fault; the carry stops, the robots not carried yet stay"
+        names = ", ".join(f"{colour} {number}" for colour, number in robots)
+        text = f"carrying {names}: a link fault; the carry stops, the robots stay where they stood"
         log.warning("match: %s", text)
-        self._record("match", "carry_stopped", text, truth.time, colour, number, {})
-        outcomes[(colour, number)] = (False, "not placed: a link fault stopped the carry")
-        return outcomes
+        self._record("match", "carry_stopped", text, truth.time, None, None, {})
+        return {key: (False, "not placed: a link fault stopped the carry") for key in robots}
 
     def _others(self, colour: str, number: int) -> list[tuple[float, float]]:
         """Where every robot but `colour` `number` stands now (m): this frame's truth and the placements since."""
@@ -679,9 +679,33 @@ class Match:
         x, y, theta = place
         outcome = self._command("place_robot", colour=colour, number=number, x=x, y=y, theta=theta)
         if outcome == DONE:
-            self._poses[(colour, number)] = (x, y)
-            self._moved.add((colour, number))
+            self._placed(colour, number, place)
         return outcome
+
+    def _place_robots(
+        self, placements: list[RobotPlacement], ball: tuple[float, float] | None
+    ) -> tuple[str, dict[tuple[str, int], str]]:
+        """Set `placements` down and the ball at `ball` (if given) in one world frame: the world's place_robots.
+        Its outcome (DONE: some or all placed, REFUSED: none, LINK_FAULT) and the robots it refused, with why.
+        Those placed stand there now, and were moved this frame."""
+        outcome, result = self._ask("place_robots", **place_robots_args(placements, ball))
+        if outcome != DONE or result is None:
+            return outcome, {}
+        try:
+            answer = read_answer(placements, result.value)
+        except ValueError as exc:  # the world's answer unread: what it placed is unknown, as at a refusal
+            self._record("match", "command_failed", str(exc), self.result.game_time, None, None, {})
+            return REFUSED, {}
+        for placement in answer.placed:
+            self._placed(placement.colour, placement.number, placement.place)
+        if answer.ball == "placed":
+            self._ball_at = ball
+        return DONE, answer.refused
+
+    def _placed(self, colour: str, number: int, place: Place) -> None:
+        """Robot `colour` `number` was set down at `place`: it stands there now, moved this frame."""
+        self._poses[(colour, number)] = (place[0], place[1])
+        self._moved.add((colour, number))
 
     def _check_in_place(self, truth: WorldTruth) -> None:
         """READY ends early once every robot has stood still for SETTLE_TIME (all walked to their places)."""
@@ -701,10 +725,15 @@ class Match:
             self.gc.all_in_place(truth.time)
 
     def _command(self, name: str, **args: object) -> str:
+        """Send a command to the world (`_ask`); its outcome: DONE, REFUSED or LINK_FAULT."""
+        return self._ask(name, **args)[0]
+
+    def _ask(self, name: str, **args: object) -> tuple[str, CommandResult | None]:
         """Send a command to the world; tried twice, and a failure is a call in the summary (the match goes on).
-        The outcome: DONE, REFUSED (the world's answer) or LINK_FAULT (no answer, twice)."""
+        The outcome, DONE, REFUSED (the world's answer) or LINK_FAULT (no answer, twice), and the world's result
+        when it answered."""
         assert self.link is not None
-        why, outcome = "", LINK_FAULT
+        why, outcome, result = "", LINK_FAULT, None
         for _ in range(2):
             try:
                 result = self.link.command(name, dict(args), timeout=5.0)
@@ -712,7 +741,7 @@ class Match:
                 why = f"failed: {exc}"
                 continue
             if result.ok:
-                return DONE
+                return DONE, result
             why, outcome = f"refused: {result.text}", REFUSED
             break  # a refusal is the world's answer: asking again gives the same
         colour, number = args.get("colour"), args.get("number")
@@ -725,7 +754,7 @@ class Match:
             number if isinstance(number, int) else None,
             {},
         )
-        return outcome
+        return outcome, result
 
     # --- watching ------------------------------------------------------------------------------------------
 
