@@ -1,5 +1,6 @@
 """The world's place_robots (sim/server.py): several robots and the ball placed in one world frame, by one station
-command, each placement checked first; a wrong one refused naming its robot and why, the others placed."""
+command, each placement checked first; a wrong one refused naming its robot and why, the others placed; and the
+officials' side of it (station/match/robot_placements.py)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import pytest
 from protocol.messages import Command, CommandResult, WorldTruth
 from sim.arena import ArenaConfig
 from sim.server import WorldOptions
+from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from tests.world_rig import RunningWorld
 
 AT = 0.03  # m: a robot placed stands this near its place in the next frame's truth
@@ -99,4 +101,17 @@ def test_a_batch_that_is_not_a_list_of_at_most_max_placements_is_refused_whole(w
     assert not result.ok and names in result.text, result.text
     after = where(next_truth(station))
     assert all(after[key] == pytest.approx(before[key], abs=AT) for key in before), "nothing was placed"
+    station.close()
+
+
+def test_the_officials_read_the_world_s_answer_by_robot_and_refuse_one_that_is_not_an_answer(world):
+    station = world.station({})
+    placements = [RobotPlacement("blue", 2, (1.0, -0.5, 0.0)), RobotPlacement("blue", 3, (1.0, 0.5, 0.0))]
+    result = command(station, "place_robots", **place_robots_args(placements, (0.0, 0.0)))
+    answer = read_answer(placements, result.value)
+    assert answer.placed == (placements[0],) and answer.ball == "placed"
+    assert list(answer.refused) == [("blue", 3)] and "no robot 'blue' 3" in answer.refused[("blue", 3)]
+    for wrong in (None, {"placed": [0], "refused": [], "ball": None}, {"placed": [0, 0], "refused": [], "ball": None}):
+        with pytest.raises(ValueError, match="place_robots: "):
+            read_answer(placements, wrong)
     station.close()

@@ -1,6 +1,6 @@
 """Where the officials put a robot by hand, as poses (x, y, theta: m, m, rad) in the world's frame.
 
-- Off the field (a penalty, half time's first step, a robot out for good): on the carpet's border beside the
+- Off the field (a penalty, a robot out for good, one carried with no free spot): on the carpet's border beside the
   team's own half, each team on a side line of its own, a place per player number (`parking_place`;
   RULES-2006.md: a penalised robot is taken off the field).
 - Back in (a penalty served): at the halfway line on the side away from the ball, facing into the field

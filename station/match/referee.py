@@ -166,7 +166,7 @@ class MatchReferee:
                 continue
             why = illegal_at_kick_off(robot.pose, robot.colour, game.first_half, game.kicking)
             if why is not None:
-                where = {"robot": (round(robot.pose.x, 3), round(robot.pose.y, 3), round(robot.pose.theta, 3))}
+                where = {"robot": _rounded(robot.pose)}
                 calls.append(RefereeCall(truth.time, "placed", why, robot.colour, robot.number, evidence=where))
         return calls
 
@@ -176,7 +176,7 @@ class MatchReferee:
         """Falls and leaving the field: judged in READY and PLAYING."""
         watch = self._watch.setdefault((robot.colour, robot.number), _Watch())
         pose = robot.pose
-        where = {"robot": (round(pose.x, 3), round(pose.y, 3), round(pose.theta, 3))}
+        where = {"robot": _rounded(pose)}
         if abs(pose.x) > pitch.CARPET_LENGTH / 2 or abs(pose.y) > pitch.CARPET_WIDTH / 2:
             self._forget(robot)
             return [self._penalty(robot, Call.LEAVING_THE_FIELD, now, "its body centre is beyond the carpet", where)]
@@ -197,7 +197,7 @@ class MatchReferee:
         """Ball holding, illegal defender and pushing: judged in PLAYING."""
         watch = self._watch.setdefault((robot.colour, robot.number), _Watch())
         pose = robot.pose
-        where = {"robot": (round(pose.x, 3), round(pose.y, 3), round(pose.theta, 3)), "ball": ball}
+        where = {"robot": _rounded(pose), "ball": ball}
         goalie_home = robot.number == GOALIE and in_own_penalty_area(pose.x, pose.y, robot.colour, first_half)
         # Illegal defender: both front shoulders in the own penalty area.
         if robot.number != GOALIE and all(
@@ -302,6 +302,11 @@ def illegal_at_kick_off(pose: Pose2D, colour: str, first_half: bool, kicking: st
     if colour != kicking and math.hypot(pose.x, pose.y) < pitch.CENTRE_CIRCLE_RADIUS:
         return f"in the centre circle at ({pose.x:.2f}, {pose.y:.2f}), the other team kicks off"
     return None
+
+
+def _rounded(pose: Pose2D) -> tuple[float, float, float]:
+    """A pose as a call's evidence gives it: to the mm and mrad."""
+    return (round(pose.x, 3), round(pose.y, 3), round(pose.theta, 3))
 
 
 def _pushes(pose: Pose2D, other_pose: Pose2D) -> bool:
