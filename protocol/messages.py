@@ -217,7 +217,7 @@ class MatchCall(Message):
 
     time: float  # s, game time
     source: str  # "referee", "gamecontroller" or "match" (a player restarted)
-    kind: str  # "goal", "penalty", "state", "released", "crash", ...
+    kind: str  # the GameController's EventKind ("goal", "penalty", "ready", "half_time", ...), a referee call, "crash"
     text: str  # what happened and why, for people
 
 

@@ -158,6 +158,8 @@ def test_a_carry_is_one_world_frame_keeps_clear_of_robots_skips_a_refused_one_an
             assert math.dist((robot.pose.x, robot.pose.y), match._poses[(robot.colour, robot.number)]) < 0.03
         assert math.dist(after.ball[:2], (0.5, 0.5)) < 0.05
         assert not [c for c in match.result.calls if c["kind"] == "command_failed"], "a refusal in a batch is no fault"
+        refused = [c["text"] for c in match.result.calls if c["kind"] == "placement_refused"]
+        assert len(refused) == 1 and refused[0].startswith("place_robots red 3: "), refused
         world.stop()
         outcomes = match._carry([("red", 1), ("blue", 1)], lambda c, n: kickoff_place(c, n, True, "red"), truth)
         assert outcomes == {key: (False, "not placed: a link fault stopped the carry") for key in outcomes}
@@ -262,7 +264,7 @@ def test_at_half_time_the_officials_carry_every_robot_to_its_new_half(tmp_path: 
     states = [c["text"] for c in second if c["kind"] in STATE_KINDS.values()]
     assert states[0].startswith("READY: second half, blue kicks off"), states
     assert states[2] == "PLAYING: kick-off for blue", "the team that did not kick off first kicks off the second half"
-    assert not [c for c in calls if c["kind"] in ("command_failed", "carry_stopped")]
+    assert not [c for c in calls if c["kind"] in ("command_failed", "carry_stopped", "placement_refused")]
     # The half-time frame's world commands: PENALISED_AT taken off (placed, held), PENALISED_BEFORE released, and
     # the carry of every robot in play and the ball in one command (it was 2 a robot, and the ball's).
     at_half_time = [name for t, name in match.commands if t == half_time]

@@ -111,7 +111,14 @@ def test_the_officials_read_the_world_s_answer_by_robot_and_refuse_one_that_is_n
     answer = read_answer(placements, result.value)
     assert answer.placed == (placements[0],) and answer.ball == "placed"
     assert list(answer.refused) == [("blue", 3)] and "no robot 'blue' 3" in answer.refused[("blue", 3)]
-    for wrong in (None, {"placed": [0], "refused": [], "ball": None}, {"placed": [0, 0], "refused": [], "ball": None}):
+    wrongs = (
+        None,
+        {"placed": [0], "refused": [], "ball": None},
+        {"placed": [0, 0], "refused": [], "ball": None},
+        {"placed": [0, 1], "refused": [7], "ball": None},  # a refusal that is not [index, why]
+        {"placed": [0], "refused": [["1", "why"]], "ball": None},
+    )
+    for wrong in wrongs:
         with pytest.raises(ValueError, match="place_robots: "):
             read_answer(placements, wrong)
     station.close()

@@ -301,9 +301,9 @@ class GameController:
             return RobotInfo()
         return RobotInfo(penalty.call.code, min(255, max(0, math.ceil(penalty.until - self._now))))
 
-    def _release(self, colour: str, number: int, now: float, reason: str) -> None:
+    def _release(self, colour: str, number: int, now: float, reason: str, at_half_time: bool = False) -> None:
         del self._teams[colour].penalties[number]
-        kind = EventKind.RELEASED_AT_HALF_TIME if reason == HALF_TIME else EventKind.RELEASED
+        kind = EventKind.RELEASED_AT_HALF_TIME if at_half_time else EventKind.RELEASED
         self._event(now, kind, f"{colour} {number} back in play ({reason})", colour, number)
 
     def _end_half(self, now: float) -> None:
@@ -315,7 +315,7 @@ class GameController:
         self.remaining = self.settings.half
         for colour in COLOURS:  # the officials carry every robot to its new half: no penalty outlasts half time
             for number in sorted(self._teams[colour].penalties):
-                self._release(colour, number, now, HALF_TIME)
+                self._release(colour, number, now, HALF_TIME, at_half_time=True)
         for team in self._teams.values():  # a budget for each half (rules.message_budget); goals lost stay lost
             team.messages, team.over_budget = 0, False
         self.kicking = other(self.settings.first_kick_off)

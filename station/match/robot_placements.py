@@ -53,7 +53,9 @@ def read_answer(placements: Sequence[RobotPlacement], value: object) -> Placemen
     placed, refused = value["placed"], value["refused"]
     if not isinstance(placed, list) or not isinstance(refused, list):
         raise ValueError(f"place_robots: placed {placed!r} and refused {refused!r} must be lists")
-    indices = [*placed, *(entry[0] if isinstance(entry, list) and len(entry) == 2 else None for entry in refused)]
+    if not all(isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], int) for entry in refused):
+        raise ValueError(f"place_robots: the answer's refused {refused!r} is not a list of [index, why]")
+    indices = [*placed, *(entry[0] for entry in refused)]
     if sorted(i for i in indices if isinstance(i, int)) != list(range(len(placements))):
         raise ValueError(f"place_robots: the answer's placements {indices} are not each of 0..{len(placements) - 1}")
     ball = value["ball"]

@@ -698,6 +698,16 @@ class Match:
             return REFUSED, {}
         for placement in answer.placed:
             self._placed(placement.colour, placement.number, placement.place)
+        for (colour, number), why in answer.refused.items():  # said and counted: a call of its own
+            self._record(
+                "match",
+                "placement_refused",
+                f"place_robots {colour} {number}: {why}",
+                self.result.game_time,
+                colour,
+                number,
+                {},
+            )
         if answer.ball == "placed":
             self._ball_at = ball
         return DONE, answer.refused
