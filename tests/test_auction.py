@@ -11,12 +11,17 @@ from contextlib import ExitStack, contextmanager
 from player.__main__ import CoreOptions, build_core
 from player.communication import Communication
 from player.core import Core
+from player.planner.actions.positioning import LEFT, RIGHT, SIDE_HOLD, SupportPosition
+from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
-from player.planner.roles.auction import ATTACKER, DEFENDER, SUPPORTER, Bid, assign
+from player.planner.roles.auction import ATTACKER, DEFENDER, GOALIE, SUPPORTER, Bid, assign, left_over
+from player.planner.world_model import BallMemory, WorldModel
 from protocol.teammessage import TeamMessage
 from sim.body import SimBody
 from sim.config import SimConfig
-from tests.team_squad import PARAMS, TEAM, Squad, free_udp_port
+from tests.team_squad import FRAME, PARAMS, TEAM, Squad, free_udp_port
+from tests.test_teamplay import GOALIE as GOALIE_HEARD
+from tests.test_teamplay import POSE, bidding, role, situation
 
 MARGIN = PARAMS.auction_margin  # m
 #: A team of four in our half, the ball ahead of player 3 (our field frame).
@@ -46,6 +51,107 @@ def test_a_tie_goes_to_the_lower_number_and_a_holder_keeps_its_role_within_the_m
     assert assign([holder, dataclasses.replace(challenger, attack=1.2 - 1.1 * MARGIN)], MARGIN)[3] == ATTACKER
 
 
+def test_two_field_players_are_an_attacker_and_a_supporter_three_or_more_have_a_defender() -> None:
+    """Issue 15: "the cheapest becomes attacker, the next supporter, the rest defend"; at 3 a side (the goalie and
+    two field players) a supporter in a lane is the mate a pass needs (issue 17), the goalie keeps the goal."""
+    two = [Bid(2, 3.0, 0.5, 2.0), Bid(3, 1.0, 1.5, 1.0)]  # 2 would gain most by defending
+    assert assign(two, MARGIN) == {3: ATTACKER, 2: SUPPORTER}
+    assert assign([*two, Bid(4, 2.0, 2.0, 0.5)], MARGIN) == {3: ATTACKER, 2: DEFENDER, 4: SUPPORTER}
+    assert assign(two[:1], MARGIN) == {2: ATTACKER}
+    # A player its mates do not count plays what a team of them and it would leave it, the last.
+    assert left_over({}) == ATTACKER
+    assert left_over({2: ATTACKER}) == SUPPORTER
+    assert left_over({2: ATTACKER, 4: SUPPORTER}) == DEFENDER
+    assert left_over({2: ATTACKER, 4: SUPPORTER, 5: DEFENDER}) == SUPPORTER
+
+
+def test_the_supporter_of_a_team_without_a_defender_defends_while_the_ball_lies_deep_in_our_half() -> None:
+    """Player 3 supports player 2's attack (its told bid loses); a ball nearer our goal line than
+    supporter_fall_back: it defends; it supports again only supporter_fall_back_margin farther up (no flapping at
+    the line). With a defender in the team (three field players), the supporter never falls back."""
+    mates = [GOALIE_HEARD, bidding(2, 0.5, ATTACKER)]
+    line, band = PARAMS.supporter_fall_back, PARAMS.supporter_fall_back_margin
+    supporting, defending = bidding(3, 4.0, SUPPORTER), bidding(3, 4.0, DEFENDER)
+    assert role(mates, told=supporting, ball=(line + 0.1, 0.0)) == SUPPORTER
+    assert role(mates, told=supporting, ball=(line - 0.1, 0.0)) == DEFENDER
+    assert role(mates, told=defending, ball=(line + band / 2, 0.0)) == DEFENDER, "held within the band"
+    assert role(mates, told=defending, ball=(line + band + 0.1, 0.0)) == SUPPORTER
+    assert role(mates, told=supporting, ball=(line + band / 2, 0.0)) == SUPPORTER
+    assert role([*mates, bidding(4, 6.0, DEFENDER)], told=supporting, ball=(line - 0.5, 0.0)) == SUPPORTER
+
+
+def test_at_three_a_side_the_second_field_player_supports_and_falls_back_when_the_ball_comes_deep() -> None:
+    """Real UDP: the goalie and two field players agree on attacker and supporter; the ball deep in our half, the
+    one not attacking defends from its place between the ball and our goal; the ball back up, it supports."""
+    poses = {1: (-2.4, 0.0, 0.0), 2: (-2.0, 0.9, 0.0), 3: (0.0, 0.3, 0.0)}  # 2 attacks the deep balls, 3 is ahead
+    with Squad(poses, (0.5, 0.3)) as squad:
+        frames = squad.run(1.5)
+        assert frames[-1] == {1: GOALIE, 2: SUPPORTER, 3: ATTACKER}, frames[-1]
+        for ball, other in (((-1.5, 0.6), DEFENDER), ((-0.75, 0.6), DEFENDER), ((-0.3, 0.6), SUPPORTER)):
+            for p in squad.players.values():
+                p.ball = ball
+            frames = squad.run(3.0)
+            assert sorted(frames[-1].values()) == sorted([GOALIE, ATTACKER, other]), (ball, frames[-1])
+            assert all(f == frames[-1] for f in frames[-30:]), (ball, "settled")
+            second = next(p for p in squad.players.values() if p.role == other)
+            assert second.planner.state is not None
+            assert second.planner.state.action == ("defend_position" if other == DEFENDER else "support_position")
+
+
+def test_a_supporter_clearly_nearer_a_loose_ball_than_the_attacker_s_message_says_goes_for_it_at_once() -> None:
+    """Player 3 (supporting, at POSE) sees a loose ball 0.3 m ahead; the attacker's last message, its bid from a
+    ball it had at its feet, puts it 2 m from this one, on the goal's side of it: 3 plays the attacker now, its
+    claim still the auction's; not when the attacker is near it too, nor with a mate seen at the ball, nor as the
+    defender; and for at most auction_take_time s unless the auction agrees."""
+    loose = (POSE[0] + 0.3, POSE[1] - 0.1)
+    far = TeamMessage(TEAM, 2, 1.0, -0.5, confidence=0.8, role=ATTACKER, attack_cost=0.5, defend_cost=5, support_cost=5)
+    near = dataclasses.replace(far, x=loose[0] + 0.5, y=loose[1])
+    defender = bidding(4, 6.0, DEFENDER)
+    told = bidding(3, 4.0, SUPPORTER)
+    player = MultiLayerPlanner(PARAMS)
+    assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, player=player) == ATTACKER
+    assert player.claim is not None and player.claim.role != ATTACKER, "the claim: the auction's (2 bid 0.5)"
+    assert role([GOALIE_HEARD, near, defender], told=told, ball=loose) == SUPPORTER
+    at_ball = (loose[0] + 0.1, loose[1], "red")  # a mate in our uniform at the ball
+    assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, robots=(at_ball,)) == SUPPORTER
+    swapped = [GOALIE_HEARD, far, bidding(4, 6.0, SUPPORTER)]
+    assert role(swapped, told=bidding(3, 4.0, DEFENDER), ball=loose) == DEFENDER
+    limit = PARAMS.auction_take_time
+    for time, expected in ((1.0 + limit - 0.1, ATTACKER), (1.0 + limit + 0.1, SUPPORTER)):
+        assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, player=player, time=time) == expected
+    role([GOALIE_HEARD, near, defender], told=told, ball=loose, player=player, time=5.0)  # the take lapses ...
+    assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, player=player, time=5.1) == ATTACKER, "anew"
+
+
+def test_the_supporter_s_bid_weighs_the_place_its_role_walks_to_on_one_lane_side() -> None:
+    """One lane side serves the bid and the walk: player 3 supports with opponents left of the ball (its lane:
+    right), attacks a moment while they go right, then supports again: the side is held SIDE_HOLD s after its
+    choice for the walk as for the bid, then goes left for both. (The auction's own place bid on the right side
+    while the role, reset on entering, walked to the left one.)"""
+    left = tuple((x, y, "blue") for x, y in ((1.1, 0.9), (1.5, 0.5)))
+    right = tuple((x, -y, colour) for x, y, colour in left)
+    mates = [GOALIE_HEARD, bidding(2, 0.5, ATTACKER), bidding(4, 6.0, DEFENDER)]
+    player = MultiLayerPlanner(PARAMS)
+
+    def support(time: float, opponents: tuple[tuple[float, float, str], ...]) -> float:
+        """Step the planner supporting at `time`; the lane's side, checked against the claim's support bid."""
+        inputs = situation(mates, told=bidding(3, 4.0, SUPPORTER), robots=opponents, time=time)
+        player.step(inputs)
+        assert player.role is not None and isinstance(player.role.action, SupportPosition)
+        place = player.role.action.target(WorldModel.build(inputs, BallMemory(), 2.0))
+        assert place is not None and player.claim is not None
+        assert math.isclose(player.claim.support, math.dist(place[:2], POSE[:2]), abs_tol=1e-5), (place, player.claim)
+        return player.role.action.side
+
+    assert support(1.0, left) == RIGHT
+    assert support(1.5, right) == RIGHT, "held"
+    attacking = situation([GOALIE_HEARD, bidding(2, 3.0, SUPPORTER)], told=bidding(3, 0.5, ATTACKER), time=1.7)
+    player.step(attacking)
+    assert player.role is not None and player.role.name == ATTACKER
+    assert support(2.0, right) == RIGHT, "still held, back in the role"
+    assert support(1.0 + SIDE_HOLD + 0.1, right) == LEFT, "then the freer side, for the bid and the walk"
+
+
 def test_no_bid_from_a_penalised_player_the_goalie_or_a_message_without_costs() -> None:
     bidding = TeamMessage(TEAM, 3, attack_cost=1.0, defend_cost=2.0, support_cost=3.0, role=ATTACKER)
     assert Bid.of(bidding) == Bid(3, 1.0, 2.0, 3.0, ATTACKER)
@@ -72,16 +178,35 @@ def test_the_players_agree_on_the_roles_from_the_same_messages_and_the_nearest_a
             assert claimed == {n: r for n, r in roles.items() if n != p.number}
 
 
-def test_the_ball_rolling_to_another_player_hands_the_attack_over_for_everyone_at_once() -> None:
-    with Squad(POSES, BALL) as squad:
-        squad.run(1.0)
+def loose_ball_to_the_supporter(params: PlannerParams = PARAMS) -> list[dict[int, str]]:
+    """The frames of a squad whose ball rolls, loose, from player 3 (attacking) to player 4 (supporting), player 2
+    farther from it, behind it; checked: always an attacker, a handover, settled."""
+    with Squad(POSES, BALL, params) as squad:
+        before = squad.run(1.0)[-1]
+        assert before[3] == ATTACKER and before[4] == SUPPORTER, before
         for p in squad.players.values():
-            p.ball = (-0.7, 0.9)  # near player 4 now (player 2 farther, behind it)
+            p.ball = (-0.7, 0.9)  # near player 4 now
         frames = squad.run(8.0)  # the bids go out as the budget allows: a message each 4.5 s or so, saved up
         assert frames[-1][4] == ATTACKER, frames[-1]
-        assert all(sorted(f.values()) == sorted(frames[0].values()) for f in frames), "one of each role at all times"
+        assert all(ATTACKER in f.values() and list(f.values()).count(GOALIE) == 1 for f in frames)
         assert all(changes(frames, n) <= 2 for n in POSES), "a handover, maybe by way of another role, no more"
         assert all(f == frames[-1] for f in frames[-90:]), "settled"
+        assert sorted(frames[-1].values()) == sorted(before.values()), "one of each role"
+        return frames
+
+
+def test_the_ball_rolling_to_another_player_hands_the_attack_over_for_everyone_at_once() -> None:
+    """The supporter, clearly nearer the loose ball than the attacker's last message places the attacker, goes for
+    it in the very frame it sees it there; two attackers only until its message is out (one frame here: the last
+    one went long enough ago); the claim, and so the team's roles, the auction's."""
+    frames = loose_ball_to_the_supporter()
+    assert frames[0][4] == ATTACKER, frames[0]
+    doubled = [f for f in frames if list(f.values()).count(ATTACKER) > 1]
+    assert len(doubled) <= round(PARAMS.send_min_interval / FRAME), doubled
+    waiting = loose_ball_to_the_supporter(dataclasses.replace(PARAMS, auction_take_margin=20.0))  # never taken
+    assert waiting[0][4] == SUPPORTER and all(list(f.values()).count(ATTACKER) == 1 for f in waiting), (
+        "without the take it waits for its message (so the test can fail)"
+    )
 
 
 def near_tie_changes(margin: float) -> int:
@@ -116,8 +241,9 @@ def test_roles_fall_back_to_fixed_roles_when_the_mates_go_silent() -> None:
 
 
 def test_a_player_whose_own_message_went_stale_plays_what_its_mates_leave() -> None:
-    """Player 3 attacks, then its messages are lost: after mate_stale its mates leave it out and share attack and
-    defence; it must leave itself out as they do (its stale bid would make a second attacker) and support."""
+    """Player 3 attacks, then its messages are lost: after mate_stale its mates leave it out and, two bidders, share
+    attack and support; it must leave itself out as they do (its stale bid would make a second attacker) and
+    defend."""
     with Squad(POSES, BALL) as squad:
         assert squad.run(1.0)[-1][3] == ATTACKER
         squad.mute(3)
@@ -126,7 +252,7 @@ def test_a_player_whose_own_message_went_stale_plays_what_its_mates_leave() -> N
         assert all(sorted(f.values()) == ["attacker", "defender", "goalie", "supporter"] for f in frames), [
             f for f in frames if sorted(f.values()) != ["attacker", "defender", "goalie", "supporter"]
         ][:3]
-        assert frames[-1][3] == SUPPORTER and squad.players[3].channel.own(squad.now) is None
+        assert frames[-1][3] == DEFENDER and squad.players[3].channel.own(squad.now) is None
 
 
 # --- real Cores -------------------------------------------------------------------------------------------
@@ -159,7 +285,7 @@ def test_real_cores_give_the_attack_to_the_player_nearest_the_ball() -> None:
             for core in cores:
                 core.step()
         roles = {c.communication.number: c.planner.role.name for c in cores}  # type: ignore[union-attr]
-        assert roles == {1: "goalie", 2: DEFENDER, 3: ATTACKER}, roles  # by number 2 would attack
+        assert roles == {1: "goalie", 2: SUPPORTER, 3: ATTACKER}, roles  # by number 2 would attack, 3 defend
         for core in cores:
             assert core.team is not None and core.team.sent["first"] == 1
             heard = {m.number for m in core.team.mates(core.frame.time)}  # type: ignore[union-attr]

@@ -15,16 +15,20 @@ from player.planner.actions.positioning import (
     HALF_LENGTH,
     HALF_WIDTH,
     LEFT,
+    PLACE_X,
+    PLACE_Y,
     RIGHT,
     SCRUM_HOLD,
     SIDE_HOLD,
     SIDE_MARGIN,
+    THEIR_AREA_FRONT,
     SupportPosition,
     lane_point,
 )
 from player.planner.kick_model import load_kick_model
 from player.planner.pass_decision import decide_pass, turn_reach
 from player.planner.passing import pass_to
+from player.planner.penalty_area import AREA_HALF_WIDTH
 from player.planner.world_model import OPPONENT_GOAL, SeenRobot, WorldModel
 from tests.test_pass_choice import mate, staged
 from tests.test_planner import PARAMS, planner, run
@@ -134,6 +138,56 @@ def test_near_a_side_line_the_lane_is_on_the_field_side_and_inside_the_field() -
         assert abs(y) <= HALF_WIDTH - SIDE_MARGIN + 1e-9
     x, y, _ = place(SupportPosition(PARAMS), view((2.2, 0.3)))  # by the opponent goal
     assert x <= HALF_LENGTH - SIDE_MARGIN + 1e-9 and abs(y) <= HALF_WIDTH - SIDE_MARGIN + 1e-9
+
+
+def held_place(ball: Point, side: float, opponents: Sequence[Point] = (), mates: Sequence[Point] = ()) -> Point:
+    """The supporter's place for `ball` with the lane's side `side` held (just chosen)."""
+    action = SupportPosition(PARAMS)
+    action.side, action.side_since = side, 0.0
+    x, y, _ = place(action, view(ball, opponents, mates))
+    return x, y
+
+
+def test_near_the_opponent_goal_the_place_is_ahead_of_the_ball_beside_their_area_and_off_the_ball() -> None:
+    """Balls all over the attacking third, either side held: the lane's point there lies past their goal line or
+    in their penalty area (the area is their goalie's, and a robot in it blocks the lanes to the goal), and the
+    old clamp to the field put it there or behind the ball (the attacker's way round it). The place: in the field,
+    out of their area grown by the keep-out margin, never behind the ball (level with it where the field ends); a
+    scrum place too; a lane's never nearer the ball than the scrum's close-in distance."""
+    margin = PARAMS.penalty_area_margin
+    moved = 0
+    for i in range(17):
+        for j in range(-8, 9):
+            ball = (1.0 + 0.1 * i, 0.2 * j)
+            for side in (LEFT, RIGHT):
+                line = math.atan2(OPPONENT_GOAL[1] - ball[1], OPPONENT_GOAL[0] - ball[0]) + MODEL.direction
+                raw = lane_point(ball, line, side, PARAMS.supporter_distance, PARAMS.supporter_angle)
+                scrum = [(ball[0] + 0.15, ball[1] - 0.15)], [(ball[0] - 0.15, ball[1])]  # an opponent, our attacker
+                lane = held_place(ball, side)
+                for x, y in (lane, held_place(ball, side, *scrum)):
+                    where = (ball, side, (round(x, 2), round(y, 2)))
+                    assert x <= PLACE_X + 1e-9 and abs(y) <= PLACE_Y + 1e-9, where
+                    assert x <= THEIR_AREA_FRONT - margin + 1e-9 or abs(y) >= AREA_HALF_WIDTH + margin - 1e-9, where
+                    assert x >= min(ball[0], PLACE_X) - 1e-9, where
+                assert math.dist(lane, ball) >= PARAMS.supporter_scrum_distance - 1e-9, (ball, side, lane)
+                moved += math.dist(raw, lane) > 1e-6
+    assert moved > 100, "the grid reaches where the lane's point is not a place (so the test can fail)"
+
+
+def test_by_their_goal_line_the_lanes_go_beside_their_area_ahead_of_the_ball() -> None:
+    """The review's cases: a ball at (2.0, 0.5) put the left lane in their area at (2.4, 0.4); a ball at (2.4, 1.0)
+    put the right lane behind it at (2.0, -0.45). Now beside the area, as far up as the field allows, each lane on
+    its own side where that is not at the ball: at (2.0, 0.5) the left one's side, (2.4, 0.8), lies 0.5 m from the
+    ball, in the attacker's play, so it goes across the goal mouth."""
+    edge = AREA_HALF_WIDTH + PARAMS.penalty_area_margin
+    assert held_place((2.0, 0.5), LEFT) == (PLACE_X, -edge)
+    right = held_place((2.0, 0.5), RIGHT)
+    assert right[0] > 2.0 and right[1] <= -edge, right
+    for side in (LEFT, RIGHT):
+        x, y = held_place((2.4, 1.0), side)
+        assert math.isclose(x, PLACE_X) and abs(y) >= edge, (side, x, y)
+    left, right = held_place((1.7, 0.0), LEFT), held_place((1.7, 0.0), RIGHT)
+    assert left[1] >= edge and right[1] <= -edge and min(left[0], right[0]) > 1.7, (left, right)
 
 
 def test_in_a_scrum_the_supporter_closes_in_ahead_of_the_ball_clear_of_the_attacker_and_the_opponents() -> None:

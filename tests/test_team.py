@@ -455,13 +455,13 @@ def test_after_the_change_of_ends_a_mates_message_from_the_first_half_is_left_ou
 def test_two_player_daemons_on_one_world_tell_each_other_and_share_out_the_roles(tmp_path: Path) -> None:
     """Two `cerberus-player --body` processes of one team on a private team port, driving two robots of one world
     (the sensor model's percepts), player 3 near the ball and player 2 far from it: by number 2 would attack and 3
-    defend; only by hearing each other do 3 attack and 2 defend (alone, each claims its role by number)."""
+    defend; only by hearing each other do 3 attack and 2 support (alone, each claims its role by number)."""
     placement = tmp_path / "placement.toml"
     placement.write_text("[red.2]\nx = -1.6\ny = 0.8\n[red.3]\nx = 0.2\ny = -0.3\n[ball]\nx = 0.7\ny = -0.2\n")
     config = ArenaConfig(red=3, blue=0, camera=False, placement=placement)
     port = free_udp_port()
     latest: dict[int, TeamMessage] = {}
-    expected = {2: "defender", 3: "attacker"}
+    expected = {2: "supporter", 3: "attacker"}  # two field players: no defender (player/planner/roles/auction.py)
     with ExitStack() as stack:
         world = stack.enter_context(RunningWorld(config, WorldOptions(percepts="model", red_team=TEAM, wait_players=2)))
         ear = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))

@@ -13,8 +13,10 @@ the auction decides).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+from player.localization.seen_robots import ROBOT
 from player.planner.actions.positioning import goalies_ball
 from player.planner.inputs import PlannerInputs
 from player.planner.penalty_area import AREA_FRONT, in_own_area
@@ -23,7 +25,7 @@ from player.planner.roles.auction import ATTACKER, DEFENDER, SUPPORTER, TEAM_BAL
 from player.planner.team_view import MateState
 from player.planner.world_model import BallMemory, WorldModel
 from protocol import field
-from protocol.messages import GameState, PoseEstimate
+from protocol.messages import EnvironmentObject, GameState, PoseEstimate
 from protocol.teammessage import TeamMessage
 from tests.team_squad import FRAME, TEAM, Squad, sees
 from tests.test_planner import PARAMS, causes, planner, run, scene
@@ -105,20 +107,40 @@ POSE, BALL = (-1.2, 0.5, 0.0), (0.3, 0.0)  # m, m, rad and m: player 3 ahead of 
 GOALIE = TeamMessage(TEAM, 1, -2.5, 0.0, role="goalie")
 
 
-def role(messages: list[TeamMessage], number: int = 3, told: TeamMessage | None = None) -> str:
-    """The role player `number` at POSE, seeing BALL, plays hearing `messages`, its own last one held as `told`."""
+def situation(
+    messages: list[TeamMessage],
+    number: int = 3,
+    told: TeamMessage | None = None,
+    ball: tuple[float, float] = BALL,
+    robots: tuple[tuple[float, float, str], ...] = (),
+    time: float = 1.0,
+) -> PlannerInputs:
+    """Player `number` at POSE at `time` s, seeing `ball` and robots at the field points `robots` (x, y and uniform:
+    "red" ours), hearing `messages`, its own last one held as `told`."""
     game = GameState("PLAYING", team=TEAM, secs_remaining=600)
-    inputs = PlannerInputs(
-        1.0,
+    environment = sees(time, POSE, ball)
+    seen = []
+    for x, y, colour in robots:
+        bearing = math.remainder(math.atan2(y - POSE[1], x - POSE[0]) - POSE[2], math.tau)
+        seen.append(EnvironmentObject(ROBOT, colour, math.hypot(x - POSE[0], y - POSE[1]), bearing, 0.9, 10, 0.0))
+    return PlannerInputs(
+        time,
         game,
-        sees(1.0, POSE, BALL),
-        PoseEstimate(1.0, *POSE, 0.9, "sloc"),
+        dataclasses.replace(environment, objects=(*environment.objects, *seen)),
+        PoseEstimate(time, *POSE, 0.9, "sloc"),
         number,
         TEAM,
         mates=tuple(MateState(m, 0.1) for m in messages),
         told=MateState(told, 0.1) if told is not None else None,
     )
-    return MultiLayerPlanner(PARAMS).role_for(inputs, WorldModel.build(inputs, BallMemory(), 2.0))
+
+
+def role(messages: list[TeamMessage], number: int = 3, told: TeamMessage | None = None, **more: object) -> str:
+    """The role `situation(messages, number, told, **more)` gives a new planner (or `player=`, one of ours)."""
+    player = more.pop("player", None) or MultiLayerPlanner(PARAMS)
+    assert isinstance(player, MultiLayerPlanner)
+    inputs = situation(messages, number, told, **more)  # type: ignore[arg-type]
+    return player.role_for(inputs, WorldModel.build(inputs, BallMemory(), 2.0))
 
 
 def test_a_field_player_whose_field_mates_are_all_penalised_attacks_whatever_its_number() -> None:
@@ -146,7 +168,7 @@ def test_a_player_counted_by_its_mates_plays_the_role_its_told_bid_gives_not_its
     mates = [GOALIE, bidding(2, 2.0, ATTACKER), bidding(4, 6.0, SUPPORTER)]
     assert role(mates, told=bidding(3, 0.5, DEFENDER)) == ATTACKER, "its told bid is the cheapest"
     assert role(mates, told=bidding(3, 4.0, ATTACKER)) == DEFENDER, "its told bid loses by more than the margin"
-    assert role(mates) == SUPPORTER, "uncounted: what the mates leave (2 attacks, 4 defends)"
+    assert role(mates) == DEFENDER, "uncounted: what the mates leave (2 attacks, 4 supports: two bidders)"
 
 
 def test_the_supporter_s_place_is_never_deeper_than_our_penalty_area_s_front() -> None:

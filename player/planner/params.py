@@ -84,6 +84,9 @@ class PlannerParams:
     supporter_scrum_radius: float = number(0.5, 0.0, 2.0, "m")  # an opponent and our attacker this near: a scrum
     supporter_scrum_distance: float = number(0.7, 0.3, 3.0, "m")  # in a scrum: this near the ball ...
     supporter_scrum_angle: float = number(0.6, 0.0, 1.5, "rad")  # ... this far off the kick's line
+    supporter_fall_back: float = number(-0.9, -2.7, 2.7, "m")  # no defender in the team: the ball nearer our goal
+    # line than this field x, the supporter defends ...
+    supporter_fall_back_margin: float = number(0.3, 0.0, 3.0, "m")  # ... until it is this much farther up again
     # Match play (issue 15): robots in the way, a mate at the ball, pushing, the illegal-defender area, holding.
     avoid_clearance: float = number(0.5, 0.1, 2.0, "m")  # a path passing a seen robot's centre nearer: go round
     avoid_near: float = number(0.15, 0.0, 1.0, "m")  # a walk target nearer than this is walked to straight
@@ -109,6 +112,9 @@ class PlannerParams:
     auction_fallen: float = number(2.0, 0.0, 20.0, "m")  # added to the attack cost of a fallen robot
     auction_no_ball: float = number(10.0, 0.0, 100.0, "m")  # the attack cost of a robot that knows of no ball
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
+    auction_take_margin: float = number(1.0, 0.0, 20.0, "m")  # a supporter this much cheaper on a loose ball than
+    # the attacker's last message makes it goes for the ball at once ...
+    auction_take_time: float = number(3.0, 0.0, 30.0, "s")  # ... for at most this long unless the auction agrees
     # Team messages (player/team.py): mates, the team ball, when to send within the budget.
     mate_stale: float = number(10.0, 1.0, 60.0, "s")  # a mate not heard for this long is left out
     mate_field_margin: float = number(0.5, 0.0, 5.0, "m")  # a mate's pose or ball this far off the carpet: junk

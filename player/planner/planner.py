@@ -46,7 +46,7 @@ class MultiLayerPlanner:
         self.skills = BasicSkills(self.params, tracker)
         self.factory = PlanFactory(self.params)
         self.memory = BallMemory()
-        self.auction = Auction(self.params)
+        self.auction = Auction(self.params, self.factory.action)  # the places its bids weigh are the roles' own
         self.push_guard = PushGuard(self.params)
         self.passing = PassPlay(self.params)  # passes in games (issue 17): it bends the auction's role and claim
         #: What we would tell our mates of our part in the auction, after the last frame (team_view.py's Claims).

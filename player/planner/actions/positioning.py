@@ -44,6 +44,9 @@ SIDE_RANGE = 2.0  # m: opponents this near the ball count for the lane's side
 SIDE_HOLD = 3.0  # s: a side kept this long after a change (going over crosses the attacker's line)
 SCRUM_HOLD = 1.0  # s: a scrum seen this recently still is one (My Environment loses robots hidden a moment)
 BALL_CLEARANCE = 0.4  # m: the walk to the place passes the ball at least this far (not through the attacker's play)
+PLACE_X = HALF_LENGTH - SIDE_MARGIN  # m: the farthest field x of the place (SIDE_MARGIN before their goal line)
+PLACE_Y = HALF_WIDTH - SIDE_MARGIN  # m: the farthest |field y| of the place
+THEIR_AREA_FRONT = -AREA_FRONT  # m, field x of the opponent penalty area's front line (ours mirrored)
 
 
 class KeepPosition(Action):
@@ -238,7 +241,8 @@ class SupportPosition(KeepPosition):
     hands it the attack when the ball comes to it. A scrum place an opponent stands on (within push reach:
     pushing.py) is left for the lane's. The way there goes round the ball (`way`). All of it from the robot's own
     belief: its pose, its ball (or the mates'), the robots My Environment remembers. Never deeper than our penalty
-    area's front, always SIDE_MARGIN inside the field lines; facing the ball. No offside in 2006 (RULES-2006.md):
+    area's front, always SIDE_MARGIN inside the field lines, never behind the ball (level with it where the field
+    ends), never in the opponent's penalty area (`inside`); facing the ball. No offside in 2006 (RULES-2006.md):
     standing ahead of the ball is legal.
     """
 
@@ -247,13 +251,17 @@ class SupportPosition(KeepPosition):
 
     def __init__(self, params: PlannerParams) -> None:
         self.kick = load_kick_model(params.kick_action or "kick_forward")
+        # The lane's side and the scrum's memory outlive a reset: the auction weighs this very action's place every
+        # frame in PLAYING (its support bid, roles/auction.py), so they follow the play whatever role we hold, and a
+        # supporter entering the role walks to the place its bid was for (a side chosen afresh there went to one
+        # side while the bid, sent with the claim a frame before, was for the other). Their holds expire by time.
+        self.side = 0.0  # +1: left of the kick's line (looking from the ball towards the goal), -1 right, 0: none yet
+        self.side_since = -math.inf  # s: when the side was last changed
+        self.scrum_seen = -math.inf  # s: when a scrum was last seen
         super().__init__(params)
 
     def reset(self) -> None:
         super().reset()
-        self.side = 0.0  # +1: left of the kick's line (looking from the ball towards the goal), -1 right, 0: none yet
-        self.side_since = -math.inf  # s: when the side was last changed
-        self.scrum_seen = -math.inf  # s: when a scrum was last seen
         self.scrum = False  # this frame's place is the scrum's
 
     def place_ball(self, world: WorldModel) -> Ball | None:
@@ -278,11 +286,11 @@ class SupportPosition(KeepPosition):
         side = self.choose_side(world.time, ball, line, others)
         if in_scrum(seen, world.robots, p.supporter_scrum_radius):
             self.scrum_seen = world.time
-        lane = self.inside(lane_point(ball, line, side, p.supporter_distance, p.supporter_angle))
+        lane = self.inside(lane_point(ball, line, side, p.supporter_distance, p.supporter_angle), ball)
         x, y = lane
         self.scrum = world.time - self.scrum_seen <= SCRUM_HOLD
         if self.scrum:
-            close = self.inside(lane_point(ball, line, side, p.supporter_scrum_distance, p.supporter_scrum_angle))
+            close = self.inside(lane_point(ball, line, side, p.supporter_scrum_distance, p.supporter_scrum_angle), ball)
             reach = p.push_distance + p.push_margin  # an opponent standing there would be pushed
             self.scrum = all(math.dist(close, o) > reach for o in others)
             x, y = close if self.scrum else lane
@@ -300,12 +308,23 @@ class SupportPosition(KeepPosition):
         step = steer_around(*here, (stand_in,), BALL_CLEARANCE, self.params.avoid_near)
         return place if step == here else (world.to_field(*step) or place)
 
-    def inside(self, point: Point) -> Point:
-        """`point` kept SIDE_MARGIN inside the field lines and never deeper than our penalty area's front grown by
-        the keep-out margin (a place near the goal line beside the area was reached across the area's corner: an
-        illegal-defender call in a match)."""
-        x = max(AREA_FRONT + self.params.penalty_area_margin, min(HALF_LENGTH - SIDE_MARGIN, point[0]))
-        return x, max(-HALF_WIDTH + SIDE_MARGIN, min(HALF_WIDTH - SIDE_MARGIN, point[1]))
+    def inside(self, point: Point, ball: Point) -> Point:
+        """`point` kept SIDE_MARGIN inside the field lines, never deeper than our penalty area's front grown by the
+        keep-out margin (a place near the goal line beside the area was reached across the area's corner: an
+        illegal-defender call in a match), never behind `ball` (level with it where the field ends: near their
+        goal line the lane's bearing turns across the field, and a place behind the ball stands in the attacker's
+        way round it), and out of the opponent's penalty area grown by that margin (the area is their goalie's,
+        and a robot in it blocks the lanes to the goal): beside it, on the point's side unless that lies nearer
+        the ball than supporter_scrum_distance (at the attacker's play), else on the other side."""
+        margin = self.params.penalty_area_margin
+        x = max(AREA_FRONT + margin, min(PLACE_X, point[0]), min(PLACE_X, ball[0]))
+        y = max(-PLACE_Y, min(PLACE_Y, point[1]))
+        edge = AREA_HALF_WIDTH + margin
+        if x <= THEIR_AREA_FRONT - margin or abs(y) >= edge:
+            return x, y
+        near = edge if y >= 0.0 else -edge
+        y = near if math.dist((x, near), ball) >= self.params.supporter_scrum_distance else -near
+        return x, y
 
     def choose_side(self, now: float, ball: Point, line: float, others: list[Point]) -> float:
         """The lane's side this frame: kept SIDE_HOLD s after a change; then the side whose lane place lies in the
@@ -323,7 +342,7 @@ class SupportPosition(KeepPosition):
             end = lane_point(ball, line, side, self.kick.travel, p.supporter_angle)
             blocking = sum(1 for o in others if segment_distance(o, ball, end) < LANE_CLEARANCE)
             count = sum(1 for o in others if math.dist(o, ball) <= SIDE_RANGE and side_of(ball, line, o) == side)
-            return self.inside(place) != place, blocking, count, side != self.side, abs(place[1])
+            return self.inside(place, ball) != place, blocking, count, side != self.side, abs(place[1])
 
         side = min((LEFT, RIGHT), key=rank)
         if side != self.side:

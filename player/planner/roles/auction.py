@@ -9,12 +9,26 @@ Every field player bids for each role (its costs, in metres, each weighted, plan
   eyes: a ball hidden for a moment behind an opponent in a scrum does not hand the attack to a mate a metre away;
   after that it bids no ball (its planner searches and never walks to a ball that near: with the attack kept, nobody
   played the ball);
-- defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets).
+- defender, supporter: its distance to the place that role would hold now (the positioning actions' own targets,
+  the very actions the roles play, from the planner's factory: one supporter's lane side, held SIDE_HOLD s after
+  a change and kept up by the bid every frame whatever role we hold, serves the bid and the walk).
 
-The cheapest attack bid attacks; of the others the one that gains most by defending rather than supporting
-(lowest defend - support) defends, and the rest support; the goalie (player 1) stays goalie. Ties go to the
-lower player number. Hysteresis: a role's holder (the player whose last message claims it) keeps it unless a
-challenger bids auction_margin less.
+The cheapest attack bid attacks; of three or more bidders, of the others the one that gains most by defending
+rather than supporting (lowest defend - support) defends; the rest support; the goalie (player 1) stays goalie.
+Two field players (3 a side, or a mate penalised) are an attacker and a supporter, as issue 15 has it ("the
+cheapest becomes attacker, the next supporter, the rest defend"): a pass (issue 17) needs a mate in a lane ahead of
+the ball, and the goalie keeps the goal; but while the ball lies deep in our half (nearer our goal line than
+supporter_fall_back, supporter_fall_back_margin more to come back) that supporter defends (`falls_back`): a
+lane ahead of a ball there waits for a clear, where a defender between the ball and our goal clears a loose one.
+Ties go to the lower player number. Hysteresis: a role's holder (the player whose last message claims it) keeps
+it unless a challenger bids auction_margin less.
+
+A loose ball (one we see, no mate seen at it) that the supporter is clearly nearer than the attacker (its attack
+cost on that ball, from where the attacker's last message places it, auction_take_margin above ours) is the
+supporter's at once: it plays the attacker without waiting for its message to tell the team (0.5 s or more),
+for at most auction_take_time s unless the auction gives it the attack meanwhile (a take the team never confirms
+must not leave two attackers for good). Its claim stays the auction's: the hysteresis still decides who holds
+the attack once the messages are out.
 
 Every player computes the assignment the same way from the same bids: the mates' as their messages say, and its
 own as its last message said, held exactly as the mates hold it (PlannerInputs.told: none when it is stale, from
@@ -38,8 +52,10 @@ import numpy as np
 
 from player.planner.actions.positioning import DefendPosition, KeepPosition, SupportPosition
 from player.planner.inputs import PlannerInputs
+from player.planner.obstacles import mate_at_ball
 from player.planner.params import PlannerParams
-from player.planner.team_view import Claim, team_ball
+from player.planner.roles.role import ActionMaker
+from player.planner.team_view import Claim, MateState, team_ball
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
 from protocol.teammessage import TeamMessage
 
@@ -69,11 +85,18 @@ class Bid:
         return cls(message.number, *costs, holds=message.role)
 
 
+#: Field players bidding from which one of them defends (fewer: an attacker and a supporter).
+DEFENDING_TEAM = 3
+
+
 def assign(bids: Sequence[Bid], margin: float) -> dict[int, str]:
     """Player number -> role for the field players bidding (the goalie is not among them)."""
     left = sorted(bids, key=lambda b: b.number)
     roles: dict[int, str] = {}
-    for role, cost in ((ATTACKER, lambda b: b.attack), (DEFENDER, lambda b: b.defend - b.support)):
+    picks: list[tuple[str, Callable[[Bid], float]]] = [(ATTACKER, lambda b: b.attack)]
+    if len(bids) >= DEFENDING_TEAM:
+        picks.append((DEFENDER, lambda b: b.defend - b.support))
+    for role, cost in picks:
         if left:
             winner = _cheapest(left, cost, role, margin)
             roles[winner.number] = role
@@ -102,12 +125,46 @@ def _ahead_of(ball: tuple[float, float], robot: tuple[float, float], to_goal: fl
     return max(0.0, (robot[0] - ball[0]) * ux + (robot[1] - ball[1]) * uy)
 
 
+def attack_cost(ball: tuple[float, float], robot: tuple[float, float], fallen: bool, params: PlannerParams) -> float:
+    """The attack bid (m) of a robot at field point `robot` for the ball at field point `ball`."""
+    p = params
+    to_goal = math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
+    cost = p.auction_ball_weight * math.hypot(ball[0] - robot[0], ball[1] - robot[1])
+    cost += p.auction_goal_weight * to_goal
+    cost += p.auction_ahead * _ahead_of(ball, robot, to_goal)
+    return cost + (p.auction_fallen if fallen else 0.0)
+
+
+def falls_back(ball: tuple[float, float] | None, held: str, params: PlannerParams) -> bool:
+    """Whether a supporter of a team without a defender defends: the ball (field frame; None: not known) lies
+    nearer our goal line than supporter_fall_back, or, for one that already defends (`held`, the role it told),
+    than supporter_fall_back_margin beyond it; with no ball known it keeps what it told."""
+    if ball is None:
+        return held == DEFENDER
+    line = params.supporter_fall_back + (params.supporter_fall_back_margin if held == DEFENDER else 0.0)
+    return ball[0] < line
+
+
+def _place(make_action: ActionMaker, name: str) -> KeepPosition:
+    """The positioning action `name` of `make_action`."""
+    action = make_action(name)
+    assert isinstance(action, KeepPosition), name
+    return action
+
+
 class Auction:
     """Our bids each frame, and the role the team's bids give us."""
 
-    def __init__(self, params: PlannerParams) -> None:
+    def __init__(self, params: PlannerParams, make_action: ActionMaker) -> None:
+        """`make_action` is the planner's factory's (PlanFactory.action): the defender's and supporter's places are
+        worked out by the very actions those roles play, so that a place's state (the supporter's lane side, held
+        a while) is one for the bid and the walk."""
         self.params = params
-        self._places: dict[str, KeepPosition] = {DEFENDER: DefendPosition(params), SUPPORTER: SupportPosition(params)}
+        self._places = {
+            DEFENDER: _place(make_action, DefendPosition.name),
+            SUPPORTER: _place(make_action, SupportPosition.name),
+        }
+        self._take_since: float | None = None  # s: when the current take of a loose ball began (None: no take)
 
     def bid(self, inputs: PlannerInputs, world: WorldModel, holds: str) -> Bid:
         """Our bid of now, from our own view of the moment (`world`, the team ball included)."""
@@ -127,11 +184,7 @@ class Auction:
             ball = (shared.x, shared.y) if shared is not None else None
         if ball is None:
             return replace(unknown, defend=_as_sent(places[0])[0], support=_as_sent(places[1])[0])
-        to_goal = math.hypot(OPPONENT_GOAL[0] - ball[0], OPPONENT_GOAL[1] - ball[1])
-        attack = p.auction_ball_weight * math.hypot(ball[0] - pose.x, ball[1] - pose.y)
-        attack += p.auction_goal_weight * to_goal
-        attack += p.auction_ahead * _ahead_of(ball, (pose.x, pose.y), to_goal)
-        attack += p.auction_fallen if inputs.fallen else 0.0
+        attack = attack_cost(ball, (pose.x, pose.y), inputs.fallen, p)
         return Bid(inputs.number, *_as_sent(attack, *places), holds)
 
     def decide(self, inputs: PlannerInputs, world: WorldModel) -> tuple[str, Claim]:
@@ -148,14 +201,56 @@ class Auction:
         if not heard:  # no field mate heard (none, only the goalie, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
         margin = self.params.auction_margin
-        claim = Claim(assign([now, *mates], margin)[inputs.number], now.attack, now.defend, now.support)
+        held = told.role if told is not None else ""
+        claimed = self._placed(assign([now, *mates], margin), inputs.number, world, held)
+        claim = Claim(claimed, now.attack, now.defend, now.support)
         known = Bid.of(told) if told is not None and told.number == inputs.number else None
         if known is None:  # the mates count us out (no message of ours that they hold bids): what they leave
-            return left_over(assign(mates, margin)), claim
-        return assign([known, *mates], margin)[inputs.number], claim
+            theirs = assign(mates, margin)
+            self._take_since = None
+            return self._placed({**theirs, inputs.number: left_over(theirs)}, inputs.number, world, held), claim
+        role = self._placed(assign([known, *mates], margin), inputs.number, world, held)
+        return (ATTACKER if self._takes(role, now, heard, world) else role), claim
+
+    def _placed(self, roles: dict[int, str], number: int, world: WorldModel, held: str) -> str:
+        """Our role of `roles` (all the field players', ours among them), the supporter of a team without a
+        defender defending while the ball lies deep in our half (`falls_back`)."""
+        role = roles[number]
+        if role != SUPPORTER or DEFENDER in roles.values():
+            return role
+        ball = world.ball.field_position if world.ball is not None else None
+        return DEFENDER if falls_back(ball, held, self.params) else role
+
+    def _takes(self, role: str, now: Bid, heard: Sequence[MateState], world: WorldModel) -> bool:
+        """Whether we, the supporter, go for a loose ball at once: one we see, no mate seen at it, and our attack
+        bid of now auction_take_margin below the one the attacker's last message makes for it (from its pose
+        there, on our ball), within auction_take_time s of the take's start."""
+        p = self.params
+        ball = world.ball
+        attacker = next((m.message for m in heard if m.message.role == ATTACKER and not m.message.penalised), None)
+        loose = (
+            role == SUPPORTER
+            and ball is not None
+            and ball.fresh
+            and ball.field_position is not None
+            and mate_at_ball(ball, world.robots, p.mate_ball_radius) is None
+        )
+        if not loose or attacker is None or attacker.confidence <= 0.0:  # no pose told: no distance to compare
+            self._take_since = None
+            return False
+        assert ball is not None and ball.field_position is not None
+        theirs = attack_cost(ball.field_position, (attacker.x, attacker.y), attacker.fallen, p)
+        if now.attack + p.auction_take_margin > theirs:
+            self._take_since = None
+            return False
+        if self._take_since is None:
+            self._take_since = world.time
+        return world.time - self._take_since <= p.auction_take_time
 
 
 def left_over(roles: dict[int, str]) -> str:
-    """The role a player the others do not count plays: the first of attacker and defender none of them took, else
-    supporter (never a second attacker, never no defender)."""
-    return next((r for r in (ATTACKER, DEFENDER) if r not in roles.values()), SUPPORTER)
+    """The role a player the others do not count plays, as the last of a team of them and it (`assign`): the first
+    of attacker and (with DEFENDING_TEAM players, it included) defender none of them took, else supporter (never a
+    second attacker; no defender missing where the auction would give one)."""
+    wanted = (ATTACKER, DEFENDER) if len(roles) + 1 >= DEFENDING_TEAM else (ATTACKER,)
+    return next((r for r in wanted if r not in roles.values()), SUPPORTER)
