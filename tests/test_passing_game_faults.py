@@ -6,6 +6,8 @@ turns passing off over planner.toml's `passing = true`."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from player.__main__ import make_planner, parse_args
 from player.communication import Communication
 from player.planner.actions.receive_pass import RECEIVE_TIME
@@ -15,7 +17,7 @@ from player.planner.passing import PassChoice
 from player.planner.planner import MultiLayerPlanner
 from protocol.teammessage import TeamMessage
 from station.match.runner import TEAM_KINDS
-from tests.team_squad import FRAME, TEAM, Squad
+from tests.team_squad import FRAME, PARAMS, TEAM, Squad
 from tests.test_passing_game import BALL, PASSER, RECEIVER
 from tests.waiting import wait_for
 
@@ -81,8 +83,9 @@ def test_an_intent_that_never_ends_holds_the_mate_it_names_neither_again_nor_for
 
 def test_a_return_pass_right_after_our_kick_is_received() -> None:
     """Player 2 passes to 3; within PASS_TOLD of 2's kick, 3 passes back: 2 hears it and receives it (it does not
-    stay the supporter its own pass made it)."""
-    with Squad({2: PASSER, 3: RECEIVER}, BALL) as squad:
+    stay the supporter its own pass made it). 3 supports by number, as the auction has two field players do: a
+    change from defending would spend one of the burst of messages 3's pass back needs."""
+    with Squad({2: PASSER, 3: RECEIVER}, BALL, dataclasses.replace(PARAMS, role_3="supporter")) as squad:
         squad.run(0.5)
         passer, receiver = squad.players[2].planner, squad.players[3].planner
         passer.passing.decided(TO_RECEIVER)
