@@ -51,9 +51,12 @@ import time
 
 from harness import Goal, finish, results_path  # before anything of ours: puts the repository on sys.path
 
+from player.planner.inputs import PlannerInputs
+from player.planner.interface import Planner
 from player.planner.params import PlannerParams
+from player.planner.planner import MultiLayerPlanner
 from protocol import field
-from protocol.messages import GroundTruth
+from protocol.messages import GroundTruth, HeadRequest, MotionRequest, PlannerState
 from station.baseline_goalie import SimpleGoalie
 from station.planner_trial import PlannerTrial, in_goal, out_of_play
 
@@ -69,6 +72,7 @@ KEEPERS = {  # who faces the shots: name -> what it is
     "simple": "the simple goalie (baseline: holds its line between ball and goal centre)",
     "statue": "a statue (baseline: stands in the middle of the goal, watching)",
 }
+TRACE_EVERY = 3  # frames (0.1 s at 30 Hz): a conceded shot's trace prints one frame in this many
 FEW = f"{QUICK_RUNS} runs give rates in steps of {100 // QUICK_RUNS} points"
 GOALS = (
     Goal(
@@ -205,16 +209,72 @@ def run_start(start: Start) -> dict[str, object]:
         }
 
 
+class Recorded:
+    """A keeper's planner whose last inputs and request are kept: what a conceded shot's trace prints."""
+
+    def __init__(self, planner: Planner) -> None:
+        self.planner = planner
+        self.inputs: PlannerInputs | None = None
+        self.request: MotionRequest | None = None
+
+    @property
+    def head(self) -> HeadRequest:
+        return self.planner.head
+
+    @head.setter
+    def head(self, request: HeadRequest) -> None:
+        self.planner.head = request
+
+    @property
+    def state(self) -> PlannerState | None:
+        return self.planner.state
+
+    def step(self, inputs: PlannerInputs) -> MotionRequest:
+        self.inputs, self.request = inputs, self.planner.step(inputs)
+        return self.request
+
+
+def sample(t: GroundTruth, keeper: Recorded) -> dict[str, object]:
+    """One frame of a shot for its trace: the truth (robot, ball), the keeper's belief (its pose estimate, My
+    Environment's ball: robot frame, its age and velocity), its action and its walk request."""
+    inputs, request, state = keeper.inputs, keeper.request, keeper.state
+    pose = inputs.pose if inputs is not None else None
+    objects = inputs.environment.objects if inputs is not None and inputs.environment is not None else ()
+    ball = next((o for o in objects if o.kind == "ball"), None)
+    return {
+        "t": t.time,
+        "robot": (t.robot.x, t.robot.y, t.robot.theta),
+        "ball": t.ball[:2],
+        "pose": None if pose is None else (pose.x, pose.y, pose.theta),
+        "seen": None
+        if ball is None
+        else (
+            ball.distance * math.cos(ball.bearing),
+            ball.distance * math.sin(ball.bearing),
+            ball.age,
+            ball.velocity or (0.0, 0.0),
+        ),
+        "action": state.action if state is not None else "",
+        "walk": None if request is None else (request.forward, request.left, request.turn, request.head.scan),
+    }
+
+
 def run_shot(shot: Shot) -> dict[str, object]:
-    """One shot at the keeper: saved or not."""
+    """One shot at the keeper: saved or not, and the frames from the shot on (a conceded one's trace)."""
     guard = (-HALF_X + PlannerParams.load().goalie_depth, 0.0, 0.0)
     state = "SET" if shot.keeper == "statue" else "PLAYING"
-    planner = SimpleGoalie() if shot.keeper == "simple" else None
-    with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state, planner=planner) as trial:
+    keeper = Recorded(SimpleGoalie() if shot.keeper == "simple" else MultiLayerPlanner())
+    with PlannerTrial(guard, shot.ball, seed=shot.seed, number=1, state=state, planner=keeper) as trial:
         trial.run(SETTLE)  # the ball lies at the shooter's feet: the keeper sees it and takes its place
+        trace = [sample(trial.truth(), keeper)]
         trial.body.place_ball(*shot.ball, *shot.velocity)
         shot_at = trial.truth().time
-        conceded = trial.run(SHOT_TIME, lambda t: in_goal(t, -1.0))
+
+        def until(t: GroundTruth) -> bool:
+            trace.append(sample(t, keeper))
+            return in_goal(t, -1.0)
+
+        conceded = trial.run(SHOT_TIME, until)
         truth = trial.truth()
         return {
             "index": shot.index,
@@ -223,7 +283,49 @@ def run_shot(shot: Shot) -> dict[str, object]:
             "conceded_after": None if conceded is None else conceded - shot_at,  # s after the shot
             "keeper_at": (truth.robot.x, truth.robot.y),  # where the keeper stood at the end (the truth: judging)
             "action": trial.state.action if trial.state else "",
+            "trace": trace if conceded is not None else [],
         }
+
+
+def print_trace(shot: Shot, r: dict[str, object]) -> None:
+    """A conceded shot: where the ball came from and where it crossed the keeper's line, then every TRACE_EVERY-th
+    frame from the shot on: the keeper's truth and belief, the ball's truth and My Environment's (field frame
+    through the belief), the action and the walk request (forward, left m/s, turn rad/s; scan: the head sweeps)."""
+    trace: list[dict[str, object]] = r["trace"]  # type: ignore[assignment]
+    line_x = -HALF_X + PlannerParams.load().goalie_depth
+    (bx, by), (vx, vy) = shot.ball, shot.velocity
+    cross = by + vy * (line_x - bx) / vx
+    print(
+        f"  conceded: shot {shot.index} ({r['keeper']}) from ({bx:.2f}, {by:.2f}),"
+        f" crossing x {line_x:.2f} at y {cross:+.2f}"
+    )
+    for i, g in enumerate(trace):
+        if i % TRACE_EVERY and i != len(trace) - 1:
+            continue
+        x, y, th = g["robot"]  # type: ignore[misc]
+        belief = (
+            "-"
+            if g["pose"] is None
+            else "({:5.2f}, {:5.2f}, {:+4.0f})".format(*g["pose"][:2], math.degrees(g["pose"][2]))
+        )  # type: ignore[index]
+        seen = "-"
+        if g["seen"] is not None and g["pose"] is not None:
+            sx, sy, age, (svx, svy) = g["seen"]  # type: ignore[misc]
+            px, py, pth = g["pose"]  # type: ignore[misc]
+            c, s = math.cos(pth), math.sin(pth)
+            seen = (
+                f"({px + c * sx - s * sy:5.2f}, {py + s * sx + c * sy:5.2f}) age {age:.2f} v ({svx:+.2f}, {svy:+.2f})"
+            )
+        walk = (
+            "-"
+            if g["walk"] is None
+            else "({:+.2f}, {:+.2f}, {:+.2f}){}".format(*g["walk"][:3], " scan" if g["walk"][3] else "")
+        )  # type: ignore[index]
+        tbx, tby = g["ball"]  # type: ignore[misc]
+        print(
+            f"    {g['t'] - trace[0]['t']:+5.2f} s robot ({x:5.2f}, {y:5.2f}, {math.degrees(th):+4.0f}) belief {belief}"
+            f" ball ({tbx:5.2f}, {tby:5.2f}) seen {seen} {g['action']} {walk}"
+        )
 
 
 def paired(results: list[dict[str, object]], ours: str, theirs: str) -> tuple[int, int, float | None]:
@@ -297,7 +399,10 @@ def main(argv: list[str] | None = None) -> int:
             attack.append(r)
             t = "-" if r["time"] is None else f"{r['time']:.1f} s"
             print(f"start {r['index']} ({r['tracker']}): {r['outcome']} {t}", flush=True)
-        goalie = pool.map(run_shot, jobs_g, chunksize=1)
+        goalie = []
+        for r in pool.imap(run_shot, jobs_g, chunksize=1):
+            goalie.append(r)
+            print(f"shot {r['index']} ({r['keeper']}): {'saved' if r['saved'] else 'conceded'}", flush=True)
     wall = time.perf_counter() - wall
 
     print(
@@ -385,6 +490,10 @@ def main(argv: list[str] | None = None) -> int:
             vx, vy = shot.velocity
             aim = by + vy * (-HALF_X - bx) / vx
             print(f"{shot.index:>4} ({bx:5.2f}, {by:5.2f}) {math.hypot(vx, vy):5.2f} {aim:6.2f}  " + "  ".join(cells))
+        for shot in shots(n_shots, args.seed):
+            for keeper in args.keepers:
+                if not outcome[(keeper, shot.index)]["saved"]:
+                    print_trace(shot, outcome[(keeper, shot.index)])
     print(f"goalie, {n_shots} shots each, saved:")
     for keeper, what in KEEPERS.items():
         print(f"  {what:<75} {pct(saves[keeper]):>5}")
