@@ -15,7 +15,7 @@ import pytest
 from player.config_file import ConfigError
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import SETTLE
-from player.planner.actions.positioning import GuardGoal, line_at_zero
+from player.planner.actions.positioning import GuardGoal, fit_shot
 from player.planner.ball_chaser import BallChaser, Chaser
 from player.planner.basic_skills import FEET_TILT, kick_spots
 from player.planner.factory import ACTIONS, ROLES, PlanFactory
@@ -388,8 +388,9 @@ def test_goalie_blocks_a_shot_where_it_passes_it_whatever_its_pose_estimate():
     right = shot_requests(truth, truth)
     off = shot_requests((goal_x, 0.05, 0.2), truth)
     block = slice(4, None)  # from the 5th frame: the ball's places span SHOT_SPAN (10 cm at 1 m/s)
-    assert all(r.left > 0.1 and r.forward == 0.0 and r.turn == 0.0 for r in right[block])
-    assert [(r.forward, r.left, r.turn) for r in right[block]] == [(r.forward, r.left, r.turn) for r in off[block]]
+    assert all(r.left > 0.1 and r.turn == 0.0 for r in right[block])  # to the shot line's point nearest to it
+    steps = [v for r in right[block] for v in (r.forward, r.left, r.turn)]
+    assert steps == pytest.approx([v for r in off[block] for v in (r.forward, r.left, r.turn)])
 
 
 def test_a_still_ball_whose_velocity_swings_and_a_shot_going_wide_are_not_blocked():
@@ -404,9 +405,10 @@ def test_a_still_ball_whose_velocity_swings_and_a_shot_going_wide_are_not_blocke
 
 
 def test_a_shot_line_is_fitted_to_places_spanning_enough_of_its_way():
-    assert line_at_zero([(1.0, 0.3), (0.8, 0.26), (0.6, 0.22)]) == pytest.approx(0.1)
-    assert line_at_zero([(1.0, 0.3), (0.95, 0.0)]) is None  # 5 cm: too short to fit a direction to
-    assert line_at_zero([(1.0, 0.3)]) is None
+    (x, y), (vx, vy) = fit_shot([(0.0, 1.0, 0.3), (0.1, 0.8, 0.26), (0.2, 0.6, 0.22)])
+    assert (x, y, vx, vy) == pytest.approx((0.6, 0.22, -2.0, -0.4))
+    assert fit_shot([(0.0, 1.0, 0.3), (0.1, 0.98, 0.3), (0.2, 0.96, 0.3)]) is None  # 4 cm: too short to fit to
+    assert fit_shot([(0.0, 1.0, 0.3), (0.1, 0.8, 0.3)]) is None
 
 
 def test_goalie_clears_a_ball_near_the_goal_then_guards_again():

@@ -8,9 +8,11 @@ it (BALL_NEAR).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 from player.planner.actions.action import Action, Cause, Step
 from player.planner.basic_skills import BasicSkills
@@ -34,7 +36,10 @@ HALF_LENGTH = field.FIELD_LENGTH / 2  # m
 SHOT_SPEED = 0.4
 SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its side than this is not its to block
 SHOT_TRACK = 8  # frames (about 0.27 s at 30 Hz): the ball's latest places a shot's line is fitted to
-SHOT_SPAN = 0.1  # m: the places must span this much towards the goalie to fit a line
+SHOT_SPAN = 0.1  # m: the places must span this much to fit a line
+SHOT_HOLD = 0.5  # s: a shot is blocked this long after the fit's time for the ball to pass the goalie
+SHOT_STILL = 3  # frames: a ball seen this many in a row not rolling at the goalie ends a shot
+STANCE_SWITCH = 0.2  # rad: the ball this far beyond straight ahead on the other side turns the goalie's stance over
 WATCH_CLOSELY = 1.0  # m: the goalie never looks away from a ball this near
 # The supporter's place (SupportPosition).
 LEFT, RIGHT = 1.0, -1.0  # the sides of the kick's line, looking from the ball towards the goal
@@ -109,19 +114,31 @@ class GoToKickoff(KeepPosition):
 
 
 class GuardGoal(KeepPosition):
-    """Goalie: on a line goalie_depth in front of our goal, between the ball and the goal centre, facing the ball.
+    """Goalie (report Sec. 5.1: "a goalie's main aim is saving goal"): on a line goalie_depth in front of our goal,
+    between the ball and the goal centre, turned goalie_stance_angle away from the ball and watching it.
 
-    A shot on its way is blocked: the goalie sidesteps to where the ball will pass it (`crossing`), from the
-    ball's places relative to itself (My Environment's, robot frame), so that an error of its pose estimate
-    does not move the block; and it does so at once, without the hold's slack about its place.
+    The stance: the walk is twice as fast forward as sideways (walk.toml's max_forward 0.25, max_left 0.12 m/s)
+    and the robot longer than wide, so a goalie turned from the ball steps across a shot's way faster and covers
+    more of it than one facing it; the head turns to the ball (the pan reaches 88 degrees). The side it turns to
+    is kept until the ball is STANCE_SWITCH beyond the other side of straight ahead of the goal (no turning to
+    and fro as the ball crosses the middle).
+
+    A shot on its way is blocked (`crossing`): the goalie walks to the point of the shot's line nearest to it, the
+    line fitted to the ball's latest places, at once and at full speed (goalie_block_gain), its eyes on the ball;
+    it keeps doing so until the ball has had time to pass (the fit's speed, plus SHOT_HOLD) or is seen lying
+    still, even when it loses sight of it (a ball at its feet): it never runs at a ball still rolling at it.
     """
 
     name = "guard_goal"
 
     def reset(self) -> None:
         super().reset()
-        self.track: deque[tuple[float, float]] = deque(maxlen=SHOT_TRACK)  # a shot's latest places, robot frame
-        self.passes: float | None = None  # this frame's `crossing`
+        #: a shot's latest places: (time s, x m, y m), field frame (robot frame without a pose)
+        self.track: deque[tuple[float, float, float]] = deque(maxlen=SHOT_TRACK)
+        self.shot: Shot | None = None  # the shot being blocked
+        self.still = 0  # frames in a row the ball was seen not rolling at us (a shot ends after SHOT_STILL)
+        self.side = 0.0  # +1: turned left of the ball, -1 right, 0: none yet
+        self.passes: Point | None = None  # this frame's block point (robot frame), from `crossing`
 
     def target(self, world: WorldModel) -> FieldPose | None:
         x = OWN_GOAL[0] + self.params.goalie_depth
@@ -131,41 +148,89 @@ class GuardGoal(KeepPosition):
         bx, by = ball
         y = by * (x - OWN_GOAL[0]) / max(bx - OWN_GOAL[0], 0.05)  # on the line from the goal centre to the ball
         y = max(-field.GOAL_WIDTH / 2, min(field.GOAL_WIDTH / 2, y))
-        return x, y, math.atan2(by - y, bx - x)
+        facing = math.atan2(by - y, bx - x)
+        return x, y, wrap(facing - self.stance_side(facing) * self.params.goalie_stance_angle)
+
+    def stance_side(self, facing: float) -> float:
+        """+1 (turned right of the ball: it lies to our left) or -1, for the ball at `facing` (rad, field frame,
+        from the guard point): the side that turns the robot towards the field's middle, kept until the ball lies
+        STANCE_SWITCH beyond straight ahead on the other side."""
+        if self.side == 0.0 or self.side * facing < -STANCE_SWITCH:
+            self.side = 1.0 if facing >= 0.0 else -1.0
+        return self.side
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         self.passes = self.crossing(world)
         if self.passes is None:
             return super().operate(world, skills)
         self.arrived = False  # after the block, walk back to the place before holding it again
-        return skills.walk(0.0, self.params.position_gain * self.passes, 0.0, skills.track_ball(world.ball))
+        gain = self.params.goalie_block_gain
+        return skills.walk(gain * self.passes[0], gain * self.passes[1], 0.0, skills.track_ball(world.ball))
 
-    def crossing(self, world: WorldModel) -> float | None:
-        """Where a shot at the goalie will pass it: the ball's sideways offset (m, robot frame, + left) when it
-        comes level, or None if no shot is on its way: a fresh ball in front, rolling towards the goalie faster
-        than SHOT_SPEED (My Environment's velocity) for as long as its places span SHOT_SPAN, and passing within
-        SHOT_REACH. The offset is that of the straight line through those places (the latest SHOT_TRACK frames):
-        My Environment's velocity, from two frames only, swings too much sideways, and reads a still ball as
-        rolling now and then; the places of one do not span SHOT_SPAN."""
+    def crossing(self, world: WorldModel) -> Point | None:
+        """The robot-frame point (m) to walk to against a shot on its way, or None if none is.
+
+        A shot begins with a fresh ball in front rolling at the goalie faster than SHOT_SPEED (My Environment's
+        velocity) whose places (the latest SHOT_TRACK frames, `fit_shot`) span SHOT_SPAN and whose line passes
+        within SHOT_REACH of the goalie, ahead of the ball. The point is the line's nearest to the goalie, from the
+        latest fit (its line in the field frame, so that the goalie's own steps do not bend it; an error of the pose
+        estimate cancels on the way there and back). The shot ends when the ball has had time to pass (SHOT_HOLD
+        after the fit's time to the point), or is seen SHOT_STILL frames in a row not rolling at us (it lies still,
+        or it bounced off): the places of a still ball, whose velocity My Environment reads as rolling now and
+        then, do not span SHOT_SPAN. A ball not seen meanwhile (at the goalie's feet) leaves the shot as it was."""
         ball = world.ball
-        if ball is None or not ball.fresh or ball.x <= 0.0 or ball.velocity[0] > -SHOT_SPEED:
-            self.track.clear()  # the track holds the places of one shot only
+        if ball is not None and ball.fresh and ball.x > 0.0:
+            if rolling_at(ball, SHOT_SPEED):
+                self.still = 0
+                if ball.seen_now:
+                    place = world.to_field(ball.x, ball.y) or (ball.x, ball.y)
+                    self.track.append((world.time, *place))
+                    self.aim(world)
+            elif ball.seen_now:
+                self.still += 1
+                if self.still >= SHOT_STILL:
+                    self.track.clear()
+                    self.shot = None
+        if self.shot is not None and world.time > self.shot.until:
+            self.track.clear()
+            self.shot = None
+        if self.shot is None:
             return None
-        if ball.seen_now:
-            self.track.append((ball.x, ball.y))
-        passes = line_at_zero(self.track)
-        return passes if passes is not None and abs(passes) <= SHOT_REACH else None
+        pose = world.pose
+        if pose is None:
+            return self.shot.nearest((0.0, 0.0))[0]
+        foot = world.to_robot(*self.shot.nearest((pose.x, pose.y))[0])
+        assert foot is not None
+        return foot
+
+    def aim(self, world: WorldModel) -> None:
+        """The shot from the track (see `crossing`): kept while the places are too few to fit; dropped when the fit
+        passes wide of the goalie or the ball has passed it."""
+        fit = fit_shot(self.track)
+        if fit is None:
+            return
+        point, (vx, vy) = fit
+        speed = math.hypot(vx, vy)
+        here = (world.pose.x, world.pose.y) if world.pose is not None else (0.0, 0.0)
+        shot = Shot(point, (vx / speed, vy / speed), 0.0)
+        foot, ahead = shot.nearest(here)
+        if ahead <= 0.0 or math.dist(foot, here) > SHOT_REACH:
+            self.shot = None
+            return
+        self.shot = dataclasses.replace(shot, until=world.time + ahead / speed + SHOT_HOLD)
 
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         ball = world.ball
-        if ball is not None and ball.distance < WATCH_CLOSELY:
-            return skills.track_ball(ball)  # a ball at our feet: no glances away
+        if ball is not None and (
+            ball.distance < WATCH_CLOSELY or self.shot is not None or rolling_at(ball, SHOT_SPEED)
+        ):
+            return skills.track_ball(ball)  # a ball at our feet or rolling at us: no glances away
         return skills.watch(ball)
 
     def ball_near(self, world: WorldModel) -> bool:
         ball = world.ball
-        if ball is None or ball.field_position is None or self.passes is not None:
-            return False  # a shot on its way is blocked, not run at
+        if ball is None or ball.field_position is None or self.passes is not None or rolling_at(ball, SHOT_SPEED):
+            return False  # a shot on its way (or one beginning: its track is still short) is blocked, not run at
         return goalies_ball(ball.field_position, self.params)
 
 
@@ -187,17 +252,45 @@ def goalies_ball(ball: tuple[float, float], params: PlannerParams, slack: float 
     )
 
 
-def line_at_zero(points: Sequence[tuple[float, float]]) -> float | None:
-    """y at x = 0 of the least-squares line y = a + b x through the (x, y) points (m), or None if their x values
-    span less than SHOT_SPAN (too short a track to fit a direction to)."""
-    xs = [x for x, _ in points]
-    if len(xs) < 2 or max(xs) - min(xs) < SHOT_SPAN:
+@dataclass(frozen=True)
+class Shot:
+    """A shot on its way: the ball's place at the fit's newest time and its unit direction (field frame; robot frame
+    without a pose), and the time (s) by which it has passed the goalie."""
+
+    point: Point
+    direction: Point
+    until: float
+
+    def nearest(self, here: Point) -> tuple[Point, float]:
+        """The point of the shot's line nearest to `here` (m), and how far ahead of the ball it lies (m, along the
+        shot; negative: behind it)."""
+        (px, py), (ux, uy) = self.point, self.direction
+        ahead = (here[0] - px) * ux + (here[1] - py) * uy
+        return (px + ahead * ux, py + ahead * uy), ahead
+
+
+def rolling_at(ball: Ball, speed: float) -> bool:
+    """Whether My Environment's velocity of `ball` (robot frame) brings it nearer to us faster than `speed` m/s."""
+    if ball.distance <= 0.0:
+        return False
+    return -(ball.velocity[0] * ball.x + ball.velocity[1] * ball.y) / ball.distance > speed
+
+
+def fit_shot(track: Sequence[tuple[float, float, float]]) -> tuple[Point, Point] | None:
+    """The ball's place at the newest time (m) and its velocity (m/s) of the least-squares fit x(t), y(t) of the
+    (time s, x m, y m) places, or None for fewer than three places or places spanning less than SHOT_SPAN from the
+    first to the last (too short a track to fit a direction to)."""
+    if len(track) < 3 or math.dist(track[0][1:], track[-1][1:]) < SHOT_SPAN:
         return None
-    n = len(points)
-    mx, my = sum(xs) / n, sum(y for _, y in points) / n
-    sxx = sum((x - mx) ** 2 for x in xs)
-    sxy = sum((x - mx) * (y - my) for x, y in points)
-    return my - sxy / sxx * mx
+    n = len(track)
+    mt, mx, my = (sum(p[i] for p in track) / n for i in range(3))
+    stt = sum((p[0] - mt) ** 2 for p in track)
+    if stt <= 0.0:
+        return None
+    vx = sum((p[0] - mt) * (p[1] - mx) for p in track) / stt
+    vy = sum((p[0] - mt) * (p[2] - my) for p in track) / stt
+    dt = track[-1][0] - mt
+    return (mx + vx * dt, my + vy * dt), (vx, vy)
 
 
 class DefendPosition(KeepPosition):
