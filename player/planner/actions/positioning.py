@@ -34,6 +34,9 @@ HALF_LENGTH = field.FIELD_LENGTH / 2  # m
 # m/s: a ball rolling towards the goalie faster than this is a shot to block (My Environment's velocity of a ball
 # lying still reads up to about 0.5 m/s while the robot turns; a shot at 1.2 m/s still comes in at about 1 m/s)
 SHOT_SPEED = 0.4
+# m/s: a ball rolling towards our goal line faster than this (field frame) is a shot: the goalie leaves a chase for
+# its line and does not run at it (twice SHOT_SPEED: above the velocity My Environment reads a still ball at)
+SHOT_IN = 0.8
 SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its side than this is not its to block
 SHOT_TRACK = 8  # frames (about 0.27 s at 30 Hz): the ball's latest places a shot's line is fitted to
 SHOT_SPAN = 0.1  # m: the places must span this much to fit a line
@@ -52,9 +55,13 @@ BALL_CLEARANCE = 0.4  # m: the walk to the place passes the ball at least this f
 
 
 class KeepPosition(Action):
-    """Base: walk to `target(world)` and stay there (within arrive_distance, twice that before moving again)."""
+    """Base: walk to `target(world)` and stay there (within `arrive_distance()`, twice that before moving again)."""
 
     needs_ball = False  # True: halt with BALL_LOST when the ball is not known (the role searches it)
+
+    def arrive_distance(self) -> float:
+        """m: the place is reached this near (planner.toml's arrive_distance unless a subclass holds it closer)."""
+        return self.params.arrive_distance
 
     def reset(self) -> None:
         super().reset()
@@ -91,7 +98,7 @@ class KeepPosition(Action):
         turned = abs(wrap(theta - pose.theta))
         p = self.params
         slack = 2.0 if self.arrived else 1.0  # hysteresis: do not shuffle about the spot
-        self.arrived = distance <= slack * p.arrive_distance and turned <= slack * p.arrive_angle
+        self.arrived = distance <= slack * self.arrive_distance() and turned <= slack * p.arrive_angle
         if self.arrived:
             return skills.stand(head)
         return skills.walk_to_field(world, *self.way(world, (x, y)), theta, head)
@@ -150,6 +157,11 @@ class GuardGoal(KeepPosition):
         y = max(-field.GOAL_WIDTH / 2, min(field.GOAL_WIDTH / 2, y))
         facing = math.atan2(by - y, bx - x)
         return x, y, wrap(facing - self.stance_side(facing) * self.params.goalie_stance_angle)
+
+    def arrive_distance(self) -> float:
+        """m: goalie_arrive_distance (in the bench the field players' 0.12 m, twice that before moving again, left
+        the goalie standing up to 0.2 m off its place when the shot came)."""
+        return self.params.goalie_arrive_distance
 
     def stance_side(self, facing: float) -> float:
         """+1 (turned right of the ball: it lies to our left) or -1, for the ball at `facing` (rad, field frame,
@@ -229,7 +241,7 @@ class GuardGoal(KeepPosition):
 
     def ball_near(self, world: WorldModel) -> bool:
         ball = world.ball
-        if ball is None or ball.field_position is None or self.passes is not None or rolling_at(ball, SHOT_SPEED):
+        if ball is None or ball.field_position is None or self.passes is not None or shot_coming(world):
             return False  # a shot on its way (or one beginning: its track is still short) is blocked, not run at
         return goalies_ball(ball.field_position, self.params)
 
@@ -274,6 +286,20 @@ def rolling_at(ball: Ball, speed: float) -> bool:
     if ball.distance <= 0.0:
         return False
     return -(ball.velocity[0] * ball.x + ball.velocity[1] * ball.y) / ball.distance > speed
+
+
+def shot_coming(world: WorldModel) -> bool:
+    """Whether the ball, seen within FRESH, rolls at us faster than SHOT_SPEED or towards our goal line faster than
+    SHOT_IN (My Environment's velocity, turned into the field frame by the pose estimate)."""
+    ball = world.ball
+    if ball is None or not ball.fresh:
+        return False
+    if rolling_at(ball, SHOT_SPEED):
+        return True
+    if world.pose is None:
+        return False
+    c, s = math.cos(world.pose.theta), math.sin(world.pose.theta)
+    return c * ball.velocity[0] - s * ball.velocity[1] < -SHOT_IN
 
 
 def fit_shot(track: Sequence[tuple[float, float, float]]) -> tuple[Point, Point] | None:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from player.planner.actions.action import Action, Cause
 from player.planner.actions.kick_ball import KickBall
-from player.planner.actions.positioning import goalies_ball
+from player.planner.actions.positioning import goalies_ball, shot_coming
 from player.planner.params import PlannerParams
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.world_model import WorldModel
@@ -95,9 +95,10 @@ def clears_the_ball(home: str) -> dict[str, Next]:
 
 def goalie_leaves(world: WorldModel, params: PlannerParams) -> bool:
     """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE beyond the zone it clears
-    (GOALIE_LEAVE_SIDE beside it)."""
+    (GOALIE_LEAVE_SIDE beside it); and it goes home to block a shot (positioning.shot_coming): in the bench a goalie
+    walking out to a ball lying in its zone let the shot from there pass it."""
     ball = world.ball
-    if ball is None or ball.field_position is None:
+    if ball is None or ball.field_position is None or shot_coming(world):
         return True
     return not goalies_ball(ball.field_position, params, GOALIE_LEAVE, GOALIE_LEAVE_SIDE)
 
