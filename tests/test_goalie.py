@@ -120,3 +120,15 @@ def test_a_goalie_going_to_a_ball_in_its_zone_goes_home_to_block_when_the_ball_i
     t, _ = shot(p, t, (-1.8, -0.6), (-1.4, 0.5), 8, robot=robot)  # shot at the goal's middle, wide of the goalie
     assert ("go_to_ball", "interrupted", "guard_goal") in causes(p)
     assert p.state.action == "guard_goal"
+
+
+def test_the_goalie_holds_its_place_closer_than_a_field_player():
+    """With the field players' arrival (0.12 m, twice that before moving again) the goalie stood up to 0.2 m off its
+    place in the bench when the shot came; it holds goalie_arrive_distance."""
+    ball = (0.0, 0.0)  # straight ahead: the place is the middle of the line, facing the field (stance nought)
+    p = planner(goalie_stance_angle=0.0)
+    _, requests = shot(p, 0.0, ball, (0.0, 0.0), 9, robot=(GUARD[0] - 0.1, 0.0, 0.0))  # 0.1 m behind its place
+    assert requests[-1].special_action != "stand" and requests[-1].forward > 0.05
+    p = planner(goalie_stance_angle=0.0)
+    _, requests = shot(p, 0.0, ball, (0.0, 0.0), 9, robot=(GUARD[0] - 0.03, 0.0, 0.0))  # 3 cm: there
+    assert requests[-1].special_action == "stand"

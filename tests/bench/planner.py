@@ -300,32 +300,32 @@ def print_trace(shot: Shot, r: dict[str, object]) -> None:
         f" crossing x {line_x:.2f} at y {cross:+.2f}"
     )
     for i, g in enumerate(trace):
-        if i % TRACE_EVERY and i != len(trace) - 1:
-            continue
-        x, y, th = g["robot"]  # type: ignore[misc]
-        belief = (
-            "-"
-            if g["pose"] is None
-            else "({:5.2f}, {:5.2f}, {:+4.0f})".format(*g["pose"][:2], math.degrees(g["pose"][2]))
-        )  # type: ignore[index]
-        seen = "-"
-        if g["seen"] is not None and g["pose"] is not None:
-            sx, sy, age, (svx, svy) = g["seen"]  # type: ignore[misc]
-            px, py, pth = g["pose"]  # type: ignore[misc]
+        if i % TRACE_EVERY == 0 or i == len(trace) - 1:
+            print(f"    {g['t'] - trace[0]['t']:+5.2f} s {trace_line(g)}")  # type: ignore[operator]
+
+
+def trace_line(g: dict[str, object]) -> str:
+    """One frame of a conceded shot's trace (see print_trace); angles in degrees."""
+    x, y, th = g["robot"]  # type: ignore[misc]
+    (bx, by), pose, seen, walk = g["ball"], g["pose"], g["seen"], g["walk"]  # type: ignore[misc]
+    belief, ball = "-", "-"
+    if pose is not None:
+        px, py, pth = pose
+        belief = f"({px:5.2f}, {py:5.2f}, {math.degrees(pth):+4.0f})"
+        if seen is not None:
+            sx, sy, age, (svx, svy) = seen
             c, s = math.cos(pth), math.sin(pth)
-            seen = (
+            ball = (
                 f"({px + c * sx - s * sy:5.2f}, {py + s * sx + c * sy:5.2f}) age {age:.2f} v ({svx:+.2f}, {svy:+.2f})"
             )
-        walk = (
-            "-"
-            if g["walk"] is None
-            else "({:+.2f}, {:+.2f}, {:+.2f}){}".format(*g["walk"][:3], " scan" if g["walk"][3] else "")
-        )  # type: ignore[index]
-        tbx, tby = g["ball"]  # type: ignore[misc]
-        print(
-            f"    {g['t'] - trace[0]['t']:+5.2f} s robot ({x:5.2f}, {y:5.2f}, {math.degrees(th):+4.0f}) belief {belief}"
-            f" ball ({tbx:5.2f}, {tby:5.2f}) seen {seen} {g['action']} {walk}"
-        )
+    request = "-"
+    if walk is not None:
+        forward, left, turn, scan = walk
+        request = f"({forward:+.2f}, {left:+.2f}, {turn:+.2f}){' scan' if scan else ''}"
+    return (
+        f"robot ({x:5.2f}, {y:5.2f}, {math.degrees(th):+4.0f}) belief {belief} ball ({bx:5.2f}, {by:5.2f})"
+        f" seen {ball} {g['action']} {request}"
+    )
 
 
 def paired(results: list[dict[str, object]], ours: str, theirs: str) -> tuple[int, int, float | None]:

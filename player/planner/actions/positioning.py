@@ -144,7 +144,7 @@ class GuardGoal(KeepPosition):
         self.track: deque[tuple[float, float, float]] = deque(maxlen=SHOT_TRACK)
         self.shot: Shot | None = None  # the shot being blocked
         self.still = 0  # frames in a row the ball was seen not rolling at us (a shot ends after SHOT_STILL)
-        self.side = 0.0  # +1: turned left of the ball, -1 right, 0: none yet
+        self.side = 0.0  # +1: turned right of the ball (it lies to our left), -1 left of it, 0: none yet
         self.passes: Point | None = None  # this frame's block point (robot frame), from `crossing`
 
     def target(self, world: WorldModel) -> FieldPose | None:
