@@ -124,11 +124,13 @@ class GuardGoal(KeepPosition):
     """Goalie (report Sec. 5.1: "a goalie's main aim is saving goal"): on a line goalie_depth in front of our goal,
     between the ball and the goal centre, turned goalie_stance_angle away from the ball and watching it.
 
-    The stance: the walk is twice as fast forward as sideways (walk.toml's max_forward 0.25, max_left 0.12 m/s)
-    and the robot longer than wide, so a goalie turned from the ball steps across a shot's way faster and covers
-    more of it than one facing it; the head turns to the ball (the pan reaches 88 degrees). The side it turns to
-    is kept until the ball is STANCE_SWITCH beyond the other side of straight ahead of the goal (no turning to
-    and fro as the ball crosses the middle).
+    The stance: the walk is faster forward than sideways (walk.toml's max_forward 0.25, max_left 0.12 m/s; in the
+    bench's shots a goalie asked to sidestep at full speed made about 0.08 m/s, one walking forward 0.25) and the
+    robot longer than wide, so a goalie turned from the ball steps across a shot's way faster and covers more of
+    it than one facing it (a goalie facing the ball let shots pass 0.1 to 0.2 m beside it, still stepping towards
+    them); the head turns to the ball (the pan reaches 88 degrees). The side it turns to is kept until the ball is
+    STANCE_SWITCH beyond the other side of straight ahead of the goal (no turning to and fro as the ball crosses
+    the middle).
 
     A shot on its way is blocked (`crossing`): the goalie walks to the point of the shot's line nearest to it, the
     line fitted to the ball's latest places, at once and at full speed (goalie_block_gain), its eyes on the ball;
