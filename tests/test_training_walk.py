@@ -18,6 +18,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from running_core import RunningCore
 
@@ -141,6 +142,17 @@ def test_pool_and_ray_backends_give_the_serial_fitness() -> None:
         assert dict(ray_backend.map(fitness, batch)) == serial
     finally:
         ray.shutdown()
+
+
+def test_the_pool_carries_the_match_bench_s_specs_as_they_are() -> None:
+    """The match bench maps (red, blue, seed, half, players, percepts, port) over the pool: names stay names, seeds and
+    ports ints, numpy numbers become plain ones (repr is the trial: it shows each value's type)."""
+    pool = PoolEvaluator(1)
+    try:
+        (index, text), *_ = list(pool.map(repr, [("cerberus", np.int64(3), np.float64(120.0), 101)]))
+    finally:
+        pool.close()
+    assert index == 0 and text == "['cerberus', 3, 120.0, 101]"
 
 
 def tiny_init(tmp_path: Path, name: str, generations: int) -> Path:

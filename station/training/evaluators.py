@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import numbers
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
@@ -55,6 +56,14 @@ def _call(fn: TrialFunction, genes: list[float]) -> Any:
     return fn(genes)
 
 
+def _plain(genes: Sequence[Any]) -> list[Any]:
+    """`genes` as plain Python values for the trip to a worker: numpy numbers as int or float, anything else (the
+    match bench's team names, seeds and ports) as it is."""
+    return [
+        int(g) if isinstance(g, numbers.Integral) else float(g) if isinstance(g, numbers.Real) else g for g in genes
+    ]
+
+
 class PoolEvaluator:
     """Trials in `workers` spawned processes on this machine (default: one per CPU)."""
 
@@ -65,7 +74,7 @@ class PoolEvaluator:
         self._pool = cf.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
 
     def map(self, fn: TrialFunction, batch: Sequence[Genes]) -> Iterator[tuple[int, Any]]:
-        futures = {self._pool.submit(_call, fn, [float(g) for g in genes]): i for i, genes in enumerate(batch)}
+        futures = {self._pool.submit(_call, fn, _plain(genes)): i for i, genes in enumerate(batch)}
         try:
             for future in cf.as_completed(futures):
                 yield futures[future], future.result()
@@ -101,7 +110,7 @@ class RayEvaluator:
     def map(self, fn: TrialFunction, batch: Sequence[Genes]) -> Iterator[tuple[int, Any]]:
         ray = self._ray
         fn_ref = ray.put(fn)
-        refs = {self._remote.remote(fn_ref, [float(g) for g in genes]): i for i, genes in enumerate(batch)}
+        refs = {self._remote.remote(fn_ref, _plain(genes)): i for i, genes in enumerate(batch)}
         pending = list(refs)
         try:
             while pending:
