@@ -10,7 +10,7 @@ import dataclasses
 import math
 
 from player.planner.kick_model import load_kick_model
-from player.planner.pass_decision import decide_pass
+from player.planner.pass_decision import KEEP_CHEAPER, NO_MATE, PASSED, TOO_WIDE, decide_pass
 from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice
 from player.planner.roles.passing_attacker import PassingAttacker
@@ -32,7 +32,7 @@ def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pa
     decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.passes, decision
     assert decision.best is not None and decision.best.mate == 3
-    assert decision.pass_cost < decision.keep
+    assert decision.pass_cost < decision.keep and decision.verdict() == (PASSED,)
 
 
 def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
@@ -40,6 +40,7 @@ def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
     decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.best is not None, "the mate could take a pass ..."
     assert not decision.passes, f"... but a free line is better: {decision}"
+    assert decision.verdict() == (KEEP_CHEAPER,)
     off_the_line = staged(ROBOT, BALL, opponents=[(0.9, -0.9)])
     assert not decide_pass(off_the_line, (mate(3, *FREE_MATE),), MODEL, PARAMS).passes  # type: ignore[union-attr]
 
@@ -49,8 +50,9 @@ def test_no_pass_to_a_mate_looking_away_nor_to_the_goalie() -> None:
     away = (FREE_MATE[0], FREE_MATE[1], 0.0)  # facing the goal, the ball behind it
     decision = decide_pass(world, (mate(3, *away),), MODEL, PARAMS)
     assert decision is not None and decision.best is None and not decision.passes
+    assert decision.verdict() == ("looking away",)
     goalie = decide_pass(world, (mate(1, *FREE_MATE),), MODEL, PARAMS)
-    assert goalie is not None and not goalie.passes
+    assert goalie is not None and not goalie.passes and goalie.verdict() == (NO_MATE,)
 
 
 def test_no_pass_through_the_opponent_in_the_way_nor_one_behind_the_robot() -> None:
@@ -60,7 +62,7 @@ def test_no_pass_through_the_opponent_in_the_way_nor_one_behind_the_robot() -> N
     decision = decide_pass(world, (mate(3, 1.7, 0.0, math.pi),), MODEL, PARAMS)
     assert decision is not None and not decision.passes
     behind = decide_pass(world, (mate(3, -0.9, 0.7, -0.6),), MODEL, PARAMS)
-    assert behind is not None and behind.best is None
+    assert behind is not None and behind.best is None and behind.verdict() == (TOO_WIDE,)
 
 
 def test_the_pass_play_bends_the_role_and_the_claim_and_passing_off_leaves_them_alone() -> None:

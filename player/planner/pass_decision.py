@@ -45,6 +45,11 @@ OPEN_LOSS = 0.1  # chance of losing the ball on a free line to the goal
 BLOCKED_LOSS = 0.7  # chance of losing it with an opponent in the way
 PASS_LOSS = 0.2  # chance that a pass is not received (a game's opponents move, the kick spreads)
 TAKE_TIME = 3.0  # s: the mate stops the ball, grabs it and turns, after the ball's roll
+#: Why a pass was not made, besides passing.py's pass_to reasons for a mate (PassDecision.verdict's words)
+NO_MATE = "no mate heard"
+TOO_WIDE = "turn too wide"
+KEEP_CHEAPER = "dribbling cheaper"
+PASSED = "pass"
 
 
 @dataclass(frozen=True)
@@ -54,11 +59,20 @@ class PassDecision:
     keep: float
     best: PassChoice | None
     pass_cost: float  # math.inf without a pass
+    refused: tuple[str, ...] = ()  # why each mate weighed (the goalie aside) was not the pass
 
     @property
     def passes(self) -> bool:
         """Whether the pass beats keeping the ball."""
         return self.best is not None and self.pass_cost < self.keep
+
+    def verdict(self) -> tuple[str, ...]:
+        """Why no pass (a mate's reason each, or that dribbling is cheaper, or no mate), or PASSED."""
+        if self.passes:
+            return (PASSED,)
+        if self.best is not None:
+            return (KEEP_CHEAPER,)
+        return self.refused or (NO_MATE,)
 
 
 def blocked(at: Point, others: list[Point]) -> bool:
@@ -111,15 +125,19 @@ def decide_pass(
     keep = keep_cost(ball, others, params.kick_range)
     reach = turn_reach(params)
     best, best_cost = None, math.inf
+    refused: list[str] = []
     for mate in mates:
         if mate.number == GOALIE_NUMBER or mate.number == world.number:
             continue
         choice = pass_to(world, mate, model)
         if not isinstance(choice, PassChoice):
+            refused.append(choice)
             continue
         turn = abs(wrap(choice.heading - world.pose.theta))
-        if turn <= reach:
-            cost = pass_cost(choice, turn, others, params)
-            if cost < best_cost:
-                best, best_cost = choice, cost
-    return PassDecision(keep, best, best_cost)
+        if turn > reach:
+            refused.append(TOO_WIDE)
+            continue
+        cost = pass_cost(choice, turn, others, params)
+        if cost < best_cost:
+            best, best_cost = choice, cost
+    return PassDecision(keep, best, best_cost, tuple(refused))

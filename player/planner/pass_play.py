@@ -25,6 +25,7 @@ The goalie (GOALIE_NUMBER) never passes nor receives. planner.toml's `passing = 
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -71,6 +72,8 @@ class PassPlay:
         self.received_at: float | None = None  # s, when we last received a pass
         self.passes = 0  # passes kicked (for the curious)
         self.received = 0  # passes received
+        #: grabs by the pass weighed at them: pass_decision.py's verdict words (a fixed set of reasons: bounded)
+        self.verdicts: Counter[str] = Counter()
 
     def update(self, inputs: PlannerInputs) -> None:
         """This frame's mates and time; a pass told out, or one not kicked in time, is over."""

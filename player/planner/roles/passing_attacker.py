@@ -36,6 +36,7 @@ log = logging.getLogger("player.planner.passing")
 RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
 PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
+NO_KICK, NO_BALL = "no kick configured", "no ball or no pose"  # verdicts of a grab weighed without a decision
 
 
 class PassingAttacker(Attacker):
@@ -51,6 +52,7 @@ class PassingAttacker(Attacker):
         #: until the intent changes (a pass that never comes, or a forged intent, must not hold us forever).
         self.done: tuple[int, float, float] | None = None
         self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
+        self._verdict: tuple[str, ...] = ()  # why (or that) a grab succeeding this frame would pass (PassDecision)
         self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def _passing(self) -> PassPlay | None:
@@ -61,7 +63,7 @@ class PassingAttacker(Attacker):
         play = self._passing()
         name = self.action.name if self.action is not None else ""
         choice = play.preparing if play is not None else None
-        self._offered = None
+        self._offered, self._verdict = None, ()
         if play is not None and choice is None and name == GRAB:
             # Weighed before the grab's frame runs: should the grab succeed now, the align that follows in the same
             # frame turns to this pass already (it would otherwise find itself aligned to the goal, and kick there).
@@ -75,8 +77,10 @@ class PassingAttacker(Attacker):
     def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass that beats keeping the ball from here (None: none does)."""
         if not self.params.kick_action:
+            self._verdict = (NO_KICK,)
             return None
         decision = decide_pass(world, play.mates, self.model, self.params)
+        self._verdict = decision.verdict() if decision is not None else (NO_BALL,)
         if decision is None or not decision.passes:
             if log.isEnabledFor(logging.DEBUG):  # why each mate could not take a pass, what is in the way
                 why = {m.number: (pass_to(world, m, self.model), round(m.age, 2)) for m in play.mates}
@@ -118,8 +122,12 @@ class PassingAttacker(Attacker):
         if play.preparing is not None:
             return self._passing_on(play, halted, cause, world)
         following = super().next_action(halted, cause, world)
-        if halted == GRAB and cause is Cause.SUCCESS and self._offered is not None:
-            self._decide(play, self._offered, self._world if self._world is not None else world)
+        if halted == GRAB and cause is Cause.SUCCESS and self._verdict:
+            play.verdicts.update(self._verdict)
+            log.info("grab at %.2f s, player %d: %s; grabs so far %s", world.time, world.number, self._verdict,
+                     dict(play.verdicts))  # fmt: skip
+            if self._offered is not None:
+                self._decide(play, self._offered, self._world if self._world is not None else world)
         return following
 
     def can_pass(self) -> bool:
