@@ -7,7 +7,16 @@ import dataclasses
 import math
 
 from player.planner.kick_model import KickModel, load_kick_model
-from player.planner.passing import PassChoice, choose_pass, pass_to
+from player.planner.passing import (
+    LANE_CLEARANCE,
+    LANE_NEAR,
+    LANE_WIDENS,
+    PassChoice,
+    choose_pass,
+    in_lane,
+    lane_clearance,
+    pass_to,
+)
 from player.planner.team_view import MateState
 from player.planner.world_model import Ball, SeenRobot, WorldModel
 from protocol.angles import wrap
@@ -53,6 +62,29 @@ def test_no_pass_through_an_opponent_but_past_one_off_the_line() -> None:
     assert choose_pass(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), opponents=[(0.0, 0.1)]), mates, MODEL) is None
     assert pass_to(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), [(0.0, 0.1)]), mates[0], MODEL) == "opponent near the line"
     assert choose_pass(staged((-1.0, 0.0, 0.0), (-0.85, 0.0), opponents=[(0.0, 0.8)]), mates, MODEL) is not None
+
+
+def test_an_opponent_at_the_ball_beside_or_behind_it_is_in_the_scrum_not_on_the_line() -> None:
+    """Issue 17 in matches: an opponent always stands within LANE_CLEARANCE of the ball in a scrum. Beside the ball
+    (0.1 m out along the pass, 0.2 m off it), or behind it, the kicked ball is past it in a blink: no block. On
+    the path just ahead of the ball (its body in the way), or off the path by less than LANE_CLEARANCE farther out
+    (time to step in), it blocks."""
+    mates = (mate(3, 0.9, 0.0, math.pi),)
+    ball = (-0.85, 0.0)
+    for scrum in [(-0.75, 0.23), (-0.85, -0.22), (-1.05, 0.0), (-0.95, 0.25)]:  # beside, beside, behind, behind
+        choice = pass_to(staged((-1.0, 0.0, 0.0), ball, opponents=[scrum]), mates[0], MODEL)
+        assert isinstance(choice, PassChoice), (scrum, choice)
+    for blocking in [(-0.7, 0.05), (-0.55, -0.2), (-0.25, 0.3), (1.2, 0.2)]:  # on the path, then ever wider
+        assert pass_to(staged((-1.0, 0.0, 0.0), ball, [blocking]), mates[0], MODEL) == "opponent near the line"
+
+
+def test_the_lane_narrows_to_a_body_at_the_ball_and_widens_to_the_clearance() -> None:
+    ball, end = (0.0, 0.0), (2.0, 0.0)
+    assert lane_clearance(0.0) == LANE_NEAR and lane_clearance(LANE_WIDENS) == lane_clearance(5.0) == LANE_CLEARANCE
+    assert in_lane((0.1, LANE_NEAR - 0.01), ball, end) and not in_lane((0.01, LANE_NEAR + 0.01), ball, end)
+    assert in_lane((1.0, -(LANE_CLEARANCE - 0.01)), ball, end) and not in_lane((1.0, LANE_CLEARANCE + 0.01), ball, end)
+    assert in_lane((2.2, 0.2), ball, end) and not in_lane((2.4, 0.0), ball, end)  # where the ball stops
+    assert not in_lane((-0.05, 0.0), ball, end) and not in_lane((0.5, 0.0), ball, ball)  # behind it; no path
 
 
 def test_no_pass_to_a_mate_looking_away_lost_fallen_or_out_of_reach() -> None:

@@ -7,9 +7,16 @@ else stops short of it; the mate must walk to the point of the ball's path neare
 the ball has stopped rolling (player/planner/intercept.py's roll). A mate is left out when it is fallen,
 penalised, lost (pose confidence below MIN_CONFIDENCE), its message is stale, it looks away from the ball (its
 heading more than LOOKING_AWAY from the bearing of the ball: it would not see the pass coming), when an
-opponent My Environment remembers lies within LANE_CLEARANCE of the ball's path, or when the caller's own rule
-(`allowed`, e.g. the challenge's band) says no. Of the rest, the one with the shortest walk is chosen. All of it
-is the robot's own belief and its mates' words; no ground truth.
+opponent My Environment remembers stands in the pass's lane (`in_lane`), or when the caller's own rule (`allowed`,
+e.g. the challenge's band) says no. Of the rest, the one with the shortest walk is chosen. All of it is the robot's
+own belief and its mates' words; no ground truth.
+
+The lane: ahead of the ball, an opponent within LANE_CLEARANCE of the ball's path blocks it, and within
+LANE_CLEARANCE of where the ball stops; but at the ball the lane narrows to LANE_NEAR, widening to LANE_CLEARANCE
+over LANE_WIDENS, and an opponent beside or behind the ball is not in it. An opponent at the ball is in the scrum,
+not on the line: the kicked ball is past it in a blink, too soon for it to step in, unless its body stands on the
+path (in matches the ball is in a scrum most of the time, an opponent always within LANE_CLEARANCE of the ball, and
+the old lane, the segment's LANE_CLEARANCE all round the ball, refused every pass).
 
 Where we see a mate in our uniform within SEEN_MATE of where its message puts it, the pass is laid to where we
 see it (by our own pose estimate, like the ball and the opponents): the pass's line, its clearance from the
@@ -30,7 +37,11 @@ from player.planner.world_model import WorldModel
 from protocol.angles import wrap
 
 LOOKING_AWAY = 1.4  # rad: a mate whose heading is farther than this from the bearing of the ball looks away
-LANE_CLEARANCE = 0.35  # m: an opponent nearer than this to the ball's path blocks the pass
+LANE_CLEARANCE = 0.35  # m: an opponent nearer than this to the ball's path blocks the pass (beyond LANE_WIDENS)
+#: m: at the ball, an opponent's centre nearer the ball's path than this blocks it: half its length with the head
+#: (0.12 m) and the ball's radius, its body on the path (the ball is past it before it can step in)
+LANE_NEAR = 0.17
+LANE_WIDENS = 0.6  # m from the ball along the path where the lane has widened to LANE_CLEARANCE (0.4 s of the roll)
 MIN_CONFIDENCE = 0.3  # [0, 1]: a mate less sure of its pose than this is not passed to
 MATE_AGE = 6.0  # s: a mate's message older than this is too old to pass on (a still mate sends every 3 s or so,
 # planner.toml's send_heartbeat, later when the budget is short; one that moved 0.3 m sends at once)
@@ -63,6 +74,27 @@ def segment_distance(p: Point, a: Point, b: Point) -> float:
     n = dx * dx + dy * dy
     t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n))
     return math.hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy)
+
+
+def lane_clearance(along: float) -> float:
+    """m: how far from the pass's path an opponent `along` m ahead of the ball on it must stand not to block it."""
+    return LANE_NEAR + (LANE_CLEARANCE - LANE_NEAR) * min(1.0, along / LANE_WIDENS)
+
+
+def in_lane(p: Point, ball: Point, end: Point) -> bool:
+    """Whether an opponent at `p` blocks the pass from `ball` to `end` (where the ball stops): ahead of the ball
+    within lane_clearance of the path, or within LANE_CLEARANCE of the end; beside or behind the ball it does not."""
+    dx, dy = end[0] - ball[0], end[1] - ball[1]
+    length = math.hypot(dx, dy)
+    if length == 0.0:
+        return False
+    along = ((p[0] - ball[0]) * dx + (p[1] - ball[1]) * dy) / length
+    if along <= 0.0:
+        return False
+    if along >= length:
+        return math.dist(p, end) < LANE_CLEARANCE
+    across = abs((p[1] - ball[1]) * dx - (p[0] - ball[0]) * dy) / length
+    return across < lane_clearance(along)
 
 
 def looks_away(mate: MateState, ball: Point) -> bool:
@@ -117,9 +149,8 @@ def pass_to(
     if walk > MATE_SPEED * rolling + model.miss_radius(1.0):
         return "out of reach"
     end = (ball[0] + model.travel * math.cos(bearing), ball[1] + model.travel * math.sin(bearing))
-    for opponent in opponents(world):
-        if segment_distance(opponent, ball, end) < LANE_CLEARANCE:
-            return "opponent near the line"
+    if any(in_lane(opponent, ball, end) for opponent in opponents(world)):
+        return "opponent near the line"
     if allowed is not None and not allowed(mate, target):
         return "not allowed"
     arrival = _time_to(meet, speed, rolling)
