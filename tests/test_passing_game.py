@@ -13,7 +13,9 @@ from player.planner.kick_model import load_kick_model
 from player.planner.pass_decision import KEEP_CHEAPER, NO_MATE, PASSED, TOO_WIDE, decide_pass
 from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice
-from player.planner.roles.passing_attacker import PassingAttacker
+from player.planner.planner import MultiLayerPlanner
+from player.planner.roles.attacker import GO
+from player.planner.roles.passing_attacker import LINED_UP, PassingAttacker
 from player.planner.team_view import Claim
 from tests.team_squad import PARAMS, Squad
 from tests.test_pass_choice import mate, staged
@@ -116,3 +118,55 @@ def test_in_a_squad_with_passing_off_a_pass_told_changes_nothing() -> None:
         roles = squad.run(0.7)
         assert roles[-1] == before
         assert squad.players[2].planner.claim is not None and squad.players[2].planner.claim.pass_to == 0
+
+
+#: The line-up's staging: the attacker at the centre going to the ball 0.8 m ahead, an opponent on the ball's line
+#: to the goal 0.6 m beyond it, and a free mate 1.4 m from the ball 60 degrees to the left, facing it: farther round
+#: than the turn the hold allows from an approach that faces the goal, but the robot already stands behind the ball
+#: for it.
+APPROACH_BALL = (0.8, 0.0)
+GOAL_LINE_OPPONENT = (1.4, 0.0)
+LEFT_MATE = (0.8 + 1.4 * math.cos(math.pi / 3), 1.4 * math.sin(math.pi / 3), -2 * math.pi / 3)
+
+
+def approach(mates: tuple, opponents: list, passing: bool = True):  # noqa: ANN201  (the role and its request)
+    """A PassingAttacker in its approach (go_to_ball) for one frame: its role, its request and the planner."""
+    planner = MultiLayerPlanner(dataclasses.replace(PARAMS, passing=passing))
+    role = planner.make_role("attacker")
+    assert isinstance(role, PassingAttacker)
+    planner.passing.mates = mates
+    planner.passing.attach(role)
+    role.action = role.make_action(GO)
+    role.entered(role.action)
+    request = role.step(staged(ROBOT, APPROACH_BALL, opponents=opponents), planner.skills)
+    return role, request, planner
+
+
+def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn_to() -> None:
+    """The grab facing the goal could not turn to the mate (turn too wide); the approach lines up for it instead:
+    it steps right to stand behind the ball on the pass's line, where the goal's approach walks straight on. A free
+    line to the goal, or a mate straight beside the ball (lining up would go round the ball), keeps the goal's
+    approach."""
+    mates = (mate(3, *LEFT_MATE),)
+    at_grab = decide_pass(staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), mates, MODEL, PARAMS)
+    assert at_grab is not None and at_grab.verdict() == (TOO_WIDE,)
+    role, lined, planner = approach(mates, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 1 and role.action is not None and role.action.name == GO
+    _, for_goal, _ = approach(mates, [GOAL_LINE_OPPONENT], passing=False)
+    assert abs(for_goal.left) < 0.02 and abs(for_goal.turn) < 0.05, for_goal
+    assert lined.left < -0.02, lined
+    _, free, planner = approach(mates, [])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(free.left) < 0.02
+    beside = (mate(3, 0.8, 1.4, -math.pi / 2),)
+    _, round_the_ball, planner = approach(beside, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(round_the_ball.left) < 0.02
+
+
+def test_an_approach_drops_its_line_up_when_the_mate_cannot_take_the_pass_and_does_not_line_up_again() -> None:
+    mates = (mate(3, *LEFT_MATE),)
+    role, _, planner = approach(mates, [GOAL_LINE_OPPONENT])
+    world, play = staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), planner.passing
+    play.mates = (mate(3, LEFT_MATE[0], LEFT_MATE[1], 0.0),)  # it turns away
+    assert abs(role.step(world, planner.skills).left) < 0.02, "back to the goal's approach"
+    play.mates = mates  # it faces the ball again: this approach stays with the goal
+    assert abs(role.step(world, planner.skills).left) < 0.02 and play.verdicts[LINED_UP] == 1

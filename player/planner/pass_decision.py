@@ -115,9 +115,10 @@ def turn_reach(params: PlannerParams) -> float:
 
 
 def decide_pass(
-    world: WorldModel, mates: tuple[MateState, ...], model: KickModel, params: PlannerParams
+    world: WorldModel, mates: tuple[MateState, ...], model: KickModel, params: PlannerParams, lined_up: bool = False
 ) -> PassDecision | None:
-    """Pass or keep the ball, from where we see it (None: no ball on the field or no pose, so nothing to weigh)."""
+    """Pass or keep the ball, from where we see it (None: no ball on the field or no pose, so nothing to weigh).
+    `lined_up`: weighed on the approach, which lines the robot up behind the ball for the pass: no turn with it."""
     ball = world.ball.field_position if world.ball is not None else None
     if ball is None or world.pose is None:
         return None
@@ -133,7 +134,7 @@ def decide_pass(
         if not isinstance(choice, PassChoice):
             refused.append(choice)
             continue
-        turn = abs(wrap(choice.heading - world.pose.theta))
+        turn = 0.0 if lined_up else abs(wrap(choice.heading - world.pose.theta))
         if turn > reach:
             refused.append(TOO_WIDE)
             continue

@@ -5,9 +5,16 @@
   the ball towards the pass instead of the goal (align_to_goal, the pass's aim point, passing.py's aim_point,
   standing in for the goal) and kicks as soon as it is aligned (the holding limit's rules as the attacker's); the
   planner's PassPlay tells the mate. A pass that cannot be kicked (the ball lost, let go, a kick that misses) is
-  abandoned and the attacker plays on as before. (Weighing it earlier, going to the ball, and lining the approach
-  up behind the ball for the pass sent the approach round the ball for 10 s in a staged game, and lost it: the
-  grab's moment is the one where the pass is quick.)
+  abandoned and the attacker plays on as before.
+- Line up: the approach faces the goal through the ball, and a mate beside or behind is then farther round than
+  the hold's turn (most grabs in matches weighed no pass for it, "turn too wide"). Going to the ball within
+  LINE_UP_RANGE, the attacker weighs a pass as if lined up for it (no turn with the ball); when it beats keeping
+  the ball and the robot already stands behind the ball for it (by approach_distance along the pass's line:
+  go_to_ball walks straight to its point, no way round the ball), the approach lines up behind the ball towards
+  the pass's aim instead of the goal, and the grab weighs it again, now with a short turn. The line-up follows its
+  mate while that mate can take the pass; once dropped, the approach goes for the goal to its end (lining up for a
+  pass behind the robot, round the ball, took 10 s in a staged game and lost the ball; switching back and forth
+  would be as bad).
 - Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
   receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
 
@@ -18,8 +25,9 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 
-from player.planner.actions.action import Cause
+from player.planner.actions.action import Action, Cause
 from player.planner.actions.receive_pass import ReceivePass
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
@@ -37,6 +45,8 @@ RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
 PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
 NO_KICK, NO_BALL = "no kick configured", "no ball or no pose"  # verdicts of a grab weighed without a decision
+LINED_UP = "approach lined up"  # counted with the verdicts: an approach that lined up for a pass
+LINE_UP_RANGE = 1.2  # m: the ball nearer than this, the approach weighs lining up for a pass
 
 
 class PassingAttacker(Attacker):
@@ -53,6 +63,13 @@ class PassingAttacker(Attacker):
         self.done: tuple[int, float, float] | None = None
         self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
         self._verdict: tuple[str, ...] = ()  # why (or that) a grab succeeding this frame would pass (PassDecision)
+        self._lined: PassChoice | None = None  # the pass this approach lines up for
+        self._dropped = False  # this approach dropped its line-up: it goes for the goal to its end
+
+    def entered(self, action: Action) -> None:
+        super().entered(action)
+        if action.name == GO:  # a fresh approach weighs lining up again
+            self._lined, self._dropped = None, False
         self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def _passing(self) -> PassPlay | None:
@@ -68,11 +85,40 @@ class PassingAttacker(Attacker):
             # Weighed before the grab's frame runs: should the grab succeed now, the align that follows in the same
             # frame turns to this pass already (it would otherwise find itself aligned to the goal, and kick there).
             choice = self._offered = self._weigh(play, world)
-        if choice is not None and name in PASSING:
+        elif play is not None and choice is None and name == GO:
+            choice = self._line_up(play, world)
+        if choice is not None and (name in PASSING or name == GO):
             aim = aim_point(world, choice, self.model)
             if aim is not None:
                 world = dataclasses.replace(world, target_goal=aim)
         return super().step(world, skills)
+
+    def _line_up(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
+        """The pass this approach lines up for (None: it goes for the goal)."""
+        ball, pose = world.ball, world.pose
+        if self._dropped or not self.params.kick_action or ball is None or ball.field_position is None:
+            return None
+        if pose is None or ball.distance > LINE_UP_RANGE:
+            self._lined = None
+            return None
+        if self._lined is not None:  # follow its mate while it can take the pass, else drop it for this approach
+            mate = next((m for m in play.mates if m.number == self._lined.mate), None)
+            again = pass_to(world, mate, self.model) if mate is not None else "not heard"
+            self._lined = again if isinstance(again, PassChoice) else None
+            self._dropped = self._lined is None
+            if self._dropped:
+                log.info("line-up dropped at %.2f s: %s", world.time, again)
+            return self._lined
+        decision = decide_pass(world, play.mates, self.model, self.params, lined_up=True)
+        if decision is None or decision.best is None or not decision.passes:
+            return None
+        facing = decision.best.heading - pose.theta  # rad, robot frame: the heading lined up
+        if ball.x * math.cos(facing) + ball.y * math.sin(facing) < self.params.approach_distance:
+            return None  # not behind the ball on the pass's line by the approach's distance: it would go round
+        self._lined = decision.best
+        play.verdicts[LINED_UP] += 1
+        log.info("approach lined up for a pass to %d at %.2f s (%s)", self._lined.mate, world.time, decision)
+        return self._lined
 
     def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass that beats keeping the ball from here (None: none does)."""
