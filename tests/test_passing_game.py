@@ -145,8 +145,8 @@ def approach(mates: tuple, opponents: list, passing: bool = True):  # noqa: ANN2
 def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn_to() -> None:
     """The grab facing the goal could not turn to the mate (turn too wide); the approach lines up for it instead:
     it steps right to stand behind the ball on the pass's line, where the goal's approach walks straight on. A free
-    line to the goal, or a mate straight beside the ball (lining up would go round the ball), keeps the goal's
-    approach."""
+    line to the goal, a pass the grab can turn to, or a mate straight beside the ball (lining up would go round the
+    ball), keeps the goal's approach."""
     mates = (mate(3, *LEFT_MATE),)
     at_grab = decide_pass(staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), mates, MODEL, PARAMS)
     assert at_grab is not None and at_grab.verdict() == (TOO_WIDE,)
@@ -157,6 +157,9 @@ def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn
     assert lined.left < -0.02, lined
     _, free, planner = approach(mates, [])
     assert planner.passing.verdicts[LINED_UP] == 0 and abs(free.left) < 0.02
+    within_the_turn = (mate(3, 0.8 + 1.4 * math.cos(0.44), 1.4 * math.sin(0.44), math.pi + 0.44),)
+    _, for_the_grab, planner = approach(within_the_turn, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(for_the_grab.left) < 0.02, "the grab turns to it"
     beside = (mate(3, 0.8, 1.4, -math.pi / 2),)
     _, round_the_ball, planner = approach(beside, [GOAL_LINE_OPPONENT])
     assert planner.passing.verdicts[LINED_UP] == 0 and abs(round_the_ball.left) < 0.02

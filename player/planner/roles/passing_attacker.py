@@ -8,13 +8,14 @@
   abandoned and the attacker plays on as before.
 - Line up: the approach faces the goal through the ball, and a mate beside or behind is then farther round than
   the hold's turn (most grabs in matches weighed no pass for it, "turn too wide"). Going to the ball within
-  LINE_UP_RANGE, the attacker weighs a pass as if lined up for it (no turn with the ball); when it beats keeping
-  the ball and the robot already stands behind the ball for it (by approach_distance along the pass's line:
-  go_to_ball walks straight to its point, no way round the ball), the approach lines up behind the ball towards
-  the pass's aim instead of the goal, and the grab weighs it again, now with a short turn. The line-up follows its
-  mate while that mate can take the pass; once dropped, the approach goes for the goal to its end (lining up for a
-  pass behind the robot, round the ball, took 10 s in a staged game and lost the ball; switching back and forth
-  would be as bad).
+  LINE_UP_RANGE, sure of its pose (MIN_CONFIDENCE, as for a mate), the attacker weighs a pass as if lined up for
+  it (no turn with the ball). When it beats keeping the ball, lies farther from the goal's line than the grab can
+  turn (turn_reach: a nearer one is left to the grab), and the robot already stands behind the ball for it (by
+  approach_distance along the pass's line: go_to_ball walks straight to its point, no way round the ball), the
+  approach lines up behind the ball towards the pass's aim instead of the goal, and the grab weighs it again, now
+  with a short turn. The line-up follows its mate while that mate can take the pass; once dropped, the approach
+  goes for the goal to its end (lining up for a pass behind the robot, round the ball, took 10 s in a staged game
+  and lost the ball; switching back and forth would be as bad).
 - Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
   receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
 
@@ -31,13 +32,14 @@ from player.planner.actions.action import Action, Cause
 from player.planner.actions.receive_pass import ReceivePass
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
-from player.planner.pass_decision import decide_pass
+from player.planner.pass_decision import decide_pass, turn_reach
 from player.planner.pass_play import PassPlay
-from player.planner.passing import PassChoice, aim_point, opponents, pass_to
+from player.planner.passing import MIN_CONFIDENCE, PassChoice, aim_point, opponents, pass_to
 from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
 from player.planner.roles.role import ActionMaker
 from player.planner.team_view import MateState
-from player.planner.world_model import WorldModel
+from player.planner.world_model import OPPONENT_GOAL, WorldModel
+from protocol.angles import wrap
 from protocol.messages import MotionRequest
 
 log = logging.getLogger("player.planner.passing")
@@ -98,8 +100,8 @@ class PassingAttacker(Attacker):
         ball, pose = world.ball, world.pose
         if self._dropped or not self.params.kick_action or ball is None or ball.field_position is None:
             return None
-        if pose is None or ball.distance > LINE_UP_RANGE:
-            self._lined = None
+        if pose is None or pose.confidence < MIN_CONFIDENCE or ball.distance > LINE_UP_RANGE:
+            self._lined = None  # (a robot unsure where it stands, as a mate would be, lines up for nothing)
             return None
         if self._lined is not None:  # follow its mate while it can take the pass, else drop it for this approach
             mate = next((m for m in play.mates if m.number == self._lined.mate), None)
@@ -112,6 +114,10 @@ class PassingAttacker(Attacker):
         decision = decide_pass(world, play.mates, self.model, self.params, lined_up=True)
         if decision is None or decision.best is None or not decision.passes:
             return None
+        bx, by = ball.field_position
+        to_goal = math.atan2(OPPONENT_GOAL[1] - by, OPPONENT_GOAL[0] - bx)  # rad: the goal's approach faces this
+        if abs(wrap(decision.best.heading - to_goal)) <= turn_reach(self.params):
+            return None  # the grab after the goal's approach can turn to this pass: nothing to line up
         facing = decision.best.heading - pose.theta  # rad, robot frame: the heading lined up
         if ball.x * math.cos(facing) + ball.y * math.sin(facing) < self.params.approach_distance:
             return None  # not behind the ball on the pass's line by the approach's distance: it would go round
