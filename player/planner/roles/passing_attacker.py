@@ -67,12 +67,12 @@ class PassingAttacker(Attacker):
         self._verdict: tuple[str, ...] = ()  # why (or that) a grab succeeding this frame would pass (PassDecision)
         self._lined: PassChoice | None = None  # the pass this approach lines up for
         self._dropped = False  # this approach dropped its line-up: it goes for the goal to its end
+        self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def entered(self, action: Action) -> None:
         super().entered(action)
         if action.name == GO:  # a fresh approach weighs lining up again
             self._lined, self._dropped = None, False
-        self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def _passing(self) -> PassPlay | None:
         return self.play if self.play is not None and self.play.enabled else None
