@@ -10,10 +10,12 @@ import dataclasses
 import math
 
 from player.planner.kick_model import load_kick_model
-from player.planner.pass_decision import decide_pass
+from player.planner.pass_decision import KEEP_CHEAPER, NO_MATE, PASSED, TOO_WIDE, decide_pass
 from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice
-from player.planner.roles.passing_attacker import PassingAttacker
+from player.planner.planner import MultiLayerPlanner
+from player.planner.roles.attacker import GO
+from player.planner.roles.passing_attacker import LINED_UP, PassingAttacker
 from player.planner.team_view import Claim
 from tests.team_squad import PARAMS, Squad
 from tests.test_pass_choice import mate, staged
@@ -32,7 +34,7 @@ def test_an_opponent_between_the_attacker_and_the_goal_and_a_free_mate_make_a_pa
     decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.passes, decision
     assert decision.best is not None and decision.best.mate == 3
-    assert decision.pass_cost < decision.keep
+    assert decision.pass_cost < decision.keep and decision.verdict() == (PASSED,)
 
 
 def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
@@ -40,6 +42,7 @@ def test_a_clear_line_to_the_goal_keeps_the_ball() -> None:
     decision = decide_pass(world, (mate(3, *FREE_MATE),), MODEL, PARAMS)
     assert decision is not None and decision.best is not None, "the mate could take a pass ..."
     assert not decision.passes, f"... but a free line is better: {decision}"
+    assert decision.verdict() == (KEEP_CHEAPER,)
     off_the_line = staged(ROBOT, BALL, opponents=[(0.9, -0.9)])
     assert not decide_pass(off_the_line, (mate(3, *FREE_MATE),), MODEL, PARAMS).passes  # type: ignore[union-attr]
 
@@ -49,8 +52,9 @@ def test_no_pass_to_a_mate_looking_away_nor_to_the_goalie() -> None:
     away = (FREE_MATE[0], FREE_MATE[1], 0.0)  # facing the goal, the ball behind it
     decision = decide_pass(world, (mate(3, *away),), MODEL, PARAMS)
     assert decision is not None and decision.best is None and not decision.passes
+    assert decision.verdict() == ("looking away",)
     goalie = decide_pass(world, (mate(1, *FREE_MATE),), MODEL, PARAMS)
-    assert goalie is not None and not goalie.passes
+    assert goalie is not None and not goalie.passes and goalie.verdict() == (NO_MATE,)
 
 
 def test_no_pass_through_the_opponent_in_the_way_nor_one_behind_the_robot() -> None:
@@ -60,7 +64,7 @@ def test_no_pass_through_the_opponent_in_the_way_nor_one_behind_the_robot() -> N
     decision = decide_pass(world, (mate(3, 1.7, 0.0, math.pi),), MODEL, PARAMS)
     assert decision is not None and not decision.passes
     behind = decide_pass(world, (mate(3, -0.9, 0.7, -0.6),), MODEL, PARAMS)
-    assert behind is not None and behind.best is None
+    assert behind is not None and behind.best is None and behind.verdict() == (TOO_WIDE,)
 
 
 def test_the_pass_play_bends_the_role_and_the_claim_and_passing_off_leaves_them_alone() -> None:
@@ -114,3 +118,58 @@ def test_in_a_squad_with_passing_off_a_pass_told_changes_nothing() -> None:
         roles = squad.run(0.7)
         assert roles[-1] == before
         assert squad.players[2].planner.claim is not None and squad.players[2].planner.claim.pass_to == 0
+
+
+#: The line-up's staging: the attacker at the centre going to the ball 0.8 m ahead, an opponent on the ball's line
+#: to the goal 0.6 m beyond it, and a free mate 1.4 m from the ball 60 degrees to the left, facing it: farther round
+#: than the turn the hold allows from an approach that faces the goal, but the robot already stands behind the ball
+#: for it.
+APPROACH_BALL = (0.8, 0.0)
+GOAL_LINE_OPPONENT = (1.4, 0.0)
+LEFT_MATE = (0.8 + 1.4 * math.cos(math.pi / 3), 1.4 * math.sin(math.pi / 3), -2 * math.pi / 3)
+
+
+def approach(mates: tuple, opponents: list, passing: bool = True):  # noqa: ANN201  (the role and its request)
+    """A PassingAttacker in its approach (go_to_ball) for one frame: its role, its request and the planner."""
+    planner = MultiLayerPlanner(dataclasses.replace(PARAMS, passing=passing))
+    role = planner.make_role("attacker")
+    assert isinstance(role, PassingAttacker)
+    planner.passing.mates = mates
+    planner.passing.attach(role)
+    role.action = role.make_action(GO)
+    role.entered(role.action)
+    request = role.step(staged(ROBOT, APPROACH_BALL, opponents=opponents), planner.skills)
+    return role, request, planner
+
+
+def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn_to() -> None:
+    """The grab facing the goal could not turn to the mate (turn too wide); the approach lines up for it instead:
+    it steps right to stand behind the ball on the pass's line, where the goal's approach walks straight on. A free
+    line to the goal, a pass the grab can turn to, or a mate straight beside the ball (lining up would go round the
+    ball), keeps the goal's approach."""
+    mates = (mate(3, *LEFT_MATE),)
+    at_grab = decide_pass(staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), mates, MODEL, PARAMS)
+    assert at_grab is not None and at_grab.verdict() == (TOO_WIDE,)
+    role, lined, planner = approach(mates, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 1 and role.action is not None and role.action.name == GO
+    _, for_goal, _ = approach(mates, [GOAL_LINE_OPPONENT], passing=False)
+    assert abs(for_goal.left) < 0.02 and abs(for_goal.turn) < 0.05, for_goal
+    assert lined.left < -0.02, lined
+    _, free, planner = approach(mates, [])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(free.left) < 0.02
+    within_the_turn = (mate(3, 0.8 + 1.4 * math.cos(0.44), 1.4 * math.sin(0.44), math.pi + 0.44),)
+    _, for_the_grab, planner = approach(within_the_turn, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(for_the_grab.left) < 0.02, "the grab turns to it"
+    beside = (mate(3, 0.8, 1.4, -math.pi / 2),)
+    _, round_the_ball, planner = approach(beside, [GOAL_LINE_OPPONENT])
+    assert planner.passing.verdicts[LINED_UP] == 0 and abs(round_the_ball.left) < 0.02
+
+
+def test_an_approach_drops_its_line_up_when_the_mate_cannot_take_the_pass_and_does_not_line_up_again() -> None:
+    mates = (mate(3, *LEFT_MATE),)
+    role, _, planner = approach(mates, [GOAL_LINE_OPPONENT])
+    world, play = staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), planner.passing
+    play.mates = (mate(3, LEFT_MATE[0], LEFT_MATE[1], 0.0),)  # it turns away
+    assert abs(role.step(world, planner.skills).left) < 0.02, "back to the goal's approach"
+    play.mates = mates  # it faces the ball again: this approach stays with the goal
+    assert abs(role.step(world, planner.skills).left) < 0.02 and play.verdicts[LINED_UP] == 1
