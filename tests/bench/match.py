@@ -45,7 +45,7 @@ from pathlib import Path
 from harness import Goal, finish, put, show  # first: puts the repository on sys.path
 
 from station.match.rules import message_budget
-from station.match.runner import Match, MatchConfig
+from station.match.runner import Match, MatchConfig, free_team_numbers
 from station.training.evaluators import make_evaluator
 
 #: row -> (red, blue): the pairings, named by the team cerberus meets
@@ -105,6 +105,7 @@ GOALS = [
 def play(spec: tuple) -> dict:
     """One match (a picklable trial for the evaluators): its summary as a plain dict."""
     red, blue, seed, half, players, percepts, team_base = spec
+    red_team, blue_team = free_team_numbers(team_base)  # from its own base up: no other match's team ports
     with tempfile.TemporaryDirectory() as tmp:
         config = MatchConfig(
             red=red,
@@ -113,8 +114,8 @@ def play(spec: tuple) -> dict:
             half=half,
             seed=seed,
             percepts=percepts,
-            red_team=team_base,
-            blue_team=team_base + 1,
+            red_team=red_team,
+            blue_team=blue_team,
             summary=Path(tmp) / "summary.json",
         )
         started = time.monotonic()
@@ -172,7 +173,7 @@ def main() -> int:
     players = args.players or (1 if args.quick else 4)
     percepts = args.percepts or ("model" if args.quick else "camera")
     specs = [
-        (red, blue, args.seed + k, half, players, percepts, 100 + 2 * (i * matches + k))  # own team ports each
+        (red, blue, args.seed + k, half, players, percepts, 100 + 2 * (i * matches + k))  # bases: see play()
         for i, (_, (red, blue)) in enumerate(pairings)
         for k in range(matches)
     ]
