@@ -6,8 +6,11 @@ Each run is a KickTrial (station/kick_trial.py) from one of its kick_starts: the
 roughly facing the far goal, the ball at its chest (up to BALL_JITTER off the middle), a second of dribbling, then
 the planner's kick action with that kick; the truth judges where the ball stopped. The model
 (player/planner/kick_model.py) takes the circular mean of the directions, the median travel and both standard
-deviations, and goes to NAME.kick.toml beside the action file (`--dry-run`: printed only). A run in which the robot
-fell or the ball hardly moved still counts: the planner must know how often a kick fails.
+deviations, and goes to NAME.kick.toml beside the action file (`--dry-run`: printed only). A kick in which the robot
+fell or the ball hardly moved still counts: the planner must know how often a kick fails. A run in which no kick was
+played (the set-up gave up: TIMEOUT or HOLD_LIMIT, KickOutcome.played False) is left out, and counted: the ball then
+moved only by the set-up's walk, which says nothing of the kick (the set-up's failures are the kick action's to
+mend, tests/bench/kicks.py shows them). A kick with no kick played at all is not written (exit 1).
 """
 
 from __future__ import annotations
@@ -53,7 +56,12 @@ def measure(run: KickRun) -> KickOutcome:
 
 
 def fit(outcomes: list[KickOutcome]) -> KickModel:
-    """The model of a kick from its outcomes: circular mean direction, median travel, standard deviations."""
+    """The model of a kick from the outcomes in which it was played (`played`; its `runs` counts them): circular
+    mean direction, median travel, standard deviations. ValueError if it was played in none."""
+    all_runs = len(outcomes)
+    outcomes = [o for o in outcomes if o.played]
+    if not outcomes:
+        raise ValueError(f"no kick played in {all_runs} runs (every set-up gave up): nothing to fit")
     directions = [o.direction for o in outcomes]
     mean = math.atan2(sum(map(math.sin, directions)), sum(map(math.cos, directions)))
     deviations = [math.remainder(d - mean, math.tau) for d in directions]
@@ -89,16 +97,27 @@ def run(args: argparse.Namespace) -> int:
     with multiprocessing.get_context("spawn").Pool(max(1, args.workers)) as pool:
         outcomes = pool.map(measure, jobs, chunksize=1)
     percepts = "camera and vision" if args.camera else "the sensor model"
+    status = 0
     for kick in kicks:
         mine = [o for j, o in zip(jobs, outcomes) if j.kick == kick]
-        model = fit(mine)
-        falls = sum(not o.upright for o in mine)
-        note = f"Measured by `cerberus kick-model` on {len(mine)} kicks (seed {args.seed}, percepts: {percepts})."
+        unplayed = [o.cause or "still setting up" for o in mine if not o.played]
+        left_out = f"{len(unplayed)} of {len(mine)} runs left out, no kick played ({', '.join(unplayed) or 'none'})"
+        try:
+            model = fit(mine)
+        except ValueError as error:
+            print(f"{kick}: {error}; {left_out}: not written")
+            status = 1
+            continue
+        falls = sum(not o.upright for o in mine if o.played)
+        note = (
+            f"Measured by `cerberus kick-model` on {model.runs} kicks (seed {args.seed}, percepts: {percepts};"
+            f" {len(unplayed)} of {len(mine)} runs left out: no kick played)."
+        )
         spread = math.degrees(model.direction_spread)
         print(
             f"{kick}: direction {math.degrees(model.direction):6.1f} deg +- {spread:4.1f},"
-            f" travel {model.travel:4.2f} m +- {model.travel_spread:4.2f} ({falls} of {len(mine)} fell)"
+            f" travel {model.travel:4.2f} m +- {model.travel_spread:4.2f} ({falls} of {model.runs} fell); {left_out}"
         )
         if not args.dry_run:
             print(f"  written to {write_kick_model(kick, model, note)}")
-    return 0
+    return status

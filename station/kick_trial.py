@@ -69,7 +69,9 @@ class KickOutcome:
     on its legs, the cause the action halted with, and `start`: the ball's field position and the robot's heading
     (m, m, rad, the truth) when the kick itself began (the set-up's end when no kick was played). Measured from the
     set-up's start instead, the direction would include the set-up's turn to the aim (up to 0.5 rad), and a kick
-    model fitted from it (station/kick_model_tool.py) would be off by it."""
+    model fitted from it (station/kick_model_tool.py) would be off by it. `played`: whether the kick was asked of
+    the motion at all; False when the set-up gave up (cause TIMEOUT or HOLD_LIMIT) or had not ended by ROLL_TIME:
+    then the ball's travel and direction are the set-up's, not the kick's, and no kick model may count them."""
 
     travel: float
     direction: float
@@ -77,6 +79,7 @@ class KickOutcome:
     upright: bool
     cause: str
     start: tuple[float, float, float]
+    played: bool
 
 
 class _KickOnly:
@@ -176,4 +179,4 @@ class KickTrial(BodyOwner):
         setup = (kicked if kicked is not None else truth.time) - planner.started
         cause = planner.cause.value if planner.cause is not None else ""
         direction = wrap(math.atan2(dy, dx) - start[2])
-        return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause, start)
+        return KickOutcome(math.hypot(dx, dy), direction, setup, stayed, cause, start, played=kicked is not None)
