@@ -52,6 +52,13 @@ def clamp(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
+def swing(turn: float, x: float, y: float) -> tuple[float, float]:
+    """The walk (forward, left, m/s) that keeps a ball lying still at robot-frame (x, y) m where it is while the robot
+    turns at `turn` rad/s CCW: the turn moves it in the robot's frame at (turn * y, -turn * x) m/s, and the walk
+    moves it by -(forward, left), so the two cancel. The turn about the ball of an orbit and of a kick's set-up."""
+    return turn * y, -turn * x
+
+
 class BasicSkills:
     """The skills, with the planner's limits (PlannerParams) and a head tracker."""
 
@@ -170,8 +177,10 @@ class BasicSkills:
         """Turn about the ball at the chest at `turn` rad/s CCW: walk sideways so that the ball stays ahead."""
         p = self.params
         radius = p.orbit_radius
-        left = -turn * radius  # the body centre walks a circle of this radius about the ball
-        forward = p.grab_speed * (ball.x - radius) / radius if ball.seen_now else 0.0
+        # The body centre walks a circle of this radius about the ball, held at the chest (where the camera cannot
+        # see it: its estimate only corrects the distance, below).
+        forward, left = swing(turn, radius, 0.0)
+        forward += p.grab_speed * (ball.x - radius) / radius if ball.seen_now else 0.0
         return MotionRequest(clamp(forward, p.grab_speed), clamp(left, p.max_left), clamp(turn, p.max_turn), head)
 
     def watch(self, ball: Ball | None) -> HeadRequest:
@@ -245,12 +254,11 @@ class BasicSkills:
             forward = 0.0
         left = clamp(p.kick_setup_gain * ey, p.kick_setup_speed)
         turn = clamp(p.turn_gain * aim, p.kick_setup_turn) if aim is not None else 0.0
-        # The turn swings the ball about the body centre (robot frame: turn * (y, -x) m/s): walk with it, as an
-        # orbit does, so that it stays where the walk above puts it. Uncompensated, a turn left with the ball at the
-        # right paw drew it 3 cm/s nearer, and the back-off could not take it to the spot in time.
-        forward += turn * ball.y
-        left -= turn * ball.x
-        return self.walk(forward, left, turn, self.look_down(ball.bearing))
+        # Walk with the turn's swing of the ball, as an orbit does, so that it stays where the walk above puts it.
+        # Uncompensated, a turn left with the ball at the right paw drew it 3 cm/s nearer, and the back-off could not
+        # take it to the spot in time.
+        with_swing = swing(turn, ball.x, ball.y)
+        return self.walk(forward + with_swing[0], left + with_swing[1], turn, self.look_down(ball.bearing))
 
     def let_go(self) -> MotionRequest:
         """Walk straight back off a ball at the chin (release_speed), the head down to where it comes into view."""
