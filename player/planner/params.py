@@ -66,7 +66,9 @@ class PlannerParams:
     kick_setup_gain: float = number(4.0, 0.01, 20.0, "1/s")  # ... walk speed per metre the ball is off the spot
     kick_setup_tolerance: float = number(0.012, 0.001, 0.1, "m")  # the ball this near the spot (each axis): kick
     kick_setup_time: float = number(3.0, 0.0, 30.0, "s")  # then: kick if the ball is near the spot, else give up
-    kick_setup_turn: float = number(0.3, 0.0, 2.0, "rad/s")  # ... turn limit towards the aim meanwhile
+    # ... turn limit towards the aim meanwhile; at least 0.1: 0 never turned, and every aimed kick waited for the
+    # set-up's time-up (and then gave up unless aimed already); a kick that need not aim is the role's (`aimed`)
+    kick_setup_turn: float = number(0.3, 0.1, 2.0, "rad/s")
     kick_setup_aim: float = number(0.08, 0.005, math.pi, "rad")  # ... the aim this close ahead (and the ball): kick
     dribble_speed: float = number(0.3, 0.01, 0.5, "m/s")
     dribble_turn: float = number(0.25, 0.0, 2.0, "rad/s")  # steering limit with the ball at the chest
