@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
+from player.config_file import ConfigError
 from player.planner.actions.action import Cause
-from player.planner.actions.kick_ball import SETTLE, KickBall
+from player.planner.actions.kick_ball import SETTLE, KickBall, turn_time
 from player.planner.basic_skills import BasicSkills, kick_spots
 from player.planner.params import PlannerParams
 from player.planner.world_model import Ball, WorldModel
@@ -101,15 +104,40 @@ def test_time_up_kicks_a_ball_near_the_spot_nearly_aimed():
     kick, skills = fresh()
     near = (SPOT[0] + 1.5 * PARAMS.kick_setup_tolerance, SPOT[1])  # outside the tolerance, within twice it
     nearly = 1.5 * PARAMS.kick_setup_aim  # rad: likewise
-    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=near, goal_bearing=nearly)
+    limit = PARAMS.kick_setup_time + turn_time(nearly, PARAMS)
+    t, step = steps(kick, skills, 0.0, limit + 0.1, ball=near, goal_bearing=nearly)
     assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action
 
 
 def test_time_up_with_the_aim_far_off_gives_up_rather_than_kick():
+    """The goal stays 0.3 rad off (the turn gets nowhere): after kick_setup_time and the turn's own time, no kick."""
     kick, skills = fresh()
-    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=SPOT, goal_bearing=0.3)
+    limit = PARAMS.kick_setup_time + turn_time(0.3, PARAMS)
+    t, step = steps(kick, skills, 0.0, limit + 0.1, ball=SPOT, goal_bearing=0.3)
     assert step is Cause.TIMEOUT, f"the ball at the spot, the goal 0.3 rad off: no kick ({step})"
+    assert t == pytest.approx(limit, abs=FRAME), "at the set-up's time and the turn's, not before"
     assert kick.asked is None, "the kick was never asked"
+
+
+def test_a_large_turn_gets_more_time_from_the_release_up_to_the_set_up_s_own():
+    """A start 0.75 rad off the goal (the kicks bench's) turned at kick_setup_turn after the ball's release: at
+    kick_setup_time it was still 0.36 rad off, and the set-up gave up. Now the turn's own time is added."""
+    assert turn_time(0.75, PARAMS) == pytest.approx(0.75 / PARAMS.kick_setup_turn)
+    assert turn_time(-3.0, PARAMS) == PARAMS.kick_setup_time, "at most the set-up's time again"
+    assert turn_time(None, PARAMS) == 0.0, "no aim held, no turn"
+    kick, skills = fresh()
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.5, ball=SPOT, goal_bearing=0.75)
+    assert isinstance(step, MotionRequest) and step.turn > 0, f"still turning to the aim ({step})"
+    t, step = steps(kick, skills, t, 1.0, ball=SPOT, goal_bearing=0.02)  # aimed now
+    assert isinstance(step, MotionRequest) and step.special_action == PARAMS.kick_action, "kicked"
+
+
+def test_an_unaimed_kick_gets_no_more_time():
+    kick, skills = fresh()
+    kick.aimed = False
+    far = (SPOT[0] + 0.05, SPOT[1] + 0.05)
+    t, step = steps(kick, skills, 0.0, PARAMS.kick_setup_time + 0.1, ball=far)
+    assert step is Cause.TIMEOUT and t == pytest.approx(PARAMS.kick_setup_time, abs=FRAME)
 
 
 def test_a_kick_not_aimed_neither_turns_nor_waits_for_the_aim():
@@ -140,3 +168,14 @@ def test_no_set_up_time_kicks_at_once():
     kick, skills = KickBall(params), BasicSkills(params)
     _, step = steps(kick, skills, 0.0, FRAME, ball=None)
     assert isinstance(step, MotionRequest) and step.special_action == params.kick_action, "kicked from the chest"
+
+
+def test_a_set_up_turn_limit_of_zero_is_refused_naming_the_file_and_key(tmp_path):
+    """kick_setup_turn 0 never turned: every aimed kick waited for the set-up's time-up, and then gave up unless it
+    faced the aim already. The range starts at 0.1 rad/s; a kick that need not aim is the role's to say (`aimed`)."""
+    path = tmp_path / "planner.toml"
+    path.write_text("[planner]\nkick_setup_turn = 0.0\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"planner\.toml: planner\.kick_setup_turn: must be in 0\.1\.\.2 rad/s"):
+        PlannerParams.load(path)
+    path.write_text("[planner]\nkick_setup_turn = 0.1\n", encoding="utf-8")
+    assert PlannerParams.load(path).kick_setup_turn == 0.1

@@ -1,20 +1,21 @@
 """Kick ball (Fig. 5.2): put the ball where the kick's paw swings, play the kick, then step back and look.
 
-After a grab, an align or a dribble the ball lies at the chest, centred between the front paws, where
-no kick reaches it: a paw swings in its leg's plane, 7.6 cm to the side (and in the simulator only the
-paws of a leg collide). So a kick whose action file names a `ball` spot is set up first (Basic Skills,
-place_ball): back off until the camera sees the ball ahead of the paws, then walk sideways and in until it
-lies at the spot, within kick_setup_tolerance forward and sideways, turning meanwhile to hold the aim (the
-target goal's bearing, which a pass's aim point stands in for: the walk turns by itself as it steps sideways
-and back, and a pass's set-up drifted 0.13 rad off the heading its align reached) until it lies within
-kick_setup_aim, and stand still for SETTLE while both stay within HYSTERESIS tolerances (a noisy estimate does
-not restart the wait). The kick starts from a stopped walk: started mid-step it would begin from wherever the
-paws happen to be, and the body lurches by a few centimetres as the kick's first keyframe sets the legs. When
-kick_setup_time runs out, a ball within HYSTERESIS tolerances of the spot, with the aim within HYSTERESIS times
-kick_setup_aim, is kicked (the kick was tuned with the ball up to 12 mm off it); any other is not (a kick from
-wherever the ball lay sent a pass 27 deg off): the set-up halts with TIMEOUT, no kick played, and the role goes to
-the ball afresh (the attacker then dribbles in, the passer tells no pass; HOLD_LIMIT if the ball is still held: the
-role lets go first).
+After a grab, an align or a dribble the ball lies at the chest, centred between the front paws, where no kick
+reaches it: a paw swings in its leg's plane, 7.6 cm to the side (and in the simulator only the paws of a leg
+collide). So a kick whose action file names a `ball` spot is set up first (Basic Skills, place_ball): back off until
+the camera sees the ball ahead of the paws, then walk sideways and in until it lies at the spot, within
+kick_setup_tolerance forward and sideways, turning meanwhile to hold the aim (the target goal's bearing, which a
+pass's aim point stands in for: the walk turns by itself as it steps sideways and back, and a pass's set-up drifted
+0.13 rad off the heading its align reached) until it lies within kick_setup_aim, and stand still for SETTLE while
+both stay within HYSTERESIS tolerances (a noisy estimate does not restart the wait). The kick starts from a stopped
+walk: started mid-step it would begin from wherever the paws happen to be, and the body lurches by a few centimetres
+as the kick's first keyframe sets the legs. A large turn gets more time: from the ball's release (the turn cannot
+begin before), the aim's turn at kick_setup_turn is added to kick_setup_time, up to as much again (turn_time; a
+start 0.75 rad off the goal, released after 1.1 s, was still 0.36 rad off at 3 s and kicked nothing). When that time
+runs out, a ball within HYSTERESIS tolerances of the spot, with the aim within HYSTERESIS times kick_setup_aim, is
+kicked (the kick was tuned with the ball up to 12 mm off it); any other is not (a kick from wherever the ball lay
+sent a pass 27 deg off): the set-up halts with TIMEOUT, no kick played, and the role goes to the ball afresh (the
+attacker then dribbles in, the passer tells no pass; HOLD_LIMIT if the ball is still held: the role lets go first).
 
 A kick the role makes `aimed` False (the goalie's and defender's clears, the baseline's chaser) holds no aim: it
 neither turns nor waits for one, and kicks as soon as the ball lies at the spot (a clear in front of our goal must
@@ -39,6 +40,7 @@ from __future__ import annotations
 
 from player.planner.actions.action import Cause, HoldAware, Step
 from player.planner.basic_skills import PAW_CLEARANCE, BasicSkills
+from player.planner.params import PlannerParams
 from player.planner.world_model import Ball, WorldModel
 
 LOOK_TIME = 1.0  # s of stepping back to look after the kick
@@ -68,6 +70,7 @@ class KickBall(HoldAware):
         #: The ball has been seen off the chin in this set-up: the hold is over, and a sighting near the chin later
         #: (the estimate's margin reaches over the path to the spot) does not begin it again and back off anew
         self.released = False
+        self.more_time: float | None = None  # s the set-up gets beyond kick_setup_time for its turn (None: not yet)
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
         p = self.params
@@ -106,7 +109,9 @@ class KickBall(HoldAware):
         if self.let_go_overdue(world):
             return Cause.HOLD_LIMIT
         aim = world.goal_bearing() if self.aimed else None  # what the align turned to (None: the heading stays)
-        if self.elapsed(world.time) >= p.kick_setup_time:
+        if self.more_time is None and self.released and ball is not None:
+            self.more_time = turn_time(aim, p)  # the turn begins now: the ball is off the chin, in view
+        if self.elapsed(world.time) >= p.kick_setup_time + (self.more_time or 0.0):
             return self.time_up(ball, spot, aim)
         if self.held is not None and (ball is None or ball.x < spot[0] - PAW_CLEARANCE):
             return skills.let_go()  # first off the chin, then to the spot
@@ -137,6 +142,15 @@ class KickBall(HoldAware):
         p = self.params
         at_spot = ball is not None and near_spot(ball, spot, p.kick_setup_tolerance * HYSTERESIS)
         return None if at_spot and aim_within(aim, p.kick_setup_aim * HYSTERESIS) else Cause.TIMEOUT
+
+
+def turn_time(aim: float | None, params: PlannerParams) -> float:
+    """s of set-up time a turn to `aim` (rad, robot frame, None: none held) gets beyond kick_setup_time: its own
+    time at kick_setup_turn, at most kick_setup_time again. Counted from the ball's release, when the turn may begin,
+    so the hold (the referee's 3 s) gains nothing: let_go_overdue still bounds it."""
+    if aim is None:
+        return 0.0
+    return min(abs(aim) / params.kick_setup_turn, params.kick_setup_time)
 
 
 def near_spot(ball: Ball, spot: tuple[float, float], near: float) -> bool:
