@@ -1,11 +1,11 @@
 """The kick model (issue 17): where a kick sends the ball, measured in the simulator, stored beside its action file.
 
-Each kick the player ships (player/config/actions/NAME.txt) may have a model in NAME.kick.toml beside it: the
-ball's direction (rad, CCW from the robot's forward when the kick action starts), its travel (m, from where it
-lay to where it stopped) and the spread of both (standard deviations over the measured kicks), and how many
-kicks it was measured on. `station/kick_model_tool.py` (`cerberus kick-model`) measures and writes it. The
-planner predicts with it where a kick from here would leave the ball (`landing`), and how far the ball may
-stray (`miss_radius`). A broken file raises ConfigError naming the file and the key.
+Each kick the player ships (player/config/actions/NAME.txt) may have a model in NAME.kick.toml beside it: the ball's
+direction (rad, CCW from the robot's forward when the kick itself starts, after the set-up's turn to the aim), its
+travel (m, from where it lay then to where it stopped) and the spread of both (standard deviations over the measured
+kicks), and how many kicks it was measured on. `station/kick_model_tool.py` (`cerberus kick-model`) measures and
+writes it. The planner predicts with it where a kick from here would leave the ball (`landing`), and how far the
+ball may stray (`miss_radius`). A broken file raises ConfigError naming the file and the key.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ TABLE = "kick"
 
 @dataclass(frozen=True)
 class KickModel:
-    """One kick's measured effect on the ball (robot frame at the kick action's start)."""
+    """One kick's measured effect on the ball (robot frame when the kick itself starts, the set-up done)."""
 
     direction: float = number(0.0, -math.pi, math.pi, "rad")  # mean direction the ball goes, CCW from forward
     travel: float = number(1.0, 0.0, 10.0, "m")  # median distance the ball travels until it stops
