@@ -10,7 +10,7 @@ deviations, and goes to NAME.kick.toml beside the action file (`--dry-run`: prin
 fell or the ball hardly moved still counts: the planner must know how often a kick fails. A run in which no kick was
 played (the set-up gave up: TIMEOUT or HOLD_LIMIT, KickOutcome.played False) is left out, and counted: the ball then
 moved only by the set-up's walk, which says nothing of the kick (the set-up's failures are the kick action's to
-mend, tests/bench/kicks.py shows them). A kick with no kick played at all is not written (exit 1).
+mend, tests/bench/kicks.py shows them). A kick played in no run is not written (exit 1).
 """
 
 from __future__ import annotations
