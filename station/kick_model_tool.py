@@ -98,6 +98,13 @@ def run(args: argparse.Namespace) -> int:
         outcomes = pool.map(measure, jobs, chunksize=1)
     percepts = "camera and vision" if args.camera else "the sensor model"
     status = 0
+    for job, o in zip(jobs, outcomes):
+        x, y, theta = job.start.robot
+        print(
+            f"{job.kick} from ({x:5.2f}, {y:5.2f}, {theta:5.2f}) seed {job.start.seed}: travel {o.travel:4.2f} m,"
+            f" direction {math.degrees(o.direction):6.1f} deg, set-up {o.setup_time:4.2f} s, {o.cause or '-'}"
+            + ("" if o.played else ", no kick played: left out")
+        )
     for kick in kicks:
         mine = [o for j, o in zip(jobs, outcomes) if j.kick == kick]
         unplayed = [o.cause or "still setting up" for o in mine if not o.played]
