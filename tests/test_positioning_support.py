@@ -78,12 +78,15 @@ def test_the_supporter_stands_in_a_passing_lane_ahead_of_the_ball_facing_it() ->
 def test_the_attacker_at_the_grab_passes_to_a_mate_in_the_lane_when_an_opponent_stands_before_it() -> None:
     """The attacker behind the ball facing the goal, an opponent in front of the ball: a mate at the supporter's
     place (its own view of the same scene), facing the ball, gets the pass, on either side, and within the turn the
-    hold allows by a margin (the real kick model: it pulls 0.13 rad left)."""
+    hold allows by a margin (the real kick model: it pulls 0.05 rad right). The opponent on the goal's line sends the
+    lane to the side the kick pulls to (the other lane lies nearer that line); one on that lane's pass line too sends
+    it to the other side."""
     attacker, ball = (-0.15, 0.0, 0.0), (0.0, 0.0)
     near, far = (0.75, 0.0), (1.0, 0.0)  # m: an opponent on the goal's line, in front of the ball
-    left_lane = [(1.2, 1.1)]  # an opponent on the left lane's pass line
+    pulled = LEFT if MODEL.direction > 0 else RIGHT  # the side the kick pulls to
+    pulled_lane = [(1.2, 1.1 * pulled)]  # an opponent on the pass line of that side's lane
     sides = {}
-    for opponents in ([near], [far, *left_lane]):
+    for opponents in ([near], [far, *pulled_lane]):
         x, y, theta = place(SupportPosition(PARAMS), view(ball, opponents))
         sides[y > 0] = (x, y)
         world = staged(attacker, ball, opponents)
@@ -96,10 +99,14 @@ def test_the_attacker_at_the_grab_passes_to_a_mate_in_the_lane_when_an_opponent_
 
 
 def test_the_lane_is_on_the_side_whose_pass_line_no_opponent_blocks() -> None:
-    """An opponent 0.75 m in front of the ball blocks the right lane (24 degrees off the goal's line: the kick pulls
-    left), not the left one (39 degrees), though it stands right of the kick's line."""
+    """An opponent 0.75 m in front of the ball, on the goal's line, stands on the side of the kick's line away from
+    the kick's pull (0.05 rad right, kick_forward.kick.toml), nearer that side's lane (29 degrees off the goal's line,
+    against 34 on the other; with the old model's pull, 0.13 rad left, 24 against 39): the lane is on the side the
+    kick pulls to."""
     action = SupportPosition(PARAMS)
-    assert place(action, view((0.0, 0.0), [(0.75, 0.0)]))[1] > 0 and action.side == LEFT
+    pulled = LEFT if MODEL.direction > 0 else RIGHT
+    y = place(action, view((0.0, 0.0), [(0.75, 0.0)]))[1]
+    assert math.copysign(1.0, y) == pulled and action.side == pulled, (y, action.side)
 
 
 def test_the_old_place_behind_the_ball_got_no_pass() -> None:
