@@ -293,7 +293,7 @@ def test_attacker_releases_the_ball_at_the_holding_limit():
 
 
 def test_attacker_kicks_at_the_holding_limit_if_nearly_aligned():
-    # Facing 0.15 rad right of the goal (within kick_anyway), 0.5 m from its line: the forward kick pulls 0.06 rad
+    # Facing 0.15 rad right of the goal (within kick_anyway), 0.5 m from its line: the forward kick pulls 0.05 rad
     # further right (kick_forward.kick.toml), 0.1 m right of the goal's centre, so it goes in.
     p = planner(align_tolerance=0.01)
     t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, -0.15), ball=(2.2, 0.0))

@@ -18,7 +18,7 @@ Figures per row: median ball travel (m, from where the ball lay when the kick it
 to where it stopped, or where it was ROLL_TIME later), median direction error (deg, |direction - intended|, the
 direction in the robot's frame when the kick itself began: the set-up's turn is not the kick's), median aim error
 (deg, the forward kick: |direction - the goal centre's direction from the ball|, in the field: the set-up turns to
-the goal, which a start may face up to 0.6 rad off, and the kick's own pull, 3.2 deg right, counts here), median set-up
+the goal, which a start may face up to 0.6 rad off, and the kick's own pull, 2.8 deg right, counts here), median set-up
 time (s) and the runs in which the robot fell. Goals (simulated, so the machine does not move them): the forward
 kick's median travel >= 1 m, and its median aim error <= GOAL_AIM (6 deg: why, at GOAL_AIM).
 The wall seconds a run takes are recorded as their median with the spread.
@@ -52,7 +52,7 @@ GOAL_TRAVEL = 1.0  # m, the forward kick's median
 #: deg, the forward kick's median aim error: the set-up's own aim tolerance (kick_setup_aim, 0.08 rad = 4.6 deg) and
 #: 1.4 deg for the heading estimate's error. From kick_range (1.5 m) 6 deg puts the ball 0.16 m off the goal centre,
 #: 0.2 m inside the post for the ball's centre (the mouth's half, 0.40 m, less the ball's radius): more than the
-#: kick's own one-sigma scatter there (direction_spread 0.036 rad: 0.05 m), so a median kick stays in the goal.
+#: kick's own one-sigma scatter there (direction_spread 0.063 rad: 0.09 m), so a median kick stays in the goal.
 GOAL_AIM = 6.0
 GOALS = [
     Goal("kick_forward_travel_median", ">=", GOAL_TRAVEL, "the forward kick's median ball travel, m"),
