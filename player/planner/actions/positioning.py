@@ -41,6 +41,15 @@ SHOT_REACH = field.GOAL_WIDTH  # m: a shot passing the goalie farther to its sid
 SHOT_TRACK = 8  # frames (about 0.27 s at 30 Hz): the ball's latest places a shot's line is fitted to
 SHOT_SPAN = 0.1  # m: the places must span this much to fit a line
 SHOT_HOLD = 0.5  # s: a shot is blocked this long after the fit's time for the ball to pass the goalie
+SHOT_AGE = 0.4  # s: places older than this leave the track (a glance away, a lost ball, a jump of the pose estimate)
+SHOT_LONGEST = 2.0  # s: a shot is blocked at most this long after its latest fit
+# m: a shot's line must cross our goal line within this of the goal's middle (the goal's half width, the ball's
+# radius, and the pose estimate's error), else it goes wide and is not blocked
+SHOT_ON_GOAL = field.GOAL_WIDTH / 2 + field.BALL_RADIUS + 0.1
+BLOCK_INSIDE = 0.1  # m: the block point stays this far inside our penalty area (and off our goal line)
+BLOCK_X = (OWN_GOAL[0] + BLOCK_INSIDE, AREA_FRONT - BLOCK_INSIDE)  # m: the block point's field x, least and most
+BLOCK_Y = AREA_HALF_WIDTH - BLOCK_INSIDE  # m: the block point's farthest |field y|
+FRONT_BEARING = math.pi / 2 + 0.3  # rad: without a pose, a ball within this bearing is in front of the goalie
 SHOT_STILL = 3  # frames: a ball seen this many in a row not rolling at the goalie ends a shot
 STANCE_SWITCH = 0.2  # rad: the ball this far beyond straight ahead on the other side turns the goalie's stance over
 WATCH_CLOSELY = 1.0  # m: the goalie never looks away from a ball this near
@@ -187,19 +196,24 @@ class GuardGoal(KeepPosition):
     def crossing(self, world: WorldModel) -> Point | None:
         """The robot-frame point (m) to walk to against a shot on its way, or None if none is.
 
-        A shot begins with a fresh ball in front rolling at the goalie faster than SHOT_SPEED (My Environment's
-        velocity) whose places (the latest SHOT_TRACK frames, `fit_shot`) span SHOT_SPAN and whose line passes
-        within SHOT_REACH of the goalie, ahead of the ball. The point is the line's nearest to the goalie, from the
-        latest fit (its line in the field frame, so that the goalie's own steps do not bend it; an error of the pose
-        estimate cancels on the way there and back). The shot ends when the ball has had time to pass (SHOT_HOLD
-        after the fit's time to the point), or is seen SHOT_STILL frames in a row not rolling at us (it lies still,
-        or it bounced off): the places of a still ball, whose velocity My Environment reads as rolling now and
-        then, do not span SHOT_SPAN. A ball not seen meanwhile (at the goalie's feet) leaves the shot as it was."""
+        A shot begins with a fresh ball in front (`in_front`) rolling at the goalie faster than SHOT_SPEED (My
+        Environment's velocity) whose places (the latest SHOT_TRACK frames within SHOT_AGE, `fit_shot`) span
+        SHOT_SPAN and whose line passes within SHOT_REACH of the goalie, ahead of the ball, and (with a pose) into
+        our goal (`Shot.on_goal`). The point is the line's nearest to the goalie, from the latest fit (its line in
+        the field frame, so that the goalie's own steps do not bend it; an error of the pose estimate cancels on the
+        way there and back), kept inside our penalty area (BLOCK_X, BLOCK_Y: a cross's line drew the goalie out in
+        front of it, and a shot's into its own goal). The shot ends when the ball has had time to pass (SHOT_HOLD
+        after the fit's time to the point, at most SHOT_LONGEST), or is seen SHOT_STILL frames in a row not rolling
+        at us (it lies still, or it bounced off): the places of a still ball, whose velocity My Environment reads
+        as rolling now and then, do not span SHOT_SPAN. A ball not seen meanwhile (at the goalie's feet) leaves
+        the shot as it was."""
         ball = world.ball
-        if ball is not None and ball.fresh and ball.x > 0.0:
+        if ball is not None and ball.fresh and in_front(world, ball):
             if rolling_at(ball, SHOT_SPEED):
                 self.still = 0
                 if ball.seen_now:
+                    while self.track and self.track[0][0] < world.time - SHOT_AGE:
+                        self.track.popleft()  # an old place would stretch the fit over seconds and slow it
                     place = world.to_field(ball.x, ball.y) or (ball.x, ball.y)
                     self.track.append((world.time, *place))
                     self.aim(world)
@@ -216,32 +230,37 @@ class GuardGoal(KeepPosition):
         pose = world.pose
         if pose is None:
             return self.shot.nearest((0.0, 0.0))[0]
-        foot = world.to_robot(*self.shot.nearest((pose.x, pose.y))[0])
+        x, y = self.shot.nearest((pose.x, pose.y))[0]
+        foot = world.to_robot(min(max(x, BLOCK_X[0]), BLOCK_X[1]), min(max(y, -BLOCK_Y), BLOCK_Y))
         assert foot is not None
         return foot
 
     def aim(self, world: WorldModel) -> None:
         """The shot from the track (see `crossing`): kept while the places are too few to fit; dropped when the fit
-        passes wide of the goalie or the ball has passed it."""
+        is slower than SHOT_SPEED, passes wide of the goalie or (with a pose) of our goal, or the ball has passed
+        the goalie."""
         fit = fit_shot(self.track)
         if fit is None:
             return
         point, (vx, vy) = fit
         speed = math.hypot(vx, vy)
+        if speed < SHOT_SPEED:
+            self.shot = None  # no shot (and no direction to a ball standing still)
+            return
         here = (world.pose.x, world.pose.y) if world.pose is not None else (0.0, 0.0)
         shot = Shot(point, (vx / speed, vy / speed), 0.0)
         foot, ahead = shot.nearest(here)
-        if ahead <= 0.0 or math.dist(foot, here) > SHOT_REACH:
+        if ahead <= 0.0 or math.dist(foot, here) > SHOT_REACH or (world.pose is not None and not shot.on_goal()):
             self.shot = None
             return
-        self.shot = dataclasses.replace(shot, until=world.time + ahead / speed + SHOT_HOLD)
+        self.shot = dataclasses.replace(shot, until=world.time + min(ahead / speed + SHOT_HOLD, SHOT_LONGEST))
 
     def head(self, world: WorldModel, skills: BasicSkills) -> HeadRequest:
         ball = world.ball
-        if ball is not None and (
-            ball.distance < WATCH_CLOSELY or self.shot is not None or rolling_at(ball, SHOT_SPEED)
-        ):
-            return skills.track_ball(ball)  # a ball at our feet or rolling at us: no glances away
+        # a ball at our feet or shot at us: no glances away (not on My Environment's velocity towards us alone: that
+        # of a still ball swings above SHOT_SPEED and would cut into the glances for the localization)
+        if ball is not None and (ball.distance < WATCH_CLOSELY or self.shot is not None or shot_at_goal(world)):
+            return skills.track_ball(ball)
         return skills.watch(ball)
 
     def ball_near(self, world: WorldModel) -> bool:
@@ -278,6 +297,13 @@ class Shot:
     direction: Point
     until: float
 
+    def on_goal(self) -> bool:
+        """Whether the line (field frame) crosses our goal line, heading there, within SHOT_ON_GOAL of its middle."""
+        (px, py), (ux, uy) = self.point, self.direction
+        if ux >= 0.0:
+            return False
+        return abs(py + (OWN_GOAL[0] - px) * uy / ux - OWN_GOAL[1]) <= SHOT_ON_GOAL
+
     def nearest(self, here: Point) -> tuple[Point, float]:
         """The point of the shot's line nearest to `here` (m), and how far ahead of the ball it lies (m, along the
         shot; negative: behind it)."""
@@ -293,15 +319,29 @@ def rolling_at(ball: Ball, speed: float) -> bool:
     return -(ball.velocity[0] * ball.x + ball.velocity[1] * ball.y) / ball.distance > speed
 
 
+def in_front(world: WorldModel, ball: Ball) -> bool:
+    """Whether `ball` lies in front of the goalie: farther up the field than it (field frame, with a pose and the
+    ball's field place), else within FRONT_BEARING. Not the robot frame's x > 0: the goalie stands turned
+    goalie_stance_angle from the ball, and with its heading's error a shot at it came in from behind its side."""
+    if world.pose is not None and ball.field_position is not None:
+        return ball.field_position[0] > world.pose.x
+    return abs(ball.bearing) < FRONT_BEARING
+
+
 def shot_coming(world: WorldModel) -> bool:
-    """Whether the ball, seen within FRESH, rolls at us faster than SHOT_SPEED or towards our goal line faster than
-    SHOT_IN (My Environment's velocity, turned into the field frame by the pose estimate)."""
+    """Whether the ball, seen within FRESH, rolls at us faster than SHOT_SPEED (My Environment's velocity) or is shot
+    at our goal (`shot_at_goal`)."""
     ball = world.ball
     if ball is None or not ball.fresh:
         return False
-    if rolling_at(ball, SHOT_SPEED):
-        return True
-    if world.pose is None:
+    return rolling_at(ball, SHOT_SPEED) or shot_at_goal(world)
+
+
+def shot_at_goal(world: WorldModel) -> bool:
+    """Whether the ball, seen within FRESH, rolls towards our goal line faster than SHOT_IN (My Environment's
+    velocity, turned into the field frame by the pose estimate): above the velocity of a still ball."""
+    ball = world.ball
+    if ball is None or not ball.fresh or world.pose is None:
         return False
     c, s = math.cos(world.pose.theta), math.sin(world.pose.theta)
     return c * ball.velocity[0] - s * ball.velocity[1] < -SHOT_IN

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from player.planner.actions.action import Action, Cause
 from player.planner.actions.kick_ball import KickBall
-from player.planner.actions.positioning import goalies_ball, shot_coming
+from player.planner.actions.positioning import goalies_ball, shot_at_goal
 from player.planner.params import PlannerParams
 from player.planner.roles.role import ActionMaker, Role
 from player.planner.world_model import WorldModel
@@ -95,10 +95,12 @@ def clears_the_ball(home: str) -> dict[str, Next]:
 
 def goalie_leaves(world: WorldModel, params: PlannerParams) -> bool:
     """The goalie leaves a ball it does not see on the field, or one GOALIE_LEAVE beyond the zone it clears
-    (GOALIE_LEAVE_SIDE beside it); and it goes home to block a shot (positioning.shot_coming): in the bench a goalie
-    walking out to a ball lying in its zone let the shot from there pass it."""
+    (GOALIE_LEAVE_SIDE beside it); and it goes home to block a shot at our goal (positioning.shot_at_goal, the
+    field frame's test only: My Environment's velocity of the still ball it chases, turning, swings faster towards
+    it than SHOT_SPEED): in the bench a goalie walking out to a ball lying in its zone let the shot from there pass
+    it."""
     ball = world.ball
-    if ball is None or ball.field_position is None or shot_coming(world):
+    if ball is None or ball.field_position is None or shot_at_goal(world):
         return True
     return not goalies_ball(ball.field_position, params, GOALIE_LEAVE, GOALIE_LEAVE_SIDE)
 
