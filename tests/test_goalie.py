@@ -8,7 +8,14 @@ import math
 
 import pytest
 
-from player.planner.actions.positioning import STANCE_SWITCH, GuardGoal
+from player.planner.actions.positioning import (
+    BLOCK_X,
+    SHOT_HOLD,
+    SHOT_LONGEST,
+    SHOT_ON_GOAL,
+    STANCE_SWITCH,
+    GuardGoal,
+)
 from player.planner.world_model import OWN_GOAL, BallMemory, WorldModel
 from protocol import field
 from protocol.messages import MotionRequest
@@ -132,3 +139,110 @@ def test_the_goalie_holds_its_place_closer_than_a_field_player():
     p = planner(goalie_stance_angle=0.0)
     _, requests = shot(p, 0.0, ball, (0.0, 0.0), 9, robot=(GUARD[0] - 0.03, 0.0, 0.0))  # 3 cm: there
     assert requests[-1].special_action == "stand"
+
+
+def fed(
+    guard: GuardGoal,
+    robot: tuple[float, float, float],
+    places: list[tuple[float, tuple[float, float]]],
+    velocity: tuple[float, float],
+) -> object:
+    """`guard.crossing` after the ball seen at each (time s, field place) of `places` rolling at `velocity` (m/s,
+    field frame), the goalie at `robot`; its last answer."""
+    point = None
+    for t, place in places:
+        world = WorldModel.build(
+            scene(t, robot, place, ball_velocity=velocity, number=1), BallMemory(), PARAMS.ball_lost_time
+        )
+        point = guard.crossing(world)
+    return point
+
+
+def rolled(start: tuple[float, float], velocity: tuple[float, float], frames: int, t0: float = 0.0) -> list:
+    """The (time s, field place) of a ball rolling from `start` at `velocity` (m/s) for `frames` frames from t0."""
+    return [
+        (t0 + i * FRAME, (start[0] + velocity[0] * i * FRAME, start[1] + velocity[1] * i * FRAME))
+        for i in range(frames)
+    ]
+
+
+@pytest.mark.parametrize(
+    "start, direction",
+    [((-1.5, 1.0), (-0.303, -0.953)), ((-1.4, 1.2), (-0.55, -0.83))],  # a cross in front of the area; 0.36 m wide
+)
+def test_a_ball_passing_near_the_goalie_but_wide_of_the_goal_is_not_blocked(start, direction):
+    """The review's cases: the cross drew the goalie out to (-1.88, -0.20), in front of its area; the shot 0.36 m
+    wide of the post was blocked."""
+    velocity = (1.5 * direction[0], 1.5 * direction[1])
+    guard = GuardGoal(PARAMS)
+    assert fed(guard, GUARD, rolled(start, velocity, 10), velocity) is None and guard.shot is None
+    on_goal = (1.5 * -0.9, 1.5 * -0.6)  # from (-1.0, 1.2): into the goal at y 0.07
+    assert fed(GuardGoal(PARAMS), GUARD, rolled((-1.0, 1.2), on_goal, 10), on_goal) is not None
+
+
+def test_the_block_point_stays_inside_the_penalty_area():
+    """A goalie believing itself 0.1 m in front of its area (the area's front line at x -2.05) walks back into it to
+    block: the point is BLOCK_X[1] of field x, not level with the goalie."""
+    robot = (-1.95, 0.0, 0.0)
+    velocity = (-1.5, 0.0)
+    point = fed(GuardGoal(PARAMS), robot, rolled((-1.0, 0.3), velocity, 6), velocity)
+    assert point is not None and point == (approx(BLOCK_X[1] - robot[0]), approx(0.3))
+    assert SHOT_ON_GOAL == approx(field.GOAL_WIDTH / 2 + field.BALL_RADIUS + 0.1)
+
+
+def test_a_goalie_chasing_a_still_ball_whose_velocity_swings_keeps_chasing_it():
+    """My Environment's velocity of a still ball swings up to 0.5 m/s while the robot turns: the goalie's chase was
+    interrupted 6 times in 10 s by it (goalie_leaves took it for a shot)."""
+    p = planner()
+    robot, ball = (GUARD[0] + 0.2, -0.2, -0.5), (-1.8, -0.6)  # on its way out to the ball in its zone
+    t, actions = 0.0, []
+    for i in range(int(10.0 / FRAME)):
+        angle = 2.4 * i  # rad: a direction that swings about, at 0.5 m/s
+        p.step(scene(t, robot, ball, ball_velocity=(0.5 * math.cos(angle), 0.5 * math.sin(angle)), number=1))
+        actions.append(p.state.action)
+        t += FRAME
+    assert all(cause != "interrupted" for _, cause, _ in causes(p)), causes(p)
+    assert actions[-1] == "go_to_ball" and "guard_goal" not in actions[actions.index("go_to_ball") :]
+
+
+def test_a_shot_at_a_goalie_turned_from_it_beyond_its_side_is_seen():
+    """Turned goalie_stance_angle from the ball and 0.49 rad more by its heading's error, the goalie has a shot
+    straight at it come in from behind its side (robot frame x < 0): it still blocks it."""
+    guard = GuardGoal(PARAMS)
+    start = (-1.3, 0.6)
+    world = WorldModel.build(scene(0.0, GUARD, start, number=1), BallMemory(), PARAMS.ball_lost_time)
+    x, y, theta = guard.target(world)
+    robot = (x, y, theta - 0.49)
+    way = math.dist((x, y), start)
+    velocity = (1.2 * (x - start[0]) / way, 1.2 * (y - start[1]) / way)
+    places = rolled(start, velocity, 15)
+    assert fed(guard, robot, places, velocity) is not None
+    world = WorldModel.build(scene(places[-1][0], robot, places[-1][1], number=1), BallMemory(), PARAMS.ball_lost_time)
+    assert world.ball is not None and world.ball.x < 0.0  # behind its side, in the robot frame
+
+
+def test_the_shot_track_forgets_places_of_seconds_ago_and_a_block_ends_within_shot_longest():
+    """A glimpse of a ball 'rolling at' the goalie (its velocity's noise), then 2 s later a shot straight at it: the
+    line is fitted to the shot's places alone (with the old ones it came out slow and askew)."""
+    guard = GuardGoal(PARAMS)
+    glimpse = [(0.0, (-1.0, 0.6)), (FRAME, (-1.0, 0.6))]
+    fed(guard, GUARD, glimpse, (-0.6, -0.3))
+    velocity = (-1.5, 0.0)
+    places = rolled((-1.2, 0.05), velocity, 5, 2.0)
+    assert fed(guard, GUARD, places, velocity) is not None and guard.shot is not None
+    assert guard.shot.direction == (approx(-1.0), approx(0.0))
+    ahead = places[-1][1][0] - GUARD[0]
+    assert guard.shot.until == approx(places[-1][0] + ahead / 1.5 + SHOT_HOLD)
+    slow = GuardGoal(PARAMS)  # 0.45 m/s from 2 m out: 4.4 s to the goalie, held SHOT_LONGEST at most
+    places = rolled((-0.5, 0.0), (-0.45, 0.0), 12)
+    assert fed(slow, GUARD, places, (-0.45, 0.0)) is not None and slow.shot is not None
+    assert slow.shot.until == approx(places[-1][0] + SHOT_LONGEST)
+
+
+def test_a_track_whose_fit_stands_still_is_no_shot():
+    """Places that span SHOT_SPAN but fit a speed of nought (to and fro): no shot (was a ZeroDivisionError)."""
+    guard = GuardGoal(PARAMS)
+    guard.track.extend([(0.0, -1.5, 0.0), (0.125, -1.0, 0.0), (0.25, -1.75, 0.0), (0.375, -1.25, 0.0)])
+    world = WorldModel.build(scene(0.375, GUARD, (-1.25, 0.0), number=1), BallMemory(), PARAMS.ball_lost_time)
+    guard.aim(world)
+    assert guard.shot is None
