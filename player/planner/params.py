@@ -76,7 +76,7 @@ class PlannerParams:
     goalie_depth: float = number(0.2, 0.0, 1.0, "m")  # in front of the own goal line
     goalie_clear_distance: float = number(0.9, 0.0, 3.0, "m")  # the ball this near the own goal: clear it
     goalie_stance_angle: float = number(1.1, 0.0, 1.4, "rad")  # the goalie stands turned this far from the ball
-    goalie_arrive_distance: float = number(0.04, 0.01, 2.0, "m")  # its place is reached this near
+    goalie_arrive_distance: float = number(0.06, 0.01, 2.0, "m")  # its place is reached this near
     goalie_block_gain: float = number(5.0, 0.01, 20.0, "1/s")  # block: walk speed per metre to the shot's line
     # Defender and supporter positions.
     defender_line: float = number(-1.3, -2.7, 2.7, "m")  # field x the defender never passes towards the goal
