@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 from collections import deque
 
+from player.planner.actions.action import HoldAware
 from player.planner.basic_skills import BasicSkills
 from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
@@ -80,7 +81,9 @@ class MultiLayerPlanner:
 
     def playing_role(self, inputs: PlannerInputs, world: WorldModel) -> str:
         """The role in PLAYING: the auction's (with no mate heard, ours by number); sets our claim."""
-        role, claim = self.auction.decide(inputs, world)
+        action = self.role.action if self.role is not None else None
+        holding = isinstance(action, HoldAware) and action.held is not None  # the ball at our chin, as of last frame
+        role, claim = self.auction.decide(inputs, world, holding)
         role = self.passing.role(role)
         self.claim = self.passing.claim(claim, role)
         return role

@@ -288,13 +288,17 @@ class SupportPosition(KeepPosition):
             self.scrum_seen = world.time
         lane = self.inside(lane_point(ball, line, side, p.supporter_distance, p.supporter_angle), ball)
         x, y = lane
-        self.scrum = world.time - self.scrum_seen <= SCRUM_HOLD
+        self.scrum = self.scrum_recent(world.time)
         if self.scrum:
             close = self.inside(lane_point(ball, line, side, p.supporter_scrum_distance, p.supporter_scrum_angle), ball)
             reach = p.push_distance + p.push_margin  # an opponent standing there would be pushed
             self.scrum = all(math.dist(close, o) > reach for o in others)
             x, y = close if self.scrum else lane
         return x, y, math.atan2(ball[1] - y, ball[0] - x)
+
+    def scrum_recent(self, now: float) -> bool:
+        """Whether a scrum was seen at the ball within SCRUM_HOLD s of `now` (s), as of the last `target`."""
+        return now - self.scrum_seen <= SCRUM_HOLD
 
     def way(self, world: WorldModel, place: Point) -> Point:
         """Round the ball, BALL_CLEARANCE wide, when the straight way to the place passes nearer (from behind the ball

@@ -20,15 +20,22 @@ cheapest becomes attacker, the next supporter, the rest defend"): a pass (issue 
 the ball, and the goalie keeps the goal; but while the ball lies deep in our half (nearer our goal line than
 supporter_fall_back, supporter_fall_back_margin more to come back) that supporter defends (`falls_back`): a
 lane ahead of a ball there waits for a clear, where a defender between the ball and our goal clears a loose one.
+The band is the player's own (the role it plays, not the one its last message told: that message may wait on the
+budget for seconds, and a ball jittering at the bare line flipped the role each frame). A player its mates do not
+count (back from a penalty) supports where their supporter falls back: one defender, not two.
 Ties go to the lower player number. Hysteresis: a role's holder (the player whose last message claims it) keeps
 it unless a challenger bids auction_margin less.
 
-A loose ball (one we see, no mate seen at it) that the supporter is clearly nearer than the attacker (its attack
-cost on that ball, from where the attacker's last message places it, auction_take_margin above ours) is the
-supporter's at once: it plays the attacker without waiting for its message to tell the team (0.5 s or more),
-for at most auction_take_time s unless the auction gives it the attack meanwhile (a take the team never confirms
-must not leave two attackers for good). Its claim stays the auction's: the hysteresis still decides who holds
-the attack once the messages are out.
+A loose ball that the supporter is clearly nearer than the attacker is the supporter's at once (`_takes`): it plays
+the attacker without waiting for its message to tell the team (0.5 s or more). A take starts on a ball we see, with
+no mate seen at it, no scrum there within SCRUM_HOLD s (SupportPosition's), no pass of a mate's under way to
+another player, and the attacker's last message neither putting its own recent ball at its feet (issue 15: do not
+charge a mate that holds the ball) nor its attack cost on our ball, less what it may have walked since that message
+(max_forward x the message's age), within auction_take_margin of ours. A take then holds while the ball is known
+(seen within ball_lost_time: a ball under the chin is not seen) or our role holds it, for at most
+auction_take_time s unless the auction gives us the attack meanwhile (a take the team never confirms must not leave
+two attackers for good); after one, none for auction_take_time s. Its claim stays the auction's: the hysteresis
+still decides who holds the attack once the messages are out.
 
 Every player computes the assignment the same way from the same bids: the mates' as their messages say, and its
 own as its last message said, held exactly as the mates hold it (PlannerInputs.told: none when it is stale, from
@@ -47,6 +54,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TypeVar
 
 import numpy as np
 
@@ -57,7 +65,7 @@ from player.planner.params import PlannerParams
 from player.planner.roles.role import ActionMaker
 from player.planner.team_view import Claim, MateState, team_ball
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
-from protocol.teammessage import TeamMessage
+from protocol.teammessage import NO_PASS, TeamMessage
 
 GOALIE_NUMBER = 1
 GOALIE, ATTACKER, DEFENDER, SUPPORTER = "goalie", "attacker", "defender", "supporter"
@@ -135,20 +143,31 @@ def attack_cost(ball: tuple[float, float], robot: tuple[float, float], fallen: b
     return cost + (p.auction_fallen if fallen else 0.0)
 
 
-def falls_back(ball: tuple[float, float] | None, held: str, params: PlannerParams) -> bool:
+def falls_back(ball: tuple[float, float] | None, falling_back: bool, params: PlannerParams) -> bool:
     """Whether a supporter of a team without a defender defends: the ball (field frame; None: not known) lies
-    nearer our goal line than supporter_fall_back, or, for one that already defends (`held`, the role it told),
-    than supporter_fall_back_margin beyond it; with no ball known it keeps what it told."""
+    nearer our goal line than supporter_fall_back, or, for one that already does (`falling_back`), than
+    supporter_fall_back_margin beyond it; with no ball known it keeps what it did."""
     if ball is None:
-        return held == DEFENDER
-    line = params.supporter_fall_back + (params.supporter_fall_back_margin if held == DEFENDER else 0.0)
+        return falling_back
+    line = params.supporter_fall_back + (params.supporter_fall_back_margin if falling_back else 0.0)
     return ball[0] < line
 
 
-def _place(make_action: ActionMaker, name: str) -> KeepPosition:
-    """The positioning action `name` of `make_action`."""
-    action = make_action(name)
-    assert isinstance(action, KeepPosition), name
+def at_its_ball(mate: MateState, params: PlannerParams) -> bool:
+    """Whether a mate's message puts the ball it saw within ball_lost_time s (as of now) within mate_ball_radius m
+    of its own pose: it is at the ball, holding or playing it."""
+    m, age = mate.message, mate.ball_age
+    near = math.hypot(m.ball_x - m.x, m.ball_y - m.y) <= params.mate_ball_radius
+    return age is not None and age <= params.ball_lost_time and m.confidence > 0.0 and near
+
+
+Place = TypeVar("Place", bound=KeepPosition)
+
+
+def _place(make_action: ActionMaker, kind: type[Place]) -> Place:
+    """The positioning action of type `kind` (by its name) of `make_action`."""
+    action = make_action(kind.name)
+    assert isinstance(action, kind), kind.name
     return action
 
 
@@ -160,11 +179,14 @@ class Auction:
         worked out by the very actions those roles play, so that a place's state (the supporter's lane side, held
         a while) is one for the bid and the walk."""
         self.params = params
-        self._places = {
-            DEFENDER: _place(make_action, DefendPosition.name),
-            SUPPORTER: _place(make_action, SupportPosition.name),
+        self._support = _place(make_action, SupportPosition)  # its scrum's memory also holds off a take
+        self._places: dict[str, KeepPosition] = {
+            DEFENDER: _place(make_action, DefendPosition),
+            SUPPORTER: self._support,
         }
-        self._take_since: float | None = None  # s: when the current take of a loose ball began (None: no take)
+        self._take_since: float | None = None  # s: when the take of a loose ball under way began (None: none)
+        self._take_ended = -math.inf  # s: when the last take ended, since the auction last gave us another role
+        self._falling_back = False  # the supporter of a team without a defender defends (`falls_back`'s band)
 
     def bid(self, inputs: PlannerInputs, world: WorldModel, holds: str) -> Bid:
         """Our bid of now, from our own view of the moment (`world`, the team ball included)."""
@@ -187,13 +209,16 @@ class Auction:
         attack = attack_cost(ball, (pose.x, pose.y), inputs.fallen, p)
         return Bid(inputs.number, *_as_sent(attack, *places), holds)
 
-    def decide(self, inputs: PlannerInputs, world: WorldModel) -> tuple[str, Claim]:
-        """The role to play in PLAYING, and our claim (the role our bid of now would give, and that bid)."""
+    def decide(self, inputs: PlannerInputs, world: WorldModel, holding: bool = False) -> tuple[str, Claim]:
+        """The role to play in PLAYING, and our claim (the role our bid of now would give, and that bid);
+        `holding`: our role has the ball at the chin (a take under way holds on, the ball unseen there)."""
         fixed = self.params.role_for(inputs.number)
         told = inputs.told.message if inputs.told is not None else None
         now = self.bid(inputs, world, told.role if told is not None else "")
         if inputs.number == GOALIE_NUMBER:
             return GOALIE, Claim(GOALIE)
+        ball = world.ball.field_position if world.ball is not None else None
+        self._falling_back = falls_back(ball, self._falling_back, self.params)
         # The goalie never bids, so hearing only it says nothing of our field mates (their messages may wait on the
         # budget after a kick-off, or be lost): each would attack alone. Penalised field mates do count as heard.
         heard = [m for m in inputs.mates if m.number not in (inputs.number, GOALIE_NUMBER)]
@@ -201,51 +226,97 @@ class Auction:
         if not heard:  # no field mate heard (none, only the goalie, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
         margin = self.params.auction_margin
-        held = told.role if told is not None else ""
-        claimed = self._placed(assign([now, *mates], margin), inputs.number, world, held)
-        claim = Claim(claimed, now.attack, now.defend, now.support)
+        claim = Claim(self._placed(assign([now, *mates], margin), inputs.number), now.attack, now.defend, now.support)
         known = Bid.of(told) if told is not None and told.number == inputs.number else None
         if known is None:  # the mates count us out (no message of ours that they hold bids): what they leave
+            self._clear_take()  # none while uncounted
             theirs = assign(mates, margin)
-            self._take_since = None
-            return self._placed({**theirs, inputs.number: left_over(theirs)}, inputs.number, world, held), claim
-        role = self._placed(assign([known, *mates], margin), inputs.number, world, held)
-        return (ATTACKER if self._takes(role, now, heard, world) else role), claim
+            if self._falling_back and SUPPORTER in theirs.values() and DEFENDER not in theirs.values():
+                return SUPPORTER, claim  # their supporter falls back and defends: we are not a second defender
+            return self._placed({**theirs, inputs.number: left_over(theirs)}, inputs.number), claim
+        role = self._placed(assign([known, *mates], margin), inputs.number)
+        return (ATTACKER if self._takes(role, now, heard, world, holding) else role), claim
 
-    def _placed(self, roles: dict[int, str], number: int, world: WorldModel, held: str) -> str:
+    def _placed(self, roles: dict[int, str], number: int) -> str:
         """Our role of `roles` (all the field players', ours among them), the supporter of a team without a
         defender defending while the ball lies deep in our half (`falls_back`)."""
         role = roles[number]
         if role != SUPPORTER or DEFENDER in roles.values():
             return role
-        ball = world.ball.field_position if world.ball is not None else None
-        return DEFENDER if falls_back(ball, held, self.params) else role
+        return DEFENDER if self._falling_back else role
 
-    def _takes(self, role: str, now: Bid, heard: Sequence[MateState], world: WorldModel) -> bool:
-        """Whether we, the supporter, go for a loose ball at once: one we see, no mate seen at it, and our attack
-        bid of now auction_take_margin below the one the attacker's last message makes for it (from its pose
-        there, on our ball), within auction_take_time s of the take's start."""
+    def _takes(self, role: str, now: Bid, heard: Sequence[MateState], world: WorldModel, holding: bool) -> bool:
+        """Whether we, the auction's supporter (`role`), play the attacker on a take of a loose ball this frame:
+        one under way while it holds (`_take_holds`), auction_take_time s at most; a new one starts
+        (`_take_starts`) auction_take_time s after the last ended at the earliest."""
+        p = self.params
+        if role != SUPPORTER:  # the auction gives us the attack (the take confirmed), or another place
+            self._clear_take()
+            return False
+        since = self._take_since
+        if since is not None:
+            if self._take_holds(since, now, heard, world, holding):
+                return True
+            self._take_since = None
+            self._take_ended = min(world.time, since + p.auction_take_time)
+            return False
+        if world.time - self._take_ended < p.auction_take_time or not self._take_starts(now, heard, world):
+            return False
+        self._take_since = world.time
+        return True
+
+    def _take_holds(self, since: float, now: Bid, heard: Sequence[MateState], world: WorldModel, holding: bool) -> bool:
+        """Whether the take begun at `since` (s) holds: within auction_take_time s, while our role holds the ball
+        (`holding`), else while the ball is known (ours, seen within ball_lost_time s: one under the chin is not
+        seen) and no attacker's message heard since the take began makes it none (`_outbids`: the attacker came
+        to the ball meanwhile)."""
+        p = self.params
+        if world.time - since > p.auction_take_time:
+            return False
+        if holding:
+            return True
+        ball = world.ball
+        if ball is None or ball.shared or ball.age > p.ball_lost_time:
+            return False
+        attacker = _attacker(heard)
+        if attacker is None or attacker.age >= world.time - since or ball.field_position is None:
+            return True  # no word of the attacker since the take began
+        return self._outbids(now, attacker, ball.field_position)
+
+    def _clear_take(self) -> None:
+        """No take under way, none ended: the auction gave us a role other than supporter."""
+        self._take_since, self._take_ended = None, -math.inf
+
+    def _take_starts(self, now: Bid, heard: Sequence[MateState], world: WorldModel) -> bool:
+        """Whether a take of a loose ball starts now: a ball we see, no mate seen at it, no scrum there lately, no
+        mate's pass under way to another player, and an attacker heard that we outbid (`_outbids`)."""
         p = self.params
         ball = world.ball
-        attacker = next((m.message for m in heard if m.message.role == ATTACKER and not m.message.penalised), None)
-        loose = (
-            role == SUPPORTER
-            and ball is not None
-            and ball.fresh
-            and ball.field_position is not None
-            and mate_at_ball(ball, world.robots, p.mate_ball_radius) is None
-        )
-        if not loose or attacker is None or attacker.confidence <= 0.0:  # no pose told: no distance to compare
-            self._take_since = None
+        if ball is None or not ball.fresh or ball.field_position is None:
             return False
-        assert ball is not None and ball.field_position is not None
-        theirs = attack_cost(ball.field_position, (attacker.x, attacker.y), attacker.fallen, p)
-        if now.attack + p.auction_take_margin > theirs:
-            self._take_since = None
+        if mate_at_ball(ball, world.robots, p.mate_ball_radius) is not None or self._support.scrum_recent(world.time):
             return False
-        if self._take_since is None:
-            self._take_since = world.time
-        return world.time - self._take_since <= p.auction_take_time
+        if any(m.message.pass_to not in (NO_PASS, world.number) for m in heard):
+            return False
+        attacker = _attacker(heard)
+        return attacker is not None and self._outbids(now, attacker, ball.field_position)
+
+    def _outbids(self, now: Bid, attacker: MateState, ball: tuple[float, float]) -> bool:
+        """Whether our attack bid of now is auction_take_margin below the one the `attacker`'s last message makes
+        on our `ball` (field frame), from its pose there less the way it may have walked since at max_forward, and
+        that message does not put it at its own ball (`at_its_ball`). No pose told: no distance to compare."""
+        p = self.params
+        m = attacker.message
+        if m.confidence <= 0.0 or at_its_ball(attacker, p):
+            return False
+        theirs = attack_cost(ball, (m.x, m.y), m.fallen, p)
+        theirs -= p.auction_ball_weight * p.max_forward * attacker.age  # it may have walked that much nearer since
+        return now.attack + p.auction_take_margin <= theirs
+
+
+def _attacker(heard: Sequence[MateState]) -> MateState | None:
+    """The first mate heard whose message claims the attack (not penalised), if any."""
+    return next((m for m in heard if m.message.role == ATTACKER and not m.message.penalised), None)
 
 
 def left_over(roles: dict[int, str]) -> str:
