@@ -11,10 +11,10 @@ from contextlib import ExitStack, contextmanager
 from player.__main__ import CoreOptions, build_core
 from player.communication import Communication
 from player.core import Core
-from player.planner.actions.positioning import LEFT, RIGHT, SIDE_HOLD, SupportPosition
+from player.planner.actions.positioning import LEFT, RIGHT, SCRUM_HOLD, SIDE_HOLD, SupportPosition
 from player.planner.params import PlannerParams
 from player.planner.planner import MultiLayerPlanner
-from player.planner.roles.auction import ATTACKER, DEFENDER, GOALIE, SUPPORTER, Bid, assign, left_over
+from player.planner.roles.auction import ATTACKER, DEFENDER, GOALIE, SUPPORTER, Bid, assign, attack_cost, left_over
 from player.planner.world_model import BallMemory, WorldModel
 from protocol.teammessage import TeamMessage
 from sim.body import SimBody
@@ -68,16 +68,47 @@ def test_two_field_players_are_an_attacker_and_a_supporter_three_or_more_have_a_
 def test_the_supporter_of_a_team_without_a_defender_defends_while_the_ball_lies_deep_in_our_half() -> None:
     """Player 3 supports player 2's attack (its told bid loses); a ball nearer our goal line than
     supporter_fall_back: it defends; it supports again only supporter_fall_back_margin farther up (no flapping at
-    the line). With a defender in the team (three field players), the supporter never falls back."""
+    the line), its claim as its role. The band is the role played, not the one its last message told (that message
+    waits on the budget): told supporter all along here. With a defender in the team (three field players), the
+    supporter never falls back."""
     mates = [GOALIE_HEARD, bidding(2, 0.5, ATTACKER)]
     line, band = PARAMS.supporter_fall_back, PARAMS.supporter_fall_back_margin
-    supporting, defending = bidding(3, 4.0, SUPPORTER), bidding(3, 4.0, DEFENDER)
-    assert role(mates, told=supporting, ball=(line + 0.1, 0.0)) == SUPPORTER
-    assert role(mates, told=supporting, ball=(line - 0.1, 0.0)) == DEFENDER
-    assert role(mates, told=defending, ball=(line + band / 2, 0.0)) == DEFENDER, "held within the band"
-    assert role(mates, told=defending, ball=(line + band + 0.1, 0.0)) == SUPPORTER
-    assert role(mates, told=supporting, ball=(line + band / 2, 0.0)) == SUPPORTER
+    supporting = bidding(3, 4.0, SUPPORTER)
+    player = MultiLayerPlanner(PARAMS)
+    for time, x, expected in (
+        (1.0, line + 0.1, SUPPORTER),
+        (1.1, line - 0.1, DEFENDER),
+        (1.2, line + band / 2, DEFENDER),  # held within the band
+        (1.3, line + band + 0.1, SUPPORTER),
+        (1.4, line + band / 2, SUPPORTER),
+    ):
+        assert role(mates, told=supporting, ball=(x, 0.0), player=player, time=time) == expected, (time, x)
+        assert player.claim is not None and player.claim.role == expected, (time, x, player.claim)
     assert role([*mates, bidding(4, 6.0, DEFENDER)], told=supporting, ball=(line - 0.5, 0.0)) == SUPPORTER
+
+
+def test_a_ball_jittering_at_the_fall_back_line_before_the_role_s_message_goes_out_does_not_flip_the_role() -> None:
+    """The ball a few centimetres either side of supporter_fall_back each frame, the supporter's last message still
+    telling supporter (the change's message waits on the budget): it defends from the first deep frame on (the
+    band followed the told role: at the bare line the role flipped each frame, 29 changes in 30 frames)."""
+    mates, told = [GOALIE_HEARD, bidding(2, 0.5, ATTACKER)], bidding(3, 4.0, SUPPORTER)
+    player = MultiLayerPlanner(PARAMS)
+    frames = []
+    for k in range(30):
+        x = PARAMS.supporter_fall_back + (0.05 if k % 2 else -0.05)  # m
+        frames.append({3: role(mates, told=told, ball=(x, 0.0), player=player, time=1.0 + k * FRAME)})
+    assert frames[0][3] == DEFENDER and changes(frames, 3) == 0, [f[3] for f in frames]
+
+
+def test_a_player_its_mates_do_not_count_supports_where_their_supporter_falls_back() -> None:
+    """Three field players, player 3 back from a penalty (no message of its own held yet): 2 and 4 are attacker and
+    supporter, and 4 defends a ball deep in our half: 3 supports (it took the defence the mates left and made a
+    second defender). Up the field it defends; of two field players it is the supporter, and falls back itself."""
+    mates = [GOALIE_HEARD, bidding(2, 0.5, ATTACKER), bidding(4, 3.0, SUPPORTER)]
+    deep = (PARAMS.supporter_fall_back - 0.5, 0.0)
+    assert role(mates, ball=deep) == SUPPORTER
+    assert role(mates, ball=(PARAMS.supporter_fall_back + 1.0, 0.0)) == DEFENDER
+    assert role(mates[:2], ball=deep) == DEFENDER
 
 
 def test_at_three_a_side_the_second_field_player_supports_and_falls_back_when_the_ball_comes_deep() -> None:
@@ -116,11 +147,102 @@ def test_a_supporter_clearly_nearer_a_loose_ball_than_the_attacker_s_message_say
     assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, robots=(at_ball,)) == SUPPORTER
     swapped = [GOALIE_HEARD, far, bidding(4, 6.0, SUPPORTER)]
     assert role(swapped, told=bidding(3, 4.0, DEFENDER), ball=loose) == DEFENDER
+    assert role([GOALIE_HEARD, near, defender], told=told, ball=loose, player=player, time=1.5) == SUPPORTER, (
+        "a message of the attacker's heard since, nearer the ball, ends the take"
+    )
+
+
+#: The attacker's last message in the take tests: player 2 at (1.0, -0.5), its bid from a ball it had at its feet.
+FAR = TeamMessage(TEAM, 2, 1.0, -0.5, confidence=0.8, role=ATTACKER, attack_cost=0.5, defend_cost=5, support_cost=5)
+TAKING = [GOALIE_HEARD, FAR, bidding(4, 6.0, DEFENDER)]  # player 3 supports (its told bid loses), 4 defends
+SUPPORTING = bidding(3, 4.0, SUPPORTER)
+
+
+def play(player: MultiLayerPlanner, frames: list[tuple[float, tuple[float, float] | None, float]]) -> list[str]:
+    """The roles `player` (3, supporting, hearing TAKING) plays over `frames`: time (s), the ball it sees (field
+    point; None: none), the age of the mates' messages (s)."""
+    roles = []
+    for time, ball, age in frames:
+        player.step(situation(TAKING, told=SUPPORTING, ball=ball, time=time, age=age))
+        assert player.role is not None
+        roles.append(player.role.name)
+    return roles
+
+
+def test_a_take_holds_through_a_ball_flickering_out_of_sight_for_auction_take_time_then_none_for_as_long() -> None:
+    """Player 3 takes a loose ball 0.5 m ahead that it sees 0.2 s in each 0.7 (it flickers out of view): the take
+    holds for auction_take_time s, then no take for as long though the ball is fresh and loose again, then one
+    anew on the attacker's next message. (Each frame the ball went unseen ended the take: 3 supported 0.3 s in, and
+    the next sighting began a new one, for good.)"""
     limit = PARAMS.auction_take_time
-    for time, expected in ((1.0 + limit - 0.1, ATTACKER), (1.0 + limit + 0.1, SUPPORTER)):
-        assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, player=player, time=time) == expected
-    role([GOALIE_HEARD, near, defender], told=told, ball=loose, player=player, time=5.0)  # the take lapses ...
-    assert role([GOALIE_HEARD, far, defender], told=told, ball=loose, player=player, time=5.1) == ATTACKER, "anew"
+    ball = (POSE[0] + 0.5, POSE[1])
+    times = [1.0 + k * FRAME for k in range(round((2 * limit + 1.0) / FRAME))]
+    seen = [ball if (t - 1.0) % 0.7 < 0.2 else None for t in times]
+    heard = [t - 0.9 if t < 1.0 + 2 * limit else t - (1.0 + 2 * limit) + 0.1 for t in times]  # next message: anew
+    roles = play(MultiLayerPlanner(PARAMS), list(zip(times, seen, heard, strict=True)))
+    taken = [r for t, r in zip(times, roles, strict=True) if t < 1.0 + limit - FRAME / 2]
+    assert set(taken) == {ATTACKER}, taken
+    after = [(r, b) for t, r, b in zip(times, roles, seen, strict=True) if 1.0 + limit + FRAME < t < 1.0 + 2 * limit]
+    assert any(b is not None for _, b in after) and {r for r, _ in after} == {SUPPORTER}, after
+    anew = [r for t, r, b in zip(times, roles, seen, strict=True) if t >= 1.0 + 2 * limit and b is not None]
+    assert anew[0] == ATTACKER, anew
+
+
+def test_a_take_holds_with_the_ball_under_the_chin_unseen_while_the_role_holds_it() -> None:
+    """Player 3 takes a loose ball at its chin that then goes unseen (under the chin): grab, dribble, the kick's
+    set-up; the take holds past ball_lost_time (the ball lost to the eyes) while the attacker holds the ball, to
+    auction_take_time s. (The take ended 0.3 s into the grab, the supporter came back and walked off with the ball
+    at its chin: ball holding.)"""
+    player = MultiLayerPlanner(PARAMS)
+    limit = PARAMS.auction_take_time
+    held = PARAMS.holding_limit + 0.5  # s: the hold's let-go (the kick's set-up) under way, within the take's limit
+    assert held < limit
+    times = [1.0 + k * FRAME for k in range(round(held / FRAME))]
+    last_seen = times[2]
+    seen = [(POSE[0] + 0.2, POSE[1]) if t <= last_seen else None for t in times]
+    roles = play(player, [(t, b, t - 0.9) for t, b in zip(times, seen, strict=True)])
+    assert set(roles) == {ATTACKER}, list(zip(times, roles, strict=True))
+    assert times[-1] - last_seen > PARAMS.ball_lost_time + 0.2, "the ball lost to the eyes at the end"
+    assert player.role is not None and player.role.action is not None
+    assert getattr(player.role.action, "held", None) is not None, player.role.action.name
+    assert play(player, [(1.0 + limit + 0.1, None, limit + 0.2)]) == [SUPPORTER], "auction_take_time at most"
+
+
+def test_no_take_on_a_stale_attacker_message_an_attacker_at_its_ball_or_a_mate_s_pass_under_way() -> None:
+    """Issue 15: do not charge a mate that holds the ball. The attacker's message is a pose up to mate_stale old: what
+    it may have walked since (max_forward) counts for it; its message putting its own recent ball at its feet, it is
+    at a ball; a mate's pass under way to another player is not cut in on."""
+    loose = (POSE[0] + 0.3, POSE[1] - 0.1)
+    coming = dataclasses.replace(FAR, x=loose[0] + 1.5, y=loose[1])  # 1.5 m ahead of the ball
+    ours = attack_cost(loose, POSE[:2], False, PARAMS)
+    gap = attack_cost(loose, (coming.x, coming.y), False, PARAMS) - ours - PARAMS.auction_take_margin  # m
+    walked = gap / (PARAMS.auction_ball_weight * PARAMS.max_forward)  # s: it may have come this near since
+    assert 1.0 < walked < PARAMS.mate_stale - 1.0, walked
+    heard = [GOALIE_HEARD, coming, TAKING[2]]
+    assert role(heard, told=SUPPORTING, ball=loose, age=walked - 0.3) == ATTACKER
+    assert role(heard, told=SUPPORTING, ball=loose, age=walked + 0.3) == SUPPORTER, "it may be at the ball now"
+    at_its_feet = dataclasses.replace(FAR, ball_x=FAR.x + 0.15, ball_y=FAR.y, ball_age=0.2, ball_confidence=0.9)
+    assert role([GOALIE_HEARD, at_its_feet, TAKING[2]], told=SUPPORTING, ball=loose) == SUPPORTER
+    long_ago = dataclasses.replace(at_its_feet, ball_age=PARAMS.ball_lost_time + 0.5)
+    assert role([GOALIE_HEARD, long_ago, TAKING[2]], told=SUPPORTING, ball=loose) == ATTACKER, "a ball seen long ago"
+    passing = dataclasses.replace(FAR, pass_to=4, pass_x=0.0, pass_y=1.0)
+    assert role([GOALIE_HEARD, passing, TAKING[2]], told=SUPPORTING, ball=loose) == SUPPORTER
+
+
+def test_no_take_of_a_ball_in_a_scrum_seen_within_scrum_hold() -> None:
+    """A mate nearer the ball than us (not at it: beyond mate_ball_radius) and an opponent both within
+    supporter_scrum_radius of it: a scrum, the ball not loose; nor while the scrum was seen within SCRUM_HOLD s
+    (My Environment loses robots hidden a moment)."""
+    loose = (POSE[0] + 0.7, POSE[1])
+    mate, opponent = (loose[0], loose[1] + 0.4, "red"), (loose[0] + 0.3, loose[1], "blue")
+    assert PARAMS.mate_ball_radius < 0.4 <= PARAMS.supporter_scrum_radius
+    player = MultiLayerPlanner(PARAMS)
+    for time, robots, expected in (
+        (1.0, (mate, opponent), SUPPORTER),
+        (1.0 + SCRUM_HOLD - 0.1, (), SUPPORTER),
+        (1.0 + SCRUM_HOLD + 0.1, (), ATTACKER),
+    ):
+        assert role(TAKING, told=SUPPORTING, ball=loose, robots=robots, player=player, time=time) == expected, time
 
 
 def test_the_supporter_s_bid_weighs_the_place_its_role_walks_to_on_one_lane_side() -> None:

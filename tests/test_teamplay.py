@@ -111,12 +111,13 @@ def situation(
     messages: list[TeamMessage],
     number: int = 3,
     told: TeamMessage | None = None,
-    ball: tuple[float, float] = BALL,
+    ball: tuple[float, float] | None = BALL,
     robots: tuple[tuple[float, float, str], ...] = (),
     time: float = 1.0,
+    age: float = 0.1,
 ) -> PlannerInputs:
-    """Player `number` at POSE at `time` s, seeing `ball` and robots at the field points `robots` (x, y and uniform:
-    "red" ours), hearing `messages`, its own last one held as `told`."""
+    """Player `number` at POSE at `time` s, seeing `ball` (None: none) and robots at the field points `robots` (x, y
+    and uniform: "red" ours), hearing `messages` (received `age` s ago), its own last one held as `told`."""
     game = GameState("PLAYING", team=TEAM, secs_remaining=600)
     environment = sees(time, POSE, ball)
     seen = []
@@ -130,7 +131,7 @@ def situation(
         PoseEstimate(time, *POSE, 0.9, "sloc"),
         number,
         TEAM,
-        mates=tuple(MateState(m, 0.1) for m in messages),
+        mates=tuple(MateState(m, age) for m in messages),
         told=MateState(told, 0.1) if told is not None else None,
     )
 

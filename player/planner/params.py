@@ -113,8 +113,9 @@ class PlannerParams:
     auction_no_ball: float = number(10.0, 0.0, 100.0, "m")  # the attack cost of a robot that knows of no ball
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
     auction_take_margin: float = number(1.0, 0.0, 20.0, "m")  # a supporter this much cheaper on a loose ball than
-    # the attacker's last message makes it goes for the ball at once ...
-    auction_take_time: float = number(3.0, 0.0, 30.0, "s")  # ... for at most this long unless the auction agrees
+    # the attacker's last message makes it (less max_forward x its age) goes for the ball at once ...
+    auction_take_time: float = number(3.0, 0.0, 30.0, "s")  # ... for at most this long unless the auction agrees;
+    # then no take for as long
     # Team messages (player/team.py): mates, the team ball, when to send within the budget.
     mate_stale: float = number(10.0, 1.0, 60.0, "s")  # a mate not heard for this long is left out
     mate_field_margin: float = number(0.5, 0.0, 5.0, "m")  # a mate's pose or ball this far off the carpet: junk

@@ -31,11 +31,12 @@ the attacker without waiting for its message to tell the team (0.5 s or more). A
 no mate seen at it, no scrum there within SCRUM_HOLD s (SupportPosition's), no pass of a mate's under way to
 another player, and the attacker's last message neither putting its own recent ball at its feet (issue 15: do not
 charge a mate that holds the ball) nor its attack cost on our ball, less what it may have walked since that message
-(max_forward x the message's age), within auction_take_margin of ours. A take then holds while the ball is known
-(seen within ball_lost_time: a ball under the chin is not seen) or our role holds it, for at most
-auction_take_time s unless the auction gives us the attack meanwhile (a take the team never confirms must not leave
-two attackers for good); after one, none for auction_take_time s. Its claim stays the auction's: the hysteresis
-still decides who holds the attack once the messages are out.
+(max_forward x the message's age), within auction_take_margin of ours. A take then holds while our role holds the
+ball, else while the ball is known (seen within ball_lost_time: a ball under the chin is not seen) and no message
+of the attacker's heard since makes it none (it came to the ball meanwhile), for at most auction_take_time s
+unless the auction gives us the attack meanwhile (a take the team never confirms must not leave two attackers for
+good); after one, none for auction_take_time s. Its claim stays the auction's: the hysteresis still decides who
+holds the attack once the messages are out.
 
 Every player computes the assignment the same way from the same bids: the mates' as their messages say, and its
 own as its last message said, held exactly as the mates hold it (PlannerInputs.told: none when it is stale, from
