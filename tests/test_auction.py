@@ -432,3 +432,18 @@ def test_a_fixed_team_sends_nothing_and_plays_by_number() -> None:
     finally:
         comm.stop()
         body.close()
+
+
+def test_a_player_back_from_a_penalty_makes_no_second_defender_of_a_deep_ball() -> None:
+    """Real UDP: three field players, the ball deep in our half; player 4 comes back from a penalty: until its
+    message is out its mates count it out, and the one of them not attacking defends (it falls back): 4 supports
+    meanwhile, then the three share attacker, defender and supporter. (4 took the defence they left: two defenders.)"""
+    poses = {1: (-2.4, 0.0, 0.0), 2: (-2.0, 0.9, 0.0), 3: (0.0, 0.3, 0.0), 4: (-0.5, -0.8, 0.0)}
+    with Squad(poses, (-1.5, 0.6)) as squad:
+        squad.players[4].penalty = "PLAYER_PUSHING"
+        squad.run(3.0)
+        squad.players[4].penalty = "NONE"
+        frames = squad.run(2.0)
+    assert all(list(f.values()).count(DEFENDER) == 1 for f in frames), [f for f in frames if f[4] == DEFENDER][:3]
+    assert any(f[4] == SUPPORTER for f in frames[:5]), frames[:5]
+    assert sorted(frames[-1].values()) == [ATTACKER, DEFENDER, GOALIE, SUPPORTER], frames[-1]
