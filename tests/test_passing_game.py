@@ -15,7 +15,7 @@ from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice
 from player.planner.planner import MultiLayerPlanner
 from player.planner.roles.attacker import GO
-from player.planner.roles.passing_attacker import LINED_UP, PassingAttacker
+from player.planner.roles.passing_attacker import PassingAttacker
 from player.planner.team_view import Claim
 from tests.team_squad import PARAMS, Squad
 from tests.test_pass_choice import mate, staged
@@ -151,18 +151,18 @@ def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn
     at_grab = decide_pass(staged(ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]), mates, MODEL, PARAMS)
     assert at_grab is not None and at_grab.verdict() == (TOO_WIDE,)
     role, lined, planner = approach(mates, [GOAL_LINE_OPPONENT])
-    assert planner.passing.verdicts[LINED_UP] == 1 and role.action is not None and role.action.name == GO
+    assert planner.passing.line_ups == 1 and role.action is not None and role.action.name == GO
     _, for_goal, _ = approach(mates, [GOAL_LINE_OPPONENT], passing=False)
     assert abs(for_goal.left) < 0.02 and abs(for_goal.turn) < 0.05, for_goal
     assert lined.left < -0.02, lined
     _, free, planner = approach(mates, [])
-    assert planner.passing.verdicts[LINED_UP] == 0 and abs(free.left) < 0.02
+    assert planner.passing.line_ups == 0 and abs(free.left) < 0.02
     within_the_turn = (mate(3, 0.8 + 1.4 * math.cos(0.44), 1.4 * math.sin(0.44), math.pi + 0.44),)
     _, for_the_grab, planner = approach(within_the_turn, [GOAL_LINE_OPPONENT])
-    assert planner.passing.verdicts[LINED_UP] == 0 and abs(for_the_grab.left) < 0.02, "the grab turns to it"
+    assert planner.passing.line_ups == 0 and abs(for_the_grab.left) < 0.02, "the grab turns to it"
     beside = (mate(3, 0.8, 1.4, -math.pi / 2),)
     _, round_the_ball, planner = approach(beside, [GOAL_LINE_OPPONENT])
-    assert planner.passing.verdicts[LINED_UP] == 0 and abs(round_the_ball.left) < 0.02
+    assert planner.passing.line_ups == 0 and abs(round_the_ball.left) < 0.02
 
 
 def test_an_approach_drops_its_line_up_when_the_mate_cannot_take_the_pass_and_does_not_line_up_again() -> None:
@@ -172,4 +172,4 @@ def test_an_approach_drops_its_line_up_when_the_mate_cannot_take_the_pass_and_do
     play.mates = (mate(3, LEFT_MATE[0], LEFT_MATE[1], 0.0),)  # it turns away
     assert abs(role.step(world, planner.skills).left) < 0.02, "back to the goal's approach"
     play.mates = mates  # it faces the ball again: this approach stays with the goal
-    assert abs(role.step(world, planner.skills).left) < 0.02 and play.verdicts[LINED_UP] == 1
+    assert abs(role.step(world, planner.skills).left) < 0.02 and play.line_ups == 1

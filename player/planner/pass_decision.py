@@ -6,7 +6,8 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
 
 - keep it (dribble, then kick at goal): the dribble from the ball to the scoring position at DRIBBLE_SPEED, lost
   with the chance BLOCKED_LOSS when an opponent My Environment remembers stands on the ball's line to the goal
-  within BLOCK_RANGE of the ball (within passing.py's LANE_CLEARANCE of it), else OPEN_LOSS;
+  within BLOCK_RANGE of the ball (in passing.py's lane, as for a pass: beside or behind the ball is the scrum, not
+  the way), else OPEN_LOSS;
 - pass (passing.py's pass_to, for each mate it allows: facing the ball, within reach, no opponent on the pass's
   line, not the goalie; and only a pass the robot can turn to with the ball at the chest within the holding
   limit, leaving the kick's set-up release_time to back off the ball before the hold's end: half of
@@ -16,7 +17,9 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
   robot took 10 s; the forward kick is the only one that carries a pass): the turn (at orbit_turn), the
   ball's roll to the mate's meeting point, TAKE_TIME for the mate to stop it, grab it and turn, then the
   mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received, else with the mate's
-  own chance of losing it on its line to the goal (as for keeping it, from the target).
+  own chance of losing it on its line to the goal (as for keeping it, from the target). A pass the kick model
+  lands out of play or in our own penalty area (OUR_END) is no pass: a backwards pass past our goal line by the post
+  was set up in a staged scrum.
 
 A pass is chosen when its cost is lower than keeping the ball; of several, the cheapest. With the defaults, a free
 line to the goal keeps the ball (a pass costs about 10 s of expected loss alone), and an opponent on the line
@@ -32,10 +35,11 @@ from dataclasses import dataclass
 
 from player.planner.kick_model import KickModel
 from player.planner.params import PlannerParams
-from player.planner.passing import LANE_CLEARANCE, PassChoice, Point, opponents, pass_to, segment_distance
+from player.planner.passing import PassChoice, Point, in_lane, opponents, pass_to
 from player.planner.roles.auction import GOALIE_NUMBER  # the goalie keeps its goal: never passed to
 from player.planner.team_view import MateState
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
+from protocol import field
 from protocol.angles import wrap
 
 DRIBBLE_SPEED = 0.22  # m/s: what the walk makes with the ball at the chest
@@ -49,6 +53,7 @@ TAKE_TIME = 3.0  # s: the mate stops the ball, grabs it and turns, after the bal
 NO_MATE = "no mate heard"
 TOO_WIDE = "turn too wide"
 KEEP_CHEAPER = "dribbling cheaper"
+OUR_END = "lands out of play or in our area"
 PASSED = "pass"
 
 
@@ -76,14 +81,23 @@ class PassDecision:
 
 
 def blocked(at: Point, others: list[Point]) -> bool:
-    """Whether an opponent stands on the line from `at` to the goal we attack, within BLOCK_RANGE of `at`."""
+    """Whether an opponent stands in the lane (passing.py's in_lane) from `at` towards the goal we attack, within
+    BLOCK_RANGE of `at`: judged as a pass is, so that a scrum at the ball does not tip the weighing to the pass."""
     gx, gy = OPPONENT_GOAL
     length = math.hypot(gx - at[0], gy - at[1])
     if length == 0.0:
         return False
     reach = min(BLOCK_RANGE, length) / length
     end = (at[0] + reach * (gx - at[0]), at[1] + reach * (gy - at[1]))
-    return any(segment_distance(o, at, end) < LANE_CLEARANCE for o in others)
+    return any(in_lane(o, at, end) for o in others)
+
+
+def lands_badly(ball: Point, choice: PassChoice, model: KickModel) -> bool:
+    """Whether the kick model lands `choice` from `ball` out of play or inside our own penalty area."""
+    if not model.stays_in_play(ball, choice.heading):
+        return True
+    x, y = model.landing(ball, choice.heading)
+    return x < -field.FIELD_LENGTH / 2 + field.PENALTY_BOX_DEPTH and abs(y) < field.PENALTY_BOX_WIDTH / 2
 
 
 def dribble_time(at: Point, kick_range: float) -> float:
@@ -133,6 +147,9 @@ def decide_pass(
         choice = pass_to(world, mate, model)
         if not isinstance(choice, PassChoice):
             refused.append(choice)
+            continue
+        if lands_badly(ball, choice, model):
+            refused.append(OUR_END)
             continue
         turn = 0.0 if lined_up else abs(wrap(choice.heading - world.pose.theta))
         if turn > reach:

@@ -74,6 +74,7 @@ class PassPlay:
         self.received = 0  # passes received
         #: grabs by the pass weighed at them: pass_decision.py's verdict words (a fixed set of reasons: bounded)
         self.verdicts: Counter[str] = Counter()
+        self.line_ups = 0  # approaches that lined up for a pass (apart from the grabs' verdicts: those count grabs)
 
     def update(self, inputs: PlannerInputs) -> None:
         """This frame's mates and time; a pass told out, or one not kicked in time, is over."""

@@ -13,9 +13,13 @@
   turn (turn_reach: a nearer one is left to the grab), and the robot already stands behind the ball for it (by
   approach_distance along the pass's line: go_to_ball walks straight to its point, no way round the ball), the
   approach lines up behind the ball towards the pass's aim instead of the goal, and the grab weighs it again, now
-  with a short turn. The line-up follows its mate while that mate can take the pass; once dropped, the approach
-  goes for the goal to its end (lining up for a pass behind the robot, round the ball, took 10 s in a staged game
-  and lost the ball; switching back and forth would be as bad).
+  with a short turn. No line-up is made for a backwards pass (BACKWARDS) nor for one the kick model lands out of
+  play or in our area. The line-up follows its mate while that mate can take the pass and the robot stays behind
+  the ball on its line (by half the approach's distance, where go_to_ball would go round); once dropped, the
+  approach goes for the goal to its end, or, dropped within FINISH_RANGE of the ball, ends on the pass's line and
+  the grab weighs the pass again (lining up for a pass behind the robot, round the ball, took 10 s in a staged game
+  and lost the ball; switching back and forth would be as bad). A hold's end on the approach plays on for the
+  goal, never kicks along a line-up no mate was told of.
 - Receive: told a pass (PassPlay.heard), an attacker that does not hold the ball (searching it or going to it)
   receives it (receive_pass: the told point, then the intercept), and takes it on from the grab.
 
@@ -32,7 +36,7 @@ from player.planner.actions.action import Action, Cause
 from player.planner.actions.receive_pass import ReceivePass
 from player.planner.basic_skills import BasicSkills
 from player.planner.params import PlannerParams
-from player.planner.pass_decision import decide_pass, turn_reach
+from player.planner.pass_decision import OUR_END, decide_pass, lands_badly, turn_reach
 from player.planner.pass_play import PassPlay
 from player.planner.passing import MIN_CONFIDENCE, PassChoice, aim_point, opponents, pass_to
 from player.planner.roles.attacker import ALIGN, GO, GRAB, KICK, SEARCH, Attacker
@@ -47,8 +51,11 @@ RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
 PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
 NO_KICK, NO_BALL = "no kick configured", "no ball or no pose"  # verdicts of a grab weighed without a decision
-LINED_UP = "approach lined up"  # counted with the verdicts: an approach that lined up for a pass
 LINE_UP_RANGE = 1.2  # m: the ball nearer than this, the approach weighs lining up for a pass
+LINE_UP_MARGIN = 0.2  # m beyond LINE_UP_RANGE a line-up is kept (the ball's distance jitters by a few cm)
+FINISH_RANGE = 0.6  # m: a line-up dropped with the ball nearer than this finishes the approach on the pass's line
+BACKWARDS = -0.3  # cos of the pass's heading (field frame) below which no line-up is made: no backwards passes
+BESIDE = "not behind the ball on its line"  # a line-up's refusal: go_to_ball would go round the ball
 
 
 class PassingAttacker(Attacker):
@@ -66,13 +73,14 @@ class PassingAttacker(Attacker):
         self._offered: PassChoice | None = None  # the pass a grab succeeding this frame would make
         self._verdict: tuple[str, ...] = ()  # why (or that) a grab succeeding this frame would pass (PassDecision)
         self._lined: PassChoice | None = None  # the pass this approach lines up for
-        self._dropped = False  # this approach dropped its line-up: it goes for the goal to its end
+        self._dropped = False  # this approach dropped its line-up: it goes for the goal to its end (or _finish)
+        self._finish: PassChoice | None = None  # the dropped line-up's pass whose line this approach finishes on
         self._world: WorldModel | None = None  # this frame's world, the goal not replaced by a pass's aim
 
     def entered(self, action: Action) -> None:
         super().entered(action)
         if action.name == GO:  # a fresh approach weighs lining up again
-            self._lined, self._dropped = None, False
+            self._lined, self._dropped, self._finish = None, False, None
 
     def _passing(self) -> PassPlay | None:
         return self.play if self.play is not None and self.play.enabled else None
@@ -99,18 +107,11 @@ class PassingAttacker(Attacker):
         """The pass this approach lines up for (None: it goes for the goal)."""
         ball, pose = world.ball, world.pose
         if self._dropped or not self.params.kick_action or ball is None or ball.field_position is None:
-            return None
+            return self._finish  # (after a drop near the ball: the pass's line to the approach's end)
+        if self._lined is not None:
+            return self._follow(play, world)
         if pose is None or pose.confidence < MIN_CONFIDENCE or ball.distance > LINE_UP_RANGE:
-            self._lined = None  # (a robot unsure where it stands, as a mate would be, lines up for nothing)
-            return None
-        if self._lined is not None:  # follow its mate while it can take the pass, else drop it for this approach
-            mate = next((m for m in play.mates if m.number == self._lined.mate), None)
-            again = pass_to(world, mate, self.model) if mate is not None else "not heard"
-            self._lined = again if isinstance(again, PassChoice) else None
-            self._dropped = self._lined is None
-            if self._dropped:
-                log.info("line-up dropped at %.2f s: %s", world.time, again)
-            return self._lined
+            return None  # (a robot unsure where it stands, as a mate would be, lines up for nothing)
         decision = decide_pass(world, play.mates, self.model, self.params, lined_up=True)
         if decision is None or decision.best is None or not decision.passes:
             return None
@@ -118,13 +119,48 @@ class PassingAttacker(Attacker):
         to_goal = math.atan2(OPPONENT_GOAL[1] - by, OPPONENT_GOAL[0] - bx)  # rad: the goal's approach faces this
         if abs(wrap(decision.best.heading - to_goal)) <= turn_reach(self.params):
             return None  # the grab after the goal's approach can turn to this pass: nothing to line up
-        facing = decision.best.heading - pose.theta  # rad, robot frame: the heading lined up
-        if ball.x * math.cos(facing) + ball.y * math.sin(facing) < self.params.approach_distance:
-            return None  # not behind the ball on the pass's line by the approach's distance: it would go round
+        if self._refusal(world, decision.best, self.params.approach_distance) is not None:
+            return None
         self._lined = decision.best
-        play.verdicts[LINED_UP] += 1
+        play.line_ups += 1
         log.info("approach lined up for a pass to %d at %.2f s (%s)", self._lined.mate, world.time, decision)
         return self._lined
+
+    def _follow(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
+        """The line-up follows its mate while that mate can take the pass, else it is dropped for this approach. A
+        frame of low pose confidence, or the ball's distance jittering about LINE_UP_RANGE, does not clear it (that
+        flapped, and the goal's approach then went round the ball): only the ball gone past LINE_UP_MARGIN does."""
+        ball, lined = world.ball, self._lined
+        assert ball is not None and ball.field_position is not None and lined is not None
+        if ball.distance > LINE_UP_RANGE + LINE_UP_MARGIN:
+            self._lined = None  # the ball went away: a new approach, in effect
+            return None
+        mate = next((m for m in play.mates if m.number == lined.mate), None)
+        again = pass_to(world, mate, self.model) if mate is not None else "not heard"
+        why = again if isinstance(again, str) else self._refusal(world, again, 0.5 * self.params.approach_distance)
+        if why is None:
+            self._lined = again if isinstance(again, PassChoice) else lined
+            return self._lined
+        self._lined, self._dropped = None, True
+        if why != BESIDE and ball.distance < FINISH_RANGE:  # a new way round the ball now would cost more
+            self._finish = lined  # the approach ends on the pass's line, and the grab weighs the pass again
+        log.info("line-up dropped at %.2f s: %s%s", world.time, why, " (finishing on its line)" if self._finish else "")
+        return self._finish
+
+    def _refusal(self, world: WorldModel, choice: PassChoice, behind: float) -> str | None:
+        """Why the approach cannot line up for `choice` (None: it can): a backwards pass (none is lined up for), a
+        landing out of play or in our area, or the robot less than `behind` m behind the ball on the pass's line
+        (go_to_ball would go round the ball)."""
+        ball, pose = world.ball, world.pose
+        assert ball is not None and ball.field_position is not None and pose is not None
+        if math.cos(choice.heading) < BACKWARDS:
+            return "backwards"
+        if lands_badly(ball.field_position, choice, self.model):
+            return OUR_END
+        facing = choice.heading - pose.theta  # rad, robot frame: the heading lined up
+        if ball.x * math.cos(facing) + ball.y * math.sin(facing) < behind:
+            return BESIDE
+        return None
 
     def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass that beats keeping the ball from here (None: none does)."""
@@ -173,7 +209,9 @@ class PassingAttacker(Attacker):
             return SEARCH if cause is Cause.BALL_LOST else GO
         if play.preparing is not None:
             return self._passing_on(play, halted, cause, world)
-        following = super().next_action(halted, cause, world)
+        # The goal's world, not one whose goal a line-up or an offer replaced by the pass's aim: a hold's end on the
+        # approach would kick towards a mate never told of a pass (no play.decided).
+        following = super().next_action(halted, cause, self._world if self._world is not None else world)
         if halted == GRAB and cause is Cause.SUCCESS and self._verdict:
             play.verdicts.update(self._verdict)
             log.info("grab at %.2f s, player %d: %s; grabs so far %s", world.time, world.number, self._verdict,
