@@ -129,7 +129,7 @@ class PassingAttacker(Attacker):
     def _follow(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The line-up follows its mate while that mate can take the pass, else it is dropped for this approach. A
         frame of low pose confidence, or the ball's distance jittering about LINE_UP_RANGE, does not clear it (that
-        flapped, and the goal's approach then went round the ball): only the ball gone past LINE_UP_MARGIN does."""
+        flapped, and the goal's approach then went round the ball): only the ball LINE_UP_MARGIN past the range does."""
         ball, lined = world.ball, self._lined
         assert ball is not None and ball.field_position is not None and lined is not None
         if ball.distance > LINE_UP_RANGE + LINE_UP_MARGIN:
@@ -137,10 +137,13 @@ class PassingAttacker(Attacker):
             return None
         mate = next((m for m in play.mates if m.number == lined.mate), None)
         again = pass_to(world, mate, self.model) if mate is not None else "not heard"
-        why = again if isinstance(again, str) else self._refusal(world, again, 0.5 * self.params.approach_distance)
-        if why is None:
-            self._lined = again if isinstance(again, PassChoice) else lined
-            return self._lined
+        if isinstance(again, str):
+            why: str | None = again
+        else:  # half the approach's distance behind the ball: go_to_ball's own hand-over to going round it
+            why = self._refusal(world, again, 0.5 * self.params.approach_distance)
+            if why is None:
+                self._lined = again
+                return again
         self._lined, self._dropped = None, True
         if why != BESIDE and ball.distance < FINISH_RANGE:  # a new way round the ball now would cost more
             self._finish = lined  # the approach ends on the pass's line, and the grab weighs the pass again
