@@ -18,8 +18,8 @@ way times LOSS_TIME (what a lost ball costs us: winning it back and coming again
   ball's roll to the mate's meeting point, TAKE_TIME for the mate to stop it, grab it and turn, then the
   mate's dribble from there; lost with the chance PASS_LOSS that the pass is not received, else with the mate's
   own chance of losing it on its line to the goal (as for keeping it, from the target). A pass the kick model
-  lands out of play or in our own penalty area (OUR_END) is no pass: a backwards pass past our goal line by the post
-  was set up in a staged scrum.
+  lands in our own penalty area, or out over our goal line or a side line (OUR_END, `lands_badly`), is no pass: a
+  backwards pass past our goal line by the post was set up in a staged scrum.
 
 A pass is chosen when its cost is lower than keeping the ball; of several, the cheapest. With the defaults, a free
 line to the goal keeps the ball (a pass costs about 10 s of expected loss alone), and an opponent on the line
