@@ -235,6 +235,16 @@ def test_no_pass_lands_past_our_goal_line_and_no_line_up_for_a_backwards_pass() 
     assert planner.passing.line_ups == 0
 
 
+def test_a_pass_rolling_on_over_their_goal_line_is_still_a_pass() -> None:
+    """A pass to a mate near their goal line whose roll, if the mate missed it, would end past that line beside
+    the goal: the mate on its line stops it (refusing it refused the staged game's pass, test_passing_game_world)."""
+    ball, near_their_line = (0.6, 0.5), (1.9, 1.0)
+    to_ball = (mate(3, *near_their_line, math.atan2(ball[1] - near_their_line[1], ball[0] - near_their_line[0])),)
+    decision = decide_pass(staged((0.45, 0.5, 0.0), ball), to_ball, MODEL, PARAMS)
+    assert decision is not None and decision.best is not None, decision
+    assert MODEL.landing(ball, decision.best.heading)[0] > 2.4 and not MODEL.stays_in_play(ball, decision.best.heading)
+
+
 def test_a_line_up_holds_through_a_frame_of_doubt_and_finishes_on_its_line_when_dropped_near_the_ball() -> None:
     """One frame of pose confidence below MIN_CONFIDENCE, or the ball's distance just past LINE_UP_RANGE, keeps the
     line-up (it flapped back to the goal's approach). Dropped near the ball (its mate turns away), the approach
