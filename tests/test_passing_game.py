@@ -25,7 +25,7 @@ from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice, aim_point, opponents
 from player.planner.planner import MultiLayerPlanner
 from player.planner.roles.attacker import GO, RELEASE
-from player.planner.roles.passing_attacker import PassingAttacker
+from player.planner.roles.passing_attacker import BACKWARDS, PassingAttacker
 from player.planner.team_view import Claim
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
 from protocol.angles import wrap
@@ -230,7 +230,7 @@ def test_no_pass_lands_past_our_goal_line_and_no_line_up_for_a_backwards_pass() 
     back = (mate(3, *behind, math.atan2(ball[1] - behind[1], ball[0] - behind[0])),)
     decision = decide_pass(staged(robot, ball, opponents=[in_the_way]), back, MODEL, PARAMS, lined_up=True)
     assert decision is not None and decision.passes and decision.best is not None, decision
-    assert math.cos(decision.best.heading) < -0.9, "a backwards pass"
+    assert math.cos(decision.best.heading) < BACKWARDS, "a backwards pass (its heading follows the kick model)"
     _, _, planner = approach(back, [in_the_way], robot=robot, ball=ball)
     assert planner.passing.line_ups == 0
 
@@ -238,19 +238,20 @@ def test_no_pass_lands_past_our_goal_line_and_no_line_up_for_a_backwards_pass() 
 def test_a_pass_rolling_on_over_their_goal_line_is_still_a_pass() -> None:
     """A pass to a mate near their goal line whose roll, if the mate missed it, would end past that line beside
     the goal: the mate on its line stops it (refusing it refused the staged game's pass, test_passing_game_world)."""
-    ball, near_their_line = (0.6, 0.5), (1.9, 1.0)
+    ball, near_their_line = (0.9, 0.5), (2.2, 1.0)
     to_ball = (mate(3, *near_their_line, math.atan2(ball[1] - near_their_line[1], ball[0] - near_their_line[0])),)
-    decision = decide_pass(staged((0.45, 0.5, 0.0), ball), to_ball, MODEL, PARAMS)
+    decision = decide_pass(staged((0.75, 0.5, 0.0), ball), to_ball, MODEL, PARAMS)
     assert decision is not None and decision.best is not None, decision
-    assert MODEL.landing(ball, decision.best.heading)[0] > 2.4 and not MODEL.stays_in_play(ball, decision.best.heading)
+    assert MODEL.landing(ball, decision.best.heading)[0] > 2.6 and not MODEL.stays_in_play(ball, decision.best.heading)
 
 
 def test_a_line_up_holds_through_a_frame_of_doubt_and_finishes_on_its_line_when_dropped_near_the_ball() -> None:
     """One frame of pose confidence below MIN_CONFIDENCE, or the ball's distance just past LINE_UP_RANGE, keeps the
     line-up (it flapped back to the goal's approach). Dropped near the ball (its mate turns away), the approach
-    ends on the pass's line instead of walking round the ball for the goal (a mate 75 degrees round: 0.3 m behind
+    ends on the pass's line instead of walking round the ball for the goal (a mate about 66 degrees round: 0.3 m behind
     the ball on the pass's line, the robot is less than half the approach's distance behind it for the goal)."""
-    wide = (*from_ball(1.4, 1.3), wrap(TO_GOAL + 1.3 + math.pi))
+    round_by = 1.15 + MODEL.direction  # rad: the pass's heading 1.15 rad off the goal's, whatever the kick's pull
+    wide = (*from_ball(1.4, round_by), wrap(TO_GOAL + round_by + math.pi))
     mates = (mate(3, *wide),)
     role, _, planner = approach(mates, [GOAL_LINE_OPPONENT])
     world = with_goal(staged(APPROACH_ROBOT, APPROACH_BALL, opponents=[GOAL_LINE_OPPONENT]))
