@@ -28,6 +28,7 @@ from player.dock import DEFAULT_MAX_STATIONS, DEFAULT_PORT, Dock
 from player.localization.switch import LOCALIZERS
 from player.log_forwarder import text_log_handler
 from player.motion.beacon_trials import BeaconWalkTrials
+from player.motion.kinematics import inverse, leg_geometry
 from player.outlets import Sink
 from player.planner.ball_chaser import BallChaser
 from player.planner.interface import Planner
@@ -278,6 +279,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # a broken planner.toml or head-tracking .fis: ConfigError, FisError name file and key
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
+    # The walk's inverse kinematics is first used at PLAYING (READY's robots stand on their places); compiled there
+    # on a cold numba cache it held every player 36 s of game time (the world does not wait for a silent player),
+    # and the referee called game_stuck (issue 15). Compiled (or loaded) here, before our robot is claimed.
+    inverse(leg_geometry("lf"), (0.0, 0.0, -0.1))
     try:
         body = make_body(args, stop.is_set)
     except (ConnectionError, ValueError) as exc:  # a ProtocolError is a ValueError: the claim was refused

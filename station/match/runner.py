@@ -52,6 +52,7 @@ from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
 from station.match.placement import Place, clear_place, hand_placement, kickoff_place, parking_place, return_place
+from station.match.players_up import PLAYERS_UP_TIMEOUT, PlayersUp
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from station.match.rules import HALF, READY_TIME
@@ -154,6 +155,7 @@ class MatchResult:
     settings: dict[str, object] = field(default_factory=dict)
     game_time: float = 0.0  # s
     wall_time: float = 0.0  # s
+    initial_wait: float = 0.0  # s of wall time INITIAL waited for every player to keep pace (players_up.py)
 
     def line(self) -> str:
         """The one result line: 'red 1 : 3 blue'."""
@@ -253,6 +255,10 @@ class Match:
         # a while: the officials' loop must not miss the world's frames meanwhile).
         self._finishing: list[tuple[MatchRecording, threading.Thread]] = []
         self.world_silence = WORLD_SILENCE  # s (tests shorten it)
+        # INITIAL lasts until every player keeps pace with the world (players_up.py), PLAYERS_UP_TIMEOUT at most.
+        self.players_up = PlayersUp([(c, n) for c in COLOURS for n in range(1, config.players + 1)])
+        self.players_up_timeout = PLAYERS_UP_TIMEOUT  # s of wall time (tests shorten it)
+        self._initial_since: float | None = None  # monotonic s of the first world frame
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
         # The officials' station link: MatchState for the match station, and the station's recording commands.
@@ -337,7 +343,7 @@ class Match:
 
     def _watch_world(self, stack: list[Callable[[], None]], station_port: int) -> None:
         """The officials' link to the world's station port: its truth, every frame, queued for `_play`."""
-        self.link = world_truth_link(station_port, self._queue_truth, "match")
+        self.link = world_truth_link(station_port, self._queue_truth, "match", on_status=self.players_up.see)
         stack.append(self.link.stop)
 
     def _player(self, colour: str, number: int, world_port: int, gc_port: int, return_port: int) -> PlayerProcess:
@@ -488,7 +494,7 @@ class Match:
             heard_world = time.monotonic()
             paused = False
             if self.gc.state == "INITIAL":
-                self.gc.start(truth.time)
+                self._start_when_up(truth)
             self._frame(truth)
             self._check_processes()
             self._publish_feed(truth.time)
@@ -496,6 +502,23 @@ class Match:
                 last_progress = truth.time
                 half = "first" if self.gc.first_half else "second"
                 progress(f"match: {truth.time:6.1f} s, {half} half, {self.gc.state}, {self.gc.score_text()}")
+
+    def _start_when_up(self, truth: WorldTruth) -> None:
+        """INITIAL -> READY once every player keeps pace with the world (else READY, SET and PLAYING ran by while
+        players still compiling let their robots stand: issue 15), or after players_up_timeout s of wall time
+        (a call names the players still lagging)."""
+        now = time.monotonic()
+        if self._initial_since is None:
+            self._initial_since = now
+        waited = now - self._initial_since
+        if not self.players_up.up:
+            if waited < self.players_up_timeout:
+                return
+            lagging = ", ".join(self.players_up.lagging)
+            text = f"not every player keeps pace after {waited:.0f} s (lagging: {lagging}): the game starts anyway"
+            self._record("match", "players_not_up", text, truth.time, None, None, {})
+        self.result.initial_wait = round(waited, 1)
+        self.gc.start(truth.time)
 
     def _frame(self, truth: WorldTruth) -> None:
         """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
