@@ -16,8 +16,11 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
@@ -43,7 +46,6 @@ from player.team import TeamChannel
 from player.vision.colour_table import (
     DEFAULT_TABLE_PATH,
     ColourTable,
-    ColourTableError,
     add_colour_table_command,
     load_colour_table,
 )
@@ -264,25 +266,58 @@ def make_planner(args: argparse.Namespace) -> Planner:
     return planner
 
 
+class StoppedEarly(BaseException):
+    """SIGINT or SIGTERM while the player gets ready (a BaseException: numba's compiler must not catch it)."""
+
+
+@contextmanager
+def stop_cuts_short(stop: threading.Event) -> Iterator[None]:
+    """Inside, SIGINT or SIGTERM (or `stop` set before) raises StoppedEarly as soon as Python code runs again,
+    rather than only setting `stop` for a loop that has not begun: for the steps before the robot is claimed,
+    which hold nothing to release and compile numba code (the planner's fuzzy head tracking, the walk's
+    kinematics): on a cold cache and two busy cores that took minutes, and the match's Ctrl-C waited for it
+    (issue 15). Outside, start_daemon's handlers again."""
+
+    def cut_short(signum: int, _frame: object) -> None:
+        stop.set()
+        raise StoppedEarly(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, cut_short) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        if stop.is_set():
+            raise StoppedEarly("stopped before")
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the walk's inverse kinematics, before our robot is claimed.
+
+    It is first used at PLAYING (READY's robots stand on their places); compiled there on a cold numba cache it
+    held every player 36 s of game time (the world does not wait for a silent player), and the referee called
+    game_stuck (issue 15)."""
+    inverse(leg_geometry("lf"), (0.0, 0.0, -0.1))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     stop = start_daemon(args.log_level)
 
     name = f"player {args.team}-{args.number}"
     try:
-        colour_table = load_colour_table(args.colour_table)
-    except ColourTableError as exc:
+        with stop_cuts_short(stop):
+            colour_table = load_colour_table(args.colour_table)
+            planner = make_planner(args)
+            log.info("%s warming up (numba: the walk's kinematics)", name)
+            warm_up()
+    except StoppedEarly as exc:
+        log.info("%s stopped while getting ready (%s)", name, exc)
+        return 0
+    except ValueError as exc:  # ColourTableError; a broken planner.toml or .fis: ConfigError, FisError name file, key
         print(f"cerberus-player: {exc}", file=sys.stderr)
         return 2
-    try:
-        planner = make_planner(args)
-    except ValueError as exc:  # a broken planner.toml or head-tracking .fis: ConfigError, FisError name file and key
-        print(f"cerberus-player: {exc}", file=sys.stderr)
-        return 2
-    # The walk's inverse kinematics is first used at PLAYING (READY's robots stand on their places); compiled there
-    # on a cold numba cache it held every player 36 s of game time (the world does not wait for a silent player),
-    # and the referee called game_stuck (issue 15). Compiled (or loaded) here, before our robot is claimed.
-    inverse(leg_geometry("lf"), (0.0, 0.0, -0.1))
     try:
         body = make_body(args, stop.is_set)
     except (ConnectionError, ValueError) as exc:  # a ProtocolError is a ValueError: the claim was refused

@@ -153,8 +153,15 @@ def children(pid: int) -> set[int]:
 
 def test_ctrl_c_stops_every_process_the_match_started(tmp_path: Path) -> None:
     argv = [sys.executable, "-m", "station.cli", "match", "--players", "1", "--half", "60", "--percepts", "model"]
+    # Started with SIGINT ignored, as a shell script's background job (a suite run as one) is: the match must set
+    # its own handler (issue 15: it did not, and ran on after the SIGINT).
     match = subprocess.Popen(
-        argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"}
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )
     assert match.stdout is not None
     try:

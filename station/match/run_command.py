@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import signal
 import sys
 from collections.abc import Callable
 
@@ -15,6 +16,9 @@ def run_command(command: str, job: Callable[[], str]) -> int:
     progress shown; print the line and return 0, or name `command` and the reason on stderr and return FAILED
     on a RuntimeError, STOPPED on Ctrl-C (every process the job started is stopped by then)."""
     logging.getLogger("station.match").setLevel(logging.INFO)
+    # A background job of a shell script (and a test suite run as one) inherits SIGINT ignored, and Python then
+    # sets no handler: Ctrl-C (kill -INT) did nothing and the match ran on (issue 15). Ours, whatever we inherit.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         line = job()
     except KeyboardInterrupt:

@@ -46,6 +46,7 @@ from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
 from protocol.messages import CommandResult, MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
+from station.match.deferred_interrupt import deferred_interrupt
 from station.match.game_controller import COLOURS, EventKind, GameController, GameEvent, GameSettings
 from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
@@ -77,6 +78,7 @@ TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped 
 WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the world is stuck, the match ends
 STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
 FINISH_TIMEOUT = 120.0  # s the match's end waits for a recording stopped from the station to be finished
+PLAYER_STOP_GRACE = 5.0  # s the players have, all together, from SIGTERM to their exit; then SIGKILL
 MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
 DONE, REFUSED, LINK_FAULT = "done", "refused", "link fault"  # a world command's outcome (_command)
 
@@ -314,20 +316,23 @@ class Match:
         if cfg.realtime:
             world_args.append("--realtime")
         self.world = WorldProcess(world_port, extra=world_args, quiet=cfg.quiet)
-        self.world.start()
-        stack.append(self.world.stop)
+        with deferred_interrupt():  # a Ctrl-C inside Popen would leave a child we do not know (deferred_interrupt.py)
+            self.world.start()
+            stack.append(self.world.stop)
         self.world.wait_listening(60.0)
         progress(f"match: world on {LOOPBACK}:{self.world.port}; {2 * cfg.players} players starting")
         self._start_officials(stack, gc_port, return_port)
         stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
         for colour in COLOURS:
             for number in range(1, cfg.players + 1):
-                self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
+                with deferred_interrupt():
+                    self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
         for player in self._players.values():
             player.wait_listening(PLAYER_START_TIMEOUT)
         self._watch_world(stack, station_port)
         if cfg.station_port is not None:
-            stack.append(self._start_station(cfg.station_port))
+            with deferred_interrupt():
+                stack.append(self._start_station(cfg.station_port))
 
     def _start_officials(self, stack: list[Callable[[], None]], gc_port: int, return_port: int) -> None:
         """The team ear, the GameController's UDP link and the officials' feed (each stop pushed on `stack`)."""
@@ -474,8 +479,23 @@ class Match:
         return self.result.crashes.get(f"{colour} {number}", 0)
 
     def _stop_players(self) -> None:
-        for player in self._players.values():
-            player.stop()
+        """SIGTERM to every player at once, then SIGKILL to those not gone after PLAYER_STOP_GRACE s: a player
+        compiling numba code runs its handler only when the compiler returns to Python, maybe a minute on a cold
+        cache (issue 15: stopped one after the other, each such player cost a whole grace, and Ctrl-C took longer
+        than 30 s). Each is waited for: no zombie is left."""
+        running = [p.process for p in self._players.values() if p.process is not None and p.process.poll() is None]
+        for process in running:
+            process.terminate()
+        deadline = time.monotonic() + PLAYER_STOP_GRACE
+        for process in running:
+            try:
+                process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                log.warning(
+                    "match: player pid %d still running %g s after SIGTERM: killed", process.pid, PLAYER_STOP_GRACE
+                )
+                process.kill()
+                process.wait()
 
     def _play(self, progress: Callable[[str], None]) -> None:
         last_progress = 0.0
@@ -868,7 +888,8 @@ class Match:
                 key[1],
                 {},
             )
-            player.restart()
+            with deferred_interrupt():
+                player.restart()
 
     def _record(
         self, source: str, kind: str, text: str, t: float, colour: str | None, number: int | None, evidence: dict
