@@ -15,10 +15,12 @@ import pytest
 
 @pytest.fixture(scope="session", autouse=True)
 def numba_kernels_compiled() -> None:
+    from player.__main__ import warm_up
     from player.core import Core
     from sim.body import SimBody
     from sim.config import SimConfig
 
+    warm_up()  # the walk's kinematics, which a player compiles before it claims its robot
     body = SimBody(SimConfig(seed=0))
     try:
         Core(body).step()
