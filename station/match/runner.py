@@ -480,9 +480,9 @@ class Match:
 
     def _stop_players(self) -> None:
         """SIGTERM to every player at once, then SIGKILL to those not gone after PLAYER_STOP_GRACE s: a player
-        compiling numba code runs its handler only when the compiler returns to Python, maybe a minute on a cold
-        cache (issue 15: stopped one after the other, each such player cost a whole grace, and Ctrl-C took longer
-        than 30 s). Each is waited for: no zombie is left."""
+        compiling numba code may run its handler only when the compiler is done, minutes on a cold cache and busy
+        cores (issue 15); stopped one after the other, each such player cost a whole grace: 40 s with 8. Each is
+        waited for: no zombie is left."""
         running = [p.process for p in self._players.values() if p.process is not None and p.process.poll() is None]
         for process in running:
             process.terminate()
