@@ -73,7 +73,8 @@ TEAM_KINDS: dict[str, tuple[str, ...]] = {
 SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME are in place
 SETTLE_TIME = 1.5  # s
 READY_MIN = 5.0  # s of READY before the referee may call everyone in place
-PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
+PLAYER_START_TIMEOUT = 300.0  # s, a player's dock must listen by then: on a cold numba cache it compiles its planner's
+# and walk's kernels first (4 players on 2 busy cores: over 120 s, and the match failed to start; issue 15)
 TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped and counted
 WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the world is stuck, the match ends
 STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
