@@ -46,12 +46,14 @@ from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
 from protocol.messages import CommandResult, MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
+from station.match.deferred_interrupt import deferred_interrupt
 from station.match.game_controller import COLOURS, EventKind, GameController, GameEvent, GameSettings
 from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
 from station.match.placement import Place, clear_place, hand_placement, kickoff_place, parking_place, return_place
+from station.match.players_up import PLAYERS_UP_TIMEOUT, PlayersUp
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from station.match.rules import HALF, READY_TIME
@@ -71,11 +73,13 @@ TEAM_KINDS: dict[str, tuple[str, ...]] = {
 SETTLE_SPEED = 0.02  # m/s: in READY, robots slower than this for SETTLE_TIME are in place
 SETTLE_TIME = 1.5  # s
 READY_MIN = 5.0  # s of READY before the referee may call everyone in place
-PLAYER_START_TIMEOUT = 120.0  # s, a player's dock must listen by then (a fresh machine compiles kernels)
+PLAYER_START_TIMEOUT = 300.0  # s, a player's dock must listen by then: on a cold numba cache it compiles its planner's
+# and walk's kernels first (4 players on 2 busy cores: over 120 s, and the match failed to start; issue 15)
 TRUTH_QUEUE = 4  # world frames kept for the officials; an older one is dropped and counted
 WORLD_SILENCE = 60.0  # s of wall time without a world frame and not paused: the world is stuck, the match ends
 STATUS_TIMEOUT = 5.0  # s the world may take to answer `status` (a paused world still answers)
 FINISH_TIMEOUT = 120.0  # s the match's end waits for a recording stopped from the station to be finished
+PLAYER_STOP_GRACE = 5.0  # s the players have, all together, from SIGTERM to their exit; then SIGKILL
 MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
 DONE, REFUSED, LINK_FAULT = "done", "refused", "link fault"  # a world command's outcome (_command)
 
@@ -154,6 +158,7 @@ class MatchResult:
     settings: dict[str, object] = field(default_factory=dict)
     game_time: float = 0.0  # s
     wall_time: float = 0.0  # s
+    initial_wait: float = 0.0  # s of wall time INITIAL waited for every player to keep pace (players_up.py)
 
     def line(self) -> str:
         """The one result line: 'red 1 : 3 blue'."""
@@ -253,6 +258,10 @@ class Match:
         # a while: the officials' loop must not miss the world's frames meanwhile).
         self._finishing: list[tuple[MatchRecording, threading.Thread]] = []
         self.world_silence = WORLD_SILENCE  # s (tests shorten it)
+        # INITIAL lasts until every player keeps pace with the world (players_up.py), PLAYERS_UP_TIMEOUT at most.
+        self.players_up = PlayersUp([(c, n) for c in COLOURS for n in range(1, config.players + 1)])
+        self.players_up_timeout = PLAYERS_UP_TIMEOUT  # s of wall time (tests shorten it)
+        self._initial_since: float | None = None  # monotonic s of the first world frame
         self.world: WorldProcess | None = None
         self.link: PlayerLink | None = None
         # The officials' station link: MatchState for the match station, and the station's recording commands.
@@ -308,20 +317,23 @@ class Match:
         if cfg.realtime:
             world_args.append("--realtime")
         self.world = WorldProcess(world_port, extra=world_args, quiet=cfg.quiet)
-        self.world.start()
-        stack.append(self.world.stop)
+        with deferred_interrupt():  # a Ctrl-C inside Popen would leave a child we do not know (deferred_interrupt.py)
+            self.world.start()
+            stack.append(self.world.stop)
         self.world.wait_listening(60.0)
         progress(f"match: world on {LOOPBACK}:{self.world.port}; {2 * cfg.players} players starting")
         self._start_officials(stack, gc_port, return_port)
         stack.append(self._stop_players)  # before the first starts: a failure part way stops those started
         for colour in COLOURS:
             for number in range(1, cfg.players + 1):
-                self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
+                with deferred_interrupt():
+                    self._players[(colour, number)] = self._player(colour, number, world_port, gc_port, return_port)
         for player in self._players.values():
             player.wait_listening(PLAYER_START_TIMEOUT)
         self._watch_world(stack, station_port)
         if cfg.station_port is not None:
-            stack.append(self._start_station(cfg.station_port))
+            with deferred_interrupt():
+                stack.append(self._start_station(cfg.station_port))
 
     def _start_officials(self, stack: list[Callable[[], None]], gc_port: int, return_port: int) -> None:
         """The team ear, the GameController's UDP link and the officials' feed (each stop pushed on `stack`)."""
@@ -337,7 +349,7 @@ class Match:
 
     def _watch_world(self, stack: list[Callable[[], None]], station_port: int) -> None:
         """The officials' link to the world's station port: its truth, every frame, queued for `_play`."""
-        self.link = world_truth_link(station_port, self._queue_truth, "match")
+        self.link = world_truth_link(station_port, self._queue_truth, "match", on_status=self.players_up.see)
         stack.append(self.link.stop)
 
     def _player(self, colour: str, number: int, world_port: int, gc_port: int, return_port: int) -> PlayerProcess:
@@ -468,8 +480,23 @@ class Match:
         return self.result.crashes.get(f"{colour} {number}", 0)
 
     def _stop_players(self) -> None:
-        for player in self._players.values():
-            player.stop()
+        """SIGTERM to every player at once, then SIGKILL to those not gone after PLAYER_STOP_GRACE s: a player
+        compiling numba code may run its handler only when the compiler is done, minutes on a cold cache and busy
+        cores (issue 15); stopped one after the other, each such player cost a whole grace: 40 s with 8. Each is
+        waited for: no zombie is left."""
+        running = [p.process for p in self._players.values() if p.process is not None and p.process.poll() is None]
+        for process in running:
+            process.terminate()
+        deadline = time.monotonic() + PLAYER_STOP_GRACE
+        for process in running:
+            try:
+                process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                log.warning(
+                    "match: player pid %d still running %g s after SIGTERM: killed", process.pid, PLAYER_STOP_GRACE
+                )
+                process.kill()
+                process.wait()
 
     def _play(self, progress: Callable[[str], None]) -> None:
         last_progress = 0.0
@@ -488,7 +515,7 @@ class Match:
             heard_world = time.monotonic()
             paused = False
             if self.gc.state == "INITIAL":
-                self.gc.start(truth.time)
+                self._start_when_up(truth)
             self._frame(truth)
             self._check_processes()
             self._publish_feed(truth.time)
@@ -496,6 +523,23 @@ class Match:
                 last_progress = truth.time
                 half = "first" if self.gc.first_half else "second"
                 progress(f"match: {truth.time:6.1f} s, {half} half, {self.gc.state}, {self.gc.score_text()}")
+
+    def _start_when_up(self, truth: WorldTruth) -> None:
+        """INITIAL -> READY once every player keeps pace with the world (else READY, SET and PLAYING ran by while
+        players still compiling let their robots stand: issue 15), or after players_up_timeout s of wall time
+        (a call names the players still lagging)."""
+        now = time.monotonic()
+        if self._initial_since is None:
+            self._initial_since = now
+        waited = now - self._initial_since
+        if not self.players_up.up:
+            if waited < self.players_up_timeout:
+                return
+            lagging = ", ".join(self.players_up.lagging)
+            text = f"not every player keeps pace after {waited:.0f} s (lagging: {lagging}): the game starts anyway"
+            self._record("match", "players_not_up", text, truth.time, None, None, {})
+        self.result.initial_wait = round(waited, 1)
+        self.gc.start(truth.time)
 
     def _frame(self, truth: WorldTruth) -> None:
         """One frame of the world: clocks, the referee's calls carried out, the packet, the statistics."""
@@ -845,7 +889,8 @@ class Match:
                 key[1],
                 {},
             )
-            player.restart()
+            with deferred_interrupt():
+                player.restart()
 
     def _record(
         self, source: str, kind: str, text: str, t: float, colour: str | None, number: int | None, evidence: dict
