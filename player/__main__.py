@@ -60,8 +60,12 @@ log = logging.getLogger("player")
 EXIT_WORLD_RESTARTED = 3  # exit code: the world (--body) restarted under the player; start the player anew
 #: soccer: the multi-layer planner; chaser: the baseline team's ball chaser
 PLANNERS: dict[str, type[Planner]] = {
-    "soccer": MultiLayerPlanner, "chaser": BallChaser, "stand": StandAndScan, "route": ScriptedRoute,
-    "passing": PassingPlanner, "new-goal": NewGoalPlanner,  # the challenges' (issue 17)
+    "soccer": MultiLayerPlanner,
+    "chaser": BallChaser,
+    "stand": StandAndScan,
+    "route": ScriptedRoute,
+    "passing": PassingPlanner,
+    "new-goal": NewGoalPlanner,  # the challenges' (issue 17)
 }
 
 
@@ -69,31 +73,55 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="cerberus-player", description="Run one Cerberus player daemon.")
     body = p.add_mutually_exclusive_group()
     body.add_argument("--sim", action="store_true", help="drive a simulated ERS-7-like robot in PyBullet")
-    body.add_argument("--body", metavar="tcp://HOST:PORT", default=None,
-                      help="drive robot --team/--number of a shared world (cerberus-sim) over its body link")
+    body.add_argument(
+        "--body",
+        metavar="tcp://HOST:PORT",
+        default=None,
+        help="drive robot --team/--number of a shared world (cerberus-sim) over its body link",
+    )
     p.add_argument("--realtime", action="store_true", help="pace the loop to the wall clock (else as fast as it can)")
-    p.add_argument("--seed", type=int, default=0,
-                   help="the run's seed: the simulator, the sensor model (--sim-percepts) and MCL/SRL each draw "
-                        "their own stream of it; the same seed gives the same run")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="the run's seed: the simulator, the sensor model (--sim-percepts) and MCL/SRL each draw "
+        "their own stream of it; the same seed gives the same run",
+    )
     p.add_argument("--no-camera", action="store_true", help="do not render the camera (faster; no vision)")
-    p.add_argument("--sim-referee", action="store_true",
-                   help="a simulated referee puts the ball back in play after a goal or an out (sim/referee.py)")
-    p.add_argument("--sim-percepts", action="store_true",
-                   help="percepts from the simulator's ground truth plus noise (sim/percept_model.py) instead "
-                        "of vision's")
+    p.add_argument(
+        "--sim-referee",
+        action="store_true",
+        help="a simulated referee puts the ball back in play after a goal or an out (sim/referee.py)",
+    )
+    p.add_argument(
+        "--sim-percepts",
+        action="store_true",
+        help="percepts from the simulator's ground truth plus noise (sim/percept_model.py) instead of vision's",
+    )
     p.add_argument("--localizer", default="sloc", choices=LOCALIZERS, help="localizer to start with (set_localizer)")
     p.add_argument("--colour-table", default=None, metavar="FILE", help=f"colour table (default {DEFAULT_TABLE_PATH})")
     p.add_argument("--host", default="127.0.0.1", help="dock address (beyond loopback needs --token)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="dock TCP port (0: any free port)")
-    p.add_argument("--token", default=None,
-                   help="shared token stations must present (and the one presented to a world, with --body)")
-    p.add_argument("--max-stations", type=int, default=DEFAULT_MAX_STATIONS,
-                   help=f"stations the dock serves at once; the next is refused (default {DEFAULT_MAX_STATIONS})")
+    p.add_argument(
+        "--token",
+        default=None,
+        help="shared token stations must present (and the one presented to a world, with --body)",
+    )
+    p.add_argument(
+        "--max-stations",
+        type=int,
+        default=DEFAULT_MAX_STATIONS,
+        help=f"stations the dock serves at once; the next is refused (default {DEFAULT_MAX_STATIONS})",
+    )
     p.add_argument("--team", type=int, default=1, help="team number (GameController)")
     p.add_argument("--number", type=int, default=2, help="player number, 1-20 (1 is the goalie)")
-    p.add_argument("--defend", default=field.YELLOW, choices=field.GOALS,
-                   help="the goal our team defends in the first half; the other one when the GameController "
-                        "says it is the second half")
+    p.add_argument(
+        "--defend",
+        default=field.YELLOW,
+        choices=field.GOALS,
+        help="the goal our team defends in the first half; the other one when the GameController "
+        "says it is the second half",
+    )
     p.add_argument("--gc-host", default="127.0.0.1", help="address to hear the GameController on (0.0.0.0 in a game)")
     p.add_argument("--gc-port", type=int, default=gamecontroller.CONTROL_PORT, help="GameController control port")
     p.add_argument("--gc-return-port", type=int, default=gamecontroller.RETURN_PORT, help="return packet port")
@@ -104,19 +132,35 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="game state to assume until a GameController is heard",
     )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
-    p.add_argument("--planner", default="soccer", choices=PLANNERS,
-                   help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
-                        "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
-                        "(and scan); route; passing: the passing challenge's passer role for every robot; "
-                        "new-goal: the new-goal challenge's attacker")
-    p.add_argument("--team-comm", default="on", choices=("on", "off"),
-                   help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)")
-    p.add_argument("--passing", default=None, choices=("on", "off"),
-                   help="passing in games of the soccer planner (default: planner.toml's passing; off: the attacker "
-                        "never passes, the match's cerberus-nopass team)")
-    p.add_argument("--team-port", type=int, default=None,
-                   help="UDP port of the team messages (default 10000 + team; another keeps a test's or a "
-                        "match's team apart from any other on the machine)")
+    p.add_argument(
+        "--planner",
+        default="soccer",
+        choices=PLANNERS,
+        help="soccer: the multi-layer planner (roles by auction with the mates, else by --number); "
+        "chaser: walk to the ball and kick it (the baseline team: no roles, no messages); stand "
+        "(and scan); route; passing: the passing challenge's passer role for every robot; "
+        "new-goal: the new-goal challenge's attacker",
+    )
+    p.add_argument(
+        "--team-comm",
+        default="on",
+        choices=("on", "off"),
+        help="team messages of the soccer planner (off: roles by number, no messages: the fixed team)",
+    )
+    p.add_argument(
+        "--passing",
+        default=None,
+        choices=("on", "off"),
+        help="passing in games of the soccer planner (default: planner.toml's passing; off: the attacker "
+        "never passes, the match's cerberus-nopass team)",
+    )
+    p.add_argument(
+        "--team-port",
+        type=int,
+        default=None,
+        help="UDP port of the team messages (default 10000 + team; another keeps a test's or a "
+        "match's team apart from any other on the machine)",
+    )
     add_options(p)  # --record, --record-streams, --crash-log, --console-port, --console-host
     args = p.parse_args(argv)
     check_options(args, p)
@@ -135,8 +179,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
             args.body = parse_body_address(args.body)
         except ValueError as exc:
             p.error(str(exc))
-        for flag, given in (("--sim-percepts", args.sim_percepts), ("--sim-referee", args.sim_referee),
-                            ("--no-camera", args.no_camera)):
+        for flag, given in (
+            ("--sim-percepts", args.sim_percepts),
+            ("--sim-referee", args.sim_referee),
+            ("--no-camera", args.no_camera),
+        ):
             if given:  # the world decides these for all its robots (cerberus-sim --percepts model, its station link)
                 p.error(f"{flag} is for --sim; with --body the world decides (cerberus-sim --percepts)")
     return args
@@ -148,11 +195,20 @@ def make_body(args: argparse.Namespace, should_stop: Callable[[], bool] = lambda
     ConnectionError or ProtocolError (its claim refused) naming why, if a remote body cannot be had."""
     if args.body is not None:
         host, port = args.body
-        return RemoteBody(host, port, args.team, args.number, token=args.token,
-                          name=f"player {args.team}-{args.number}", should_stop=should_stop)
+        return RemoteBody(
+            host,
+            port,
+            args.team,
+            args.number,
+            token=args.token,
+            name=f"player {args.team}-{args.number}",
+            should_stop=should_stop,
+        )
     if not args.sim:
-        raise SystemExit("cerberus-player: no robot hardware is supported here; use --sim for the simulated robot, "
-                         "or --body tcp://HOST:PORT for a robot of a shared world")
+        raise SystemExit(
+            "cerberus-player: no robot hardware is supported here; use --sim for the simulated robot, "
+            "or --body tcp://HOST:PORT for a robot of a shared world"
+        )
     from sim.body import SimBody
     from sim.config import SimConfig
 
@@ -336,17 +392,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         clock=lambda: core.frame.time if core.frame is not None else 0.0,
     )
     percepts = remote.percepts if remote is not None and remote.model_percepts else None  # the world's sensor model
-    core = build_core(body, CoreOptions.from_args(args), communication=comm, colour_table=colour_table,
-                      planner=planner, percepts=percepts)
+    core = build_core(
+        body,
+        CoreOptions.from_args(args),
+        communication=comm,
+        colour_table=colour_table,
+        planner=planner,
+        percepts=percepts,
+    )
     if remote is not None:
         remote.on_reconnect = core.resync_motion  # the robot stood or lay limp meanwhile: start from its joints
     services = None
     try:
         services = Services(args, core, name, truth_to_foxglove(args))  # before the dock: commands in its Welcome
         dock = Dock(
-            name=name, team=args.team, number=args.number, streams=PLAYER_STREAMS,
-            commands=core.commands.names, special_actions=core.motion.action_names,
-            host=args.host, port=args.port, token=args.token, max_stations=args.max_stations,
+            name=name,
+            team=args.team,
+            number=args.number,
+            streams=PLAYER_STREAMS,
+            commands=core.commands.names,
+            special_actions=core.motion.action_names,
+            host=args.host,
+            port=args.port,
+            token=args.token,
+            max_stations=args.max_stations,
         )
         dock.start()
         comm.start()
@@ -364,8 +433,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"cerberus-player: {name} dock on {args.host}:{dock.port}", flush=True)
     if remote is not None:
         c = remote.claimed
-        print(f"cerberus-player: {name} drives {c.colour} {c.number} of the world on {remote.host}:{remote.port}"
-              f" (percepts: {c.percepts})", flush=True)
+        print(
+            f"cerberus-player: {name} drives {c.colour} {c.number} of the world on {remote.host}:{remote.port}"
+            f" (percepts: {c.percepts})",
+            flush=True,
+        )
     services.announce("cerberus-player")
     log.info("%s running (%s)", name, "real time" if args.realtime else "as fast as possible")
     code = 0
@@ -375,8 +447,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     except WorldRestarted as exc:  # simulated time went back: the player's clock-keyed state would be wrong
         log.error("%s: %s; exiting", name, exc)
-        print(f"cerberus-player: {exc}; exiting (code {EXIT_WORLD_RESTARTED}): start the player anew",
-              file=sys.stderr, flush=True)
+        print(
+            f"cerberus-player: {exc}; exiting (code {EXIT_WORLD_RESTARTED}): start the player anew",
+            file=sys.stderr,
+            flush=True,
+        )
         code = EXIT_WORLD_RESTARTED
     finally:
         logging.getLogger().removeHandler(handler)
