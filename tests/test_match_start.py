@@ -19,7 +19,8 @@ from station.match.runner import Match
 from tests.test_match_world import short_match
 
 ROBOTS = [("red", 1), ("blue", 1)]
-STALL = 6.0  # s of wall time a player is stopped: more than the world's LATE_RUN timeouts (3 x 1 s)
+STALL = 6.0  # s of wall time a player is stopped at least: more than the world's LATE_RUN timeouts (3 x 1 s)
+RAN_ON = 2.5  # s of game time the world runs on without the stopped player before it resumes (however slowly)
 
 
 def status(answered: dict[tuple[str, int], int], not_waited: int = 0) -> WorldStatus:
@@ -70,6 +71,11 @@ def test_the_game_waits_in_initial_for_a_player_that_answers_no_frames(tmp_path:
         assert player is not None and player.process is not None
         os.kill(player.process.pid, signal.SIGSTOP)
         time.sleep(STALL)
+        # On a loaded machine the world's frames come slowly: held until it has run on without the player (by
+        # game time, not wall time), so that READY would have begun meanwhile without the wait
+        ran_on_by = time.monotonic() + 120.0
+        while match.result.game_time < RAN_ON and time.monotonic() < ran_on_by:
+            time.sleep(0.1)
         resumed_at.append(match.result.game_time)
         os.kill(player.process.pid, signal.SIGCONT)
 
@@ -79,7 +85,7 @@ def test_the_game_waits_in_initial_for_a_player_that_answers_no_frames(tmp_path:
     stall.join(timeout=10.0)
     calls = json.loads((tmp_path / "summary.json").read_text())["calls"]
     ready = next(c for c in calls if c["kind"] == "ready")
-    assert resumed_at and resumed_at[0] > 2.0, "the world ran on without the stopped player"
+    assert resumed_at and resumed_at[0] >= RAN_ON, "the world never ran on without the stopped player"
     assert ready["time"] >= resumed_at[0], f"READY at {ready['time']} s, the stopped player ran at {resumed_at[0]} s"
     assert result.initial_wait >= STALL / 2
     assert not [c for c in calls if c["kind"] == "players_not_up"]
