@@ -42,10 +42,15 @@ PAW_FRICTION = 1.0  # lateral friction coefficient of the rubber paws
 
 # Joint torque limits (N m) and the position gain rate (1/s): pybullet's position gain is per step,
 # so kp = POSITION_GAIN_RATE / physics_hz keeps the servo's time constant when the rate changes.
+# The servo runs at its maximum speed (SPECS.md) until it is 1 / POSITION_GAIN_RATE s from its target, then
+# closes in exponentially. 90 % of a 0.05 rad leg step takes 28 ms at 75/s (13 ms time constant), 44 ms at the
+# former 50/s, 9 ms at SPECS's 4.87 rad/s. 75/s is issue 13's choice: the walk, its locus as before, makes 0.33 m/s;
+# at 100/s the forward kick, its keyframes set at 50/s, misses its aim by 10 deg (kicks.py's goal: 6) and the
+# odometry errs more (station/training/walk_issue13_servo_rates.md).
 LEG_TORQUE = 1.5  # N m
 HEAD_TORQUE = 1.0  # N m
 TAIL_TORQUE = 0.2  # N m, tail and mouth
-POSITION_GAIN_RATE = 50.0  # 1/s
+POSITION_GAIN_RATE = 75.0  # 1/s
 VELOCITY_GAIN = 1.0
 
 COLOUR_BODY = (0.25, 0.25, 0.27, 1.0)  # RGBA, the robot's dark shell
