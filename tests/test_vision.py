@@ -94,7 +94,10 @@ LINE_SCENES = [  # (robot, a field point to look at)
     ((-1.5, -1.2, 0.0), (-1.2, -1.8, 0.0)),  # a side line to the right
     ((1.5, 0.3, 0.0), (2.05, 0.3, 0.0)),  # the penalty box ahead, and the goal line
     ((-2.0, -0.3, math.pi), (-2.7, -0.3, 0.0)),  # a goal line, the body turned
-    ((1.7, -0.2, 0.3), (2.05, -0.65, 0.0)),  # a penalty box corner, the head panned
+    # A penalty box corner, the head panned; 0.5 m from the side line's y, not 0.2: from y -0.2 the side line
+    # showed only 1.6-2.0 m away at the image's edge, found at the Hough's thresholds (58 votes) or 15-20 deg off,
+    # and the camera's 1 mm and 0.3 deg with the servo at 75/s decided which: the edge of the line's visibility.
+    ((1.7, -0.5, 0.3), (2.05, -0.65, 0.0)),
 ]
 
 
@@ -113,8 +116,11 @@ def line_error(line, start: np.ndarray, end: np.ndarray) -> tuple[float, float, 
 def on_centre_circle(line, rendered: Rendered) -> bool:
     cx, cy = rendered.to_robot(0.0, 0.0)
     return all(
-        abs(math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
-            - field.CENTRE_CIRCLE_RADIUS) < 0.08
+        abs(
+            math.hypot(line.x0 + t * (line.x1 - line.x0) - cx, line.y0 + t * (line.y1 - line.y0) - cy)
+            - field.CENTRE_CIRCLE_RADIUS
+        )
+        < 0.08
         for t in np.linspace(0, 1, 5)
     )
 
@@ -217,11 +223,17 @@ def test_goals_are_identified_by_colour(renderer, vision, colour):
 
 
 def test_a_goal_filling_the_whole_image_is_still_the_goal(renderer, vision):
-    """The robot 0.2 m before the goal mouth, facing the goal: its region's box is nearly the whole 208 x 160 image
-    (over 32,767 pixels, where an int16 product once overflowed: a negative fill and the goal vanished)."""
+    """The robot 0.25 m before the goal mouth, looking into the goal: its region's box is nearly the whole 208 x 160
+    image (over 32,767 pixels, where an int16 product once overflowed: a negative fill and the goal vanished)."""
     gx, gy = field.GOAL_CENTRES[field.SKYBLUE]
-    robot = (gx - 0.2, gy, 0.0)
+    # The body turned 0.3 rad and the head panned back: the pitched body rolls the image, so the carpet shows as a
+    # wedge in a lower corner (the goal's lower edge on the field, phase 1) while the goal's box spans the image.
+    # Facing it square, the box spans the image only if the carpet shows in no row or one: the camera 1 mm higher
+    # and 0.3 deg less pitched (the servo at 75/s) hid that row, and vision rightly did not place the goal.
+    robot = (gx - 0.25, gy, 0.3)
     rendered = renderer.render(Scene(robot, look_at(robot, (gx + 0.2, gy, 0.15))))
+    assert (rendered.labels == Label.GOAL_SKYBLUE).mean() > 0.9, "the goal fills the image"
+    assert (rendered.labels == Label.FIELD).sum() >= vision.config.objects.field_min_area, "the carpet shows below it"
     result = vision.process(rendered.frame)
     box = result.regions.box.astype(np.int64)
     assert ((box[:, 2] - box[:, 0] + 1) * (box[:, 3] - box[:, 1] + 1)).max() > 2**15

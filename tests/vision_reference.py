@@ -10,12 +10,14 @@ classified by the shipped colour table. Per scene the file holds:
 - every ball, beacon and goal candidate (after phases 1 and 2: probability, factors, point), the
   percepts, the horizon, the image lines and the line percepts (floats, compared to 1e-9).
 The file was written by the code of main at 17dd8be, before vision was made faster
-(tests/test_vision_reference.py compares), and rewritten once since, on purpose: for the colour table
+(tests/test_vision_reference.py compares), and rewritten twice since, on purpose: for the colour table
 that learnt the uniforms (issue 15: 4 pixels of the 60 scenes classified otherwise, 2 in scene 19 and 2 in
 scene 48, misclassified pixels against the labels 30 before and after; scene 48's beacon candidate rose
-from 0.18 to 0.49 and is now perceived). Rewrite it only for a change that is meant to change what
-vision sees, and say so in the commit (scenes whose record moved by less than the tolerance keep their old
-line).
+from 0.18 to 0.49 and is now perceived), and for the servo at 75/s (issue 13: the standing camera sits 1 mm
+higher and pitched 0.3 deg less, so every pixel moved; the same percepts in 59 of 60 scenes, scene 25's beacon
+4.1 m away fell from 0.34 to 0.27, under its 0.3 threshold; distances moved by 0.5 % median). Rewrite it only
+for a change that is meant to change what vision sees, and say so in the commit (scenes whose record moved by
+less than the tolerance keep their old line).
 """
 
 from __future__ import annotations
