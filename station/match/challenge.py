@@ -33,8 +33,10 @@ from protocol.gamecontroller import TEAM_PORT_BASE
 from protocol.messages import WorldTruth
 from protocol.teammessage import NO_PASS, TeamMessage
 from station.link import PlayerLink
+from station.match.deferred_interrupt import deferred_interrupt
 from station.match.gc_link import LOOPBACK_BROADCAST
-from station.match.runner import PLAYER_START_TIMEOUT, WORLD_SILENCE, TeamEar, free_team_numbers
+from station.match.runner import PLAYER_START_TIMEOUT, PLAYER_STOP_GRACE, WORLD_SILENCE, TeamEar, free_team_numbers
+from station.match.stop_together import stop_together
 from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
@@ -115,10 +117,16 @@ class Challenge:
         """Run the challenge; every process started is stopped at the end, on an error and on Ctrl-C."""
         started = time.monotonic()
         try:
-            # Every process is stopped in the reverse order of its start, each even if another's stop fails.
-            with contextlib.ExitStack() as stack, tempfile.TemporaryDirectory(prefix="cerberus-challenge-") as folder:
-                self._start(Path(folder), stack, progress)
-                self._judge(progress)
+            # Every process is stopped in the reverse order of its start, each even if another's stop fails, and a
+            # second Ctrl-C waits till they are (deferred_interrupt.py).
+            with tempfile.TemporaryDirectory(prefix="cerberus-challenge-") as folder:
+                stack = contextlib.ExitStack()
+                try:
+                    self._start(Path(folder), stack, progress)
+                    self._judge(progress)
+                finally:
+                    with deferred_interrupt():
+                        stack.close()
         finally:
             self.result.wall_time = time.monotonic() - started
             self.result.referee = self.referee.summary()
@@ -147,7 +155,8 @@ class Challenge:
         ear = TeamEar({"red": TEAM_PORT_BASE + team}, self._heard)
         ear.start()
         stack.callback(ear.stop)
-        players = []
+        players: list[PlayerProcess] = []
+        stack.callback(stop_together, players, PLAYER_STOP_GRACE)  # all together; those started, if one fails
         for number in setup.players:
             gc_port, return_port = free_port(kind=socket.SOCK_DGRAM), free_port(kind=socket.SOCK_DGRAM)
             body = ("--body", f"tcp://{LOOPBACK}:{world_port}", "--team", str(team), "--number", str(number))
@@ -157,7 +166,6 @@ class Challenge:
             ]  # fmt: skip
             player = PlayerProcess(0, body=body, extra=extra, realtime=False, quiet=cfg.quiet, name=f"red-{number}")
             players.append(player.start())
-            stack.callback(player.stop)
         for player in players:
             player.wait_listening(PLAYER_START_TIMEOUT)
         self._players = players

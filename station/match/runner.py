@@ -30,9 +30,9 @@ import dataclasses
 import json
 import logging
 import math
+import re
 import select
 import socket
-import subprocess
 import sys
 import threading
 import time
@@ -57,8 +57,9 @@ from station.match.players_up import PLAYERS_UP_TIMEOUT, PlayersUp
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from station.match.rules import HALF, READY_TIME
+from station.match.stop_together import stop_together
 from station.match.world_truth_link import world_truth_link
-from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
+from station.player_process import LOOPBACK, DaemonProcess, PlayerProcess, WorldProcess, free_port
 from station.recording import DEFAULT_DIRECTORY
 
 log = logging.getLogger("station.match")
@@ -82,6 +83,7 @@ FINISH_TIMEOUT = 120.0  # s the match's end waits for a recording stopped from t
 PLAYER_STOP_GRACE = 5.0  # s the players have, all together, from SIGTERM to their exit; then SIGKILL
 MAX_RESTARTS = 5  # restarts of one player; after that its robot stays out (held limp) and the match goes on
 DONE, REFUSED, LINK_FAULT = "done", "refused", "link fault"  # a world command's outcome (_command)
+STATION_LISTENING = re.compile(r"station: http://(?P<host>[^:\s]+):(?P<port>\d+)")  # the station's first line
 
 
 @dataclass(frozen=True)
@@ -279,13 +281,12 @@ class Match:
             self._start(stack, progress)
             self._play(progress)
         finally:
-            for stop in reversed(stack):
-                try:
-                    stop()
-                except Exception as exc:  # noqa: BLE001  (stopping the rest matters more)
-                    log.warning("match: stopping: %s", exc)
-            self.result.wall_time = time.monotonic() - started
-            self._finish()
+            # People press Ctrl-C twice, or once more as the match ends: a SIGINT now waits till every process is
+            # stopped and the summary written (issue 15's review: it cut the stops short and left children).
+            with deferred_interrupt():
+                _unwind(stack)
+                self.result.wall_time = time.monotonic() - started
+                self._finish()
         return self.result
 
     def _start(self, stack: list[Callable[[], None]], progress: Callable[[str], None]) -> None:
@@ -385,16 +386,9 @@ class Match:
         players' docks)."""
         argv = [sys.executable, "-m", "station", "--world", f"{LOOPBACK}:{self.world_station_port}"]
         argv += ["--match", f"{LOOPBACK}:{self.feed.port}", "--port", str(web_port)]
-        station = subprocess.Popen(argv, start_new_session=True)
-
-        def stop() -> None:
-            station.terminate()
-            try:
-                station.wait(5.0)
-            except subprocess.TimeoutExpired:
-                station.kill()
-
-        return stop
+        # A DaemonProcess: its own session, SIGTERM when the match dies (no orphan), and reaped when stopped.
+        station = DaemonProcess(argv, web_port, STATION_LISTENING, "station").start()
+        return station.stop
 
     def _publish_feed(self, now: float) -> None:
         """The match as it stands, to the match station and into the world's log (every FEED_INTERVAL s)."""
@@ -480,23 +474,8 @@ class Match:
         return self.result.crashes.get(f"{colour} {number}", 0)
 
     def _stop_players(self) -> None:
-        """SIGTERM to every player at once, then SIGKILL to those not gone after PLAYER_STOP_GRACE s: a player
-        compiling numba code may run its handler only when the compiler is done, minutes on a cold cache and busy
-        cores (issue 15); stopped one after the other, each such player cost a whole grace: 40 s with 8. Each is
-        waited for: no zombie is left."""
-        running = [p.process for p in self._players.values() if p.process is not None and p.process.poll() is None]
-        for process in running:
-            process.terminate()
-        deadline = time.monotonic() + PLAYER_STOP_GRACE
-        for process in running:
-            try:
-                process.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                log.warning(
-                    "match: player pid %d still running %g s after SIGTERM: killed", process.pid, PLAYER_STOP_GRACE
-                )
-                process.kill()
-                process.wait()
+        """Every player stopped all together, SIGKILL after PLAYER_STOP_GRACE s (stop_together.py)."""
+        stop_together(list(self._players.values()), PLAYER_STOP_GRACE)
 
     def _play(self, progress: Callable[[str], None]) -> None:
         last_progress = 0.0
@@ -535,7 +514,7 @@ class Match:
         if not self.players_up.up:
             if waited < self.players_up_timeout:
                 return
-            lagging = ", ".join(self.players_up.lagging)
+            lagging = ", ".join(f"{name} ({why})" for name, why in self.players_up.lagging.items())
             text = f"not every player keeps pace after {waited:.0f} s (lagging: {lagging}): the game starts anyway"
             self._record("match", "players_not_up", text, truth.time, None, None, {})
         self.result.initial_wait = round(waited, 1)
@@ -878,6 +857,7 @@ class Match:
                 text = f"player {name} exited {MAX_RESTARTS} times (code {player.returncode}); its robot stays out"
                 self._record("match", "crash", text, self.result.game_time, key[0], key[1], {})
                 self._take_off(key[0], key[1], mode="limp")  # carried off the field, not left limp where it fell
+                self.players_up.drop(key)  # never claimed again: INITIAL must not wait for it
                 continue
             log.warning("match: player %s exited with code %s; restarting it", name, player.returncode)
             self._record(
@@ -918,6 +898,21 @@ class Match:
             log.warning("match: the officials missed %d world frames (they fell behind)", self.result.dropped_frames)
         if self.config.summary is not None:
             self.config.summary.write_text(json.dumps(dataclasses.asdict(self.result), indent=2, default=str))
+
+
+def _unwind(stack: list[Callable[[], None]]) -> None:
+    """Every stop of `stack`, the last pushed first, each even if one before failed; a KeyboardInterrupt (or any
+    BaseException) of one is raised again once all have run, an error is logged."""
+    interrupted: BaseException | None = None
+    for stop in reversed(stack):
+        try:
+            stop()
+        except Exception as exc:  # noqa: BLE001  (stopping the rest matters more)
+            log.warning("match: stopping: %s", exc)
+        except BaseException as exc:  # noqa: BLE001  (the rest first: then it goes on)
+            interrupted = interrupted or exc
+    if interrupted is not None:
+        raise interrupted
 
 
 def _where(place: Place) -> str:
