@@ -101,6 +101,7 @@ class PlannerParams:
     push_cone: float = number(math.radians(45.0), 0.0, math.pi, "rad")  # the referee's PUSH_CONE: ahead of us
     push_margin: float = number(0.05, 0.0, 0.5, "m")  # added to push_distance for our estimate's error
     push_back_off_after: float = number(1.5, 0.0, 3.0, "s")  # in contact this long: back off (the rule: 3 s)
+    push_contact_gap: float = number(1.0, 0.0, 3.0, "s")  # contact unseen this long is over (sightings flicker)
     back_off_time: float = number(1.0, 0.1, 5.0, "s")
     back_off_speed: float = number(0.15, 0.0, 0.5, "m/s")
     back_off_turn: float = number(1.0, 0.0, 4.0, "rad/s")  # turning away from the robot pushed

@@ -6,8 +6,9 @@ stand; READY: walk to the kick-off position; SET: stand and watch the ball; PLAY
 gives, roles/auction.py, or with no mate heard the role of our player number; penalised: stand until
 unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
 responsibility). Roles and actions come from the factory, made once and reset on reuse. In PLAYING a field
-player's request passes the pushing guard last (pushing.py): in contact with an opponent ahead for a while,
-it backs off. A pass under way (issue 17) bends the PLAYING role and the claim (pass_play.py).
+player's request (the goalie's outside its penalty area) passes the pushing guard last (pushing.py): in contact
+with an opponent ahead for a while, it backs off. A pass under way (issue 17) bends the PLAYING role and the
+claim (pass_play.py).
 
 A station may take the head over (`head = HeadRequest(...)`, the set_head command); a request with
 `scan=True` (head_scan on) gives the head back to the planner, whose trackers scan when the ball is lost.
@@ -108,7 +109,7 @@ class MultiLayerPlanner:
         self.passing.attach(self.role)
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
-        if inputs.game.state == "PLAYING" and not penalised and name != "goalie":
+        if inputs.game.state == "PLAYING" and not penalised and self.push_guard.guards(name, world.pose):
             request = self.push_guard.step(inputs.time, world.robots, request)
         else:
             self.push_guard.reset()

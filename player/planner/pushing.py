@@ -6,6 +6,14 @@ for more than PUSHING_TIME (3 s; station/match/referee.py, rules.py); planner.to
 from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (1.5 s), and
 the guard takes the walk over for back_off_time s, walking back and turning away from it; then the role's own
 request again. A kick under way (a special action) is not broken off.
+
+The contact counts on through gaps of up to push_contact_gap s in which no opponent is seen in contact: the referee's
+clock runs on the truth, which does not flicker, while our sighting of a robot right ahead does (the head follows
+the ball, the robot leaves the camera's view, and a robot blocking our walk is moved past us by the odometry of a walk
+that goes nowhere): in a match a supporter was called for pushing a robot it saw in contact for 1.2 s of the 3 s.
+The goalie is guarded too outside its own penalty area (by its pose estimate, penalty_area_margin inside the area's
+lines counting as in it): the referee calls goalie pushing there (station/match/referee.py); a goalie that walked back
+to its goal behind an opponent after a kick-off was called.
 """
 
 from __future__ import annotations
@@ -14,8 +22,9 @@ import math
 from collections.abc import Sequence
 
 from player.planner.params import PlannerParams
+from player.planner.penalty_area import in_own_area
 from player.planner.world_model import SeenRobot
-from protocol.messages import MotionRequest
+from protocol.messages import MotionRequest, PoseEstimate
 
 WALKING = ("", "stand")  # special actions the guard may take over (the walk, standing); a kick is left alone
 
@@ -30,6 +39,7 @@ class PushGuard:
     def reset(self) -> None:
         """Forget any contact and any back-off under way."""
         self.contact_since: float | None = None  # s: in contact since
+        self.contact_seen = 0.0  # s: contact last seen (the contact goes on through gaps of push_contact_gap)
         self.backing_until: float | None = None  # s: backing off until
         self.turn = 0.0  # rad/s of the back-off under way
         self.back_offs = 0  # backed off so far (for tests and the curious)
@@ -43,6 +53,13 @@ class PushGuard:
                 return robot
         return None
 
+    def guards(self, role: str, pose: PoseEstimate | None) -> bool:
+        """Whether a robot playing `role` at `pose` (our field frame; None: unknown) is guarded: a field player
+        always, the goalie unless it is, by its estimate, penalty_area_margin inside its own penalty area."""
+        if role != "goalie":
+            return True
+        return pose is None or not in_own_area(pose.x, pose.y, -self.params.penalty_area_margin)
+
     def step(self, time: float, robots: Sequence[SeenRobot], request: MotionRequest) -> MotionRequest:
         """`request`, or the back-off walk (the request's head kept) when contact has lasted long enough."""
         p = self.params
@@ -50,16 +67,19 @@ class PushGuard:
             return self._back_off(request)
         self.backing_until = None
         pushed = self.contact(robots)
-        if pushed is None:
-            self.contact_since = None
+        if pushed is not None:
+            self.contact_seen = time
+            self.turn = -math.copysign(p.back_off_turn, pushed.y)  # away from it: it lies left, turn right
+            if self.contact_since is None:
+                self.contact_since = time
+        elif self.contact_since is not None and time - self.contact_seen > p.push_contact_gap:
+            self.contact_since = None  # the contact is over
+        if self.contact_since is None or time - self.contact_since < p.push_back_off_after:
             return request
-        if self.contact_since is None:
-            self.contact_since = time
-        if time - self.contact_since < p.push_back_off_after or request.special_action not in WALKING:
+        if request.special_action not in WALKING:
             return request
         self.contact_since = None
         self.backing_until = time + p.back_off_time
-        self.turn = -math.copysign(p.back_off_turn, pushed.y)  # away from it: it lies left, turn right
         self.back_offs += 1
         return self._back_off(request)
 
