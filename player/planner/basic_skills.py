@@ -17,7 +17,7 @@ from player.motion.special_actions import DEFAULT_DIR, load_actions
 from player.planner.head_tracking import HeadTracker
 from player.planner.obstacles import steer_around
 from player.planner.params import PlannerParams
-from player.planner.penalty_area import in_own_area, keep_out
+from player.planner.penalty_area import in_own_area, keep_out, way_round
 from player.planner.world_model import Ball, SeenRobot, WorldModel
 from protocol import field
 from protocol.angles import wrap
@@ -124,8 +124,11 @@ class BasicSkills:
 
     def walk_to_field(self, world: WorldModel, x: float, y: float, theta: float, head: HeadRequest) -> MotionRequest:
         """Walk to the field pose (x, y, theta) using the pose estimate, round the robots seen and, for a field
-        player, kept out of our penalty area (`legal_point`); stand if there is no pose."""
+        player, kept out of our penalty area (`legal_point`) and walked to round it (penalty_area.way_round); stand
+        if there is no pose."""
         x, y = self.legal_point(world, x, y)
+        if world.pose is not None and self.field_player(world):  # by our area's corner if it lies in the way
+            x, y = way_round((world.pose.x, world.pose.y), (x, y), self.params.penalty_area_margin)
         here = world.to_robot(x, y)
         if here is None or world.pose is None:
             return self.stand(head)
