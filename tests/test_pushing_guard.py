@@ -1,10 +1,14 @@
 """The pushing guard (player/planner/pushing.py, issue 15) through the whole planner, with staged inputs: a contact
 whose sighting flickers still ends in a back-off before the referee's 3 s, and the goalie is guarded outside its
-penalty area (the referee calls goalie pushing there), not inside it. No simulator: the scenes are what My
+penalty area (the referee calls goalie pushing there), not inside it; with the ball at the chin the back-off does not
+turn. No simulator: the scenes are what My
 Environment would remember (tests/test_matchplay.py's helpers)."""
 
 from __future__ import annotations
 
+from player.planner.pushing import PushGuard
+from player.planner.world_model import SeenRobot
+from protocol.messages import MotionRequest
 from tests.test_matchplay import PUSHING_TIME, planner, scene
 from tests.test_planner import FRAME, PARAMS
 
@@ -48,3 +52,19 @@ def test_the_goalie_outside_its_area_backs_off_but_not_inside_it():
     assert outside < PUSHING_TIME - 1.0, f"outside its area: {outside}"
     inside = back_off_time((-2.5, 0.0, 0.0), lambda t: True, number=1)
     assert inside == float("inf"), "inside its area the referee does not call it: it holds its ground"
+
+
+def test_holding_the_ball_the_back_off_walks_straight_back():
+    """A turn sweeps a ball at the chin along: in matches a robot backing off turning while it let go of the ball
+    held it past the referee's 3 s. Without the ball it turns away from the robot pushed."""
+    guard = PushGuard(PARAMS)
+    ahead = (SeenRobot(OPPONENT[0], OPPONENT[1], OPPONENT[2], False, 0.0, 0.9),)
+    walk = MotionRequest(0.1, 0.0, 0.0)
+    turns = {}
+    for holding in (False, True):
+        guard.reset()
+        for i in range(round((PARAMS.push_back_off_after + 0.2) / FRAME)):
+            request = guard.step(i * FRAME, ahead, walk, holding)
+        turns[holding] = request.turn
+        assert request.forward < 0, "backing off"
+    assert turns[False] < 0 and turns[True] == 0.0, turns

@@ -110,7 +110,8 @@ class MultiLayerPlanner:
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
         if inputs.game.state == "PLAYING" and not penalised and self.push_guard.guards(name, world.pose):
-            request = self.push_guard.step(inputs.time, world.robots, request)
+            holding = isinstance(self.role.action, HoldAware) and self.role.action.held is not None
+            request = self.push_guard.step(inputs.time, world.robots, request, holding)
         else:
             self.push_guard.reset()
         if self._head_override is not None:

@@ -13,7 +13,9 @@ the ball, the robot leaves the camera's view, and a robot blocking our walk is m
 that goes nowhere): in a match a supporter was called for pushing a robot it saw in contact for 1.2 s of the 3 s.
 The goalie is guarded too outside its own penalty area (by its pose estimate, penalty_area_margin inside the area's
 lines counting as in it): the referee calls goalie pushing there (station/match/referee.py); a goalie that walked back
-to its goal behind an opponent after a kick-off was called.
+to its goal behind an opponent after a kick-off was called. With the ball at our chin the back-off does not turn: a
+turn sweeps the held ball along between the paws, and in matches robots that backed off turning while they let go of
+the ball, two opponents pressing on it, held it past the referee's 3 s.
 """
 
 from __future__ import annotations
@@ -60,11 +62,14 @@ class PushGuard:
             return True
         return pose is None or not in_own_area(pose.x, pose.y, -self.params.penalty_area_margin)
 
-    def step(self, time: float, robots: Sequence[SeenRobot], request: MotionRequest) -> MotionRequest:
-        """`request`, or the back-off walk (the request's head kept) when contact has lasted long enough."""
+    def step(
+        self, time: float, robots: Sequence[SeenRobot], request: MotionRequest, holding: bool = False
+    ) -> MotionRequest:
+        """`request`, or the back-off walk (the request's head kept) when contact has lasted long enough; `holding`:
+        the ball is at our chin, and the back-off walks straight back (a turn sweeps the ball along with it)."""
         p = self.params
         if self.backing_until is not None and time < self.backing_until:
-            return self._back_off(request)
+            return self._back_off(request, holding)
         self.backing_until = None
         pushed = self.contact(robots)
         if pushed is not None:
@@ -81,7 +86,7 @@ class PushGuard:
         self.contact_since = None
         self.backing_until = time + p.back_off_time
         self.back_offs += 1
-        return self._back_off(request)
+        return self._back_off(request, holding)
 
-    def _back_off(self, request: MotionRequest) -> MotionRequest:
-        return MotionRequest(-self.params.back_off_speed, 0.0, self.turn, request.head)
+    def _back_off(self, request: MotionRequest, holding: bool) -> MotionRequest:
+        return MotionRequest(-self.params.back_off_speed, 0.0, 0.0 if holding else self.turn, request.head)
