@@ -173,7 +173,7 @@ def test_attacker_search_times_out_and_searches_again():
     assert causes(p) == [("search_ball", "timeout", "search_ball")]
 
 
-def test_attacker_goes_behind_the_ball_grabs_aligns_dribbles_and_kicks():
+def test_attacker_goes_behind_the_ball_grabs_aligns_and_kicks():
     p = planner()
     ball = (1.0, 0.0)
     # Far behind the ball: walk at it.
@@ -191,19 +191,15 @@ def test_attacker_goes_behind_the_ball_grabs_aligns_dribbles_and_kicks():
     t, request = run(p, 0.1, t, robot=(0.86, 0.0, -0.8), ball=(0.86 + 0.14 * math.cos(-0.8), 0.14 * math.sin(-0.8)))
     assert p.state.action == "align_to_goal"
     assert request.turn > 0 and request.left < 0, request
-    # Aligned, goal 1.8 m away (farther than kick_range): dribble straight on.
+    # Aligned, the goal 1.8 m away (farther than kick_range): kick all the same (Fig. 5.2), no dribble first. Put
+    # the ball where the kick's paw swings, then kick, for kick_duration; the ball goes off: after it again.
     t, request = run(p, 0.1, t, robot=(0.86, 0.0, 0.0), ball=(1.0, 0.0))
-    assert ("align_to_goal", "success", "dribble") in causes(p)
-    assert p.state.action == "dribble" and request.forward == pytest.approx(PARAMS.dribble_speed)
-    # In kick range: put the ball where the kick's paw swings, then kick, for kick_duration; the ball goes off:
-    # after it again.
-    t, request = run(p, 0.1, t, robot=(2.0, 0.0, 0.0), ball=(2.14, 0.0))
-    assert causes(p)[-1] == ("dribble", "success", "kick_ball")
+    assert causes(p)[-1] == ("align_to_goal", "success", "kick_ball")
     assert request.special_action == "" and request.forward < 0, "backs off the ball at the chest first"
-    t, request = run(p, SETTLE + 0.1, t, robot=(2.0, 0.0, 0.0), ball=at_spot((2.0, 0.0, 0.0)))
+    t, request = run(p, SETTLE + 0.1, t, robot=(0.86, 0.0, 0.0), ball=at_spot((0.86, 0.0, 0.0)))
     assert request.special_action == PARAMS.kick_action
-    t, request = run(p, PARAMS.kick_duration - 0.2, t, robot=(2.0, 0.0, 0.0), ball=at_spot((2.0, 0.0, 0.0)))
-    t, request = run(p, 0.3, t, robot=(2.0, 0.0, 0.0), ball=(2.6, 0.1))
+    t, request = run(p, PARAMS.kick_duration - 0.2, t, robot=(0.86, 0.0, 0.0), ball=at_spot((0.86, 0.0, 0.0)))
+    t, request = run(p, 0.3, t, robot=(0.86, 0.0, 0.0), ball=(1.6, 0.1))
     assert causes(p)[-1] == ("kick_ball", "success", "go_to_ball")
     assert request.special_action == "", "walks again"
 
@@ -220,6 +216,25 @@ def test_after_a_missed_kick_the_attacker_dribbles_into_the_goal():
     assert p.state.action == "dribble" and request.forward > 0, "no second kick: dribbles on"
     t, _ = run(p, 1.0, t, robot=(2.3, 0.0, 0.0), ball=(2.44, 0.0))
     assert p.state.action == "dribble", "even within kick range"
+
+
+def test_a_missed_kick_is_forgotten_once_the_dribble_after_it_lets_go():
+    """The miss holds for the hold after it (a dribble, not the same set-up again), not for good: remembered for
+    good, one set-up disturbed in a scrum left a match's attacker dribbling 0.35 m a hold, letting go and grabbing
+    again for the rest of its turn. Once that hold's let-go is over, the next grab kicks."""
+    p = planner()
+    t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
+    t, _ = run(p, 0.1, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    t, _ = run(p, SETTLE + PARAMS.kick_duration + 0.1, t, robot=(2.06, 0.0, 0.0), ball=at_spot((2.06, 0.0, 0.0)))
+    assert ("kick_ball", "failed", "go_to_ball") in causes(p)
+    t, _ = run(p, 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # at the chest again
+    assert p.state.action == "dribble"
+    t, _ = run(p, PARAMS.holding_limit + PARAMS.release_time + 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    assert causes(p)[-2:] == [("dribble", "hold limit", "release_ball"), ("release_ball", "success", "go_to_ball")]
+    t, _ = run(p, 0.2, t, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))  # stepped back off it
+    t, request = run(p, 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # grabbed again
+    assert causes(p)[-1] == ("align_to_goal", "success", "kick_ball"), causes(p)[-4:]
+    assert request.special_action == "" and request.forward < 0, "the kick's set-up backs off the ball"
 
 
 def test_after_a_kick_set_up_that_timed_out_the_attacker_dribbles_into_the_goal():

@@ -3,14 +3,21 @@
 A ball lost on the way starts a new search. A hold (align, then dribble) is bounded by the holding limit
 (within the league's 3 s, counted from the grab): past it the ball is kicked if the goal is nearly ahead (the
 kick's set-up backs off the ball first, which ends the hold), else let go (release_ball: a step back) and
-approached afresh. Our
-addition: a goal farther than kick_range is dribbled towards first (a kick's direction is good to a
-few degrees, so a far goal is easily missed), and once a kick has missed (the ball still at the
-robot's feet), or a kick's set-up ran out of time without kicking (TIMEOUT), the attacker dribbles all the way
-in. No kick is played that the kick model
-(player/planner/kick_model.py) sends out of play, from the pose estimate: over a side line, over the goal
-line beside the goal (a kick at the hold limit from near a side line, up to kick_anyway off the goal, did),
-or back towards our own goal line; the ball is dribbled or let go instead.
+approached afresh.
+
+Aligned, the attacker kicks (Fig. 5.2), however far the goal: a kick rolls the ball about 2 m towards it and the
+attacker follows. It used to dribble a goal farther than kick_range first, but a dribble can carry the ball only
+hold_carry (0.35 m) within the holding limit, and the kick's set-up after a dribble's hold limit has only
+release_time left to get the ball off the chin: in a 4-a-side model match (seed 1) 15 dribbles ended at the hold
+limit, 12 of their kicks' set-ups then ran out of the hold too and let go, and 24 grabs played 2 kicks (the baseline's
+chasers, kicking from the grab: 31 grabs, 10 kicks). Our addition: once a kick has missed (the ball still at the
+robot's feet), or a kick's set-up ran out of time without kicking (TIMEOUT), the next hold dribbles (into the goal
+if it can) instead of setting up the same kick again; the let-go that ends that hold forgets the miss, and the
+ball, moved on, is kicked again (remembered for good, one set-up disturbed in a scrum left the attacker dribbling
+0.35 m a hold for the rest of its turn). No kick is played that the kick model (player/planner/kick_model.py) sends
+out of play, from the pose estimate: over a side line, over the goal line beside the goal (a kick at the hold
+limit from near a side line, up to kick_anyway off the goal, did), or back towards our own goal line; the ball is
+dribbled (to within kick_range of the goal, then kicked) or let go instead.
 """
 
 from __future__ import annotations
@@ -46,7 +53,7 @@ class Attacker(Role):
 
     def reset(self) -> None:
         super().reset()
-        self.kick_missed = False  # memory: a kick left the ball where it was, or its set-up timed out
+        self.kick_missed = False  # memory: a kick left the ball where it was, or its set-up timed out (till a let-go)
 
     def entered(self, action: Action) -> None:
         if isinstance(action, Dribble) and self.kick_missed:
@@ -71,18 +78,16 @@ class Attacker(Role):
         if halted == DRIBBLE:
             return KICK if cause is Cause.SUCCESS else GO
         if halted == RELEASE:
+            self.kick_missed = False  # the hold after the miss is over: the ball has moved on, kick it again
             return GO
         if cause in (Cause.FAILED, Cause.TIMEOUT):  # the kick missed (the ball is still here), or its set-up never
-            self.kick_missed = True  # put the ball at the spot facing the goal: either way, dribble from now on
+            self.kick_missed = True  # put the ball at the spot facing the goal: either way, dribble the next hold
             return GO  # (a set-up that does not converge would otherwise loop go, grab, align, kick, time-up)
         return GO  # after the kick: after the ball
 
     def shoot_or_dribble(self, world: WorldModel) -> str:
-        """Kick when the goal is within kick range (a kick configured, none missed yet), else dribble towards it."""
-        p = self.params
-        goal = world.target_goal
-        near = goal is not None and (goal[0] ** 2 + goal[1] ** 2) ** 0.5 <= p.kick_range
-        return KICK if near and self.can_kick(world) else DRIBBLE
+        """Aligned: kick, however far the goal, when a kick may be played (can_kick), else dribble towards it."""
+        return KICK if self.can_kick(world) else DRIBBLE
 
     def can_kick(self, world: WorldModel) -> bool:
         """A kick is configured, none has missed, and the kick model keeps the ball at the chest in play (or sends
