@@ -229,11 +229,14 @@ def test_a_missed_kick_is_forgotten_once_the_dribble_after_it_lets_go():
     assert ("kick_ball", "failed", "go_to_ball") in causes(p)
     t, _ = run(p, 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # at the chest again
     assert p.state.action == "dribble"
-    t, _ = run(p, PARAMS.holding_limit + PARAMS.release_time + 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
-    assert causes(p)[-2:] == [("dribble", "hold limit", "release_ball"), ("release_ball", "success", "go_to_ball")]
-    t, _ = run(p, 0.2, t, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))  # stepped back off it
-    t, request = run(p, 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # grabbed again
-    assert causes(p)[-1] == ("align_to_goal", "success", "kick_ball"), causes(p)[-4:]
+    t, request = run(p, PARAMS.holding_limit + PARAMS.release_time, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    after = causes(p)[causes(p).index(("dribble", "hold limit", "release_ball")) :]
+    assert after[1:] == [
+        ("release_ball", "success", "go_to_ball"),
+        ("go_to_ball", "success", "grab_ball"),
+        ("grab_ball", "success", "align_to_goal"),
+        ("align_to_goal", "success", "kick_ball"),
+    ], after
     assert request.special_action == "" and request.forward < 0, "the kick's set-up backs off the ball"
 
 

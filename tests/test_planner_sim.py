@@ -36,6 +36,20 @@ def test_the_attacker_reaches_and_kicks_a_ball_placed_in_front_of_it():
         assert scored is not None, f"the ball is in the goal: it lies at {trial.truth().ball}"
 
 
+def test_the_attacker_kicks_a_ball_far_from_the_goal_once_aligned_without_dribbling_first():
+    """Camera on, real vision: the ball 3.3 m from the goal (beyond kick_range). Aligned, the attacker kicks at once
+    (a dribble first carried the ball 0.35 m within the holding limit and then left the kick's set-up too little of
+    it: in a match most such set-ups let the ball go unkicked), and the ball rolls on towards the goal."""
+    with PlannerTrial((-1.0, 0.0, 0.0), (-0.6, 0.0), seed=3) as trial:
+        rolled = trial.run(25.0, lambda truth: truth.ball[0] > 0.4)
+        state = trial.state
+        assert state is not None
+        halts = [(h.action, h.cause, h.next_action) for h in state.history]
+        assert ("align_to_goal", "success", "kick_ball") in halts, halts
+        assert all(h[0] != "dribble" for h in halts), f"no dribble: {halts}"
+        assert rolled is not None, f"kicked 1 m on towards the goal: the ball lies at {trial.truth().ball}"
+
+
 def test_an_attacker_defending_the_sky_blue_goal_scores_in_the_yellow_goal():
     """The same shot on the simulator's other half: the sky-blue team attacks the yellow goal (at the simulator's -x),
     on its own pose estimate and its own map; the ball 0.5 m ahead, the goal 1.1 m beyond it."""
