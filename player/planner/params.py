@@ -60,7 +60,7 @@ class PlannerParams:
     kick_anyway: float = number(0.6, 0.0, math.pi, "rad")  # after the holding limit: kick if this close
     # Kick and dribble.
     kick_action: str = choice("kick_forward", ("kick_forward", "head_kick", "kick_left", "kick_right", ""))
-    kick_range: float = number(1.5, 0.0, 10.0, "m")  # the goal nearer than this: kick; farther: dribble first
+    kick_range: float = number(1.5, 0.0, 10.0, "m")  # a dribble (no kick playable) kicks this near the goal
     kick_duration: float = number(2.0, 0.1, 10.0, "s")  # how long the kick's special action is asked for
     kick_setup_speed: float = number(0.1, 0.01, 0.5, "m/s")  # walk limit while putting the ball at the kick's spot
     kick_setup_gain: float = number(4.0, 0.01, 20.0, "1/s")  # ... walk speed per metre the ball is off the spot
