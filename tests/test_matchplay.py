@@ -228,8 +228,10 @@ def grabbed(p: MultiLayerPlanner, robot: Pose) -> float:
 
 @pytest.mark.parametrize("kick", [PARAMS.kick_action, ""])
 def test_a_dribbled_ball_is_let_go_before_the_holding_call(kick: str):
-    p = planner(kick_action=kick)
-    robot = (-2.0, 0.0, 0.0)  # far from the goal: dribbling on
+    # Far from the goal. With a kick: aligning on (aligned, it would kick at once), 0.1 rad off the goal; without:
+    # dribbling on.
+    p = planner(kick_action=kick, align_tolerance=0.01 if kick else PARAMS.align_tolerance)
+    robot = (-2.0, 0.0, 0.1 if kick else 0.0)
     start = grabbed(p, robot)
     t = start
     while p.state.action in ("align_to_goal", "dribble") and t < start + 5.0:
