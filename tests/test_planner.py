@@ -335,7 +335,7 @@ def test_attacker_lets_go_at_the_holding_limit_rather_than_kick_the_ball_out():
 
 
 def test_attacker_goes_after_a_ball_that_rolls_off_the_chest():
-    p = planner()
+    p = planner(kick_action="")  # no kick: aligned, it dribbles (with one it would kick at once)
     t, _ = run(p, 0.1, 0.0, robot=(-1.5, 0.0, 0.0), ball=(-1.2, 0.0))
     t, _ = run(p, 0.1, t, robot=(-1.36, 0.0, 0.0), ball=(-1.2, 0.0))
     t, _ = run(p, 0.1, t, robot=(-1.36, 0.0, 0.0), ball=(-1.2, 0.0))
