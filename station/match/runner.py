@@ -51,6 +51,7 @@ from station.match.game_passes import GamePasses
 from station.match.gc_link import LOOPBACK_BROADCAST, GameControllerLink
 from station.match.match_feed import FEED_INTERVAL, MatchFeed, RecordingStatus
 from station.match.match_recording import MatchRecording, new_recording_directory, player_directory
+from station.match.message_tally import MessageTally
 from station.match.placement import Place, clear_place, hand_placement, kickoff_place, parking_place, return_place
 from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
@@ -140,6 +141,8 @@ class MatchResult:
     penalties: dict[str, dict[str, int]] = field(default_factory=dict)  # colour -> call -> count
     calls: list[dict[str, object]] = field(default_factory=list)  # every referee call and GameController event
     team_messages: dict[str, int] = field(default_factory=dict)
+    #: colour -> half -> total, by_state, by_sender, by_reason (message_tally.py): who spent the budget
+    message_tally: dict[str, dict[str, dict[str, object]]] = field(default_factory=dict)
     largest_message: dict[str, int] = field(default_factory=dict)  # bytes
     possession: dict[str, float] = field(default_factory=dict)  # share of PLAYING time, by team
     crashes: dict[str, int] = field(default_factory=dict)  # "red 2" -> restarts
@@ -228,7 +231,9 @@ class Match:
         # The newest world frames, the oldest dropped (counted): officials judge the present, not a backlog.
         self._truths: collections.deque[WorldTruth] = collections.deque(maxlen=TRUTH_QUEUE)
         self._truth_ready = threading.Condition()
-        self._heard: collections.deque[str] = collections.deque()  # teams of messages heard, for the budget
+        #: the messages heard (team, message or None: undecoded), for the budget
+        self._heard: collections.deque[tuple[str, TeamMessage | None]] = collections.deque()
+        self.tally = MessageTally(COLOURS)  # the messages counted, broken down
         self._players: dict[tuple[str, int], PlayerProcess] = {}
         self._messages: collections.Counter[str] = collections.Counter()
         self._largest: dict[str, int] = {c: 0 for c in COLOURS}
@@ -503,7 +508,8 @@ class Match:
         self.gc.update(truth.time)
         with self._message_lock:
             heard, self._heard = self._heard, collections.deque()
-        for colour in heard:  # the messages heard since the last frame, against the budget, at this frame's time
+        for colour, message in heard:  # the messages heard since the last frame, against the budget, at its time
+            self.tally.count(colour, self.gc.first_half, self.gc.state, message)
             self.gc.count_message(colour, truth.time)
         for call in self.referee.judge(truth, self.gc):
             self._on_call(call, truth)
@@ -796,7 +802,7 @@ class Match:
                         self._role_changes[colour] += 1
                     self._roles[(colour, message.number)] = message.role
                     self.feed.heard(colour, message)
-            self._heard.append(colour)  # counted against the budget on the officials' thread (_frame)
+            self._heard.append((colour, message))  # counted against the budget on the officials' thread (_frame)
 
     def _ball_holder(self, truth: WorldTruth) -> str | None:
         """The team of the robot touching the ball now, if one team's does."""
@@ -866,6 +872,7 @@ class Match:
             self.result.largest_message = dict(self._largest)
             self.result.role_changes = {c: self._role_changes[c] for c in COLOURS}
             self.result.undecoded_messages = {c: self._undecoded[c] for c in COLOURS}
+        self.result.message_tally = self.tally.summary()  # the officials' thread's, as _frame
         self.result.passes = self.passes.summary()
         played = sum(self._possession.values())
         self.result.possession = {c: (self._possession[c] / played if played else 0.0) for c in COLOURS}
