@@ -161,8 +161,10 @@ class Communication:
 
         self._lock = threading.Lock()  # guards everything below that the threads share
         self._game = GameState(state=default_state, team=team)
-        self._message_budget: int | None = None
-        self._team_at_packet = 0  # team messages heard and sent when the last control packet came
+        self._message_budget: int | None = None  # the last control packet's
+        #: Team messages our team may still send as we reckon it (budget_left); None before a packet
+        self._budget_left: int | None = None
+        self._budget_half: bool | None = None  # the half (first_half) the reckoning is of
         self._last_packet: float | None = None
         self._gc_address: Address | None = None
         self._report = ReturnPacket(number, team)
@@ -265,6 +267,7 @@ class Communication:
         if self._send(data, (self.team_host, self.team_port), "team_send"):
             with self._lock:
                 self._team_out += 1
+                self._spent()
 
     def team_mates(self) -> dict[int, tuple[float, TeamMessage]]:
         """Player number -> (receive time, latest message) of every team mate heard so far."""
@@ -298,13 +301,15 @@ class Communication:
 
     @property
     def budget_left(self) -> int | None:
-        """Team messages our team may still send as we reckon it: the last control packet's budget less the team
-        messages heard (team_in) and sent (team_out) since, so that it runs down while the GameController is
-        silent (None before a packet). Messages of mates we did not hear are not counted: pace with a reserve."""
+        """Team messages our team may still send as we reckon it (None before a control packet): every datagram
+        sent or heard on our team port (our own echo aside) takes one off, as the GameController counts them, and
+        a control packet can only lower it within a half: a packet is older than the messages heard since it was
+        made (the officials count at their frame, the packet goes out later and is repeated while they are busy),
+        so a budget above ours did not count some of them yet. A packet of another half (firstHalf changed: the
+        budget refilled at half time) starts the reckoning anew. Messages of mates we did not hear are not
+        counted until a packet tells: pace with a reserve."""
         with self._lock:
-            if self._message_budget is None:
-                return None
-            return self._message_budget - (self._team_in + self._team_out - self._team_at_packet)
+            return self._budget_left
 
     # --- threads ------------------------------------------------------------------------
 
@@ -387,7 +392,7 @@ class Communication:
         with self._lock:
             before, was_heard = self._game, self._gc_address is not None
             self._game, self._message_budget = game, packet.teams[index].message_budget
-            self._team_at_packet = self._team_in + self._team_out
+            self._reckon_budget(self._message_budget, game.first_half)
             self._last_packet, self._gc_address = self._clock(), address
             self._accepted += 1
         if not was_heard:
@@ -417,6 +422,9 @@ class Communication:
         )
 
     def _on_team(self, data: bytes, address: Address) -> None:
+        if address[1] != self._send_port:  # every datagram on our port counts against the budget but our echo
+            with self._lock:
+                self._spent()
         try:
             msg = unpack_team_message(data)
         except ProtocolError as exc:
@@ -439,6 +447,20 @@ class Communication:
                 self._team_in += 1
 
     # --- helpers --------------------------------------------------------------------------
+
+    def _reckon_budget(self, budget: int, first_half: bool) -> None:
+        """A control packet told `budget` (of the half `first_half`): budget_left follows it down, never up
+        within a half. Called with the lock held."""
+        if self._budget_left is None or first_half != self._budget_half:
+            self._budget_left = budget
+        else:
+            self._budget_left = min(self._budget_left, budget)
+        self._budget_half = first_half
+
+    def _spent(self) -> None:
+        """One team message of ours went, or one was heard on our port: one less left. Called with the lock held."""
+        if self._budget_left is not None:
+            self._budget_left -= 1
 
     def _count(self, table: Counter[str], reason: str, text: str, level: str = "WARNING") -> None:
         """Count one occurrence of `reason`; log it the first time and every LOG_EVERY-th time after."""
