@@ -11,10 +11,11 @@
   sent on news (the mates hold none of ours, the role it claims changed, the ball seen after it was lost, the
   pose moved send_moved, fallen or penalised changed) and as a heartbeat (at least every mate_stale / 2 s),
   never more often than the budget allows: the GameController's packets carry the messages our team may still
-  send (about 1,200 a game), less the team's messages heard and sent since (Communication.budget_left); the
-  Pacer spreads what is left over the time left, in tokens (a bucket of send_burst), and keeps budget_reserve
-  of it unspent. Only in PLAYING, and not while the GameController is silent (no packet for gc_timeout: no
-  budget would reflect what went).
+  send (about 1,200 a game), less the team's messages heard and sent since, and a packet never raises it within
+  a half (it may be older than messages we heard: Communication.budget_left); the Pacer spreads what is left
+  over the time left, in tokens (a bucket of send_burst, never more than our share of what is left), and keeps
+  budget_reserve of it unspent. Only in PLAYING, and not while the GameController is silent (no packet for
+  gc_timeout: no budget would reflect what went).
 - The team ball and the claims: player/planner/team_view.py (the planner's side, without the radio).
 - Ends and colours (RULES-2006.md): the red team defends the yellow goal, the blue team the sky-blue goal, and
   the teams change ends at half time (`defended_goal`).

@@ -18,9 +18,10 @@ spot than it earned). No robot is set down within 0.3 m of another: a taken spot
 goal, said in the call (station/match/placement.py has the places). Such a carry is one world command, all its
 robots placed in one world frame (robot_placements.py): the officials' thread waits a world frame per command.
 At the end one line is printed (`red 1 : 3 blue`) and, with `summary`, a JSON file written: the score, the
-goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest,
-ball possession by team, the passes each team tried and completed (game_passes.py: from the truth and the
-pass intents heard), the seed and the settings.
+goals with time, team and scorer, the penalties by team and call, the team messages per team and the largest
+(and broken down by half, state, sender and reason: message_tally.py), ball possession by team, the passes
+each team tried and completed (game_passes.py: from the truth and the pass intents heard), the seed and the
+settings.
 """
 
 from __future__ import annotations
