@@ -63,6 +63,25 @@ def defended_goal(game: GameState, default: str) -> str:
     return field.defended_goal(FIRST_HALF_GOAL.get(game.colour, default), game.first_half)
 
 
+def news(message: TeamMessage, told: TeamMessage, ball_lost: bool, moved: float) -> str | None:
+    """What in `message` is news to mates who hold `told`: the role it claims (role), fallen, penalised, the pass
+    intent (pass), the ball seen now after it was lost (`ball_lost`: ball), the pose moved more than `moved` m
+    (moved); None."""
+    if message.role != told.role:
+        return "role"
+    if message.fallen != told.fallen:
+        return "fallen"
+    if message.penalised != told.penalised:
+        return "penalised"
+    if message.pass_to != told.pass_to:
+        return "pass"
+    if ball_lost and 0 <= message.ball_age <= BALL_SEEN:
+        return "ball"
+    if math.hypot(message.x - told.x, message.y - told.y) > moved:
+        return "moved"
+    return None
+
+
 @dataclass(frozen=True)
 class TeamNews:
     """What the player knows this frame that its mates may want: its estimates, whether it lies, its claim."""
@@ -350,19 +369,7 @@ class TeamChannel:
             return "first"
         if self.own(now) is None:
             return "again"  # the mates hold none of ours (stale, or from before the kick-off or half time)
-        if message.role != told.role:
-            return "role"
-        if message.fallen != told.fallen:
-            return "fallen"
-        if message.penalised != told.penalised:
-            return "penalised"
-        if message.pass_to != told.pass_to:
-            return "pass"
-        if self._ball_lost and 0 <= message.ball_age <= BALL_SEEN:
-            return "ball"
-        if math.hypot(message.x - told.x, message.y - told.y) > self.params.send_moved:
-            return "moved"
-        return None
+        return news(message, told, self._ball_lost, self.params.send_moved)
 
     def _refuse(self, reason: str, text: str) -> None:
         self.refused[reason] += 1

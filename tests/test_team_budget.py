@@ -5,6 +5,7 @@ its control packets go out every 0.5 s (station/match/gc_link.py) with the count
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import socket
 from collections.abc import Callable, Iterator
@@ -16,7 +17,8 @@ from player.team import TeamChannel, TeamNews
 from protocol.gamecontroller import ControlPacket, TeamInfo, pack_control
 from protocol.messages import PoseEstimate
 from protocol.teammessage import TeamMessage
-from tests.team_squad import TEAM
+from station.match.message_tally import MessageTally
+from tests.team_squad import PARAMS, TEAM
 from tests.test_team import OTHER, deliver, team_channels
 from tests.waiting import wait_for
 
@@ -192,3 +194,28 @@ def test_a_packet_can_lower_the_budget_left_but_not_raise_it_until_the_next_half
             assert comm.budget_left == 240 and comm.message_budget == 250, "the same half: not raised"
         finally:
             gc.close()
+
+
+def test_the_match_summary_tells_who_spent_the_budget_and_why() -> None:
+    """station/match/message_tally.py: by half, state, sender and the sender's reason, read off the wire."""
+    tally = MessageTally(("red", "blue"), PARAMS)
+    first = TeamMessage(TEAM, 2, x=0.0, role="defender")
+    for state, message in [
+        ("PLAYING", first),
+        ("PLAYING", dataclasses.replace(first, x=0.1)),  # no news: a heartbeat
+        ("PLAYING", dataclasses.replace(first, x=0.1, role="attacker")),
+        ("PLAYING", dataclasses.replace(first, x=0.1, role="attacker", pass_to=3)),
+        ("READY", dataclasses.replace(first, x=1.0, role="attacker", pass_to=3)),  # moved 0.9 m
+        ("READY", None),  # junk on the port: counted too
+        ("PLAYING", TeamMessage(TEAM, 99)),  # a number no player has: not kept
+    ]:
+        tally.count("red", True, state, message)
+    tally.count("red", False, "PLAYING", first)  # the second half: the sender's first again
+    red = tally.summary()["red"]
+    assert red["first"] == {
+        "total": 7,
+        "by_state": {"PLAYING": 5, "READY": 2},
+        "by_sender": {"2": 5, "undecoded": 2},
+        "by_reason": {"first": 1, "heartbeat": 1, "moved": 1, "pass": 1, "role": 1, "undecoded": 2},
+    }
+    assert red["second"]["by_reason"] == {"first": 1} and tally.summary()["blue"]["first"]["total"] == 0

@@ -3,7 +3,7 @@
 The GameController counts every team message it hears against the team's budget for the half, in every game
 state. The summary says who spent it: by team and half, by the GameController's state when the message was
 counted (INITIAL, READY, SET, PLAYING, FINISHED), by sender, and by the reason the sender had, read off the wire
-as the player's TeamChannel decides it (player/team.py `_news`): the sender's first message of the half, a role
+as the player's TeamChannel decides it (player/team.py `news`): the sender's first message of the half, a role
 change, a pass intent begun or ended, fallen or penalised changed, the ball seen again, the pose moved, else a
 heartbeat. The reason is inferred from the message and the sender's previous one; a message that does not decode
 as ours counts as `undecoded`.
@@ -11,38 +11,25 @@ as ours counts as `undecoded`.
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from dataclasses import dataclass, field
 
+from player.planner.params import PlannerParams
+from player.team import news
 from protocol.gamecontroller import MAX_PLAYERS
 from protocol.teammessage import TeamMessage
 
-SEND_MOVED = 0.3  # m, the pose moved this far is news (planner.toml's send_moved)
-BALL_SEEN = 0.3  # s, a ball this young is seen now (player/team.py's BALL_SEEN)
-BALL_LOST = 2.0  # s, a ball unseen this long is lost (planner.toml's ball_lost_time)
 HALVES = ("first", "second")
 
 
-def reason(message: TeamMessage, before: TeamMessage | None) -> str:
+def reason(message: TeamMessage, before: TeamMessage | None, params: PlannerParams) -> str:
     """Why the sender sent `message`, `before` being its previous one this half (None: none), as player/team.py
-    would say it: first, role, fallen, penalised, pass, ball, moved or heartbeat."""
+    decides it with `params` (send_moved, ball_lost_time): first, role, fallen, penalised, pass, ball, moved or
+    heartbeat (no news: the mates' "again" after a kick-off counts here too)."""
     if before is None:
         return "first"
-    if message.role != before.role:
-        return "role"
-    if message.fallen != before.fallen:
-        return "fallen"
-    if message.penalised != before.penalised:
-        return "penalised"
-    if message.pass_to != before.pass_to:
-        return "pass"
-    lost = not 0.0 <= before.ball_age <= BALL_LOST
-    if lost and 0.0 <= message.ball_age <= BALL_SEEN:
-        return "ball"
-    if math.hypot(message.x - before.x, message.y - before.y) > SEND_MOVED:
-        return "moved"
-    return "heartbeat"
+    lost = not 0.0 <= before.ball_age <= params.ball_lost_time
+    return news(message, before, lost, params.send_moved) or "heartbeat"
 
 
 @dataclass
@@ -68,7 +55,8 @@ class MessageTally:
     """Team messages by team, half, game state, sender and reason (module docstring). Bounded: one previous
     message a team and player number, a counter entry a state, sender or reason."""
 
-    def __init__(self, colours: tuple[str, ...]) -> None:
+    def __init__(self, colours: tuple[str, ...], params: PlannerParams | None = None) -> None:
+        self.params = params if params is not None else PlannerParams.load()  # our players' send_moved, ...
         self._halves = {(colour, half): HalfTally() for colour in colours for half in HALVES}
         self._last: dict[tuple[str, str, int], TeamMessage] = {}  # (colour, half, number) -> its last message
 
@@ -84,7 +72,7 @@ class MessageTally:
             return
         key = (colour, half, message.number)
         tally.by_sender[str(message.number)] += 1
-        tally.by_reason[reason(message, self._last.get(key))] += 1
+        tally.by_reason[reason(message, self._last.get(key), self.params)] += 1
         self._last[key] = message
 
     def summary(self) -> dict[str, dict[str, dict[str, object]]]:
