@@ -112,7 +112,7 @@ def test_packets_repeated_while_the_officials_are_busy_do_not_give_back_the_mess
     """The last 8 s of a 30 s half, the officials are busy (a carry: their frames wait on the world) and every
     packet repeats the count of their last frame. A player that took each packet's budget as the truth would get
     back the messages sent since at every packet, and the team, spending the half's end, would overrun the
-    budget several times over; budget_left only ever goes down within a half."""
+    budget (72 of 60 with the old reckoning); budget_left only ever goes down within a half."""
     half, budget = 30.0, 60  # s, messages: 2 a second, as the match's pro rata budget
     with team_and_gc(budget) as (comms, channels, clock, gc):
         went = play_half(half, comms, channels, clock, gc, lambda _k, _n: None, busy=lambda t: t >= half - 8.0)
