@@ -11,10 +11,11 @@
   sent on news (the mates hold none of ours, the role it claims changed, the ball seen after it was lost, the
   pose moved send_moved, fallen or penalised changed) and as a heartbeat (at least every mate_stale / 2 s),
   never more often than the budget allows: the GameController's packets carry the messages our team may still
-  send (about 1,200 a game), less the team's messages heard and sent since (Communication.budget_left); the
-  Pacer spreads what is left over the time left, in tokens (a bucket of send_burst), and keeps budget_reserve
-  of it unspent. Only in PLAYING, and not while the GameController is silent (no packet for gc_timeout: no
-  budget would reflect what went).
+  send (about 1,200 a game), less the team's messages heard and sent since, and a packet never raises it within
+  a half (it may be older than messages we heard: Communication.budget_left); the Pacer spreads what is left
+  over the time left, in tokens (a bucket of send_burst, never more than our share of what is left), and keeps
+  budget_reserve of it unspent. Only in PLAYING, and not while the GameController is silent (no packet for
+  gc_timeout: no budget would reflect what went).
 - The team ball and the claims: player/planner/team_view.py (the planner's side, without the radio).
 - Ends and colours (RULES-2006.md): the red team defends the yellow goal, the blue team the sky-blue goal, and
   the teams change ends at half time (`defended_goal`).
@@ -60,6 +61,25 @@ def defended_goal(game: GameState, default: str) -> str:
     """The goal we defend now: by our colour from the GameController (red: yellow, blue: sky blue), else
     `default` (--defend), in the first half; the other one in the second."""
     return field.defended_goal(FIRST_HALF_GOAL.get(game.colour, default), game.first_half)
+
+
+def news(message: TeamMessage, told: TeamMessage, ball_lost: bool, moved: float) -> str | None:
+    """What in `message` is news to mates who hold `told`: the role it claims (role), fallen, penalised, the pass
+    intent (pass), the ball seen now after it was lost (`ball_lost`: ball), the pose moved more than `moved` m
+    (moved); None."""
+    if message.role != told.role:
+        return "role"
+    if message.fallen != told.fallen:
+        return "fallen"
+    if message.penalised != told.penalised:
+        return "penalised"
+    if message.pass_to != told.pass_to:
+        return "pass"
+    if ball_lost and 0 <= message.ball_age <= BALL_SEEN:
+        return "ball"
+    if math.hypot(message.x - told.x, message.y - told.y) > moved:
+        return "moved"
+    return None
 
 
 @dataclass(frozen=True)
@@ -349,19 +369,7 @@ class TeamChannel:
             return "first"
         if self.own(now) is None:
             return "again"  # the mates hold none of ours (stale, or from before the kick-off or half time)
-        if message.role != told.role:
-            return "role"
-        if message.fallen != told.fallen:
-            return "fallen"
-        if message.penalised != told.penalised:
-            return "penalised"
-        if message.pass_to != told.pass_to:
-            return "pass"
-        if self._ball_lost and 0 <= message.ball_age <= BALL_SEEN:
-            return "ball"
-        if math.hypot(message.x - told.x, message.y - told.y) > self.params.send_moved:
-            return "moved"
-        return None
+        return news(message, told, self._ball_lost, self.params.send_moved)
 
     def _refuse(self, reason: str, text: str) -> None:
         self.refused[reason] += 1
