@@ -16,6 +16,7 @@ from player.config_file import ConfigError
 from player.planner.actions.action import Cause
 from player.planner.actions.kick_ball import SETTLE
 from player.planner.actions.positioning import GuardGoal, fit_shot
+from player.planner.actions.release_ball import RELEASE_LIMIT
 from player.planner.ball_chaser import BallChaser, Chaser
 from player.planner.basic_skills import FEET_TILT, kick_spots
 from player.planner.factory import ACTIONS, ROLES, PlanFactory
@@ -229,7 +230,9 @@ def test_a_missed_kick_is_forgotten_once_the_dribble_after_it_lets_go():
     assert ("kick_ball", "failed", "go_to_ball") in causes(p)
     t, _ = run(p, 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))  # at the chest again
     assert p.state.action == "dribble"
-    t, request = run(p, PARAMS.holding_limit + PARAMS.release_time, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    # the staged ball stays at the chest: the let-go ends at its limit (release_ball.py), not on the ball seen off
+    let_go = RELEASE_LIMIT * PARAMS.release_time + 0.1
+    t, request = run(p, PARAMS.holding_limit + let_go, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
     after = causes(p)[causes(p).index(("dribble", "hold limit", "release_ball")) :]
     assert after[1:] == [
         ("release_ball", "success", "go_to_ball"),
