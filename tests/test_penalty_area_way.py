@@ -38,3 +38,12 @@ def test_a_field_player_beside_our_area_walks_round_it_to_its_place(number: int,
     x, y, _ = poses[-1]
     assert x > AREA_FRONT + MARGIN, f"got out in front of the area: ({x:.2f}, {y:.2f})"
     assert math.hypot(x - robot[0], y - robot[1]) > 0.8, "went on its way"
+
+
+def test_a_place_kept_out_onto_the_front_line_is_walked_to_straight_from_a_hair_inside():
+    """keep_out puts a place inside the area onto its grown front line; a pose estimate a hair behind that line must
+    not send the robot CLEAR ahead of it and back again (it jittered across the line)."""
+    front = AREA_FRONT + MARGIN
+    place = (front, 0.3)
+    assert way_round((front - 0.01, 0.25), place, MARGIN) == place
+    assert way_round((front - 0.3, 0.0), (front - 0.3, 1.5), MARGIN) != (front - 0.3, 1.5), "deep inside: way out"

@@ -61,6 +61,8 @@ def way_round(here: tuple[float, float], target: tuple[float, float], margin: fl
     x, y = here
     front, half = AREA_FRONT + margin, AREA_HALF_WIDTH + margin
     if in_own_area(x, y, margin):
+        if target[0] >= front:  # kept out onto the front line (keep_out): the straight way leaves by it, no jitter
+            return target
         return (front + CLEAR, y) if front - x <= half - abs(y) else (x, math.copysign(half + CLEAR, y))
     side = y if x < front else target[1]
     return front + CLEAR, math.copysign(half + CLEAR, side)

@@ -20,6 +20,7 @@ import dataclasses
 from collections import deque
 
 from player.planner.actions.action import HoldAware
+from player.planner.actions.release_ball import ReleaseBall
 from player.planner.basic_skills import BasicSkills
 from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
@@ -110,7 +111,8 @@ class MultiLayerPlanner:
         self.skills.clock = inputs.time
         request = self.role.step(world, self.skills)
         if inputs.game.state == "PLAYING" and not penalised and self.push_guard.guards(name, world.pose):
-            holding = isinstance(self.role.action, HoldAware) and self.role.action.held is not None
+            action = self.role.action  # the let-go too: the ball stays under the chin until it is seen off it
+            holding = isinstance(action, ReleaseBall) or (isinstance(action, HoldAware) and action.held is not None)
             request = self.push_guard.step(inputs.time, world.robots, request, holding)
         else:
             self.push_guard.reset()

@@ -76,7 +76,7 @@ class Attacker(Role):
         if halted == ALIGN:
             return self.shoot_or_dribble(world) if cause is Cause.SUCCESS else GO
         if halted == DRIBBLE:
-            return KICK if cause is Cause.SUCCESS else GO
+            return KICK if cause is Cause.SUCCESS and self.can_kick(world) else GO  # never a kick sent out of play
         if halted == RELEASE:
             self.kick_missed = False  # the hold after the miss is over: the ball has moved on, kick it again
             return GO
