@@ -47,3 +47,11 @@ def test_a_place_kept_out_onto_the_front_line_is_walked_to_straight_from_a_hair_
     place = (front, 0.3)
     assert way_round((front - 0.01, 0.25), place, MARGIN) == place
     assert way_round((front - 0.3, 0.0), (front - 0.3, 1.5), MARGIN) != (front - 0.3, 1.5), "deep inside: way out"
+
+
+@pytest.mark.parametrize("robot", [(-1.6, 0.2, 2.6), (-1.7, -0.1, 2.2)])
+def test_the_attacker_goes_to_a_ball_beside_our_area_round_its_corner(robot: tuple[float, float, float]):
+    """A ball beside our area (as in a match: two illegal-defender calls at its front line), the attacker in front
+    of the area: its walk to the approach point went straight across the area's corner, both front legs in it."""
+    poses = walk(planner(), robot, (AREA_FRONT - 0.05, AREA_HALF_WIDTH + 0.7), 12.0, number=2)
+    assert not any(front_legs_in_own_area(pose) for pose in poses), next(p for p in poses if front_legs_in_own_area(p))

@@ -126,13 +126,28 @@ class BasicSkills:
         """Walk to the field pose (x, y, theta) using the pose estimate, round the robots seen and, for a field
         player, kept out of our penalty area (`legal_point`) and walked to round it (penalty_area.way_round); stand
         if there is no pose."""
-        x, y = self.legal_point(world, x, y)
-        if world.pose is not None and self.field_player(world):  # by our area's corner if it lies in the way
-            x, y = way_round((world.pose.x, world.pose.y), (x, y), self.params.penalty_area_margin)
+        x, y = self.legal_way(world, x, y)
         here = world.to_robot(x, y)
         if here is None or world.pose is None:
             return self.stand(head)
         return self.walk_to(here[0], here[1], wrap(theta - world.pose.theta), head, self.obstacles(world))
+
+    def legal_way(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
+        """The field point to walk to now on the way to (x, y): kept out of our penalty area (`legal_point`) and, for
+        a field player whose straight way crosses it, by the area's corner (penalty_area.way_round)."""
+        x, y = self.legal_point(world, x, y)
+        if world.pose is not None and self.field_player(world):
+            x, y = way_round((world.pose.x, world.pose.y), (x, y), self.params.penalty_area_margin)
+        return x, y
+
+    def legal_way_target(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
+        """The robot-frame point (x, y) as `legal_way` walks to it now (unchanged without a pose)."""
+        there = world.to_field(x, y)
+        if there is None:
+            return x, y
+        here = world.to_robot(*self.legal_way(world, *there))
+        assert here is not None
+        return here
 
     def field_player(self, world: WorldModel) -> bool:
         """Whether we play in the field (not the goalie, who may stand in its penalty area)."""

@@ -5,7 +5,8 @@ the ball held is short. A robot on the goal's side of the ball walks round it, o
 Robots seen in the way are walked round (basic skills' walk_to). A mate seen at the ball plays it: we keep
 mate_keep_distance from the ball, facing it, instead of charging the mate. A field player's ball in our
 penalty area is the goalie's: the walk stops at the area's margin and does not hand over to the grab. A ball just
-outside it is approached from a side away from it (the approach point, and a way round the ball, never in it).
+outside it is approached from a side away from it (the approach point, and a way round the ball, never in it),
+walked to by the area's corner where the straight way crosses it (basic skills' legal_way).
 """
 
 from __future__ import annotations
@@ -58,8 +59,8 @@ class GoToBall(HoldingAction):
             other = way_round(ball, (ux, uy), d, -side)
             if skills.target_in_own_area(world, wx, wy) and not skills.target_in_own_area(world, *other):
                 wx, wy = other  # our side passes through our penalty area: round the other side
-            return skills.walk_to(*skills.legal_target(world, wx, wy), None, head, skills.obstacles(world))
-        tx, ty = skills.legal_target(world, ball.x + d * ux, ball.y + d * uy)
+            return skills.walk_to(*skills.legal_way_target(world, wx, wy), None, head, skills.obstacles(world))
+        tx, ty = skills.legal_way_target(world, ball.x + d * ux, ball.y + d * uy)  # by our area's corner if need be
         return skills.walk_to(tx, ty, wrap(heading), head, skills.obstacles(world))
 
 
@@ -77,7 +78,7 @@ def keep_off(world: WorldModel, skills: BasicSkills, ball: Ball, head: HeadReque
     """Stand off a ball a mate plays: walk to the point mate_keep_distance from it on our side, facing it."""
     keep = skills.params.mate_keep_distance
     share = 1.0 - keep / max(ball.distance, 1e-6)
-    tx, ty = skills.legal_target(world, ball.x * share, ball.y * share)
+    tx, ty = skills.legal_way_target(world, ball.x * share, ball.y * share)
     return skills.walk_to(tx, ty, ball.bearing, head, skills.obstacles(world))
 
 
