@@ -311,7 +311,8 @@ def run_in_thread(fitness: RobotFitness, ind: Individual) -> tuple[threading.Thr
 
 def test_robot_trial_survives_a_cut_station_link(robot) -> None:  # type: ignore[no-untyped-def]
     _, proxy, link, _ = robot
-    fitness = RobotFitness(link, WALK_GENES, BASE, COURSE, run_id="cut", poll=0.1)
+    # the long course: the short one's counted run is over (at the faster walk) before a 0.1 s poll sees it
+    fitness = RobotFitness(link, WALK_GENES, BASE, LONG_COURSE, run_id="cut", poll=0.1)
     thread, out = run_in_thread(fitness, individual(BASE_GENES))
     wait_state(link, "cut-g0-i0-a1", ("run",))
     proxy.cut()  # mid-trial: the robot walks on; the station reconnects and asks again
