@@ -54,6 +54,10 @@ PARTS = {
     "pass": ("pass_to", "pass_x", "pass_y"),  # issue 17's pass intent
 }
 UNSET = TeamMessage(0, 0)  # every field at its default: a part unknown
+#: news the mates act on at once (the auction, a pass on its way, a robot out): always a token kept for it; a ball
+#: seen again or a pose moved (about every second of a walk) is news that leaves one (a pass decided at the grab
+#: waited up to 4 s for a token the walk's "moved" news had spent, and was kicked before it was told)
+URGENT = frozenset({"role", "fallen", "penalised", "pass"})
 KEEPALIVE = 0.5  # of mate_stale: silence after which a heartbeat takes the last token (the mates keep us)
 
 
@@ -168,10 +172,11 @@ def clean(message: TeamMessage, params: PlannerParams) -> tuple[TeamMessage, tup
 
 class Pacer:
     """When the budget lets us send: a bucket of tokens, filled at our share of the budget left over the time
-    left (less budget_reserve), at most send_burst; news takes a token, a heartbeat one while another is kept
-    for news, and no two messages come within send_min_interval. A heartbeat after KEEPALIVE x mate_stale s of
-    silence takes the last token: the mates must not drop us as stale. Nothing is sent once the budget left is
-    down to team_size (one message each may be on its way), nor while the GameController is silent (`silent`)."""
+    left (less budget_reserve), at most send_burst; URGENT news takes a token, other news and a heartbeat one while
+    another is kept for urgent news, and no two messages come within send_min_interval. A heartbeat after
+    KEEPALIVE x mate_stale s of silence takes the last token: the mates must not drop us as stale. Nothing is sent
+    once the budget left is down to team_size (one message each may be on its way), nor while the GameController
+    is silent (`silent`)."""
 
     def __init__(self, params: PlannerParams) -> None:
         self.params = params
@@ -209,16 +214,19 @@ class Pacer:
             self.tokens = min(self.tokens, max(0.0, budget - p.team_size) / p.team_size)
         self._filled, self.silent = now, silent
 
-    def may_send(self, now: float, news: bool) -> bool:
-        """Whether a message may go now: news needs a token, a heartbeat two (one is kept for news) and
-        send_heartbeat s of silence, or one after KEEPALIVE x mate_stale s; all need send_min_interval since the
-        last one, and a GameController that is not silent."""
+    def may_send(self, now: float, reason: str | None) -> bool:
+        """Whether a message with news `reason` (news(); None: a heartbeat) may go now: URGENT news needs a token,
+        other news two (one is kept for urgent news), a heartbeat two and send_heartbeat s of silence, or one
+        after KEEPALIVE x mate_stale s; all need send_min_interval since the last one, and a GameController that
+        is not silent."""
         p = self.params
         since = math.inf if self._sent is None else now - self._sent
         if self.silent or since < p.send_min_interval:
             return False
-        if news or since >= KEEPALIVE * p.mate_stale:
+        if reason in URGENT or since >= KEEPALIVE * p.mate_stale:
             return self.tokens >= 1.0
+        if reason is not None:
+            return self.tokens >= 2.0
         return self.tokens >= 2.0 and since >= p.send_heartbeat
 
     def spend(self, now: float) -> None:
@@ -331,7 +339,7 @@ class TeamChannel:
         if not (0 <= message.ball_age <= self.params.ball_lost_time):
             self._ball_lost = True
         reason = self._news(message, now)
-        if not self.pacer.may_send(now, reason is not None):
+        if not self.pacer.may_send(now, reason):
             return None
         reason = reason or "heartbeat"
         try:

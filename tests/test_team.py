@@ -183,7 +183,7 @@ def test_pacing_keeps_a_team_of_four_within_its_budget_over_a_game(refill: str) 
     assert by_half[1] >= 0.4 * total, "spread over the game, not spent in the first half"
     if per_half:
         assert all(0.85 * allowed <= n <= allowed for n in by_half), "each half's budget spent, none overrun"
-    assert max(heard) <= MAX_SIZE and sent == {"first", "moved"}
+    assert max(heard) <= MAX_SIZE and "moved" in sent and sent <= {"first", "moved", "heartbeat"}
 
 
 def test_without_a_gamecontroller_a_player_paces_by_the_leagues_budget() -> None:
@@ -212,13 +212,14 @@ def sends(channel: TeamChannel, comm: Communication, clock: list[float], seconds
 
 
 def test_a_standing_player_is_heard_before_its_mates_drop_it_as_stale() -> None:
-    """A budget that fills a token in 6 s: news spends the bucket, then the player stands. Two tokens for a heartbeat
+    """A budget that fills a token in 6 s: news spends the bucket (down to the token kept for urgent news), then the
+    player stands. Two tokens for a heartbeat
     would take 11 s, beyond mate_stale; the keepalive at mate_stale / 2 takes one."""
     params = dataclasses.replace(PARAMS, game_messages=893)  # (1 - reserve) x 889 / (4 x 1200 s): 1/6 a second
     with team_channels(range(2, 3), "PLAYING") as (comms, _, clock):
         channel = TeamChannel(comms[0], params)
         went = sends(channel, comms[0], clock, 60.0, lambda t: (-1.0 if t > 0.95 or round(t * 10) % 2 == 0 else 1.0, 0))
-    assert went[:3] == pytest.approx([0.0, 0.5, 1.0]), "news spent the bucket"
+    assert went[:2] == pytest.approx([0.0, 0.5]) and went[2] > 1.0, "news spent the bucket but the urgent token"
     gaps = [b - a for a, b in zip(went, went[1:])]
     assert max(gaps) < params.mate_stale, gaps
     assert channel.sent["heartbeat"] >= 8
@@ -259,6 +260,21 @@ def test_a_player_restarted_late_in_the_first_half_paces_for_a_whole_second_half
     assert PARAMS.budget_refill == "half" and per_half == pytest.approx(
         (1 - PARAMS.budget_reserve) * (BUDGET // 2 - PARAMS.team_size) / (PARAMS.team_size * 100)
     ), "a budget refilled at half time lasts the half left"
+
+
+def test_a_walk_s_moved_news_always_leaves_a_token_for_a_pass_or_a_role() -> None:
+    """The walk makes "moved" news about every second; spent down to the last token, a pass decided at the grab
+    waited for a token and was kicked before the mate was told (tests/test_passing_game_world.py failed so)."""
+    pacer = Pacer(PARAMS)
+    pacer.spend(100.0)
+    pacer.tokens = 1.5
+    now = 101.0  # after send_min_interval, before the keepalive's silence
+    assert not pacer.may_send(now, "moved") and not pacer.may_send(now, "ball"), "one token: kept for urgent news"
+    assert all(pacer.may_send(now, reason) for reason in ("pass", "role", "fallen", "penalised"))
+    pacer.tokens = 2.0
+    assert pacer.may_send(now, "moved"), "two tokens: one may go on a moved pose"
+    pacer.spend(now)
+    assert pacer.tokens == 1.0 and pacer.may_send(now + PARAMS.send_min_interval, "pass")
 
 
 def test_nothing_is_sent_outside_playing() -> None:
