@@ -10,7 +10,7 @@ except where a kick's paw swings through, which its action file says (the `ball`
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from player.motion.special_actions import DEFAULT_DIR, load_actions
@@ -23,6 +23,8 @@ from protocol import field
 from protocol.angles import wrap
 from protocol.messages import HeadRequest, MotionRequest
 
+#: a field-frame rule for a point to walk to: (world, x, y) -> (x, y), m (legal_point, legal_way)
+FieldRule = Callable[[WorldModel, float, float], tuple[float, float]]
 LOOK_STRAIGHT = HeadRequest()  # tilt, pan, nod 0: level, ahead
 NEAR = 0.5  # m: nearer than this to a pose, the robot turns to the pose's heading instead of facing the way
 SCAN_PERIOD = 3.0  # s, one side-to-side sweep of the search
@@ -142,12 +144,7 @@ class BasicSkills:
 
     def legal_way_target(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
         """The robot-frame point (x, y) as `legal_way` walks to it now (unchanged without a pose)."""
-        there = world.to_field(x, y)
-        if there is None:
-            return x, y
-        here = world.to_robot(*self.legal_way(world, *there))
-        assert here is not None
-        return here
+        return self._via_field(world, x, y, self.legal_way)
 
     def field_player(self, world: WorldModel) -> bool:
         """Whether we play in the field (not the goalie, who may stand in its penalty area)."""
@@ -180,10 +177,15 @@ class BasicSkills:
 
     def legal_target(self, world: WorldModel, x: float, y: float) -> tuple[float, float]:
         """The robot-frame point (x, y) as `legal_point` keeps it (unchanged without a pose)."""
+        return self._via_field(world, x, y, self.legal_point)
+
+    @staticmethod
+    def _via_field(world: WorldModel, x: float, y: float, rule: FieldRule) -> tuple[float, float]:
+        """The robot-frame point (x, y) moved by `rule`, a field-frame rule (unchanged without a pose)."""
         there = world.to_field(x, y)
         if there is None:
             return x, y
-        here = world.to_robot(*self.legal_point(world, *there))
+        here = world.to_robot(*rule(world, *there))
         assert here is not None
         return here
 
