@@ -139,18 +139,46 @@ def test_a_robot_too_near_a_mate_s_ball_backs_off_to_the_distance():
 # --- pushing -----------------------------------------------------------------------------------------------------
 
 
-def test_in_contact_with_an_opponent_ahead_we_back_off_well_before_the_pushing_call():
+def backing_times(leaves: float, seconds: float = 4.5) -> tuple[list[float], list[MotionRequest]]:
+    """The frames (s) a robot in contact with an opponent ahead backs off in, and every request: the opponent
+    stands between it and the ball and is seen there until `leaves` s (then it is gone)."""
     p = planner()
-    robot, ball, other = (0.0, 0.0, 0.0), (0.6, 0.05), (0.22, 0.05, "blue")  # it stands between us and the ball
-    requests = [p.step(scene(i * FRAME, robot, ball, (other,))) for i in range(round(3.5 / FRAME))]
-    backing = [i * FRAME for i, r in enumerate(requests) if r.forward < 0]
+    robot, ball, other = (0.0, 0.0, 0.0), (0.6, 0.05), (0.22, 0.05, "blue")
+    requests = []
+    for i in range(round(seconds / FRAME)):
+        t = i * FRAME
+        requests.append(p.step(scene(t, robot, ball, (other,) if t < leaves else ())))
+    assert p.push_guard.back_offs == 1
+    return [i * FRAME for i, r in enumerate(requests) if r.forward < 0], requests
+
+
+def test_in_contact_with_an_opponent_ahead_we_back_off_well_before_the_pushing_call():
+    backing, requests = backing_times(math.inf)
     assert backing, "never backed off"
     assert PARAMS.push_back_off_after - 0.1 <= backing[0] <= PARAMS.push_back_off_after + 0.1
     assert backing[0] < PUSHING_TIME - 0.5, "well before the pushing call"
     first = requests[round(backing[0] / FRAME)]
     assert first.turn < 0, "turns away from it (it lies to our left)"
+    assert first.forward == -PARAMS.back_off_speed
+    # Still in contact: on, up to back_off_limit (a robot locked to the other dragged it along for seconds).
+    assert len(backing) == pytest.approx(PARAMS.back_off_limit / FRAME, abs=2), "for back_off_limit"
+    # The contact broken half a second into the back-off: back_off_time, no longer.
+    backing, _ = backing_times(PARAMS.push_back_off_after + 0.5)
     assert len(backing) == pytest.approx(PARAMS.back_off_time / FRAME, abs=2), "for back_off_time"
-    assert p.push_guard.back_offs == 1
+
+
+def test_we_walk_no_nearer_to_an_opponent_nose_to_nose_but_still_turn():
+    """Nearer than push_brake_distance ahead, the forward walk is cut (robots that walked nose past nose locked
+    together); one beyond it, or beside us, is walked on to, and the turn is left alone."""
+    p = planner()
+    ball = (0.8, 0.05)  # beyond it: the walk to it goes straight on
+    near = p.step(scene(0.0, (0.0, 0.0, 0.0), ball, ((0.3, 0.05, "blue"),)))
+    assert near.forward == 0.0 and near.turn > 0.0, near
+    assert p.push_guard.brakes == 1
+    for other in ((0.45, 0.05, "blue"), (0.05, 0.3, "blue"), (0.3, 0.05, "red")):
+        p = planner()
+        request = p.step(scene(0.0, (0.0, 0.0, 0.0), ball, (other,)))
+        assert request.forward > 0.0, (other, request)
 
 
 def test_a_mate_in_contact_or_an_opponent_beside_us_is_not_pushing():

@@ -4,8 +4,11 @@ The referee calls pushing when an opponent stays within PUSH_DISTANCE of a robot
 for more than PUSHING_TIME (3 s; station/match/referee.py, rules.py); planner.toml holds copies of those numbers
 (push_distance, push_cone), with push_margin added for the error of our estimate of the other robot. We judge it
 from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (1.5 s), and
-the guard takes the walk over for back_off_time s, walking back and turning away from it; then the role's own
-request again. A kick under way (a special action) is not broken off.
+the guard takes the walk over for back_off_time s, walking back and turning away from it, and on while the contact
+is still seen, up to back_off_limit s; then the role's own request again. A kick under way (a special action) is not
+broken off. Before any contact, a walk never goes nearer to an opponent seen within push_brake_distance ahead (its
+forward speed is cut to 0; turning and side steps stay): nearer than two noses touching, the robots' heads and paws
+lock, and in the world a robot so locked dragged the other back with it through a whole back-off.
 
 The contact counts on through gaps of up to push_contact_gap s in which no opponent is seen in contact: the referee's
 clock runs on the truth, which does not flicker, while our sighting of a robot right ahead does (the head follows
@@ -20,6 +23,7 @@ the ball, two opponents pressing on it, held it past the referee's 3 s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -42,14 +46,17 @@ class PushGuard:
         """Forget any contact and any back-off under way."""
         self.contact_since: float | None = None  # s: in contact since
         self.contact_seen = 0.0  # s: contact last seen (the contact goes on through gaps of push_contact_gap)
-        self.backing_until: float | None = None  # s: backing off until
+        self.backing_from = 0.0  # s: the back-off under way began
+        self.backing_until: float | None = None  # s: backing off at least until
         self.turn = 0.0  # rad/s of the back-off under way
         self.back_offs = 0  # backed off so far (for tests and the curious)
+        self.brakes = 0  # frames whose forward walk was cut so far (the same)
 
-    def contact(self, robots: Sequence[SeenRobot]) -> SeenRobot | None:
-        """The nearest opponent in contact ahead of us (within push_distance + push_margin, inside push_cone)."""
+    def contact(self, robots: Sequence[SeenRobot], reach: float | None = None) -> SeenRobot | None:
+        """The nearest opponent in contact ahead of us: within `reach` m (default push_distance + push_margin),
+        inside push_cone."""
         p = self.params
-        reach = p.push_distance + p.push_margin
+        reach = p.push_distance + p.push_margin if reach is None else reach
         for robot in robots:
             if not robot.mate and robot.distance <= reach and abs(math.atan2(robot.y, robot.x)) <= p.push_cone:
                 return robot
@@ -68,10 +75,12 @@ class PushGuard:
         """`request`, or the back-off walk (the request's head kept) when contact has lasted long enough; `holding`:
         the ball is at our chin, and the back-off walks straight back (a turn sweeps the ball along with it)."""
         p = self.params
-        if self.backing_until is not None and time < self.backing_until:
-            return self._back_off(request, holding)
-        self.backing_until = None
         pushed = self.contact(robots)
+        if self.backing_until is not None:
+            still = pushed is not None and time - self.backing_from < p.back_off_limit
+            if time < self.backing_until or still:
+                return self._back_off(request, holding)
+        self.backing_until = None
         if pushed is not None:
             self.contact_seen = time
             self.turn = -math.copysign(p.back_off_turn, pushed.y)  # away from it: it lies left, turn right
@@ -79,14 +88,21 @@ class PushGuard:
                 self.contact_since = time
         elif self.contact_since is not None and time - self.contact_seen > p.push_contact_gap:
             self.contact_since = None  # the contact is over
-        if self.contact_since is None or time - self.contact_since < p.push_back_off_after:
-            return request
         if request.special_action not in WALKING:
             return request
+        if self.contact_since is None or time - self.contact_since < p.push_back_off_after:
+            return self._braked(request, robots)
         self.contact_since = None
-        self.backing_until = time + p.back_off_time
+        self.backing_from, self.backing_until = time, time + p.back_off_time
         self.back_offs += 1
         return self._back_off(request, holding)
+
+    def _braked(self, request: MotionRequest, robots: Sequence[SeenRobot]) -> MotionRequest:
+        """`request` with no forward walking while an opponent is seen within push_brake_distance ahead."""
+        if request.forward <= 0.0 or self.contact(robots, self.params.push_brake_distance) is None:
+            return request
+        self.brakes += 1
+        return dataclasses.replace(request, forward=0.0)
 
     def _back_off(self, request: MotionRequest, holding: bool) -> MotionRequest:
         return MotionRequest(-self.params.back_off_speed, 0.0, 0.0 if holding else self.turn, request.head)
