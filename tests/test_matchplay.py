@@ -130,6 +130,23 @@ def test_a_mate_at_the_ball_is_not_charged_we_keep_our_distance():
     assert min(math.hypot(x - ball[0], y - ball[1]) for x, y, _ in poses) < 0.45
 
 
+@pytest.mark.parametrize(
+    ("robot", "ball"),
+    [
+        ((0.3, 1.6, math.pi), (0.0, 1.77)),  # on the side line: it was circled 2.17 m out (the carpet ends at 2.0)
+        ((1.0, -1.5, 0.0), (1.6, -1.78)),  # on the other: 1.94 m
+        ((-2.4, -1.4, math.pi / 2), (-2.7, -0.9)),  # on our goal line: 2.92 m behind it (the carpet ends at 3.0)
+    ],
+)
+def test_a_ball_on_a_line_is_played_without_leaving_the_carpet(robot: Pose, ball: tuple[float, float]):
+    """The referee takes out a robot whose centre is beyond the carpet's edge, 0.2 m beyond the side lines and 0.3 m
+    behind the goal lines: going round such a ball to get behind it, the walk stops edge_margin short of the edge."""
+    poses = walk(planner(), robot, ball, 12.0)
+    assert max(abs(x) for x, _, _ in poses) <= field.CARPET_LENGTH / 2 - PARAMS.edge_margin + 0.02
+    assert max(abs(y) for _, y, _ in poses) <= field.CARPET_WIDTH / 2 - PARAMS.edge_margin + 0.02
+    assert min(math.hypot(x - ball[0], y - ball[1]) for x, y, _ in poses) < 0.3, "it still plays the ball"
+
+
 def test_a_robot_too_near_a_mate_s_ball_backs_off_to_the_distance():
     p = planner()
     request = p.step(scene(0.0, (-0.3, 0.0, 0.0), (0.0, 0.0), ((0.12, 0.0, "red"),)))

@@ -107,6 +107,7 @@ class PlannerParams:
     back_off_limit: float = number(2.5, 0.1, 5.0, "s")  # ... and on while the contact is seen, up to this long
     back_off_speed: float = number(0.3, 0.0, 0.5, "m/s")
     back_off_turn: float = number(1.0, 0.0, 4.0, "rad/s")  # turning away from the robot pushed
+    edge_margin: float = number(0.2, 0.0, 1.0, "m")  # this near the carpet's edge: no walking out over it
     penalty_area_margin: float = number(0.15, 0.0, 1.0, "m")  # a field player's targets stay this far outside
     hold_carry: float = number(0.35, 0.0, 0.5, "m")  # let go after carrying the ball this far (the rule: 0.5 m)
     release_speed: float = number(0.12, 0.01, 0.5, "m/s")  # letting go: walk back at this speed ...

@@ -7,7 +7,8 @@ gives, roles/auction.py, or with no mate heard the role of our player number; pe
 unpenalised), and passes the request down: Planner -> Role -> Action -> Basic Skills (chain of
 responsibility). Roles and actions come from the factory, made once and reset on reuse. In PLAYING a field
 player's request (the goalie's outside its penalty area) passes the pushing guard last (pushing.py): in contact
-with an opponent ahead for a while, it backs off. A pass under way (issue 17) bends the PLAYING role and the
+with an opponent ahead for a while, it backs off. Unpenalised, every request then keeps the robot on the carpet
+(carpet_edge.py): near the edge, the walk out over it is cut. A pass under way (issue 17) bends the PLAYING role and the
 claim (pass_play.py).
 
 A station may take the head over (`head = HeadRequest(...)`, the set_head command); a request with
@@ -22,6 +23,7 @@ from collections import deque
 from player.planner.actions.action import HoldAware
 from player.planner.actions.release_ball import ReleaseBall
 from player.planner.basic_skills import BasicSkills
+from player.planner.carpet_edge import keep_on_carpet
 from player.planner.factory import PlanFactory
 from player.planner.head_tracking import HeadTracker, make_tracker
 from player.planner.inputs import PlannerInputs
@@ -116,6 +118,8 @@ class MultiLayerPlanner:
             request = self.push_guard.step(inputs.time, world.robots, request, holding)
         else:
             self.push_guard.reset()
+        if not penalised:
+            request = keep_on_carpet(request, world.pose, p.edge_margin)
         if self._head_override is not None:
             request = dataclasses.replace(request, head=self._head_override)
         self._head = request.head
