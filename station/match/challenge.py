@@ -35,8 +35,9 @@ from protocol.teammessage import NO_PASS, TeamMessage
 from station.link import PlayerLink
 from station.match.deferred_interrupt import deferred_interrupt
 from station.match.gc_link import LOOPBACK_BROADCAST
-from station.match.runner import PLAYER_START_TIMEOUT, PLAYER_STOP_GRACE, WORLD_SILENCE, TeamEar, free_team_numbers
+from station.match.runner import PLAYER_START_TIMEOUT, PLAYER_STOP_GRACE, WORLD_SILENCE, TeamEar
 from station.match.stop_together import stop_together
+from station.match.team_ports import TeamPorts
 from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, PlayerProcess, WorldProcess, free_port
 
@@ -138,13 +139,14 @@ class Challenge:
         cfg, setup = self.config, self.setup
         placement = folder / "placement.toml"
         placement.write_text(placement_toml(setup.robots, setup.ball), encoding="utf-8")
-        team, _ = free_team_numbers()
+        ports = stack.enter_context(TeamPorts())  # held till the end: a challenge or match beside it must not pick them
+        team, other_team = ports.numbers
         reds = sum(1 for r in setup.robots if r[0] == "red")
         blues = sum(1 for r in setup.robots if r[0] == "blue")
         world_port, station_port = free_port(), free_port()
         world_args = [
             "--station-port", str(station_port), "--seed", str(cfg.seed), "--red", str(reds), "--blue", str(blues),
-            "--red-team", str(team), "--blue-team", str(team + 1), "--percepts", cfg.percepts,
+            "--red-team", str(team), "--blue-team", str(other_team), "--percepts", cfg.percepts,
             "--wait-players", str(len(setup.players)), "--placement", str(placement), *setup.world_options,
         ]  # fmt: skip
         world = WorldProcess(world_port, extra=world_args, quiet=cfg.quiet)

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from protocol.errors import ProtocolError
-from protocol.gamecontroller import MAX_PLAYERS, NO_TEAM, TEAM_PORT_BASE
+from protocol.gamecontroller import MAX_PLAYERS, TEAM_PORT_BASE
 from protocol.messages import CommandResult, MatchState, TextLog, WorldTruth
 from protocol.teammessage import TeamMessage, unpack_team_message
 from station.link import PlayerLink
@@ -60,6 +60,7 @@ from station.match.referee import MatchReferee, RefereeCall, tell_game, touches
 from station.match.robot_placements import RobotPlacement, place_robots_args, read_answer
 from station.match.rules import HALF, READY_TIME
 from station.match.stop_together import stop_together
+from station.match.team_ports import TeamPorts
 from station.match.world_truth_link import world_truth_link
 from station.player_process import LOOPBACK, DaemonProcess, PlayerProcess, WorldProcess, free_port
 from station.recording import DEFAULT_DIRECTORY
@@ -121,22 +122,6 @@ class MatchConfig:
             raise ValueError("--red-team and --blue-team: give both, or neither (a free pair)")
         if self.red_team is not None and (self.red_team == self.blue_team or not all(0 <= n <= 254 for n in teams)):
             raise ValueError(f"--red-team {teams[0]} --blue-team {teams[1]}: two different numbers in 0..254")
-
-
-def free_team_numbers(first: int = 1) -> tuple[int, int]:
-    """Two team numbers whose team-message ports (10000 + team) no other process on this machine has bound: a
-    concurrent match must not hear our teams (a bind without SO_REUSEADDR fails where another socket is)."""
-    free: list[int] = []
-    for team in range(first, NO_TEAM):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-            try:
-                probe.bind((LOOPBACK_BROADCAST, TEAM_PORT_BASE + team))
-            except OSError:
-                continue
-        free.append(team)
-        if len(free) == 2:
-            return free[0], free[1]
-    raise RuntimeError("match: no two free team-message ports (10000 + team) on this machine")
 
 
 @dataclass
@@ -219,8 +204,11 @@ class Match:
     def __init__(self, config: MatchConfig) -> None:
         self.config = config
         red_team, blue_team = config.red_team, config.blue_team
+        #: the team ports held till the match ends (team_ports.py: a match started beside this one must not pick them)
+        self._ports: TeamPorts | None = None
         if red_team is None or blue_team is None:
-            red_team, blue_team = free_team_numbers()
+            self._ports = TeamPorts()
+            red_team, blue_team = self._ports.numbers
         self.settings = GameSettings(
             red_team=red_team,
             blue_team=blue_team,
@@ -291,6 +279,8 @@ class Match:
             # stopped and the summary written (issue 15's review: it cut the stops short and left children).
             with deferred_interrupt():
                 _unwind(stack)
+                if self._ports is not None:
+                    self._ports.close()
                 self.result.wall_time = time.monotonic() - started
                 self._finish()
         return self.result

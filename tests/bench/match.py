@@ -45,7 +45,7 @@ from pathlib import Path
 from harness import Goal, finish, put, show  # first: puts the repository on sys.path
 
 from station.match.rules import message_budget
-from station.match.runner import Match, MatchConfig, free_team_numbers
+from station.match.runner import Match, MatchConfig
 from station.training.evaluators import make_evaluator
 
 #: row -> (red, blue): the pairings, named by the team cerberus meets
@@ -104,8 +104,7 @@ GOALS = [
 
 def play(spec: tuple) -> dict:
     """One match (a picklable trial for the evaluators): its summary as a plain dict."""
-    red, blue, seed, half, players, percepts, team_base = spec
-    red_team, blue_team = free_team_numbers(team_base)  # from its own base up: no other match's team ports
+    red, blue, seed, half, players, percepts = spec  # the team numbers: the match's own, free and held (team_ports.py)
     with tempfile.TemporaryDirectory() as tmp:
         config = MatchConfig(
             red=red,
@@ -114,8 +113,6 @@ def play(spec: tuple) -> dict:
             half=half,
             seed=seed,
             percepts=percepts,
-            red_team=red_team,
-            blue_team=blue_team,
             summary=Path(tmp) / "summary.json",
         )
         started = time.monotonic()
@@ -172,11 +169,7 @@ def main() -> int:
     half = args.half or (20.0 if args.quick else 120.0)
     players = args.players or (1 if args.quick else 4)
     percepts = args.percepts or ("model" if args.quick else "camera")
-    specs = [
-        (red, blue, args.seed + k, half, players, percepts, 100 + 2 * (i * matches + k))  # bases: see play()
-        for i, (_, (red, blue)) in enumerate(pairings)
-        for k in range(matches)
-    ]
+    specs = [(red, blue, args.seed + k, half, players, percepts) for _, (red, blue) in pairings for k in range(matches)]
     print(f"match bench: {len(specs)} matches, {players} a team, 2 x {half:g} s, percepts {percepts}", flush=True)
     evaluator = make_evaluator(args.backend, args.workers)
     results: list[dict] = []
