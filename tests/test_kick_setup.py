@@ -92,6 +92,36 @@ def test_off_the_chin_the_hold_is_over_for_the_whole_set_up():
     assert isinstance(step, MotionRequest) and step.forward > 0, "closes in on the spot, not backing off again"
 
 
+def test_a_ball_back_at_the_chin_and_on_there_is_let_go_before_the_referee_s_call():
+    """Off the chin, then walked in onto it again and kept there (in a match a set-up stood 1 s so, timed out, and
+    the grab that followed began its own hold: called 3 s after the ball came back): the set-up halts with
+    HOLD_LIMIT (the role lets go) once the ball has lain back at the chin holding_limit, short of the rule's 3 s."""
+    kick, skills = fresh()
+    t, _ = steps(kick, skills, 0.0, 0.3, ball=(0.14, 0.0))
+    t, _ = steps(kick, skills, t, 0.2, ball=(0.24, 0.0))  # released
+    back = t
+    t, step = steps(kick, skills, t, 3.0, ball=(0.18, -0.01))  # back at the chin (the referee's 0.05 m)
+    assert step is Cause.HOLD_LIMIT, step
+    assert PARAMS.holding_limit <= t - back <= PARAMS.holding_limit + 0.1
+    # Passing the chin's margin on the way to the spot is no hold: the set-up goes on.
+    kick, skills = fresh()
+    t, _ = steps(kick, skills, 0.0, 0.3, ball=(0.14, 0.0))
+    t, _ = steps(kick, skills, t, 0.2, ball=(0.24, 0.0))
+    t, step = steps(kick, skills, t, 0.5, ball=(0.18, -0.01))
+    t, step = steps(kick, skills, t, PARAMS.holding_limit, ball=(SPOT[0], SPOT[1] + 0.03))
+    assert not isinstance(step, Cause), step
+
+
+def test_time_up_with_the_ball_back_at_the_chin_lets_go():
+    """The set-up's time running out with the ball back at the chin: HOLD_LIMIT (let go), not TIMEOUT (which sends
+    the role to grab the ball where it lies, beginning a hold the referee's clock does not know of)."""
+    kick, skills = fresh()
+    t, _ = steps(kick, skills, 0.0, 0.3, ball=(0.14, 0.0))
+    t, _ = steps(kick, skills, t, PARAMS.kick_setup_time - 0.5, ball=(0.3, 0.0))  # released, never at the spot
+    _, step = steps(kick, skills, t, 1.0, ball=(0.18, -0.01))
+    assert step is Cause.HOLD_LIMIT, step
+
+
 def test_sideways_first_then_in():
     _, skills = fresh()
     request = skills.place_ball(Ball(SPOT[0] + 0.06, SPOT[1] + 0.1, (0.0, 0.0), 0.0), SPOT, 0.0)

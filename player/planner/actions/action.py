@@ -78,9 +78,9 @@ HOLD_RADIUS = 0.05
 HOLD_MARGIN = 0.03
 
 
-def at_chin(x: float, y: float) -> bool:
-    """Whether a ball estimated at robot-frame (x, y) m lies where the referee calls it held."""
-    return math.hypot(x - CHIN_X, y) <= HOLD_RADIUS + HOLD_MARGIN
+def at_chin(x: float, y: float, margin: float = HOLD_MARGIN) -> bool:
+    """Whether a ball estimated at robot-frame (x, y) m lies where the referee calls it held (`margin` m wider)."""
+    return math.hypot(x - CHIN_X, y) <= HOLD_RADIUS + margin
 
 
 @dataclass
@@ -108,6 +108,18 @@ class Hold:
 MAX_STEP = 0.05  # m in one camera frame: more than 4 times the walk's fastest (0.3 m/s over 1/30 s)
 
 
+def watch_chin(world: WorldModel, hold: Hold | None, margin: float = HOLD_MARGIN) -> Hold | None:
+    """`hold` after this frame, judged by where the ball is seen now, as the referee does: at the chin (`at_chin`,
+    `margin` m wider) a hold begins (unless one runs), seen away from it the hold is over. An unseen ball changes
+    nothing."""
+    ball = world.ball
+    if ball is None or not ball.fresh:
+        return hold
+    if not at_chin(ball.x, ball.y, margin):
+        return None
+    return hold if hold is not None else Hold(world.time)
+
+
 class HoldAware(Action):
     """An action that may have the ball at the chin (grab, align, dribble, the kick's set-up): it shares the Hold
     under way (`hold`: the role passes it on from action to action, one hold running on) and tells when it has
@@ -129,15 +141,8 @@ class HoldAware(Action):
             self.held = Hold(world.time)
 
     def follow_chin(self, world: WorldModel) -> None:
-        """Judge the hold by where the ball is seen now, as the referee does: at the chin a hold begins (unless one
-        runs), seen away from it the hold is over. An unseen ball changes nothing."""
-        ball = world.ball
-        if ball is None or not ball.fresh:
-            return
-        if at_chin(ball.x, ball.y):
-            self.begin_hold(world)
-        else:
-            self.held = None
+        """Judge the hold by where the ball is seen now, as the referee does (`watch_chin`)."""
+        self.held = watch_chin(world, self.held)
 
     def let_go_overdue(self, world: WorldModel) -> bool:
         """Whether the hold has outlasted holding_limit by release_time (a let-go's own time) with the ball not yet

@@ -26,7 +26,10 @@ at the hold's limit hands over to the kick): while the hold runs it walks straig
 let_go; once the ball is seen ahead of the paws, sideways too), and once the ball is seen off the chin the
 hold is over (follow_chin), however long the rest of the set-up takes (a later sighting near the chin does
 not begin a hold again: the estimate's margin reaches over the way to the spot, and each new let-go backed
-the robot off anew until the set-up ran out of time). A kick is never played from the chin to shorten a
+the robot off anew until the set-up ran out of time). But a ball seen back at the chin and on there (`back`) is
+the referee's hold all the same: past holding_limit, or at the time's end, the set-up halts with HOLD_LIMIT and
+the role lets go (a set-up that timed out with the ball there was followed by a grab whose hold began afresh,
+and called). A kick is never played from the chin to shorten a
 hold: the paw swings past a ball between the front legs, the robot steps onto it and tips over backwards
 (the --sim-percepts demo did). A set-up that has not seen the ball leave the chin by the let-go's deadline
 (let_go_overdue) halts with HOLD_LIMIT, and the role lets go.
@@ -38,7 +41,7 @@ farther, or not at all, the kick is done.
 
 from __future__ import annotations
 
-from player.planner.actions.action import Cause, HoldAware, Step
+from player.planner.actions.action import Cause, Hold, HoldAware, Step, watch_chin
 from player.planner.basic_skills import PAW_CLEARANCE, BasicSkills
 from player.planner.params import PlannerParams
 from player.planner.world_model import Ball, WorldModel
@@ -70,6 +73,12 @@ class KickBall(HoldAware):
         #: The ball has been seen off the chin in this set-up: the hold is over, and a sighting near the chin later
         #: (the estimate's margin reaches over the path to the spot) does not begin it again and back off anew
         self.released = False
+        #: The ball seen back at the chin after the release (within the referee's own radius, no margin: the margin
+        #: reaches over the way to the spot), and on there (the set-up walked in onto it): a hold of
+        #: the referee's all the same, and kept past holding_limit the set-up halts with HOLD_LIMIT, letting go. In a
+        #: match a set-up stood 1 s with the ball at the chin, timed out, and the grab, align and dribble that followed
+        #: began a hold of their own: called for holding 3 s after the ball first came back.
+        self.back: Hold | None = None
         self.more_time: float | None = None  # s the set-up gets beyond kick_setup_time for its turn (None: not yet)
 
     def operate(self, world: WorldModel, skills: BasicSkills) -> Step:
@@ -104,9 +113,11 @@ class KickBall(HoldAware):
             return None  # kick from where the ball is
         if not self.released:
             self.follow_chin(world)
+        else:
+            self.back = watch_chin(world, self.back, margin=0.0)  # well in: the margin reaches over the way to the spot
         ball = world.ball if world.ball is not None and world.ball.fresh else None
         self.released = self.released or (self.held is None and ball is not None)
-        if self.let_go_overdue(world):
+        if self.let_go_overdue(world) or (self.back is not None and world.time - self.back.since > p.holding_limit):
             return Cause.HOLD_LIMIT
         aim = world.goal_bearing() if self.aimed else None  # what the align turned to (None: the heading stays)
         if self.more_time is None and self.released and ball is not None:
@@ -137,7 +148,7 @@ class KickBall(HoldAware):
         give up rather than kick blind: a ball still held with HOLD_LIMIT (the role lets go), any other with TIMEOUT
         (the role goes to the ball afresh). A kick from wherever the ball lay sent a pass 27 deg off, with the ball
         15 cm right of the body's axis."""
-        if self.held is not None:
+        if self.held is not None or self.back is not None:
             return Cause.HOLD_LIMIT
         p = self.params
         at_spot = ball is not None and near_spot(ball, spot, p.kick_setup_tolerance * HYSTERESIS)
