@@ -184,18 +184,35 @@ def test_in_contact_with_an_opponent_ahead_we_back_off_well_before_the_pushing_c
     assert len(backing) == pytest.approx(PARAMS.back_off_time / FRAME, abs=2), "for back_off_time"
 
 
-def test_we_walk_no_nearer_to_an_opponent_nose_to_nose_but_still_turn():
-    """Nearer than push_brake_distance ahead, the forward walk is cut (robots that walked nose past nose locked
-    together); one beyond it, or beside us, is walked on to, and the turn is left alone."""
+def test_we_walk_no_nearer_to_an_opponent_nose_to_nose_but_step_round_it():
+    """Nearer than push_brake_distance ahead, the forward walk is cut and the robot steps sideways away from the
+    opponent (robots that walked nose past nose locked together), turning as it would; one beyond it, or beside us,
+    or a mate, is walked on to."""
     p = planner()
     ball = (0.8, 0.05)  # beyond it: the walk to it goes straight on
     near = p.step(scene(0.0, (0.0, 0.0, 0.0), ball, ((0.3, 0.05, "blue"),)))
-    assert near.forward == 0.0 and near.turn > 0.0, near
+    assert near.forward == 0.0 and near.left == -PARAMS.push_brake_step and near.turn > 0.0, near
     assert p.push_guard.brakes == 1
     for other in ((0.45, 0.05, "blue"), (0.05, 0.3, "blue"), (0.3, 0.05, "red")):
         p = planner()
         request = p.step(scene(0.0, (0.0, 0.0, 0.0), ball, (other,)))
         assert request.forward > 0.0, (other, request)
+
+
+def test_a_ball_at_an_opponent_s_chin_is_reached_round_it_and_the_brake_lets_go_in_time():
+    """An opponent standing across our way with the ball at its chin, we coming from behind the ball: the brake's
+    side step takes us round it to the ball (cut to a standstill, the attacker stood 0.25 m off the ball for good:
+    the walk to a ball goes straight at it in its last 0.25 m). And no stretch of braking outlasts push_brake_time."""
+    opponent, ball = (0.0, 0.0), (0.0, 0.18)  # it faces +y, the ball at its chin
+    start = (ball[0] + 1.2 * math.cos(2.6), ball[1] + 1.2 * math.sin(2.6), 2.6 + math.pi)  # 150 degrees round
+    p = planner()
+    poses = walk(p, start, ball, 6.0, robots=((*opponent, "blue"),))
+    assert p.push_guard.brakes > 0, "the staging: it was braked"
+    assert min(math.hypot(x - ball[0], y - ball[1]) for x, y, _ in poses) < 0.2, "it reached the ball"
+    p = planner()  # an opponent just beyond contact, right ahead, seen on and on (we stand still)
+    requests = [p.step(scene(i * FRAME, (0.0, 0.0, 0.0), (0.8, 0.05), ((0.33, 0.0, "blue"),))) for i in range(120)]
+    assert p.push_guard.brakes == pytest.approx(PARAMS.push_brake_time / FRAME, abs=2)
+    assert requests[-1].forward > 0.0, "after push_brake_time, walked on"
 
 
 def test_a_mate_in_contact_or_an_opponent_beside_us_is_not_pushing():

@@ -243,6 +243,23 @@ def test_a_missed_kick_is_forgotten_once_the_dribble_after_it_lets_go():
     assert request.special_action == "" and request.forward < 0, "the kick's set-up backs off the ball"
 
 
+def test_after_a_kick_set_up_that_walked_onto_the_ball_again_the_attacker_lets_go_then_dribbles():
+    """The set-up let the ball go, then walked in onto it and stayed (the ball back at the chin): it halts at the
+    hold's limit and the attacker lets go; the hold after that dribbles, as after a set-up's TIMEOUT, rather than set
+    up the same kick again (go, grab, align, kick, hold limit, let go could loop with no kick played)."""
+    p = planner()
+    t, _ = run(p, 0.1, 0.0, robot=(1.9, 0.0, 0.0), ball=(2.2, 0.0))
+    t, _ = run(p, 0.1, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    assert p.state.action == "kick_ball"
+    t, _ = run(p, 0.3, t, robot=(2.06, 0.0, 0.0), ball=(2.36, 0.0))  # off the chin: released
+    t, _ = run(p, PARAMS.holding_limit + 0.2, t, robot=(2.06, 0.0, 0.0), ball=(2.24, -0.01))  # back at the chin
+    assert ("kick_ball", "hold limit", "release_ball") in causes(p)
+    let_go = RELEASE_LIMIT * PARAMS.release_time + 0.1
+    t, request = run(p, let_go + 0.5, t, robot=(2.06, 0.0, 0.0), ball=(2.2, 0.0))
+    after = causes(p)[causes(p).index(("kick_ball", "hold limit", "release_ball")) :]
+    assert ("align_to_goal", "success", "dribble") in after, after
+
+
 def test_after_a_kick_set_up_that_timed_out_the_attacker_dribbles_into_the_goal():
     """A set-up that never gets the ball to the spot (here it stays 0.3 m ahead) halts with TIMEOUT, no kick played;
     the next attempt dribbles rather than set up again (go, grab, align, kick, time-up could loop for ever)."""

@@ -12,6 +12,7 @@ import pytest
 
 from protocol.gamecontroller import TEAM_PORT_BASE
 from station.match.gc_link import LOOPBACK_BROADCAST
+from station.match.runner import Match, MatchConfig
 from station.match.team_ports import TeamPorts
 
 FIRST = 180  # team numbers from here up: clear of the tests' fixed ones (61-66) and of a match's from 1
@@ -65,3 +66,15 @@ def test_matches_starting_together_in_other_processes_pick_disjoint_numbers() ->
 def test_too_few_free_ports_is_a_clear_error() -> None:
     with pytest.raises(RuntimeError, match=r"no 2 free team-message ports .* team 254 up"):
         TeamPorts(first=254)
+
+
+def test_a_match_holds_its_team_numbers_until_it_is_closed() -> None:
+    match = Match(MatchConfig(players=1))
+    numbers = (match.settings.red_team, match.settings.blue_team)
+    try:
+        with TeamPorts(first=min(numbers)) as beside:
+            assert not set(beside.numbers) & set(numbers), (beside.numbers, numbers)
+    finally:
+        match.close()
+    with TeamPorts(first=min(numbers)) as after:
+        assert after.numbers == numbers, "let go"

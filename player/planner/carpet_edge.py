@@ -6,7 +6,8 @@ behind the goal lines (protocol/field.py), and in matches our robots walked off 
 get behind it (the kick's set-up circling the ball, the way round to a ball in the corner by our goal line). By the
 robot's own pose estimate (our team's field frame), once its centre lies within edge_margin of an edge, the part
 of the walk's velocity that points out over that edge is cut, in the field frame; turning, walking along the edge
-and walking back in are left alone. A special action (a kick) is not touched.
+and walking back in are left alone. A special action (a kick) is not touched, nor is a walk by an estimate less sure
+than edge_confidence: a wrong estimate at the edge (one stuck there) would otherwise stop the robot in mid-field.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from player.planner.pushing import WALKING
 from protocol import field
 from protocol.messages import MotionRequest, PoseEstimate
 
@@ -21,10 +23,12 @@ HALF_LENGTH = field.CARPET_LENGTH / 2  # m, the carpet's end behind each goal li
 HALF_WIDTH = field.CARPET_WIDTH / 2  # m, its side, from the centre
 
 
-def keep_on_carpet(request: MotionRequest, pose: PoseEstimate | None, margin: float) -> MotionRequest:
-    """`request` with its velocity's outward part cut where `pose` lies within `margin` m of the carpet's edge
-    (None: no pose, the request as it is)."""
-    if pose is None or request.special_action not in ("", "stand"):
+def keep_on_carpet(
+    request: MotionRequest, pose: PoseEstimate | None, margin: float, confidence: float
+) -> MotionRequest:
+    """`request` with its velocity's outward part cut where `pose` lies within `margin` m of the carpet's edge; as
+    it is with no pose, or one less sure than `confidence` (a wrong estimate at the edge would freeze the walk)."""
+    if pose is None or pose.confidence < confidence or request.special_action not in WALKING:
         return request
     c, s = math.cos(pose.theta), math.sin(pose.theta)
     vx, vy = c * request.forward - s * request.left, s * request.forward + c * request.left  # m/s, field frame

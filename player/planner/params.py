@@ -102,12 +102,15 @@ class PlannerParams:
     push_margin: float = number(0.05, 0.0, 0.5, "m")  # added to push_distance for our estimate's error
     push_back_off_after: float = number(1.5, 0.0, 3.0, "s")  # in contact this long: back off (the rule: 3 s)
     push_contact_gap: float = number(1.0, 0.0, 3.0, "s")  # contact unseen this long is over (sightings flicker)
-    push_brake_distance: float = number(0.35, 0.0, 1.0, "m")  # an opponent this near ahead: walk no nearer
+    push_brake_distance: float = number(0.35, 0.0, 1.0, "m")  # an opponent this near ahead: walk no nearer ...
+    push_brake_step: float = number(0.1, 0.0, 0.5, "m/s")  # ... stepping sideways away from it ...
+    push_brake_time: float = number(2.0, 0.0, 10.0, "s")  # ... for this long at a stretch at most
     back_off_time: float = number(1.0, 0.1, 5.0, "s")  # backing off at least this long ...
     back_off_limit: float = number(2.5, 0.1, 5.0, "s")  # ... and on while the contact is seen, up to this long
     back_off_speed: float = number(0.3, 0.0, 0.5, "m/s")
     back_off_turn: float = number(1.0, 0.0, 4.0, "rad/s")  # turning away from the robot pushed
-    edge_margin: float = number(0.2, 0.0, 1.0, "m")  # this near the carpet's edge: no walking out over it
+    edge_margin: float = number(0.2, 0.0, 1.0, "m")  # this near the carpet's edge: no walking out over it ...
+    edge_confidence: float = number(0.3, 0.0, 1.0, "1")  # ... by a pose estimate at least this sure
     penalty_area_margin: float = number(0.15, 0.0, 1.0, "m")  # a field player's targets stay this far outside
     hold_carry: float = number(0.35, 0.0, 0.5, "m")  # let go after carrying the ball this far (the rule: 0.5 m)
     release_speed: float = number(0.12, 0.01, 0.5, "m/s")  # letting go: walk back at this speed ...

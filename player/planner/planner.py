@@ -119,7 +119,7 @@ class MultiLayerPlanner:
         else:
             self.push_guard.reset()
         if not penalised:
-            request = keep_on_carpet(request, world.pose, p.edge_margin)
+            request = keep_on_carpet(request, world.pose, p.edge_margin, p.edge_confidence)
         if self._head_override is not None:
             request = dataclasses.replace(request, head=self._head_override)
         self._head = request.head

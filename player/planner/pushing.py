@@ -6,9 +6,12 @@ for more than PUSHING_TIME (3 s; station/match/referee.py, rules.py); planner.to
 from the robots My Environment remembers: an opponent in contact ahead of us for push_back_off_after s (1.5 s), and
 the guard takes the walk over for back_off_time s, walking back and turning away from it, and on while the contact
 is still seen, up to back_off_limit s; then the role's own request again. A kick under way (a special action) is not
-broken off. Before any contact, a walk never goes nearer to an opponent seen within push_brake_distance ahead (its
-forward speed is cut to 0; turning and side steps stay): nearer than two noses touching, the robots' heads and paws
-lock, and in the world a robot so locked dragged the other back with it through a whole back-off.
+broken off. Until then, a walk goes no nearer to an opponent seen within push_brake_distance ahead: its forward
+speed is cut to 0 and it side-steps away at push_brake_step, round the opponent, until that lies outside the cone
+(for push_brake_time at a stretch at most: then the contact's clock and the back-off take over). Nearer than two
+noses touching, the robots' heads and paws lock, and in the world a robot so locked dragged the other back with it
+through a whole back-off; and with no way round, an attacker braked behind an opponent standing at the ball stood
+there for good (the walk to a ball goes straight at it in its last 0.25 m, obstacles.py).
 
 The contact counts on through gaps of up to push_contact_gap s in which no opponent is seen in contact: the referee's
 clock runs on the truth, which does not flicker, while our sighting of a robot right ahead does (the head follows
@@ -51,6 +54,7 @@ class PushGuard:
         self.turn = 0.0  # rad/s of the back-off under way
         self.back_offs = 0  # backed off so far (for tests and the curious)
         self.brakes = 0  # frames whose forward walk was cut so far (the same)
+        self.braking_since: float | None = None  # s: the forward walk cut since
 
     def contact(self, robots: Sequence[SeenRobot], reach: float | None = None) -> SeenRobot | None:
         """The nearest opponent in contact ahead of us: within `reach` m (default push_distance + push_margin),
@@ -91,18 +95,27 @@ class PushGuard:
         if request.special_action not in WALKING:
             return request
         if self.contact_since is None or time - self.contact_since < p.push_back_off_after:
-            return self._braked(request, robots)
+            return self._braked(time, request, robots)
         self.contact_since = None
         self.backing_from, self.backing_until = time, time + p.back_off_time
         self.back_offs += 1
         return self._back_off(request, holding)
 
-    def _braked(self, request: MotionRequest, robots: Sequence[SeenRobot]) -> MotionRequest:
-        """`request` with no forward walking while an opponent is seen within push_brake_distance ahead."""
-        if request.forward <= 0.0 or self.contact(robots, self.params.push_brake_distance) is None:
+    def _braked(self, time: float, request: MotionRequest, robots: Sequence[SeenRobot]) -> MotionRequest:
+        """`request` with no forward walking, and a side step away, while an opponent is seen within
+        push_brake_distance ahead (for push_brake_time at most at a stretch)."""
+        p = self.params
+        near = self.contact(robots, p.push_brake_distance)
+        if near is None or request.forward <= 0.0:
+            self.braking_since = None
             return request
+        if self.braking_since is None:
+            self.braking_since = time
+        if time - self.braking_since > p.push_brake_time:
+            return request  # a stretch this long: the contact's own clock and back-off take over
         self.brakes += 1
-        return dataclasses.replace(request, forward=0.0)
+        left = -math.copysign(p.push_brake_step, near.y)  # round it: it lies left, step right
+        return dataclasses.replace(request, forward=0.0, left=left)
 
     def _back_off(self, request: MotionRequest, holding: bool) -> MotionRequest:
         return MotionRequest(-self.params.back_off_speed, 0.0, 0.0 if holding else self.turn, request.head)

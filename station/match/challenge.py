@@ -4,8 +4,8 @@ The runner writes a placement file (sim/arena.py's format), starts the world (ce
 default) and one real player daemon per robot that plays (`cerberus-player --body`, PLAYING from the start: the
 challenges have no GameController; each player gets GameController ports of its own that nobody sends on), then
 watches the world's truth over its station link, frame by frame, with the challenge's referee, until the time is
-up. The officials' parts are reused from the match (station/match/runner.py: the team numbers, the processes);
-the referees are the challenges' own.
+up. The officials' parts are reused from the match (station/match/runner.py: the team ear, the processes;
+station/match/team_ports.py: the team numbers, held till the end); the referees are the challenges' own.
 
 - passing: three red robots on either side of the middle band (player/planner/challenge_band.py), the passing
   planner (`--planner passing`), 2 minutes; station/match/passing_referee.py counts the passes; the summary gives

@@ -209,14 +209,18 @@ class Match:
         if red_team is None or blue_team is None:
             self._ports = TeamPorts()
             red_team, blue_team = self._ports.numbers
-        self.settings = GameSettings(
-            red_team=red_team,
-            blue_team=blue_team,
-            players=config.players,
-            half=config.half,
-            ready_time=config.ready_time,
-        )
-        self.gc = GameController(self.settings)
+        try:
+            self.settings = GameSettings(
+                red_team=red_team,
+                blue_team=blue_team,
+                players=config.players,
+                half=config.half,
+                ready_time=config.ready_time,
+            )
+            self.gc = GameController(self.settings)
+        except BaseException:
+            self.close()
+            raise
         chosen = {"red_team": str(self.settings.red_team), "blue_team": str(self.settings.blue_team)}
         self.referee = MatchReferee()
         self.result = MatchResult(
@@ -267,6 +271,11 @@ class Match:
 
     # --- the match --------------------------------------------------------------------------------------------
 
+    def close(self) -> None:
+        """Let the team ports go (run does at its end; a match made and never run should)."""
+        if self._ports is not None:
+            self._ports.close()
+
     def run(self, progress: Callable[[str], None] = print) -> MatchResult:
         """Play the match; every process started is stopped at the end, on an error and on Ctrl-C."""
         started = time.monotonic()
@@ -279,8 +288,7 @@ class Match:
             # stopped and the summary written (issue 15's review: it cut the stops short and left children).
             with deferred_interrupt():
                 _unwind(stack)
-                if self._ports is not None:
-                    self._ports.close()
+                self.close()
                 self.result.wall_time = time.monotonic() - started
                 self._finish()
         return self.result

@@ -58,8 +58,9 @@ HYSTERESIS = 2.0  # standing still, the ball counts as at the spot within this m
 class KickBall(HoldAware):
     """The kick named in planner.toml (kick_action); halts with SUCCESS, FAILED (missed), TIMEOUT (the set-up ran out
     of time with the ball off the spot or the aim off: no kick played) or HOLD_LIMIT (the set-up could not get the
-    ball off the chin in time). `aimed` (set by the role when it makes the action; True after a reset): hold the
-    aim, the target goal's bearing, during the set-up; False: kick as soon as the ball lies at the spot."""
+    ball off the chin in time, or the ball came back to the chin and stayed: `back`). `aimed` (set by the role when
+    it makes the action; True after a reset): hold the aim, the target goal's bearing, during the set-up; False: kick
+    as soon as the ball lies at the spot."""
 
     name = "kick_ball"
     ends_hold = True
@@ -145,14 +146,17 @@ class KickBall(HoldAware):
     def time_up(self, ball: Ball | None, spot: tuple[float, float], aim: float | None) -> Cause | None:
         """The set-up's time is up: kick (None) a ball within HYSTERESIS tolerances of the spot (the kick was tuned
         with the ball up to 12 mm off it) with the aim (rad, None: none held) within HYSTERESIS kick_setup_aims, else
-        give up rather than kick blind: a ball still held with HOLD_LIMIT (the role lets go), any other with TIMEOUT
+        give up rather than kick blind: a ball still held, or back at the chin, with HOLD_LIMIT (the role lets go),
+        any other with TIMEOUT
         (the role goes to the ball afresh). A kick from wherever the ball lay sent a pass 27 deg off, with the ball
         15 cm right of the body's axis."""
-        if self.held is not None or self.back is not None:
+        if self.held is not None:
             return Cause.HOLD_LIMIT
         p = self.params
         at_spot = ball is not None and near_spot(ball, spot, p.kick_setup_tolerance * HYSTERESIS)
-        return None if at_spot and aim_within(aim, p.kick_setup_aim * HYSTERESIS) else Cause.TIMEOUT
+        if at_spot and aim_within(aim, p.kick_setup_aim * HYSTERESIS):
+            return None  # a spot near the chin (the head kick's) may lie within the chin's radius: kicked all the same
+        return Cause.HOLD_LIMIT if self.back is not None else Cause.TIMEOUT
 
 
 def turn_time(aim: float | None, params: PlannerParams) -> float:

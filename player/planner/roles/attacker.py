@@ -54,6 +54,9 @@ class Attacker(Role):
     def reset(self) -> None:
         super().reset()
         self.kick_missed = False  # memory: a kick left the ball where it was, or its set-up timed out (till a let-go)
+        #: memory: a kick's set-up halted at the hold's limit (it walked onto the ball again): the let-go that
+        #: follows must not forget it, or go, grab, align and the same set-up loop on with no kick played
+        self.setup_held = False
 
     def entered(self, action: Action) -> None:
         if isinstance(action, Dribble) and self.kick_missed:
@@ -62,7 +65,8 @@ class Attacker(Role):
     def next_action(self, halted: str, cause: Cause, world: WorldModel) -> str:
         if cause is Cause.BALL_LOST:
             return SEARCH
-        if cause is Cause.HOLD_LIMIT:  # grab, align or dribble: let go, by a kick if the goal is nearly ahead
+        if cause is Cause.HOLD_LIMIT:  # grab, align, dribble (or a set-up): let go, by a kick if the goal is ahead
+            self.setup_held = halted == KICK  # the set-up, with the ball back at its chin: let go, then dribble
             bearing = world.goal_bearing()
             aligned = bearing is not None and abs(bearing) <= self.params.kick_anyway
             kick = aligned and self.can_kick(world) and halted != KICK
@@ -78,7 +82,9 @@ class Attacker(Role):
         if halted == DRIBBLE:
             return KICK if cause is Cause.SUCCESS and self.can_kick(world) else GO  # never a kick sent out of play
         if halted == RELEASE:
-            self.kick_missed = False  # the hold after the miss is over: the ball has moved on, kick it again
+            # The hold after a miss is over: the ball has moved on, kick it again; after a set-up that held the
+            # ball, dribble the next hold (as after a set-up's TIMEOUT).
+            self.kick_missed, self.setup_held = self.setup_held, False
             return GO
         if cause in (Cause.FAILED, Cause.TIMEOUT):  # the kick missed (the ball is still here), or its set-up never
             self.kick_missed = True  # put the ball at the spot facing the goal: either way, dribble the next hold
