@@ -122,6 +122,20 @@ def colour_pixels(page, colour: tuple[int, int, int]) -> int:
     return int(colour_mask(view_shot(page)[0], colour).sum())
 
 
+CLICK_TRIES = 10  # clicks on a red robot before the test gives up
+PICK_WAIT = 4.0  # s a click is given to turn the dropdown to the robot clicked
+
+
+def picks_red(page, within: float) -> bool:
+    """Whether the dropdown names a red robot within `within` s (the pick's link follows; wait_linked waits)."""
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        if picked(page).startswith("red "):
+            return True
+        time.sleep(0.2)
+    return False
+
+
 def click_colour(page, colour: tuple[int, int, int], within: float = 30.0, skip: int = 0) -> bool:
     """Click the middle of the largest patch of `colour` drawn in the 3D view (as a user clicks a robot of that
     team colour), waiting up to `within` s for it; whether one was found. A patch under an overlay (viser's
@@ -207,9 +221,11 @@ def test_a_robot_clicked_on_the_field_is_picked_and_the_camera_shows_it(page):
     blue = new_images(page, set(), 2, 120.0)
     page.set_viewport_size({"width": WIDE, "height": 1000})  # the whole field in the 3D view
     try:
-        for attempt in range(4):  # the robot walks (a click may land where it was), or stands behind a goal's frame
+        # The robot walks (a click may land where it was), or stands behind a goal's frame: try again, soon, as a
+        # user does (in the whole suite, 4 tries of 10 s once all missed: the dropdown stayed at blue 1).
+        for attempt in range(CLICK_TRIES):
             assert click_colour(page, TEAM_COLOURS["red"], skip=attempt), "the red robots are drawn in the 3D view"
-            if shows(page, f"#{CONNECTION_ID}", "red ", 10.0):
+            if picks_red(page, PICK_WAIT):
                 break
         robot = picked(page)
         assert robot in ("red 1", "red 2"), "the click picks a red robot, and the dropdown follows it"
