@@ -61,7 +61,12 @@ NEAR_YELLOW_LEFT = (-1.25, 1.2, 1.5)  # m, m, rad: field frame
 #: player's gait, up to 0.13 m at pStep 60 or 90, whose real speed is below what the odometry, calibrated for
 #: pStep 24, makes of it).
 TRACKING_ERROR = 0.2  # m
-TOP_SPEED = 0.3  # m/s: no gait walks faster (walk.toml's max_forward 0.25 m/s times a calibration of ~1.04)
+#: The same for a gait the odometry is not calibrated for (pStep 90): since the faster servo (75/s, walk7r) the
+#: estimate runs further ahead of its slow steps, and it stops short: measured 0.04 to 0.41 m beyond the radius in 6
+#: runs (0.13 m at 50/s). The player's own gait stays within 0.01 m (TRACKING_ERROR holds it).
+UNCALIBRATED_ERROR = 0.5  # m
+# The old 0.3 m/s, set for walk.toml's max_forward 0.25, was reached exactly at 0.35 (240 of 240 frames).
+TOP_SPEED = 0.4  # m/s: no gait walks faster (walk.toml's max_forward 0.35 m/s times a calibration of ~1.04)
 
 
 # --- simulator fitness -------------------------------------------------------------------------
@@ -475,9 +480,9 @@ def test_a_robot_trial_walks_beacon_to_beacon_on_its_own_localization_and_a_fast
     slow_genes = [90.0, *BASE_GENES[1:]]  # pStep 90 (the player's 24): slow steps, which lose ground
     fast, fast_miss = walk_in_core(BASE_GENES, BEACONS, "fast", start=NEAR_YELLOW_LEFT)  # the player's walk.toml
     slow, slow_miss = walk_in_core(slow_genes, BEACONS, "slow", start=NEAR_YELLOW_LEFT)
-    for trial, miss in ((fast, fast_miss), (slow, slow_miss)):
+    for trial, miss, error in ((fast, fast_miss, TRACKING_ERROR), (slow, slow_miss, UNCALIBRATED_ERROR)):
         assert trial["reason"] == "reached", trial
-        assert miss <= BEACONS.arrive_radius + TRACKING_ERROR, (trial, miss)  # at the second beacon, by truth
+        assert miss <= BEACONS.arrive_radius + error, (trial, miss)  # at the second beacon, by truth
         assert least_steps(BEACONS) <= trial["steps"] < BEACONS.timeout * 30, trial
         assert trial["fitness"] == pytest.approx(1000.0 / trial["steps"])
     assert fast["fitness"] > slow["fitness"], (fast, slow)
