@@ -459,6 +459,29 @@ def test_sloc_uses_lines_when_no_landmark_is_seen():
     assert angle_error(est.theta, truth.theta) < 1e-3
 
 
+def test_sloc_leaves_out_a_seen_line_that_only_a_far_turn_would_fit():
+    """A false line (a robot's white leg) across the centre line: its best-fitting field line is the centre line,
+    which it fits only turned 80 degrees. In a match such a fit turned a confident estimate by 90 degrees and the
+    robot walked into its own penalty area (an illegal-defender call). The gate keeps the heading; without it
+    (line_turn_gate at its upper bound) the same frames turn it."""
+    truth = Pose2D(-1.0, 0.15, 0.05)
+    line = line_seen_from(truth, -0.12, 0.28, 0.12, 0.32)  # crosses the centre line, about 10 degrees off x
+    lp = LinePercept(*line[:4], 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 0, 1.0)
+
+    def heading_after(params: SLocParams) -> float:
+        sloc = SLoc(params)
+        sloc.reset(PoseEstimate(0.0, truth.x, truth.y, truth.theta, 0.9, "sloc_raw"))
+        for k in range(30):
+            est = sloc.update(None, Percepts(k / FPS, k), LinePercepts(k / FPS, k, (lp,)), ORIGIN)
+        return est.theta
+
+    gated = SLocParams(input="raw")
+    assert gated.line_turn_gate < math.radians(30)
+    assert angle_error(heading_after(gated), truth.theta) < 1e-9
+    ungated = dataclasses.replace(gated, line_turn_gate=math.pi / 2)
+    assert angle_error(heading_after(ungated), truth.theta) > math.radians(60)
+
+
 # --- MCL and SRL on a tiny hand-made scenario ----------------------------------------------------
 
 

@@ -19,7 +19,10 @@ Per camera frame, after the odometry update of the estimate (Eqs. 4.39-4.41, err
 Seen lines (where vision provides them) join as landmarks do: each adds a factor to f_wpu2 (its
 ends' distance to the best-fitting field line, player.localization.lines) and, with
 `line_samples`, a sample: the previous estimate turned and shifted to put the line on that field
-line; its heading joins the circular mean. This is our extension; the report's S-Loc has no lines.
+line; its heading joins the circular mean. A line whose fit would turn the heading more than `line_turn_gate`
+gives neither (its best-fitting field line is most likely another one: a short piece near a corner, a robot's
+white leg; in a match such fits turned a confident estimate 90 degrees). This is our extension; the report's
+S-Loc has no lines.
 With `pair_samples` (our option, off by default), every pair of landmarks seen adds a triangulated
 sample: where their distance circles cross, of the two crossings the one that better explains the
 bearings. The new position is kept on the carpet (our guard: a lone far landmark can pull it off).
@@ -65,6 +68,7 @@ class Prm(IntEnum):
     HALF_WIDTH = 8  # m: the new position's |y| at most
     HEADING_HISTORY = 9  # 1 or 0: the heading, too, keeps f_HP of the previous one (not in the report)
     PAIR_SAMPLES = 10  # 1 or 0: a triangulated sample per pair of landmarks seen (not in the report)
+    LINE_TURN_GATE = 11  # rad: a seen line whose fit would turn the heading more than this is left out (ours)
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,7 @@ class SLocParams:
     line_samples: bool = flag(True)  # a pose sample per seen line (else lines only weigh samples)
     heading_history: bool = flag(False)  # blend the heading with the previous one by f_HP too (not in the report)
     pair_samples: bool = flag(False)  # a sample per pair of landmarks seen, where their circles cross (not the report)
+    line_turn_gate: float = number(0.3, 0.0, 1.6, "rad")  # a line turning the heading more: left out (1.6: none)
     initial_x: float = number(0.0, -HALF_LENGTH, HALF_LENGTH, "m")  # the estimate before anything is seen
     initial_y: float = number(0.0, -HALF_WIDTH, HALF_WIDTH, "m")
     initial_theta: float = number(0.0, -math.pi, math.pi, "rad")
@@ -111,6 +116,7 @@ class SLocParams:
             Prm.HALF_WIDTH: HALF_WIDTH,
             Prm.HEADING_HISTORY: float(self.heading_history),
             Prm.PAIR_SAMPLES: float(self.pair_samples),
+            Prm.LINE_TURN_GATE: self.line_turn_gate,
         }
         return np.array([values[name] for name in Prm])
 
@@ -215,9 +221,14 @@ def perception_update(
                 sx += qx * w
                 sy += qy * w
                 sc += c * w
+    gate = prm[Prm.LINE_TURN_GATE]
+    kept = m  # the lines that count as seen for f_HP: those the gate lets through, where lines give samples
     if line_samples:
         for k in range(m):
             qx, qy, qth, _ = line_correction(pe_x, pe_y, pe_th, ln[k], segs)
+            if abs(wrap(qth - pe_th)) > gate:  # fits a field line only turned far: most likely another line
+                kept -= 1
+                continue
             c = ln[k, 4]
             w = f_wpu1(c, _line_distance(ln[k]), prm) * f_wpu2(qx, qy, qth, lm, ln, segs, prm)
             tw += w
@@ -226,7 +237,7 @@ def perception_update(
             sc += c * w
     if not tw > 1e-300:  # nothing explains what was seen at all: keep the estimate
         return pe_x, pe_y, pe_th, pe_c
-    hp = history[min(n + m, history.shape[0] - 1)]  # Eq. 4.31
+    hp = history[min(n + kept, history.shape[0] - 1)]  # Eq. 4.31
     x = hp * pe_x + (1.0 - hp) * sx / tw  # Eq. 4.33 (erratum 1: PE_x, not PE_y)
     y = hp * pe_y + (1.0 - hp) * sy / tw  # Eq. 4.34
     x = min(prm[Prm.HALF_LENGTH], max(-prm[Prm.HALF_LENGTH], x))  # our guard: on the carpet
@@ -242,6 +253,8 @@ def perception_update(
         cs += math.cos(heading) * wa
     for k in range(m):
         heading = line_correction(x, y, pe_th, ln[k], segs)[2]
+        if abs(wrap(heading - pe_th)) > gate:  # as for the samples: a line a far turn would fit has no vote
+            continue
         wa = f_wpu1(ln[k, 4], _line_distance(ln[k]), prm) * f_wpu2(x, y, heading, lm, ln, segs, prm)
         ss += math.sin(heading) * wa
         cs += math.cos(heading) * wa
