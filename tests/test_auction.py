@@ -331,15 +331,15 @@ def test_the_ball_rolling_to_another_player_hands_the_attack_over_for_everyone_a
     )
 
 
-def near_tie_changes(margin: float) -> int:
-    """Role changes of players 3 and 4, about as far from a ball that jitters between them (as noisy estimates do)
-    for 5 s, with hysteresis `margin` (m)."""
+def near_tie_changes(margin: float, amplitude: float = 0.03) -> int:
+    """Role changes of players 3 and 4, about as far from a ball that jitters `amplitude` m each way between them
+    (as noisy estimates do) for 5 s, with hysteresis `margin` (m)."""
     poses = {1: (-2.4, 0.0, 0.0), 2: (-1.8, 1.0, 0.0), 3: (0.0, -0.5, 0.0), 4: (0.0, 0.5, 0.0)}
     with Squad(poses, (0.8, 0.0), dataclasses.replace(PARAMS, auction_margin=margin)) as squad:
         squad.run(2.0)  # settled: the roles first claimed all at once are sorted out
         frames = []
         for k in range(150):
-            wobble = 0.03 * math.sin(k * 1.3)  # m, a few centimetres each way: the bids cross 20-odd times
+            wobble = amplitude * math.sin(k * 1.3)  # m: the bids cross 20-odd times
             for p in squad.players.values():
                 p.ball = (0.8, wobble)
             frames.append(squad.step())
@@ -350,6 +350,25 @@ def near_tie_changes(margin: float) -> int:
 def test_no_flicker_at_a_near_tie() -> None:
     assert near_tie_changes(MARGIN) == 0
     assert near_tie_changes(0.0) >= 2, "without the margin the roles do flip (so the test can fail)"
+
+
+def test_the_defender_of_the_rest_keeps_its_role_through_a_metre_of_swing() -> None:
+    """In camera matches the defender and the supporter swapped every second or so (26 role changes a minute, a
+    third held under 1 s): the defend - support bid swings by metres as the supporter's place jumps between its
+    lane and a scrum. The defender keeps the role unless a mate gains auction_split_margin more by defending; the
+    attack's hysteresis stays the small auction_margin (a large one kept a first claim made before the mates were
+    heard: the attack went to a player that must walk round the ball)."""
+    split = PARAMS.auction_split_margin
+    assert split >= 2.5 * MARGIN
+    attacker = Bid(2, 0.5, 3.0, 3.0, holds=ATTACKER)
+    holder = Bid(3, 2.0, 1.5, 1.5, holds=DEFENDER)  # gains 0 by defending
+    for swing in (0.2, 0.6, 0.9):  # m: the challenger gains this much more by defending
+        challenger = Bid(4, 2.0, 1.5 - swing, 1.5, holds=SUPPORTER)
+        assert assign([attacker, holder, challenger], MARGIN, split)[3] == DEFENDER, swing
+        flipped = assign([attacker, holder, challenger], MARGIN, MARGIN)[3] != DEFENDER
+        assert flipped == (swing > MARGIN), swing  # with the attack's margin it flips (so the test can fail)
+    beyond = Bid(4, 2.0, 1.5 - split - 0.1, 1.5, holds=SUPPORTER)
+    assert assign([attacker, holder, beyond], MARGIN, split)[4] == DEFENDER  # a clear gain still moves it
 
 
 def test_roles_fall_back_to_fixed_roles_when_the_mates_go_silent() -> None:

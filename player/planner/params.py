@@ -124,6 +124,7 @@ class PlannerParams:
     auction_fallen: float = number(2.0, 0.0, 20.0, "m")  # added to the attack cost of a fallen robot
     auction_no_ball: float = number(10.0, 0.0, 100.0, "m")  # the attack cost of a robot that knows of no ball
     auction_margin: float = number(0.3, 0.0, 5.0, "m")  # a challenger must bid this much less than the holder
+    auction_split_margin: float = number(1.0, 0.0, 5.0, "m")  # ... for the defender of the rest
     auction_take_margin: float = number(1.0, 0.0, 20.0, "m")  # a supporter this much cheaper on a loose ball than
     # the attacker's last message makes it (less max_forward x its age) goes for the ball at once ...
     auction_take_time: float = number(3.0, 0.0, 30.0, "s")  # ... for at most this long unless the auction agrees;

@@ -24,7 +24,9 @@ The band is the player's own (the role it plays, not the one its last message to
 budget for seconds, and a ball jittering at the bare line flipped the role each frame). A player its mates do not
 count (back from a penalty) supports where their supporter falls back: one defender, not two.
 Ties go to the lower player number. Hysteresis: a role's holder (the player whose last message claims it) keeps
-it unless a challenger bids auction_margin less.
+it unless a challenger bids auction_margin less (the attack), auction_split_margin less (the defender of the rest:
+the places' distances swing by metres as the supporter's place jumps between its lane and a scrum, and with the
+attack's margin the two swapped every second or so in camera matches).
 
 A loose ball that the supporter is clearly nearer than the attacker is the supporter's at once (`_takes`): it plays
 the attacker without waiting for its message to tell the team (0.5 s or more). A take starts on a ball we see, with
@@ -98,16 +100,18 @@ class Bid:
 DEFENDING_TEAM = 3
 
 
-def assign(bids: Sequence[Bid], margin: float) -> dict[int, str]:
-    """Player number -> role for the field players bidding (the goalie is not among them)."""
+def assign(bids: Sequence[Bid], margin: float, split_margin: float | None = None) -> dict[int, str]:
+    """Player number -> role for the field players bidding (the goalie is not among them): the attack's hysteresis
+    `margin` (m), the defender's of the rest `split_margin` (None: `margin`)."""
     left = sorted(bids, key=lambda b: b.number)
     roles: dict[int, str] = {}
-    picks: list[tuple[str, Callable[[Bid], float]]] = [(ATTACKER, lambda b: b.attack)]
+    picks: list[tuple[str, Callable[[Bid], float], float]] = [(ATTACKER, lambda b: b.attack, margin)]
     if len(bids) >= DEFENDING_TEAM:
-        picks.append((DEFENDER, lambda b: b.defend - b.support))
-    for role, cost in picks:
+        split = margin if split_margin is None else split_margin
+        picks.append((DEFENDER, lambda b: b.defend - b.support, split))
+    for role, cost, hold in picks:
         if left:
-            winner = _cheapest(left, cost, role, margin)
+            winner = _cheapest(left, cost, role, hold)
             roles[winner.number] = role
             left = [b for b in left if b is not winner]
     roles.update((b.number, SUPPORTER) for b in left)
@@ -226,16 +230,18 @@ class Auction:
         mates = [b for b in (Bid.of(m.message) for m in heard) if b is not None]
         if not heard:  # no field mate heard (none, only the goalie, or the fixed team): roles by number
             return fixed, Claim(fixed, now.attack, now.defend, now.support)
-        margin = self.params.auction_margin
-        claim = Claim(self._placed(assign([now, *mates], margin), inputs.number), now.attack, now.defend, now.support)
+        margin, split = self.params.auction_margin, self.params.auction_split_margin
+        claim = Claim(
+            self._placed(assign([now, *mates], margin, split), inputs.number), now.attack, now.defend, now.support
+        )
         known = Bid.of(told) if told is not None and told.number == inputs.number else None
         if known is None:  # the mates count us out (no message of ours that they hold bids): what they leave
             self._clear_take()  # none while uncounted
-            theirs = assign(mates, margin)
+            theirs = assign(mates, margin, split)
             if self._falling_back and SUPPORTER in theirs.values() and DEFENDER not in theirs.values():
                 return SUPPORTER, claim  # their supporter falls back and defends: we are not a second defender
             return self._placed({**theirs, inputs.number: left_over(theirs)}, inputs.number), claim
-        role = self._placed(assign([known, *mates], margin), inputs.number)
+        role = self._placed(assign([known, *mates], margin, split), inputs.number)
         return (ATTACKER if self._takes(role, now, heard, world, holding) else role), claim
 
     def _placed(self, roles: dict[int, str], number: int) -> str:
