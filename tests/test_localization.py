@@ -467,19 +467,24 @@ def test_sloc_leaves_out_a_seen_line_that_only_a_far_turn_would_fit():
     truth = Pose2D(-1.0, 0.15, 0.05)
     line = line_seen_from(truth, -0.12, 0.28, 0.12, 0.32)  # crosses the centre line, about 10 degrees off x
     lp = LinePercept(*line[:4], 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 0, 1.0)
+    FRAMES = 60  # 2 s
 
-    def heading_after(params: SLocParams) -> float:
+    def after(params: SLocParams) -> PoseEstimate:
         sloc = SLoc(params)
         sloc.reset(PoseEstimate(0.0, truth.x, truth.y, truth.theta, 0.9, "sloc_raw"))
-        for k in range(30):
+        for k in range(FRAMES):
             est = sloc.update(None, Percepts(k / FPS, k), LinePercepts(k / FPS, k, (lp,)), ORIGIN)
-        return est.theta
+        return est
 
     gated = SLocParams(input="raw")
     assert gated.line_turn_gate < math.radians(30)
-    assert angle_error(heading_after(gated), truth.theta) < 1e-9
-    ungated = dataclasses.replace(gated, line_turn_gate=math.pi / 2)
-    assert angle_error(heading_after(ungated), truth.theta) > math.radians(60)
+    est = after(gated)
+    assert angle_error(est.theta, truth.theta) < 1e-9
+    # A frame whose only line is left out saw nothing: the confidence decays as with nothing in view (it stayed
+    # at 0.9 while a wrong heading gated every true line).
+    assert est.confidence == pytest.approx(0.9 * 0.5 ** ((FRAMES - 1) / FPS / gated.confidence_half_life), rel=1e-6)
+    ungated = dataclasses.replace(gated, line_turn_gate=1.6)
+    assert angle_error(after(ungated).theta, truth.theta) > math.radians(60)
 
 
 # --- MCL and SRL on a tiny hand-made scenario ----------------------------------------------------

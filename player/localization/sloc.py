@@ -148,6 +148,16 @@ def f_wpu2(
 
 
 @numba.njit(cache=True)
+def within_gate(x: float, y: float, theta: float, ln: np.ndarray, segs: np.ndarray, gate: float) -> np.ndarray:
+    """Which seen lines (rows of `ln`) fit their best-fitting field line from pose (x, y, theta) with a heading
+    turn of at most `gate` rad (line_turn_gate); the others are most likely matched to the wrong field line."""
+    keep = np.empty(ln.shape[0], dtype=np.bool_)
+    for k in range(ln.shape[0]):
+        keep[k] = abs(wrap(line_correction(x, y, theta, ln[k], segs)[2] - theta)) <= gate
+    return keep
+
+
+@numba.njit(cache=True)
 def _line_distance(line: np.ndarray) -> float:
     """m from the robot to a seen line's midpoint (f_wpu1's distance for a line)."""
     return math.hypot(0.5 * (line[0] + line[2]), 0.5 * (line[1] + line[3]))
@@ -221,14 +231,9 @@ def perception_update(
                 sx += qx * w
                 sy += qy * w
                 sc += c * w
-    gate = prm[Prm.LINE_TURN_GATE]
-    kept = m  # the lines that count as seen for f_HP: those the gate lets through, where lines give samples
     if line_samples:
         for k in range(m):
             qx, qy, qth, _ = line_correction(pe_x, pe_y, pe_th, ln[k], segs)
-            if abs(wrap(qth - pe_th)) > gate:  # fits a field line only turned far: most likely another line
-                kept -= 1
-                continue
             c = ln[k, 4]
             w = f_wpu1(c, _line_distance(ln[k]), prm) * f_wpu2(qx, qy, qth, lm, ln, segs, prm)
             tw += w
@@ -237,7 +242,7 @@ def perception_update(
             sc += c * w
     if not tw > 1e-300:  # nothing explains what was seen at all: keep the estimate
         return pe_x, pe_y, pe_th, pe_c
-    hp = history[min(n + kept, history.shape[0] - 1)]  # Eq. 4.31
+    hp = history[min(n + m, history.shape[0] - 1)]  # Eq. 4.31
     x = hp * pe_x + (1.0 - hp) * sx / tw  # Eq. 4.33 (erratum 1: PE_x, not PE_y)
     y = hp * pe_y + (1.0 - hp) * sy / tw  # Eq. 4.34
     x = min(prm[Prm.HALF_LENGTH], max(-prm[Prm.HALF_LENGTH], x))  # our guard: on the carpet
@@ -251,9 +256,10 @@ def perception_update(
         wa = f_wpu1(lm[i, 4], lm[i, 2], prm) * f_wpu2(x, y, heading, lm, ln, segs, prm)  # Eq. 4.36
         ss += math.sin(heading) * wa
         cs += math.cos(heading) * wa
+    gate = prm[Prm.LINE_TURN_GATE]
     for k in range(m):
         heading = line_correction(x, y, pe_th, ln[k], segs)[2]
-        if abs(wrap(heading - pe_th)) > gate:  # as for the samples: a line a far turn would fit has no vote
+        if abs(wrap(heading - pe_th)) > gate:  # from the new position, too, only a small turn fits (`within_gate`)
             continue
         wa = f_wpu1(ln[k, 4], _line_distance(ln[k]), prm) * f_wpu2(x, y, heading, lm, ln, segs, prm)
         ss += math.sin(heading) * wa
@@ -340,6 +346,8 @@ class SLoc(OnLandmarkMap):
             seen = lm if self._params.input == "raw" else self._builder.from_percepts(percepts)  # a carry, elsewhere
             if seen.shape[0]:
                 self._choose(seen, ln)
+        if ln.shape[0]:  # left out before the update: a frame whose every line is left out saw nothing
+            ln = ln[within_gate(self.x, self.y, self.theta, ln, self._segments, self._params.line_turn_gate)]
         if lm.shape[0] or ln.shape[0]:
             x, y, th, c = perception_update(
                 self.x, self.y, self.theta, self.confidence, lm, ln, self._segments, self._prm, self._history
