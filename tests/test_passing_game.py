@@ -24,8 +24,8 @@ from player.planner.pass_decision import (
 from player.planner.pass_play import PassPlay
 from player.planner.passing import PassChoice, aim_point, opponents
 from player.planner.planner import MultiLayerPlanner
-from player.planner.roles.attacker import GO, RELEASE
-from player.planner.roles.passing_attacker import BACKWARDS, PassingAttacker
+from player.planner.roles.attacker import GO, GRAB, RELEASE
+from player.planner.roles.passing_attacker import BACKWARDS, KICK_MISSED, PassingAttacker
 from player.planner.team_view import Claim
 from player.planner.world_model import OPPONENT_GOAL, WorldModel
 from protocol.angles import wrap
@@ -159,14 +159,17 @@ def with_goal(world: WorldModel) -> WorldModel:
     return dataclasses.replace(world, target_goal=world.to_robot(*OPPONENT_GOAL))
 
 
-def approach(mates: tuple, opponents: list, passing: bool = True, robot=APPROACH_ROBOT, ball=APPROACH_BALL):  # noqa: ANN001, ANN201
-    """A PassingAttacker in its approach (go_to_ball) for one frame: its role, its request and the planner."""
+def approach(mates: tuple, opponents: list, passing: bool = True, robot=APPROACH_ROBOT, ball=APPROACH_BALL,  # noqa: ANN001, ANN201
+             action: str = GO, missed: bool = False):  # fmt: skip
+    """A PassingAttacker in its approach (go_to_ball, or `action`) for one frame, `missed`: a kick of its has
+    missed (the next hold dribbles); its role, its request and the planner."""
     planner = MultiLayerPlanner(dataclasses.replace(PARAMS, passing=passing))
     role = planner.make_role("attacker")
     assert isinstance(role, PassingAttacker)
     planner.passing.mates = mates
     planner.passing.attach(role)
-    role.action = role.make_action(GO)
+    role.kick_missed = missed
+    role.action = role.make_action(action)
     role.entered(role.action)
     request = role.step(with_goal(staged(robot, ball, opponents=opponents)), planner.skills)
     return role, request, planner
@@ -193,6 +196,19 @@ def test_an_approach_lines_up_behind_the_ball_for_a_pass_the_grab_could_not_turn
     beside = (mate(3, *from_ball(1.4, math.pi / 2), wrap(TO_GOAL - math.pi / 2)),)
     _, round_the_ball, planner = approach(beside, [GOAL_LINE_OPPONENT])
     assert planner.passing.line_ups == 0 and abs(round_the_ball.left) < 0.02
+
+
+def test_after_a_missed_kick_no_pass_is_weighed_nor_lined_up_for() -> None:
+    """After a missed kick the next hold dribbles (roles/attacker.py): a pass decided then was told to the mate,
+    which walked to receive it, and the align's success dribbled instead (a camera match, seed 2). The grab weighs
+    no pass and says why; the approach lines up for none."""
+    mates = (mate(3, *FREE_MATE),)
+    role, _, planner = approach(mates, [IN_THE_WAY], robot=ROBOT, ball=BALL, action=GRAB)
+    assert role._offered is not None and role._verdict == (PASSED,), "a pass on offer (so the test can fail)"
+    role, _, planner = approach(mates, [IN_THE_WAY], robot=ROBOT, ball=BALL, action=GRAB, missed=True)
+    assert role._offered is None and role._verdict == (KICK_MISSED,)
+    _, _, planner = approach((mate(3, *LEFT_MATE),), [GOAL_LINE_OPPONENT], missed=True)
+    assert planner.passing.line_ups == 0
 
 
 def test_an_approach_drops_its_line_up_when_the_mate_cannot_take_the_pass_and_does_not_line_up_again() -> None:

@@ -50,7 +50,8 @@ log = logging.getLogger("player.planner.passing")
 RECEIVE = ReceivePass.name
 LOOSE = (SEARCH, GO)  # the actions without the ball at the chest, which a pass told to us interrupts
 PASSING = (GRAB, ALIGN, KICK)  # the actions of a pass under way or on offer (its aim standing in for the goal)
-NO_KICK, NO_BALL = "no kick configured", "no ball or no pose"  # verdicts of a grab weighed without a decision
+#: verdicts of a grab weighed without a decision
+NO_KICK, KICK_MISSED, NO_BALL = "no kick configured", "a kick missed: dribbling", "no ball or no pose"
 LINE_UP_RANGE = 1.2  # m: the ball nearer than this, the approach weighs lining up for a pass
 LINE_UP_MARGIN = 0.2  # m beyond LINE_UP_RANGE a line-up is kept (the ball's distance jitters by a few cm)
 FINISH_RANGE = 0.6  # m: a line-up dropped with the ball nearer than this finishes the approach on the pass's line
@@ -106,7 +107,7 @@ class PassingAttacker(Attacker):
     def _line_up(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass this approach lines up for (None: it goes for the goal)."""
         ball, pose = world.ball, world.pose
-        if self._dropped or not self.params.kick_action or ball is None or ball.field_position is None:
+        if self._dropped or not self.can_pass() or ball is None or ball.field_position is None:
             return self._finish  # (after a drop near the ball: the pass's line to the approach's end)
         if self._lined is not None:
             return self._follow(play, world)
@@ -167,8 +168,8 @@ class PassingAttacker(Attacker):
 
     def _weigh(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass that beats keeping the ball from here (None: none does)."""
-        if not self.params.kick_action:
-            self._verdict = (NO_KICK,)
+        if not self.can_pass():  # a pass decided now would be told to the mate and then dribbled (align's success)
+            self._verdict = (NO_KICK if not self.params.kick_action else KICK_MISSED,)
             return None
         decision = decide_pass(world, play.mates, self.model, self.params)
         self._verdict = decision.verdict() if decision is not None else (NO_BALL,)
