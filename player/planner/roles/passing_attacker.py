@@ -107,7 +107,9 @@ class PassingAttacker(Attacker):
     def _line_up(self, play: PassPlay, world: WorldModel) -> PassChoice | None:
         """The pass this approach lines up for (None: it goes for the goal)."""
         ball, pose = world.ball, world.pose
-        if self._dropped or not self.can_pass() or ball is None or ball.field_position is None:
+        if not self.can_pass():
+            return None  # no pass can be kicked: the approach goes for the goal (and ends on no dropped pass's line)
+        if self._dropped or ball is None or ball.field_position is None:
             return self._finish  # (after a drop near the ball: the pass's line to the approach's end)
         if self._lined is not None:
             return self._follow(play, world)
